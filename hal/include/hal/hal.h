@@ -1,0 +1,117 @@
+/* SPDX-License-Identifier: MIT */
+/* The HAL seam (architecture.md, style.md §5): plain functions with strong
+ * symbols. Every backend (hal/stub, hal/linux, hal/<mcu>) implements all of
+ * them; a backend that forgets one fails to link. Only src/app.c calls them.
+ * Calling context: the main loop, unless a function says otherwise. */
+#ifndef HAL_HAL_H
+#define HAL_HAL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* ---- programming-error handler ----
+ * Called by SB_ASSERT (proto/sb_defs.h). Host backends print file:line and
+ * abort; MCU backends make the motors safe and wait for the watchdog. */
+void sb_assert_fail(const char *file, int line);
+
+/* ---- UART ---- */
+typedef enum { HAL_UART_CORE = 0, HAL_UART_SERVICE = 1 } hal_uart_id_t;
+
+/* Non-blocking read of up to n received bytes from the driver's ring
+ * (>= 1024 bytes, TM-4). Returns the count read (0 when none). */
+size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n);
+
+/* Non-blocking write: queues up to n bytes for transmission and returns how
+ * many were taken (0 when the driver is busy). Never blocks (TM-5). */
+size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n);
+
+/* Bytes lost by the driver because its receive ring was full. */
+uint32_t hal_uart_rx_overruns(hal_uart_id_t id);
+
+/* ---- time (TM-2) ---- */
+/* One monotonic millisecond clock since power-up, wrapping after 2^32 ms. */
+uint32_t hal_time_ms(void);
+
+/* ---- wheel drives and encoders ---- */
+typedef enum { HAL_WHEEL_LEFT = 0, HAL_WHEEL_RIGHT = 1 } hal_wheel_t;
+
+/* Wheel speed set-point in mm/s Q16, positive = forward of the robot
+ * (geom.invert_* is applied by the caller). Sent every control tick (MS-8). */
+void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16);
+
+/* Enables or disables torque on both drives (DISABLE stop). */
+void hal_drive_enable(bool enable);
+
+/* Raw position counter of the wheel (encoder or drive position register),
+ * modulo 2^32 or the counter width the backend reports. */
+uint32_t hal_encoder_count(hal_wheel_t wheel);
+
+typedef struct {
+    bool online;        /* drive answers / heartbeat present */
+    bool fault;         /* drive fault, alarm or overload */
+    bool current;       /* current flowing */
+    bool encoder_fault;
+    bool stall;
+} hal_drive_status_t;
+void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out);
+
+/* ---- inputs ---- */
+/* Digital inputs, bit i = line i active (polarity applied by the backend).
+ * Line assignment comes from configuration (safety.sensors[].input). */
+uint32_t hal_input_read(void);
+
+#define HAL_INPUT_LINES 32u
+
+typedef struct {
+    bool valid;
+    uint16_t voltage_mv;
+    int32_t current_ma;     /* positive = discharge */
+    uint8_t soc_pct;        /* 0..100 from a fuel gauge, 0xFF when none */
+    bool dc_present;        /* DC jack powered */
+    bool dock_power;        /* dock contacts powered */
+    bool dock_contact;      /* dock contacts touching */
+    bool charger_active;
+} hal_power_t;
+void hal_power_read(hal_power_t *out);
+
+#define HAL_RANGE_SENSORS 8u
+/* Range sensor k: distance in mm Q16, 0 = no valid reading. */
+uint32_t hal_range_read(unsigned k);
+
+#define HAL_DOCK_PROBES 8u
+/* Dock IR receiver p: bitmap of beacons decoded (bit0 left, bit1 main, bit2 right). */
+uint8_t hal_dock_ir_read(unsigned p);
+
+/* ---- outputs ---- */
+typedef enum {
+    HAL_OUT_NCMD = 0,   /* nCMD: true = driven low (active), false = released */
+    HAL_OUT_SWEEP = 1,  /* cleaning actuators */
+    HAL_OUT_VACUUM = 2,
+    HAL_OUT_LED_FAULT = 3,
+    HAL_OUT_LED_WAIT = 4, /* "waiting for Core" indication */
+    HAL_OUT_BEEPER = 5,
+    HAL_OUT_COUNT
+} hal_output_t;
+void hal_output_set(hal_output_t out, bool on);
+
+/* ---- watchdog (MS-7) ---- */
+void hal_watchdog_start(uint32_t timeout_ms);
+void hal_watchdog_kick(void);
+/* True when the last reset was caused by the watchdog. */
+bool hal_watchdog_caused_reset(void);
+
+/* ---- identity ---- */
+/* 96-bit device-unique serial number (CF-6), never all zero. */
+void hal_serial_number(uint32_t out[3]);
+
+/* ---- non-volatile storage (configuration slots A/B) ---- */
+typedef enum { HAL_NVM_SLOT_A = 0, HAL_NVM_SLOT_B = 1 } hal_nvm_slot_t;
+/* Size of one slot in bytes. */
+size_t hal_nvm_slot_size(void);
+/* Reads n bytes at off of a slot. Returns 0 on success, negative on error. */
+int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n);
+/* Erases and writes a whole slot image. Returns 0 on success. */
+int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n);
+
+#endif

@@ -1,0 +1,318 @@
+/* SPDX-License-Identifier: MIT */
+#include "hal_linux/hal_linux.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#define NVM_SLOT_SIZE 4096u
+
+static struct {
+    int fd;       /* master (pty) or tty */
+    int slave_fd; /* kept open for a pty */
+    uint32_t tx_errors;
+    bool sim_time;
+    uint32_t sim_ms;
+    bool have_t0;
+    struct timespec t0;
+    hal_linux_provider_t prov;
+    uint32_t serial[3];
+    uint32_t wd_kicks;
+    uint8_t nvm[2][NVM_SLOT_SIZE];
+} g = {.fd = -1, .slave_fd = -1, .serial = {0x534C4D42u, 0x41534531u, 0x00000001u}};
+
+void sb_assert_fail(const char *file, int line)
+{
+    fprintf(stderr, "SB_ASSERT failed at %s:%d\n", file, line);
+    abort();
+}
+
+static int make_raw(int fd)
+{
+    struct termios t;
+    if (tcgetattr(fd, &t) != 0) {
+        return -errno;
+    }
+    cfmakeraw(&t);
+    t.c_cflag |= (tcflag_t)(CLOCAL | CREAD);
+    t.c_cc[VMIN] = 0;
+    t.c_cc[VTIME] = 0;
+    if (tcsetattr(fd, TCSANOW, &t) != 0) {
+        return -errno;
+    }
+    return 0;
+}
+
+int hal_linux_uart_open_pty(char *slave_path, size_t cap)
+{
+    int m = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
+    if (m < 0) {
+        return -errno;
+    }
+    if (grantpt(m) != 0 || unlockpt(m) != 0) {
+        int e = errno;
+        close(m);
+        return -e;
+    }
+    char name[128];
+    if (ptsname_r(m, name, sizeof(name)) != 0) {
+        int e = errno;
+        close(m);
+        return -e;
+    }
+    int s = open(name, O_RDWR | O_NOCTTY | O_NONBLOCK);
+    if (s < 0) {
+        int e = errno;
+        close(m);
+        return -e;
+    }
+    int rc = make_raw(s);
+    if (rc != 0) {
+        close(s);
+        close(m);
+        return rc;
+    }
+    g.fd = m;
+    g.slave_fd = s;
+    snprintf(slave_path, cap, "%s", name);
+    return 0;
+}
+
+static speed_t baud_const(uint32_t baud)
+{
+    switch (baud) {
+    case 9600u:
+        return B9600;
+    case 19200u:
+        return B19200;
+    case 38400u:
+        return B38400;
+    case 57600u:
+        return B57600;
+    case 115200u:
+        return B115200;
+    case 230400u:
+        return B230400;
+    case 460800u:
+        return B460800;
+    case 921600u:
+        return B921600;
+    default:
+        return B0;
+    }
+}
+
+int hal_linux_uart_open_tty(const char *path, uint32_t baud)
+{
+    speed_t sp = baud_const(baud);
+    if (sp == B0) {
+        return -EINVAL;
+    }
+    int fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK);
+    if (fd < 0) {
+        return -errno;
+    }
+    int rc = make_raw(fd);
+    struct termios t;
+    if (rc == 0 && tcgetattr(fd, &t) == 0) {
+        t.c_cflag &= (tcflag_t)~(CSTOPB | PARENB | CRTSCTS);
+        cfsetispeed(&t, sp);
+        cfsetospeed(&t, sp);
+        if (tcsetattr(fd, TCSANOW, &t) != 0) {
+            rc = -errno;
+        }
+    }
+    if (rc != 0) {
+        close(fd);
+        return rc;
+    }
+    g.fd = fd;
+    return 0;
+}
+
+int hal_linux_uart_fd(void)
+{
+    return g.fd;
+}
+
+void hal_linux_uart_close(void)
+{
+    if (g.fd >= 0) {
+        close(g.fd);
+    }
+    if (g.slave_fd >= 0) {
+        close(g.slave_fd);
+    }
+    g.fd = -1;
+    g.slave_fd = -1;
+}
+
+size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
+{
+    if (id != HAL_UART_CORE || g.fd < 0 || n == 0u) {
+        return 0;
+    }
+    ssize_t r = read(g.fd, buf, n);
+    return r > 0 ? (size_t)r : 0u;
+}
+
+size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
+{
+    if (id != HAL_UART_CORE || g.fd < 0 || n == 0u) {
+        return 0;
+    }
+    ssize_t w = write(g.fd, buf, n);
+    if (w < 0) {
+        if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+            g.tx_errors++;
+        }
+        return 0;
+    }
+    return (size_t)w;
+}
+
+uint32_t hal_uart_rx_overruns(hal_uart_id_t id)
+{
+    (void)id;
+    return 0;
+}
+
+void hal_linux_time_sim(bool enabled, uint32_t now_ms)
+{
+    g.sim_time = enabled;
+    g.sim_ms = now_ms;
+}
+
+uint32_t hal_time_ms(void)
+{
+    if (g.sim_time) {
+        return g.sim_ms;
+    }
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    if (!g.have_t0) {
+        g.t0 = now;
+        g.have_t0 = true;
+    }
+    int64_t ms = (int64_t)(now.tv_sec - g.t0.tv_sec) * 1000 + (now.tv_nsec - g.t0.tv_nsec) / 1000000;
+    return (uint32_t)ms;
+}
+
+void hal_linux_set_provider(const hal_linux_provider_t *p)
+{
+    g.prov = *p;
+}
+
+void hal_linux_set_serial(const uint32_t serial[3])
+{
+    memcpy(g.serial, serial, sizeof(g.serial));
+}
+
+void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
+{
+    if (g.prov.set_speed != NULL) {
+        g.prov.set_speed(g.prov.ctx, wheel, mm_s_q16);
+    }
+}
+
+void hal_drive_enable(bool enable)
+{
+    if (g.prov.enable != NULL) {
+        g.prov.enable(g.prov.ctx, enable);
+    }
+}
+
+uint32_t hal_encoder_count(hal_wheel_t wheel)
+{
+    return g.prov.encoder != NULL ? g.prov.encoder(g.prov.ctx, wheel) : 0u;
+}
+
+void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
+{
+    memset(out, 0, sizeof(*out));
+    out->online = true;
+    if (g.prov.drive_status != NULL) {
+        g.prov.drive_status(g.prov.ctx, wheel, out);
+    }
+}
+
+uint32_t hal_input_read(void)
+{
+    return g.prov.inputs != NULL ? g.prov.inputs(g.prov.ctx) : 0u;
+}
+
+void hal_power_read(hal_power_t *out)
+{
+    memset(out, 0, sizeof(*out));
+    out->soc_pct = 0xFFu;
+    if (g.prov.power != NULL) {
+        g.prov.power(g.prov.ctx, out);
+    }
+}
+
+uint32_t hal_range_read(unsigned k)
+{
+    return g.prov.range != NULL ? g.prov.range(g.prov.ctx, k) : 0u;
+}
+
+uint8_t hal_dock_ir_read(unsigned p)
+{
+    return g.prov.dock_ir != NULL ? g.prov.dock_ir(g.prov.ctx, p) : 0u;
+}
+
+void hal_output_set(hal_output_t out, bool on)
+{
+    if (g.prov.output != NULL) {
+        g.prov.output(g.prov.ctx, out, on);
+    }
+}
+
+/* /dev/watchdog support belongs to the Linux-base issue; a process without
+ * it relies on the drives' own timeout (MS-8). */
+void hal_watchdog_start(uint32_t timeout_ms)
+{
+    (void)timeout_ms;
+}
+
+void hal_watchdog_kick(void)
+{
+    g.wd_kicks++;
+}
+
+bool hal_watchdog_caused_reset(void)
+{
+    return false;
+}
+
+void hal_serial_number(uint32_t out[3])
+{
+    memcpy(out, g.serial, sizeof(g.serial));
+}
+
+size_t hal_nvm_slot_size(void)
+{
+    return NVM_SLOT_SIZE;
+}
+
+int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n)
+{
+    if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
+        return -EINVAL;
+    }
+    memcpy(buf, &g.nvm[slot][off], n);
+    return 0;
+}
+
+int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
+{
+    if ((unsigned)slot > 1u || n > NVM_SLOT_SIZE) {
+        return -EINVAL;
+    }
+    memcpy(g.nvm[slot], buf, n);
+    return 0;
+}

@@ -1,0 +1,45 @@
+/* SPDX-License-Identifier: MIT */
+/* Linux backend of the HAL: the Core UART on a pseudo-terminal or a real
+ * tty, a monotonic (or simulated) millisecond clock, and a provider for the
+ * motors and inputs that the program registers (the simulated plant in
+ * slambase-sim; CANopen and libgpiod providers plug in the same way). */
+#ifndef HAL_LINUX_H
+#define HAL_LINUX_H
+
+#include "hal/hal.h"
+
+/* Opens a pseudo-terminal in raw mode and keeps its slave side open, so that
+ * clients can close and reopen the port. Writes the slave path. 0 or -errno. */
+int hal_linux_uart_open_pty(char *slave_path, size_t cap);
+
+/* Opens a real tty at a standard baud rate, raw 8N1, non-blocking. */
+int hal_linux_uart_open_tty(const char *path, uint32_t baud);
+
+/* The fd to poll() for received bytes, or -1. */
+int hal_linux_uart_fd(void);
+
+void hal_linux_uart_close(void);
+
+/* Simulated time: when enabled, hal_time_ms returns the value set here. */
+void hal_linux_time_sim(bool enabled, uint32_t now_ms);
+
+/* Provider of motors, encoders and inputs. Unset members read as idle. */
+typedef struct {
+    void *ctx;
+    void (*set_speed)(void *ctx, hal_wheel_t w, int32_t mm_s_q16);
+    void (*enable)(void *ctx, bool on);
+    uint32_t (*encoder)(void *ctx, hal_wheel_t w);
+    void (*drive_status)(void *ctx, hal_wheel_t w, hal_drive_status_t *out);
+    uint32_t (*inputs)(void *ctx);
+    void (*power)(void *ctx, hal_power_t *out);
+    uint32_t (*range)(void *ctx, unsigned k);
+    uint8_t (*dock_ir)(void *ctx, unsigned p);
+    void (*output)(void *ctx, hal_output_t out, bool on);
+} hal_linux_provider_t;
+
+void hal_linux_set_provider(const hal_linux_provider_t *p);
+
+/* Provisioned 96-bit serial (CF-6). */
+void hal_linux_set_serial(const uint32_t serial[3]);
+
+#endif

@@ -1,0 +1,52 @@
+/* SPDX-License-Identifier: MIT */
+/* Control knobs of the host fake HAL (style.md §10): inject RX bytes, drain
+ * TX, flip or drop byte N, make TX busy, set and jump time, set encoders and
+ * inputs, read back what the firmware drove. */
+#ifndef HAL_STUB_H
+#define HAL_STUB_H
+
+#include "hal/hal.h"
+
+#define HAL_STUB_RX_RING 1024u
+#define HAL_STUB_TX_BUF 65536u
+
+void hal_stub_reset(void);
+
+/* Queues bytes as if received on the Core UART. Returns bytes accepted
+ * (the ring holds HAL_STUB_RX_RING; the rest count as overruns). */
+size_t hal_stub_rx_inject(const uint8_t *data, size_t n);
+/* Fault knobs on future RX bytes, counted from 0 at the next injected byte:
+ * XOR byte n with mask / drop byte n. */
+void hal_stub_rx_flip(size_t n, uint8_t mask);
+void hal_stub_rx_drop(size_t n);
+
+/* Takes transmitted bytes (oldest first). */
+size_t hal_stub_tx_drain(uint8_t *buf, size_t cap);
+size_t hal_stub_tx_pending(void);
+/* While busy, hal_uart_write takes nothing. limit > 0 takes at most limit
+ * bytes per write call. */
+void hal_stub_tx_busy(bool busy);
+void hal_stub_tx_limit(size_t per_call);
+
+void hal_stub_time_set(uint32_t now_ms);
+void hal_stub_time_advance(uint32_t ms);
+
+void hal_stub_encoder_set(hal_wheel_t w, uint32_t count);
+void hal_stub_drive_status_set(hal_wheel_t w, const hal_drive_status_t *st);
+void hal_stub_inputs_set(uint32_t bits);
+void hal_stub_power_set(const hal_power_t *p);
+void hal_stub_range_set(unsigned k, uint32_t mm_q16);
+void hal_stub_dock_ir_set(unsigned p, uint8_t bits);
+void hal_stub_serial_set(const uint32_t serial[3]);
+void hal_stub_watchdog_reset_flag(bool was_reset);
+
+int32_t hal_stub_drive_speed(hal_wheel_t w);
+bool hal_stub_drive_enabled(void);
+bool hal_stub_output(hal_output_t out);
+uint32_t hal_stub_watchdog_kicks(void);
+uint32_t hal_stub_watchdog_timeout(void);
+
+/* NVM fault knob: the next write stops after n bytes (power cut). */
+void hal_stub_nvm_cut_after(size_t n);
+
+#endif

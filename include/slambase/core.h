@@ -1,0 +1,102 @@
+/* SPDX-License-Identifier: MIT */
+/* The firmware core: every module instance in one caller-owned struct, fed
+ * with time and inputs by the composition root (src/app.c). No HAL here. */
+#ifndef SLAMBASE_CORE_H
+#define SLAMBASE_CORE_H
+
+#include "proto/frame.h"
+#include "slambase/bqueue.h"
+#include "slambase/health.h"
+#include "slambase/link.h"
+#include "slambase/motion.h"
+#include "slambase/odom.h"
+#include "slambase/power.h"
+#include "slambase/sensors.h"
+#include "slambase/settings.h"
+
+/* Inputs sampled once per control tick. */
+typedef struct {
+    uint32_t enc[2];   /* raw counts, robot direction (invert applied) */
+    uint32_t inputs;   /* digital lines, bit i = line i active */
+    power_in_t power;
+    uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX];
+    uint8_t probes[MSG_PROBES_MAX];
+    bool drive_online[2];
+    bool drive_fault[2];
+    bool drive_current[2];
+    bool drive_encoder_fault[2];
+    bool drive_stall[2];
+} core_inputs_t;
+
+/* Outputs after a control tick. */
+typedef struct {
+    int32_t wheel_mm_s_q16[2]; /* robot direction, [0] left */
+    bool drive_enable;
+    bool ncmd_low;
+    bool sweep;
+    bool vacuum;
+    bool led_fault;
+    bool led_wait;
+} core_outputs_t;
+
+typedef struct {
+    settings_t cfg;
+    uint32_t serial[3];
+
+    frame_rx_t rx;
+    txq_t tx;
+    link_stats_t link;
+    bool any_valid_frame;
+    uint32_t last_valid_ms;
+    bool link_lost_cause;   /* CORE_LINK_LOST cause present */
+    hc_level_t batt_level;  /* PW-7 state */
+
+    health_t health;
+    bq_t bq;
+    motion_t motion;
+    odom_t odom;
+    power_t power;
+    sensors_t sensors;
+
+    /* events (EV-2) */
+    bool core_ready;
+    bool sweep_on;
+    bool vacuum_on;
+    uint32_t lidar_fault_ms;
+    bool lidar_fault;
+    uint32_t events_seen;
+    uint32_t events_unknown;
+    uint32_t health_prompts_dropped;
+
+    uint32_t last_tick_ms;  /* time of the last completed control tick */
+    bool ticked;
+} core_t;
+
+/* Initialises every module from cfg (copied). serial is the 96-bit device
+ * id; enc are the encoder counts at start-up. */
+void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
+               bool watchdog_reset, uint32_t now_ms);
+
+/* Offers received bytes; returns how many were taken (the rest stays with
+ * the caller, TM-4). */
+size_t core_rx(core_t *c, const uint8_t *data, size_t n, uint32_t now_ms);
+
+/* Link service: advances the deframer, handles at most one complete request
+ * and queues its answer, or queues a pending link error report (§4.4).
+ * Bounded: one request, FRAME_RX_BUDGET bytes of re-examination. */
+void core_service(core_t *c, uint32_t now_ms);
+
+/* Bytes waiting for the UART; consume what the driver took. */
+size_t core_tx_peek(const core_t *c, const uint8_t **p);
+void core_tx_consume(core_t *c, size_t n);
+
+/* The 10 ms control task (TM-1). */
+void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs_t *out);
+
+/* The 100 ms health evaluation (TM-3). */
+void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms);
+
+/* Handles one accepted frame (dispatcher, src/dispatch.c). */
+void dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms);
+
+#endif

@@ -1,0 +1,76 @@
+/* SPDX-License-Identifier: MIT */
+/* Motion command path and safety chain (behaviour.md §2, §3): command
+ * target, motion-command watchdog (MS-2), link liveness (MS-4), stop events
+ * (MS-5, MS-6), power-up hold (MS-3), limits and ramps (KI-4..KI-7), and the
+ * per-direction clamp of safety inhibits (SI-5). Pure logic: time given. */
+#ifndef SLAMBASE_MOTION_H
+#define SLAMBASE_MOTION_H
+
+#include "proto/sb_defs.h"
+#include "slambase/kin.h"
+
+#define MOTION_FW_UPDATE_MAX_MS (15u * 60u * 1000u) /* MS-6 */
+
+/* Per-tick restrictions from the rest of the firmware (sensors, drives). */
+#define MOTION_INHIBIT_FORWARD 0x01u  /* wheels clamped to <= 0 */
+#define MOTION_INHIBIT_BACKWARD 0x02u /* wheels clamped to >= 0 */
+#define MOTION_DISABLE 0x04u          /* torque off, target 0 */
+
+typedef struct {
+    kin_limits_t lim;
+    int32_t half_track_mm_q16;
+    uint32_t cmd_timeout_ms;
+    uint32_t liveness_timeout_ms;
+    uint32_t tick_ms;
+
+    bool have_cmd;          /* a motion command is in force */
+    int32_t v_target_mm_s_q16;
+    int32_t w_target_rad_s_q16;
+    uint32_t last_cmd_ms;
+
+    bool link_armed;        /* MS-4 */
+    uint32_t last_frame_ms;
+
+    bool fw_update;         /* MS-6 */
+    uint32_t fw_update_ms;
+
+    int32_t v_mm_s_q16;     /* applied, after ramps and clamps */
+    int32_t w_rad_s_q16;
+    int32_t wheel_mm_s_q16[2];
+    uint8_t restrict_mask;  /* last tick's MOTION_* mask */
+
+    uint32_t wd_expiries;   /* MS-2: expiries with a non-zero target */
+    uint32_t link_expiries;
+    uint32_t vy_ignored;    /* KI-3 */
+} motion_t;
+
+void motion_init(motion_t *m, const kin_limits_t *lim, int32_t half_track_mm_q16,
+                 uint32_t cmd_timeout_ms, uint32_t liveness_timeout_ms, uint32_t tick_ms);
+
+/* SET_V_AND_GET_DEADRECKON (KI-2, KI-3, KI-4): stores the limited target and
+ * feeds the watchdog. */
+void motion_cmd_velocity(motion_t *m, int32_t vx_m_s_q16, int32_t vy_m_s_q16,
+                         int32_t w_rad_s_q16, uint32_t now_ms);
+
+/* SET_BASE_MOTOR (KI-6): wheel speeds in mm/s through the same pipeline. */
+void motion_cmd_wheels(motion_t *m, int32_t left_mm_s, int32_t right_mm_s, uint32_t now_ms);
+
+/* Every valid frame (MS-4): refreshes and arms link liveness. */
+void motion_link_frame(motion_t *m, uint32_t now_ms);
+
+/* CORE_DISCONNECT (MS-5) and FIRMWARE_UPDATE (MS-6): discard the command,
+ * RAMP to zero; enter_fw_update enters firmware-update mode. */
+void motion_stop_event(motion_t *m, bool enter_fw_update, uint32_t now_ms);
+
+/* FIRMWARE_UPDATE_OK / SYSTEM_UP_OK: leave firmware-update mode. */
+void motion_fw_update_end(motion_t *m);
+
+/* One control tick. restrict_mask: MOTION_* restrictions in force this tick.
+ * Writes the wheel set-points (mm/s Q16, [0] left). Returns true when link
+ * liveness expired in this tick (the caller raises CORE_LINK_LOST unless
+ * motion_fw_update_active). Cost: O(1). */
+bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wheel_mm_s_q16[2]);
+
+bool motion_fw_update_active(const motion_t *m);
+
+#endif

@@ -1,0 +1,86 @@
+/* SPDX-License-Identifier: MIT */
+/* The configuration record in RAM (behaviour.md §10 CF-5), with the
+ * built-in defaults. Persistence is a separate concern (issue: persistent
+ * configuration); the core only reads this struct. */
+#ifndef SLAMBASE_SETTINGS_H
+#define SLAMBASE_SETTINGS_H
+
+#include "proto/msg.h"
+#include "slambase/sb_config.h"
+
+typedef enum { SAFETY_KIND_BUMPER = 0, SAFETY_KIND_CLIFF = 1 } settings_safety_kind_t;
+typedef enum {
+    SAFETY_BLOCKS_AUTO = 0, /* from x: forward if x >= 0, backward if x < 0 (SI-4) */
+    SAFETY_BLOCKS_FORWARD = 1,
+    SAFETY_BLOCKS_BACKWARD = 2,
+    SAFETY_BLOCKS_BOTH = 3
+} settings_blocks_t;
+
+typedef struct {
+    uint8_t id;    /* bit position in GET_BASE_BUMPER_DATA, <= 31 */
+    uint8_t kind;  /* settings_safety_kind_t */
+    uint8_t input; /* digital input line index */
+    int32_t x_mm;  /* pose x, decides the blocked direction */
+    uint8_t blocks;
+    bool ignored;  /* SI-12 service override (cliffs) */
+} settings_safety_t;
+
+typedef struct {
+    /* identity (CF-6: fw version from the build, serial from the HAL) */
+    char model[12];
+    uint16_t hw_version;
+    /* geometry */
+    uint16_t track_mm;
+    uint32_t um_per_count_q16[2];
+    bool invert[2];
+    uint8_t base_type;
+    uint16_t radius_mm;
+    uint8_t range_sensor_num;
+    msg_pose_t range_sensors[MSG_POSES_MAX];
+    uint8_t bumper_num;
+    msg_pose_t bumpers[MSG_POSES_MAX];
+    uint8_t safety_num;
+    settings_safety_t safety[SB_SAFETY_SENSORS_MAX];
+    /* motion */
+    int32_t v_max_mm_s;
+    int32_t w_max_mrad_s;
+    int32_t wheel_max_mm_s;
+    int32_t accel_mm_s2;
+    int32_t decel_mm_s2;
+    int32_t quick_decel_mm_s2;
+    int32_t ang_accel_mrad_s2;
+    uint32_t cmd_timeout_ms;
+    /* link */
+    uint32_t liveness_timeout_ms;
+    uint32_t baud;
+    uint32_t byte_timeout_ms;
+    uint32_t session_gap_ms;
+    /* compatibility */
+    bool legacy_lengths;
+    uint8_t health_fatal_level; /* 3 or 4 */
+    bool extended_power_bits;
+    /* battery */
+    uint16_t battery_table_mv[11];
+    uint8_t battery_warn_pct;
+    uint8_t battery_error_pct;
+    uint16_t battery_r_int_mohm;
+    uint32_t battery_overcurrent_ma;
+    /* base commands, dock IR, UWB, health */
+    uint32_t basecmd_expiry_ms;
+    uint8_t home_beacons;
+    uint8_t home_probes;
+    bool uwb_enabled;
+    uint32_t latch_expiry_s;
+    /* GET_BINARY_CONF blob (1..507 bytes), not owned */
+    const uint8_t *blob;
+    uint16_t blob_len;
+} settings_t;
+
+/* Fills s with the built-in defaults of CF-5. */
+void settings_defaults(settings_t *s);
+
+/* The default GET_BINARY_CONF blob, matching settings_defaults(). */
+extern const uint8_t settings_default_blob[];
+extern const uint16_t settings_default_blob_len;
+
+#endif

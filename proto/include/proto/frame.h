@@ -1,0 +1,149 @@
+/* SPDX-License-Identifier: MIT */
+/* Interchip frames (protocol.md §2, §4, §5): deframer and framer.
+ *
+ * The deframer implements the receiver of §4: states HUNT/LENGTH/BODY/CHECK,
+ * resynchronisation rules R1-R5 with re-examination from the byte after a
+ * rejected FLAG, the inter-byte timeout, and the pending-error rules of §4.4.
+ * It never blocks and never allocates. Time is given, never fetched.
+ * Calling context: one loop context only (TM-4). */
+#ifndef PROTO_FRAME_H
+#define PROTO_FRAME_H
+
+#include "proto/sb_defs.h"
+
+#define FRAME_FLAG_SHORT 0x10u
+#define FRAME_FLAG_LONG 0x50u
+#define FRAME_SHORT_LEN_MAX 255u  /* any u8 except 0 */
+#define FRAME_LONG_LEN_MAX 509u   /* §4.1 */
+#define FRAME_MAX_SIZE 513u       /* long frame with LEN 509 */
+#define FRAME_ANS_BODY_MAX 507u   /* §5: ANS body, LEN <= 508, frame <= 512 */
+#define FRAME_ANS_OVERHEAD 5u     /* FLAG, LEN(2), status, CHK */
+
+/* CMD / status codes (§3). */
+#define FRAME_CMD_SYNC 0x00u
+#define FRAME_CMD_ECHO 0x01u
+#define FRAME_CMD_ANS 0x02u
+#define FRAME_CMD_ANS_RXERR 0x03u
+#define FRAME_CMD_CTRL_BUS 0xF8u
+
+/* Error codes carried in ANS_RXERR (§3). Exactly one per error frame. */
+#define SB_ERR_CODE_LIST(X)              \
+    X(NOT_SYNC_PKT, 0x0010u)             \
+    X(SIZE_OVERFLOW, 0x0020u)            \
+    X(CHECKSUM_FAIL, 0x0040u)            \
+    X(NOT_SUPPORT, 0x8000u)              \
+    X(BAD_CMD, 0x8001u)                  \
+    X(OPERATION_FAIL, 0x8002u)
+
+#define SB_ERR_CODE_ENUM(name, val) FRAME_ERR_##name = val,
+typedef enum { FRAME_ERR_NONE = 0, SB_ERR_CODE_LIST(SB_ERR_CODE_ENUM) } frame_err_t;
+#undef SB_ERR_CODE_ENUM
+
+/* Name of an error code, "?" when unknown. */
+const char *frame_err_name(uint16_t code);
+
+/* One accepted frame, stored verbatim (SYNC/ECHO are echoed byte for byte). */
+typedef struct {
+    uint8_t raw[FRAME_MAX_SIZE]; /* FLAG ... CHK */
+    uint16_t raw_len;            /* LEN + 3 (short) or LEN + 4 (long) */
+    uint16_t len;                /* LEN field: CMD + payload */
+    uint8_t flag;                /* FRAME_FLAG_SHORT or FRAME_FLAG_LONG */
+    uint8_t cmd;
+} frame_t;
+
+/* Payload (bytes after CMD) of a stored frame, and its length (LEN - 1). */
+static inline const uint8_t *frame_payload(const frame_t *f)
+{
+    return &f->raw[f->flag == FRAME_FLAG_LONG ? 4u : 3u];
+}
+static inline size_t frame_payload_len(const frame_t *f)
+{
+    return (size_t)f->len - 1u;
+}
+
+/* Link counters (behaviour.md LK-1). All saturate at UINT32_MAX. */
+typedef struct {
+    uint32_t frames_accepted;
+    uint32_t bytes_discarded;   /* R1: non-flag bytes while hunting */
+    uint32_t size_overflows;    /* R2 */
+    uint32_t checksum_fails;    /* R3 */
+    uint32_t truncations;       /* R4 */
+    uint32_t errors_cancelled;  /* §4.4 rule 2 */
+    uint32_t errors_reported;   /* error frames handed out by frame_rx_take_error */
+    uint32_t frames_dropped;    /* §4.5: no free frame slot */
+} frame_rx_stats_t;
+
+#define FRAME_RX_SLOTS 2u /* §4.1: >= 2 completed frames awaiting processing */
+/* Re-examination budget per frame_rx_poll/feed call, in bytes examined. R5 asks
+ * for >= 64 per pass; the bound keeps a pass short on the MCU. */
+#define FRAME_RX_BUDGET 1024u
+
+typedef struct {
+    uint8_t buf[FRAME_MAX_SIZE + 1u]; /* bytes of the current candidate and any
+                                         bytes still to re-examine */
+    uint16_t start;                  /* first unexamined byte / candidate FLAG */
+    uint16_t end;                    /* one past the last buffered byte */
+    uint16_t need;                   /* buffered bytes the candidate needs
+                                        before it is worth examining again */
+    uint16_t budget;                 /* bytes left to examine in this call */
+    bool idle;                       /* line idle: a candidate that runs out of
+                                        buffered bytes is truncated at once */
+    bool rescan_pending;             /* budget ran out during re-examination */
+    bool have_rx;                    /* a byte was ever received */
+    uint32_t last_rx_ms;             /* time of the last received byte */
+    uint32_t byte_timeout_ms;        /* T_byte */
+    uint16_t pending_err;            /* §4.4: highest-priority pending code or 0 */
+    frame_t slot[FRAME_RX_SLOTS];
+    uint8_t slot_head;
+    uint8_t slot_count;
+    frame_rx_stats_t stats;
+} frame_rx_t;
+
+/* Resets the receiver to HUNT with empty buffers and zero counters.
+ * byte_timeout_ms is T_byte (link.byte_timeout_ms, 2-100). */
+void frame_rx_init(frame_rx_t *rx, uint32_t byte_timeout_ms);
+
+/* Offers received bytes. Returns how many were taken; fewer than n when all
+ * frame slots are full or a re-examination is still pending, so that the
+ * caller keeps the rest in its ring (back-pressure instead of loss).
+ * Bytes are timestamped now_ms. Bounded: O(n + FRAME_RX_BUDGET). */
+size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now_ms);
+
+/* Advances the inter-byte timeout and any pending re-examination.
+ * Call every loop pass. Bounded by FRAME_RX_BUDGET bytes examined. */
+void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms);
+
+/* The oldest completed frame, or NULL. Valid until frame_rx_pop. */
+const frame_t *frame_rx_peek(const frame_rx_t *rx);
+void frame_rx_pop(frame_rx_t *rx);
+
+/* §4.4 rule 3: returns the error code to report (and clears it) once the
+ * receiver is in HUNT with nothing to re-examine, no completed frame is
+ * waiting, and no byte has arrived for T_byte; otherwise 0. */
+uint16_t frame_rx_take_error(frame_rx_t *rx, uint32_t now_ms);
+
+/* True while bytes of an unfinished candidate are buffered. */
+bool frame_rx_busy(const frame_rx_t *rx);
+
+/* XOR of n bytes (CHK rule, §2). */
+uint8_t frame_xor(const uint8_t *p, size_t n);
+
+/* Framer: writes a long answer frame (status 0x02 or 0x03, then body) into
+ * out. Returns the frame size, or 0 if the body exceeds FRAME_ANS_BODY_MAX or
+ * the frame does not fit cap. */
+size_t frame_encode_answer(uint8_t *out, size_t cap, uint8_t status, const uint8_t *body,
+                           size_t body_len);
+
+/* Writes an ANS_RXERR frame carrying one error code (7 bytes). */
+size_t frame_encode_error(uint8_t *out, size_t cap, uint16_t code);
+
+/* Writes a request frame (short when long_form is false; payload <= 254 then,
+ * <= 508 for long). Returns size or 0 if it does not fit. */
+size_t frame_encode(uint8_t *out, size_t cap, bool long_form, uint8_t cmd, const uint8_t *payload,
+                    size_t payload_len);
+
+/* Finishes a long answer frame built in place: out[4..4+body_len) holds the
+ * body already; writes FLAG, LEN, status and CHK. Returns size or 0. */
+size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len);
+
+#endif

@@ -1,0 +1,553 @@
+/* SPDX-License-Identifier: MIT */
+#include "proto/msg.h"
+
+#include <string.h>
+
+/* ---- tables ---- */
+
+typedef struct {
+    uint8_t code;
+    uint8_t min_args;
+    bool feeds_mw;
+    const char *name;
+} sub_info_t;
+
+#define SUB_ROW(name, code, min, mw) {code, min, mw, #name},
+static const sub_info_t k_subs[] = {MSG_SUB_LIST(SUB_ROW)};
+#undef SUB_ROW
+
+static const sub_info_t *sub_find(uint8_t sub)
+{
+    for (size_t i = 0; i < SB_ARRAY_LEN(k_subs); i++) {
+        if (k_subs[i].code == sub) {
+            return &k_subs[i];
+        }
+    }
+    return NULL;
+}
+
+bool msg_sub_known(uint8_t sub)
+{
+    return sub_find(sub) != NULL;
+}
+
+uint8_t msg_sub_min_args(uint8_t sub)
+{
+    const sub_info_t *s = sub_find(sub);
+    return s != NULL ? s->min_args : 0u;
+}
+
+bool msg_sub_feeds_watchdog(uint8_t sub)
+{
+    const sub_info_t *s = sub_find(sub);
+    return s != NULL && s->feeds_mw;
+}
+
+const char *msg_sub_name(uint8_t sub)
+{
+    const sub_info_t *s = sub_find(sub);
+    if (s != NULL) {
+        return s->name;
+    }
+    return sub == (uint8_t)MSG_SUB_USER_DEFINED_MESSAGE ? "USER_DEFINED_MESSAGE" : NULL;
+}
+
+typedef struct {
+    uint8_t code;
+    const char *name;
+} code_name_t;
+
+#define CODE_ROW(name, code) {code, #name},
+static const code_name_t k_events[] = {MSG_EVENT_LIST(CODE_ROW)};
+static const code_name_t k_basecmds[] = {MSG_BASECMD_LIST(CODE_ROW)};
+#undef CODE_ROW
+
+static const char *code_lookup(const code_name_t *t, size_t n, uint8_t code)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (t[i].code == code) {
+            return t[i].name;
+        }
+    }
+    return NULL;
+}
+
+static bool name_lookup(const code_name_t *t, size_t n, const char *name, uint8_t *code)
+{
+    if (name == NULL) {
+        return false;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (strcmp(t[i].name, name) == 0) {
+            *code = t[i].code;
+            return true;
+        }
+    }
+    return false;
+}
+
+const char *msg_event_name(uint8_t code)
+{
+    return code_lookup(k_events, SB_ARRAY_LEN(k_events), code);
+}
+
+const char *msg_basecmd_name(uint8_t code)
+{
+    return code_lookup(k_basecmds, SB_ARRAY_LEN(k_basecmds), code);
+}
+
+bool msg_basecmd_known(uint8_t code)
+{
+    return msg_basecmd_name(code) != NULL;
+}
+
+bool msg_event_from_name(const char *name, uint8_t *code)
+{
+    return name_lookup(k_events, SB_ARRAY_LEN(k_events), name, code);
+}
+
+bool msg_basecmd_from_name(const char *name, uint8_t *code)
+{
+    return name_lookup(k_basecmds, SB_ARRAY_LEN(k_basecmds), name, code);
+}
+
+/* ---- request decoders ---- */
+
+bool msg_connect_req_decode(const uint8_t *args, size_t n, msg_connect_req_t *m)
+{
+    cur_r_t r = cur_r_init(args, n);
+    m->protocol_version = cur_u8(&r);
+    return r.ok;
+}
+
+bool msg_autohome_req_decode(const uint8_t *args, size_t n, msg_autohome_req_t *m)
+{
+    cur_r_t r = cur_r_init(args, n);
+    m->data_type = cur_u8(&r);
+    return r.ok;
+}
+
+bool msg_set_motor_req_decode(const uint8_t *args, size_t n, msg_set_motor_req_t *m)
+{
+    cur_r_t r = cur_r_init(args, n);
+    m->left_mm_s = cur_s32(&r);
+    m->right_mm_s = cur_s32(&r);
+    m->reserved[0] = cur_s32(&r);
+    m->reserved[1] = cur_s32(&r);
+    return r.ok;
+}
+
+bool msg_setv_req_decode(const uint8_t *args, size_t n, msg_setv_req_t *m)
+{
+    cur_r_t r = cur_r_init(args, n);
+    m->vx_m_s_q16 = cur_s32(&r);
+    m->vy_m_s_q16 = cur_s32(&r);
+    m->w_rad_s_q16 = cur_s32(&r);
+    return r.ok;
+}
+
+bool msg_event_req_decode(const uint8_t *args, size_t n, msg_event_req_t *m)
+{
+    cur_r_t r = cur_r_init(args, n);
+    m->code = cur_u8(&r);
+    return r.ok;
+}
+
+bool msg_health_req_decode(const uint8_t *args, size_t n, msg_health_req_t *m)
+{
+    cur_r_t r = cur_r_init(args, n);
+    m->sub = cur_u8(&r);
+    m->error_id = 0;
+    m->error_code = 0;
+    if (!r.ok) {
+        return false;
+    }
+    if (m->sub == (uint8_t)MSG_HEALTH_GET_ERROR) {
+        m->error_id = cur_u8(&r);
+    } else if (m->sub == (uint8_t)MSG_HEALTH_CLR_ERROR) {
+        m->error_code = cur_u32(&r);
+    }
+    return r.ok;
+}
+
+/* ---- request encoders ---- */
+
+bool msg_req_encode_simple(cur_w_t *w, uint8_t sub)
+{
+    cur_put_u8(w, sub);
+    return w->ok;
+}
+
+bool msg_connect_req_encode(cur_w_t *w, const msg_connect_req_t *m)
+{
+    cur_put_u8(w, MSG_SUB_CONNECT_BASE);
+    cur_put_u8(w, m->protocol_version);
+    return w->ok;
+}
+
+bool msg_autohome_req_encode(cur_w_t *w, const msg_autohome_req_t *m)
+{
+    cur_put_u8(w, MSG_SUB_GET_AUTO_HOME_DATA);
+    cur_put_u8(w, m->data_type);
+    return w->ok;
+}
+
+bool msg_set_motor_req_encode(cur_w_t *w, const msg_set_motor_req_t *m)
+{
+    cur_put_u8(w, MSG_SUB_SET_BASE_MOTOR);
+    cur_put_s32(w, m->left_mm_s);
+    cur_put_s32(w, m->right_mm_s);
+    cur_put_s32(w, m->reserved[0]);
+    cur_put_s32(w, m->reserved[1]);
+    return w->ok;
+}
+
+bool msg_setv_req_encode(cur_w_t *w, const msg_setv_req_t *m)
+{
+    cur_put_u8(w, MSG_SUB_SET_V_AND_GET_DEADRECKON);
+    cur_put_s32(w, m->vx_m_s_q16);
+    cur_put_s32(w, m->vy_m_s_q16);
+    cur_put_s32(w, m->w_rad_s_q16);
+    return w->ok;
+}
+
+bool msg_event_req_encode(cur_w_t *w, const msg_event_req_t *m)
+{
+    cur_put_u8(w, MSG_SUB_SEND_EVENT);
+    cur_put_u8(w, m->code);
+    return w->ok;
+}
+
+bool msg_health_req_encode(cur_w_t *w, const msg_health_req_t *m)
+{
+    cur_put_u8(w, MSG_SUB_HEALTH_MGMT);
+    cur_put_u8(w, m->sub);
+    if (m->sub == (uint8_t)MSG_HEALTH_GET_ERROR) {
+        cur_put_u8(w, m->error_id);
+    } else if (m->sub == (uint8_t)MSG_HEALTH_CLR_ERROR) {
+        cur_put_u32(w, m->error_code);
+    }
+    return w->ok;
+}
+
+/* ---- answer encoders ---- */
+
+bool msg_connect_ans_encode(cur_w_t *w, const msg_connect_ans_t *m, bool legacy)
+{
+    cur_put_text(w, m->model, sizeof(m->model));
+    cur_put_u16(w, m->fw_version);
+    cur_put_u16(w, m->hw_version);
+    for (size_t i = 0; i < 3u; i++) {
+        cur_put_u32(w, m->serial[i]);
+    }
+    if (!legacy) {
+        cur_put_text(w, m->fw_suffix, sizeof(m->fw_suffix));
+    }
+    return w->ok;
+}
+
+static void put_pose(cur_w_t *w, const msg_pose_t *p)
+{
+    cur_put_s32(w, p->x_mm_q8);
+    cur_put_s32(w, p->y_mm_q8);
+    cur_put_s32(w, p->z_mm_q8);
+    cur_put_u32(w, p->angle_deg_q8);
+}
+
+static void put_poses(cur_w_t *w, uint8_t count, const msg_pose_t *poses)
+{
+    cur_put_u8(w, count);
+    for (uint8_t i = 0; i < MSG_POSES_MAX; i++) {
+        if (i < count) {
+            put_pose(w, &poses[i]);
+        } else {
+            cur_put_zeros(w, 16u); /* unused slots all zero (§9.2) */
+        }
+    }
+}
+
+bool msg_base_conf_ans_encode(cur_w_t *w, const msg_base_conf_ans_t *m)
+{
+    if (m->sensor_num > MSG_POSES_MAX || m->bumper_num > MSG_POSES_MAX) {
+        return false;
+    }
+    cur_put_u8(w, m->base_type);
+    cur_put_u32(w, m->radius_mm_q8);
+    cur_put_u8(w, m->motor_type);
+    put_poses(w, m->sensor_num, m->sensors);
+    put_poses(w, m->bumper_num, m->bumpers);
+    return w->ok;
+}
+
+bool msg_status_ans_encode(cur_w_t *w, const msg_status_ans_t *m)
+{
+    cur_put_u8(w, m->battery_pct);
+    cur_put_u8(w, m->power_status);
+    return w->ok;
+}
+
+bool msg_motor_data_ans_encode(cur_w_t *w, const msg_motor_data_ans_t *m)
+{
+    cur_put_s32(w, m->left_mm);
+    cur_put_s32(w, m->right_mm);
+    cur_put_u8(w, m->motor_status);
+    return w->ok;
+}
+
+bool msg_sensor_data_ans_encode(cur_w_t *w, const msg_sensor_data_ans_t *m)
+{
+    for (size_t i = 0; i < MSG_RANGE_SENSORS; i++) {
+        cur_put_u32(w, m->range_mm_q16[i]);
+    }
+    return w->ok;
+}
+
+bool msg_bumper_ans_encode(cur_w_t *w, const msg_bumper_ans_t *m)
+{
+    cur_put_u32(w, m->bitmap_active_low);
+    return w->ok;
+}
+
+bool msg_autohome_ans_encode(cur_w_t *w, const msg_autohome_ans_t *m)
+{
+    if (m->probe_count > MSG_PROBES_MAX) {
+        return false;
+    }
+    cur_put_u8(w, m->beacon_count);
+    cur_put_u8(w, m->probe_count);
+    cur_put_bytes(w, m->probes, m->probe_count);
+    return w->ok;
+}
+
+bool msg_dr_ans_encode(cur_w_t *w, const msg_dr_ans_t *m, bool legacy)
+{
+    cur_put_s32(w, m->dx_mm_q16);
+    cur_put_s32(w, m->dy_mm_q16);
+    cur_put_s32(w, m->dtheta_deg_q16);
+    cur_put_u8(w, m->motor_status);
+    if (!legacy) {
+        cur_put_u32(w, m->timestamp_ms);
+    }
+    return w->ok;
+}
+
+bool msg_poll_ans_encode(cur_w_t *w, const msg_poll_ans_t *m)
+{
+    if (!m->present) {
+        return w->ok;
+    }
+    if (m->data_len == 0u || m->data_len > MSG_BASECMD_DATA_MAX) {
+        return false;
+    }
+    cur_put_u8(w, m->code);
+    cur_put_bytes(w, m->data, m->data_len);
+    return w->ok;
+}
+
+bool msg_health_ans_encode(cur_w_t *w, const msg_health_ans_t *m)
+{
+    cur_put_u8(w, m->health_flag);
+    cur_put_u8(w, m->error_count);
+    return w->ok;
+}
+
+bool msg_error_ans_encode(cur_w_t *w, const msg_error_ans_t *m)
+{
+    cur_put_u32(w, m->error_code);
+    cur_put_text(w, m->message, sizeof(m->message));
+    return w->ok;
+}
+
+size_t msg_anchor_report_encode(uint8_t *data, size_t cap, const msg_anchor_report_t *m)
+{
+    if (m->count == 0u || m->count > MSG_ANCHORS_MAX || m->anchor_type > 7u) {
+        return 0;
+    }
+    cur_w_t w = cur_w_init(data, cap);
+    uint8_t flag = (uint8_t)((uint8_t)(m->anchor_type << 5) | (m->bearing_valid ? 0x10u : 0u) |
+                             (m->count & 0x0Fu));
+    cur_put_u8(&w, flag);
+    for (uint8_t i = 0; i < m->count; i++) {
+        const msg_anchor_t *a = &m->anchors[i];
+        cur_put_u16(&w, a->id);
+        cur_put_u32(&w, a->range_mm_q8);
+        cur_put_s32(&w, m->bearing_valid ? a->bearing_deg_q8 : 0);
+        cur_put_u8(&w, a->quality_pct);
+        cur_put_u8(&w, 0);
+    }
+    return w.ok ? w.used : 0u;
+}
+
+/* ---- answer decoders ---- */
+
+static bool done_exact(const cur_r_t *r)
+{
+    return r->ok && r->left == 0u;
+}
+
+bool msg_connect_ans_decode(const uint8_t *body, size_t n, msg_connect_ans_t *m, bool *legacy)
+{
+    if (n != MSG_CONNECT_ANS_LEN && n != MSG_CONNECT_ANS_LEGACY_LEN) {
+        return false;
+    }
+    cur_r_t r = cur_r_init(body, n);
+    cur_text(&r, m->model, sizeof(m->model));
+    m->fw_version = cur_u16(&r);
+    m->hw_version = cur_u16(&r);
+    for (size_t i = 0; i < 3u; i++) {
+        m->serial[i] = cur_u32(&r);
+    }
+    memset(m->fw_suffix, 0, sizeof(m->fw_suffix));
+    bool is_legacy = (n == MSG_CONNECT_ANS_LEGACY_LEN);
+    if (!is_legacy) {
+        cur_text(&r, m->fw_suffix, sizeof(m->fw_suffix));
+    }
+    if (legacy != NULL) {
+        *legacy = is_legacy;
+    }
+    return done_exact(&r);
+}
+
+static void get_poses(cur_r_t *r, uint8_t *count, msg_pose_t *poses)
+{
+    *count = cur_u8(r);
+    for (size_t i = 0; i < MSG_POSES_MAX; i++) {
+        poses[i].x_mm_q8 = cur_s32(r);
+        poses[i].y_mm_q8 = cur_s32(r);
+        poses[i].z_mm_q8 = cur_s32(r);
+        poses[i].angle_deg_q8 = cur_u32(r);
+    }
+}
+
+bool msg_base_conf_ans_decode(const uint8_t *body, size_t n, msg_base_conf_ans_t *m)
+{
+    if (n != MSG_BASE_CONF_ANS_LEN) {
+        return false;
+    }
+    cur_r_t r = cur_r_init(body, n);
+    m->base_type = cur_u8(&r);
+    m->radius_mm_q8 = cur_u32(&r);
+    m->motor_type = cur_u8(&r);
+    get_poses(&r, &m->sensor_num, m->sensors);
+    get_poses(&r, &m->bumper_num, m->bumpers);
+    return done_exact(&r) && m->sensor_num <= MSG_POSES_MAX && m->bumper_num <= MSG_POSES_MAX;
+}
+
+bool msg_status_ans_decode(const uint8_t *body, size_t n, msg_status_ans_t *m)
+{
+    cur_r_t r = cur_r_init(body, n);
+    m->battery_pct = cur_u8(&r);
+    m->power_status = cur_u8(&r);
+    return done_exact(&r);
+}
+
+bool msg_motor_data_ans_decode(const uint8_t *body, size_t n, msg_motor_data_ans_t *m)
+{
+    cur_r_t r = cur_r_init(body, n);
+    m->left_mm = cur_s32(&r);
+    m->right_mm = cur_s32(&r);
+    m->motor_status = cur_u8(&r);
+    return done_exact(&r);
+}
+
+bool msg_sensor_data_ans_decode(const uint8_t *body, size_t n, msg_sensor_data_ans_t *m)
+{
+    cur_r_t r = cur_r_init(body, n);
+    for (size_t i = 0; i < MSG_RANGE_SENSORS; i++) {
+        m->range_mm_q16[i] = cur_u32(&r);
+    }
+    return done_exact(&r);
+}
+
+bool msg_bumper_ans_decode(const uint8_t *body, size_t n, msg_bumper_ans_t *m)
+{
+    cur_r_t r = cur_r_init(body, n);
+    m->bitmap_active_low = cur_u32(&r);
+    return done_exact(&r);
+}
+
+bool msg_autohome_ans_decode(const uint8_t *body, size_t n, msg_autohome_ans_t *m)
+{
+    cur_r_t r = cur_r_init(body, n);
+    m->beacon_count = cur_u8(&r);
+    m->probe_count = cur_u8(&r);
+    if (!r.ok || m->probe_count > MSG_PROBES_MAX) {
+        return false;
+    }
+    memset(m->probes, 0, sizeof(m->probes));
+    cur_bytes(&r, m->probes, m->probe_count);
+    return done_exact(&r);
+}
+
+bool msg_dr_ans_decode(const uint8_t *body, size_t n, msg_dr_ans_t *m, bool *legacy)
+{
+    if (n != MSG_DR_ANS_LEN && n != MSG_DR_ANS_LEGACY_LEN) {
+        return false;
+    }
+    cur_r_t r = cur_r_init(body, n);
+    m->dx_mm_q16 = cur_s32(&r);
+    m->dy_mm_q16 = cur_s32(&r);
+    m->dtheta_deg_q16 = cur_s32(&r);
+    m->motor_status = cur_u8(&r);
+    bool is_legacy = (n == MSG_DR_ANS_LEGACY_LEN);
+    m->timestamp_ms = is_legacy ? 0u : cur_u32(&r);
+    if (legacy != NULL) {
+        *legacy = is_legacy;
+    }
+    return done_exact(&r);
+}
+
+bool msg_poll_ans_decode(const uint8_t *body, size_t n, msg_poll_ans_t *m)
+{
+    memset(m, 0, sizeof(*m));
+    if (n == 0u) {
+        return true;
+    }
+    if (n < 2u || n - 1u > MSG_BASECMD_DATA_MAX) {
+        return false;
+    }
+    cur_r_t r = cur_r_init(body, n);
+    m->present = true;
+    m->code = cur_u8(&r);
+    m->data_len = (uint8_t)(n - 1u);
+    cur_bytes(&r, m->data, m->data_len);
+    return done_exact(&r);
+}
+
+bool msg_health_ans_decode(const uint8_t *body, size_t n, msg_health_ans_t *m)
+{
+    cur_r_t r = cur_r_init(body, n);
+    m->health_flag = cur_u8(&r);
+    m->error_count = cur_u8(&r);
+    return done_exact(&r);
+}
+
+bool msg_error_ans_decode(const uint8_t *body, size_t n, msg_error_ans_t *m)
+{
+    cur_r_t r = cur_r_init(body, n);
+    m->error_code = cur_u32(&r);
+    cur_text(&r, m->message, sizeof(m->message));
+    return done_exact(&r);
+}
+
+bool msg_anchor_report_decode(const uint8_t *data, size_t n, msg_anchor_report_t *m)
+{
+    memset(m, 0, sizeof(*m));
+    cur_r_t r = cur_r_init(data, n);
+    uint8_t flag = cur_u8(&r);
+    m->anchor_type = (uint8_t)(flag >> 5);
+    m->bearing_valid = (flag & 0x10u) != 0u;
+    m->count = (uint8_t)(flag & 0x0Fu);
+    if (!r.ok || m->count == 0u) {
+        return false;
+    }
+    for (uint8_t i = 0; i < m->count; i++) {
+        msg_anchor_t *a = &m->anchors[i];
+        a->id = cur_u16(&r);
+        a->range_mm_q8 = cur_u32(&r);
+        a->bearing_deg_q8 = cur_s32(&r);
+        a->quality_pct = cur_u8(&r);
+        (void)cur_u8(&r);
+    }
+    return done_exact(&r);
+}

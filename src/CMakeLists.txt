@@ -1,0 +1,23 @@
+# SPDX-License-Identifier: MIT
+# sb_core: pure logic. Links sb_proto; has no HAL include path on purpose.
+add_library(sb_core STATIC
+  core.c
+  dispatch.c
+  link.c
+  health.c
+  bqueue.c
+  motion.c
+  power.c
+  sensors.c
+  settings.c
+  settings_blob.c
+  odom.c
+  kin.c)
+target_include_directories(sb_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_link_libraries(sb_core PUBLIC sb_proto PRIVATE sb_warnings)
+target_compile_definitions(sb_core PRIVATE
+  SB_FW_MAJOR=${SB_FW_MAJOR} SB_FW_MINOR=${SB_FW_MINOR} SB_FW_TEXT="${SB_FW_TEXT}")
+
+# sb_app: the composition root, the only caller of the HAL.
+add_library(sb_app STATIC app.c)
+target_link_libraries(sb_app PUBLIC sb_core sb_hal_api PRIVATE sb_warnings)

@@ -1,0 +1,133 @@
+/* SPDX-License-Identifier: MIT */
+#include "slambase/bqueue.h"
+
+#include <string.h>
+
+void bq_init(bq_t *q, uint32_t expiry_ms)
+{
+    memset(q, 0, sizeof(*q));
+    q->expiry_ms = expiry_ms;
+}
+
+static void remove_at(bq_t *q, uint8_t i)
+{
+    for (uint8_t j = i; j + 1u < q->n; j++) {
+        q->e[j] = q->e[j + 1u];
+    }
+    q->n--;
+}
+
+static bool is_polled(const bq_t *q, uint8_t i)
+{
+    return q->polled_valid && i == 0u && q->e[0].code == q->polled_code &&
+           q->e[0].posted_ms == q->polled_posted_ms;
+}
+
+/* Commands that CANCEL_ACTION withdraws (BQ-5). */
+static bool cancellable(uint8_t code)
+{
+    return (code >= (uint8_t)MSG_BASECMD_MOVE_FORWARD && code <= (uint8_t)MSG_BASECMD_GO_HOME) ||
+           code == (uint8_t)MSG_BASECMD_START_SWEEP || code == (uint8_t)MSG_BASECMD_SPOT_SWEEP;
+}
+
+sb_err_t bq_post(bq_t *q, uint8_t code, const uint8_t *data, size_t n, uint32_t now_ms)
+{
+    if (code == (uint8_t)MSG_BASECMD_RESERVED || !msg_basecmd_known(code)) {
+        return SB_ERR_RANGE;
+    }
+    if (code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
+        msg_anchor_report_t rep;
+        if (data == NULL || n > sizeof(q->anchor) || !msg_anchor_report_decode(data, n, &rep)) {
+            return SB_ERR_LENGTH;
+        }
+        memcpy(q->anchor, data, n);
+        q->anchor_len = (uint8_t)n; /* the newest report wins (BQ-3) */
+    }
+    bq_expire(q, now_ms);
+    /* BQ-3: de-duplicate against queued, not yet polled entries. */
+    for (uint8_t i = 0; i < q->n; i++) {
+        if (q->e[i].code == code && !is_polled(q, i)) {
+            q->e[i].posted_ms = now_ms;
+            return SB_OK;
+        }
+    }
+    if (code == (uint8_t)MSG_BASECMD_CANCEL_ACTION) {
+        for (uint8_t i = q->n; i > 0u; i--) {
+            if (cancellable(q->e[i - 1u].code) && !is_polled(q, (uint8_t)(i - 1u))) {
+                remove_at(q, (uint8_t)(i - 1u));
+            }
+        }
+        if (q->n >= SB_BQ_SLOTS) {
+            q->n--; /* replaces the newest entry (BQ-5) */
+        }
+    } else if (q->n >= SB_BQ_SLOTS) {
+        q->dropped_full++;
+        return SB_ERR_FULL;
+    }
+    q->e[q->n].code = code;
+    q->e[q->n].posted_ms = now_ms;
+    q->n++;
+    return SB_OK;
+}
+
+void bq_expire(bq_t *q, uint32_t now_ms)
+{
+    for (uint8_t i = q->n; i > 0u; i--) {
+        const bq_entry_t *e = &q->e[i - 1u];
+        uint32_t limit = (e->code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) ? BQ_ANCHOR_EXPIRY_MS
+                                                                                 : q->expiry_ms;
+        if (sb_elapsed(now_ms, e->posted_ms, limit)) {
+            remove_at(q, (uint8_t)(i - 1u));
+            q->expired++;
+        }
+    }
+}
+
+void bq_poll(bq_t *q, uint32_t now_ms, msg_poll_ans_t *out)
+{
+    bq_expire(q, now_ms);
+    memset(out, 0, sizeof(*out));
+    if (q->n == 0u) {
+        q->polled_valid = false;
+        return;
+    }
+    out->present = true;
+    out->code = q->e[0].code;
+    if (out->code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
+        memcpy(out->data, q->anchor, q->anchor_len);
+        out->data_len = q->anchor_len;
+    } else {
+        out->data[0] = 0x00u; /* filler (BQ-10) */
+        out->data_len = 1u;
+    }
+    q->polled_valid = true;
+    q->polled_code = q->e[0].code;
+    q->polled_posted_ms = q->e[0].posted_ms;
+}
+
+void bq_ack(bq_t *q, uint32_t now_ms)
+{
+    if (!q->polled_valid) {
+        return; /* nothing polled since the last acknowledgement */
+    }
+    for (uint8_t i = 0; i < q->n; i++) {
+        if (q->e[i].code == q->polled_code && q->e[i].posted_ms == q->polled_posted_ms) {
+            remove_at(q, i);
+            break;
+        }
+    }
+    q->polled_valid = false;
+    q->release_active = true;
+    q->release_until_ms = now_ms + BQ_NCMD_PULSE_MS;
+}
+
+bool bq_ncmd_low(const bq_t *q, uint32_t now_ms)
+{
+    if (q->n == 0u) {
+        return false;
+    }
+    if (q->release_active && (int32_t)(q->release_until_ms - now_ms) > 0) {
+        return false;
+    }
+    return true;
+}

@@ -1,0 +1,157 @@
+/* SPDX-License-Identifier: MIT */
+#include "slambase/core.h"
+
+#include <string.h>
+
+static odom_cfg_t odom_cfg_from(const settings_t *s)
+{
+    odom_cfg_t oc;
+    memset(&oc, 0, sizeof(oc));
+    oc.um_per_count_q16[0] = s->um_per_count_q16[0];
+    oc.um_per_count_q16[1] = s->um_per_count_q16[1];
+    oc.half_track_mm_q16 = (int32_t)((uint32_t)s->track_mm << 15); /* track/2 in Q16 */
+    oc.wheel_max_mm_s = s->wheel_max_mm_s;
+    oc.tick_ms = SB_CONTROL_PERIOD_MS;
+    oc.counter_bits = 32u;
+    return oc;
+}
+
+void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
+               bool watchdog_reset, uint32_t now_ms)
+{
+    memset(c, 0, sizeof(*c));
+    c->cfg = *cfg;
+    memcpy(c->serial, serial, sizeof(c->serial));
+    frame_rx_init(&c->rx, cfg->byte_timeout_ms);
+    txq_init(&c->tx);
+    health_init(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
+    bq_init(&c->bq, cfg->basecmd_expiry_ms);
+    kin_limits_t lim = {cfg->v_max_mm_s,       cfg->w_max_mrad_s,  cfg->wheel_max_mm_s,
+                        cfg->accel_mm_s2,      cfg->decel_mm_s2,   cfg->quick_decel_mm_s2,
+                        cfg->ang_accel_mrad_s2};
+    motion_init(&c->motion, &lim, (int32_t)((uint32_t)cfg->track_mm << 15), cfg->cmd_timeout_ms,
+                cfg->liveness_timeout_ms, SB_CONTROL_PERIOD_MS);
+    odom_cfg_t oc = odom_cfg_from(cfg);
+    odom_init(&c->odom, &oc, enc[0], enc[1], now_ms);
+    power_init(&c->power, cfg->battery_table_mv, cfg->battery_r_int_mohm, cfg->extended_power_bits,
+               50u);
+    sensors_init(&c->sensors);
+    c->last_tick_ms = now_ms;
+    if (watchdog_reset) {
+        health_set(&c->health, HEALTH_WATCHDOG_RESET, 0, true, HC_LEVEL_NONE, now_ms);
+        health_set(&c->health, HEALTH_WATCHDOG_RESET, 0, false, HC_LEVEL_NONE, now_ms);
+    }
+}
+
+size_t core_rx(core_t *c, const uint8_t *data, size_t n, uint32_t now_ms)
+{
+    return frame_rx_feed(&c->rx, data, n, now_ms);
+}
+
+void core_service(core_t *c, uint32_t now_ms)
+{
+    frame_rx_poll(&c->rx, now_ms);
+    const frame_t *f = frame_rx_peek(&c->rx);
+    if (f != NULL) {
+        /* Room for the largest answer first, so nothing is ever lost. */
+        if (txq_reserve(&c->tx, FRAME_MAX_SIZE) == NULL) {
+            return;
+        }
+        dispatch_frame(c, f, now_ms);
+        frame_rx_pop(&c->rx);
+        return;
+    }
+    uint8_t *p = txq_reserve(&c->tx, 8u);
+    if (p == NULL) {
+        return;
+    }
+    uint16_t code = frame_rx_take_error(&c->rx, now_ms);
+    if (code != 0u) {
+        size_t n = frame_encode_error(p, 8u, code);
+        txq_commit(&c->tx, n);
+        c->link.error_frames_sent++;
+        c->link.answers_sent++;
+    }
+}
+
+size_t core_tx_peek(const core_t *c, const uint8_t **p)
+{
+    return txq_peek(&c->tx, p);
+}
+
+void core_tx_consume(core_t *c, size_t n)
+{
+    txq_consume(&c->tx, n);
+}
+
+void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs_t *out)
+{
+    memset(out, 0, sizeof(*out));
+    sensors_update(&c->sensors, &c->cfg, in->inputs, in->range_mm_q16, in->probes, now_ms);
+    power_update(&c->power, &in->power, now_ms);
+
+    uint8_t restrict_mask = sensors_inhibit(&c->sensors, &c->cfg);
+    bool link_lost = motion_tick(&c->motion, restrict_mask, now_ms, out->wheel_mm_s_q16);
+    if (link_lost) {
+        c->link_lost_cause = true;
+        if (!motion_fw_update_active(&c->motion)) {
+            health_set(&c->health, HEALTH_CORE_LINK_LOST, 0, true, HC_LEVEL_NONE, now_ms);
+        }
+    }
+
+    odom_tick_in_t oin;
+    memset(&oin, 0, sizeof(oin));
+    oin.count[0] = in->enc[0];
+    oin.count[1] = in->enc[1];
+    oin.now_ms = now_ms;
+    for (unsigned i = 0; i < 2u; i++) {
+        oin.cmd_mm_s[i] = out->wheel_mm_s_q16[i] / 65536;
+        oin.drive_current[i] = in->drive_current[i];
+        oin.drive_encoder_fault[i] = in->drive_encoder_fault[i];
+        oin.drive_stall[i] = in->drive_stall[i];
+    }
+    odom_tick(&c->odom, &oin);
+    c->last_tick_ms = now_ms;
+    c->ticked = true;
+
+    bq_expire(&c->bq, now_ms);
+    if (c->lidar_fault && sb_elapsed(now_ms, c->lidar_fault_ms, 10000u)) {
+        c->lidar_fault = false;
+    }
+    out->drive_enable = (restrict_mask & MOTION_DISABLE) == 0u;
+    out->ncmd_low = bq_ncmd_low(&c->bq, now_ms);
+    out->sweep = c->sweep_on;
+    out->vacuum = c->vacuum_on;
+    out->led_fault = c->lidar_fault;
+    out->led_wait = !c->core_ready;
+}
+
+void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
+{
+    (void)in;
+    health_tick(&c->health, now_ms);
+    for (unsigned w = 0; w < 2u; w++) {
+        health_set(&c->health, HEALTH_ENCODER_FAULT, (uint8_t)w,
+                   odom_encoder_fault(&c->odom, w), HC_LEVEL_NONE, now_ms);
+    }
+    /* PW-7 with its hysteresis: WARN <= warn_pct, cleared >= warn + 3;
+     * ERROR <= error_pct, cleared >= error + 3. */
+    uint8_t pct = power_pct(&c->power);
+    hc_level_t prev = c->batt_level;
+    hc_level_t lvl = HC_LEVEL_NONE;
+    if (pct <= c->cfg.battery_error_pct ||
+        (prev == HC_LEVEL_ERROR && pct < c->cfg.battery_error_pct + 3u)) {
+        lvl = HC_LEVEL_ERROR;
+    } else if (pct <= c->cfg.battery_warn_pct ||
+               (prev != HC_LEVEL_NONE && pct < c->cfg.battery_warn_pct + 3u)) {
+        lvl = HC_LEVEL_WARN;
+    }
+    c->batt_level = lvl;
+    health_set(&c->health, HEALTH_BATTERY_LOW, 0, lvl != HC_LEVEL_NONE, lvl, now_ms);
+    if (health_take_prompt(&c->health)) {
+        /* HE-13: make the Core fetch health now. */
+        if (bq_post(&c->bq, MSG_BASECMD_GET_HEALTH, NULL, 0, now_ms) != SB_OK) {
+            c->health_prompts_dropped++; /* queue full (BQ-6) */
+        }
+    }
+}

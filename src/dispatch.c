@@ -1,0 +1,347 @@
+/* SPDX-License-Identifier: MIT */
+/* The ctrl-bus dispatcher (protocol.md §3, §6, §8, §9): one accepted frame
+ * in, exactly one answer queued (or none for looped-back status frames). */
+#include "slambase/core.h"
+
+#include <string.h>
+
+#ifndef SB_FW_MAJOR
+#define SB_FW_MAJOR 0
+#endif
+#ifndef SB_FW_MINOR
+#define SB_FW_MINOR 0
+#endif
+#ifndef SB_FW_TEXT
+#define SB_FW_TEXT "0.0.0"
+#endif
+
+typedef struct {
+    core_t *c;
+    uint8_t *frame; /* reserved room in the transmit queue */
+    cur_w_t body;   /* cursor over the answer body */
+} answer_t;
+
+static void answer_begin(answer_t *a, core_t *c)
+{
+    a->c = c;
+    a->frame = txq_reserve(&c->tx, FRAME_MAX_SIZE);
+    SB_ASSERT(a->frame != NULL); /* core_service checked the room */
+    a->body = cur_w_init(&a->frame[4], FRAME_ANS_BODY_MAX);
+}
+
+static void answer_send(answer_t *a, uint8_t status)
+{
+    SB_ASSERT(a->body.ok); /* every answer fits 507 bytes by construction */
+    size_t n = frame_finish_answer(a->frame, FRAME_MAX_SIZE, status, a->body.used);
+    txq_commit(&a->c->tx, n);
+    a->c->link.answers_sent++;
+}
+
+static void send_ok(answer_t *a)
+{
+    answer_send(a, FRAME_CMD_ANS);
+}
+
+static void send_error(answer_t *a, uint16_t code)
+{
+    a->body = cur_w_init(&a->frame[4], FRAME_ANS_BODY_MAX);
+    cur_put_u16(&a->body, code);
+    a->c->link.app_errors_sent++;
+    answer_send(a, FRAME_CMD_ANS_RXERR);
+}
+
+static void on_event(core_t *c, uint8_t code, uint32_t now_ms)
+{
+    c->events_seen++;
+    switch (code) {
+    case MSG_EVENT_LIDAR_CONN_FAIL:
+    case MSG_EVENT_LIDAR_RAMPUP_FAIL:
+        c->lidar_fault = true;
+        c->lidar_fault_ms = now_ms;
+        break;
+    case MSG_EVENT_SYSTEM_UP_OK:
+        c->core_ready = true;
+        motion_fw_update_end(&c->motion);
+        break;
+    case MSG_EVENT_FIRMWARE_UPDATE:
+        motion_stop_event(&c->motion, true, now_ms);
+        break;
+    case MSG_EVENT_CORE_DISCONNECT:
+        motion_stop_event(&c->motion, false, now_ms);
+        c->core_ready = false;
+        break;
+    case MSG_EVENT_FIRMWARE_UPDATE_OK:
+        motion_fw_update_end(&c->motion);
+        break;
+    case MSG_EVENT_START_SWEEP:
+        c->sweep_on = true;
+        break;
+    case MSG_EVENT_END_SWEEP:
+        c->sweep_on = false;
+        break;
+    case MSG_EVENT_START_VACUUM:
+        c->vacuum_on = true;
+        break;
+    case MSG_EVENT_END_VACUUM:
+        c->vacuum_on = false;
+        break;
+    default:
+        c->events_unknown++;
+        break;
+    }
+}
+
+static void do_connect(answer_t *a, const uint8_t *args, size_t n)
+{
+    msg_connect_req_t req;
+    (void)msg_connect_req_decode(args, n, &req); /* length checked by the table */
+    if (req.protocol_version != MSG_PROTOCOL_VERSION) {
+        send_error(a, FRAME_ERR_NOT_SUPPORT);
+        return;
+    }
+    const core_t *c = a->c;
+    msg_connect_ans_t ans;
+    memset(&ans, 0, sizeof(ans));
+    memcpy(ans.model, c->cfg.model, sizeof(ans.model));
+    ans.model[sizeof(ans.model) - 1u] = '\0';
+    ans.fw_version = (uint16_t)(((unsigned)SB_FW_MAJOR << 8) | (unsigned)SB_FW_MINOR);
+    ans.hw_version = c->cfg.hw_version;
+    memcpy(ans.serial, c->serial, sizeof(ans.serial));
+    static const char suffix[] = SB_FW_TEXT;
+    memcpy(ans.fw_suffix, suffix, SB_MIN(sizeof(suffix), sizeof(ans.fw_suffix) - 1u));
+    (void)msg_connect_ans_encode(&a->body, &ans, c->cfg.legacy_lengths);
+    send_ok(a);
+}
+
+static void do_base_conf(answer_t *a)
+{
+    const settings_t *s = &a->c->cfg;
+    msg_base_conf_ans_t ans;
+    memset(&ans, 0, sizeof(ans));
+    ans.base_type = s->base_type;
+    ans.radius_mm_q8 = (uint32_t)s->radius_mm * 256u;
+    ans.motor_type = 0u;
+    ans.sensor_num = (uint8_t)SB_MIN(s->range_sensor_num, MSG_POSES_MAX);
+    memcpy(ans.sensors, s->range_sensors, sizeof(ans.sensors));
+    ans.bumper_num = (uint8_t)SB_MIN(s->bumper_num, MSG_POSES_MAX);
+    memcpy(ans.bumpers, s->bumpers, sizeof(ans.bumpers));
+    (void)msg_base_conf_ans_encode(&a->body, &ans);
+    send_ok(a);
+}
+
+static void do_sensor_data(answer_t *a, uint32_t now_ms)
+{
+    const core_t *c = a->c;
+    msg_sensor_data_ans_t ans;
+    memset(&ans, 0, sizeof(ans));
+    for (unsigned k = 0; k < c->cfg.range_sensor_num && k < SB_RANGE_SENSORS_MAX; k++) {
+        ans.range_mm_q16[k] = sensors_range(&c->sensors, k, now_ms);
+    }
+    (void)msg_sensor_data_ans_encode(&a->body, &ans);
+    send_ok(a);
+}
+
+static void do_autohome(answer_t *a, const uint8_t *args, size_t n, uint32_t now_ms)
+{
+    msg_autohome_req_t req;
+    (void)msg_autohome_req_decode(args, n, &req);
+    if (req.data_type != 0u) {
+        send_error(a, FRAME_ERR_NOT_SUPPORT);
+        return;
+    }
+    const core_t *c = a->c;
+    msg_autohome_ans_t ans;
+    memset(&ans, 0, sizeof(ans));
+    ans.beacon_count = c->cfg.home_beacons;
+    ans.probe_count = (uint8_t)SB_MIN(c->cfg.home_probes, MSG_PROBES_MAX);
+    for (unsigned p = 0; p < ans.probe_count; p++) {
+        ans.probes[p] = sensors_probe(&c->sensors, p, now_ms);
+    }
+    (void)msg_autohome_ans_encode(&a->body, &ans);
+    send_ok(a);
+}
+
+static void do_setv(answer_t *a, const uint8_t *args, size_t n, uint32_t now_ms)
+{
+    core_t *c = a->c;
+    msg_setv_req_t req;
+    (void)msg_setv_req_decode(args, n, &req);
+    /* §9.10 order: close the interval and build the answer, then apply the
+     * command through the limits, then feed the watchdog. */
+    odom_delta_t d;
+    odom_take_increment(&c->odom, &d);
+    msg_dr_ans_t ans = {d.dx_mm_q16, d.dy_mm_q16, d.dtheta_deg_q16, odom_motor_status(&c->odom),
+                        d.timestamp_ms};
+    (void)msg_dr_ans_encode(&a->body, &ans, c->cfg.legacy_lengths);
+    send_ok(a);
+    motion_cmd_velocity(&c->motion, req.vx_m_s_q16, req.vy_m_s_q16, req.w_rad_s_q16, now_ms);
+}
+
+static void do_health(answer_t *a, const uint8_t *args, size_t n, uint32_t now_ms)
+{
+    core_t *c = a->c;
+    msg_health_req_t req;
+    if (!msg_health_req_decode(args, n, &req)) {
+        send_error(a, FRAME_ERR_BAD_CMD);
+        return;
+    }
+    switch (req.sub) {
+    case MSG_HEALTH_GET_HEALTH: {
+        msg_health_ans_t ans;
+        health_get_health(&c->health, now_ms, &ans);
+        (void)msg_health_ans_encode(&a->body, &ans);
+        send_ok(a);
+        break;
+    }
+    case MSG_HEALTH_GET_ERROR: {
+        msg_error_ans_t ans;
+        if (health_get_error(&c->health, req.error_id, now_ms, &ans) != SB_OK) {
+            send_error(a, FRAME_ERR_OPERATION_FAIL);
+            return;
+        }
+        (void)msg_error_ans_encode(&a->body, &ans);
+        send_ok(a);
+        break;
+    }
+    case MSG_HEALTH_CLR_ERROR:
+        if (health_clear(&c->health, req.error_code, now_ms) != SB_OK) {
+            send_error(a, FRAME_ERR_OPERATION_FAIL);
+            return;
+        }
+        send_ok(a);
+        break;
+    default:
+        send_error(a, FRAME_ERR_OPERATION_FAIL);
+        break;
+    }
+}
+
+static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t now_ms)
+{
+    core_t *c = a->c;
+    /* §8 validation order: sub present, sub known, args long enough, values. */
+    if (n < 1u) {
+        send_error(a, FRAME_ERR_BAD_CMD);
+        return;
+    }
+    uint8_t sub = payload[0];
+    const uint8_t *args = &payload[1];
+    size_t nargs = n - 1u;
+    if (!msg_sub_known(sub)) {
+        send_error(a, FRAME_ERR_NOT_SUPPORT); /* includes 0xA0 (§9.15) */
+        return;
+    }
+    if (nargs < msg_sub_min_args(sub)) {
+        send_error(a, FRAME_ERR_BAD_CMD); /* no side effect (§8.3) */
+        return;
+    }
+    switch (sub) {
+    case MSG_SUB_CONNECT_BASE:
+        do_connect(a, args, nargs);
+        break;
+    case MSG_SUB_GET_BASE_CONF:
+        do_base_conf(a);
+        break;
+    case MSG_SUB_GET_BINARY_CONF:
+        cur_put_bytes(&a->body, c->cfg.blob, c->cfg.blob_len);
+        send_ok(a);
+        break;
+    case MSG_SUB_GET_BASE_STATUS: {
+        msg_status_ans_t ans = {power_pct(&c->power), power_status_bits(&c->power)};
+        (void)msg_status_ans_encode(&a->body, &ans);
+        send_ok(a);
+        break;
+    }
+    case MSG_SUB_GET_BASE_MOTOR_DATA: {
+        msg_motor_data_ans_t ans = {odom_cum_mm(&c->odom, 0), odom_cum_mm(&c->odom, 1),
+                                    odom_motor_status(&c->odom)};
+        (void)msg_motor_data_ans_encode(&a->body, &ans);
+        send_ok(a);
+        break;
+    }
+    case MSG_SUB_GET_BASE_SENSOR_DATA:
+        do_sensor_data(a, now_ms);
+        break;
+    case MSG_SUB_GET_BASE_BUMPER_DATA: {
+        msg_bumper_ans_t ans = {sensors_bumper_bitmap(&c->sensors)};
+        (void)msg_bumper_ans_encode(&a->body, &ans);
+        send_ok(a);
+        break;
+    }
+    case MSG_SUB_GET_AUTO_HOME_DATA:
+        do_autohome(a, args, nargs, now_ms);
+        break;
+    case MSG_SUB_SET_BASE_MOTOR: {
+        msg_set_motor_req_t req;
+        (void)msg_set_motor_req_decode(args, nargs, &req);
+        send_ok(a);
+        motion_cmd_wheels(&c->motion, req.left_mm_s, req.right_mm_s, now_ms);
+        break;
+    }
+    case MSG_SUB_SET_V_AND_GET_DEADRECKON:
+        do_setv(a, args, nargs, now_ms);
+        break;
+    case MSG_SUB_POLL_BASE_CMD: {
+        msg_poll_ans_t ans;
+        bq_poll(&c->bq, now_ms, &ans);
+        (void)msg_poll_ans_encode(&a->body, &ans);
+        send_ok(a);
+        break;
+    }
+    case MSG_SUB_POLL_BASE_ANS_CMD:
+        send_ok(a);
+        bq_ack(&c->bq, now_ms);
+        break;
+    case MSG_SUB_SEND_EVENT: {
+        msg_event_req_t req;
+        (void)msg_event_req_decode(args, nargs, &req);
+        send_ok(a); /* EV-1: answer first, then handle */
+        on_event(c, req.code, now_ms);
+        break;
+    }
+    case MSG_SUB_HEALTH_MGMT:
+        do_health(a, args, nargs, now_ms);
+        break;
+    default:
+        send_error(a, FRAME_ERR_NOT_SUPPORT);
+        break;
+    }
+}
+
+void dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms)
+{
+    if (f->cmd == FRAME_CMD_ANS || f->cmd == FRAME_CMD_ANS_RXERR) {
+        /* §3: our own answers looped back: discard, count, never answer,
+         * and no liveness refresh (MS-4). */
+        c->link.looped_back++;
+        return;
+    }
+    /* OD-8: a valid frame after a long silence starts a new session; the
+     * open increment is discarded before the frame is processed. */
+    if (c->any_valid_frame && sb_elapsed(now_ms, c->last_valid_ms, c->cfg.session_gap_ms)) {
+        odom_discard_increment(&c->odom);
+        c->link.session_resets++;
+    }
+    c->any_valid_frame = true;
+    c->last_valid_ms = now_ms;
+    motion_link_frame(&c->motion, now_ms);
+    if (c->link_lost_cause) {
+        c->link_lost_cause = false;
+        health_set(&c->health, HEALTH_CORE_LINK_LOST, 0, false, HC_LEVEL_NONE, now_ms);
+    }
+
+    answer_t a;
+    answer_begin(&a, c);
+    if (f->cmd == FRAME_CMD_SYNC || f->cmd == FRAME_CMD_ECHO) {
+        /* §6: verbatim echo in the request's own form. */
+        memcpy(a.frame, f->raw, f->raw_len);
+        txq_commit(&c->tx, f->raw_len);
+        c->link.answers_sent++;
+        return;
+    }
+    if (f->cmd != FRAME_CMD_CTRL_BUS) {
+        send_error(&a, FRAME_ERR_NOT_SUPPORT); /* §9.16 */
+        return;
+    }
+    do_ctrl_bus(&a, frame_payload(f), frame_payload_len(f), now_ms);
+}

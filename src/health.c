@@ -1,0 +1,308 @@
+/* SPDX-License-Identifier: MIT */
+#include "slambase/health.h"
+
+#include <string.h>
+
+typedef struct {
+    uint8_t component;
+    uint8_t kind;
+    uint8_t level;
+    bool latched;
+    uint8_t instances;
+    const char *text;
+} cat_row_t;
+
+#define CAT_ROW(name, comp, kind, lvl, latched, inst, text) {comp, kind, lvl, latched, inst, text},
+static const cat_row_t k_cat[HEALTH_CATALOGUE_COUNT] = {HEALTH_CATALOGUE(CAT_ROW)};
+#undef CAT_ROW
+
+/* HE-11: a message that would not fit is a build error. */
+#define CAT_LEN_CHECK(name, comp, kind, lvl, latched, inst, text) \
+    SB_STATIC_ASSERT(sizeof(text) <= MSG_HEALTH_MSG_LEN, "health text too long: " #name);
+HEALTH_CATALOGUE(CAT_LEN_CHECK)
+#undef CAT_LEN_CHECK
+
+void health_init(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3)
+{
+    memset(h, 0, sizeof(*h));
+    h->latch_expiry_ms = latch_expiry_s * 1000u;
+    h->fatal_level_3 = fatal_level_3;
+}
+
+static uint32_t cat_id(uint8_t cat, uint8_t instance)
+{
+    return hc_make_id(k_cat[cat].component, k_cat[cat].kind, instance);
+}
+
+uint32_t health_code(const health_t *h, health_cond_id_t cat, uint8_t instance, hc_level_t level)
+{
+    return hc_make(hc_level_byte(level, h->fatal_level_3), cat_id((uint8_t)cat, instance));
+}
+
+static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
+{
+    for (uint8_t i = 0; i < h->n_conds; i++) {
+        if (h->conds[i].cat == cat && h->conds[i].instance == instance) {
+            return &h->conds[i];
+        }
+    }
+    return NULL;
+}
+
+static health_cond_t *find_or_add(health_t *h, uint8_t cat, uint8_t instance)
+{
+    health_cond_t *c = find(h, cat, instance);
+    if (c != NULL) {
+        return c;
+    }
+    if (h->n_conds >= SB_HEALTH_CONDS_MAX) {
+        /* Reuse a slot that holds nothing (not listed, no cause). */
+        for (uint8_t i = 0; i < h->n_conds; i++) {
+            if (!h->conds[i].listed && !h->conds[i].cause && !h->conds[i].raised) {
+                c = &h->conds[i];
+                break;
+            }
+        }
+        if (c == NULL) {
+            h->overflows++;
+            return NULL;
+        }
+    } else {
+        c = &h->conds[h->n_conds++];
+    }
+    memset(c, 0, sizeof(*c));
+    c->cat = cat;
+    c->instance = instance;
+    return c;
+}
+
+uint8_t health_listed_count(const health_t *h)
+{
+    uint8_t n = 0;
+    for (uint8_t i = 0; i < h->n_conds; i++) {
+        n = (uint8_t)(n + (h->conds[i].listed ? 1u : 0u));
+    }
+    return n;
+}
+
+/* HE-2: list c, evicting the newest listed entry of strictly lower level
+ * when the list is full. */
+static void try_list(health_t *h, health_cond_t *c)
+{
+    if (health_listed_count(h) >= SB_HEALTH_LIST_MAX) {
+        health_cond_t *victim = NULL;
+        for (uint8_t i = 0; i < h->n_conds; i++) {
+            health_cond_t *e = &h->conds[i];
+            if (e->listed && e->level < c->level && (victim == NULL || e->seq > victim->seq)) {
+                victim = e;
+            }
+        }
+        h->overflows++;
+        if (victim == NULL) {
+            return;
+        }
+        victim->listed = false;
+    }
+    c->listed = true;
+    c->seq = ++h->next_seq;
+}
+
+static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
+{
+    c->raised = true;
+    if (c->count != UINT16_MAX) {
+        c->count++;
+    }
+    if (c->count == 1u) {
+        c->first_ms = now_ms;
+    }
+    c->last_ms = now_ms;
+    if (c->level >= (uint8_t)HC_LEVEL_ERROR) {
+        h->prompt = true;
+    }
+    try_list(h, c);
+}
+
+void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
+                hc_level_t level, uint32_t now_ms)
+{
+    if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT || instance >= k_cat[cat].instances) {
+        return;
+    }
+    health_cond_t *c = active ? find_or_add(h, (uint8_t)cat, instance)
+                              : find(h, (uint8_t)cat, instance);
+    if (c == NULL) {
+        return;
+    }
+    bool was = c->cause;
+    c->cause = active;
+    if (active) {
+        c->level = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)k_cat[cat].level);
+    }
+    if (k_cat[cat].latched) {
+        if (active && !was) {
+            cond_raise(h, c, now_ms); /* a new occurrence */
+        } else if (!active && was) {
+            c->cause_end_ms = now_ms;
+        }
+        return;
+    }
+    if (active) {
+        if (!c->raised) {
+            cond_raise(h, c, now_ms);
+        } else if (!c->listed) {
+            try_list(h, c); /* room may have been made */
+        }
+    } else {
+        c->raised = false;
+        c->listed = false;
+    }
+}
+
+void health_tick(health_t *h, uint32_t now_ms)
+{
+    for (uint8_t i = 0; i < h->n_conds; i++) {
+        health_cond_t *c = &h->conds[i];
+        if (k_cat[c->cat].latched && c->raised && !c->cause &&
+            sb_elapsed(now_ms, c->cause_end_ms, h->latch_expiry_ms)) {
+            c->raised = false;
+            c->listed = false;
+        }
+    }
+}
+
+uint8_t health_flag(const health_t *h)
+{
+    uint8_t flag = 0;
+    for (uint8_t i = 0; i < h->n_conds; i++) {
+        const health_cond_t *c = &h->conds[i];
+        if (c->listed || c->raised || c->cause) {
+            flag |= c->level;
+        }
+    }
+    return (uint8_t)(flag & 0x07u);
+}
+
+static void take_snapshot(health_t *h, uint32_t now_ms)
+{
+    /* Listed entries in seq order (HE-4); n <= 32, so selection is cheap. */
+    uint8_t n = 0;
+    uint32_t last = 0;
+    while (n < SB_HEALTH_LIST_MAX) {
+        const health_cond_t *best = NULL;
+        for (uint8_t i = 0; i < h->n_conds; i++) {
+            const health_cond_t *c = &h->conds[i];
+            if (c->listed && c->seq > last && (best == NULL || c->seq < best->seq)) {
+                best = c;
+            }
+        }
+        if (best == NULL) {
+            break;
+        }
+        h->snap[n].code = health_code(h, (health_cond_id_t)best->cat, best->instance,
+                                      (hc_level_t)best->level);
+        h->snap[n].cat = best->cat;
+        h->snap[n].instance = best->instance;
+        last = best->seq;
+        n++;
+    }
+    h->snap_count = n;
+    h->snap_valid = true;
+    h->snap_ms = now_ms;
+}
+
+void health_get_health(health_t *h, uint32_t now_ms, msg_health_ans_t *out)
+{
+    take_snapshot(h, now_ms);
+    out->health_flag = health_flag(h);
+    out->error_count = h->snap_count;
+}
+
+sb_err_t health_get_error(health_t *h, uint8_t id, uint32_t now_ms, msg_error_ans_t *out)
+{
+    if (!h->snap_valid || sb_elapsed(now_ms, h->snap_ms, SB_SNAPSHOT_MAX_AGE_MS)) {
+        take_snapshot(h, now_ms);
+    }
+    if (id >= h->snap_count) {
+        return SB_ERR_RANGE;
+    }
+    out->error_code = h->snap[id].code;
+    health_message((health_cond_id_t)h->snap[id].cat, h->snap[id].instance, out->message);
+    return SB_OK;
+}
+
+bool health_in_catalogue(uint32_t code)
+{
+    for (size_t i = 0; i < SB_ARRAY_LEN(k_cat); i++) {
+        if (hc_component(code) == k_cat[i].component && hc_kind(code) == k_cat[i].kind &&
+            hc_instance(code) < k_cat[i].instances) {
+            return true;
+        }
+    }
+    return false;
+}
+
+sb_err_t health_clear(health_t *h, uint32_t code, uint32_t now_ms)
+{
+    (void)now_ms;
+    if (!health_in_catalogue(code)) {
+        return SB_ERR_NOTFOUND;
+    }
+    for (uint8_t i = 0; i < h->n_conds; i++) {
+        health_cond_t *c = &h->conds[i];
+        if (cat_id(c->cat, c->instance) == hc_id(code)) {
+            /* HE-7: removed. A level-triggered cause still present is raised
+             * again at the next evaluation; a latched one needs a new edge. */
+            c->listed = false;
+            c->raised = false;
+        }
+    }
+    return SB_OK;
+}
+
+void health_message(health_cond_id_t cat, uint8_t instance, char out[MSG_HEALTH_MSG_LEN])
+{
+    memset(out, 0, MSG_HEALTH_MSG_LEN);
+    if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
+        return;
+    }
+    const char *t = k_cat[cat].text;
+    size_t o = 0;
+    for (size_t i = 0; t[i] != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; i++) {
+        if (t[i] == '*') {
+            const char *w = instance == 0u ? "Left" : "Right";
+            for (size_t j = 0; w[j] != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; j++) {
+                out[o++] = w[j];
+            }
+        } else if (t[i] == '#') {
+            if (instance >= 100u && o + 1u < MSG_HEALTH_MSG_LEN) {
+                out[o++] = (char)('0' + instance / 100u);
+            }
+            if (instance >= 10u && o + 1u < MSG_HEALTH_MSG_LEN) {
+                out[o++] = (char)('0' + (instance / 10u) % 10u);
+            }
+            if (o + 1u < MSG_HEALTH_MSG_LEN) {
+                out[o++] = (char)('0' + instance % 10u);
+            }
+        } else {
+            out[o++] = t[i];
+        }
+    }
+}
+
+bool health_is_listed(const health_t *h, health_cond_id_t cat, uint8_t instance)
+{
+    for (uint8_t i = 0; i < h->n_conds; i++) {
+        if (h->conds[i].cat == (uint8_t)cat && h->conds[i].instance == instance) {
+            return h->conds[i].listed;
+        }
+    }
+    return false;
+}
+
+bool health_take_prompt(health_t *h)
+{
+    bool p = h->prompt;
+    h->prompt = false;
+    return p;
+}

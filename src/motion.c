@@ -1,0 +1,144 @@
+/* SPDX-License-Identifier: MIT */
+#include "slambase/motion.h"
+
+#include <string.h>
+
+void motion_init(motion_t *m, const kin_limits_t *lim, int32_t half_track_mm_q16,
+                 uint32_t cmd_timeout_ms, uint32_t liveness_timeout_ms, uint32_t tick_ms)
+{
+    memset(m, 0, sizeof(*m));
+    m->lim = *lim;
+    m->half_track_mm_q16 = half_track_mm_q16;
+    m->cmd_timeout_ms = cmd_timeout_ms;
+    m->liveness_timeout_ms = liveness_timeout_ms;
+    m->tick_ms = tick_ms;
+    /* MS-3: no command until the first motion command arrives. */
+}
+
+static void set_target(motion_t *m, int32_t v_mm_s_q16, int32_t w_rad_s_q16, uint32_t now_ms)
+{
+    kin_clamp_body(&m->lim, &v_mm_s_q16, &w_rad_s_q16);
+    m->v_target_mm_s_q16 = v_mm_s_q16;
+    m->w_target_rad_s_q16 = w_rad_s_q16;
+    m->have_cmd = true;
+    m->last_cmd_ms = now_ms; /* MS-2: fed only here */
+}
+
+void motion_cmd_velocity(motion_t *m, int32_t vx_m_s_q16, int32_t vy_m_s_q16,
+                         int32_t w_rad_s_q16, uint32_t now_ms)
+{
+    if (vy_m_s_q16 != 0 && m->vy_ignored != UINT32_MAX) {
+        m->vy_ignored++;
+    }
+    set_target(m, kin_vx_m_s_q16_to_mm_s_q16(vx_m_s_q16), w_rad_s_q16, now_ms);
+}
+
+static int32_t mm_s_to_q16(int32_t mm_s)
+{
+    int64_t q = (int64_t)mm_s * 65536;
+    if (q > INT32_MAX) {
+        return INT32_MAX;
+    }
+    if (q < INT32_MIN) {
+        return INT32_MIN;
+    }
+    return (int32_t)q;
+}
+
+void motion_cmd_wheels(motion_t *m, int32_t left_mm_s, int32_t right_mm_s, uint32_t now_ms)
+{
+    int32_t wheels[2] = {mm_s_to_q16(left_mm_s), mm_s_to_q16(right_mm_s)};
+    int32_t v = 0;
+    int32_t w = 0;
+    kin_forward(wheels, m->half_track_mm_q16, &v, &w);
+    set_target(m, v, w, now_ms);
+}
+
+void motion_link_frame(motion_t *m, uint32_t now_ms)
+{
+    m->link_armed = true;
+    m->last_frame_ms = now_ms;
+}
+
+void motion_stop_event(motion_t *m, bool enter_fw_update, uint32_t now_ms)
+{
+    m->have_cmd = false;
+    if (enter_fw_update) {
+        m->fw_update = true;
+        m->fw_update_ms = now_ms;
+    }
+}
+
+void motion_fw_update_end(motion_t *m)
+{
+    m->fw_update = false;
+}
+
+bool motion_fw_update_active(const motion_t *m)
+{
+    return m->fw_update;
+}
+
+bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wheel_mm_s_q16[2])
+{
+    bool link_lost = false;
+    if (m->fw_update && sb_elapsed(now_ms, m->fw_update_ms, MOTION_FW_UPDATE_MAX_MS)) {
+        m->fw_update = false;
+    }
+    /* MS-2: motion-command watchdog, RAMP stop on expiry. */
+    if (m->have_cmd && sb_elapsed(now_ms, m->last_cmd_ms, m->cmd_timeout_ms)) {
+        if ((m->v_target_mm_s_q16 != 0 || m->w_target_rad_s_q16 != 0) &&
+            m->wd_expiries != UINT32_MAX) {
+            m->wd_expiries++;
+        }
+        m->have_cmd = false;
+    }
+    /* MS-4: link liveness, RAMP stop and disarm until the next valid frame. */
+    if (m->link_armed && sb_elapsed(now_ms, m->last_frame_ms, m->liveness_timeout_ms)) {
+        m->link_armed = false;
+        m->have_cmd = false;
+        link_lost = true;
+        if (m->link_expiries != UINT32_MAX) {
+            m->link_expiries++;
+        }
+    }
+    if ((restrict_mask & MOTION_DISABLE) != 0u) {
+        m->have_cmd = false;
+    }
+    int32_t v_t = m->have_cmd ? m->v_target_mm_s_q16 : 0;
+    int32_t w_t = m->have_cmd ? m->w_target_rad_s_q16 : 0;
+
+    int32_t wheels[2];
+    if ((restrict_mask & MOTION_DISABLE) != 0u) {
+        m->v_mm_s_q16 = 0;
+        m->w_rad_s_q16 = 0;
+        wheels[0] = 0;
+        wheels[1] = 0;
+    } else {
+        kin_ramp_step(&m->lim, &m->v_mm_s_q16, &m->w_rad_s_q16, v_t, w_t, m->tick_ms);
+        kin_inverse(m->v_mm_s_q16, m->w_rad_s_q16, m->half_track_mm_q16, wheels);
+        kin_clamp_wheels(m->lim.wheel_max_mm_s, wheels);
+        /* SI-5: clamp after kinematics and limits; the blocked components
+         * stop at once (QUICK) and the ramp state follows the clamp. */
+        bool clamped = false;
+        for (unsigned i = 0; i < 2u; i++) {
+            if ((restrict_mask & MOTION_INHIBIT_FORWARD) != 0u && wheels[i] > 0) {
+                wheels[i] = 0;
+                clamped = true;
+            }
+            if ((restrict_mask & MOTION_INHIBIT_BACKWARD) != 0u && wheels[i] < 0) {
+                wheels[i] = 0;
+                clamped = true;
+            }
+        }
+        if (clamped) {
+            kin_forward(wheels, m->half_track_mm_q16, &m->v_mm_s_q16, &m->w_rad_s_q16);
+        }
+    }
+    m->restrict_mask = restrict_mask;
+    m->wheel_mm_s_q16[0] = wheels[0];
+    m->wheel_mm_s_q16[1] = wheels[1];
+    wheel_mm_s_q16[0] = wheels[0];
+    wheel_mm_s_q16[1] = wheels[1];
+    return link_lost;
+}

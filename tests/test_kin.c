@@ -1,0 +1,316 @@
+/* SPDX-License-Identifier: MIT */
+/* Kinematics tests (behaviour.md §3). Expected values are from the spec's
+ * worked examples (KI-2 E7, KI-5, protocol.md §12) or computed by hand in the
+ * comments; none is taken from the code under test. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include <cmocka.h>
+
+#include "proto/sb_defs.h"
+#include "slambase/kin.h"
+
+void sb_assert_fail(const char *file, int line)
+{
+    fprintf(stderr, "SB_ASSERT failed at %s:%d\n", file, line);
+    abort();
+}
+
+#define R118_Q16 (118 * 65536)
+#define MM_S(x) ((int32_t)((x) * 65536))
+
+static kin_limits_t defaults(void)
+{
+    kin_limits_t l = {500, 2000, 800, 1000, 1500, 3000, 4000};
+    return l;
+}
+
+/* ---- KI-2 ---------------------------------------------------------------- */
+
+static void test_KI_2_vx_0x3333_is_13107000_mm_s_q16(void **state)
+{
+    (void)state;
+    /* protocol §12: 0x3333 -> 13107000 = 199.997 mm/s */
+    assert_int_equal(kin_vx_m_s_q16_to_mm_s_q16(0x3333), 13107000);
+    /* -0.1 m/s = 0xFFFFE666 = -6554 -> -6554000 */
+    assert_int_equal(kin_vx_m_s_q16_to_mm_s_q16(-6554), -6554000);
+    /* saturation: 32767 m/s does not fit in mm/s Q16 */
+    assert_int_equal(kin_vx_m_s_q16_to_mm_s_q16(INT32_MAX), INT32_MAX);
+    assert_int_equal(kin_vx_m_s_q16_to_mm_s_q16(INT32_MIN), INT32_MIN);
+    /* largest exact value: 2147483 * 1000 = 2147483000 */
+    assert_int_equal(kin_vx_m_s_q16_to_mm_s_q16(2147483), 2147483000);
+    assert_int_equal(kin_vx_m_s_q16_to_mm_s_q16(2147484), INT32_MAX);
+}
+
+static void test_KI_2_E7_inverse_kinematics(void **state)
+{
+    (void)state;
+    int32_t w[2];
+    kin_inverse(kin_vx_m_s_q16_to_mm_s_q16(0x3333), 0x8000, R118_Q16, w);
+    assert_int_equal(w[0], 0x008CFF38); /* 140.997 mm/s */
+    assert_int_equal(w[1], 0x0102FF38); /* 258.997 mm/s */
+    /* mirrored turn */
+    kin_inverse(13107000, -0x8000, R118_Q16, w);
+    assert_int_equal(w[0], 0x0102FF38);
+    assert_int_equal(w[1], 0x008CFF38);
+}
+
+static void test_KI_2_wR_rounding_half_up(void **state)
+{
+    (void)state;
+    int32_t w[2];
+    /* R = 0.5 mm (32768): w*R = w/2 LSB. (w*R + 2^15) >> 16 rounds half up */
+    kin_inverse(0, 1, 32768, w); /* 0.5 -> 1 */
+    assert_int_equal(w[1], 1);
+    assert_int_equal(w[0], -1);
+    kin_inverse(0, -1, 32768, w); /* -0.5 -> 0 (half up, like the shift) */
+    assert_int_equal(w[1], 0);
+    assert_int_equal(w[0], 0);
+    kin_inverse(0, -3, 32768, w); /* -1.5 -> -1 */
+    assert_int_equal(w[1], -1);
+    assert_int_equal(w[0], 1);
+    /* R = 0.25 mm (16384): w = -3 -> -0.75 -> -1 */
+    kin_inverse(0, -3, 16384, w);
+    assert_int_equal(w[1], -1);
+}
+
+static void test_KI_2_inverse_saturates(void **state)
+{
+    (void)state;
+    int32_t w[2];
+    /* v near the top, w*R = 59 mm/s: right wheel saturates, left does not */
+    kin_inverse(INT32_MAX - 10, 0x8000, R118_Q16, w);
+    assert_int_equal(w[1], INT32_MAX);
+    assert_int_equal(w[0], INT32_MAX - 10 - 59 * 65536);
+    kin_inverse(INT32_MIN, INT32_MAX, 1000 * 65536, w);
+    assert_int_equal(w[0], INT32_MIN);
+    assert_int_equal(w[1], INT32_MAX);
+}
+
+/* ---- KI-6 ---------------------------------------------------------------- */
+
+static void test_KI_6_forward_kinematics(void **state)
+{
+    (void)state;
+    const int32_t wheels[2] = {0x008CFF38, 0x0102FF38};
+    int32_t v = 0;
+    int32_t om = 0;
+    kin_forward(wheels, R118_Q16, &v, &om);
+    assert_int_equal(v, 13107000);
+    assert_int_equal(om, 0x8000);
+    /* 100 / -100 mm/s, R 118: w = -200 / 236 = -0.847458 rad/s = -55538.98 */
+    const int32_t spin[2] = {MM_S(100), MM_S(-100)};
+    kin_forward(spin, R118_Q16, &v, &om);
+    assert_int_equal(v, 0);
+    assert_int_equal(om, -55539);
+    /* (1 + 2) / 2 = 1.5 -> 2; (-1 + -2) / 2 -> -2 */
+    const int32_t odd[2] = {1, 2};
+    kin_forward(odd, R118_Q16, &v, &om);
+    assert_int_equal(v, 2);
+    const int32_t odd_n[2] = {-1, -2};
+    kin_forward(odd_n, R118_Q16, &v, &om);
+    assert_int_equal(v, -2);
+    /* extremes do not overflow */
+    const int32_t ext[2] = {INT32_MIN, INT32_MAX};
+    kin_forward(ext, 25 * 65536, &v, &om);
+    assert_int_equal(v, -1);         /* -0.5: ties away from zero */
+    assert_int_equal(om, 85899346);  /* (2^32 - 1) / 50 mm = 85899345.9 */
+    /* w saturates: 2^32 mm/s Q16 over a 1 mm half track */
+    kin_forward(ext, 65536, &v, &om);
+    assert_int_equal(om, INT32_MAX);
+}
+
+/* ---- KI-4 / KI-5 ----------------------------------------------------------- */
+
+static void test_KI_4_clamp_body(void **state)
+{
+    (void)state;
+    kin_limits_t l = defaults();
+    int32_t v = MM_S(600);
+    int32_t om = 3 * 65536;
+    kin_clamp_body(&l, &v, &om);
+    assert_int_equal(v, MM_S(500));
+    assert_int_equal(om, 131072); /* 2000 mrad/s */
+    v = MM_S(-600);
+    om = -3 * 65536;
+    kin_clamp_body(&l, &v, &om);
+    assert_int_equal(v, MM_S(-500));
+    assert_int_equal(om, -131072);
+    /* inside the limits: unchanged */
+    v = MM_S(499);
+    om = 131071;
+    kin_clamp_body(&l, &v, &om);
+    assert_int_equal(v, MM_S(499));
+    assert_int_equal(om, 131071);
+    /* 1234 mrad/s = 80871.42 rad/s Q16: clamp toward zero -> 80871 */
+    l.w_max_mrad_s = 1234;
+    om = INT32_MIN;
+    v = INT32_MAX;
+    kin_clamp_body(&l, &v, &om);
+    assert_int_equal(om, -80871);
+    assert_int_equal(v, MM_S(500));
+}
+
+static void test_KI_5_wheel_limit_spec_example(void **state)
+{
+    (void)state;
+    kin_limits_t l = defaults();
+    l.v_max_mm_s = 700;
+    /* vx 0.7 m/s = round(0.7 * 65536) = 45875 -> 699.997 mm/s; w 2 rad/s */
+    int32_t v = kin_vx_m_s_q16_to_mm_s_q16(45875);
+    int32_t om = 2 * 65536;
+    kin_clamp_body(&l, &v, &om);
+    assert_int_equal(v, 45875000);
+    assert_int_equal(om, 131072);
+    int32_t w[2];
+    kin_inverse(v, om, R118_Q16, w);
+    /* wR = 236 mm/s: vl = 463.997, vr = 935.997 */
+    assert_int_equal(w[0], 45875000 - 236 * 65536);
+    assert_int_equal(w[1], 45875000 + 236 * 65536);
+    kin_clamp_wheels(l.wheel_max_mm_s, w);
+    /* by hand: 800 / 935.997 * 463.997 = 396.5799 mm/s (spec: 396.6) */
+    assert_int_equal(w[1], MM_S(800));
+    assert_true(fabs(w[0] / 65536.0 - 396.5799) < 0.001);
+    /* curvature kept: vl / vr unchanged to 1e-6 */
+    assert_true(fabs(w[0] / (double)w[1] - 463.99700 / 935.99700) < 1e-6);
+}
+
+static void test_KI_5_wheel_limit_negative_and_within(void **state)
+{
+    (void)state;
+    int32_t w[2] = {MM_S(-1600), MM_S(400)};
+    kin_clamp_wheels(800, w);
+    assert_int_equal(w[0], MM_S(-800));
+    assert_int_equal(w[1], MM_S(200));
+    int32_t in[2] = {MM_S(800), MM_S(-800)}; /* exactly at the limit */
+    kin_clamp_wheels(800, in);
+    assert_int_equal(in[0], MM_S(800));
+    assert_int_equal(in[1], MM_S(-800));
+    int32_t ext[2] = {INT32_MIN, INT32_MAX};
+    kin_clamp_wheels(3000, ext);
+    assert_int_equal(ext[0], MM_S(-3000));
+    assert_int_equal(ext[1], MM_S(3000) - 1); /* 2^31-1 over 2^31, toward 0 */
+}
+
+/* ---- KI-7 ---------------------------------------------------------------- */
+
+static void test_KI_7_step_sizes_at_10ms(void **state)
+{
+    (void)state;
+    assert_int_equal(kin_step_mm_s_q16(1000, 10U), 655360);  /* 10 mm/s */
+    assert_int_equal(kin_step_mm_s_q16(1500, 10U), 983040);  /* 15 mm/s */
+    assert_int_equal(kin_step_mm_s_q16(3000, 10U), 1966080); /* 30 mm/s */
+    assert_int_equal(kin_step_rad_s_q16(4000, 10U), 2621);   /* 0.04 rad/s = 2621.44 */
+    assert_int_equal(kin_step_mm_s_q16(1000, 0U), 0);
+    assert_int_equal(kin_step_rad_s_q16(1, 1U), 1); /* never a zero step */
+}
+
+static void test_KI_7_accel_and_decel_per_tick(void **state)
+{
+    (void)state;
+    kin_limits_t l = defaults();
+    int32_t v = 0;
+    int32_t om = 0;
+    kin_ramp_step(&l, &v, &om, MM_S(500), 0, 10U);
+    assert_int_equal(v, 655360);
+    kin_ramp_step(&l, &v, &om, MM_S(500), 0, 10U);
+    assert_int_equal(v, 2 * 655360);
+    /* 50 steps reach 500 mm/s and stop there */
+    for (int i = 0; i < 60; i++) {
+        kin_ramp_step(&l, &v, &om, MM_S(500), 0, 10U);
+    }
+    assert_int_equal(v, MM_S(500));
+    /* shrinking |v| uses decel: 15 mm/s per tick */
+    kin_ramp_step(&l, &v, &om, 0, 0, 10U);
+    assert_int_equal(v, MM_S(485));
+    kin_ramp_step(&l, &v, &om, MM_S(480), 0, 10U);
+    assert_int_equal(v, MM_S(480)); /* never overshoots */
+    /* backward: growing |v| in the negative direction uses accel */
+    v = MM_S(-100);
+    kin_ramp_step(&l, &v, &om, MM_S(-500), 0, 10U);
+    assert_int_equal(v, MM_S(-110));
+    kin_ramp_step(&l, &v, &om, 0, 0, 10U);
+    assert_int_equal(v, MM_S(-95));
+}
+
+static void test_KI_7_sign_reversal_passes_through_zero(void **state)
+{
+    (void)state;
+    kin_limits_t l = defaults();
+    int32_t v = MM_S(5);
+    int32_t om = 0;
+    /* 5 mm/s -> -500: decelerate to exactly zero (not -10 mm/s) ... */
+    kin_ramp_step(&l, &v, &om, MM_S(-500), 0, 10U);
+    assert_int_equal(v, 0);
+    /* ... then accelerate at 10 mm/s per tick */
+    kin_ramp_step(&l, &v, &om, MM_S(-500), 0, 10U);
+    assert_int_equal(v, MM_S(-10));
+    /* from +100: 15 mm/s decel steps: 85 70 ... 10 then 0, never negative */
+    v = MM_S(100);
+    int steps = 0;
+    while (v > 0) {
+        kin_ramp_step(&l, &v, &om, MM_S(-300), 0, 10U);
+        assert_true(v >= 0);
+        steps++;
+    }
+    assert_int_equal(steps, 7); /* ceil(100 / 15) */
+    kin_ramp_step(&l, &v, &om, MM_S(-300), 0, 10U);
+    assert_int_equal(v, MM_S(-10));
+}
+
+static void test_KI_7_angular_rate_limit(void **state)
+{
+    (void)state;
+    kin_limits_t l = defaults();
+    int32_t v = 0;
+    int32_t om = 0;
+    kin_ramp_step(&l, &v, &om, 0, 131072, 10U);
+    assert_int_equal(om, 2621);
+    kin_ramp_step(&l, &v, &om, 0, -131072, 10U);
+    assert_int_equal(om, 0);
+    kin_ramp_step(&l, &v, &om, 0, -131072, 10U);
+    assert_int_equal(om, -2621);
+    kin_ramp_step(&l, &v, &om, 0, -2000, 10U); /* close target: land on it */
+    assert_int_equal(om, -2000);
+}
+
+static void test_KI_approach_bounds(void **state)
+{
+    (void)state;
+    assert_int_equal(kin_approach(0, 100, 30), 30);
+    assert_int_equal(kin_approach(0, 100, 300), 100);
+    assert_int_equal(kin_approach(0, -100, 30), -30);
+    assert_int_equal(kin_approach(-5, -5, 30), -5);
+    assert_int_equal(kin_approach(5, 7, 0), 5);
+    /* full range: no overflow */
+    assert_int_equal(kin_approach(INT32_MIN, INT32_MAX, INT32_MAX), -1);
+    assert_int_equal(kin_approach(INT32_MAX, INT32_MIN, INT32_MAX), 0);
+    /* QUICK stop per wheel: 3000 mm/s^2 at 10 ms from 100 mm/s */
+    int32_t s = kin_step_mm_s_q16(3000, 10U);
+    assert_int_equal(kin_approach(MM_S(100), 0, s), MM_S(70));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_KI_2_vx_0x3333_is_13107000_mm_s_q16),
+        cmocka_unit_test(test_KI_2_E7_inverse_kinematics),
+        cmocka_unit_test(test_KI_2_wR_rounding_half_up),
+        cmocka_unit_test(test_KI_2_inverse_saturates),
+        cmocka_unit_test(test_KI_6_forward_kinematics),
+        cmocka_unit_test(test_KI_4_clamp_body),
+        cmocka_unit_test(test_KI_5_wheel_limit_spec_example),
+        cmocka_unit_test(test_KI_5_wheel_limit_negative_and_within),
+        cmocka_unit_test(test_KI_7_step_sizes_at_10ms),
+        cmocka_unit_test(test_KI_7_accel_and_decel_per_tick),
+        cmocka_unit_test(test_KI_7_sign_reversal_passes_through_zero),
+        cmocka_unit_test(test_KI_7_angular_rate_limit),
+        cmocka_unit_test(test_KI_approach_bounds),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
