@@ -6,7 +6,7 @@ set(SB_VECTORS "${SB_SHARED_DIR}/vectors/frames.tsv")
 
 # One executable per module (issue 2 §1).
 function(sb_unit_test name)
-  add_executable(test_${name} test_${name}.c ${ARGN})
+  add_executable(test_${name} test_${name}.c vectors_util.c ${ARGN})
   target_include_directories(test_${name} PRIVATE ${CMOCKA_INCLUDE} ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${name} PRIVATE sb_app sb_core sb_proto sb_hal_stub ${CMOCKA_LIB} m)
   target_compile_definitions(test_${name} PRIVATE SB_VECTORS="${SB_VECTORS}")
