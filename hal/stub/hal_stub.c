@@ -63,25 +63,28 @@ void hal_stub_reset(void)
 
 size_t hal_stub_rx_inject(const uint8_t *data, size_t n)
 {
-    size_t taken = 0;
-    for (size_t i = 0; i < n; i++) {
-        uint8_t b = data[i];
+    size_t used = 0;
+    for (; used < n; used++) {
+        if (s.rx_len >= HAL_STUB_RX_RING) {
+            break; /* ring full: the caller retries the rest later */
+        }
+        uint8_t b = data[used];
         size_t idx = s.rx_index++;
         if (s.drop_on && idx == s.drop_n) {
-            continue;
+            continue; /* lost on the line */
         }
         if (s.flip_on && idx == s.flip_n) {
             b ^= s.flip_mask;
         }
-        if (s.rx_len >= HAL_STUB_RX_RING) {
-            s.rx_overruns++;
-            continue;
-        }
         s.rx[(s.rx_head + s.rx_len) % HAL_STUB_RX_RING] = b;
         s.rx_len++;
-        taken++;
     }
-    return taken;
+    return used;
+}
+
+void hal_stub_rx_overrun(uint32_t n)
+{
+    s.rx_overruns += n;
 }
 
 void hal_stub_rx_flip(size_t n, uint8_t mask)

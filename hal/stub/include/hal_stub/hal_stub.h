@@ -12,9 +12,12 @@
 
 void hal_stub_reset(void);
 
-/* Queues bytes as if received on the Core UART. Returns bytes accepted
- * (the ring holds HAL_STUB_RX_RING; the rest count as overruns). */
+/* Queues bytes as if received on the Core UART. Returns how many input
+ * bytes were consumed (dropped ones included); stops when the ring of
+ * HAL_STUB_RX_RING bytes is full. */
 size_t hal_stub_rx_inject(const uint8_t *data, size_t n);
+/* Adds n to the driver's overrun counter. */
+void hal_stub_rx_overrun(uint32_t n);
 /* Fault knobs on future RX bytes, counted from 0 at the next injected byte:
  * XOR byte n with mask / drop byte n. */
 void hal_stub_rx_flip(size_t n, uint8_t mask);

@@ -1,0 +1,61 @@
+/* SPDX-License-Identifier: MIT */
+/* Drives the whole firmware (app + stub HAL) from tests. */
+#ifndef TESTS_FW_UTIL_H
+#define TESTS_FW_UTIL_H
+
+#include "hal_stub/hal_stub.h"
+#include "slambase/app.h"
+
+#include <string.h>
+
+static app_t g_fw;
+
+static inline void fw_boot(const settings_t *cfg)
+{
+    hal_stub_reset();
+    hal_stub_time_set(5000u);
+    app_init(&g_fw, cfg, 100u);
+}
+
+/* Runs the main loop for ms milliseconds, 4 passes per ms. */
+static inline void fw_run(uint32_t ms)
+{
+    for (uint32_t t = 0; t < ms; t++) {
+        hal_stub_time_advance(1u);
+        for (int k = 0; k < 4; k++) {
+            app_step(&g_fw);
+        }
+    }
+}
+
+/* Injects bytes and lets the loop run a few passes without advancing time. */
+static inline void fw_send(const uint8_t *b, size_t n)
+{
+    size_t off = 0;
+    while (off < n) {
+        off += hal_stub_rx_inject(&b[off], n - off);
+        for (int k = 0; k < 16; k++) {
+            app_step(&g_fw);
+        }
+    }
+    for (int k = 0; k < 16; k++) {
+        app_step(&g_fw);
+    }
+}
+
+static inline size_t fw_recv(uint8_t *out, size_t cap)
+{
+    return hal_stub_tx_drain(out, cap);
+}
+
+/* Sends a request, runs 30 ms, returns the bytes transmitted. */
+static inline size_t fw_xfer(const uint8_t *b, size_t n, uint8_t *out, size_t cap)
+{
+    fw_send(b, n);
+    fw_run(30u);
+    return fw_recv(out, cap);
+}
+
+#define FW_HEX(...) ((const uint8_t[]){__VA_ARGS__}), sizeof((const uint8_t[]){__VA_ARGS__})
+
+#endif

@@ -1,0 +1,331 @@
+/* SPDX-License-Identifier: MIT */
+/* Receiver rules R1-R5 and the error reporting of protocol.md §4.4, driven
+ * through the stub HAL and the whole firmware, plus deframer unit cases.
+ * Expected bytes come from frames.tsv rows (copied here by id) or §3/§4. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "fw_util.h"
+#include "proto/frame.h"
+
+static const uint8_t E1[] = {0x50, 0x02, 0x00, 0xF8, 0x30, 0x9A};         /* GET_BASE_STATUS */
+static const uint8_t ERR_0010[] = {0x50, 0x03, 0x00, 0x03, 0x10, 0x00, 0x40};
+static const uint8_t ERR_0020[] = {0x50, 0x03, 0x00, 0x03, 0x20, 0x00, 0x70};
+static const uint8_t ERR_0040[] = {0x50, 0x03, 0x00, 0x03, 0x40, 0x00, 0x10};
+
+static int boot(void **state)
+{
+    (void)state;
+    fw_boot(NULL);
+    return 0;
+}
+
+static bool is_status_answer(const uint8_t *p, size_t n)
+{
+    return n == 7u && p[0] == 0x50 && p[1] == 0x03 && p[2] == 0x00 && p[3] == 0x02 &&
+           frame_xor(p, 7u) == 0u;
+}
+
+static void test_R1_garbage_reported_once_after_idle(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    fw_send(FW_HEX(0xF8, 0x30));
+    fw_run(19u);
+    assert_int_equal(fw_recv(out, sizeof(out)), 0); /* not before T_byte */
+    fw_run(5u);
+    size_t n = fw_recv(out, sizeof(out));
+    assert_int_equal(n, sizeof(ERR_0010));
+    assert_memory_equal(out, ERR_0010, n);
+    fw_run(100u);
+    assert_int_equal(fw_recv(out, sizeof(out)), 0); /* exactly one */
+}
+
+static void test_R1_continuous_garbage_one_error_after_stream(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    for (int i = 0; i < 40; i++) { /* a byte every 5 ms for 200 ms */
+        uint8_t b = (uint8_t)(0x20 + i);
+        fw_send(&b, 1u);
+        fw_run(5u);
+        assert_int_equal(fw_recv(out, sizeof(out)), 0); /* §4.4 rule 4 */
+    }
+    fw_run(25u);
+    size_t n = fw_recv(out, sizeof(out));
+    assert_int_equal(n, sizeof(ERR_0010));
+    assert_memory_equal(out, ERR_0010, n);
+}
+
+static void test_R2_zero_length_short_and_long(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    size_t n = fw_xfer(FW_HEX(0x10, 0x00, 0x10), out, sizeof(out));
+    assert_int_equal(n, sizeof(ERR_0020));
+    assert_memory_equal(out, ERR_0020, n);
+    n = fw_xfer(FW_HEX(0x50, 0x00, 0x00, 0x50), out, sizeof(out)); /* X_ZEROLEN */
+    assert_int_equal(n, sizeof(ERR_0020));
+    assert_memory_equal(out, ERR_0020, n);
+}
+
+static void test_R2_oversize_reexamines_length_bytes(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    /* LEN 510 is rejected; the frame hidden behind the FLAG is then found
+     * and answered, and the pending error is cancelled (§4.4 rule 2). */
+    size_t n = fw_xfer(FW_HEX(0x50, 0xFE, 0x01, 0x50, 0x02, 0x00, 0xF8, 0x30, 0x9A), out, sizeof(out));
+    assert_true(is_status_answer(out, n));
+    assert_int_equal(g_fw.core.rx.stats.size_overflows, 1);
+    assert_int_equal(g_fw.core.rx.stats.errors_cancelled, 1);
+}
+
+static void test_R3_bad_checksum_then_next_request_answered(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    size_t n = fw_xfer(FW_HEX(0x50, 0x02, 0x00, 0xF8, 0x30, 0x9B), out, sizeof(out)); /* X_BADCHK */
+    assert_int_equal(n, sizeof(ERR_0040));
+    assert_memory_equal(out, ERR_0040, n);
+    n = fw_xfer(E1, sizeof(E1), out, sizeof(out));
+    assert_true(is_status_answer(out, n));
+}
+
+static void test_R3_request_inside_rejected_candidate_is_found(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    /* A stray 0x10 claims LEN 7 and swallows the request; its CHK fails and
+     * re-examination from the byte after it finds E1. */
+    size_t n = fw_xfer(FW_HEX(0x10, 0x07, 0x50, 0x02, 0x00, 0xF8, 0x30, 0x9A, 0x00, 0x00), out,
+                       sizeof(out));
+    assert_true(n >= 7u);
+    assert_true(is_status_answer(out, 7u));
+    assert_int_equal(g_fw.core.rx.stats.checksum_fails, 1);
+}
+
+static void test_R4_truncated_frame_reported_then_next_answered(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    size_t n = fw_xfer(FW_HEX(0x50, 0x03, 0x00, 0xF8, 0x10), out, sizeof(out)); /* X_TRUNC */
+    assert_int_equal(n, sizeof(ERR_0010));
+    assert_memory_equal(out, ERR_0010, n);
+    /* Two truncations: the candidate at 0x50, then the trailing 0x10 (a
+     * short FLAG) found during re-examination. */
+    assert_int_equal(g_fw.core.rx.stats.truncations, 2);
+    n = fw_xfer(E1, sizeof(E1), out, sizeof(out));
+    assert_true(is_status_answer(out, n));
+}
+
+static void test_R4_inter_byte_gap_below_timeout_keeps_frame(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    for (size_t i = 0; i < sizeof(E1); i++) {
+        fw_send(&E1[i], 1u);
+        if (i + 1u < sizeof(E1)) {
+            fw_run(18u); /* under T_byte = 20 ms */
+        }
+    }
+    size_t n = fw_recv(out, sizeof(out));
+    assert_true(is_status_answer(out, n));
+}
+
+static void test_R4_dropped_byte_costs_one_timeout(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    hal_stub_rx_drop(3u); /* the CMD byte of the next request is lost */
+    size_t n = fw_xfer(E1, sizeof(E1), out, sizeof(out));
+    assert_int_equal(n, sizeof(ERR_0010));
+    assert_memory_equal(out, ERR_0010, n);
+    n = fw_xfer(E1, sizeof(E1), out, sizeof(out));
+    assert_true(is_status_answer(out, n));
+}
+
+static void test_R4_gap_inside_frame_then_new_request(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    fw_send(E1, 3u);
+    fw_run(25u); /* truncation, reported once idle */
+    fw_send(E1, sizeof(E1));
+    fw_run(30u);
+    size_t n = fw_recv(out, sizeof(out));
+    assert_int_equal(n, 14u);
+    assert_memory_equal(out, ERR_0010, 7u);
+    assert_true(is_status_answer(&out[7], 7u));
+}
+
+static void test_R5_flipped_bit_is_checksum_fail(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    hal_stub_rx_flip(4u, 0x01u);
+    size_t n = fw_xfer(E1, sizeof(E1), out, sizeof(out));
+    assert_int_equal(n, sizeof(ERR_0040));
+    assert_memory_equal(out, ERR_0040, n);
+}
+
+static void test_4_4_priority_checksum_over_others(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    /* garbage (NOT_SYNC), a zero-length frame (SIZE), a bad checksum: one
+     * report, the highest-priority code. */
+    size_t n = fw_xfer(FW_HEX(0x01, 0x02, 0x10, 0x00, 0x50, 0x02, 0x00, 0xF8, 0x30, 0x9B, 0x77),
+                       out, sizeof(out));
+    assert_int_equal(n, sizeof(ERR_0040));
+    assert_memory_equal(out, ERR_0040, n);
+}
+
+static void test_3_looped_back_status_frame_discarded(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    size_t n = fw_xfer(FW_HEX(0x50, 0x01, 0x00, 0x02, 0x53), out, sizeof(out)); /* E11 */
+    assert_int_equal(n, 0);
+    n = fw_xfer(FW_HEX(0x50, 0x03, 0x00, 0x03, 0x40, 0x00, 0x10), out, sizeof(out)); /* ERR_0040 */
+    assert_int_equal(n, 0);
+    assert_int_equal(g_fw.core.link.looped_back, 2);
+    assert_false(g_fw.core.motion.link_armed); /* no liveness refresh (MS-4) */
+}
+
+static void test_4_5_back_to_back_requests_answered_in_order(void **state)
+{
+    (void)state;
+    uint8_t out[4096];
+    uint8_t burst[600];
+    size_t k = 0;
+    static const uint8_t bump[] = {0x50, 0x02, 0x00, 0xF8, 0x33, 0x99}; /* E16 */
+    for (int i = 0; i < 50; i++) {
+        const uint8_t *r = (i % 2 == 0) ? E1 : bump;
+        memcpy(&burst[k], r, 6u);
+        k += 6u;
+    }
+    size_t n = fw_xfer(burst, k, out, sizeof(out));
+    assert_int_equal(n, 25u * 7u + 25u * 9u);
+    size_t off = 0;
+    for (int i = 0; i < 50; i++) {
+        size_t len = (i % 2 == 0) ? 7u : 9u;
+        assert_int_equal(out[off + 1u], len - 4u);
+        assert_int_equal(frame_xor(&out[off], len), 0);
+        off += len;
+    }
+}
+
+static void test_TM_5_tx_busy_loses_nothing(void **state)
+{
+    (void)state;
+    uint8_t out[4096];
+    hal_stub_tx_busy(true);
+    for (int i = 0; i < 10; i++) {
+        fw_send(E1, sizeof(E1));
+    }
+    fw_run(50u);
+    assert_int_equal(fw_recv(out, sizeof(out)), 0);
+    hal_stub_tx_busy(false);
+    hal_stub_tx_limit(3u); /* a slow driver taking 3 bytes per call */
+    fw_run(100u);
+    size_t n = fw_recv(out, sizeof(out));
+    assert_int_equal(n, 70u);
+    for (int i = 0; i < 10; i++) {
+        assert_true(is_status_answer(&out[i * 7], 7u));
+    }
+}
+
+/* ---- deframer unit cases ---- */
+
+static void test_deframer_limits_and_counters(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    frame_rx_init(&rx, 20u);
+    /* Short frame with LEN 255 (largest) is accepted. */
+    uint8_t f[260];
+    size_t n = frame_encode(f, sizeof(f), false, 0x01, (const uint8_t[254]){0}, 254u);
+    assert_int_equal(n, 258u);
+    assert_int_equal(frame_rx_feed(&rx, f, n, 0u), n);
+    assert_non_null(frame_rx_peek(&rx));
+    assert_int_equal(frame_rx_peek(&rx)->len, 255);
+    frame_rx_pop(&rx);
+    /* A long frame cannot be encoded beyond LEN 509. */
+    uint8_t big[600];
+    assert_int_equal(frame_encode(big, sizeof(big), true, 0x00, big, 509u), 0u);
+    assert_int_equal(frame_encode(big, sizeof(big), true, 0x00, (const uint8_t[508]){0}, 508u),
+                     513u);
+    /* Answers: body up to 507 bytes only (§5). */
+    uint8_t ans[600];
+    assert_int_equal(frame_encode_answer(ans, sizeof(ans), 0x02, NULL, 0u), 5u);
+    assert_int_equal(frame_encode_answer(ans, sizeof(ans), 0x02, (const uint8_t[508]){0}, 508u), 0u);
+    assert_int_equal(frame_encode_answer(ans, sizeof(ans), 0x02, (const uint8_t[507]){0}, 507u), 512u);
+}
+
+static void test_deframer_backpressure_when_slots_full(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    frame_rx_init(&rx, 20u);
+    uint8_t three[18];
+    memcpy(three, E1, 6u);
+    memcpy(&three[6], E1, 6u);
+    memcpy(&three[12], E1, 6u);
+    size_t taken = frame_rx_feed(&rx, three, sizeof(three), 0u);
+    assert_int_equal(taken, sizeof(three));
+    assert_int_equal(rx.slot_count, 2); /* 2 slots (§4.1); the third is held */
+    assert_true(frame_rx_busy(&rx));
+    /* While a completed frame waits for a slot, no further byte is taken. */
+    assert_int_equal(frame_rx_feed(&rx, E1, sizeof(E1), 0u), 0u);
+    frame_rx_pop(&rx);
+    assert_int_equal(rx.slot_count, 2); /* the held frame moved in */
+    frame_rx_pop(&rx);
+    assert_non_null(frame_rx_peek(&rx));
+    frame_rx_pop(&rx);
+    assert_null(frame_rx_peek(&rx));
+    assert_int_equal(rx.stats.frames_accepted, 3);
+    assert_int_equal(rx.stats.frames_dropped, 0);
+}
+
+static void test_deframer_time_wrap(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    frame_rx_init(&rx, 20u);
+    /* Bytes straddling the u32 ms wrap (TM-2): 10 ms apart is no gap. */
+    assert_int_equal(frame_rx_feed(&rx, E1, 3u, 0xFFFFFFFBu), 3u);
+    frame_rx_poll(&rx, 0x00000005u);
+    assert_int_equal(frame_rx_feed(&rx, &E1[3], 3u, 0x00000005u), 3u);
+    assert_non_null(frame_rx_peek(&rx));
+    assert_int_equal(frame_rx_take_error(&rx, 0x00000030u), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_R1_garbage_reported_once_after_idle, boot),
+        cmocka_unit_test_setup(test_R1_continuous_garbage_one_error_after_stream, boot),
+        cmocka_unit_test_setup(test_R2_zero_length_short_and_long, boot),
+        cmocka_unit_test_setup(test_R2_oversize_reexamines_length_bytes, boot),
+        cmocka_unit_test_setup(test_R3_bad_checksum_then_next_request_answered, boot),
+        cmocka_unit_test_setup(test_R3_request_inside_rejected_candidate_is_found, boot),
+        cmocka_unit_test_setup(test_R4_truncated_frame_reported_then_next_answered, boot),
+        cmocka_unit_test_setup(test_R4_inter_byte_gap_below_timeout_keeps_frame, boot),
+        cmocka_unit_test_setup(test_R4_dropped_byte_costs_one_timeout, boot),
+        cmocka_unit_test_setup(test_R4_gap_inside_frame_then_new_request, boot),
+        cmocka_unit_test_setup(test_R5_flipped_bit_is_checksum_fail, boot),
+        cmocka_unit_test_setup(test_4_4_priority_checksum_over_others, boot),
+        cmocka_unit_test_setup(test_3_looped_back_status_frame_discarded, boot),
+        cmocka_unit_test_setup(test_4_5_back_to_back_requests_answered_in_order, boot),
+        cmocka_unit_test_setup(test_TM_5_tx_busy_loses_nothing, boot),
+        cmocka_unit_test(test_deframer_limits_and_counters),
+        cmocka_unit_test(test_deframer_backpressure_when_slots_full),
+        cmocka_unit_test(test_deframer_time_wrap),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
