@@ -4,6 +4,7 @@ add_executable(slambase-sim slambase_sim.c plant.c)
 target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m)
 target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
 
-add_executable(basectl basectl.c)
+file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)
+add_executable(basectl ${SB_BASECTL_SRC})
 target_link_libraries(basectl PRIVATE sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)

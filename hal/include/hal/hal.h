@@ -13,6 +13,9 @@
 /* ---- programming-error handler ----
  * Called by SB_ASSERT (proto/sb_defs.h). Host backends print file:line and
  * abort; MCU backends make the motors safe and wait for the watchdog. */
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((noreturn))
+#endif
 void sb_assert_fail(const char *file, int line);
 
 /* ---- UART ---- */

@@ -36,6 +36,9 @@ typedef int sb_err_t;
  * The handler is provided by the HAL backend linked into the executable:
  * host backends abort with file:line, MCU backends make the motors safe and
  * wait for the watchdog. */
+#if defined(__GNUC__) || defined(__clang__)
+__attribute__((noreturn))
+#endif
 void sb_assert_fail(const char *file, int line);
 #define SB_ASSERT(cond)                          \
     do {                                         \

@@ -1,0 +1,165 @@
+/* SPDX-License-Identifier: MIT */
+/* Velocity kinematics, limits and ramps (behaviour.md §3). Integer only. */
+#include "slambase/kin.h"
+
+#include "proto/sb_defs.h"
+
+static int32_t sat_s32(int64_t x)
+{
+    if (x > INT32_MAX) {
+        return INT32_MAX;
+    }
+    if (x < INT32_MIN) {
+        return INT32_MIN;
+    }
+    return (int32_t)x;
+}
+
+static int64_t abs_s64(int64_t x)
+{
+    return x < 0 ? -x : x;
+}
+
+/* floor(num / den) for den > 0, without relying on the rounding of / or the
+ * shift of negative numbers (style.md §9). */
+static int64_t floor_div_s64(int64_t num, int64_t den)
+{
+    int64_t q = num / den;
+    if ((num % den) != 0 && num < 0) {
+        q -= 1;
+    }
+    return q;
+}
+
+/* Round to nearest, ties away from zero, den > 0. */
+static int64_t round_div_s64(int64_t num, int64_t den)
+{
+    if (num >= 0) {
+        return (num + den / 2) / den;
+    }
+    return -((-num + den / 2) / den);
+}
+
+int32_t kin_vx_m_s_q16_to_mm_s_q16(int32_t vx_m_s_q16)
+{
+    return sat_s32((int64_t)vx_m_s_q16 * 1000);
+}
+
+void kin_inverse(int32_t v_mm_s_q16, int32_t w_rad_s_q16, int32_t half_track_mm_q16,
+                 int32_t wheel_mm_s_q16[2])
+{
+    SB_ASSERT(wheel_mm_s_q16 != NULL);
+    /* KI-2: (w * R + 2^15) >> 16 is round-half-up; floor division gives the
+     * same result as an arithmetic shift without implementation-defined
+     * behaviour on negative values. |w * R| < 2^62, no overflow. */
+    int64_t wr = floor_div_s64((int64_t)w_rad_s_q16 * half_track_mm_q16 + 32768, 65536);
+    wheel_mm_s_q16[0] = sat_s32((int64_t)v_mm_s_q16 - wr);
+    wheel_mm_s_q16[1] = sat_s32((int64_t)v_mm_s_q16 + wr);
+}
+
+void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
+                 int32_t *v_mm_s_q16, int32_t *w_rad_s_q16)
+{
+    SB_ASSERT(wheel_mm_s_q16 != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
+    SB_ASSERT(half_track_mm_q16 > 0);
+    int64_t vl = wheel_mm_s_q16[0];
+    int64_t vr = wheel_mm_s_q16[1];
+    *v_mm_s_q16 = sat_s32(round_div_s64(vl + vr, 2));
+    /* (vr - vl) mm/s Q16 / (2 R mm Q16) is rad/s; * 2^16 gives Q16.
+     * |vr - vl| < 2^33, so the product stays below 2^49. */
+    *w_rad_s_q16 = sat_s32(round_div_s64((vr - vl) * 65536, 2 * (int64_t)half_track_mm_q16));
+}
+
+static int64_t clamp_s64(int64_t x, int64_t limit)
+{
+    if (x > limit) {
+        return limit;
+    }
+    if (x < -limit) {
+        return -limit;
+    }
+    return x;
+}
+
+void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16)
+{
+    SB_ASSERT(lim != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
+    SB_ASSERT(lim->v_max_mm_s >= 0 && lim->w_max_mrad_s >= 0);
+    int64_t v_lim = (int64_t)lim->v_max_mm_s * 65536;
+    int64_t w_lim = ((int64_t)lim->w_max_mrad_s * 65536) / 1000; /* toward zero */
+    *v_mm_s_q16 = sat_s32(clamp_s64(*v_mm_s_q16, v_lim));
+    *w_rad_s_q16 = sat_s32(clamp_s64(*w_rad_s_q16, w_lim));
+}
+
+void kin_clamp_wheels(int32_t wheel_max_mm_s, int32_t wheel_mm_s_q16[2])
+{
+    SB_ASSERT(wheel_mm_s_q16 != NULL);
+    SB_ASSERT(wheel_max_mm_s >= 0);
+    int64_t lim = (int64_t)wheel_max_mm_s * 65536;
+    int64_t al = abs_s64(wheel_mm_s_q16[0]);
+    int64_t ar = abs_s64(wheel_mm_s_q16[1]);
+    int64_t m = SB_MAX(al, ar);
+    if (m <= lim) {
+        return;
+    }
+    /* |w| * lim < 2^31 * 2^48: fits. C division truncates toward zero, so
+     * |result| <= lim and the faster wheel is exactly +-lim. */
+    wheel_mm_s_q16[0] = sat_s32(((int64_t)wheel_mm_s_q16[0] * lim) / m);
+    wheel_mm_s_q16[1] = sat_s32(((int64_t)wheel_mm_s_q16[1] * lim) / m);
+}
+
+static int32_t step_q16(int32_t rate, uint32_t dt_ms, int64_t den)
+{
+    if (rate <= 0 || dt_ms == 0U) {
+        return 0;
+    }
+    int64_t s = ((int64_t)rate * (int64_t)dt_ms * 65536) / den;
+    return s < 1 ? 1 : sat_s32(s);
+}
+
+int32_t kin_step_mm_s_q16(int32_t rate_mm_s2, uint32_t dt_ms)
+{
+    /* mm/s^2 * ms / 1000 = mm/s */
+    return step_q16(rate_mm_s2, dt_ms, 1000);
+}
+
+int32_t kin_step_rad_s_q16(int32_t rate_mrad_s2, uint32_t dt_ms)
+{
+    /* mrad/s^2 * ms / 10^6 = rad/s */
+    return step_q16(rate_mrad_s2, dt_ms, 1000000);
+}
+
+int32_t kin_approach(int32_t cur, int32_t target, int32_t max_step)
+{
+    SB_ASSERT(max_step >= 0);
+    int64_t c = cur;
+    int64_t t = target;
+    if (t > c) {
+        return (int32_t)((t - c) > max_step ? c + max_step : t);
+    }
+    if (t < c) {
+        return (int32_t)((c - t) > max_step ? c - max_step : t);
+    }
+    return cur;
+}
+
+void kin_ramp_step(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16,
+                   int32_t v_target_mm_s_q16, int32_t w_target_rad_s_q16, uint32_t dt_ms)
+{
+    SB_ASSERT(lim != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
+    int32_t v = *v_mm_s_q16;
+    int32_t acc = kin_step_mm_s_q16(lim->accel_mm_s2, dt_ms);
+    int32_t dec = kin_step_mm_s_q16(lim->decel_mm_s2, dt_ms);
+
+    if ((v > 0 && v_target_mm_s_q16 < 0) || (v < 0 && v_target_mm_s_q16 > 0)) {
+        /* KI-7 sign reversal: brake to zero first, stop there this step. */
+        v = kin_approach(v, 0, dec);
+    } else if (abs_s64(v_target_mm_s_q16) > abs_s64(v)) {
+        v = kin_approach(v, v_target_mm_s_q16, acc);
+    } else {
+        v = kin_approach(v, v_target_mm_s_q16, dec);
+    }
+    *v_mm_s_q16 = v;
+    *w_rad_s_q16 = kin_approach(*w_rad_s_q16, w_target_rad_s_q16,
+                                kin_step_rad_s_q16(lim->ang_accel_mrad_s2, dt_ms));
+}
