@@ -70,18 +70,19 @@ static void write_outputs(const app_t *a)
 void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
 {
     memset(a, 0, sizeof(*a));
-    settings_t defaults;
-    if (cfg == NULL) {
-        settings_defaults(&defaults);
-        cfg = &defaults;
+    settings_t chosen;
+    if (cfg != NULL) {
+        chosen = *cfg;
+    } else {
+        settings_defaults(&chosen);
     }
     hal_watchdog_start(watchdog_ms);
     uint32_t now = hal_time_ms();
     uint32_t serial[3];
     hal_serial_number(serial);
-    a->core.cfg = *cfg; /* enc_read needs the invert flags */
+    a->core.cfg = chosen; /* enc_read needs the invert flags */
     uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
-    core_init(&a->core, cfg, serial, enc, hal_watchdog_caused_reset(), now);
+    core_init(&a->core, &chosen, serial, enc, hal_watchdog_caused_reset(), now);
     /* PW-2: sample the battery before the UART is served. */
     read_inputs(a);
     power_update(&a->core.power, &a->in.power, now);

@@ -35,7 +35,7 @@
     X(BAD_CMD, 0x8001u)                  \
     X(OPERATION_FAIL, 0x8002u)
 
-#define SB_ERR_CODE_ENUM(name, val) FRAME_ERR_##name = val,
+#define SB_ERR_CODE_ENUM(name, val) FRAME_ERR_##name = (val),
 typedef enum { FRAME_ERR_NONE = 0, SB_ERR_CODE_LIST(SB_ERR_CODE_ENUM) } frame_err_t;
 #undef SB_ERR_CODE_ENUM
 

@@ -29,7 +29,7 @@
     X(SEND_EVENT, 0x60u, 1u, false)               \
     X(HEALTH_MGMT, 0x90u, 1u, false)
 
-#define MSG_SUB_ENUM(name, code, min, mw) MSG_SUB_##name = code,
+#define MSG_SUB_ENUM(name, code, min, mw) MSG_SUB_##name = (code),
 typedef enum { MSG_SUB_LIST(MSG_SUB_ENUM) MSG_SUB_USER_DEFINED_MESSAGE = 0xA0u } msg_sub_t;
 #undef MSG_SUB_ENUM
 
@@ -38,7 +38,7 @@ typedef enum { MSG_SUB_LIST(MSG_SUB_ENUM) MSG_SUB_USER_DEFINED_MESSAGE = 0xA0u }
     X(GET_HEALTH, 0x01u, 0u)    \
     X(GET_ERROR, 0x02u, 1u)     \
     X(CLR_ERROR, 0x03u, 4u)
-#define MSG_HEALTH_SUB_ENUM(name, code, min) MSG_HEALTH_##name = code,
+#define MSG_HEALTH_SUB_ENUM(name, code, min) MSG_HEALTH_##name = (code),
 typedef enum { MSG_HEALTH_SUB_LIST(MSG_HEALTH_SUB_ENUM) } msg_health_sub_t;
 #undef MSG_HEALTH_SUB_ENUM
 
@@ -54,7 +54,7 @@ typedef enum { MSG_HEALTH_SUB_LIST(MSG_HEALTH_SUB_ENUM) } msg_health_sub_t;
     X(END_SWEEP, 0x81u)               \
     X(START_VACUUM, 0x82u)            \
     X(END_VACUUM, 0x83u)
-#define MSG_EVENT_ENUM(name, code) MSG_EVENT_##name = code,
+#define MSG_EVENT_ENUM(name, code) MSG_EVENT_##name = (code),
 typedef enum { MSG_EVENT_LIST(MSG_EVENT_ENUM) } msg_event_t;
 #undef MSG_EVENT_ENUM
 
@@ -74,7 +74,7 @@ typedef enum { MSG_EVENT_LIST(MSG_EVENT_ENUM) } msg_event_t;
     X(GO_HOME, 0xA4u)                  \
     X(CANCEL_ACTION, 0xAFu)            \
     X(GET_AUXILIARY_ANCHOR, 0xB0u)
-#define MSG_BASECMD_ENUM(name, code) MSG_BASECMD_##name = code,
+#define MSG_BASECMD_ENUM(name, code) MSG_BASECMD_##name = (code),
 typedef enum { MSG_BASECMD_LIST(MSG_BASECMD_ENUM) MSG_BASECMD_RESERVED = 0xFFu } msg_basecmd_t;
 #undef MSG_BASECMD_ENUM
 
