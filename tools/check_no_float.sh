@@ -23,6 +23,7 @@ if [ $# -lt 1 ]; then
     exit 2
 fi
 build=$1
+build=$(cd "$build" && pwd)
 shift
 [ $# -gt 0 ] || set -- sb_core sb_proto
 if [ ! -d "$build" ]; then
