@@ -100,9 +100,10 @@ static void scan(frame_rx_t *rx)
             rx->need = hdr;
             break;
         }
-        uint16_t len = (flag == FRAME_FLAG_LONG)
-                           ? (uint16_t)((uint16_t)c[1] | (uint16_t)((uint16_t)c[2] << 8))
-                           : (uint16_t)c[1];
+        uint16_t len = c[1];
+        if (flag == FRAME_FLAG_LONG) {
+            len = (uint16_t)(len | ((uint16_t)c[2] << 8));
+        }
         if (len == 0u || (flag == FRAME_FLAG_LONG && len > FRAME_LONG_LEN_MAX)) {
             rx->budget--;
             reject(rx, FRAME_ERR_SIZE_OVERFLOW, &rx->stats.size_overflows); /* R2 */

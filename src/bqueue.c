@@ -44,6 +44,14 @@ sb_err_t bq_post(bq_t *q, uint8_t code, const uint8_t *data, size_t n, uint32_t 
         q->anchor_len = (uint8_t)n; /* the newest report wins (BQ-3) */
     }
     bq_expire(q, now_ms);
+    if (code == (uint8_t)MSG_BASECMD_CANCEL_ACTION) {
+        /* BQ-5: first withdraw every queued, not yet polled move/sweep. */
+        for (uint8_t i = q->n; i > 0u; i--) {
+            if (cancellable(q->e[i - 1u].code) && !is_polled(q, (uint8_t)(i - 1u))) {
+                remove_at(q, (uint8_t)(i - 1u));
+            }
+        }
+    }
     /* BQ-3: de-duplicate against queued, not yet polled entries. */
     for (uint8_t i = 0; i < q->n; i++) {
         if (q->e[i].code == code && !is_polled(q, i)) {
@@ -52,11 +60,6 @@ sb_err_t bq_post(bq_t *q, uint8_t code, const uint8_t *data, size_t n, uint32_t 
         }
     }
     if (code == (uint8_t)MSG_BASECMD_CANCEL_ACTION) {
-        for (uint8_t i = q->n; i > 0u; i--) {
-            if (cancellable(q->e[i - 1u].code) && !is_polled(q, (uint8_t)(i - 1u))) {
-                remove_at(q, (uint8_t)(i - 1u));
-            }
-        }
         if (q->n >= SB_BQ_SLOTS) {
             q->n--; /* replaces the newest entry (BQ-5) */
         }

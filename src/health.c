@@ -49,20 +49,42 @@ static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
     return NULL;
 }
 
-static health_cond_t *find_or_add(health_t *h, uint8_t cat, uint8_t instance)
+/* A slot for a new condition of level lvl when the table is full: a slot
+ * holding nothing, else an unlisted condition of lower level whose level
+ * another tracked condition still carries (so health_flag keeps it), else
+ * any unlisted condition of lower level. It retries at its next report. */
+static health_cond_t *reclaim(health_t *h, uint8_t lvl)
+{
+    health_cond_t *any = NULL;
+    for (uint8_t i = 0; i < h->n_conds; i++) {
+        health_cond_t *c = &h->conds[i];
+        if (!c->listed && !c->cause && !c->raised) {
+            return c;
+        }
+    }
+    for (uint8_t i = 0; i < h->n_conds; i++) {
+        health_cond_t *c = &h->conds[i];
+        if (c->listed || c->level >= lvl) {
+            continue;
+        }
+        any = c;
+        for (uint8_t j = 0; j < h->n_conds; j++) {
+            if (j != i && h->conds[j].level == c->level && (h->conds[j].cause || h->conds[j].listed)) {
+                return c;
+            }
+        }
+    }
+    return any;
+}
+
+static health_cond_t *find_or_add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lvl)
 {
     health_cond_t *c = find(h, cat, instance);
     if (c != NULL) {
         return c;
     }
     if (h->n_conds >= SB_HEALTH_CONDS_MAX) {
-        /* Reuse a slot that holds nothing (not listed, no cause). */
-        for (uint8_t i = 0; i < h->n_conds; i++) {
-            if (!h->conds[i].listed && !h->conds[i].cause && !h->conds[i].raised) {
-                c = &h->conds[i];
-                break;
-            }
-        }
+        c = reclaim(h, lvl);
         if (c == NULL) {
             h->overflows++;
             return NULL;
@@ -120,7 +142,9 @@ static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
     if (c->level >= (uint8_t)HC_LEVEL_ERROR) {
         h->prompt = true;
     }
-    try_list(h, c);
+    if (!c->listed) {
+        try_list(h, c); /* a listed entry keeps its position (HE-3, HE-4) */
+    }
 }
 
 void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
@@ -129,7 +153,8 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT || instance >= k_cat[cat].instances) {
         return;
     }
-    health_cond_t *c = active ? find_or_add(h, (uint8_t)cat, instance)
+    uint8_t lvl = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)k_cat[cat].level);
+    health_cond_t *c = active ? find_or_add(h, (uint8_t)cat, instance, lvl)
                               : find(h, (uint8_t)cat, instance);
     if (c == NULL) {
         return;
@@ -137,7 +162,7 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
     bool was = c->cause;
     c->cause = active;
     if (active) {
-        c->level = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)k_cat[cat].level);
+        c->level = lvl;
     }
     if (k_cat[cat].latched) {
         if (active && !was) {
