@@ -1,0 +1,1205 @@
+/* SPDX-License-Identifier: MIT */
+/* basectl: command-line client for the base's ctrl-bus protocol
+ * (protocol.md). Usage: basectl --help. */
+#include "basectl.h"
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "proto/health_code.h"
+#include "proto/msg.h"
+
+void sb_assert_fail(const char *file, int line)
+{
+    (void)fprintf(stderr, "basectl: internal assertion failed at %s:%d\n", file, line);
+    abort();
+}
+
+/* ---- options ---- */
+
+#define POS_MAX 8
+
+typedef struct {
+    const char *port;
+    long baud;
+    int timeout_ms;
+    bool timeout_given;
+    bool json;
+    const char *command;
+    const char *pos[POS_MAX]; /* positional arguments after the command */
+    int npos;
+    /* command options */
+    const char *clear_code;
+    double for_s;
+    double rate_hz;
+    bool ack;
+    bool short_form;
+    bool expect_idle;
+    long count;
+    long flood;
+    long window;
+} opts_t;
+
+static volatile sig_atomic_t g_sigint;
+bool bc_keep_output;
+
+static void on_sigint(int sig)
+{
+    (void)sig;
+    g_sigint = 1;
+}
+
+static void usage(FILE *f)
+{
+    (void)fputs(
+        "usage: basectl --port PATH [--baud N] [--timeout MS] [--json] COMMAND [args]\n"
+        "\n"
+        "commands:\n"
+        "  info                     CONNECT_BASE v1: model, versions, serial\n"
+        "  conf                     GET_BASE_CONF poses + GET_BINARY_CONF length (hex in "
+        "--json)\n"
+        "  status                   GET_BASE_STATUS: battery %, power bits\n"
+        "  motor                    GET_BASE_MOTOR_DATA: wheel travel, STALL/TRACTION_LOST\n"
+        "  sensors                  GET_BASE_SENSOR_DATA: 16 ranges in mm (0 = none)\n"
+        "  bumpers                  GET_BASE_BUMPER_DATA: bitmap (active-low) and triggered ids\n"
+        "  health [--clear CODE]    GET_HEALTH + GET_ERROR for each entry; or CLR_ERROR CODE\n"
+        "  drive VX OMEGA [--for S] [--rate HZ]\n"
+        "                           SET_V_AND_GET_DEADRECKON (m/s, rad/s) at HZ (20) for S (1.0)\n"
+        "                           seconds, then one zero command; prints the integrated pose\n"
+        "  odom                     one zero-velocity SET_V_AND_GET_DEADRECKON\n"
+        "  poll [--ack]             POLL_BASE_CMD (and POLL_BASE_ANS_CMD with --ack)\n"
+        "  event NAME|CODE          SEND_EVENT, e.g. CORE_DISCONNECT or 0x7F\n"
+        "  echo HEX [--short]       ECHO frame with payload HEX; the reply must be identical\n"
+        "  raw HEX [--none]         send bytes unframed, print every frame that arrives until\n"
+        "                           the line is idle for the timeout (300 ms); --none (alias\n"
+        "                           --expect-idle): success only if nothing arrives\n"
+        "  bench [--count N] [--flood N] [--window N]\n"
+        "                           latency of N (1000) requests; flood of N (100000)\n"
+        "                           pipelined requests with at most --window (32) outstanding\n"
+        "\n"
+        "options:\n"
+        "  --port PATH      serial port (required)\n"
+        "  --baud N         9600 ... 921600, default 115200 (ignored by a pty)\n"
+        "  --timeout MS     answer timeout, default 1000 (raw: idle time, default 300)\n"
+        "  --json           one JSON object on stdout\n"
+        "  --help           this text\n"
+        "\n"
+        "exit codes: 0 ok, 1 usage, 2 port/IO error, 3 error answer, 4 malformed, 5 timeout\n",
+        f);
+}
+
+static bool parse_long(const char *s, long *v)
+{
+    if (s == NULL || *s == '\0') {
+        return false;
+    }
+    char *end = NULL;
+    errno = 0;
+    long x = strtol(s, &end, 0);
+    if (errno != 0 || end == s || *end != '\0') {
+        return false;
+    }
+    *v = x;
+    return true;
+}
+
+static bool parse_double(const char *s, double *v)
+{
+    if (s == NULL || *s == '\0') {
+        return false;
+    }
+    char *end = NULL;
+    errno = 0;
+    double x = strtod(s, &end);
+    if (errno != 0 || end == s || *end != '\0' || !isfinite(x)) {
+        return false;
+    }
+    *v = x;
+    return true;
+}
+
+/* 32-bit code, hex (0x...) or decimal. */
+static bool parse_u32(const char *s, uint32_t *v)
+{
+    if (s == NULL || *s == '\0' || *s == '-') {
+        return false;
+    }
+    char *end = NULL;
+    errno = 0;
+    unsigned long long x = strtoull(s, &end, 0);
+    if (errno != 0 || end == s || *end != '\0' || x > 0xFFFFFFFFull) {
+        return false;
+    }
+    *v = (uint32_t)x;
+    return true;
+}
+
+static int hexval(char c)
+{
+    if (c >= '0' && c <= '9') {
+        return c - '0';
+    }
+    if (c >= 'a' && c <= 'f') {
+        return c - 'a' + 10;
+    }
+    if (c >= 'A' && c <= 'F') {
+        return c - 'A' + 10;
+    }
+    return -1;
+}
+
+/* Hex bytes from one or more arguments: "AA55", "AA 55", "aa:55", "0xAA,0x55". */
+static bool parse_hex_args(const char *const *args, int nargs, uint8_t *out, size_t cap,
+                           size_t *n)
+{
+    size_t k = 0;
+    for (int a = 0; a < nargs; a++) {
+        const char *s = args[a];
+        while (*s != '\0') {
+            if (*s == ' ' || *s == '\t' || *s == ':' || *s == ',' || *s == '-' || *s == '\n') {
+                s++;
+                continue;
+            }
+            if (s[0] == '0' && (s[1] == 'x' || s[1] == 'X')) {
+                s += 2;
+                continue;
+            }
+            int hi = hexval(s[0]);
+            int lo = hexval(s[1]);
+            if (hi < 0 || lo < 0) {
+                return false;
+            }
+            if (k >= cap) {
+                return false;
+            }
+            out[k++] = (uint8_t)((hi << 4) | lo);
+            s += 2;
+        }
+    }
+    *n = k;
+    return true;
+}
+
+static int usage_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static int usage_error(const char *fmt, ...)
+{
+    (void)fputs("basectl: ", stderr);
+    va_list ap;
+    va_start(ap, fmt);
+    (void)vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    (void)fputs("\n(see basectl --help)\n", stderr);
+    return BC_EXIT_USAGE;
+}
+
+static bool looks_negative_number(const char *s)
+{
+    return s[0] == '-' && ((s[1] >= '0' && s[1] <= '9') || s[1] == '.');
+}
+
+/* Returns -1 to continue, or an exit code. */
+static int parse_args(int argc, char **argv, opts_t *o)
+{
+    memset(o, 0, sizeof(*o));
+    o->baud = 115200;
+    o->timeout_ms = 1000;
+    o->for_s = 1.0;
+    o->rate_hz = 20.0;
+    o->count = 1000;
+    o->flood = 100000;
+    o->window = 32;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *next = (i + 1 < argc) ? argv[i + 1] : NULL;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return BC_EXIT_OK;
+        }
+        if (a[0] == '-' && a[1] == '-' && !looks_negative_number(a)) {
+            bool takes_value = strcmp(a, "--port") == 0 || strcmp(a, "--baud") == 0 ||
+                               strcmp(a, "--timeout") == 0 || strcmp(a, "--clear") == 0 ||
+                               strcmp(a, "--for") == 0 || strcmp(a, "--rate") == 0 ||
+                               strcmp(a, "--count") == 0 || strcmp(a, "--flood") == 0 ||
+                               strcmp(a, "--window") == 0;
+            if (takes_value && next == NULL) {
+                return usage_error("option %s needs a value", a);
+            }
+            long lv = 0;
+            if (strcmp(a, "--port") == 0) {
+                o->port = next;
+            } else if (strcmp(a, "--baud") == 0) {
+                if (!parse_long(next, &o->baud) || o->baud <= 0) {
+                    return usage_error("bad --baud value '%s'", next);
+                }
+            } else if (strcmp(a, "--timeout") == 0) {
+                if (!parse_long(next, &lv) || lv < 1 || lv > 600000) {
+                    return usage_error("bad --timeout value '%s' (1..600000 ms)", next);
+                }
+                o->timeout_ms = (int)lv;
+                o->timeout_given = true;
+            } else if (strcmp(a, "--json") == 0) {
+                o->json = true;
+            } else if (strcmp(a, "--clear") == 0) {
+                o->clear_code = next;
+            } else if (strcmp(a, "--for") == 0) {
+                if (!parse_double(next, &o->for_s) || o->for_s < 0.0 || o->for_s > 86400.0) {
+                    return usage_error("bad --for value '%s' (seconds, 0..86400)", next);
+                }
+            } else if (strcmp(a, "--rate") == 0) {
+                if (!parse_double(next, &o->rate_hz) || o->rate_hz < 0.1 ||
+                    o->rate_hz > 1000.0) {
+                    return usage_error("bad --rate value '%s' (0.1..1000 Hz)", next);
+                }
+            } else if (strcmp(a, "--count") == 0) {
+                if (!parse_long(next, &o->count) || o->count < 0 || o->count > 100000000) {
+                    return usage_error("bad --count value '%s'", next);
+                }
+            } else if (strcmp(a, "--flood") == 0) {
+                if (!parse_long(next, &o->flood) || o->flood < 0 || o->flood > 100000000) {
+                    return usage_error("bad --flood value '%s'", next);
+                }
+            } else if (strcmp(a, "--window") == 0) {
+                if (!parse_long(next, &o->window) || o->window < 1 || o->window > 256) {
+                    return usage_error("bad --window value '%s' (1..256)", next);
+                }
+            } else if (strcmp(a, "--ack") == 0) {
+                o->ack = true;
+            } else if (strcmp(a, "--short") == 0) {
+                o->short_form = true;
+            } else if (strcmp(a, "--expect-idle") == 0 || strcmp(a, "--none") == 0) {
+                o->expect_idle = true;
+            } else {
+                return usage_error("unknown option %s", a);
+            }
+            if (takes_value) {
+                i++;
+            }
+            continue;
+        }
+        if (o->command == NULL) {
+            o->command = a;
+        } else if (o->npos < POS_MAX) {
+            o->pos[o->npos++] = a;
+        } else {
+            return usage_error("too many arguments at '%s'", a);
+        }
+    }
+    if (o->command == NULL) {
+        usage(stderr);
+        return BC_EXIT_USAGE;
+    }
+    return -1;
+}
+
+/* ---- helpers ---- */
+
+static const char *kind_name(uint8_t component, uint8_t kind)
+{
+    static const struct {
+        uint8_t comp;
+        uint8_t kind;
+        const char *name;
+    } k_kinds[] = {
+        {HC_COMP_SYSTEM, 0x01u, "EMERGENCY_STOP"},  {HC_COMP_SYSTEM, 0x02u, "TEMPERATURE_HIGH"},
+        {HC_COMP_SYSTEM, 0x03u, "TEMPERATURE_LOW"}, {HC_COMP_SYSTEM, 0x07u, "BRAKE_RELEASED"},
+        {HC_COMP_SYSTEM, 0x80u, "CORE_LINK_LOST"},  {HC_COMP_SYSTEM, 0x81u, "CONFIG_DEFAULTS"},
+        {HC_COMP_SYSTEM, 0x82u, "WATCHDOG_RESET"},  {HC_COMP_SYSTEM, 0x83u, "LINK_ERRORS"},
+        {HC_COMP_POWER, 0x00u, "CONTROLLER_DOWN"},  {HC_COMP_POWER, 0x01u, "LOW"},
+        {HC_COMP_POWER, 0x02u, "OVER_CURRENT"},     {HC_COMP_MOTION, 0x00u, "CONTROLLER_DOWN"},
+        {HC_COMP_MOTION, 0x01u, "MOTOR_ALARM"},     {HC_COMP_MOTION, 0x02u, "ODOMETRY_DOWN"},
+        {HC_COMP_MOTION, 0x04u, "BRUSH_STALL"},     {HC_COMP_SENSOR, 0x00u, "CONTROLLER_DOWN"},
+        {HC_COMP_SENSOR, 0x01u, "BUMPER_DOWN"},     {HC_COMP_SENSOR, 0x02u, "CLIFF_DOWN"},
+        {HC_COMP_SENSOR, 0x03u, "SONAR_DOWN"},      {HC_COMP_SENSOR, 0x05u, "MAGTAPE_TRIGGERED"},
+        {HC_COMP_SENSOR, 0x06u, "MAG_SELF_TEST_FAIL"}, {HC_COMP_SENSOR, 0x11u, "DUSTBIN"},
+    };
+    for (size_t i = 0; i < SB_ARRAY_LEN(k_kinds); i++) {
+        if (k_kinds[i].comp == component && k_kinds[i].kind == kind) {
+            return k_kinds[i].name;
+        }
+    }
+    return "?";
+}
+
+static int malformed_len(const char *what, size_t got, const char *want, const bc_frame_t *ans)
+{
+    char hex[3u * FRAME_MAX_SIZE + 1u];
+    bc_hex(hex, sizeof(hex), ans->raw, ans->raw_len);
+    return bc_fail(BC_EXIT_MALFORMED, "malformed", "%s answer has a %zu-byte body (expected %s): %s",
+                   what, got, want, hex);
+}
+
+static void out_version(bc_out_t *o, const char *key, uint16_t v)
+{
+    char s[16];
+    (void)snprintf(s, sizeof(s), "%u.%u", (unsigned)(v >> 8), (unsigned)(v & 0xFFu));
+    bc_out_str(o, key, s);
+}
+
+static double q16(int32_t v)
+{
+    return (double)v / 65536.0;
+}
+
+static double uq16(uint32_t v)
+{
+    return (double)v / 65536.0;
+}
+
+static double q8(int32_t v)
+{
+    return (double)v / 256.0;
+}
+
+/* Round to nearest, ties away from zero, into Q16 (protocol.md §0, §12). */
+static bool to_q16(double v, int32_t *out)
+{
+    double r = round(v * 65536.0);
+    if (!(r >= (double)INT32_MIN && r <= (double)INT32_MAX)) {
+        return false;
+    }
+    *out = (int32_t)r;
+    return true;
+}
+
+static void out_motor_flags(bc_out_t *o, const char *key, uint8_t status)
+{
+    bc_out_arr_begin(o, key);
+    if ((status & MSG_MOTOR_STALL) != 0u) {
+        bc_out_str(o, NULL, "STALL");
+    }
+    if ((status & MSG_MOTOR_TRACTION_LOST) != 0u) {
+        bc_out_str(o, NULL, "TRACTION_LOST");
+    }
+    if ((status & (uint8_t)~(MSG_MOTOR_STALL | MSG_MOTOR_TRACTION_LOST)) != 0u) {
+        char s[16];
+        (void)snprintf(s, sizeof(s), "0x%02X",
+                       (unsigned)(status & (uint8_t)~(MSG_MOTOR_STALL | MSG_MOTOR_TRACTION_LOST)));
+        bc_out_str(o, NULL, s);
+    }
+    bc_out_arr_end(o);
+}
+
+/* ---- commands ---- */
+
+typedef struct {
+    bc_link_t *l;
+    bc_out_t *o;
+    const opts_t *opt;
+} ctx_t;
+
+static int simple_ctrl(ctx_t *c, uint8_t sub, bc_frame_t *ans, const uint8_t **body, size_t *n)
+{
+    uint8_t pl[4];
+    cur_w_t w = cur_w_init(pl, sizeof(pl));
+    (void)msg_req_encode_simple(&w, sub);
+    return bc_ctrl(c->l, pl, w.used, ans, body, n);
+}
+
+static int cmd_info(ctx_t *c)
+{
+    uint8_t pl[8];
+    cur_w_t w = cur_w_init(pl, sizeof(pl));
+    msg_connect_req_t req = {MSG_PROTOCOL_VERSION};
+    (void)msg_connect_req_encode(&w, &req);
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = bc_ctrl(c->l, pl, w.used, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    msg_connect_ans_t m;
+    bool legacy = false;
+    if (!msg_connect_ans_decode(body, n, &m, &legacy)) {
+        return malformed_len("CONNECT_BASE", n, "39 or 28", &ans);
+    }
+    bc_out_t *o = c->o;
+    bc_out_str(o, "model", m.model);
+    out_version(o, "fw_version", m.fw_version);
+    bc_out_int(o, "fw_version_raw", m.fw_version);
+    bc_out_str(o, "fw_suffix", m.fw_suffix);
+    out_version(o, "hw_version", m.hw_version);
+    bc_out_int(o, "hw_version_raw", m.hw_version);
+    bc_out_arr_begin(o, "serial");
+    for (size_t i = 0; i < 3u; i++) {
+        bc_out_hex(o, NULL, m.serial[i], 8);
+    }
+    bc_out_arr_end(o);
+    bc_out_bool(o, "legacy_layout", legacy);
+    bc_out_int(o, "answer_len", (long long)n);
+    return BC_EXIT_OK;
+}
+
+static void out_poses(bc_out_t *o, const char *key, const msg_pose_t *p, uint8_t count)
+{
+    bc_out_arr_begin(o, key);
+    for (uint8_t i = 0; i < count && i < MSG_POSES_MAX; i++) {
+        bc_out_obj_begin(o, NULL);
+        bc_out_num(o, "x_mm", q8(p[i].x_mm_q8));
+        bc_out_num(o, "y_mm", q8(p[i].y_mm_q8));
+        bc_out_num(o, "z_mm", q8(p[i].z_mm_q8));
+        bc_out_num(o, "angle_deg", (double)p[i].angle_deg_q8 / 256.0);
+        bc_out_obj_end(o);
+    }
+    bc_out_arr_end(o);
+}
+
+static int cmd_conf(ctx_t *c)
+{
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_CONF, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    msg_base_conf_ans_t m;
+    if (!msg_base_conf_ans_decode(body, n, &m)) {
+        return malformed_len("GET_BASE_CONF", n, "264 with counts <= 8", &ans);
+    }
+    bc_out_t *o = c->o;
+    bc_out_str(o, "base_type", m.base_type == 0u ? "circle" : m.base_type == 1u ? "square" : "?");
+    bc_out_int(o, "base_type_code", m.base_type);
+    bc_out_num(o, "radius_mm", (double)m.radius_mm_q8 / 256.0);
+    bc_out_int(o, "motor_type", m.motor_type);
+    bc_out_int(o, "sensor_num", m.sensor_num);
+    out_poses(o, "sensors", m.sensors, m.sensor_num);
+    bc_out_int(o, "bumper_num", m.bumper_num);
+    out_poses(o, "bumpers", m.bumpers, m.bumper_num);
+
+    rc = simple_ctrl(c, MSG_SUB_GET_BINARY_CONF, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    if (n < 1u || n > FRAME_ANS_BODY_MAX) {
+        return malformed_len("GET_BINARY_CONF", n, "1..507", &ans);
+    }
+    bc_out_obj_begin(o, "binary_conf");
+    bc_out_int(o, "length", (long long)n);
+    if (o->json) {
+        char hex[3u * FRAME_MAX_SIZE + 1u];
+        bc_hex(hex, sizeof(hex), body, n);
+        bc_out_str(o, "hex", hex);
+    }
+    bc_out_obj_end(o);
+    return BC_EXIT_OK;
+}
+
+static int cmd_status(ctx_t *c)
+{
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_STATUS, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    msg_status_ans_t m;
+    if (!msg_status_ans_decode(body, n, &m)) {
+        return malformed_len("GET_BASE_STATUS", n, "2", &ans);
+    }
+    static const struct {
+        uint8_t bit;
+        const char *name;
+    } k_bits[] = {
+        {MSG_POWER_CHARGING, "CHARGING"},
+        {MSG_POWER_DC_CONNECTED, "DC_CONNECTED"},
+        {MSG_POWER_ON_DOCK, "ON_DOCK"},
+        {MSG_POWER_DOCK_DETECTED, "DOCK_DETECTED"},
+        {MSG_POWER_DOCK_CONTACTED, "DOCK_CONTACTED"},
+        {MSG_POWER_DOCK_NEGOTIATING, "DOCK_NEGOTIATING"},
+        {0x40u, "BIT6"},
+        {0x80u, "BIT7"},
+    };
+    bc_out_t *o = c->o;
+    bc_out_int(o, "battery_pct", m.battery_pct);
+    bc_out_hex(o, "power_status", m.power_status, 2);
+    bc_out_arr_begin(o, "power");
+    for (size_t i = 0; i < SB_ARRAY_LEN(k_bits); i++) {
+        if ((m.power_status & k_bits[i].bit) != 0u) {
+            bc_out_str(o, NULL, k_bits[i].name);
+        }
+    }
+    bc_out_arr_end(o);
+    return BC_EXIT_OK;
+}
+
+static int cmd_motor(ctx_t *c)
+{
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_MOTOR_DATA, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    msg_motor_data_ans_t m;
+    if (!msg_motor_data_ans_decode(body, n, &m)) {
+        return malformed_len("GET_BASE_MOTOR_DATA", n, "9", &ans);
+    }
+    bc_out_t *o = c->o;
+    bc_out_int(o, "left_mm", m.left_mm);
+    bc_out_int(o, "right_mm", m.right_mm);
+    bc_out_hex(o, "motor_status", m.motor_status, 2);
+    out_motor_flags(o, "flags", m.motor_status);
+    return BC_EXIT_OK;
+}
+
+static int cmd_sensors(ctx_t *c)
+{
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_SENSOR_DATA, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    msg_sensor_data_ans_t m;
+    if (!msg_sensor_data_ans_decode(body, n, &m)) {
+        return malformed_len("GET_BASE_SENSOR_DATA", n, "64", &ans);
+    }
+    bc_out_arr_begin(c->o, "ranges_mm");
+    for (size_t i = 0; i < MSG_RANGE_SENSORS; i++) {
+        bc_out_num(c->o, NULL, uq16(m.range_mm_q16[i]));
+    }
+    bc_out_arr_end(c->o);
+    return BC_EXIT_OK;
+}
+
+static int cmd_bumpers(ctx_t *c)
+{
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_BUMPER_DATA, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    msg_bumper_ans_t m;
+    if (!msg_bumper_ans_decode(body, n, &m)) {
+        return malformed_len("GET_BASE_BUMPER_DATA", n, "4", &ans);
+    }
+    bc_out_t *o = c->o;
+    bc_out_hex(o, "bitmap", m.bitmap_active_low, 8);
+    bc_out_int(o, "bitmap_value", (long long)m.bitmap_active_low);
+    bc_out_arr_begin(o, "triggered");
+    for (unsigned i = 0; i < 32u; i++) {
+        if ((m.bitmap_active_low & (1u << i)) == 0u) { /* active-low */
+            bc_out_int(o, NULL, (long long)i);
+        }
+    }
+    bc_out_arr_end(o);
+    return BC_EXIT_OK;
+}
+
+static int health_req(ctx_t *c, const msg_health_req_t *req, bc_frame_t *ans,
+                      const uint8_t **body, size_t *n)
+{
+    uint8_t pl[8];
+    cur_w_t w = cur_w_init(pl, sizeof(pl));
+    (void)msg_health_req_encode(&w, req);
+    return bc_ctrl(c->l, pl, w.used, ans, body, n);
+}
+
+static int cmd_health(ctx_t *c)
+{
+    bc_out_t *o = c->o;
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    if (c->opt->clear_code != NULL) {
+        uint32_t code = 0;
+        if (!parse_u32(c->opt->clear_code, &code)) {
+            return usage_error("bad --clear code '%s' (32-bit, hex 0x... or decimal)",
+                               c->opt->clear_code);
+        }
+        msg_health_req_t req = {MSG_HEALTH_CLR_ERROR, 0u, code};
+        int rc = health_req(c, &req, &ans, &body, &n);
+        if (rc != BC_EXIT_OK) {
+            return rc;
+        }
+        if (n != 0u) {
+            return malformed_len("CLR_ERROR", n, "0", &ans);
+        }
+        bc_out_hex(o, "clear_code", code, 8);
+        bc_out_bool(o, "cleared", true);
+        return BC_EXIT_OK;
+    }
+    msg_health_req_t req = {MSG_HEALTH_GET_HEALTH, 0u, 0u};
+    int rc = health_req(c, &req, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    msg_health_ans_t h;
+    if (!msg_health_ans_decode(body, n, &h)) {
+        return malformed_len("GET_HEALTH", n, "2", &ans);
+    }
+    bc_out_hex(o, "health_flag", h.health_flag, 2);
+    bc_out_arr_begin(o, "levels");
+    if ((h.health_flag & 1u) != 0u) {
+        bc_out_str(o, NULL, "WARN");
+    }
+    if ((h.health_flag & 2u) != 0u) {
+        bc_out_str(o, NULL, "ERROR");
+    }
+    if ((h.health_flag & 4u) != 0u) {
+        bc_out_str(o, NULL, "FATAL");
+    }
+    bc_out_arr_end(o);
+    bc_out_int(o, "count", h.error_count);
+    bc_out_arr_begin(o, "errors");
+    for (unsigned id = 0; id < h.error_count; id++) {
+        msg_health_req_t ereq = {MSG_HEALTH_GET_ERROR, (uint8_t)id, 0u};
+        rc = health_req(c, &ereq, &ans, &body, &n);
+        if (rc != BC_EXIT_OK) {
+            return rc;
+        }
+        msg_error_ans_t e;
+        if (!msg_error_ans_decode(body, n, &e)) {
+            return malformed_len("GET_ERROR", n, "36", &ans);
+        }
+        uint8_t level_byte = (uint8_t)(e.error_code >> 24);
+        uint8_t comp = hc_component(e.error_code);
+        uint8_t kind = hc_kind(e.error_code);
+        bc_out_obj_begin(o, NULL);
+        bc_out_int(o, "id", id);
+        bc_out_hex(o, "code", e.error_code, 8);
+        bc_out_str(o, "level", hc_level_name(hc_level_from_byte(level_byte)));
+        bc_out_int(o, "level_byte", level_byte);
+        bc_out_str(o, "component", hc_component_name(comp));
+        bc_out_int(o, "component_id", comp);
+        bc_out_str(o, "kind", kind_name(comp, kind));
+        bc_out_hex(o, "kind_id", kind, 2);
+        bc_out_int(o, "instance", hc_instance(e.error_code));
+        bc_out_str(o, "message", e.message);
+        bc_out_obj_end(o);
+    }
+    bc_out_arr_end(o);
+    return BC_EXIT_OK;
+}
+
+/* One SET_V_AND_GET_DEADRECKON exchange. */
+static int setv(ctx_t *c, int32_t vx_q16, int32_t w_q16, msg_dr_ans_t *dr, bool *legacy)
+{
+    uint8_t pl[16];
+    cur_w_t w = cur_w_init(pl, sizeof(pl));
+    msg_setv_req_t req = {vx_q16, 0, w_q16};
+    (void)msg_setv_req_encode(&w, &req);
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = bc_ctrl(c->l, pl, w.used, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    if (!msg_dr_ans_decode(body, n, dr, legacy)) {
+        return malformed_len("SET_V_AND_GET_DEADRECKON", n, "17 or 13", &ans);
+    }
+    return BC_EXIT_OK;
+}
+
+static int cmd_odom(ctx_t *c)
+{
+    msg_dr_ans_t dr;
+    bool legacy = false;
+    int rc = setv(c, 0, 0, &dr, &legacy);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    bc_out_t *o = c->o;
+    bc_out_num(o, "dx_mm", q16(dr.dx_mm_q16));
+    bc_out_num(o, "dy_mm", q16(dr.dy_mm_q16));
+    bc_out_num(o, "dtheta_deg", q16(dr.dtheta_deg_q16));
+    bc_out_hex(o, "motor_status", dr.motor_status, 2);
+    out_motor_flags(o, "flags", dr.motor_status);
+    if (legacy) {
+        bc_out_str(o, "timestamp_ms", "absent (legacy 13-byte layout)");
+    } else {
+        bc_out_int(o, "timestamp_ms", (long long)dr.timestamp_ms);
+    }
+    bc_out_bool(o, "legacy_layout", legacy);
+    return BC_EXIT_OK;
+}
+
+typedef struct {
+    double x_mm;
+    double y_mm;
+    double theta_rad;
+} pose_t;
+
+/* pose ⊕ (dx, dy, dθ): the increment is in the robot frame at the start of
+ * the interval (protocol.md §9.10). */
+static void compose(pose_t *p, const msg_dr_ans_t *dr)
+{
+    double dx = q16(dr->dx_mm_q16);
+    double dy = q16(dr->dy_mm_q16);
+    double dth = q16(dr->dtheta_deg_q16) * M_PI / 180.0;
+    double cs = cos(p->theta_rad);
+    double sn = sin(p->theta_rad);
+    p->x_mm += dx * cs - dy * sn;
+    p->y_mm += dx * sn + dy * cs;
+    p->theta_rad = remainder(p->theta_rad + dth, 2.0 * M_PI);
+}
+
+static void sleep_until_us(uint64_t t_us)
+{
+    struct timespec ts = {(time_t)(t_us / 1000000u), (long)((t_us % 1000000u) * 1000u)};
+    /* EINTR (SIGINT) simply ends the sleep early; the caller checks g_sigint. */
+    (void)clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL);
+}
+
+static int cmd_drive(ctx_t *c)
+{
+    if (c->opt->npos != 2) {
+        return usage_error("drive needs VX (m/s) and OMEGA (rad/s)%s", "");
+    }
+    double vx = 0.0;
+    double om = 0.0;
+    if (!parse_double(c->opt->pos[0], &vx) || !parse_double(c->opt->pos[1], &om)) {
+        return usage_error("drive: bad number in '%s'", c->opt->pos[0]);
+    }
+    int32_t vx_q16 = 0;
+    int32_t om_q16 = 0;
+    if (!to_q16(vx, &vx_q16) || !to_q16(om, &om_q16)) {
+        return usage_error("drive: value out of the Q16 range%s", "");
+    }
+    long cycles = lround(c->opt->for_s * c->opt->rate_hz);
+    uint64_t period_us = (uint64_t)llround(1e6 / c->opt->rate_hz);
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_sigint;
+    (void)sigemptyset(&sa.sa_mask);
+    (void)sigaction(SIGINT, &sa, NULL);
+
+    pose_t pose = {0.0, 0.0, 0.0};
+    long answers = 0;
+    long sent = 0;
+    bool legacy = false;
+    int rc = BC_EXIT_OK;
+    uint64_t t_next = bc_now_us();
+    uint32_t ts_first = 0;
+    uint32_t ts_last = 0;
+    for (long i = 0; i < cycles && g_sigint == 0; i++) {
+        msg_dr_ans_t dr;
+        sent++;
+        rc = setv(c, vx_q16, om_q16, &dr, &legacy);
+        if (rc != BC_EXIT_OK) {
+            break;
+        }
+        if (answers == 0) {
+            ts_first = dr.timestamp_ms;
+        }
+        ts_last = dr.timestamp_ms;
+        answers++;
+        compose(&pose, &dr);
+        t_next += period_us;
+        if (i + 1 < cycles) {
+            sleep_until_us(t_next);
+        }
+    }
+    /* Always stop: one all-zero command, also after an error or SIGINT. */
+    msg_dr_ans_t dr;
+    sent++;
+    int rc_stop = setv(c, 0, 0, &dr, &legacy);
+    if (rc_stop == BC_EXIT_OK) {
+        answers++;
+        compose(&pose, &dr);
+        ts_last = dr.timestamp_ms;
+    }
+    if (rc == BC_EXIT_OK) {
+        rc = rc_stop;
+    }
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    bc_out_t *o = c->o;
+    bc_out_int(o, "answers", answers);
+    bc_out_int(o, "sent", sent);
+    bc_out_num(o, "x_mm", round(pose.x_mm * 1000.0) / 1000.0);
+    bc_out_num(o, "y_mm", round(pose.y_mm * 1000.0) / 1000.0);
+    bc_out_num(o, "heading_deg", round(pose.theta_rad * 180.0 / M_PI * 1000.0) / 1000.0);
+    bc_out_hex(o, "vx_q16", (uint32_t)vx_q16, 8);
+    bc_out_hex(o, "omega_q16", (uint32_t)om_q16, 8);
+    if (!legacy) {
+        bc_out_int(o, "base_elapsed_ms", (long long)(uint32_t)(ts_last - ts_first));
+    }
+    bc_out_bool(o, "interrupted", g_sigint != 0);
+    return BC_EXIT_OK;
+}
+
+static int cmd_poll(ctx_t *c)
+{
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = simple_ctrl(c, MSG_SUB_POLL_BASE_CMD, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    msg_poll_ans_t m;
+    if (!msg_poll_ans_decode(body, n, &m)) {
+        return malformed_len("POLL_BASE_CMD", n, "0 or >= 2", &ans);
+    }
+    bc_out_t *o = c->o;
+    if (!m.present) {
+        bc_out_str(o, "command", "none");
+    } else {
+        const char *name = msg_basecmd_name(m.code);
+        bc_out_str(o, "command", name != NULL ? name : "unknown");
+        bc_out_hex(o, "code", m.code, 2);
+        char hex[3u * MSG_BASECMD_DATA_MAX + 1u];
+        bc_hex(hex, sizeof(hex), m.data, m.data_len);
+        bc_out_str(o, "data", hex);
+        if (m.code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
+            msg_anchor_report_t a;
+            if (msg_anchor_report_decode(m.data, m.data_len, &a)) {
+                bc_out_int(o, "anchor_type", a.anchor_type);
+                bc_out_bool(o, "bearing_valid", a.bearing_valid);
+                bc_out_arr_begin(o, "anchors");
+                for (uint8_t i = 0; i < a.count; i++) {
+                    bc_out_obj_begin(o, NULL);
+                    bc_out_int(o, "id", a.anchors[i].id);
+                    bc_out_num(o, "range_mm", (double)a.anchors[i].range_mm_q8 / 256.0);
+                    bc_out_num(o, "bearing_deg", q8(a.anchors[i].bearing_deg_q8));
+                    bc_out_int(o, "quality_pct", a.anchors[i].quality_pct);
+                    bc_out_obj_end(o);
+                }
+                bc_out_arr_end(o);
+            } else {
+                bc_out_str(o, "anchors", "undecodable");
+            }
+        }
+    }
+    if (c->opt->ack && m.present) {
+        rc = simple_ctrl(c, MSG_SUB_POLL_BASE_ANS_CMD, &ans, &body, &n);
+        if (rc != BC_EXIT_OK) {
+            return rc;
+        }
+        if (n != 0u) {
+            return malformed_len("POLL_BASE_ANS_CMD", n, "0", &ans);
+        }
+    }
+    bc_out_bool(o, "acked", c->opt->ack && m.present);
+    return BC_EXIT_OK;
+}
+
+static int cmd_event(ctx_t *c)
+{
+    if (c->opt->npos != 1) {
+        return usage_error("event needs a NAME (e.g. CORE_DISCONNECT) or a code (0x7F)%s", "");
+    }
+    const char *arg = c->opt->pos[0];
+    uint8_t code = 0;
+    if (!msg_event_from_name(arg, &code)) {
+        long v = 0;
+        if (!parse_long(arg, &v) || v < 0 || v > 255) {
+            (void)fputs("known events:", stderr);
+#define EV_NAME(name, val) (void)fputs(" " #name, stderr);
+            MSG_EVENT_LIST(EV_NAME)
+#undef EV_NAME
+            (void)fputc('\n', stderr);
+            return usage_error("unknown event '%s'", arg);
+        }
+        code = (uint8_t)v;
+    }
+    uint8_t pl[4];
+    cur_w_t w = cur_w_init(pl, sizeof(pl));
+    msg_event_req_t req = {code};
+    (void)msg_event_req_encode(&w, &req);
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = bc_ctrl(c->l, pl, w.used, &ans, &body, &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    if (n != 0u) {
+        return malformed_len("SEND_EVENT", n, "0", &ans);
+    }
+    const char *name = msg_event_name(code);
+    bc_out_str(c->o, "event", name != NULL ? name : "unknown");
+    bc_out_hex(c->o, "code", code, 2);
+    bc_out_bool(c->o, "accepted", true);
+    return BC_EXIT_OK;
+}
+
+static int cmd_echo(ctx_t *c)
+{
+    uint8_t payload[FRAME_MAX_SIZE];
+    size_t n = 0;
+    if (!parse_hex_args(c->opt->pos, c->opt->npos, payload, sizeof(payload), &n)) {
+        return usage_error("echo: bad hex payload%s", "");
+    }
+    size_t max = c->opt->short_form ? FRAME_SHORT_LEN_MAX - 1u : FRAME_LONG_LEN_MAX - 1u;
+    if (n > max) {
+        return usage_error("echo: payload too long for this frame format%s", "");
+    }
+    uint8_t req[FRAME_MAX_SIZE];
+    size_t rn = frame_encode(req, sizeof(req), !c->opt->short_form, FRAME_CMD_ECHO, payload, n);
+    SB_ASSERT(rn > 0u);
+    bc_frame_t ans;
+    int rc = bc_exchange(c->l, req, rn, &ans);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    char hs[3u * FRAME_MAX_SIZE + 1u];
+    char ha[3u * FRAME_MAX_SIZE + 1u];
+    bc_hex(hs, sizeof(hs), req, rn);
+    bc_hex(ha, sizeof(ha), ans.raw, ans.raw_len);
+    if (ans.raw_len != rn || memcmp(ans.raw, req, rn) != 0) {
+        if (ans.flag == FRAME_FLAG_LONG && ans.cmd == FRAME_CMD_ANS_RXERR &&
+            ans.payload_len == 2u) {
+            const uint8_t *p = bc_frame_payload(&ans);
+            uint16_t code = (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
+            return bc_fail(BC_EXIT_ERRANS, frame_err_name(code),
+                           "echo answered with ANS_RXERR 0x%04X %s", (unsigned)code,
+                           frame_err_name(code));
+        }
+        return bc_fail(BC_EXIT_MALFORMED, "echo_mismatch", "echo mismatch: sent %s, got %s", hs,
+                       ha);
+    }
+    bc_out_str(c->o, "frame", c->opt->short_form ? "short" : "long");
+    bc_out_int(c->o, "payload_len", (long long)n);
+    bc_out_str(c->o, "sent", hs);
+    bc_out_str(c->o, "received", ha);
+    bc_out_bool(c->o, "identical", true);
+    return BC_EXIT_OK;
+}
+
+/* Describes one received frame. */
+static void out_rx_frame(bc_out_t *o, const bc_frame_t *f, uint64_t t_us)
+{
+    char hex[3u * FRAME_MAX_SIZE + 1u];
+    bc_hex(hex, sizeof(hex), f->raw, f->raw_len);
+    bc_out_obj_begin(o, NULL);
+    bc_out_str(o, "hex", hex);
+    bc_out_int(o, "size", (long long)f->raw_len);
+    bc_out_str(o, "format", f->flag == FRAME_FLAG_LONG ? "long" : "short");
+    bc_out_hex(o, "status", f->cmd, 2);
+    bc_out_int(o, "body_len", (long long)f->payload_len);
+    if (f->cmd == FRAME_CMD_ANS) {
+        bc_out_str(o, "status_name", "ANS");
+    } else if (f->cmd == FRAME_CMD_ANS_RXERR) {
+        bc_out_str(o, "status_name", "ANS_RXERR");
+        if (f->payload_len == 2u) {
+            const uint8_t *p = bc_frame_payload(f);
+            uint16_t code = (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
+            bc_out_hex(o, "error_code", code, 4);
+            bc_out_str(o, "error_name", frame_err_name(code));
+        }
+    } else if (f->cmd == FRAME_CMD_SYNC || f->cmd == FRAME_CMD_ECHO) {
+        bc_out_str(o, "status_name", f->cmd == FRAME_CMD_SYNC ? "SYNC_ECHO" : "ECHO");
+    } else {
+        bc_out_str(o, "status_name", "?");
+    }
+    bc_out_int(o, "t_ms", (long long)(t_us / 1000u));
+    bc_out_obj_end(o);
+}
+
+static int cmd_raw(ctx_t *c)
+{
+    static uint8_t bytes[65536];
+    size_t n = 0;
+    if (!parse_hex_args(c->opt->pos, c->opt->npos, bytes, sizeof(bytes), &n)) {
+        return usage_error("raw: bad hex bytes%s", "");
+    }
+    int idle_ms = c->opt->timeout_given ? c->opt->timeout_ms : 300;
+    bc_link_t *l = c->l;
+    bc_link_flush(l);
+    uint64_t t0 = bc_now_us();
+    int rc = bc_link_write(l, bytes, n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    bc_out_t *o = c->o;
+    bc_keep_output = true;
+    bc_out_int(o, "sent_len", (long long)n);
+    bc_out_arr_begin(o, "frames");
+    long frames = 0;
+    size_t garbage_n = 0;
+    static uint8_t garbage[65536];
+    uint64_t last = bc_now_us();
+    for (;;) {
+        size_t flen = 0;
+        bc_parse_t pr = bc_frame_parse(l->rx, l->rx_len, &flen);
+        if (pr == BC_PARSE_OK) {
+            bc_frame_t f;
+            bc_frame_from_raw(&f, l->rx, flen);
+            bc_link_drop(l, flen);
+            out_rx_frame(o, &f, last - t0);
+            frames++;
+            continue;
+        }
+        if (pr == BC_PARSE_BAD) {
+            if (garbage_n < sizeof(garbage)) {
+                garbage[garbage_n++] = l->rx[0];
+            }
+            bc_link_drop(l, 1u);
+            continue;
+        }
+        uint64_t now = bc_now_us();
+        uint64_t end = last + (uint64_t)idle_ms * 1000u;
+        if (now >= end) {
+            break;
+        }
+        long got = bc_link_fill(l, (int)((end - now + 999u) / 1000u));
+        if (got < 0) {
+            if (got == -1) {
+                return BC_EXIT_IO;
+            }
+            continue;
+        }
+        if (got > 0) {
+            last = bc_now_us();
+        }
+    }
+    bc_out_arr_end(o);
+    /* an unfinished frame at the end is garbage too */
+    for (size_t i = 0; i < l->rx_len && garbage_n < sizeof(garbage); i++) {
+        garbage[garbage_n++] = l->rx[i];
+    }
+    l->rx_len = 0;
+    bc_out_int(o, "count", frames);
+    if (garbage_n > 0u) {
+        static char hex[3u * 65536u + 1u];
+        bc_hex(hex, sizeof(hex), garbage, garbage_n);
+        bc_out_str(o, "unframed", hex);
+    }
+    bool ok;
+    int exit_code;
+    if (garbage_n > 0u) {
+        ok = false;
+        exit_code = BC_EXIT_MALFORMED;
+        (void)fprintf(stderr, "basectl: %zu received bytes are not part of a valid frame\n",
+                      garbage_n);
+    } else if (c->opt->expect_idle) {
+        ok = frames == 0;
+        exit_code = ok ? BC_EXIT_OK : BC_EXIT_MALFORMED;
+        if (!ok) {
+            (void)fprintf(stderr, "basectl: expected no answer, got %ld frame(s)\n", frames);
+        }
+    } else {
+        ok = frames > 0;
+        exit_code = ok ? BC_EXIT_OK : BC_EXIT_TIMEOUT;
+        if (!ok) {
+            (void)fprintf(stderr, "basectl: no frame arrived within %d ms of the last byte\n",
+                          idle_ms);
+        }
+    }
+    bc_out_bool(o, "ok", ok);
+    return exit_code;
+}
+
+typedef struct {
+    const char *name;
+    int (*fn)(ctx_t *c);
+} cmd_t;
+
+static int cmd_bench_wrap(ctx_t *c)
+{
+    bc_bench_opts_t b = {c->opt->count, c->opt->flood, c->opt->window};
+    return bc_cmd_bench(c->l, c->o, &b);
+}
+
+static const cmd_t k_cmds[] = {
+    {"info", cmd_info},       {"conf", cmd_conf},   {"status", cmd_status},
+    {"motor", cmd_motor},     {"sensors", cmd_sensors}, {"bumpers", cmd_bumpers},
+    {"health", cmd_health},   {"drive", cmd_drive}, {"odom", cmd_odom},
+    {"poll", cmd_poll},       {"event", cmd_event}, {"echo", cmd_echo},
+    {"raw", cmd_raw},         {"bench", cmd_bench_wrap},
+};
+
+static void print_error_json(const opts_t *opt, const bc_fail_t *f, int rc)
+{
+    bc_out_t o;
+    bc_out_init(&o, stdout, true);
+    bc_out_obj_begin(&o, NULL);
+    bc_out_str(&o, "command", opt->command);
+    bc_out_bool(&o, "ok", false);
+    bc_out_int(&o, "exit_code", rc);
+    bc_out_str(&o, "error", f->error_name[0] != '\0' ? f->error_name : "error");
+    if (rc == BC_EXIT_ERRANS) {
+        bc_out_hex(&o, "error_code", f->answer_code, 4);
+    }
+    bc_out_str(&o, "message", f->message);
+    bc_out_obj_end(&o);
+}
+
+int main(int argc, char **argv)
+{
+    opts_t opt;
+    int rc = parse_args(argc, argv, &opt);
+    if (rc >= 0) {
+        return rc;
+    }
+    if (opt.command == NULL) {
+        return BC_EXIT_USAGE;
+    }
+    const cmd_t *cmd = NULL;
+    for (size_t i = 0; i < SB_ARRAY_LEN(k_cmds); i++) {
+        if (strcmp(k_cmds[i].name, opt.command) == 0) {
+            cmd = &k_cmds[i];
+        }
+    }
+    if (cmd == NULL) {
+        return usage_error("unknown command '%s'", opt.command);
+    }
+    if (opt.port == NULL) {
+        return usage_error("--port PATH is required%s", "");
+    }
+    /* a peer that vanishes must not kill us with SIGPIPE */
+    (void)signal(SIGPIPE, SIG_IGN);
+
+    static bc_link_t link;
+    bc_fail_reset();
+    rc = bc_link_open(&link, opt.port, opt.baud, opt.timeout_ms);
+    if (rc != BC_EXIT_OK) {
+        const bc_fail_t *f = bc_last_fail();
+        (void)fprintf(stderr, "basectl: %s\n", f->message);
+        if (opt.json) {
+            print_error_json(&opt, f, rc);
+        }
+        return rc;
+    }
+
+    char *buf = NULL;
+    size_t buf_len = 0;
+    FILE *mem = open_memstream(&buf, &buf_len);
+    if (mem == NULL) {
+        (void)fprintf(stderr, "basectl: out of memory\n");
+        bc_link_close(&link);
+        return BC_EXIT_IO;
+    }
+    bc_out_t out;
+    bc_out_init(&out, mem, opt.json);
+    bc_out_obj_begin(&out, NULL);
+    if (opt.json) {
+        bc_out_str(&out, "command", opt.command);
+    }
+    ctx_t ctx = {&link, &out, &opt};
+    rc = cmd->fn(&ctx);
+    if (opt.json && rc == BC_EXIT_OK && !bc_keep_output) {
+        bc_out_bool(&out, "ok", true);
+    }
+    bc_out_obj_end(&out);
+    (void)fclose(mem);
+    bc_link_close(&link);
+
+    const bc_fail_t *f = bc_last_fail();
+    if (rc != BC_EXIT_USAGE && (rc == BC_EXIT_OK || bc_keep_output || f->exit_code == BC_EXIT_OK)) {
+        (void)fwrite(buf, 1, buf_len, stdout);
+    }
+    if (rc != BC_EXIT_OK && f->exit_code != BC_EXIT_OK) {
+        (void)fprintf(stderr, "basectl: %s\n", f->message);
+        if (opt.json && !bc_keep_output) {
+            print_error_json(&opt, f, rc);
+        }
+    }
+    free(buf);
+    return rc;
+}
