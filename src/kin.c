@@ -3,6 +3,7 @@
 #include "slambase/kin.h"
 
 #include "proto/sb_defs.h"
+#include "slambase/sb_fix.h"
 
 static int32_t sat_s32(int64_t x)
 {
@@ -20,26 +21,6 @@ static int64_t abs_s64(int64_t x)
     return x < 0 ? -x : x;
 }
 
-/* floor(num / den) for den > 0, without relying on the rounding of / or the
- * shift of negative numbers (style.md §9). */
-static int64_t floor_div_s64(int64_t num, int64_t den)
-{
-    int64_t q = num / den;
-    if ((num % den) != 0 && num < 0) {
-        q -= 1;
-    }
-    return q;
-}
-
-/* Round to nearest, ties away from zero, den > 0. */
-static int64_t round_div_s64(int64_t num, int64_t den)
-{
-    if (num >= 0) {
-        return (num + den / 2) / den;
-    }
-    return -((-num + den / 2) / den);
-}
-
 int32_t kin_vx_m_s_q16_to_mm_s_q16(int32_t vx_m_s_q16)
 {
     return sat_s32((int64_t)vx_m_s_q16 * 1000);
@@ -52,7 +33,7 @@ void kin_inverse(int32_t v_mm_s_q16, int32_t w_rad_s_q16, int32_t half_track_mm_
     /* KI-2: (w * R + 2^15) >> 16 is round-half-up; floor division gives the
      * same result as an arithmetic shift without implementation-defined
      * behaviour on negative values. |w * R| < 2^62, no overflow. */
-    int64_t wr = floor_div_s64((int64_t)w_rad_s_q16 * half_track_mm_q16 + 32768, 65536);
+    int64_t wr = sb_floor_div_s64((int64_t)w_rad_s_q16 * half_track_mm_q16 + 32768, 65536);
     wheel_mm_s_q16[0] = sat_s32((int64_t)v_mm_s_q16 - wr);
     wheel_mm_s_q16[1] = sat_s32((int64_t)v_mm_s_q16 + wr);
 }
@@ -64,10 +45,10 @@ void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
     SB_ASSERT(half_track_mm_q16 > 0);
     int64_t vl = wheel_mm_s_q16[0];
     int64_t vr = wheel_mm_s_q16[1];
-    *v_mm_s_q16 = sat_s32(round_div_s64(vl + vr, 2));
+    *v_mm_s_q16 = sat_s32(sb_round_div_s64(vl + vr, 2));
     /* (vr - vl) mm/s Q16 / (2 R mm Q16) is rad/s; * 2^16 gives Q16.
      * |vr - vl| < 2^33, so the product stays below 2^49. */
-    *w_rad_s_q16 = sat_s32(round_div_s64((vr - vl) * 65536, 2 * (int64_t)half_track_mm_q16));
+    *w_rad_s_q16 = sat_s32(sb_round_div_s64((vr - vl) * 65536, 2 * (int64_t)half_track_mm_q16));
 }
 
 static int64_t clamp_s64(int64_t x, int64_t limit)

@@ -3,6 +3,7 @@
 #include "slambase/odom.h"
 
 #include "proto/sb_defs.h"
+#include "slambase/sb_fix.h"
 
 /* OD-5 quarter-wave sine table, Q30, 1024 intervals over [0, pi/2]. Linear
  * interpolation error <= (pi/2048)^2 / 8 = 2.94e-7, table rounding 4.7e-10. */
@@ -213,25 +214,6 @@ static int64_t floor_shift_s64(int64_t x, unsigned s)
     return -((-x + (INT64_C(1) << s) - 1) >> s);
 }
 
-/* floor(num / den), den > 0. */
-static int64_t floor_div_s64(int64_t num, int64_t den)
-{
-    int64_t q = num / den;
-    if ((num % den) != 0 && num < 0) {
-        q -= 1;
-    }
-    return q;
-}
-
-/* round(num / den), ties away from zero, den > 0. */
-static int64_t round_div_s64(int64_t num, int64_t den)
-{
-    if (num >= 0) {
-        return (num + den / 2) / den;
-    }
-    return -((-num + den / 2) / den);
-}
-
 /* ---- sin / cos / degrees (OD-5) ----------------------------------------- */
 
 /* sin of a in [0, 2^30] binary angle units (a quarter turn), Q30. */
@@ -270,7 +252,7 @@ int32_t odom_cos_q30(uint32_t theta_bam)
 static int32_t deg45_to_deg_q16(int64_t h45)
 {
     /* 2^32 bam = 360 deg = 360 * 2^16 deg Q16: deg_q16 = bam * 45 / 8192. */
-    int64_t deg = round_div_s64(h45, 8192);
+    int64_t deg = sb_round_div_s64(h45, 8192);
     if (deg == -(int64_t)DEG180_Q16) {
         deg = DEG180_Q16; /* OD-6: -180 deg is sent as +180 deg */
     }
@@ -311,7 +293,7 @@ void odom_set_cfg(odom_t *o, const odom_cfg_t *cfg)
     /* dtheta_bam = (dR - dL) / (2R) * 2^32 / (2 pi) = diff_q16 * 2^30 / (pi R_q16).
      * In Q24: 2^54 / (pi R_q16) = (2^62 / pi) / (R_q16 * 2^8). For R >= 25 mm
      * this is < 2^32; relative rounding error < 3e-10. */
-    o->bam_per_mm_q24 = round_div_s64(INV_PI_Q62, (int64_t)cfg->half_track_mm_q16 * 256);
+    o->bam_per_mm_q24 = sb_round_div_s64(INV_PI_Q62, (int64_t)cfg->half_track_mm_q16 * 256);
     o->count_mask = cfg->counter_bits >= 32U ? 0xFFFFFFFFU
                                              : (uint32_t)((1UL << cfg->counter_bits) - 1UL);
     o->w[0].prev_count &= o->count_mask;
@@ -383,7 +365,7 @@ static void integrate(odom_t *o, int64_t dl_mm_q16, int64_t dr_mm_q16)
     }
     int64_t rad_q30 = round_shift_s64(dth_lim * HALF_PI_Q30, 30);
     int64_t sq_q30 = round_shift_s64(rad_q30 * rad_q30, 30);
-    int64_t chord = sum - round_div_s64(sum * sq_q30, INT64_C(24) << 30); /* 2c, mm Q16 */
+    int64_t chord = sum - sb_round_div_s64(sum * sq_q30, INT64_C(24) << 30); /* 2c, mm Q16 */
 
     uint32_t half = o->theta_bam + s64_to_u32_mod(dth_bam / 2);
     /* (2c mm Q16) * (Q30) = c mm Q47 -> Q32: / 2^15. */
@@ -410,7 +392,7 @@ static void update_speed(odom_t *o, unsigned wheel)
     }
     /* um Q16 per ms = mm/s Q16 */
     int64_t d = w->hist_um_q16[newest] - w->hist_um_q16[oldest];
-    w->speed_mm_s_q16 = sat_s32(round_div_s64(d, (int64_t)dt_ms));
+    w->speed_mm_s_q16 = sat_s32(sb_round_div_s64(d, (int64_t)dt_ms));
 }
 
 static void update_fault(odom_wheel_t *w, const odom_tick_in_t *in, unsigned wheel,
@@ -529,7 +511,7 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
              * integrated travel never drifts from the total by > 0.5 LSB. */
             w->total_um_q16 += delta * (int64_t)o->cfg.um_per_count_q16[i];
         }
-        int64_t total_mm_q16 = round_div_s64(w->total_um_q16, 1000);
+        int64_t total_mm_q16 = sb_round_div_s64(w->total_um_q16, 1000);
         d_mm_q16[i] = total_mm_q16 - w->total_mm_q16;
         w->total_mm_q16 = total_mm_q16;
         w->hist_um_q16[o->hist_head] = w->total_um_q16;
@@ -566,10 +548,10 @@ void odom_take_increment(odom_t *o, odom_delta_t *out)
     } else if (rest45 >= TURN45 / 2) {
         rest45 -= TURN45;
     }
-    int64_t rest_bam = floor_div_s64(rest45, 45);
+    int64_t rest_bam = sb_floor_div_s64(rest45, 45);
     o->theta_bam = s64_to_u32_mod(rest_bam);
     o->theta_sub45 = (int32_t)(rest45 - rest_bam * 45);
-    uint32_t rep_bam = s64_to_u32_mod(round_div_s64((int64_t)out->dtheta_deg_q16 * 8192, 45));
+    uint32_t rep_bam = s64_to_u32_mod(sb_round_div_s64((int64_t)out->dtheta_deg_q16 * 8192, 45));
     if (saturated) {
         o->x_mm_q32 = 0; /* the excess beyond the s32 limits is discarded */
         o->y_mm_q32 = 0;
@@ -596,7 +578,7 @@ int32_t odom_cum_mm(const odom_t *o, unsigned wheel)
 {
     SB_ASSERT(o != NULL && wheel < 2U);
     /* um Q16 -> whole mm, floor (protocol §9.5), then modulo 2^32 */
-    int64_t mm = floor_div_s64(o->w[wheel].total_um_q16, INT64_C(1000) * 65536);
+    int64_t mm = sb_floor_div_s64(o->w[wheel].total_um_q16, INT64_C(1000) * 65536);
     return u32_to_s32(s64_to_u32_mod(mm));
 }
 
