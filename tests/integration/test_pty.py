@@ -346,9 +346,11 @@ def t_health_clear(ctl):
     o = run_ok(ctl, "health (clear 16908544 decimal)", "health", "--clear", str(0x01020100))
 
 
-def t_drive(ctl):
+def t_drive(ctl, state):
+    m0 = run_ok(ctl, "motor before drive", "motor")
     o = run_ok(ctl, "drive 0.2 0.5 --for 2", "drive", "0.2", "0.5", "--for", "2",
                timeout=STEP_TIMEOUT_S)
+    state["drive"] = (m0, o)
     if o is None:
         return
     n = o.get("answers", 0)
@@ -377,12 +379,24 @@ def t_odom(ctl, name="odom"):
     return o
 
 
-def t_stopped(ctl, label):
+def t_stopped(ctl, label, state=None):
     """After a stop the wheels must come to rest: a second odom shows ~no motion."""
     time.sleep(0.6)
     a = t_odom(ctl, f"odom after {label} (1)")
     time.sleep(0.3)
     b = t_odom(ctl, f"odom after {label} (2)")
+    if state is not None and state.get("drive") and a is not None and b is not None:
+        m0, d = state["drive"]
+        m1 = run_ok(ctl, f"motor after {label}", "motor")
+        if m0 and d and m1:
+            dl = m1["left_mm"] - m0["left_mm"]
+            dr = m1["right_mm"] - m0["right_mm"]
+            # differential drive, track 236 mm: dθ = (dR - dL) / track
+            motor_deg = math.degrees((dr - dl) / 236.0)
+            odom_deg = d["heading_deg"] + a["dtheta_deg"] + b["dtheta_deg"]
+            R.check("drive: wheel travel agrees with odometry (track 236 mm, ±3°)",
+                    0 < dl < dr and abs(motor_deg - odom_deg) <= 3.0,
+                    f"dL={dl} dR={dr} -> {motor_deg:.2f}°, odometry {odom_deg:.2f}°")
     if a is not None and b is not None:
         R.check(f"odom after {label}: robot at rest (|dx|,|dy| < 0.5 mm, |dθ| < 0.1°)",
                 abs(b["dx_mm"]) < 0.5 and abs(b["dy_mm"]) < 0.5 and abs(b["dtheta_deg"]) < 0.1,
@@ -415,6 +429,39 @@ def t_drive_sigint(ctl):
             and 5 <= o.get("answers", 0) < 100 and o.get("x_mm", 0) > 0,
             f"rc={p.returncode} out={out.decode()[:300]} err={err.decode()[:200]}")
     t_stopped(ctl, "SIGINT stop")
+
+
+def t_watchdog(ctl, vec):
+    """SET_BASE_MOTOR (E10) -> E11; without further motion commands the motion
+    watchdog (behaviour.md MS-2, 500 ms) stops the wheels. Status polls keep the
+    link alive but do not feed the watchdog."""
+    t_odom(ctl, "odom before E10")
+    m0 = run_ok(ctl, "motor before E10", "motor")
+    rc, o, frames, d = raw(ctl, vec["E10"]["hex"], "--timeout", "50")
+    R.check("E10 SET_BASE_MOTOR: exactly E11", rc == EXIT_OK and frames == [vec["E11"]["hex"]],
+            d)
+    t_end = time.monotonic() + 1.3
+    while time.monotonic() < t_end:
+        ctl.run("status")
+        time.sleep(0.05)
+    m1 = run_ok(ctl, "motor 1.3 s after E10", "motor")
+    t_end = time.monotonic() + 0.4
+    while time.monotonic() < t_end:
+        ctl.run("status")
+        time.sleep(0.05)
+    m2 = run_ok(ctl, "motor 1.7 s after E10", "motor")
+    if m0 and m1 and m2:
+        dl = m1["left_mm"] - m0["left_mm"]
+        dr = m1["right_mm"] - m0["right_mm"]
+        R.check("E10: wheels turned opposite ways (left +, right -), signed travel (§9.5)",
+                dl > 5 and dr < -5, f"dL={dl} dR={dr}")
+        R.check("E10: motion watchdog stopped the wheels (no travel between 1.3 s and 1.7 s)",
+                m1["left_mm"] == m2["left_mm"] and m1["right_mm"] == m2["right_mm"],
+                f"{m1} -> {m2}")
+    o = t_odom(ctl, "odom after E10")
+    if o is not None:
+        R.check("E10: spin was clockwise (dθ < 0), position ~unchanged",
+                o["dtheta_deg"] < -5 and math.hypot(o["dx_mm"], o["dy_mm"]) < 5, repr(o))
 
 
 def t_poll(ctl):
@@ -539,6 +586,14 @@ def t_link_extra(ctl, vec):
     R.check("two pipelined requests (E1, E16): two answers in order (2-byte, 4-byte bodies)",
             rc == EXIT_OK and [g and g["body_len"] for g in got] == [2, 4], d)
 
+    rc, o, frames, d = raw(ctl, vec["S_SYNC"]["hex"])
+    R.check("S_SYNC: exactly S_SYNC_ECHO", rc == EXIT_OK and frames == [vec["S_SYNC_ECHO"]["hex"]],
+            d)
+    rc, o, frames, d = raw(ctl, vec["E24"]["hex"])
+    b = bytes.fromhex(frames[0]) if len(frames) == 1 else b""
+    R.check("E24 GET_AUTO_HOME_DATA: 5-byte body, 3 beacons / 3 probes (§9.8)",
+            rc == EXIT_OK and len(b) == 10 and b[3] == 0x02 and b[4] == 3 and b[5] == 3, d)
+
     # short-frame requests are accepted like long ones (§2)
     for rid in ("S20", "S33", "S90_01"):
         rc, o, frames, d = raw(ctl, vec[rid]["hex"])
@@ -639,8 +694,9 @@ def main():
             ("health", lambda: state.__setitem__("health", t_health(ctl))),
             ("health clear", lambda: t_health_clear(ctl)),
             ("poll", lambda: t_poll(ctl)),
-            ("drive", lambda: t_drive(ctl)),
-            ("stopped", lambda: t_stopped(ctl, "drive")),
+            ("drive", lambda: t_drive(ctl, state)),
+            ("stopped", lambda: t_stopped(ctl, "drive", state)),
+            ("watchdog", lambda: t_watchdog(ctl, vec)),
             ("drive sigint", lambda: t_drive_sigint(ctl)),
             ("odom", lambda: t_odom(ctl)),
             ("events", lambda: t_events(ctl, vec)),
