@@ -47,6 +47,15 @@ void settings_defaults(settings_t *s)
     memcpy(s->bumpers, k_bumpers, sizeof(k_bumpers));
     s->safety_num = (uint8_t)SB_ARRAY_LEN(k_safety);
     memcpy(s->safety, k_safety, sizeof(k_safety));
+    /* Default lines after the six safety sensors (0..5). */
+    s->estop_input = 8u;
+    s->brake_input = 9u;
+    s->wheel_drop_input[0] = 10u;
+    s->wheel_drop_input[1] = 11u;
+    /* Home button -> GO_HOME; a 5 s press of the service button -> RESET_WIFI (BQ-1). */
+    s->button_num = 2u;
+    s->buttons[0] = (settings_button_t){12u, MSG_BASECMD_GO_HOME, 0u, 0u};
+    s->buttons[1] = (settings_button_t){13u, MSG_BASECMD_GET_INFO, MSG_BASECMD_RESET_WIFI, 5000u};
     s->v_max_mm_s = 500;
     s->w_max_mrad_s = 2000;
     s->wheel_max_mm_s = 800;

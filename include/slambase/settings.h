@@ -25,6 +25,18 @@ typedef struct {
     bool ignored;  /* SI-12 service override (cliffs) */
 } settings_safety_t;
 
+#define SETTINGS_NO_INPUT 0xFFu /* input line not fitted */
+#define SETTINGS_BUTTONS_MAX 4u
+
+/* A button that posts base commands (BQ-1): a short press posts code, a
+ * press held >= long_ms posts long_code (0 = none). */
+typedef struct {
+    uint8_t input;
+    uint8_t code;
+    uint8_t long_code;
+    uint16_t long_ms;
+} settings_button_t;
+
 typedef struct {
     /* identity (CF-6: fw version from the build, serial from the HAL) */
     char model[12];
@@ -41,6 +53,12 @@ typedef struct {
     msg_pose_t bumpers[MSG_POSES_MAX];
     uint8_t safety_num;
     settings_safety_t safety[SB_SAFETY_SENSORS_MAX];
+    /* other safety inputs: digital line index or SETTINGS_NO_INPUT */
+    uint8_t estop_input;
+    uint8_t brake_input;
+    uint8_t wheel_drop_input[2];
+    uint8_t button_num;
+    settings_button_t buttons[SETTINGS_BUTTONS_MAX];
     /* motion */
     int32_t v_max_mm_s;
     int32_t w_max_mrad_s;
