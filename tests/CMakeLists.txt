@@ -14,7 +14,7 @@ function(sb_unit_test name)
   set_tests_properties(unit.${name} PROPERTIES LABELS unit TIMEOUT 120)
 endfunction()
 
-foreach(t frame msg health_code vectors dispatch health bqueue motion app odom kin)
+foreach(t frame msg health_code vectors dispatch health bqueue motion app odom kin safety power core)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
     sb_unit_test(${t})
   endif()

@@ -246,6 +246,21 @@ uint32_t hal_input_read(void)
     return g.prov.inputs != NULL ? g.prov.inputs(g.prov.ctx) : 0u;
 }
 
+uint32_t hal_input_invalid(void)
+{
+    return g.prov.inputs_invalid != NULL ? g.prov.inputs_invalid(g.prov.ctx) : 0u;
+}
+
+bool hal_sensor_board_ok(unsigned board)
+{
+    return g.prov.sensor_board_ok != NULL ? g.prov.sensor_board_ok(g.prov.ctx, board) : true;
+}
+
+int16_t hal_temperature_dc(void)
+{
+    return g.prov.temperature_dc != NULL ? g.prov.temperature_dc(g.prov.ctx) : HAL_TEMP_NONE;
+}
+
 void hal_power_read(hal_power_t *out)
 {
     memset(out, 0, sizeof(*out));

@@ -28,6 +28,9 @@ static struct {
     int32_t speed[2];
     bool enabled;
     uint32_t inputs;
+    uint32_t invalid;
+    bool board_down[8];
+    int16_t temp_dc;
     hal_power_t power;
     uint32_t range[HAL_RANGE_SENSORS];
     uint8_t ir[HAL_DOCK_PROBES];
@@ -58,6 +61,7 @@ void hal_stub_reset(void)
     s.power.valid = true;
     s.power.voltage_mv = 14400u; /* 50 % on the default table */
     s.power.soc_pct = 0xFFu;
+    s.temp_dc = HAL_TEMP_NONE;
     memset(s.nvm, 0xFF, sizeof(s.nvm));
 }
 
@@ -199,6 +203,38 @@ void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
 uint32_t hal_input_read(void)
 {
     return s.inputs;
+}
+
+uint32_t hal_input_invalid(void)
+{
+    return s.invalid;
+}
+
+bool hal_sensor_board_ok(unsigned board)
+{
+    return board >= 8u || !s.board_down[board];
+}
+
+int16_t hal_temperature_dc(void)
+{
+    return s.temp_dc;
+}
+
+void hal_stub_input_invalid_set(uint32_t bits)
+{
+    s.invalid = bits;
+}
+
+void hal_stub_sensor_board_set(unsigned board, bool ok)
+{
+    if (board < 8u) {
+        s.board_down[board] = !ok;
+    }
+}
+
+void hal_stub_temperature_set(int16_t dc)
+{
+    s.temp_dc = dc;
 }
 
 void hal_power_read(hal_power_t *out)

@@ -66,6 +66,19 @@ uint32_t hal_input_read(void);
 
 #define HAL_INPUT_LINES 32u
 
+/* Lines that cannot measure right now (a cliff sensor blinded by ambient
+ * IR, an ADC value out of range, a missing measurement cycle): bit i = line
+ * i invalid. The firmware treats such a cliff as triggered (SI-12). */
+uint32_t hal_input_invalid(void);
+
+/* Sensor controller (board) b answering: false when silent (SENSOR
+ * CONTROLLER_DOWN). Boards not fitted report true. */
+bool hal_sensor_board_ok(unsigned board);
+
+/* Board or drive temperature in 0.1 degC; HAL_TEMP_NONE when not fitted. */
+#define HAL_TEMP_NONE INT16_MIN
+int16_t hal_temperature_dc(void);
+
 typedef struct {
     bool valid;
     uint16_t voltage_mv;

@@ -31,6 +31,9 @@ typedef struct {
     uint32_t (*encoder)(void *ctx, hal_wheel_t w);
     void (*drive_status)(void *ctx, hal_wheel_t w, hal_drive_status_t *out);
     uint32_t (*inputs)(void *ctx);
+    uint32_t (*inputs_invalid)(void *ctx);
+    bool (*sensor_board_ok)(void *ctx, unsigned board);
+    int16_t (*temperature_dc)(void *ctx);
     void (*power)(void *ctx, hal_power_t *out);
     uint32_t (*range)(void *ctx, unsigned k);
     uint8_t (*dock_ir)(void *ctx, unsigned p);
