@@ -79,6 +79,13 @@ bool motion_fw_update_active(const motion_t *m)
     return m->fw_update;
 }
 
+bool motion_take_wd_expired(motion_t *m)
+{
+    bool e = m->wd_expired_event;
+    m->wd_expired_event = false;
+    return e;
+}
+
 bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wheel_mm_s_q16[2])
 {
     bool link_lost = false;
@@ -92,6 +99,7 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
             m->wd_expiries++;
         }
         m->have_cmd = false;
+        m->wd_expired_event = true;
     }
     /* MS-4: link liveness, RAMP stop and disarm until the next valid frame. */
     if (m->link_armed && sb_elapsed(now_ms, m->last_frame_ms, m->liveness_timeout_ms)) {
@@ -102,32 +110,44 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
             m->link_expiries++;
         }
     }
-    if ((restrict_mask & MOTION_DISABLE) != 0u) {
-        m->have_cmd = false;
+    bool disable = (restrict_mask & MOTION_DISABLE) != 0u;
+    bool fault[2] = {(restrict_mask & MOTION_FAULT_LEFT) != 0u,
+                     (restrict_mask & MOTION_FAULT_RIGHT) != 0u};
+    if (disable || fault[0] || fault[1]) {
+        m->have_cmd = false; /* released only by a new motion command */
     }
     int32_t v_t = m->have_cmd ? m->v_target_mm_s_q16 : 0;
     int32_t w_t = m->have_cmd ? m->w_target_rad_s_q16 : 0;
 
-    int32_t wheels[2];
-    if ((restrict_mask & MOTION_DISABLE) != 0u) {
+    int32_t wheels[2] = {0, 0};
+    if (disable) {
         m->v_mm_s_q16 = 0;
         m->w_rad_s_q16 = 0;
-        wheels[0] = 0;
-        wheels[1] = 0;
     } else {
         kin_ramp_step(&m->lim, &m->v_mm_s_q16, &m->w_rad_s_q16, v_t, w_t, m->tick_ms);
         kin_inverse(m->v_mm_s_q16, m->w_rad_s_q16, m->half_track_mm_q16, wheels);
         kin_clamp_wheels(m->lim.wheel_max_mm_s, wheels);
-        /* SI-5: clamp after kinematics and limits; the blocked components
-         * stop at once (QUICK) and the ramp state follows the clamp. */
+        int32_t quick = kin_step_mm_s_q16(m->lim.quick_decel_mm_s2, m->tick_ms);
+        bool quick_all = (restrict_mask & MOTION_QUICK) != 0u || fault[0] || fault[1];
         bool clamped = false;
         for (unsigned i = 0; i < 2u; i++) {
-            if ((restrict_mask & MOTION_INHIBIT_FORWARD) != 0u && wheels[i] > 0) {
-                wheels[i] = 0;
-                clamped = true;
+            int32_t want = wheels[i];
+            if (quick_all) {
+                want = 0;
             }
-            if ((restrict_mask & MOTION_INHIBIT_BACKWARD) != 0u && wheels[i] < 0) {
-                wheels[i] = 0;
+            if ((restrict_mask & MOTION_INHIBIT_FORWARD) != 0u && want > 0) {
+                want = 0;
+            }
+            if ((restrict_mask & MOTION_INHIBIT_BACKWARD) != 0u && want < 0) {
+                want = 0;
+            }
+            if (fault[i]) {
+                wheels[i] = 0; /* that drive is disabled */
+                clamped = true;
+            } else if (want != wheels[i]) {
+                /* QUICK stop of the blocked component, from the wheel's
+                 * last set-point, bypassing the ramps. */
+                wheels[i] = kin_approach(m->wheel_mm_s_q16[i], want, quick);
                 clamped = true;
             }
         }
@@ -135,6 +155,7 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
             kin_forward(wheels, m->half_track_mm_q16, &m->v_mm_s_q16, &m->w_rad_s_q16);
         }
     }
+    m->drive_enable = !disable;
     m->restrict_mask = restrict_mask;
     m->wheel_mm_s_q16[0] = wheels[0];
     m->wheel_mm_s_q16[1] = wheels[1];

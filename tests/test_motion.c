@@ -438,19 +438,31 @@ static void test_KI_3_vy_ignored_and_counted(void **state)
 
 /* ---- SI-5 / SI-6 / SI-8 inhibit clamp ------------------------------------ */
 
-static void test_SI_5_forward_inhibit_zero_at_once_reverse_allowed(void **state)
+static void test_SI_5_forward_inhibit_quick_stop_reverse_allowed(void **state)
 {
     (void)state;
     motion_t *m = fresh();
     run_to_0_2(m, 0u);
     motion_cmd_velocity(m, VX_0_2, 0, 0, 205u);
-    (void)tick(m, MOTION_INHIBIT_FORWARD, 210u);
-    assert_wheels(0, 0); /* at once, no ramp */
+    /* QUICK (§2.1): 3000 mm/s^2 x 10 ms = 30 mm/s = 1966080 per tick,
+     * bypassing the 1500 mm/s^2 ramp; 13107000 / 1966080 -> 7 ticks. */
+    int32_t w = V_0_2;
+    uint32_t t = 210u;
+    for (int k = 1; k <= 6; k++, t += 10u) {
+        (void)tick(m, MOTION_INHIBIT_FORWARD, t);
+        w -= 1966080;
+        assert_wheels(w, w);
+    }
+    (void)tick(m, MOTION_INHIBIT_FORWARD, t);
+    assert_wheels(0, 0);
     assert_int_equal(m->v_mm_s_q16, 0); /* ramp state follows the clamp */
-    (void)tick(m, MOTION_INHIBIT_FORWARD, 220u);
+    t += 10u;
+    (void)tick(m, MOTION_INHIBIT_FORWARD, t);
     assert_wheels(0, 0);
     /* SI-8: lifted -> ramps from zero, never steps to the command. */
-    (void)tick(m, NOMASK, 230u);
+    motion_cmd_velocity(m, VX_0_2, 0, 0, t);
+    t += 10u;
+    (void)tick(m, NOMASK, t);
     assert_wheels(ACC_STEP, ACC_STEP);
 
     /* Reverse under a forward inhibit: allowed, normal ramp. */
@@ -462,6 +474,40 @@ static void test_SI_5_forward_inhibit_zero_at_once_reverse_allowed(void **state)
     }
     (void)tick(r, MOTION_INHIBIT_FORWARD, 200u);
     assert_wheels(-V_0_2, -V_0_2);
+}
+
+static void test_MS_1_row4_drive_fault_disables_it_quick_stops_other(void **state)
+{
+    (void)state;
+    motion_t *m = fresh();
+    run_to_0_2(m, 0u);
+    motion_cmd_velocity(m, VX_0_2, 0, 0, 205u);
+    (void)tick(m, MOTION_FAULT_LEFT, 210u);
+    assert_wheels(0, V_0_2 - 1966080); /* faulted drive 0, the other QUICK */
+    assert_false(m->have_cmd);         /* the command is discarded */
+    (void)tick(m, MOTION_FAULT_LEFT, 220u);
+    assert_wheels(0, V_0_2 - 2 * 1966080);
+    for (uint32_t t = 230u; t <= 300u; t += 10u) {
+        (void)tick(m, MOTION_FAULT_LEFT, t);
+    }
+    assert_wheels(0, 0);
+    /* Fault cleared: still stopped until a new motion command. */
+    (void)tick(m, NOMASK, 310u);
+    assert_wheels(0, 0);
+    motion_cmd_velocity(m, VX_0_2, 0, 0, 315u);
+    (void)tick(m, NOMASK, 320u);
+    assert_wheels(ACC_STEP, ACC_STEP);
+}
+
+static void test_MS_1_row5_quick_stops_both_wheels(void **state)
+{
+    (void)state;
+    motion_t *m = fresh();
+    run_to_0_2(m, 0u);
+    motion_cmd_velocity(m, VX_0_2, 0, 0, 205u);
+    (void)tick(m, MOTION_QUICK, 210u);
+    assert_wheels(V_0_2 - 1966080, V_0_2 - 1966080);
+    assert_true(m->have_cmd); /* wheel drop blocks, it does not discard */
 }
 
 static void test_SI_5_pivot_keeps_backward_wheel(void **state)
@@ -550,7 +596,9 @@ int main(void)
         cmocka_unit_test(test_MS_6_watchdog_and_link_stop_still_apply),
         cmocka_unit_test(test_KI_4_clamp_to_500_mm_s_and_2_rad_s),
         cmocka_unit_test(test_KI_3_vy_ignored_and_counted),
-        cmocka_unit_test(test_SI_5_forward_inhibit_zero_at_once_reverse_allowed),
+        cmocka_unit_test(test_SI_5_forward_inhibit_quick_stop_reverse_allowed),
+        cmocka_unit_test(test_MS_1_row4_drive_fault_disables_it_quick_stops_other),
+        cmocka_unit_test(test_MS_1_row5_quick_stops_both_wheels),
         cmocka_unit_test(test_SI_5_pivot_keeps_backward_wheel),
         cmocka_unit_test(test_SI_5_backward_and_both_inhibits),
         cmocka_unit_test(test_SI_6_inhibited_command_feeds_watchdog),

@@ -14,7 +14,10 @@
 /* Per-tick restrictions from the rest of the firmware (sensors, drives). */
 #define MOTION_INHIBIT_FORWARD 0x01u  /* wheels clamped to <= 0 */
 #define MOTION_INHIBIT_BACKWARD 0x02u /* wheels clamped to >= 0 */
-#define MOTION_DISABLE 0x04u          /* torque off, target 0 */
+#define MOTION_DISABLE 0x04u          /* torque off, target 0 (MS-1 rows 2, 3) */
+#define MOTION_QUICK 0x08u            /* QUICK stop of both wheels (MS-1 row 5) */
+#define MOTION_FAULT_LEFT 0x10u       /* left drive offline/faulted (MS-1 row 4) */
+#define MOTION_FAULT_RIGHT 0x20u      /* right drive offline/faulted */
 
 typedef struct {
     kin_limits_t lim;
@@ -38,6 +41,8 @@ typedef struct {
     int32_t w_rad_s_q16;
     int32_t wheel_mm_s_q16[2];
     uint8_t restrict_mask;  /* last tick's MOTION_* mask */
+    bool wd_expired_event;  /* MS-2 expiry since the last motion_take_wd_expired */
+    bool drive_enable;      /* torque on (false under DISABLE) */
 
     uint32_t wd_expiries;   /* MS-2: expiries with a non-zero target */
     uint32_t link_expiries;
@@ -65,12 +70,23 @@ void motion_stop_event(motion_t *m, bool enter_fw_update, uint32_t now_ms);
 /* FIRMWARE_UPDATE_OK / SYSTEM_UP_OK: leave firmware-update mode. */
 void motion_fw_update_end(motion_t *m);
 
-/* One control tick. restrict_mask: MOTION_* restrictions in force this tick.
+/* One control tick. restrict_mask: MOTION_* restrictions in force this tick
+ * (MS-1: every applicable row takes effect; none relaxes another):
+ *  - DISABLE: wheels 0 at once, torque off, command discarded;
+ *  - FAULT_LEFT/RIGHT: that wheel 0 at once, the other QUICK to 0, command
+ *    discarded (a new motion command is needed once the fault clears);
+ *  - QUICK: both wheels QUICK to 0 (wheel drop);
+ *  - INHIBIT_FORWARD/BACKWARD: wheel set-points clamped to <= 0 / >= 0; a
+ *    wheel moving in the blocked direction stops at quick_decel (QUICK);
+ *    the ramp state follows the clamped wheels (SI-5, SI-8). 
  * Writes the wheel set-points (mm/s Q16, [0] left). Returns true when link
  * liveness expired in this tick (the caller raises CORE_LINK_LOST unless
  * motion_fw_update_active). Cost: O(1). */
 bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wheel_mm_s_q16[2]);
 
 bool motion_fw_update_active(const motion_t *m);
+
+/* True once after each motion-watchdog expiry (SI-10 uses it). */
+bool motion_take_wd_expired(motion_t *m);
 
 #endif
