@@ -38,6 +38,9 @@ static void read_inputs(app_t *a)
         any_beacon |= in->probes[p_i];
     }
     in->power.dock_beacon = any_beacon != 0u;
+    in->inputs_invalid = hal_input_invalid();
+    in->sensor_board_ok = hal_sensor_board_ok(0);
+    in->temperature_dc = hal_temperature_dc();
     for (unsigned w = 0; w < 2u; w++) {
         hal_drive_status_t st;
         hal_drive_status((hal_wheel_t)w, &st);

@@ -91,6 +91,13 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
     power_update(&c->power, &in->power, now_ms);
 
     uint8_t restrict_mask = sensors_inhibit(&c->sensors, &c->cfg);
+    /* MS-1 row 4: a drive offline or faulted. */
+    if (!in->drive_online[0] || in->drive_fault[0]) {
+        restrict_mask |= MOTION_FAULT_LEFT;
+    }
+    if (!in->drive_online[1] || in->drive_fault[1]) {
+        restrict_mask |= MOTION_FAULT_RIGHT;
+    }
     bool link_lost = motion_tick(&c->motion, restrict_mask, now_ms, out->wheel_mm_s_q16);
     if (link_lost) {
         c->link_lost_cause = true;
@@ -118,7 +125,7 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
     if (c->lidar_fault && sb_elapsed(now_ms, c->lidar_fault_ms, 10000u)) {
         c->lidar_fault = false;
     }
-    out->drive_enable = (restrict_mask & MOTION_DISABLE) == 0u;
+    out->drive_enable = c->motion.drive_enable;
     out->ncmd_low = bq_ncmd_low(&c->bq, now_ms);
     out->sweep = c->sweep_on;
     out->vacuum = c->vacuum_on;
@@ -126,10 +133,73 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
     out->led_wait = !c->core_ready;
 }
 
+static uint32_t link_error_total(const core_t *c)
+{
+    const frame_rx_stats_t *st = &c->rx.stats;
+    return st->bytes_discarded + st->size_overflows + st->checksum_fails + st->truncations +
+           c->link.rx_overruns;
+}
+
+/* LK-2 / HE-1: > 20 framing errors per second for 5 s raises LINK_ERRORS;
+ * it clears after 10 s without. */
+static void eval_link_errors(core_t *c, uint32_t now_ms)
+{
+    uint32_t total = link_error_total(c);
+    uint32_t old = c->link_err_hist[c->link_err_idx];
+    c->link_err_hist[c->link_err_idx] = total;
+    c->link_err_idx = (uint8_t)((c->link_err_idx + 1u) % CORE_LINK_ERR_WINDOW);
+    bool high = (uint32_t)(total - old) > 20u;
+    if (high && !c->link_err_high) {
+        c->link_err_high_since_ms = now_ms;
+    }
+    if (!high && c->link_err_high) {
+        c->link_err_low_since_ms = now_ms;
+    }
+    c->link_err_high = high;
+    if (high && sb_elapsed(now_ms, c->link_err_high_since_ms, 5000u)) {
+        c->link_err_active = true;
+    }
+    if (!high && c->link_err_active && sb_elapsed(now_ms, c->link_err_low_since_ms, 10000u)) {
+        c->link_err_active = false;
+    }
+    health_set(&c->health, HEALTH_LINK_ERRORS, 0, c->link_err_active, HC_LEVEL_NONE, now_ms);
+}
+
+/* HE-1: >= 70 degC WARN, >= 80 degC ERROR, each clearing 5 degC lower;
+ * <= -10 degC WARN, clearing at -5 degC. KI-4 halves the limits at ERROR. */
+static void eval_temperature(core_t *c, int16_t t_dc, uint32_t now_ms)
+{
+    if (t_dc == CORE_TEMP_NONE) {
+        c->temp_high = HC_LEVEL_NONE;
+        c->temp_low = false;
+    } else {
+        hc_level_t h = HC_LEVEL_NONE;
+        if (t_dc >= 800 || (c->temp_high == HC_LEVEL_ERROR && t_dc > 750)) {
+            h = HC_LEVEL_ERROR;
+        } else if (t_dc >= 700 || (c->temp_high != HC_LEVEL_NONE && t_dc > 650)) {
+            h = HC_LEVEL_WARN;
+        }
+        c->temp_high = h;
+        c->temp_low = t_dc <= -100 || (c->temp_low && t_dc < -50);
+    }
+    health_set(&c->health, HEALTH_TEMPERATURE_HIGH, 0, c->temp_high != HC_LEVEL_NONE,
+               c->temp_high, now_ms);
+    health_set(&c->health, HEALTH_TEMPERATURE_LOW, 0, c->temp_low, HC_LEVEL_NONE, now_ms);
+    motion_set_derate(&c->motion, c->temp_high == HC_LEVEL_ERROR);
+}
+
 void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
 {
-    (void)in;
     health_tick(&c->health, now_ms);
+    for (unsigned w = 0; w < 2u; w++) {
+        health_set(&c->health, HEALTH_DRIVE_OFFLINE, (uint8_t)w, !in->drive_online[w],
+                   HC_LEVEL_NONE, now_ms);
+        health_set(&c->health, HEALTH_MOTOR_ALARM, (uint8_t)w,
+                   in->drive_online[w] && (in->drive_fault[w] || in->drive_stall[w]),
+                   HC_LEVEL_NONE, now_ms);
+    }
+    eval_temperature(c, in->temperature_dc, now_ms);
+    eval_link_errors(c, now_ms);
     for (unsigned w = 0; w < 2u; w++) {
         health_set(&c->health, HEALTH_ENCODER_FAULT, (uint8_t)w,
                    odom_encoder_fault(&c->odom, w), HC_LEVEL_NONE, now_ms);

@@ -8,6 +8,7 @@ void motion_init(motion_t *m, const kin_limits_t *lim, int32_t half_track_mm_q16
 {
     memset(m, 0, sizeof(*m));
     m->lim = *lim;
+    m->drive_enable = true;
     m->half_track_mm_q16 = half_track_mm_q16;
     m->cmd_timeout_ms = cmd_timeout_ms;
     m->liveness_timeout_ms = liveness_timeout_ms;
@@ -15,9 +16,19 @@ void motion_init(motion_t *m, const kin_limits_t *lim, int32_t half_track_mm_q16
     /* MS-3: no command until the first motion command arrives. */
 }
 
+void motion_set_derate(motion_t *m, bool half)
+{
+    m->derate = half;
+}
+
 static void set_target(motion_t *m, int32_t v_mm_s_q16, int32_t w_rad_s_q16, uint32_t now_ms)
 {
-    kin_clamp_body(&m->lim, &v_mm_s_q16, &w_rad_s_q16);
+    kin_limits_t lim = m->lim;
+    if (m->derate) {
+        lim.v_max_mm_s = SB_MAX(lim.v_max_mm_s / 2, 1);
+        lim.w_max_mrad_s = SB_MAX(lim.w_max_mrad_s / 2, 1);
+    }
+    kin_clamp_body(&lim, &v_mm_s_q16, &w_rad_s_q16);
     m->v_target_mm_s_q16 = v_mm_s_q16;
     m->w_target_rad_s_q16 = w_rad_s_q16;
     m->have_cmd = true;

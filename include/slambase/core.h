@@ -26,7 +26,13 @@ typedef struct {
     bool drive_current[2];
     bool drive_encoder_fault[2];
     bool drive_stall[2];
+    uint32_t inputs_invalid;   /* lines that cannot measure (SI-12) */
+    bool sensor_board_ok;
+    int16_t temperature_dc;    /* 0.1 degC, INT16_MIN when not fitted */
 } core_inputs_t;
+
+#define CORE_TEMP_NONE INT16_MIN
+#define CORE_LINK_ERR_WINDOW 10u /* 100 ms evaluations per second (LK-2) */
 
 /* Outputs after a control tick. */
 typedef struct {
@@ -50,6 +56,15 @@ typedef struct {
     uint32_t last_valid_ms;
     bool link_lost_cause;   /* CORE_LINK_LOST cause present */
     hc_level_t batt_level;  /* PW-7 state */
+    hc_level_t temp_high;   /* HE-1 temperature state */
+    bool temp_low;
+    /* LK-2: framing errors per second over the last 1 s */
+    uint32_t link_err_hist[CORE_LINK_ERR_WINDOW];
+    uint8_t link_err_idx;
+    bool link_err_high;
+    uint32_t link_err_high_since_ms;
+    uint32_t link_err_low_since_ms;
+    bool link_err_active;
 
     health_t health;
     bq_t bq;

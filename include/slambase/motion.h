@@ -43,6 +43,7 @@ typedef struct {
     uint8_t restrict_mask;  /* last tick's MOTION_* mask */
     bool wd_expired_event;  /* MS-2 expiry since the last motion_take_wd_expired */
     bool drive_enable;      /* torque on (false under DISABLE) */
+    bool derate;            /* KI-4 halved limits */
 
     uint32_t wd_expiries;   /* MS-2: expiries with a non-zero target */
     uint32_t link_expiries;
@@ -85,6 +86,10 @@ void motion_fw_update_end(motion_t *m);
 bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wheel_mm_s_q16[2]);
 
 bool motion_fw_update_active(const motion_t *m);
+
+/* KI-4: while TEMPERATURE_HIGH is at ERROR level the body limits are
+ * halved. Takes effect from the next command. */
+void motion_set_derate(motion_t *m, bool half);
 
 /* True once after each motion-watchdog expiry (SI-10 uses it). */
 bool motion_take_wd_expired(motion_t *m);

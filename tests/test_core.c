@@ -1,0 +1,194 @@
+/* SPDX-License-Identifier: MIT */
+/* Core-level requirements through the whole firmware (app + stub HAL):
+ * timing (TM-*), the hardware watchdog rule (MS-7), drive faults (MS-1 row
+ * 4, HE-1 MOTION rows), temperature (HE-1, KI-4), link framing health
+ * (LK-2). Expectations come from behaviour.md's numbers. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "fw_util.h"
+
+static const uint8_t SETV_E7[] = {0x50, 0x0E, 0x00, 0xF8, 0x41, 0x33, 0x33, 0x00, 0x00, 0x00,
+                                  0x00, 0x00, 0x00, 0x00, 0x80, 0x00, 0x00, 0x67};
+
+static int boot(void **state)
+{
+    (void)state;
+    fw_boot(NULL);
+    return 0;
+}
+
+static bool listed(health_cond_id_t id, uint8_t inst)
+{
+    return health_is_listed(&g_fw.core.health, id, inst);
+}
+
+static void test_TM_1_control_tick_every_10ms(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    (void)fw_xfer(SETV_E7, sizeof(SETV_E7), out, sizeof(out));
+    /* While accelerating, the set-point changes once per 10 ms tick. */
+    int32_t prev = hal_stub_drive_speed(HAL_WHEEL_RIGHT);
+    int changes = 0;
+    for (int ms = 0; ms < 100; ms++) {
+        fw_run(1u);
+        int32_t now = hal_stub_drive_speed(HAL_WHEEL_RIGHT);
+        if (now != prev) {
+            changes++;
+        }
+        prev = now;
+    }
+    assert_int_equal(changes, 10);
+    assert_int_equal(g_fw.tick_overruns, 0);
+}
+
+static void test_TM_3_health_evaluated_every_100ms(void **state)
+{
+    (void)state;
+    hal_drive_status_t st = {false, false, false, false, false};
+    hal_stub_drive_status_set(HAL_WHEEL_RIGHT, &st);
+    fw_run(100u); /* HE-3: listed within 200 ms of the cause */
+    assert_true(listed(HEALTH_DRIVE_OFFLINE, 1));
+}
+
+static void test_MS_7_watchdog_kicked_only_while_tasks_run(void **state)
+{
+    (void)state;
+    assert_int_equal(hal_stub_watchdog_timeout(), 100u); /* started before the loop */
+    uint32_t k0 = hal_stub_watchdog_kicks();
+    fw_run(50u);
+    assert_true(hal_stub_watchdog_kicks() > k0);
+    /* The control task last checked in 31 ms ago and is not due in this
+     * pass: the refresh must be withheld (MS-7: both tasks within 30 ms). */
+    g_fw.tick_checkin_ms = hal_time_ms() - 31u;
+    g_fw.next_tick_ms = hal_time_ms() + 5u; /* tick not due in this pass */
+    uint32_t k1 = hal_stub_watchdog_kicks();
+    app_step(&g_fw);
+    assert_int_equal(hal_stub_watchdog_kicks(), k1);
+}
+
+static void test_MS_7_watchdog_reset_raises_latched_warn(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    hal_stub_watchdog_reset_flag(true);
+    app_init(&g_fw, NULL, 100u);
+    assert_true(listed(HEALTH_WATCHDOG_RESET, 0));
+    fw_run(1000u);
+    assert_true(listed(HEALTH_WATCHDOG_RESET, 0)); /* latched */
+}
+
+static void test_MS_1_row4_drive_offline_stops_and_raises_fatal(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    (void)fw_xfer(SETV_E7, sizeof(SETV_E7), out, sizeof(out));
+    fw_run(200u);
+    assert_true(hal_stub_drive_speed(HAL_WHEEL_RIGHT) > 0);
+    hal_drive_status_t st = {false, false, false, false, false};
+    hal_stub_drive_status_set(HAL_WHEEL_LEFT, &st);
+    fw_run(10u);
+    assert_int_equal(hal_stub_drive_speed(HAL_WHEEL_LEFT), 0);
+    fw_run(200u);
+    assert_int_equal(hal_stub_drive_speed(HAL_WHEEL_RIGHT), 0); /* QUICK */
+    assert_true(listed(HEALTH_DRIVE_OFFLINE, 0));
+    uint8_t flag = health_flag(&g_fw.core.health);
+    assert_int_equal(flag & 0x04u, 0x04u); /* FATAL */
+    /* Back online: the entry leaves, the robot stays stopped until a new
+     * motion command. */
+    st.online = true;
+    hal_stub_drive_status_set(HAL_WHEEL_LEFT, &st);
+    fw_run(200u);
+    assert_false(listed(HEALTH_DRIVE_OFFLINE, 0));
+    assert_int_equal(hal_stub_drive_speed(HAL_WHEEL_RIGHT), 0);
+}
+
+static void test_HE_1_motor_alarm_error(void **state)
+{
+    (void)state;
+    hal_drive_status_t st = {true, true, false, false, false};
+    hal_stub_drive_status_set(HAL_WHEEL_RIGHT, &st);
+    fw_run(120u);
+    assert_true(listed(HEALTH_MOTOR_ALARM, 1));
+    assert_false(listed(HEALTH_DRIVE_OFFLINE, 1));
+}
+
+static void test_HE_1_temperature_thresholds_and_KI_4_halving(void **state)
+{
+    (void)state;
+    hal_stub_temperature_set(695);
+    fw_run(120u);
+    assert_false(listed(HEALTH_TEMPERATURE_HIGH, 0));
+    hal_stub_temperature_set(700); /* 70.0 degC: WARN */
+    fw_run(120u);
+    assert_true(listed(HEALTH_TEMPERATURE_HIGH, 0));
+    assert_int_equal(health_flag(&g_fw.core.health), 0x01);
+    hal_stub_temperature_set(800); /* ERROR */
+    fw_run(120u);
+    assert_int_equal(health_flag(&g_fw.core.health) & 0x02u, 0x02u);
+    /* KI-4: v_max 500 halved to 250 mm/s: vx 1.0 m/s -> 250 mm/s target. */
+    static const uint8_t setv_1ms[] = {0x50, 0x0E, 0x00, 0xF8, 0x41, 0x00, 0x00, 0x01, 0x00, 0x00,
+                                       0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xE6};
+    uint8_t out[64];
+    (void)fw_xfer(setv_1ms, sizeof(setv_1ms), out, sizeof(out));
+    assert_int_equal(g_fw.core.motion.v_target_mm_s_q16, 250 * 65536);
+    hal_stub_temperature_set(760); /* still ERROR: clears only 5 degC lower (<= 75.0) */
+    fw_run(120u);
+    assert_int_equal(health_flag(&g_fw.core.health) & 0x02u, 0x02u);
+    hal_stub_temperature_set(750); /* WARN */
+    fw_run(120u);
+    assert_int_equal(health_flag(&g_fw.core.health), 0x01);
+    hal_stub_temperature_set(650); /* cleared at 65.0 */
+    fw_run(120u);
+    assert_false(listed(HEALTH_TEMPERATURE_HIGH, 0));
+    hal_stub_temperature_set(-100); /* -10.0 degC: LOW */
+    fw_run(120u);
+    assert_true(listed(HEALTH_TEMPERATURE_LOW, 0));
+    hal_stub_temperature_set(-60);
+    fw_run(120u);
+    assert_true(listed(HEALTH_TEMPERATURE_LOW, 0));
+    hal_stub_temperature_set(-50);
+    fw_run(120u);
+    assert_false(listed(HEALTH_TEMPERATURE_LOW, 0));
+}
+
+static void test_LK_2_framing_errors_raise_after_5s_clear_after_10s(void **state)
+{
+    (void)state;
+    /* 30 garbage bytes per second (> 20) for 6 s. */
+    for (int s = 0; s < 60; s++) {
+        for (int k = 0; k < 3; k++) {
+            uint8_t b = 0x77;
+            fw_send(&b, 1u);
+        }
+        fw_run(100u);
+        if (s == 45) {
+            assert_false(listed(HEALTH_LINK_ERRORS, 0)); /* 4.5 s: not yet */
+        }
+    }
+    assert_true(listed(HEALTH_LINK_ERRORS, 0));
+    fw_run(9000u);
+    assert_true(listed(HEALTH_LINK_ERRORS, 0));
+    fw_run(1500u);
+    assert_false(listed(HEALTH_LINK_ERRORS, 0));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_TM_1_control_tick_every_10ms, boot),
+        cmocka_unit_test_setup(test_TM_3_health_evaluated_every_100ms, boot),
+        cmocka_unit_test_setup(test_MS_7_watchdog_kicked_only_while_tasks_run, boot),
+        cmocka_unit_test_setup(test_MS_7_watchdog_reset_raises_latched_warn, boot),
+        cmocka_unit_test_setup(test_MS_1_row4_drive_offline_stops_and_raises_fatal, boot),
+        cmocka_unit_test_setup(test_HE_1_motor_alarm_error, boot),
+        cmocka_unit_test_setup(test_HE_1_temperature_thresholds_and_KI_4_halving, boot),
+        cmocka_unit_test_setup(test_LK_2_framing_errors_raise_after_5s_clear_after_10s, boot),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
