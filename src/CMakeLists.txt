@@ -9,8 +9,11 @@ add_library(sb_core STATIC
   motion.c
   power.c
   sensors.c
+  safety.c
   settings.c
   settings_blob.c
+  config.c
+  service.c
   odom.c
   kin.c)
 target_include_directories(sb_core PUBLIC ${CMAKE_SOURCE_DIR}/include)

@@ -70,15 +70,90 @@ static void write_outputs(const app_t *a)
     hal_output_set(HAL_OUT_LED_WAIT, o->led_wait);
 }
 
+static uint8_t s_rec[CONFIG_RECORD_MAX];
+static uint8_t s_rec_b[CONFIG_RECORD_MAX];
+
+static size_t nvm_read_slot(hal_nvm_slot_t slot, uint8_t *buf)
+{
+    size_t n = SB_MIN(hal_nvm_slot_size(), (size_t)CONFIG_RECORD_MAX);
+    return hal_nvm_read(slot, 0, buf, n) == 0 ? n : 0u;
+}
+
+/* CF-2 / CF-3 at boot. */
+static void load_config(app_t *a)
+{
+    size_t na = nvm_read_slot(HAL_NVM_SLOT_A, s_rec);
+    size_t nb = nvm_read_slot(HAL_NVM_SLOT_B, s_rec_b);
+    config_load(na > 0u ? s_rec : NULL, na, nb > 0u ? s_rec_b : NULL, nb, &a->running, &a->load);
+    a->on_defaults = !a->load.valid;
+    /* With no record at all, the first commit goes to slot A. */
+    a->active_slot = (a->load.valid || a->load.salvaged) ? a->load.slot : 1u;
+    a->seq = a->load.seq;
+    if (a->on_defaults) {
+        config_apply_safe_limits(&a->running.s);
+    }
+}
+
+static sb_err_t commit_hook(void *ctx, const config_image_t *img, const char **why)
+{
+    return app_commit_config((app_t *)ctx, img, why);
+}
+
+sb_err_t app_commit_config(app_t *a, const config_image_t *img, const char **why)
+{
+    const motion_t *m = &a->core.motion;
+    int32_t lim = APP_STOPPED_MM_S * 65536;
+    for (unsigned w = 0; w < 2u; w++) {
+        int32_t meas = odom_wheel_speed_mm_s_q16(&a->core.odom, w);
+        if (m->wheel_mm_s_q16[w] != 0 || meas >= lim || meas <= -lim) {
+            *why = "wheels must be stopped";
+            return SB_ERR_STATE;
+        }
+    }
+    if (config_validate(&img->s, why) != SB_OK) {
+        return SB_ERR_RANGE;
+    }
+    uint32_t seq = a->seq + 1u;
+    size_t n = config_record_encode(img, seq, s_rec, sizeof(s_rec));
+    if (n == 0u || n > hal_nvm_slot_size()) {
+        *why = "record does not fit the slot";
+        return SB_ERR_LENGTH;
+    }
+    /* Write the inactive slot; the active one stays usable until this one
+     * verifies (CF-1: a power cut at any byte leaves a valid record). */
+    hal_nvm_slot_t target = a->active_slot == 0u ? HAL_NVM_SLOT_B : HAL_NVM_SLOT_A;
+    if (hal_nvm_write(target, s_rec, n) != 0 || hal_nvm_read(target, 0, s_rec_b, n) != 0 ||
+        memcmp(s_rec, s_rec_b, n) != 0) {
+        *why = "write or verify failed";
+        return SB_ERR_IO;
+    }
+    a->active_slot = (uint8_t)target;
+    a->load.valid = true;
+    a->seq = seq;
+    a->svc.config_seq = seq;
+    return SB_OK;
+}
+
 void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
 {
     memset(a, 0, sizeof(*a));
-    settings_t chosen;
+    a->watchdog_ms = watchdog_ms;
     if (cfg != NULL) {
-        chosen = *cfg;
+        config_image_defaults(&a->running);
+        const uint8_t *blob = a->running.s.blob;
+        uint16_t blob_len = a->running.s.blob_len;
+        a->running.s = *cfg;
+        if (cfg->blob != NULL && cfg->blob_len <= sizeof(a->running.blob)) {
+            memcpy(a->running.blob, cfg->blob, cfg->blob_len);
+            blob_len = cfg->blob_len;
+        }
+        a->running.s.blob = blob;
+        a->running.s.blob_len = blob_len;
+        a->load.valid = true;
     } else {
-        settings_defaults(&chosen);
+        load_config(a);
     }
+    const settings_t chosen = a->running.s;
     hal_watchdog_start(watchdog_ms);
     uint32_t now = hal_time_ms();
     uint32_t serial[3];
@@ -93,8 +168,51 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     a->next_health_ms = now + SB_HEALTH_PERIOD_MS;
     a->link_checkin_ms = now;
     a->tick_checkin_ms = now;
+    if (a->on_defaults) {
+        health_set(&a->core.health, HEALTH_CONFIG_DEFAULTS, 0, true, HC_LEVEL_NONE, now);
+    }
+    service_init(&a->svc, &a->running, commit_hook, a);
+    a->svc.config_defaults = a->on_defaults;
+    a->svc.config_seq = a->seq;
+    frame_rx_init(&a->svc_rx, chosen.byte_timeout_ms);
+    txq_init(&a->svc_tx);
     /* MS-3: wheels held at zero from the start. */
     write_outputs(a);
+}
+
+/* The service link: same framing, own command set, one request per pass. */
+static void service_step(app_t *a, uint32_t now)
+{
+    if (a->svc_off >= a->svc_len) {
+        a->svc_off = 0;
+        a->svc_len = (uint8_t)hal_uart_read(HAL_UART_SERVICE, a->svc_pend, sizeof(a->svc_pend));
+    }
+    if (a->svc_off < a->svc_len) {
+        a->svc_off = (uint8_t)(a->svc_off + frame_rx_feed(&a->svc_rx, &a->svc_pend[a->svc_off],
+                                                          (size_t)(a->svc_len - a->svc_off), now));
+    }
+    frame_rx_poll(&a->svc_rx, now);
+    const frame_t *f = frame_rx_peek(&a->svc_rx);
+    uint8_t *p = txq_reserve(&a->svc_tx, FRAME_MAX_SIZE);
+    if (f != NULL && p != NULL) {
+        size_t n = service_handle(&a->svc, &a->core, f, p, FRAME_MAX_SIZE, now);
+        txq_commit(&a->svc_tx, n);
+        frame_rx_pop(&a->svc_rx);
+    } else if (f == NULL && p != NULL) {
+        uint16_t code = frame_rx_take_error(&a->svc_rx, now);
+        if (code != 0u) {
+            txq_commit(&a->svc_tx, frame_encode_error(p, FRAME_MAX_SIZE, code));
+        }
+    }
+    const uint8_t *q = NULL;
+    size_t n = txq_peek(&a->svc_tx, &q);
+    if (n > 0u) {
+        txq_consume(&a->svc_tx, hal_uart_write(HAL_UART_SERVICE, q, n));
+    }
+    if (a->svc.restart_requested && txq_pending(&a->svc_tx) == 0u) {
+        /* An explicit restart: the stored configuration takes effect. */
+        app_init(a, NULL, a->watchdog_ms);
+    }
 }
 
 static void link_in(app_t *a, uint32_t now)
@@ -128,6 +246,7 @@ void app_step(app_t *a)
     core_service(&a->core, now);
     link_out(a);
     a->link_checkin_ms = now;
+    service_step(a, now);
 
     if ((int32_t)(now - a->next_tick_ms) >= 0) {
         if ((uint32_t)(now - a->next_tick_ms) >= SB_CONTROL_PERIOD_MS) {

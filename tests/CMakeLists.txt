@@ -14,7 +14,7 @@ function(sb_unit_test name)
   set_tests_properties(unit.${name} PROPERTIES LABELS unit TIMEOUT 120)
 endfunction()
 
-foreach(t frame msg health_code vectors dispatch health bqueue motion app odom kin safety power core)
+foreach(t frame msg health_code vectors dispatch health bqueue motion app odom kin safety power core config)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
     sb_unit_test(${t})
   endif()
@@ -31,3 +31,25 @@ add_test(NAME integration.pty
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_pty.py
           --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
 set_tests_properties(integration.pty PROPERTIES LABELS integration TIMEOUT 300)
+
+# ---- scenarios (sim_host) ----
+# Every shipped scenario runs in simulated time (label scenario); the
+# basectl tool tests and the simulator benchmark live in tests/scenarios/.
+file(GLOB SB_SCENARIOS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim_host/scenarios/*.txt)
+foreach(scn ${SB_SCENARIOS})
+  get_filename_component(scn_name ${scn} NAME_WE)
+  add_test(NAME scenario.${scn_name}
+    COMMAND $<TARGET_FILE:slambase-sim> --scenario ${scn} --sim-time)
+  set_tests_properties(scenario.${scn_name} PROPERTIES LABELS scenario TIMEOUT 120)
+endforeach()
+foreach(t basectl_tools teleop_pty plot_svg)
+  add_test(NAME scenario.tool.${t}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/test_${t}.py
+            --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
+  set_tests_properties(scenario.tool.${t} PROPERTIES LABELS scenario TIMEOUT 180)
+endforeach()
+add_test(NAME scenario.bench_sim
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bench_sim.py
+          --sim $<TARGET_FILE:slambase-sim> --scenarios ${PROJECT_SOURCE_DIR}/sim_host/scenarios)
+set_tests_properties(scenario.bench_sim PROPERTIES LABELS "scenario;bench" TIMEOUT 300)
+# ---- end scenarios (sim_host) ----

@@ -10,11 +10,15 @@
 
 static app_t g_fw;
 
+/* Boots with cfg, or with the built-in defaults as a provisioned
+ * configuration when cfg is NULL (the NVM path has its own tests). */
 static inline void fw_boot(const settings_t *cfg)
 {
+    settings_t d;
+    settings_defaults(&d);
     hal_stub_reset();
     hal_stub_time_set(5000u);
-    app_init(&g_fw, cfg, 100u);
+    app_init(&g_fw, cfg != NULL ? cfg : &d, 100u);
 }
 
 /* Runs the main loop for ms milliseconds, 4 passes per ms. */

@@ -75,9 +75,11 @@ static void test_MS_7_watchdog_kicked_only_while_tasks_run(void **state)
 static void test_MS_7_watchdog_reset_raises_latched_warn(void **state)
 {
     (void)state;
+    settings_t d;
+    settings_defaults(&d);
     hal_stub_reset();
     hal_stub_watchdog_reset_flag(true);
-    app_init(&g_fw, NULL, 100u);
+    app_init(&g_fw, &d, 100u);
     assert_true(listed(HEALTH_WATCHDOG_RESET, 0));
     fw_run(1000u);
     assert_true(listed(HEALTH_WATCHDOG_RESET, 0)); /* latched */

@@ -458,9 +458,11 @@ static app_t g_app;
 
 static void fw_start(void)
 {
+    settings_t d;
+    settings_defaults(&d);
     hal_stub_reset();
     hal_stub_time_set(5000u);
-    app_init(&g_app, NULL, 100u);
+    app_init(&g_app, &d, 100u);
 }
 
 static size_t fw_exchange(const uint8_t *req, size_t n, uint8_t *out, size_t cap)
@@ -548,7 +550,7 @@ static void test_known_answers_through_firmware(void **state)
     fw_start();
     hal_power_t p = {true, 15000u, 0, 87u, false, true, true, true};
     hal_stub_power_set(&p);
-    fw_run_ms(20u);
+    fw_run_ms(2100u); /* PW-8: CHARGING after 2 s, ON_DOCK after 200 ms */
     req = vec_find(g_rows, g_n, "E1");
     ans = vec_find(g_rows, g_n, "E3");
     n = fw_exchange(req->bytes, req->len, out, sizeof(out));

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #define NVM_SLOT_SIZE 2048u
+#define SB_STUB_MIN(a, b) ((a) < (b) ? (a) : (b))
 
 static struct {
     uint8_t rx[HAL_STUB_RX_RING];
@@ -18,6 +19,10 @@ static struct {
     uint8_t flip_mask;
     bool drop_on;
     size_t drop_n;
+    uint8_t svc_rx[HAL_STUB_RX_RING];
+    size_t svc_rx_len;
+    uint8_t svc_tx[HAL_STUB_RX_RING * 2u];
+    size_t svc_tx_len;
     uint8_t tx[HAL_STUB_TX_BUF];
     size_t tx_len;
     bool tx_busy;
@@ -106,8 +111,32 @@ void hal_stub_rx_drop(size_t n)
     s.drop_n = n;
 }
 
+size_t hal_stub_svc_inject(const uint8_t *data, size_t n)
+{
+    size_t k = SB_STUB_MIN(n, sizeof(s.svc_rx) - s.svc_rx_len);
+    memcpy(&s.svc_rx[s.svc_rx_len], data, k);
+    s.svc_rx_len += k;
+    return k;
+}
+
+size_t hal_stub_svc_drain(uint8_t *buf, size_t cap)
+{
+    size_t k = SB_STUB_MIN(cap, s.svc_tx_len);
+    memcpy(buf, s.svc_tx, k);
+    memmove(s.svc_tx, &s.svc_tx[k], s.svc_tx_len - k);
+    s.svc_tx_len -= k;
+    return k;
+}
+
 size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 {
+    if (id == HAL_UART_SERVICE) {
+        size_t k = SB_STUB_MIN(n, s.svc_rx_len);
+        memcpy(buf, s.svc_rx, k);
+        memmove(s.svc_rx, &s.svc_rx[k], s.svc_rx_len - k);
+        s.svc_rx_len -= k;
+        return k;
+    }
     if (id != HAL_UART_CORE) {
         return 0;
     }
@@ -122,6 +151,12 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
 {
+    if (id == HAL_UART_SERVICE) {
+        size_t k = SB_STUB_MIN(n, sizeof(s.svc_tx) - s.svc_tx_len);
+        memcpy(&s.svc_tx[s.svc_tx_len], buf, k);
+        s.svc_tx_len += k;
+        return k;
+    }
     if (id != HAL_UART_CORE || s.tx_busy) {
         return 0;
     }

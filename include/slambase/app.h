@@ -4,7 +4,9 @@
 #ifndef SLAMBASE_APP_H
 #define SLAMBASE_APP_H
 
+#include "slambase/config.h"
 #include "slambase/core.h"
+#include "slambase/service.h"
 
 #define APP_RX_CHUNK 64u          /* bytes drained from the UART per pass */
 #define APP_WATCHDOG_MS 100u      /* MS-7 on an MCU */
@@ -23,15 +25,38 @@ typedef struct {
     uint32_t passes;
     core_inputs_t in;
     core_outputs_t out;
+    /* configuration (CF-1..CF-4) */
+    config_image_t running;     /* what this boot runs on */
+    config_load_result_t load;
+    bool on_defaults;           /* CF-3 */
+    uint8_t active_slot;
+    uint32_t seq;
+    uint32_t watchdog_ms;
+    /* service link (CF-4): never the Core's UART */
+    service_t svc;
+    frame_rx_t svc_rx;
+    txq_t svc_tx;
+    uint8_t svc_pend[APP_RX_CHUNK];
+    uint8_t svc_off;
+    uint8_t svc_len;
 } app_t;
 
-/* Starts the firmware: cfg NULL selects the built-in defaults. Starts the
- * hardware watchdog before the main loop (MS-7). */
+#define APP_STOPPED_MM_S 5 /* CF-4: writes only below 5 mm/s measured */
+
+/* Starts the firmware. cfg NULL loads the configuration from the HAL's NVM
+ * slots (CF-2), falling back to the built-in defaults with reduced limits
+ * and CONFIG_DEFAULTS raised (CF-3); a non-NULL cfg is used as given (tests,
+ * provisioning). Starts the hardware watchdog before the main loop (MS-7). */
 void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms);
 
 /* One pass of the cooperative main loop (architecture.md "Main loop"):
  * UART in, one request, UART out, the control tick when due, the health
  * evaluation when due, watchdog. Never blocks. */
 void app_step(app_t *a);
+
+/* The service COMMIT path (CF-4): writes img to the inactive slot only while
+ * the wheels are commanded to 0 and measure < 5 mm/s, reads it back and
+ * verifies it. *why explains a refusal. */
+SB_NODISCARD sb_err_t app_commit_config(app_t *a, const config_image_t *img, const char **why);
 
 #endif

@@ -23,6 +23,10 @@ void hal_stub_rx_overrun(uint32_t n);
 void hal_stub_rx_flip(size_t n, uint8_t mask);
 void hal_stub_rx_drop(size_t n);
 
+/* The service UART (HAL_UART_SERVICE): inject requests, drain answers. */
+size_t hal_stub_svc_inject(const uint8_t *data, size_t n);
+size_t hal_stub_svc_drain(uint8_t *buf, size_t cap);
+
 /* Takes transmitted bytes (oldest first). */
 size_t hal_stub_tx_drain(uint8_t *buf, size_t cap);
 size_t hal_stub_tx_pending(void);

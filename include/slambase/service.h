@@ -1,0 +1,49 @@
+/* SPDX-License-Identifier: MIT */
+/* Service interface (behaviour.md CF-4, LK-1, HE-10, SI-14): a second link,
+ * never the Core's, speaking the same interchip framing with its own
+ * command set (docs/service.md). Answers are long frames: status 0x02 with
+ * a body, or 0x03 with a u16 code followed by a reason text. */
+#ifndef SLAMBASE_SERVICE_H
+#define SLAMBASE_SERVICE_H
+
+#include "proto/frame.h"
+#include "slambase/config.h"
+#include "slambase/core.h"
+
+#define SVC_CMD_ECHO 0x01u
+#define SVC_CMD_IDENTITY 0x10u
+#define SVC_CMD_CONFIG_LIST 0x20u   /* u16 index -> "name=value" chunk, empty past the end */
+#define SVC_CMD_CONFIG_GET 0x21u    /* "name" or "name@offset" -> u16 total + text chunk */
+#define SVC_CMD_CONFIG_SET 0x22u    /* "name=value" (blob: "binconf.blob+=hex" appends) */
+#define SVC_CMD_CONFIG_RESET 0x23u  /* staging := built-in defaults */
+#define SVC_CMD_CONFIG_COMMIT 0x24u /* write staging to the inactive slot, verify */
+#define SVC_CMD_DIAG 0x25u          /* u16 index -> "name=value", empty past the end */
+#define SVC_CMD_RESTART 0x30u       /* answer, then restart with the stored config */
+
+#define SVC_ERR_REJECTED 0x8002u /* with a reason text */
+#define SVC_CHUNK_MAX 400u
+
+/* Commit hook, provided by the composition root (it owns the NVM). */
+typedef sb_err_t (*service_commit_fn)(void *ctx, const config_image_t *img, const char **why);
+
+typedef struct {
+    config_image_t staging;   /* edited by SET, written by COMMIT */
+    service_commit_fn commit;
+    void *commit_ctx;
+    bool restart_requested;
+    bool config_defaults;     /* running on built-in defaults (CF-3) */
+    uint32_t config_seq;
+} service_t;
+
+void service_init(service_t *sv, const config_image_t *running, service_commit_fn commit,
+                  void *ctx);
+
+/* Handles one frame; writes the answer frame into out (cap >= 513) and
+ * returns its size (0 = no answer, e.g. a looped-back answer). */
+size_t service_handle(service_t *sv, const core_t *c, const frame_t *f, uint8_t *out, size_t cap,
+                      uint32_t now_ms);
+
+/* DIAG item idx as "name=value"; false past the end. */
+bool service_diag_item(const core_t *c, size_t idx, char *out, size_t cap);
+
+#endif

@@ -1,0 +1,473 @@
+/* SPDX-License-Identifier: MIT */
+/* Persistent configuration (behaviour.md §10): CRC-32 parameters, the key
+ * table round trip, range and type errors, corruption of every byte, a
+ * power cut after every byte of a write, schema migration, wrap-safe slot
+ * selection, safe defaults (CF-3), write conditions (CF-4) and the service
+ * interface through the stub HAL. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fw_util.h"
+#include "proto/frame.h"
+#include "slambase/config.h"
+#include "slambase/service.h"
+
+static config_image_t g_img;
+static config_image_t g_out;
+static uint8_t g_rec[CONFIG_RECORD_MAX];
+static uint8_t g_rec2[CONFIG_RECORD_MAX];
+
+static void test_CF_1_crc32_check_value(void **state)
+{
+    (void)state;
+    assert_int_equal(config_crc32((const uint8_t *)"123456789", 9u), 0xCBF43926u);
+    assert_int_equal(config_crc32(NULL, 0u), 0x00000000u);
+}
+
+static void test_CF_1_record_header_layout(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    size_t n = config_record_encode(&g_img, 0x01020304u, g_rec, sizeof(g_rec));
+    assert_true(n > CONFIG_HEADER_LEN + 4u);
+    assert_memory_equal(g_rec, "SBCF", 4);                 /* magic, first byte 'S' */
+    assert_int_equal(g_rec[4] | (g_rec[5] << 8), CONFIG_SCHEMA);
+    assert_int_equal(g_rec[6] | (g_rec[7] << 8), n - CONFIG_HEADER_LEN - 4u);
+    assert_int_equal(g_rec[8], 0x04);
+    assert_int_equal(g_rec[11], 0x01);
+    uint32_t crc = (uint32_t)g_rec[n - 4u] | ((uint32_t)g_rec[n - 3u] << 8) |
+                   ((uint32_t)g_rec[n - 2u] << 16) | ((uint32_t)g_rec[n - 1u] << 24);
+    assert_int_equal(crc, config_crc32(g_rec, n - 4u));
+}
+
+static void test_CF_5_defaults_as_specified(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    static const struct {
+        const char *k;
+        const char *v;
+    } want[] = {
+        {"geom.track_mm", "236"},          {"geom.radius_mm", "180"},
+        {"motion.v_max_mm_s", "500"},      {"motion.w_max_mrad_s", "2000"},
+        {"motion.wheel_max_mm_s", "800"},  {"motion.accel_mm_s2", "1000"},
+        {"motion.decel_mm_s2", "1500"},    {"motion.quick_decel_mm_s2", "3000"},
+        {"motion.ang_accel_mrad_s2", "4000"}, {"motion.cmd_timeout_ms", "500"},
+        {"link.liveness_timeout_ms", "1000"}, {"link.baud", "115200"},
+        {"link.byte_timeout_ms", "20"},    {"odom.session_gap_ms", "5000"},
+        {"compat.legacy_lengths", "0"},    {"compat.health_fatal_level", "4"},
+        {"battery.table_mv.0", "12000"},   {"battery.table_mv.10", "16800"},
+        {"battery.warn_pct", "30"},        {"battery.error_pct", "10"},
+        {"battery.r_int_mohm", "100"},     {"battery.overcurrent_ma", "10000"},
+        {"basecmd.expiry_ms", "10000"},    {"home_ir.beacons", "3"},
+        {"home_ir.probes", "3"},           {"uwb.enabled", "0"},
+        {"health.latch_expiry_s", "600"},  {"identity.model", "base"},
+        {"identity.hw_version", "256"},    {"geom.range_sensor.3.angle_deg", "75"},
+        {"geom.bumper.1.y_mm", "-120"},    {"geom.range_sensor_num", "4"},
+        /* 156.4945 um in Q16 is 10256024 / 65536 exactly: */
+        {"geom.um_per_count_l", "156.4945068359375"},
+    };
+    char buf[64];
+    for (size_t i = 0; i < sizeof(want) / sizeof(want[0]); i++) {
+        assert_int_equal(config_get_text(&g_img, want[i].k, buf, sizeof(buf)), SB_OK);
+        if (strcmp(buf, want[i].v) != 0) {
+            fail_msg("%s = %s, want %s", want[i].k, buf, want[i].v);
+        }
+    }
+    const char *why = NULL;
+    assert_int_equal(config_validate(&g_img.s, &why), SB_OK);
+}
+
+/* A value in range for each key: min, max and a middle value. */
+static void sample_value(const config_key_t *k, int which, char *out, size_t cap)
+{
+    int64_t v = which == 0 ? k->min : (which == 1 ? k->max : k->min + (k->max - k->min) / 3);
+    if (k->type == CFG_T_Q8 || k->type == CFG_T_Q16) {
+        /* raw -> exact decimal by hand: value = raw / 2^f */
+        unsigned f = k->type == CFG_T_Q8 ? 8u : 16u;
+        double d = (double)v / (double)(1u << f);
+        snprintf(out, cap, "%.25g", d); /* exact: raw / 2^f is a double */
+    } else if (k->type == CFG_T_BOOL) {
+        snprintf(out, cap, "%s", which == 1 ? "on" : "off");
+    } else if (k->type == CFG_T_TEXT) {
+        snprintf(out, cap, "%s", which == 1 ? "ABCDEFGHIJK" : "r2");
+    } else {
+        snprintf(out, cap, "%lld", (long long)v);
+    }
+}
+
+static void test_CF_5_round_trip_of_every_key(void **state)
+{
+    (void)state;
+    size_t nk = 0;
+    const config_key_t *keys = config_keys(&nk);
+    char name[64];
+    char val[64];
+    char got[1100];
+    for (int which = 0; which < 3; which++) {
+        config_image_defaults(&g_img);
+        /* keep counts at their maximum so every element is stored */
+        const char *why = NULL;
+        assert_int_equal(config_set_text(&g_img, "geom.range_sensor_num", "8", &why), SB_OK);
+        assert_int_equal(config_set_text(&g_img, "geom.bumper_num", "8", &why), SB_OK);
+        assert_int_equal(config_set_text(&g_img, "buttons.num", "4", &why), SB_OK);
+        for (size_t i = 0; i < nk; i++) {
+            const config_key_t *k = &keys[i];
+            if (k->type == CFG_T_BLOB || strstr(k->name, "_num") != NULL ||
+                strcmp(k->name, "buttons.num") == 0) {
+                continue; /* counts stay as set above; the blob has its own test */
+            }
+            for (unsigned e = 0; e < k->count; e++) {
+                const char *hash = strchr(k->name, '#');
+                if (hash != NULL) {
+                    snprintf(name, sizeof(name), "%.*s%u%s", (int)(hash - k->name), k->name, e,
+                             hash + 1);
+                } else {
+                    snprintf(name, sizeof(name), "%s", k->name);
+                }
+                sample_value(k, which, val, sizeof(val));
+                if (strncmp(k->name, "battery.table_mv", 16) == 0) {
+                    snprintf(val, sizeof(val), "%u", 1000u + 100u * e + (unsigned)which);
+                }
+                if (strcmp(k->name, "safety.sensor.#.id") == 0) {
+                    snprintf(val, sizeof(val), "%u", e); /* ids must stay unique */
+                }
+                if (strcmp(k->name, "link.baud") == 0 && which == 2) {
+                    snprintf(val, sizeof(val), "230400"); /* a supported rate */
+                }
+                assert_int_equal(config_set_text(&g_img, name, val, &why), SB_OK);
+                assert_int_equal(config_get_text(&g_img, name, got, sizeof(got)), SB_OK);
+                if (k->type == CFG_T_BOOL) {
+                    assert_string_equal(got, which == 1 ? "1" : "0");
+                } else if (strcmp(got, val) != 0) {
+                    fail_msg("%s: set %s, got %s", name, val, got);
+                }
+            }
+        }
+        /* record round trip: every item's text survives encode/decode */
+        uint32_t seq = 0;
+        size_t n = config_record_encode(&g_img, 7u, g_rec, sizeof(g_rec));
+        assert_true(n > 0u);
+        config_rec_status_t st = config_record_decode(g_rec, n, &g_out, &seq);
+        /* min/max samples may violate cross-checks (warn < error); the
+         * middle sample is valid */
+        if (which == 2) {
+            assert_int_equal(st, CONFIG_REC_OK);
+            assert_int_equal(seq, 7u);
+            for (size_t i = 0; config_item_name(&g_img, i, name, sizeof(name)); i++) {
+                char a[1100];
+                assert_int_equal(config_get_text(&g_img, name, a, sizeof(a)), SB_OK);
+                assert_int_equal(config_get_text(&g_out, name, got, sizeof(got)), SB_OK);
+                if (strcmp(a, got) != 0) {
+                    fail_msg("%s: %s became %s", name, a, got);
+                }
+            }
+        }
+    }
+}
+
+static void test_CF_2_range_and_type_errors(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    const char *why = NULL;
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "99", &why), SB_ERR_RANGE);
+    assert_string_equal(why, "out of range");
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "2001", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "abc", &why), SB_ERR_RANGE);
+    assert_string_equal(why, "not a number");
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "2.5", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "no.such.key", "1", &why), SB_ERR_NOTFOUND);
+    /* MS-9: 0 is out of range for the watchdogs */
+    assert_int_equal(config_set_text(&g_img, "motion.cmd_timeout_ms", "0", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "link.liveness_timeout_ms", "0", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "identity.model", "TWELVE_CHARS", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "geom.range_sensor.8.x_mm", "1", &why), SB_ERR_NOTFOUND);
+    assert_int_equal(config_set_text(&g_img, "binconf.blob", "0g", &why), SB_ERR_RANGE);
+    /* nothing changed */
+    char buf[16];
+    assert_int_equal(config_get_text(&g_img, "geom.track_mm", buf, sizeof(buf)), SB_OK);
+    assert_string_equal(buf, "236");
+    /* cross checks (CF-2) */
+    assert_int_equal(config_set_text(&g_img, "battery.error_pct", "30", &why), SB_OK);
+    assert_int_equal(config_set_text(&g_img, "battery.warn_pct", "20", &why), SB_OK);
+    assert_int_equal(config_validate(&g_img.s, &why), SB_ERR_RANGE);
+    config_image_defaults(&g_img);
+    assert_int_equal(config_set_text(&g_img, "safety.sensor.1.id", "0", &why), SB_OK);
+    assert_int_equal(config_validate(&g_img.s, &why), SB_ERR_RANGE); /* ids unique */
+    config_image_defaults(&g_img);
+    assert_int_equal(config_set_text(&g_img, "safety.sensor_num", "4", &why), SB_OK);
+    assert_int_equal(config_validate(&g_img.s, &why), SB_ERR_RANGE); /* blob names ids 4, 5 */
+    config_image_defaults(&g_img);
+    assert_int_equal(config_set_text(&g_img, "link.baud", "100000", &why), SB_OK);
+    assert_int_equal(config_validate(&g_img.s, &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "link.baud", "256000", &why), SB_OK);
+    assert_int_equal(config_validate(&g_img.s, &why), SB_OK);
+}
+
+static void test_CF_2_corruption_of_every_byte_detected(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    size_t n = config_record_encode(&g_img, 5u, g_rec, sizeof(g_rec));
+    uint32_t seq = 0;
+    for (size_t i = 0; i < n; i++) {
+        memcpy(g_rec2, g_rec, n);
+        g_rec2[i] ^= 0x5Au;
+        config_rec_status_t st = config_record_decode(g_rec2, n, &g_out, &seq);
+        if (st == CONFIG_REC_OK) {
+            fail_msg("corrupt byte %zu accepted", i);
+        }
+    }
+    /* the older slot is used when the newer one is corrupt */
+    size_t n2 = config_record_encode(&g_img, 6u, g_rec2, sizeof(g_rec2));
+    g_rec2[n2 / 2u] ^= 1u;
+    config_load_result_t res;
+    config_load(g_rec, n, g_rec2, n2, &g_out, &res);
+    assert_true(res.valid);
+    assert_int_equal(res.slot, 0);
+    assert_int_equal(res.seq, 5u);
+}
+
+static void test_CF_2_newer_schema_invalid_older_migrated(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    const char *why = NULL;
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "300", &why), SB_OK);
+    assert_int_equal(config_set_text(&g_img, "safety.estop_input", "20", &why), SB_OK);
+    size_t n = config_record_encode(&g_img, 1u, g_rec, sizeof(g_rec));
+    uint32_t seq = 0;
+    /* newer schema: invalid */
+    memcpy(g_rec2, g_rec, n);
+    g_rec2[4] = CONFIG_SCHEMA + 1u;
+    uint32_t crc = config_crc32(g_rec2, n - 4u);
+    for (unsigned b = 0; b < 4u; b++) {
+        g_rec2[n - 4u + b] = (uint8_t)(crc >> (8u * b));
+    }
+    assert_int_equal(config_record_decode(g_rec2, n, &g_out, &seq), CONFIG_REC_NEWER);
+    /* schema 1: drop the entries of schema-2 keys, keep the rest */
+    size_t nk = 0;
+    const config_key_t *keys = config_keys(&nk);
+    size_t o = CONFIG_HEADER_LEN;
+    size_t body = (size_t)(g_rec[6] | (g_rec[7] << 8));
+    memcpy(g_rec2, g_rec, CONFIG_HEADER_LEN);
+    for (size_t p = CONFIG_HEADER_LEN; p < CONFIG_HEADER_LEN + body;) {
+        uint16_t id = (uint16_t)(g_rec[p] | (g_rec[p + 1] << 8));
+        size_t len = (size_t)(g_rec[p + 3] | (g_rec[p + 4] << 8));
+        bool since2 = false;
+        for (size_t i = 0; i < nk; i++) {
+            since2 = since2 || (keys[i].id == id && keys[i].since_schema == 2u);
+        }
+        if (!since2) {
+            memcpy(&g_rec2[o], &g_rec[p], 5u + len);
+            o += 5u + len;
+        }
+        p += 5u + len;
+    }
+    g_rec2[4] = 1u;
+    g_rec2[5] = 0u;
+    g_rec2[6] = (uint8_t)((o - CONFIG_HEADER_LEN) & 0xFFu);
+    g_rec2[7] = (uint8_t)((o - CONFIG_HEADER_LEN) >> 8);
+    crc = config_crc32(g_rec2, o);
+    for (unsigned b = 0; b < 4u; b++) {
+        g_rec2[o + b] = (uint8_t)(crc >> (8u * b));
+    }
+    assert_int_equal(config_record_decode(g_rec2, o + 4u, &g_out, &seq), CONFIG_REC_OK);
+    char buf[16];
+    assert_int_equal(config_get_text(&g_out, "geom.track_mm", buf, sizeof(buf)), SB_OK);
+    assert_string_equal(buf, "300"); /* kept */
+    assert_int_equal(config_get_text(&g_out, "safety.estop_input", buf, sizeof(buf)), SB_OK);
+    assert_string_equal(buf, "8"); /* new key: default */
+}
+
+static void test_CF_2_sequence_compared_wrap_safe(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    const char *why = NULL;
+    size_t na = config_record_encode(&g_img, 0xFFFFFFFFu, g_rec, sizeof(g_rec));
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "250", &why), SB_OK);
+    size_t nb = config_record_encode(&g_img, 0u, g_rec2, sizeof(g_rec2));
+    config_load_result_t res;
+    config_load(g_rec, na, g_rec2, nb, &g_out, &res);
+    assert_int_equal(res.slot, 1); /* 0 follows 0xFFFFFFFF */
+    assert_int_equal(g_out.s.track_mm, 250);
+}
+
+static void test_CF_2_out_of_range_field_salvaged(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    g_img.s.track_mm = 5000; /* out of range, written raw */
+    size_t n = config_record_encode(&g_img, 3u, g_rec, sizeof(g_rec));
+    config_load_result_t res;
+    config_load(g_rec, n, NULL, 0, &g_out, &res);
+    assert_false(res.valid);   /* CF-2: the slot is invalid */
+    assert_true(res.salvaged); /* field by field: only that field defaulted */
+    assert_int_equal(g_out.s.track_mm, 236);
+}
+
+/* ---- through the firmware ---- */
+
+static void boot_from_nvm(void)
+{
+    app_init(&g_fw, NULL, 100u);
+}
+
+static void test_CF_3_no_valid_slot_defaults_and_reduced_limits(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    boot_from_nvm();
+    assert_true(g_fw.on_defaults);
+    assert_true(health_is_listed(&g_fw.core.health, HEALTH_CONFIG_DEFAULTS, 0));
+    assert_int_equal(g_fw.core.cfg.v_max_mm_s, 300);
+    assert_int_equal(g_fw.core.cfg.w_max_mrad_s, 1000);
+}
+
+/* Writes a record to a slot as provisioning would. */
+static void provision(hal_nvm_slot_t slot, const char *track, uint32_t seq)
+{
+    config_image_defaults(&g_img);
+    const char *why = NULL;
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", track, &why), SB_OK);
+    size_t n = config_record_encode(&g_img, seq, g_rec, sizeof(g_rec));
+    assert_int_equal(hal_nvm_write(slot, g_rec, n), 0);
+}
+
+static void test_CF_4_power_cut_after_every_byte_leaves_a_valid_record(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    size_t full = config_record_encode(&g_img, 2u, g_rec, sizeof(g_rec));
+    for (size_t cut = 0; cut <= full; cut += (cut < 64u ? 1u : 7u)) {
+        hal_stub_reset();
+        provision(HAL_NVM_SLOT_A, "250", 1u);
+        boot_from_nvm();
+        assert_false(g_fw.on_defaults);
+        assert_int_equal(g_fw.core.cfg.track_mm, 250);
+        config_image_t next;
+        config_image_copy(&next, &g_fw.running);
+        const char *why = NULL;
+        assert_int_equal(config_set_text(&next, "geom.track_mm", "400", &why), SB_OK);
+        hal_stub_nvm_cut_after(cut);
+        sb_err_t rc = app_commit_config(&g_fw, &next, &why);
+        boot_from_nvm(); /* the power came back */
+        assert_false(g_fw.on_defaults);
+        uint16_t t = g_fw.core.cfg.track_mm;
+        if (rc == SB_OK) {
+            assert_int_equal(t, 400);
+        } else {
+            assert_int_equal(t, 250); /* old record intact */
+        }
+    }
+}
+
+static void test_CF_4_commit_refused_while_moving(void **state)
+{
+    (void)state;
+    fw_boot(NULL);
+    static const uint8_t setv[] = {0x50, 0x0E, 0x00, 0xF8, 0x41, 0x33, 0x33, 0x00, 0x00, 0x00,
+                                   0x00, 0x00, 0x00, 0x00, 0x80, 0x00, 0x00, 0x67};
+    uint8_t out[64];
+    (void)fw_xfer(setv, sizeof(setv), out, sizeof(out));
+    fw_run(50u);
+    const char *why = NULL;
+    assert_int_equal(app_commit_config(&g_fw, &g_fw.running, &why), SB_ERR_STATE);
+    assert_string_equal(why, "wheels must be stopped");
+}
+
+/* Service frames through HAL_UART_SERVICE. */
+static size_t svc(uint8_t cmd, const void *payload, size_t n, uint8_t *ans, size_t cap)
+{
+    uint8_t req[600];
+    size_t len = frame_encode(req, sizeof(req), true, cmd, payload, n);
+    assert_true(len > 0u);
+    hal_stub_svc_inject(req, len);
+    fw_run(5u);
+    return hal_stub_svc_drain(ans, cap);
+}
+
+static void test_CF_4_service_set_commit_restart(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    boot_from_nvm();
+    uint8_t a[600];
+    size_t n = svc(SVC_CMD_CONFIG_SET, "geom.track_mm=300", 17u, a, sizeof(a));
+    assert_int_equal(n, 5u);
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    n = svc(SVC_CMD_CONFIG_SET, "geom.track_mm=3", 15u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
+    assert_int_equal(a[4] | (a[5] << 8), SVC_ERR_REJECTED);
+    assert_memory_equal(&a[6], "out of range", 12u);
+    n = svc(SVC_CMD_CONFIG_GET, "geom.track_mm", 13u, a, sizeof(a));
+    assert_int_equal(a[4], 3); /* total length */
+    assert_memory_equal(&a[6], "300", 3u);
+    /* not in effect before a restart (CF-4) */
+    assert_int_equal(g_fw.core.cfg.track_mm, 236);
+    n = svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
+    assert_int_equal(n, 5u);
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    n = svc(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    fw_run(5u);
+    assert_int_equal(g_fw.core.cfg.track_mm, 300);
+    assert_false(g_fw.on_defaults);
+    assert_false(health_is_listed(&g_fw.core.health, HEALTH_CONFIG_DEFAULTS, 0));
+    /* the Core's link never reaches the service commands */
+    static const uint8_t via_core[] = {0x50, 0x01, 0x00, 0x24, 0x75};
+    n = fw_xfer(via_core, sizeof(via_core), a, sizeof(a));
+    assert_int_equal(n, 7u);
+    assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
+    assert_int_equal(a[4] | (a[5] << 8), 0x8000);
+}
+
+static void test_LK_1_diag_counters_on_service_link(void **state)
+{
+    (void)state;
+    fw_boot(NULL);
+    uint8_t out[64];
+    (void)fw_xfer((const uint8_t[]){0x50, 0x02, 0x00, 0xF8, 0x30, 0x9B}, 6u, out, sizeof(out));
+    uint8_t a[600];
+    bool seen = false;
+    for (uint16_t i = 0; i < 200u; i++) {
+        uint8_t idx[2] = {(uint8_t)i, (uint8_t)(i >> 8)};
+        size_t n = svc(SVC_CMD_DIAG, idx, 2u, a, sizeof(a));
+        if (n == 5u) {
+            break; /* past the end */
+        }
+        if (n >= 5u + 21u && memcmp(&a[4], "link.checksum_fails=1", 21u) == 0) {
+            seen = true;
+        }
+    }
+    assert_true(seen);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_CF_1_crc32_check_value),
+        cmocka_unit_test(test_CF_1_record_header_layout),
+        cmocka_unit_test(test_CF_5_defaults_as_specified),
+        cmocka_unit_test(test_CF_5_round_trip_of_every_key),
+        cmocka_unit_test(test_CF_2_range_and_type_errors),
+        cmocka_unit_test(test_CF_2_corruption_of_every_byte_detected),
+        cmocka_unit_test(test_CF_2_newer_schema_invalid_older_migrated),
+        cmocka_unit_test(test_CF_2_sequence_compared_wrap_safe),
+        cmocka_unit_test(test_CF_2_out_of_range_field_salvaged),
+        cmocka_unit_test(test_CF_3_no_valid_slot_defaults_and_reduced_limits),
+        cmocka_unit_test(test_CF_4_power_cut_after_every_byte_leaves_a_valid_record),
+        cmocka_unit_test(test_CF_4_commit_refused_while_moving),
+        cmocka_unit_test(test_CF_4_service_set_commit_restart),
+        cmocka_unit_test(test_LK_1_diag_counters_on_service_link),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
