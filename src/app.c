@@ -166,6 +166,8 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     power_update(&a->core.power, &a->in.power, now);
     a->next_tick_ms = now + SB_CONTROL_PERIOD_MS;
     a->next_health_ms = now + SB_HEALTH_PERIOD_MS;
+    a->next_input_ms = now;
+    core_sample_inputs(&a->core, hal_input_read(), hal_input_invalid(), hal_sensor_board_ok(0), now);
     a->link_checkin_ms = now;
     a->tick_checkin_ms = now;
     if (a->on_defaults) {
@@ -248,6 +250,11 @@ void app_step(app_t *a)
     a->link_checkin_ms = now;
     service_step(a, now);
 
+    if ((int32_t)(now - a->next_input_ms) >= 0) {
+        a->next_input_ms = now + APP_INPUT_PERIOD_MS;
+        core_sample_inputs(&a->core, hal_input_read(), hal_input_invalid(), hal_sensor_board_ok(0),
+                           now);
+    }
     if ((int32_t)(now - a->next_tick_ms) >= 0) {
         if ((uint32_t)(now - a->next_tick_ms) >= SB_CONTROL_PERIOD_MS) {
             a->tick_overruns++; /* late by a whole period: resynchronise */

@@ -36,6 +36,7 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     power_init(&c->power, cfg->battery_table_mv, cfg->battery_r_int_mohm, cfg->extended_power_bits,
                50u);
     sensors_init(&c->sensors);
+    safety_init(&c->safety, &c->cfg);
     c->last_tick_ms = now_ms;
     if (watchdog_reset) {
         health_set(&c->health, HEALTH_WATCHDOG_RESET, 0, true, HC_LEVEL_NONE, now_ms);
@@ -84,13 +85,36 @@ void core_tx_consume(core_t *c, size_t n)
     txq_consume(&c->tx, n);
 }
 
+/* HE-1: a sensor board silent for 500 ms counts as lost (SI-12). */
+#define CORE_BOARD_SILENT_MS 500u
+
+void core_sample_inputs(core_t *c, uint32_t inputs, uint32_t invalid, bool board_ok,
+                        uint32_t now_ms)
+{
+    if (!board_ok && !c->board_down) {
+        c->board_down_since_ms = now_ms;
+    }
+    c->board_down = !board_ok;
+    safety_in_t si = {inputs, invalid,
+                      !(c->board_down &&
+                        sb_elapsed(now_ms, c->board_down_since_ms, CORE_BOARD_SILENT_MS)),
+                      now_ms};
+    safety_update(&c->safety, &c->cfg, &si);
+}
+
 void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs_t *out)
 {
     memset(out, 0, sizeof(*out));
-    sensors_update(&c->sensors, &c->cfg, in->inputs, in->range_mm_q16, in->probes, now_ms);
+    sensors_update(&c->sensors, in->range_mm_q16, in->probes, now_ms);
     power_update(&c->power, &in->power, now_ms);
 
-    uint8_t restrict_mask = sensors_inhibit(&c->sensors, &c->cfg);
+    /* SI-10: "the motion watchdog has expired": no accepted motion command
+     * for cmd_timeout, whether or not a stop discarded the last one. */
+    if (!c->motion.ever_cmd ||
+        sb_elapsed(now_ms, c->motion.last_cmd_ms, c->motion.cmd_timeout_ms)) {
+        safety_on_watchdog_expired(&c->safety, now_ms);
+    }
+    uint8_t restrict_mask = safety_restrict(&c->safety, now_ms);
     /* MS-1 row 4: a drive offline or faulted. */
     if (!in->drive_online[0] || in->drive_fault[0]) {
         restrict_mask |= MOTION_FAULT_LEFT;
@@ -117,6 +141,7 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
         oin.drive_encoder_fault[i] = in->drive_encoder_fault[i];
         oin.drive_stall[i] = in->drive_stall[i];
     }
+    oin.wheel_drop = safety_wheel_drop(&c->safety);
     odom_tick(&c->odom, &oin);
     c->last_tick_ms = now_ms;
     c->ticked = true;
@@ -199,6 +224,24 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
                    HC_LEVEL_NONE, now_ms);
     }
     eval_temperature(c, in->temperature_dc, now_ms);
+    /* Safety sensors (SI-10..SI-13) */
+    health_set(&c->health, HEALTH_EMERGENCY_STOP, 0, safety_estop(&c->safety), HC_LEVEL_NONE,
+               now_ms);
+    health_set(&c->health, HEALTH_BRAKE_RELEASED, 0, safety_brake(&c->safety), HC_LEVEL_NONE,
+               now_ms);
+    health_set(&c->health, HEALTH_SENSOR_BOARD, 0, safety_sensor_board_down(&c->safety),
+               HC_LEVEL_NONE, now_ms);
+    for (unsigned i = 0; i < c->cfg.safety_num && i < SB_SAFETY_SENSORS_MAX; i++) {
+        const settings_safety_t *ss = &c->cfg.safety[i];
+        if (ss->kind == (uint8_t)SAFETY_KIND_BUMPER) {
+            health_set(&c->health, HEALTH_BUMPER_STUCK, ss->id,
+                       safety_bumper_stuck(&c->safety, ss->id, now_ms), HC_LEVEL_NONE, now_ms);
+        } else if (ss->kind == (uint8_t)SAFETY_KIND_CLIFF) {
+            hc_level_t lvl = HC_LEVEL_NONE;
+            bool f = safety_cliff_fault(&c->safety, ss->id, now_ms, &lvl);
+            health_set(&c->health, HEALTH_CLIFF_FAULT, ss->id, f, lvl, now_ms);
+        }
+    }
     eval_link_errors(c, now_ms);
     for (unsigned w = 0; w < 2u; w++) {
         health_set(&c->health, HEALTH_ENCODER_FAULT, (uint8_t)w,

@@ -175,6 +175,7 @@ static void do_setv(answer_t *a, const uint8_t *args, size_t n, uint32_t now_ms)
     (void)msg_dr_ans_encode(&a->body, &ans, c->cfg.legacy_lengths);
     send_ok(a);
     motion_cmd_velocity(&c->motion, req.vx_m_s_q16, req.vy_m_s_q16, req.w_rad_s_q16, now_ms);
+    safety_on_motion_cmd(&c->safety, req.vx_m_s_q16 == 0 && req.w_rad_s_q16 == 0, now_ms);
 }
 
 static void do_health(answer_t *a, const uint8_t *args, size_t n, uint32_t now_ms)
@@ -263,7 +264,7 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         do_sensor_data(a, now_ms);
         break;
     case MSG_SUB_GET_BASE_BUMPER_DATA: {
-        msg_bumper_ans_t ans = {sensors_bumper_bitmap(&c->sensors)};
+        msg_bumper_ans_t ans = {safety_bumper_bitmap(&c->safety)};
         (void)msg_bumper_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
@@ -276,6 +277,7 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         (void)msg_set_motor_req_decode(args, nargs, &req);
         send_ok(a);
         motion_cmd_wheels(&c->motion, req.left_mm_s, req.right_mm_s, now_ms);
+        safety_on_motion_cmd(&c->safety, req.left_mm_s == 0 && req.right_mm_s == 0, now_ms);
         break;
     }
     case MSG_SUB_SET_V_AND_GET_DEADRECKON:

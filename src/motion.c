@@ -32,6 +32,7 @@ static void set_target(motion_t *m, int32_t v_mm_s_q16, int32_t w_rad_s_q16, uin
     m->v_target_mm_s_q16 = v_mm_s_q16;
     m->w_target_rad_s_q16 = w_rad_s_q16;
     m->have_cmd = true;
+    m->ever_cmd = true;
     m->last_cmd_ms = now_ms; /* MS-2: fed only here */
 }
 

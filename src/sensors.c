@@ -1,8 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "slambase/sensors.h"
 
-#include "slambase/motion.h"
-
 #include <string.h>
 
 void sensors_init(sensors_t *s)
@@ -10,30 +8,9 @@ void sensors_init(sensors_t *s)
     memset(s, 0, sizeof(*s));
 }
 
-void sensors_update(sensors_t *s, const settings_t *cfg, uint32_t inputs,
-                    const uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX],
+void sensors_update(sensors_t *s, const uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX],
                     const uint8_t probes[MSG_PROBES_MAX], uint32_t now_ms)
 {
-    uint32_t trig = 0;
-    for (unsigned i = 0; i < cfg->safety_num && i < SB_SAFETY_SENSORS_MAX; i++) {
-        const settings_safety_t *ss = &cfg->safety[i];
-        if (ss->id >= 32u || ss->input >= 32u) {
-            continue;
-        }
-        bool active = ((inputs >> ss->input) & 1u) != 0u;
-        if (ss->ignored) {
-            active = false;
-        }
-        uint32_t bit = 1u << ss->id;
-        if (active) {
-            if ((s->triggered & bit) == 0u && s->assertions[i] != UINT32_MAX) {
-                s->assertions[i]++;
-                s->last_assert_ms[i] = now_ms;
-            }
-            trig |= bit;
-        }
-    }
-    s->triggered = trig;
     for (unsigned k = 0; k < SB_RANGE_SENSORS_MAX; k++) {
         if (range_mm_q16[k] != 0u) {
             s->range_mm_q16[k] = range_mm_q16[k];
@@ -48,11 +25,6 @@ void sensors_update(sensors_t *s, const settings_t *cfg, uint32_t inputs,
             }
         }
     }
-}
-
-uint32_t sensors_bumper_bitmap(const sensors_t *s)
-{
-    return ~s->triggered;
 }
 
 uint32_t sensors_range(const sensors_t *s, unsigned k, uint32_t now_ms)
@@ -76,26 +48,4 @@ uint8_t sensors_probe(const sensors_t *s, unsigned p, uint32_t now_ms)
         }
     }
     return bits;
-}
-
-uint8_t sensors_inhibit(const sensors_t *s, const settings_t *cfg)
-{
-    uint8_t mask = 0;
-    for (unsigned i = 0; i < cfg->safety_num && i < SB_SAFETY_SENSORS_MAX; i++) {
-        const settings_safety_t *ss = &cfg->safety[i];
-        if (ss->id >= 32u || ((s->triggered >> ss->id) & 1u) == 0u) {
-            continue;
-        }
-        uint8_t blocks = ss->blocks;
-        if (blocks == (uint8_t)SAFETY_BLOCKS_AUTO) {
-            blocks = ss->x_mm >= 0 ? (uint8_t)SAFETY_BLOCKS_FORWARD : (uint8_t)SAFETY_BLOCKS_BACKWARD;
-        }
-        if ((blocks & (uint8_t)SAFETY_BLOCKS_FORWARD) != 0u) {
-            mask |= MOTION_INHIBIT_FORWARD;
-        }
-        if ((blocks & (uint8_t)SAFETY_BLOCKS_BACKWARD) != 0u) {
-            mask |= MOTION_INHIBIT_BACKWARD;
-        }
-    }
-    return mask;
 }

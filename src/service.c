@@ -164,7 +164,10 @@ bool service_diag_item(const core_t *c, size_t idx, char *out, size_t cap)
 
 static uint16_t arg_u16(const uint8_t *p, size_t n)
 {
-    return n >= 2u ? (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8)) : 0u;
+    if (n < 2u) {
+        return 0u;
+    }
+    return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
 }
 
 /* Copies the payload as a NUL-terminated string; false if too long or it

@@ -180,6 +180,69 @@ static void test_LK_2_framing_errors_raise_after_5s_clear_after_10s(void **state
     assert_false(listed(HEALTH_LINK_ERRORS, 0));
 }
 
+
+static const uint8_t SETV_STOP[] = {0x50, 0x0E, 0x00, 0xF8, 0x41, 0x00, 0x00, 0x00, 0x00, 0x00,
+                                    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xE7};
+
+static void keep_driving(uint32_t ms)
+{
+    uint8_t out[64];
+    for (uint32_t t = 0; t < ms; t += 100u) {
+        (void)fw_xfer(SETV_E7, sizeof(SETV_E7), out, sizeof(out)); /* 30 ms */
+        fw_run(70u);
+    }
+}
+
+static void test_SI_10_estop_disables_until_release_and_zero_command(void **state)
+{
+    (void)state;
+    keep_driving(300u);
+    assert_true(hal_stub_drive_speed(HAL_WHEEL_RIGHT) > 0);
+    hal_stub_inputs_set(1u << 8); /* default e-stop line */
+    fw_run(10u);
+    assert_false(hal_stub_drive_enabled()); /* DISABLE */
+    assert_int_equal(hal_stub_drive_speed(HAL_WHEEL_RIGHT), 0);
+    fw_run(100u);
+    assert_true(health_is_listed(&g_fw.core.health, HEALTH_EMERGENCY_STOP, 0));
+    keep_driving(300u); /* the Core keeps commanding motion */
+    assert_int_equal(hal_stub_drive_speed(HAL_WHEEL_RIGHT), 0);
+    hal_stub_inputs_set(0);
+    keep_driving(700u); /* released > 500 ms, but only non-zero commands */
+    assert_int_equal(hal_stub_drive_speed(HAL_WHEEL_RIGHT), 0);
+    assert_false(health_is_listed(&g_fw.core.health, HEALTH_EMERGENCY_STOP, 0));
+    uint8_t out[64];
+    (void)fw_xfer(SETV_STOP, sizeof(SETV_STOP), out, sizeof(out)); /* the zero command */
+    keep_driving(300u);
+    assert_true(hal_stub_drive_enabled());
+    assert_true(hal_stub_drive_speed(HAL_WHEEL_RIGHT) > 0); /* ramps from zero */
+}
+
+static void test_SI_5_front_cliff_stops_and_inhibits_forward(void **state)
+{
+    (void)state;
+    keep_driving(400u);
+    assert_true(hal_stub_drive_speed(HAL_WHEEL_LEFT) > 0);
+    hal_stub_inputs_set(1u << 2); /* cliff id 2, x = 150 mm (front) */
+    keep_driving(300u);
+    assert_true(hal_stub_drive_speed(HAL_WHEEL_LEFT) <= 0);
+    assert_true(hal_stub_drive_speed(HAL_WHEEL_RIGHT) <= 0);
+    uint8_t out[64];
+    size_t n = fw_xfer((const uint8_t[]){0x50, 0x02, 0x00, 0xF8, 0x33, 0x99}, 6u, out, sizeof(out));
+    assert_int_equal(n, 9u);
+    assert_int_equal(out[4], 0xFBu); /* bit 2 = 0: triggered, active-low */
+}
+
+static void test_OD_10_wheel_drop_reports_traction_lost(void **state)
+{
+    (void)state;
+    hal_stub_inputs_set(1u << 10); /* left wheel drop */
+    fw_run(50u);
+    uint8_t out[64];
+    size_t n = fw_xfer((const uint8_t[]){0x50, 0x02, 0x00, 0xF8, 0x31, 0x9B}, 6u, out, sizeof(out));
+    assert_int_equal(n, 14u);
+    assert_int_equal(out[12], 0x04u); /* TRACTION_LOST */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -191,6 +254,9 @@ int main(void)
         cmocka_unit_test_setup(test_HE_1_motor_alarm_error, boot),
         cmocka_unit_test_setup(test_HE_1_temperature_thresholds_and_KI_4_halving, boot),
         cmocka_unit_test_setup(test_LK_2_framing_errors_raise_after_5s_clear_after_10s, boot),
+        cmocka_unit_test_setup(test_SI_10_estop_disables_until_release_and_zero_command, boot),
+        cmocka_unit_test_setup(test_SI_5_front_cliff_stops_and_inhibits_forward, boot),
+        cmocka_unit_test_setup(test_OD_10_wheel_drop_reports_traction_lost, boot),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

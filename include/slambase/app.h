@@ -11,6 +11,7 @@
 #define APP_RX_CHUNK 64u          /* bytes drained from the UART per pass */
 #define APP_WATCHDOG_MS 100u      /* MS-7 on an MCU */
 #define APP_CHECKIN_MAX_MS 30u    /* MS-7: tasks must have run within 30 ms */
+#define APP_INPUT_PERIOD_MS 5u    /* SI-1: safety inputs sampled at 200 Hz */
 
 typedef struct {
     core_t core;
@@ -19,6 +20,7 @@ typedef struct {
     uint8_t pend_len;
     uint32_t next_tick_ms;
     uint32_t next_health_ms;
+    uint32_t next_input_ms;
     uint32_t link_checkin_ms;
     uint32_t tick_checkin_ms;
     uint32_t tick_overruns;  /* control ticks that ran late by >= one period */

@@ -11,6 +11,7 @@
 #include "slambase/motion.h"
 #include "slambase/odom.h"
 #include "slambase/power.h"
+#include "slambase/safety.h"
 #include "slambase/sensors.h"
 #include "slambase/settings.h"
 
@@ -72,6 +73,9 @@ typedef struct {
     odom_t odom;
     power_t power;
     sensors_t sensors;
+    safety_t safety;
+    bool board_down;            /* raw: sensor board silent */
+    uint32_t board_down_since_ms;
 
     /* events (EV-2) */
     bool core_ready;
@@ -104,6 +108,11 @@ void core_service(core_t *c, uint32_t now_ms);
 /* Bytes waiting for the UART; consume what the driver took. */
 size_t core_tx_peek(const core_t *c, const uint8_t **p);
 void core_tx_consume(core_t *c, size_t n);
+
+/* The input task (SI-1): samples the safety inputs at >= 200 Hz (every
+ * 5 ms or faster). inputs/invalid: bit i = line i active / cannot measure. */
+void core_sample_inputs(core_t *c, uint32_t inputs, uint32_t invalid, bool board_ok,
+                        uint32_t now_ms);
 
 /* The 10 ms control task (TM-1). */
 void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs_t *out);

@@ -27,6 +27,7 @@ typedef struct {
     uint32_t tick_ms;
 
     bool have_cmd;          /* a motion command is in force */
+    bool ever_cmd;          /* a motion command was ever accepted */
     int32_t v_target_mm_s_q16;
     int32_t w_target_rad_s_q16;
     uint32_t last_cmd_ms;

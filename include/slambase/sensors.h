@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
-/* Safety sensors (bumpers, cliffs), range sensors and dock IR as the
- * protocol reports them (protocol.md §9.6-§9.8, behaviour.md §5). */
+/* Range sensors and dock IR as the protocol reports them (protocol.md
+ * §9.6, §9.8). Bumpers, cliffs and the other safety inputs are in safety.h. */
 #ifndef SLAMBASE_SENSORS_H
 #define SLAMBASE_SENSORS_H
 
@@ -10,34 +10,24 @@
 #define SENSORS_BEACON_MAX_AGE_MS 260u /* §9.8 */
 
 typedef struct {
-    uint32_t triggered;  /* bit id = sensor id triggered (active-high internally) */
     uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX];
     uint32_t range_ms[SB_RANGE_SENSORS_MAX];
     uint8_t probe[MSG_PROBES_MAX];
     uint32_t probe_ms[MSG_PROBES_MAX][3]; /* last time each beacon bit was seen */
     bool have_probe[MSG_PROBES_MAX][3];
-    uint32_t assertions[SB_SAFETY_SENSORS_MAX]; /* SI-14 */
-    uint32_t last_assert_ms[SB_SAFETY_SENSORS_MAX];
 } sensors_t;
 
 void sensors_init(sensors_t *s);
 
-/* One control tick: inputs bit i = input line i active; range readings in
- * mm Q16 (0 = none) for k < SB_RANGE_SENSORS_MAX; probe bitmaps. */
-void sensors_update(sensors_t *s, const settings_t *cfg, uint32_t inputs,
-                    const uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX],
+/* One control tick: range readings in mm Q16 (0 = none) for
+ * k < SB_RANGE_SENSORS_MAX; probe bitmaps. */
+void sensors_update(sensors_t *s, const uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX],
                     const uint8_t probes[MSG_PROBES_MAX], uint32_t now_ms);
-
-/* GET_BASE_BUMPER_DATA bitmap: active-low, unused bits 1 (§9.7). */
-uint32_t sensors_bumper_bitmap(const sensors_t *s);
 
 /* Latest valid range of sensor k, 0 when none or older than 200 ms. */
 uint32_t sensors_range(const sensors_t *s, unsigned k, uint32_t now_ms);
 
 /* Beacon bitmap of probe p seen within 260 ms. */
 uint8_t sensors_probe(const sensors_t *s, unsigned p, uint32_t now_ms);
-
-/* MOTION_INHIBIT_* mask from the triggered safety sensors (SI-4, SI-5). */
-uint8_t sensors_inhibit(const sensors_t *s, const settings_t *cfg);
 
 #endif
