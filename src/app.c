@@ -29,6 +29,8 @@ static void read_inputs(app_t *a)
     in->power.dock_power = p.dock_power;
     in->power.dock_contact = p.dock_contact;
     in->power.charger_active = p.charger_active;
+    in->power.charge_done = p.charge_done;
+    in->power.dock_negotiating = p.dock_negotiating;
     for (unsigned k = 0; k < SB_RANGE_SENSORS_MAX && k < HAL_RANGE_SENSORS; k++) {
         in->range_mm_q16[k] = hal_range_read(k);
     }
@@ -161,9 +163,13 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     a->core.cfg = chosen; /* enc_read needs the invert flags */
     uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
     core_init(&a->core, &chosen, serial, enc, hal_watchdog_caused_reset(), now);
-    /* PW-2: sample the battery before the UART is served. */
-    read_inputs(a);
-    power_update(&a->core.power, &a->in.power, now);
+    /* PW-2: >= 8 valid battery samples before the UART is served. */
+    power_in_t samples[8];
+    for (unsigned i = 0; i < 8u; i++) {
+        read_inputs(a);
+        samples[i] = a->in.power;
+    }
+    (void)power_boot(&a->core.power, samples, 8u, 0xFFu, now);
     a->next_tick_ms = now + SB_CONTROL_PERIOD_MS;
     a->next_health_ms = now + SB_HEALTH_PERIOD_MS;
     a->next_input_ms = now;

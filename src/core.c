@@ -224,6 +224,12 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
                    HC_LEVEL_NONE, now_ms);
     }
     eval_temperature(c, in->temperature_dc, now_ms);
+    /* Power (HE-1): monitor silent or out of range for 2 s; over-current. */
+    health_set(&c->health, HEALTH_BATTERY_MONITOR, 0, power_monitor_fault(&c->power, now_ms),
+               HC_LEVEL_NONE, now_ms);
+    health_set(&c->health, HEALTH_OVER_CURRENT, 0,
+               power_overcurrent(&c->power, c->cfg.battery_overcurrent_ma, now_ms),
+               HC_LEVEL_NONE, now_ms);
     /* Safety sensors (SI-10..SI-13) */
     health_set(&c->health, HEALTH_EMERGENCY_STOP, 0, safety_estop(&c->safety), HC_LEVEL_NONE,
                now_ms);

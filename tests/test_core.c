@@ -243,6 +243,68 @@ static void test_OD_10_wheel_drop_reports_traction_lost(void **state)
     assert_int_equal(out[12], 0x04u); /* TRACTION_LOST */
 }
 
+static void set_battery_mv(uint16_t mv)
+{
+    hal_power_t p = {true, mv, 0, 0xFFu, false, false, false, false, false, false};
+    hal_stub_power_set(&p);
+}
+
+static uint8_t battery_level_byte(void)
+{
+    msg_health_ans_t h;
+    health_get_health(&g_fw.core.health, hal_time_ms(), &h);
+    for (uint8_t i = 0; i < h.error_count; i++) {
+        msg_error_ans_t e;
+        if (health_get_error(&g_fw.core.health, i, hal_time_ms(), &e) == SB_OK &&
+            (e.error_code & 0x00FFFFFFu) == 0x00020100u) {
+            return (uint8_t)(e.error_code >> 24);
+        }
+    }
+    return 0;
+}
+
+/* PW-5/PW-7: a drain crosses 30 % and 10 % without flapping, despite
+ * +-40 mV of noise on every sample. */
+static void test_PW_7_battery_drain_crosses_thresholds_without_flapping(void **state)
+{
+    (void)state;
+    settings_t d;
+    settings_defaults(&d);
+    hal_stub_reset();
+    set_battery_mv(16000); /* 83 % on 12.0..16.8 V, measured at boot (PW-2) */
+    app_init(&g_fw, &d, 100u);
+    assert_int_equal(power_pct(&g_fw.core.power), 83);
+    unsigned changes = 0;
+    uint8_t last = 0;
+    uint32_t t_warn = 0;
+    uint32_t t_error = 0;
+    /* 13.3 V = 27 %: WARN; then 12.35 V = 7 %: ERROR */
+    for (uint32_t s = 0; s < 400u; s++) {
+        uint16_t base = s < 200u ? 13300u : 12350u;
+        for (uint32_t k = 0; k < 100u; k++) {
+            set_battery_mv((uint16_t)(base + ((k & 1u) != 0u ? 40u : 0u) - 20u));
+            fw_run(10u);
+        }
+        uint8_t lvl = battery_level_byte();
+        if (lvl != last) {
+            changes++;
+            if (lvl == 1u && t_warn == 0u) {
+                t_warn = s;
+            }
+            if (lvl == 2u && t_error == 0u) {
+                t_error = s;
+            }
+        }
+        last = lvl;
+    }
+    assert_int_equal(changes, 2);       /* none -> WARN -> ERROR, no flapping */
+    assert_true(t_warn > 0u && t_warn < 200u);
+    assert_true(t_error >= 200u);
+    assert_int_equal(last, 2u);
+    uint8_t pct = power_pct(&g_fw.core.power);
+    assert_true(pct >= 6u && pct <= 8u);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -257,6 +319,7 @@ int main(void)
         cmocka_unit_test_setup(test_SI_10_estop_disables_until_release_and_zero_command, boot),
         cmocka_unit_test_setup(test_SI_5_front_cliff_stops_and_inhibits_forward, boot),
         cmocka_unit_test_setup(test_OD_10_wheel_drop_reports_traction_lost, boot),
+        cmocka_unit_test(test_PW_7_battery_drain_crosses_thresholds_without_flapping),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

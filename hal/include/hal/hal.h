@@ -88,6 +88,8 @@ typedef struct {
     bool dock_power;        /* dock contacts powered */
     bool dock_contact;      /* dock contacts touching */
     bool charger_active;
+    bool charge_done;       /* charger signals termination (PW-6) */
+    bool dock_negotiating;  /* a charge handshake with the dock is running */
 } hal_power_t;
 void hal_power_read(hal_power_t *out);
 
