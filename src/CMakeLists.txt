@@ -14,6 +14,7 @@ add_library(sb_core STATIC
   settings_blob.c
   config.c
   service.c
+  buttons.c
   odom.c
   kin.c)
 target_include_directories(sb_core PUBLIC ${CMAKE_SOURCE_DIR}/include)

@@ -37,6 +37,7 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
                50u);
     sensors_init(&c->sensors);
     safety_init(&c->safety, &c->cfg);
+    buttons_init(&c->buttons);
     c->last_tick_ms = now_ms;
     if (watchdog_reset) {
         health_set(&c->health, HEALTH_WATCHDOG_RESET, 0, true, HC_LEVEL_NONE, now_ms);
@@ -100,6 +101,14 @@ void core_sample_inputs(core_t *c, uint32_t inputs, uint32_t invalid, bool board
                         sb_elapsed(now_ms, c->board_down_since_ms, CORE_BOARD_SILENT_MS)),
                       now_ms};
     safety_update(&c->safety, &c->cfg, &si);
+    /* BQ-1: buttons post base commands. */
+    uint8_t codes[SETTINGS_BUTTONS_MAX];
+    size_t n = buttons_update(&c->buttons, &c->cfg, inputs, now_ms, codes);
+    for (size_t i = 0; i < n; i++) {
+        if (bq_post(&c->bq, codes[i], NULL, 0, now_ms) == SB_OK) {
+            c->button_posts++;
+        }
+    }
 }
 
 void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs_t *out)

@@ -279,10 +279,9 @@ static size_t do_identity(const service_t *sv, const core_t *c, uint8_t *out, si
     return ans_text(out, cap, t);
 }
 
-size_t service_handle(service_t *sv, const core_t *c, const frame_t *f, uint8_t *out, size_t cap,
+size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,
                       uint32_t now_ms)
 {
-    (void)now_ms;
     if (cap < FRAME_MAX_SIZE) {
         return 0;
     }
@@ -348,6 +347,19 @@ size_t service_handle(service_t *sv, const core_t *c, const frame_t *f, uint8_t 
     case SVC_CMD_RESTART:
         sv->restart_requested = true;
         return ans_text(out, cap, "");
+    case SVC_CMD_POST_BASECMD: {
+        if (n < 1u) {
+            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "code missing");
+        }
+        sb_err_t rc = bq_post(&c->bq, pl[0], n > 1u ? &pl[1] : NULL, n - 1u, now_ms);
+        if (rc == SB_ERR_FULL) {
+            return ans_reject(out, cap, SVC_ERR_REJECTED, "base-command queue full");
+        }
+        if (rc != SB_OK) {
+            return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown code or bad data");
+        }
+        return ans_text(out, cap, "");
+    }
     default:
         return ans_reject(out, cap, FRAME_ERR_NOT_SUPPORT, "unknown service command");
     }

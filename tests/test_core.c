@@ -11,6 +11,8 @@
 #include <cmocka.h>
 
 #include "fw_util.h"
+#include "proto/frame.h"
+#include "slambase/service.h"
 
 static const uint8_t SETV_E7[] = {0x50, 0x0E, 0x00, 0xF8, 0x41, 0x33, 0x33, 0x00, 0x00, 0x00,
                                   0x00, 0x00, 0x00, 0x00, 0x80, 0x00, 0x00, 0x67};
@@ -305,6 +307,99 @@ static void test_PW_7_battery_drain_crosses_thresholds_without_flapping(void **s
     assert_true(pct >= 6u && pct <= 8u);
 }
 
+static const uint8_t POLL[] = {0x50, 0x02, 0x00, 0xF8, 0x50, 0xFA};
+static const uint8_t POLL_ACK[] = {0x50, 0x02, 0x00, 0xF8, 0x5F, 0xF5};
+
+static void test_BQ_1_buttons_post_base_commands(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    hal_stub_inputs_set(1u << 12); /* home button */
+    fw_run(60u);
+    hal_stub_inputs_set(0);
+    fw_run(60u);
+    static const uint8_t E27[] = {0x50, 0x03, 0x00, 0x02, 0xA4, 0x00, 0xF5}; /* GO_HOME */
+    size_t n = fw_xfer(POLL, sizeof(POLL), out, sizeof(out));
+    assert_int_equal(n, sizeof(E27));
+    assert_memory_equal(out, E27, n);
+    (void)fw_xfer(POLL_ACK, sizeof(POLL_ACK), out, sizeof(out));
+    /* service button, short press: GET_INFO (0x51) on release */
+    hal_stub_inputs_set(1u << 13);
+    fw_run(300u);
+    hal_stub_inputs_set(0);
+    fw_run(60u);
+    n = fw_xfer(POLL, sizeof(POLL), out, sizeof(out));
+    assert_int_equal(n, 7u);
+    assert_int_equal(out[4], 0x51);
+    (void)fw_xfer(POLL_ACK, sizeof(POLL_ACK), out, sizeof(out));
+    /* held 5 s: RESET_WIFI (0x52), nothing more on release */
+    hal_stub_inputs_set(1u << 13);
+    fw_run(5100u);
+    hal_stub_inputs_set(0);
+    fw_run(60u);
+    n = fw_xfer(POLL, sizeof(POLL), out, sizeof(out));
+    assert_int_equal(out[4], 0x52);
+    (void)fw_xfer(POLL_ACK, sizeof(POLL_ACK), out, sizeof(out));
+    n = fw_xfer(POLL, sizeof(POLL), out, sizeof(out));
+    assert_int_equal(n, 5u); /* empty: E11 */
+}
+
+static void test_BQ_1_host_tool_posts_through_service_link(void **state)
+{
+    (void)state;
+    uint8_t req[16];
+    uint8_t code = 0xA0; /* MOVE_FORWARD */
+    size_t len = frame_encode(req, sizeof(req), true, SVC_CMD_POST_BASECMD, &code, 1u);
+    hal_stub_svc_inject(req, len);
+    fw_run(5u);
+    uint8_t a[64];
+    assert_int_equal(hal_stub_svc_drain(a, sizeof(a)), 5u);
+    uint8_t out[64];
+    size_t n = fw_xfer(POLL, sizeof(POLL), out, sizeof(out));
+    assert_int_equal(n, 7u);
+    assert_int_equal(out[4], 0xA0);
+    code = 0xFF; /* reserved: refused */
+    len = frame_encode(req, sizeof(req), true, SVC_CMD_POST_BASECMD, &code, 1u);
+    hal_stub_svc_inject(req, len);
+    fw_run(5u);
+    assert_true(hal_stub_svc_drain(a, sizeof(a)) > 7u);
+    assert_int_equal(a[3], 0x03);
+}
+
+static void test_MS_8_set_point_sent_every_tick_zeros_included(void **state)
+{
+    (void)state;
+    uint32_t c0 = hal_stub_drive_set_calls();
+    fw_run(100u); /* idle: 10 ticks */
+    assert_int_equal(hal_stub_drive_set_calls() - c0, 20u); /* 2 wheels x 10 ticks */
+    assert_int_equal(hal_stub_drive_speed(HAL_WHEEL_LEFT), 0);
+}
+
+static void test_PW_10_docked_and_charging_do_not_inhibit(void **state)
+{
+    (void)state;
+    hal_power_t p = {true, 16000u, -2000, 0xFFu, true, true, true, true, false, false};
+    hal_stub_power_set(&p);
+    fw_run(2500u);
+    assert_int_equal(power_status_bits(&g_fw.core.power) & 0x07u, 0x07u);
+    keep_driving(300u);
+    assert_true(hal_stub_drive_speed(HAL_WHEEL_RIGHT) > 0);
+}
+
+static void test_EV_3_events_do_not_feed_watchdog(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    (void)fw_xfer(SETV_E7, sizeof(SETV_E7), out, sizeof(out));
+    uint32_t last = g_fw.core.motion.last_cmd_ms;
+    static const uint8_t ev[] = {0x50, 0x03, 0x00, 0xF8, 0x60, 0x80, 0x4B}; /* START_SWEEP */
+    for (int i = 0; i < 20; i++) {
+        (void)fw_xfer(ev, sizeof(ev), out, sizeof(out));
+    }
+    assert_int_equal(g_fw.core.motion.last_cmd_ms, last);
+    assert_false(g_fw.core.motion.have_cmd); /* expired after 500 ms */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -320,6 +415,11 @@ int main(void)
         cmocka_unit_test_setup(test_SI_5_front_cliff_stops_and_inhibits_forward, boot),
         cmocka_unit_test_setup(test_OD_10_wheel_drop_reports_traction_lost, boot),
         cmocka_unit_test(test_PW_7_battery_drain_crosses_thresholds_without_flapping),
+        cmocka_unit_test_setup(test_BQ_1_buttons_post_base_commands, boot),
+        cmocka_unit_test_setup(test_BQ_1_host_tool_posts_through_service_link, boot),
+        cmocka_unit_test_setup(test_MS_8_set_point_sent_every_tick_zeros_included, boot),
+        cmocka_unit_test_setup(test_PW_10_docked_and_charging_do_not_inhibit, boot),
+        cmocka_unit_test_setup(test_EV_3_events_do_not_feed_watchdog, boot),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -31,6 +31,7 @@ static struct {
     uint32_t enc[2];
     hal_drive_status_t drive[2];
     int32_t speed[2];
+    uint32_t speed_calls;
     bool enabled;
     uint32_t inputs;
     uint32_t invalid;
@@ -215,8 +216,14 @@ void hal_stub_time_advance(uint32_t ms)
     s.now_ms += ms;
 }
 
+uint32_t hal_stub_drive_set_calls(void)
+{
+    return s.speed_calls;
+}
+
 void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
 {
+    s.speed_calls++;
     s.speed[wheel == HAL_WHEEL_RIGHT ? 1 : 0] = mm_s_q16;
 }
 

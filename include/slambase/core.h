@@ -6,6 +6,7 @@
 
 #include "proto/frame.h"
 #include "slambase/bqueue.h"
+#include "slambase/buttons.h"
 #include "slambase/health.h"
 #include "slambase/link.h"
 #include "slambase/motion.h"
@@ -74,6 +75,8 @@ typedef struct {
     power_t power;
     sensors_t sensors;
     safety_t safety;
+    buttons_t buttons;
+    uint32_t button_posts;
     bool board_down;            /* raw: sensor board silent */
     uint32_t board_down_since_ms;
 

@@ -19,6 +19,7 @@
 #define SVC_CMD_CONFIG_COMMIT 0x24u /* write staging to the inactive slot, verify */
 #define SVC_CMD_DIAG 0x25u          /* u16 index -> "name=value", empty past the end */
 #define SVC_CMD_RESTART 0x30u       /* answer, then restart with the stored config */
+#define SVC_CMD_POST_BASECMD 0x40u  /* u8 code [data] -> queued for POLL_BASE_CMD (BQ-1) */
 
 #define SVC_ERR_REJECTED 0x8002u /* with a reason text */
 #define SVC_CHUNK_MAX 400u
@@ -40,7 +41,7 @@ void service_init(service_t *sv, const config_image_t *running, service_commit_f
 
 /* Handles one frame; writes the answer frame into out (cap >= 513) and
  * returns its size (0 = no answer, e.g. a looped-back answer). */
-size_t service_handle(service_t *sv, const core_t *c, const frame_t *f, uint8_t *out, size_t cap,
+size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,
                       uint32_t now_ms);
 
 /* DIAG item idx as "name=value"; false past the end. */

@@ -51,6 +51,8 @@ void hal_stub_serial_set(const uint32_t serial[3]);
 void hal_stub_watchdog_reset_flag(bool was_reset);
 
 int32_t hal_stub_drive_speed(hal_wheel_t w);
+/* hal_drive_set_speed calls so far (both wheels). */
+uint32_t hal_stub_drive_set_calls(void);
 bool hal_stub_drive_enabled(void);
 bool hal_stub_output(hal_output_t out);
 uint32_t hal_stub_watchdog_kicks(void);

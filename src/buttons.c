@@ -1,0 +1,46 @@
+/* SPDX-License-Identifier: MIT */
+#include "slambase/buttons.h"
+
+#include <string.h>
+
+void buttons_init(buttons_t *bt)
+{
+    memset(bt, 0, sizeof(*bt));
+}
+
+size_t buttons_update(buttons_t *bt, const settings_t *cfg, uint32_t lines, uint32_t now_ms,
+                      uint8_t codes[SETTINGS_BUTTONS_MAX])
+{
+    size_t n = 0;
+    for (unsigned i = 0; i < cfg->button_num && i < SETTINGS_BUTTONS_MAX; i++) {
+        const settings_button_t *cb = &cfg->buttons[i];
+        buttons_state_t *st = &bt->b[i];
+        if (cb->input >= 32u) {
+            continue;
+        }
+        bool raw = ((lines >> cb->input) & 1u) != 0u;
+        if (raw != st->raw) {
+            st->raw = raw;
+            st->raw_ms = now_ms;
+        }
+        bool stable = sb_elapsed(now_ms, st->raw_ms, BUTTONS_DEBOUNCE_MS);
+        if (stable && raw != st->pressed) {
+            st->pressed = raw;
+            if (raw) {
+                st->press_ms = now_ms;
+                st->long_sent = false;
+                if (cb->long_code == 0u && cb->code != 0u) {
+                    codes[n++] = cb->code; /* plain button: on the press */
+                }
+            } else if (cb->long_code != 0u && !st->long_sent && cb->code != 0u) {
+                codes[n++] = cb->code; /* short press: on release */
+            }
+        }
+        if (st->pressed && cb->long_code != 0u && !st->long_sent &&
+            sb_elapsed(now_ms, st->press_ms, cb->long_ms)) {
+            st->long_sent = true;
+            codes[n++] = cb->long_code;
+        }
+    }
+    return n;
+}
