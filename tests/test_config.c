@@ -211,6 +211,24 @@ static void test_CF_2_range_and_type_errors(void **state)
     assert_int_equal(config_validate(&g_img.s, &why), SB_OK);
 }
 
+static void test_MS_9_no_off_value_for_the_watchdogs(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    const char *why = NULL;
+    assert_int_equal(config_set_text(&g_img, "motion.cmd_timeout_ms", "0", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "motion.cmd_timeout_ms", "99", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "motion.cmd_timeout_ms", "2001", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "link.liveness_timeout_ms", "0", &why), SB_ERR_RANGE);
+    assert_int_equal(config_set_text(&g_img, "link.liveness_timeout_ms", "5001", &why), SB_ERR_RANGE);
+    /* a raw record with a zero timeout is not accepted either */
+    g_img.s.cmd_timeout_ms = 0;
+    size_t n = config_record_encode(&g_img, 1u, g_rec, sizeof(g_rec));
+    uint32_t seq = 0;
+    assert_int_equal(config_record_decode(g_rec, n, &g_out, &seq), CONFIG_REC_RANGE);
+    assert_int_equal(g_out.s.cmd_timeout_ms, 500u);
+}
+
 static void test_CF_2_corruption_of_every_byte_detected(void **state)
 {
     (void)state;
@@ -459,6 +477,7 @@ int main(void)
         cmocka_unit_test(test_CF_5_defaults_as_specified),
         cmocka_unit_test(test_CF_5_round_trip_of_every_key),
         cmocka_unit_test(test_CF_2_range_and_type_errors),
+        cmocka_unit_test(test_MS_9_no_off_value_for_the_watchdogs),
         cmocka_unit_test(test_CF_2_corruption_of_every_byte_detected),
         cmocka_unit_test(test_CF_2_newer_schema_invalid_older_migrated),
         cmocka_unit_test(test_CF_2_sequence_compared_wrap_safe),

@@ -400,6 +400,113 @@ static void test_EV_3_events_do_not_feed_watchdog(void **state)
     assert_false(g_fw.core.motion.have_cmd); /* expired after 500 ms */
 }
 
+static void test_TM_4_burst_of_1020_bytes_answered_without_loss(void **state)
+{
+    (void)state;
+    static uint8_t burst[1020];
+    for (size_t i = 0; i < 170u; i++) {
+        memcpy(&burst[i * 6u], (const uint8_t[]){0x50, 0x02, 0x00, 0xF8, 0x30, 0x9A}, 6u);
+    }
+    assert_int_equal(hal_stub_rx_inject(burst, sizeof(burst)), sizeof(burst)); /* ring >= 1024 */
+    fw_run(50u);
+    static uint8_t out[2048];
+    assert_int_equal(fw_recv(out, sizeof(out)), 170u * 7u);
+}
+
+static void test_SI_1_short_pulse_seen_at_200hz(void **state)
+{
+    (void)state;
+    /* A bumper contact of 14 ms: longer than the 10 ms assert time, shorter
+     * than two 10 ms control ticks; sampled every 5 ms it is still counted. */
+    uint32_t before = safety_assertions(&g_fw.core.safety, 0, NULL);
+    /* Start 1 ms after a sample: 10 ms sampling would then see the pulse at
+     * +9 ms only (the +19 ms sample is after it), 5 ms sampling at +4, +9
+     * and +14 ms. */
+    while ((uint32_t)(g_fw.next_input_ms - hal_time_ms()) != APP_INPUT_PERIOD_MS) {
+        fw_run(1u);
+    }
+    fw_run(1u);
+    hal_stub_inputs_set(1u << 0);
+    fw_run(14u);
+    hal_stub_inputs_set(0);
+    fw_run(100u);
+    assert_int_equal(safety_assertions(&g_fw.core.safety, 0, NULL), before + 1u);
+}
+
+static void test_SI_8_release_ramps_from_zero(void **state)
+{
+    (void)state;
+    hal_stub_inputs_set(1u << 0); /* front bumper */
+    keep_driving(200u);
+    assert_true(hal_stub_drive_speed(HAL_WHEEL_RIGHT) <= 0);
+    hal_stub_inputs_set(0);
+    uint8_t out[64];
+    (void)fw_xfer(SETV_E7, sizeof(SETV_E7), out, sizeof(out));
+    fw_run(300u); /* 50 ms debounce + 300 ms hold */
+    int32_t first = 0;
+    for (int k = 0; k < 40 && first <= 0; k++) {
+        fw_run(1u);
+        first = hal_stub_drive_speed(HAL_WHEEL_LEFT);
+    }
+    /* the first non-zero set-point is one acceleration step (10 mm/s at
+     * 1000 mm/s^2 in 10 ms) plus the turn share, never the command */
+    assert_true(first > 0);
+    assert_true(first <= 655360 + 2621 * 118);
+}
+
+static void test_HE_10_occurrence_counters(void **state)
+{
+    (void)state;
+    health_set(&g_fw.core.health, HEALTH_EMERGENCY_STOP, 0, true, HC_LEVEL_NONE, 6000u);
+    health_set(&g_fw.core.health, HEALTH_EMERGENCY_STOP, 0, false, HC_LEVEL_NONE, 6100u);
+    health_set(&g_fw.core.health, HEALTH_EMERGENCY_STOP, 0, true, HC_LEVEL_NONE, 7000u);
+    bool found = false;
+    for (uint8_t i = 0; i < g_fw.core.health.n_conds; i++) {
+        const health_cond_t *hc = &g_fw.core.health.conds[i];
+        if (hc->cat == HEALTH_EMERGENCY_STOP) {
+            assert_int_equal(hc->count, 2);
+            assert_int_equal(hc->first_ms, 6000u);
+            assert_int_equal(hc->last_ms, 7000u);
+            found = true;
+        }
+    }
+    assert_true(found);
+}
+
+static void test_HE_11_every_message_printable_nul_padded(void **state)
+{
+    (void)state;
+    for (unsigned cat = 0; cat < (unsigned)HEALTH_CATALOGUE_COUNT; cat++) {
+        for (unsigned inst = 0; inst < 32u; inst++) {
+            char m[MSG_HEALTH_MSG_LEN];
+            memset(m, 0x55, sizeof(m));
+            health_message((health_cond_id_t)cat, (uint8_t)inst, m);
+            size_t len = strlen(m);
+            assert_true(len >= 1u && len <= 31u);
+            for (size_t i = 0; i < len; i++) {
+                assert_true(m[i] >= 0x20 && m[i] <= 0x7E);
+            }
+            for (size_t i = len; i < sizeof(m); i++) {
+                assert_int_equal(m[i], 0);
+            }
+        }
+    }
+}
+
+static void test_EV_1_every_event_value_answered_empty(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    for (unsigned code = 0; code < 256u; code++) {
+        uint8_t req[8] = {0x50, 0x03, 0x00, 0xF8, 0x60, (uint8_t)code, 0};
+        req[6] = frame_xor(req, 6u);
+        fw_send(req, 7u);
+        size_t n = fw_recv(out, sizeof(out));
+        assert_int_equal(n, 5u); /* E11, in the same pass */
+        assert_memory_equal(out, ((const uint8_t[]){0x50, 0x01, 0x00, 0x02, 0x53}), 5u);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -420,6 +527,12 @@ int main(void)
         cmocka_unit_test_setup(test_MS_8_set_point_sent_every_tick_zeros_included, boot),
         cmocka_unit_test_setup(test_PW_10_docked_and_charging_do_not_inhibit, boot),
         cmocka_unit_test_setup(test_EV_3_events_do_not_feed_watchdog, boot),
+        cmocka_unit_test_setup(test_TM_4_burst_of_1020_bytes_answered_without_loss, boot),
+        cmocka_unit_test_setup(test_SI_1_short_pulse_seen_at_200hz, boot),
+        cmocka_unit_test_setup(test_SI_8_release_ramps_from_zero, boot),
+        cmocka_unit_test_setup(test_HE_10_occurrence_counters, boot),
+        cmocka_unit_test_setup(test_HE_11_every_message_printable_nul_padded, boot),
+        cmocka_unit_test_setup(test_EV_1_every_event_value_answered_empty, boot),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -232,7 +232,7 @@ static void test_MS_4_link_loss_raises_core_link_lost(void **state)
     assert_true(health_is_listed(&g_fw.core.health, HEALTH_CORE_LINK_LOST, 0));
 }
 
-static void test_EV_sweep_and_vacuum_outputs(void **state)
+static void test_EV_2_sweep_vacuum_and_ready_outputs(void **state)
 {
     (void)state;
     expect_xfer(FW_HEX(0x50, 0x03, 0x00, 0xF8, 0x60, 0x80, 0x4B), E11, sizeof(E11));
@@ -279,7 +279,7 @@ int main(void)
         cmocka_unit_test_setup(test_MS_2_status_polling_does_not_feed_watchdog, boot),
         cmocka_unit_test_setup(test_MS_5_core_disconnect_stops, boot),
         cmocka_unit_test_setup(test_MS_4_link_loss_raises_core_link_lost, boot),
-        cmocka_unit_test_setup(test_EV_sweep_and_vacuum_outputs, boot),
+        cmocka_unit_test_setup(test_EV_2_sweep_vacuum_and_ready_outputs, boot),
         cmocka_unit_test_setup(test_SI_5_bumper_blocks_forward_allows_reverse, boot),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

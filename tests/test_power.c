@@ -108,7 +108,7 @@ static void run_ms(const power_in_t *in, uint32_t ms)
 
 /* ---- PW-4 map ------------------------------------------------------------- */
 
-static void test_PW4_table_map(void **state)
+static void test_PW_4_table_map(void **state)
 {
     (void)state;
     assert_int_equal(power_pct_from_mv(TABLE, 14400u), 50);
@@ -126,7 +126,7 @@ static void test_PW4_table_map(void **state)
 
 /* ---- PW-3 load compensation and filter ------------------------------------ */
 
-static void test_PW3_load_compensation(void **state)
+static void test_PW_3_load_compensation(void **state)
 {
     (void)state;
     assert_int_equal(power_voc_mv(14300u, 1000, 100u), 14400u);  /* 1 A * 100 mOhm */
@@ -154,7 +154,7 @@ static double model_step_fraction(double t_s)
     return 1.0 - exp(-t_s / 10.0);
 }
 
-static void test_PW3_filter_tau_10s(void **state)
+static void test_PW_3_filter_tau_10s(void **state)
 {
     (void)state;
     boot_at(14000u, T0);
@@ -176,7 +176,7 @@ static void test_PW3_filter_tau_10s(void **state)
     assert_true(got > 14600.0 && got < 14660.0);
 }
 
-static void test_PW3_filter_converges_exactly(void **state)
+static void test_PW_3_filter_converges_exactly(void **state)
 {
     (void)state;
     boot_at(14000u, T0);
@@ -197,7 +197,7 @@ static void test_PW3_filter_converges_exactly(void **state)
 
 /* ---- PW-2 boot ------------------------------------------------------------ */
 
-static void test_PW2_boot_from_8_valid_samples(void **state)
+static void test_PW_2_boot_from_8_valid_samples(void **state)
 {
     (void)state;
     power_init(&P, TABLE, 100u, false, 50u);
@@ -220,7 +220,7 @@ static void test_PW2_boot_from_8_valid_samples(void **state)
     assert_true(power_monitor_fault(&P, T0));
 }
 
-static void test_PW2_boot_without_measurement(void **state)
+static void test_PW_2_boot_without_measurement(void **state)
 {
     (void)state;
     power_in_t bad = invalid_in();
@@ -250,7 +250,7 @@ static void test_PW2_boot_without_measurement(void **state)
     assert_int_equal(power_saved_pct(&P), 50);
 }
 
-static void test_PW2_never_placeholder_zero(void **state)
+static void test_PW_2_never_placeholder_zero(void **state)
 {
     (void)state;
     power_in_t bad = invalid_in();
@@ -275,7 +275,7 @@ static void test_PW2_never_placeholder_zero(void **state)
 
 /* ---- PW-1 fuel gauge ------------------------------------------------------ */
 
-static void test_PW1_fuel_gauge_wins(void **state)
+static void test_PW_1_fuel_gauge_wins(void **state)
 {
     (void)state;
     power_in_t g = volt(14400u);
@@ -296,7 +296,7 @@ static void test_PW1_fuel_gauge_wins(void **state)
 
 /* ---- PW-5 hysteresis ------------------------------------------------------ */
 
-static void test_PW5_one_point_dip_never_moves(void **state)
+static void test_PW_5_one_point_dip_never_moves(void **state)
 {
     (void)state;
     boot_at(14400u, T0);
@@ -332,7 +332,7 @@ static void three_point_drop(uint32_t t0)
     assert_int_equal(power_pct(&P), 48);
 }
 
-static void test_PW5_three_point_drop_one_per_10s(void **state)
+static void test_PW_5_three_point_drop_one_per_10s(void **state)
 {
     (void)state;
     three_point_drop(T0);
@@ -364,13 +364,13 @@ static void rate_once_per_10s(uint32_t t0)
     assert_int_equal(power_pct(&P), 42); /* one point off: dead band */
 }
 
-static void test_PW5_rate_once_per_10s(void **state)
+static void test_PW_5_rate_once_per_10s(void **state)
 {
     (void)state;
     rate_once_per_10s(T0);
 }
 
-static void test_PW5_no_ratchet_on_dips_while_discharging(void **state)
+static void test_PW_5_no_ratchet_on_dips_while_discharging(void **state)
 {
     (void)state;
     boot_at(14400u, T0);
@@ -405,7 +405,7 @@ static void test_PW5_no_ratchet_on_dips_while_discharging(void **state)
     assert_int_equal(power_pct(&P), 50);
 }
 
-static void test_PW5_direction_rules(void **state)
+static void test_PW_5_direction_rules(void **state)
 {
     (void)state;
     /* Discharging: a rise of 5 points (14640 mV = 55 %) never raises it. */
@@ -443,7 +443,7 @@ static void swap_jump(uint32_t t0)
     assert_int_equal(power_pct(&P), 83);
 }
 
-static void test_PW5_swap_jump_after_60s(void **state)
+static void test_PW_5_swap_jump_after_60s(void **state)
 {
     (void)state;
     swap_jump(T0);
@@ -472,7 +472,7 @@ static void zero_after_10s(uint32_t t0)
     assert_int_equal(power_pct(&P), 0);
 }
 
-static void test_PW6_zero_only_after_10s_below(void **state)
+static void test_PW_6_zero_only_after_10s_below(void **state)
 {
     (void)state;
     zero_after_10s(T0);
@@ -508,7 +508,7 @@ static void test_PW6_zero_only_after_10s_below(void **state)
     assert_int_not_equal(power_pct(&P), 0);
 }
 
-static void test_PW6_hundred_only_at_99_5_or_termination(void **state)
+static void test_PW_6_hundred_only_at_99_5_or_termination(void **state)
 {
     (void)state;
     assert_true(boot_at(16775u, T0)); /* 99.48 % */
@@ -548,7 +548,7 @@ static void test_PW6_hundred_only_at_99_5_or_termination(void **state)
 
 /* Timings count from the first sample showing the new level: "for 100 ms"
  * means the sample taken 100 ms after it. */
-static void test_PW8_dc_connected_debounce(void **state)
+static void test_PW_8_dc_connected_debounce(void **state)
 {
     (void)state;
     boot_at(14400u, T0);
@@ -580,7 +580,7 @@ static void test_PW8_dc_connected_debounce(void **state)
     assert_int_equal(power_status_bits(&P), 0);
 }
 
-static void test_PW8_on_dock_debounce(void **state)
+static void test_PW_8_on_dock_debounce(void **state)
 {
     (void)state;
     power_in_t in = volt(14400u);
@@ -608,7 +608,7 @@ static void test_PW8_on_dock_debounce(void **state)
     }
 }
 
-static void test_PW8_charging_debounce(void **state)
+static void test_PW_8_charging_debounce(void **state)
 {
     (void)state;
     /* By the charger signal: 2 s on, off at once when it goes inactive. */
@@ -657,7 +657,7 @@ static void test_PW8_charging_debounce(void **state)
     assert_int_equal(power_status_bits(&P), 0);
 }
 
-static void test_PW9_on_dock_never_from_ir_or_contacts_alone(void **state)
+static void test_PW_9_on_dock_never_from_ir_or_contacts_alone(void **state)
 {
     (void)state;
     power_in_t in = volt(14400u);
@@ -682,7 +682,7 @@ static void test_PW9_on_dock_never_from_ir_or_contacts_alone(void **state)
     assert_int_equal(power_status_bits(&P), 0);
 }
 
-static void test_PW8_extended_bits_and_reserved(void **state)
+static void test_PW_8_extended_bits_and_reserved(void **state)
 {
     (void)state;
     power_in_t in = volt(14400u);
@@ -733,7 +733,7 @@ static void test_PW8_extended_bits_and_reserved(void **state)
 
 /* ---- TM-2 wrap ------------------------------------------------------------ */
 
-static void test_TM2_wrap_around(void **state)
+static void test_TM_2_wrap_around(void **state)
 {
     (void)state;
     three_point_drop(T_WRAP);          /* both steps fall after the wrap */
@@ -762,7 +762,7 @@ static void test_TM2_wrap_around(void **state)
 
 /* ---- HE-1 POWER conditions ------------------------------------------------ */
 
-static void test_HE1_monitor_fault_after_2s_invalid(void **state)
+static void test_HE_1_monitor_fault_after_2s_invalid(void **state)
 {
     (void)state;
     boot_at(14400u, T0);
@@ -793,7 +793,7 @@ static void test_HE1_monitor_fault_after_2s_invalid(void **state)
     assert_int_equal(power_pct(&P), 50);
 }
 
-static void test_HE1_overcurrent_500ms(void **state)
+static void test_HE_1_overcurrent_500ms(void **state)
 {
     (void)state;
     boot_at(14400u, T0);
@@ -834,30 +834,30 @@ static void test_HE1_overcurrent_500ms(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_PW4_table_map),
-        cmocka_unit_test(test_PW3_load_compensation),
-        cmocka_unit_test(test_PW3_filter_tau_10s),
-        cmocka_unit_test(test_PW3_filter_converges_exactly),
-        cmocka_unit_test(test_PW2_boot_from_8_valid_samples),
-        cmocka_unit_test(test_PW2_boot_without_measurement),
-        cmocka_unit_test(test_PW2_never_placeholder_zero),
-        cmocka_unit_test(test_PW1_fuel_gauge_wins),
-        cmocka_unit_test(test_PW5_one_point_dip_never_moves),
-        cmocka_unit_test(test_PW5_three_point_drop_one_per_10s),
-        cmocka_unit_test(test_PW5_rate_once_per_10s),
-        cmocka_unit_test(test_PW5_no_ratchet_on_dips_while_discharging),
-        cmocka_unit_test(test_PW5_direction_rules),
-        cmocka_unit_test(test_PW5_swap_jump_after_60s),
-        cmocka_unit_test(test_PW6_zero_only_after_10s_below),
-        cmocka_unit_test(test_PW6_hundred_only_at_99_5_or_termination),
-        cmocka_unit_test(test_PW8_dc_connected_debounce),
-        cmocka_unit_test(test_PW8_on_dock_debounce),
-        cmocka_unit_test(test_PW8_charging_debounce),
-        cmocka_unit_test(test_PW9_on_dock_never_from_ir_or_contacts_alone),
-        cmocka_unit_test(test_PW8_extended_bits_and_reserved),
-        cmocka_unit_test(test_TM2_wrap_around),
-        cmocka_unit_test(test_HE1_monitor_fault_after_2s_invalid),
-        cmocka_unit_test(test_HE1_overcurrent_500ms),
+        cmocka_unit_test(test_PW_4_table_map),
+        cmocka_unit_test(test_PW_3_load_compensation),
+        cmocka_unit_test(test_PW_3_filter_tau_10s),
+        cmocka_unit_test(test_PW_3_filter_converges_exactly),
+        cmocka_unit_test(test_PW_2_boot_from_8_valid_samples),
+        cmocka_unit_test(test_PW_2_boot_without_measurement),
+        cmocka_unit_test(test_PW_2_never_placeholder_zero),
+        cmocka_unit_test(test_PW_1_fuel_gauge_wins),
+        cmocka_unit_test(test_PW_5_one_point_dip_never_moves),
+        cmocka_unit_test(test_PW_5_three_point_drop_one_per_10s),
+        cmocka_unit_test(test_PW_5_rate_once_per_10s),
+        cmocka_unit_test(test_PW_5_no_ratchet_on_dips_while_discharging),
+        cmocka_unit_test(test_PW_5_direction_rules),
+        cmocka_unit_test(test_PW_5_swap_jump_after_60s),
+        cmocka_unit_test(test_PW_6_zero_only_after_10s_below),
+        cmocka_unit_test(test_PW_6_hundred_only_at_99_5_or_termination),
+        cmocka_unit_test(test_PW_8_dc_connected_debounce),
+        cmocka_unit_test(test_PW_8_on_dock_debounce),
+        cmocka_unit_test(test_PW_8_charging_debounce),
+        cmocka_unit_test(test_PW_9_on_dock_never_from_ir_or_contacts_alone),
+        cmocka_unit_test(test_PW_8_extended_bits_and_reserved),
+        cmocka_unit_test(test_TM_2_wrap_around),
+        cmocka_unit_test(test_HE_1_monitor_fault_after_2s_invalid),
+        cmocka_unit_test(test_HE_1_overcurrent_500ms),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

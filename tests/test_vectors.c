@@ -217,7 +217,7 @@ static void check_request_fields(const vec_row_t *r, const frame_t *f)
     }
 }
 
-static void test_core_to_base_rows(void **state)
+static void test_LK_3_core_to_base_rows_decode(void **state)
 {
     (void)state;
     int checked = 0;
@@ -419,7 +419,7 @@ static size_t encode_answer_from_fields(const vec_row_t *r, uint8_t *out, size_t
     return frame_finish_answer(out, cap, (uint8_t)status, w.used);
 }
 
-static void test_base_to_core_rows_encode_byte_exact(void **state)
+static void test_LK_3_base_to_core_rows_encode_byte_exact(void **state)
 {
     (void)state;
     int checked = 0;
@@ -492,7 +492,7 @@ static void fw_run_ms(uint32_t ms)
     }
 }
 
-static void test_expect_rows_through_firmware(void **state)
+static void test_LK_3_expect_rows_through_firmware(void **state)
 {
     (void)state;
     static const uint8_t status_req[] = {0x50, 0x02, 0x00, 0xF8, 0x30, 0x9A};
@@ -711,9 +711,9 @@ static void test_every_row_handled(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_core_to_base_rows),
-        cmocka_unit_test(test_base_to_core_rows_encode_byte_exact),
-        cmocka_unit_test(test_expect_rows_through_firmware),
+        cmocka_unit_test(test_LK_3_core_to_base_rows_decode),
+        cmocka_unit_test(test_LK_3_base_to_core_rows_encode_byte_exact),
+        cmocka_unit_test(test_LK_3_expect_rows_through_firmware),
         cmocka_unit_test(test_known_answers_through_firmware),
         cmocka_unit_test(test_legacy_lengths_option),
         cmocka_unit_test(test_every_row_handled),
