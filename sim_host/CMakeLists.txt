@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 # Host programs: floating point, stdio and libc are allowed here.
-add_executable(slambase-sim slambase_sim.c plant.c)
+add_executable(slambase-sim slambase_sim.c plant.c scenario.c)
 target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m)
 target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
 

@@ -42,6 +42,7 @@ typedef struct {
     long count;
     long flood;
     long window;
+    bc_tool_opts_t tool;
 } opts_t;
 
 static volatile sig_atomic_t g_sigint;
@@ -80,6 +81,23 @@ static void usage(FILE *f)
         "  bench [--count N] [--flood N] [--window N]\n"
         "                           latency of N (1000) requests; flood of N (100000)\n"
         "                           pipelined requests with at most --window (32) outstanding\n"
+        "  watch [--rate HZ] [--for S]\n"
+        "                           live view (5 Hz): pose, wheel speeds, battery and power,\n"
+        "                           bumpers, cliffs, ranges, health, link; q quits. Sends only\n"
+        "                           zero velocity\n"
+        "  teleop [--vmax M/S] [--wmax RAD/S]\n"
+        "                           keyboard driving: w/s or up/down speed, a/d or left/right\n"
+        "                           turn, space stop, q quit; zero velocity on every exit\n"
+        "  calibrate [--truth FILE] [--distance M] [--track MM]\n"
+        "                           drive 1 m and turn 360 deg, print the wheel scale and track\n"
+        "                           corrections (measured from a slambase-sim truth file, or\n"
+        "                           typed in)\n"
+        "  log --csv [VX OMEGA] [--rate HZ] [--for S]\n"
+        "                           CSV samples of odometry, wheels, battery, bumpers (10 Hz);\n"
+        "                           with VX OMEGA it drives while logging\n"
+        "  plot --out FILE.svg [--odom FILE.csv] [--truth FILE.csv]\n"
+        "                           SVG of the odometry path against ground truth and of the\n"
+        "                           wheel speeds (no --port needed)\n"
         "\n"
         "options:\n"
         "  --port PATH      serial port (required)\n"
@@ -224,7 +242,10 @@ static int parse_args(int argc, char **argv, opts_t *o)
                                strcmp(a, "--timeout") == 0 || strcmp(a, "--clear") == 0 ||
                                strcmp(a, "--for") == 0 || strcmp(a, "--rate") == 0 ||
                                strcmp(a, "--count") == 0 || strcmp(a, "--flood") == 0 ||
-                               strcmp(a, "--window") == 0;
+                               strcmp(a, "--window") == 0 || strcmp(a, "--truth") == 0 ||
+                               strcmp(a, "--odom") == 0 || strcmp(a, "--out") == 0 ||
+                               strcmp(a, "--vmax") == 0 || strcmp(a, "--wmax") == 0 ||
+                               strcmp(a, "--distance") == 0 || strcmp(a, "--track") == 0;
             if (takes_value && next == NULL) {
                 return usage_error("option %s needs a value", a);
             }
@@ -249,11 +270,38 @@ static int parse_args(int argc, char **argv, opts_t *o)
                 if (!parse_double(next, &o->for_s) || o->for_s < 0.0 || o->for_s > 86400.0) {
                     return usage_error("bad --for value '%s' (seconds, 0..86400)", next);
                 }
+                o->tool.for_s = o->for_s;
+                o->tool.for_given = true;
             } else if (strcmp(a, "--rate") == 0) {
                 if (!parse_double(next, &o->rate_hz) || o->rate_hz < 0.1 ||
                     o->rate_hz > 1000.0) {
                     return usage_error("bad --rate value '%s' (0.1..1000 Hz)", next);
                 }
+                o->tool.rate_hz = o->rate_hz;
+                o->tool.rate_given = true;
+            } else if (strcmp(a, "--truth") == 0) {
+                o->tool.truth = next;
+            } else if (strcmp(a, "--odom") == 0) {
+                o->tool.odom = next;
+            } else if (strcmp(a, "--out") == 0) {
+                o->tool.out = next;
+            } else if (strcmp(a, "--vmax") == 0 || strcmp(a, "--wmax") == 0 ||
+                       strcmp(a, "--distance") == 0 || strcmp(a, "--track") == 0) {
+                double dv = 0.0;
+                if (!parse_double(next, &dv) || dv <= 0.0 || dv > 10000.0) {
+                    return usage_error("bad %s value '%s' (a positive number)", a, next);
+                }
+                if (a[2] == 'v') {
+                    o->tool.vmax = dv;
+                } else if (a[2] == 'w') {
+                    o->tool.wmax = dv;
+                } else if (a[2] == 'd') {
+                    o->tool.distance_m = dv;
+                } else {
+                    o->tool.track_mm = dv;
+                }
+            } else if (strcmp(a, "--csv") == 0) {
+                /* log: CSV is its only format */
             } else if (strcmp(a, "--count") == 0) {
                 if (!parse_long(next, &o->count) || o->count < 0 || o->count > 100000000) {
                     return usage_error("bad --count value '%s'", next);
@@ -1106,12 +1154,44 @@ static int cmd_bench_wrap(ctx_t *c)
     return bc_cmd_bench(c->l, c->o, &b);
 }
 
+static int cmd_watch(ctx_t *c)
+{
+    bc_keep_output = true;
+    return bc_cmd_watch(c->l, &c->opt->tool);
+}
+
+static int cmd_teleop(ctx_t *c)
+{
+    bc_keep_output = true;
+    return bc_cmd_teleop(c->l, &c->opt->tool);
+}
+
+static int cmd_calibrate(ctx_t *c)
+{
+    return bc_cmd_calibrate(c->l, c->o, &c->opt->tool);
+}
+
+static int cmd_log(ctx_t *c)
+{
+    bc_tool_opts_t t = c->opt->tool;
+    if (c->opt->npos == 2) {
+        if (!parse_double(c->opt->pos[0], &t.vx) || !parse_double(c->opt->pos[1], &t.omega)) {
+            return usage_error("log: bad VX OMEGA%s", "");
+        }
+    } else if (c->opt->npos != 0) {
+        return usage_error("log takes no arguments or VX OMEGA%s", "");
+    }
+    bc_keep_output = true;
+    return bc_cmd_log(c->l, &t);
+}
+
 static const cmd_t k_cmds[] = {
     {"info", cmd_info},       {"conf", cmd_conf},   {"status", cmd_status},
     {"motor", cmd_motor},     {"sensors", cmd_sensors}, {"bumpers", cmd_bumpers},
     {"health", cmd_health},   {"drive", cmd_drive}, {"odom", cmd_odom},
     {"poll", cmd_poll},       {"event", cmd_event}, {"echo", cmd_echo},
-    {"raw", cmd_raw},         {"bench", cmd_bench_wrap},
+    {"raw", cmd_raw},         {"bench", cmd_bench_wrap}, {"watch", cmd_watch},
+    {"teleop", cmd_teleop},   {"calibrate", cmd_calibrate}, {"log", cmd_log},
 };
 
 static void print_error_json(const opts_t *opt, const bc_fail_t *f, int rc)
@@ -1145,6 +1225,38 @@ int main(int argc, char **argv)
         if (strcmp(k_cmds[i].name, opt.command) == 0) {
             cmd = &k_cmds[i];
         }
+    }
+    if (cmd == NULL && strcmp(opt.command, "plot") == 0) {
+        bc_out_t po;
+        bc_out_init(&po, stdout, opt.json);
+        bc_fail_reset();
+        char *pbuf = NULL;
+        size_t plen = 0;
+        FILE *mem = open_memstream(&pbuf, &plen);
+        if (mem == NULL) {
+            return BC_EXIT_IO;
+        }
+        bc_out_init(&po, mem, opt.json);
+        bc_out_obj_begin(&po, NULL);
+        if (opt.json) {
+            bc_out_str(&po, "command", "plot");
+        }
+        rc = bc_cmd_plot(&po, &opt.tool);
+        if (opt.json && rc == BC_EXIT_OK) {
+            bc_out_bool(&po, "ok", true);
+        }
+        bc_out_obj_end(&po);
+        (void)fclose(mem);
+        if (rc == BC_EXIT_OK) {
+            (void)fwrite(pbuf, 1, plen, stdout);
+        } else {
+            (void)fprintf(stderr, "basectl: %s\n", bc_last_fail()->message);
+            if (opt.json) {
+                print_error_json(&opt, bc_last_fail(), rc);
+            }
+        }
+        free(pbuf);
+        return rc;
     }
     if (cmd == NULL) {
         return usage_error("unknown command '%s'", opt.command);

@@ -175,6 +175,29 @@ typedef struct {
 
 int bc_cmd_bench(bc_link_t *l, bc_out_t *o, const bc_bench_opts_t *opt);
 
+/* ---- bring-up tools (basectl_tools.c) ---- */
+typedef struct {
+    double for_s;
+    bool for_given;
+    double rate_hz;
+    bool rate_given;
+    const char *truth; /* slambase-sim --truth CSV */
+    const char *odom;  /* odometry CSV (log --csv, slambase-sim --odom) */
+    const char *out;   /* plot: SVG path */
+    double vmax;       /* teleop limits */
+    double wmax;
+    double distance_m; /* calibrate */
+    double track_mm;   /* calibrate: configured track */
+    double vx;         /* log: velocity sent while logging */
+    double omega;
+} bc_tool_opts_t;
+
+int bc_cmd_watch(bc_link_t *l, const bc_tool_opts_t *o);
+int bc_cmd_teleop(bc_link_t *l, const bc_tool_opts_t *o);
+int bc_cmd_calibrate(bc_link_t *l, bc_out_t *out, const bc_tool_opts_t *o);
+int bc_cmd_log(bc_link_t *l, const bc_tool_opts_t *o);
+int bc_cmd_plot(bc_out_t *out, const bc_tool_opts_t *o);
+
 /* Encodes a long 0xF8 request of the payload written by the callback-free
  * helpers below into out; returns the frame size (0 when it does not fit). */
 size_t bc_ctrl_frame(uint8_t *out, size_t cap, const uint8_t *payload, size_t payload_len);

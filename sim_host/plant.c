@@ -4,14 +4,261 @@
 #include <math.h>
 #include <string.h>
 
+/* Poses of the sensors in the robot frame (settings_defaults). */
+static const double k_range_pose[PLANT_RANGES][3] = {
+    {0.170, 0.000, 0.0},
+    {0.120, -0.120, 315.0},
+    {0.120, 0.120, 45.0},
+    {0.085, 0.147, 75.0},
+};
+static const double k_cliff_pose[PLANT_CLIFF_SENSORS][2] = {
+    {0.150, 0.080}, {0.150, -0.080}, {-0.150, 0.080}, {-0.150, -0.080}};
+
+#define DEG (M_PI / 180.0)
+
+double plant_rand(uint64_t *state)
+{
+    /* xorshift64* */
+    uint64_t x = *state;
+    x ^= x >> 12;
+    x ^= x << 25;
+    x ^= x >> 27;
+    *state = x;
+    return (double)((x * 2685821657736338717ull) >> 11) / 9007199254740992.0;
+}
+
 void plant_init(plant_t *p)
 {
     memset(p, 0, sizeof(*p));
     p->counts_per_m = 6390.0;
     p->tau_s = 0.05;
+    p->accel_max = 4.0;
+    p->coast_tau_s = 0.3;
     p->track_m = 0.236;
-    p->battery_v = 15.6; /* 75 % on the default table */
-    p->enabled = true;
+    p->radius_m = 0.180;
+    p->bumper_travel_m = 0.010;
+    p->wheel_scale[0] = p->wheel_scale[1] = 1.0;
+    p->sonar_max_m = 2.0;
+    p->enabled = false;
+    p->soc = 0.75; /* 15.6 V on the default table */
+    p->capacity_as = 5.0 * 3600.0;
+    p->base_load_a = 0.5;
+    p->motion_a_per_m_s = 2.0;
+    p->charge_a = 2.0;
+    p->r_int_ohm = 0.1;
+    p->dock_tol_m = 0.03;
+    p->dock_tol_rad = 10.0 * DEG;
+    p->dock_powered = true;
+    for (int i = 0; i < 4; i++) {
+        p->board_ok[i] = true;
+    }
+    p->temp_c = 35.0;
+    p->rng = 0x9E3779B97F4A7C15ull;
+}
+
+/* ---- geometry ---- */
+
+static double seg_dist(const plant_seg_t *s, double px, double py, double *cx, double *cy)
+{
+    double dx = s->x1 - s->x0;
+    double dy = s->y1 - s->y0;
+    double l2 = dx * dx + dy * dy;
+    double t = l2 > 0.0 ? ((px - s->x0) * dx + (py - s->y0) * dy) / l2 : 0.0;
+    t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
+    *cx = s->x0 + t * dx;
+    *cy = s->y0 + t * dy;
+    return hypot(px - *cx, py - *cy);
+}
+
+static double wall_min_dist(const plant_t *p, double x, double y)
+{
+    double best = HUGE_VAL;
+    for (int i = 0; i < p->wall_n; i++) {
+        double cx;
+        double cy;
+        double d = seg_dist(&p->walls[i], x, y, &cx, &cy);
+        if (d < best) {
+            best = d;
+        }
+    }
+    return best;
+}
+
+/* Distance along the ray (ox,oy)+t(dx,dy) to the segment, or HUGE_VAL. */
+static double ray_seg(double ox, double oy, double dx, double dy, const plant_seg_t *s)
+{
+    double ex = s->x1 - s->x0;
+    double ey = s->y1 - s->y0;
+    double den = dx * ey - dy * ex;
+    if (fabs(den) < 1e-12) {
+        return HUGE_VAL;
+    }
+    double wx = s->x0 - ox;
+    double wy = s->y0 - oy;
+    double t = (wx * ey - wy * ex) / den;
+    double u = (wx * dy - wy * dx) / den;
+    if (t < 0.0 || u < 0.0 || u > 1.0) {
+        return HUGE_VAL;
+    }
+    return t;
+}
+
+static bool in_poly(const plant_poly_t *poly, double x, double y)
+{
+    bool in = false;
+    for (int i = 0, j = poly->n - 1; i < poly->n; j = i++) {
+        if ((poly->y[i] > y) != (poly->y[j] > y)) {
+            double xi = poly->x[i] +
+                        (y - poly->y[i]) * (poly->x[j] - poly->x[i]) / (poly->y[j] - poly->y[i]);
+            if (x < xi) {
+                in = !in;
+            }
+        }
+    }
+    return in;
+}
+
+static void to_world(const plant_t *p, double rx, double ry, double *wx, double *wy)
+{
+    double c = cos(p->th_rad);
+    double s = sin(p->th_rad);
+    *wx = p->x_m + rx * c - ry * s;
+    *wy = p->y_m + rx * s + ry * c;
+}
+
+/* ---- world ---- */
+
+void plant_add_wall(plant_t *p, double x0, double y0, double x1, double y1)
+{
+    if (p->wall_n < PLANT_WALLS_MAX) {
+        p->walls[p->wall_n++] = (plant_seg_t){x0, y0, x1, y1};
+    }
+}
+
+void plant_add_box(plant_t *p, double x0, double y0, double x1, double y1)
+{
+    plant_add_wall(p, x0, y0, x1, y0);
+    plant_add_wall(p, x1, y0, x1, y1);
+    plant_add_wall(p, x1, y1, x0, y1);
+    plant_add_wall(p, x0, y1, x0, y0);
+}
+
+bool plant_add_cliff_poly(plant_t *p, const double *xy, int n)
+{
+    if (p->cliff_n >= PLANT_CLIFFS_MAX || n < 3 || n > PLANT_POLY_MAX) {
+        return false;
+    }
+    plant_poly_t *c = &p->cliffs[p->cliff_n++];
+    c->n = n;
+    for (int i = 0; i < n; i++) {
+        c->x[i] = xy[2 * i];
+        c->y[i] = xy[2 * i + 1];
+    }
+    return true;
+}
+
+void plant_add_cliff_rect(plant_t *p, double x0, double y0, double x1, double y1)
+{
+    double xy[8] = {x0, y0, x1, y0, x1, y1, x0, y1};
+    (void)plant_add_cliff_poly(p, xy, 4);
+}
+
+void plant_set_battery_v(plant_t *p, double v)
+{
+    double s = (v - 12.0) / 4.8;
+    p->soc = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+    p->v_override = 0.0;
+}
+
+static bool docked(const plant_t *p)
+{
+    if (!p->dock_present) {
+        return false;
+    }
+    double e = remainder(p->th_rad - p->dock_th, 2.0 * M_PI);
+    return hypot(p->x_m - p->dock_x, p->y_m - p->dock_y) <= p->dock_tol_m &&
+           fabs(e) <= p->dock_tol_rad;
+}
+
+double plant_battery_v(const plant_t *p)
+{
+    if (p->v_override > 0.0) {
+        return p->v_override;
+    }
+    return 12.0 + 4.8 * p->soc - p->current_a * p->r_int_ohm;
+}
+
+/* ---- dynamics ---- */
+
+void plant_advance(plant_t *p, double dt)
+{
+    double dpos[2];
+    for (int i = 0; i < 2; i++) {
+        double v0 = p->speed_m_s[i];
+        bool torque = p->enabled && !p->fault[i] && !p->offline[i];
+        double v1;
+        if (torque) {
+            double dv = (p->set_m_s[i] - v0) * (1.0 - exp(-dt / p->tau_s));
+            double lim = p->accel_max * dt;
+            dv = dv > lim ? lim : (dv < -lim ? -lim : dv);
+            v1 = v0 + dv;
+        } else {
+            v1 = v0 * exp(-dt / p->coast_tau_s);
+            if (fabs(v1) < 1e-6) {
+                v1 = 0.0;
+            }
+        }
+        p->speed_m_s[i] = v1;
+        dpos[i] = 0.5 * (v0 + v1) * dt;
+    }
+    double g[2];
+    bool airborne = p->lifted[0] || p->lifted[1];
+    for (int i = 0; i < 2; i++) {
+        g[i] = airborne ? 0.0 : dpos[i] * p->wheel_scale[i] * (1.0 - p->slip[i]);
+    }
+    double d = 0.5 * (g[0] + g[1]);
+    double dth = (g[1] - g[0]) / p->track_m;
+    double nx = p->x_m + d * cos(p->th_rad + 0.5 * dth);
+    double ny = p->y_m + d * sin(p->th_rad + 0.5 * dth);
+    p->stalled = false;
+    if (p->wall_n > 0 && d != 0.0) {
+        double body = p->radius_m - p->bumper_travel_m;
+        double dn = wall_min_dist(p, nx, ny);
+        if (dn < body && dn < wall_min_dist(p, p->x_m, p->y_m)) {
+            /* the body hits the wall: the wheels stall, no translation */
+            nx = p->x_m;
+            ny = p->y_m;
+            d = 0.0;
+            dth = 0.0;
+            p->stalled = true;
+            dpos[0] = dpos[1] = 0.0;
+            p->speed_m_s[0] = p->speed_m_s[1] = 0.0;
+        }
+    }
+    p->pos_m[0] += dpos[0];
+    p->pos_m[1] += dpos[1];
+    p->x_m = nx;
+    p->y_m = ny;
+    p->th_rad = remainder(p->th_rad + dth, 2.0 * M_PI);
+    p->v_m_s = dt > 0.0 ? d / dt : 0.0;
+    p->w_rad_s = dt > 0.0 ? dth / dt : 0.0;
+
+    /* battery */
+    double i_a = p->base_load_a;
+    if (p->enabled) {
+        i_a += p->motion_a_per_m_s * (fabs(p->speed_m_s[0]) + fabs(p->speed_m_s[1]));
+    }
+    bool supply = p->dc_jack || (docked(p) && p->dock_powered);
+    p->charging = supply && p->soc < 1.0;
+    if (p->charging) {
+        i_a -= p->charge_a;
+    }
+    p->current_a = i_a;
+    if (p->capacity_as > 0.0) {
+        p->soc -= i_a * dt / p->capacity_as;
+    }
+    p->soc = p->soc < 0.0 ? 0.0 : (p->soc > 1.0 ? 1.0 : p->soc);
+    p->steps++;
 }
 
 void plant_step(plant_t *p, uint32_t now_ms)
@@ -21,34 +268,100 @@ void plant_step(plant_t *p, uint32_t now_ms)
         p->have_last = true;
         return;
     }
-    double dt = (double)(uint32_t)(now_ms - p->last_ms) / 1000.0;
+    uint32_t n = (uint32_t)(now_ms - p->last_ms);
     p->last_ms = now_ms;
-    if (dt <= 0.0) {
-        return;
+    if (n > 200u) {
+        n = 200u;
     }
-    if (dt > 0.2) {
-        dt = 0.2;
+    for (uint32_t i = 0; i < n; i++) {
+        plant_advance(p, 0.001);
     }
-    double a = 1.0 - exp(-dt / p->tau_s);
-    double ds[2];
-    for (int i = 0; i < 2; i++) {
-        double target = p->enabled ? p->set_mm_s[i] : 0.0;
-        double v0 = p->speed_mm_s[i];
-        p->speed_mm_s[i] += (target - v0) * a;
-        ds[i] = 0.5 * (v0 + p->speed_mm_s[i]) * dt / 1000.0;
-        p->pos_m[i] += ds[i];
-    }
-    double d = 0.5 * (ds[0] + ds[1]);
-    double dth = (ds[1] - ds[0]) / p->track_m;
-    p->x_m += d * cos(p->th_rad + 0.5 * dth);
-    p->y_m += d * sin(p->th_rad + 0.5 * dth);
-    p->th_rad += dth;
 }
+
+/* ---- sensors ---- */
+
+static uint32_t bumper_lines(const plant_t *p)
+{
+    uint32_t lines = 0;
+    for (int i = 0; i < p->wall_n; i++) {
+        double cx;
+        double cy;
+        double dist = seg_dist(&p->walls[i], p->x_m, p->y_m, &cx, &cy);
+        if (dist > p->radius_m) {
+            continue;
+        }
+        double phi = remainder(atan2(cy - p->y_m, cx - p->x_m) - p->th_rad, 2.0 * M_PI);
+        if (fabs(phi) > 95.0 * DEG) {
+            continue; /* rear half: no bumper there */
+        }
+        if (phi >= -10.0 * DEG) {
+            lines |= 1u << PLANT_LINE_BUMPER_L;
+        }
+        if (phi <= 10.0 * DEG) {
+            lines |= 1u << PLANT_LINE_BUMPER_R;
+        }
+    }
+    return lines;
+}
+
+static uint32_t cliff_lines(const plant_t *p)
+{
+    uint32_t lines = 0;
+    for (unsigned k = 0; k < PLANT_CLIFF_SENSORS; k++) {
+        double wx;
+        double wy;
+        to_world(p, k_cliff_pose[k][0], k_cliff_pose[k][1], &wx, &wy);
+        for (int c = 0; c < p->cliff_n; c++) {
+            if (in_poly(&p->cliffs[c], wx, wy)) {
+                lines |= 1u << (PLANT_LINE_CLIFF0 + k);
+                break;
+            }
+        }
+    }
+    return lines;
+}
+
+static uint32_t compute_inputs(plant_t *p)
+{
+    uint32_t l = bumper_lines(p) | cliff_lines(p);
+    if (p->lifted[0]) {
+        l |= 1u << PLANT_LINE_DROP_L;
+    }
+    if (p->lifted[1]) {
+        l |= 1u << PLANT_LINE_DROP_R;
+    }
+    l = (l | p->force_on) & ~p->force_off;
+    p->inputs = l;
+    return l;
+}
+
+/* Sonar: three rays over a +-10 degree cone, the nearest echo. */
+static double sonar_m(const plant_t *p, unsigned k)
+{
+    double ox;
+    double oy;
+    to_world(p, k_range_pose[k][0], k_range_pose[k][1], &ox, &oy);
+    double best = HUGE_VAL;
+    for (int r = -1; r <= 1; r++) {
+        double a = p->th_rad + k_range_pose[k][2] * DEG + (double)r * 10.0 * DEG;
+        double dx = cos(a);
+        double dy = sin(a);
+        for (int i = 0; i < p->wall_n; i++) {
+            double t = ray_seg(ox, oy, dx, dy, &p->walls[i]);
+            if (t < best) {
+                best = t;
+            }
+        }
+    }
+    return best <= p->sonar_max_m ? best : HUGE_VAL;
+}
+
+/* ---- provider ---- */
 
 static void pv_set_speed(void *ctx, hal_wheel_t w, int32_t mm_s_q16)
 {
     plant_t *p = ctx;
-    p->set_mm_s[w == HAL_WHEEL_RIGHT ? 1 : 0] = (double)mm_s_q16 / 65536.0;
+    p->set_m_s[w == HAL_WHEEL_RIGHT ? 1 : 0] = (double)mm_s_q16 / 65536.0 / 1000.0;
 }
 
 static void pv_enable(void *ctx, bool on)
@@ -63,18 +376,103 @@ static uint32_t pv_encoder(void *ctx, hal_wheel_t w)
     return (uint32_t)(int64_t)c;
 }
 
+static void pv_drive_status(void *ctx, hal_wheel_t w, hal_drive_status_t *out)
+{
+    const plant_t *p = ctx;
+    int i = w == HAL_WHEEL_RIGHT ? 1 : 0;
+    out->online = !p->offline[i];
+    out->fault = p->fault[i];
+    out->current = p->enabled && fabs(p->speed_m_s[i]) > 0.005;
+    out->encoder_fault = false;
+    out->stall = p->stalled && p->enabled && fabs(p->set_m_s[i]) > 0.01;
+}
+
 static uint32_t pv_inputs(void *ctx)
 {
-    return ((const plant_t *)ctx)->inputs;
+    return compute_inputs(ctx);
+}
+
+static uint32_t pv_inputs_invalid(void *ctx)
+{
+    return ((const plant_t *)ctx)->invalid;
+}
+
+static bool pv_board_ok(void *ctx, unsigned board)
+{
+    const plant_t *p = ctx;
+    return board >= 4u || p->board_ok[board];
+}
+
+static int16_t pv_temperature(void *ctx)
+{
+    const plant_t *p = ctx;
+    if (isnan(p->temp_c)) {
+        return HAL_TEMP_NONE;
+    }
+    return (int16_t)lround(p->temp_c * 10.0);
 }
 
 static void pv_power(void *ctx, hal_power_t *out)
 {
-    const plant_t *p = ctx;
+    plant_t *p = ctx;
+    double v = plant_battery_v(p);
+    if (p->v_noise > 0.0) {
+        double n = 0.0;
+        for (int i = 0; i < 4; i++) {
+            n += plant_rand(&p->rng) - 0.5;
+        }
+        v += n * p->v_noise * 1.732; /* sum of 4 uniforms: sigma 1/sqrt(3) */
+    }
+    bool dk = docked(p);
     out->valid = true;
-    out->voltage_mv = (uint16_t)lround(p->battery_v * 1000.0);
-    out->current_ma = 0;
+    out->voltage_mv = (uint16_t)lround(v < 0.0 ? 0.0 : v * 1000.0);
+    out->current_ma = (int32_t)lround(p->current_a * 1000.0);
     out->soc_pct = 0xFFu;
+    out->dc_present = p->dc_jack;
+    out->dock_contact = dk;
+    out->dock_power = dk && p->dock_powered;
+    out->charger_active = p->charging;
+}
+
+static uint32_t pv_range(void *ctx, unsigned k)
+{
+    plant_t *p = ctx;
+    if (k >= PLANT_RANGES) {
+        return 0u;
+    }
+    double m = sonar_m(p, k);
+    p->range_mm[k] = isinf(m) ? 0.0 : m * 1000.0;
+    return isinf(m) ? 0u : (uint32_t)llround(m * 1000.0 * 65536.0);
+}
+
+/* Dock beacons: emitted back along the approach axis; probes 0 left,
+ * 1 centre, 2 right look at +30, 0, -30 degrees. */
+static uint8_t pv_dock_ir(void *ctx, unsigned k)
+{
+    const plant_t *p = ctx;
+    if (!p->dock_present || k > 2u) {
+        return 0u;
+    }
+    double dx = p->dock_x - p->x_m;
+    double dy = p->dock_y - p->y_m;
+    double dist = hypot(dx, dy);
+    if (dist > 3.0) {
+        return 0u;
+    }
+    /* where the robot stands seen from the dock's axis */
+    double off = remainder(atan2(-dy, -dx) - (p->dock_th + M_PI), 2.0 * M_PI);
+    if (fabs(off) > 60.0 * DEG && dist > 0.05) {
+        return 0u;
+    }
+    double probe_dir = p->th_rad + (1.0 - (double)k) * 30.0 * DEG;
+    double rel = remainder(atan2(dy, dx) - probe_dir, 2.0 * M_PI);
+    if (fabs(rel) > 35.0 * DEG && dist > 0.05) {
+        return 0u;
+    }
+    if (fabs(off) <= 10.0 * DEG) {
+        return 0x02u;
+    }
+    return off > 0.0 ? 0x01u : 0x04u;
 }
 
 static void pv_output(void *ctx, hal_output_t out, bool on)
@@ -93,8 +491,14 @@ hal_linux_provider_t plant_provider(plant_t *p)
     pr.set_speed = pv_set_speed;
     pr.enable = pv_enable;
     pr.encoder = pv_encoder;
+    pr.drive_status = pv_drive_status;
     pr.inputs = pv_inputs;
+    pr.inputs_invalid = pv_inputs_invalid;
+    pr.sensor_board_ok = pv_board_ok;
+    pr.temperature_dc = pv_temperature;
     pr.power = pv_power;
+    pr.range = pv_range;
+    pr.dock_ir = pv_dock_ir;
     pr.output = pv_output;
     return pr;
 }

@@ -1,32 +1,123 @@
 /* SPDX-License-Identifier: MIT */
-/* A minimal simulated robot behind the HAL provider: each wheel follows its
- * set-point through a first-order lag, quadrature-style counters count
- * travel, a battery and a few inputs. Host code: floating point allowed. */
+/* The simulated robot behind the HAL provider (docs/simulator.md):
+ * a differential drive with per-wheel first-order motor lag and an
+ * acceleration (current) limit, optional wheel slip, quadrature encoders,
+ * a 2D world of wall segments and cliff regions, bumpers on a circular
+ * footprint, sonar rays, wheel-drop switches, a battery that drains with
+ * motion and charges on a dock or the DC jack, buttons, e-stop, brake,
+ * drive faults and temperature. Host code: floating point allowed.
+ * World coordinates in metres, robot frame x forward, y left. */
 #ifndef SIM_PLANT_H
 #define SIM_PLANT_H
 
 #include "hal_linux/hal_linux.h"
 
+#define PLANT_WALLS_MAX 128
+#define PLANT_CLIFFS_MAX 32
+#define PLANT_POLY_MAX 8
+#define PLANT_RANGES 4
+#define PLANT_CLIFF_SENSORS 4
+
+/* Input lines (settings_defaults, include/slambase/settings.h). */
+#define PLANT_LINE_BUMPER_L 0u
+#define PLANT_LINE_BUMPER_R 1u
+#define PLANT_LINE_CLIFF0 2u /* 2..5 */
+#define PLANT_LINE_ESTOP 8u
+#define PLANT_LINE_BRAKE 9u
+#define PLANT_LINE_DROP_L 10u
+#define PLANT_LINE_DROP_R 11u
+#define PLANT_LINE_BTN_HOME 12u
+#define PLANT_LINE_BTN_INFO 13u
+
 typedef struct {
+    double x0, y0, x1, y1;
+} plant_seg_t;
+
+typedef struct {
+    int n;
+    double x[PLANT_POLY_MAX];
+    double y[PLANT_POLY_MAX];
+} plant_poly_t;
+
+typedef struct {
+    /* ---- configuration ---- */
     double counts_per_m;   /* encoder resolution, 6390 by default */
-    double tau_s;          /* motor lag */
-    double track_m;
-    double set_mm_s[2];
-    double speed_mm_s[2];
-    double pos_m[2];
+    double tau_s;          /* motor lag, 0.05 s */
+    double accel_max;      /* current limit as an acceleration, m/s^2 (4.0) */
+    double coast_tau_s;    /* spin-down with torque removed (0.3 s) */
+    double track_m;        /* true track (0.236) */
+    double radius_m;       /* footprint radius (0.180) */
+    double bumper_travel_m;/* bumper compression before the body hits (0.010) */
+    double wheel_scale[2]; /* true ground travel per wheel travel (1.0) */
+    double slip[2];        /* fraction of wheel travel lost on the ground (0) */
+    double sonar_max_m;    /* 2.0 */
+    /* ---- wheels ---- */
+    double set_m_s[2];     /* set-point from the firmware */
+    double speed_m_s[2];   /* wheel surface speed */
+    double pos_m[2];       /* wheel travel (what the encoders count) */
     bool enabled;
-    double x_m, y_m, th_rad; /* ground truth pose */
-    double battery_v;
-    uint32_t inputs;
+    bool fault[2];
+    bool offline[2];
+    bool stalled;          /* body blocked by a wall */
+    bool lifted[2];        /* wheel drop */
+    /* ---- ground truth ---- */
+    double x_m, y_m, th_rad;
+    double v_m_s, w_rad_s; /* body speeds over the last step */
+    /* ---- world ---- */
+    plant_seg_t walls[PLANT_WALLS_MAX];
+    int wall_n;
+    plant_poly_t cliffs[PLANT_CLIFFS_MAX];
+    int cliff_n;
+    bool dock_present;
+    double dock_x, dock_y, dock_th; /* pose the robot must take to be docked */
+    double dock_tol_m, dock_tol_rad;
+    bool dock_powered;
+    bool dc_jack;
+    /* ---- battery ---- */
+    double soc;            /* 0..1 */
+    double capacity_as;    /* ampere-seconds */
+    double base_load_a;
+    double motion_a_per_m_s; /* extra current per m/s of wheel speed (sum) */
+    double charge_a;
+    double r_int_ohm;
+    double v_noise;        /* sigma of the measured voltage, V */
+    double v_override;     /* > 0: measured voltage forced to this */
+    double current_a;      /* last, positive = discharge */
+    bool charging;
+    /* ---- inputs ---- */
+    uint32_t force_on;     /* lines forced active by a scenario */
+    uint32_t force_off;    /* lines forced inactive */
+    uint32_t invalid;      /* lines that cannot measure */
+    uint32_t inputs;       /* last computed line state */
+    bool board_ok[4];
+    double temp_c;         /* NAN: not fitted */
+    double range_mm[PLANT_RANGES];
     bool outputs[HAL_OUT_COUNT];
+    uint64_t rng;
+    /* ---- time ---- */
     uint32_t last_ms;
     bool have_last;
+    uint64_t steps;
 } plant_t;
 
 void plant_init(plant_t *p);
-/* Advances the plant to now_ms. */
+/* Advances the plant to now_ms in steps of at most 1 ms. */
 void plant_step(plant_t *p, uint32_t now_ms);
+/* Advances exactly dt seconds (one integration step). */
+void plant_advance(plant_t *p, double dt);
 /* A provider for hal_linux_set_provider that drives this plant. */
 hal_linux_provider_t plant_provider(plant_t *p);
+
+void plant_add_wall(plant_t *p, double x0, double y0, double x1, double y1);
+/* Four walls around the rectangle. */
+void plant_add_box(plant_t *p, double x0, double y0, double x1, double y1);
+void plant_add_cliff_rect(plant_t *p, double x0, double y0, double x1, double y1);
+bool plant_add_cliff_poly(plant_t *p, const double *xy, int n);
+/* Battery state of charge from an open-circuit voltage (12.0..16.8 V). */
+void plant_set_battery_v(plant_t *p, double v);
+double plant_battery_v(const plant_t *p); /* measured (terminal) voltage */
+
+/* Deterministic pseudo-random numbers in [0, 1). */
+double plant_rand(uint64_t *state);
 
 #endif

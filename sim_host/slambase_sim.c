@@ -3,6 +3,7 @@
  * pseudo-terminal (default) or a real tty; a simulated robot stands behind
  * the HAL. The first line on stdout is "uart: <path>". */
 #include "plant.h"
+#include "scenario.h"
 #include "slambase/app.h"
 
 #include <errno.h>
@@ -24,16 +25,68 @@ static void on_signal(int sig)
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: slambase-sim [--link PATH] [--uart PATH --baud N] [--quiet]\n"
+            "usage: slambase-sim [--link PATH] [--uart PATH --baud N] [--world FILE]\n"
+            "                    [--truth FILE.csv] [--quiet]\n"
+            "       slambase-sim --scenario FILE [--sim-time] [--truth FILE.csv]\n"
+            "                    [--odom FILE.csv] [--seed N] [--verbose]\n"
             "  default: open a pseudo-terminal and print 'uart: <slave path>'\n"
             "  --link PATH   also create a symlink PATH to the pty slave\n"
             "  --uart PATH   use a real serial port instead of a pty\n"
             "  --baud N      baud rate for --uart (default 115200)\n"
-            "  --quiet       no statistics on exit\n");
+            "  --quiet       no statistics on exit\n"
+            "  --world FILE  load the setup lines (walls, cliffs, dock, battery...) of a\n"
+            "                scenario file into the simulated robot\n"
+            "  --truth FILE  write ground truth (time, pose, wheel speeds and travel) as\n"
+            "                CSV at 100 Hz\n"
+            "  --scenario FILE  run a scenario (docs/simulator.md) with its scripted Core\n"
+            "                client instead of serving a port; exit 0 when every check\n"
+            "                passes, 1 otherwise\n"
+            "  --sim-time    run the scenario in simulated time, as fast as possible\n"
+            "                (default: real time)\n"
+            "  --odom FILE   scenario: the client's integrated odometry as CSV\n"
+            "  --seed N      seed of the noise generators (default fixed)\n"
+            "  --verbose     scenario: also print health transitions\n");
 }
 
 static app_t g_app;
 static plant_t g_plant;
+
+static int run_scenario(const char *path, bool sim_time, FILE *truth, const char *odom_path,
+                        bool verbose, unsigned long long seed)
+{
+    static scn_t s;
+    char err[300];
+    if (scn_load(&s, path, err, sizeof(err)) != 0) {
+        fprintf(stderr, "slambase-sim: %s\n", err);
+        return 1;
+    }
+    FILE *odom = NULL;
+    if (odom_path != NULL) {
+        odom = fopen(odom_path, "w");
+        if (odom == NULL) {
+            fprintf(stderr, "slambase-sim: cannot write %s: %s\n", odom_path, strerror(errno));
+            return 2;
+        }
+    }
+    printf("scenario %s (%s time, %.1f s)\n", path, sim_time ? "simulated" : "real",
+           (double)s.end_ms / 1000.0);
+    plant_init(&g_plant);
+    scn_opts_t o = {!sim_time, truth, odom, verbose, (uint64_t)seed};
+    scn_result_t res;
+    int rc = scn_run(&s, &g_app, &g_plant, &o, &res);
+    printf("stats: %.1f s simulated in %.3f s wall (%.0fx), %lu requests, %lu answers, "
+           "%lu timeouts, path %.2f m, odometry error %.2f mm (quantisation bound %.2f mm)\n",
+           (double)res.sim_ms / 1000.0, res.wall_s,
+           res.wall_s > 0.0 ? (double)res.sim_ms / 1000.0 / res.wall_s : 0.0, res.requests,
+           res.answers, res.timeouts, res.path_m, res.odom_err_mm, res.quant_bound_mm);
+    if (truth != NULL) {
+        fclose(truth);
+    }
+    if (odom != NULL) {
+        fclose(odom);
+    }
+    return rc;
+}
 
 int main(int argc, char **argv)
 {
@@ -41,6 +94,13 @@ int main(int argc, char **argv)
     const char *uart_path = NULL;
     unsigned long baud = 115200;
     bool quiet = false;
+    const char *world_path = NULL;
+    const char *truth_path = NULL;
+    const char *scenario_path = NULL;
+    const char *odom_path = NULL;
+    bool sim_time = false;
+    bool verbose = false;
+    unsigned long long seed = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--link") == 0 && i + 1 < argc) {
             link_path = argv[++i];
@@ -55,6 +115,25 @@ int main(int argc, char **argv)
             }
         } else if (strcmp(argv[i], "--quiet") == 0) {
             quiet = true;
+        } else if (strcmp(argv[i], "--world") == 0 && i + 1 < argc) {
+            world_path = argv[++i];
+        } else if (strcmp(argv[i], "--truth") == 0 && i + 1 < argc) {
+            truth_path = argv[++i];
+        } else if (strcmp(argv[i], "--scenario") == 0 && i + 1 < argc) {
+            scenario_path = argv[++i];
+        } else if (strcmp(argv[i], "--odom") == 0 && i + 1 < argc) {
+            odom_path = argv[++i];
+        } else if (strcmp(argv[i], "--sim-time") == 0) {
+            sim_time = true;
+        } else if (strcmp(argv[i], "--verbose") == 0) {
+            verbose = true;
+        } else if (strcmp(argv[i], "--seed") == 0 && i + 1 < argc) {
+            char *end = NULL;
+            seed = strtoull(argv[++i], &end, 0);
+            if (end == NULL || *end != '\0') {
+                fprintf(stderr, "slambase-sim: bad seed '%s'\n", argv[i]);
+                return 1;
+            }
         } else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
             return 0;
@@ -63,6 +142,28 @@ int main(int argc, char **argv)
             usage(stderr);
             return 1;
         }
+    }
+
+    FILE *truth = NULL;
+    if (truth_path != NULL) {
+        truth = fopen(truth_path, "w");
+        if (truth == NULL) {
+            fprintf(stderr, "slambase-sim: cannot write %s: %s\n", truth_path, strerror(errno));
+            return 2;
+        }
+    }
+    if (scenario_path != NULL) {
+        return run_scenario(scenario_path, sim_time, truth, odom_path, verbose, seed);
+    }
+    plant_init(&g_plant);
+    if (world_path != NULL) {
+        static scn_t world;
+        char err[300];
+        if (scn_load(&world, world_path, err, sizeof(err)) != 0) {
+            fprintf(stderr, "slambase-sim: %s\n", err);
+            return 1;
+        }
+        scn_apply_world(&world, &g_plant);
     }
 
     char path[256];
@@ -97,12 +198,16 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
 
-    plant_init(&g_plant);
     hal_linux_provider_t pr = plant_provider(&g_plant);
     hal_linux_set_provider(&pr);
     plant_step(&g_plant, hal_time_ms());
     app_init(&g_app, NULL, 1000u);
 
+    if (truth != NULL) {
+        fprintf(truth, "t_s,x_m,y_m,theta_rad,v_left_m_s,v_right_m_s,pos_left_m,pos_right_m\n");
+        fflush(truth);
+    }
+    uint32_t next_truth = hal_time_ms();
     struct pollfd pfd = {hal_linux_uart_fd(), POLLIN, 0};
     while (!g_stop) {
         /* Wake on bytes, or at least every millisecond (TM-4: <= 2 ms). */
@@ -112,6 +217,17 @@ int main(int argc, char **argv)
         (void)poll(&pfd, 1, busy ? 0 : 1);
         plant_step(&g_plant, hal_time_ms());
         app_step(&g_app);
+        uint32_t now = hal_time_ms();
+        if (truth != NULL && (int32_t)(now - next_truth) >= 0) {
+            next_truth = now + 10u;
+            fprintf(truth, "%.3f,%.6f,%.6f,%.6f,%.5f,%.5f,%.6f,%.6f\n", (double)now / 1000.0,
+                    g_plant.x_m, g_plant.y_m, g_plant.th_rad, g_plant.speed_m_s[0],
+                    g_plant.speed_m_s[1], g_plant.pos_m[0], g_plant.pos_m[1]);
+            fflush(truth);
+        }
+    }
+    if (truth != NULL) {
+        fclose(truth);
     }
 
     if (link_path != NULL) {

@@ -24,6 +24,7 @@ static struct {
     uint32_t serial[3];
     uint32_t wd_kicks;
     uint8_t nvm[2][NVM_SLOT_SIZE];
+    hal_linux_uart_hooks_t hooks;
 } g = {.fd = -1, .slave_fd = -1, .serial = {0x534C4D42u, 0x41534531u, 0x00000001u}};
 
 void sb_assert_fail(const char *file, int line)
@@ -154,6 +155,9 @@ void hal_linux_uart_close(void)
 
 size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 {
+    if (id == HAL_UART_CORE && g.hooks.rx != NULL) {
+        return n == 0u ? 0u : g.hooks.rx(g.hooks.ctx, buf, n);
+    }
     if (id != HAL_UART_CORE || g.fd < 0 || n == 0u) {
         return 0;
     }
@@ -163,6 +167,9 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
 {
+    if (id == HAL_UART_CORE && g.hooks.tx != NULL) {
+        return n == 0u ? 0u : g.hooks.tx(g.hooks.ctx, buf, n);
+    }
     if (id != HAL_UART_CORE || g.fd < 0 || n == 0u) {
         return 0;
     }
@@ -206,6 +213,15 @@ uint32_t hal_time_ms(void)
 void hal_linux_set_provider(const hal_linux_provider_t *p)
 {
     g.prov = *p;
+}
+
+void hal_linux_uart_set_hooks(const hal_linux_uart_hooks_t *hooks)
+{
+    if (hooks != NULL) {
+        g.hooks = *hooks;
+    } else {
+        memset(&g.hooks, 0, sizeof(g.hooks));
+    }
 }
 
 void hal_linux_set_serial(const uint32_t serial[3])

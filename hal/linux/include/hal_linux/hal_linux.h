@@ -42,6 +42,18 @@ typedef struct {
 
 void hal_linux_set_provider(const hal_linux_provider_t *p);
 
+/* UART byte hooks (simulator: in-process byte pipe and fault injection).
+ * When a hook is set, hal_uart_read / hal_uart_write call it instead of
+ * reading / writing the fd; it follows the same non-blocking contract and
+ * returns the count taken. NULL (the default) restores the fd path. */
+typedef struct {
+    void *ctx;
+    size_t (*rx)(void *ctx, uint8_t *buf, size_t n);
+    size_t (*tx)(void *ctx, const uint8_t *buf, size_t n);
+} hal_linux_uart_hooks_t;
+
+void hal_linux_uart_set_hooks(const hal_linux_uart_hooks_t *hooks);
+
 /* Provisioned 96-bit serial (CF-6). */
 void hal_linux_set_serial(const uint32_t serial[3]);
 

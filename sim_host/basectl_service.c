@@ -1,0 +1,312 @@
+/* SPDX-License-Identifier: MIT */
+#include "basectl_service.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define SVC_IDENTITY 0x10u
+#define SVC_LIST 0x20u
+#define SVC_GET 0x21u
+#define SVC_SET 0x22u
+#define SVC_RESET 0x23u
+#define SVC_COMMIT 0x24u
+#define SVC_DIAG 0x25u
+#define SVC_RESTART 0x30u
+#define SVC_CHUNK 400u
+
+/* One service request; on ANS the body is copied into body (NUL-terminated).
+ * An ANS_RXERR answer records BC_EXIT_ERRANS with the reason text. */
+static int svc_call(bc_link_t *l, uint8_t cmd, const void *payload, size_t n, char *body,
+                    size_t cap, size_t *body_len)
+{
+    uint8_t req[FRAME_MAX_SIZE];
+    size_t len = frame_encode(req, sizeof(req), true, cmd, payload, n);
+    if (len == 0u) {
+        return bc_fail(BC_EXIT_USAGE, "usage", "argument too long for one frame");
+    }
+    bc_frame_t ans;
+    int rc = bc_exchange(l, req, len, &ans);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    const uint8_t *b = bc_frame_payload(&ans);
+    if (ans.flag != FRAME_FLAG_LONG) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "service answer is not a long frame");
+    }
+    if (ans.cmd == FRAME_CMD_ANS_RXERR) {
+        uint16_t code = ans.payload_len >= 2u ? (uint16_t)(b[0] | (b[1] << 8)) : 0u;
+        int rl = (int)(ans.payload_len >= 2u ? ans.payload_len - 2u : 0u);
+        return bc_fail(BC_EXIT_ERRANS, frame_err_name(code), "rejected (0x%04X): %.*s", code, rl,
+                       (const char *)&b[2]);
+    }
+    if (ans.cmd != FRAME_CMD_ANS) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "unexpected status 0x%02X", ans.cmd);
+    }
+    size_t k = ans.payload_len < cap ? ans.payload_len : cap - 1u;
+    memcpy(body, b, k);
+    body[k] = '\0';
+    if (body_len != NULL) {
+        *body_len = ans.payload_len;
+    }
+    return BC_EXIT_OK;
+}
+
+static int cfg_get(bc_link_t *l, const char *key, char *out, size_t cap)
+{
+    size_t total = 0;
+    size_t got = 0;
+    out[0] = '\0';
+    do {
+        char arg[128];
+        snprintf(arg, sizeof(arg), "%s@%zu", key, got);
+        char body[FRAME_MAX_SIZE];
+        size_t n = 0;
+        int rc = svc_call(l, SVC_GET, arg, strlen(arg), body, sizeof(body), &n);
+        if (rc != BC_EXIT_OK) {
+            return rc;
+        }
+        if (n < 2u) {
+            return bc_fail(BC_EXIT_MALFORMED, "malformed", "short CONFIG_GET answer");
+        }
+        total = (size_t)((uint8_t)body[0] | ((uint8_t)body[1] << 8));
+        size_t chunk = n - 2u;
+        if (got + chunk + 1u > cap || (chunk == 0u && got < total)) {
+            return bc_fail(BC_EXIT_MALFORMED, "malformed", "value does not fit");
+        }
+        memcpy(&out[got], &body[2], chunk);
+        got += chunk;
+        out[got] = '\0';
+    } while (got < total);
+    return BC_EXIT_OK;
+}
+
+static int cfg_set(bc_link_t *l, const char *key, const char *value)
+{
+    char body[64];
+    size_t vlen = strlen(value);
+    if (strcmp(key, "binconf.blob") == 0 && vlen > SVC_CHUNK) {
+        /* long blobs go in chunks: set the first, append the rest */
+        for (size_t off = 0; off < vlen; off += SVC_CHUNK) {
+            char arg[SVC_CHUNK + 32u];
+            size_t k = vlen - off < SVC_CHUNK ? vlen - off : SVC_CHUNK;
+            snprintf(arg, sizeof(arg), "%s%s%.*s", key, off == 0u ? "=" : "+=", (int)k,
+                     &value[off]);
+            int rc = svc_call(l, SVC_SET, arg, strlen(arg), body, sizeof(body), NULL);
+            if (rc != BC_EXIT_OK) {
+                return rc;
+            }
+        }
+        return BC_EXIT_OK;
+    }
+    char arg[FRAME_LONG_LEN_MAX];
+    if ((size_t)snprintf(arg, sizeof(arg), "%s=%s", key, value) >= sizeof(arg)) {
+        return bc_fail(BC_EXIT_USAGE, "usage", "value too long");
+    }
+    return svc_call(l, SVC_SET, arg, strlen(arg), body, sizeof(body), NULL);
+}
+
+/* Calls fn for every indexed item (LIST or DIAG) until the empty answer. */
+static int walk(bc_link_t *l, uint8_t cmd, int (*fn)(bc_link_t *, bc_out_t *, const char *, FILE *),
+                bc_out_t *o, FILE *f)
+{
+    for (unsigned i = 0; i < 4096u; i++) {
+        uint8_t idx[2] = {(uint8_t)i, (uint8_t)(i >> 8)};
+        char body[FRAME_MAX_SIZE];
+        size_t n = 0;
+        int rc = svc_call(l, cmd, idx, sizeof(idx), body, sizeof(body), &n);
+        if (rc != BC_EXIT_OK) {
+            return rc;
+        }
+        if (n == 0u) {
+            return BC_EXIT_OK;
+        }
+        rc = fn(l, o, body, f);
+        if (rc != BC_EXIT_OK) {
+            return rc;
+        }
+    }
+    return BC_EXIT_OK;
+}
+
+static char g_value[2048];
+
+static int list_item(bc_link_t *l, bc_out_t *o, const char *name, FILE *f)
+{
+    int rc = cfg_get(l, name, g_value, sizeof(g_value));
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    if (f != NULL) {
+        fprintf(f, "%s = %s\n", name, g_value);
+    } else {
+        bc_out_str(o, name, g_value);
+    }
+    return BC_EXIT_OK;
+}
+
+static int diag_item(bc_link_t *l, bc_out_t *o, const char *item, FILE *f)
+{
+    (void)l;
+    (void)f;
+    const char *eq = strchr(item, '=');
+    if (eq == NULL) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad DIAG item '%s'", item);
+    }
+    char key[96];
+    snprintf(key, sizeof(key), "%.*s", (int)(eq - item), item);
+    char *end = NULL;
+    long long v = strtoll(eq + 1, &end, 10);
+    if (end != NULL && *end == '\0') {
+        bc_out_int(o, key, v);
+    } else {
+        bc_out_str(o, key, eq + 1);
+    }
+    return BC_EXIT_OK;
+}
+
+/* import: "name = value" lines; '#' and ';' start comments; [sections]
+ * prefix the names ("[motion]" + "v_max_mm_s = 400"). */
+static int import_file(bc_link_t *l, const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (f == NULL) {
+        return bc_fail(BC_EXIT_IO, "io", "cannot read %s", path);
+    }
+    char line[1200];
+    char section[64] = "";
+    unsigned lineno = 0;
+    int rc = BC_EXIT_OK;
+    while (rc == BC_EXIT_OK && fgets(line, sizeof(line), f) != NULL) {
+        lineno++;
+        line[strcspn(line, "\r\n")] = '\0';
+        char *p = line;
+        while (*p == ' ' || *p == '\t') {
+            p++;
+        }
+        if (*p == '\0' || *p == '#' || *p == ';') {
+            continue;
+        }
+        if (*p == '[') {
+            char *e = strchr(p, ']');
+            if (e == NULL) {
+                rc = bc_fail(BC_EXIT_USAGE, "usage", "%s:%u: bad section", path, lineno);
+                break;
+            }
+            snprintf(section, sizeof(section), "%.*s", (int)(e - p - 1), p + 1);
+            continue;
+        }
+        char *eq = strchr(p, '=');
+        if (eq == NULL) {
+            rc = bc_fail(BC_EXIT_USAGE, "usage", "%s:%u: expected name = value", path, lineno);
+            break;
+        }
+        char *ke = eq;
+        while (ke > p && (ke[-1] == ' ' || ke[-1] == '\t')) {
+            ke--;
+        }
+        char *v = eq + 1;
+        while (*v == ' ' || *v == '\t') {
+            v++;
+        }
+        char name[128];
+        if (section[0] != '\0') {
+            snprintf(name, sizeof(name), "%s.%.*s", section, (int)(ke - p), p);
+        } else {
+            snprintf(name, sizeof(name), "%.*s", (int)(ke - p), p);
+        }
+        rc = cfg_set(l, name, v);
+        if (rc != BC_EXIT_OK) {
+            const bc_fail_t *bf = bc_last_fail();
+            fprintf(stderr, "basectl: %s:%u: %s: %s\n", path, lineno, name,
+                    bf != NULL ? bf->message : "rejected");
+        }
+    }
+    fclose(f);
+    return rc;
+}
+
+int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, char **argv)
+{
+    char body[FRAME_MAX_SIZE];
+    if (argc < 1) {
+        return bc_fail(BC_EXIT_USAGE, "usage",
+                       "service needs: config list|get KEY|set KEY VALUE|reset|commit|"
+                       "export FILE|import FILE, identity, diag, restart");
+    }
+    if (strcmp(argv[0], "identity") == 0) {
+        int rc = svc_call(l, SVC_IDENTITY, NULL, 0, body, sizeof(body), NULL);
+        if (rc != BC_EXIT_OK) {
+            return rc;
+        }
+        for (char *line = strtok(body, "\n"); line != NULL; line = strtok(NULL, "\n")) {
+            char *eq = strchr(line, '=');
+            if (eq != NULL) {
+                *eq = '\0';
+                bc_out_str(o, line, eq + 1);
+            }
+        }
+        return BC_EXIT_OK;
+    }
+    if (strcmp(argv[0], "diag") == 0) {
+        return walk(l, SVC_DIAG, diag_item, o, NULL);
+    }
+    if (strcmp(argv[0], "restart") == 0) {
+        int rc = svc_call(l, SVC_RESTART, NULL, 0, body, sizeof(body), NULL);
+        if (rc == BC_EXIT_OK) {
+            bc_out_bool(o, "restarted", true);
+        }
+        return rc;
+    }
+    if (strcmp(argv[0], "config") != 0 || argc < 2) {
+        return bc_fail(BC_EXIT_USAGE, "usage", "unknown service command '%s'", argv[0]);
+    }
+    const char *op = argv[1];
+    if (strcmp(op, "list") == 0) {
+        return walk(l, SVC_LIST, list_item, o, NULL);
+    }
+    if (strcmp(op, "get") == 0 && argc == 3) {
+        int rc = cfg_get(l, argv[2], g_value, sizeof(g_value));
+        if (rc == BC_EXIT_OK) {
+            bc_out_str(o, argv[2], g_value);
+        }
+        return rc;
+    }
+    if (strcmp(op, "set") == 0 && argc == 4) {
+        int rc = cfg_set(l, argv[2], argv[3]);
+        if (rc == BC_EXIT_OK) {
+            bc_out_str(o, argv[2], argv[3]);
+            bc_out_str(o, "note", "staged; run 'config commit' then 'restart'");
+        }
+        return rc;
+    }
+    if (strcmp(op, "reset") == 0 || strcmp(op, "commit") == 0) {
+        int rc = svc_call(l, op[0] == 'r' ? SVC_RESET : SVC_COMMIT, NULL, 0, body, sizeof(body),
+                          NULL);
+        if (rc == BC_EXIT_OK) {
+            bc_out_bool(o, op[0] == 'r' ? "reset" : "committed", true);
+        }
+        return rc;
+    }
+    if (strcmp(op, "export") == 0 && argc == 3) {
+        FILE *f = fopen(argv[2], "w");
+        if (f == NULL) {
+            return bc_fail(BC_EXIT_IO, "io", "cannot write %s", argv[2]);
+        }
+        fprintf(f, "# slambase configuration (basectl service config export)\n");
+        int rc = walk(l, SVC_LIST, list_item, o, f);
+        fclose(f);
+        if (rc == BC_EXIT_OK) {
+            bc_out_str(o, "exported", argv[2]);
+        }
+        return rc;
+    }
+    if (strcmp(op, "import") == 0 && argc == 3) {
+        int rc = import_file(l, argv[2]);
+        if (rc == BC_EXIT_OK) {
+            bc_out_str(o, "imported", argv[2]);
+            bc_out_str(o, "note", "staged; run 'config commit' then 'restart'");
+        }
+        return rc;
+    }
+    return bc_fail(BC_EXIT_USAGE, "usage", "bad 'service config %s' arguments", op);
+}

@@ -1,0 +1,1081 @@
+/* SPDX-License-Identifier: MIT */
+/* basectl bring-up tools: watch, teleop, calibrate, log --csv, plot.
+ * Host code: stdio, libc, termios and floating point. */
+#include "basectl.h"
+
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "proto/health_code.h"
+#include "proto/msg.h"
+
+#define DEG (M_PI / 180.0)
+
+/* ---- signals and terminal ---- */
+
+static volatile sig_atomic_t g_quit;
+static struct termios g_tio_saved;
+static bool g_tio_raw;
+
+static void on_quit(int sig)
+{
+    (void)sig;
+    g_quit = 1;
+}
+
+static void catch_signals(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_quit;
+    (void)sigemptyset(&sa.sa_mask);
+    (void)sigaction(SIGINT, &sa, NULL);
+    (void)sigaction(SIGTERM, &sa, NULL);
+    (void)sigaction(SIGHUP, &sa, NULL);
+    (void)sigaction(SIGQUIT, &sa, NULL);
+}
+
+static void term_raw(void)
+{
+    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &g_tio_saved) != 0) {
+        return;
+    }
+    struct termios t = g_tio_saved;
+    t.c_lflag &= (tcflag_t) ~(ICANON | ECHO);
+    t.c_cc[VMIN] = 0;
+    t.c_cc[VTIME] = 0;
+    if (tcsetattr(STDIN_FILENO, TCSANOW, &t) == 0) {
+        g_tio_raw = true;
+    }
+}
+
+static void term_restore(void)
+{
+    if (g_tio_raw) {
+        (void)tcsetattr(STDIN_FILENO, TCSANOW, &g_tio_saved);
+        g_tio_raw = false;
+    }
+}
+
+/* Reads one key within wait_ms: a character, or 'U','D','L','R' for the
+ * arrows, 0 for none, -1 at end of input. */
+static int read_key(int wait_ms)
+{
+    struct pollfd pfd = {STDIN_FILENO, POLLIN, 0};
+    int pr = poll(&pfd, 1, wait_ms);
+    if (pr <= 0) {
+        return 0;
+    }
+    unsigned char b[8];
+    ssize_t n = read(STDIN_FILENO, b, sizeof(b));
+    if (n == 0) {
+        return -1;
+    }
+    if (n < 0) {
+        return 0;
+    }
+    if (b[0] == 0x1B && n >= 3 && b[1] == '[') {
+        switch (b[2]) {
+        case 'A':
+            return 'U';
+        case 'B':
+            return 'D';
+        case 'C':
+            return 'R';
+        case 'D':
+            return 'L';
+        default:
+            return 0;
+        }
+    }
+    if (b[0] == 0x03) {
+        return 'q'; /* Ctrl-C in raw mode without ISIG is still a quit */
+    }
+    return b[0];
+}
+
+static void sleep_ms(int ms)
+{
+    struct timespec ts = {ms / 1000, (long)(ms % 1000) * 1000000L};
+    (void)nanosleep(&ts, NULL);
+}
+
+/* ---- requests ---- */
+
+typedef struct {
+    unsigned long sent;
+    unsigned long answered;
+    unsigned long failed;
+    char last_error[600];
+} stats_t;
+
+static int ctrl(bc_link_t *l, stats_t *st, const uint8_t *pl, size_t n, const uint8_t **body,
+                size_t *bn, bc_frame_t *ans)
+{
+    bc_fail_reset();
+    st->sent++;
+    int rc = bc_ctrl(l, pl, n, ans, body, bn);
+    if (rc == BC_EXIT_OK) {
+        st->answered++;
+    } else {
+        st->failed++;
+        snprintf(st->last_error, sizeof(st->last_error), "%s", bc_last_fail()->message);
+    }
+    return rc;
+}
+
+static int simple(bc_link_t *l, stats_t *st, uint8_t sub, const uint8_t **body, size_t *bn,
+                  bc_frame_t *ans)
+{
+    uint8_t pl[4];
+    cur_w_t w = cur_w_init(pl, sizeof(pl));
+    (void)msg_req_encode_simple(&w, sub);
+    return ctrl(l, st, pl, w.used, body, bn, ans);
+}
+
+static int setv(bc_link_t *l, stats_t *st, double vx, double om, msg_dr_ans_t *dr)
+{
+    uint8_t pl[16];
+    cur_w_t w = cur_w_init(pl, sizeof(pl));
+    msg_setv_req_t req = {(int32_t)lround(vx * 65536.0), 0, (int32_t)lround(om * 65536.0)};
+    (void)msg_setv_req_encode(&w, &req);
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    int rc = ctrl(l, st, pl, w.used, &body, &n, &ans);
+    bool legacy = false;
+    if (rc == BC_EXIT_OK && !msg_dr_ans_decode(body, n, dr, &legacy)) {
+        st->failed++;
+        snprintf(st->last_error, sizeof(st->last_error), "malformed dead-reckoning answer");
+        return BC_EXIT_MALFORMED;
+    }
+    return rc;
+}
+
+/* Zero velocity, repeated so that one lost frame does not matter. */
+static bool send_zero(bc_link_t *l, stats_t *st)
+{
+    bool ok = false;
+    for (int i = 0; i < 3 && !ok; i++) {
+        msg_dr_ans_t dr;
+        ok = setv(l, st, 0.0, 0.0, &dr) == BC_EXIT_OK;
+    }
+    return ok;
+}
+
+typedef struct {
+    double x_mm, y_mm, th;
+    double dist_mm, turn_rad; /* travelled, turned (signed sum) */
+} pose_t;
+
+static void compose(pose_t *p, const msg_dr_ans_t *dr)
+{
+    double dx = (double)dr->dx_mm_q16 / 65536.0;
+    double dy = (double)dr->dy_mm_q16 / 65536.0;
+    double dth = (double)dr->dtheta_deg_q16 / 65536.0 * DEG;
+    double c = cos(p->th);
+    double s = sin(p->th);
+    p->x_mm += dx * c - dy * s;
+    p->y_mm += dx * s + dy * c;
+    p->th = remainder(p->th + dth, 2.0 * M_PI);
+    p->dist_mm += dx;
+    p->turn_rad += dth;
+}
+
+/* ---- watch ---- */
+
+typedef struct {
+    bool have_status;
+    msg_status_ans_t status;
+    bool have_motor;
+    msg_motor_data_ans_t motor;
+    double v_mm_s[2];
+    uint64_t motor_us;
+    bool have_bumpers;
+    uint32_t bumpers;
+    bool have_ranges;
+    msg_sensor_data_ans_t ranges;
+    bool have_health;
+    uint8_t health_flag;
+    unsigned health_n;
+    uint32_t health_codes[32];
+    char health_msgs[32][32];
+} view_t;
+
+static void fetch_health(bc_link_t *l, stats_t *st, view_t *v)
+{
+    uint8_t pl[8];
+    cur_w_t w = cur_w_init(pl, sizeof(pl));
+    msg_health_req_t req = {MSG_HEALTH_GET_HEALTH, 0u, 0u};
+    (void)msg_health_req_encode(&w, &req);
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    msg_health_ans_t h;
+    if (ctrl(l, st, pl, w.used, &body, &n, &ans) != BC_EXIT_OK ||
+        !msg_health_ans_decode(body, n, &h)) {
+        return;
+    }
+    unsigned cnt = h.error_count > 32u ? 32u : h.error_count;
+    for (unsigned i = 0; i < cnt; i++) {
+        w = cur_w_init(pl, sizeof(pl));
+        msg_health_req_t e = {MSG_HEALTH_GET_ERROR, (uint8_t)i, 0u};
+        (void)msg_health_req_encode(&w, &e);
+        msg_error_ans_t ea;
+        if (ctrl(l, st, pl, w.used, &body, &n, &ans) != BC_EXIT_OK ||
+            !msg_error_ans_decode(body, n, &ea)) {
+            return;
+        }
+        v->health_codes[i] = ea.error_code;
+        snprintf(v->health_msgs[i], sizeof(v->health_msgs[i]), "%s", ea.message);
+    }
+    v->health_flag = h.health_flag;
+    v->health_n = cnt;
+    v->have_health = true;
+}
+
+static void fetch_view(bc_link_t *l, stats_t *st, view_t *v, bool health)
+{
+    bc_frame_t ans;
+    const uint8_t *body = NULL;
+    size_t n = 0;
+    if (simple(l, st, MSG_SUB_GET_BASE_STATUS, &body, &n, &ans) == BC_EXIT_OK) {
+        v->have_status = msg_status_ans_decode(body, n, &v->status);
+    }
+    if (simple(l, st, MSG_SUB_GET_BASE_MOTOR_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+        msg_motor_data_ans_t m;
+        if (msg_motor_data_ans_decode(body, n, &m)) {
+            uint64_t now = bc_now_us();
+            if (v->have_motor && now > v->motor_us) {
+                double dt = (double)(now - v->motor_us) / 1e6;
+                v->v_mm_s[0] = (double)(m.left_mm - v->motor.left_mm) / dt;
+                v->v_mm_s[1] = (double)(m.right_mm - v->motor.right_mm) / dt;
+            }
+            v->motor = m;
+            v->motor_us = now;
+            v->have_motor = true;
+        }
+    }
+    if (simple(l, st, MSG_SUB_GET_BASE_BUMPER_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+        msg_bumper_ans_t b;
+        if (msg_bumper_ans_decode(body, n, &b)) {
+            v->bumpers = b.bitmap_active_low;
+            v->have_bumpers = true;
+        }
+    }
+    if (simple(l, st, MSG_SUB_GET_BASE_SENSOR_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+        v->have_ranges = msg_sensor_data_ans_decode(body, n, &v->ranges);
+    }
+    if (health) {
+        fetch_health(l, st, v);
+    }
+}
+
+static void power_text(char *out, size_t cap, uint8_t ps)
+{
+    static const struct {
+        uint8_t bit;
+        const char *name;
+    } k[] = {{MSG_POWER_CHARGING, "CHARGING"},         {MSG_POWER_DC_CONNECTED, "DC"},
+             {MSG_POWER_ON_DOCK, "ON_DOCK"},           {MSG_POWER_DOCK_DETECTED, "DOCK_SEEN"},
+             {MSG_POWER_DOCK_CONTACTED, "CONTACTED"}, {MSG_POWER_DOCK_NEGOTIATING, "NEGOTIATING"}};
+    size_t off = 0;
+    out[0] = '\0';
+    for (size_t i = 0; i < sizeof(k) / sizeof(k[0]); i++) {
+        if ((ps & k[i].bit) != 0u && off < cap) {
+            off += (size_t)snprintf(&out[off], cap - off, "%s%s", off ? " " : "", k[i].name);
+        }
+    }
+    if (off == 0u) {
+        snprintf(out, cap, "on battery");
+    }
+}
+
+static void draw(FILE *f, const char *port, const pose_t *p, const view_t *v, const stats_t *st,
+                 double up_s, bool tty)
+{
+    if (tty) {
+        fputs("\033[H\033[2J", f);
+    }
+    fprintf(f, "basectl watch  %s   %.1f s   (q or Ctrl-C quits; sends zero velocity only)\n",
+            port, up_s);
+    fprintf(f, "pose     x %9.1f mm   y %9.1f mm   heading %7.2f deg\n", p->x_mm, p->y_mm,
+            p->th / DEG);
+    if (v->have_motor) {
+        fprintf(f, "wheels   left %7.1f mm/s  right %7.1f mm/s   travel %d / %d mm   status 0x%02X%s%s\n",
+                v->v_mm_s[0], v->v_mm_s[1], (int)v->motor.left_mm, (int)v->motor.right_mm,
+                (unsigned)v->motor.motor_status,
+                (v->motor.motor_status & MSG_MOTOR_STALL) ? " STALL" : "",
+                (v->motor.motor_status & MSG_MOTOR_TRACTION_LOST) ? " TRACTION_LOST" : "");
+    } else {
+        fprintf(f, "wheels   (no answer)\n");
+    }
+    if (v->have_status) {
+        char pw[96];
+        power_text(pw, sizeof(pw), v->status.power_status);
+        fprintf(f, "battery  %3u %%   power 0x%02X %s\n", (unsigned)v->status.battery_pct,
+                (unsigned)v->status.power_status, pw);
+    } else {
+        fprintf(f, "battery  (no answer)\n");
+    }
+    if (v->have_bumpers) {
+        uint32_t t = ~v->bumpers;
+        fprintf(f, "bumpers  L %s  R %s    cliffs  FL %s  FR %s  RL %s  RR %s\n",
+                (t & 1u) ? "HIT" : " - ", (t & 2u) ? "HIT" : " - ", (t & 4u) ? "DROP" : " -- ",
+                (t & 8u) ? "DROP" : " -- ", (t & 16u) ? "DROP" : " -- ",
+                (t & 32u) ? "DROP" : " -- ");
+    }
+    if (v->have_ranges) {
+        fprintf(f, "ranges  ");
+        for (unsigned k = 0; k < 4u; k++) {
+            double mm = (double)v->ranges.range_mm_q16[k] / 65536.0;
+            if (mm > 0.0) {
+                fprintf(f, " %u:%6.0f mm", k, mm);
+            } else {
+                fprintf(f, " %u:   none", k);
+            }
+        }
+        fputc('\n', f);
+    }
+    if (v->have_health) {
+        fprintf(f, "health   flag 0x%02X, %u entr%s\n", (unsigned)v->health_flag, v->health_n,
+                v->health_n == 1u ? "y" : "ies");
+        for (unsigned i = 0; i < v->health_n; i++) {
+            uint8_t lb = (uint8_t)(v->health_codes[i] >> 24);
+            fprintf(f, "   %2u  0x%08X  %-5s  %s\n", i, (unsigned)v->health_codes[i],
+                    hc_level_name(hc_level_from_byte(lb)), v->health_msgs[i]);
+        }
+    }
+    fprintf(f, "link     requests %lu  answered %lu  failed %lu%s%s\n", st->sent, st->answered,
+            st->failed, st->last_error[0] ? "   last error: " : "", st->last_error);
+    fflush(f);
+}
+
+int bc_cmd_watch(bc_link_t *l, const bc_tool_opts_t *o)
+{
+    catch_signals();
+    bool tty = isatty(STDOUT_FILENO) != 0;
+    term_raw();
+    stats_t st;
+    memset(&st, 0, sizeof(st));
+    view_t v;
+    memset(&v, 0, sizeof(v));
+    pose_t p;
+    memset(&p, 0, sizeof(p));
+    double rate = o->rate_given ? o->rate_hz : 5.0;
+    if (rate < 4.0) {
+        rate = 4.0;
+    }
+    int period_ms = (int)lround(1000.0 / rate);
+    uint64_t t0 = bc_now_us();
+    unsigned frame = 0;
+    bool stdin_open = true;
+    while (g_quit == 0) {
+        uint64_t t_frame = bc_now_us();
+        double up = (double)(t_frame - t0) / 1e6;
+        if (o->for_given && up >= o->for_s) {
+            break;
+        }
+        msg_dr_ans_t dr;
+        if (setv(l, &st, 0.0, 0.0, &dr) == BC_EXIT_OK) {
+            compose(&p, &dr);
+        }
+        fetch_view(l, &st, &v, frame % 4u == 0u);
+        draw(stdout, l->path, &p, &v, &st, up, tty);
+        frame++;
+        int left = period_ms - (int)((bc_now_us() - t_frame) / 1000u);
+        int key = 0;
+        if (stdin_open) {
+            key = read_key(left > 0 ? left : 0);
+            if (key < 0) {
+                stdin_open = false; /* no keyboard: run until a signal or --for */
+            }
+        }
+        if (key == 'q' || key == 'Q') {
+            break;
+        }
+        left = period_ms - (int)((bc_now_us() - t_frame) / 1000u);
+        if (left > 0 && !stdin_open) {
+            sleep_ms(left);
+        } else if (left > 0) {
+            sleep_ms(0);
+        }
+    }
+    term_restore();
+    return BC_EXIT_OK;
+}
+
+/* ---- teleop ---- */
+
+int bc_cmd_teleop(bc_link_t *l, const bc_tool_opts_t *o)
+{
+    catch_signals();
+    double vmax = o->vmax > 0.0 ? o->vmax : 0.3;
+    double wmax = o->wmax > 0.0 ? o->wmax : 1.0;
+    double dv = vmax / 6.0;
+    double dw = wmax / 5.0;
+    bool tty = isatty(STDOUT_FILENO) != 0;
+    term_raw();
+    fprintf(stdout,
+            "basectl teleop  %s  limits %.2f m/s, %.2f rad/s\n"
+            "  w/up faster   s/down slower/back   a/left turn left   d/right turn right\n"
+            "  space stop    q quit (zero velocity is always sent on exit)\n",
+            l->path, vmax, wmax);
+    fflush(stdout);
+    stats_t st;
+    memset(&st, 0, sizeof(st));
+    pose_t p;
+    memset(&p, 0, sizeof(p));
+    double v = 0.0;
+    double w = 0.0;
+    uint64_t next = bc_now_us();
+    bool eof = false;
+    while (g_quit == 0 && !eof) {
+        int key;
+        while ((key = read_key(0)) != 0) {
+            if (key < 0) {
+                eof = true;
+                break;
+            }
+            switch (key) {
+            case 'w':
+            case 'W':
+            case 'U':
+                v += dv;
+                break;
+            case 's':
+            case 'S':
+            case 'D':
+                v -= dv;
+                break;
+            case 'a':
+            case 'A':
+            case 'L':
+                w += dw;
+                break;
+            case 'd':
+            case 'R':
+                w -= dw;
+                break;
+            case ' ':
+                v = 0.0;
+                w = 0.0;
+                break;
+            case 'q':
+            case 'Q':
+                g_quit = 1;
+                break;
+            default:
+                break;
+            }
+        }
+        if (g_quit != 0 || eof) {
+            break;
+        }
+        v = v > vmax ? vmax : (v < -vmax ? -vmax : v);
+        w = w > wmax ? wmax : (w < -wmax ? -wmax : w);
+        if (fabs(v) < 1e-9) {
+            v = 0.0;
+        }
+        if (fabs(w) < 1e-9) {
+            w = 0.0;
+        }
+        msg_dr_ans_t dr;
+        int rc = setv(l, &st, v, w, &dr);
+        if (rc == BC_EXIT_OK) {
+            compose(&p, &dr);
+        }
+        fprintf(stdout, "%scmd v %+5.2f m/s  w %+5.2f rad/s | pose %8.1f %8.1f mm %7.1f deg | %s",
+                tty ? "\r\033[K" : "", v, w, p.x_mm, p.y_mm, p.th / DEG,
+                rc == BC_EXIT_OK ? "ok" : "NO ANSWER");
+        if (!tty) {
+            fputc('\n', stdout);
+        }
+        fflush(stdout);
+        next += 50000u; /* 20 Hz */
+        uint64_t now = bc_now_us();
+        if (next > now) {
+            int ms = (int)((next - now) / 1000u);
+            struct pollfd pfd = {STDIN_FILENO, POLLIN, 0};
+            (void)poll(&pfd, 1, ms); /* wake early on a key */
+        } else {
+            next = now;
+        }
+    }
+    bool ok = send_zero(l, &st);
+    term_restore();
+    fprintf(stdout, "\nteleop: %s\n",
+            ok ? "zero velocity sent and answered" : "zero velocity sent, NO answer");
+    fflush(stdout);
+    return ok ? BC_EXIT_OK : bc_fail(BC_EXIT_TIMEOUT, "timeout", "the final zero command got no answer");
+}
+
+/* ---- truth CSV (slambase-sim --truth) ---- */
+
+typedef struct {
+    char **names;
+    int ncol;
+    double *v; /* rows x ncol */
+    size_t nrow;
+} csv_t;
+
+static void csv_free(csv_t *c)
+{
+    for (int i = 0; i < c->ncol; i++) {
+        free(c->names[i]);
+    }
+    free(c->names);
+    free(c->v);
+    memset(c, 0, sizeof(*c));
+}
+
+static int csv_load(const char *path, csv_t *c)
+{
+    memset(c, 0, sizeof(*c));
+    FILE *f = fopen(path, "r");
+    if (f == NULL) {
+        return bc_fail(BC_EXIT_IO, "io", "cannot read %s: %s", path, strerror(errno));
+    }
+    char line[2048];
+    if (fgets(line, sizeof(line), f) == NULL) {
+        fclose(f);
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "%s is empty", path);
+    }
+    line[strcspn(line, "\r\n")] = '\0';
+    for (char *save = NULL, *t = strtok_r(line, ",", &save); t != NULL;
+         t = strtok_r(NULL, ",", &save)) {
+        char **nn = realloc(c->names, (size_t)(c->ncol + 1) * sizeof(char *));
+        if (nn == NULL) {
+            fclose(f);
+            return bc_fail(BC_EXIT_IO, "io", "out of memory");
+        }
+        c->names = nn;
+        c->names[c->ncol++] = strdup(t);
+    }
+    size_t cap = 0;
+    while (fgets(line, sizeof(line), f) != NULL) {
+        if (strchr(line, '\n') == NULL) {
+            break; /* a row still being written */
+        }
+        if (c->nrow + 1u > cap) {
+            cap = cap ? cap * 2u : 1024u;
+            double *nv = realloc(c->v, cap * (size_t)c->ncol * sizeof(double));
+            if (nv == NULL) {
+                fclose(f);
+                return bc_fail(BC_EXIT_IO, "io", "out of memory");
+            }
+            c->v = nv;
+        }
+        double *row = &c->v[c->nrow * (size_t)c->ncol];
+        char *s = line;
+        for (int i = 0; i < c->ncol; i++) {
+            char *end = NULL;
+            row[i] = strtod(s, &end);
+            if (end == s) {
+                row[i] = NAN;
+            }
+            s = end;
+            while (*s != '\0' && *s != ',') {
+                s++;
+            }
+            if (*s == ',') {
+                s++;
+            }
+        }
+        c->nrow++;
+    }
+    fclose(f);
+    return BC_EXIT_OK;
+}
+
+static int csv_col(const csv_t *c, const char *name)
+{
+    for (int i = 0; i < c->ncol; i++) {
+        if (strcmp(c->names[i], name) == 0) {
+            return i;
+        }
+    }
+    return -1;
+}
+
+static double csv_at(const csv_t *c, size_t row, int col)
+{
+    return col < 0 ? (double)NAN : c->v[row * (size_t)c->ncol + (size_t)col];
+}
+
+/* Last true pose in the live truth file. */
+static int truth_last(const char *path, double *x, double *y, double *th)
+{
+    csv_t c;
+    int rc = csv_load(path, &c);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    int cx = csv_col(&c, "x_m");
+    int cy = csv_col(&c, "y_m");
+    int ct = csv_col(&c, "theta_rad");
+    if (c.nrow == 0u || cx < 0 || cy < 0 || ct < 0) {
+        csv_free(&c);
+        return bc_fail(BC_EXIT_MALFORMED, "malformed",
+                       "%s has no x_m,y_m,theta_rad rows (is it a slambase-sim --truth file?)",
+                       path);
+    }
+    *x = csv_at(&c, c.nrow - 1u, cx);
+    *y = csv_at(&c, c.nrow - 1u, cy);
+    *th = csv_at(&c, c.nrow - 1u, ct);
+    csv_free(&c);
+    return BC_EXIT_OK;
+}
+
+/* ---- calibrate ---- */
+
+/* Drives (v, w) until the odometry reaches the goal (distance in mm when
+ * w == 0, else turn in rad), then stops and lets it settle. */
+static int run_leg(bc_link_t *l, stats_t *st, pose_t *p, double v, double w, double goal)
+{
+    uint64_t t_end = bc_now_us() + (uint64_t)(fabs(goal) / (w == 0.0 ? fabs(v) * 1000.0 : fabs(w)) * 1e6 * 2.0 + 5e6);
+    double start = w == 0.0 ? p->dist_mm : p->turn_rad;
+    while (g_quit == 0) {
+        double done = (w == 0.0 ? p->dist_mm : p->turn_rad) - start;
+        double left = fabs(goal) - fabs(done);
+        if (left <= 0.0) {
+            break;
+        }
+        /* slow down over the last part so the stop lands on the goal */
+        double k = w == 0.0 ? left / 150.0 : left / 0.5;
+        k = k > 1.0 ? 1.0 : (k < 0.15 ? 0.15 : k);
+        msg_dr_ans_t dr;
+        int rc = setv(l, st, v * k, w * k, &dr);
+        if (rc != BC_EXIT_OK) {
+            (void)send_zero(l, st);
+            return rc;
+        }
+        compose(p, &dr);
+        if (bc_now_us() > t_end) {
+            (void)send_zero(l, st);
+            return bc_fail(BC_EXIT_TIMEOUT, "no_progress",
+                           "the odometry does not reach the goal: is the robot blocked?");
+        }
+        sleep_ms(20);
+    }
+    for (int i = 0; i < 15; i++) { /* settle: 0.75 s of zeros */
+        msg_dr_ans_t dr;
+        if (setv(l, st, 0.0, 0.0, &dr) == BC_EXIT_OK) {
+            compose(p, &dr);
+        }
+        sleep_ms(50);
+    }
+    return g_quit != 0 ? bc_fail(BC_EXIT_IO, "interrupted", "interrupted") : BC_EXIT_OK;
+}
+
+static bool ask(const char *prompt, double *v)
+{
+    fprintf(stderr, "%s", prompt);
+    fflush(stderr);
+    char buf[64];
+    if (fgets(buf, sizeof(buf), stdin) == NULL) {
+        return false;
+    }
+    char *end = NULL;
+    *v = strtod(buf, &end);
+    return end != buf && isfinite(*v);
+}
+
+int bc_cmd_calibrate(bc_link_t *l, bc_out_t *out, const bc_tool_opts_t *o)
+{
+    catch_signals();
+    double dist_m = o->distance_m > 0.0 ? o->distance_m : 1.0;
+    double track_mm = o->track_mm > 0.0 ? o->track_mm : 236.0;
+    stats_t st;
+    memset(&st, 0, sizeof(st));
+    pose_t p;
+    memset(&p, 0, sizeof(p));
+    double x0 = 0, y0 = 0, th0 = 0, x1 = 0, y1 = 0, th1 = 0, th2 = 0;
+    msg_dr_ans_t dr;
+    int rc = setv(l, &st, 0.0, 0.0, &dr); /* discard what accumulated before */
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    if (o->truth != NULL && (rc = truth_last(o->truth, &x0, &y0, &th0)) != BC_EXIT_OK) {
+        return rc;
+    }
+    fprintf(stderr, "calibrate: driving %.2f m straight ahead; keep %.1f m clear\n", dist_m,
+            dist_m + 0.5);
+    rc = run_leg(l, &st, &p, 0.2, 0.0, dist_m * 1000.0);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    double odo_dist_mm = p.dist_mm;
+    double meas_dist_mm;
+    if (o->truth != NULL) {
+        if ((rc = truth_last(o->truth, &x1, &y1, &th1)) != BC_EXIT_OK) {
+            return rc;
+        }
+        meas_dist_mm = hypot(x1 - x0, y1 - y0) * 1000.0;
+    } else {
+        double m = 0.0;
+        if (!ask("measured distance travelled, in metres: ", &m) || m <= 0.0) {
+            return bc_fail(BC_EXIT_USAGE, "usage", "no measured distance given");
+        }
+        meas_dist_mm = m * 1000.0;
+    }
+    fprintf(stderr, "calibrate: rotating 360 degrees on the spot\n");
+    double turn0 = p.turn_rad;
+    rc = run_leg(l, &st, &p, 0.0, 0.8, 2.0 * M_PI);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    double odo_turn_deg = (p.turn_rad - turn0) / DEG;
+    double meas_turn_deg;
+    if (o->truth != NULL) {
+        double xx;
+        double yy;
+        if ((rc = truth_last(o->truth, &xx, &yy, &th2)) != BC_EXIT_OK) {
+            return rc;
+        }
+        /* the true turn is close to 360: unwrap around the odometry value */
+        double d = remainder(th2 - th1, 2.0 * M_PI) / DEG;
+        meas_turn_deg = d + 360.0 * round((odo_turn_deg - d) / 360.0);
+    } else {
+        if (!ask("measured rotation, in degrees (360 = one full turn): ", &meas_turn_deg) ||
+            meas_turn_deg <= 0.0) {
+            return bc_fail(BC_EXIT_USAGE, "usage", "no measured rotation given");
+        }
+    }
+    double scale = meas_dist_mm / odo_dist_mm;
+    /* odometry turn = (dR - dL) / track_cfg with the uncorrected scale; the
+     * true turn = (dR - dL) * scale / track_true */
+    double track_true = track_mm * scale * odo_turn_deg / meas_turn_deg;
+    double um = 1e6 / 6390.0;
+    bc_out_str(out, "source", o->truth != NULL ? "ground truth" : "operator");
+    bc_out_num(out, "commanded_m", dist_m);
+    bc_out_num(out, "odometry_m", round(odo_dist_mm) / 1000.0);
+    bc_out_num(out, "measured_m", round(meas_dist_mm) / 1000.0);
+    bc_out_num(out, "scale", round(scale * 1e5) / 1e5);
+    bc_out_num(out, "um_per_count", round(um * scale * 1e3) / 1e3);
+    bc_out_num(out, "odometry_turn_deg", round(odo_turn_deg * 100.0) / 100.0);
+    bc_out_num(out, "measured_turn_deg", round(meas_turn_deg * 100.0) / 100.0);
+    bc_out_num(out, "track_mm", track_mm);
+    bc_out_num(out, "track_corrected_mm", round(track_true * 10.0) / 10.0);
+    bc_out_str(out, "hint",
+               "set geom.um_per_count (both wheels) x scale, then geom.track_mm to the corrected "
+               "value, and run calibrate again");
+    return BC_EXIT_OK;
+}
+
+/* ---- log --csv ---- */
+
+int bc_cmd_log(bc_link_t *l, const bc_tool_opts_t *o)
+{
+    catch_signals();
+    double rate = o->rate_given ? o->rate_hz : 10.0;
+    int period_ms = (int)lround(1000.0 / (rate > 0.0 ? rate : 10.0));
+    stats_t st;
+    memset(&st, 0, sizeof(st));
+    pose_t p;
+    memset(&p, 0, sizeof(p));
+    printf("t_s,base_ms,x_mm,y_mm,theta_deg,left_mm,right_mm,v_left_mm_s,v_right_mm_s,"
+           "battery_pct,power_status,motor_status,bumpers\n");
+    fflush(stdout);
+    uint64_t t0 = bc_now_us();
+    bool have_prev = false;
+    msg_motor_data_ans_t prev;
+    memset(&prev, 0, sizeof(prev));
+    double prev_t = 0.0;
+    int fails = 0;
+    while (g_quit == 0) {
+        uint64_t tf = bc_now_us();
+        double t = (double)(tf - t0) / 1e6;
+        if (o->for_given && t >= o->for_s) {
+            break;
+        }
+        msg_dr_ans_t dr;
+        if (setv(l, &st, o->vx, o->omega, &dr) != BC_EXIT_OK) {
+            fprintf(stderr, "basectl: %s\n", st.last_error);
+            if (++fails >= 5) {
+                break;
+            }
+            continue;
+        }
+        fails = 0;
+        compose(&p, &dr);
+        bc_frame_t ans;
+        const uint8_t *body = NULL;
+        size_t n = 0;
+        msg_motor_data_ans_t m;
+        memset(&m, 0, sizeof(m));
+        msg_status_ans_t s;
+        memset(&s, 0, sizeof(s));
+        msg_bumper_ans_t b = {0xFFFFFFFFu};
+        if (simple(l, &st, MSG_SUB_GET_BASE_MOTOR_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+            (void)msg_motor_data_ans_decode(body, n, &m);
+        }
+        if (simple(l, &st, MSG_SUB_GET_BASE_STATUS, &body, &n, &ans) == BC_EXIT_OK) {
+            (void)msg_status_ans_decode(body, n, &s);
+        }
+        if (simple(l, &st, MSG_SUB_GET_BASE_BUMPER_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+            (void)msg_bumper_ans_decode(body, n, &b);
+        }
+        double vl = 0.0;
+        double vr = 0.0;
+        if (have_prev && t > prev_t) {
+            vl = (double)(m.left_mm - prev.left_mm) / (t - prev_t);
+            vr = (double)(m.right_mm - prev.right_mm) / (t - prev_t);
+        }
+        prev = m;
+        prev_t = t;
+        have_prev = true;
+        printf("%.3f,%u,%.3f,%.3f,%.3f,%d,%d,%.1f,%.1f,%u,0x%02X,0x%02X,0x%08X\n", t,
+               (unsigned)dr.timestamp_ms, p.x_mm, p.y_mm, p.th / DEG, (int)m.left_mm,
+               (int)m.right_mm, vl, vr, (unsigned)s.battery_pct, (unsigned)s.power_status,
+               (unsigned)m.motor_status, (unsigned)b.bitmap_active_low);
+        fflush(stdout);
+        int left = period_ms - (int)((bc_now_us() - tf) / 1000u);
+        if (left > 0) {
+            sleep_ms(left);
+        }
+    }
+    if (o->vx != 0.0 || o->omega != 0.0) {
+        (void)send_zero(l, &st);
+    }
+    if (st.answered == 0u) {
+        return bc_fail_timeout(l);
+    }
+    return BC_EXIT_OK;
+}
+
+/* ---- plot: SVG ---- */
+
+typedef struct {
+    double x0, x1, y0, y1; /* data range */
+    double px, py, pw, ph; /* panel in SVG units */
+} axes_t;
+
+static double ax_x(const axes_t *a, double x)
+{
+    return a->px + (x - a->x0) / (a->x1 - a->x0) * a->pw;
+}
+
+static double ax_y(const axes_t *a, double y)
+{
+    return a->py + a->ph - (y - a->y0) / (a->y1 - a->y0) * a->ph;
+}
+
+static void polyline(FILE *f, const char *id, const char *style, const axes_t *a, const double *xs,
+                     const double *ys, size_t n)
+{
+    size_t step = n > 3000u ? n / 3000u : 1u;
+    fprintf(f, "<polyline id=\"%s\" fill=\"none\" %s points=\"", id, style);
+    for (size_t i = 0; i < n; i += step) {
+        if (isfinite(xs[i]) && isfinite(ys[i])) {
+            fprintf(f, "%.2f,%.2f ", ax_x(a, xs[i]), ax_y(a, ys[i]));
+        }
+    }
+    if ((n - 1u) % step != 0u && isfinite(xs[n - 1u]) && isfinite(ys[n - 1u])) {
+        fprintf(f, "%.2f,%.2f", ax_x(a, xs[n - 1u]), ax_y(a, ys[n - 1u]));
+    }
+    fprintf(f, "\"/>\n");
+}
+
+static void frame_axes(FILE *f, const axes_t *a, const char *title, const char *xl, const char *yl)
+{
+    fprintf(f, "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"#fff\" "
+               "stroke=\"#888\"/>\n",
+            a->px, a->py, a->pw, a->ph);
+    fprintf(f, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"14\" font-weight=\"bold\">%s</text>\n",
+            a->px, a->py - 8.0, title);
+    for (int i = 0; i <= 4; i++) {
+        double xv = a->x0 + (a->x1 - a->x0) * i / 4.0;
+        double yv = a->y0 + (a->y1 - a->y0) * i / 4.0;
+        double gx = ax_x(a, xv);
+        double gy = ax_y(a, yv);
+        fprintf(f, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#eee\"/>\n", gx,
+                a->py, gx, a->py + a->ph);
+        fprintf(f, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#eee\"/>\n",
+                a->px, gy, a->px + a->pw, gy);
+        fprintf(f, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"10\" text-anchor=\"middle\">%.2f</text>\n",
+                gx, a->py + a->ph + 14.0, xv);
+        fprintf(f, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"10\" text-anchor=\"end\">%.2f</text>\n",
+                a->px - 4.0, gy + 3.0, yv);
+    }
+    fprintf(f, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\" text-anchor=\"middle\">%s</text>\n",
+            a->px + a->pw / 2.0, a->py + a->ph + 30.0, xl);
+    fprintf(f, "<text x=\"%.1f\" y=\"%.1f\" font-size=\"11\" transform=\"rotate(-90 %.1f %.1f)\" "
+               "text-anchor=\"middle\">%s</text>\n",
+            a->px - 40.0, a->py + a->ph / 2.0, a->px - 40.0, a->py + a->ph / 2.0, yl);
+}
+
+static void range_of(const double *v, size_t n, double *lo, double *hi)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (isfinite(v[i])) {
+            *lo = v[i] < *lo ? v[i] : *lo;
+            *hi = v[i] > *hi ? v[i] : *hi;
+        }
+    }
+}
+
+static double *column(const csv_t *c, const char *name, double scale)
+{
+    int k = csv_col(c, name);
+    if (k < 0 || c->nrow == 0u) {
+        return NULL;
+    }
+    double *v = malloc(c->nrow * sizeof(double));
+    if (v == NULL) {
+        return NULL;
+    }
+    for (size_t i = 0; i < c->nrow; i++) {
+        v[i] = csv_at(c, i, k) * scale;
+    }
+    return v;
+}
+
+int bc_cmd_plot(bc_out_t *out, const bc_tool_opts_t *o)
+{
+    if (o->odom == NULL && o->truth == NULL) {
+        return bc_fail(BC_EXIT_USAGE, "usage",
+                       "plot needs --odom FILE.csv (basectl log --csv or slambase-sim --odom) "
+                       "and/or --truth FILE.csv (slambase-sim --truth)");
+    }
+    if (o->out == NULL) {
+        return bc_fail(BC_EXIT_USAGE, "usage", "plot needs --out FILE.svg");
+    }
+    csv_t od;
+    csv_t tr;
+    memset(&od, 0, sizeof(od));
+    memset(&tr, 0, sizeof(tr));
+    int rc = BC_EXIT_OK;
+    if (o->odom != NULL && (rc = csv_load(o->odom, &od)) != BC_EXIT_OK) {
+        return rc;
+    }
+    if (o->truth != NULL && (rc = csv_load(o->truth, &tr)) != BC_EXIT_OK) {
+        csv_free(&od);
+        return rc;
+    }
+    double *ox = column(&od, "x_mm", 1e-3);
+    double *oy = column(&od, "y_mm", 1e-3);
+    double *ot = column(&od, "t_s", 1.0);
+    double *ovl = column(&od, "v_left_mm_s", 1e-3);
+    double *ovr = column(&od, "v_right_mm_s", 1e-3);
+    double *tx = column(&tr, "x_m", 1.0);
+    double *ty = column(&tr, "y_m", 1.0);
+    double *tt = column(&tr, "t_s", 1.0);
+    double *tvl = column(&tr, "v_left_m_s", 1.0);
+    double *tvr = column(&tr, "v_right_m_s", 1.0);
+    if ((o->odom != NULL && (ox == NULL || oy == NULL)) ||
+        (o->truth != NULL && (tx == NULL || ty == NULL))) {
+        rc = bc_fail(BC_EXIT_MALFORMED, "malformed",
+                     "CSV columns missing: odometry needs x_mm,y_mm; truth needs x_m,y_m (and "
+                     "at least one row)");
+        goto done;
+    }
+    FILE *f = fopen(o->out, "w");
+    if (f == NULL) {
+        rc = bc_fail(BC_EXIT_IO, "io", "cannot write %s: %s", o->out, strerror(errno));
+        goto done;
+    }
+    double lo = HUGE_VAL;
+    double hi = -HUGE_VAL;
+    axes_t path = {HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL, 70.0, 40.0, 400.0, 400.0};
+    if (ox != NULL) {
+        range_of(ox, od.nrow, &path.x0, &path.x1);
+        range_of(oy, od.nrow, &path.y0, &path.y1);
+    }
+    if (tx != NULL) {
+        range_of(tx, tr.nrow, &path.x0, &path.x1);
+        range_of(ty, tr.nrow, &path.y0, &path.y1);
+    }
+    /* equal aspect with a margin */
+    double cx = 0.5 * (path.x0 + path.x1);
+    double cy = 0.5 * (path.y0 + path.y1);
+    double half = 0.55 * fmax(fmax(path.x1 - path.x0, path.y1 - path.y0), 0.2);
+    path.x0 = cx - half;
+    path.x1 = cx + half;
+    path.y0 = cy - half;
+    path.y1 = cy + half;
+    axes_t spd = {0.0, 1.0, 0.0, 0.0, 550.0, 40.0, 420.0, 400.0};
+    if (tt != NULL) {
+        range_of(tt, tr.nrow, &lo, &hi);
+    }
+    if (ot != NULL) {
+        range_of(ot, od.nrow, &lo, &hi);
+    }
+    spd.x0 = isfinite(lo) ? lo : 0.0;
+    spd.x1 = isfinite(hi) && hi > spd.x0 ? hi : spd.x0 + 1.0;
+    lo = -0.05;
+    hi = 0.05;
+    if (tvl != NULL) {
+        range_of(tvl, tr.nrow, &lo, &hi);
+        range_of(tvr, tr.nrow, &lo, &hi);
+    }
+    if (ovl != NULL && ovr != NULL) {
+        range_of(ovl, od.nrow, &lo, &hi);
+        range_of(ovr, od.nrow, &lo, &hi);
+    }
+    spd.y0 = lo * 1.1;
+    spd.y1 = hi * 1.1;
+    fprintf(f, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+               "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1000\" height=\"500\" "
+               "viewBox=\"0 0 1000 500\" font-family=\"sans-serif\">\n"
+               "<rect width=\"1000\" height=\"500\" fill=\"#fafafa\"/>\n");
+    frame_axes(f, &path, "Path: odometry vs ground truth", "x [m]", "y [m]");
+    if (tx != NULL) {
+        polyline(f, "truth-path", "stroke=\"#1f77b4\" stroke-width=\"2.5\"", &path, tx, ty,
+                 tr.nrow);
+    }
+    if (ox != NULL) {
+        polyline(f, "odom-path", "stroke=\"#d62728\" stroke-width=\"1.5\" stroke-dasharray=\"6 4\"",
+                 &path, ox, oy, od.nrow);
+    }
+    fprintf(f, "<g font-size=\"11\"><line x1=\"80\" y1=\"55\" x2=\"105\" y2=\"55\" "
+               "stroke=\"#1f77b4\" stroke-width=\"2.5\"/><text x=\"110\" y=\"59\">ground truth</text>"
+               "<line x1=\"80\" y1=\"72\" x2=\"105\" y2=\"72\" stroke=\"#d62728\" "
+               "stroke-dasharray=\"6 4\" stroke-width=\"1.5\"/><text x=\"110\" y=\"76\">odometry</text></g>\n");
+    frame_axes(f, &spd, "Wheel speeds", "t [s]", "speed [m/s]");
+    if (tvl != NULL && tvr != NULL && tt != NULL) {
+        polyline(f, "truth-v-left", "stroke=\"#2ca02c\" stroke-width=\"1.5\"", &spd, tt, tvl,
+                 tr.nrow);
+        polyline(f, "truth-v-right", "stroke=\"#9467bd\" stroke-width=\"1.5\"", &spd, tt, tvr,
+                 tr.nrow);
+    }
+    if (ovl != NULL && ovr != NULL && ot != NULL) {
+        polyline(f, "odom-v-left", "stroke=\"#2ca02c\" stroke-dasharray=\"3 3\"", &spd, ot, ovl,
+                 od.nrow);
+        polyline(f, "odom-v-right", "stroke=\"#9467bd\" stroke-dasharray=\"3 3\"", &spd, ot, ovr,
+                 od.nrow);
+    }
+    fprintf(f, "<g font-size=\"11\"><line x1=\"560\" y1=\"55\" x2=\"585\" y2=\"55\" "
+               "stroke=\"#2ca02c\" stroke-width=\"1.5\"/><text x=\"590\" y=\"59\">left</text>"
+               "<line x1=\"560\" y1=\"72\" x2=\"585\" y2=\"72\" stroke=\"#9467bd\" "
+               "stroke-width=\"1.5\"/><text x=\"590\" y=\"76\">right</text></g>\n</svg>\n");
+    fclose(f);
+    bc_out_str(out, "svg", o->out);
+    bc_out_int(out, "odom_points", (long long)od.nrow);
+    bc_out_int(out, "truth_points", (long long)tr.nrow);
+    if (ox != NULL && tx != NULL) {
+        double e = hypot(ox[od.nrow - 1u] - tx[tr.nrow - 1u], oy[od.nrow - 1u] - ty[tr.nrow - 1u]);
+        bc_out_num(out, "final_offset_mm", round(e * 1e4) / 10.0);
+    }
+done:
+    free(ox);
+    free(oy);
+    free(ot);
+    free(ovl);
+    free(ovr);
+    free(tx);
+    free(ty);
+    free(tt);
+    free(tvl);
+    free(tvr);
+    csv_free(&od);
+    csv_free(&tr);
+    return rc;
+}
