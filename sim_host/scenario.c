@@ -1596,7 +1596,7 @@ int scn_load(scn_t *s, const char *path, char *err, size_t cap)
             return -1;
         }
         memcpy(ln->buf, st, strlen(st) + 1u);
-        char *tok[SCN_ARGS_MAX + 4];
+        char *tok[SCN_ARGS_MAX + 4] = {NULL};
         int nt = 0;
         char *save = NULL;
         for (char *t = strtok_r(ln->buf, " \t", &save); t != NULL;
@@ -1607,6 +1607,9 @@ int scn_load(scn_t *s, const char *path, char *err, size_t cap)
                 return -1;
             }
             tok[nt++] = t;
+        }
+        if (nt == 0) {
+            continue; /* blank after trimming (cannot happen: checked above) */
         }
         int first = 0;
         if (strcmp(tok[0], "at") == 0) {
