@@ -15,6 +15,10 @@ option(SB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" 
 option(SB_BUILD_TESTS "Build the unit and integration tests" ON)
 set(SB_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "Folder holding the normative docs/ and vectors/ (frames.tsv)")
+# Cross builds: which hal/<board> folder provides the firmware image
+# ("none" = portable libraries only; "stm32f4" = STM32F405, docs/porting.md).
+set(SB_BOARD "none" CACHE STRING "Board backend of a cross build (none, stm32f4)")
+set_property(CACHE SB_BOARD PROPERTY STRINGS none stm32f4)
 
 # Firmware version: from the build, never from configuration (CF-6).
 set(SB_FW_MAJOR ${PROJECT_VERSION_MAJOR})
@@ -43,6 +47,24 @@ if(SB_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Quality gates (docs/quality.md): libFuzzer instrumentation of the whole tree
+# (clang only; the fuzz_<t> executables add -fsanitize=fuzzer), and gcc
+# line/branch coverage for tools/coverage.sh.
+option(SB_FUZZ "Build the libFuzzer targets (clang) with ASan + UBSan" OFF)
+option(SB_COVERAGE "Build with --coverage for gcovr (tools/coverage.sh)" OFF)
+if(SB_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SB_FUZZ=ON needs clang (-DCMAKE_C_COMPILER=clang)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(SB_COVERAGE)
+  add_compile_options(--coverage -O0 -g)
+  add_link_options(--coverage)
+endif()
+
 add_subdirectory(proto)
 add_subdirectory(src)
 add_subdirectory(hal)
@@ -53,4 +75,15 @@ if(SB_HOST_BUILD)
     enable_testing()
     add_subdirectory(tests)
   endif()
+endif()
+
+# Fuzz targets and their corpus replays (replays always, as CTest tests).
+if(SB_HOST_BUILD AND SB_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/CMakeLists.txt)
+  add_subdirectory(tests/fuzz)
+endif()
+
+# STM32F4 backend: register-fake unit tests (mcu-fake) and the QEMU runs of
+# the cross-built images (qemu; skipped with 77 when QEMU or images are missing).
+if(SB_HOST_BUILD AND SB_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/qemu/CMakeLists.txt)
+  add_subdirectory(tests/qemu)
 endif()

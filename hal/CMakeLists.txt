@@ -16,3 +16,7 @@ if(SB_HOST_BUILD)
   target_link_libraries(sb_hal_linux PUBLIC sb_hal_api PRIVATE sb_warnings)
   target_compile_definitions(sb_hal_linux PRIVATE _GNU_SOURCE)
 endif()
+
+if(CMAKE_CROSSCOMPILING AND SB_BOARD STREQUAL "stm32f4")
+  add_subdirectory(stm32f4)
+endif()

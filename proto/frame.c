@@ -196,6 +196,13 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
     return taken;
 }
 
+void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
+{
+    if (rx->start != rx->end && !rx->idle) {
+        rx->last_rx_ms = now_ms;
+    }
+}
+
 const frame_t *frame_rx_peek(const frame_rx_t *rx)
 {
     return rx->slot_count > 0u ? &rx->slot[rx->slot_head] : NULL;

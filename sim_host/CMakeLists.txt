@@ -1,7 +1,12 @@
 # SPDX-License-Identifier: MIT
 # Host programs: floating point, stdio and libc are allowed here.
-add_executable(slambase-sim slambase_sim.c plant.c scenario.c)
-target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m)
+# The human-editable configuration file is read with inih (Debian libinih-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+
+add_executable(slambase-sim slambase_sim.c plant.c scenario.c sim_config.c)
+target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
+                      PkgConfig::INIH)
 target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
 
 file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)

@@ -2,6 +2,7 @@
 /* basectl: command-line client for the base's ctrl-bus protocol
  * (protocol.md). Usage: basectl --help. */
 #include "basectl.h"
+#include "basectl_service.h"
 
 #include <errno.h>
 #include <math.h>
@@ -78,6 +79,10 @@ static void usage(FILE *f)
         "  raw HEX [--none]         send bytes unframed, print every frame that arrives until\n"
         "                           the line is idle for the timeout (300 ms); --none (alias\n"
         "                           --expect-idle): success only if nothing arrives\n"
+        "  service config list|get KEY|set KEY VALUE|reset|commit|export FILE|import FILE\n"
+        "  service identity|diag|restart\n"
+        "                           the service link (a second port, docs/service.md):\n"
+        "                           settings, identity, link and health counters\n"
         "  bench [--count N] [--flood N] [--window N]\n"
         "                           latency of N (1000) requests; flood of N (100000)\n"
         "                           pipelined requests with at most --window (32) outstanding\n"
@@ -1185,6 +1190,11 @@ static int cmd_log(ctx_t *c)
     return bc_cmd_log(c->l, &t);
 }
 
+static int cmd_service(ctx_t *c)
+{
+    return bc_cmd_service(c->l, c->o, c->opt->npos, c->opt->pos);
+}
+
 static const cmd_t k_cmds[] = {
     {"info", cmd_info},       {"conf", cmd_conf},   {"status", cmd_status},
     {"motor", cmd_motor},     {"sensors", cmd_sensors}, {"bumpers", cmd_bumpers},
@@ -1192,6 +1202,7 @@ static const cmd_t k_cmds[] = {
     {"poll", cmd_poll},       {"event", cmd_event}, {"echo", cmd_echo},
     {"raw", cmd_raw},         {"bench", cmd_bench_wrap}, {"watch", cmd_watch},
     {"teleop", cmd_teleop},   {"calibrate", cmd_calibrate}, {"log", cmd_log},
+    {"service", cmd_service},
 };
 
 static void print_error_json(const opts_t *opt, const bc_fail_t *f, int rc)

@@ -136,7 +136,14 @@ static int list_item(bc_link_t *l, bc_out_t *o, const char *name, FILE *f)
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    if (f != NULL) {
+    if (f != NULL && strcmp(name, "binconf.blob") == 0) {
+        /* INI-friendly: 64 hex digits per line, continuation lines indented */
+        size_t len = strlen(g_value);
+        fprintf(f, "%s = %.64s\n", name, g_value);
+        for (size_t off = 64; off < len; off += 64) {
+            fprintf(f, "    %.64s\n", &g_value[off]);
+        }
+    } else if (f != NULL) {
         fprintf(f, "%s = %s\n", name, g_value);
     } else {
         bc_out_str(o, name, g_value);
@@ -174,6 +181,9 @@ static int import_file(bc_link_t *l, const char *path)
     }
     char line[1200];
     char section[64] = "";
+    static char blob[2048];
+    blob[0] = '\0';
+    bool in_blob = false;
     unsigned lineno = 0;
     int rc = BC_EXIT_OK;
     while (rc == BC_EXIT_OK && fgets(line, sizeof(line), f) != NULL) {
@@ -185,6 +195,21 @@ static int import_file(bc_link_t *l, const char *path)
         }
         if (*p == '\0' || *p == '#' || *p == ';') {
             continue;
+        }
+        if (p != line && in_blob) { /* indented continuation of the blob */
+            if (strlen(blob) + strlen(p) + 1u > sizeof(blob)) {
+                rc = bc_fail(BC_EXIT_USAGE, "usage", "%s:%u: blob too long", path, lineno);
+                break;
+            }
+            memcpy(&blob[strlen(blob)], p, strlen(p) + 1u);
+            continue;
+        }
+        if (in_blob) {
+            rc = cfg_set(l, "binconf.blob", blob);
+            in_blob = false;
+            if (rc != BC_EXIT_OK) {
+                break;
+            }
         }
         if (*p == '[') {
             char *e = strchr(p, ']');
@@ -214,6 +239,11 @@ static int import_file(bc_link_t *l, const char *path)
         } else {
             snprintf(name, sizeof(name), "%.*s", (int)(ke - p), p);
         }
+        if (strcmp(name, "binconf.blob") == 0) {
+            snprintf(blob, sizeof(blob), "%s", v);
+            in_blob = true;
+            continue;
+        }
         rc = cfg_set(l, name, v);
         if (rc != BC_EXIT_OK) {
             const bc_fail_t *bf = bc_last_fail();
@@ -221,11 +251,14 @@ static int import_file(bc_link_t *l, const char *path)
                     bf != NULL ? bf->message : "rejected");
         }
     }
+    if (rc == BC_EXIT_OK && in_blob) {
+        rc = cfg_set(l, "binconf.blob", blob);
+    }
     fclose(f);
     return rc;
 }
 
-int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, char **argv)
+int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, const char *const argv[])
 {
     char body[FRAME_MAX_SIZE];
     if (argc < 1) {

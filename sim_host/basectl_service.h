@@ -8,6 +8,6 @@
 
 /* argv[0] is the first word after "service" (config, identity, diag,
  * restart). Returns a BC_EXIT_* code. */
-int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, char **argv);
+int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, const char *const argv[]);
 
 #endif

@@ -560,6 +560,10 @@ static int csv_load(const char *path, csv_t *c)
         c->names[c->ncol++] = strdup(t);
     }
     size_t cap = 0;
+    if (c->ncol == 0) {
+        fclose(f);
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "%s: no columns", path);
+    }
     while (fgets(line, sizeof(line), f) != NULL) {
         if (strchr(line, '\n') == NULL) {
             break; /* a row still being written */
@@ -579,7 +583,7 @@ static int csv_load(const char *path, csv_t *c)
             char *end = NULL;
             row[i] = strtod(s, &end);
             if (end == s) {
-                row[i] = NAN;
+                row[i] = (double)NAN;
             }
             s = end;
             while (*s != '\0' && *s != ',') {
@@ -954,10 +958,12 @@ int bc_cmd_plot(bc_out_t *out, const bc_tool_opts_t *o)
     memset(&tr, 0, sizeof(tr));
     int rc = BC_EXIT_OK;
     if (o->odom != NULL && (rc = csv_load(o->odom, &od)) != BC_EXIT_OK) {
+        csv_free(&od);
         return rc;
     }
     if (o->truth != NULL && (rc = csv_load(o->truth, &tr)) != BC_EXIT_OK) {
         csv_free(&od);
+        csv_free(&tr);
         return rc;
     }
     double *ox = column(&od, "x_mm", 1e-3);

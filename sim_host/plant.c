@@ -151,8 +151,8 @@ bool plant_add_cliff_poly(plant_t *p, const double *xy, int n)
     plant_poly_t *c = &p->cliffs[p->cliff_n++];
     c->n = n;
     for (int i = 0; i < n; i++) {
-        c->x[i] = xy[2 * i];
-        c->y[i] = xy[2 * i + 1];
+        c->x[i] = xy[2 * (size_t)i];
+        c->y[i] = xy[2 * (size_t)i + 1u];
     }
     return true;
 }

@@ -1213,7 +1213,7 @@ static const char *exec_line(run_t *r, plant_t *p, const scn_line_t *ln)
     if (strcmp(c, "temp") == 0) {
         if (argc == 2 && strcmp(a[1], "none") == 0) {
             if (p != NULL) {
-                p->temp_c = NAN;
+                p->temp_c = (double)NAN;
             }
             return NULL;
         }

@@ -3,6 +3,7 @@
  * pseudo-terminal (default) or a real tty; a simulated robot stands behind
  * the HAL. The first line on stdout is "uart: <path>". */
 #include "plant.h"
+#include "sim_config.h"
 #include "scenario.h"
 #include "slambase/app.h"
 
@@ -34,6 +35,12 @@ static void usage(FILE *f)
             "  --uart PATH   use a real serial port instead of a pty\n"
             "  --baud N      baud rate for --uart (default 115200)\n"
             "  --quiet       no statistics on exit\n"
+            "  --config FILE the robot's configuration (INI, docs/configuration.md),\n"
+            "                stored as if committed before the firmware boots\n"
+            "  --nvm DIR     keep the configuration slots as files in DIR\n"
+            "  --unconfigured  boot with erased slots (built-in defaults, CF-3)\n"
+            "  --service-link PATH  symlink PATH to the service pty (second line\n"
+            "                of stdout: 'service: <path>')\n"
             "  --world FILE  load the setup lines (walls, cliffs, dock, battery...) of a\n"
             "                scenario file into the simulated robot\n"
             "  --truth FILE  write ground truth (time, pose, wheel speeds and travel) as\n"
@@ -90,6 +97,10 @@ static int run_scenario(const char *path, bool sim_time, FILE *truth, const char
 
 int main(int argc, char **argv)
 {
+    const char *config_path = NULL;
+    const char *nvm_dir = NULL;
+    const char *service_link = NULL;
+    bool unconfigured = false;
     const char *link_path = NULL;
     const char *uart_path = NULL;
     unsigned long baud = 115200;
@@ -113,6 +124,14 @@ int main(int argc, char **argv)
                 fprintf(stderr, "slambase-sim: bad baud rate '%s'\n", argv[i]);
                 return 1;
             }
+        } else if (strcmp(argv[i], "--config") == 0 && i + 1 < argc) {
+            config_path = argv[++i];
+        } else if (strcmp(argv[i], "--nvm") == 0 && i + 1 < argc) {
+            nvm_dir = argv[++i];
+        } else if (strcmp(argv[i], "--unconfigured") == 0) {
+            unconfigured = true;
+        } else if (strcmp(argv[i], "--service-link") == 0 && i + 1 < argc) {
+            service_link = argv[++i];
         } else if (strcmp(argv[i], "--quiet") == 0) {
             quiet = true;
         } else if (strcmp(argv[i], "--world") == 0 && i + 1 < argc) {
@@ -152,6 +171,18 @@ int main(int argc, char **argv)
             return 2;
         }
     }
+    if (nvm_dir != NULL) {
+        int nrc = hal_linux_nvm_dir(nvm_dir);
+        if (nrc != 0) {
+            fprintf(stderr, "slambase-sim: --nvm %s: not a directory\n", nvm_dir);
+            return 2;
+        }
+    }
+    /* With --nvm and no --config the stored slots are used as they are. */
+    if ((nvm_dir == NULL || config_path != NULL) &&
+        sim_config_provision(config_path, unconfigured) != 0) {
+        return 1;
+    }
     if (scenario_path != NULL) {
         return run_scenario(scenario_path, sim_time, truth, odom_path, verbose, seed);
     }
@@ -188,7 +219,24 @@ int main(int argc, char **argv)
             return 2;
         }
     }
+    char svc_path[256];
+    rc = hal_linux_service_open_pty(svc_path, sizeof(svc_path));
+    if (rc != 0) {
+        fprintf(stderr, "slambase-sim: cannot open the service pty: %s\n", strerror(-rc));
+        hal_linux_uart_close();
+        return 2;
+    }
+    if (service_link != NULL) {
+        (void)unlink(service_link);
+        if (symlink(svc_path, service_link) != 0) {
+            fprintf(stderr, "slambase-sim: cannot create link %s: %s\n", service_link,
+                    strerror(errno));
+            hal_linux_uart_close();
+            return 2;
+        }
+    }
     printf("uart: %s\n", path);
+    printf("service: %s\n", svc_path);
     fflush(stdout);
 
     struct sigaction sa;
@@ -208,13 +256,14 @@ int main(int argc, char **argv)
         fflush(truth);
     }
     uint32_t next_truth = hal_time_ms();
-    struct pollfd pfd = {hal_linux_uart_fd(), POLLIN, 0};
+    struct pollfd pfds[2] = {{hal_linux_uart_fd(), POLLIN, 0},
+                             {hal_linux_service_fd(), POLLIN, 0}};
     while (!g_stop) {
         /* Wake on bytes, or at least every millisecond (TM-4: <= 2 ms). */
         const uint8_t *p = NULL;
         bool busy = core_tx_peek(&g_app.core, &p) > 0u || frame_rx_peek(&g_app.core.rx) != NULL ||
                     g_app.pend_off < g_app.pend_len;
-        (void)poll(&pfd, 1, busy ? 0 : 1);
+        (void)poll(pfds, 2, busy ? 0 : 1);
         plant_step(&g_plant, hal_time_ms());
         app_step(&g_app);
         uint32_t now = hal_time_ms();
@@ -232,6 +281,9 @@ int main(int argc, char **argv)
 
     if (link_path != NULL) {
         (void)unlink(link_path);
+    }
+    if (service_link != NULL) {
+        (void)unlink(service_link);
     }
     hal_linux_uart_close();
     if (!quiet) {

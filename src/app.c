@@ -176,6 +176,7 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     core_sample_inputs(&a->core, hal_input_read(), hal_input_invalid(), hal_sensor_board_ok(0), now);
     a->link_checkin_ms = now;
     a->tick_checkin_ms = now;
+    a->last_pass_ms = now;
     if (a->on_defaults) {
         health_set(&a->core.health, HEALTH_CONFIG_DEFAULTS, 0, true, HC_LEVEL_NONE, now);
     }
@@ -228,6 +229,14 @@ static void link_in(app_t *a, uint32_t now)
     if (a->pend_off >= a->pend_len) {
         a->pend_off = 0;
         a->pend_len = (uint8_t)hal_uart_read(HAL_UART_CORE, a->rx_pend, sizeof(a->rx_pend));
+        /* A pass that comes T_byte/2 or more after the previous one means the
+         * loop itself stalled (a busy Linux host): the bytes just read may
+         * have arrived during the stall, which is no line gap (R4). */
+        if (a->pend_len > 0u &&
+            sb_elapsed(now, a->last_pass_ms, a->core.cfg.byte_timeout_ms / 2u)) {
+            frame_rx_resume(&a->core.rx, now);
+            a->stalls++;
+        }
     }
     if (a->pend_off < a->pend_len) {
         size_t taken = core_rx(&a->core, &a->rx_pend[a->pend_off],
@@ -251,6 +260,7 @@ void app_step(app_t *a)
     uint32_t now = hal_time_ms();
     a->passes++;
     link_in(a, now);
+    a->last_pass_ms = now;
     core_service(&a->core, now);
     link_out(a);
     a->link_checkin_ms = now;

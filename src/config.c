@@ -507,7 +507,7 @@ config_rec_status_t config_record_decode(const uint8_t *rec, size_t n, config_im
         }
     }
     /* Field-by-field check: an offending field goes back to its default. */
-    config_image_t def;
+    static config_image_t def; /* 1.2 KB: kept off the stack */
     config_image_defaults(&def);
     bool range = bad_field;
     for (size_t i = 0; i < SB_ARRAY_LEN(k_keys); i++) {
@@ -817,7 +817,7 @@ sb_err_t config_set_text(config_image_t *img, const char *name, const char *valu
             *why = "blob must be 1..507 bytes of hex";
             return SB_ERR_RANGE;
         }
-        uint8_t tmp[FRAME_ANS_BODY_MAX];
+        uint8_t tmp[FRAME_ANS_BODY_MAX] = {0};
         for (size_t i = 0; i < len / 2u; i++) {
             int hi = hexval(value[2u * i]);
             int lo = hexval(value[2u * i + 1u]);

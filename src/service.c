@@ -34,8 +34,8 @@ static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, const char *wh
     }
     out[4] = (uint8_t)(code & 0xFFu);
     out[5] = (uint8_t)(code >> 8);
-    if (n > 0u) {
-        memcpy(&out[6], why, n);
+    for (size_t i = 0; i < n; i++) {
+        out[6u + i] = (uint8_t)why[i]; /* text without NUL: the frame has its length */
     }
     return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, n + 2u);
 }

@@ -31,6 +31,10 @@ add_test(NAME integration.pty
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_pty.py
           --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
 set_tests_properties(integration.pty PROPERTIES LABELS integration TIMEOUT 300)
+add_test(NAME integration.service
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_service.py
+          --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
+set_tests_properties(integration.service PROPERTIES LABELS integration TIMEOUT 120)
 
 # ---- scenarios (sim_host) ----
 # Every shipped scenario runs in simulated time (label scenario); the

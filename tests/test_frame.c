@@ -163,6 +163,22 @@ static void test_R4_gap_inside_frame_then_new_request(void **state)
     assert_true(is_status_answer(&out[7], 7u));
 }
 
+static void test_R4_host_stall_is_not_a_line_gap(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    fw_send(E1, 3u);
+    /* The loop did not run for 30 ms (a stalled Linux process) while the
+     * rest of the frame arrived: it is read on the next pass, no gap. */
+    hal_stub_rx_inject(&E1[3], 3u);
+    hal_stub_time_advance(30u);
+    fw_run(30u);
+    size_t n = fw_recv(out, sizeof(out));
+    assert_true(is_status_answer(out, n));
+    assert_int_equal(g_fw.core.rx.stats.truncations, 0);
+    assert_int_equal(g_fw.stalls, 1);
+}
+
 static void test_R5_flipped_bit_is_checksum_fail(void **state)
 {
     (void)state;
@@ -318,6 +334,7 @@ int main(void)
         cmocka_unit_test_setup(test_R4_inter_byte_gap_below_timeout_keeps_frame, boot),
         cmocka_unit_test_setup(test_R4_dropped_byte_costs_one_timeout, boot),
         cmocka_unit_test_setup(test_R4_gap_inside_frame_then_new_request, boot),
+        cmocka_unit_test_setup(test_R4_host_stall_is_not_a_line_gap, boot),
         cmocka_unit_test_setup(test_R5_flipped_bit_is_checksum_fail, boot),
         cmocka_unit_test_setup(test_4_4_priority_checksum_over_others, boot),
         cmocka_unit_test_setup(test_3_looped_back_status_frame_discarded, boot),

@@ -7,13 +7,19 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${1:-build}
 files=$(git ls-files 'proto/*.c' 'src/*.c' 'hal/*.c' 'sim_host/*.c')
+# clang-tidy needs compile commands: the host build has none for the
+# target-only MCU sources (cppcheck still reads them).
+tidy_files=$(for f in $files; do
+  grep -q "\"file\": \"$PWD/$f\"" "$BUILD/compile_commands.json" && echo "$f"
+done || true)
 
 cppcheck --quiet --error-exitcode=1 --enable=warning,portability,performance \
   --std=c11 --inline-suppr --suppress=missingIncludeSystem \
   -I proto/include -I include -I hal/include -I hal/stub/include -I hal/linux/include \
+  -I hal/stm32f4 \
   -D__GNUC__ $files
 
-{ clang-tidy --quiet -p "$BUILD" $files 2>&1 || true; } | { grep -v "warnings generated" || true; } | tee /tmp/sb-tidy.log
+{ clang-tidy --quiet -p "$BUILD" $tidy_files 2>&1 || true; } | { grep -v "warnings generated" || true; } | tee /tmp/sb-tidy.log
 if grep -qE "(warning|error):" /tmp/sb-tidy.log; then
   echo "clang-tidy: findings above" >&2
   exit 1

@@ -1,13 +1,19 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# Builds everything with -Werror and runs every test (unit + pty integration).
-# On a fresh Debian machine it installs the few packages it needs first.
+# Builds everything with -Werror and runs every test: unit, frames.tsv,
+# pty integration, service/config, scenarios, fuzz-corpus replays, and —
+# where arm-none-eabi-gcc and qemu-system-arm exist — the STM32F4 image in
+# QEMU (those tests skip with a one-line reason otherwise; SB_REQUIRE_QEMU=1
+# turns the skip into a failure). On a fresh Debian machine it installs the
+# few packages it needs first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 
 need=()
 [ -f /usr/include/cmocka.h ] || need+=(libcmocka-dev)
+[ -f /usr/include/ini.h ] || need+=(libinih-dev)
+command -v pkg-config >/dev/null || need+=(pkg-config)
 command -v cmake >/dev/null || need+=(cmake)
 command -v cc >/dev/null || need+=(gcc)
 command -v python3 >/dev/null || need+=(python3)
@@ -20,6 +26,12 @@ if [ ${#need[@]} -gt 0 ]; then
   fi
 fi
 
+# The firmware images for the QEMU tests (Cortex-M4 cross build).
+if command -v arm-none-eabi-gcc >/dev/null && [ "${SB_SKIP_FW:-0}" != 1 ]; then
+  cmake --preset arm-stm32f4 >/dev/null
+  cmake --build build-stm32f4 -j"$(nproc)"
+fi
+
 cmake -S . -B "$BUILD" -DSB_WERROR=ON ${SB_CMAKE_ARGS:-}
 cmake --build "$BUILD" -j"$(nproc)"
-ctest --test-dir "$BUILD" --output-on-failure
+ctest --test-dir "$BUILD" --output-on-failure -j2 ${SB_CTEST_ARGS:-}

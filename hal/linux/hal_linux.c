@@ -8,6 +8,7 @@
 #include <string.h>
 #include <termios.h>
 #include <time.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #define NVM_SLOT_SIZE 4096u
@@ -24,8 +25,15 @@ static struct {
     uint32_t serial[3];
     uint32_t wd_kicks;
     uint8_t nvm[2][NVM_SLOT_SIZE];
+    int svc_fd;        /* service link pty master, or -1 */
+    int svc_slave_fd;
+    char nvm_dir[200]; /* "" = RAM only */
     hal_linux_uart_hooks_t hooks;
-} g = {.fd = -1, .slave_fd = -1, .serial = {0x534C4D42u, 0x41534531u, 0x00000001u}};
+} g = {.fd = -1,
+       .slave_fd = -1,
+       .svc_fd = -1,
+       .svc_slave_fd = -1,
+       .serial = {0x534C4D42u, 0x41534531u, 0x00000001u}};
 
 void sb_assert_fail(const char *file, int line)
 {
@@ -49,7 +57,7 @@ static int make_raw(int fd)
     return 0;
 }
 
-int hal_linux_uart_open_pty(char *slave_path, size_t cap)
+static int open_pty(int *master, int *slave, char *slave_path, size_t cap)
 {
     int m = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK);
     if (m < 0) {
@@ -66,22 +74,37 @@ int hal_linux_uart_open_pty(char *slave_path, size_t cap)
         close(m);
         return -e;
     }
-    int s = open(name, O_RDWR | O_NOCTTY | O_NONBLOCK);
-    if (s < 0) {
+    int sl = open(name, O_RDWR | O_NOCTTY | O_NONBLOCK);
+    if (sl < 0) {
         int e = errno;
         close(m);
         return -e;
     }
-    int rc = make_raw(s);
+    int rc = make_raw(sl);
     if (rc != 0) {
-        close(s);
+        close(sl);
         close(m);
         return rc;
     }
-    g.fd = m;
-    g.slave_fd = s;
+    *master = m;
+    *slave = sl;
     snprintf(slave_path, cap, "%s", name);
     return 0;
+}
+
+int hal_linux_uart_open_pty(char *slave_path, size_t cap)
+{
+    return open_pty(&g.fd, &g.slave_fd, slave_path, cap);
+}
+
+int hal_linux_service_open_pty(char *slave_path, size_t cap)
+{
+    return open_pty(&g.svc_fd, &g.svc_slave_fd, slave_path, cap);
+}
+
+int hal_linux_service_fd(void)
+{
+    return g.svc_fd;
 }
 
 static speed_t baud_const(uint32_t baud)
@@ -151,10 +174,22 @@ void hal_linux_uart_close(void)
     }
     g.fd = -1;
     g.slave_fd = -1;
+    if (g.svc_fd >= 0) {
+        close(g.svc_fd);
+    }
+    if (g.svc_slave_fd >= 0) {
+        close(g.svc_slave_fd);
+    }
+    g.svc_fd = -1;
+    g.svc_slave_fd = -1;
 }
 
 size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 {
+    if (id == HAL_UART_SERVICE) {
+        ssize_t r = (g.svc_fd >= 0 && n > 0u) ? read(g.svc_fd, buf, n) : -1;
+        return r > 0 ? (size_t)r : 0u;
+    }
     if (id == HAL_UART_CORE && g.hooks.rx != NULL) {
         return n == 0u ? 0u : g.hooks.rx(g.hooks.ctx, buf, n);
     }
@@ -167,6 +202,10 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
 {
+    if (id == HAL_UART_SERVICE) {
+        ssize_t w = (g.svc_fd >= 0 && n > 0u) ? write(g.svc_fd, buf, n) : -1;
+        return w > 0 ? (size_t)w : 0u;
+    }
     if (id == HAL_UART_CORE && g.hooks.tx != NULL) {
         return n == 0u ? 0u : g.hooks.tx(g.hooks.ctx, buf, n);
     }
@@ -330,20 +369,79 @@ size_t hal_nvm_slot_size(void)
     return NVM_SLOT_SIZE;
 }
 
+static void slot_path(char *out, size_t cap, hal_nvm_slot_t slot, const char *suffix)
+{
+    snprintf(out, cap, "%s/slot_%c.bin%s", g.nvm_dir, slot == HAL_NVM_SLOT_A ? 'a' : 'b', suffix);
+}
+
+int hal_linux_nvm_dir(const char *dir)
+{
+    struct stat st;
+    if (dir == NULL || stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        return -ENOTDIR;
+    }
+    snprintf(g.nvm_dir, sizeof(g.nvm_dir), "%s", dir);
+    return 0;
+}
+
 int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n)
 {
     if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
         return -EINVAL;
     }
-    memcpy(buf, &g.nvm[slot][off], n);
-    return 0;
+    if (g.nvm_dir[0] == '\0') {
+        memcpy(buf, &g.nvm[slot][off], n);
+        return 0;
+    }
+    /* A missing or short file reads as erased flash. */
+    memset(buf, 0xFF, n);
+    char path[256];
+    slot_path(path, sizeof(path), slot, "");
+    int fd = open(path, O_RDONLY);
+    if (fd < 0) {
+        return errno == ENOENT ? 0 : -errno;
+    }
+    ssize_t r = pread(fd, buf, n, (off_t)off);
+    close(fd);
+    return r < 0 ? -EIO : 0;
 }
 
+/* CF-1 on Linux: write a temporary file, fsync it, rename it over the
+ * slot, fsync the directory: a crash leaves the old or the new file. */
 int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
 {
     if ((unsigned)slot > 1u || n > NVM_SLOT_SIZE) {
         return -EINVAL;
     }
-    memcpy(g.nvm[slot], buf, n);
+    if (g.nvm_dir[0] == '\0') {
+        memset(g.nvm[slot], 0xFF, NVM_SLOT_SIZE);
+        memcpy(g.nvm[slot], buf, n);
+        return 0;
+    }
+    char tmp[256];
+    char path[256];
+    slot_path(tmp, sizeof(tmp), slot, ".tmp");
+    slot_path(path, sizeof(path), slot, "");
+    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0) {
+        return -errno;
+    }
+    size_t done = 0;
+    while (done < n) {
+        ssize_t w = write(fd, &buf[done], n - done);
+        if (w <= 0) {
+            close(fd);
+            return -EIO;
+        }
+        done += (size_t)w;
+    }
+    if (fsync(fd) != 0 || close(fd) != 0 || rename(tmp, path) != 0) {
+        return -EIO;
+    }
+    int dfd = open(g.nvm_dir, O_RDONLY | O_DIRECTORY);
+    if (dfd >= 0) {
+        (void)fsync(dfd);
+        close(dfd);
+    }
     return 0;
 }

@@ -25,6 +25,8 @@ typedef struct {
     uint32_t tick_checkin_ms;
     uint32_t tick_overruns;  /* control ticks that ran late by >= one period */
     uint32_t passes;
+    uint32_t last_pass_ms;
+    uint32_t stalls;         /* passes that came >= T_byte/2 late (a stalled host) */
     core_inputs_t in;
     core_outputs_t out;
     /* configuration (CF-1..CF-4) */

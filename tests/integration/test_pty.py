@@ -346,6 +346,12 @@ def t_health_clear(ctl):
     o = run_ok(ctl, "health (clear 16908544 decimal)", "health", "--clear", str(0x01020100))
 
 
+# --no-plant: the base under test has no wheels that turn (the firmware image
+# in QEMU: no encoder model) and no battery measurement. Checks that need
+# motion are replaced by "no motion was invented".
+NO_PLANT = False
+
+
 def t_drive(ctl, state):
     m0 = run_ok(ctl, "motor before drive", "motor")
     o = run_ok(ctl, "drive 0.2 0.5 --for 2", "drive", "0.2", "0.5", "--for", "2",
@@ -356,6 +362,10 @@ def t_drive(ctl, state):
     n = o.get("answers", 0)
     R.check("drive: ~40 answers at 20 Hz for 2 s (+1 stop)", 38 <= n <= 43, repr(n))
     x, y, h = o.get("x_mm", 0), o.get("y_mm", 0), o.get("heading_deg", 0)
+    if NO_PLANT:
+        R.check("drive (no plant): no motion reported without encoder counts",
+                abs(x) < 0.5 and abs(y) < 0.5 and abs(h) < 0.1, f"x={x} y={y} h={h}")
+        return
     R.check("drive: final pose x > 0, y > 0", x > 0 and y > 0, f"x={x} y={y}")
     R.check("drive: heading 40..70 deg (0.5 rad/s for 2 s, with ramps)", 40 <= h <= 70, repr(h))
     # On an arc from the origin, (x² + y²) / 2y is the radius: v/ω = 400 mm.
@@ -385,7 +395,7 @@ def t_stopped(ctl, label, state=None):
     a = t_odom(ctl, f"odom after {label} (1)")
     time.sleep(0.3)
     b = t_odom(ctl, f"odom after {label} (2)")
-    if state is not None and state.get("drive") and a is not None and b is not None:
+    if not NO_PLANT and state is not None and state.get("drive") and a is not None and b is not None:
         m0, d = state["drive"]
         m1 = run_ok(ctl, f"motor after {label}", "motor")
         if m0 and d and m1:
@@ -426,7 +436,7 @@ def t_drive_sigint(ctl):
         pass
     R.check("drive SIGINT: exit 0, interrupted, stop command answered",
             p.returncode == 0 and o is not None and o.get("interrupted") is True
-            and 5 <= o.get("answers", 0) < 100 and o.get("x_mm", 0) > 0,
+            and 5 <= o.get("answers", 0) < 100 and (NO_PLANT or o.get("x_mm", 0) > 0),
             f"rc={p.returncode} out={out.decode()[:300]} err={err.decode()[:200]}")
     t_stopped(ctl, "SIGINT stop")
 
@@ -453,20 +463,26 @@ def t_watchdog(ctl, vec):
     if m0 and m1 and m2:
         dl = m1["left_mm"] - m0["left_mm"]
         dr = m1["right_mm"] - m0["right_mm"]
-        R.check("E10: wheels turned opposite ways (left +, right -), signed travel (§9.5)",
-                dl > 5 and dr < -5, f"dL={dl} dR={dr}")
+        if not NO_PLANT:
+            R.check("E10: wheels turned opposite ways (left +, right -), signed travel (§9.5)",
+                    dl > 5 and dr < -5, f"dL={dl} dR={dr}")
         R.check("E10: motion watchdog stopped the wheels (no travel between 1.3 s and 1.7 s)",
                 m1["left_mm"] == m2["left_mm"] and m1["right_mm"] == m2["right_mm"],
                 f"{m1} -> {m2}")
     o = t_odom(ctl, "odom after E10")
-    if o is not None:
+    if o is not None and not NO_PLANT:
         R.check("E10: spin was clockwise (dθ < 0), position ~unchanged",
                 o["dtheta_deg"] < -5 and math.hypot(o["dx_mm"], o["dy_mm"]) < 5, repr(o))
 
 
 def t_poll(ctl):
     o = run_ok(ctl, "poll")
-    if o is not None:
+    if o is not None and NO_PLANT:
+        # No battery measurement: POWER CONTROLLER_DOWN (ERROR) is raised and
+        # HE-13 queues GET_HEALTH for the Core; nothing else may be queued.
+        R.check("poll (no plant): nothing queued, or HE-13's GET_HEALTH",
+                o.get("command") in ("none", "GET_HEALTH"), repr(o))
+    elif o is not None:
         R.check("poll: nothing queued (E11 empty answer)", o.get("command") == "none", repr(o))
 
 
@@ -671,7 +687,11 @@ def main():
     ap.add_argument("--basectl", required=True)
     ap.add_argument("--vectors", default=str(here / "../../../shared/vectors/frames.tsv"))
     ap.add_argument("--skip-bench", action="store_true")
+    ap.add_argument("--no-plant", action="store_true",
+                    help="the base has no turning wheels and no battery measurement (QEMU)")
     args = ap.parse_args()
+    global NO_PLANT
+    NO_PLANT = args.no_plant
 
     vec = load_vectors(args.vectors)
     sim = Sim(args.sim)

@@ -109,6 +109,13 @@ void frame_rx_init(frame_rx_t *rx, uint32_t byte_timeout_ms);
  * Bytes are timestamped now_ms. Bounded: O(n + FRAME_RX_BUDGET). */
 size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now_ms);
 
+/* The caller did not run for a while (a stalled host process) and has
+ * bytes to feed that may have arrived at any time since: restarts the
+ * inter-byte timer at now so the stall is not taken for a line gap. Never
+ * needed on an MCU whose loop runs every few ms. A real truncation is
+ * still caught by the checksum (R3) and re-examination. */
+void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms);
+
 /* Advances the inter-byte timeout and any pending re-examination.
  * Call every loop pass. Bounded by FRAME_RX_BUDGET bytes examined. */
 void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms);

@@ -15,6 +15,14 @@ int hal_linux_uart_open_pty(char *slave_path, size_t cap);
 /* Opens a real tty at a standard baud rate, raw 8N1, non-blocking. */
 int hal_linux_uart_open_tty(const char *path, uint32_t baud);
 
+/* The service link (CF-4) on a second pseudo-terminal. */
+int hal_linux_service_open_pty(char *slave_path, size_t cap);
+int hal_linux_service_fd(void);
+
+/* Configuration slots as files slot_a.bin / slot_b.bin in dir (written to a
+ * temporary name, synced, renamed). Without it the slots live in RAM. */
+int hal_linux_nvm_dir(const char *dir);
+
 /* The fd to poll() for received bytes, or -1. */
 int hal_linux_uart_fd(void);
 

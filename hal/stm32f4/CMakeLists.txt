@@ -1,0 +1,63 @@
+# SPDX-License-Identifier: MIT
+# Board "stm32f4": STM32F405 base board, also run in QEMU netduinoplus2.
+# Cross builds only (SB_BOARD=stm32f4, cmake --preset arm-stm32f4).
+#
+# Images (each as .elf, .bin, .hex, .map, plus a size report):
+#   slambase-fw          flashable firmware (no semihosting)
+#   slambase-fw-qemu     same firmware built with SB_QEMU: prints "ready" and
+#                        ends faults with an exit code through semihosting
+#   slambase-selftest    canned frames from frames.tsv through the UART
+#                        ring, deframer, dispatcher and TX ring; exit code
+#   slambase-bench       instruction counts under -icount shift=0 (TIM2)
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+
+set(SB_STM32F4_SRC
+  src/clock.c src/gpio.c src/uart.c src/motor.c src/iwdg.c src/flash.c
+  src/fault.c src/startup.c src/semihost.c src/board.c)
+set(SB_STM32F4_LD ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
+set(SB_QEMU_FW_DIR ${PROJECT_SOURCE_DIR}/tests/qemu/fw)
+
+foreach(variant "" "_qemu")
+  add_library(sb_hal_stm32f4${variant} OBJECT ${SB_STM32F4_SRC})
+  target_include_directories(sb_hal_stm32f4${variant} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(sb_hal_stm32f4${variant} PUBLIC sb_hal_api PRIVATE sb_warnings)
+  if(variant STREQUAL "_qemu")
+    target_compile_definitions(sb_hal_stm32f4${variant} PUBLIC SB_QEMU=1)
+  endif()
+endforeach()
+
+function(sb_stm32f4_image name hal)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE ${hal} sb_app sb_core sb_proto sb_warnings)
+  target_link_options(${name} PRIVATE
+    -nostartfiles -T${SB_STM32F4_LD} -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map
+    -Wl,--no-warn-rwx-segments)
+  set_target_properties(${name} PROPERTIES LINK_DEPENDS ${SB_STM32F4_LD})
+  add_custom_command(TARGET ${name} POST_BUILD
+    COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:${name}> $<TARGET_FILE_DIR:${name}>/${name}.bin
+    COMMAND ${CMAKE_OBJCOPY} -O ihex $<TARGET_FILE:${name}> $<TARGET_FILE_DIR:${name}>/${name}.hex
+    COMMAND ${PROJECT_SOURCE_DIR}/tests/qemu/size_report.sh $<TARGET_FILE:${name}>
+            $<TARGET_FILE_DIR:${name}>/${name}.map
+            > $<TARGET_FILE_DIR:${name}>/${name}.size.txt
+    COMMENT "${name}: .bin .hex .map .size.txt"
+    VERBATIM)
+endfunction()
+
+sb_stm32f4_image(slambase-fw sb_hal_stm32f4 src/main.c)
+sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu src/main.c)
+
+# Self-test vectors: requests and expected answers taken from frames.tsv.
+set(SB_SELFTEST_VEC ${CMAKE_CURRENT_BINARY_DIR}/selftest_vectors.h)
+add_custom_command(OUTPUT ${SB_SELFTEST_VEC}
+  COMMAND ${Python3_EXECUTABLE} ${SB_QEMU_FW_DIR}/gen_vectors.py
+          ${SB_SHARED_DIR}/vectors/frames.tsv ${SB_SELFTEST_VEC}
+  DEPENDS ${SB_QEMU_FW_DIR}/gen_vectors.py ${SB_SHARED_DIR}/vectors/frames.tsv
+  VERBATIM)
+sb_stm32f4_image(slambase-selftest sb_hal_stm32f4_qemu ${SB_QEMU_FW_DIR}/selftest.c ${SB_SELFTEST_VEC})
+target_include_directories(slambase-selftest PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
+sb_stm32f4_image(slambase-bench sb_hal_stm32f4_qemu ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
+target_include_directories(slambase-bench PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
+
+add_custom_target(size_report
+  COMMAND cat $<TARGET_FILE_DIR:slambase-fw>/slambase-fw.size.txt
+  DEPENDS slambase-fw VERBATIM)

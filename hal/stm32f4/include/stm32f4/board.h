@@ -1,0 +1,108 @@
+/* SPDX-License-Identifier: MIT */
+/* Board "stm32f4" (STM32F405RG/VG base board; the same image runs in QEMU
+ * netduinoplus2). The one place for clocks, pins and scales: porting to a
+ * new board of the same MCU means editing this file (docs/porting.md). */
+#ifndef STM32F4_BOARD_H
+#define STM32F4_BOARD_H
+
+#include <stdint.h>
+
+/* ---- clocks ----
+ * HSE 8 MHz -> PLL (M 8, N 336, P 2, Q 7) -> SYSCLK 168 MHz, APB1 42 MHz,
+ * APB2 84 MHz. BOARD_SYSCLK_HZ is what SysTick and the baud rates assume;
+ * QEMU runs SysTick at 168 MHz whatever RCC says (it models no RCC). When
+ * the PLL does not lock on real hardware the clock stays on HSI and the
+ * HSI values below are used instead (the failure is recorded). */
+#define BOARD_HSE_HZ 8000000u
+#define BOARD_HSI_HZ 16000000u
+#define BOARD_SYSCLK_HZ 168000000u
+#define BOARD_PLL_M 8u
+#define BOARD_PLL_N 336u
+#define BOARD_PLL_P_BITS 0u /* P = 2 */
+#define BOARD_PLL_Q 7u
+#define BOARD_APB1_DIV 4u
+#define BOARD_APB2_DIV 2u
+/* Bounded waits on RCC ready flags, in polling loops (no time base yet);
+ * 200000 loops are >= 50 ms at 16 MHz. */
+#define BOARD_RCC_WAIT_LOOPS 200000u
+
+/* ---- UARTs (AF7) ---- */
+#define BOARD_UART_BAUD 115200u
+/* HAL_UART_CORE: USART1 TX PA9, RX PA10 (QEMU -serial #0) */
+#define BOARD_CORE_UART_PORT 0u /* GPIOA */
+#define BOARD_CORE_UART_TX 9u
+#define BOARD_CORE_UART_RX 10u
+/* HAL_UART_SERVICE: USART2 TX PA2, RX PA3 (QEMU -serial #1) */
+#define BOARD_SVC_UART_PORT 0u
+#define BOARD_SVC_UART_TX 2u
+#define BOARD_SVC_UART_RX 3u
+#define BOARD_UART_AF 7u
+#define BOARD_CORE_RX_RING 1024u /* TM-4: >= 1024 */
+#define BOARD_CORE_TX_RING 256u
+#define BOARD_SVC_RX_RING 256u
+#define BOARD_SVC_TX_RING 256u
+
+/* ---- port letters ---- */
+#define PORT_A 0u
+#define PORT_B 1u
+#define PORT_C 2u
+#define PORT_D 3u
+#define PORT_E 4u
+
+/* ---- wheel encoders: advanced timers in encoder mode 3 (16 bit) ----
+ * Left TIM1 CH1 PE9 / CH2 PE11 (AF1), right TIM8 CH1 PC6 / CH2 PC7 (AF3).
+ * TIM1/TIM8 are not modelled by QEMU 7.2 (they read 0: wheels at rest);
+ * TIM2 stays free as the instruction counter of the benchmarks. */
+#define BOARD_ENC_L_PORT PORT_E
+#define BOARD_ENC_L_PIN_A 9u
+#define BOARD_ENC_L_PIN_B 11u
+#define BOARD_ENC_L_AF 1u
+#define BOARD_ENC_R_PORT PORT_C
+#define BOARD_ENC_R_PIN_A 6u
+#define BOARD_ENC_R_PIN_B 7u
+#define BOARD_ENC_R_AF 3u
+
+/* ---- motor drivers: PWM magnitude + direction + shared enable ----
+ * TIM4 CH1 PB6 (left), CH2 PB7 (right), AF2, 20 kHz: timer clock 84 MHz,
+ * ARR 4199 -> duty 0..4200. Direction PB0 (left) PB1 (right), high =
+ * forward. Enable PB12, high = enabled. Fault inputs PB14/PB15, low =
+ * fault (open-drain from the driver, pulled up). */
+#define BOARD_PWM_PORT PORT_B
+#define BOARD_PWM_L_PIN 6u
+#define BOARD_PWM_R_PIN 7u
+#define BOARD_PWM_AF 2u
+#define BOARD_PWM_TIMER_HZ 84000000u
+#define BOARD_PWM_HZ 20000u
+#define BOARD_PWM_PERIOD (BOARD_PWM_TIMER_HZ / BOARD_PWM_HZ) /* 4200 counts = 100 % */
+#define BOARD_DIR_PORT PORT_B
+#define BOARD_DIR_L_PIN 0u
+#define BOARD_DIR_R_PIN 1u
+#define BOARD_DRV_EN_PORT PORT_B
+#define BOARD_DRV_EN_PIN 12u
+#define BOARD_DRV_FAULT_PORT PORT_B
+#define BOARD_DRV_FAULT_L_PIN 14u
+#define BOARD_DRV_FAULT_R_PIN 15u
+/* Integer speed scale of the open-loop drive: full duty at
+ * BOARD_WHEEL_MAX_MM_S (no-load speed of the motor at the wheel). */
+#define BOARD_WHEEL_MAX_MM_S 1000
+
+/* ---- digital inputs: lines 0..7 on PD0..PD7, pulled up, active low
+ * (bumpers, cliff sensors pull to ground when triggered). ---- */
+#define BOARD_IN_PORT PORT_D
+#define BOARD_IN_LINES 8u
+#define BOARD_IN_ACTIVE_LOW_MASK 0xFFu
+
+/* ---- outputs (hal_output_t order): port, pin, active low ---- */
+#define BOARD_OUTPUTS                                                                    \
+    {PORT_C, 0u, 1u},     /* HAL_OUT_NCMD: nCMD open-drain, true = driven low */         \
+        {PORT_C, 1u, 0u}, /* HAL_OUT_SWEEP */                                             \
+        {PORT_C, 2u, 0u}, /* HAL_OUT_VACUUM */                                            \
+        {PORT_C, 3u, 0u}, /* HAL_OUT_LED_FAULT */                                         \
+        {PORT_C, 4u, 0u}, /* HAL_OUT_LED_WAIT */                                          \
+        {PORT_C, 5u, 0u}  /* HAL_OUT_BEEPER */
+#define BOARD_OUT_OPEN_DRAIN_MASK 0x01u /* NCMD */
+
+/* Serial number when the UID reads all zero (QEMU models no UID). */
+#define BOARD_SERIAL_FALLBACK {0x51454D55u, 0x53544D34u, 0x00000001u}
+
+#endif

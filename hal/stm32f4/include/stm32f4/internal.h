@@ -1,0 +1,126 @@
+/* SPDX-License-Identifier: MIT */
+/* Internal API between the files of the stm32f4 backend (not the HAL seam).
+ * Also used by the QEMU self-test and benchmark images (tests/qemu/fw). */
+#ifndef STM32F4_INTERNAL_H
+#define STM32F4_INTERNAL_H
+
+#include "hal/hal.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* ---- CPU intrinsics (no CMSIS) ---- */
+#ifdef SB_MCU_FAKE
+static inline uint32_t cpu_irq_save(void) { return 0u; }
+static inline void cpu_irq_restore(uint32_t primask) { (void)primask; }
+static inline void cpu_dsb(void) {}
+static inline void cpu_wfi(void) {}
+#else
+static inline uint32_t cpu_irq_save(void)
+{
+    uint32_t pm;
+    __asm__ volatile("mrs %0, primask\n\tcpsid i" : "=r"(pm)::"memory");
+    return pm;
+}
+static inline void cpu_irq_restore(uint32_t primask)
+{
+    __asm__ volatile("msr primask, %0" ::"r"(primask) : "memory");
+}
+static inline void cpu_dsb(void) { __asm__ volatile("dsb" ::: "memory"); }
+/* Sleeps until an interrupt is pending (also with PRIMASK set). */
+static inline void cpu_wfi(void) { __asm__ volatile("dsb\n\twfi" ::: "memory"); }
+#endif
+
+/* ---- board.c ---- */
+/* Reset cause, clocks, GPIO, motors (safe), UARTs. Returns the clock status. */
+bool stm32_board_init(void);
+
+/* ---- clock.c ---- */
+/* Clock tree, flash wait states, SysTick 1 ms. Never waits unbounded on an
+ * RCC flag; returns false when HSE or the PLL did not come up in time (the
+ * core then runs on HSI at BOARD_HSI_HZ, except in SB_QEMU builds). */
+bool stm32_clock_init(void);
+uint32_t stm32_sysclk_hz(void);
+uint32_t stm32_pclk1_hz(void);
+uint32_t stm32_pclk2_hz(void);
+void stm32_systick_isr(void);
+/* Latches RCC_CSR at boot and clears the reset flags. */
+void stm32_reset_cause_latch(void);
+
+/* ---- gpio.c ---- */
+void stm32_gpio_mode(uint32_t port, uint32_t pin, uint32_t mode, uint32_t pull);
+void stm32_gpio_af(uint32_t port, uint32_t pin, uint32_t af);
+void stm32_gpio_open_drain(uint32_t port, uint32_t pin);
+void stm32_gpio_write(uint32_t port, uint32_t pin, bool high);
+bool stm32_gpio_read(uint32_t port, uint32_t pin);
+void stm32_io_init(void);
+/* False when the GPIO registers do not read back (QEMU 7.2): inputs then
+ * report their idle level and the UID is not read. */
+bool stm32_gpio_modelled(void);
+
+/* ---- uart.c ---- */
+void stm32_uart_init(void);
+/* Receive path of the ISR: one byte into the ring of uart id (counts an
+ * overrun when full). Also used by the QEMU self-test to inject frames. */
+void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b);
+void stm32_usart1_isr(void);
+void stm32_usart2_isr(void);
+/* Test images only: stop the TX interrupt path and take queued bytes out of
+ * the TX ring instead (the self-test compares them with frames.tsv). */
+void stm32_uart_tx_capture(hal_uart_id_t id, bool on);
+size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap);
+/* Bytes waiting in the TX ring / the RX ring. */
+size_t stm32_uart_tx_pending(hal_uart_id_t id);
+size_t stm32_uart_rx_pending(hal_uart_id_t id);
+/* Sleeps (WFI) unless a UART ring holds received bytes; the check and the
+ * WFI run with interrupts masked, so a byte arriving in between wakes it.
+ * SysTick wakes it at the latest after 1 ms. */
+void stm32_idle_wait(void);
+
+/* ---- motor.c ---- */
+void stm32_motor_init(void);
+/* Duty 0..BOARD_PWM_PERIOD for mm_s_q16 (exposed for the host tests). */
+uint32_t stm32_speed_to_duty(int32_t mm_s_q16);
+
+/* ---- fault.c ---- */
+typedef enum {
+    FAULT_NONE = 0,
+    FAULT_ASSERT = 1,
+    FAULT_HARD = 2,
+    FAULT_MEM = 3,
+    FAULT_BUS = 4,
+    FAULT_USAGE = 5,
+    FAULT_IRQ = 6,  /* unexpected interrupt */
+    FAULT_NMI = 7
+} fault_cause_t;
+
+typedef struct {
+    uint32_t magic;  /* FAULT_MAGIC when valid */
+    uint32_t cause;  /* fault_cause_t */
+    uint32_t pc;     /* stacked PC, or the assert line */
+    uint32_t lr;     /* stacked LR, or the assert file pointer */
+    uint32_t cfsr;
+    uint32_t hfsr;
+    uint32_t count;  /* faults since power-up (survives resets) */
+} fault_record_t;
+#define FAULT_MAGIC 0x46A17ED5u
+
+/* The record of the last fault, kept across the watchdog reset (.noinit). */
+extern fault_record_t g_fault_record;
+/* PWM 0 and drivers disabled by direct register writes (no driver state). */
+void stm32_motors_safe(void);
+/* Records the cause, makes the motors safe, waits for the watchdog. */
+__attribute__((noreturn)) void stm32_fault(fault_cause_t cause, uint32_t pc, uint32_t lr);
+
+/* Deepest stack use since reset in bytes (startup.c paints the stack). */
+uint32_t stm32_stack_high_water(void);
+
+/* ---- semihosting (SB_QEMU builds only) ---- */
+#ifdef SB_QEMU
+void sh_write0(const char *s);
+void sh_write_hex(uint32_t v);
+__attribute__((noreturn)) void sh_exit(int code);
+#endif
+
+#endif

@@ -1,0 +1,105 @@
+/* SPDX-License-Identifier: MIT */
+/* Clock tree, SysTick time base (TM-2), reset cause and the device UID. */
+#include "stm32f4/board.h"
+#include "stm32f4/internal.h"
+#include "stm32f4/regs.h"
+
+static volatile uint32_t s_ms;
+static uint32_t s_sysclk_hz = BOARD_HSI_HZ;
+static uint32_t s_csr_at_boot;
+
+/* Bounded poll: true when (REG_RD(addr) & mask) == want within the loops. */
+static bool wait_flag(uint32_t addr, uint32_t mask, uint32_t want, uint32_t loops)
+{
+    for (uint32_t i = 0; i < loops; i++) {
+        if ((REG_RD(addr) & mask) == want) {
+            return true;
+        }
+    }
+    return false;
+}
+
+bool stm32_clock_init(void)
+{
+    bool ok = false;
+    /* Wait states before the clock goes up (RM0090 §3.5.1: 5 WS at 168 MHz,
+     * 2.7-3.6 V), with the ART accelerator on. */
+    REG_WR(FLASH_ACR, FLASH_ACR_LATENCY_5WS | FLASH_ACR_PRFTEN | FLASH_ACR_ICEN | FLASH_ACR_DCEN);
+    REG_SET(RCC_CR, RCC_CR_HSEON);
+    if (wait_flag(RCC_CR, RCC_CR_HSERDY, RCC_CR_HSERDY, BOARD_RCC_WAIT_LOOPS)) {
+        REG_WR(RCC_PLLCFGR, BOARD_PLL_M | (BOARD_PLL_N << 6) | (BOARD_PLL_P_BITS << 16) |
+                                RCC_PLLCFGR_SRC_HSE | (BOARD_PLL_Q << 24));
+        REG_SET(RCC_CR, RCC_CR_PLLON);
+        if (wait_flag(RCC_CR, RCC_CR_PLLRDY, RCC_CR_PLLRDY, BOARD_RCC_WAIT_LOOPS)) {
+            REG_WR(RCC_CFGR, RCC_CFGR_PPRE1_DIV4 | RCC_CFGR_PPRE2_DIV2 | RCC_CFGR_SW_PLL);
+            ok = wait_flag(RCC_CFGR, RCC_CFGR_SWS_MASK, RCC_CFGR_SWS_PLL, BOARD_RCC_WAIT_LOOPS);
+        }
+    }
+    if (!ok) {
+        /* Stay on HSI: SW back to HSI, prescalers 1, PLL and HSE off. */
+        REG_WR(RCC_CFGR, 0u);
+        REG_CLR(RCC_CR, RCC_CR_PLLON | RCC_CR_HSEON);
+    }
+#ifdef SB_QEMU
+    s_sysclk_hz = BOARD_SYSCLK_HZ; /* QEMU's SysTick runs at 168 MHz regardless */
+#else
+    s_sysclk_hz = ok ? BOARD_SYSCLK_HZ : BOARD_HSI_HZ;
+#endif
+    /* SysTick on the core clock, 1 ms. */
+    REG_WR(SYST_RVR, s_sysclk_hz / 1000u - 1u);
+    REG_WR(SYST_CVR, 0u);
+    REG_WR(SYST_CSR, SYST_CSR_ENABLE_TICKINT_CORE);
+    return ok;
+}
+
+uint32_t stm32_sysclk_hz(void)
+{
+    return s_sysclk_hz;
+}
+
+uint32_t stm32_pclk1_hz(void)
+{
+    return s_sysclk_hz == BOARD_SYSCLK_HZ ? s_sysclk_hz / BOARD_APB1_DIV : s_sysclk_hz;
+}
+
+uint32_t stm32_pclk2_hz(void)
+{
+    return s_sysclk_hz == BOARD_SYSCLK_HZ ? s_sysclk_hz / BOARD_APB2_DIV : s_sysclk_hz;
+}
+
+void stm32_systick_isr(void)
+{
+    s_ms = s_ms + 1u;
+}
+
+uint32_t hal_time_ms(void)
+{
+    return s_ms; /* one aligned 32-bit load: atomic against the ISR */
+}
+
+void stm32_reset_cause_latch(void)
+{
+    s_csr_at_boot = REG_RD(RCC_CSR);
+    REG_SET(RCC_CSR, RCC_CSR_RMVF);
+}
+
+bool hal_watchdog_caused_reset(void)
+{
+    return (s_csr_at_boot & RCC_CSR_IWDGRSTF) != 0u;
+}
+
+void hal_serial_number(uint32_t out[3])
+{
+    static const uint32_t fallback[3] = BOARD_SERIAL_FALLBACK;
+    /* QEMU 7.2 maps nothing at the UID: a read bus-faults (CCR.BFHFNMIGN is
+     * not honoured either). Without modelled GPIO we are on the emulator. */
+    for (unsigned i = 0; i < 3u; i++) {
+        out[i] = stm32_gpio_modelled() ? REG_RD(UID_BASE + 4u * i) : 0u;
+    }
+    if ((out[0] | out[1] | out[2]) == 0u || (out[0] & out[1] & out[2]) == 0xFFFFFFFFu) {
+        /* CF-6: never all zero (QEMU has no UID and reads 0). */
+        for (unsigned i = 0; i < 3u; i++) {
+            out[i] = fallback[i];
+        }
+    }
+}

@@ -1,0 +1,140 @@
+/* SPDX-License-Identifier: MIT */
+/* GPIO helpers, digital inputs and outputs, and the inputs this board does
+ * not have (range sensors, dock IR, temperature, battery). */
+#include "stm32f4/board.h"
+#include "stm32f4/internal.h"
+#include "stm32f4/regs.h"
+
+typedef struct {
+    uint8_t port;
+    uint8_t pin;
+    uint8_t active_low;
+} board_pin_t;
+
+static const board_pin_t s_outputs[HAL_OUT_COUNT] = {BOARD_OUTPUTS};
+
+/* QEMU 7.2 models no GPIO: registers read 0, so pulled-up idle inputs would
+ * read as "all active" (every bumper pressed, both drives in fault). The
+ * MODER read-back at init tells silicon from the stub; without GPIO the
+ * inputs report their idle level. One image serves both. */
+static bool s_gpio_modelled = true;
+
+void stm32_gpio_mode(uint32_t port, uint32_t pin, uint32_t mode, uint32_t pull)
+{
+    uint32_t sh = 2u * pin;
+    REG_WR(GPIO_MODER(port), (REG_RD(GPIO_MODER(port)) & ~(3u << sh)) | (mode << sh));
+    REG_WR(GPIO_PUPDR(port), (REG_RD(GPIO_PUPDR(port)) & ~(3u << sh)) | (pull << sh));
+}
+
+void stm32_gpio_af(uint32_t port, uint32_t pin, uint32_t af)
+{
+    uint32_t sh = 4u * (pin & 7u);
+    uint32_t a = GPIO_AFR(port, pin);
+    REG_WR(a, (REG_RD(a) & ~(0xFu << sh)) | (af << sh));
+    stm32_gpio_mode(port, pin, GPIO_MODE_AF, GPIO_PULL_NONE);
+}
+
+void stm32_gpio_open_drain(uint32_t port, uint32_t pin)
+{
+    REG_SET(GPIO_OTYPER(port), 1u << pin);
+}
+
+void stm32_gpio_write(uint32_t port, uint32_t pin, bool high)
+{
+    /* BSRR: atomic set/reset, no read-modify-write against ISRs */
+    REG_WR(GPIO_BSRR(port), high ? (1u << pin) : (1u << (pin + 16u)));
+}
+
+bool stm32_gpio_modelled(void)
+{
+    return s_gpio_modelled;
+}
+
+static uint32_t idr_read(uint32_t port)
+{
+    return s_gpio_modelled ? REG_RD(GPIO_IDR(port)) : 0xFFFFu; /* pulled up, idle */
+}
+
+bool stm32_gpio_read(uint32_t port, uint32_t pin)
+{
+    return (idr_read(port) & (1u << pin)) != 0u;
+}
+
+void stm32_io_init(void)
+{
+    REG_SET(RCC_AHB1ENR, RCC_AHB1ENR_GPIO(PORT_A) | RCC_AHB1ENR_GPIO(PORT_B) |
+                             RCC_AHB1ENR_GPIO(PORT_C) | RCC_AHB1ENR_GPIO(PORT_D) |
+                             RCC_AHB1ENR_GPIO(PORT_E));
+    cpu_dsb();
+    for (uint32_t i = 0; i < BOARD_IN_LINES; i++) {
+        stm32_gpio_mode(BOARD_IN_PORT, i, GPIO_MODE_IN, GPIO_PULL_UP);
+    }
+    for (unsigned o = 0; o < (unsigned)HAL_OUT_COUNT; o++) {
+        const board_pin_t *p = &s_outputs[o];
+        /* inactive level first, then output mode: no glitch at boot */
+        stm32_gpio_write(p->port, p->pin, p->active_low != 0u);
+        if ((BOARD_OUT_OPEN_DRAIN_MASK & (1u << o)) != 0u) {
+            stm32_gpio_open_drain(p->port, p->pin);
+        }
+        stm32_gpio_mode(p->port, p->pin, GPIO_MODE_OUT, GPIO_PULL_NONE);
+    }
+    const board_pin_t *p0 = &s_outputs[0];
+    s_gpio_modelled = ((REG_RD(GPIO_MODER(p0->port)) >> (2u * p0->pin)) & 3u) == GPIO_MODE_OUT;
+}
+
+uint32_t hal_input_read(void)
+{
+    uint32_t idr = idr_read(BOARD_IN_PORT) & ((1u << BOARD_IN_LINES) - 1u);
+    return idr ^ BOARD_IN_ACTIVE_LOW_MASK;
+}
+
+uint32_t hal_input_invalid(void)
+{
+    return 0u; /* plain switches: always measurable */
+}
+
+void hal_output_set(hal_output_t out, bool on)
+{
+    if ((unsigned)out >= (unsigned)HAL_OUT_COUNT) {
+        return;
+    }
+    const board_pin_t *p = &s_outputs[out];
+    stm32_gpio_write(p->port, p->pin, on != (p->active_low != 0u));
+}
+
+bool hal_sensor_board_ok(unsigned board)
+{
+    (void)board;
+    return true; /* no separate sensor controller on this board */
+}
+
+int16_t hal_temperature_dc(void)
+{
+    return HAL_TEMP_NONE;
+}
+
+void hal_power_read(hal_power_t *out)
+{
+    /* No battery measurement is wired on this board yet (ADC left out):
+     * report "no valid sample", the core then raises its power fault. */
+    out->valid = false;
+    out->voltage_mv = 0;
+    out->current_ma = 0;
+    out->soc_pct = 0xFFu;
+    out->dc_present = false;
+    out->dock_power = false;
+    out->dock_contact = false;
+    out->charger_active = false;
+}
+
+uint32_t hal_range_read(unsigned k)
+{
+    (void)k;
+    return 0u; /* no range sensors fitted */
+}
+
+uint8_t hal_dock_ir_read(unsigned p)
+{
+    (void)p;
+    return 0u; /* no dock IR receivers fitted */
+}

@@ -1,0 +1,132 @@
+/* SPDX-License-Identifier: MIT */
+/* Two DC motor drivers (PWM magnitude + direction + shared enable) and two
+ * quadrature encoders on 16-bit timers, extended to 32 bits here. */
+#include "stm32f4/board.h"
+#include "stm32f4/internal.h"
+#include "stm32f4/regs.h"
+
+static const uint32_t s_enc_tim[2] = {TIM1_BASE, TIM8_BASE};
+static uint16_t s_enc_last[2];
+static uint32_t s_enc_acc[2];
+
+static void encoder_init(uint32_t tim)
+{
+    REG_WR(TIM_CR1(tim), 0u);
+    REG_WR(TIM_SMCR(tim), TIM_SMCR_SMS_ENC3);
+    REG_WR(TIM_CCMR1(tim), TIM_CCMR1_CC1S_TI1 | TIM_CCMR1_CC2S_TI2 | TIM_CCMR1_IC_FILTER);
+    REG_WR(TIM_CCER(tim), 0u); /* rising polarity on both: forward = up */
+    REG_WR(TIM_PSC(tim), 0u);
+    REG_WR(TIM_ARR(tim), 0xFFFFu);
+    REG_WR(TIM_CNT(tim), 0u);
+    REG_WR(TIM_CR1(tim), TIM_CR1_CEN);
+}
+
+void stm32_motor_init(void)
+{
+    REG_SET(RCC_APB2ENR, RCC_APB2ENR_TIM1 | RCC_APB2ENR_TIM8);
+    REG_SET(RCC_APB1ENR, RCC_APB1ENR_TIM4);
+    cpu_dsb();
+    /* safe levels before the pins become outputs */
+    stm32_gpio_write(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, false);
+    stm32_gpio_mode(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, GPIO_MODE_OUT, GPIO_PULL_DOWN);
+    stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_L_PIN, true);
+    stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_R_PIN, true);
+    stm32_gpio_mode(BOARD_DIR_PORT, BOARD_DIR_L_PIN, GPIO_MODE_OUT, GPIO_PULL_NONE);
+    stm32_gpio_mode(BOARD_DIR_PORT, BOARD_DIR_R_PIN, GPIO_MODE_OUT, GPIO_PULL_NONE);
+    stm32_gpio_mode(BOARD_DRV_FAULT_PORT, BOARD_DRV_FAULT_L_PIN, GPIO_MODE_IN, GPIO_PULL_UP);
+    stm32_gpio_mode(BOARD_DRV_FAULT_PORT, BOARD_DRV_FAULT_R_PIN, GPIO_MODE_IN, GPIO_PULL_UP);
+
+    /* TIM4: edge-aligned PWM mode 1 on CH1/CH2, duty 0 */
+    REG_WR(TIM_CR1(TIM4_BASE), TIM_CR1_ARPE);
+    REG_WR(TIM_PSC(TIM4_BASE), 0u);
+    REG_WR(TIM_ARR(TIM4_BASE), BOARD_PWM_PERIOD - 1u);
+    REG_WR(TIM_CCR1(TIM4_BASE), 0u);
+    REG_WR(TIM_CCR2(TIM4_BASE), 0u);
+    REG_WR(TIM_CCMR1(TIM4_BASE), TIM_CCMR1_OC1_PWM1 | TIM_CCMR1_OC2_PWM1);
+    REG_WR(TIM_CCER(TIM4_BASE), TIM_CCER_CC1E | TIM_CCER_CC2E);
+    REG_WR(TIM_EGR(TIM4_BASE), TIM_EGR_UG);
+    REG_WR(TIM_CR1(TIM4_BASE), TIM_CR1_ARPE | TIM_CR1_CEN);
+    stm32_gpio_af(BOARD_PWM_PORT, BOARD_PWM_L_PIN, BOARD_PWM_AF);
+    stm32_gpio_af(BOARD_PWM_PORT, BOARD_PWM_R_PIN, BOARD_PWM_AF);
+
+    stm32_gpio_af(BOARD_ENC_L_PORT, BOARD_ENC_L_PIN_A, BOARD_ENC_L_AF);
+    stm32_gpio_af(BOARD_ENC_L_PORT, BOARD_ENC_L_PIN_B, BOARD_ENC_L_AF);
+    stm32_gpio_af(BOARD_ENC_R_PORT, BOARD_ENC_R_PIN_A, BOARD_ENC_R_AF);
+    stm32_gpio_af(BOARD_ENC_R_PORT, BOARD_ENC_R_PIN_B, BOARD_ENC_R_AF);
+    for (unsigned w = 0; w < 2u; w++) {
+        encoder_init(s_enc_tim[w]);
+        s_enc_last[w] = 0u;
+        s_enc_acc[w] = 0u;
+    }
+}
+
+uint32_t stm32_speed_to_duty(int32_t mm_s_q16)
+{
+    int64_t v = mm_s_q16;
+    uint64_t mag = (uint64_t)(v < 0 ? -v : v);
+    /* duty = |v| / (max * 2^16) * period, rounded, saturated */
+    uint64_t den = (uint64_t)BOARD_WHEEL_MAX_MM_S * 65536u;
+    uint64_t duty = (mag * BOARD_PWM_PERIOD + den / 2u) / den;
+    return duty > BOARD_PWM_PERIOD ? BOARD_PWM_PERIOD : (uint32_t)duty;
+}
+
+void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
+{
+    uint32_t duty = stm32_speed_to_duty(mm_s_q16);
+    if (wheel == HAL_WHEEL_LEFT) {
+        stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_L_PIN, mm_s_q16 >= 0);
+        REG_WR(TIM_CCR1(TIM4_BASE), duty);
+    } else if (wheel == HAL_WHEEL_RIGHT) {
+        stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_R_PIN, mm_s_q16 >= 0);
+        REG_WR(TIM_CCR2(TIM4_BASE), duty);
+    }
+}
+
+void hal_drive_enable(bool enable)
+{
+    if (!enable) {
+        REG_WR(TIM_CCR1(TIM4_BASE), 0u);
+        REG_WR(TIM_CCR2(TIM4_BASE), 0u);
+    }
+    stm32_gpio_write(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, enable);
+}
+
+uint32_t hal_encoder_count(hal_wheel_t wheel)
+{
+    if ((unsigned)wheel > 1u) {
+        return 0u;
+    }
+    /* Called every control tick (10 ms): |delta| < 32768 counts per tick is
+     * 3.2 M counts/s, far above any wheel encoder. */
+    unsigned w = (unsigned)wheel;
+    uint16_t now = (uint16_t)REG_RD(TIM_CNT(s_enc_tim[w]));
+    int32_t delta = (int16_t)(uint16_t)(now - s_enc_last[w]);
+    s_enc_last[w] = now;
+    uint32_t acc = s_enc_acc[w] + (uint32_t)delta;
+    s_enc_acc[w] = acc;
+    return acc;
+}
+
+void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
+{
+    uint32_t pin = wheel == HAL_WHEEL_LEFT ? BOARD_DRV_FAULT_L_PIN : BOARD_DRV_FAULT_R_PIN;
+    out->online = true; /* plain H-bridge: no bus, always "answering" */
+    out->fault = !stm32_gpio_read(BOARD_DRV_FAULT_PORT, pin);
+    out->current = false;
+    out->encoder_fault = false;
+    out->stall = false;
+}
+
+void stm32_motors_safe(void)
+{
+    /* Fault context: no driver state is trusted, registers only. Duty 0,
+     * drivers disabled, then the PWM pins forced to plain outputs low. */
+    REG_WR(TIM_CCR1(TIM4_BASE), 0u);
+    REG_WR(TIM_CCR2(TIM4_BASE), 0u);
+    REG_WR(GPIO_BSRR(BOARD_DRV_EN_PORT), 1u << (BOARD_DRV_EN_PIN + 16u));
+    REG_WR(GPIO_BSRR(BOARD_PWM_PORT), (1u << (BOARD_PWM_L_PIN + 16u)) | (1u << (BOARD_PWM_R_PIN + 16u)));
+    uint32_t m = REG_RD(GPIO_MODER(BOARD_PWM_PORT));
+    m &= ~((3u << (2u * BOARD_PWM_L_PIN)) | (3u << (2u * BOARD_PWM_R_PIN)));
+    m |= (GPIO_MODE_OUT << (2u * BOARD_PWM_L_PIN)) | (GPIO_MODE_OUT << (2u * BOARD_PWM_R_PIN));
+    REG_WR(GPIO_MODER(BOARD_PWM_PORT), m);
+}

@@ -1,0 +1,138 @@
+/* SPDX-License-Identifier: MIT */
+/* Vector table, reset handler and fault entry points (target only). */
+#include "stm32f4/internal.h"
+#include "stm32f4/regs.h"
+
+typedef void (*vector_t)(void);
+
+#define STACK_PAINT 0x5AC4A11Fu
+
+/* Linker-script symbols: only their addresses matter. */
+extern uint32_t _estack;
+extern uint32_t _sidata[], _sdata[], _edata[], _sbss[], _ebss[], _sstack[];
+int main(void);
+
+void Reset_Handler(void);
+void Default_Handler(void);
+void NMI_Handler(void);
+void HardFault_Handler(void);
+void MemManage_Handler(void);
+void BusFault_Handler(void);
+void UsageFault_Handler(void);
+void SysTick_Handler(void);
+void USART1_IRQHandler(void);
+void USART2_IRQHandler(void);
+void fault_from_frame(const uint32_t *frame, uint32_t cause);
+
+#define D1 Default_Handler
+#define D4 D1, D1, D1, D1
+#define D16 D4, D4, D4, D4
+
+typedef struct {
+    uint32_t *initial_sp;
+    vector_t vec[15u + NUM_IRQS];
+} vector_table_t;
+
+__attribute__((section(".isr_vector"), used)) const vector_table_t g_vector_table = {
+    &_estack,
+    {
+        Reset_Handler, NMI_Handler, HardFault_Handler, MemManage_Handler, BusFault_Handler,
+        UsageFault_Handler, D1, D1, D1, D1, /* reserved */
+        D1,                                /* SVCall */
+        D1,                                /* DebugMon */
+        D1,                                /* reserved */
+        D1,                                /* PendSV */
+        SysTick_Handler,
+        /* IRQ 0..36 */
+        D16, D16, D4, D1,
+        USART1_IRQHandler, /* 37 */
+        USART2_IRQHandler, /* 38 */
+        /* IRQ 39..81 */
+        D16, D16, D4, D4, D1, D1, D1,
+    }};
+_Static_assert(sizeof(g_vector_table) == 4u * (16u + NUM_IRQS), "vector table size");
+
+void Reset_Handler(void)
+{
+    /* Word loops over linker-defined ranges, compared as addresses. */
+    const uintptr_t data_words = ((uintptr_t)_edata - (uintptr_t)_sdata) / 4u;
+    for (uintptr_t i = 0; i < data_words; i++) {
+        _sdata[i] = _sidata[i];
+    }
+    const uintptr_t bss_words = ((uintptr_t)_ebss - (uintptr_t)_sbss) / 4u;
+    for (uintptr_t i = 0; i < bss_words; i++) {
+        _sbss[i] = 0u;
+    }
+    /* Paint the stack below the current frame for the high-water mark. */
+    uintptr_t sp_now;
+    __asm__ volatile("mov %0, sp" : "=r"(sp_now));
+    const uintptr_t paint_words = (sp_now - 64u - (uintptr_t)_sstack) / 4u;
+    for (uintptr_t i = 0; i < paint_words; i++) {
+        _sstack[i] = STACK_PAINT;
+    }
+    REG_WR(SCB_VTOR, (uint32_t)(uintptr_t)&g_vector_table);
+    /* MemManage, BusFault, UsageFault get their own handlers */
+    REG_SET(SCB_SHCSR, (1u << 16) | (1u << 17) | (1u << 18));
+    cpu_dsb();
+    (void)main();
+    stm32_fault(FAULT_IRQ, 0u, 0u);
+}
+
+uint32_t stm32_stack_high_water(void)
+{
+    const uintptr_t words = ((uintptr_t)&_estack - (uintptr_t)_sstack) / 4u;
+    uintptr_t i = 0;
+    while (i < words && _sstack[i] == STACK_PAINT) {
+        i++;
+    }
+    return (uint32_t)((words - i) * 4u);
+}
+
+void fault_from_frame(const uint32_t *frame, uint32_t cause)
+{
+    /* exception frame: r0 r1 r2 r3 r12 lr pc xpsr */
+    stm32_fault((fault_cause_t)cause, frame[6], frame[5]);
+}
+
+#define FAULT_ENTRY(name, code)                                                            \
+    __attribute__((naked)) void name(void)                                                 \
+    {                                                                                      \
+        __asm__ volatile("tst lr, #4\n\t"                                                  \
+                         "ite eq\n\t"                                                      \
+                         "mrseq r0, msp\n\t"                                               \
+                         "mrsne r0, psp\n\t"                                               \
+                         "movs r1, #" #code "\n\t"                                         \
+                         "b fault_from_frame\n\t");                                        \
+    }
+
+FAULT_ENTRY(HardFault_Handler, 2)
+FAULT_ENTRY(MemManage_Handler, 3)
+FAULT_ENTRY(BusFault_Handler, 4)
+FAULT_ENTRY(UsageFault_Handler, 5)
+
+void NMI_Handler(void)
+{
+    stm32_fault(FAULT_NMI, 0u, 0u);
+}
+
+void Default_Handler(void)
+{
+    uint32_t ipsr;
+    __asm__ volatile("mrs %0, ipsr" : "=r"(ipsr));
+    stm32_fault(FAULT_IRQ, ipsr, 0u);
+}
+
+void SysTick_Handler(void)
+{
+    stm32_systick_isr();
+}
+
+void USART1_IRQHandler(void)
+{
+    stm32_usart1_isr();
+}
+
+void USART2_IRQHandler(void)
+{
+    stm32_usart2_isr();
+}

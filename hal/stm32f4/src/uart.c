@@ -1,0 +1,241 @@
+/* SPDX-License-Identifier: MIT */
+/* USART1 (HAL_UART_CORE) and USART2 (HAL_UART_SERVICE): interrupt-driven
+ * RX ring (TM-4) and TX ring drained by the TXE interrupt (TM-5: writes
+ * never wait). Style §7: the ISR moves bytes, the loop thinks.
+ *
+ * QEMU 7.2's stm32f2xx-usart raises no TXE interrupt (TX is synchronous and
+ * TXE always reads 1), so hal_uart_write also pends the USART IRQ once in
+ * the NVIC: the ISR then drains the ring while TXE is set. On silicon the
+ * extra pend costs one ISR entry per write and changes nothing else. */
+#include "stm32f4/board.h"
+#include "stm32f4/internal.h"
+#include "stm32f4/regs.h"
+
+#include <string.h>
+
+typedef struct {
+    uint32_t base;
+    uint32_t irq;
+    uint8_t *rx;
+    uint8_t *tx;
+    uint16_t rx_mask;
+    uint16_t tx_mask;
+    /* RX: ISR writes rx_head, loop writes rx_tail. TX: the reverse. */
+    volatile uint16_t rx_head;
+    volatile uint16_t rx_tail;
+    volatile uint16_t tx_head;
+    volatile uint16_t tx_tail;
+    volatile uint32_t rx_overruns; /* ring full + hardware ORE */
+    bool capture;
+} uart_t;
+
+_Static_assert((BOARD_CORE_RX_RING & (BOARD_CORE_RX_RING - 1u)) == 0u, "power of two");
+_Static_assert((BOARD_CORE_TX_RING & (BOARD_CORE_TX_RING - 1u)) == 0u, "power of two");
+_Static_assert((BOARD_SVC_RX_RING & (BOARD_SVC_RX_RING - 1u)) == 0u, "power of two");
+_Static_assert((BOARD_SVC_TX_RING & (BOARD_SVC_TX_RING - 1u)) == 0u, "power of two");
+_Static_assert(BOARD_CORE_RX_RING >= 1024u, "TM-4: RX ring >= 1024 bytes");
+
+static uint8_t s_core_rx[BOARD_CORE_RX_RING];
+static uint8_t s_core_tx[BOARD_CORE_TX_RING];
+static uint8_t s_svc_rx[BOARD_SVC_RX_RING];
+static uint8_t s_svc_tx[BOARD_SVC_TX_RING];
+
+static uart_t s_uart[2] = {
+    {.base = USART1_BASE, .irq = IRQ_USART1, .rx = s_core_rx, .tx = s_core_tx,
+     .rx_mask = BOARD_CORE_RX_RING - 1u, .tx_mask = BOARD_CORE_TX_RING - 1u},
+    {.base = USART2_BASE, .irq = IRQ_USART2, .rx = s_svc_rx, .tx = s_svc_tx,
+     .rx_mask = BOARD_SVC_RX_RING - 1u, .tx_mask = BOARD_SVC_TX_RING - 1u},
+};
+
+static uart_t *uart_of(hal_uart_id_t id)
+{
+    return (unsigned)id < 2u ? &s_uart[id] : NULL;
+}
+
+static void nvic_enable(uint32_t irq)
+{
+    REG_WR(NVIC_ISER(irq / 32u), 1u << (irq % 32u));
+}
+
+static void nvic_pend(uint32_t irq)
+{
+    REG_WR(NVIC_ISPR(irq / 32u), 1u << (irq % 32u));
+}
+
+static void uart_hw_init(uart_t *u, uint32_t pclk_hz, uint32_t port, uint32_t tx_pin, uint32_t rx_pin)
+{
+    stm32_gpio_af(port, tx_pin, BOARD_UART_AF);
+    stm32_gpio_af(port, rx_pin, BOARD_UART_AF);
+    stm32_gpio_mode(port, rx_pin, GPIO_MODE_AF, GPIO_PULL_UP); /* idle high when unplugged */
+    REG_WR(USART_CR1(u->base), 0u);
+    REG_WR(USART_BRR(u->base), (pclk_hz + BOARD_UART_BAUD / 2u) / BOARD_UART_BAUD);
+    REG_WR(USART_CR2(u->base), 0u);
+    REG_WR(USART_CR3(u->base), 0u);
+    REG_WR(USART_CR1(u->base), USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE);
+    nvic_enable(u->irq);
+    nvic_pend(u->irq); /* a byte that arrived before RXNEIE is taken now */
+}
+
+void stm32_uart_init(void)
+{
+    REG_SET(RCC_APB2ENR, RCC_APB2ENR_USART1);
+    REG_SET(RCC_APB1ENR, RCC_APB1ENR_USART2);
+    cpu_dsb();
+    uart_hw_init(&s_uart[HAL_UART_CORE], stm32_pclk2_hz(), BOARD_CORE_UART_PORT, BOARD_CORE_UART_TX,
+                 BOARD_CORE_UART_RX);
+    uart_hw_init(&s_uart[HAL_UART_SERVICE], stm32_pclk1_hz(), BOARD_SVC_UART_PORT, BOARD_SVC_UART_TX,
+                 BOARD_SVC_UART_RX);
+}
+
+void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
+{
+    uart_t *u = uart_of(id);
+    if (u == NULL) {
+        return;
+    }
+    uint16_t head = u->rx_head;
+    uint16_t next = (uint16_t)((head + 1u) & u->rx_mask);
+    if (next == u->rx_tail) {
+        u->rx_overruns = u->rx_overruns + 1u;
+        return;
+    }
+    u->rx[head] = b;
+    u->rx_head = next;
+}
+
+static void uart_isr(hal_uart_id_t id)
+{
+    uart_t *u = &s_uart[id];
+    uint32_t sr = REG_RD(USART_SR(u->base));
+    /* The data register holds one byte; two rounds cover a byte landing
+     * while the first is stored. SR then DR read clears RXNE and ORE. */
+    for (unsigned k = 0; k < 2u && (sr & (USART_SR_RXNE | USART_SR_ORE)) != 0u; k++) {
+        uint8_t b = (uint8_t)REG_RD(USART_DR(u->base));
+        if ((sr & USART_SR_ORE) != 0u) {
+            u->rx_overruns = u->rx_overruns + 1u;
+        }
+        if ((sr & USART_SR_RXNE) != 0u) {
+            stm32_uart_rx_push(id, b);
+        }
+        sr = REG_RD(USART_SR(u->base));
+    }
+    if (u->capture) {
+        return;
+    }
+    /* TX: bounded by the ring size (on silicon by TXE, 1-2 bytes). */
+    uint16_t tail = u->tx_tail;
+    while (tail != u->tx_head && (sr & USART_SR_TXE) != 0u) {
+        REG_WR(USART_DR(u->base), u->tx[tail]);
+        tail = (uint16_t)((tail + 1u) & u->tx_mask);
+        sr = REG_RD(USART_SR(u->base));
+    }
+    u->tx_tail = tail;
+    if (tail == u->tx_head) {
+        REG_CLR(USART_CR1(u->base), USART_CR1_TXEIE);
+    }
+}
+
+void stm32_usart1_isr(void)
+{
+    uart_isr(HAL_UART_CORE);
+}
+
+void stm32_usart2_isr(void)
+{
+    uart_isr(HAL_UART_SERVICE);
+}
+
+size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
+{
+    uart_t *u = uart_of(id);
+    if (u == NULL) {
+        return 0;
+    }
+    uint16_t tail = u->rx_tail;
+    uint16_t head = u->rx_head;
+    size_t k = 0;
+    while (k < n && tail != head) {
+        buf[k++] = u->rx[tail];
+        tail = (uint16_t)((tail + 1u) & u->rx_mask);
+    }
+    u->rx_tail = tail;
+    return k;
+}
+
+size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
+{
+    uart_t *u = uart_of(id);
+    if (u == NULL || n == 0u) {
+        return 0;
+    }
+    uint16_t head = u->tx_head;
+    uint16_t tail = u->tx_tail;
+    size_t free_n = (size_t)((tail - head - 1u) & u->tx_mask);
+    size_t k = n < free_n ? n : free_n;
+    /* at most two contiguous runs */
+    size_t first = (size_t)u->tx_mask + 1u - head;
+    if (first > k) {
+        first = k;
+    }
+    memcpy(&u->tx[head], buf, first);
+    memcpy(&u->tx[0], &buf[first], k - first);
+    u->tx_head = (uint16_t)((head + k) & u->tx_mask);
+    if (k > 0u && !u->capture) {
+        uint32_t pm = cpu_irq_save(); /* CR1 read-modify-write against the ISR */
+        REG_SET(USART_CR1(u->base), USART_CR1_TXEIE);
+        cpu_irq_restore(pm);
+        nvic_pend(u->irq);
+    }
+    return k;
+}
+
+uint32_t hal_uart_rx_overruns(hal_uart_id_t id)
+{
+    const uart_t *u = uart_of(id);
+    return u != NULL ? u->rx_overruns : 0u;
+}
+
+void stm32_uart_tx_capture(hal_uart_id_t id, bool on)
+{
+    uart_t *u = uart_of(id);
+    if (u != NULL) {
+        u->capture = on;
+    }
+}
+
+size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap)
+{
+    uart_t *u = uart_of(id);
+    if (u == NULL) {
+        return 0;
+    }
+    size_t k = 0;
+    uint16_t tail = u->tx_tail;
+    while (k < cap && tail != u->tx_head) {
+        buf[k++] = u->tx[tail];
+        tail = (uint16_t)((tail + 1u) & u->tx_mask);
+    }
+    u->tx_tail = tail;
+    return k;
+}
+
+size_t stm32_uart_tx_pending(hal_uart_id_t id)
+{
+    const uart_t *u = uart_of(id);
+    return u != NULL ? (size_t)((u->tx_head - u->tx_tail) & u->tx_mask) : 0u;
+}
+
+size_t stm32_uart_rx_pending(hal_uart_id_t id)
+{
+    const uart_t *u = uart_of(id);
+    return u != NULL ? (size_t)((u->rx_head - u->rx_tail) & u->rx_mask) : 0u;
+}
+
+void stm32_idle_wait(void)
+{
+    uint32_t pm = cpu_irq_save();
+    if (stm32_uart_rx_pending(HAL_UART_CORE) == 0u && stm32_uart_rx_pending(HAL_UART_SERVICE) == 0u) {
+        cpu_wfi();
+    }
+    cpu_irq_restore(pm);
+}

@@ -1,0 +1,238 @@
+/* SPDX-License-Identifier: MIT */
+#include "fake_regs.h"
+
+#include "stm32f4/regs.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+fake_t g_fake;
+
+typedef struct {
+    uintptr_t base;
+    size_t size;
+    uint8_t *mem;
+} window_t;
+
+static uint8_t s_apb1[0x8000];
+static uint8_t s_apb2[0x5000];
+static uint8_t s_ahb1[0x4000];
+static uint8_t s_scs[0x100000];
+static uint8_t s_flash[0x10000];
+static uint8_t s_uid[16];
+
+static const window_t s_win[] = {
+    {0x40000000u, sizeof(s_apb1), s_apb1}, {0x40010000u, sizeof(s_apb2), s_apb2},
+    {0x40020000u, sizeof(s_ahb1), s_ahb1}, {0xE0000000u, sizeof(s_scs), s_scs},
+    {FLASH_BASE, sizeof(s_flash), s_flash}, {UID_BASE, sizeof(s_uid), s_uid},
+};
+
+static unsigned s_key_state;
+static bool s_iwdg_access;
+static uint32_t s_busy_left;
+
+static uint8_t *at(uintptr_t addr, size_t n)
+{
+    for (size_t i = 0; i < sizeof(s_win) / sizeof(s_win[0]); i++) {
+        if (addr >= s_win[i].base && addr + n <= s_win[i].base + s_win[i].size) {
+            return &s_win[i].mem[addr - s_win[i].base];
+        }
+    }
+    fprintf(stderr, "fake: access to unmapped address 0x%08lx\n", (unsigned long)addr);
+    abort();
+}
+
+uint32_t fake_peek(uintptr_t addr)
+{
+    uint32_t v;
+    memcpy(&v, at(addr, 4), 4);
+    return v;
+}
+
+void fake_poke(uintptr_t addr, uint32_t v)
+{
+    memcpy(at(addr, 4), &v, 4);
+}
+
+void fake_reset(void)
+{
+    memset(&g_fake, 0, sizeof(g_fake));
+    memset(s_apb1, 0, sizeof(s_apb1));
+    memset(s_apb2, 0, sizeof(s_apb2));
+    memset(s_ahb1, 0, sizeof(s_ahb1));
+    memset(s_scs, 0, sizeof(s_scs));
+    memset(s_flash, 0xFF, sizeof(s_flash));
+    memset(s_uid, 0, sizeof(s_uid));
+    s_key_state = 0;
+    s_iwdg_access = false;
+    s_busy_left = 0;
+    fake_poke(FLASH_CR, FLASH_CR_LOCK); /* reset value: locked */
+    fake_poke(USART_SR(USART1_BASE), USART_SR_TXE);
+    fake_poke(USART_SR(USART2_BASE), USART_SR_TXE);
+}
+
+static int usart_index(uintptr_t base)
+{
+    return base == USART1_BASE ? 0 : base == USART2_BASE ? 1 : -1;
+}
+
+void fake_usart_rx(unsigned n, uint8_t b)
+{
+    uintptr_t base = n == 0u ? USART1_BASE : USART2_BASE;
+    g_fake.usart_rx[n][g_fake.usart_rx_len[n]++] = b;
+    fake_poke(USART_SR(base), fake_peek(USART_SR(base)) | USART_SR_RXNE);
+}
+
+static bool is_gpio(uintptr_t a)
+{
+    return a >= 0x40020000u && a < 0x40022400u;
+}
+
+uint32_t sb_fake_rd(uintptr_t addr)
+{
+    if (g_fake.gpio_absent && is_gpio(addr)) {
+        return 0u;
+    }
+    if (addr == FLASH_SR) {
+        uint32_t sr = fake_peek(FLASH_SR);
+        if (g_fake.flash_busy_stuck) {
+            return sr | FLASH_SR_BSY;
+        }
+        if (s_busy_left > 0u) {
+            s_busy_left--;
+            return sr | FLASH_SR_BSY;
+        }
+        return sr & ~FLASH_SR_BSY;
+    }
+    for (unsigned n = 0; n < 2u; n++) {
+        uintptr_t base = n == 0u ? USART1_BASE : USART2_BASE;
+        if (addr == USART_DR(base)) {
+            uint32_t v = 0;
+            if (g_fake.usart_rx_len[n] > 0u) {
+                v = g_fake.usart_rx[n][0];
+                memmove(g_fake.usart_rx[n], &g_fake.usart_rx[n][1], --g_fake.usart_rx_len[n]);
+            }
+            if (g_fake.usart_rx_len[n] == 0u) {
+                fake_poke(USART_SR(base), fake_peek(USART_SR(base)) & ~(USART_SR_RXNE | USART_SR_ORE));
+            }
+            return v;
+        }
+    }
+    return fake_peek(addr);
+}
+
+uint8_t sb_fake_rd8(uintptr_t addr)
+{
+    return *at(addr, 1);
+}
+
+static void flash_cr_write(uint32_t v)
+{
+    uint32_t cr = fake_peek(FLASH_CR);
+    if ((cr & FLASH_CR_LOCK) != 0u) {
+        return; /* writes ignored while locked */
+    }
+    if ((v & FLASH_CR_STRT) != 0u && (v & FLASH_CR_SER) != 0u) {
+        uint32_t snb = (v >> 3) & 0xFu;
+        if (g_fake.erase_error) {
+            fake_poke(FLASH_SR, fake_peek(FLASH_SR) | FLASH_SR_WRPERR);
+        } else if (snb < 4u) {
+            memset(at(FLASH_BASE + snb * FLASH_SECTOR_16K, FLASH_SECTOR_16K), 0xFF, FLASH_SECTOR_16K);
+            g_fake.erases++;
+        }
+        s_busy_left = g_fake.erase_busy_reads;
+    }
+    fake_poke(FLASH_CR, v & ~FLASH_CR_STRT);
+}
+
+void sb_fake_wr(uintptr_t addr, uint32_t v)
+{
+    if (g_fake.gpio_absent && is_gpio(addr)) {
+        return;
+    }
+    if (addr >= FLASH_BASE && addr < FLASH_BASE + sizeof(s_flash)) {
+        uint32_t cr = fake_peek(FLASH_CR);
+        if ((cr & FLASH_CR_PG) == 0u || (cr & FLASH_CR_LOCK) != 0u) {
+            fake_poke(FLASH_SR, fake_peek(FLASH_SR) | FLASH_SR_PGSERR);
+            return;
+        }
+        fake_poke(addr, fake_peek(addr) & v); /* programming only clears bits */
+        return;
+    }
+    switch (addr) {
+    case FLASH_KEYR:
+        if (s_key_state == 0u && v == FLASH_KEY1) {
+            s_key_state = 1u;
+        } else if (s_key_state == 1u && v == FLASH_KEY2) {
+            fake_poke(FLASH_CR, fake_peek(FLASH_CR) & ~FLASH_CR_LOCK);
+            s_key_state = 0u;
+        } else {
+            s_key_state = 0u;
+        }
+        return;
+    case FLASH_CR:
+        flash_cr_write(v);
+        return;
+    case FLASH_SR:
+        fake_poke(FLASH_SR, fake_peek(FLASH_SR) & ~v); /* rc_w1 */
+        return;
+    case IWDG_KR:
+        if (v == IWDG_KEY_START) {
+            g_fake.iwdg_started = true;
+        } else if (v == IWDG_KEY_ACCESS) {
+            s_iwdg_access = true;
+        } else if (v == IWDG_KEY_RELOAD) {
+            g_fake.iwdg_reloads++;
+            s_iwdg_access = false;
+        }
+        return;
+    case IWDG_PR:
+    case IWDG_RLR:
+        if (s_iwdg_access) {
+            fake_poke(addr, v);
+        }
+        return;
+    case RCC_CR:
+        if ((v & RCC_CR_HSEON) != 0u && !g_fake.hse_fail) {
+            v |= RCC_CR_HSERDY;
+        }
+        if ((v & RCC_CR_PLLON) != 0u && !g_fake.pll_fail) {
+            v |= RCC_CR_PLLRDY;
+        }
+        fake_poke(addr, v);
+        return;
+    case RCC_CFGR:
+        fake_poke(addr, (v & ~RCC_CFGR_SWS_MASK) | ((v & 3u) << 2));
+        return;
+    default:
+        break;
+    }
+    if (addr >= NVIC_ISER(0) && addr < NVIC_ISER(8)) { /* write 1 to set */
+        fake_poke(addr, fake_peek(addr) | v);
+        return;
+    }
+    if (addr >= NVIC_ICER(0) && addr < NVIC_ICER(8)) { /* write 1 to clear enable */
+        uintptr_t iser = addr - NVIC_ICER(0) + NVIC_ISER(0);
+        fake_poke(iser, fake_peek(iser) & ~v);
+        return;
+    }
+    if (addr >= NVIC_ISPR(0) && addr < NVIC_ISPR(8)) {
+        fake_poke(addr, fake_peek(addr) | v);
+        return;
+    }
+    if (is_gpio(addr) && (addr & 0x3FFu) == 0x18u) { /* BSRR -> ODR */
+        uintptr_t odr = addr - 0x18u + 0x14u;
+        uint32_t o = fake_peek(odr);
+        o |= v & 0xFFFFu;
+        o &= ~(v >> 16);
+        fake_poke(odr, o);
+        return;
+    }
+    int u = usart_index(addr - 0x04u);
+    if (u >= 0) { /* DR write: transmitted */
+        g_fake.usart_tx[u][g_fake.usart_tx_len[u]++] = (uint8_t)v;
+        return;
+    }
+    fake_poke(addr, v);
+}

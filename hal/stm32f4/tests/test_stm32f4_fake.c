@@ -1,0 +1,439 @@
+/* SPDX-License-Identifier: MIT */
+/* Host tests of the stm32f4 drivers against the register fake (label
+ * mcu-fake): what QEMU does not model (RCC, GPIO, TIM1/8 encoders, PWM,
+ * IWDG, flash controller, UID) plus the UART rings. Expected values are
+ * hand-computed from RM0090 and board.h. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "fake_regs.h"
+#include "stm32f4/board.h"
+#include "stm32f4/internal.h"
+#include "stm32f4/regs.h"
+
+static int setup(void **state)
+{
+    (void)state;
+    fake_reset();
+    return 0;
+}
+
+static void test_clock_pll_ok(void **state)
+{
+    (void)state;
+    assert_true(stm32_clock_init());
+    assert_int_equal(stm32_sysclk_hz(), 168000000u);
+    assert_int_equal(stm32_pclk1_hz(), 42000000u);
+    assert_int_equal(stm32_pclk2_hz(), 84000000u);
+    assert_int_equal(fake_peek(FLASH_ACR) & 0xFu, 5u);
+    /* PLLCFGR: M 8, N 336 << 6, P 2 (0), SRC HSE, Q 7 << 24 */
+    assert_int_equal(fake_peek(RCC_PLLCFGR), 8u | (336u << 6) | (1u << 22) | (7u << 24));
+    assert_int_equal(fake_peek(RCC_CFGR) & 3u, 2u);
+    assert_int_equal(fake_peek(SYST_RVR), 167999u);
+    assert_int_equal(fake_peek(SYST_CSR), 7u);
+}
+
+static void test_clock_hse_fails_bounded(void **state)
+{
+    (void)state;
+    g_fake.hse_fail = true;
+    assert_false(stm32_clock_init()); /* returns: the wait is bounded */
+    assert_int_equal(stm32_sysclk_hz(), BOARD_HSI_HZ);
+    assert_int_equal(fake_peek(RCC_CFGR), 0u);
+    assert_int_equal(fake_peek(RCC_CR) & (RCC_CR_HSEON | RCC_CR_PLLON), 0u);
+    assert_int_equal(fake_peek(SYST_RVR), 15999u);
+}
+
+static void test_clock_pll_fails_bounded(void **state)
+{
+    (void)state;
+    g_fake.pll_fail = true;
+    assert_false(stm32_clock_init());
+    assert_int_equal(stm32_sysclk_hz(), BOARD_HSI_HZ);
+    assert_int_equal(stm32_pclk2_hz(), BOARD_HSI_HZ);
+}
+
+static void test_time_from_systick(void **state)
+{
+    (void)state;
+    uint32_t t0 = hal_time_ms();
+    for (int i = 0; i < 25; i++) {
+        stm32_systick_isr();
+    }
+    assert_int_equal(hal_time_ms() - t0, 25u);
+}
+
+static void test_outputs_pin_map(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    /* PC0..PC5 outputs; NCMD (PC0) open-drain, released (high) at boot */
+    assert_int_equal(fake_peek(GPIO_MODER(PORT_C)) & 0xFFFu, 0x555u);
+    assert_int_equal(fake_peek(GPIO_OTYPER(PORT_C)) & 0x3Fu, 0x01u);
+    assert_int_equal(fake_peek(GPIO_ODR(PORT_C)) & 0x3Fu, 0x01u);
+    hal_output_set(HAL_OUT_NCMD, true); /* driven low */
+    hal_output_set(HAL_OUT_SWEEP, true);
+    hal_output_set(HAL_OUT_BEEPER, true);
+    assert_int_equal(fake_peek(GPIO_ODR(PORT_C)) & 0x3Fu, 0x22u);
+    hal_output_set(HAL_OUT_NCMD, false);
+    hal_output_set(HAL_OUT_SWEEP, false);
+    assert_int_equal(fake_peek(GPIO_ODR(PORT_C)) & 0x3Fu, 0x21u);
+    hal_output_set(HAL_OUT_COUNT, true); /* out of range: ignored */
+    assert_int_equal(fake_peek(GPIO_ODR(PORT_C)) & 0x3Fu, 0x21u);
+}
+
+static void test_inputs_active_low(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    /* PD0..PD7 inputs with pull-ups */
+    assert_int_equal(fake_peek(GPIO_MODER(PORT_D)) & 0xFFFFu, 0u);
+    assert_int_equal(fake_peek(GPIO_PUPDR(PORT_D)) & 0xFFFFu, 0x5555u);
+    fake_poke(GPIO_IDR(PORT_D), 0xFFFFu);
+    assert_int_equal(hal_input_read(), 0u);
+    fake_poke(GPIO_IDR(PORT_D), 0xFF7Au); /* PD0, PD2, PD7 low */
+    assert_int_equal(hal_input_read(), 0x85u);
+    assert_int_equal(hal_input_invalid(), 0u);
+}
+
+static void test_gpio_absent_reads_idle(void **state)
+{
+    (void)state;
+    g_fake.gpio_absent = true; /* QEMU 7.2 */
+    stm32_io_init();
+    assert_false(stm32_gpio_modelled());
+    assert_int_equal(hal_input_read(), 0u);
+    hal_drive_status_t st;
+    hal_drive_status(HAL_WHEEL_LEFT, &st);
+    assert_false(st.fault);
+    uint32_t sn[3];
+    hal_serial_number(sn);
+    assert_true((sn[0] | sn[1] | sn[2]) != 0u);
+}
+
+static void test_serial_from_uid(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    fake_poke(UID_BASE, 0x00350021u);
+    fake_poke(UID_BASE + 4u, 0x3136470Fu);
+    fake_poke(UID_BASE + 8u, 0x33383533u);
+    uint32_t sn[3];
+    hal_serial_number(sn);
+    assert_int_equal(sn[0], 0x00350021u);
+    assert_int_equal(sn[1], 0x3136470Fu);
+    assert_int_equal(sn[2], 0x33383533u);
+    fake_poke(UID_BASE, 0u);
+    fake_poke(UID_BASE + 4u, 0u);
+    fake_poke(UID_BASE + 8u, 0u);
+    hal_serial_number(sn);
+    assert_true((sn[0] | sn[1] | sn[2]) != 0u);
+}
+
+static void test_speed_to_duty(void **state)
+{
+    (void)state;
+    /* period 4200 at 1000 mm/s */
+    assert_int_equal(stm32_speed_to_duty(0), 0u);
+    assert_int_equal(stm32_speed_to_duty(1000 * 65536), 4200u);
+    assert_int_equal(stm32_speed_to_duty(500 * 65536), 2100u);
+    assert_int_equal(stm32_speed_to_duty(-250 * 65536), 1050u);
+    assert_int_equal(stm32_speed_to_duty(65536 / 5), 1u); /* 0.2 mm/s -> 0.84, rounds to 1 */
+    assert_int_equal(stm32_speed_to_duty(65536 / 10), 0u); /* 0.42 rounds to 0 */
+    assert_int_equal(stm32_speed_to_duty(2000 * 65536), 4200u); /* saturates */
+    assert_int_equal(stm32_speed_to_duty(INT32_MIN), 4200u);
+}
+
+static void test_drive_outputs(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    stm32_motor_init();
+    assert_int_equal(fake_peek(TIM_ARR(TIM4_BASE)), 4199u);
+    assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 0u);
+    assert_int_equal(fake_peek(GPIO_ODR(PORT_B)) & (1u << 12), 0u); /* disabled at boot */
+    hal_drive_enable(true);
+    hal_drive_set_speed(HAL_WHEEL_LEFT, 500 * 65536);
+    hal_drive_set_speed(HAL_WHEEL_RIGHT, -250 * 65536);
+    assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 2100u);
+    assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 1050u);
+    uint32_t odr = fake_peek(GPIO_ODR(PORT_B));
+    assert_true((odr & (1u << 0)) != 0u);  /* left forward */
+    assert_true((odr & (1u << 1)) == 0u);  /* right reverse */
+    assert_true((odr & (1u << 12)) != 0u); /* enabled */
+    hal_drive_enable(false);
+    assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 0u);
+    assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 0u);
+    assert_int_equal(fake_peek(GPIO_ODR(PORT_B)) & (1u << 12), 0u);
+}
+
+static void test_motors_safe(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    stm32_motor_init();
+    hal_drive_enable(true);
+    hal_drive_set_speed(HAL_WHEEL_LEFT, 800 * 65536);
+    hal_drive_set_speed(HAL_WHEEL_RIGHT, 800 * 65536);
+    stm32_motors_safe();
+    assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 0u);
+    assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 0u);
+    assert_int_equal(fake_peek(GPIO_ODR(PORT_B)) & ((1u << 12) | (1u << 6) | (1u << 7)), 0u);
+    /* PB6/PB7 forced from AF (2) to output (1) */
+    assert_int_equal((fake_peek(GPIO_MODER(PORT_B)) >> 12) & 0xFu, 0x5u);
+}
+
+static void test_drive_fault_input(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    stm32_motor_init();
+    fake_poke(GPIO_IDR(PORT_B), 0xFFFFu & ~(1u << 15)); /* right driver pulls FAULT low */
+    hal_drive_status_t l, r;
+    hal_drive_status(HAL_WHEEL_LEFT, &l);
+    hal_drive_status(HAL_WHEEL_RIGHT, &r);
+    assert_true(l.online && !l.fault);
+    assert_true(r.online && r.fault);
+}
+
+static void test_encoder_mode_and_wrap(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    stm32_motor_init();
+    assert_int_equal(fake_peek(TIM_SMCR(TIM1_BASE)) & 7u, 3u); /* encoder mode 3 */
+    assert_int_equal(fake_peek(TIM_SMCR(TIM8_BASE)) & 7u, 3u);
+    assert_int_equal(fake_peek(TIM_ARR(TIM1_BASE)), 0xFFFFu);
+    assert_int_equal(fake_peek(TIM_CR1(TIM1_BASE)) & 1u, 1u);
+    fake_poke(TIM_CNT(TIM1_BASE), 100u);
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_LEFT), 100u);
+    fake_poke(TIM_CNT(TIM1_BASE), 65530u); /* 106 counts backwards through 0 */
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_LEFT), (uint32_t)-6);
+    fake_poke(TIM_CNT(TIM1_BASE), 20u); /* 26 forward through the wrap */
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_LEFT), 20u);
+    fake_poke(TIM_CNT(TIM8_BASE), 30000u);
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_RIGHT), 30000u);
+    fake_poke(TIM_CNT(TIM8_BASE), 60000u); /* +30000, then 30000 more: 32-bit keeps growing */
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_RIGHT), 60000u);
+    fake_poke(TIM_CNT(TIM8_BASE), 24464u);
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_RIGHT), 90000u);
+}
+
+static void test_iwdg(void **state)
+{
+    (void)state;
+    hal_watchdog_start(100u); /* LSI 32 kHz / 4 = 8 kHz: 800 ticks */
+    assert_true(g_fake.iwdg_started);
+    assert_int_equal(fake_peek(IWDG_PR), 0u);
+    assert_int_equal(fake_peek(IWDG_RLR), 800u);
+    assert_int_equal(g_fake.iwdg_reloads, 1u);
+    hal_watchdog_kick();
+    assert_int_equal(g_fake.iwdg_reloads, 2u);
+    hal_watchdog_start(1000u); /* 8000 > 4095: /8 -> 4000 */
+    assert_int_equal(fake_peek(IWDG_PR), 1u);
+    assert_int_equal(fake_peek(IWDG_RLR), 4000u);
+    hal_watchdog_start(100000u); /* beyond /256: clamped */
+    assert_int_equal(fake_peek(IWDG_PR), 6u);
+    assert_int_equal(fake_peek(IWDG_RLR), 4095u);
+}
+
+static void test_reset_cause(void **state)
+{
+    (void)state;
+    fake_poke(RCC_CSR, RCC_CSR_IWDGRSTF | RCC_CSR_LSION);
+    stm32_reset_cause_latch();
+    assert_true(hal_watchdog_caused_reset());
+    assert_true((fake_peek(RCC_CSR) & RCC_CSR_RMVF) != 0u);
+    fake_poke(RCC_CSR, 0u);
+    stm32_reset_cause_latch();
+    assert_false(hal_watchdog_caused_reset());
+}
+
+static void test_nvm_write_read(void **state)
+{
+    (void)state;
+    const uint8_t rec[10] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+    fake_poke(FLASH_SECTOR2, 0x12345678u); /* slot B holds an old record */
+    fake_poke(FLASH_SECTOR2 + 0x100u, 0u);
+    assert_int_equal(hal_nvm_slot_size(), 16384u);
+    assert_int_equal(hal_nvm_write(HAL_NVM_SLOT_A, rec, sizeof(rec)), 0);
+    assert_int_equal(g_fake.erases, 1u);
+    uint8_t back[16];
+    assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_A, 0, back, sizeof(back)), 0);
+    assert_memory_equal(back, rec, sizeof(rec));
+    for (size_t i = sizeof(rec); i < sizeof(back); i++) {
+        assert_int_equal(back[i], 0xFFu); /* tail of the last word stays erased */
+    }
+    assert_int_equal(fake_peek(FLASH_SECTOR2), 0x12345678u); /* other slot untouched */
+    assert_true((fake_peek(FLASH_CR) & FLASH_CR_LOCK) != 0u); /* locked again */
+    /* slot B: erase first, then program */
+    assert_int_equal(hal_nvm_write(HAL_NVM_SLOT_B, rec, 4), 0);
+    assert_int_equal(fake_peek(FLASH_SECTOR2), 0x04030201u);
+    assert_int_equal(fake_peek(FLASH_SECTOR2 + 0x100u), 0xFFFFFFFFu);
+    uint8_t one;
+    assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_B, 3, &one, 1), 0);
+    assert_int_equal(one, 4u);
+}
+
+static void test_nvm_bounds(void **state)
+{
+    (void)state;
+    uint8_t b[4] = {0};
+    assert_true(hal_nvm_read(HAL_NVM_SLOT_A, 16383, b, 2) < 0);
+    assert_true(hal_nvm_read((hal_nvm_slot_t)2, 0, b, 1) < 0);
+    assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_A, 16380, b, 4), 0);
+    static uint8_t big[16385];
+    assert_true(hal_nvm_write(HAL_NVM_SLOT_A, big, sizeof(big)) < 0);
+    assert_int_equal(g_fake.erases, 0u);
+}
+
+static void test_nvm_errors_bounded(void **state)
+{
+    (void)state;
+    const uint8_t rec[8] = {0};
+    g_fake.flash_busy_stuck = true;
+    assert_true(hal_nvm_write(HAL_NVM_SLOT_A, rec, sizeof(rec)) < 0);
+    assert_true((fake_peek(FLASH_CR) & FLASH_CR_LOCK) != 0u);
+    g_fake.flash_busy_stuck = false;
+    g_fake.erase_error = true;
+    assert_true(hal_nvm_write(HAL_NVM_SLOT_A, rec, sizeof(rec)) < 0);
+    assert_true((fake_peek(FLASH_CR) & FLASH_CR_LOCK) != 0u);
+}
+
+static void test_nvm_erase_wait_kicks_watchdog(void **state)
+{
+    (void)state;
+    const uint8_t rec[4] = {0xAA, 0xBB, 0xCC, 0xDD};
+    g_fake.erase_busy_reads = 10000u; /* a long erase */
+    assert_int_equal(hal_nvm_write(HAL_NVM_SLOT_A, rec, sizeof(rec)), 0);
+    assert_true(g_fake.iwdg_reloads >= 2u); /* every 4096 polls */
+    assert_int_equal(fake_peek(FLASH_SECTOR1), 0xDDCCBBAAu);
+}
+
+static void test_uart_init(void **state)
+{
+    (void)state;
+    assert_true(stm32_clock_init());
+    stm32_io_init();
+    stm32_uart_init();
+    assert_int_equal(fake_peek(USART_BRR(USART1_BASE)), 729u); /* 84 MHz / 115200 */
+    assert_int_equal(fake_peek(USART_BRR(USART2_BASE)), 365u); /* 42 MHz / 115200 */
+    uint32_t cr1 = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE;
+    assert_int_equal(fake_peek(USART_CR1(USART1_BASE)), cr1);
+    assert_int_equal(fake_peek(NVIC_ISER(1)), (1u << 5) | (1u << 6)); /* IRQ 37, 38 */
+    /* PA9/PA10 AF7 */
+    assert_int_equal((fake_peek(GPIO_AFR(PORT_A, 9u)) >> 4) & 0xFFu, 0x77u);
+    assert_int_equal((fake_peek(GPIO_MODER(PORT_A)) >> 18) & 0xFu, 0xAu);
+}
+
+static void test_uart_rx_ring(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    stm32_uart_init();
+    uint8_t drain[64];
+    while (hal_uart_read(HAL_UART_CORE, drain, sizeof(drain)) > 0u) {
+    }
+    uint32_t ovr0 = hal_uart_rx_overruns(HAL_UART_CORE);
+    fake_usart_rx(0, 0x50);
+    stm32_usart1_isr();
+    fake_usart_rx(0, 0x01);
+    stm32_usart1_isr();
+    uint8_t buf[8];
+    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, sizeof(buf)), 2u);
+    assert_int_equal(buf[0], 0x50u);
+    assert_int_equal(buf[1], 0x01u);
+    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, sizeof(buf)), 0u);
+    /* hardware overrun is counted */
+    fake_usart_rx(0, 0x33);
+    fake_poke(USART_SR(USART1_BASE), fake_peek(USART_SR(USART1_BASE)) | USART_SR_ORE);
+    stm32_usart1_isr();
+    assert_int_equal(hal_uart_rx_overruns(HAL_UART_CORE) - ovr0, 1u);
+    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, 1), 1u);
+    /* ring: 1023 usable bytes, the rest counted */
+    for (unsigned i = 0; i < 1030u; i++) {
+        stm32_uart_rx_push(HAL_UART_CORE, (uint8_t)i);
+    }
+    assert_int_equal(stm32_uart_rx_pending(HAL_UART_CORE), 1023u);
+    assert_int_equal(hal_uart_rx_overruns(HAL_UART_CORE) - ovr0, 1u + 7u);
+    size_t got = 0;
+    uint8_t b64[64];
+    size_t n;
+    while ((n = hal_uart_read(HAL_UART_CORE, b64, sizeof(b64))) > 0u) {
+        for (size_t k = 0; k < n; k++) {
+            assert_int_equal(b64[k], (uint8_t)(got + k));
+        }
+        got += n;
+    }
+    assert_int_equal(got, 1023u);
+    /* the service UART has its own ring */
+    fake_usart_rx(1, 0x7E);
+    stm32_usart2_isr();
+    assert_int_equal(hal_uart_read(HAL_UART_SERVICE, buf, sizeof(buf)), 1u);
+    assert_int_equal(buf[0], 0x7Eu);
+}
+
+static void test_uart_tx_queue(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    stm32_uart_init();
+    static const uint8_t msg[5] = {0x50, 0x01, 0x00, 0x02, 0x53};
+    assert_int_equal(hal_uart_write(HAL_UART_CORE, msg, sizeof(msg)), 5u);
+    assert_true((fake_peek(USART_CR1(USART1_BASE)) & USART_CR1_TXEIE) != 0u);
+    assert_true((fake_peek(NVIC_ISPR(1)) & (1u << 5)) != 0u); /* pended for QEMU */
+    assert_int_equal(g_fake.usart_tx_len[0], 0u);             /* nothing sent from the loop */
+    stm32_usart1_isr();
+    assert_int_equal(g_fake.usart_tx_len[0], 5u);
+    assert_memory_equal(g_fake.usart_tx[0], msg, 5);
+    assert_int_equal(fake_peek(USART_CR1(USART1_BASE)) & USART_CR1_TXEIE, 0u);
+    /* full ring: 255 of 300 taken, never blocks; TXE low -> ISR sends nothing */
+    static uint8_t big[300];
+    for (size_t i = 0; i < sizeof(big); i++) {
+        big[i] = (uint8_t)i;
+    }
+    fake_poke(USART_SR(USART1_BASE), 0u);
+    assert_int_equal(hal_uart_write(HAL_UART_CORE, big, sizeof(big)), 255u);
+    assert_int_equal(hal_uart_write(HAL_UART_CORE, big, 1), 0u);
+    stm32_usart1_isr();
+    assert_int_equal(g_fake.usart_tx_len[0], 5u);
+    fake_poke(USART_SR(USART1_BASE), USART_SR_TXE);
+    stm32_usart1_isr();
+    assert_int_equal(g_fake.usart_tx_len[0], 5u + 255u);
+    assert_memory_equal(&g_fake.usart_tx[0][5], big, 255);
+    assert_int_equal(hal_uart_write((hal_uart_id_t)7, msg, 1), 0u);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_clock_pll_ok, setup),
+        cmocka_unit_test_setup(test_clock_hse_fails_bounded, setup),
+        cmocka_unit_test_setup(test_clock_pll_fails_bounded, setup),
+        cmocka_unit_test_setup(test_time_from_systick, setup),
+        cmocka_unit_test_setup(test_outputs_pin_map, setup),
+        cmocka_unit_test_setup(test_inputs_active_low, setup),
+        cmocka_unit_test_setup(test_gpio_absent_reads_idle, setup),
+        cmocka_unit_test_setup(test_serial_from_uid, setup),
+        cmocka_unit_test_setup(test_speed_to_duty, setup),
+        cmocka_unit_test_setup(test_drive_outputs, setup),
+        cmocka_unit_test_setup(test_motors_safe, setup),
+        cmocka_unit_test_setup(test_drive_fault_input, setup),
+        cmocka_unit_test_setup(test_encoder_mode_and_wrap, setup),
+        cmocka_unit_test_setup(test_iwdg, setup),
+        cmocka_unit_test_setup(test_reset_cause, setup),
+        cmocka_unit_test_setup(test_nvm_write_read, setup),
+        cmocka_unit_test_setup(test_nvm_bounds, setup),
+        cmocka_unit_test_setup(test_nvm_errors_bounded, setup),
+        cmocka_unit_test_setup(test_nvm_erase_wait_kicks_watchdog, setup),
+        cmocka_unit_test_setup(test_uart_init, setup),
+        cmocka_unit_test_setup(test_uart_rx_ring, setup),
+        cmocka_unit_test_setup(test_uart_tx_queue, setup),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,53 @@
+# SPDX-License-Identifier: MIT
+# Host side of the stm32f4 backend (docs/porting.md):
+#  * mcu-fake: the driver sources compiled on the host against the register
+#    fake (hal/stm32f4/tests), always built;
+#  * qemu: the cross-built images run in qemu-system-arm -M netduinoplus2.
+#    The images come from the cross build (cmake --preset arm-stm32f4 &&
+#    cmake --build build-stm32f4) in SB_FW_DIR; a test exits 77 (skipped)
+#    when QEMU or an image is missing, unless SB_REQUIRE_QEMU=1 is set.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+set(SB_STM32F4_DIR ${PROJECT_SOURCE_DIR}/hal/stm32f4)
+
+add_executable(test_stm32f4_fake
+  ${SB_STM32F4_DIR}/tests/test_stm32f4_fake.c
+  ${SB_STM32F4_DIR}/tests/fake_regs.c
+  ${SB_STM32F4_DIR}/src/clock.c ${SB_STM32F4_DIR}/src/gpio.c ${SB_STM32F4_DIR}/src/uart.c
+  ${SB_STM32F4_DIR}/src/motor.c ${SB_STM32F4_DIR}/src/iwdg.c ${SB_STM32F4_DIR}/src/flash.c
+  ${SB_STM32F4_DIR}/src/board.c)
+target_compile_definitions(test_stm32f4_fake PRIVATE SB_MCU_FAKE=1)
+target_include_directories(test_stm32f4_fake PRIVATE ${SB_STM32F4_DIR}/include
+  ${SB_STM32F4_DIR}/tests ${CMOCKA_INCLUDE})
+target_link_libraries(test_stm32f4_fake PRIVATE sb_hal_api sb_warnings ${CMOCKA_LIB})
+add_test(NAME mcu_fake.stm32f4 COMMAND test_stm32f4_fake)
+set_tests_properties(mcu_fake.stm32f4 PROPERTIES LABELS mcu-fake TIMEOUT 60)
+
+set(SB_FW_DIR "${PROJECT_SOURCE_DIR}/build-stm32f4/hal/stm32f4" CACHE PATH
+    "Folder with the cross-built stm32f4 images (slambase-*.elf) for the QEMU tests")
+find_program(SB_QEMU_SYSTEM_ARM qemu-system-arm)
+if(NOT SB_QEMU_SYSTEM_ARM)
+  set(SB_QEMU_SYSTEM_ARM "")
+endif()
+set(SB_QEMU_RUN ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu.py)
+
+add_test(NAME qemu.selftest
+  COMMAND ${SB_QEMU_RUN} image --qemu "${SB_QEMU_SYSTEM_ARM}" --elf ${SB_FW_DIR}/slambase-selftest.elf
+          --icount --timeout 60)
+set_tests_properties(qemu.selftest PROPERTIES LABELS qemu TIMEOUT 90 SKIP_RETURN_CODE 77
+  FAIL_REGULAR_EXPRESSION "FAIL|FAULT")
+
+add_test(NAME qemu.bench
+  COMMAND ${SB_QEMU_RUN} image --qemu "${SB_QEMU_SYSTEM_ARM}" --elf ${SB_FW_DIR}/slambase-bench.elf
+          --icount --timeout 120)
+set_tests_properties(qemu.bench PROPERTIES LABELS "qemu;bench" TIMEOUT 150 SKIP_RETURN_CODE 77
+  FAIL_REGULAR_EXPRESSION "FAULT|bench: FAIL")
+
+add_test(NAME qemu.pty
+  COMMAND ${SB_QEMU_RUN} pty --qemu "${SB_QEMU_SYSTEM_ARM}" --elf ${SB_FW_DIR}/slambase-fw-qemu.elf
+          --basectl $<TARGET_FILE:basectl> --timeout 400
+          -- ${PROJECT_SOURCE_DIR}/tests/integration/test_pty.py --no-plant --vectors ${SB_SHARED_DIR}/vectors/frames.tsv)
+set_tests_properties(qemu.pty PROPERTIES LABELS qemu TIMEOUT 450 SKIP_RETURN_CODE 77)
+
+add_test(NAME qemu.size_report
+  COMMAND ${SB_QEMU_RUN} size --elf ${SB_FW_DIR}/slambase-fw.elf)
+set_tests_properties(qemu.size_report PROPERTIES LABELS "qemu;size" TIMEOUT 30 SKIP_RETURN_CODE 77)

@@ -1,0 +1,162 @@
+/* SPDX-License-Identifier: MIT */
+/* QEMU instruction-count benchmark (SB_QEMU), run with -icount shift=0:
+ * netduinoplus2's TIM2 then counts one tick per guest instruction
+ * (qemu-cortex-m.md §8.2), so the image measures itself exactly.
+ *
+ *  exchange: SET_V_AND_GET_DEADRECKON (frames.tsv E7) from the first request
+ *            byte entering the RX ring (the ISR's push) to the last answer
+ *            byte queued in the TX ring, interrupts masked, TX captured;
+ *  tick:     an app_step pass that runs the 10 ms control tick (wheels
+ *            commanded by the exchange), minus an idle pass;
+ *  health:   a pass that runs tick and the 100 ms health evaluation.
+ * Prints the figures; exits 0 (a benchmark, not a gate). */
+#include "fwtest.h"
+#include "slambase/app.h"
+#include "stm32f4/regs.h"
+
+#include "selftest_vectors.h"
+
+#define TARGET_EXCHANGE 1200u
+#define TARGET_TICK 1500u
+#define ROUNDS 8u
+
+static app_t s_app;
+static uint8_t s_out[64];
+
+static uint32_t cnt(void)
+{
+    return REG_RD(TIM_CNT(TIM2_BASE));
+}
+
+static void counter_init(void)
+{
+    REG_SET(RCC_APB1ENR, RCC_APB1ENR_TIM2);
+    REG_WR(TIM_PSC(TIM2_BASE), 0u);
+    REG_WR(TIM_ARR(TIM2_BASE), 0xFFFFFFFFu);
+    REG_WR(TIM_EGR(TIM2_BASE), TIM_EGR_UG);
+    REG_WR(TIM_CR1(TIM2_BASE), TIM_CR1_CEN);
+}
+
+static bool tick_due(void)
+{
+    return (int32_t)(hal_time_ms() - s_app.next_tick_ms) >= 0;
+}
+
+static bool health_due(void)
+{
+    return (int32_t)(hal_time_ms() - s_app.next_health_ms) >= 0;
+}
+
+static void report(const char *name, uint32_t min, uint32_t max, uint32_t target)
+{
+    fw_puts("BENCH ");
+    fw_puts(name);
+    fw_puts(" insns min=");
+    fw_putu(min);
+    fw_puts(" max=");
+    fw_putu(max);
+    if (target != 0u) {
+        fw_puts(" target<=");
+        fw_putu(target);
+        fw_puts(max <= target ? " (within)" : " (OVER)");
+    }
+    fw_puts("\n");
+}
+
+typedef struct {
+    uint32_t min, max;
+} range_t;
+
+static void add(range_t *r, uint32_t v)
+{
+    if (v < r->min) {
+        r->min = v;
+    }
+    if (v > r->max) {
+        r->max = v;
+    }
+}
+
+int main(void)
+{
+    (void)stm32_board_init();
+    stm32_uart_tx_capture(HAL_UART_CORE, true);
+    counter_init();
+    app_init(&s_app, NULL, APP_WATCHDOG_MS);
+
+    /* settle 300 ms (power filter, first health evaluations) */
+    uint32_t t_start = hal_time_ms();
+    while ((uint32_t)(hal_time_ms() - t_start) < 300u) {
+        app_step(&s_app);
+        (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
+    }
+    uint32_t pm = cpu_irq_save();
+    uint32_t a = cnt();
+    uint32_t b = cnt();
+    cpu_irq_restore(pm);
+    uint32_t overhead = b - a; /* one counter read */
+
+    range_t ex = {UINT32_MAX, 0}, idle = {UINT32_MAX, 0}, tick = {UINT32_MAX, 0},
+            health = {UINT32_MAX, 0};
+    unsigned bad = 0;
+    for (unsigned r = 0; r < ROUNDS; r++) {
+        /* start right after a tick, so the exchange window holds none */
+        while (!tick_due()) {
+            app_step(&s_app);
+        }
+        app_step(&s_app);
+        (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
+
+        pm = cpu_irq_save();
+        uint32_t t0 = cnt();
+        for (size_t k = 0; k < sizeof(g_bench_setv); k++) {
+            stm32_uart_rx_push(HAL_UART_CORE, g_bench_setv[k]);
+        }
+        unsigned passes = 0;
+        while (stm32_uart_tx_pending(HAL_UART_CORE) < 22u && passes < 16u) {
+            app_step(&s_app);
+            passes++;
+        }
+        uint32_t t1 = cnt();
+        cpu_irq_restore(pm);
+        size_t n = stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
+        if (n != 22u || s_out[0] != 0x50u || s_out[1] != 18u || s_out[3] != 0x02u) {
+            bad++;
+        }
+        add(&ex, t1 - t0 - overhead);
+
+        /* idle pass, then the next passes that run a tick */
+        for (unsigned t = 0; t < 3u;) {
+            pm = cpu_irq_save(); /* freezes hal_time_ms for the pass */
+            bool due = tick_due();
+            bool hdue = health_due();
+            uint32_t p0 = cnt();
+            app_step(&s_app);
+            uint32_t p1 = cnt();
+            cpu_irq_restore(pm);
+            uint32_t c = p1 - p0 - overhead;
+            if (!due) {
+                add(&idle, c);
+            } else if (hdue) {
+                add(&health, c);
+                t++;
+            } else {
+                add(&tick, c);
+                t++;
+            }
+            (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
+        }
+    }
+    report("set_v_and_get_deadreckon_exchange", ex.min, ex.max, TARGET_EXCHANGE);
+    report("idle_pass", idle.min, idle.max, 0u);
+    report("pass_with_control_tick", tick.min, tick.max, 0u);
+    report("control_tick(pass-idle)", tick.min - idle.min, tick.max - idle.min, TARGET_TICK);
+    if (health.max != 0u) {
+        report("pass_with_tick_and_health", health.min, health.max, 0u);
+    }
+    fw_puts("stack high-water mark: ");
+    fw_putu(stm32_stack_high_water());
+    fw_puts(" bytes\n");
+    fw_puts(bad == 0u ? "bench: answers OK\n" : "bench: FAIL (bad answers)\n");
+    sh_exit(bad == 0u ? 0 : 1);
+}

@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
+"""CTest runner for the QEMU tests of the stm32f4 images (label qemu).
+
+    run_qemu.py image  --qemu Q --elf IMAGE.elf [--icount] [--timeout S]
+    run_qemu.py pty    --qemu Q --elf IMAGE.elf --basectl B -- test_pty.py args...
+    run_qemu.py size   --elf IMAGE.elf
+
+Exits 77 (CTest SKIP_RETURN_CODE) with one line saying why when
+qemu-system-arm or the cross-built image is missing; with SB_REQUIRE_QEMU=1
+(CI) the same condition is a failure (exit 1).
+"""
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def skip(why):
+    if os.environ.get("SB_REQUIRE_QEMU") == "1":
+        print(f"FAIL: {why} (SB_REQUIRE_QEMU=1)")
+        sys.exit(1)
+    print(f"SKIP: {why}")
+    sys.exit(77)
+
+
+def need(qemu, elf):
+    if qemu is not None and (not qemu or shutil.which(qemu) is None):
+        skip("qemu-system-arm not found (apt-get install qemu-system-arm)")
+    if not elf or not Path(elf).is_file():
+        skip(f"firmware image {elf} not built (cmake --preset arm-stm32f4 && "
+             "cmake --build build-stm32f4)")
+
+
+def qemu_base(qemu, elf):
+    return [qemu, "-M", "netduinoplus2", "-kernel", elf, "-display", "none", "-monitor", "none",
+            "-semihosting-config", "enable=on,target=native"]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("mode", choices=["image", "pty", "size"])
+    ap.add_argument("--qemu", default="")
+    ap.add_argument("--elf", required=True)
+    ap.add_argument("--icount", action="store_true")
+    ap.add_argument("--timeout", type=float, default=60.0)
+    ap.add_argument("--basectl", default="")
+    argv = sys.argv[1:]
+    rest = argv[argv.index("--") + 1:] if "--" in argv else []
+    a = ap.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
+    a.rest = rest
+
+    if a.mode == "size":
+        need(None, a.elf)
+        if shutil.which("arm-none-eabi-size") is None:
+            skip("arm-none-eabi-size not found")
+        return subprocess.call([str(HERE / "size_report.sh"), a.elf])
+
+    need(a.qemu, a.elf)
+    if a.mode == "image":
+        cmd = qemu_base(a.qemu, a.elf) + ["-serial", "null", "-serial", "null"]
+        if a.icount:
+            cmd += ["-icount", "shift=0,sleep=off"]
+        try:
+            p = subprocess.run(cmd, stdin=subprocess.DEVNULL, timeout=a.timeout)
+        except subprocess.TimeoutExpired:
+            print(f"FAIL: timeout after {a.timeout} s")
+            return 1
+        print(f"qemu exit status {p.returncode}")
+        return p.returncode
+
+    # pty: the unchanged integration test against the image behind a pty
+    env = dict(os.environ, SB_QEMU_BIN=a.qemu, SB_FW_IMAGE=a.elf)
+    cmd = [sys.executable] + a.rest + ["--sim", str(HERE / "qemu_sim.py"), "--basectl", a.basectl]
+    try:
+        return subprocess.run(cmd, env=env, stdin=subprocess.DEVNULL, timeout=a.timeout).returncode
+    except subprocess.TimeoutExpired:
+        print(f"FAIL: timeout after {a.timeout} s")
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
