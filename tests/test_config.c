@@ -365,7 +365,7 @@ static void test_CF_4_power_cut_after_every_byte_leaves_a_valid_record(void **st
     (void)state;
     config_image_defaults(&g_img);
     size_t full = config_record_encode(&g_img, 2u, g_rec, sizeof(g_rec));
-    for (size_t cut = 0; cut <= full; cut += (cut < 64u ? 1u : 7u)) {
+    for (size_t cut = 0; cut <= full; cut++) {
         hal_stub_reset();
         provision(HAL_NVM_SLOT_A, "250", 1u);
         boot_from_nvm();
