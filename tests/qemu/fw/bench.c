@@ -12,6 +12,8 @@
  * Prints the figures; exits 0 (a benchmark, not a gate). */
 #include "fwtest.h"
 #include "slambase/app.h"
+
+#include <string.h>
 #include "stm32f4/regs.h"
 
 #include "selftest_vectors.h"
@@ -21,6 +23,7 @@
 #define ROUNDS 8u
 
 static app_t s_app;
+static odom_t s_od;
 static uint8_t s_out[64];
 
 static uint32_t cnt(void)
@@ -147,6 +150,37 @@ int main(void)
             (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
         }
     }
+    /* Odometry alone (issue: exact odometry, target <= 400 per control tick):
+     * a moving robot, 50 and 60 counts per tick, default geometry. */
+    odom_cfg_t oc = {{10256024u, 10256024u}, 118 << 16, 800, 10u, 32u};
+    odom_init(&s_od, &oc, 0u, 0u, 0u);
+    odom_tick_in_t oin;
+    memset(&oin, 0, sizeof(oin));
+    range_t ot = {UINT32_MAX, 0}, orp = {UINT32_MAX, 0};
+    for (unsigned k = 0; k < 64u; k++) {
+        oin.count[0] += 50u;
+        oin.count[1] += 60u;
+        oin.now_ms += 10u;
+        oin.cmd_mm_s[0] = 78;
+        oin.cmd_mm_s[1] = 94;
+        pm = cpu_irq_save();
+        uint32_t o0 = cnt();
+        odom_tick(&s_od, &oin);
+        uint32_t o1 = cnt();
+        cpu_irq_restore(pm);
+        add(&ot, o1 - o0 - overhead);
+        if ((k % 8u) == 7u) {
+            odom_delta_t d;
+            pm = cpu_irq_save();
+            o0 = cnt();
+            odom_take_increment(&s_od, &d);
+            o1 = cnt();
+            cpu_irq_restore(pm);
+            add(&orp, o1 - o0 - overhead);
+        }
+    }
+    report("odom_tick", ot.min, ot.max, 400u);
+    report("odom_take_increment", orp.min, orp.max, 0u);
     report("set_v_and_get_deadreckon_exchange", ex.min, ex.max, TARGET_EXCHANGE);
     report("idle_pass", idle.min, idle.max, 0u);
     report("pass_with_control_tick", tick.min, tick.max, 0u);
