@@ -34,7 +34,10 @@ static int svc_call(bc_link_t *l, uint8_t cmd, const void *payload, size_t n, ch
         return bc_fail(BC_EXIT_MALFORMED, "malformed", "service answer is not a long frame");
     }
     if (ans.cmd == FRAME_CMD_ANS_RXERR) {
-        uint16_t code = ans.payload_len >= 2u ? (uint16_t)(b[0] | (b[1] << 8)) : 0u;
+        uint16_t code = 0u;
+        if (ans.payload_len >= 2u) {
+            code = (uint16_t)((unsigned)b[0] | ((unsigned)b[1] << 8));
+        }
         int rl = (int)(ans.payload_len >= 2u ? ans.payload_len - 2u : 0u);
         return bc_fail(BC_EXIT_ERRANS, frame_err_name(code), "rejected (0x%04X): %.*s", code, rl,
                        (const char *)&b[2]);
