@@ -205,13 +205,46 @@ static int64_t round_shift_s64(int64_t x, unsigned s)
     return -((-x + half) >> s);
 }
 
-/* floor(x / 2^s). */
-static int64_t floor_shift_s64(int64_t x, unsigned s)
+/* ---- divisions without __aeabi_ldivmod ---------------------------------- */
+/* A 64-bit '/' is a libgcc call on the Cortex-M4 (~60-120 instructions); the
+ * M4 divides 32 bits in one UDIV. These helpers give bit-identical results to
+ * sb_round_div_s64 / sb_floor_div_s64 for the divisors used here. */
+
+#define SMALL_DIV_MAX 0xFFFFU /* divisors of udiv_u64_small: [1, 2^16) */
+
+/* n / d, 1 <= d <= SMALL_DIV_MAX, any n: schoolbook long division in base
+ * 2^16 on 32-bit words (every partial dividend is < d * 2^16 <= 2^32). */
+static uint64_t udiv_u64_small(uint64_t n, uint32_t d)
 {
-    if (x >= 0) {
-        return x >> s;
+    uint32_t hi = (uint32_t)(n >> 32);
+    uint32_t lo = (uint32_t)n;
+    uint32_t q2 = hi / d;
+    uint32_t r = hi - q2 * d;
+    uint32_t t = (r << 16) | (lo >> 16);
+    uint32_t q1 = t / d; /* < 2^16 */
+    r = t - q1 * d;
+    t = (r << 16) | (lo & 0xFFFFU);
+    uint32_t q0 = t / d; /* < 2^16 */
+    return ((uint64_t)q2 << 32) | ((uint64_t)q1 << 16) | (uint64_t)q0;
+}
+
+/* sb_round_div_s64(num, d) (ties away from zero), 1 <= d <= SMALL_DIV_MAX. */
+static int64_t round_div_s64_small(int64_t num, uint32_t d)
+{
+    uint64_t half = d / 2U;
+    if (num >= 0) {
+        return (int64_t)udiv_u64_small((uint64_t)num + half, d);
     }
-    return -((-x + (INT64_C(1) << s) - 1) >> s);
+    return -(int64_t)udiv_u64_small((0U - (uint64_t)num) + half, d);
+}
+
+/* sb_floor_div_s64(num, d), 1 <= d <= SMALL_DIV_MAX. */
+static int64_t floor_div_s64_small(int64_t num, uint32_t d)
+{
+    if (num >= 0) {
+        return (int64_t)udiv_u64_small((uint64_t)num, d);
+    }
+    return -(int64_t)udiv_u64_small((0U - (uint64_t)num) + (d - 1U), d);
 }
 
 /* ---- sin / cos / degrees (OD-5) ----------------------------------------- */
@@ -252,7 +285,7 @@ int32_t odom_cos_q30(uint32_t theta_bam)
 static int32_t deg45_to_deg_q16(int64_t h45)
 {
     /* 2^32 bam = 360 deg = 360 * 2^16 deg Q16: deg_q16 = bam * 45 / 8192. */
-    int64_t deg = sb_round_div_s64(h45, 8192);
+    int64_t deg = round_shift_s64(h45, 13); /* = sb_round_div_s64(h45, 8192) */
     if (deg == -(int64_t)DEG180_Q16) {
         deg = DEG180_Q16; /* OD-6: -180 deg is sent as +180 deg */
     }
@@ -293,7 +326,9 @@ void odom_set_cfg(odom_t *o, const odom_cfg_t *cfg)
     /* dtheta_bam = (dR - dL) / (2R) * 2^32 / (2 pi) = diff_q16 * 2^30 / (pi R_q16).
      * In Q24: 2^54 / (pi R_q16) = (2^62 / pi) / (R_q16 * 2^8). For R >= 25 mm
      * this is < 2^32; relative rounding error < 3e-10. */
-    o->bam_per_mm_q24 = sb_round_div_s64(INV_PI_Q62, (int64_t)cfg->half_track_mm_q16 * 256);
+    int64_t f = sb_round_div_s64(INV_PI_Q62, (int64_t)cfg->half_track_mm_q16 * 256);
+    SB_ASSERT(f > 0 && f <= (int64_t)UINT32_MAX);
+    o->bam_per_mm_q24 = (uint32_t)f;
     o->count_mask = cfg->counter_bits >= 32U ? 0xFFFFFFFFU
                                              : (uint32_t)((1UL << cfg->counter_bits) - 1UL);
     o->w[0].prev_count &= o->count_mask;
@@ -314,89 +349,177 @@ void odom_init(odom_t *o, const odom_cfg_t *cfg, uint32_t count_l, uint32_t coun
 }
 
 /* ---- per tick ----------------------------------------------------------- */
+/* Cost (docs/odometry.md "Cost"): the hot path divides only in 32 bits (one
+ * M4 UDIV each) and multiplies 32 x 32 -> 64 (one SMULL/UMULL each); every
+ * operand below is proven to fit 32 bits. Rare out-of-range cases take an
+ * exact 64-bit path with the same result. */
 
-/* OD-1: signed difference modulo the counter width. */
-static int64_t count_delta(const odom_t *o, uint32_t now, uint32_t prev)
+/* OD-1: signed difference modulo the counter width, in
+ * [-2^(bits-1), 2^(bits-1)); *mag = |delta| (2^31 fits a u32). */
+static int32_t count_delta(const odom_t *o, uint32_t now, uint32_t prev, uint32_t *mag)
 {
     uint32_t d = (now - prev) & o->count_mask;
     uint32_t sign = (o->count_mask >> 1) + 1U;
     if ((d & sign) != 0U) {
-        return (int64_t)d - (int64_t)o->count_mask - 1;
+        uint32_t m = o->count_mask - d; /* <= sign - 1 < 2^31 */
+        *mag = m + 1U;
+        return -(int32_t)m - 1;
     }
-    return (int64_t)d;
+    *mag = d;
+    return (int32_t)d;
 }
 
 /* OD-2: |delta| > 2 * wheel_max * dt + 2 counts, compared in um Q16
- * (mm/s * ms = um). |delta| < 2^32, k < 2^30: no overflow. */
-static bool implausible(const odom_t *o, unsigned wheel, int64_t delta, uint32_t dt_ms)
+ * (mm/s * ms = um). 2 * wheel_max * dt <= 2e6, k < 2^30: no overflow. */
+static bool implausible(const odom_t *o, unsigned wheel, uint32_t mag, uint32_t dt_ms)
 {
-    uint64_t mag = (uint64_t)(delta < 0 ? -delta : delta);
     if (mag <= 2U) {
         return false;
     }
-    uint64_t travel_um_q16 = (mag - 2U) * o->cfg.um_per_count_q16[wheel];
-    uint64_t bound_um_q16 = 2U * (uint64_t)o->cfg.wheel_max_mm_s * dt_ms * 65536U;
+    uint64_t travel_um_q16 = (uint64_t)(mag - 2U) * o->cfg.um_per_count_q16[wheel];
+    uint64_t bound_um_q16 = (uint64_t)(2U * (uint32_t)o->cfg.wheel_max_mm_s * dt_ms) << 16;
     return travel_um_q16 > bound_um_q16;
 }
 
+/* OD-3/OD-9: add du to the exact um Q16 total and return the change of
+ * round(total / 1000) (ties away from zero), from the carried remainder
+ * rem = total - 1000 * round(total / 1000), in [-500, 500]. The result is
+ * bounded by the OD-2 limit: |return| <= 2020 mm Q16 < 2^27. */
+static int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16)
+{
+    int64_t total = w->total_um_q16 + du_um_q16;
+    w->total_um_q16 = total;
+    int64_t e = du_um_q16 + w->mm_rem_um_q16; /* total - 1000 * old round */
+    int64_t q;                                 /* floor((e + 500) / 1000) */
+    int32_t r;                                 /* (e + 500) - 1000 q, [0, 1000) */
+    if (e >= -INT64_C(2000000000) && e <= INT64_C(2000000000)) {
+        /* shifted by 2e9 = 1000 * 2e6 into [500, 4e9 + 500]: one UDIV */
+        uint32_t ux = (uint32_t)(int32_t)e + 2000000500U;
+        uint32_t uq = ux / 1000U;
+        r = (int32_t)(ux - uq * 1000U);
+        q = (int64_t)uq - 2000000;
+    } else {
+        q = floor_div_s64_small(e + 500, 1000U);
+        r = (int32_t)(e + 500 - q * 1000);
+    }
+    if (r == 0 && total < 0) { /* a tie below zero rounds away from zero, down */
+        q -= 1;
+        r = 1000;
+    }
+    w->mm_rem_um_q16 = r - 500;
+    return (int32_t)q;
+}
+
+/* sin and cos of a binary angle, Q30 (odom_sin_q30 / odom_cos_q30). */
+static void sin_cos_q30(uint32_t theta_bam, int32_t *s, int32_t *c)
+{
+    /* cos(t) = sin(t + quarter turn): same offset a, next quadrant */
+    uint32_t quadrant = theta_bam >> 30;
+    uint32_t a = theta_bam & 0x3FFFFFFFU;
+    uint32_t b = 0x40000000U - a;
+    bool odd = (quadrant & 1U) != 0U;
+    int32_t vs = sin_first_quadrant(odd ? b : a);
+    int32_t vc = sin_first_quadrant(odd ? a : b);
+    *s = (quadrant & 2U) != 0U ? -vs : vs;
+    *c = ((quadrant + 1U) & 2U) != 0U ? -vc : vc;
+}
+
+/* round(p / 2^15), ties away from zero, p = 32 x 32-bit product. */
+static int64_t round_shift15(int64_t p)
+{
+    if (p >= 0) {
+        return (p + 16384) >> 15;
+    }
+    return -((-p + 16384) >> 15);
+}
+
+/* a + b saturated, |b| < 2^44: one range test of a's high word on the
+ * common path (|a| < 2^63 - 2^44 cannot overflow). */
+static int64_t add_pos_s64(int64_t a, int64_t b)
+{
+    if ((uint32_t)((uint64_t)a >> 32) + 0x7FFFF000U < 0xFFFFE000U) {
+        return a + b;
+    }
+    return sat_add_s64(a, b);
+}
+
 /* Half-angle chord update (OD-4). d_mm_q16: per-wheel travel this tick,
- * |d| <= 2020 mm Q16 < 2^27 by the OD-2 bound and the config ranges. */
-static void integrate(odom_t *o, int64_t dl_mm_q16, int64_t dr_mm_q16)
+ * |d| <= 2020 mm Q16 < 2^27 by the OD-2 bound and the config ranges, so
+ * sum and diff are < 2^28. */
+static void integrate(odom_t *o, int32_t dl_mm_q16, int32_t dr_mm_q16)
 {
     if (dl_mm_q16 == 0 && dr_mm_q16 == 0) {
         return;
     }
-    int64_t sum = dl_mm_q16 + dr_mm_q16;  /* 2 ds, mm Q16 */
-    int64_t diff = dr_mm_q16 - dl_mm_q16; /* 2 R dtheta, mm Q16 */
+    int32_t sum = dl_mm_q16 + dr_mm_q16;  /* 2 ds, mm Q16 */
+    int32_t diff = dr_mm_q16 - dl_mm_q16; /* 2 R dtheta, mm Q16 */
 
     /* Heading in binary angle with the sub-LSB remainder carried, so the
-     * heading is exactly (sum of diffs) * factor over any number of ticks. */
-    int64_t acc = diff * (int64_t)o->bam_per_mm_q24 + o->theta_carry_q24;
-    int64_t dth_bam = floor_shift_s64(acc, THETA_CARRY_BITS);
-    o->theta_carry_q24 = acc - dth_bam * (INT64_C(1) << THETA_CARRY_BITS);
+     * heading is exactly (sum of diffs) * factor over any number of ticks.
+     * acc = dth_bam * 2^24 + carry with carry in [0, 2^24): dth_bam is the
+     * floor, carry the low 24 bits (two's complement via uint64). */
+    int64_t acc = (int64_t)diff * (int64_t)o->bam_per_mm_q24 + (int64_t)o->theta_carry_q24;
+    uint64_t uacc = (uint64_t)acc;
+    o->theta_carry_q24 = (uint32_t)uacc & ((UINT32_C(1) << THETA_CARRY_BITS) - 1U);
+    int64_t dth_bam = (int64_t)(uacc >> THETA_CARRY_BITS); /* < 2^40 */
+    if (acc < 0) {
+        dth_bam -= INT64_C(1) << (64 - THETA_CARRY_BITS); /* floor below zero */
+    }
 
     /* c = ds (1 - dtheta^2 / 24). The term only matters for small angles;
      * the clamp to a quarter turn keeps the products in range. */
-    int64_t dth_lim = dth_bam;
-    if (dth_lim > 0x40000000) {
+    int32_t dth_lim;
+    if (dth_bam > 0x40000000) {
         dth_lim = 0x40000000;
-    } else if (dth_lim < -0x40000000) {
+    } else if (dth_bam < -0x40000000) {
         dth_lim = -0x40000000;
+    } else {
+        dth_lim = (int32_t)dth_bam;
     }
-    int64_t rad_q30 = round_shift_s64(dth_lim * HALF_PI_Q30, 30);
-    int64_t sq_q30 = round_shift_s64(rad_q30 * rad_q30, 30);
-    int64_t chord = sum - sb_round_div_s64(sum * sq_q30, INT64_C(24) << 30); /* 2c, mm Q16 */
+    /* |rad| <= pi/2 * 2^30 < 2^31, sq in [0, 2.47 * 2^30] < 2^32 */
+    int32_t rad_q30 = (int32_t)round_shift_s64((int64_t)dth_lim * (int32_t)HALF_PI_Q30, 30);
+    uint32_t rad_mag = rad_q30 < 0 ? 0U - (uint32_t)rad_q30 : (uint32_t)rad_q30;
+    uint32_t sq_q30 = (uint32_t)(((uint64_t)rad_mag * rad_mag + (UINT64_C(1) << 29)) >> 30);
+    /* round(sum * sq / (24 * 2^30)), ties away from zero, on the magnitude:
+     * floor((m + 3 * 2^32) / (3 * 2^33)) = floor(floor((m + 3 * 2^32) / 2^33) / 3),
+     * the inner floor a shift, the outer a 32-bit division (m < 2^28 * 2^32,
+     * so the shifted value is < 2^27). */
+    uint32_t sum_mag = sum < 0 ? 0U - (uint32_t)sum : (uint32_t)sum;
+    uint32_t t = (uint32_t)(((uint64_t)sum_mag * sq_q30 + (UINT64_C(3) << 32)) >> 33);
+    int32_t corr = (int32_t)(t / 3U);
+    int32_t chord = sum - (sum < 0 ? -corr : corr); /* 2c, mm Q16 */
 
     uint32_t half = o->theta_bam + s64_to_u32_mod(dth_bam / 2);
-    /* (2c mm Q16) * (Q30) = c mm Q47 -> Q32: / 2^15. */
-    o->x_mm_q32 = sat_add_s64(o->x_mm_q32, round_shift_s64(chord * odom_cos_q30(half), 15));
-    o->y_mm_q32 = sat_add_s64(o->y_mm_q32, round_shift_s64(chord * odom_sin_q30(half), 15));
-    o->theta_bam += s64_to_u32_mod(dth_bam);
+    int32_t s;
+    int32_t c;
+    sin_cos_q30(half, &s, &c);
+    /* (2c mm Q16) * (Q30) = c mm Q47 -> Q32: / 2^15; |term| < 2^43. */
+    o->x_mm_q32 = add_pos_s64(o->x_mm_q32, round_shift15((int64_t)chord * c));
+    o->y_mm_q32 = add_pos_s64(o->y_mm_q32, round_shift15((int64_t)chord * s));
+    o->theta_bam += (uint32_t)(uacc >> THETA_CARRY_BITS); /* dth_bam mod 2^32 */
 }
 
-static void update_speed(odom_t *o, unsigned wheel)
+/* KI-8: round(d / dt) saturated to s32, d = position change in um Q16 over
+ * dt ms (um Q16 per ms = mm/s Q16). One UDIV when |d| + dt/2 < 2^32. */
+static int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms)
 {
-    odom_wheel_t *w = &o->w[wheel];
-    unsigned n = o->hist_n;
-    if (n < 3U) { /* KI-8: at least 2 ticks */
-        w->speed_mm_s_q16 = 0;
-        return;
+    uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + dt_ms / 2U;
+    uint64_t q;
+    if ((m >> 32) == 0U) {
+        q = (uint32_t)m / dt_ms;
+    } else if (dt_ms <= SMALL_DIV_MAX) {
+        q = udiv_u64_small(m, dt_ms);
+    } else {
+        q = m / dt_ms;
     }
-    unsigned slots = ODOM_SPEED_WINDOW_TICKS + 1U;
-    unsigned newest = o->hist_head;
-    unsigned oldest = (newest + slots - (n - 1U)) % slots;
-    uint32_t dt_ms = o->hist_ms[newest] - o->hist_ms[oldest];
-    if (dt_ms == 0U) {
-        w->speed_mm_s_q16 = 0;
-        return;
+    if (d >= 0) {
+        return q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q;
     }
-    /* um Q16 per ms = mm/s Q16 */
-    int64_t d = w->hist_um_q16[newest] - w->hist_um_q16[oldest];
-    w->speed_mm_s_q16 = sat_s32(sb_round_div_s64(d, (int64_t)dt_ms));
+    return q >= UINT64_C(0x80000000) ? INT32_MIN : -(int32_t)q;
 }
 
 static void update_fault(odom_wheel_t *w, const odom_tick_in_t *in, unsigned wheel,
-                         bool rejected, int64_t delta, uint32_t prev_tick_ms)
+                         bool rejected, int32_t delta, uint32_t prev_tick_ms)
 {
     uint32_t now = in->now_ms;
     bool event = false;
@@ -441,10 +564,11 @@ static void update_stall(odom_wheel_t *w, const odom_tick_in_t *in, unsigned whe
 {
     uint32_t now = in->now_ms;
     int32_t cmd = in->cmd_mm_s[wheel];
-    int64_t cmd_abs = cmd < 0 ? -(int64_t)cmd : (int64_t)cmd;
-    /* measured speed along the commanded direction, mm/s Q16 */
-    int64_t along = cmd < 0 ? -(int64_t)w->speed_mm_s_q16 : (int64_t)w->speed_mm_s_q16;
-    bool low = cmd_abs >= CMD_MIN_MM_S && along * 10 < cmd_abs * 65536;
+    /* measured speed along the commanded direction < 10 % of |command|:
+     * speed * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), 32 x 32 -> 64 bit */
+    int64_t v10 = (int64_t)w->speed_mm_s_q16 * 10;
+    int64_t c16 = (int64_t)cmd * 65536;
+    bool low = (cmd >= CMD_MIN_MM_S && v10 < c16) || (cmd <= -CMD_MIN_MM_S && v10 > c16);
 
     if (low) {
         if (!w->stall_cond_active) {
@@ -489,33 +613,49 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
         dt_ms = PLAUS_DT_MAX_MS;
     }
 
-    unsigned slots = ODOM_SPEED_WINDOW_TICKS + 1U;
-    o->hist_head = (uint8_t)((o->hist_head + 1U) % slots);
-    o->hist_ms[o->hist_head] = in->now_ms;
-    if (o->hist_n < slots) {
-        o->hist_n++;
+    const unsigned slots = ODOM_SPEED_WINDOW_TICKS + 1U;
+    unsigned newest = o->hist_head + 1U;
+    if (newest >= slots) {
+        newest = 0U;
     }
+    o->hist_head = (uint8_t)newest;
+    o->hist_ms[newest] = in->now_ms;
+    unsigned n = o->hist_n;
+    if (n < slots) {
+        n++;
+        o->hist_n = (uint8_t)n;
+    }
+    /* KI-8 window: oldest of the n samples, its time span */
+    unsigned oldest = newest + slots - (n - 1U);
+    if (oldest >= slots) {
+        oldest -= slots;
+    }
+    uint32_t win_ms = in->now_ms - o->hist_ms[oldest];
 
-    int64_t d_mm_q16[2];
+    bool speed_ok = n >= 3U && win_ms != 0U; /* KI-8: at least 2 ticks */
+
+    int32_t d_mm_q16[2];
     for (unsigned i = 0U; i < 2U; i++) {
         odom_wheel_t *w = &o->w[i];
         uint32_t count = in->count[i] & o->count_mask;
-        int64_t delta = count_delta(o, count, w->prev_count);
+        uint32_t mag;
+        int32_t delta = count_delta(o, count, w->prev_count, &mag);
         w->prev_count = count;
-        bool rejected = implausible(o, i, delta, dt_ms);
+        bool rejected = implausible(o, i, mag, dt_ms);
+        int64_t du = 0;
         if (rejected) {
             w->rejected_total++;
         } else {
             /* OD-3/OD-9: exact um Q16 total; the mm Q16 travel is the change
              * of round(total / 1000), so the remainder is carried and the
-             * integrated travel never drifts from the total by > 0.5 LSB. */
-            w->total_um_q16 += delta * (int64_t)o->cfg.um_per_count_q16[i];
+             * integrated travel never drifts from the total by > 0.5 LSB.
+             * k <= 10000 * 2^16 < 2^31: a signed 32 x 32 product. */
+            du = (int64_t)delta * (int32_t)o->cfg.um_per_count_q16[i];
         }
-        int64_t total_mm_q16 = sb_round_div_s64(w->total_um_q16, 1000);
-        d_mm_q16[i] = total_mm_q16 - w->total_mm_q16;
-        w->total_mm_q16 = total_mm_q16;
-        w->hist_um_q16[o->hist_head] = w->total_um_q16;
-        update_speed(o, i);
+        d_mm_q16[i] = travel_mm_q16(w, du);
+        int64_t total = w->total_um_q16;
+        w->hist_um_q16[newest] = total;
+        w->speed_mm_s_q16 = speed_ok ? speed_mm_s_q16(total - w->hist_um_q16[oldest], win_ms) : 0;
         update_fault(w, in, i, rejected, delta, prev_tick_ms);
         update_stall(w, in, i);
     }
@@ -548,10 +688,10 @@ void odom_take_increment(odom_t *o, odom_delta_t *out)
     } else if (rest45 >= TURN45 / 2) {
         rest45 -= TURN45;
     }
-    int64_t rest_bam = sb_floor_div_s64(rest45, 45);
+    int64_t rest_bam = floor_div_s64_small(rest45, 45U);
     o->theta_bam = s64_to_u32_mod(rest_bam);
     o->theta_sub45 = (int32_t)(rest45 - rest_bam * 45);
-    uint32_t rep_bam = s64_to_u32_mod(sb_round_div_s64((int64_t)out->dtheta_deg_q16 * 8192, 45));
+    uint32_t rep_bam = s64_to_u32_mod(round_div_s64_small((int64_t)out->dtheta_deg_q16 * 8192, 45U));
     if (saturated) {
         o->x_mm_q32 = 0; /* the excess beyond the s32 limits is discarded */
         o->y_mm_q32 = 0;

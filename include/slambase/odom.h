@@ -10,10 +10,11 @@
  *  - Integer only: poses X, Y are s64 mm Q32, heading a u32 binary angle
  *    (2^32 = one turn, CCW positive), sin/cos from a 1025-entry Q30
  *    quarter-wave table with linear interpolation (|err| <= 3e-7).
- *  - Cost bound: every function is O(1), no loops over data. odom_tick:
- *    <= 7 64-bit divisions, ~25 64-bit multiplies, 2 sin/cos look-ups
- *    (~420 instructions on x86-64 -O2, see docs/odometry.md);
- *    odom_take_increment: 3 64-bit divisions by constants, 2 look-ups (~180).
+ *  - Cost bound: every function is O(1), no loops over data. odom_tick's
+ *    common path has no 64-bit division: 32-bit divisions (M4 UDIV) of
+ *    values proven to fit, a carried mm remainder, 32 x 32 -> 64 multiplies
+ *    and one sin/cos look-up pair; exact 64-bit fallbacks only for
+ *    out-of-range inputs (measured cost: docs/odometry.md "Cost").
  *  - Pointers must be non-NULL and wheel indices 0 (left) or 1 (right):
  *    violations are programming errors (SB_ASSERT). Encoder data is untrusted
  *    input: implausible deltas are rejected and counted (OD-2), never asserted.
@@ -68,7 +69,8 @@ typedef struct {
 typedef struct {
     uint32_t prev_count;       /* last raw count (masked) */
     int64_t total_um_q16;      /* OD-9 cumulative signed travel, um Q16 */
-    int64_t total_mm_q16;      /* round(total_um_q16 / 1000): mm Q16 travel already integrated */
+    int32_t mm_rem_um_q16;     /* total_um_q16 - 1000 * round(total_um_q16 / 1000), [-500, 500]:
+                                  the remainder of the mm Q16 travel already integrated */
     uint32_t rejected_total;   /* OD-2 rejected deltas since power-up */
     uint32_t rej_ms[3];        /* times of the last three rejections (ring) */
     uint8_t rej_n;             /* number of valid entries in rej_ms (<= 3) */
@@ -89,13 +91,13 @@ typedef struct {
 /* Odometry instance. Private fields; the caller only allocates it. */
 typedef struct {
     odom_cfg_t cfg;
-    int64_t bam_per_mm_q24;    /* heading per (dR - dL) mm Q16 LSB, binary angle Q24 */
+    uint32_t bam_per_mm_q24;   /* heading per (dR - dL) mm Q16 LSB, binary angle Q24 (< 2^32 for R >= 25 mm) */
     uint32_t count_mask;
     int64_t x_mm_q32;          /* OD-4/OD-5 open increment */
     int64_t y_mm_q32;
     uint32_t theta_bam;
     int32_t theta_sub45;       /* heading residual below 1 bam, 1/45 bam units, [0, 45) */
-    int64_t theta_carry_q24;   /* sub-binary-angle remainder of the heading, [0, 2^24) */
+    uint32_t theta_carry_q24;  /* sub-binary-angle remainder of the heading, [0, 2^24) */
     uint32_t last_tick_ms;     /* OD-7 */
     uint32_t hist_ms[ODOM_SPEED_WINDOW_TICKS + 1U];
     uint8_t hist_head;         /* slot of the newest history sample */
