@@ -4,6 +4,7 @@
 #include "basectl.h"
 #include "basectl_service.h"
 
+#include "host_parse.h"
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -132,17 +133,7 @@ static bool parse_long(const char *s, long *v)
 
 static bool parse_double(const char *s, double *v)
 {
-    if (s == NULL || *s == '\0') {
-        return false;
-    }
-    char *end = NULL;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (errno != 0 || end == s || *end != '\0' || !isfinite(x)) {
-        return false;
-    }
-    *v = x;
-    return true;
+    return host_parse_double(s, v);
 }
 
 /* 32-bit code, hex (0x...) or decimal. */

@@ -2,6 +2,7 @@
 /* Scenario runner: see scenario.h and docs/simulator.md. */
 #include "scenario.h"
 
+#include "host_parse.h"
 #include <ctype.h>
 #include <stdarg.h>
 #include <errno.h>
@@ -23,17 +24,7 @@
 
 static bool num(const char *s, double *v)
 {
-    if (s == NULL || *s == '\0') {
-        return false;
-    }
-    char *end = NULL;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (errno != 0 || end == s || *end != '\0' || !isfinite(x)) {
-        return false;
-    }
-    *v = x;
-    return true;
+    return host_parse_double(s, v);
 }
 
 /* "1.5", "1.5s", "50ms" -> milliseconds */
