@@ -91,13 +91,6 @@ bool motion_fw_update_active(const motion_t *m)
     return m->fw_update;
 }
 
-bool motion_take_wd_expired(motion_t *m)
-{
-    bool e = m->wd_expired_event;
-    m->wd_expired_event = false;
-    return e;
-}
-
 bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wheel_mm_s_q16[2])
 {
     bool link_lost = false;
@@ -111,7 +104,6 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
             m->wd_expiries++;
         }
         m->have_cmd = false;
-        m->wd_expired_event = true;
     }
     /* MS-4: link liveness, RAMP stop and disarm until the next valid frame. */
     if (m->link_armed && sb_elapsed(now_ms, m->last_frame_ms, m->liveness_timeout_ms)) {

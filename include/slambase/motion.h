@@ -42,7 +42,6 @@ typedef struct {
     int32_t w_rad_s_q16;
     int32_t wheel_mm_s_q16[2];
     uint8_t restrict_mask;  /* last tick's MOTION_* mask */
-    bool wd_expired_event;  /* MS-2 expiry since the last motion_take_wd_expired */
     bool drive_enable;      /* torque on (false under DISABLE) */
     bool derate;            /* KI-4 halved limits */
 
@@ -92,7 +91,5 @@ bool motion_fw_update_active(const motion_t *m);
  * halved. Takes effect from the next command. */
 void motion_set_derate(motion_t *m, bool half);
 
-/* True once after each motion-watchdog expiry (SI-10 uses it). */
-bool motion_take_wd_expired(motion_t *m);
 
 #endif
