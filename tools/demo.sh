@@ -4,7 +4,10 @@
 # terminal and drives it with basectl through a short scripted session.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-BUILD=${BUILD:-build}
+BUILD=${BUILD:-build-demo}
+# shellcheck source=tools/install-deps.sh
+. tools/install-deps.sh
+sb_install_deps
 if [ ! -x "$BUILD/sim_host/slambase-sim" ] || [ ! -x "$BUILD/sim_host/basectl" ]; then
   cmake -S . -B "$BUILD" -DSB_BUILD_TESTS=OFF >/dev/null
   cmake --build "$BUILD" -j"$(nproc)" --target slambase-sim basectl >/dev/null

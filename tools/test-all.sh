@@ -10,21 +10,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 
-need=()
-[ -f /usr/include/cmocka.h ] || need+=(libcmocka-dev)
-[ -f /usr/include/ini.h ] || need+=(libinih-dev)
-command -v pkg-config >/dev/null || need+=(pkg-config)
-command -v cmake >/dev/null || need+=(cmake)
-command -v cc >/dev/null || need+=(gcc)
-command -v python3 >/dev/null || need+=(python3)
-if [ ${#need[@]} -gt 0 ]; then
-  if [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}"
-  else
-    echo "missing packages: ${need[*]} (install them: sudo apt-get install ${need[*]})" >&2
-    exit 1
-  fi
-fi
+# shellcheck source=tools/install-deps.sh
+. tools/install-deps.sh
+sb_install_deps tests
 
 # The firmware images for the QEMU tests (Cortex-M4 cross build).
 if command -v arm-none-eabi-gcc >/dev/null && [ "${SB_SKIP_FW:-0}" != 1 ]; then
@@ -32,6 +20,6 @@ if command -v arm-none-eabi-gcc >/dev/null && [ "${SB_SKIP_FW:-0}" != 1 ]; then
   cmake --build build-stm32f4 -j"$(nproc)"
 fi
 
-cmake -S . -B "$BUILD" -DSB_WERROR=ON ${SB_CMAKE_ARGS:-}
+cmake -S . -B "$BUILD" -DSB_WERROR=ON -DSB_BUILD_TESTS=ON ${SB_CMAKE_ARGS:-}
 cmake --build "$BUILD" -j"$(nproc)"
 ctest --test-dir "$BUILD" --output-on-failure -j2 ${SB_CTEST_ARGS:-}
