@@ -13,3 +13,16 @@ file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.
 add_executable(basectl ${SB_BASECTL_SRC})
 target_link_libraries(basectl PRIVATE sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)
+
+# ---- gpio: slambase-sim --gpio chip:LABEL[,map=FILE] (hal/linux/gpio_provider.c) ----
+if(TARGET sb_hal_linux_gpio)
+  target_link_libraries(slambase-sim PRIVATE sb_hal_linux_gpio)
+endif()
+# ---- end gpio ----
+
+# slambase-sim --motors can:IFACE, and a simulated CiA 402 drive on
+# SocketCAN (docs/linux-base.md).
+target_link_libraries(slambase-sim PRIVATE sb_hal_linux_can)
+add_executable(slambase-drive-sim drive_sim.c)
+target_link_libraries(slambase-drive-sim PRIVATE sb_hal_linux_can sb_warnings)
+target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)

@@ -7,6 +7,11 @@
 #include "scenario.h"
 #include "slambase/app.h"
 
+#ifdef SB_HAVE_GPIOD
+#include "gpio_provider.h"
+#endif
+#include "can_provider.h"
+
 #include <errno.h>
 #include <poll.h>
 #include <signal.h>
@@ -52,7 +57,12 @@ static void usage(FILE *f)
             "                (default: real time)\n"
             "  --odom FILE   scenario: the client's integrated odometry as CSV\n"
             "  --seed N      seed of the noise generators (default fixed)\n"
-            "  --verbose     scenario: also print health transitions\n");
+            "  --verbose     scenario: also print health transitions\n"
+            "  --gpio chip:LABEL[,map=FILE]  inputs and outputs on gpiochip LABEL\n"
+            "                (docs/linux-gpio.md); the plant keeps the wheels\n"
+            "  --motors can:IFACE[,nodes=1:2|nodes=1][,cpr=N][,circ=MM][,invert=l|r|lr]\n"
+            "                CiA 402 drives over SocketCAN instead of the simulated\n"
+            "                wheels (docs/linux-base.md); default --motors plant\n");
 }
 
 static app_t g_app;
@@ -112,6 +122,10 @@ int main(int argc, char **argv)
     bool sim_time = false;
     bool verbose = false;
     unsigned long long seed = 0;
+    const char *gpio_opt = NULL;
+    const char *motors_opt = NULL; /* NULL or "plant": simulated wheels */
+    static can_provider_t can_motors;
+    bool can_on = false;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--link") == 0 && i + 1 < argc) {
             link_path = argv[++i];
@@ -153,6 +167,10 @@ int main(int argc, char **argv)
                 fprintf(stderr, "slambase-sim: bad seed '%s'\n", argv[i]);
                 return 1;
             }
+        } else if (strcmp(argv[i], "--gpio") == 0 && i + 1 < argc) {
+            gpio_opt = argv[++i];
+        } else if (strcmp(argv[i], "--motors") == 0 && i + 1 < argc) {
+            motors_opt = argv[++i];
         } else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
             return 0;
@@ -247,6 +265,42 @@ int main(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
 
     hal_linux_provider_t pr = plant_provider(&g_plant);
+    if (gpio_opt != NULL) {
+#ifdef SB_HAVE_GPIOD
+        char gerr[300];
+        if (sb_gpio_provider_attach(gpio_opt, &pr, gerr, sizeof(gerr)) != 0) {
+            fprintf(stderr, "slambase-sim: %s\n", gerr);
+            hal_linux_uart_close();
+            return 2;
+        }
+#else
+        fprintf(stderr, "slambase-sim: --gpio: built without libgpiod (libgpiod-dev)\n");
+        hal_linux_uart_close();
+        return 2;
+#endif
+    }
+    if (motors_opt != NULL && strcmp(motors_opt, "plant") != 0) {
+        can_provider_cfg_t ccfg;
+        char cerr[300];
+        if (strncmp(motors_opt, "can:", 4) != 0) {
+            fprintf(stderr, "slambase-sim: --motors plant or can:IFACE[,...], not '%s'\n",
+                    motors_opt);
+            hal_linux_uart_close();
+            return 1;
+        }
+        if (can_provider_parse(motors_opt + 4, &ccfg, cerr, sizeof(cerr)) != 0) {
+            fprintf(stderr, "slambase-sim: %s\n", cerr);
+            hal_linux_uart_close();
+            return 1;
+        }
+        int crc = can_provider_open(&can_motors, &ccfg, hal_time_ms());
+        if (crc != 0) {
+            /* keeps retrying; the drives read offline until the bus works */
+            fprintf(stderr, "slambase-sim: %s: %s (retrying)\n", ccfg.ifname, strerror(-crc));
+        }
+        can_provider_attach(&can_motors, &pr);
+        can_on = true;
+    }
     hal_linux_set_provider(&pr);
     plant_step(&g_plant, hal_time_ms());
     app_init(&g_app, NULL, 1000u);
@@ -265,6 +319,9 @@ int main(int argc, char **argv)
                     g_app.pend_off < g_app.pend_len;
         (void)poll(pfds, 2, busy ? 0 : 1);
         plant_step(&g_plant, hal_time_ms());
+        if (can_on) {
+            can_provider_poll(&can_motors, hal_time_ms());
+        }
         app_step(&g_app);
         uint32_t now = hal_time_ms();
         if (truth != NULL && (int32_t)(now - next_truth) >= 0) {
@@ -286,6 +343,14 @@ int main(int argc, char **argv)
         (void)unlink(service_link);
     }
     hal_linux_uart_close();
+    if (can_on) {
+        char cdesc[400];
+        can_provider_describe(&can_motors, cdesc, sizeof(cdesc));
+        if (!quiet) {
+            fprintf(stderr, "slambase-sim: %s\n", cdesc);
+        }
+        can_provider_close(&can_motors);
+    }
     if (!quiet) {
         const frame_rx_stats_t *st = &g_app.core.rx.stats;
         const link_stats_t *ls = &g_app.core.link;

@@ -57,3 +57,108 @@ add_test(NAME scenario.bench_sim
           --sim $<TARGET_FILE:slambase-sim> --scenarios ${PROJECT_SOURCE_DIR}/sim_host/scenarios)
 set_tests_properties(scenario.bench_sim PROPERTIES LABELS "scenario;bench" TIMEOUT 300)
 # ---- end scenarios (sim_host) ----
+
+# ---- vm (linux backends) ----
+# CAN part (docs/linux-base.md): host unit tests of the CANopen master
+# (label unit-can, no VM) and the SocketCAN tests on Debian's kernel under
+# QEMU (label vm; skip with 77 when QEMU, busybox-static or the kernel
+# cannot be had; SB_REQUIRE_VM=1 makes a skip fail).
+add_executable(unit_canopen vm/can/unit_canopen.c)
+target_include_directories(unit_canopen PRIVATE ${PROJECT_SOURCE_DIR}/hal/linux)
+target_link_libraries(unit_canopen PRIVATE sb_hal_linux_can sb_warnings)
+target_compile_definitions(unit_canopen PRIVATE _GNU_SOURCE)
+add_test(NAME unit-can.canopen COMMAND unit_canopen)
+set_tests_properties(unit-can.canopen PROPERTIES LABELS unit-can TIMEOUT 60)
+
+set(SB_VM_CACHE "${CMAKE_BINARY_DIR}/vm-cache" CACHE PATH
+    "Downloaded kernel .debs and the prepared VM kernel (persistent path for CI)")
+# The guest programs are linked statically; sanitizer/fuzz/coverage builds
+# cannot link -static, so they register no VM tests.
+include(CheckCSourceCompiles)
+set(CMAKE_REQUIRED_LINK_OPTIONS -static)
+check_c_source_compiles("int main(void) { return 0; }" SB_CAN_LINK_STATIC)
+unset(CMAKE_REQUIRED_LINK_OPTIONS)
+if(SB_CAN_LINK_STATIC AND NOT SB_SANITIZE AND NOT SB_FUZZ AND NOT SB_COVERAGE)
+  add_executable(vm_drive_sim ${PROJECT_SOURCE_DIR}/sim_host/drive_sim.c)
+  add_executable(vm_can_test vm/can/vm_can_test.c)
+  foreach(t vm_drive_sim vm_can_test)
+    target_link_libraries(${t} PRIVATE sb_hal_linux_can sb_warnings)
+    target_compile_definitions(${t} PRIVATE _GNU_SOURCE)
+    target_link_options(${t} PRIVATE -static)
+  endforeach()
+  set(SB_VM_CAN_DIR ${CMAKE_CURRENT_SOURCE_DIR}/vm/can)
+  add_test(NAME vm.can.prepare COMMAND sh ${SB_VM_CAN_DIR}/prepare.sh ${SB_VM_CACHE})
+  set_tests_properties(vm.can.prepare PROPERTIES LABELS vm TIMEOUT 600
+                       SKIP_RETURN_CODE 77 FIXTURES_SETUP vmkernel_can)
+  foreach(t bringup hbloss emcy reboot)
+    add_test(NAME vm.can.${t}
+      COMMAND sh ${SB_VM_CAN_DIR}/vmtest.sh --cache ${SB_VM_CACHE} --name can-${t}
+              --lib ${SB_VM_CAN_DIR}/guest_lib.sh --script ${SB_VM_CAN_DIR}/guest_${t}.sh
+              --bin $<TARGET_FILE:vm_drive_sim> --bin $<TARGET_FILE:vm_can_test>)
+    set_tests_properties(vm.can.${t} PROPERTIES LABELS vm TIMEOUT 120
+                         SKIP_RETURN_CODE 77 FIXTURES_REQUIRED vmkernel_can)
+  endforeach()
+endif()
+# ---- end vm (linux backends) ----
+
+# ---- vm gpio (linux backends) ----
+# GPIO/UART part (docs/linux-gpio.md). Host unit tests (label unit-linux, no
+# VM): the map-file parser and provider against a fake gpio.h backend, the
+# termios2 rate selection and pty programming, and the HAL's reopen of a
+# vanished serial port. VM tests (label vm): Debian's kernel under QEMU with
+# an out-of-tree gpio-sim; each skips with 77 and a one-line reason when
+# QEMU, busybox-static, libgpiod or the kernel cannot be had, and fails
+# instead when SB_REQUIRE_VM=1 is set in the environment.
+set(SB_VM_GPIO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/vm)
+add_executable(gpio_unit_test vm/gpio_unit_test.c ${PROJECT_SOURCE_DIR}/hal/linux/gpio_provider.c)
+add_executable(uart_unit_test vm/uart_unit_test.c)
+add_executable(uart_reopen_test vm/uart_reopen_test.c)
+foreach(t gpio_unit_test uart_unit_test uart_reopen_test)
+  target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/hal/linux ${CMOCKA_INCLUDE})
+  target_link_libraries(${t} PRIVATE sb_hal_linux sb_warnings ${CMOCKA_LIB})
+  target_compile_definitions(${t} PRIVATE _GNU_SOURCE)
+endforeach()
+add_test(NAME unit-linux.gpio_map COMMAND gpio_unit_test)
+add_test(NAME unit-linux.uart_termios COMMAND uart_unit_test)
+add_test(NAME unit-linux.uart_reopen COMMAND uart_reopen_test)
+set_tests_properties(unit-linux.gpio_map unit-linux.uart_termios unit-linux.uart_reopen
+                     PROPERTIES LABELS unit-linux TIMEOUT 60)
+
+set(SB_VM_CACHE_GPIO "${CMAKE_BINARY_DIR}/vm-cache-gpio" CACHE PATH
+    "GPIO VM tests: downloaded kernel .debs, built gpio-sim.ko/irq_sim.ko (persistent path for CI)")
+include(CheckCSourceCompiles)
+set(CMAKE_REQUIRED_LINK_OPTIONS -static)
+check_c_source_compiles("int main(void) { return 0; }" SB_GPIO_LINK_STATIC)
+unset(CMAKE_REQUIRED_LINK_OPTIONS)
+set(SB_VM_GPIO_RUN sh ${SB_VM_GPIO_DIR}/gpio_vm.sh)
+add_test(NAME vm.gpio.prepare COMMAND ${SB_VM_GPIO_RUN} prepare --cache ${SB_VM_CACHE_GPIO})
+set_tests_properties(vm.gpio.prepare PROPERTIES LABELS vm TIMEOUT 600
+                     SKIP_RETURN_CODE 77 FIXTURES_SETUP vmkernel_gpio)
+find_library(SB_GPIOD_STATIC_LIB NAMES libgpiod.a)
+if(TARGET sb_hal_linux_gpio AND SB_GPIOD_STATIC_LIB AND SB_GPIO_LINK_STATIC AND NOT SB_SANITIZE AND NOT SB_FUZZ
+   AND NOT SB_COVERAGE)
+  # Guest program: static, libgpiod.a from libgpiod-dev (the imported
+  # pkg-config target names the .so, so the backend is compiled in here).
+  get_target_property(SB_GPIO_SRCS sb_hal_linux_gpio SOURCES)
+  list(TRANSFORM SB_GPIO_SRCS PREPEND ${PROJECT_SOURCE_DIR}/hal/)
+  add_executable(gpio_vm_test vm/gpio_vm_test.c ${SB_GPIO_SRCS})
+  target_include_directories(gpio_vm_test PRIVATE ${PROJECT_SOURCE_DIR}/hal/linux)
+  target_link_libraries(gpio_vm_test PRIVATE sb_hal_linux sb_warnings ${SB_GPIOD_STATIC_LIB})
+  target_compile_definitions(gpio_vm_test PRIVATE _GNU_SOURCE)
+  target_link_options(gpio_vm_test PRIVATE -static)
+  foreach(t debounce edges outputs e2e)
+    add_test(NAME vm.gpio.${t}
+      COMMAND ${SB_VM_GPIO_RUN} run --cache ${SB_VM_CACHE_GPIO} --case ${t}
+              --test $<TARGET_FILE:gpio_vm_test> --sim $<TARGET_FILE:slambase-sim>
+              --basectl $<TARGET_FILE:basectl>)
+    set_tests_properties(vm.gpio.${t} PROPERTIES LABELS vm TIMEOUT 150
+                         SKIP_RETURN_CODE 77 FIXTURES_REQUIRED vmkernel_gpio)
+  endforeach()
+else()
+  foreach(t debounce edges outputs e2e)
+    add_test(NAME vm.gpio.${t} COMMAND ${SB_VM_GPIO_RUN} skip
+             "libgpiod-dev (static libgpiod.a) or static linking not available in this build")
+    set_tests_properties(vm.gpio.${t} PROPERTIES LABELS vm SKIP_RETURN_CODE 77)
+  endforeach()
+endif()
+# ---- end vm gpio (linux backends) ----

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "hal_linux/hal_linux.h"
+#include "uart_termios.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -29,6 +30,8 @@ static struct {
     int svc_slave_fd;
     char nvm_dir[200]; /* "" = RAM only */
     hal_linux_uart_hooks_t hooks;
+    bool tty_mode;      /* g.fd belongs to g.tty (reopened after unplug) */
+    sb_tty_port_t tty;
 } g = {.fd = -1,
        .slave_fd = -1,
        .svc_fd = -1,
@@ -107,55 +110,16 @@ int hal_linux_service_fd(void)
     return g.svc_fd;
 }
 
-static speed_t baud_const(uint32_t baud)
-{
-    switch (baud) {
-    case 9600u:
-        return B9600;
-    case 19200u:
-        return B19200;
-    case 38400u:
-        return B38400;
-    case 57600u:
-        return B57600;
-    case 115200u:
-        return B115200;
-    case 230400u:
-        return B230400;
-    case 460800u:
-        return B460800;
-    case 921600u:
-        return B921600;
-    default:
-        return B0;
-    }
-}
-
+/* uart_termios.c: termios2 rates (256000 via BOTHER) and the reopen of a
+ * USB-serial adapter that went away. */
 int hal_linux_uart_open_tty(const char *path, uint32_t baud)
 {
-    speed_t sp = baud_const(baud);
-    if (sp == B0) {
-        return -EINVAL;
-    }
-    int fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK);
-    if (fd < 0) {
-        return -errno;
-    }
-    int rc = make_raw(fd);
-    struct termios t;
-    if (rc == 0 && tcgetattr(fd, &t) == 0) {
-        t.c_cflag &= (tcflag_t)~(CSTOPB | PARENB | CRTSCTS);
-        cfsetispeed(&t, sp);
-        cfsetospeed(&t, sp);
-        if (tcsetattr(fd, TCSANOW, &t) != 0) {
-            rc = -errno;
-        }
-    }
+    int rc = sb_tty_port_open(&g.tty, path, baud);
     if (rc != 0) {
-        close(fd);
         return rc;
     }
-    g.fd = fd;
+    g.fd = g.tty.fd;
+    g.tty_mode = true;
     return 0;
 }
 
@@ -166,7 +130,10 @@ int hal_linux_uart_fd(void)
 
 void hal_linux_uart_close(void)
 {
-    if (g.fd >= 0) {
+    if (g.tty_mode) {
+        sb_tty_port_close(&g.tty);
+        g.tty_mode = false;
+    } else if (g.fd >= 0) {
         close(g.fd);
     }
     if (g.slave_fd >= 0) {
@@ -196,7 +163,15 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
     if (id != HAL_UART_CORE || g.fd < 0 || n == 0u) {
         return 0;
     }
+    if (g.tty_mode && !sb_tty_port_ready(&g.tty, hal_time_ms())) {
+        return 0; /* unplugged: retried every SB_TTY_RETRY_MS */
+    }
     ssize_t r = read(g.fd, buf, n);
+    /* A hung-up tty reads 0 like an idle raw one: ask poll() which it is. */
+    if (g.tty_mode &&
+        ((r < 0 && sb_tty_err_gone(errno)) || (r == 0 && sb_tty_port_hung_up(&g.tty)))) {
+        sb_tty_port_lost(&g.tty, hal_time_ms());
+    }
     return r > 0 ? (size_t)r : 0u;
 }
 
@@ -212,10 +187,17 @@ size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
     if (id != HAL_UART_CORE || g.fd < 0 || n == 0u) {
         return 0;
     }
+    if (g.tty_mode && !sb_tty_port_ready(&g.tty, hal_time_ms())) {
+        return 0;
+    }
     ssize_t w = write(g.fd, buf, n);
     if (w < 0) {
-        if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
+        int e = errno;
+        if (e != EAGAIN && e != EWOULDBLOCK && e != EINTR) {
             g.tx_errors++;
+        }
+        if (g.tty_mode && sb_tty_err_gone(e)) {
+            sb_tty_port_lost(&g.tty, hal_time_ms());
         }
         return 0;
     }

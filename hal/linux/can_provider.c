@@ -1,0 +1,382 @@
+/* SPDX-License-Identifier: MIT */
+#include "can_provider.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int perr(char *err, size_t cap, const char *what, const char *val)
+{
+    if (err != NULL && cap > 0u) {
+        snprintf(err, cap, "--motors can: %s '%s'", what, val);
+    }
+    return -1;
+}
+
+static bool parse_u32(const char *s, uint32_t max, uint32_t *out)
+{
+    char *end = NULL;
+    errno = 0;
+    unsigned long v = strtoul(s, &end, 0);
+    if (errno != 0 || end == s || *end != '\0' || v > max) {
+        return false;
+    }
+    *out = (uint32_t)v;
+    return true;
+}
+
+/* "219.911" mm -> um, integer parsing (no float). */
+static bool parse_mm_um(const char *s, uint32_t *um)
+{
+    uint64_t v = 0;
+    unsigned frac = 0;
+    bool dot = false, digits = false;
+    for (const char *p = s; *p != '\0'; p++) {
+        if (*p == '.' && !dot) {
+            dot = true;
+        } else if (*p >= '0' && *p <= '9') {
+            if (dot && frac >= 3u) {
+                continue; /* below 1 um: dropped */
+            }
+            v = v * 10u + (uint64_t)(*p - '0');
+            frac += dot ? 1u : 0u;
+            digits = true;
+            if (v > 100000000000ull) {
+                return false;
+            }
+        } else {
+            return false;
+        }
+    }
+    for (; frac < 3u; frac++) {
+        v *= 10u;
+    }
+    if (!digits || v == 0u || v > 0xFFFFFFFFull) {
+        return false;
+    }
+    *um = (uint32_t)v;
+    return true;
+}
+
+int can_provider_parse(const char *spec, can_provider_cfg_t *cfg, char *err, size_t cap)
+{
+    memset(cfg, 0, sizeof(*cfg));
+    co_master_cfg_default(&cfg->co);
+    cfg->co.nodes = 2;
+    cfg->co.node[0].node_id = 1;
+    cfg->co.node[1].node_id = 2;
+    for (unsigned w = 0; w < 2u; w++) {
+        cfg->wheel_node[w] = (uint8_t)w;
+        cfg->wheel_axis[w] = 0;
+        cfg->counts_per_rev[w] = 4096u;
+        cfg->circumference_um[w] = 219911u;
+    }
+    char buf[256];
+    size_t spec_len = strlen(spec);
+    if (spec_len >= sizeof(buf)) {
+        return perr(err, cap, "specification too long", spec);
+    }
+    memcpy(buf, spec, spec_len + 1u);
+    char *save = NULL;
+    char *tok = strtok_r(buf, ",", &save);
+    size_t if_len = tok != NULL ? strlen(tok) : 0u;
+    if (tok == NULL || if_len == 0u || strchr(tok, '=') != NULL || if_len >= sizeof(cfg->ifname)) {
+        return perr(err, cap, "missing or bad interface name in", spec);
+    }
+    memcpy(cfg->ifname, tok, if_len + 1u);
+    bool swap = false;
+    while ((tok = strtok_r(NULL, ",", &save)) != NULL) {
+        char *val = strchr(tok, '=');
+        if (val != NULL) {
+            *val++ = '\0';
+        }
+        uint32_t u = 0;
+        if (strcmp(tok, "nodes") == 0 && val != NULL) {
+            char *colon = strchr(val, ':');
+            uint32_t a = 0, b = 0;
+            if (colon != NULL) {
+                *colon = '\0';
+                if (!parse_u32(val, 127, &a) || !parse_u32(colon + 1, 127, &b) || a == 0u ||
+                    b == 0u || a == b) {
+                    return perr(err, cap, "bad nodes=L:R (1..127, distinct) in", spec);
+                }
+                cfg->co.nodes = 2;
+                cfg->co.node[0].node_id = (uint8_t)a;
+                cfg->co.node[1].node_id = (uint8_t)b;
+                cfg->co.node[0].axes = cfg->co.node[1].axes = 1;
+            } else {
+                if (!parse_u32(val, 127, &a) || a == 0u) {
+                    return perr(err, cap, "bad nodes=N (1..127) in", spec);
+                }
+                cfg->co.nodes = 1;
+                cfg->co.node[0].node_id = (uint8_t)a;
+                cfg->co.node[0].axes = 2;
+            }
+        } else if (strcmp(tok, "cpr") == 0 && val != NULL) {
+            if (!parse_u32(val, 1u << 20, &u) || u == 0u) {
+                return perr(err, cap, "bad cpr (1..1048576)", val);
+            }
+            cfg->counts_per_rev[0] = cfg->counts_per_rev[1] = u;
+        } else if (strcmp(tok, "circ") == 0 && val != NULL) {
+            if (!parse_mm_um(val, &u)) {
+                return perr(err, cap, "bad circ (wheel circumference in mm)", val);
+            }
+            cfg->circumference_um[0] = cfg->circumference_um[1] = u;
+        } else if (strcmp(tok, "invert") == 0 && val != NULL) {
+            if (strspn(val, "lr") != strlen(val) || val[0] == '\0') {
+                return perr(err, cap, "bad invert (l, r or lr)", val);
+            }
+            cfg->invert[0] = strchr(val, 'l') != NULL;
+            cfg->invert[1] = strchr(val, 'r') != NULL;
+        } else if (strcmp(tok, "swap") == 0 && val == NULL) {
+            swap = true;
+        } else if (strcmp(tok, "axis2") == 0 && val != NULL) {
+            if (!parse_u32(val, 0x7FF, &u)) {
+                return perr(err, cap, "bad axis2 (object offset of axis 2, e.g. 0x800)", val);
+            }
+            cfg->co.node[0].axis_offset = cfg->co.node[1].axis_offset = (uint16_t)u;
+        } else if (strcmp(tok, "hb") == 0 && val != NULL) {
+            if (!parse_u32(val, 199, &u) || u < 10u) {
+                return perr(err, cap, "bad hb (drive heartbeat period 10..199 ms)", val);
+            }
+            cfg->co.hb_producer_ms = (uint16_t)u;
+        } else if (strcmp(tok, "hbc") == 0 && val != NULL) {
+            if (!parse_u32(val, 200, &u) || u < 20u) {
+                return perr(err, cap, "bad hbc (heartbeat timeout 20..200 ms, MS-8)", val);
+            }
+            cfg->co.hb_consumer_ms = (uint16_t)u;
+            cfg->co.drive_consumer_ms = (uint16_t)u;
+        } else if (strcmp(tok, "master") == 0 && val != NULL) {
+            if (!parse_u32(val, 127, &u) || u == 0u) {
+                return perr(err, cap, "bad master node id", val);
+            }
+            cfg->co.master_id = (uint8_t)u;
+        } else if (strcmp(tok, "noreset") == 0 && val == NULL) {
+            cfg->co.reset_on_start = false;
+        } else {
+            return perr(err, cap, "unknown option", tok);
+        }
+    }
+    if (cfg->co.hb_producer_ms >= cfg->co.hb_consumer_ms) {
+        return perr(err, cap, "hb must be below hbc in", spec);
+    }
+    if (cfg->co.nodes == 1u) {
+        cfg->wheel_node[0] = cfg->wheel_node[1] = 0;
+        cfg->wheel_axis[0] = 0;
+        cfg->wheel_axis[1] = 1;
+        if (swap) {
+            cfg->wheel_axis[0] = 1;
+            cfg->wheel_axis[1] = 0;
+        }
+    } else {
+        cfg->wheel_axis[0] = cfg->wheel_axis[1] = 0;
+        if (swap) {
+            cfg->wheel_node[0] = 1;
+            cfg->wheel_node[1] = 0;
+        }
+    }
+    for (unsigned i = 0; i < cfg->co.nodes; i++) {
+        if (cfg->co.node[i].node_id == cfg->co.master_id) {
+            return perr(err, cap, "a drive node id equals the master id in", spec);
+        }
+    }
+    return 0;
+}
+
+static void flush_tx(can_provider_t *cp, uint32_t now)
+{
+    co_frame_t f;
+    for (unsigned guard = 0; guard < CO_TXQ_LEN && co_master_pop_tx(&cp->co, &f); guard++) {
+        int rc = sc_send(&cp->bus, &f, now);
+        if (rc == -EAGAIN) {
+            co_master_unpop_tx(&cp->co); /* socket buffer full: next pass */
+            return;
+        }
+        if (rc != 0) {
+            cp->tx_dropped++; /* transport down: drop, the master re-syncs */
+        }
+    }
+}
+
+int can_provider_open(can_provider_t *cp, const can_provider_cfg_t *cfg, uint32_t now_ms)
+{
+    memset(cp, 0, sizeof(*cp));
+    cp->cfg = *cfg;
+    co_master_init(&cp->co, &cp->cfg.co);
+    int rc = sc_open(&cp->bus, cfg->ifname, now_ms);
+    co_master_start(&cp->co, now_ms);
+    flush_tx(cp, now_ms);
+    return rc;
+}
+
+void can_provider_close(can_provider_t *cp)
+{
+    sc_close(&cp->bus);
+}
+
+int can_provider_fd(const can_provider_t *cp)
+{
+    return sc_fd(&cp->bus);
+}
+
+void can_provider_poll(can_provider_t *cp, uint32_t now_ms)
+{
+    sc_service(&cp->bus, now_ms);
+    co_frame_t f;
+    for (unsigned n = 0; n < 64u; n++) {
+        int rc = sc_recv(&cp->bus, &f, now_ms);
+        if (rc <= 0) {
+            break;
+        }
+        co_master_rx(&cp->co, &f, now_ms);
+    }
+    co_master_step(&cp->co, now_ms);
+    flush_tx(cp, now_ms);
+}
+
+void can_provider_set_speed(void *ctx, hal_wheel_t w, int32_t mm_s_q16)
+{
+    can_provider_t *cp = ctx;
+    if ((unsigned)w < 2u) {
+        cp->speed_mm_s_q16[w] = mm_s_q16;
+    }
+}
+
+void can_provider_enable(void *ctx, bool on)
+{
+    can_provider_t *cp = ctx;
+    uint32_t now = hal_time_ms();
+    for (unsigned w = 0; w < 2u; w++) {
+        int32_t v = co_mm_s_q16_to_counts_s(cp->speed_mm_s_q16[w], cp->cfg.counts_per_rev[w],
+                                            cp->cfg.circumference_um[w]);
+        if (cp->cfg.invert[w]) {
+            v = v == INT32_MIN ? INT32_MAX : -v;
+        }
+        co_master_set_target(&cp->co, cp->cfg.wheel_node[w], cp->cfg.wheel_axis[w], v);
+    }
+    co_master_enable(&cp->co, on);
+    co_master_tick(&cp->co, now);
+    flush_tx(cp, now);
+}
+
+uint32_t can_provider_encoder(void *ctx, hal_wheel_t w)
+{
+    const can_provider_t *cp = ctx;
+    if ((unsigned)w >= 2u) {
+        return 0;
+    }
+    const co_axis_t *ax = &cp->co.node[cp->cfg.wheel_node[w]].axis[cp->cfg.wheel_axis[w]];
+    uint32_t c = (uint32_t)ax->position;
+    return cp->cfg.invert[w] ? 0u - c : c;
+}
+
+void can_provider_drive_status(void *ctx, hal_wheel_t w, hal_drive_status_t *out)
+{
+    const can_provider_t *cp = ctx;
+    memset(out, 0, sizeof(*out));
+    if ((unsigned)w >= 2u) {
+        return;
+    }
+    unsigned n = cp->cfg.wheel_node[w], a = cp->cfg.wheel_axis[w];
+    out->online = sc_usable(&cp->bus) && co_master_online(&cp->co, n);
+    out->fault = co_master_fault(&cp->co, n, a);
+    out->current = co_master_axis_state(&cp->co, n, a) == CO402_OPERATION_ENABLED;
+}
+
+hal_linux_provider_t can_provider_provider(can_provider_t *cp)
+{
+    hal_linux_provider_t p;
+    memset(&p, 0, sizeof(p));
+    p.ctx = cp;
+    p.set_speed = can_provider_set_speed;
+    p.enable = can_provider_enable;
+    p.encoder = can_provider_encoder;
+    p.drive_status = can_provider_drive_status;
+    return p;
+}
+
+void can_provider_describe(const can_provider_t *cp, char *buf, size_t cap)
+{
+    int k = snprintf(buf, cap, "can %s %s rx %u tx %u busy %u err %u busoff %u reopen %u",
+                     cp->cfg.ifname, sc_state_name(cp->bus.state), cp->bus.rx_frames,
+                     cp->bus.tx_frames, cp->bus.tx_busy, cp->bus.err_frames,
+                     cp->bus.bus_off_count, cp->bus.reopen_count);
+    for (unsigned i = 0; i < cp->co.cfg.nodes && k >= 0 && (size_t)k < cap; i++) {
+        const co_node_t *n = &cp->co.node[i];
+        k += snprintf(buf + k, cap - (size_t)k,
+                      "; node %u %s boots %u configs %u fails %u hblost %u emcy 0x%04X%s",
+                      cp->co.cfg.node[i].node_id, co_node_state_name(n->state), n->boot_count,
+                      n->config_count, n->config_fail, n->hb_lost, n->emcy_code,
+                      n->emcy_active ? " active" : "");
+    }
+}
+
+/* ---- composition with another provider (inputs, power, outputs) ---- */
+
+static uint32_t fw_inputs(void *ctx)
+{
+    const hal_linux_provider_t *b = &((can_provider_t *)ctx)->base;
+    return b->inputs != NULL ? b->inputs(b->ctx) : 0u;
+}
+
+static uint32_t fw_inputs_invalid(void *ctx)
+{
+    const hal_linux_provider_t *b = &((can_provider_t *)ctx)->base;
+    return b->inputs_invalid != NULL ? b->inputs_invalid(b->ctx) : 0u;
+}
+
+static bool fw_board_ok(void *ctx, unsigned board)
+{
+    const hal_linux_provider_t *b = &((can_provider_t *)ctx)->base;
+    return b->sensor_board_ok != NULL ? b->sensor_board_ok(b->ctx, board) : true;
+}
+
+static int16_t fw_temperature(void *ctx)
+{
+    const hal_linux_provider_t *b = &((can_provider_t *)ctx)->base;
+    return b->temperature_dc != NULL ? b->temperature_dc(b->ctx) : HAL_TEMP_NONE;
+}
+
+static void fw_power(void *ctx, hal_power_t *out)
+{
+    const hal_linux_provider_t *b = &((can_provider_t *)ctx)->base;
+    if (b->power != NULL) {
+        b->power(b->ctx, out);
+    }
+}
+
+static uint32_t fw_range(void *ctx, unsigned k)
+{
+    const hal_linux_provider_t *b = &((can_provider_t *)ctx)->base;
+    return b->range != NULL ? b->range(b->ctx, k) : 0u;
+}
+
+static uint8_t fw_dock_ir(void *ctx, unsigned p)
+{
+    const hal_linux_provider_t *b = &((can_provider_t *)ctx)->base;
+    return b->dock_ir != NULL ? b->dock_ir(b->ctx, p) : 0u;
+}
+
+static void fw_output(void *ctx, hal_output_t out, bool on)
+{
+    const hal_linux_provider_t *b = &((can_provider_t *)ctx)->base;
+    if (b->output != NULL) {
+        b->output(b->ctx, out, on);
+    }
+}
+
+void can_provider_attach(can_provider_t *cp, hal_linux_provider_t *pr)
+{
+    cp->base = *pr;
+    hal_linux_provider_t p = can_provider_provider(cp);
+    p.inputs = fw_inputs;
+    p.inputs_invalid = fw_inputs_invalid;
+    p.sensor_board_ok = fw_board_ok;
+    p.temperature_dc = fw_temperature;
+    p.power = fw_power;
+    p.range = fw_range;
+    p.dock_ir = fw_dock_ir;
+    p.output = fw_output;
+    *pr = p;
+}

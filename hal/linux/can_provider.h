@@ -1,0 +1,74 @@
+/* SPDX-License-Identifier: MIT */
+/* hal_linux provider for two wheels on CANopen CiA 402 drives over
+ * SocketCAN: either one dual-channel drive (nodes=N, axis 0 = left,
+ * axis 1 = right unless swapped) or two single-axis drives (nodes=L:R).
+ * Set-points are sent when the firmware calls enable(), which app.c does
+ * once per control tick after the two set_speed() calls (MS-8: every tick,
+ * zeros included). can_provider_poll() must run every main-loop pass.
+ * Only the drive members of the provider are filled in. */
+#ifndef HAL_LINUX_CAN_PROVIDER_H
+#define HAL_LINUX_CAN_PROVIDER_H
+
+#include "canopen.h"
+#include "socketcan.h"
+#include "hal_linux/hal_linux.h"
+
+#include <stddef.h>
+
+typedef struct {
+    char ifname[32];
+    co_master_cfg_t co;
+    /* per wheel (hal_wheel_t) */
+    uint8_t wheel_node[2];      /* index into co.node[] */
+    uint8_t wheel_axis[2];      /* axis of that node */
+    uint32_t counts_per_rev[2]; /* drive position counts per wheel revolution (<= 2^20) */
+    uint32_t circumference_um[2];
+    bool invert[2];             /* motor mounted mirrored: negate speed and counts */
+} can_provider_cfg_t;
+
+/* Parses "IFACE[,nodes=1:2|nodes=1][,cpr=N][,circ=MM][,invert=l|r|lr]
+ * [,swap][,axis2=0x800][,hb=MS][,hbc=MS][,master=ID][,noreset]".
+ * Defaults: nodes=1:2, cpr=4096, circ=219.911 (70 mm wheel), hb=100,
+ * hbc=200. 0, or -1 with a message in err. */
+int can_provider_parse(const char *spec, can_provider_cfg_t *cfg, char *err, size_t cap);
+
+typedef struct {
+    can_provider_cfg_t cfg;
+    sc_t bus;
+    co_master_t co;
+    int32_t speed_mm_s_q16[2];
+    uint32_t tx_dropped;
+    hal_linux_provider_t base; /* forwarded members (can_provider_attach) */
+} can_provider_t;
+
+/* Opens the socket and starts the CANopen master at now_ms. Returns 0, or
+ * -errno when the interface cannot be opened (the provider still works and
+ * keeps retrying; drives read offline). */
+int can_provider_open(can_provider_t *cp, const can_provider_cfg_t *cfg, uint32_t now_ms);
+void can_provider_close(can_provider_t *cp);
+
+/* Receive, timeouts, transport recovery, transmit. Bounded: at most 64
+ * frames read and the queued frames written per call. */
+void can_provider_poll(can_provider_t *cp, uint32_t now_ms);
+
+/* The members set_speed, enable, encoder and drive_status, ctx = cp. */
+hal_linux_provider_t can_provider_provider(can_provider_t *cp);
+
+/* Replaces the drive members of *pr (set_speed, enable, encoder,
+ * drive_status) by this provider and forwards every other member to the
+ * previous *pr (the plant, GPIO inputs ...), which is kept inside cp. */
+void can_provider_attach(can_provider_t *cp, hal_linux_provider_t *pr);
+
+/* One-line health summary (bus state, node states, counters). */
+void can_provider_describe(const can_provider_t *cp, char *buf, size_t cap);
+
+/* fd to poll() (or -1). */
+int can_provider_fd(const can_provider_t *cp);
+
+/* Provider callbacks, also usable directly (ctx = can_provider_t *). */
+void can_provider_set_speed(void *ctx, hal_wheel_t w, int32_t mm_s_q16);
+void can_provider_enable(void *ctx, bool on);
+uint32_t can_provider_encoder(void *ctx, hal_wheel_t w);
+void can_provider_drive_status(void *ctx, hal_wheel_t w, hal_drive_status_t *out);
+
+#endif

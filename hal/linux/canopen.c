@@ -1,0 +1,681 @@
+/* SPDX-License-Identifier: MIT */
+/* CANopen master, CiA 301 + CiA 402 (canopen.h). Pure logic: frames in,
+ * frames out, time as a parameter. No heap, no float, no OS. */
+#include "canopen.h"
+
+#include <string.h>
+
+#define COB_NMT 0x000u
+#define COB_SYNC 0x080u
+#define COB_EMCY 0x080u
+#define COB_TPDO1 0x180u
+#define COB_RPDO1 0x200u
+#define COB_SDO_TX 0x580u /* server -> client */
+#define COB_SDO_RX 0x600u /* client -> server */
+#define COB_HB 0x700u
+
+#define NMT_STATE_BOOT 0x00u
+#define NMT_STATE_OPERATIONAL 0x05u
+#define MS8_MAX_MS 200u
+
+static bool elapsed(uint32_t now, uint32_t then, uint32_t interval)
+{
+    return (uint32_t)(now - then) >= interval;
+}
+
+static uint32_t rd_le(const uint8_t *p, unsigned n)
+{
+    uint32_t v = 0;
+    for (unsigned i = 0; i < n; i++) {
+        v |= (uint32_t)p[i] << (8u * i);
+    }
+    return v;
+}
+
+static void wr_le(uint8_t *p, uint32_t v, unsigned n)
+{
+    for (unsigned i = 0; i < n; i++) {
+        p[i] = (uint8_t)(v >> (8u * i));
+    }
+}
+
+co402_state_t co402_decode(uint16_t sw)
+{
+    if ((sw & 0x4Fu) == 0x00u) {
+        return CO402_NOT_READY;
+    }
+    if ((sw & 0x4Fu) == 0x40u) {
+        return CO402_SWITCH_ON_DISABLED;
+    }
+    if ((sw & 0x6Fu) == 0x21u) {
+        return CO402_READY_TO_SWITCH_ON;
+    }
+    if ((sw & 0x6Fu) == 0x23u) {
+        return CO402_SWITCHED_ON;
+    }
+    if ((sw & 0x6Fu) == 0x27u) {
+        return CO402_OPERATION_ENABLED;
+    }
+    if ((sw & 0x6Fu) == 0x07u) {
+        return CO402_QUICK_STOP_ACTIVE;
+    }
+    if ((sw & 0x4Fu) == 0x0Fu) {
+        return CO402_FAULT_REACTION;
+    }
+    if ((sw & 0x4Fu) == 0x08u) {
+        return CO402_FAULT;
+    }
+    return CO402_UNKNOWN;
+}
+
+const char *co402_name(co402_state_t s)
+{
+    switch (s) {
+    case CO402_NOT_READY: return "not ready to switch on";
+    case CO402_SWITCH_ON_DISABLED: return "switch on disabled";
+    case CO402_READY_TO_SWITCH_ON: return "ready to switch on";
+    case CO402_SWITCHED_ON: return "switched on";
+    case CO402_OPERATION_ENABLED: return "operation enabled";
+    case CO402_QUICK_STOP_ACTIVE: return "quick stop active";
+    case CO402_FAULT_REACTION: return "fault reaction active";
+    case CO402_FAULT: return "fault";
+    case CO402_UNKNOWN: break;
+    }
+    return "unknown";
+}
+
+const char *co_node_state_name(co_node_state_t s)
+{
+    switch (s) {
+    case CO_NODE_IDLE: return "idle";
+    case CO_NODE_WAIT_BOOT: return "wait-boot";
+    case CO_NODE_CONFIG: return "config";
+    case CO_NODE_OPERATIONAL: return "operational";
+    case CO_NODE_OFFLINE: return "offline";
+    }
+    return "?";
+}
+
+uint16_t co402_next_controlword(co402_state_t s, bool want_enable, bool fault_edge)
+{
+    if (s == CO402_FAULT) {
+        return (want_enable && fault_edge) ? 0x0080u : 0x0000u;
+    }
+    if (s == CO402_FAULT_REACTION || s == CO402_NOT_READY) {
+        return 0x0000u;
+    }
+    if (!want_enable) {
+        /* Quick stop (bit 2 low, bit 1 high) from a running drive; the
+         * other states are already torque-free: disable voltage. */
+        return (s == CO402_OPERATION_ENABLED || s == CO402_QUICK_STOP_ACTIVE) ? 0x0002u
+                                                                               : 0x0000u;
+    }
+    switch (s) {
+    case CO402_READY_TO_SWITCH_ON: return 0x0007u; /* switch on */
+    case CO402_SWITCHED_ON:
+    case CO402_OPERATION_ENABLED: return 0x000Fu; /* enable operation */
+    case CO402_QUICK_STOP_ACTIVE: return 0x0000u;  /* disable voltage, then again */
+    default: return 0x0006u;                       /* shutdown */
+    }
+}
+
+void co_master_cfg_default(co_master_cfg_t *cfg)
+{
+    memset(cfg, 0, sizeof(*cfg));
+    cfg->nodes = 1;
+    cfg->node[0].node_id = 1;
+    cfg->node[0].axes = 1;
+    cfg->node[0].axis_offset = 0x800u;
+    cfg->node[1].node_id = 2;
+    cfg->node[1].axes = 1;
+    cfg->node[1].axis_offset = 0x800u;
+    cfg->master_id = 0x7Fu;
+    cfg->hb_producer_ms = 100u;
+    cfg->hb_consumer_ms = 200u;
+    cfg->master_hb_ms = 50u;
+    cfg->drive_consumer_ms = 200u;
+    cfg->sdo_timeout_ms = 50u;
+    cfg->sdo_retries = 3u;
+    cfg->boot_wait_ms = 1000u;
+    cfg->retry_ms = 1000u;
+    cfg->fault_reset_ms = 500u;
+    cfg->reset_on_start = true;
+    cfg->sync = true;
+}
+
+/* ---- transmit queue ---- */
+
+static void push(co_master_t *m, uint32_t id, const uint8_t *data, uint8_t dlc)
+{
+    if ((uint32_t)(m->tx_head - m->tx_tail) >= CO_TXQ_LEN) {
+        m->tx_overflow++;
+        return;
+    }
+    co_frame_t *f = &m->txq[m->tx_head % CO_TXQ_LEN];
+    memset(f, 0, sizeof(*f));
+    f->id = id;
+    f->dlc = dlc;
+    if (dlc > 0u) {
+        memcpy(f->data, data, dlc);
+    }
+    m->tx_head++;
+}
+
+bool co_master_pop_tx(co_master_t *m, co_frame_t *out)
+{
+    if (m->tx_head == m->tx_tail) {
+        return false;
+    }
+    *out = m->txq[m->tx_tail % CO_TXQ_LEN];
+    m->tx_tail++;
+    return true;
+}
+
+void co_master_unpop_tx(co_master_t *m)
+{
+    m->tx_tail--;
+}
+
+/* ---- node life cycle ---- */
+
+static void set_state(co_node_t *n, co_node_state_t s, uint32_t now)
+{
+    n->state = s;
+    n->since_ms = now;
+}
+
+static void add_step(co_node_t *n, uint16_t index, uint8_t sub, uint8_t size, bool upload,
+                     uint32_t value)
+{
+    if (n->n_steps >= CO_CFG_STEPS) {
+        return; /* cannot happen with CO_MAX_AXES = 2 (62 steps) */
+    }
+    co_sdo_step_t *s = &n->steps[n->n_steps++];
+    s->index = index;
+    s->sub = sub;
+    s->size = size;
+    s->upload = upload;
+    s->value = value;
+}
+
+static uint32_t map_entry(uint16_t index, uint8_t bits)
+{
+    return ((uint32_t)index << 16) | bits;
+}
+
+/* One PDO: disable (COB-ID bit 31), clear the map, write the entries, set
+ * the count, transmission type, enable; the map is read back afterwards. */
+static void add_pdo(co_node_t *n, uint16_t comm, uint16_t map, uint32_t cob, uint8_t ttype,
+                    const uint32_t *entries, uint8_t count)
+{
+    add_step(n, comm, 1, 4, false, 0x80000000u | cob);
+    add_step(n, map, 0, 1, false, 0);
+    for (uint8_t i = 0; i < count; i++) {
+        add_step(n, map, (uint8_t)(i + 1u), 4, false, entries[i]);
+    }
+    add_step(n, map, 0, 1, false, count);
+    add_step(n, comm, 2, 1, false, ttype);
+    add_step(n, comm, 1, 4, false, cob);
+}
+
+static void add_pdo_verify(co_node_t *n, uint16_t map, const uint32_t *entries, uint8_t count)
+{
+    add_step(n, map, 0, 1, true, count);
+    for (uint8_t i = 0; i < count; i++) {
+        add_step(n, map, (uint8_t)(i + 1u), 4, true, entries[i]);
+    }
+}
+
+static void build_steps(const co_master_t *m, unsigned ni, co_node_t *n)
+{
+    const co_node_cfg_t *nc = &m->cfg.node[ni];
+    uint32_t id = nc->node_id;
+    n->n_steps = 0;
+    n->step = 0;
+    add_step(n, 0x1017u, 0, 2, false, m->cfg.hb_producer_ms);
+    add_step(n, 0x1016u, 1, 4, false, ((uint32_t)m->cfg.master_id << 16) | m->cfg.drive_consumer_ms);
+    for (unsigned a = 0; a < nc->axes; a++) {
+        uint16_t off = (uint16_t)(a * nc->axis_offset);
+        uint32_t rpdo[2] = {map_entry((uint16_t)(0x6040u + off), 16),
+                            map_entry((uint16_t)(0x60FFu + off), 32)};
+        uint32_t tpdo_a[2] = {map_entry((uint16_t)(0x6041u + off), 16),
+                              map_entry((uint16_t)(0x6064u + off), 32)};
+        uint32_t tpdo_b[1] = {map_entry((uint16_t)(0x606Cu + off), 32)};
+        uint16_t r = (uint16_t)a, t = (uint16_t)(2u * a);
+        add_pdo(n, (uint16_t)(0x1400u + r), (uint16_t)(0x1600u + r),
+                COB_RPDO1 + 0x100u * r + id, 0xFFu, rpdo, 2);
+        add_pdo(n, (uint16_t)(0x1800u + t), (uint16_t)(0x1A00u + t),
+                COB_TPDO1 + 0x100u * t + id, 1u, tpdo_a, 2);
+        add_pdo(n, (uint16_t)(0x1801u + t), (uint16_t)(0x1A01u + t),
+                COB_TPDO1 + 0x100u * (t + 1u) + id, 1u, tpdo_b, 1);
+        add_step(n, (uint16_t)(0x6060u + off), 0, 1, false, 3u); /* profile velocity */
+        add_pdo_verify(n, (uint16_t)(0x1600u + r), rpdo, 2);
+        add_pdo_verify(n, (uint16_t)(0x1A00u + t), tpdo_a, 2);
+        add_pdo_verify(n, (uint16_t)(0x1A01u + t), tpdo_b, 1);
+        add_step(n, (uint16_t)(0x6061u + off), 0, 1, true, 3u); /* mode display */
+    }
+}
+
+static void send_nmt(co_master_t *m, uint8_t cmd, uint8_t node_id)
+{
+    uint8_t d[2] = {cmd, node_id};
+    push(m, COB_NMT, d, 2);
+}
+
+static void send_sdo(co_master_t *m, const co_node_t *n, uint8_t node_id)
+{
+    const co_sdo_step_t *s = &n->steps[n->step];
+    uint8_t d[8] = {0};
+    if (s->upload) {
+        d[0] = 0x40u;
+    } else {
+        d[0] = (uint8_t)(0x23u | ((4u - s->size) << 2));
+        wr_le(&d[4], s->value, s->size);
+    }
+    d[1] = (uint8_t)s->index;
+    d[2] = (uint8_t)(s->index >> 8);
+    d[3] = s->sub;
+    push(m, COB_SDO_RX + node_id, d, 8);
+}
+
+static void begin_config(co_master_t *m, unsigned ni, uint32_t now)
+{
+    co_node_t *n = &m->node[ni];
+    uint8_t id = m->cfg.node[ni].node_id;
+    send_nmt(m, CO_NMT_PREOP, id); /* PDO mapping may only change in pre-operational */
+    build_steps(m, ni, n);
+    for (unsigned a = 0; a < CO_MAX_AXES; a++) {
+        n->axis[a].have_status = false;
+    }
+    n->hb_seen = false;
+    n->fault_edge = false;
+    set_state(n, CO_NODE_CONFIG, now);
+    n->sdo_busy = true;
+    n->sdo_tries = 0;
+    n->sdo_sent_ms = now;
+    send_sdo(m, n, id);
+}
+
+static void go_offline(co_master_t *m, unsigned ni, uint32_t now)
+{
+    co_node_t *n = &m->node[ni];
+    n->sdo_busy = false;
+    for (unsigned a = 0; a < CO_MAX_AXES; a++) {
+        n->axis[a].have_status = false;
+    }
+    set_state(n, CO_NODE_OFFLINE, now);
+    (void)m;
+}
+
+static void config_done(co_master_t *m, unsigned ni, uint32_t now)
+{
+    co_node_t *n = &m->node[ni];
+    n->sdo_busy = false;
+    n->config_count++;
+    send_nmt(m, CO_NMT_START, m->cfg.node[ni].node_id);
+    set_state(n, CO_NODE_OPERATIONAL, now);
+    n->last_hb_ms = now; /* the consumer starts now: first heartbeat due within hb_consumer */
+    n->nmt_state = 0x7Fu;
+}
+
+static void config_fail(co_master_t *m, unsigned ni, uint32_t now)
+{
+    co_node_t *n = &m->node[ni];
+    n->config_fail++;
+    n->fail_index = n->steps[n->step].index;
+    n->fail_sub = n->steps[n->step].sub;
+    go_offline(m, ni, now);
+}
+
+void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
+{
+    memset(m, 0, sizeof(*m));
+    m->cfg = *cfg;
+    co_master_cfg_t *c = &m->cfg;
+    if (c->nodes < 1u) {
+        c->nodes = 1;
+    }
+    if (c->nodes > CO_MAX_NODES) {
+        c->nodes = CO_MAX_NODES;
+    }
+    for (unsigned i = 0; i < CO_MAX_NODES; i++) {
+        if (c->node[i].axes < 1u) {
+            c->node[i].axes = 1;
+        }
+        if (c->node[i].axes > CO_MAX_AXES) {
+            c->node[i].axes = CO_MAX_AXES;
+        }
+        c->node[i].node_id &= 0x7Fu;
+    }
+    if (c->hb_consumer_ms == 0u || c->hb_consumer_ms > MS8_MAX_MS) {
+        c->hb_consumer_ms = MS8_MAX_MS;
+    }
+    if (c->drive_consumer_ms == 0u || c->drive_consumer_ms > MS8_MAX_MS) {
+        c->drive_consumer_ms = MS8_MAX_MS;
+    }
+    if (c->hb_producer_ms == 0u || c->hb_producer_ms >= c->hb_consumer_ms) {
+        c->hb_producer_ms = (uint16_t)(c->hb_consumer_ms / 2u);
+    }
+    if (c->master_hb_ms == 0u || c->master_hb_ms >= c->drive_consumer_ms) {
+        c->master_hb_ms = (uint16_t)(c->drive_consumer_ms / 4u);
+    }
+    if (c->sdo_timeout_ms == 0u) {
+        c->sdo_timeout_ms = 50u;
+    }
+    if (c->retry_ms == 0u) {
+        c->retry_ms = 1000u;
+    }
+}
+
+void co_master_start(co_master_t *m, uint32_t now_ms)
+{
+    m->started = true;
+    m->last_master_hb_ms = now_ms - m->cfg.master_hb_ms; /* first one at once */
+    for (unsigned i = 0; i < m->cfg.nodes; i++) {
+        if (m->cfg.reset_on_start) {
+            co_master_nmt(m, i, CO_NMT_RESET_NODE, now_ms);
+        } else {
+            begin_config(m, i, now_ms);
+        }
+    }
+}
+
+void co_master_nmt(co_master_t *m, unsigned node, uint8_t command, uint32_t now_ms)
+{
+    if (node >= CO_MAX_NODES) {
+        send_nmt(m, command, 0);
+        for (unsigned i = 0; i < m->cfg.nodes; i++) {
+            if (command == CO_NMT_RESET_NODE || command == CO_NMT_RESET_COMM) {
+                m->node[i].sdo_busy = false;
+                set_state(&m->node[i], CO_NODE_WAIT_BOOT, now_ms);
+            }
+        }
+        return;
+    }
+    if (node >= m->cfg.nodes) {
+        return;
+    }
+    send_nmt(m, command, m->cfg.node[node].node_id);
+    if (command == CO_NMT_RESET_NODE || command == CO_NMT_RESET_COMM) {
+        m->node[node].sdo_busy = false;
+        set_state(&m->node[node], CO_NODE_WAIT_BOOT, now_ms);
+    }
+}
+
+/* ---- receive ---- */
+
+static int node_index(const co_master_t *m, uint32_t id)
+{
+    for (unsigned i = 0; i < m->cfg.nodes; i++) {
+        if (m->cfg.node[i].node_id == id) {
+            return (int)i;
+        }
+    }
+    return -1;
+}
+
+static void rx_sdo(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t now)
+{
+    co_node_t *n = &m->node[ni];
+    if (n->state != CO_NODE_CONFIG || !n->sdo_busy || f->dlc != 8u) {
+        m->rx_ignored++;
+        return;
+    }
+    const co_sdo_step_t *s = &n->steps[n->step];
+    uint16_t idx = (uint16_t)rd_le(&f->data[1], 2);
+    if (idx != s->index || f->data[3] != s->sub) {
+        m->rx_ignored++; /* a late answer to an earlier try */
+        return;
+    }
+    uint8_t cmd = f->data[0];
+    bool ok = false;
+    if (cmd == 0x80u) {
+        n->sdo_aborts++;
+        n->last_abort = rd_le(&f->data[4], 4);
+    } else if (!s->upload) {
+        ok = cmd == 0x60u;
+    } else if ((cmd & 0xE0u) == 0x40u && (cmd & 0x02u) != 0u) {
+        unsigned size = (cmd & 0x01u) != 0u ? 4u - ((cmd >> 2) & 3u) : 4u;
+        uint32_t v = rd_le(&f->data[4], size);
+        uint32_t mask = s->size >= 4u ? 0xFFFFFFFFu : ((1u << (8u * s->size)) - 1u);
+        ok = (v & mask) == (s->value & mask);
+    }
+    if (!ok) {
+        config_fail(m, ni, now);
+        return;
+    }
+    n->step++;
+    if (n->step >= n->n_steps) {
+        config_done(m, ni, now);
+        return;
+    }
+    n->sdo_tries = 0;
+    n->sdo_sent_ms = now;
+    send_sdo(m, n, m->cfg.node[ni].node_id);
+}
+
+static void rx_hb(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t now)
+{
+    co_node_t *n = &m->node[ni];
+    if (f->dlc < 1u) {
+        m->rx_ignored++;
+        return;
+    }
+    uint8_t st = (uint8_t)(f->data[0] & 0x7Fu);
+    n->last_hb_ms = now;
+    n->hb_seen = true;
+    n->nmt_state = st;
+    if (st == NMT_STATE_BOOT) {
+        /* Boot-up: the drive forgot its configuration (power cycle, reset). */
+        n->boot_count++;
+        n->emcy_active = false;
+        begin_config(m, ni, now);
+        return;
+    }
+    if (n->state == CO_NODE_OFFLINE) {
+        begin_config(m, ni, now); /* it is back without a boot-up */
+    }
+}
+
+void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
+{
+    if (!m->started || f->dlc > 8u || f->id > 0x7FFu) {
+        m->rx_ignored++;
+        return;
+    }
+    uint32_t fn = f->id & 0x780u;
+    uint32_t nid = f->id & 0x7Fu;
+    int ni = nid != 0u ? node_index(m, nid) : -1;
+    if (ni < 0) {
+        m->rx_ignored++;
+        return;
+    }
+    unsigned i = (unsigned)ni;
+    co_node_t *n = &m->node[i];
+    if (fn == COB_HB) {
+        rx_hb(m, i, f, now_ms);
+    } else if (fn == COB_SDO_TX) {
+        rx_sdo(m, i, f, now_ms);
+    } else if (fn == COB_EMCY) {
+        if (f->dlc < 3u) {
+            m->rx_ignored++;
+            return;
+        }
+        uint16_t code = (uint16_t)rd_le(f->data, 2);
+        n->emcy_register = f->data[2];
+        n->emcy_count++;
+        if (code == 0u) {
+            n->emcy_active = false; /* error reset; the last code stays for diagnostics */
+        } else {
+            n->emcy_code = code;
+            n->emcy_active = true;
+        }
+    } else if (fn >= COB_TPDO1 && fn <= 0x480u && (fn & 0x7Fu) == 0u && (fn & 0x80u) != 0u) {
+        unsigned k = (fn - COB_TPDO1) >> 8; /* TPDO k+1 */
+        unsigned a = k / 2u;
+        if (a >= m->cfg.node[i].axes) {
+            m->rx_ignored++;
+            return;
+        }
+        co_axis_t *ax = &n->axis[a];
+        if ((k & 1u) == 0u && f->dlc >= 6u) {
+            ax->statusword = (uint16_t)rd_le(f->data, 2);
+            ax->position = (int32_t)rd_le(&f->data[2], 4);
+            ax->have_status = true;
+        } else if ((k & 1u) == 1u && f->dlc >= 4u) {
+            ax->velocity = (int32_t)rd_le(f->data, 4);
+        } else {
+            m->rx_ignored++;
+        }
+    } else {
+        m->rx_ignored++;
+    }
+}
+
+/* ---- periodic ---- */
+
+void co_master_step(co_master_t *m, uint32_t now_ms)
+{
+    if (!m->started) {
+        return;
+    }
+    if (elapsed(now_ms, m->last_master_hb_ms, m->cfg.master_hb_ms)) {
+        uint8_t d[1] = {NMT_STATE_OPERATIONAL};
+        push(m, COB_HB + m->cfg.master_id, d, 1);
+        m->last_master_hb_ms = now_ms;
+    }
+    for (unsigned i = 0; i < m->cfg.nodes; i++) {
+        co_node_t *n = &m->node[i];
+        switch (n->state) {
+        case CO_NODE_IDLE:
+            break;
+        case CO_NODE_WAIT_BOOT:
+            if (elapsed(now_ms, n->since_ms, m->cfg.boot_wait_ms)) {
+                begin_config(m, i, now_ms); /* maybe already booted: try anyway */
+            }
+            break;
+        case CO_NODE_CONFIG:
+            if (n->sdo_busy && elapsed(now_ms, n->sdo_sent_ms, m->cfg.sdo_timeout_ms)) {
+                n->sdo_timeouts++;
+                if (n->sdo_tries < m->cfg.sdo_retries) {
+                    n->sdo_tries++;
+                    n->sdo_sent_ms = now_ms;
+                    send_sdo(m, n, m->cfg.node[i].node_id);
+                } else {
+                    config_fail(m, i, now_ms);
+                }
+            }
+            break;
+        case CO_NODE_OPERATIONAL:
+            if (elapsed(now_ms, n->last_hb_ms, (uint32_t)m->cfg.hb_consumer_ms + 1u)) {
+                n->hb_lost++;
+                go_offline(m, i, now_ms);
+            }
+            break;
+        case CO_NODE_OFFLINE:
+            if (elapsed(now_ms, n->since_ms, m->cfg.retry_ms)) {
+                begin_config(m, i, now_ms);
+            }
+            break;
+        }
+    }
+}
+
+void co_master_set_target(co_master_t *m, unsigned node, unsigned axis, int32_t velocity)
+{
+    if (node < CO_MAX_NODES && axis < CO_MAX_AXES) {
+        m->node[node].axis[axis].target = velocity;
+    }
+}
+
+void co_master_enable(co_master_t *m, bool on)
+{
+    m->want_enable = on;
+}
+
+void co_master_tick(co_master_t *m, uint32_t now_ms)
+{
+    bool any = false;
+    for (unsigned i = 0; i < m->cfg.nodes; i++) {
+        co_node_t *n = &m->node[i];
+        if (n->state != CO_NODE_OPERATIONAL) {
+            continue;
+        }
+        any = true;
+        bool in_fault = false;
+        for (unsigned a = 0; a < m->cfg.node[i].axes; a++) {
+            in_fault |= n->axis[a].have_status &&
+                        co402_decode(n->axis[a].statusword) == CO402_FAULT;
+        }
+        /* Fault reset: a rising edge of bit 7, held one tick, at most once per
+         * fault_reset_ms, only while the firmware asks for torque. */
+        if (n->fault_edge) {
+            n->fault_edge = false;
+        } else if (in_fault && m->want_enable &&
+                   elapsed(now_ms, n->last_fault_reset_ms, m->cfg.fault_reset_ms)) {
+            n->fault_edge = true;
+            n->last_fault_reset_ms = now_ms;
+        }
+        for (unsigned a = 0; a < m->cfg.node[i].axes; a++) {
+            co_axis_t *ax = &n->axis[a];
+            co402_state_t s = ax->have_status ? co402_decode(ax->statusword) : CO402_UNKNOWN;
+            uint16_t cw = co402_next_controlword(s, m->want_enable, n->fault_edge);
+            int32_t v = (m->want_enable && s == CO402_OPERATION_ENABLED) ? ax->target : 0;
+            uint8_t d[6];
+            wr_le(d, cw, 2);
+            wr_le(&d[2], (uint32_t)v, 4);
+            push(m, COB_RPDO1 + 0x100u * a + m->cfg.node[i].node_id, d, 6);
+            ax->controlword = cw;
+        }
+    }
+    if (any && m->cfg.sync) {
+        push(m, COB_SYNC, NULL, 0);
+    }
+}
+
+/* ---- status ---- */
+
+bool co_master_online(const co_master_t *m, unsigned node)
+{
+    if (node >= m->cfg.nodes) {
+        return false;
+    }
+    const co_node_t *n = &m->node[node];
+    return n->state == CO_NODE_OPERATIONAL && n->hb_seen && n->nmt_state == NMT_STATE_OPERATIONAL;
+}
+
+co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned axis)
+{
+    if (node >= m->cfg.nodes || axis >= CO_MAX_AXES || !m->node[node].axis[axis].have_status) {
+        return CO402_UNKNOWN;
+    }
+    return co402_decode(m->node[node].axis[axis].statusword);
+}
+
+bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis)
+{
+    if (node >= m->cfg.nodes) {
+        return false;
+    }
+    co402_state_t s = co_master_axis_state(m, node, axis);
+    return m->node[node].emcy_active || s == CO402_FAULT || s == CO402_FAULT_REACTION;
+}
+
+int32_t co_mm_s_q16_to_counts_s(int32_t mm_s_q16, uint32_t counts_per_rev,
+                                uint32_t circumference_um)
+{
+    if (circumference_um == 0u) {
+        return 0;
+    }
+    /* counts/s = mm/s * cpr / (circ_um / 1000) = mm_s_q16 * cpr * 1000 / (circ_um * 2^16) */
+    int64_t num = (int64_t)mm_s_q16 * (int64_t)counts_per_rev * 1000;
+    int64_t den = (int64_t)circumference_um * 65536;
+    int64_t q = num >= 0 ? (num + den / 2) / den : -((-num + den / 2) / den);
+    if (q > INT32_MAX) {
+        return INT32_MAX;
+    }
+    if (q < INT32_MIN) {
+        return INT32_MIN;
+    }
+    return (int32_t)q;
+}

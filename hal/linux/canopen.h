@@ -1,0 +1,208 @@
+/* SPDX-License-Identifier: MIT */
+/* CANopen master for CiA 402 wheel drives (CiA 301 NMT, SDO client,
+ * heartbeat producer/consumer, PDOs, EMCY; CiA 402 state machine in profile
+ * velocity mode). Pure logic: no sockets, no clock, no heap, no float. The
+ * caller feeds received frames with co_master_rx(), calls co_master_step()
+ * often (every loop pass) and co_master_tick() once per control tick, and
+ * drains the frames to send with co_master_pop_tx(). Time is a u32
+ * millisecond count passed in, compared wrap-safe. The same file serves a
+ * Linux SocketCAN transport and an MCU bxCAN driver.
+ *
+ * Object choices (docs/linux-base.md):
+ *   axis a of a node uses the CiA 402 objects at 0x6xxx + a * axis_offset
+ *   (default 0x800, i.e. 0x68xx for the second axis of a dual-channel drive;
+ *   configurable for vendors that put the second axis elsewhere), and PDOs
+ *   RPDO(1+a) = controlword 0x6040 + target velocity 0x60FF,
+ *   TPDO(1+2a) = statusword 0x6041 + position actual 0x6064,
+ *   TPDO(2+2a) = velocity actual 0x606C (statusword + position + velocity
+ *   is 10 bytes and does not fit one 8-byte PDO). TPDOs are sent by the
+ *   drive on every SYNC (transmission type 1); the master sends the RPDOs
+ *   and then one SYNC per control tick. */
+#ifndef HAL_LINUX_CANOPEN_H
+#define HAL_LINUX_CANOPEN_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#define CO_MAX_NODES 2u
+#define CO_MAX_AXES 2u   /* per node */
+#define CO_TXQ_LEN 32u   /* frames queued between two drains (power of two) */
+#define CO_CFG_STEPS 64u /* SDO transfers of one node's start-up configuration */
+
+typedef struct {
+    uint32_t id; /* 11-bit identifier */
+    uint8_t dlc;
+    uint8_t data[8];
+} co_frame_t;
+
+/* NMT command specifiers (CiA 301 7.2.8.3.1). */
+#define CO_NMT_START 0x01u
+#define CO_NMT_STOP 0x02u
+#define CO_NMT_PREOP 0x80u
+#define CO_NMT_RESET_NODE 0x81u
+#define CO_NMT_RESET_COMM 0x82u
+
+/* CiA 402 drive states decoded from the statusword. */
+typedef enum {
+    CO402_UNKNOWN = 0,
+    CO402_NOT_READY,
+    CO402_SWITCH_ON_DISABLED,
+    CO402_READY_TO_SWITCH_ON,
+    CO402_SWITCHED_ON,
+    CO402_OPERATION_ENABLED,
+    CO402_QUICK_STOP_ACTIVE,
+    CO402_FAULT_REACTION,
+    CO402_FAULT
+} co402_state_t;
+
+co402_state_t co402_decode(uint16_t statusword);
+const char *co402_name(co402_state_t s);
+
+/* Controlword that moves a drive in state s towards "operation enabled"
+ * (want_enable) or to a quick stop / disabled state. fault_edge selects the
+ * fault-reset rising edge (0x80) instead of 0x00 while in FAULT. */
+uint16_t co402_next_controlword(co402_state_t s, bool want_enable, bool fault_edge);
+
+/* Master-side node life cycle. */
+typedef enum {
+    CO_NODE_IDLE = 0,    /* not started */
+    CO_NODE_WAIT_BOOT,   /* NMT reset sent, waiting for the boot-up message */
+    CO_NODE_CONFIG,      /* SDO configuration running */
+    CO_NODE_OPERATIONAL, /* NMT started, PDOs flowing */
+    CO_NODE_OFFLINE      /* heartbeat lost or configuration failed; retrying */
+} co_node_state_t;
+
+const char *co_node_state_name(co_node_state_t s);
+
+typedef struct {
+    uint8_t node_id;       /* 1..127 */
+    uint8_t axes;          /* 1 or 2 */
+    uint16_t axis_offset;  /* object index offset of axis 1 (default 0x800) */
+} co_node_cfg_t;
+
+typedef struct {
+    uint8_t nodes;                    /* 1 or 2 */
+    co_node_cfg_t node[CO_MAX_NODES];
+    uint8_t master_id;                /* our heartbeat producer id (default 0x7F) */
+    uint16_t hb_producer_ms;          /* drive heartbeat period (0x1017), e.g. 100 */
+    uint16_t hb_consumer_ms;          /* our consumer timeout, e.g. 200 (MS-8: <= 200) */
+    uint16_t master_hb_ms;            /* our heartbeat period, e.g. 50 */
+    uint16_t drive_consumer_ms;       /* drive's consumer of our heartbeat (0x1016), <= 200 */
+    uint16_t sdo_timeout_ms;          /* e.g. 50 */
+    uint8_t sdo_retries;              /* e.g. 3 (retransmissions after the first try) */
+    uint16_t boot_wait_ms;            /* wait for boot-up after NMT reset, e.g. 1000 */
+    uint16_t retry_ms;                /* re-configure an offline node after, e.g. 1000 */
+    uint16_t fault_reset_ms;          /* minimum time between fault resets, e.g. 500 */
+    bool reset_on_start;              /* send NMT reset-node at start */
+    bool sync;                        /* send SYNC (0x080) after the set-points */
+} co_master_cfg_t;
+
+/* Fills cfg with the defaults above for one node of one axis. */
+void co_master_cfg_default(co_master_cfg_t *cfg);
+
+typedef struct {
+    uint16_t index;
+    uint8_t sub;
+    uint8_t size;   /* 1, 2 or 4 */
+    bool upload;    /* true = read back and compare with value */
+    uint32_t value;
+} co_sdo_step_t;
+
+typedef struct {
+    /* per-axis process data */
+    uint16_t statusword;
+    bool have_status;
+    int32_t position;      /* 0x6064, counts */
+    int32_t velocity;      /* 0x606C, drive velocity unit */
+    int32_t target;        /* 0x60FF sent, drive velocity unit */
+    uint16_t controlword;  /* last sent */
+} co_axis_t;
+
+typedef struct {
+    co_node_state_t state;
+    uint32_t since_ms;        /* entry time of state */
+    uint32_t last_hb_ms;
+    bool hb_seen;
+    uint8_t nmt_state;        /* last heartbeat state byte */
+    /* configuration */
+    co_sdo_step_t steps[CO_CFG_STEPS];
+    uint8_t n_steps;
+    uint8_t step;
+    bool sdo_busy;
+    uint32_t sdo_sent_ms;
+    uint8_t sdo_tries;
+    /* diagnostics */
+    uint16_t emcy_code;       /* last EMCY error code (0 = none / cleared) */
+    uint8_t emcy_register;
+    bool emcy_active;
+    uint32_t emcy_count;
+    uint32_t boot_count;      /* boot-up messages seen */
+    uint32_t config_count;    /* completed configurations */
+    uint32_t config_fail;
+    uint32_t hb_lost;
+    uint32_t sdo_timeouts;
+    uint32_t sdo_aborts;
+    uint32_t last_abort;      /* SDO abort code */
+    uint16_t fail_index;      /* object of the last failed step */
+    uint8_t fail_sub;
+    uint32_t last_fault_reset_ms;
+    bool fault_edge;          /* 0x80 currently held */
+    co_axis_t axis[CO_MAX_AXES];
+} co_node_t;
+
+typedef struct {
+    co_master_cfg_t cfg;
+    co_node_t node[CO_MAX_NODES];
+    bool started;
+    bool want_enable;
+    uint32_t last_master_hb_ms;
+    co_frame_t txq[CO_TXQ_LEN];
+    uint32_t tx_head, tx_tail;
+    uint32_t tx_overflow;     /* frames dropped because the queue was full */
+    uint32_t rx_ignored;      /* frames not addressed to us / malformed */
+} co_master_t;
+
+/* Copies cfg; SB_ASSERT-free: invalid values are clamped (nodes 1..2,
+ * axes 1..2, MS-8 consumer times capped at 200 ms). */
+void co_master_init(co_master_t *m, const co_master_cfg_t *cfg);
+
+/* Starts (or restarts) the start-up of every node at now_ms. */
+void co_master_start(co_master_t *m, uint32_t now_ms);
+
+/* Feeds one received frame (untrusted: malformed frames are counted). */
+void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms);
+
+/* Timeouts, retries, heartbeats, configuration progress. Call often. */
+void co_master_step(co_master_t *m, uint32_t now_ms);
+
+/* One control tick: target velocities (drive unit) per node/axis are taken
+ * from co_master_set_target(); sends one RPDO per configured axis of every
+ * operational node (zeros included, MS-8) and then a SYNC. */
+void co_master_tick(co_master_t *m, uint32_t now_ms);
+
+void co_master_set_target(co_master_t *m, unsigned node, unsigned axis, int32_t velocity);
+void co_master_enable(co_master_t *m, bool on);
+
+/* Sends an NMT command to node index (or all nodes with node_id 0 when
+ * node == CO_MAX_NODES). A reset makes the master wait for the boot-up. */
+void co_master_nmt(co_master_t *m, unsigned node, uint8_t command, uint32_t now_ms);
+
+/* True when the node is configured, its heartbeat is fresh and it reports
+ * NMT operational. */
+bool co_master_online(const co_master_t *m, unsigned node);
+/* Drive fault: statusword FAULT / FAULT_REACTION or an uncleared EMCY. */
+bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis);
+co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned axis);
+
+/* Pops the next frame to send; false when none. A frame the transport
+ * cannot take right now should be given back with co_master_unpop_tx(). */
+bool co_master_pop_tx(co_master_t *m, co_frame_t *out);
+void co_master_unpop_tx(co_master_t *m);
+
+/* Conversion mm/s Q16 -> drive velocity unit (counts/s): counts_per_rev
+ * counts per wheel revolution, circumference_um the wheel's circumference.
+ * Rounded to nearest, saturated to int32. */
+int32_t co_mm_s_q16_to_counts_s(int32_t mm_s_q16, uint32_t counts_per_rev,
+                                uint32_t circumference_um);
+
+#endif

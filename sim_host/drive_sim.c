@@ -1,0 +1,917 @@
+/* SPDX-License-Identifier: MIT */
+/* slambase-drive-sim: a simulated CiA 402 drive (one or two axes) on a
+ * SocketCAN interface, for tests and bench work without hardware.
+ *   NMT slave (boot-up, pre-operational, operational, stopped, reset),
+ *   heartbeat producer (0x1017) and consumer (0x1016: loss -> EMCY 0x8130
+ *   and fault), expedited SDO server, 4 RPDOs / 4 TPDOs with run-time
+ *   mapping (TPDOs on SYNC or event timer), the CiA 402 state machine in
+ *   profile velocity mode (0x6060 = 3) with acceleration limits, position
+ *   integrated from the velocity at 1 ms, EMCY on injected faults.
+ * Axis 1 of a dual-channel drive uses the objects at +0x800 (0x68xx).
+ * Built with -DDS_NO_MAIN the simulation core (ds_*) links into tests. */
+#include "canopen.h"
+
+#include <stdbool.h>
+#include <stdint.h>
+#include <string.h>
+
+#define DS_AXES 2u
+#define DS_PDOS 4u
+#define DS_MAP 4u
+#define DS_AXIS_OFFSET 0x800u
+
+typedef struct {
+    uint32_t cob;      /* bit 31 = not valid */
+    uint8_t ttype;
+    uint16_t event_ms;
+    uint8_t count;
+    uint32_t map[DS_MAP];
+    uint8_t sync_count;
+    uint32_t last_ms;
+} ds_pdo_t;
+
+typedef struct {
+    co402_state_t state;
+    uint16_t cw;
+    uint16_t prev_cw;
+    int8_t mode;
+    int32_t target;      /* 0x60FF, counts/s */
+    int32_t vel;         /* 0x606C */
+    uint32_t pos;        /* 0x6064 */
+    int32_t pos_rem;     /* counts/1000 carried */
+    uint32_t accel;      /* 0x6083, counts/s^2 */
+    uint32_t qs_decel;   /* 0x6085 */
+    int32_t vel_rem;     /* accel remainder, counts/s * 1000 */
+    uint16_t error_code; /* 0x603F */
+} ds_axis_t;
+
+typedef struct {
+    uint8_t node_id;
+    uint8_t axes;
+    uint8_t nmt;         /* 0x7F pre-op, 0x05 operational, 0x04 stopped */
+    uint16_t hb_ms;      /* 0x1017 */
+    uint32_t hb_consumer;/* 0x1016:01 */
+    uint32_t last_hb_tx;
+    uint32_t last_master_hb;
+    bool master_seen;
+    uint8_t error_register;
+    ds_pdo_t rpdo[DS_PDOS];
+    ds_pdo_t tpdo[DS_PDOS];
+    ds_axis_t ax[DS_AXES];
+    bool fault_latched;  /* injected faults survive a fault reset */
+    uint32_t now_ms;
+    bool have_time;
+    /* counters */
+    uint32_t boots, sdo_requests, sdo_aborts, rpdos, syncs, emcys, hb_events, resets;
+    bool verbose;
+    void (*tx)(void *ctx, const co_frame_t *f);
+    void *tx_ctx;
+    void (*log)(void *ctx, const char *msg, int axis); /* axis -1 = node */
+} ds_t;
+
+void ds_init(ds_t *d, uint8_t node_id, uint8_t axes, uint32_t now_ms);
+void ds_rx(ds_t *d, const co_frame_t *f);
+void ds_step(ds_t *d, uint32_t now_ms);
+void ds_inject_fault(ds_t *d, unsigned axis, uint16_t code);
+void ds_power_cycle(ds_t *d);
+
+static void emit(ds_t *d, uint32_t id, const uint8_t *data, uint8_t dlc)
+{
+    co_frame_t f;
+    memset(&f, 0, sizeof(f));
+    f.id = id;
+    f.dlc = dlc;
+    if (dlc > 0u) {
+        memcpy(f.data, data, dlc);
+    }
+    if (d->tx != NULL) {
+        d->tx(d->tx_ctx, &f);
+    }
+}
+
+static void note(ds_t *d, const char *msg)
+{
+    if (d->log != NULL) {
+        d->log(d->tx_ctx, msg, -1);
+    }
+}
+
+static void wr_le(uint8_t *p, uint32_t v, unsigned n)
+{
+    for (unsigned i = 0; i < n; i++) {
+        p[i] = (uint8_t)(v >> (8u * i));
+    }
+}
+
+static uint32_t rd_le(const uint8_t *p, unsigned n)
+{
+    uint32_t v = 0;
+    for (unsigned i = 0; i < n; i++) {
+        v |= (uint32_t)p[i] << (8u * i);
+    }
+    return v;
+}
+
+static uint16_t statusword(const ds_axis_t *a)
+{
+    uint16_t sw = 0x0200u; /* remote */
+    switch (a->state) {
+    case CO402_NOT_READY: sw |= 0x0000u; break;
+    case CO402_SWITCH_ON_DISABLED: sw |= 0x0040u; break;
+    case CO402_READY_TO_SWITCH_ON: sw |= 0x0031u; break;
+    case CO402_SWITCHED_ON: sw |= 0x0033u; break;
+    case CO402_OPERATION_ENABLED: sw |= 0x0037u; break;
+    case CO402_QUICK_STOP_ACTIVE: sw |= 0x0017u; break;
+    case CO402_FAULT_REACTION: sw |= 0x001Fu; break;
+    case CO402_FAULT: sw |= 0x0018u; break;
+    case CO402_UNKNOWN: break;
+    }
+    return sw;
+}
+
+static void send_emcy(ds_t *d, uint16_t code, uint8_t axis)
+{
+    uint8_t b[8] = {0};
+    wr_le(b, code, 2);
+    b[2] = d->error_register;
+    b[3] = axis; /* manufacturer field: the axis */
+    d->emcys++;
+    emit(d, 0x080u + d->node_id, b, 8);
+}
+
+static void reset_comm(ds_t *d)
+{
+    d->hb_ms = 0;
+    d->hb_consumer = 0;
+    d->master_seen = false;
+    for (unsigned p = 0; p < DS_PDOS; p++) {
+        memset(&d->rpdo[p], 0, sizeof(d->rpdo[p]));
+        memset(&d->tpdo[p], 0, sizeof(d->tpdo[p]));
+        d->rpdo[p].cob = 0x80000000u | (0x200u + 0x100u * p + d->node_id);
+        d->tpdo[p].cob = 0x80000000u | (0x180u + 0x100u * p + d->node_id);
+        d->rpdo[p].ttype = 0xFFu;
+        d->tpdo[p].ttype = 0xFFu;
+    }
+}
+
+static void boot(ds_t *d)
+{
+    reset_comm(d);
+    d->error_register = 0;
+    for (unsigned a = 0; a < DS_AXES; a++) {
+        ds_axis_t *x = &d->ax[a];
+        uint32_t pos = x->pos; /* multi-turn absolute position survives a reset */
+        memset(x, 0, sizeof(*x));
+        x->pos = pos;
+        x->state = CO402_SWITCH_ON_DISABLED; /* after NOT_READY's self test */
+        x->accel = 100000u;
+        x->qs_decel = 400000u;
+    }
+    d->nmt = 0x7Fu;
+    d->boots++;
+    uint8_t b[1] = {0x00};
+    emit(d, 0x700u + d->node_id, b, 1); /* boot-up */
+    note(d, "boot-up sent (configuration forgotten)");
+}
+
+void ds_init(ds_t *d, uint8_t node_id, uint8_t axes, uint32_t now_ms)
+{
+    void (*tx)(void *, const co_frame_t *) = d->tx;
+    void *ctx = d->tx_ctx;
+    void (*log)(void *, const char *, int) = d->log;
+    bool verbose = d->verbose;
+    bool latched = d->fault_latched;
+    memset(d, 0, sizeof(*d));
+    d->tx = tx;
+    d->tx_ctx = ctx;
+    d->log = log;
+    d->verbose = verbose;
+    d->fault_latched = latched;
+    d->node_id = node_id;
+    d->axes = axes < 1u ? 1u : (axes > DS_AXES ? DS_AXES : axes);
+    d->now_ms = now_ms;
+    d->have_time = true;
+    d->last_hb_tx = now_ms;
+    boot(d);
+}
+
+void ds_power_cycle(ds_t *d)
+{
+    d->resets++;
+    boot(d);
+}
+
+/* ---- object dictionary ---- */
+
+#define ABORT_NO_OBJECT 0x06020000u
+#define ABORT_NO_SUB 0x06090011u
+#define ABORT_READ_ONLY 0x06010002u
+#define ABORT_LENGTH 0x06070010u
+#define ABORT_RANGE 0x06090030u
+#define ABORT_MAPPING 0x06040041u
+#define ABORT_STATE 0x08000022u
+#define ABORT_COMMAND 0x05040001u
+
+/* Reads (write == false) or writes an object. size in/out in bytes. 0 or
+ * an SDO abort code. */
+static uint32_t od_access(ds_t *d, uint16_t idx, uint8_t sub, bool write, uint32_t *val,
+                          uint8_t *size);
+
+static bool mappable(ds_t *d, uint32_t entry)
+{
+    uint32_t v = 0;
+    uint8_t sz = 0;
+    uint16_t idx = (uint16_t)(entry >> 16);
+    if (idx < 0x6000u) {
+        return false;
+    }
+    if (od_access(d, idx, (uint8_t)(entry >> 8), false, &v, &sz) != 0u) {
+        return false;
+    }
+    return (entry & 0xFFu) == 8u * sz;
+}
+
+static uint32_t pdo_access(ds_t *d, ds_pdo_t *p, bool tpdo, bool map, uint8_t sub, bool write,
+                           uint32_t *val, uint8_t *size)
+{
+    if (map) {
+        if (sub == 0u) {
+            if (!write) {
+                *val = p->count;
+                *size = 1;
+                return 0;
+            }
+            if (*val > DS_MAP) {
+                return ABORT_RANGE;
+            }
+            unsigned bits = 0;
+            for (unsigned i = 0; i < *val; i++) {
+                bits += p->map[i] & 0xFFu;
+            }
+            if (bits > 64u) {
+                return ABORT_MAPPING;
+            }
+            p->count = (uint8_t)*val;
+            return 0;
+        }
+        if (sub > DS_MAP) {
+            return ABORT_NO_SUB;
+        }
+        if (!write) {
+            *val = p->map[sub - 1u];
+            *size = 4;
+            return 0;
+        }
+        if (p->count != 0u) {
+            return ABORT_STATE; /* CiA 301: clear sub 0 before changing entries */
+        }
+        if (*size != 4u || !mappable(d, *val)) {
+            return ABORT_MAPPING;
+        }
+        p->map[sub - 1u] = *val;
+        return 0;
+    }
+    switch (sub) {
+    case 0:
+        if (write) {
+            return ABORT_READ_ONLY;
+        }
+        *val = tpdo ? 5u : 2u;
+        *size = 1;
+        return 0;
+    case 1:
+        if (write) {
+            p->cob = *val;
+            p->sync_count = 0;
+        } else {
+            *val = p->cob;
+            *size = 4;
+        }
+        return 0;
+    case 2:
+        if (write) {
+            p->ttype = (uint8_t)*val;
+        } else {
+            *val = p->ttype;
+            *size = 1;
+        }
+        return 0;
+    case 5:
+        if (!tpdo) {
+            return ABORT_NO_SUB;
+        }
+        if (write) {
+            p->event_ms = (uint16_t)*val;
+        } else {
+            *val = p->event_ms;
+            *size = 2;
+        }
+        return 0;
+    default:
+        return ABORT_NO_SUB;
+    }
+}
+
+static uint32_t axis_access(ds_t *d, ds_axis_t *x, uint16_t obj, uint8_t sub, bool write,
+                            uint32_t *val, uint8_t *size)
+{
+    if (sub != 0u) {
+        return ABORT_NO_SUB;
+    }
+    (void)d;
+    switch (obj) {
+    case 0x603F:
+        if (write) return ABORT_READ_ONLY;
+        *val = x->error_code; *size = 2; return 0;
+    case 0x6040:
+        if (write) { x->cw = (uint16_t)*val; } else { *val = x->cw; *size = 2; }
+        return 0;
+    case 0x6041:
+        if (write) return ABORT_READ_ONLY;
+        *val = statusword(x); *size = 2; return 0;
+    case 0x6060:
+        if (write) { x->mode = (int8_t)(uint8_t)*val; } else { *val = (uint8_t)x->mode; *size = 1; }
+        return 0;
+    case 0x6061:
+        if (write) return ABORT_READ_ONLY;
+        *val = (uint8_t)x->mode; *size = 1; return 0;
+    case 0x6064:
+        if (write) return ABORT_READ_ONLY;
+        *val = x->pos; *size = 4; return 0;
+    case 0x606C:
+        if (write) return ABORT_READ_ONLY;
+        *val = (uint32_t)x->vel; *size = 4; return 0;
+    case 0x6083:
+        if (write) { x->accel = *val; } else { *val = x->accel; *size = 4; }
+        return 0;
+    case 0x6085:
+        if (write) { x->qs_decel = *val; } else { *val = x->qs_decel; *size = 4; }
+        return 0;
+    case 0x60FF:
+        if (write) { x->target = (int32_t)*val; } else { *val = (uint32_t)x->target; *size = 4; }
+        return 0;
+    default:
+        return ABORT_NO_OBJECT;
+    }
+}
+
+static uint32_t od_access(ds_t *d, uint16_t idx, uint8_t sub, bool write, uint32_t *val,
+                          uint8_t *size)
+{
+    if (idx >= 0x6000u && idx < 0x6000u + DS_AXIS_OFFSET * d->axes) {
+        unsigned a = (idx - 0x6000u) / DS_AXIS_OFFSET;
+        return axis_access(d, &d->ax[a], (uint16_t)(idx - a * DS_AXIS_OFFSET), sub, write, val,
+                           size);
+    }
+    if (idx >= 0x1400u && idx < 0x1400u + DS_PDOS) {
+        return pdo_access(d, &d->rpdo[idx - 0x1400u], false, false, sub, write, val, size);
+    }
+    if (idx >= 0x1600u && idx < 0x1600u + DS_PDOS) {
+        return pdo_access(d, &d->rpdo[idx - 0x1600u], false, true, sub, write, val, size);
+    }
+    if (idx >= 0x1800u && idx < 0x1800u + DS_PDOS) {
+        return pdo_access(d, &d->tpdo[idx - 0x1800u], true, false, sub, write, val, size);
+    }
+    if (idx >= 0x1A00u && idx < 0x1A00u + DS_PDOS) {
+        return pdo_access(d, &d->tpdo[idx - 0x1A00u], true, true, sub, write, val, size);
+    }
+    switch (idx) {
+    case 0x1000:
+        if (sub != 0u) return ABORT_NO_SUB;
+        if (write) return ABORT_READ_ONLY;
+        *val = d->axes > 1u ? 0x02020192u : 0x00020192u; *size = 4; return 0;
+    case 0x1001:
+        if (sub != 0u) return ABORT_NO_SUB;
+        if (write) return ABORT_READ_ONLY;
+        *val = d->error_register; *size = 1; return 0;
+    case 0x1016:
+        if (sub == 0u) {
+            if (write) return ABORT_READ_ONLY;
+            *val = 1; *size = 1; return 0;
+        }
+        if (sub != 1u) return ABORT_NO_SUB;
+        if (write) { d->hb_consumer = *val; d->master_seen = false; }
+        else { *val = d->hb_consumer; *size = 4; }
+        return 0;
+    case 0x1017:
+        if (sub != 0u) return ABORT_NO_SUB;
+        if (write) { d->hb_ms = (uint16_t)*val; d->last_hb_tx = d->now_ms - d->hb_ms; }
+        else { *val = d->hb_ms; *size = 2; }
+        return 0;
+    default:
+        return ABORT_NO_OBJECT;
+    }
+}
+
+static void sdo_reply(ds_t *d, const uint8_t *req, uint8_t cmd, uint32_t val)
+{
+    uint8_t b[8];
+    b[0] = cmd;
+    b[1] = req[1];
+    b[2] = req[2];
+    b[3] = req[3];
+    wr_le(&b[4], val, 4);
+    emit(d, 0x580u + d->node_id, b, 8);
+}
+
+static void sdo_server(ds_t *d, const co_frame_t *f)
+{
+    if (f->dlc != 8u || d->nmt == 0x04u) {
+        return; /* no SDO in stopped */
+    }
+    d->sdo_requests++;
+    const uint8_t *q = f->data;
+    uint16_t idx = (uint16_t)rd_le(&q[1], 2);
+    uint8_t sub = q[3];
+    uint8_t ccs = (uint8_t)(q[0] >> 5);
+    uint32_t abort = 0, val = 0;
+    uint8_t size = 0;
+    if (ccs == 1u && (q[0] & 0x02u) != 0u) { /* expedited download */
+        size = (q[0] & 0x01u) != 0u ? (uint8_t)(4u - ((q[0] >> 2) & 3u)) : 4u;
+        val = rd_le(&q[4], size);
+        uint32_t cur = 0;
+        uint8_t cur_size = 0;
+        abort = od_access(d, idx, sub, false, &cur, &cur_size);
+        if (abort == ABORT_READ_ONLY) {
+            abort = 0; /* write-only objects do not exist here */
+        }
+        if (abort == 0u && cur_size != 0u && (q[0] & 0x01u) != 0u && cur_size != size) {
+            abort = ABORT_LENGTH;
+        }
+        if (abort == 0u) {
+            abort = od_access(d, idx, sub, true, &val, &size);
+        }
+        if (abort == 0u) {
+            sdo_reply(d, q, 0x60u, 0);
+            return;
+        }
+    } else if (ccs == 2u) { /* upload */
+        abort = od_access(d, idx, sub, false, &val, &size);
+        if (abort == 0u) {
+            sdo_reply(d, q, (uint8_t)(0x43u | ((4u - size) << 2)), val);
+            return;
+        }
+    } else if (ccs == 4u) {
+        return; /* abort from the client */
+    } else {
+        abort = ABORT_COMMAND; /* segmented / block transfers not supported */
+    }
+    d->sdo_aborts++;
+    sdo_reply(d, q, 0x80u, abort);
+}
+
+/* ---- NMT, PDO ---- */
+
+static void nmt(ds_t *d, const co_frame_t *f)
+{
+    if (f->dlc != 2u || (f->data[1] != 0u && f->data[1] != d->node_id)) {
+        return;
+    }
+    switch (f->data[0]) {
+    case CO_NMT_START: d->nmt = 0x05u; note(d, "NMT operational"); break;
+    case CO_NMT_STOP: d->nmt = 0x04u; note(d, "NMT stopped"); break;
+    case CO_NMT_PREOP: d->nmt = 0x7Fu; note(d, "NMT pre-operational"); break;
+    case CO_NMT_RESET_NODE:
+    case CO_NMT_RESET_COMM:
+        note(d, "NMT reset");
+        ds_power_cycle(d);
+        break;
+    default: break;
+    }
+}
+
+static void rpdo(ds_t *d, ds_pdo_t *p, const co_frame_t *f)
+{
+    unsigned off = 0;
+    for (unsigned i = 0; i < p->count; i++) {
+        unsigned bytes = (p->map[i] & 0xFFu) / 8u;
+        if (off + bytes > f->dlc) {
+            return; /* too short: CiA 301 would send EMCY 0x8210 */
+        }
+        uint32_t v = rd_le(&f->data[off], bytes);
+        uint8_t sz = (uint8_t)bytes;
+        (void)od_access(d, (uint16_t)(p->map[i] >> 16), (uint8_t)(p->map[i] >> 8), true, &v, &sz);
+        off += bytes;
+    }
+    d->rpdos++;
+}
+
+static void tpdo_send(ds_t *d, ds_pdo_t *p)
+{
+    uint8_t b[8] = {0};
+    unsigned off = 0;
+    for (unsigned i = 0; i < p->count; i++) {
+        unsigned bytes = (p->map[i] & 0xFFu) / 8u;
+        uint32_t v = 0;
+        uint8_t sz = 0;
+        (void)od_access(d, (uint16_t)(p->map[i] >> 16), (uint8_t)(p->map[i] >> 8), false, &v, &sz);
+        if (off + bytes <= 8u) {
+            wr_le(&b[off], v, bytes);
+        }
+        off += bytes;
+    }
+    emit(d, p->cob & 0x7FFu, b, (uint8_t)(off > 8u ? 8u : off));
+}
+
+void ds_rx(ds_t *d, const co_frame_t *f)
+{
+    if (f->id == 0x000u) {
+        nmt(d, f);
+        return;
+    }
+    if (f->id == 0x080u) {
+        d->syncs++;
+        if (d->nmt != 0x05u) {
+            return;
+        }
+        for (unsigned p = 0; p < DS_PDOS; p++) {
+            ds_pdo_t *t = &d->tpdo[p];
+            if ((t->cob & 0x80000000u) != 0u || t->ttype == 0u || t->ttype > 240u) {
+                continue;
+            }
+            if (++t->sync_count >= t->ttype) {
+                t->sync_count = 0;
+                tpdo_send(d, t);
+            }
+        }
+        return;
+    }
+    if (f->id == 0x600u + d->node_id) {
+        sdo_server(d, f);
+        return;
+    }
+    if ((f->id & 0x780u) == 0x700u) {
+        if ((d->hb_consumer & 0xFFFFu) != 0u && (f->id & 0x7Fu) == ((d->hb_consumer >> 16) & 0x7Fu)) {
+            d->last_master_hb = d->now_ms;
+            d->master_seen = true;
+        }
+        return;
+    }
+    if (d->nmt == 0x05u) {
+        for (unsigned p = 0; p < DS_PDOS; p++) {
+            if ((d->rpdo[p].cob & 0x80000000u) == 0u && f->id == (d->rpdo[p].cob & 0x7FFu)) {
+                rpdo(d, &d->rpdo[p], f);
+                return;
+            }
+        }
+    }
+}
+
+/* ---- drive behaviour ---- */
+
+static void set_axis_state(ds_t *d, unsigned a, co402_state_t s)
+{
+    ds_axis_t *x = &d->ax[a];
+    if (x->state != s) {
+        x->state = s;
+        if (d->verbose && d->log != NULL) {
+            d->log(d->tx_ctx, co402_name(s), (int)a);
+        }
+    }
+}
+
+void ds_inject_fault(ds_t *d, unsigned axis, uint16_t code)
+{
+    if (axis >= d->axes) {
+        return;
+    }
+    d->ax[axis].error_code = code;
+    d->error_register |= (uint8_t)(0x01u | ((code & 0xF000u) == 0x2000u ? 0x02u : 0u) |
+                                   ((code & 0xF000u) == 0x8000u ? 0x10u : 0u));
+    set_axis_state(d, axis, CO402_FAULT_REACTION);
+    send_emcy(d, code, (uint8_t)axis);
+}
+
+static int32_t approach(int32_t v, int32_t target, uint32_t rate_per_s, int32_t *rem)
+{
+    /* change by rate/1000 per ms, carrying the remainder */
+    int64_t step_milli = (int64_t)rate_per_s + *rem;
+    int32_t step = (int32_t)(step_milli / 1000);
+    *rem = (int32_t)(step_milli - (int64_t)step * 1000);
+    if (v < target) {
+        return (int64_t)v + step > target ? target : v + step;
+    }
+    if (v > target) {
+        return (int64_t)v - step < target ? target : v - step;
+    }
+    *rem = 0;
+    return v;
+}
+
+static void axis_ms(ds_t *d, unsigned a)
+{
+    ds_axis_t *x = &d->ax[a];
+    uint16_t cw = x->cw;
+    bool reset_edge = (cw & 0x80u) != 0u && (x->prev_cw & 0x80u) == 0u;
+    x->prev_cw = cw;
+    bool dis_voltage = (cw & 0x02u) == 0u;
+    bool quick_stop = (cw & 0x06u) == 0x02u;
+    bool shutdown = (cw & 0x87u) == 0x06u;
+    bool switch_on = (cw & 0x8Fu) == 0x07u;
+    bool enable_op = (cw & 0x8Fu) == 0x0Fu;
+    switch (x->state) {
+    case CO402_NOT_READY:
+        set_axis_state(d, a, CO402_SWITCH_ON_DISABLED);
+        break;
+    case CO402_SWITCH_ON_DISABLED:
+        if (shutdown) set_axis_state(d, a, CO402_READY_TO_SWITCH_ON);
+        break;
+    case CO402_READY_TO_SWITCH_ON:
+        if (dis_voltage || quick_stop) set_axis_state(d, a, CO402_SWITCH_ON_DISABLED);
+        else if (switch_on || enable_op) set_axis_state(d, a, CO402_SWITCHED_ON);
+        break;
+    case CO402_SWITCHED_ON:
+        if (dis_voltage || quick_stop) set_axis_state(d, a, CO402_SWITCH_ON_DISABLED);
+        else if (shutdown) set_axis_state(d, a, CO402_READY_TO_SWITCH_ON);
+        else if (enable_op) set_axis_state(d, a, CO402_OPERATION_ENABLED);
+        break;
+    case CO402_OPERATION_ENABLED:
+        if (dis_voltage) set_axis_state(d, a, CO402_SWITCH_ON_DISABLED);
+        else if (quick_stop) set_axis_state(d, a, CO402_QUICK_STOP_ACTIVE);
+        else if (shutdown) set_axis_state(d, a, CO402_READY_TO_SWITCH_ON);
+        else if (switch_on) set_axis_state(d, a, CO402_SWITCHED_ON);
+        break;
+    case CO402_QUICK_STOP_ACTIVE:
+        if (dis_voltage || x->vel == 0) set_axis_state(d, a, CO402_SWITCH_ON_DISABLED); /* 605A = 2 */
+        break;
+    case CO402_FAULT_REACTION:
+        x->vel = 0; /* the sim's fault reaction: torque off */
+        set_axis_state(d, a, CO402_FAULT);
+        break;
+    case CO402_FAULT:
+        if (reset_edge && !d->fault_latched) {
+            x->error_code = 0;
+            set_axis_state(d, a, CO402_SWITCH_ON_DISABLED);
+            bool any = false;
+            for (unsigned k = 0; k < d->axes; k++) {
+                any |= d->ax[k].state == CO402_FAULT || d->ax[k].state == CO402_FAULT_REACTION;
+            }
+            if (!any) {
+                d->error_register = 0;
+                send_emcy(d, 0x0000u, (uint8_t)a); /* error reset */
+            }
+        }
+        break;
+    case CO402_UNKNOWN:
+        break;
+    }
+    /* velocity and position */
+    if (x->state == CO402_OPERATION_ENABLED && x->mode == 3) {
+        x->vel = approach(x->vel, x->target, x->accel, &x->vel_rem);
+    } else if (x->state == CO402_QUICK_STOP_ACTIVE) {
+        x->vel = approach(x->vel, 0, x->qs_decel, &x->vel_rem);
+    } else {
+        x->vel = 0;
+        x->vel_rem = 0;
+    }
+    int64_t acc = (int64_t)x->vel + x->pos_rem; /* counts/s * 1 ms = counts * 1000 */
+    int32_t q = (int32_t)(acc / 1000);
+    x->pos_rem = (int32_t)(acc - (int64_t)q * 1000);
+    x->pos += (uint32_t)q;
+}
+
+static void ms_tick(ds_t *d)
+{
+    /* heartbeat consumer (MS-8 backstop): the master went silent */
+    uint32_t hbc = d->hb_consumer & 0xFFFFu;
+    if (hbc != 0u && d->master_seen && (uint32_t)(d->now_ms - d->last_master_hb) > hbc) {
+        d->master_seen = false; /* re-armed by the next heartbeat */
+        d->hb_events++;
+        note(d, "heartbeat consumer timeout: fault");
+        bool running = false;
+        for (unsigned a = 0; a < d->axes; a++) {
+            co402_state_t s = d->ax[a].state;
+            if (s == CO402_OPERATION_ENABLED || s == CO402_QUICK_STOP_ACTIVE ||
+                s == CO402_SWITCHED_ON || s == CO402_READY_TO_SWITCH_ON) {
+                d->ax[a].error_code = 0x8130u;
+                set_axis_state(d, a, CO402_FAULT_REACTION);
+                running = true;
+            }
+        }
+        d->error_register |= 0x11u;
+        (void)running;
+        send_emcy(d, 0x8130u, 0);
+    }
+    for (unsigned a = 0; a < d->axes; a++) {
+        axis_ms(d, a);
+    }
+    if (d->hb_ms != 0u && (uint32_t)(d->now_ms - d->last_hb_tx) >= d->hb_ms) {
+        d->last_hb_tx = d->now_ms;
+        uint8_t b[1] = {d->nmt};
+        emit(d, 0x700u + d->node_id, b, 1);
+    }
+    if (d->nmt == 0x05u) {
+        for (unsigned p = 0; p < DS_PDOS; p++) {
+            ds_pdo_t *t = &d->tpdo[p];
+            if ((t->cob & 0x80000000u) == 0u && t->ttype >= 254u && t->event_ms != 0u &&
+                (uint32_t)(d->now_ms - t->last_ms) >= t->event_ms) {
+                t->last_ms = d->now_ms;
+                tpdo_send(d, t);
+            }
+        }
+    }
+}
+
+void ds_step(ds_t *d, uint32_t now_ms)
+{
+    uint32_t due = now_ms - d->now_ms;
+    if (due > 100u) {
+        d->now_ms = now_ms - 100u; /* bounded catch-up after a stall */
+    }
+    while (d->now_ms != now_ms) {
+        d->now_ms++;
+        ms_tick(d);
+    }
+}
+
+#ifndef DS_NO_MAIN
+#include "socketcan.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+static volatile sig_atomic_t g_stop, g_fault, g_reboot;
+
+static void on_signal(int sig)
+{
+    if (sig == SIGUSR1) {
+        g_fault = 1;
+    } else if (sig == SIGUSR2) {
+        g_reboot = 1;
+    } else {
+        g_stop = 1;
+    }
+}
+
+static uint32_t mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint32_t)((uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u);
+}
+
+typedef struct {
+    sc_t bus;
+    uint32_t tx_fail;
+    unsigned node;
+} prog_t;
+
+static void prog_tx(void *ctx, const co_frame_t *f)
+{
+    prog_t *p = ctx;
+    if (sc_send(&p->bus, f, mono_ms()) != 0) {
+        p->tx_fail++;
+    }
+}
+
+static void prog_log(void *ctx, const char *msg, int axis)
+{
+    prog_t *p = ctx;
+    uint32_t t = mono_ms();
+    if (axis >= 0) {
+        fprintf(stderr, "drive-sim[%u] %u.%03u: axis %d: %s\n", p->node, t / 1000u, t % 1000u,
+                axis, msg);
+    } else {
+        fprintf(stderr, "drive-sim[%u] %u.%03u: %s\n", p->node, t / 1000u, t % 1000u, msg);
+    }
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: slambase-drive-sim --can IFACE --node N [--channels 1|2]\n"
+            "         [--fault-at SECONDS] [--fault-code 0xCODE] [--fault-axis A]\n"
+            "         [--fault-latched] [--reboot-at SECONDS] [--verbose]\n"
+            "  a simulated CiA 402 drive (profile velocity) on a SocketCAN interface;\n"
+            "  SIGUSR1 injects a fault (EMCY), SIGUSR2 reboots (boot-up, configuration lost)\n");
+}
+
+static bool arg_u(const char *s, unsigned long max, unsigned long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    unsigned long v = strtoul(s, &end, 0);
+    if (errno != 0 || end == s || *end != '\0' || v > max) {
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+int main(int argc, char **argv)
+{
+    const char *ifname = NULL;
+    unsigned long node = 0, channels = 1, fault_code = 0x2310u, fault_axis = 0;
+    double fault_at = -1.0, reboot_at = -1.0;
+    bool verbose = false, latched = false;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        bool more = i + 1 < argc;
+        if (strcmp(a, "--can") == 0 && more) {
+            ifname = argv[++i];
+        } else if (strcmp(a, "--node") == 0 && more) {
+            if (!arg_u(argv[++i], 127, &node) || node == 0u) {
+                fprintf(stderr, "slambase-drive-sim: bad node id '%s'\n", argv[i]);
+                return 1;
+            }
+        } else if (strcmp(a, "--channels") == 0 && more) {
+            if (!arg_u(argv[++i], 2, &channels) || channels == 0u) {
+                fprintf(stderr, "slambase-drive-sim: --channels is 1 or 2\n");
+                return 1;
+            }
+        } else if (strcmp(a, "--fault-at") == 0 && more) {
+            fault_at = strtod(argv[++i], NULL);
+        } else if (strcmp(a, "--reboot-at") == 0 && more) {
+            reboot_at = strtod(argv[++i], NULL);
+        } else if (strcmp(a, "--fault-code") == 0 && more) {
+            if (!arg_u(argv[++i], 0xFFFF, &fault_code) || fault_code == 0u) {
+                fprintf(stderr, "slambase-drive-sim: bad fault code '%s'\n", argv[i]);
+                return 1;
+            }
+        } else if (strcmp(a, "--fault-axis") == 0 && more) {
+            if (!arg_u(argv[++i], 1, &fault_axis)) {
+                fprintf(stderr, "slambase-drive-sim: --fault-axis is 0 or 1\n");
+                return 1;
+            }
+        } else if (strcmp(a, "--fault-latched") == 0) {
+            latched = true;
+        } else if (strcmp(a, "--verbose") == 0) {
+            verbose = true;
+        } else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 0;
+        } else {
+            fprintf(stderr, "slambase-drive-sim: unknown argument '%s'\n", a);
+            usage(stderr);
+            return 1;
+        }
+    }
+    if (ifname == NULL || node == 0u) {
+        usage(stderr);
+        return 1;
+    }
+    static prog_t prog;
+    static ds_t d;
+    prog.node = (unsigned)node;
+    uint32_t t0 = mono_ms();
+    int rc = sc_open(&prog.bus, ifname, t0);
+    if (rc != 0) {
+        fprintf(stderr, "slambase-drive-sim: cannot open %s: %s\n", ifname, strerror(-rc));
+        return 2;
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGUSR1, &sa, NULL);
+    sigaction(SIGUSR2, &sa, NULL);
+    d.tx = prog_tx;
+    d.tx_ctx = &prog;
+    d.log = verbose ? prog_log : NULL;
+    d.verbose = verbose;
+    d.fault_latched = latched;
+    ds_init(&d, (uint8_t)node, (uint8_t)channels, t0);
+    printf("drive-sim: node %lu (%lu axis%s) on %s\n", node, channels, channels > 1u ? "es" : "",
+           ifname);
+    fflush(stdout);
+    bool fault_done = false, reboot_done = false;
+    while (!g_stop) {
+        struct pollfd pfd = {sc_fd(&prog.bus), POLLIN, 0};
+        (void)poll(&pfd, pfd.fd >= 0 ? 1u : 0u, 1);
+        uint32_t now = mono_ms();
+        co_frame_t f;
+        for (unsigned n = 0; n < 64u && sc_recv(&prog.bus, &f, now) > 0; n++) {
+            ds_step(&d, now);
+            ds_rx(&d, &f);
+        }
+        ds_step(&d, now);
+        sc_service(&prog.bus, now);
+        double t = (double)(now - t0) / 1000.0;
+        if (g_fault || (!fault_done && fault_at >= 0.0 && t >= fault_at)) {
+            g_fault = 0;
+            fault_done = true;
+            if (verbose) {
+                prog_log(&prog, "fault injected", -1);
+            }
+            ds_inject_fault(&d, (unsigned)fault_axis, (uint16_t)fault_code);
+        }
+        if (g_reboot || (!reboot_done && reboot_at >= 0.0 && t >= reboot_at)) {
+            g_reboot = 0;
+            reboot_done = true;
+            ds_power_cycle(&d);
+        }
+    }
+    fprintf(stderr,
+            "drive-sim[%lu]: boots %u, sdo %u (aborts %u), rpdo %u, sync %u, emcy %u, "
+            "hb events %u, tx failures %u\n",
+            node, d.boots, d.sdo_requests, d.sdo_aborts, d.rpdos, d.syncs, d.emcys, d.hb_events,
+            prog.tx_fail);
+    sc_close(&prog.bus);
+    return 0;
+}
+#endif

@@ -1,0 +1,433 @@
+/* SPDX-License-Identifier: MIT */
+/* Host unit tests of the CANopen master (hal/linux/canopen.c): hand-computed
+ * frames for the start-up, SDO retries and aborts, heartbeat loss, EMCY and
+ * the CiA 402 controlword table; then closed-loop runs against the drive
+ * simulation core of sim_host/drive_sim.c in simulated time. No sockets. */
+#define DS_NO_MAIN
+#include "../../../sim_host/drive_sim.c"
+
+#include <stdio.h>
+#include <stdlib.h>
+
+static int g_fail;
+#define CHECK(c)                                                              \
+    do {                                                                      \
+        if (!(c)) {                                                           \
+            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #c); \
+            g_fail++;                                                         \
+        }                                                                     \
+    } while (0)
+
+static bool frame_is(const co_frame_t *f, uint32_t id, uint8_t dlc, const uint8_t *d)
+{
+    return f->id == id && f->dlc == dlc && (dlc == 0u || memcmp(f->data, d, dlc) == 0);
+}
+
+static void drain(co_master_t *m)
+{
+    co_frame_t f;
+    while (co_master_pop_tx(m, &f)) {
+    }
+}
+
+/* Pops frames until one with id appears (skipping heartbeats etc.). */
+static bool next_with_id(co_master_t *m, uint32_t id, co_frame_t *out)
+{
+    while (co_master_pop_tx(m, out)) {
+        if (out->id == id) {
+            return true;
+        }
+    }
+    return false;
+}
+
+static co_frame_t mk(uint32_t id, uint8_t dlc, const uint8_t *d)
+{
+    co_frame_t f;
+    memset(&f, 0, sizeof(f));
+    f.id = id;
+    f.dlc = dlc;
+    memcpy(f.data, d, dlc);
+    return f;
+}
+
+static void test_statusword_table(void)
+{
+    CHECK(co402_decode(0x0250) == CO402_SWITCH_ON_DISABLED);
+    CHECK(co402_decode(0x0231) == CO402_READY_TO_SWITCH_ON);
+    CHECK(co402_decode(0x0233) == CO402_SWITCHED_ON);
+    CHECK(co402_decode(0x0237) == CO402_OPERATION_ENABLED);
+    CHECK(co402_decode(0x0217) == CO402_QUICK_STOP_ACTIVE);
+    CHECK(co402_decode(0x021F) == CO402_FAULT_REACTION);
+    CHECK(co402_decode(0x0218) == CO402_FAULT);
+    CHECK(co402_decode(0x0000) == CO402_NOT_READY);
+    CHECK(co402_next_controlword(CO402_SWITCH_ON_DISABLED, true, false) == 0x06);
+    CHECK(co402_next_controlword(CO402_READY_TO_SWITCH_ON, true, false) == 0x07);
+    CHECK(co402_next_controlword(CO402_SWITCHED_ON, true, false) == 0x0F);
+    CHECK(co402_next_controlword(CO402_OPERATION_ENABLED, true, false) == 0x0F);
+    CHECK(co402_next_controlword(CO402_OPERATION_ENABLED, false, false) == 0x02);
+    CHECK(co402_next_controlword(CO402_FAULT, true, true) == 0x80);
+    CHECK(co402_next_controlword(CO402_FAULT, true, false) == 0x00);
+    CHECK(co402_next_controlword(CO402_FAULT, false, true) == 0x00);
+}
+
+static void test_conversion(void)
+{
+    /* 1000 mm/s on a 219.911 mm wheel with 4096 counts/rev: 4096000 / 219.911 = 18625.6 */
+    CHECK(co_mm_s_q16_to_counts_s(1000 * 65536, 4096, 219911) == 18626);
+    CHECK(co_mm_s_q16_to_counts_s(-1000 * 65536, 4096, 219911) == -18626);
+    CHECK(co_mm_s_q16_to_counts_s(0, 4096, 219911) == 0);
+    CHECK(co_mm_s_q16_to_counts_s(INT32_MAX, 1u << 20, 1000) == INT32_MAX);
+    CHECK(co_mm_s_q16_to_counts_s(5 * 65536, 4096, 0) == 0);
+}
+
+static co_master_cfg_t one_node(void)
+{
+    co_master_cfg_t c;
+    co_master_cfg_default(&c);
+    c.nodes = 1;
+    c.node[0].node_id = 5;
+    c.node[0].axes = 1;
+    return c;
+}
+
+static void test_startup_frames(void)
+{
+    static co_master_t m;
+    co_master_cfg_t c = one_node();
+    co_master_init(&m, &c);
+    co_master_start(&m, 1000);
+    co_frame_t f;
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x000, 2, (const uint8_t[]){0x81, 0x05})); /* NMT reset node 5 */
+    CHECK(!co_master_pop_tx(&m, &f));
+    co_master_step(&m, 1000);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x77F, 1, (const uint8_t[]){0x05})); /* our heartbeat */
+    CHECK(m.node[0].state == CO_NODE_WAIT_BOOT);
+    co_frame_t boot = mk(0x705, 1, (const uint8_t[]){0x00});
+    co_master_rx(&m, &boot, 1010);
+    CHECK(m.node[0].state == CO_NODE_CONFIG);
+    CHECK(m.node[0].boot_count == 1u);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x000, 2, (const uint8_t[]){0x80, 0x05})); /* pre-operational */
+    CHECK(co_master_pop_tx(&m, &f));
+    /* 0x1017 = 100 ms, 2 bytes: 0x2B */
+    CHECK(frame_is(&f, 0x605, 8, (const uint8_t[]){0x2B, 0x17, 0x10, 0x00, 0x64, 0x00, 0, 0}));
+    /* the answer moves on to 0x1016:01 = 0x007F00C8 */
+    co_frame_t ok = mk(0x585, 8, (const uint8_t[]){0x60, 0x17, 0x10, 0x00, 0, 0, 0, 0});
+    co_master_rx(&m, &ok, 1012);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x605, 8, (const uint8_t[]){0x23, 0x16, 0x10, 0x01, 0xC8, 0x00, 0x7F, 0}));
+    /* then RPDO1 disable: 0x1400:01 = 0x80000205 */
+    ok = mk(0x585, 8, (const uint8_t[]){0x60, 0x16, 0x10, 0x01, 0, 0, 0, 0});
+    co_master_rx(&m, &ok, 1013);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x605, 8, (const uint8_t[]){0x23, 0x00, 0x14, 0x01, 0x05, 0x02, 0x00, 0x80}));
+    /* a stale answer (wrong index) is ignored, not taken as success */
+    uint32_t ign = m.rx_ignored;
+    co_master_rx(&m, &ok, 1014);
+    CHECK(m.rx_ignored == ign + 1u);
+    CHECK(m.node[0].step == 2u);
+    /* SDO timeout: 3 retries of the identical request 50 ms apart, then offline */
+    for (unsigned r = 0; r < 3u; r++) {
+        co_master_step(&m, 1013 + 49 + 50 * r);
+        CHECK(!next_with_id(&m, 0x605, &f));
+        co_master_step(&m, 1013 + 50 * (r + 1u));
+        CHECK(next_with_id(&m, 0x605, &f));
+        CHECK(frame_is(&f, 0x605, 8, (const uint8_t[]){0x23, 0x00, 0x14, 0x01, 0x05, 0x02, 0x00, 0x80}));
+    }
+    co_master_step(&m, 1013 + 200);
+    CHECK(m.node[0].state == CO_NODE_OFFLINE);
+    CHECK(m.node[0].config_fail == 1u);
+    CHECK(m.node[0].sdo_timeouts == 4u);
+    CHECK(m.node[0].fail_index == 0x1400u && m.node[0].fail_sub == 1u);
+    CHECK(!co_master_online(&m, 0));
+    /* retry after retry_ms (1000) */
+    drain(&m);
+    co_master_step(&m, 1013 + 200 + 999);
+    CHECK(m.node[0].state == CO_NODE_OFFLINE);
+    co_master_step(&m, 1013 + 200 + 1000);
+    CHECK(m.node[0].state == CO_NODE_CONFIG);
+    /* SDO abort: immediate failure, abort code kept */
+    CHECK(next_with_id(&m, 0x605, &f));
+    co_frame_t ab = mk(0x585, 8, (const uint8_t[]){0x80, 0x17, 0x10, 0x00, 0x00, 0x00, 0x02, 0x06});
+    co_master_rx(&m, &ab, 2300);
+    CHECK(m.node[0].state == CO_NODE_OFFLINE);
+    CHECK(m.node[0].last_abort == 0x06020000u);
+    CHECK(m.node[0].sdo_aborts == 1u);
+}
+
+/* ---- closed loop with the drive simulation core ---- */
+
+typedef struct {
+    co_frame_t q[256];
+    unsigned n;
+    bool cut; /* drive -> master frames dropped */
+} link_t;
+
+static void ds_to_link(void *ctx, const co_frame_t *f)
+{
+    link_t *l = ctx;
+    if (!l->cut && l->n < 256u) {
+        l->q[l->n++] = *f;
+    }
+}
+
+typedef struct {
+    co_master_t m;
+    ds_t d[2];
+    unsigned drives;
+    link_t up; /* drive -> master */
+    uint32_t now;
+    int32_t target[2][2];
+    bool enable;
+} loop_t;
+
+static void loop_ms(loop_t *L)
+{
+    L->now++;
+    for (unsigned i = 0; i < L->drives; i++) {
+        ds_step(&L->d[i], L->now);
+    }
+    for (unsigned k = 0; k < L->up.n; k++) {
+        co_master_rx(&L->m, &L->up.q[k], L->now);
+    }
+    L->up.n = 0;
+    co_master_step(&L->m, L->now);
+    if (L->now % 10u == 0u) {
+        for (unsigned n = 0; n < L->m.cfg.nodes; n++) {
+            for (unsigned a = 0; a < 2u; a++) {
+                co_master_set_target(&L->m, n, a, L->target[n][a]);
+            }
+        }
+        co_master_enable(&L->m, L->enable);
+        co_master_tick(&L->m, L->now);
+    }
+    co_frame_t f;
+    while (co_master_pop_tx(&L->m, &f)) {
+        for (unsigned i = 0; i < L->drives; i++) {
+            ds_rx(&L->d[i], &f);
+        }
+    }
+}
+
+static void run(loop_t *L, uint32_t ms)
+{
+    for (uint32_t i = 0; i < ms; i++) {
+        loop_ms(L);
+    }
+}
+
+static uint32_t run_until(loop_t *L, bool (*cond)(const loop_t *), uint32_t max_ms)
+{
+    for (uint32_t i = 0; i < max_ms; i++) {
+        if (cond(L)) {
+            return i;
+        }
+        loop_ms(L);
+    }
+    return UINT32_MAX;
+}
+
+static bool all_enabled(const loop_t *L)
+{
+    for (unsigned n = 0; n < L->m.cfg.nodes; n++) {
+        if (!co_master_online(&L->m, n)) {
+            return false;
+        }
+        for (unsigned a = 0; a < L->m.cfg.node[n].axes; a++) {
+            if (co_master_axis_state(&L->m, n, a) != CO402_OPERATION_ENABLED) {
+                return false;
+            }
+        }
+    }
+    return true;
+}
+
+static bool node0_offline(const loop_t *L)
+{
+    return !co_master_online(&L->m, 0);
+}
+
+static bool node0_fault(const loop_t *L)
+{
+    return co_master_fault(&L->m, 0, 0);
+}
+
+static void setup(loop_t *L, unsigned drives, unsigned axes)
+{
+    memset(L, 0, sizeof(*L));
+    co_master_cfg_t c;
+    co_master_cfg_default(&c);
+    c.nodes = (uint8_t)drives;
+    c.node[0].node_id = 1;
+    c.node[0].axes = (uint8_t)axes;
+    c.node[1].node_id = 2;
+    c.node[1].axes = 1;
+    co_master_init(&L->m, &c);
+    L->drives = drives;
+    L->now = 5000;
+    for (unsigned i = 0; i < drives; i++) {
+        L->d[i].tx = ds_to_link;
+        L->d[i].tx_ctx = &L->up;
+        ds_init(&L->d[i], (uint8_t)(i + 1u), (uint8_t)(i == 0u ? axes : 1u), L->now);
+    }
+    L->up.n = 0; /* the power-on boot-ups before the master listens */
+    co_master_start(&L->m, L->now);
+    L->enable = true;
+}
+
+static void test_loop_dual_axis(void)
+{
+    static loop_t L;
+    setup(&L, 1, 2);
+    uint32_t t = run_until(&L, all_enabled, 2000);
+    CHECK(t != UINT32_MAX);
+    CHECK(t < 400u); /* boot-up, 62 SDO transfers, start, 3 ticks of enable sequence */
+    CHECK(L.m.node[0].config_count == 1u);
+    CHECK(L.d[0].ax[1].mode == 3);
+    /* axis 1 through the 0x68xx objects and RPDO2 / TPDO3 */
+    L.target[0][0] = 10000;
+    L.target[0][1] = -5000;
+    uint32_t p0 = (uint32_t)L.m.node[0].axis[0].position;
+    uint32_t p1 = (uint32_t)L.m.node[0].axis[1].position;
+    run(&L, 1000);
+    int32_t d0 = (int32_t)((uint32_t)L.m.node[0].axis[0].position - p0);
+    int32_t d1 = (int32_t)((uint32_t)L.m.node[0].axis[1].position - p1);
+    /* 1 s at 10000 counts/s minus the ramp (100000 counts/s^2: 0.1 s, -500)
+     * and the set-point / TPDO latency (<= ~20 ms) */
+    CHECK(d0 > 9200 && d0 < 9600);
+    CHECK(d1 < -4600 && d1 > -4900);
+    CHECK(L.m.node[0].axis[0].velocity == 10000);
+    CHECK(L.m.node[0].axis[1].velocity == -5000);
+    /* firmware disables: quick stop, then switch on disabled, speed 0 */
+    L.enable = false;
+    run(&L, 30);
+    CHECK(L.d[0].ax[0].cw == 0x0002u || L.d[0].ax[0].cw == 0x0000u);
+    run(&L, 200);
+    CHECK(co_master_axis_state(&L.m, 0, 0) == CO402_SWITCH_ON_DISABLED);
+    CHECK(L.d[0].ax[0].vel == 0);
+    L.enable = true;
+    CHECK(run_until(&L, all_enabled, 200) != UINT32_MAX);
+}
+
+static void test_loop_two_nodes_faults(void)
+{
+    static loop_t L;
+    setup(&L, 2, 1);
+    CHECK(run_until(&L, all_enabled, 2000) != UINT32_MAX);
+    CHECK(co_master_online(&L.m, 1));
+    /* set-points every tick, zeros included: RPDOs keep flowing at 0 */
+    uint32_t r = L.d[1].rpdos;
+    run(&L, 100);
+    CHECK(L.d[1].rpdos - r == 10u);
+
+    /* heartbeat loss: the drive's frames stop reaching us */
+    run_until(&L, node0_offline, 1); /* no-op: aligns */
+    uint32_t last_hb = L.m.node[0].last_hb_ms;
+    L.up.cut = true;
+    uint32_t t = run_until(&L, node0_offline, 400);
+    CHECK(t != UINT32_MAX);
+    uint32_t off_at = L.now;
+    CHECK(off_at - last_hb > 200u && off_at - last_hb <= 202u);
+    CHECK(L.m.node[0].hb_lost >= 1u);
+    L.up.cut = false;
+    /* the drive's own consumer also fired? no: our heartbeat kept coming */
+    CHECK(L.d[0].hb_events == 0u);
+    /* the heartbeat comes back without a boot-up: re-configured */
+    CHECK(run_until(&L, all_enabled, 1500) != UINT32_MAX);
+    CHECK(L.m.node[0].config_count == 2u);
+
+    /* EMCY: injected fault -> fault with the code kept; the master resets it */
+    ds_inject_fault(&L.d[0], 0, 0x2310);
+    CHECK(run_until(&L, node0_fault, 20) != UINT32_MAX);
+    CHECK(L.m.node[0].emcy_code == 0x2310u);
+    CHECK(L.m.node[0].emcy_active);
+    CHECK(!co_master_fault(&L.m, 1, 0));
+    run(&L, 20);
+    CHECK(co_master_axis_state(&L.m, 0, 0) == CO402_FAULT ||
+          co_master_axis_state(&L.m, 0, 0) != CO402_OPERATION_ENABLED);
+    CHECK(run_until(&L, all_enabled, 1000) != UINT32_MAX);
+    CHECK(!L.m.node[0].emcy_active);
+    CHECK(L.m.node[0].emcy_code == 0x2310u); /* kept for diagnostics */
+
+    /* a latched fault is not cleared by the reset edge */
+    L.d[0].fault_latched = true;
+    ds_inject_fault(&L.d[0], 0, 0x4310);
+    run(&L, 1500);
+    CHECK(co_master_fault(&L.m, 0, 0));
+    CHECK(co_master_axis_state(&L.m, 0, 0) == CO402_FAULT);
+    L.d[0].fault_latched = false;
+    CHECK(run_until(&L, all_enabled, 1000) != UINT32_MAX);
+
+    /* NMT reset of drive 2 (reboot): boot-up, re-configured, operational */
+    uint32_t boots = L.m.node[1].boot_count;
+    uint32_t configs = L.m.node[1].config_count;
+    co_master_nmt(&L.m, 1, CO_NMT_RESET_NODE, L.now);
+    run(&L, 2);
+    CHECK(L.m.node[1].boot_count == boots + 1u);
+    CHECK(!co_master_online(&L.m, 1));
+    CHECK(run_until(&L, all_enabled, 1000) != UINT32_MAX);
+    CHECK(L.m.node[1].config_count == configs + 1u);
+
+    /* power cycle of drive 1 (not commanded by us) */
+    ds_power_cycle(&L.d[0]);
+    run(&L, 2);
+    CHECK(L.m.node[0].state == CO_NODE_CONFIG);
+    CHECK(run_until(&L, all_enabled, 1000) != UINT32_MAX);
+
+    /* the drive-side backstop (MS-8): the master goes silent -> drive faults */
+    for (unsigned i = 0; i < 250u; i++) {
+        L.now++;
+        ds_step(&L.d[0], L.now);
+        ds_step(&L.d[1], L.now);
+    }
+    CHECK(L.d[0].hb_events == 1u);
+    CHECK(L.d[0].ax[0].state == CO402_FAULT);
+    CHECK(L.d[0].ax[0].vel == 0);
+}
+
+static void test_malformed(void)
+{
+    static co_master_t m;
+    co_master_cfg_t c = one_node();
+    co_master_init(&m, &c);
+    co_master_start(&m, 0);
+    co_frame_t f = mk(0x085, 1, (const uint8_t[]){0x10}); /* EMCY too short */
+    co_master_rx(&m, &f, 1);
+    CHECK(!m.node[0].emcy_active);
+    f = mk(0x705, 0, (const uint8_t[]){0});
+    co_master_rx(&m, &f, 1);
+    CHECK(m.node[0].boot_count == 0u);
+    f = mk(0x185, 3, (const uint8_t[]){0x37, 0x02, 0});
+    co_master_rx(&m, &f, 1);
+    CHECK(!m.node[0].axis[0].have_status);
+    f = mk(0x285, 8, (const uint8_t[8]){0}); /* TPDO2 of axis 0: ok */
+    co_master_rx(&m, &f, 1);
+    f = mk(0x385, 8, (const uint8_t[8]){0}); /* TPDO3: axis 1 does not exist */
+    uint32_t ign = m.rx_ignored;
+    co_master_rx(&m, &f, 1);
+    CHECK(m.rx_ignored == ign + 1u);
+    /* TX queue overflow is counted, not fatal */
+    for (unsigned i = 0; i < CO_TXQ_LEN + 5u; i++) {
+        co_master_nmt(&m, 0, CO_NMT_START, 2);
+    }
+    CHECK(m.tx_overflow >= 5u);
+}
+
+int main(void)
+{
+    test_statusword_table();
+    test_conversion();
+    test_startup_frames();
+    test_malformed();
+    test_loop_dual_axis();
+    test_loop_two_nodes_faults();
+    if (g_fail != 0) {
+        fprintf(stderr, "unit_canopen: %d check(s) failed\n", g_fail);
+        return 1;
+    }
+    printf("unit_canopen: all checks passed\n");
+    return 0;
+}

@@ -1,0 +1,261 @@
+/* SPDX-License-Identifier: MIT */
+/* vm_can_test: drives the CAN provider (hal/linux/can_provider.c) exactly
+ * as src/app.c does (set_speed x2 + enable every 10 ms, poll every pass)
+ * against slambase-drive-sim processes on a real kernel's vcan0.
+ *   vm_can_test MODE --motors SPEC [--pid PID] [--pid2 PID]
+ * MODE: bringup | hbloss | emcy | reboot | sim-reboot. Exit 0 = pass. */
+#include "can_provider.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/types.h>
+
+static can_provider_t g_cp;
+static int32_t g_speed_mm_s[2];
+static bool g_enable = true;
+static uint32_t g_next_tick;
+static int g_fail;
+
+#define CHECK(c, ...)                                                   \
+    do {                                                                \
+        if (!(c)) {                                                     \
+            fprintf(stdout, "FAIL: %s:%d: %s: ", __FILE__, __LINE__, #c); \
+            fprintf(stdout, __VA_ARGS__);                               \
+            fputc('\n', stdout);                                        \
+            g_fail++;                                                   \
+        }                                                               \
+    } while (0)
+
+static void pass_once(void)
+{
+    struct pollfd pfd = {can_provider_fd(&g_cp), POLLIN, 0};
+    (void)poll(&pfd, pfd.fd >= 0 ? 1u : 0u, 1);
+    uint32_t now = hal_time_ms();
+    can_provider_poll(&g_cp, now);
+    if ((int32_t)(now - g_next_tick) >= 0) {
+        g_next_tick += 10u;
+        if ((int32_t)(now - g_next_tick) > 0) {
+            g_next_tick = now + 10u;
+        }
+        for (unsigned w = 0; w < 2u; w++) {
+            can_provider_set_speed(&g_cp, (hal_wheel_t)w, g_speed_mm_s[w] * 65536);
+        }
+        can_provider_enable(&g_cp, g_enable);
+    }
+}
+
+static void run_ms(uint32_t ms)
+{
+    uint32_t t0 = hal_time_ms();
+    while ((uint32_t)(hal_time_ms() - t0) < ms) {
+        pass_once();
+    }
+}
+
+static bool wheel_enabled(unsigned w)
+{
+    hal_drive_status_t st;
+    can_provider_drive_status(&g_cp, (hal_wheel_t)w, &st);
+    return st.online && !st.fault && st.current;
+}
+
+static bool both_enabled(void)
+{
+    return wheel_enabled(0) && wheel_enabled(1);
+}
+
+static bool wheel0_offline(void)
+{
+    hal_drive_status_t st;
+    can_provider_drive_status(&g_cp, HAL_WHEEL_LEFT, &st);
+    return !st.online;
+}
+
+static bool wheel0_fault(void)
+{
+    hal_drive_status_t st;
+    can_provider_drive_status(&g_cp, HAL_WHEEL_LEFT, &st);
+    return st.fault;
+}
+
+/* ms until cond, or -1 after max_ms */
+static long wait_for(bool (*cond)(void), uint32_t max_ms)
+{
+    uint32_t t0 = hal_time_ms();
+    for (;;) {
+        if (cond()) {
+            return (long)(hal_time_ms() - t0);
+        }
+        if ((uint32_t)(hal_time_ms() - t0) >= max_ms) {
+            return -1;
+        }
+        pass_once();
+    }
+}
+
+static void describe(const char *when)
+{
+    char buf[400];
+    can_provider_describe(&g_cp, buf, sizeof(buf));
+    printf("%s: %s\n", when, buf);
+}
+
+static void bring_up(void)
+{
+    long t = wait_for(both_enabled, 5000);
+    CHECK(t >= 0, "enable sequence did not reach operation enabled in 5 s");
+    if (t >= 0) {
+        printf("ok: both wheels online, operation enabled after %ld ms\n", t);
+    }
+}
+
+static void check_motion(void)
+{
+    /* 200 mm/s left, -100 mm/s right for 1 s: counts/s = v * cpr / circ */
+    g_speed_mm_s[0] = 200;
+    g_speed_mm_s[1] = -100;
+    run_ms(100); /* ramp and latency */
+    uint32_t e0 = can_provider_encoder(&g_cp, HAL_WHEEL_LEFT);
+    uint32_t e1 = can_provider_encoder(&g_cp, HAL_WHEEL_RIGHT);
+    uint32_t t0 = hal_time_ms();
+    run_ms(1000);
+    uint32_t dt = hal_time_ms() - t0;
+    int32_t d0 = (int32_t)(can_provider_encoder(&g_cp, HAL_WHEEL_LEFT) - e0);
+    int32_t d1 = (int32_t)(can_provider_encoder(&g_cp, HAL_WHEEL_RIGHT) - e1);
+    const can_provider_cfg_t *c = &g_cp.cfg;
+    double exp0 = 200.0 * c->counts_per_rev[0] / (c->circumference_um[0] / 1000.0) * dt / 1000.0;
+    double exp1 = -100.0 * c->counts_per_rev[1] / (c->circumference_um[1] / 1000.0) * dt / 1000.0;
+    printf("motion: %u ms, left %d counts (expected %.0f), right %d counts (expected %.0f)\n", dt,
+           d0, exp0, d1, exp1);
+    CHECK(d0 > 0 && (double)d0 > 0.93 * exp0 && (double)d0 < 1.07 * exp0, "left %d vs %.0f", d0, exp0);
+    CHECK(d1 < 0 && (double)d1 < 0.93 * exp1 && (double)d1 > 1.07 * exp1, "right %d vs %.0f", d1, exp1);
+    /* firmware DISABLE: quick stop, then torque off; counts stop */
+    g_enable = false;
+    run_ms(200);
+    CHECK(!wheel_enabled(0) && !wheel_enabled(1), "drives still enabled after disable");
+    uint32_t s0 = can_provider_encoder(&g_cp, HAL_WHEEL_LEFT);
+    run_ms(200);
+    CHECK(can_provider_encoder(&g_cp, HAL_WHEEL_LEFT) == s0, "left wheel moves while disabled");
+    g_enable = true;
+    long t = wait_for(both_enabled, 1000);
+    CHECK(t >= 0, "no re-enable after disable");
+    g_speed_mm_s[0] = g_speed_mm_s[1] = 0;
+    run_ms(100);
+}
+
+static int usage(void)
+{
+    fprintf(stderr, "usage: vm_can_test bringup|hbloss|emcy|reboot|sim-reboot --motors SPEC "
+                    "[--pid PID]\n");
+    return 2;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        return usage();
+    }
+    const char *mode = argv[1];
+    const char *spec = "vcan0";
+    long pid = 0;
+    for (int i = 2; i < argc; i++) {
+        if (strcmp(argv[i], "--motors") == 0 && i + 1 < argc) {
+            spec = argv[++i];
+        } else if (strcmp(argv[i], "--pid") == 0 && i + 1 < argc) {
+            pid = strtol(argv[++i], NULL, 10);
+        } else {
+            return usage();
+        }
+    }
+    can_provider_cfg_t cfg;
+    char err[200];
+    if (can_provider_parse(spec, &cfg, err, sizeof(err)) != 0) {
+        fprintf(stderr, "vm_can_test: %s\n", err);
+        return 2;
+    }
+    uint32_t now = hal_time_ms();
+    g_next_tick = now;
+    int rc = can_provider_open(&g_cp, &cfg, now);
+    if (rc != 0) {
+        printf("FAIL: cannot open %s: %s\n", cfg.ifname, strerror(-rc));
+        return 1;
+    }
+    bring_up();
+    describe("after bring-up");
+    if (g_fail != 0) {
+        return 1;
+    }
+    if (strcmp(mode, "bringup") == 0) {
+        check_motion();
+    } else if (strcmp(mode, "hbloss") == 0) {
+        CHECK(pid > 0, "--pid needed");
+        g_speed_mm_s[0] = g_speed_mm_s[1] = 100;
+        run_ms(300);
+        uint32_t t_kill = hal_time_ms();
+        kill((pid_t)pid, SIGKILL);
+        long t = wait_for(wheel0_offline, 1000);
+        printf("heartbeat loss: left drive offline %ld ms after SIGKILL\n", t);
+        CHECK(t >= 0 && t <= 300, "offline after %ld ms (limit 300)", t);
+        CHECK(t < 0 || t >= 90, "offline too early (%ld ms): heartbeat 100 / timeout 200", t);
+        hal_drive_status_t st;
+        can_provider_drive_status(&g_cp, HAL_WHEEL_RIGHT, &st);
+        if (g_cp.cfg.wheel_node[0] != g_cp.cfg.wheel_node[1]) {
+            CHECK(st.online, "the right drive (other node) went offline too");
+        }
+        run_ms(400);
+        CHECK(wheel0_offline(), "left drive back online with its process dead");
+        (void)t_kill;
+    } else if (strcmp(mode, "emcy") == 0) {
+        CHECK(pid > 0, "--pid needed");
+        uint32_t t0 = hal_time_ms();
+        kill((pid_t)pid, SIGUSR1);
+        long t = wait_for(wheel0_fault, 500);
+        printf("emcy: fault reported %ld ms after SIGUSR1, code 0x%04X\n", t,
+               g_cp.co.node[g_cp.cfg.wheel_node[0]].emcy_code);
+        CHECK(t >= 0 && t <= 100, "fault after %ld ms", t);
+        CHECK(g_cp.co.node[g_cp.cfg.wheel_node[0]].emcy_code == 0x2310u, "EMCY code 0x%04X",
+              g_cp.co.node[g_cp.cfg.wheel_node[0]].emcy_code);
+        hal_drive_status_t st;
+        can_provider_drive_status(&g_cp, HAL_WHEEL_LEFT, &st);
+        CHECK(st.online, "a faulted drive must stay online (MOTOR_ALARM, not CONTROLLER_DOWN)");
+        long r = wait_for(both_enabled, 3000);
+        printf("emcy: fault reset by the master, operation enabled again after %u ms\n",
+               hal_time_ms() - t0);
+        CHECK(r >= 0, "no recovery after the fault reset");
+        CHECK(!g_cp.co.node[g_cp.cfg.wheel_node[0]].emcy_active, "EMCY still active");
+    } else if (strcmp(mode, "reboot") == 0 || strcmp(mode, "sim-reboot") == 0) {
+        unsigned n = g_cp.cfg.wheel_node[0];
+        uint32_t boots = g_cp.co.node[n].boot_count, configs = g_cp.co.node[n].config_count;
+        uint32_t t0 = hal_time_ms();
+        if (mode[0] == 'r') {
+            co_master_nmt(&g_cp.co, n, CO_NMT_RESET_NODE, t0);
+        } else {
+            CHECK(pid > 0, "--pid needed");
+            kill((pid_t)pid, SIGUSR2);
+        }
+        long t = wait_for(wheel0_offline, 500);
+        CHECK(t >= 0, "drive did not go offline on reset");
+        long r = wait_for(both_enabled, 3000);
+        printf("%s: boot-ups %u -> %u, configurations %u -> %u, operational again after %u ms\n",
+               mode, boots, g_cp.co.node[n].boot_count, configs, g_cp.co.node[n].config_count,
+               hal_time_ms() - t0);
+        CHECK(r >= 0, "not operational again after the reboot");
+        CHECK(g_cp.co.node[n].boot_count == boots + 1u, "boot-up not seen");
+        CHECK(g_cp.co.node[n].config_count == configs + 1u, "not re-configured");
+        if (g_fail == 0) {
+            check_motion();
+        }
+    } else {
+        return usage();
+    }
+    describe("end");
+    can_provider_close(&g_cp);
+    if (g_fail == 0) {
+        printf("PASS: vm_can_test %s (%s)\n", mode, spec);
+    }
+    return g_fail == 0 ? 0 : 1;
+}
