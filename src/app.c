@@ -18,7 +18,6 @@ static void read_inputs(app_t *a)
     core_inputs_t *in = &a->in;
     in->enc[0] = enc_read(a, HAL_WHEEL_LEFT);
     in->enc[1] = enc_read(a, HAL_WHEEL_RIGHT);
-    in->inputs = hal_input_read();
     hal_power_t p;
     hal_power_read(&p);
     in->power.valid = p.valid;
@@ -40,8 +39,6 @@ static void read_inputs(app_t *a)
         any_beacon |= in->probes[p_i];
     }
     in->power.dock_beacon = any_beacon != 0u;
-    in->inputs_invalid = hal_input_invalid();
-    in->sensor_board_ok = hal_sensor_board_ok(0);
     in->temperature_dc = hal_temperature_dc();
     for (unsigned w = 0; w < 2u; w++) {
         hal_drive_status_t st;

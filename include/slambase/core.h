@@ -19,7 +19,6 @@
 /* Inputs sampled once per control tick. */
 typedef struct {
     uint32_t enc[2];   /* raw counts, robot direction (invert applied) */
-    uint32_t inputs;   /* digital lines, bit i = line i active */
     power_in_t power;
     uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX];
     uint8_t probes[MSG_PROBES_MAX];
@@ -28,8 +27,6 @@ typedef struct {
     bool drive_current[2];
     bool drive_encoder_fault[2];
     bool drive_stall[2];
-    uint32_t inputs_invalid;   /* lines that cannot measure (SI-12) */
-    bool sensor_board_ok;
     int16_t temperature_dc;    /* 0.1 degC, INT16_MIN when not fitted */
 } core_inputs_t;
 
