@@ -154,11 +154,23 @@ if(TARGET sb_hal_linux_gpio AND SB_GPIOD_STATIC_LIB AND SB_GPIO_LINK_STATIC AND 
     set_tests_properties(vm.gpio.${t} PROPERTIES LABELS vm TIMEOUT 150
                          SKIP_RETURN_CODE 77 FIXTURES_REQUIRED vmkernel_gpio)
   endforeach()
+  # End to end with CAN motors and gpio-sim bumpers in one boot: two
+  # slambase-drive-sim nodes on vcan0 (CAN modules from the same cached
+  # kernel image), slambase-sim --motors can:vcan0 --gpio chip:sb-robot.
+  add_test(NAME vm.e2e.can_gpio
+    COMMAND ${SB_VM_GPIO_RUN} run --cache ${SB_VM_CACHE_GPIO} --case e2e_can
+            --test $<TARGET_FILE:gpio_vm_test> --sim $<TARGET_FILE:slambase-sim>
+            --basectl $<TARGET_FILE:basectl> --drive-sim $<TARGET_FILE:slambase-drive-sim>)
+  set_tests_properties(vm.e2e.can_gpio PROPERTIES LABELS vm TIMEOUT 150
+                       SKIP_RETURN_CODE 77 FIXTURES_REQUIRED vmkernel_gpio)
 else()
   foreach(t debounce edges outputs e2e)
     add_test(NAME vm.gpio.${t} COMMAND ${SB_VM_GPIO_RUN} skip
              "libgpiod-dev (static libgpiod.a) or static linking not available in this build")
     set_tests_properties(vm.gpio.${t} PROPERTIES LABELS vm SKIP_RETURN_CODE 77)
   endforeach()
+  add_test(NAME vm.e2e.can_gpio COMMAND ${SB_VM_GPIO_RUN} skip
+           "libgpiod-dev (static libgpiod.a) or static linking not available in this build")
+  set_tests_properties(vm.e2e.can_gpio PROPERTIES LABELS vm SKIP_RETURN_CODE 77)
 endif()
 # ---- end vm gpio (linux backends) ----

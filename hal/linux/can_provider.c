@@ -69,8 +69,10 @@ int can_provider_parse(const char *spec, can_provider_cfg_t *cfg, char *err, siz
     for (unsigned w = 0; w < 2u; w++) {
         cfg->wheel_node[w] = (uint8_t)w;
         cfg->wheel_axis[w] = 0;
+        /* 641.001 mm / 4096 counts = 156.4945 um per count: the firmware's
+         * default geom.um_per_count, so the defaults agree (docs/linux-base.md). */
         cfg->counts_per_rev[w] = 4096u;
-        cfg->circumference_um[w] = 219911u;
+        cfg->circumference_um[w] = 641001u;
     }
     char buf[256];
     size_t spec_len = strlen(spec);
@@ -366,10 +368,22 @@ static void fw_output(void *ctx, hal_output_t out, bool on)
     }
 }
 
+/* The drives are enabled over CANopen; a motor-enable line of the provider
+ * underneath (e.g. --gpio) follows the same state. */
+static void fw_enable(void *ctx, bool on)
+{
+    can_provider_t *cp = ctx;
+    can_provider_enable(cp, on);
+    if (cp->base.enable != NULL) {
+        cp->base.enable(cp->base.ctx, on);
+    }
+}
+
 void can_provider_attach(can_provider_t *cp, hal_linux_provider_t *pr)
 {
     cp->base = *pr;
     hal_linux_provider_t p = can_provider_provider(cp);
+    p.enable = fw_enable;
     p.inputs = fw_inputs;
     p.inputs_invalid = fw_inputs_invalid;
     p.sensor_board_ok = fw_board_ok;

@@ -28,7 +28,7 @@ typedef struct {
 
 /* Parses "IFACE[,nodes=1:2|nodes=1][,cpr=N][,circ=MM][,invert=l|r|lr]
  * [,swap][,axis2=0x800][,hb=MS][,hbc=MS][,master=ID][,noreset]".
- * Defaults: nodes=1:2, cpr=4096, circ=219.911 (70 mm wheel), hb=100,
+ * Defaults: nodes=1:2, cpr=4096, circ=641.001 (204 mm wheel: 156.4945 um/count, the firmware default), hb=100,
  * hbc=200. 0, or -1 with a message in err. */
 int can_provider_parse(const char *spec, can_provider_cfg_t *cfg, char *err, size_t cap);
 

@@ -3,7 +3,9 @@
 # /init of the GPIO VM tests (busybox): loads configfs, irq_sim and
 # gpio-sim, creates chip "sb-robot" with named lines through configfs, runs
 # the case named in /etc/sb-case, prints VMTEST-RC=<rc> and powers off
-# through isa-debug-exit.
+# through isa-debug-exit. e2e_can also loads can, can-dev, can-raw and vcan,
+# brings up vcan0 and runs two slambase-drive-sim nodes (1 left, 2 right)
+# that slambase-sim drives through CANopen (--motors can:vcan0,...).
 export PATH=/bin
 mount -t proc proc /proc
 mount -t sysfs sys /sys
@@ -30,11 +32,23 @@ for m in configfs irq_sim gpio-sim; do
         finish 2
     }
 done
+if [ "$case" = e2e_can ]; then
+    for m in can can-raw can-dev vcan; do
+        f=$(ls /lib/sb/can/$m.ko* 2>/dev/null | head -n 1)
+        insmod "$f" 2>/tmp/insmod.err || {
+            cat /tmp/insmod.err
+            echo "FAIL: insmod $m"
+            finish 2
+        }
+    done
+    ip link add dev vcan0 type vcan && ip link set vcan0 up || { echo "FAIL: vcan0"; finish 2; }
+    ip link set lo up
+fi
 grep -q " /sys/kernel/config " /proc/mounts || mount -t configfs none /sys/kernel/config
 
 # Line layout. Unit cases: outputs and inputs of gpio_vm_test.c.
 # e2e: the map below (bumpers active-low: pulled up = released).
-if [ "$case" = e2e ]; then
+if [ "$case" = e2e ] || [ "$case" = e2e_can ]; then
     names="bumper-fl bumper-fr ncmd motor-en led-fault led-wait beeper spare"
 else
     names="out-ncmd out-enable out-led in-bounce in-edge in-edge-al out-beep spare"
@@ -74,7 +88,19 @@ output led_fault led-fault
 output led_wait led-wait
 output beeper beeper
 EOF
-    slambase-sim --link /tmp/base --gpio chip:sb-robot,map=/tmp/sb.map --quiet >/tmp/sim.log 2>&1 &
+    motors=""
+    if [ "$case" = e2e_can ]; then
+        slambase-drive-sim --can vcan0 --node 1 >/tmp/drive1.log 2>&1 &
+        d1=$!
+        slambase-drive-sim --can vcan0 --node 2 >/tmp/drive2.log 2>&1 &
+        d2=$!
+        sleep 0.2
+        # cpr/circ matching the firmware's default 156.4945 um per count
+        # (settings.c), so basectl's mm are the drives' travel
+        motors="--motors can:vcan0,nodes=1:2,invert=r,cpr=4096,circ=641.002"
+    fi
+    # shellcheck disable=SC2086
+    slambase-sim --link /tmp/base --gpio chip:sb-robot,map=/tmp/sb.map $motors --quiet >/tmp/sim.log 2>&1 &
     simpid=$!
     n=0
     while [ ! -e /tmp/base ] && [ $n -lt 100 ]; do
@@ -93,11 +119,26 @@ EOF
     check "basectl info answers over the pty" [ $? = 0 ]
     t=$($B bumpers | field triggered)
     check "bumpers released: triggered '$t'" [ "$t" = "(none)" ]
+    if [ "$case" = e2e_can ]; then
+        # the drives come online through NMT + SDO configuration
+        n=0
+        while [ $n -lt 50 ] && $B health 2>&1 | grep -qiE 'controller_down|offline|motor_alarm'; do
+            sleep 0.2
+            n=$((n + 1))
+        done
+        $B health 2>&1 | sed 's/^/  health: /'
+        $B motor 2>&1 | sed 's/^/  motor: /'
+    fi
     # control run: forward motion happens without the bumper
     l0=$($B motor | field left_mm)
+    r0=$($B motor | field right_mm)
     $B drive 0.2 0 --for 1 >/dev/null
     l1=$($B motor | field left_mm)
+    r1=$($B motor | field right_mm)
     check "drive 0.2 0 without bumper moves the left wheel: $l0 -> $l1 mm" [ $((l1 - l0)) -gt 50 ]
+    if [ "$case" = e2e_can ]; then
+        check "drive 0.2 0 without bumper moves the right wheel (CAN node 2): $r0 -> $r1 mm" [ $((r1 - r0)) -gt 50 ]
+    fi
     sleep 0.5
     # press the front-left bumper (line pulled low = active)
     pull 0 pull-down
@@ -116,20 +157,36 @@ EOF
     $B drive -0.1 0 --for 1 >/dev/null
     l2=$($B motor | field left_mm)
     check "drive -0.1 0 with bumper reverses: $l1 -> $l2 mm" [ $((l2 - l1)) -lt -20 ]
+    if [ "$case" = e2e_can ]; then
+        r2=$($B motor | field right_mm)
+        check "drive -0.1 0 with bumper reverses the right wheel: $r1 -> $r2 mm" [ $((r2 - r1)) -lt -20 ]
+    fi
     # release: inhibit ends after the hold time, forward again
     pull 0 pull-up
     sleep 0.6
     t=$($B bumpers | field triggered)
     check "bumper released again: triggered '$t'" [ "$t" = "(none)" ]
-    check "motor enable line is driven (value $(cat $SIM/sim_gpio3/value))" [ "$(cat $SIM/sim_gpio3/value)" = 1 ]
+    if [ "$case" = e2e_can ]; then
+        # can_provider_attach() replaces the enable member: the drives are
+        # enabled over CANopen, the gpio enable line is not driven
+        echo "  info: motor enable line value $(cat $SIM/sim_gpio3/value) (CAN motors)"
+    else
+        check "motor enable line is driven (value $(cat $SIM/sim_gpio3/value))" [ "$(cat $SIM/sim_gpio3/value)" = 1 ]
+    fi
     kill $simpid
     wait $simpid 2>/dev/null
-    echo "$([ $fails = 0 ] && echo PASS || echo FAIL): e2e, $fails failure(s)"
+    if [ "$case" = e2e_can ]; then
+        sed 's/^/  sim: /' /tmp/sim.log
+        kill $d1 $d2
+        wait $d1 $d2 2>/dev/null
+        for f in /tmp/drive1.log /tmp/drive2.log; do sed "s#^#  $f: #" $f; done
+    fi
+    echo "$([ $fails = 0 ] && echo PASS || echo FAIL): $case, $fails failure(s)"
     [ $fails = 0 ]
 }
 
 case $case in
-e2e) e2e ;;
+e2e | e2e_can) e2e ;;
 *) gpio_vm_test "$case" sb-robot "$SIM" ;;
 esac
 rc=$?

@@ -7,10 +7,13 @@
 #       image, headers, kbuild and source .debs; vmlinux (PVH) from the
 #       image; configfs.ko; irq_sim.ko + gpio-sim.ko built against the
 #       headers. A second run with a warm cache takes ~0 s.
-#   gpio_vm.sh run --cache DIR --case debounce|edges|outputs|e2e
+#   gpio_vm.sh run --cache DIR --case debounce|edges|outputs|e2e|e2e_can
 #              --test gpio_vm_test [--sim slambase-sim --basectl basectl]
+#              [--drive-sim slambase-drive-sim]
 #       builds a busybox initramfs (gpio_guest.sh as /init), boots it and
-#       reports the guest's result.
+#       reports the guest's result. e2e_can also needs --drive-sim and the
+#       can, can-dev, can-raw and vcan modules, unpacked once from the
+#       cached linux-image .deb into DIR/<kver>/can/.
 #   gpio_vm.sh skip REASON
 # Exit 0 pass, 1 fail, 77 skip (one line "SKIP: reason"); SB_REQUIRE_VM=1
 # turns every skip into a failure. Env: SB_VM_KVER (pin the kernel ABI),
@@ -34,7 +37,7 @@ die() {
 
 cmd=${1:-}
 [ $# -gt 0 ] && shift
-cache="" case="" test_bin="" sim="" basectl=""
+cache="" case="" test_bin="" sim="" basectl="" drive_sim=""
 while [ $# -gt 0 ]; do
     case $1 in
     --cache) cache=$2; shift 2 ;;
@@ -42,6 +45,7 @@ while [ $# -gt 0 ]; do
     --test) test_bin=$2; shift 2 ;;
     --sim) sim=$2; shift 2 ;;
     --basectl) basectl=$2; shift 2 ;;
+    --drive-sim) drive_sim=$2; shift 2 ;;
     *) [ "$cmd" = skip ] && break; die "unknown argument $1" ;;
     esac
 done
@@ -135,6 +139,29 @@ copy_with_libs() {
     done
 }
 
+# e2e_can: the CAN modules of the prepared kernel, unpacked once from the
+# image .deb that prepare downloaded (same paths as tests/vm/can/prepare.sh).
+can_modules() {
+    kd=$1 kver=$2
+    [ -f "$kd/can/ready" ] && return 0
+    ver=$(cat "$kd/ready")
+    img=$(ls "$cache/debs/linux-image-${kver}_${ver}_"*.deb 2>/dev/null | grep -v dbg | head -n 1)
+    [ -n "$img" ] || skip "linux-image-$kver .deb not in $cache/debs (run prepare again)"
+    w=$kd/can.tmp.$$
+    rm -rf "$w" && mkdir -p "$w" || die "cannot create $w"
+    dpkg-deb --fsys-tarfile "$img" | tar -x -C "$w" --wildcards \
+        "./lib/modules/$kver/kernel/net/can/*" "./lib/modules/$kver/kernel/drivers/net/can/*" ||
+        die "cannot unpack the CAN modules from $img"
+    mkdir -p "$kd/can" || die "cannot create $kd/can"
+    for m in can can-raw can-dev vcan; do
+        f=$(find "$w/lib/modules/$kver" -name "$m.ko*" | head -n 1)
+        [ -n "$f" ] || die "module $m not in $img"
+        cp "$f" "$kd/can/" || die "copy of $m failed"
+    done
+    rm -rf "$w"
+    touch "$kd/can/ready"
+}
+
 run() {
     [ -n "$case" ] || die "--case missing"
     [ -n "$test_bin" ] && [ -x "$test_bin" ] || die "--test program missing"
@@ -144,8 +171,12 @@ run() {
     kver=${SB_VM_KVER:-$(cat "$cache/current" 2>/dev/null)}
     kd=$cache/$kver
     [ -n "$kver" ] && [ -f "$kd/ready" ] || skip "no prepared kernel in $cache (run: gpio_vm.sh prepare --cache $cache)"
-    if [ "$case" = e2e ]; then
-        [ -x "$sim" ] && [ -x "$basectl" ] || die "e2e needs --sim and --basectl"
+    if [ "$case" = e2e ] || [ "$case" = e2e_can ]; then
+        [ -x "$sim" ] && [ -x "$basectl" ] || die "$case needs --sim and --basectl"
+    fi
+    if [ "$case" = e2e_can ]; then
+        [ -x "$drive_sim" ] || die "e2e_can needs --drive-sim"
+        can_modules "$kd" "$kver"
     fi
     mkdir -p "$cache/tmp"
     find "$cache/tmp" -mindepth 1 -maxdepth 1 -mmin +60 -exec rm -rf {} + 2>/dev/null
@@ -158,9 +189,14 @@ run() {
     done
     cp "$kd/configfs.ko" "$kd/irq_sim.ko" "$kd/gpio-sim.ko" "$r/lib/sb/"
     cp "$test_bin" "$r/bin/gpio_vm_test"
-    if [ "$case" = e2e ]; then
+    if [ "$case" = e2e ] || [ "$case" = e2e_can ]; then
         copy_with_libs "$r" "$sim"
         copy_with_libs "$r" "$basectl"
+    fi
+    if [ "$case" = e2e_can ]; then
+        copy_with_libs "$r" "$drive_sim"
+        mkdir -p "$r/lib/sb/can"
+        cp "$kd"/can/*.ko* "$r/lib/sb/can/"
     fi
     cp "$here/gpio_guest.sh" "$r/init"
     chmod +x "$r/init"
