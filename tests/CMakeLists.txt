@@ -30,7 +30,7 @@ find_package(Python3 COMPONENTS Interpreter REQUIRED)
 add_test(NAME integration.pty
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_pty.py
           --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
-set_tests_properties(integration.pty PROPERTIES LABELS integration TIMEOUT 300)
+set_tests_properties(integration.pty PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
 add_test(NAME integration.service
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_service.py
           --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
@@ -52,10 +52,12 @@ foreach(t basectl_tools teleop_pty plot_svg)
             --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
   set_tests_properties(scenario.tool.${t} PROPERTIES LABELS scenario TIMEOUT 180)
 endforeach()
+# Terminal-mode and timing checks: not in parallel with other pty users.
+set_tests_properties(scenario.tool.teleop_pty PROPERTIES RUN_SERIAL TRUE)
 add_test(NAME scenario.bench_sim
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bench_sim.py
           --sim $<TARGET_FILE:slambase-sim> --scenarios ${PROJECT_SOURCE_DIR}/sim_host/scenarios)
-set_tests_properties(scenario.bench_sim PROPERTIES LABELS "scenario;bench" TIMEOUT 300)
+set_tests_properties(scenario.bench_sim PROPERTIES LABELS "scenario;bench" TIMEOUT 300 RUN_SERIAL TRUE)
 # ---- end scenarios (sim_host) ----
 
 # ---- vm (linux backends) ----
@@ -123,6 +125,9 @@ add_test(NAME unit-linux.uart_termios COMMAND uart_unit_test)
 add_test(NAME unit-linux.uart_reopen COMMAND uart_reopen_test)
 set_tests_properties(unit-linux.gpio_map unit-linux.uart_termios unit-linux.uart_reopen
                      PROPERTIES LABELS unit-linux TIMEOUT 60)
+# It re-creates a pty behind a symlink and times the reopen: run it alone,
+# so that no other test takes the pty it waits for.
+set_tests_properties(unit-linux.uart_reopen PROPERTIES RUN_SERIAL TRUE)
 
 set(SB_VM_CACHE_GPIO "${CMAKE_BINARY_DIR}/vm-cache-gpio" CACHE PATH
     "GPIO VM tests: downloaded kernel .debs, built gpio-sim.ko/irq_sim.ko (persistent path for CI)")
