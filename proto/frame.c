@@ -133,6 +133,7 @@ static void scan(frame_rx_t *rx)
         frame_t *f = &rx->slot[idx];
         memcpy(f->raw, c, total);
         f->raw_len = total;
+        f->rx_ms = rx->last_rx_ms;
         f->len = len;
         f->flag = flag;
         f->cmd = c[hdr];

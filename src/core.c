@@ -60,6 +60,10 @@ void core_service(core_t *c, uint32_t now_ms)
             return;
         }
         dispatch_frame(c, f, now_ms);
+        uint32_t lat = now_ms - f->rx_ms; /* LK-1 */
+        if (lat > c->link.max_latency_ms) {
+            c->link.max_latency_ms = lat;
+        }
         frame_rx_pop(&c->rx);
         return;
     }

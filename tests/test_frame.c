@@ -236,6 +236,24 @@ static void test_4_5_back_to_back_requests_answered_in_order(void **state)
     }
 }
 
+static void test_LK_1_max_latency_counts_a_held_request(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    (void)fw_xfer(E1, sizeof(E1), out, sizeof(out));
+    assert_int_equal(g_fw.core.link.max_latency_ms, 0); /* answered in the same pass */
+    /* A full transmit queue holds the next request back for 40 ms. */
+    hal_stub_tx_busy(true);
+    for (int i = 0; i < 200; i++) {
+        fw_send(E1, sizeof(E1));
+    }
+    fw_run(40u);
+    hal_stub_tx_busy(false);
+    fw_run(50u);
+    assert_true(g_fw.core.link.max_latency_ms >= 40u);
+    (void)fw_recv(out, sizeof(out));
+}
+
 static void test_TM_5_tx_busy_loses_nothing(void **state)
 {
     (void)state;
@@ -339,6 +357,7 @@ int main(void)
         cmocka_unit_test_setup(test_4_4_priority_checksum_over_others, boot),
         cmocka_unit_test_setup(test_3_looped_back_status_frame_discarded, boot),
         cmocka_unit_test_setup(test_4_5_back_to_back_requests_answered_in_order, boot),
+        cmocka_unit_test_setup(test_LK_1_max_latency_counts_a_held_request, boot),
         cmocka_unit_test_setup(test_TM_5_tx_busy_loses_nothing, boot),
         cmocka_unit_test(test_deframer_limits_and_counters),
         cmocka_unit_test(test_deframer_backpressure_when_slots_full),

@@ -30,9 +30,8 @@ typedef struct {
     uint32_t error_frames_sent; /* link error frames (§4.4) */
     uint32_t app_errors_sent;   /* NOT_SUPPORT / BAD_CMD / OPERATION_FAIL */
     uint32_t looped_back;       /* CMD 0x02/0x03 received and discarded */
-    uint32_t queue_overflows;   /* no room in the transmit queue */
     uint32_t rx_overruns;       /* driver ring overruns (from the HAL) */
-    uint32_t max_latency_ms;    /* request CHK byte to answer handed to the driver */
+    uint32_t max_latency_ms;    /* request CHK byte taken in to its answer queued */
     uint32_t session_resets;    /* OD-8 new sessions */
 } link_stats_t;
 

@@ -49,6 +49,7 @@ typedef struct {
     uint16_t len;                /* LEN field: CMD + payload */
     uint8_t flag;                /* FRAME_FLAG_SHORT or FRAME_FLAG_LONG */
     uint8_t cmd;
+    uint32_t rx_ms;              /* time its CHK byte was taken in */
 } frame_t;
 
 /* Payload (bytes after CMD) of a stored frame, and its length (LEN - 1). */
