@@ -104,6 +104,16 @@ static void push(bc_out_t *o, bool arr, bool inl)
     o->idx[o->depth] = 0;
 }
 
+/* Text mode: a block member starts on its own line as "key:". */
+static void block_line(bc_out_t *o, int d, const char *key)
+{
+    end_line(o);
+    indent(o, d);
+    (void)fprintf(o->f, "%s:", key != NULL ? key : "");
+    o->line_open = true;
+    o->first[d] = false;
+}
+
 void bc_out_obj_begin(bc_out_t *o, const char *key)
 {
     int d = o->depth;
@@ -134,11 +144,7 @@ void bc_out_obj_begin(bc_out_t *o, const char *key)
         push(o, false, true);
         return;
     }
-    end_line(o);
-    indent(o, d);
-    (void)fprintf(o->f, "%s:", key != NULL ? key : "");
-    o->line_open = true;
-    o->first[d] = false;
+    block_line(o, d, key);
     push(o, false, false);
 }
 
@@ -180,11 +186,7 @@ void bc_out_arr_begin(bc_out_t *o, const char *key)
         push(o, true, true);
         return;
     }
-    end_line(o);
-    indent(o, d);
-    (void)fprintf(o->f, "%s:", key != NULL ? key : "");
-    o->line_open = true;
-    o->first[d] = false;
+    block_line(o, d, key);
     push(o, true, false);
 }
 
