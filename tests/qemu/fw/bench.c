@@ -26,6 +26,24 @@ static app_t s_app;
 static odom_t s_od;
 static uint8_t s_out[64];
 
+/* Window markers for tools/qemu_prof (sbprof plugin): empty, distinct,
+ * called outside the counted spans so they cost nothing in the figures. */
+__attribute__((noinline, noipa)) void sb_prof_win0(void);
+__attribute__((noinline, noipa)) void sb_prof_win1(void);
+__attribute__((noinline, noipa)) void sb_prof_off(void);
+__attribute__((noinline, noipa)) void sb_prof_win0(void)
+{
+    __asm volatile("nop");
+}
+__attribute__((noinline, noipa)) void sb_prof_win1(void)
+{
+    __asm volatile("nop\n nop");
+}
+__attribute__((noinline, noipa)) void sb_prof_off(void)
+{
+    __asm volatile("nop\n nop\n nop");
+}
+
 static uint32_t cnt(void)
 {
     return REG_RD(TIM_CNT(TIM2_BASE));
@@ -111,6 +129,7 @@ int main(void)
         (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
 
         pm = cpu_irq_save();
+        sb_prof_win0();
         uint32_t t0 = cnt();
         for (size_t k = 0; k < sizeof(g_bench_setv); k++) {
             stm32_uart_rx_push(HAL_UART_CORE, g_bench_setv[k]);
@@ -121,6 +140,7 @@ int main(void)
             passes++;
         }
         uint32_t t1 = cnt();
+        sb_prof_off();
         cpu_irq_restore(pm);
         size_t n = stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
         if (n != 22u || s_out[0] != 0x50u || s_out[1] != 18u || s_out[3] != 0x02u) {
@@ -133,9 +153,13 @@ int main(void)
             pm = cpu_irq_save(); /* freezes hal_time_ms for the pass */
             bool due = tick_due();
             bool hdue = health_due();
+            if (due && !hdue) {
+                sb_prof_win1();
+            }
             uint32_t p0 = cnt();
             app_step(&s_app);
             uint32_t p1 = cnt();
+            sb_prof_off();
             cpu_irq_restore(pm);
             uint32_t c = p1 - p0 - overhead;
             if (!due) {
