@@ -6,15 +6,22 @@
 
 #define LSI_HZ 32000u
 #define IWDG_RLR_MAX 4095u
+#define IWDG_TIMEOUT_MAX_MS 40000u
 #define IWDG_SR_WAIT_LOOPS 100000u /* PVU/RVU clear within 5 LSI periods (~160 us) */
 
 void hal_watchdog_start(uint32_t timeout_ms)
 {
+    /* ticks = ms * LSI_HZ / (4 * 2^pr * 1000) = (ms * 8) >> pr exactly;
+     * ms is clamped first (the longest timeout, pr = 6, is 32.76 s), so
+     * the product fits 32 bits and no 64-bit division is linked in. */
+    if (timeout_ms > IWDG_TIMEOUT_MAX_MS) {
+        timeout_ms = IWDG_TIMEOUT_MAX_MS;
+    }
     uint32_t pr = 0;
-    uint64_t ticks = ((uint64_t)timeout_ms * LSI_HZ) / (uint64_t)(4u * 1000u);
+    uint32_t ticks = (timeout_ms * (LSI_HZ / 4000u));
     while (ticks > IWDG_RLR_MAX && pr < 6u) {
         pr++;
-        ticks = ((uint64_t)timeout_ms * LSI_HZ) / ((uint64_t)(4u << pr) * 1000u);
+        ticks = (timeout_ms * (LSI_HZ / 4000u)) >> pr;
     }
     if (ticks > IWDG_RLR_MAX) {
         ticks = IWDG_RLR_MAX;
@@ -26,7 +33,7 @@ void hal_watchdog_start(uint32_t timeout_ms)
     REG_WR(IWDG_KR, IWDG_KEY_START);
     REG_WR(IWDG_KR, IWDG_KEY_ACCESS);
     REG_WR(IWDG_PR, pr);
-    REG_WR(IWDG_RLR, (uint32_t)ticks);
+    REG_WR(IWDG_RLR, ticks);
     /* Bounded: the new values take effect once SR clears; if it never does
      * the watchdog still runs with the previous (longer) settings. */
     for (uint32_t i = 0; i < IWDG_SR_WAIT_LOOPS && REG_RD(IWDG_SR) != 0u; i++) {

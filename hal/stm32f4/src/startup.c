@@ -88,7 +88,7 @@ uint32_t stm32_stack_high_water(void)
     return (uint32_t)((words - i) * 4u);
 }
 
-void fault_from_frame(const uint32_t *frame, uint32_t cause)
+__attribute__((used)) void fault_from_frame(const uint32_t *frame, uint32_t cause)
 {
     /* exception frame: r0 r1 r2 r3 r12 lr pc xpsr */
     stm32_fault((fault_cause_t)cause, frame[6], frame[5]);

@@ -240,6 +240,12 @@ static void test_iwdg(void **state)
     hal_watchdog_start(100000u); /* beyond /256: clamped */
     assert_int_equal(fake_peek(IWDG_PR), 6u);
     assert_int_equal(fake_peek(IWDG_RLR), 4095u);
+    hal_watchdog_start(0xFFFFFFFFu); /* ms * 8 would overflow 32 bits */
+    assert_int_equal(fake_peek(IWDG_PR), 6u);
+    assert_int_equal(fake_peek(IWDG_RLR), 4095u);
+    hal_watchdog_start(5000u); /* 40000 ticks: /64 (pr 4) -> 2500 */
+    assert_int_equal(fake_peek(IWDG_PR), 4u);
+    assert_int_equal(fake_peek(IWDG_RLR), 2500u);
 }
 
 static void test_reset_cause(void **state)
