@@ -19,6 +19,14 @@ set(SB_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
 # ("none" = portable libraries only; "stm32f4" = STM32F405, docs/porting.md).
 set(SB_BOARD "none" CACHE STRING "Board backend of a cross build (none, stm32f4)")
 set_property(CACHE SB_BOARD PROPERTY STRINGS none stm32f4)
+# Link-time optimisation of the firmware images (about 7 % less flash).
+# Fat objects keep real machine code in every object, so
+# tools/check_no_float.sh still inspects what the compiler emitted.
+option(SB_LTO "Link-time optimisation (-flto, fat objects)" OFF)
+if(SB_LTO)
+  add_compile_options(-flto -ffat-lto-objects)
+  add_link_options(-flto)
+endif()
 
 # Firmware version: from the build, never from configuration (CF-6).
 set(SB_FW_MAJOR ${PROJECT_VERSION_MAJOR})

@@ -40,6 +40,7 @@ print(f"RAM data+bss+stack = {ram} B ({ram / 1024:.1f} KiB; stack {stack} B), bu
 flash_by = defaultdict(int)
 ram_by = defaultdict(int)
 sym_ram = []
+sym_flash = []
 try:
     lines = open(mapf, encoding="utf-8", errors="replace").read().splitlines()
 except OSError:
@@ -73,9 +74,15 @@ for l in lines[start:]:
             flash_by[obj] += sz
     elif 0x08000000 <= addr < 0x08100000:
         flash_by[obj] += sz
+        sym_flash.append((sz, name, obj))
 print("top flash contributors (bytes, object):")
 for o, s in sorted(flash_by.items(), key=lambda kv: -kv[1])[:12]:
     print(f"  {s:7d}  {o}")
+# With LTO (SB_LTO) the code of all modules sits in one ltrans object, so
+# the symbols (function-sections keep their names) tell where flash goes.
+print("largest flash symbols (bytes, section):")
+for s_, n, o in sorted(sym_flash, reverse=True)[:20]:
+    print(f"  {s_:7d}  {n}")
 print("top RAM contributors (bytes, object; plus the stack):")
 for o, s in sorted(ram_by.items(), key=lambda kv: -kv[1])[:8]:
     print(f"  {s:7d}  {o}")
