@@ -19,6 +19,9 @@ set(SB_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
 # ("none" = portable libraries only; "stm32f4" = STM32F405, docs/porting.md).
 set(SB_BOARD "none" CACHE STRING "Board backend of a cross build (none, stm32f4)")
 set_property(CACHE SB_BOARD PROPERTY STRINGS none stm32f4)
+# __FILE__ (SB_ASSERT) relative to the source tree: shorter strings in the
+# image and reproducible builds wherever the tree is checked out.
+add_compile_options(-fmacro-prefix-map=${CMAKE_SOURCE_DIR}/=)
 # Link-time optimisation of the firmware images (about 7 % less flash).
 # Fat objects keep real machine code in every object, so
 # tools/check_no_float.sh still inspects what the compiler emitted.
