@@ -22,7 +22,8 @@ command -v arm-none-eabi-gcc >/dev/null || { echo "stack_usage: arm-none-eabi-gc
 
 mkdir -p "$BUILD"
 if ! { cmake -S . -B "$BUILD" -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
-         -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_FLAGS="-fstack-usage -fcallgraph-info=su" &&
+         -DCMAKE_BUILD_TYPE=MinSizeRel \
+         -DCMAKE_C_FLAGS_MINSIZEREL="-Os -DNDEBUG -fstack-usage -fcallgraph-info=su" &&
        cmake --build "$BUILD" -j"$(nproc)" --target sb_proto sb_core sb_app; } >"$BUILD/.stack_build.log" 2>&1; then
   grep -E 'error' "$BUILD/.stack_build.log" | head -n 40 >&2
   echo "stack_usage: cross build failed (log: $BUILD/.stack_build.log)" >&2
@@ -115,7 +116,7 @@ for name, what in tasks:
         init_total = total
 print("-" * 100)
 print(f"max main loop (app_step): {top} bytes; start-up (app_init): {init_total} bytes; "
-      f"worst overall: {max(top, init_total)} bytes (Cortex-M4, arm-none-eabi-gcc, -O2)")
+      f"worst overall: {max(top, init_total)} bytes (Cortex-M4 Thumb, arm-none-eabi-gcc, -Os as the image)")
 if external:
     print("not counted (outside sb_proto/sb_core/sb_app, 0 bytes assumed): " + ", ".join(sorted(external)))
 if bounded_used:
