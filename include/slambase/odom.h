@@ -93,6 +93,7 @@ typedef struct {
     odom_cfg_t cfg;
     uint32_t bam_per_mm_q24;   /* heading per (dR - dL) mm Q16 LSB, binary angle Q24 (< 2^32 for R >= 25 mm) */
     uint32_t count_mask;
+    uint32_t plaus_fast_counts[2]; /* OD-2: |delta| <= this is plausible for any dt >= tick_ms */
     int64_t x_mm_q32;          /* OD-4/OD-5 open increment */
     int64_t y_mm_q32;
     uint32_t theta_bam;
