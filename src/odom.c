@@ -249,6 +249,32 @@ void odom_init(odom_t *o, const odom_cfg_t *cfg, uint32_t count_l, uint32_t coun
  * every operand below is proven to fit 32 bits. Rare out-of-range cases take
  * an exact 64-bit path with the same result. */
 
+/* odom_wheel_t.flags: every timer and latched condition of OD-2 / OD-10, so
+ * the common tick tests "all normal" with one load. */
+#define WF_FAULT 0x01U  /* OD-2 ODOMETRY_DOWN */
+#define WF_STUCK 0x02U  /* OD-2 (c) timer running */
+#define WF_STALL 0x04U  /* OD-10 STALL */
+#define WF_LOW 0x08U    /* OD-10 "measured < 10 % of command" timer running */
+#define WF_TRACK 0x10U  /* OD-10 normal tracking while stalled, timer running */
+
+#if defined(__GNUC__) || defined(__clang__)
+#define ODOM_COLD __attribute__((noinline, cold)) /* keep rare paths off the hot one */
+#define ODOM_INLINE __attribute__((always_inline)) inline /* per wheel: constant offsets */
+#else
+#define ODOM_COLD
+#define ODOM_INLINE inline
+#endif
+
+/* Per-tick values shared by both wheels. */
+typedef struct {
+    uint32_t now_ms;
+    uint32_t prev_tick_ms;
+    uint32_t dt_ms;    /* OD-2 dt */
+    uint32_t win_ms;   /* KI-8 window span, 0 = no speed yet */
+    unsigned newest;   /* history slots */
+    unsigned oldest;
+} tick_ctx_t;
+
 /* OD-2: |delta| > 2 * wheel_max * dt + 2 counts, compared in um Q16
  * (mm/s * ms = um). 2 * wheel_max * dt <= 2e6, k < 2^30: no overflow. */
 static bool implausible(const odom_t *o, unsigned wheel, uint32_t mag, uint32_t dt_ms)
@@ -258,18 +284,26 @@ static bool implausible(const odom_t *o, unsigned wheel, uint32_t mag, uint32_t 
     return travel_um_q16 > bound_um_q16;
 }
 
+/* floor(e / 1000) and e - 1000 * that, any e (|e| > 2e9: > 30 mm per tick). */
+static ODOM_COLD int32_t floor_div1000_wide(int64_t e, int32_t *r)
+{
+    int64_t q = floor_div_s64_small(e, 1000U);
+    *r = (int32_t)(e - q * 1000);
+    return (int32_t)q;
+}
+
 /* OD-3/OD-9: add du to the exact um Q16 total and return the change of
  * round(total / 1000) (ties away from zero), from the carried remainder
  * rem = total - 1000 * round(total / 1000), in [-500, 500]. The result is
  * bounded by the OD-2 limit: |return| <= 2020 mm Q16 < 2^27. */
-static int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16)
+static ODOM_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16)
 {
     int64_t total = w->total_um_q16 + du_um_q16;
     w->total_um_q16 = total;
-    int64_t e = du_um_q16 + w->mm_rem_um_q16; /* total - 1000 * old round */
-    /* q = floor((e + 500) / 1000), r = (e + 500) - 1000 q in [0, 1000);
-     * shifted by 2e9 = 1000 * 2e6 into [0, 2^32): one UDIV */
-    uint64_t ue = (uint64_t)e + 2000000500U;
+    int64_t e = du_um_q16 + w->mm_rem_um_q16 + 500; /* total - 1000 * old round + 500 */
+    /* q = floor(e / 1000), r = e - 1000 q in [0, 1000); shifted by
+     * 2e9 = 1000 * 2e6 into [0, 2^32): one UDIV */
+    uint64_t ue = (uint64_t)e + 2000000000U;
     int32_t q;
     int32_t r;
     if ((ue >> 32) == 0U) {
@@ -277,9 +311,7 @@ static int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16)
         r = (int32_t)((uint32_t)ue - uq * 1000U);
         q = (int32_t)uq - 2000000;
     } else {
-        int64_t q64 = floor_div_s64_small(e + 500, 1000U);
-        r = (int32_t)(e + 500 - q64 * 1000);
-        q = (int32_t)q64;
+        q = floor_div1000_wide(e, &r);
     }
     if (r == 0 && total < 0) { /* a tie below zero rounds away from zero, down */
         q -= 1;
@@ -289,13 +321,9 @@ static int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16)
     return q;
 }
 
-/* a + b saturated, |b| < 2^60: one range test of a's high word on the
- * common path (|a| < 2^63 - 2^60 cannot overflow). */
-static int64_t add_sat_s64(int64_t a, int64_t b)
+/* a + b saturated at the s64 limits. */
+static ODOM_COLD int64_t sat_add_s64(int64_t a, int64_t b)
 {
-    if ((uint32_t)((uint64_t)a >> 32) + 0x10000000U < 0x20000000U) {
-        return a + b;
-    }
     if (b > 0 && a > INT64_MAX - b) {
         return INT64_MAX;
     }
@@ -303,6 +331,18 @@ static int64_t add_sat_s64(int64_t a, int64_t b)
         return INT64_MIN;
     }
     return a + b;
+}
+
+/* a + round(p / 2^15), saturated, |p| < 2^58: one range test of a's high
+ * word on the common path (|a| < 2^60 cannot overflow). */
+static int64_t add_q15_sat(int64_t a, int64_t p)
+{
+    /* floor((p + 2^14) / 2^15) through uint64_t: p + 2^62 > 0 */
+    int64_t b = (int64_t)(((uint64_t)p + (UINT64_C(1) << 62) + 16384U) >> 15) - (INT64_C(1) << 47);
+    if ((uint32_t)((uint64_t)a >> 32) + 0x10000000U < 0x20000000U) {
+        return a + b;
+    }
+    return sat_add_s64(a, b);
 }
 
 /* Half-angle chord update (OD-4). d_mm_q16: per-wheel travel this tick,
@@ -317,7 +357,7 @@ static void integrate(odom_t *o, int32_t dl_mm_q16, int32_t dr_mm_q16)
      * heading is exactly (sum of diffs) * factor over any number of ticks.
      * acc = dtheta_bam * 2^24 + carry, carry in [0, 2^24); |acc| < 2^60. The
      * low 32 bits of acc >> 24 (>> 25) are dtheta (dtheta / 2, floored)
-     * modulo 2^32, whatever the sign, so the shifts go through uint64_t. */
+     * modulo 2^32 whatever the sign, so the shifts go through uint64_t. */
     int64_t acc = (int64_t)diff * (int64_t)o->bam_per_mm_q24 + (int64_t)o->theta_carry_q24;
     uint64_t uacc = (uint64_t)acc;
     o->theta_carry_q24 = (uint32_t)uacc & ((UINT32_C(1) << THETA_CARRY_BITS) - 1U);
@@ -339,14 +379,14 @@ static void integrate(odom_t *o, int32_t dl_mm_q16, int32_t dr_mm_q16)
     int32_t c;
     sin_cos_q30(o->theta_bam + half_bam, &s, &c);
     /* (2c mm Q16) * (Q30) = c mm Q47 -> Q32: / 2^15; |term| < 2^43. */
-    o->x_mm_q32 = add_sat_s64(o->x_mm_q32, round_shift_s64((int64_t)chord * c, 15));
-    o->y_mm_q32 = add_sat_s64(o->y_mm_q32, round_shift_s64((int64_t)chord * s, 15));
+    o->x_mm_q32 = add_q15_sat(o->x_mm_q32, (int64_t)chord * c);
+    o->y_mm_q32 = add_q15_sat(o->y_mm_q32, (int64_t)chord * s);
     o->theta_bam += dth_bam;
 }
 
 /* KI-8: round(d / dt) saturated to s32, d = position change in um Q16 over
  * dt ms (um Q16 per ms = mm/s Q16). One UDIV when |d| + dt/2 < 2^32. */
-static int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms)
+static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms)
 {
     uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + dt_ms / 2U;
     uint64_t q;
@@ -361,12 +401,12 @@ static int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms)
     return q >= UINT64_C(0x80000000) ? INT32_MIN : -(int32_t)q;
 }
 
-/* OD-2 fault bookkeeping, only called when something is not normal:
- * a rejection, a drive encoder fault, a stuck condition, or state to age. */
-static void update_fault(odom_wheel_t *w, const odom_tick_in_t *in, bool rejected, bool stuck,
-                         bool enc_fault, uint32_t prev_tick_ms)
+/* OD-2 fault bookkeeping; a no-op when nothing is abnormal, so the caller
+ * skips it then. */
+static ODOM_COLD void update_fault(odom_wheel_t *w, const tick_ctx_t *t, bool rejected,
+                                   bool stuck, bool enc_fault)
 {
-    uint32_t now = in->now_ms;
+    uint32_t now = t->now_ms;
     bool event = enc_fault;
 
     if (rejected) {
@@ -380,62 +420,64 @@ static void update_fault(odom_wheel_t *w, const odom_tick_in_t *in, bool rejecte
             event = true;
         }
     }
+    unsigned f = w->flags;
     if (stuck) {
-        if (!w->stuck_active) {
-            w->stuck_active = true;
-            w->stuck_since_ms = prev_tick_ms; /* no counts since the previous tick */
+        if ((f & WF_STUCK) == 0U) {
+            f |= WF_STUCK;
+            w->stuck_since_ms = t->prev_tick_ms; /* no counts since the previous tick */
         }
         if (sb_elapsed(now, w->stuck_since_ms, STUCK_MS)) {
             event = true;
         }
     } else {
-        w->stuck_active = false;
+        f &= ~WF_STUCK;
     }
 
     if (event) {
-        w->fault = true;
+        f |= WF_FAULT;
         w->fault_event_ms = now;
-    } else if (w->fault && sb_elapsed(now, w->fault_event_ms, FAULT_CLEAR_MS)) {
-        w->fault = false;
+    } else if ((f & WF_FAULT) != 0U && sb_elapsed(now, w->fault_event_ms, FAULT_CLEAR_MS)) {
+        f &= ~WF_FAULT;
     }
+    w->flags = (uint8_t)f;
 }
 
-/* OD-10 per-wheel stall; low: measured < 10 % of a command >= 50 mm/s. */
-static void update_stall(odom_wheel_t *w, uint32_t now, bool low, bool drive_stall)
+/* OD-10 per-wheel stall; low: measured < 10 % of a command >= 50 mm/s.
+ * A no-op when not low, no drive stall and no stall state: skipped then. */
+static ODOM_COLD void update_stall(odom_wheel_t *w, uint32_t now, bool low, bool drive_stall)
 {
+    unsigned f = w->flags;
     if (low) {
-        if (!w->stall_cond_active) {
-            w->stall_cond_active = true;
+        if ((f & WF_LOW) == 0U) {
+            f |= WF_LOW;
             w->stall_cond_since_ms = now;
         }
         if (sb_elapsed(now, w->stall_cond_since_ms, STALL_SET_MS)) {
-            w->stall = true;
+            f |= WF_STALL;
         }
     } else {
-        w->stall_cond_active = false;
+        f &= ~WF_LOW;
     }
-    bool normal = !low && !drive_stall;
     if (drive_stall) {
-        w->stall = true;
+        f |= WF_STALL;
     }
-    if (w->stall && normal) {
-        if (!w->tracking) {
-            w->tracking = true;
+    if ((f & WF_STALL) != 0U && !low && !drive_stall) {
+        if ((f & WF_TRACK) == 0U) {
+            f |= WF_TRACK;
             w->track_since_ms = now;
         }
         if (sb_elapsed(now, w->track_since_ms, STALL_CLEAR_MS)) {
-            w->stall = false;
-            w->tracking = false;
+            f &= ~(WF_STALL | WF_TRACK);
         }
     } else {
-        w->tracking = false;
+        f &= ~WF_TRACK;
     }
+    w->flags = (uint8_t)f;
 }
 
 /* One wheel of a tick: OD-1 ... OD-3, OD-9, KI-8, OD-2 faults, OD-10 stall.
  * Returns the wheel's travel this tick in mm Q16. */
-static int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsigned i, uint32_t dt_ms,
-                          unsigned newest, unsigned oldest, uint32_t win_ms)
+static ODOM_INLINE int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsigned i, const tick_ctx_t *t)
 {
     odom_wheel_t *w = &o->w[i];
     uint32_t mask = o->count_mask;
@@ -443,17 +485,17 @@ static int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsigned i, uint3
     /* OD-1: signed difference modulo the counter width, mag = |delta| */
     uint32_t d = (count - w->prev_count) & mask;
     w->prev_count = count;
-    uint32_t sign = (mask >> 1) + 1U;
     int32_t delta;
     uint32_t mag;
-    if ((d & sign) != 0U) {
+    if (d > (mask >> 1)) {
         mag = mask - d + 1U; /* <= 2^31 */
         delta = -(int32_t)(mag - 1U) - 1;
     } else {
         mag = d;
         delta = (int32_t)d;
     }
-    bool rejected = mag > o->plaus_fast_counts[i] && implausible(o, i, mag, dt_ms);
+    /* OD-2: below the precomputed bound a delta is plausible for any dt */
+    bool rejected = mag > o->plaus_fast_counts[i] && implausible(o, i, mag, t->dt_ms);
     int64_t du = 0;
     if (rejected) {
         w->rejected_total++;
@@ -466,19 +508,20 @@ static int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsigned i, uint3
     }
     int32_t d_mm_q16 = travel_mm_q16(w, du);
     int64_t total = w->total_um_q16;
-    w->hist_um_q16[newest] = total;
+    w->hist_um_q16[t->newest] = total;
     int32_t v = 0;
-    if (win_ms != 0U) {
-        v = speed_mm_s_q16(total - w->hist_um_q16[oldest], win_ms);
+    if (t->win_ms != 0U) {
+        v = speed_mm_s_q16(total - w->hist_um_q16[t->oldest], t->win_ms);
     }
     w->speed_mm_s_q16 = v;
 
     int32_t cmd = in->cmd_mm_s[i];
-    bool commanded = cmd >= CMD_MIN_MM_S || cmd <= -CMD_MIN_MM_S;
+    bool commanded = (uint32_t)cmd + (uint32_t)(CMD_MIN_MM_S - 1) > 2U * (CMD_MIN_MM_S - 1);
     bool stuck = commanded && delta == 0 && in->drive_current[i];
     bool enc_fault = in->drive_encoder_fault[i];
-    if (rejected || stuck || enc_fault || w->fault || w->stuck_active) {
-        update_fault(w, in, rejected, stuck, enc_fault, o->last_tick_ms);
+    unsigned f = w->flags;
+    if (rejected || stuck || enc_fault || (f & (WF_FAULT | WF_STUCK)) != 0U) {
+        update_fault(w, t, rejected, stuck, enc_fault);
     }
     /* measured speed along the commanded direction < 10 % of |command|:
      * v * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), 32 x 32 -> 64 bit */
@@ -489,8 +532,10 @@ static int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsigned i, uint3
         low = cmd > 0 ? v10 < c16 : v10 > c16;
     }
     bool drive_stall = in->drive_stall[i];
-    if (low || drive_stall || w->stall || w->stall_cond_active) {
-        update_stall(w, in->now_ms, low, drive_stall);
+    if (low || drive_stall || (f & WF_STALL) != 0U) {
+        update_stall(w, t->now_ms, low, drive_stall);
+    } else if ((f & WF_LOW) != 0U) {
+        w->flags = (uint8_t)(w->flags & ~WF_LOW); /* all update_stall would do */
     }
     return d_mm_q16;
 }
@@ -498,8 +543,11 @@ static int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsigned i, uint3
 void odom_tick(odom_t *o, const odom_tick_in_t *in)
 {
     SB_ASSERT(o != NULL && in != NULL);
+    tick_ctx_t t;
     uint32_t now = in->now_ms;
-    uint32_t dt_ms = now - o->last_tick_ms;
+    t.now_ms = now;
+    t.prev_tick_ms = o->last_tick_ms;
+    uint32_t dt_ms = now - t.prev_tick_ms;
     /* OD-2 dt: the real elapsed time (a late tick legitimately moved further),
      * at least one period, capped so the per-tick travel stays bounded. */
     if (dt_ms < o->cfg.tick_ms) {
@@ -508,6 +556,7 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
     if (dt_ms > PLAUS_DT_MAX_MS) {
         dt_ms = PLAUS_DT_MAX_MS;
     }
+    t.dt_ms = dt_ms;
 
     const unsigned slots = ODOM_SPEED_WINDOW_TICKS + 1U;
     unsigned newest = o->hist_head + 1U;
@@ -521,15 +570,17 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
         n++;
         o->hist_n = (uint8_t)n;
     }
-    /* KI-8 window: oldest of the n samples, its time span; 0 = no speed */
+    /* KI-8 window: oldest of the n samples, its time span */
     unsigned oldest = newest + slots - (n - 1U);
     if (oldest >= slots) {
         oldest -= slots;
     }
-    uint32_t win_ms = n >= 3U ? now - o->hist_ms[oldest] : 0U; /* KI-8: >= 2 ticks */
+    t.newest = newest;
+    t.oldest = oldest;
+    t.win_ms = n >= 3U ? now - o->hist_ms[oldest] : 0U; /* KI-8: >= 2 ticks */
 
-    int32_t dl = wheel_tick(o, in, 0U, dt_ms, newest, oldest, win_ms);
-    int32_t dr = wheel_tick(o, in, 1U, dt_ms, newest, oldest, win_ms);
+    int32_t dl = wheel_tick(o, in, 0U, &t);
+    int32_t dr = wheel_tick(o, in, 1U, &t);
     if ((dl | dr) != 0) {
         integrate(o, dl, dr);
     }
@@ -614,7 +665,7 @@ uint8_t odom_motor_status(const odom_t *o)
 {
     SB_ASSERT(o != NULL);
     unsigned st = 0U;
-    if (o->w[0].stall || o->w[1].stall) {
+    if (((o->w[0].flags | o->w[1].flags) & WF_STALL) != 0U) {
         st |= ODOM_STATUS_STALL;
     }
     if (o->wheel_drop) {
@@ -626,7 +677,7 @@ uint8_t odom_motor_status(const odom_t *o)
 bool odom_encoder_fault(const odom_t *o, unsigned wheel)
 {
     SB_ASSERT(o != NULL && wheel < 2U);
-    return o->w[wheel].fault;
+    return (o->w[wheel].flags & WF_FAULT) != 0U;
 }
 
 uint32_t odom_rejected_total(const odom_t *o, unsigned wheel)

@@ -68,24 +68,20 @@ typedef struct {
 /* Per-wheel state. Private: read only through the functions below. */
 typedef struct {
     uint32_t prev_count;       /* last raw count (masked) */
-    int64_t total_um_q16;      /* OD-9 cumulative signed travel, um Q16 */
     int32_t mm_rem_um_q16;     /* total_um_q16 - 1000 * round(total_um_q16 / 1000), [-500, 500]:
                                   the remainder of the mm Q16 travel already integrated */
-    uint32_t rejected_total;   /* OD-2 rejected deltas since power-up */
-    uint32_t rej_ms[3];        /* times of the last three rejections (ring) */
-    uint8_t rej_n;             /* number of valid entries in rej_ms (<= 3) */
-    uint8_t rej_head;          /* next slot of rej_ms */
-    bool fault;                /* OD-2 ODOMETRY_DOWN condition */
-    uint32_t fault_event_ms;   /* last time a fault condition held */
-    bool stuck_active;         /* OD-2 (c) timer running */
-    uint32_t stuck_since_ms;
-    bool stall;                /* OD-10 STALL for this wheel */
-    bool stall_cond_active;    /* "measured < 10 % of command" timer running */
-    uint32_t stall_cond_since_ms;
-    bool tracking;             /* normal tracking while stall is set */
-    uint32_t track_since_ms;
+    int64_t total_um_q16;      /* OD-9 cumulative signed travel, um Q16 */
     int64_t hist_um_q16[ODOM_SPEED_WINDOW_TICKS + 1U]; /* KI-8 position history */
     int32_t speed_mm_s_q16;    /* KI-8 measured speed */
+    uint32_t rejected_total;   /* OD-2 rejected deltas since power-up */
+    uint8_t flags;             /* fault / timer state bits (odom.c WF_*); 0 = all normal */
+    uint8_t rej_n;             /* number of valid entries in rej_ms (<= 3) */
+    uint8_t rej_head;          /* next slot of rej_ms */
+    uint32_t rej_ms[3];        /* times of the last three rejections (ring) */
+    uint32_t fault_event_ms;   /* OD-2: last time a fault condition held */
+    uint32_t stuck_since_ms;   /* OD-2 (c) timer start */
+    uint32_t stall_cond_since_ms; /* OD-10 "measured < 10 % of command" timer start */
+    uint32_t track_since_ms;   /* OD-10 normal tracking while stalled, timer start */
 } odom_wheel_t;
 
 /* Odometry instance. Private fields; the caller only allocates it. */
