@@ -25,7 +25,7 @@ SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sin_q30) == 65U, "quarter-wave node table size")
 
 #define THETA_CARRY_BITS 24                    /* fraction bits of bam_per_mm_q24 */
 #define INV_PI_Q62 UINT64_C(1467945251641000613) /* round(2^62 / pi) */
-#define PI_Q29 INT32_C(1686629713)             /* round(pi * 2^29) */
+#define TWO_PI_Q24 INT32_C(105414357)          /* round(2 pi * 2^24) */
 #define PI2_6_Q31 UINT32_C(3532469011)         /* round(pi^2 / 6 * 2^31) */
 #define DEG180_Q16 INT32_C(11796480)           /* 0x00B40000 */
 #define TURN45 (INT64_C(45) << 32)             /* one turn in 1/45 bam */
@@ -119,24 +119,32 @@ static int64_t floor_div_s64_small(int64_t num, uint32_t d)
 
 /* ---- sin / cos / degrees (OD-5) ----------------------------------------- */
 
-/* sin and cos of a binary angle, Q30 (table comment above for the error). */
+/* floor(p / 2^32): the high word of a 32 x 32 -> 64 product (SMULL/SMLAL). */
+static int32_t hi32(int64_t p)
+{
+    return u32_to_s32((uint32_t)((uint64_t)p >> 32));
+}
+
+/* sin and cos of a binary angle, Q30 (table comment above for the error).
+ * Node n = round(theta / 2^24) of 256, offset d = theta - n 2^24 in
+ * [-2^23, 2^23) bam; with (s0, c0) the first-quadrant node values:
+ * sin = s0 + c0 sin(d) - s0 (1 - cos(d)), cos = c0 - s0 sin(d) - c0 (1 - cos(d)),
+ * then rotated by the node's quadrant. All terms are high words of SMLALs. */
 static void sin_cos_q30(uint32_t theta_bam, int32_t *s, int32_t *c)
 {
-    uint32_t t = theta_bam + 0x800000U;                     /* nearest of 256 nodes */
+    uint32_t t = theta_bam + 0x800000U;
     uint32_t k = t >> 24;
-    int32_t d_bam = (int32_t)(t & 0xFFFFFFU) - 0x800000;    /* [-2^23, 2^23) */
-    int32_t d = round_shift_to_s32((int64_t)d_bam * PI_Q29, 29); /* rad Q31, |d| < 2^25 */
-    uint32_t h = (uint32_t)((uint64_t)((int64_t)d * d) >> 32);    /* d^2 / 2, Q31 */
-    uint32_t cos_d = 0x80000000U - h;                              /* Q31 */
-    /* d^3 / 6 in Q31 = d * h / 2^32 * 2/3 */
-    int32_t d3 = u32_to_s32((uint32_t)((uint64_t)((int64_t)d * (int32_t)h) >> 32));
-    int32_t sin_d = d - d3 * 2 / 3;                                /* Q31 */
+    int32_t d_bam = (int32_t)(t & 0xFFFFFFU) - 0x800000;
+    int32_t d = hi32((int64_t)(d_bam * 256) * TWO_PI_Q24);        /* rad Q32, |d| < 2^26 */
+    int32_t dd = hi32((int64_t)d * d);                              /* d^2, Q32 */
+    int32_t sin_d = d - hi32((int64_t)d * dd) / 6;                  /* d - d^3 / 6, Q32 */
+    int32_t ncos1 = -(dd / 2);                                      /* cos(d) - 1 = -d^2 / 2 */
     uint32_t j = k & 63U;
-    int64_t s0 = k_sin_q30[j];
-    int64_t c0 = k_sin_q30[64U - j];
-    /* Q61 -> Q30 */
-    int32_t vs = round_shift_to_s32(s0 * cos_d + c0 * sin_d, 31);
-    int32_t vc = round_shift_to_s32(c0 * cos_d - s0 * sin_d, 31);
+    int32_t s0 = k_sin_q30[j];
+    int32_t c0 = k_sin_q30[64U - j];
+    /* Q30 x Q32 = Q62: the high word is Q30, 2^31 rounds it */
+    int32_t vs = s0 + hi32(INT64_C(0x80000000) + (int64_t)c0 * sin_d + (int64_t)s0 * ncos1);
+    int32_t vc = c0 + hi32(INT64_C(0x80000000) - (int64_t)s0 * sin_d + (int64_t)c0 * ncos1);
     switch (k >> 6) {
     case 0U:
         *s = vs;
