@@ -37,6 +37,14 @@ SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sin_q30) == 65U, "quarter-wave node table size")
 #define STALL_CLEAR_MS 500U                    /* OD-10 */
 #define CMD_MIN_MM_S 50                        /* OD-2 (c), OD-10 */
 
+#if defined(__GNUC__) || defined(__clang__)
+#define ODOM_COLD __attribute__((noinline, cold)) /* keep rare paths off the hot one */
+#define ODOM_INLINE __attribute__((always_inline)) inline /* per wheel: constant offsets */
+#else
+#define ODOM_COLD
+#define ODOM_INLINE inline
+#endif
+
 /* ---- integer helpers (style.md §9) -------------------------------------- */
 /* Right shifts of signed values go through uint64_t: the low 32 bits of a
  * logical shift equal those of the arithmetic one, and every result below is
@@ -125,20 +133,21 @@ static int32_t hi32(int64_t p)
     return u32_to_s32((uint32_t)((uint64_t)p >> 32));
 }
 
-/* sin and cos of a binary angle, Q30 (table comment above for the error).
+/* sin and cos of a binary angle, Q30 (table comment above for the error);
+ * inlined into integrate (the hot caller), out of line for the others.
  * Node n = round(theta / 2^24) of 256, offset d = theta - n 2^24 in
  * [-2^23, 2^23) bam; with (s0, c0) the first-quadrant node values:
  * sin = s0 + c0 sin(d) - s0 (1 - cos(d)), cos = c0 - s0 sin(d) - c0 (1 - cos(d)),
  * then rotated by the node's quadrant. All terms are high words of SMLALs. */
-static void sin_cos_q30(uint32_t theta_bam, int32_t *s, int32_t *c)
+static ODOM_INLINE void sin_cos_q30_inl(uint32_t theta_bam, int32_t *s, int32_t *c)
 {
     uint32_t t = theta_bam + 0x800000U;
     uint32_t k = t >> 24;
-    int32_t d_bam = (int32_t)(t & 0xFFFFFFU) - 0x800000;
-    int32_t d = hi32((int64_t)(d_bam * 256) * TWO_PI_Q24);        /* rad Q32, |d| < 2^26 */
-    int32_t dd = hi32((int64_t)d * d);                              /* d^2, Q32 */
-    int32_t sin_d = d - hi32((int64_t)d * dd) / 6;                  /* d - d^3 / 6, Q32 */
-    int32_t ncos1 = -(dd / 2);                                      /* cos(d) - 1 = -d^2 / 2 */
+    int32_t d_bam256 = u32_to_s32((t << 8) + 0x80000000U);          /* d_bam * 2^8 */
+    int32_t d = hi32((int64_t)d_bam256 * TWO_PI_Q24);               /* rad Q32, |d| < 2^26 */
+    uint32_t dd = (uint32_t)((uint64_t)((int64_t)d * d) >> 32);      /* d^2, Q32, < 2^20 */
+    int32_t sin_d = d - hi32((int64_t)d * (int32_t)dd) / 6;         /* d - d^3 / 6, Q32 */
+    int32_t ncos1 = -(int32_t)(dd >> 1);                            /* cos(d) - 1 = -d^2 / 2 */
     uint32_t j = k & 63U;
     int32_t s0 = k_sin_q30[j];
     int32_t c0 = k_sin_q30[64U - j];
@@ -163,6 +172,11 @@ static void sin_cos_q30(uint32_t theta_bam, int32_t *s, int32_t *c)
         *c = vs;
         break;
     }
+}
+
+static void sin_cos_q30(uint32_t theta_bam, int32_t *s, int32_t *c)
+{
+    sin_cos_q30_inl(theta_bam, s, c);
 }
 
 int32_t odom_sin_q30(uint32_t theta_bam)
@@ -265,13 +279,6 @@ void odom_init(odom_t *o, const odom_cfg_t *cfg, uint32_t count_l, uint32_t coun
 #define WF_LOW 0x08U    /* OD-10 "measured < 10 % of command" timer running */
 #define WF_TRACK 0x10U  /* OD-10 normal tracking while stalled, timer running */
 
-#if defined(__GNUC__) || defined(__clang__)
-#define ODOM_COLD __attribute__((noinline, cold)) /* keep rare paths off the hot one */
-#define ODOM_INLINE __attribute__((always_inline)) inline /* per wheel: constant offsets */
-#else
-#define ODOM_COLD
-#define ODOM_INLINE inline
-#endif
 
 /* Per-tick values shared by both wheels. */
 typedef struct {
@@ -292,12 +299,10 @@ static bool implausible(const odom_t *o, unsigned wheel, uint32_t mag, uint32_t 
     return travel_um_q16 > bound_um_q16;
 }
 
-/* floor(e / 1000) and e - 1000 * that, any e (|e| > 2e9: > 30 mm per tick). */
-static ODOM_COLD int32_t floor_div1000_wide(int64_t e, int32_t *r)
+/* floor(e / 1000) for any e (|e| > 2e9: > 30 mm per tick). */
+static ODOM_COLD int32_t floor_div1000_wide(int64_t e)
 {
-    int64_t q = floor_div_s64_small(e, 1000U);
-    *r = (int32_t)(e - q * 1000);
-    return (int32_t)q;
+    return (int32_t)floor_div_s64_small(e, 1000U);
 }
 
 /* OD-3/OD-9: add du to the exact um Q16 total and return the change of
@@ -319,7 +324,8 @@ static ODOM_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16)
         r = (int32_t)((uint32_t)ue - uq * 1000U);
         q = (int32_t)uq - 2000000;
     } else {
-        q = floor_div1000_wide(e, &r);
+        q = floor_div1000_wide(e);
+        r = (int32_t)(e - (int64_t)q * 1000);
     }
     if (r == 0 && total < 0) { /* a tie below zero rounds away from zero, down */
         q -= 1;
@@ -385,7 +391,7 @@ static void integrate(odom_t *o, int32_t dl_mm_q16, int32_t dr_mm_q16)
 
     int32_t s;
     int32_t c;
-    sin_cos_q30(o->theta_bam + half_bam, &s, &c);
+    sin_cos_q30_inl(o->theta_bam + half_bam, &s, &c);
     /* (2c mm Q16) * (Q30) = c mm Q47 -> Q32: / 2^15; |term| < 2^43. */
     o->x_mm_q32 = add_q15_sat(o->x_mm_q32, (int64_t)chord * c);
     o->y_mm_q32 = add_q15_sat(o->y_mm_q32, (int64_t)chord * s);
@@ -411,10 +417,9 @@ static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms)
 
 /* OD-2 fault bookkeeping; a no-op when nothing is abnormal, so the caller
  * skips it then. */
-static ODOM_COLD void update_fault(odom_wheel_t *w, const tick_ctx_t *t, bool rejected,
-                                   bool stuck, bool enc_fault)
+static ODOM_COLD void update_fault(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms,
+                                   bool rejected, bool stuck, bool enc_fault)
 {
-    uint32_t now = t->now_ms;
     bool event = enc_fault;
 
     if (rejected) {
@@ -432,7 +437,7 @@ static ODOM_COLD void update_fault(odom_wheel_t *w, const tick_ctx_t *t, bool re
     if (stuck) {
         if ((f & WF_STUCK) == 0U) {
             f |= WF_STUCK;
-            w->stuck_since_ms = t->prev_tick_ms; /* no counts since the previous tick */
+            w->stuck_since_ms = prev_tick_ms; /* no counts since the previous tick */
         }
         if (sb_elapsed(now, w->stuck_since_ms, STUCK_MS)) {
             event = true;
@@ -529,7 +534,7 @@ static ODOM_INLINE int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsig
     bool enc_fault = in->drive_encoder_fault[i];
     unsigned f = w->flags;
     if (rejected || stuck || enc_fault || (f & (WF_FAULT | WF_STUCK)) != 0U) {
-        update_fault(w, t, rejected, stuck, enc_fault);
+        update_fault(w, t->now_ms, t->prev_tick_ms, rejected, stuck, enc_fault);
     }
     /* measured speed along the commanded direction < 10 % of |command|:
      * v * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), 32 x 32 -> 64 bit */
