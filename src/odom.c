@@ -28,7 +28,6 @@ SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sin_q30) == 65U, "quarter-wave node table size")
 #define TWO_PI_Q24 INT32_C(105414357)          /* round(2 pi * 2^24) */
 #define PI2_6_Q31 UINT32_C(3532469011)         /* round(pi^2 / 6 * 2^31) */
 #define DEG180_Q16 INT32_C(11796480)           /* 0x00B40000 */
-#define TURN45 (INT64_C(45) << 32)             /* one turn in 1/45 bam */
 #define PLAUS_DT_MAX_MS 200U                   /* cap of dt in the OD-2 bound */
 #define REJECT_WINDOW_MS 1000U                 /* OD-2 (a) */
 #define STUCK_MS 1000U                         /* OD-2 (c) */
@@ -603,19 +602,32 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
 
 /* ---- reporting ---------------------------------------------------------- */
 
+/* OD-6: round(x / 2^16), ties away from zero, saturated to s32; returns
+ * true when saturated. In range iff -2^47 - 2^15 < x < 2^47 - 2^15. */
+static bool q32_to_q16_sat(int64_t x, int32_t *out)
+{
+    if (x >= (INT64_C(1) << 47) - 32768) {
+        *out = INT32_MAX;
+        return true;
+    }
+    if (x <= -(INT64_C(1) << 47) - 32768) {
+        *out = INT32_MIN;
+        return true;
+    }
+    *out = (int32_t)round_shift_s64(x, 16);
+    return false;
+}
+
 void odom_take_increment(odom_t *o, odom_delta_t *out)
 {
     SB_ASSERT(o != NULL && out != NULL);
     int64_t x = o->x_mm_q32;
     int64_t y = o->y_mm_q32;
-    int64_t dx = round_shift_s64(x, 16);
-    int64_t dy = round_shift_s64(y, 16);
-    bool saturated = dx < INT32_MIN || dx > INT32_MAX || dy < INT32_MIN || dy > INT32_MAX;
-    out->dx_mm_q16 = dx < INT32_MIN ? INT32_MIN : dx > INT32_MAX ? INT32_MAX : (int32_t)dx;
-    out->dy_mm_q16 = dy < INT32_MIN ? INT32_MIN : dy > INT32_MAX ? INT32_MAX : (int32_t)dy;
-    int32_t th = u32_to_s32(o->theta_bam);
-    int64_t h45 = (int64_t)th * 45 + o->theta_sub45;
-    int32_t deg = deg45_to_deg_q16(h45);
+    bool saturated = q32_to_q16_sat(x, &out->dx_mm_q16);
+    saturated = q32_to_q16_sat(y, &out->dy_mm_q16) || saturated;
+    uint32_t th = o->theta_bam;
+    int32_t sub45_old = o->theta_sub45;
+    int32_t deg = deg45_to_deg_q16((int64_t)u32_to_s32(th) * 45 + sub45_old);
     out->dtheta_deg_q16 = deg;
     out->timestamp_ms = o->last_tick_ms;
 
@@ -624,16 +636,11 @@ void odom_take_increment(odom_t *o, odom_delta_t *out)
      * rotated by -reported dtheta; carrying it keeps a high poll rate from
      * accumulating rounding (|residual| <= 8 nm, <= 1.4e-7 rad). The heading
      * residual is kept exactly, in 1/45 binary-angle units (deg Q16 * 8192):
-     * rest45 = h45 - deg * 8192 in [-4096, 4096] once -180 -> +180 is undone
-     * modulo a turn, so everything below is 32-bit. */
-    int64_t rest64 = h45 - (int64_t)deg * 8192;
-    if (rest64 < -TURN45 / 2) {
-        rest64 += TURN45; /* -180 was reported as +180 */
-    }
-    int32_t rest45 = (int32_t)rest64;
+     * rest45 = h45 - deg * 8192 is in [-4096, 4096] modulo a turn (45 * 2^32,
+     * when -180 was sent as +180), so its low 32 bits are exact. */
+    int32_t rest45 = u32_to_s32(th * 45U + (uint32_t)sub45_old - (uint32_t)deg * 8192U);
     /* floor(rest45 / 45) via a non-negative UDIV (rest45 + 4140 > 0) */
     int32_t rest_bam = (int32_t)((uint32_t)(rest45 + 92 * 45) / 45U) - 92;
-    int32_t sub45_old = o->theta_sub45;
     o->theta_bam = (uint32_t)rest_bam;
     o->theta_sub45 = rest45 - rest_bam * 45;
     if (saturated) {
@@ -644,10 +651,10 @@ void odom_take_increment(odom_t *o, odom_delta_t *out)
     /* reported heading in bam, round(deg * 8192 / 45) = round((h45 - rest45)
      * / 45) = th + round((sub45_old - rest45) / 45) modulo 2^32 (45 is odd:
      * no ties, round(a / 45) = floor((a + 22) / 45)), a in [-4096, 4140]. */
-    int32_t rep_off = (int32_t)((uint32_t)(sub45_old - rest45 + 22 + 92 * 45) / 45U) - 92;
-    uint32_t rep_bam = (uint32_t)th + (uint32_t)rep_off;
-    int32_t rx = (int32_t)(x - dx * 65536); /* [-2^15, 2^15] */
-    int32_t ry = (int32_t)(y - dy * 65536);
+    uint32_t rep_bam = th + (uint32_t)(sub45_old - rest45 + 22 + 92 * 45) / 45U - 92U;
+    /* residuals in [-2^15, 2^15]: the low 32 bits are exact */
+    int32_t rx = u32_to_s32((uint32_t)(uint64_t)x - ((uint32_t)out->dx_mm_q16 << 16));
+    int32_t ry = u32_to_s32((uint32_t)(uint64_t)y - ((uint32_t)out->dy_mm_q16 << 16));
     int32_t s;
     int32_t c;
     sin_cos_q30(rep_bam, &s, &c);
