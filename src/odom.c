@@ -212,23 +212,18 @@ int32_t odom_bam_to_deg_q16(uint32_t theta_bam)
 
 /* ---- configuration ------------------------------------------------------ */
 
-static void check_cfg(const odom_cfg_t *cfg)
+static bool cfg_ok(const odom_cfg_t *cfg)
 {
-    SB_ASSERT(cfg != NULL);
-    for (unsigned i = 0U; i < 2U; i++) {
-        SB_ASSERT(cfg->um_per_count_q16[i] >= 65536U &&
-                  cfg->um_per_count_q16[i] <= 10000U * 65536U);
-    }
-    SB_ASSERT(cfg->half_track_mm_q16 >= 25 * 65536 && cfg->half_track_mm_q16 <= 1000 * 65536);
-    SB_ASSERT(cfg->wheel_max_mm_s >= 1 && cfg->wheel_max_mm_s <= 5000);
-    SB_ASSERT(cfg->tick_ms >= 1U && cfg->tick_ms <= 100U);
-    SB_ASSERT(cfg->counter_bits >= 16U && cfg->counter_bits <= 32U);
+    return cfg->um_per_count_q16[0] >= 65536U && cfg->um_per_count_q16[0] <= 10000U * 65536U &&
+           cfg->um_per_count_q16[1] >= 65536U && cfg->um_per_count_q16[1] <= 10000U * 65536U &&
+           cfg->half_track_mm_q16 >= 25 * 65536 && cfg->half_track_mm_q16 <= 1000 * 65536 &&
+           cfg->wheel_max_mm_s >= 1 && cfg->wheel_max_mm_s <= 5000 && cfg->tick_ms >= 1U &&
+           cfg->tick_ms <= 100U && cfg->counter_bits >= 16U && cfg->counter_bits <= 32U;
 }
 
 void odom_set_cfg(odom_t *o, const odom_cfg_t *cfg)
 {
-    SB_ASSERT(o != NULL);
-    check_cfg(cfg);
+    SB_ASSERT(o != NULL && cfg != NULL && cfg_ok(cfg));
     o->cfg = *cfg;
     /* dtheta_bam = (dR - dL) / (2R) * 2^32 / (2 pi) = diff_q16 * 2^30 / (pi R_q16).
      * In Q24: 2^54 / (pi R_q16) = round(2^62 / pi) / (R_q16 * 2^8), rounded
@@ -285,13 +280,14 @@ typedef struct {
     uint32_t prev_tick_ms;
     uint32_t dt_ms;    /* OD-2 dt */
     uint32_t win_ms;   /* KI-8 window span, 0 = no speed yet */
+    uint32_t half_win_ms;
     unsigned newest;   /* history slots */
     unsigned oldest;
 } tick_ctx_t;
 
 /* OD-2: |delta| > 2 * wheel_max * dt + 2 counts, compared in um Q16
  * (mm/s * ms = um). 2 * wheel_max * dt <= 2e6, k < 2^30: no overflow. */
-static bool implausible(const odom_t *o, unsigned wheel, uint32_t mag, uint32_t dt_ms)
+static ODOM_COLD bool implausible(const odom_t *o, unsigned wheel, uint32_t mag, uint32_t dt_ms)
 {
     uint64_t travel_um_q16 = (uint64_t)(mag - 2U) * o->cfg.um_per_count_q16[wheel];
     uint64_t bound_um_q16 = (uint64_t)(2U * (uint32_t)o->cfg.wheel_max_mm_s * dt_ms) << 16;
@@ -398,20 +394,27 @@ static void integrate(odom_t *o, int32_t dl_mm_q16, int32_t dr_mm_q16)
 }
 
 /* KI-8: round(d / dt) saturated to s32, d = position change in um Q16 over
- * dt ms (um Q16 per ms = mm/s Q16). One UDIV when |d| + dt/2 < 2^32. */
-static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms)
+ * dt ms (um Q16 per ms = mm/s Q16); any d, dt >= 1. */
+static ODOM_COLD int32_t speed_wide(int64_t d, uint32_t dt_ms)
 {
     uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + dt_ms / 2U;
-    uint64_t q;
-    if ((m >> 32) == 0U) {
-        q = (uint32_t)m / dt_ms;
-    } else {
-        q = udiv_u64(m, dt_ms);
-    }
+    uint64_t q = udiv_u64(m, dt_ms);
     if (d >= 0) {
         return q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q;
     }
     return q >= UINT64_C(0x80000000) ? INT32_MIN : -(int32_t)q;
+}
+
+/* speed_wide's common case, |d| + dt/2 < 2^32 and a quotient < 2^31: one
+ * UDIV. half_dt_ms = dt_ms / 2. */
+static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t half_dt_ms)
+{
+    uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + half_dt_ms;
+    uint32_t q;
+    if ((m >> 32) != 0U || (q = (uint32_t)m / dt_ms) > (uint32_t)INT32_MAX) {
+        return speed_wide(d, dt_ms);
+    }
+    return d < 0 ? -(int32_t)q : (int32_t)q;
 }
 
 /* OD-2 fault bookkeeping; a no-op when nothing is abnormal, so the caller
@@ -523,7 +526,7 @@ static ODOM_INLINE int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsig
     w->hist_um_q16[t->newest] = total;
     int32_t v = 0;
     if (t->win_ms != 0U) {
-        v = speed_mm_s_q16(total - w->hist_um_q16[t->oldest], t->win_ms);
+        v = speed_mm_s_q16(total - w->hist_um_q16[t->oldest], t->win_ms, t->half_win_ms);
     }
     w->speed_mm_s_q16 = v;
 
@@ -590,6 +593,7 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
     t.newest = newest;
     t.oldest = oldest;
     t.win_ms = n >= 3U ? now - o->hist_ms[oldest] : 0U; /* KI-8: >= 2 ticks */
+    t.half_win_ms = t.win_ms / 2U;
 
     int32_t dl = wheel_tick(o, in, 0U, &t);
     int32_t dr = wheel_tick(o, in, 1U, &t);
