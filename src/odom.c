@@ -39,7 +39,9 @@ SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sin_q30) == 65U, "quarter-wave node table size")
 #if defined(__GNUC__) || defined(__clang__)
 #define ODOM_COLD __attribute__((noinline, cold)) /* keep rare paths off the hot one */
 #define ODOM_INLINE __attribute__((always_inline)) inline /* per wheel: constant offsets */
+#define ODOM_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
 #else
+#define ODOM_NOINLINE
 #define ODOM_COLD
 #define ODOM_INLINE inline
 #endif
@@ -195,7 +197,7 @@ int32_t odom_cos_q30(uint32_t theta_bam)
 }
 
 /* Heading in 1/45 binary-angle units, |h| <= 2^31 * 45: deg Q16 = h / 8192. */
-static int32_t deg45_to_deg_q16(int64_t h45)
+static ODOM_NOINLINE int32_t deg45_to_deg_q16(int64_t h45)
 {
     /* 2^32 bam = 360 deg = 360 * 2^16 deg Q16: deg_q16 = bam * 45 / 8192. */
     int64_t deg = round_shift_s64(h45, 13); /* = sb_round_div_s64(h45, 8192) */
@@ -417,10 +419,10 @@ static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t ha
     return d < 0 ? -(int32_t)q : (int32_t)q;
 }
 
-/* OD-2 fault bookkeeping; a no-op when nothing is abnormal, so the caller
- * skips it then. */
-static ODOM_COLD void update_fault(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms,
-                                   bool rejected, bool stuck, bool enc_fault)
+/* OD-2 fault bookkeeping; a no-op without a rejection, a stuck condition, an
+ * encoder fault or fault state. */
+static void update_fault(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms, bool rejected,
+                         bool stuck, bool enc_fault)
 {
     bool event = enc_fault;
 
@@ -458,8 +460,8 @@ static ODOM_COLD void update_fault(odom_wheel_t *w, uint32_t now, uint32_t prev_
 }
 
 /* OD-10 per-wheel stall; low: measured < 10 % of a command >= 50 mm/s.
- * A no-op when not low, no drive stall and no stall state: skipped then. */
-static ODOM_COLD void update_stall(odom_wheel_t *w, uint32_t now, bool low, bool drive_stall)
+ * Without low, a drive stall or STALL it only clears WF_LOW. */
+static void update_stall(odom_wheel_t *w, uint32_t now, bool low, bool drive_stall)
 {
     unsigned f = w->flags;
     if (low) {
@@ -488,6 +490,23 @@ static ODOM_COLD void update_stall(odom_wheel_t *w, uint32_t now, bool low, bool
         f &= ~WF_TRACK;
     }
     w->flags = (uint8_t)f;
+}
+
+/* Events of one wheel's tick for update_status. */
+#define EV_REJECTED 0x01U
+#define EV_STUCK 0x02U    /* commanded, no counts, drive reports current */
+#define EV_ENC_FAULT 0x04U
+#define EV_LOW 0x08U      /* measured < 10 % of the command */
+#define EV_DRIVE_STALL 0x10U
+
+/* OD-2 and OD-10 bookkeeping, called only when an event or a state bit is
+ * set (otherwise both updates are no-ops). */
+static ODOM_COLD void update_status(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms,
+                                    unsigned ev)
+{
+    update_fault(w, now, prev_tick_ms, (ev & EV_REJECTED) != 0U, (ev & EV_STUCK) != 0U,
+                 (ev & EV_ENC_FAULT) != 0U);
+    update_stall(w, now, (ev & EV_LOW) != 0U, (ev & EV_DRIVE_STALL) != 0U);
 }
 
 /* One wheel of a tick: OD-1 ... OD-3, OD-9, KI-8, OD-2 faults, OD-10 stall.
@@ -532,25 +551,30 @@ static ODOM_INLINE int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsig
 
     int32_t cmd = in->cmd_mm_s[i];
     bool commanded = (uint32_t)cmd + (uint32_t)(CMD_MIN_MM_S - 1) > 2U * (CMD_MIN_MM_S - 1);
-    bool stuck = commanded && delta == 0 && in->drive_current[i];
-    bool enc_fault = in->drive_encoder_fault[i];
-    unsigned f = w->flags;
-    if (rejected || stuck || enc_fault || (f & (WF_FAULT | WF_STUCK)) != 0U) {
-        update_fault(w, t->now_ms, t->prev_tick_ms, rejected, stuck, enc_fault);
-    }
-    /* measured speed along the commanded direction < 10 % of |command|:
-     * v * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), 32 x 32 -> 64 bit */
-    bool low = false;
+    unsigned ev = rejected ? EV_REJECTED : 0U;
     if (commanded) {
+        if (delta == 0 && in->drive_current[i]) {
+            ev |= EV_STUCK;
+        }
+        /* measured speed along the commanded direction < 10 % of |command|:
+         * v * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), 32 x 32 -> 64 bit */
         int64_t v10 = (int64_t)v * 10;
         int64_t c16 = (int64_t)cmd * 65536;
-        low = cmd > 0 ? v10 < c16 : v10 > c16;
+        if (cmd > 0 ? v10 < c16 : v10 > c16) {
+            ev |= EV_LOW;
+        }
     }
-    bool drive_stall = in->drive_stall[i];
-    if (low || drive_stall || (f & WF_STALL) != 0U) {
-        update_stall(w, t->now_ms, low, drive_stall);
-    } else if ((f & WF_LOW) != 0U) {
-        w->flags = (uint8_t)(w->flags & ~WF_LOW); /* all update_stall would do */
+    if (in->drive_encoder_fault[i]) {
+        ev |= EV_ENC_FAULT;
+    }
+    if (in->drive_stall[i]) {
+        ev |= EV_DRIVE_STALL;
+    }
+    unsigned f = w->flags;
+    if ((ev | (f & (WF_FAULT | WF_STUCK | WF_STALL))) != 0U) {
+        update_status(w, t->now_ms, t->prev_tick_ms, ev);
+    } else if (f != 0U) {
+        w->flags = 0U; /* only WF_LOW can be left: all update_status would do */
     }
     return d_mm_q16;
 }
@@ -608,7 +632,7 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
 
 /* OD-6: round(x / 2^16), ties away from zero, saturated to s32; returns
  * true when saturated. In range iff -2^47 - 2^15 < x < 2^47 - 2^15. */
-static bool q32_to_q16_sat(int64_t x, int32_t *out)
+static ODOM_NOINLINE bool q32_to_q16_sat(int64_t x, int32_t *out)
 {
     if (x >= (INT64_C(1) << 47) - 32768) {
         *out = INT32_MAX;
