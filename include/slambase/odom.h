@@ -8,12 +8,14 @@
  *    tick, the others between ticks (OD-6: a tick is never split).
  *  - Time and inputs are parameters (style.md §4); no clock, no HAL.
  *  - Integer only: poses X, Y are s64 mm Q32, heading a u32 binary angle
- *    (2^32 = one turn, CCW positive), sin/cos from a 1025-entry Q30
- *    quarter-wave table with linear interpolation (|err| <= 3e-7).
+ *    (2^32 = one turn, CCW positive), sin/cos from a 65-node Q30
+ *    quarter-wave table with a Taylor step at the nearest node
+ *    (|err| <= 2e-9, i.e. 150 x inside OD-5's 3e-7).
  *  - Cost bound: every function is O(1), no loops over data. odom_tick's
  *    common path has no 64-bit division: 32-bit divisions (M4 UDIV) of
  *    values proven to fit, a carried mm remainder, 32 x 32 -> 64 multiplies
- *    and one sin/cos look-up pair; exact 64-bit fallbacks only for
+ *    and one sin/cos evaluation; exact 64-bit fallbacks (at worst a fixed
+ *    64-step shift-subtract division, no libgcc __aeabi_*divmod) only for
  *    out-of-range inputs (measured cost: docs/odometry.md "Cost").
  *  - Pointers must be non-NULL and wheel indices 0 (left) or 1 (right):
  *    violations are programming errors (SB_ASSERT). Encoder data is untrusted
@@ -149,7 +151,8 @@ uint32_t odom_rejected_total(const odom_t *o, unsigned wheel);
 int32_t odom_wheel_speed_mm_s_q16(const odom_t *o, unsigned wheel);
 
 /* Numeric helpers, exposed for tests and other modules. */
-/* sin/cos of a binary angle (2^32 = one turn), Q30, |err| <= 3e-7. */
+/* sin/cos of a binary angle (2^32 = one turn), Q30, |err| <= 2e-9 (1.82e-9
+ * measured); exact at multiples of a quarter turn. */
 int32_t odom_sin_q30(uint32_t theta_bam);
 int32_t odom_cos_q30(uint32_t theta_bam);
 /* OD-5/OD-6: binary angle -> degrees Q16, round(theta * 45 / 8192) with ties
