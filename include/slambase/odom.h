@@ -8,12 +8,14 @@
  *    tick, the others between ticks (OD-6: a tick is never split).
  *  - Time and inputs are parameters (style.md §4); no clock, no HAL.
  *  - Integer only: poses X, Y are s64 mm Q32, heading a u32 binary angle
- *    (2^32 = one turn, CCW positive), sin/cos from a 1025-entry Q30
- *    quarter-wave table with linear interpolation (|err| <= 3e-7).
+ *    (2^32 = one turn, CCW positive), sin/cos from a 65-node Q30
+ *    quarter-wave table with a Taylor step at the nearest node
+ *    (|err| <= 2e-9, i.e. 150 x inside OD-5's 3e-7).
  *  - Cost bound: every function is O(1), no loops over data. odom_tick's
  *    common path has no 64-bit division: 32-bit divisions (M4 UDIV) of
  *    values proven to fit, a carried mm remainder, 32 x 32 -> 64 multiplies
- *    and one sin/cos look-up pair; exact 64-bit fallbacks only for
+ *    and one sin/cos evaluation; exact 64-bit fallbacks (at worst a fixed
+ *    64-step shift-subtract division, no libgcc __aeabi_*divmod) only for
  *    out-of-range inputs (measured cost: docs/odometry.md "Cost").
  *  - Pointers must be non-NULL and wheel indices 0 (left) or 1 (right):
  *    violations are programming errors (SB_ASSERT). Encoder data is untrusted
@@ -68,24 +70,20 @@ typedef struct {
 /* Per-wheel state. Private: read only through the functions below. */
 typedef struct {
     uint32_t prev_count;       /* last raw count (masked) */
-    int64_t total_um_q16;      /* OD-9 cumulative signed travel, um Q16 */
     int32_t mm_rem_um_q16;     /* total_um_q16 - 1000 * round(total_um_q16 / 1000), [-500, 500]:
                                   the remainder of the mm Q16 travel already integrated */
-    uint32_t rejected_total;   /* OD-2 rejected deltas since power-up */
-    uint32_t rej_ms[3];        /* times of the last three rejections (ring) */
-    uint8_t rej_n;             /* number of valid entries in rej_ms (<= 3) */
-    uint8_t rej_head;          /* next slot of rej_ms */
-    bool fault;                /* OD-2 ODOMETRY_DOWN condition */
-    uint32_t fault_event_ms;   /* last time a fault condition held */
-    bool stuck_active;         /* OD-2 (c) timer running */
-    uint32_t stuck_since_ms;
-    bool stall;                /* OD-10 STALL for this wheel */
-    bool stall_cond_active;    /* "measured < 10 % of command" timer running */
-    uint32_t stall_cond_since_ms;
-    bool tracking;             /* normal tracking while stall is set */
-    uint32_t track_since_ms;
+    int64_t total_um_q16;      /* OD-9 cumulative signed travel, um Q16 */
     int64_t hist_um_q16[ODOM_SPEED_WINDOW_TICKS + 1U]; /* KI-8 position history */
     int32_t speed_mm_s_q16;    /* KI-8 measured speed */
+    uint32_t rejected_total;   /* OD-2 rejected deltas since power-up */
+    uint8_t flags;             /* fault / timer state bits (odom.c WF_*); 0 = all normal */
+    uint8_t rej_n;             /* number of valid entries in rej_ms (<= 3) */
+    uint8_t rej_head;          /* next slot of rej_ms */
+    uint32_t rej_ms[3];        /* times of the last three rejections (ring) */
+    uint32_t fault_event_ms;   /* OD-2: last time a fault condition held */
+    uint32_t stuck_since_ms;   /* OD-2 (c) timer start */
+    uint32_t stall_cond_since_ms; /* OD-10 "measured < 10 % of command" timer start */
+    uint32_t track_since_ms;   /* OD-10 normal tracking while stalled, timer start */
 } odom_wheel_t;
 
 /* Odometry instance. Private fields; the caller only allocates it. */
@@ -93,6 +91,7 @@ typedef struct {
     odom_cfg_t cfg;
     uint32_t bam_per_mm_q24;   /* heading per (dR - dL) mm Q16 LSB, binary angle Q24 (< 2^32 for R >= 25 mm) */
     uint32_t count_mask;
+    uint32_t plaus_fast_counts[2]; /* OD-2: |delta| <= this is plausible for any dt >= tick_ms */
     int64_t x_mm_q32;          /* OD-4/OD-5 open increment */
     int64_t y_mm_q32;
     uint32_t theta_bam;
@@ -152,7 +151,8 @@ uint32_t odom_rejected_total(const odom_t *o, unsigned wheel);
 int32_t odom_wheel_speed_mm_s_q16(const odom_t *o, unsigned wheel);
 
 /* Numeric helpers, exposed for tests and other modules. */
-/* sin/cos of a binary angle (2^32 = one turn), Q30, |err| <= 3e-7. */
+/* sin/cos of a binary angle (2^32 = one turn), Q30, |err| <= 2e-9 (1.82e-9
+ * measured); exact at multiples of a quarter turn. */
 int32_t odom_sin_q30(uint32_t theta_bam);
 int32_t odom_cos_q30(uint32_t theta_bam);
 /* OD-5/OD-6: binary angle -> degrees Q16, round(theta * 45 / 8192) with ties
