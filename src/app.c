@@ -69,36 +69,70 @@ static void write_outputs(const app_t *a)
     hal_output_set(HAL_OUT_LED_WAIT, o->led_wait);
 }
 
-static uint8_t s_rec[CONFIG_RECORD_MAX];
-static uint8_t s_rec_b[CONFIG_RECORD_MAX];
+/* ---- configuration slots: streamed in CONFIG_CHUNK steps, never held whole ---- */
 
-static size_t nvm_read_slot(hal_nvm_slot_t slot, uint8_t *buf)
+static int nvm_src_read(const config_src_t *src, size_t off, uint8_t *buf, size_t n)
 {
-    size_t n = SB_MIN(hal_nvm_slot_size(), (size_t)CONFIG_RECORD_MAX);
-    return hal_nvm_read(slot, 0, buf, n) == 0 ? n : 0u;
+    return hal_nvm_read((hal_nvm_slot_t)src->slot, off, buf, n);
 }
 
-/* CF-2 / CF-3 at boot. */
-static void load_config(app_t *a)
+static const uint8_t *nvm_src_map(const config_src_t *src, size_t off, size_t n)
 {
-    size_t na = nvm_read_slot(HAL_NVM_SLOT_A, s_rec);
-    size_t nb = nvm_read_slot(HAL_NVM_SLOT_B, s_rec_b);
-    config_load(na > 0u ? s_rec : NULL, na, nb > 0u ? s_rec_b : NULL, nb, &a->running, &a->load);
+    return hal_nvm_map((hal_nvm_slot_t)src->slot, off, n);
+}
+
+static config_src_t nvm_src(hal_nvm_slot_t slot)
+{
+    config_src_t s = {nvm_src_read, nvm_src_map, NULL, hal_nvm_slot_size(), (unsigned)slot};
+    return s;
+}
+
+/* CF-2 / CF-3 at boot: decodes straight into *s; a stored blob stays in
+ * the slot (mapped), it is not copied. */
+static void load_config(app_t *a, settings_t *s)
+{
+    config_src_t src[2] = {nvm_src(HAL_NVM_SLOT_A), nvm_src(HAL_NVM_SLOT_B)};
+    config_load_from(src, s, NULL, 0u, &a->load);
     a->on_defaults = !a->load.valid;
+    bool from_slot = a->load.valid || a->load.salvaged;
+    a->run_slot = from_slot ? a->load.slot : APP_NO_SLOT;
     /* With no record at all, the first commit goes to slot A. */
-    a->active_slot = (a->load.valid || a->load.salvaged) ? a->load.slot : 1u;
+    a->active_slot = from_slot ? a->load.slot : 1u;
     a->seq = a->load.seq;
     if (a->on_defaults) {
-        config_apply_safe_limits(&a->running.s);
+        config_apply_safe_limits(s);
     }
 }
 
-static sb_err_t commit_hook(void *ctx, const config_image_t *img, const char **why)
+static sb_err_t commit_hook(void *ctx, const config_view_t *cfg, const char **why)
 {
-    return app_commit_config((app_t *)ctx, img, why);
+    return app_commit_config((app_t *)ctx, cfg, why);
 }
 
-sb_err_t app_commit_config(app_t *a, const config_image_t *img, const char **why)
+static int nvm_append_sink(void *ctx, const uint8_t *p, size_t n)
+{
+    (void)ctx;
+    return hal_nvm_write_append(p, n);
+}
+
+typedef struct {
+    hal_nvm_slot_t slot;
+    size_t off;
+} nvm_verify_t;
+
+/* Compares the record as generated again with the slot, chunk by chunk. */
+static int nvm_verify_sink(void *ctx, const uint8_t *p, size_t n)
+{
+    nvm_verify_t *v = ctx;
+    uint8_t back[CONFIG_CHUNK];
+    if (n > sizeof(back) || hal_nvm_read(v->slot, v->off, back, n) != 0 || memcmp(back, p, n) != 0) {
+        return -1;
+    }
+    v->off += n;
+    return 0;
+}
+
+sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, const char **why)
 {
     const motion_t *m = &a->core.motion;
     int32_t lim = APP_STOPPED_MM_S * 65536;
@@ -109,20 +143,27 @@ sb_err_t app_commit_config(app_t *a, const config_image_t *img, const char **why
             return SB_ERR_STATE;
         }
     }
-    if (config_validate(&img->s, why) != SB_OK) {
+    if (config_view_validate(cfg, why) != SB_OK) {
         return SB_ERR_RANGE;
     }
     uint32_t seq = a->seq + 1u;
-    size_t n = config_record_encode(img, seq, s_rec, sizeof(s_rec));
+    size_t n = config_record_write(cfg, seq, NULL, NULL);
     if (n == 0u || n > hal_nvm_slot_size()) {
         *why = "record does not fit the slot";
         return SB_ERR_LENGTH;
     }
-    /* Write the inactive slot; the active one stays usable until this one
-     * verifies (CF-1: a power cut at any byte leaves a valid record). */
-    hal_nvm_slot_t target = a->active_slot == 0u ? HAL_NVM_SLOT_B : HAL_NVM_SLOT_A;
-    if (hal_nvm_write(target, s_rec, n) != 0 || hal_nvm_read(target, 0, s_rec_b, n) != 0 ||
-        memcmp(s_rec, s_rec_b, n) != 0) {
+    /* Write a slot the firmware does not run on; the other one stays usable
+     * until this one verifies (CF-1: a power cut at any byte leaves a valid
+     * record). Never the slot this boot was loaded from: the running blob
+     * is read in place from it. */
+    uint8_t from = a->run_slot != APP_NO_SLOT ? a->run_slot : a->active_slot;
+    hal_nvm_slot_t target = from == 0u ? HAL_NVM_SLOT_B : HAL_NVM_SLOT_A;
+    nvm_verify_t ver = {target, 0u};
+    bool ok = hal_nvm_write_begin(target) == 0;
+    ok = ok && config_record_write(cfg, seq, nvm_append_sink, NULL) == n;
+    ok = hal_nvm_write_finish() == 0 && ok;
+    ok = ok && config_record_write(cfg, seq, nvm_verify_sink, &ver) == n;
+    if (!ok) {
         *why = "write or verify failed";
         return SB_ERR_IO;
     }
@@ -137,22 +178,14 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
 {
     memset(a, 0, sizeof(*a));
     a->watchdog_ms = watchdog_ms;
+    a->run_slot = APP_NO_SLOT;
+    settings_t chosen; /* copied into the core, which keeps the one running copy */
     if (cfg != NULL) {
-        config_image_defaults(&a->running);
-        const uint8_t *blob = a->running.s.blob;
-        uint16_t blob_len = a->running.s.blob_len;
-        a->running.s = *cfg;
-        if (cfg->blob != NULL && cfg->blob_len <= sizeof(a->running.blob)) {
-            memcpy(a->running.blob, cfg->blob, cfg->blob_len);
-            blob_len = cfg->blob_len;
-        }
-        a->running.s.blob = blob;
-        a->running.s.blob_len = blob_len;
+        chosen = *cfg;
         a->load.valid = true;
     } else {
-        load_config(a);
+        load_config(a, &chosen);
     }
-    const settings_t chosen = a->running.s;
     hal_watchdog_start(watchdog_ms);
     uint32_t now = hal_time_ms();
     uint32_t serial[3];
@@ -177,7 +210,7 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     if (a->on_defaults) {
         health_set(&a->core.health, HEALTH_CONFIG_DEFAULTS, 0, true, HC_LEVEL_NONE, now);
     }
-    service_init(&a->svc, &a->running, commit_hook, a);
+    service_init(&a->svc, &a->core.cfg, commit_hook, a);
     a->svc.config_defaults = a->on_defaults;
     a->svc.config_seq = a->seq;
     frame_rx_init(&a->svc_rx, chosen.byte_timeout_ms);

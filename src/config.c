@@ -6,81 +6,118 @@
 #include <stddef.h>
 #include <string.h>
 
-#define FLD(f) ((uint16_t)offsetof(settings_t, f))
-#define K(id, name, type, field, min, max, unit, since) \
-    {id, name, type, 1u, FLD(field), 0u, min, max, unit, since, -1}
-#define KA(id, name, type, field0, stride, count, min, max, unit, since, ck) \
-    {id, name, type, count, FLD(field0), (uint16_t)(stride), min, max, unit, since, ck}
+/* ---- the key table ----
+ * One list, expanded into a pool of names (a struct of char arrays, so the
+ * table holds 16-bit offsets instead of pointers), an enum of table indices
+ * and the table itself. S: scalar; A: array (stride, count, count key). */
 
+enum {
+    U_NONE, U_TEXT, U_HWVER, U_MM, U_UM, U_SHAPE, U_COUNT, U_DEG, U_BIT, U_KIND, U_LINE,
+    U_BLOCKS, U_LINE_NONE, U_BASECMD, U_BASECMD0, U_MS, U_MM_S, U_MRAD_S, U_MM_S2,
+    U_MRAD_S2, U_BAUD, U_MV, U_PCT, U_MOHM, U_MA, U_S, U_HEX
+};
+
+#define Q8MM(mm) ((int32_t)(mm) * 256)
 #define POSE sizeof(msg_pose_t)
 #define SAFE sizeof(settings_safety_t)
 #define BTN sizeof(settings_button_t)
-#define Q8MM(mm) ((int64_t)(mm) * 256)
+#define NSAFE SB_SAFETY_SENSORS_MAX
+#define NBTN SETTINGS_BUTTONS_MAX
 
-/* count_key holds the id of the key giving the number of used elements. */
-static const config_key_t k_keys[] = {
-    K(1, "identity.model", CFG_T_TEXT, model, 1, 11, "text", 1),
-    K(2, "identity.hw_version", CFG_T_U16, hw_version, 0, 0xFFFF, "(major<<8)|minor", 1),
-    K(10, "geom.track_mm", CFG_T_U16, track_mm, 100, 2000, "mm", 1),
-    K(11, "geom.um_per_count_l", CFG_T_Q16, um_per_count_q16[0], 65536, 655360000, "um", 1),
-    K(12, "geom.um_per_count_r", CFG_T_Q16, um_per_count_q16[1], 65536, 655360000, "um", 1),
-    K(13, "geom.invert_l", CFG_T_BOOL, invert[0], 0, 1, "", 1),
-    K(14, "geom.invert_r", CFG_T_BOOL, invert[1], 0, 1, "", 1),
-    K(15, "geom.base_type", CFG_T_U8, base_type, 0, 1, "0 circle, 1 square", 1),
-    K(16, "geom.radius_mm", CFG_T_U16, radius_mm, 50, 1000, "mm", 1),
-    K(20, "geom.range_sensor_num", CFG_T_U8, range_sensor_num, 0, 8, "count", 1),
-    KA(21, "geom.range_sensor.#.x_mm", CFG_T_Q8, range_sensors[0].x_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), "mm", 1, 20),
-    KA(22, "geom.range_sensor.#.y_mm", CFG_T_Q8, range_sensors[0].y_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), "mm", 1, 20),
-    KA(23, "geom.range_sensor.#.z_mm", CFG_T_Q8, range_sensors[0].z_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), "mm", 1, 20),
-    KA(24, "geom.range_sensor.#.angle_deg", CFG_T_Q8, range_sensors[0].angle_deg_q8, POSE, 8, 0, 360 * 256 - 1, "deg", 1, 20),
-    K(30, "geom.bumper_num", CFG_T_U8, bumper_num, 0, 8, "count", 1),
-    KA(31, "geom.bumper.#.x_mm", CFG_T_Q8, bumpers[0].x_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), "mm", 1, 30),
-    KA(32, "geom.bumper.#.y_mm", CFG_T_Q8, bumpers[0].y_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), "mm", 1, 30),
-    KA(33, "geom.bumper.#.z_mm", CFG_T_Q8, bumpers[0].z_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), "mm", 1, 30),
-    KA(34, "geom.bumper.#.angle_deg", CFG_T_Q8, bumpers[0].angle_deg_q8, POSE, 8, 0, 360 * 256 - 1, "deg", 1, 30),
-    K(40, "safety.sensor_num", CFG_T_U8, safety_num, 0, SB_SAFETY_SENSORS_MAX, "count", 1),
-    KA(41, "safety.sensor.#.id", CFG_T_U8, safety[0].id, SAFE, SB_SAFETY_SENSORS_MAX, 0, 31, "bit", 1, 40),
-    KA(42, "safety.sensor.#.kind", CFG_T_U8, safety[0].kind, SAFE, SB_SAFETY_SENSORS_MAX, 0, 1, "0 bumper, 1 cliff", 1, 40),
-    KA(43, "safety.sensor.#.input", CFG_T_U8, safety[0].input, SAFE, SB_SAFETY_SENSORS_MAX, 0, 31, "line", 1, 40),
-    KA(44, "safety.sensor.#.x_mm", CFG_T_S32, safety[0].x_mm, SAFE, SB_SAFETY_SENSORS_MAX, -10000, 10000, "mm", 1, 40),
-    KA(45, "safety.sensor.#.blocks", CFG_T_U8, safety[0].blocks, SAFE, SB_SAFETY_SENSORS_MAX, 0, 3, "0 auto, 1 fwd, 2 back, 3 both", 1, 40),
-    KA(46, "safety.sensor.#.ignored", CFG_T_BOOL, safety[0].ignored, SAFE, SB_SAFETY_SENSORS_MAX, 0, 1, "", 1, 40),
-    K(50, "safety.estop_input", CFG_T_U8, estop_input, 0, 255, "line, 255 none", 2),
-    K(51, "safety.brake_input", CFG_T_U8, brake_input, 0, 255, "line, 255 none", 2),
-    K(52, "safety.wheel_drop_l_input", CFG_T_U8, wheel_drop_input[0], 0, 255, "line, 255 none", 2),
-    K(53, "safety.wheel_drop_r_input", CFG_T_U8, wheel_drop_input[1], 0, 255, "line, 255 none", 2),
-    K(54, "buttons.num", CFG_T_U8, button_num, 0, SETTINGS_BUTTONS_MAX, "count", 2),
-    KA(55, "buttons.#.input", CFG_T_U8, buttons[0].input, BTN, SETTINGS_BUTTONS_MAX, 0, 31, "line", 2, 54),
-    KA(56, "buttons.#.code", CFG_T_U8, buttons[0].code, BTN, SETTINGS_BUTTONS_MAX, 0, 255, "base command", 2, 54),
-    KA(57, "buttons.#.long_code", CFG_T_U8, buttons[0].long_code, BTN, SETTINGS_BUTTONS_MAX, 0, 255, "base command, 0 none", 2, 54),
-    KA(58, "buttons.#.long_ms", CFG_T_U16, buttons[0].long_ms, BTN, SETTINGS_BUTTONS_MAX, 0, 60000, "ms", 2, 54),
-    K(60, "motion.v_max_mm_s", CFG_T_S32, v_max_mm_s, 50, 2000, "mm/s", 1),
-    K(61, "motion.w_max_mrad_s", CFG_T_S32, w_max_mrad_s, 100, 6000, "mrad/s", 1),
-    K(62, "motion.wheel_max_mm_s", CFG_T_S32, wheel_max_mm_s, 50, 3000, "mm/s", 1),
-    K(63, "motion.accel_mm_s2", CFG_T_S32, accel_mm_s2, 100, 5000, "mm/s2", 1),
-    K(64, "motion.decel_mm_s2", CFG_T_S32, decel_mm_s2, 100, 5000, "mm/s2", 1),
-    K(65, "motion.quick_decel_mm_s2", CFG_T_S32, quick_decel_mm_s2, 500, 10000, "mm/s2", 1),
-    K(66, "motion.ang_accel_mrad_s2", CFG_T_S32, ang_accel_mrad_s2, 500, 20000, "mrad/s2", 1),
-    K(67, "motion.cmd_timeout_ms", CFG_T_U32, cmd_timeout_ms, 100, 2000, "ms", 1),
-    K(70, "link.liveness_timeout_ms", CFG_T_U32, liveness_timeout_ms, 500, 5000, "ms", 1),
-    K(71, "link.baud", CFG_T_U32, baud, 9600, 921600, "baud", 1),
-    K(72, "link.byte_timeout_ms", CFG_T_U32, byte_timeout_ms, 2, 100, "ms", 1),
-    K(73, "odom.session_gap_ms", CFG_T_U32, session_gap_ms, 2000, 60000, "ms", 1),
-    K(80, "compat.legacy_lengths", CFG_T_BOOL, legacy_lengths, 0, 1, "", 1),
-    K(81, "compat.health_fatal_level", CFG_T_U8, health_fatal_level, 3, 4, "", 1),
-    K(82, "compat.extended_power_bits", CFG_T_BOOL, extended_power_bits, 0, 1, "", 1),
-    KA(90, "battery.table_mv.#", CFG_T_U16, battery_table_mv[0], sizeof(uint16_t), 11, 1, 65535, "mV", 1, -1),
-    K(91, "battery.warn_pct", CFG_T_U8, battery_warn_pct, 5, 50, "%", 1),
-    K(92, "battery.error_pct", CFG_T_U8, battery_error_pct, 1, 30, "%", 1),
-    K(93, "battery.r_int_mohm", CFG_T_U16, battery_r_int_mohm, 0, 1000, "mOhm", 1),
-    K(94, "battery.overcurrent_ma", CFG_T_U32, battery_overcurrent_ma, 500, 100000, "mA", 1),
-    K(100, "basecmd.expiry_ms", CFG_T_U32, basecmd_expiry_ms, 1000, 60000, "ms", 1),
-    K(101, "home_ir.beacons", CFG_T_U8, home_beacons, 1, 8, "count", 1),
-    K(102, "home_ir.probes", CFG_T_U8, home_probes, 1, 8, "count", 1),
-    K(103, "uwb.enabled", CFG_T_BOOL, uwb_enabled, 0, 1, "", 1),
-    K(104, "health.latch_expiry_s", CFG_T_U32, latch_expiry_s, 10, 3600, "s", 1),
-    K(110, "binconf.blob", CFG_T_BLOB, blob, 1, FRAME_ANS_BODY_MAX, "hex bytes", 1),
+/* clang-format off */
+#define CONFIG_KEYS(S, A) \
+    S(1, "identity.model", TEXT, model, 1, 11, U_TEXT, 1) \
+    S(2, "identity.hw_version", U16, hw_version, 0, 0xFFFF, U_HWVER, 1) \
+    S(10, "geom.track_mm", U16, track_mm, 100, 2000, U_MM, 1) \
+    S(11, "geom.um_per_count_l", Q16, um_per_count_q16[0], 65536, 655360000, U_UM, 1) \
+    S(12, "geom.um_per_count_r", Q16, um_per_count_q16[1], 65536, 655360000, U_UM, 1) \
+    S(13, "geom.invert_l", BOOL, invert[0], 0, 1, U_NONE, 1) \
+    S(14, "geom.invert_r", BOOL, invert[1], 0, 1, U_NONE, 1) \
+    S(15, "geom.base_type", U8, base_type, 0, 1, U_SHAPE, 1) \
+    S(16, "geom.radius_mm", U16, radius_mm, 50, 1000, U_MM, 1) \
+    S(20, "geom.range_sensor_num", U8, range_sensor_num, 0, 8, U_COUNT, 1) \
+    A(21, "geom.range_sensor.#.x_mm", Q8, range_sensors[0].x_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_20) \
+    A(22, "geom.range_sensor.#.y_mm", Q8, range_sensors[0].y_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_20) \
+    A(23, "geom.range_sensor.#.z_mm", Q8, range_sensors[0].z_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_20) \
+    A(24, "geom.range_sensor.#.angle_deg", Q8, range_sensors[0].angle_deg_q8, POSE, 8, 0, 360 * 256 - 1, U_DEG, 1, KI_20) \
+    S(30, "geom.bumper_num", U8, bumper_num, 0, 8, U_COUNT, 1) \
+    A(31, "geom.bumper.#.x_mm", Q8, bumpers[0].x_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_30) \
+    A(32, "geom.bumper.#.y_mm", Q8, bumpers[0].y_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_30) \
+    A(33, "geom.bumper.#.z_mm", Q8, bumpers[0].z_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_30) \
+    A(34, "geom.bumper.#.angle_deg", Q8, bumpers[0].angle_deg_q8, POSE, 8, 0, 360 * 256 - 1, U_DEG, 1, KI_30) \
+    S(40, "safety.sensor_num", U8, safety_num, 0, NSAFE, U_COUNT, 1) \
+    A(41, "safety.sensor.#.id", U8, safety[0].id, SAFE, NSAFE, 0, 31, U_BIT, 1, KI_40) \
+    A(42, "safety.sensor.#.kind", U8, safety[0].kind, SAFE, NSAFE, 0, 1, U_KIND, 1, KI_40) \
+    A(43, "safety.sensor.#.input", U8, safety[0].input, SAFE, NSAFE, 0, 31, U_LINE, 1, KI_40) \
+    A(44, "safety.sensor.#.x_mm", S32, safety[0].x_mm, SAFE, NSAFE, -10000, 10000, U_MM, 1, KI_40) \
+    A(45, "safety.sensor.#.blocks", U8, safety[0].blocks, SAFE, NSAFE, 0, 3, U_BLOCKS, 1, KI_40) \
+    A(46, "safety.sensor.#.ignored", BOOL, safety[0].ignored, SAFE, NSAFE, 0, 1, U_NONE, 1, KI_40) \
+    S(50, "safety.estop_input", U8, estop_input, 0, 255, U_LINE_NONE, 2) \
+    S(51, "safety.brake_input", U8, brake_input, 0, 255, U_LINE_NONE, 2) \
+    S(52, "safety.wheel_drop_l_input", U8, wheel_drop_input[0], 0, 255, U_LINE_NONE, 2) \
+    S(53, "safety.wheel_drop_r_input", U8, wheel_drop_input[1], 0, 255, U_LINE_NONE, 2) \
+    S(54, "buttons.num", U8, button_num, 0, NBTN, U_COUNT, 2) \
+    A(55, "buttons.#.input", U8, buttons[0].input, BTN, NBTN, 0, 31, U_LINE, 2, KI_54) \
+    A(56, "buttons.#.code", U8, buttons[0].code, BTN, NBTN, 0, 255, U_BASECMD, 2, KI_54) \
+    A(57, "buttons.#.long_code", U8, buttons[0].long_code, BTN, NBTN, 0, 255, U_BASECMD0, 2, KI_54) \
+    A(58, "buttons.#.long_ms", U16, buttons[0].long_ms, BTN, NBTN, 0, 60000, U_MS, 2, KI_54) \
+    S(60, "motion.v_max_mm_s", S32, v_max_mm_s, 50, 2000, U_MM_S, 1) \
+    S(61, "motion.w_max_mrad_s", S32, w_max_mrad_s, 100, 6000, U_MRAD_S, 1) \
+    S(62, "motion.wheel_max_mm_s", S32, wheel_max_mm_s, 50, 3000, U_MM_S, 1) \
+    S(63, "motion.accel_mm_s2", S32, accel_mm_s2, 100, 5000, U_MM_S2, 1) \
+    S(64, "motion.decel_mm_s2", S32, decel_mm_s2, 100, 5000, U_MM_S2, 1) \
+    S(65, "motion.quick_decel_mm_s2", S32, quick_decel_mm_s2, 500, 10000, U_MM_S2, 1) \
+    S(66, "motion.ang_accel_mrad_s2", S32, ang_accel_mrad_s2, 500, 20000, U_MRAD_S2, 1) \
+    S(67, "motion.cmd_timeout_ms", U32, cmd_timeout_ms, 100, 2000, U_MS, 1) \
+    S(70, "link.liveness_timeout_ms", U32, liveness_timeout_ms, 500, 5000, U_MS, 1) \
+    S(71, "link.baud", U32, baud, 9600, 921600, U_BAUD, 1) \
+    S(72, "link.byte_timeout_ms", U32, byte_timeout_ms, 2, 100, U_MS, 1) \
+    S(73, "odom.session_gap_ms", U32, session_gap_ms, 2000, 60000, U_MS, 1) \
+    S(80, "compat.legacy_lengths", BOOL, legacy_lengths, 0, 1, U_NONE, 1) \
+    S(81, "compat.health_fatal_level", U8, health_fatal_level, 3, 4, U_NONE, 1) \
+    S(82, "compat.extended_power_bits", BOOL, extended_power_bits, 0, 1, U_NONE, 1) \
+    A(90, "battery.table_mv.#", U16, battery_table_mv[0], sizeof(uint16_t), 11, 1, 65535, U_MV, 1, -1) \
+    S(91, "battery.warn_pct", U8, battery_warn_pct, 5, 50, U_PCT, 1) \
+    S(92, "battery.error_pct", U8, battery_error_pct, 1, 30, U_PCT, 1) \
+    S(93, "battery.r_int_mohm", U16, battery_r_int_mohm, 0, 1000, U_MOHM, 1) \
+    S(94, "battery.overcurrent_ma", U32, battery_overcurrent_ma, 500, 100000, U_MA, 1) \
+    S(100, "basecmd.expiry_ms", U32, basecmd_expiry_ms, 1000, 60000, U_MS, 1) \
+    S(101, "home_ir.beacons", U8, home_beacons, 1, 8, U_COUNT, 1) \
+    S(102, "home_ir.probes", U8, home_probes, 1, 8, U_COUNT, 1) \
+    S(103, "uwb.enabled", BOOL, uwb_enabled, 0, 1, U_NONE, 1) \
+    S(104, "health.latch_expiry_s", U32, latch_expiry_s, 10, 3600, U_S, 1) \
+    S(110, "binconf.blob", BLOB, blob, 1, FRAME_ANS_BODY_MAX, U_HEX, 1)
+/* clang-format on */
+
+#define KI_ENUM(id, ...) KI_##id,
+enum { CONFIG_KEYS(KI_ENUM, KI_ENUM) KI_COUNT };
+
+#define NAME_FIELD(id, name, ...) char n##id[sizeof(name)];
+struct name_pool {
+    CONFIG_KEYS(NAME_FIELD, NAME_FIELD)
 };
+#define NAME_INIT(id, name, ...) name,
+static const struct name_pool k_names = {CONFIG_KEYS(NAME_INIT, NAME_INIT)};
+
+#define NOFF(id) ((uint16_t)offsetof(struct name_pool, n##id))
+#define FLD(f) ((uint16_t)offsetof(settings_t, f))
+#define ROW_S(id, name, type, field, min, max, unit, since) \
+    {NOFF(id), FLD(field), min, max, id, CFG_T_##type, 1u, 0u, unit, since, -1},
+#define ROW_A(id, name, type, field0, stride, count, min, max, unit, since, ck) \
+    {NOFF(id), FLD(field0), min, max, id, CFG_T_##type, count, (uint8_t)(stride), unit, since, ck},
+static const config_key_t k_keys[] = {CONFIG_KEYS(ROW_S, ROW_A)};
+
+_Static_assert(SB_ARRAY_LEN(k_keys) == KI_COUNT, "one row per key");
+_Static_assert(KI_COUNT < 256u, "table index fits the journal's u8");
+_Static_assert(sizeof(struct name_pool) < 65536u, "name offsets are u16");
+
+static const char *const k_units[] = {
+    "", "text", "(major<<8)|minor", "mm", "um", "0 circle, 1 square", "count", "deg", "bit",
+    "0 bumper, 1 cliff", "line", "0 auto, 1 fwd, 2 back, 3 both", "line, 255 none",
+    "base command", "base command, 0 none", "ms", "mm/s", "mrad/s", "mm/s2", "mrad/s2", "baud",
+    "mV", "%", "mOhm", "mA", "s", "hex bytes",
+};
+_Static_assert(SB_ARRAY_LEN(k_units) == U_HEX + 1u, "one text per unit");
 
 const config_key_t *config_keys(size_t *n)
 {
@@ -88,26 +125,63 @@ const config_key_t *config_keys(size_t *n)
     return k_keys;
 }
 
-uint32_t config_crc32(const uint8_t *p, size_t n)
+const char *config_key_name(const config_key_t *k)
 {
-    uint32_t crc = 0xFFFFFFFFu;
+    return (const char *)&k_names + k->name;
+}
+
+const char *config_key_unit(const config_key_t *k)
+{
+    return k->unit < SB_ARRAY_LEN(k_units) ? k_units[k->unit] : "";
+}
+
+/* ---- small string helpers (no libc str* on the firmware path) ---- */
+
+static size_t str_len(const char *s)
+{
+    size_t n = 0;
+    while (s[n] != '\0') {
+        n++;
+    }
+    return n;
+}
+
+/* t[0..n) equals the NUL-terminated word w. */
+static bool str_is(const char *t, size_t n, const char *w)
+{
+    size_t i = 0;
+    while (i < n && w[i] != '\0' && t[i] == w[i]) {
+        i++;
+    }
+    return i == n && w[i] == '\0';
+}
+
+/* ---- CRC-32 ---- */
+
+uint32_t config_crc32_update(uint32_t crc, const uint8_t *p, size_t n)
+{
     for (size_t i = 0; i < n; i++) {
         crc ^= p[i];
         for (unsigned b = 0; b < 8u; b++) {
             crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
         }
     }
-    return crc ^ 0xFFFFFFFFu;
+    return crc;
 }
+
+uint32_t config_crc32(const uint8_t *p, size_t n)
+{
+    return config_crc32_update(CONFIG_CRC_INIT, p, n) ^ CONFIG_CRC_INIT;
+}
+
+/* ---- images and staging ---- */
 
 void config_image_defaults(config_image_t *img)
 {
     memset(img, 0, sizeof(*img));
     settings_defaults(&img->s);
-    size_t n = SB_MIN((size_t)img->s.blob_len, sizeof(img->blob));
-    memcpy(img->blob, img->s.blob, n);
+    memcpy(img->blob, img->s.blob, img->s.blob_len);
     img->s.blob = img->blob;
-    img->s.blob_len = (uint16_t)n;
 }
 
 void config_image_copy(config_image_t *dst, const config_image_t *src)
@@ -118,16 +192,27 @@ void config_image_copy(config_image_t *dst, const config_image_t *src)
     dst->s.blob = dst->blob;
 }
 
-/* ---- raw field access ---- */
-
-static size_t text_len(const char *t, size_t max)
+/* An image whose blob points elsewhere gets its own copy. */
+static void image_own_blob(config_image_t *img)
 {
-    size_t n = 0;
-    while (n < max && t[n] != '\0') {
-        n++;
+    if (img->s.blob != img->blob) {
+        size_t n = SB_MIN((size_t)img->s.blob_len, sizeof(img->blob));
+        memmove(img->blob, img->s.blob, n);
+        img->s.blob = img->blob;
+        img->s.blob_len = (uint16_t)n;
     }
-    return n;
 }
+
+void config_stage_init(config_staging_t *st, const settings_t *base)
+{
+    st->base = base;
+    st->n = 0;
+    st->model_set = false;
+    st->blob_set = false;
+    st->blob_len = 0;
+}
+
+/* ---- raw field access through a view ---- */
 
 static size_t type_size(uint8_t type)
 {
@@ -147,36 +232,18 @@ static size_t type_size(uint8_t type)
     }
 }
 
-static uint8_t *field_ptr(settings_t *s, const config_key_t *k, unsigned idx)
-{
-    return (uint8_t *)s + k->offset + (size_t)k->stride * idx;
-}
-
-static const uint8_t *field_cptr(const settings_t *s, const config_key_t *k, unsigned idx)
-{
-    return (const uint8_t *)s + k->offset + (size_t)k->stride * idx;
-}
-
 static bool is_signed(const config_key_t *k)
 {
-    return k->type == CFG_T_S32 || (k->type == CFG_T_Q8 && k->min < 0);
+    return k->type == CFG_T_S32 || k->min < 0;
 }
 
-static int64_t get_int(const settings_t *s, const config_key_t *k, unsigned idx)
+static uint32_t raw_get(const settings_t *s, const config_key_t *k, unsigned e)
 {
-    const uint8_t *p = field_cptr(s, k, idx);
-    switch (k->type) {
-    case CFG_T_U8: {
-        uint8_t v;
-        memcpy(&v, p, 1);
-        return v;
-    }
-    case CFG_T_BOOL: {
-        bool v;
-        memcpy(&v, p, sizeof(v));
-        return v ? 1 : 0;
-    }
-    case CFG_T_U16: {
+    const uint8_t *p = (const uint8_t *)s + k->offset + (size_t)k->stride * e;
+    switch (type_size(k->type)) {
+    case 1u:
+        return p[0] != 0u && k->type == CFG_T_BOOL ? 1u : p[0];
+    case 2u: {
         uint16_t v;
         memcpy(&v, p, 2);
         return v;
@@ -184,80 +251,107 @@ static int64_t get_int(const settings_t *s, const config_key_t *k, unsigned idx)
     default: {
         uint32_t v;
         memcpy(&v, p, 4);
-        return is_signed(k) ? (int64_t)(int32_t)v : (int64_t)v;
+        return v;
     }
     }
 }
 
-static void set_int(settings_t *s, const config_key_t *k, unsigned idx, int64_t v)
+static void raw_set(settings_t *s, const config_key_t *k, unsigned e, uint32_t v)
 {
-    uint8_t *p = field_ptr(s, k, idx);
-    switch (k->type) {
-    case CFG_T_U8: {
-        uint8_t x = (uint8_t)v;
-        memcpy(p, &x, 1);
-        break;
-    }
-    case CFG_T_BOOL: {
-        bool x = v != 0;
+    uint8_t *p = (uint8_t *)s + k->offset + (size_t)k->stride * e;
+    if (k->type == CFG_T_BOOL) {
+        bool x = v != 0u;
         memcpy(p, &x, sizeof(x));
-        break;
-    }
-    case CFG_T_U16: {
+    } else if (k->type == CFG_T_U8) {
+        p[0] = (uint8_t)v;
+    } else if (k->type == CFG_T_U16) {
         uint16_t x = (uint16_t)v;
         memcpy(p, &x, 2);
-        break;
-    }
-    default: {
-        uint32_t x = (uint32_t)v;
-        memcpy(p, &x, 4);
-        break;
-    }
+    } else {
+        memcpy(p, &v, 4);
     }
 }
 
-static const config_key_t *key_by_id(uint16_t id)
+static bool raw_in_range(const config_key_t *k, uint32_t v)
 {
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_keys); i++) {
-        if (k_keys[i].id == id) {
-            return &k_keys[i];
+    if (is_signed(k)) {
+        int32_t sv = (int32_t)v;
+        return sv >= k->min && sv <= k->max;
+    }
+    return v >= (uint32_t)k->min && v <= (uint32_t)k->max;
+}
+
+static int edit_find(const config_staging_t *st, unsigned ki, unsigned e)
+{
+    for (unsigned i = 0; i < st->n; i++) {
+        if (st->key[i] == ki && st->elem[i] == e) {
+            return (int)i;
         }
     }
-    return NULL;
+    return -1;
 }
 
-/* Elements of k in use (arrays with a count key store only those). */
-static unsigned used_count(const settings_t *s, const config_key_t *k)
+static uint32_t vget(const config_view_t *v, unsigned ki, unsigned e)
 {
+    if (v->st != NULL) {
+        int i = edit_find(v->st, ki, e);
+        if (i >= 0) {
+            return v->st->val[i];
+        }
+    }
+    return raw_get(v->s, &k_keys[ki], e);
+}
+
+static const char *vmodel(const config_view_t *v)
+{
+    return v->st != NULL && v->st->model_set ? v->st->model : v->s->model;
+}
+
+static const uint8_t *vblob(const config_view_t *v, uint16_t *len)
+{
+    if (v->st != NULL && v->st->blob_set) {
+        *len = v->st->blob_len;
+        return v->st->blob;
+    }
+    *len = v->s->blob_len;
+    return v->s->blob;
+}
+
+/* Elements of key ki in use (arrays with a count key store only those). */
+static unsigned used_count(const config_view_t *v, unsigned ki)
+{
+    const config_key_t *k = &k_keys[ki];
     if (k->count_key < 0) {
         return k->count;
     }
-    const config_key_t *ck = key_by_id((uint16_t)k->count_key);
-    if (ck == NULL) {
-        return k->count;
-    }
-    int64_t n = get_int(s, ck, 0);
-    return (unsigned)(n < 0 ? 0 : (n > k->count ? k->count : n));
+    uint32_t n = vget(v, (unsigned)k->count_key, 0);
+    return n > k->count ? k->count : (unsigned)n;
 }
 
-static bool in_range(const settings_t *s, const config_key_t *k, unsigned idx)
+/* Printable ASCII of min..max characters within a 12-byte field. */
+static bool text_ok(const char *t, const config_key_t *k)
 {
-    if (k->type == CFG_T_TEXT) {
-        const char *t = (const char *)field_cptr(s, k, idx);
-        size_t len = 0;
-        while (len < 12u && t[len] != '\0') {
-            if ((uint8_t)t[len] < 0x20u || (uint8_t)t[len] > 0x7Eu) {
-                return false;
-            }
-            len++;
+    size_t len = 0;
+    while (len < 12u && t[len] != '\0') {
+        if ((uint8_t)t[len] < 0x20u || (uint8_t)t[len] > 0x7Eu) {
+            return false;
         }
-        return len >= (size_t)k->min && len <= (size_t)k->max;
+        len++;
+    }
+    return len >= (size_t)k->min && len <= (size_t)k->max;
+}
+
+static bool in_range(const config_view_t *v, unsigned ki, unsigned e)
+{
+    const config_key_t *k = &k_keys[ki];
+    if (k->type == CFG_T_TEXT) {
+        return text_ok(vmodel(v), k);
     }
     if (k->type == CFG_T_BLOB) {
-        return s->blob_len >= k->min && s->blob_len <= k->max;
+        uint16_t len;
+        return vblob(v, &len) != NULL && len >= k->min && len <= k->max;
     }
-    int64_t v = get_int(s, k, idx);
-    return v >= k->min && v <= k->max;
+    return raw_in_range(k, vget(v, ki, e));
 }
 
 /* ---- validation (CF-2) ---- */
@@ -275,22 +369,8 @@ static bool baud_allowed(uint32_t b)
 }
 
 /* Walks the blob's tagged tree and checks that every sensor id in it exists
- * in safety.sensors (CF-2). Returns false on a malformed tree or a miss. */
-static bool blob_value(cur_r_t *r, const settings_t *s, int depth, bool in_sensor_obj, bool *ok);
-
-static bool blob_object(cur_r_t *r, const settings_t *s, int depth, bool *ok)
-{
-    uint8_t count = cur_u8(r);
-    for (uint8_t i = 0; i < count && r->ok; i++) {
-        uint8_t key = cur_u8(r);
-        if (!blob_value(r, s, depth + 1, key == 0x19u, ok)) {
-            return false;
-        }
-    }
-    return r->ok;
-}
-
-static bool blob_value(cur_r_t *r, const settings_t *s, int depth, bool is_id, bool *ok)
+ * in safety.sensors (CF-2). Returns false on a malformed tree. */
+static bool blob_value(cur_r_t *r, const config_view_t *v, int depth, bool is_id, bool *ok)
 {
     if (depth > 8) {
         return false;
@@ -298,11 +378,12 @@ static bool blob_value(cur_r_t *r, const settings_t *s, int depth, bool is_id, b
     uint8_t type = cur_u8(r);
     switch (type) {
     case 0x10: {
-        uint8_t v = cur_u8(r);
+        uint8_t val = cur_u8(r);
         if (is_id) {
             bool found = false;
-            for (unsigned i = 0; i < s->safety_num && i < SB_SAFETY_SENSORS_MAX; i++) {
-                found = found || s->safety[i].id == v;
+            unsigned n = used_count(v, KI_41);
+            for (unsigned i = 0; i < n; i++) {
+                found = found || vget(v, KI_41, i) == val;
             }
             *ok = *ok && found;
         }
@@ -320,17 +401,21 @@ static bool blob_value(cur_r_t *r, const settings_t *s, int depth, bool is_id, b
     case 0x31:
         (void)cur_u8(r);
         break;
-    case 0x40: {
+    case 0x40:
+    case 0x50: {
+        /* array: n values; object: n (u8 key, value) pairs */
         uint8_t n = cur_u8(r);
         for (uint8_t i = 0; i < n && r->ok; i++) {
-            if (!blob_value(r, s, depth + 1, false, ok)) {
+            bool id = false;
+            if (type == 0x50u) {
+                id = cur_u8(r) == 0x19u;
+            }
+            if (!blob_value(r, v, depth + 1, id, ok)) {
                 return false;
             }
         }
         break;
     }
-    case 0x50:
-        return blob_object(r, s, depth, ok);
     case 0x60:
         break;
     default:
@@ -339,48 +424,50 @@ static bool blob_value(cur_r_t *r, const settings_t *s, int depth, bool is_id, b
     return r->ok;
 }
 
-sb_err_t config_validate(const settings_t *s, const char **why)
+sb_err_t config_view_validate(const config_view_t *v, const char **why)
 {
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_keys); i++) {
-        const config_key_t *k = &k_keys[i];
-        unsigned n = used_count(s, k);
+    for (unsigned ki = 0; ki < KI_COUNT; ki++) {
+        unsigned n = used_count(v, ki);
         for (unsigned e = 0; e < n; e++) {
-            if (!in_range(s, k, e)) {
-                *why = k->name;
+            if (!in_range(v, ki, e)) {
+                *why = config_key_name(&k_keys[ki]);
                 return SB_ERR_RANGE;
             }
         }
     }
-    if (!baud_allowed(s->baud)) {
+    if (!baud_allowed(vget(v, KI_71, 0))) {
         *why = "link.baud: not a supported rate";
         return SB_ERR_RANGE;
     }
-    if (s->battery_error_pct >= s->battery_warn_pct) {
+    if (vget(v, KI_92, 0) >= vget(v, KI_91, 0)) {
         *why = "battery.error_pct must be below battery.warn_pct";
         return SB_ERR_RANGE;
     }
     for (unsigned i = 0; i + 1u < 11u; i++) {
-        if (s->battery_table_mv[i + 1u] <= s->battery_table_mv[i]) {
+        if (vget(v, KI_90, i + 1u) <= vget(v, KI_90, i)) {
             *why = "battery.table_mv must be strictly increasing";
             return SB_ERR_RANGE;
         }
     }
     uint32_t ids = 0;
-    for (unsigned i = 0; i < s->safety_num && i < SB_SAFETY_SENSORS_MAX; i++) {
-        uint32_t bit = 1u << (s->safety[i].id & 31u);
+    unsigned ns = used_count(v, KI_41);
+    for (unsigned i = 0; i < ns; i++) {
+        uint32_t bit = 1u << (vget(v, KI_41, i) & 31u);
         if ((ids & bit) != 0u) {
             *why = "safety.sensor ids must be unique";
             return SB_ERR_RANGE;
         }
         ids |= bit;
     }
-    if (s->blob == NULL || s->blob_len == 0u || s->blob_len > FRAME_ANS_BODY_MAX) {
+    uint16_t blen;
+    const uint8_t *blob = vblob(v, &blen);
+    if (blob == NULL || blen == 0u || blen > FRAME_ANS_BODY_MAX) {
         *why = "binconf.blob: 1..507 bytes";
         return SB_ERR_RANGE;
     }
-    cur_r_t r = cur_r_init(s->blob, s->blob_len);
+    cur_r_t r = cur_r_init(blob, blen);
     bool ids_ok = true;
-    if (!blob_value(&r, s, 0, false, &ids_ok) || r.left != 0u) {
+    if (!blob_value(&r, v, 0, false, &ids_ok) || r.left != 0u) {
         *why = "binconf.blob: malformed tree";
         return SB_ERR_RANGE;
     }
@@ -392,184 +479,481 @@ sb_err_t config_validate(const settings_t *s, const char **why)
     return SB_OK;
 }
 
-/* ---- record ---- */
+sb_err_t config_validate(const settings_t *s, const char **why)
+{
+    config_view_t v = config_view_of(s);
+    return config_view_validate(&v, why);
+}
+
+/* ---- record writing: streamed through a chunk buffer ---- */
+
+typedef struct {
+    config_sink_fn sink; /* NULL: measure only */
+    void *ctx;
+    uint32_t crc;
+    size_t total;
+    bool ok;
+    uint8_t len;
+    uint8_t buf[CONFIG_CHUNK];
+} wr_t;
+
+static void w_flush(wr_t *w)
+{
+    if (w->len > 0u && w->sink != NULL && w->ok && w->sink(w->ctx, w->buf, w->len) != 0) {
+        w->ok = false;
+    }
+    w->len = 0;
+}
+
+static void w_byte(wr_t *w, uint8_t b)
+{
+    w->crc = config_crc32_update(w->crc, &b, 1u);
+    w->total++;
+    if (w->sink != NULL) {
+        w->buf[w->len++] = b;
+        if (w->len == CONFIG_CHUNK) {
+            w_flush(w);
+        }
+    }
+}
+
+static void w_le(wr_t *w, uint32_t v, unsigned n)
+{
+    for (unsigned i = 0; i < n; i++) {
+        w_byte(w, (uint8_t)(v >> (8u * i)));
+    }
+}
+
+static void w_bytes(wr_t *w, const uint8_t *p, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        w_byte(w, p[i]);
+    }
+}
+
+static void w_record(wr_t *w, const config_view_t *v, uint32_t seq, uint16_t body)
+{
+    w_le(w, CONFIG_MAGIC, 4u);
+    w_le(w, CONFIG_SCHEMA, 2u);
+    w_le(w, body, 2u);
+    w_le(w, seq, 4u);
+    for (unsigned ki = 0; ki < KI_COUNT; ki++) {
+        const config_key_t *k = &k_keys[ki];
+        unsigned n = used_count(v, ki);
+        for (unsigned e = 0; e < n; e++) {
+            w_le(w, k->id, 2u);
+            w_byte(w, (uint8_t)e);
+            if (k->type == CFG_T_TEXT) {
+                const char *t = vmodel(v);
+                size_t len = 0;
+                while (len < 11u && t[len] != '\0') {
+                    len++;
+                }
+                w_le(w, (uint32_t)len, 2u);
+                w_bytes(w, (const uint8_t *)t, len);
+            } else if (k->type == CFG_T_BLOB) {
+                uint16_t len;
+                const uint8_t *b = vblob(v, &len);
+                if (b == NULL) {
+                    len = 0;
+                }
+                w_le(w, len, 2u);
+                w_bytes(w, b, len);
+            } else {
+                unsigned sz = (unsigned)type_size(k->type);
+                w_le(w, sz, 2u);
+                w_le(w, vget(v, ki, e), sz);
+            }
+        }
+    }
+}
+
+size_t config_record_write(const config_view_t *v, uint32_t seq, config_sink_fn sink, void *ctx)
+{
+    wr_t w;
+    memset(&w, 0, sizeof(w));
+    w.ok = true;
+    w_record(&w, v, seq, 0); /* measure */
+    size_t body = w.total - CONFIG_HEADER_LEN;
+    if (body > 0xFFFFu) {
+        return 0;
+    }
+    size_t total = w.total + 4u;
+    if (sink == NULL) {
+        return total;
+    }
+    w.sink = sink;
+    w.ctx = ctx;
+    w.total = 0;
+    w.crc = CONFIG_CRC_INIT;
+    w_record(&w, v, seq, (uint16_t)body);
+    w_le(&w, w.crc ^ CONFIG_CRC_INIT, 4u);
+    w_flush(&w);
+    return w.ok && w.total == total ? total : 0u;
+}
+
+typedef struct {
+    uint8_t *out;
+    size_t cap;
+    size_t used;
+} mem_sink_t;
+
+static int mem_sink(void *ctx, const uint8_t *p, size_t n)
+{
+    mem_sink_t *m = ctx;
+    if (n > m->cap - m->used) {
+        return -1;
+    }
+    memcpy(&m->out[m->used], p, n);
+    m->used += n;
+    return 0;
+}
 
 size_t config_record_encode(const config_image_t *img, uint32_t seq, uint8_t *out, size_t cap)
 {
-    cur_w_t w = cur_w_init(out, cap);
-    cur_put_u32(&w, CONFIG_MAGIC);
-    cur_put_u16(&w, CONFIG_SCHEMA);
-    cur_put_u16(&w, 0); /* body length, patched below */
-    cur_put_u32(&w, seq);
-    const settings_t *s = &img->s;
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_keys); i++) {
-        const config_key_t *k = &k_keys[i];
-        unsigned n = used_count(s, k);
-        for (unsigned e = 0; e < n; e++) {
-            cur_put_u16(&w, k->id);
-            cur_put_u8(&w, (uint8_t)e);
-            if (k->type == CFG_T_TEXT) {
-                const char *t = (const char *)field_cptr(s, k, e);
-                size_t len = text_len(t, 11u);
-                cur_put_u16(&w, (uint16_t)len);
-                cur_put_bytes(&w, (const uint8_t *)t, len);
-            } else if (k->type == CFG_T_BLOB) {
-                cur_put_u16(&w, s->blob_len);
-                cur_put_bytes(&w, s->blob, s->blob_len);
-            } else {
-                size_t sz = type_size(k->type);
-                cur_put_u16(&w, (uint16_t)sz);
-                uint32_t v = (uint32_t)get_int(s, k, e);
-                for (size_t b = 0; b < sz; b++) {
-                    cur_put_u8(&w, (uint8_t)(v >> (8u * b)));
-                }
-            }
-        }
-    }
-    if (!w.ok || w.used + 4u > cap || w.used - CONFIG_HEADER_LEN > 0xFFFFu) {
-        return 0;
-    }
-    size_t body = w.used - CONFIG_HEADER_LEN;
-    out[6] = (uint8_t)(body & 0xFFu);
-    out[7] = (uint8_t)(body >> 8);
-    uint32_t crc = config_crc32(out, w.used);
-    cur_put_u32(&w, crc);
-    return w.used;
+    config_view_t v = config_view_of(&img->s);
+    mem_sink_t m = {out, cap, 0};
+    return config_record_write(&v, seq, mem_sink, &m);
 }
 
-config_rec_status_t config_record_decode(const uint8_t *rec, size_t n, config_image_t *img,
-                                         uint32_t *seq)
+/* ---- record reading: streamed, CRC computed on the way ---- */
+
+static int mem_read(const config_src_t *src, size_t off, uint8_t *buf, size_t n)
 {
-    config_image_defaults(img);
-    cur_r_t r = cur_r_init(rec, n);
-    uint32_t magic = cur_u32(&r);
-    uint16_t schema = cur_u16(&r);
-    uint16_t body = cur_u16(&r);
-    uint32_t sq = cur_u32(&r);
-    if (!r.ok || magic != CONFIG_MAGIC) {
+    if (src->mem == NULL || off > src->size || n > src->size - off) {
+        return -1;
+    }
+    memcpy(buf, &src->mem[off], n);
+    return 0;
+}
+
+static const uint8_t *mem_map(const config_src_t *src, size_t off, size_t n)
+{
+    return src->mem != NULL && off <= src->size && n <= src->size - off ? &src->mem[off] : NULL;
+}
+
+config_src_t config_src_mem(const uint8_t *mem, size_t n)
+{
+    config_src_t s = {mem_read, mem_map, mem, mem != NULL ? n : 0u, 0u};
+    return s;
+}
+
+typedef struct {
+    const config_src_t *src;
+    size_t off; /* source offset of buf[len] */
+    size_t end; /* bytes readable through the reader (CRC-covered) */
+    uint32_t crc;
+    bool ok;
+    uint8_t pos;
+    uint8_t len;
+    uint8_t buf[CONFIG_CHUNK];
+} rd_t;
+
+static void r_init(rd_t *r, const config_src_t *src, size_t end)
+{
+    r->src = src;
+    r->off = 0;
+    r->end = end;
+    r->crc = CONFIG_CRC_INIT;
+    r->ok = true;
+    r->pos = 0;
+    r->len = 0;
+}
+
+static uint8_t r_byte(rd_t *r)
+{
+    if (r->pos >= r->len) {
+        size_t n = SB_MIN((size_t)CONFIG_CHUNK, r->end - r->off);
+        if (!r->ok || n == 0u || r->src->read(r->src, r->off, r->buf, n) != 0) {
+            r->ok = false;
+            return 0;
+        }
+        r->crc = config_crc32_update(r->crc, r->buf, n);
+        r->off += n;
+        r->len = (uint8_t)n;
+        r->pos = 0;
+    }
+    return r->buf[r->pos++];
+}
+
+static uint32_t r_le(rd_t *r, unsigned n)
+{
+    uint32_t v = 0;
+    for (unsigned i = 0; i < n; i++) {
+        v |= (uint32_t)r_byte(r) << (8u * i);
+    }
+    return v;
+}
+
+/* Source offset of the next byte r_byte returns. */
+static size_t r_tell(const rd_t *r)
+{
+    return r->off - (size_t)(r->len - r->pos);
+}
+
+static size_t r_left(const rd_t *r)
+{
+    return r->end - r_tell(r);
+}
+
+static void r_skip(rd_t *r, size_t n)
+{
+    for (size_t i = 0; i < n && r->ok; i++) {
+        (void)r_byte(r);
+    }
+}
+
+static const config_key_t *key_by_id(uint16_t id)
+{
+    for (size_t i = 0; i < SB_ARRAY_LEN(k_keys); i++) {
+        if (k_keys[i].id == id) {
+            return &k_keys[i];
+        }
+    }
+    return NULL;
+}
+
+typedef struct {
+    uint16_t schema;
+    uint16_t body;
+    uint32_t seq;
+} rec_hdr_t;
+
+/* Reads the header; EMPTY without magic, CORRUPT when the record cannot
+ * fit the source. r is then set to cover header + body. */
+static config_rec_status_t r_header(rd_t *r, const config_src_t *src, rec_hdr_t *h)
+{
+    if (src == NULL || src->read == NULL || src->size < CONFIG_HEADER_LEN) {
         return CONFIG_REC_EMPTY;
     }
-    if ((size_t)body + CONFIG_HEADER_LEN + 4u > n) {
+    r_init(r, src, CONFIG_HEADER_LEN);
+    uint32_t magic = r_le(r, 4u);
+    h->schema = (uint16_t)r_le(r, 2u);
+    h->body = (uint16_t)r_le(r, 2u);
+    h->seq = r_le(r, 4u);
+    if (!r->ok || magic != CONFIG_MAGIC) {
+        return CONFIG_REC_EMPTY;
+    }
+    if ((size_t)h->body + CONFIG_HEADER_LEN + 4u > src->size) {
         return CONFIG_REC_CORRUPT;
     }
-    size_t total = (size_t)body + CONFIG_HEADER_LEN;
-    uint32_t crc = (uint32_t)rec[total] | ((uint32_t)rec[total + 1u] << 8) |
-                   ((uint32_t)rec[total + 2u] << 16) | ((uint32_t)rec[total + 3u] << 24);
-    if (config_crc32(rec, total) != crc) {
+    r->end = CONFIG_HEADER_LEN + (size_t)h->body;
+    return CONFIG_REC_OK;
+}
+
+/* Entry header; NULL when malformed for this schema. */
+static const config_key_t *r_entry(rd_t *r, uint16_t schema, uint8_t *idx, uint16_t *len)
+{
+    if (r_left(r) < 5u) {
+        return NULL;
+    }
+    const config_key_t *k = key_by_id((uint16_t)r_le(r, 2u));
+    *idx = r_byte(r);
+    *len = (uint16_t)r_le(r, 2u);
+    if (!r->ok || k == NULL || k->since_schema > schema || *idx >= k->count || *len > r_left(r)) {
+        return NULL;
+    }
+    if (k->type == CFG_T_TEXT) {
+        return *len <= 11u ? k : NULL;
+    }
+    if (k->type == CFG_T_BLOB) {
+        return *len <= FRAME_ANS_BODY_MAX ? k : NULL;
+    }
+    return *len == type_size(k->type) ? k : NULL;
+}
+
+/* Stored CRC after the body (not CRC-covered); reads it directly. */
+static bool r_crc_matches(const rd_t *r)
+{
+    uint8_t c[4];
+    if (!r->ok || r_left(r) != 0u || r->src->read(r->src, r->end, c, 4u) != 0) {
+        return false;
+    }
+    uint32_t stored = (uint32_t)c[0] | ((uint32_t)c[1] << 8) | ((uint32_t)c[2] << 16) |
+                      ((uint32_t)c[3] << 24);
+    return (r->crc ^ CONFIG_CRC_INIT) == stored;
+}
+
+config_rec_status_t config_record_check(const config_src_t *src, uint32_t *seq)
+{
+    rd_t r;
+    rec_hdr_t h;
+    config_rec_status_t st = r_header(&r, src, &h);
+    if (st != CONFIG_REC_OK) {
+        return st;
+    }
+    bool structure_ok = true;
+    while (r_left(&r) > 0u && r.ok) {
+        uint8_t idx;
+        uint16_t len;
+        if (structure_ok && r_entry(&r, h.schema, &idx, &len) != NULL) {
+            r_skip(&r, len);
+        } else {
+            structure_ok = false; /* keep reading for the CRC */
+            r_skip(&r, r_left(&r));
+        }
+    }
+    if (!r_crc_matches(&r)) {
         return CONFIG_REC_CORRUPT;
     }
-    if (schema == 0u || schema > CONFIG_SCHEMA) {
+    if (h.schema == 0u || h.schema > CONFIG_SCHEMA) {
         return CONFIG_REC_NEWER;
     }
-    *seq = sq;
-    settings_t *s = &img->s;
-    bool bad_field = false;
-    cur_r_t b = cur_r_init(&rec[CONFIG_HEADER_LEN], body);
-    while (b.left > 0u) {
-        uint16_t id = cur_u16(&b);
-        uint8_t idx = cur_u8(&b);
-        uint16_t len = cur_u16(&b);
-        const config_key_t *k = key_by_id(id);
-        if (!b.ok || k == NULL || k->since_schema > schema || idx >= k->count || len > b.left) {
-            config_image_defaults(img);
+    if (!structure_ok) {
+        return CONFIG_REC_CORRUPT;
+    }
+    *seq = h.seq;
+    return CONFIG_REC_OK;
+}
+
+/* Second pass: applies the fields of an intact record onto defaults. */
+static config_rec_status_t apply_record(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
+                                        size_t blob_cap)
+{
+    rd_t r;
+    rec_hdr_t h;
+    settings_defaults(s);
+    if (r_header(&r, src, &h) != CONFIG_REC_OK) {
+        return CONFIG_REC_CORRUPT;
+    }
+    bool range = false;
+    while (r_left(&r) > 0u && r.ok) {
+        uint8_t e;
+        uint16_t len;
+        const config_key_t *k = r_entry(&r, h.schema, &e, &len);
+        if (k == NULL) {
+            settings_defaults(s);
             return CONFIG_REC_CORRUPT;
         }
         if (k->type == CFG_T_TEXT) {
-            if (len > 11u) {
-                config_image_defaults(img);
-                return CONFIG_REC_CORRUPT;
-            }
-            char *t = (char *)field_ptr(s, k, idx);
-            memset(t, 0, 12u);
-            cur_bytes(&b, (uint8_t *)t, len);
-        } else if (k->type == CFG_T_BLOB) {
-            if (len > sizeof(img->blob)) {
-                config_image_defaults(img);
-                return CONFIG_REC_CORRUPT;
-            }
-            cur_bytes(&b, img->blob, len);
-            s->blob_len = len;
-        } else {
-            if (len != type_size(k->type)) {
-                config_image_defaults(img);
-                return CONFIG_REC_CORRUPT;
-            }
-            uint32_t v = 0;
+            char t[12] = {0};
             for (uint16_t i = 0; i < len; i++) {
-                v |= (uint32_t)cur_u8(&b) << (8u * i);
+                t[i] = (char)r_byte(&r);
             }
-            int64_t sv = is_signed(k) ? (int64_t)(int32_t)v : (int64_t)v;
-            if (sv < k->min || sv > k->max) {
-                bad_field = true; /* left at its default (field-by-field) */
+            if (text_ok(t, k)) {
+                memcpy((uint8_t *)s + k->offset, t, sizeof(t));
             } else {
-                set_int(s, k, idx, sv);
+                range = true; /* left at its default (field by field) */
+            }
+        } else if (k->type == CFG_T_BLOB) {
+            const uint8_t *p = NULL;
+            if (len >= (uint16_t)k->min && blob_buf != NULL && len <= blob_cap) {
+                for (uint16_t i = 0; i < len; i++) {
+                    blob_buf[i] = r_byte(&r);
+                }
+                p = blob_buf;
+            } else if (len >= (uint16_t)k->min && blob_buf == NULL && src->map != NULL) {
+                p = src->map(src, r_tell(&r), len);
+                r_skip(&r, len);
+            } else {
+                r_skip(&r, len);
+            }
+            if (p != NULL) {
+                s->blob = p;
+                s->blob_len = len;
+            } else {
+                range = true;
+            }
+        } else {
+            uint32_t v = r_le(&r, len);
+            if (raw_in_range(k, v)) {
+                raw_set(s, k, e, v);
+            } else {
+                range = true;
             }
         }
     }
-    /* Field-by-field check: an offending field goes back to its default. */
-    static config_image_t def; /* 1.2 KB: kept off the stack */
-    config_image_defaults(&def);
-    bool range = bad_field;
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_keys); i++) {
-        const config_key_t *k = &k_keys[i];
-        for (unsigned e = 0; e < k->count; e++) {
-            if (!in_range(s, k, e)) {
-                range = true;
-                if (k->type == CFG_T_BLOB) {
-                    memcpy(img->blob, def.blob, def.s.blob_len);
-                    s->blob_len = def.s.blob_len;
-                } else if (k->type == CFG_T_TEXT) {
-                    memcpy(field_ptr(s, k, e), field_cptr(&def.s, k, e), 12u);
-                } else {
-                    set_int(s, k, e, get_int(&def.s, k, e));
-                }
-            }
-        }
+    if (!r_crc_matches(&r)) {
+        settings_defaults(s); /* changed since the first pass */
+        return CONFIG_REC_CORRUPT;
     }
     const char *why = NULL;
     if (config_validate(s, &why) != SB_OK) {
         /* A cross-check failed: no field-by-field repair is meaningful. */
-        config_image_defaults(img);
+        settings_defaults(s);
         return CONFIG_REC_RANGE;
     }
     return range ? CONFIG_REC_RANGE : CONFIG_REC_OK;
 }
 
-void config_load(const uint8_t *rec_a, size_t na, const uint8_t *rec_b, size_t nb,
-                 config_image_t *img, config_load_result_t *res)
+config_rec_status_t config_record_read(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
+                                       size_t blob_cap, uint32_t *seq)
 {
-    static config_image_t cand[2];
+    uint32_t sq = 0;
+    config_rec_status_t st = config_record_check(src, &sq);
+    if (st != CONFIG_REC_OK) {
+        settings_defaults(s);
+        return st;
+    }
+    *seq = sq;
+    return apply_record(src, s, blob_buf, blob_cap);
+}
+
+config_rec_status_t config_record_decode(const uint8_t *rec, size_t n, config_image_t *img,
+                                         uint32_t *seq)
+{
+    config_src_t src = config_src_mem(rec, n);
+    config_rec_status_t st = config_record_read(&src, &img->s, img->blob, sizeof(img->blob), seq);
+    image_own_blob(img);
+    return st;
+}
+
+void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_buf,
+                      size_t blob_cap, config_load_result_t *res)
+{
     uint32_t seq[2] = {0, 0};
-    const uint8_t *recs[2] = {rec_a, rec_b};
-    size_t lens[2] = {na, nb};
     memset(res, 0, sizeof(*res));
     for (unsigned i = 0; i < 2u; i++) {
-        res->status[i] = recs[i] != NULL
-                             ? config_record_decode(recs[i], lens[i], &cand[i], &seq[i])
-                             : CONFIG_REC_EMPTY;
+        res->status[i] = config_record_check(&src[i], &seq[i]);
+    }
+    /* Intact slots, the newer first (wrap-safe: (int32_t)(a - b) > 0). */
+    int order[2] = {-1, -1};
+    unsigned n = 0;
+    for (unsigned i = 0; i < 2u; i++) {
+        if (res->status[i] == CONFIG_REC_OK) {
+            order[n++] = (int)i;
+        }
+    }
+    if (n == 2u && (int32_t)(seq[1] - seq[0]) > 0) {
+        order[0] = 1;
+        order[1] = 0;
     }
     int pick = -1;
-    for (int want = CONFIG_REC_OK; want <= (int)CONFIG_REC_RANGE && pick < 0;
-         want += (int)(CONFIG_REC_RANGE - CONFIG_REC_OK)) {
-        for (unsigned i = 0; i < 2u; i++) {
-            if ((int)res->status[i] != want) {
-                continue;
-            }
-            /* wrap-safe "newer": (int32_t)(seq_i - seq_pick) > 0 */
-            if (pick < 0 || (int32_t)(seq[i] - seq[pick]) > 0) {
+    for (unsigned j = 0; j < n && pick < 0; j++) {
+        unsigned i = (unsigned)order[j];
+        res->status[i] = apply_record(&src[i], s, blob_buf, blob_cap);
+        if (res->status[i] == CONFIG_REC_OK) {
+            pick = (int)i;
+        }
+    }
+    if (pick < 0) {
+        /* No valid slot: the newest intact one field by field (CF-2). */
+        for (unsigned j = 0; j < n && pick < 0; j++) {
+            unsigned i = (unsigned)order[j];
+            if (res->status[i] == CONFIG_REC_RANGE) {
                 pick = (int)i;
+                if (j + 1u < n) {
+                    (void)apply_record(&src[i], s, blob_buf, blob_cap); /* s holds the older */
+                }
             }
         }
     }
     if (pick < 0) {
-        config_image_defaults(img);
+        settings_defaults(s);
         return;
     }
-    config_image_copy(img, &cand[pick]);
     res->slot = (uint8_t)pick;
     res->seq = seq[pick];
     res->valid = res->status[pick] == CONFIG_REC_OK;
     res->salvaged = !res->valid;
+}
+
+void config_load(const uint8_t *rec_a, size_t na, const uint8_t *rec_b, size_t nb,
+                 config_image_t *img, config_load_result_t *res)
+{
+    config_src_t src[2] = {config_src_mem(rec_a, na), config_src_mem(rec_b, nb)};
+    config_load_from(src, &img->s, img->blob, sizeof(img->blob), res);
+    image_own_blob(img);
 }
 
 void config_apply_safe_limits(settings_t *s)
@@ -580,53 +964,49 @@ void config_apply_safe_limits(settings_t *s)
 
 /* ---- names and text values ---- */
 
-/* Resolves "a.b.3.c" against "a.b.#.c"; returns the key and element. */
-static const config_key_t *lookup(const char *name, unsigned *idx)
+/* Resolves "a.b.3.c" (n characters) against "a.b.#.c"; returns the table
+ * index or -1, and the element. */
+static int lookup(const char *name, size_t n, unsigned *idx)
 {
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_keys); i++) {
-        const char *p = k_keys[i].name;
-        const char *q = name;
+    for (unsigned ki = 0; ki < KI_COUNT; ki++) {
+        const char *p = config_key_name(&k_keys[ki]);
+        size_t q = 0;
         unsigned e = 0;
         bool ok = true;
         while (*p != '\0' && ok) {
             if (*p == '#') {
-                if (*q < '0' || *q > '9') {
-                    ok = false;
-                    break;
-                }
-                e = 0;
-                int digits = 0;
-                while (*q >= '0' && *q <= '9' && digits < 3) {
-                    e = e * 10u + (unsigned)(*q - '0');
+                unsigned digits = 0;
+                while (q < n && name[q] >= '0' && name[q] <= '9' && digits < 3u) {
+                    e = e * 10u + (unsigned)(name[q] - '0');
                     q++;
                     digits++;
                 }
+                ok = digits > 0u;
                 p++;
-            } else if (*p == *q) {
+            } else if (q < n && *p == name[q]) {
                 p++;
                 q++;
             } else {
                 ok = false;
             }
         }
-        if (ok && *q == '\0' && e < k_keys[i].count) {
+        if (ok && q == n && e < k_keys[ki].count) {
             *idx = e;
-            return &k_keys[i];
+            return (int)ki;
         }
     }
-    return NULL;
+    return -1;
 }
 
-bool config_item_name(const config_image_t *img, size_t idx, char *out, size_t cap)
+bool config_view_item_name(const config_view_t *v, size_t idx, char *out, size_t cap)
 {
     size_t pos = 0;
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_keys); i++) {
-        const config_key_t *k = &k_keys[i];
-        unsigned n = used_count(&img->s, k);
+    for (unsigned ki = 0; ki < KI_COUNT; ki++) {
+        unsigned n = used_count(v, ki);
         if (idx < pos + n) {
             unsigned e = (unsigned)(idx - pos);
             size_t o = 0;
-            for (const char *p = k->name; *p != '\0' && o + 4u < cap; p++) {
+            for (const char *p = config_key_name(&k_keys[ki]); *p != '\0' && o + 4u < cap; p++) {
                 if (*p == '#') {
                     if (e >= 10u) {
                         out[o++] = (char)('0' + e / 10u);
@@ -644,129 +1024,168 @@ bool config_item_name(const config_image_t *img, size_t idx, char *out, size_t c
     return false;
 }
 
-static size_t put_u64(char *out, size_t cap, uint64_t v)
+bool config_item_name(const config_image_t *img, size_t idx, char *out, size_t cap)
 {
-    char tmp[24];
+    config_view_t v = config_view_of(&img->s);
+    return config_view_item_name(&v, idx, out, cap);
+}
+
+static size_t put_u32(char *out, uint32_t v)
+{
+    char tmp[10];
     size_t n = 0;
     do {
-        tmp[n++] = (char)('0' + (v % 10u));
+        tmp[n++] = (char)('0' + v % 10u);
         v /= 10u;
-    } while (v != 0u && n < sizeof(tmp));
+    } while (v != 0u);
     size_t o = 0;
-    while (n > 0u && o + 1u < cap) {
+    while (n > 0u) {
         out[o++] = tmp[--n];
+    }
+    return o;
+}
+
+/* Exact decimal of raw / 2^frac_bits into out (>= 30 bytes); returns the length. */
+static size_t fmt_fixed(char *out, uint32_t raw, bool sgn, unsigned frac_bits)
+{
+    size_t o = 0;
+    uint32_t mag = raw;
+    if (sgn && (int32_t)raw < 0) {
+        out[o++] = '-';
+        mag = 0u - raw;
+    }
+    uint32_t mask = (1u << frac_bits) - 1u;
+    o += put_u32(&out[o], mag >> frac_bits);
+    uint32_t fp = mag & mask;
+    if (fp != 0u) {
+        out[o++] = '.';
+        while (fp != 0u) {
+            fp *= 10u; /* < 2^20 */
+            out[o++] = (char)('0' + (fp >> frac_bits));
+            fp &= mask;
+        }
     }
     out[o] = '\0';
     return o;
 }
 
-/* Exact decimal of raw / 2^frac_bits. */
-static void fmt_fixed(char *out, size_t cap, int64_t raw, unsigned frac_bits)
-{
-    size_t o = 0;
-    uint64_t mag = raw < 0 ? (uint64_t)(-(raw + 1)) + 1u : (uint64_t)raw;
-    if (raw < 0 && o + 1u < cap) {
-        out[o++] = '-';
-    }
-    uint64_t ip = mag >> frac_bits;
-    uint64_t fp = mag & ((UINT64_C(1) << frac_bits) - 1u);
-    o += put_u64(&out[o], cap - o, ip);
-    if (fp != 0u && o + 2u < cap) {
-        out[o++] = '.';
-        while (fp != 0u && o + 1u < cap) {
-            fp *= 10u;
-            out[o++] = (char)('0' + (fp >> frac_bits));
-            fp &= (UINT64_C(1) << frac_bits) - 1u;
-        }
-    }
-    out[o] = '\0';
-}
-
 static const char k_hex[] = "0123456789abcdef";
 
-sb_err_t config_get_text(const config_image_t *img, const char *name, char *out, size_t cap)
+sb_err_t config_view_get(const config_view_t *v, const char *name, size_t nlen, size_t off,
+                         char *out, size_t cap, size_t *total)
 {
     unsigned e = 0;
-    const config_key_t *k = lookup(name, &e);
-    if (k == NULL || cap < 2u) {
+    int ki = lookup(name, nlen, &e);
+    if (ki < 0 || cap < 1u) {
         return SB_ERR_NOTFOUND;
     }
-    const settings_t *s = &img->s;
-    switch (k->type) {
-    case CFG_T_TEXT: {
-        const char *t = (const char *)field_cptr(s, k, e);
-        size_t len = text_len(t, 11u);
-        if (len + 1u > cap) {
-            return SB_ERR_LENGTH;
+    const config_key_t *k = &k_keys[ki];
+    size_t o = 0;
+    if (k->type == CFG_T_BLOB) {
+        uint16_t len;
+        const uint8_t *b = vblob(v, &len);
+        *total = (size_t)len * 2u;
+        for (size_t i = off; i < *total && o + 1u < cap; i++) {
+            uint8_t byte = b[i / 2u];
+            out[o++] = k_hex[(i & 1u) != 0u ? (byte & 15u) : (byte >> 4)];
         }
-        memcpy(out, t, len);
-        out[len] = '\0';
-        break;
+        out[o] = '\0';
+        return SB_OK;
     }
-    case CFG_T_BLOB:
-        if ((size_t)s->blob_len * 2u + 1u > cap) {
-            return SB_ERR_LENGTH;
+    char t[CONFIG_TEXT_MAX];
+    size_t len = 0;
+    if (k->type == CFG_T_TEXT) {
+        const char *m = vmodel(v);
+        while (len < 11u && m[len] != '\0') {
+            t[len] = m[len];
+            len++;
         }
-        for (size_t i = 0; i < s->blob_len; i++) {
-            out[2u * i] = k_hex[s->blob[i] >> 4];
-            out[2u * i + 1u] = k_hex[s->blob[i] & 15u];
-        }
-        out[(size_t)s->blob_len * 2u] = '\0';
-        break;
-    case CFG_T_Q8:
-        fmt_fixed(out, cap, get_int(s, k, e), 8u);
-        break;
-    case CFG_T_Q16:
-        fmt_fixed(out, cap, get_int(s, k, e), 16u);
-        break;
-    default:
-        fmt_fixed(out, cap, get_int(s, k, e), 0u);
-        break;
+    } else {
+        unsigned fb = k->type == CFG_T_Q8 ? 8u : (k->type == CFG_T_Q16 ? 16u : 0u);
+        len = fmt_fixed(t, vget(v, (unsigned)ki, e), is_signed(k), fb);
     }
+    *total = len;
+    for (size_t i = off; i < len && o + 1u < cap; i++) {
+        out[o++] = t[i];
+    }
+    out[o] = '\0';
     return SB_OK;
 }
 
-/* Parses [-]digits[.digits] into round(value * 2^frac_bits), ties away
- * from zero; at most 9 fractional digits are taken into account. */
-static bool parse_fixed(const char *t, unsigned frac_bits, int64_t *out)
+sb_err_t config_get_text(const config_image_t *img, const char *name, char *out, size_t cap)
 {
-    bool neg = false;
-    if (*t == '-' || *t == '+') {
-        neg = *t == '-';
-        t++;
+    config_view_t v = config_view_of(&img->s);
+    size_t total = 0;
+    sb_err_t rc = config_view_get(&v, name, str_len(name), 0, out, cap, &total);
+    if (rc == SB_OK && total + 1u > cap) {
+        return SB_ERR_LENGTH;
     }
-    if (*t < '0' || *t > '9') {
+    return rc;
+}
+
+/* Parses [-+]digits[.digits] (n characters) into the magnitude of
+ * round(value * 2^frac_bits), ties away from zero; at most 9 fractional
+ * digits count. *big on overflow of 32 bits. False if not a number. */
+static bool parse_fixed(const char *t, size_t n, unsigned frac_bits, bool *neg, uint32_t *mag,
+                        bool *big)
+{
+    size_t i = 0;
+    *neg = false;
+    *big = false;
+    if (i < n && (t[i] == '-' || t[i] == '+')) {
+        *neg = t[i] == '-';
+        i++;
+    }
+    if (i >= n || t[i] < '0' || t[i] > '9') {
         return false;
     }
-    uint64_t ip = 0;
-    while (*t >= '0' && *t <= '9') {
-        ip = ip * 10u + (uint64_t)(*t - '0');
-        if (ip > UINT64_C(0xFFFFFFFFFF)) {
-            return false;
+    uint32_t ip = 0;
+    for (; i < n && t[i] >= '0' && t[i] <= '9'; i++) {
+        uint32_t d = (uint32_t)(t[i] - '0');
+        if (ip > (0xFFFFFFFFu - d) / 10u) {
+            *big = true;
+        } else {
+            ip = ip * 10u + d;
         }
-        t++;
     }
-    uint64_t num = 0;
-    uint64_t den = 1;
-    if (*t == '.') {
-        t++;
-        if (*t < '0' || *t > '9' || frac_bits == 0u) {
+    uint32_t num = 0;
+    uint32_t den = 1;
+    if (i < n && t[i] == '.') {
+        i++;
+        if (i >= n || t[i] < '0' || t[i] > '9' || frac_bits == 0u) {
             return false;
         }
-        while (*t >= '0' && *t <= '9') {
-            if (den < UINT64_C(1000000000)) {
-                num = num * 10u + (uint64_t)(*t - '0');
+        for (; i < n && t[i] >= '0' && t[i] <= '9'; i++) {
+            if (den < 1000000000u) {
+                num = num * 10u + (uint32_t)(t[i] - '0');
                 den *= 10u;
             }
-            t++;
         }
     }
-    if (*t != '\0') {
+    if (i != n) {
         return false;
     }
-    uint64_t frac = ((num << frac_bits) + den / 2u) / den;
-    uint64_t mag = (ip << frac_bits) + frac;
-    *out = neg ? -(int64_t)mag : (int64_t)mag;
+    /* frac = round(num * 2^frac_bits / den), by long division (num < den <= 1e9) */
+    uint32_t q = 0;
+    uint32_t r = num;
+    for (unsigned b = 0; b < frac_bits; b++) {
+        r <<= 1;
+        q <<= 1;
+        if (r >= den) {
+            r -= den;
+            q |= 1u;
+        }
+    }
+    if (den > 1u && r * 2u >= den) {
+        q++;
+    }
+    if (ip > (0xFFFFFFFFu >> frac_bits)) {
+        *big = true;
+    }
+    *mag = (ip << frac_bits) + q;
+    if (*mag < q) {
+        *big = true;
+    }
     return true;
 }
 
@@ -784,85 +1203,187 @@ static int hexval(char c)
     return -1;
 }
 
+/* Numeric text -> raw field bits, range-checked. NULL or the reason. */
+static const char *parse_value(const config_key_t *k, const char *t, size_t n, uint32_t *raw)
+{
+    bool neg = false;
+    bool big = false;
+    uint32_t mag = 0;
+    if (k->type == CFG_T_BOOL && (str_is(t, n, "on") || str_is(t, n, "true") || str_is(t, n, "yes"))) {
+        mag = 1u;
+    } else if (k->type == CFG_T_BOOL &&
+               (str_is(t, n, "off") || str_is(t, n, "false") || str_is(t, n, "no"))) {
+        mag = 0u;
+    } else if (n > 2u && t[0] == '0' && (t[1] == 'x' || t[1] == 'X') && k->type != CFG_T_Q8 &&
+               k->type != CFG_T_Q16) {
+        for (size_t i = 2; i < n; i++) {
+            int h = hexval(t[i]);
+            if (h < 0) {
+                return "not a number";
+            }
+            big = big || mag > 0x0FFFFFFFu;
+            mag = (mag << 4) | (uint32_t)h;
+        }
+    } else {
+        unsigned fb = k->type == CFG_T_Q8 ? 8u : (k->type == CFG_T_Q16 ? 16u : 0u);
+        if (!parse_fixed(t, n, fb, &neg, &mag, &big)) {
+            return "not a number";
+        }
+    }
+    uint32_t v;
+    if (is_signed(k)) {
+        big = big || mag > (neg ? 0x80000000u : 0x7FFFFFFFu);
+        v = neg ? 0u - mag : mag;
+    } else {
+        big = big || (neg && mag != 0u);
+        v = mag;
+    }
+    if (big || !raw_in_range(k, v)) {
+        return "out of range";
+    }
+    *raw = v;
+    return NULL;
+}
+
+/* Text value check for identity.model. */
+static const char *check_text(const config_key_t *k, const char *t, size_t n)
+{
+    if (n < (size_t)k->min || n > (size_t)k->max) {
+        return "text length out of range";
+    }
+    for (size_t i = 0; i < n; i++) {
+        if ((uint8_t)t[i] < 0x20u || (uint8_t)t[i] > 0x7Eu) {
+            return "text must be printable ASCII";
+        }
+    }
+    return NULL;
+}
+
+/* Hex check for the blob: have bytes already there, n hex digits to add. */
+static const char *check_hex(const char *t, size_t n, size_t have)
+{
+    if ((n % 2u) != 0u || have + n / 2u < 1u || have + n / 2u > FRAME_ANS_BODY_MAX) {
+        return "blob must be 1..507 bytes of hex";
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (hexval(t[i]) < 0) {
+            return "blob must be hex digits";
+        }
+    }
+    return NULL;
+}
+
+static void put_hex(uint8_t *dst, const char *t, size_t n)
+{
+    for (size_t i = 0; i + 1u < n; i += 2u) {
+        dst[i / 2u] = (uint8_t)((hexval(t[i]) << 4) | hexval(t[i + 1u]));
+    }
+}
+
+static sb_err_t fail(const char **why, const char *reason, sb_err_t rc)
+{
+    *why = reason;
+    return rc;
+}
+
 sb_err_t config_set_text(config_image_t *img, const char *name, const char *value,
                          const char **why)
 {
     unsigned e = 0;
-    const config_key_t *k = lookup(name, &e);
-    if (k == NULL) {
-        *why = "unknown key";
-        return SB_ERR_NOTFOUND;
+    int ki = lookup(name, str_len(name), &e);
+    if (ki < 0) {
+        return fail(why, "unknown key", SB_ERR_NOTFOUND);
     }
-    settings_t *s = &img->s;
+    const config_key_t *k = &k_keys[ki];
+    size_t n = str_len(value);
+    const char *bad;
     if (k->type == CFG_T_TEXT) {
-        size_t len = strlen(value);
-        if (len < (size_t)k->min || len > (size_t)k->max) {
-            *why = "text length out of range";
-            return SB_ERR_RANGE;
+        if ((bad = check_text(k, value, n)) != NULL) {
+            return fail(why, bad, SB_ERR_RANGE);
         }
-        for (size_t i = 0; i < len; i++) {
-            if ((uint8_t)value[i] < 0x20u || (uint8_t)value[i] > 0x7Eu) {
-                *why = "text must be printable ASCII";
-                return SB_ERR_RANGE;
-            }
-        }
-        char *t = (char *)field_ptr(s, k, e);
-        memset(t, 0, 12u);
-        memcpy(t, value, len);
+        memset(img->s.model, 0, sizeof(img->s.model));
+        memcpy(img->s.model, value, n);
         return SB_OK;
     }
     if (k->type == CFG_T_BLOB) {
-        size_t len = strlen(value);
-        if ((len % 2u) != 0u || len / 2u < (size_t)k->min || len / 2u > (size_t)k->max) {
-            *why = "blob must be 1..507 bytes of hex";
-            return SB_ERR_RANGE;
+        if ((bad = check_hex(value, n, 0)) != NULL) {
+            return fail(why, bad, SB_ERR_RANGE);
         }
-        uint8_t tmp[FRAME_ANS_BODY_MAX] = {0};
-        for (size_t i = 0; i < len / 2u; i++) {
-            int hi = hexval(value[2u * i]);
-            int lo = hexval(value[2u * i + 1u]);
-            if (hi < 0 || lo < 0) {
-                *why = "blob must be hex digits";
-                return SB_ERR_RANGE;
-            }
-            tmp[i] = (uint8_t)((hi << 4) | lo);
-        }
-        memcpy(img->blob, tmp, len / 2u);
-        s->blob = img->blob;
-        s->blob_len = (uint16_t)(len / 2u);
+        put_hex(img->blob, value, n);
+        img->s.blob = img->blob;
+        img->s.blob_len = (uint16_t)(n / 2u);
         return SB_OK;
     }
-    int64_t v = 0;
-    bool ok;
-    if (k->type == CFG_T_BOOL &&
-        (strcmp(value, "on") == 0 || strcmp(value, "true") == 0 || strcmp(value, "yes") == 0)) {
-        v = 1;
-        ok = true;
-    } else if (k->type == CFG_T_BOOL &&
-               (strcmp(value, "off") == 0 || strcmp(value, "false") == 0 ||
-                strcmp(value, "no") == 0)) {
-        v = 0;
-        ok = true;
-    } else if (value[0] == '0' && (value[1] == 'x' || value[1] == 'X') && k->type != CFG_T_Q8 &&
-               k->type != CFG_T_Q16) {
-        ok = value[2] != '\0';
-        for (const char *p = &value[2]; *p != '\0' && ok; p++) {
-            int h = hexval(*p);
-            ok = h >= 0 && v <= INT64_C(0xFFFFFFFF);
-            v = v * 16 + (int64_t)h;
+    uint32_t raw = 0;
+    if ((bad = parse_value(k, value, n, &raw)) != NULL) {
+        return fail(why, bad, SB_ERR_RANGE);
+    }
+    raw_set(&img->s, k, e, raw);
+    return SB_OK;
+}
+
+sb_err_t config_stage_set(config_staging_t *st, const char *name, size_t nlen, const char *value,
+                          size_t vlen, bool append, const char **why)
+{
+    unsigned e = 0;
+    int ki = lookup(name, nlen, &e);
+    if (ki < 0) {
+        return fail(why, "unknown key", SB_ERR_NOTFOUND);
+    }
+    const config_key_t *k = &k_keys[ki];
+    if (append && k->type != CFG_T_BLOB) {
+        return fail(why, "+= is for binconf.blob only", SB_ERR_RANGE);
+    }
+    const char *bad;
+    if (k->type == CFG_T_TEXT) {
+        if ((bad = check_text(k, value, vlen)) != NULL) {
+            return fail(why, bad, SB_ERR_RANGE);
         }
-    } else {
-        unsigned fb = k->type == CFG_T_Q8 ? 8u : (k->type == CFG_T_Q16 ? 16u : 0u);
-        ok = parse_fixed(value, fb, &v);
+        memset(st->model, 0, sizeof(st->model));
+        memcpy(st->model, value, vlen);
+        st->model_set = true;
+        return SB_OK;
     }
-    if (!ok) {
-        *why = "not a number";
-        return SB_ERR_RANGE;
+    if (k->type == CFG_T_BLOB) {
+        config_view_t v = config_view_staged(st);
+        uint16_t have = 0;
+        const uint8_t *cur = vblob(&v, &have);
+        if (!append) {
+            have = 0;
+        }
+        if ((bad = check_hex(value, vlen, have)) != NULL) {
+            return fail(why, bad, SB_ERR_RANGE);
+        }
+        if (have > 0u && cur != st->blob) {
+            memcpy(st->blob, cur, have);
+        }
+        put_hex(&st->blob[have], value, vlen);
+        st->blob_len = (uint16_t)(have + vlen / 2u);
+        st->blob_set = true;
+        return SB_OK;
     }
-    if (v < k->min || v > k->max) {
-        *why = "out of range";
-        return SB_ERR_RANGE;
+    uint32_t raw = 0;
+    if ((bad = parse_value(k, value, vlen, &raw)) != NULL) {
+        return fail(why, bad, SB_ERR_RANGE);
     }
-    set_int(s, k, e, v);
+    int i = edit_find(st, (unsigned)ki, e);
+    if (raw == raw_get(st->base, k, e)) {
+        if (i >= 0) { /* back to the base value: the edit leaves the journal */
+            st->n--;
+            st->key[i] = st->key[st->n];
+            st->elem[i] = st->elem[st->n];
+            st->val[i] = st->val[st->n];
+        }
+        return SB_OK;
+    }
+    if (i < 0) {
+        if (st->n >= CONFIG_EDITS_MAX) {
+            return fail(why, "too many pending changes: commit and restart first", SB_ERR_FULL);
+        }
+        i = st->n++;
+        st->key[i] = (uint8_t)ki;
+        st->elem[i] = (uint8_t)e;
+    }
+    st->val[i] = raw;
     return SB_OK;
 }

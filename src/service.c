@@ -1,162 +1,177 @@
 /* SPDX-License-Identifier: MIT */
 #include "slambase/service.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #ifndef SB_FW_TEXT
 #define SB_FW_TEXT "0.0.0"
 #endif
 
-void service_init(service_t *sv, const config_image_t *running, service_commit_fn commit,
-                  void *ctx)
+void service_init(service_t *sv, const settings_t *running, service_commit_fn commit, void *ctx)
 {
     memset(sv, 0, sizeof(*sv));
-    config_image_copy(&sv->staging, running);
+    sv->running = running;
+    config_stage_init(&sv->staging, running);
     sv->commit = commit;
     sv->commit_ctx = ctx;
 }
 
-static size_t ans_text(uint8_t *out, size_t cap, const char *text)
+/* ---- bounded text building ---- */
+
+typedef struct {
+    char *p;
+    size_t cap; /* bytes of p, NUL included */
+    size_t n;
+} tb_t;
+
+static void tb_str(tb_t *b, const char *s)
 {
-    size_t n = strlen(text);
-    if (n > FRAME_ANS_BODY_MAX || cap < n + FRAME_ANS_OVERHEAD) {
-        n = 0;
+    while (*s != '\0' && b->n + 1u < b->cap) {
+        b->p[b->n++] = *s++;
     }
-    memcpy(&out[4], text, n);
-    return frame_finish_answer(out, cap, FRAME_CMD_ANS, n);
+    b->p[b->n] = '\0';
+}
+
+static void tb_dec(tb_t *b, uint32_t v)
+{
+    char tmp[11];
+    size_t n = sizeof(tmp) - 1u;
+    tmp[n] = '\0';
+    do {
+        tmp[--n] = (char)('0' + v % 10u);
+        v /= 10u;
+    } while (v != 0u);
+    tb_str(b, &tmp[n]);
+}
+
+/* digits hex digits of v, upper case */
+static void tb_hex(tb_t *b, uint32_t v, unsigned digits)
+{
+    static const char hx[] = "0123456789ABCDEF";
+    char tmp[9];
+    for (unsigned i = 0; i < digits; i++) {
+        tmp[i] = hx[(v >> (4u * (digits - 1u - i))) & 15u];
+    }
+    tmp[digits] = '\0';
+    tb_str(b, tmp);
+}
+
+static size_t text_len(const char *s)
+{
+    size_t n = 0;
+    while (s[n] != '\0') {
+        n++;
+    }
+    return n;
+}
+
+/* The answer body is already at out[4]: a NUL-terminated text. */
+static size_t ans_body_text(uint8_t *out, size_t cap)
+{
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS, text_len((const char *)&out[4]));
+}
+
+static size_t ans_empty(uint8_t *out, size_t cap)
+{
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS, 0u);
 }
 
 static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, const char *why)
 {
-    size_t n = why != NULL ? strlen(why) : 0u;
-    if (n > FRAME_ANS_BODY_MAX - 2u) {
-        n = FRAME_ANS_BODY_MAX - 2u;
-    }
+    size_t n = 0;
     out[4] = (uint8_t)(code & 0xFFu);
     out[5] = (uint8_t)(code >> 8);
-    for (size_t i = 0; i < n; i++) {
-        out[6u + i] = (uint8_t)why[i]; /* text without NUL: the frame has its length */
+    while (why != NULL && why[n] != '\0' && n < FRAME_ANS_BODY_MAX - 2u) {
+        out[6u + n] = (uint8_t)why[n]; /* text without NUL: the frame has its length */
+        n++;
     }
     return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, n + 2u);
 }
 
-static size_t put_dec(char *out, size_t cap, uint32_t v)
-{
-    char tmp[12];
-    size_t n = 0;
-    do {
-        tmp[n++] = (char)('0' + v % 10u);
-        v /= 10u;
-    } while (v != 0u);
-    size_t o = 0;
-    while (n > 0u && o + 1u < cap) {
-        out[o++] = tmp[--n];
-    }
-    out[o] = '\0';
-    return o;
-}
+/* ---- DIAG (LK-1, HE-10): u32 counters of the core by offset ---- */
 
-static size_t put_hex32(char *out, size_t cap, uint32_t v)
-{
-    static const char hx[] = "0123456789ABCDEF";
-    size_t o = 0;
-    for (int i = 7; i >= 0 && o + 1u < cap; i--) {
-        out[o++] = hx[(v >> (4 * i)) & 15u];
-    }
-    out[o] = '\0';
-    return o;
-}
+/* clang-format off */
+#define DIAG_LIST(X) \
+    X(frames, "link.frames_accepted", rx.stats.frames_accepted) \
+    X(discarded, "link.bytes_discarded", rx.stats.bytes_discarded) \
+    X(size, "link.size_overflows", rx.stats.size_overflows) \
+    X(chk, "link.checksum_fails", rx.stats.checksum_fails) \
+    X(trunc, "link.truncations", rx.stats.truncations) \
+    X(cancel, "link.errors_cancelled", rx.stats.errors_cancelled) \
+    X(errsent, "link.error_frames_sent", link.error_frames_sent) \
+    X(qover, "link.queue_overflows", rx.stats.frames_dropped) \
+    X(loop, "link.looped_back", link.looped_back) \
+    X(answers, "link.answers_sent", link.answers_sent) \
+    X(apperr, "link.app_errors_sent", link.app_errors_sent) \
+    X(lat, "link.max_latency_ms", link.max_latency_ms) \
+    X(overrun, "link.rx_overruns", link.rx_overruns) \
+    X(sessions, "link.session_resets", link.session_resets) \
+    X(wd, "motion.watchdog_expiries", motion.wd_expiries) \
+    X(live, "motion.link_expiries", motion.link_expiries) \
+    X(vy, "motion.vy_ignored", motion.vy_ignored) \
+    X(hover, "health.overflows", health.overflows) \
+    X(bqdrop, "basecmd.dropped_full", bq.dropped_full) \
+    X(bqexp, "basecmd.expired", bq.expired) \
+    X(events, "events.seen", events_seen) \
+    X(evunk, "events.unknown", events_unknown) \
+    X(rej_l, "odom.rejected_l", events_seen) \
+    X(rej_r, "odom.rejected_r", events_seen)
+/* clang-format on */
 
-/* Appends s to out at *o, bounded. */
-static void cat(char *out, size_t cap, size_t *o, const char *s)
-{
-    while (*s != '\0' && *o + 1u < cap) {
-        out[(*o)++] = *s++;
-    }
-    out[*o] = '\0';
-}
+#define DIAG_NAME_FIELD(id, name, field) char id[sizeof(name)];
+struct diag_names {
+    DIAG_LIST(DIAG_NAME_FIELD)
+};
+#define DIAG_NAME_INIT(id, name, field) name,
+static const struct diag_names k_diag_names = {DIAG_LIST(DIAG_NAME_INIT)};
 
 typedef struct {
-    const char *name;
-    uint32_t (*get)(const core_t *c);
+    uint16_t name;  /* offset in k_diag_names */
+    uint16_t field; /* offsetof(core_t, ...) of a uint32_t */
 } diag_t;
 
-#define DIAG(fn, expr)                         \
-    static uint32_t fn(const core_t *c)        \
-    {                                          \
-        return (uint32_t)(expr);               \
-    }
-DIAG(d_frames, c->rx.stats.frames_accepted)
-DIAG(d_discarded, c->rx.stats.bytes_discarded)
-DIAG(d_size, c->rx.stats.size_overflows)
-DIAG(d_chk, c->rx.stats.checksum_fails)
-DIAG(d_trunc, c->rx.stats.truncations)
-DIAG(d_cancel, c->rx.stats.errors_cancelled)
-DIAG(d_errsent, c->link.error_frames_sent)
-DIAG(d_qover, c->rx.stats.frames_dropped)
-DIAG(d_loop, c->link.looped_back)
-DIAG(d_answers, c->link.answers_sent)
-DIAG(d_apperr, c->link.app_errors_sent)
-DIAG(d_lat, c->link.max_latency_ms)
-DIAG(d_overrun, c->link.rx_overruns)
-DIAG(d_sessions, c->link.session_resets)
-DIAG(d_wd, c->motion.wd_expiries)
-DIAG(d_live, c->motion.link_expiries)
-DIAG(d_vy, c->motion.vy_ignored)
-DIAG(d_hover, c->health.overflows)
-DIAG(d_bqdrop, c->bq.dropped_full)
-DIAG(d_bqexp, c->bq.expired)
-DIAG(d_events, c->events_seen)
-DIAG(d_evunk, c->events_unknown)
-DIAG(d_rej_l, odom_rejected_total(&c->odom, 0))
-DIAG(d_rej_r, odom_rejected_total(&c->odom, 1))
+#define DIAG_ROW(id, name, fld) \
+    {(uint16_t)offsetof(struct diag_names, id), (uint16_t)offsetof(core_t, fld)},
+static const diag_t k_diag[] = {DIAG_LIST(DIAG_ROW)};
+#define DIAG_ODOM_FIRST (SB_ARRAY_LEN(k_diag) - 2u) /* the last two: odom_rejected_total */
 
-static const diag_t k_diag[] = {
-    {"link.frames_accepted", d_frames},     {"link.bytes_discarded", d_discarded},
-    {"link.size_overflows", d_size},        {"link.checksum_fails", d_chk},
-    {"link.truncations", d_trunc},          {"link.errors_cancelled", d_cancel},
-    {"link.error_frames_sent", d_errsent},  {"link.queue_overflows", d_qover},
-    {"link.looped_back", d_loop},           {"link.answers_sent", d_answers},
-    {"link.app_errors_sent", d_apperr},     {"link.max_latency_ms", d_lat},
-    {"link.rx_overruns", d_overrun},        {"link.session_resets", d_sessions},
-    {"motion.watchdog_expiries", d_wd},     {"motion.link_expiries", d_live},
-    {"motion.vy_ignored", d_vy},            {"health.overflows", d_hover},
-    {"basecmd.dropped_full", d_bqdrop},     {"basecmd.expired", d_bqexp},
-    {"events.seen", d_events},              {"events.unknown", d_evunk},
-    {"odom.rejected_l", d_rej_l},           {"odom.rejected_r", d_rej_r},
-};
+_Static_assert(sizeof(core_t) < 65536u, "diag offsets are u16");
+
+static uint32_t diag_value(const core_t *c, size_t idx)
+{
+    if (idx >= DIAG_ODOM_FIRST) {
+        return odom_rejected_total(&c->odom, (unsigned)(idx - DIAG_ODOM_FIRST));
+    }
+    uint32_t v;
+    memcpy(&v, (const uint8_t *)c + k_diag[idx].field, sizeof(v));
+    return v;
+}
 
 bool service_diag_item(const core_t *c, size_t idx, char *out, size_t cap)
 {
-    size_t o = 0;
+    tb_t b = {out, cap, 0};
     out[0] = '\0';
     if (idx < SB_ARRAY_LEN(k_diag)) {
-        cat(out, cap, &o, k_diag[idx].name);
-        cat(out, cap, &o, "=");
-        char num[12];
-        put_dec(num, sizeof(num), k_diag[idx].get(c));
-        cat(out, cap, &o, num);
+        tb_str(&b, (const char *)&k_diag_names + k_diag[idx].name);
+        tb_str(&b, "=");
+        tb_dec(&b, diag_value(c, idx));
         return true;
     }
     idx -= SB_ARRAY_LEN(k_diag);
     /* HE-10: occurrence count and first/last raise times per tracked entry. */
     if (idx < c->health.n_conds) {
         const health_cond_t *hc = &c->health.conds[idx];
-        char num[12];
-        cat(out, cap, &o, "health.");
-        put_hex32(num, sizeof(num), health_code(&c->health, (health_cond_id_t)hc->cat,
-                                                hc->instance, (hc_level_t)hc->level));
-        cat(out, cap, &o, num);
-        cat(out, cap, &o, "=count:");
-        put_dec(num, sizeof(num), hc->count);
-        cat(out, cap, &o, num);
-        cat(out, cap, &o, ",first_ms:");
-        put_dec(num, sizeof(num), hc->first_ms);
-        cat(out, cap, &o, num);
-        cat(out, cap, &o, ",last_ms:");
-        put_dec(num, sizeof(num), hc->last_ms);
-        cat(out, cap, &o, num);
-        cat(out, cap, &o, hc->listed ? ",listed" : "");
+        tb_str(&b, "health.");
+        tb_hex(&b, health_code(&c->health, (health_cond_id_t)hc->cat, hc->instance,
+                               (hc_level_t)hc->level), 8u);
+        tb_str(&b, "=count:");
+        tb_dec(&b, hc->count);
+        tb_str(&b, ",first_ms:");
+        tb_dec(&b, hc->first_ms);
+        tb_str(&b, ",last_ms:");
+        tb_dec(&b, hc->last_ms);
+        tb_str(&b, hc->listed ? ",listed" : "");
         return true;
     }
     return false;
@@ -170,113 +185,75 @@ static uint16_t arg_u16(const uint8_t *p, size_t n)
     return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
 }
 
-/* Copies the payload as a NUL-terminated string; false if too long or it
- * holds a NUL. */
-static bool arg_text(const uint8_t *p, size_t n, char *out, size_t cap)
+/* Position of the first c in p[0..n), or n. */
+static size_t find(const uint8_t *p, size_t n, uint8_t c)
 {
-    if (n + 1u > cap) {
-        return false;
+    size_t i = 0;
+    while (i < n && p[i] != c) {
+        i++;
     }
-    for (size_t i = 0; i < n; i++) {
-        if (p[i] == 0u) {
-            return false;
-        }
-        out[i] = (char)p[i];
-    }
-    out[n] = '\0';
-    return true;
+    return i;
 }
 
-static size_t do_get(const service_t *sv, const char *arg, uint8_t *out, size_t cap)
+static size_t do_get(const config_view_t *v, const uint8_t *arg, size_t n, uint8_t *out,
+                     size_t cap)
 {
-    char name[64];
+    size_t nlen = find(arg, n, '@');
     size_t off = 0;
-    const char *at = strchr(arg, '@');
-    size_t nlen = at != NULL ? (size_t)(at - arg) : strlen(arg);
-    if (nlen + 1u > sizeof(name)) {
-        return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown key");
-    }
-    memcpy(name, arg, nlen);
-    name[nlen] = '\0';
-    if (at != NULL) {
-        for (const char *p = at + 1; *p != '\0'; p++) {
-            if (*p < '0' || *p > '9' || off > 100000u) {
-                return ans_reject(out, cap, SVC_ERR_REJECTED, "bad offset");
-            }
-            off = off * 10u + (size_t)(*p - '0');
+    for (size_t i = nlen + 1u; i < n; i++) {
+        if (arg[i] < '0' || arg[i] > '9' || off > 100000u) {
+            return ans_reject(out, cap, SVC_ERR_REJECTED, "bad offset");
         }
+        off = off * 10u + (size_t)(arg[i] - '0');
     }
-    static char value[2u * FRAME_ANS_BODY_MAX + 2u];
-    if (config_get_text(&sv->staging, name, value, sizeof(value)) != SB_OK) {
+    size_t total = 0;
+    /* the chunk goes straight into the answer body after the u16 total */
+    if (config_view_get(v, (const char *)arg, nlen, off, (char *)&out[6], SVC_CHUNK_MAX + 1u,
+                        &total) != SB_OK) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown key");
     }
-    size_t total = strlen(value);
     size_t start = off < total ? off : total;
-    size_t n = SB_MIN(total - start, (size_t)SVC_CHUNK_MAX);
+    size_t chunk = SB_MIN(total - start, (size_t)SVC_CHUNK_MAX);
     out[4] = (uint8_t)(total & 0xFFu);
     out[5] = (uint8_t)(total >> 8);
-    memcpy(&out[6], &value[start], n);
-    return frame_finish_answer(out, cap, FRAME_CMD_ANS, n + 2u);
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS, chunk + 2u);
 }
 
-static size_t do_set(service_t *sv, char *arg, uint8_t *out, size_t cap)
+static size_t do_set(service_t *sv, const uint8_t *arg, size_t n, uint8_t *out, size_t cap)
 {
-    char *eq = strchr(arg, '=');
-    if (eq == NULL) {
+    size_t eq = find(arg, n, '=');
+    if (eq >= n) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, "expected name=value");
     }
-    bool append = eq > arg && eq[-1] == '+';
-    eq[append ? -1 : 0] = '\0';
-    const char *value = eq + 1;
+    bool append = eq > 0u && arg[eq - 1u] == '+';
     const char *why = NULL;
-    sb_err_t rc;
-    if (append) {
-        if (strcmp(arg, "binconf.blob") != 0) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "+= is for binconf.blob only");
-        }
-        static char joined[2u * FRAME_ANS_BODY_MAX + 2u];
-        if (config_get_text(&sv->staging, arg, joined, sizeof(joined)) != SB_OK ||
-            strlen(joined) + strlen(value) + 1u > sizeof(joined)) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "blob must be 1..507 bytes of hex");
-        }
-        size_t jl = strlen(joined);
-        memcpy(&joined[jl], value, strlen(value) + 1u);
-        rc = config_set_text(&sv->staging, arg, joined, &why);
-    } else {
-        rc = config_set_text(&sv->staging, arg, value, &why);
-    }
-    if (rc != SB_OK) {
+    if (config_stage_set(&sv->staging, (const char *)arg, append ? eq - 1u : eq,
+                         (const char *)&arg[eq + 1u], n - eq - 1u, append, &why) != SB_OK) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, why);
     }
-    return ans_text(out, cap, "");
+    return ans_empty(out, cap);
 }
 
 static size_t do_identity(const service_t *sv, const core_t *c, uint8_t *out, size_t cap)
 {
-    char t[160];
-    size_t o = 0;
-    char num[12];
-    t[0] = '\0';
-    cat(t, sizeof(t), &o, "model=");
+    tb_t b = {(char *)&out[4], FRAME_ANS_BODY_MAX + 1u, 0};
     char model[12];
     memcpy(model, c->cfg.model, sizeof(model));
     model[11] = '\0';
-    cat(t, sizeof(t), &o, model);
-    cat(t, sizeof(t), &o, "\nfirmware=" SB_FW_TEXT "\nhw_version=0x");
-    put_hex32(num, sizeof(num), c->cfg.hw_version);
-    cat(t, sizeof(t), &o, &num[4]);
-    cat(t, sizeof(t), &o, "\nserial=");
+    tb_str(&b, "model=");
+    tb_str(&b, model);
+    tb_str(&b, "\nfirmware=" SB_FW_TEXT "\nhw_version=0x");
+    tb_hex(&b, c->cfg.hw_version, 4u);
+    tb_str(&b, "\nserial=");
     for (unsigned i = 0; i < 3u; i++) {
-        put_hex32(num, sizeof(num), c->serial[i]);
-        cat(t, sizeof(t), &o, num);
-        cat(t, sizeof(t), &o, i < 2u ? "-" : "");
+        tb_hex(&b, c->serial[i], 8u);
+        tb_str(&b, i < 2u ? "-" : "");
     }
-    cat(t, sizeof(t), &o, "\nconfig=");
-    cat(t, sizeof(t), &o, sv->config_defaults ? "defaults" : "stored");
-    cat(t, sizeof(t), &o, "\nconfig_seq=");
-    put_dec(num, sizeof(num), sv->config_seq);
-    cat(t, sizeof(t), &o, num);
-    return ans_text(out, cap, t);
+    tb_str(&b, "\nconfig=");
+    tb_str(&b, sv->config_defaults ? "defaults" : "stored");
+    tb_str(&b, "\nconfig_seq=");
+    tb_dec(&b, sv->config_seq);
+    return ans_body_text(out, cap);
 }
 
 size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,
@@ -287,7 +264,7 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
     }
     const uint8_t *pl = frame_payload(f);
     size_t n = frame_payload_len(f);
-    static char arg[FRAME_LONG_LEN_MAX + 1u];
+    config_view_t view = config_view_staged(&sv->staging);
     switch (f->cmd) {
     case FRAME_CMD_ANS:
     case FRAME_CMD_ANS_RXERR:
@@ -298,55 +275,51 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         return f->raw_len;
     case SVC_CMD_IDENTITY:
         return do_identity(sv, c, out, cap);
-    case SVC_CMD_CONFIG_LIST: {
-        char name[64];
+    case SVC_CMD_CONFIG_LIST:
         if (n < 2u) {
             return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "index missing");
         }
-        if (!config_item_name(&sv->staging, arg_u16(pl, n), name, sizeof(name))) {
-            return ans_text(out, cap, "");
+        if (!config_view_item_name(&view, arg_u16(pl, n), (char *)&out[4], CONFIG_NAME_MAX)) {
+            return ans_empty(out, cap);
         }
-        return ans_text(out, cap, name);
-    }
+        return ans_body_text(out, cap);
     case SVC_CMD_CONFIG_GET:
-        if (!arg_text(pl, n, arg, sizeof(arg))) {
+        if (find(pl, n, 0u) < n) {
             return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "bad name");
         }
-        return do_get(sv, arg, out, cap);
+        return do_get(&view, pl, n, out, cap);
     case SVC_CMD_CONFIG_SET:
-        if (!arg_text(pl, n, arg, sizeof(arg))) {
+        if (find(pl, n, 0u) < n) {
             return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "bad argument");
         }
-        return do_set(sv, arg, out, cap);
+        return do_set(sv, pl, n, out, cap);
     case SVC_CMD_CONFIG_RESET:
-        config_image_defaults(&sv->staging);
-        return ans_text(out, cap, "");
+        config_stage_init(&sv->staging, &settings_default);
+        return ans_empty(out, cap);
     case SVC_CMD_CONFIG_COMMIT: {
         const char *why = NULL;
-        if (config_validate(&sv->staging.s, &why) != SB_OK) {
+        if (config_view_validate(&view, &why) != SB_OK) {
             return ans_reject(out, cap, SVC_ERR_REJECTED, why);
         }
         if (sv->commit == NULL) {
             return ans_reject(out, cap, SVC_ERR_REJECTED, "no storage");
         }
-        if (sv->commit(sv->commit_ctx, &sv->staging, &why) != SB_OK) {
+        if (sv->commit(sv->commit_ctx, &view, &why) != SB_OK) {
             return ans_reject(out, cap, SVC_ERR_REJECTED, why != NULL ? why : "write failed");
         }
-        return ans_text(out, cap, "");
+        return ans_empty(out, cap);
     }
-    case SVC_CMD_DIAG: {
-        char item[96];
+    case SVC_CMD_DIAG:
         if (n < 2u) {
             return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "index missing");
         }
-        if (!service_diag_item(c, arg_u16(pl, n), item, sizeof(item))) {
-            return ans_text(out, cap, "");
+        if (!service_diag_item(c, arg_u16(pl, n), (char *)&out[4], FRAME_ANS_BODY_MAX + 1u)) {
+            return ans_empty(out, cap);
         }
-        return ans_text(out, cap, item);
-    }
+        return ans_body_text(out, cap);
     case SVC_CMD_RESTART:
         sv->restart_requested = true;
-        return ans_text(out, cap, "");
+        return ans_empty(out, cap);
     case SVC_CMD_POST_BASECMD: {
         if (n < 1u) {
             return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "code missing");
@@ -358,7 +331,7 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         if (rc != SB_OK) {
             return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown code or bad data");
         }
-        return ans_text(out, cap, "");
+        return ans_empty(out, cap);
     }
     default:
         return ans_reject(out, cap, FRAME_ERR_NOT_SUPPORT, "unknown service command");

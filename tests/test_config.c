@@ -119,26 +119,27 @@ static void test_CF_5_round_trip_of_every_key(void **state)
         assert_int_equal(config_set_text(&g_img, "buttons.num", "4", &why), SB_OK);
         for (size_t i = 0; i < nk; i++) {
             const config_key_t *k = &keys[i];
-            if (k->type == CFG_T_BLOB || strstr(k->name, "_num") != NULL ||
-                strcmp(k->name, "buttons.num") == 0) {
+            const char *kname = config_key_name(k);
+            if (k->type == CFG_T_BLOB || strstr(kname, "_num") != NULL ||
+                strcmp(kname, "buttons.num") == 0) {
                 continue; /* counts stay as set above; the blob has its own test */
             }
             for (unsigned e = 0; e < k->count; e++) {
-                const char *hash = strchr(k->name, '#');
+                const char *hash = strchr(kname, '#');
                 if (hash != NULL) {
-                    snprintf(name, sizeof(name), "%.*s%u%s", (int)(hash - k->name), k->name, e,
+                    snprintf(name, sizeof(name), "%.*s%u%s", (int)(hash - kname), kname, e,
                              hash + 1);
                 } else {
-                    snprintf(name, sizeof(name), "%s", k->name);
+                    snprintf(name, sizeof(name), "%s", kname);
                 }
                 sample_value(k, which, val, sizeof(val));
-                if (strncmp(k->name, "battery.table_mv", 16) == 0) {
+                if (strncmp(kname, "battery.table_mv", 16) == 0) {
                     snprintf(val, sizeof(val), "%u", 1000u + 100u * e + (unsigned)which);
                 }
-                if (strcmp(k->name, "safety.sensor.#.id") == 0) {
+                if (strcmp(kname, "safety.sensor.#.id") == 0) {
                     snprintf(val, sizeof(val), "%u", e); /* ids must stay unique */
                 }
-                if (strcmp(k->name, "link.baud") == 0 && which == 2) {
+                if (strcmp(kname, "link.baud") == 0 && which == 2) {
                     snprintf(val, sizeof(val), "230400"); /* a supported rate */
                 }
                 assert_int_equal(config_set_text(&g_img, name, val, &why), SB_OK);
@@ -371,12 +372,15 @@ static void test_CF_4_power_cut_after_every_byte_leaves_a_valid_record(void **st
         boot_from_nvm();
         assert_false(g_fw.on_defaults);
         assert_int_equal(g_fw.core.cfg.track_mm, 250);
-        config_image_t next;
-        config_image_copy(&next, &g_fw.running);
+        /* the running config with one staged edit */
+        static config_staging_t next;
+        config_stage_init(&next, &g_fw.core.cfg);
         const char *why = NULL;
-        assert_int_equal(config_set_text(&next, "geom.track_mm", "400", &why), SB_OK);
+        assert_int_equal(config_stage_set(&next, "geom.track_mm", 13u, "400", 3u, false, &why),
+                         SB_OK);
+        config_view_t v = config_view_staged(&next);
         hal_stub_nvm_cut_after(cut);
-        sb_err_t rc = app_commit_config(&g_fw, &next, &why);
+        sb_err_t rc = app_commit_config(&g_fw, &v, &why);
         boot_from_nvm(); /* the power came back */
         assert_false(g_fw.on_defaults);
         uint16_t t = g_fw.core.cfg.track_mm;
@@ -398,7 +402,8 @@ static void test_CF_4_commit_refused_while_moving(void **state)
     (void)fw_xfer(setv, sizeof(setv), out, sizeof(out));
     fw_run(50u);
     const char *why = NULL;
-    assert_int_equal(app_commit_config(&g_fw, &g_fw.running, &why), SB_ERR_STATE);
+    config_view_t v = config_view_of(&g_fw.core.cfg);
+    assert_int_equal(app_commit_config(&g_fw, &v, &why), SB_ERR_STATE);
     assert_string_equal(why, "wheels must be stopped");
 }
 

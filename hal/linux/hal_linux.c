@@ -351,6 +351,11 @@ size_t hal_nvm_slot_size(void)
     return NVM_SLOT_SIZE;
 }
 
+static bool g_nvm_ram(void)
+{
+    return g.nvm_dir[0] == '\0';
+}
+
 static void slot_path(char *out, size_t cap, hal_nvm_slot_t slot, const char *suffix)
 {
     snprintf(out, cap, "%s/slot_%c.bin%s", g.nvm_dir, slot == HAL_NVM_SLOT_A ? 'a' : 'b', suffix);
@@ -390,32 +395,79 @@ int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n)
 
 /* CF-1 on Linux: write a temporary file, fsync it, rename it over the
  * slot, fsync the directory: a crash leaves the old or the new file. */
-int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
+static struct {
+    bool open;
+    bool failed;
+    hal_nvm_slot_t slot;
+    size_t used;
+    int fd; /* temporary file, -1 in RAM mode */
+} g_wr = {.fd = -1};
+
+int hal_nvm_write_begin(hal_nvm_slot_t slot)
 {
-    if ((unsigned)slot > 1u || n > NVM_SLOT_SIZE) {
+    if ((unsigned)slot > 1u || g_wr.open) {
         return -EINVAL;
     }
-    if (g.nvm_dir[0] == '\0') {
+    g_wr.slot = slot;
+    g_wr.used = 0;
+    g_wr.failed = false;
+    g_wr.fd = -1;
+    if (g_nvm_ram()) {
         memset(g.nvm[slot], 0xFF, NVM_SLOT_SIZE);
-        memcpy(g.nvm[slot], buf, n);
-        return 0;
+    } else {
+        char tmp[256];
+        slot_path(tmp, sizeof(tmp), slot, ".tmp");
+        g_wr.fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (g_wr.fd < 0) {
+            return -errno;
+        }
     }
+    g_wr.open = true;
+    return 0;
+}
+
+int hal_nvm_write_append(const uint8_t *buf, size_t n)
+{
+    if (!g_wr.open || g_wr.failed || n > NVM_SLOT_SIZE - g_wr.used) {
+        g_wr.failed = true;
+        return -EINVAL;
+    }
+    if (g_wr.fd < 0) {
+        memcpy(&g.nvm[g_wr.slot][g_wr.used], buf, n);
+    } else {
+        size_t done = 0;
+        while (done < n) {
+            ssize_t w = write(g_wr.fd, &buf[done], n - done);
+            if (w <= 0) {
+                g_wr.failed = true;
+                return -EIO;
+            }
+            done += (size_t)w;
+        }
+    }
+    g_wr.used += n;
+    return 0;
+}
+
+int hal_nvm_write_finish(void)
+{
+    if (!g_wr.open) {
+        return -EINVAL;
+    }
+    g_wr.open = false;
+    if (g_wr.fd < 0) {
+        return g_wr.failed ? -EIO : 0;
+    }
+    int fd = g_wr.fd;
+    g_wr.fd = -1;
     char tmp[256];
     char path[256];
-    slot_path(tmp, sizeof(tmp), slot, ".tmp");
-    slot_path(path, sizeof(path), slot, "");
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0) {
-        return -errno;
-    }
-    size_t done = 0;
-    while (done < n) {
-        ssize_t w = write(fd, &buf[done], n - done);
-        if (w <= 0) {
-            close(fd);
-            return -EIO;
-        }
-        done += (size_t)w;
+    slot_path(tmp, sizeof(tmp), g_wr.slot, ".tmp");
+    slot_path(path, sizeof(path), g_wr.slot, "");
+    if (g_wr.failed) {
+        close(fd);
+        (void)unlink(tmp); /* the slot file is untouched */
+        return -EIO;
     }
     if (fsync(fd) != 0 || close(fd) != 0 || rename(tmp, path) != 0) {
         return -EIO;
@@ -426,4 +478,28 @@ int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
         close(dfd);
     }
     return 0;
+}
+
+int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
+{
+    int rc = hal_nvm_write_begin(slot);
+    if (rc != 0) {
+        return rc;
+    }
+    rc = hal_nvm_write_append(buf, n);
+    int rf = hal_nvm_write_finish();
+    return rc != 0 ? rc : rf;
+}
+
+/* In RAM mode the slot itself; with files, the slot read into the RAM copy
+ * (a file is only replaced by rename, never changed in place). */
+const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)
+{
+    if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
+        return NULL;
+    }
+    if (!g_nvm_ram() && hal_nvm_read(slot, 0, g.nvm[slot], NVM_SLOT_SIZE) != 0) {
+        return NULL;
+    }
+    return &g.nvm[slot][off];
 }

@@ -50,6 +50,15 @@ static struct {
     size_t nvm_cut_n;
 } s;
 
+/* Streaming write; hal_stub_nvm_cut_after(n) makes it stop after n bytes
+ * as a power cut would (the slot stays as far as it got). */
+static struct {
+    bool open;
+    bool failed;
+    unsigned slot;
+    size_t used;
+} s_wr;
+
 void sb_assert_fail(const char *file, int line)
 {
     fprintf(stderr, "SB_ASSERT failed at %s:%d\n", file, line);
@@ -69,6 +78,7 @@ void hal_stub_reset(void)
     s.power.soc_pct = 0xFFu;
     s.temp_dc = HAL_TEMP_NONE;
     memset(s.nvm, 0xFF, sizeof(s.nvm));
+    memset(&s_wr, 0, sizeof(s_wr));
 }
 
 size_t hal_stub_rx_inject(const uint8_t *data, size_t n)
@@ -335,19 +345,64 @@ int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n)
     return 0;
 }
 
-int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
+int hal_nvm_write_begin(hal_nvm_slot_t slot)
 {
-    if ((unsigned)slot > 1u || n > NVM_SLOT_SIZE) {
+    if ((unsigned)slot > 1u || s_wr.open) {
         return -1;
     }
     memset(s.nvm[slot], 0xFF, NVM_SLOT_SIZE);
+    s_wr.open = true;
+    s_wr.failed = false;
+    s_wr.slot = (unsigned)slot;
+    s_wr.used = 0;
+    return 0;
+}
+
+int hal_nvm_write_append(const uint8_t *buf, size_t n)
+{
+    if (!s_wr.open || s_wr.failed || n > NVM_SLOT_SIZE - s_wr.used) {
+        s_wr.failed = true;
+        return -1;
+    }
     size_t k = n;
     if (s.nvm_cut) {
-        k = s.nvm_cut_n < n ? s.nvm_cut_n : n;
+        size_t room = s.nvm_cut_n > s_wr.used ? s.nvm_cut_n - s_wr.used : 0u;
+        k = n < room ? n : room;
+    }
+    memcpy(&s.nvm[s_wr.slot][s_wr.used], buf, k);
+    s_wr.used += k;
+    if (k != n) {
+        s_wr.failed = true; /* the power is gone */
+        return -1;
+    }
+    return 0;
+}
+
+int hal_nvm_write_finish(void)
+{
+    bool ok = s_wr.open && !s_wr.failed;
+    if (s_wr.open && s.nvm_cut) {
         s.nvm_cut = false;
     }
-    memcpy(s.nvm[slot], buf, k);
-    return k == n ? 0 : -1;
+    s_wr.open = false;
+    return ok ? 0 : -1;
+}
+
+int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
+{
+    if (hal_nvm_write_begin(slot) != 0) {
+        return -1;
+    }
+    int rc = hal_nvm_write_append(buf, n);
+    return hal_nvm_write_finish() == 0 && rc == 0 ? 0 : -1;
+}
+
+const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)
+{
+    if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
+        return NULL;
+    }
+    return &s.nvm[slot][off];
 }
 
 void hal_stub_nvm_cut_after(size_t n)

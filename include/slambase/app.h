@@ -29,11 +29,11 @@ typedef struct {
     uint32_t stalls;         /* passes that came >= T_byte/2 late (a stalled host) */
     core_inputs_t in;
     core_outputs_t out;
-    /* configuration (CF-1..CF-4) */
-    config_image_t running;     /* what this boot runs on */
+    /* configuration (CF-1..CF-4); the running settings are core.cfg */
     config_load_result_t load;
     bool on_defaults;           /* CF-3 */
-    uint8_t active_slot;
+    uint8_t active_slot;        /* slot of the newest record (loaded or committed) */
+    uint8_t run_slot;           /* slot this boot was loaded from, APP_NO_SLOT if none */
     uint32_t seq;
     uint32_t watchdog_ms;
     /* service link (CF-4): never the Core's UART */
@@ -46,11 +46,14 @@ typedef struct {
 } app_t;
 
 #define APP_STOPPED_MM_S 5 /* CF-4: writes only below 5 mm/s measured */
+#define APP_NO_SLOT 0xFFu
 
 /* Starts the firmware. cfg NULL loads the configuration from the HAL's NVM
  * slots (CF-2), falling back to the built-in defaults with reduced limits
- * and CONFIG_DEFAULTS raised (CF-3); a non-NULL cfg is used as given (tests,
- * provisioning). Starts the hardware watchdog before the main loop (MS-7). */
+ * and CONFIG_DEFAULTS raised (CF-3); a stored blob is then read in place
+ * from its slot (hal_nvm_map). A non-NULL cfg is used as given (tests,
+ * provisioning): its blob must stay valid. Starts the hardware watchdog
+ * before the main loop (MS-7). */
 void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms);
 
 /* One pass of the cooperative main loop (architecture.md "Main loop"):
@@ -58,9 +61,10 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms);
  * evaluation when due, watchdog. Never blocks. */
 void app_step(app_t *a);
 
-/* The service COMMIT path (CF-4): writes img to the inactive slot only while
- * the wheels are commanded to 0 and measure < 5 mm/s, reads it back and
- * verifies it. *why explains a refusal. */
-SB_NODISCARD sb_err_t app_commit_config(app_t *a, const config_image_t *img, const char **why);
+/* The service COMMIT path (CF-4): streams the record of cfg to a slot this
+ * boot does not run on, only while the wheels are commanded to 0 and
+ * measure < 5 mm/s, then reads it back chunk by chunk and verifies it.
+ * *why explains a refusal. */
+SB_NODISCARD sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, const char **why);
 
 #endif

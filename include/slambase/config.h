@@ -1,9 +1,11 @@
 /* SPDX-License-Identifier: MIT */
 /* Persistent configuration (behaviour.md §10, CF-1..CF-6): one key table for
- * every setting (name, unit, range, default from settings_defaults), the
- * versioned A/B slot record with CRC-32, loading with migration and
- * fallback, and text get/set for the service interface. Pure logic: the
- * composition root moves the bytes to and from the HAL's NVM. */
+ * every setting (name, range, default from settings_defaults), the versioned
+ * A/B slot record with CRC-32, loading with migration and fallback, and text
+ * get/set for the service interface. Pure logic: records are streamed in
+ * CONFIG_CHUNK-byte steps through caller-given read/write functions (the
+ * composition root connects them to the HAL's NVM), so no whole record is
+ * ever held in RAM. */
 #ifndef SLAMBASE_CONFIG_H
 #define SLAMBASE_CONFIG_H
 
@@ -12,8 +14,11 @@
 #define CONFIG_MAGIC 0x46434253u /* "SBCF", first byte 'S' */
 #define CONFIG_SCHEMA 2u         /* 1: first layout; 2: + safety lines, buttons */
 #define CONFIG_HEADER_LEN 12u    /* magic u32, schema u16, length u16, sequence u32 */
-#define CONFIG_RECORD_MAX 2048u  /* header + body + crc */
+#define CONFIG_RECORD_MAX 2048u  /* header + body + crc (a full record is < 2 KiB) */
 #define CONFIG_TEXT_MAX 48u      /* longest value text (except the blob) */
+#define CONFIG_CHUNK 64u         /* bytes per NVM read / write / verify step */
+#define CONFIG_EDITS_MAX 64u     /* pending numeric edits in the service staging */
+#define CONFIG_NAME_MAX 40u      /* longest item name, NUL included */
 
 typedef enum {
     CFG_T_U8,
@@ -27,28 +32,36 @@ typedef enum {
     CFG_T_BLOB  /* the GET_BINARY_CONF blob, text as hex */
 } config_type_t;
 
+/* One row of the key table (20 bytes on the MCU). */
 typedef struct {
-    uint16_t id;          /* stable id in the record */
-    const char *name;     /* "#" stands for the element index */
+    uint16_t name;        /* offset in the name pool, see config_key_name */
+    uint16_t offset;      /* offsetof(settings_t, ...) of element 0 */
+    int32_t min;          /* range, raw units of the field (text: length) */
+    int32_t max;
+    uint8_t id;           /* stable id in the record (u16 on the wire) */
     uint8_t type;         /* config_type_t */
     uint8_t count;        /* elements (1 = scalar) */
-    uint16_t offset;      /* offsetof(settings_t, ...) of element 0 */
-    uint16_t stride;      /* bytes between elements */
-    int64_t min;          /* range, raw units of the field */
-    int64_t max;
-    const char *unit;
+    uint8_t stride;       /* bytes between elements */
+    uint8_t unit;         /* index, see config_key_unit */
     uint8_t since_schema; /* schema that introduced the key */
-    int16_t count_key;    /* index of the key holding the used element count, or -1 */
+    int8_t count_key;     /* table index of the key holding the used element count, or -1 */
 } config_key_t;
 
 /* The key table; n set to its length. */
 const config_key_t *config_keys(size_t *n);
+/* Name of a key, "#" standing for the element index, e.g. "buttons.#.code". */
+const char *config_key_name(const config_key_t *k);
+/* Unit or meaning of the values, e.g. "mm/s" (documentation, host tools). */
+const char *config_key_unit(const config_key_t *k);
 
 /* CRC-32, IEEE 802.3 reflected, init and final XOR 0xFFFFFFFF (CF-1):
- * "123456789" -> 0xCBF43926. */
+ * "123456789" -> 0xCBF43926. Streaming: crc = config_crc32_update(
+ * CONFIG_CRC_INIT, ...) over the pieces, then crc ^ CONFIG_CRC_INIT. */
+#define CONFIG_CRC_INIT 0xFFFFFFFFu
+uint32_t config_crc32_update(uint32_t crc, const uint8_t *p, size_t n);
 uint32_t config_crc32(const uint8_t *p, size_t n);
 
-/* Storage for a settings_t whose blob lives with it. */
+/* Storage for a settings_t whose blob lives with it (host tools, tests). */
 typedef struct {
     settings_t s;
     uint8_t blob[FRAME_ANS_BODY_MAX];
@@ -59,26 +72,101 @@ void config_image_defaults(config_image_t *img);
 /* Deep copy (repoints the blob). */
 void config_image_copy(config_image_t *dst, const config_image_t *src);
 
+/* The service staging: the pending edits on top of a base configuration
+ * (the running one, or the built-in defaults after RESET). Numeric values
+ * are kept as a journal of (key, element, raw value); a value set back to
+ * the base value leaves the journal. The model text and the blob have
+ * their own copies. */
+typedef struct {
+    const settings_t *base;
+    uint8_t n;                        /* journal entries in use */
+    uint8_t key[CONFIG_EDITS_MAX];    /* table index */
+    uint8_t elem[CONFIG_EDITS_MAX];
+    uint32_t val[CONFIG_EDITS_MAX];   /* raw field bits */
+    bool model_set;
+    bool blob_set;
+    char model[12];
+    uint16_t blob_len;
+    uint8_t blob[FRAME_ANS_BODY_MAX];
+} config_staging_t;
+
+/* Staging with no edits on top of base. */
+void config_stage_init(config_staging_t *st, const settings_t *base);
+
+/* A configuration to read: s, with the edits of st on top when st is not
+ * NULL (then s is st->base). */
+typedef struct {
+    const settings_t *s;
+    const config_staging_t *st;
+} config_view_t;
+
+static inline config_view_t config_view_of(const settings_t *s)
+{
+    config_view_t v = {s, NULL};
+    return v;
+}
+static inline config_view_t config_view_staged(const config_staging_t *st)
+{
+    config_view_t v = {st->base, st};
+    return v;
+}
+
 /* Range and cross checks of CF-2 on every field. Returns SB_OK, or
  * SB_ERR_RANGE with the first offending key name in *why (static text). */
+SB_NODISCARD sb_err_t config_view_validate(const config_view_t *v, const char **why);
 SB_NODISCARD sb_err_t config_validate(const settings_t *s, const char **why);
 
-/* Writes a full slot record (header, body, CRC) of img with sequence seq.
- * Returns its length, 0 if it does not fit cap. */
+/* ---- the slot record (CF-1) ---- */
+
+/* Where record bytes go: returns 0 on success. */
+typedef int (*config_sink_fn)(void *ctx, const uint8_t *p, size_t n);
+
+/* Streams the full slot record (header, body, CRC) of v with sequence seq
+ * into sink, in pieces of at most CONFIG_CHUNK bytes. sink NULL only
+ * measures. Returns the record length, 0 if the body would exceed 65535
+ * bytes or the sink failed. */
+size_t config_record_write(const config_view_t *v, uint32_t seq, config_sink_fn sink, void *ctx);
+
+/* The same into a buffer; 0 if it does not fit cap. */
 size_t config_record_encode(const config_image_t *img, uint32_t seq, uint8_t *out, size_t cap);
+
+/* Where record bytes come from: read fills buf with n bytes at off
+ * (0 on success). map, when not NULL, returns a pointer to n bytes at off
+ * that stay readable in place, or NULL. */
+typedef struct config_src {
+    int (*read)(const struct config_src *src, size_t off, uint8_t *buf, size_t n);
+    const uint8_t *(*map)(const struct config_src *src, size_t off, size_t n);
+    const uint8_t *mem; /* memory sources: the bytes */
+    size_t size;        /* readable bytes */
+    unsigned slot;      /* free for the read function (NVM slot) */
+} config_src_t;
+
+/* A source over n bytes in memory (mem NULL: nothing readable). */
+config_src_t config_src_mem(const uint8_t *mem, size_t n);
 
 typedef enum {
     CONFIG_REC_OK = 0,       /* valid, current or migrated schema */
-    CONFIG_REC_EMPTY,        /* erased / no magic */
+    CONFIG_REC_EMPTY,        /* erased / no magic / unreadable */
     CONFIG_REC_CORRUPT,      /* bad length or CRC, or malformed body */
     CONFIG_REC_NEWER,        /* newer or unknown schema (invalid, CF-2) */
     CONFIG_REC_RANGE         /* intact, but a field is out of range (CF-2) */
 } config_rec_status_t;
 
-/* Decodes a slot record into img (starting from defaults, so keys absent
- * from an older schema keep their defaults). *seq gets the sequence.
- * With CONFIG_REC_RANGE, img holds the record with each offending field
- * reset to its default (field-by-field salvage). */
+/* First pass: header, CRC over header and body (streamed) and the entry
+ * structure. Returns CONFIG_REC_OK for an intact record (its fields are
+ * not range-checked yet), and *seq. */
+config_rec_status_t config_record_check(const config_src_t *src, uint32_t *seq);
+
+/* Both passes: checks the record, then applies it onto the built-in
+ * defaults in *s (keys absent from an older schema keep their defaults).
+ * The blob is copied into blob_buf (blob_cap bytes) when blob_buf is not
+ * NULL, else it points into src->map. With CONFIG_REC_RANGE, *s holds the
+ * record with each offending field at its default (field-by-field
+ * salvage); with other failures *s holds the defaults. */
+config_rec_status_t config_record_read(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
+                                       size_t blob_cap, uint32_t *seq);
+
+/* config_record_read of a record in memory into an image. */
 config_rec_status_t config_record_decode(const uint8_t *rec, size_t n, config_image_t *img,
                                          uint32_t *seq);
 
@@ -87,30 +175,50 @@ typedef struct {
     bool salvaged;         /* no valid slot; an intact one was used field by field */
     uint8_t slot;          /* slot used (0 = A, 1 = B) when valid or salvaged */
     uint32_t seq;          /* its sequence */
-    config_rec_status_t status[2];
+    config_rec_status_t status[2]; /* OK or RANGE of a slot not decoded: its first-pass result */
 } config_load_result_t;
 
 /* CF-2 / CF-3: picks the valid slot with the higher sequence (wrap-safe);
  * otherwise salvages an intact record field by field; otherwise defaults.
- * rec_a/rec_b may be NULL (unreadable). */
+ * Decodes straight into *s (no candidate copies): the newest intact slot
+ * first, the older one only if the newer is not valid. Blob as in
+ * config_record_read. */
+void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_buf,
+                      size_t blob_cap, config_load_result_t *res);
+
+/* config_load_from over records in memory (NULL: unreadable). */
 void config_load(const uint8_t *rec_a, size_t na, const uint8_t *rec_b, size_t nb,
                  config_image_t *img, config_load_result_t *res);
 
 /* CF-3: the speed limits while running on defaults. */
 void config_apply_safe_limits(settings_t *s);
 
-/* Text access for the service interface and the host config file.
+/* ---- text access (service interface, host configuration file) ----
  * name is a key name with the index in place of '#', e.g.
- * "battery.table_mv.3" or "geom.range_sensor.1.x_mm". */
+ * "battery.table_mv.3" or "geom.range_sensor.1.x_mm"; names and values
+ * are given with their length (they need no NUL). */
+
+/* Writes up to cap - 1 characters of the value text of name from offset
+ * off, NUL-terminated; *total gets the length of the whole text. */
+SB_NODISCARD sb_err_t config_view_get(const config_view_t *v, const char *name, size_t nlen,
+                                      size_t off, char *out, size_t cap, size_t *total);
+/* The whole value text (SB_ERR_LENGTH if it does not fit cap). */
 SB_NODISCARD sb_err_t config_get_text(const config_image_t *img, const char *name, char *out,
                                       size_t cap);
-/* Parses and range-checks value; on error *why says why. The image is
- * unchanged on error. */
+
+/* Parses and range-checks value; on error *why says why and nothing
+ * changes. config_set_text edits an image in place. */
 SB_NODISCARD sb_err_t config_set_text(config_image_t *img, const char *name, const char *value,
                                       const char **why);
+/* The same into the staging journal; append adds hex to the blob
+ * ("binconf.blob+=..."). SB_ERR_FULL when the journal is full. */
+SB_NODISCARD sb_err_t config_stage_set(config_staging_t *st, const char *name, size_t nlen,
+                                       const char *value, size_t vlen, bool append,
+                                       const char **why);
 
 /* Enumerates every (key, element) in order: writes "name" for item idx,
  * returns false past the end. Elements beyond a count key are skipped. */
+bool config_view_item_name(const config_view_t *v, size_t idx, char *out, size_t cap);
 bool config_item_name(const config_image_t *img, size_t idx, char *out, size_t cap);
 
 #endif

@@ -15,7 +15,7 @@
 #define SVC_CMD_CONFIG_LIST 0x20u   /* u16 index -> "name=value" chunk, empty past the end */
 #define SVC_CMD_CONFIG_GET 0x21u    /* "name" or "name@offset" -> u16 total + text chunk */
 #define SVC_CMD_CONFIG_SET 0x22u    /* "name=value" (blob: "binconf.blob+=hex" appends) */
-#define SVC_CMD_CONFIG_RESET 0x23u  /* staging := built-in defaults */
+#define SVC_CMD_CONFIG_RESET 0x23u  /* staging := built-in defaults, edits dropped */
 #define SVC_CMD_CONFIG_COMMIT 0x24u /* write staging to the inactive slot, verify */
 #define SVC_CMD_DIAG 0x25u          /* u16 index -> "name=value", empty past the end */
 #define SVC_CMD_RESTART 0x30u       /* answer, then restart with the stored config */
@@ -25,10 +25,11 @@
 #define SVC_CHUNK_MAX 400u
 
 /* Commit hook, provided by the composition root (it owns the NVM). */
-typedef sb_err_t (*service_commit_fn)(void *ctx, const config_image_t *img, const char **why);
+typedef sb_err_t (*service_commit_fn)(void *ctx, const config_view_t *cfg, const char **why);
 
 typedef struct {
-    config_image_t staging;   /* edited by SET, written by COMMIT */
+    config_staging_t staging; /* edits of SET on the running config (or the defaults after RESET) */
+    const settings_t *running;
     service_commit_fn commit;
     void *commit_ctx;
     bool restart_requested;
@@ -36,8 +37,8 @@ typedef struct {
     uint32_t config_seq;
 } service_t;
 
-void service_init(service_t *sv, const config_image_t *running, service_commit_fn commit,
-                  void *ctx);
+/* running must stay valid (the core's settings): the staging reads through it. */
+void service_init(service_t *sv, const settings_t *running, service_commit_fn commit, void *ctx);
 
 /* Handles one frame; writes the answer frame into out (cap >= 513) and
  * returns its size (0 = no answer, e.g. a looped-back answer). */

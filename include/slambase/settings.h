@@ -94,11 +94,16 @@ typedef struct {
     uint16_t blob_len;
 } settings_t;
 
+/* The built-in defaults of CF-5 (in flash). */
+extern const settings_t settings_default;
+
 /* Fills s with the built-in defaults of CF-5. */
 void settings_defaults(settings_t *s);
 
-/* The default GET_BINARY_CONF blob, matching settings_defaults(). */
-extern const uint8_t settings_default_blob[];
+/* The default GET_BINARY_CONF blob, matching settings_defaults()
+ * (tools/gen_default_blob.py; a size mismatch fails to compile). */
+#define SETTINGS_DEFAULT_BLOB_LEN 280u
+extern const uint8_t settings_default_blob[SETTINGS_DEFAULT_BLOB_LEN];
 extern const uint16_t settings_default_blob_len;
 
 #endif

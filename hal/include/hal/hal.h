@@ -131,5 +131,18 @@ size_t hal_nvm_slot_size(void);
 int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n);
 /* Erases and writes a whole slot image. Returns 0 on success. */
 int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n);
+/* Streaming write of one slot, so that no whole image is buffered: begin
+ * erases the slot, append programs the next n bytes (any n, the backend
+ * buffers partial words), finish programs what is left and ends the write.
+ * One write at a time; after a failed append the rest is refused, and
+ * finish must still be called. A power cut at any point leaves this slot
+ * partly written (the caller writes only the slot it does not run on).
+ * Each returns 0 on success, negative on error. */
+int hal_nvm_write_begin(hal_nvm_slot_t slot);
+int hal_nvm_write_append(const uint8_t *buf, size_t n);
+int hal_nvm_write_finish(void);
+/* n bytes at off of a slot, readable in place (memory-mapped flash, or the
+ * backend's copy) until that slot is next written; NULL if out of range. */
+const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n);
 
 #endif

@@ -85,38 +85,112 @@ int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n)
     return 0;
 }
 
-int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
+/* Streaming write state: bytes are collected into a word and programmed
+ * one 32-bit word at a time; finish programs a partial last word with its
+ * tail bytes left erased (0xFF). */
+static struct {
+    bool open;
+    int rc;        /* first error, 0 while fine */
+    uint32_t addr; /* next word address */
+    uint32_t end;
+    uint32_t word;
+    uint8_t fill;  /* bytes collected in word */
+} s_wr;
+
+static int program_word(uint32_t w)
 {
-    if ((unsigned)slot > 1u || n > NVM_SLOT_SIZE) {
+    if (s_wr.addr >= s_wr.end) {
         return -1;
     }
+    REG_WR(s_wr.addr, w);
+    s_wr.addr += 4u;
+    if (!wait_not_busy(FLASH_PROG_LOOPS)) {
+        return -4;
+    }
+    if ((REG_RD(FLASH_SR) & FLASH_SR_ERRORS) != 0u) {
+        return -5;
+    }
+    return 0;
+}
+
+int hal_nvm_write_begin(hal_nvm_slot_t slot)
+{
+    if ((unsigned)slot > 1u || s_wr.open) {
+        return -1;
+    }
+    s_wr.open = true;
+    s_wr.rc = 0;
+    s_wr.addr = s_slot_addr[slot];
+    s_wr.end = s_slot_addr[slot] + NVM_SLOT_SIZE;
+    s_wr.word = 0xFFFFFFFFu;
+    s_wr.fill = 0;
     if (!wait_not_busy(FLASH_PROG_LOOPS) || !flash_unlock()) {
         REG_WR(FLASH_CR, FLASH_CR_LOCK);
-        return -2;
+        s_wr.rc = -2;
+        return s_wr.rc;
     }
     REG_WR(FLASH_SR, FLASH_SR_EOP | FLASH_SR_ERRORS); /* rc_w1: clear stale flags */
     uint32_t pm = cpu_irq_save(); /* vectors and ISRs live in flash */
     uint32_t sr = flash_erase_wait(FLASH_CR_SER | FLASH_CR_SNB(s_slot_sector[slot]) | FLASH_CR_PSIZE_X32);
     cpu_irq_restore(pm);
-    int rc = 0;
     if ((sr & (FLASH_SR_BSY | FLASH_SR_ERRORS)) != 0u) {
-        rc = -3;
+        s_wr.rc = -3;
+        return s_wr.rc;
     }
     REG_WR(FLASH_CR, FLASH_CR_PSIZE_X32 | FLASH_CR_PG);
-    uint32_t a = s_slot_addr[slot];
-    for (size_t i = 0; rc == 0 && i < n; i += 4u) {
-        uint32_t w = 0xFFFFFFFFu; /* tail bytes stay erased */
-        for (size_t k = 0; k < 4u && i + k < n; k++) {
-            w &= ~((uint32_t)0xFFu << (8u * k));
-            w |= (uint32_t)buf[i + k] << (8u * k);
-        }
-        REG_WR(a + i, w);
-        if (!wait_not_busy(FLASH_PROG_LOOPS)) {
-            rc = -4;
-        } else if ((REG_RD(FLASH_SR) & FLASH_SR_ERRORS) != 0u) {
-            rc = -5;
+    return 0;
+}
+
+int hal_nvm_write_append(const uint8_t *buf, size_t n)
+{
+    if (!s_wr.open) {
+        return -1;
+    }
+    if (s_wr.rc == 0 && n > (size_t)(s_wr.end - s_wr.addr) - s_wr.fill) {
+        s_wr.rc = -1;
+    }
+    for (size_t i = 0; i < n && s_wr.rc == 0; i++) {
+        s_wr.word &= ~((uint32_t)0xFFu << (8u * s_wr.fill));
+        s_wr.word |= (uint32_t)buf[i] << (8u * s_wr.fill);
+        if (++s_wr.fill == 4u) {
+            s_wr.rc = program_word(s_wr.word);
+            s_wr.word = 0xFFFFFFFFu;
+            s_wr.fill = 0;
         }
     }
+    return s_wr.rc;
+}
+
+int hal_nvm_write_finish(void)
+{
+    if (!s_wr.open) {
+        return -1;
+    }
+    if (s_wr.rc == 0 && s_wr.fill > 0u) {
+        s_wr.rc = program_word(s_wr.word); /* tail bytes stay erased */
+    }
+    s_wr.open = false;
     flash_lock_and_flush();
-    return rc;
+    return s_wr.rc;
+}
+
+int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
+{
+    if ((unsigned)slot > 1u || n > NVM_SLOT_SIZE) {
+        return -1;
+    }
+    int rc = hal_nvm_write_begin(slot);
+    if (rc == 0) {
+        rc = hal_nvm_write_append(buf, n);
+    }
+    int rf = s_wr.open ? hal_nvm_write_finish() : rc;
+    return rc != 0 ? rc : rf;
+}
+
+const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)
+{
+    if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
+        return NULL;
+    }
+    return MEM_PTR(s_slot_addr[slot] + (uint32_t)off, (uint32_t)n);
 }

@@ -127,6 +127,11 @@ uint8_t sb_fake_rd8(uintptr_t addr)
     return *at(addr, 1);
 }
 
+const uint8_t *sb_fake_ptr(uintptr_t addr, uint32_t n)
+{
+    return at(addr, n);
+}
+
 static void flash_cr_write(uint32_t v)
 {
     uint32_t cr = fake_peek(FLASH_CR);

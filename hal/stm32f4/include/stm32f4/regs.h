@@ -16,13 +16,16 @@
 uint32_t sb_fake_rd(uintptr_t addr);
 void sb_fake_wr(uintptr_t addr, uint32_t v);
 uint8_t sb_fake_rd8(uintptr_t addr);
+const uint8_t *sb_fake_ptr(uintptr_t addr, uint32_t n);
 #define REG_RD(a) sb_fake_rd((uintptr_t)(a))
 #define REG_WR(a, v) sb_fake_wr((uintptr_t)(a), (uint32_t)(v))
 #define MEM_RD8(a) sb_fake_rd8((uintptr_t)(a))
+#define MEM_PTR(a, n) sb_fake_ptr((uintptr_t)(a), (n)) /* n bytes readable in place */
 #else
 #define REG_RD(a) (*(volatile uint32_t *)(uintptr_t)(a))
 #define REG_WR(a, v) (*(volatile uint32_t *)(uintptr_t)(a) = (uint32_t)(v))
 #define MEM_RD8(a) (*(const volatile uint8_t *)(uintptr_t)(a))
+#define MEM_PTR(a, n) ((void)(n), (const uint8_t *)(uintptr_t)(a))
 #endif
 #define REG_SET(a, m) REG_WR((a), REG_RD(a) | (uint32_t)(m))
 #define REG_CLR(a, m) REG_WR((a), REG_RD(a) & ~(uint32_t)(m))
