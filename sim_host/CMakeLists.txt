@@ -11,7 +11,7 @@ target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
 
 file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)
 add_executable(basectl ${SB_BASECTL_SRC})
-target_link_libraries(basectl PRIVATE sb_proto sb_warnings m)
+target_link_libraries(basectl PRIVATE sb_core sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)
 
 # ---- gpio: slambase-sim --gpio chip:LABEL[,map=FILE] (hal/linux/gpio_provider.c) ----

@@ -4,15 +4,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define SVC_IDENTITY 0x10u
-#define SVC_LIST 0x20u
-#define SVC_GET 0x21u
-#define SVC_SET 0x22u
-#define SVC_RESET 0x23u
-#define SVC_COMMIT 0x24u
-#define SVC_DIAG 0x25u
-#define SVC_RESTART 0x30u
-#define SVC_CHUNK 400u
+#include "slambase/config.h"
+#include "slambase/service.h"
+
+#define SVC_IDENTITY SVC_CMD_IDENTITY
+#define SVC_LIST SVC_CMD_CONFIG_LIST
+#define SVC_GET SVC_CMD_CONFIG_GET
+#define SVC_SET SVC_CMD_CONFIG_SET
+#define SVC_RESET SVC_CMD_CONFIG_RESET
+#define SVC_COMMIT SVC_CMD_CONFIG_COMMIT
+#define SVC_DIAG SVC_CMD_DIAG
+#define SVC_RESTART SVC_CMD_RESTART
+#define SVC_CHUNK SVC_CHUNK_MAX
 
 /* One service request; on ANS the body is copied into body (NUL-terminated).
  * An ANS_RXERR answer records BC_EXIT_ERRANS with the reason text. */
@@ -54,17 +57,29 @@ static int svc_call(bc_link_t *l, uint8_t cmd, const void *payload, size_t n, ch
     return BC_EXIT_OK;
 }
 
-static int cfg_get(bc_link_t *l, const char *key, char *out, size_t cap)
+/* Settings go in binary (docs/service.md): the key table of this build
+ * (src/config.c) maps names to record ids and converts the values. */
+static const config_key_t *key_of(const char *name, unsigned *elem)
+{
+    const config_key_t *k = config_key_lookup(name, elem);
+    if (k == NULL) {
+        (void)bc_fail(BC_EXIT_USAGE, "usage", "unknown key '%s'", name);
+    }
+    return k;
+}
+
+/* The value bytes of (id, elem), read in chunks, into val (cap bytes). */
+static int cfg_get_raw(bc_link_t *l, uint16_t id, unsigned elem, uint8_t *val, size_t cap,
+                       size_t *len)
 {
     size_t total = 0;
     size_t got = 0;
-    out[0] = '\0';
     do {
-        char arg[128];
-        snprintf(arg, sizeof(arg), "%s@%zu", key, got);
+        uint8_t arg[5] = {(uint8_t)id, (uint8_t)(id >> 8), (uint8_t)elem, (uint8_t)got,
+                          (uint8_t)(got >> 8)};
         char body[FRAME_MAX_SIZE];
         size_t n = 0;
-        int rc = svc_call(l, SVC_GET, arg, strlen(arg), body, sizeof(body), &n);
+        int rc = svc_call(l, SVC_GET, arg, sizeof(arg), body, sizeof(body), &n);
         if (rc != BC_EXIT_OK) {
             return rc;
         }
@@ -73,44 +88,74 @@ static int cfg_get(bc_link_t *l, const char *key, char *out, size_t cap)
         }
         total = (size_t)((uint8_t)body[0] | ((uint8_t)body[1] << 8));
         size_t chunk = n - 2u;
-        if (got + chunk + 1u > cap || (chunk == 0u && got < total)) {
+        if (got + chunk > cap || (chunk == 0u && got < total)) {
             return bc_fail(BC_EXIT_MALFORMED, "malformed", "value does not fit");
         }
-        memcpy(&out[got], &body[2], chunk);
+        memcpy(&val[got], &body[2], chunk);
         got += chunk;
-        out[got] = '\0';
     } while (got < total);
+    *len = got;
     return BC_EXIT_OK;
+}
+
+static int cfg_get_key(bc_link_t *l, const config_key_t *k, unsigned elem, char *out, size_t cap)
+{
+    uint8_t val[FRAME_ANS_BODY_MAX + 8u];
+    size_t n = 0;
+    int rc = cfg_get_raw(l, k->id, elem, val, sizeof(val), &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    if (config_value_to_text(k, val, n, out, cap) != SB_OK) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad value of key %u", (unsigned)k->id);
+    }
+    return BC_EXIT_OK;
+}
+
+static int cfg_get(bc_link_t *l, const char *key, char *out, size_t cap)
+{
+    unsigned elem = 0;
+    const config_key_t *k = key_of(key, &elem);
+    return k == NULL ? BC_EXIT_USAGE : cfg_get_key(l, k, elem, out, cap);
 }
 
 static int cfg_set(bc_link_t *l, const char *key, const char *value)
 {
-    char body[64];
-    size_t vlen = strlen(value);
-    if (strcmp(key, "binconf.blob") == 0 && vlen > SVC_CHUNK) {
-        /* long blobs go in chunks: set the first, append the rest */
-        for (size_t off = 0; off < vlen; off += SVC_CHUNK) {
-            char arg[SVC_CHUNK + 32u];
-            size_t k = vlen - off < SVC_CHUNK ? vlen - off : SVC_CHUNK;
-            snprintf(arg, sizeof(arg), "%s%s%.*s", key, off == 0u ? "=" : "+=", (int)k,
-                     &value[off]);
-            int rc = svc_call(l, SVC_SET, arg, strlen(arg), body, sizeof(body), NULL);
-            if (rc != BC_EXIT_OK) {
-                return rc;
-            }
+    unsigned elem = 0;
+    const config_key_t *k = key_of(key, &elem);
+    if (k == NULL) {
+        return BC_EXIT_USAGE;
+    }
+    uint8_t val[FRAME_ANS_BODY_MAX];
+    size_t vlen = 0;
+    const char *why = NULL;
+    if (config_value_from_text(k, value, val, sizeof(val), &vlen, &why) != SB_OK) {
+        return bc_fail(BC_EXIT_USAGE, "usage", "%s = %s: %s", key, value, why);
+    }
+    /* long blobs go in chunks: set the first, append the rest */
+    size_t off = 0;
+    do {
+        uint8_t arg[4u + SVC_CHUNK];
+        size_t k_n = SB_MIN(vlen - off, (size_t)SVC_CHUNK);
+        arg[0] = (uint8_t)k->id;
+        arg[1] = (uint8_t)(k->id >> 8);
+        arg[2] = (uint8_t)elem;
+        arg[3] = (uint8_t)(off == 0u ? 0u : SVC_SET_APPEND);
+        memcpy(&arg[4], &val[off], k_n);
+        char body[64];
+        int rc = svc_call(l, SVC_SET, arg, 4u + k_n, body, sizeof(body), NULL);
+        if (rc != BC_EXIT_OK) {
+            return rc;
         }
-        return BC_EXIT_OK;
-    }
-    char arg[FRAME_LONG_LEN_MAX];
-    if ((size_t)snprintf(arg, sizeof(arg), "%s=%s", key, value) >= sizeof(arg)) {
-        return bc_fail(BC_EXIT_USAGE, "usage", "value too long");
-    }
-    return svc_call(l, SVC_SET, arg, strlen(arg), body, sizeof(body), NULL);
+        off += k_n;
+    } while (off < vlen);
+    return BC_EXIT_OK;
 }
 
 /* Calls fn for every indexed item (LIST or DIAG) until the empty answer. */
-static int walk(bc_link_t *l, uint8_t cmd, int (*fn)(bc_link_t *, bc_out_t *, const char *, FILE *),
-                bc_out_t *o, FILE *f)
+static int walk(bc_link_t *l, uint8_t cmd,
+                int (*fn)(bc_link_t *, bc_out_t *, const char *, size_t, FILE *), bc_out_t *o,
+                FILE *f)
 {
     for (unsigned i = 0; i < 4096u; i++) {
         uint8_t idx[2] = {(uint8_t)i, (uint8_t)(i >> 8)};
@@ -123,7 +168,7 @@ static int walk(bc_link_t *l, uint8_t cmd, int (*fn)(bc_link_t *, bc_out_t *, co
         if (n == 0u) {
             return BC_EXIT_OK;
         }
-        rc = fn(l, o, body, f);
+        rc = fn(l, o, body, n, f);
         if (rc != BC_EXIT_OK) {
             return rc;
         }
@@ -133,13 +178,26 @@ static int walk(bc_link_t *l, uint8_t cmd, int (*fn)(bc_link_t *, bc_out_t *, co
 
 static char g_value[2048];
 
-static int list_item(bc_link_t *l, bc_out_t *o, const char *name, FILE *f)
+/* LIST item: u16 id, u8 element. */
+static int list_item(bc_link_t *l, bc_out_t *o, const char *item, size_t n, FILE *f)
 {
-    int rc = cfg_get(l, name, g_value, sizeof(g_value));
+    if (n != 3u) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad CONFIG_LIST item");
+    }
+    uint16_t id = (uint16_t)((uint8_t)item[0] | ((uint8_t)item[1] << 8));
+    unsigned elem = (uint8_t)item[2];
+    const config_key_t *k = config_key_by_id(id);
+    if (k == NULL) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed",
+                       "key id %u unknown to this basectl (firmware newer?)", (unsigned)id);
+    }
+    char name[64];
+    config_key_item_name(k, elem, name, sizeof(name));
+    int rc = cfg_get_key(l, k, elem, g_value, sizeof(g_value));
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    if (f != NULL && strcmp(name, "binconf.blob") == 0) {
+    if (f != NULL && k->type == CFG_T_BLOB) {
         /* INI-friendly: 64 hex digits per line, continuation lines indented */
         size_t len = strlen(g_value);
         fprintf(f, "%s = %.64s\n", name, g_value);
@@ -154,9 +212,10 @@ static int list_item(bc_link_t *l, bc_out_t *o, const char *name, FILE *f)
     return BC_EXIT_OK;
 }
 
-static int diag_item(bc_link_t *l, bc_out_t *o, const char *item, FILE *f)
+static int diag_item(bc_link_t *l, bc_out_t *o, const char *item, size_t n, FILE *f)
 {
     (void)l;
+    (void)n;
     (void)f;
     const char *eq = strchr(item, '=');
     if (eq == NULL) {

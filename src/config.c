@@ -430,7 +430,7 @@ sb_err_t config_view_validate(const config_view_t *v, const char **why)
         unsigned n = used_count(v, ki);
         for (unsigned e = 0; e < n; e++) {
             if (!in_range(v, ki, e)) {
-                *why = config_key_name(&k_keys[ki]);
+                *why = "a value is out of range";
                 return SB_ERR_RANGE;
             }
         }
@@ -1203,8 +1203,10 @@ static int hexval(char c)
     return -1;
 }
 
-/* Numeric text -> raw field bits, range-checked. NULL or the reason. */
-static const char *parse_value(const config_key_t *k, const char *t, size_t n, uint32_t *raw)
+/* Numeric text -> raw field bits (sign-extended to 32 bits), range-checked
+ * when check is set (else only that it fits 32 bits). NULL or the reason. */
+static const char *parse_value(const config_key_t *k, const char *t, size_t n, uint32_t *raw,
+                               bool check)
 {
     bool neg = false;
     bool big = false;
@@ -1238,7 +1240,7 @@ static const char *parse_value(const config_key_t *k, const char *t, size_t n, u
         big = big || (neg && mag != 0u);
         v = mag;
     }
-    if (big || !raw_in_range(k, v)) {
+    if (big || (check && !raw_in_range(k, v))) {
         return "out of range";
     }
     *raw = v;
@@ -1315,19 +1317,87 @@ sb_err_t config_set_text(config_image_t *img, const char *name, const char *valu
         return SB_OK;
     }
     uint32_t raw = 0;
-    if ((bad = parse_value(k, value, n, &raw)) != NULL) {
+    if ((bad = parse_value(k, value, n, &raw, true)) != NULL) {
         return fail(why, bad, SB_ERR_RANGE);
     }
     raw_set(&img->s, k, e, raw);
     return SB_OK;
 }
 
-sb_err_t config_stage_set(config_staging_t *st, const char *name, size_t nlen, const char *value,
-                          size_t vlen, bool append, const char **why)
+/* ---- binary value access (the service link; the host does the text) ---- */
+
+static int ki_by_id(uint16_t id)
 {
-    unsigned e = 0;
-    int ki = lookup(name, nlen, &e);
-    if (ki < 0) {
+    for (unsigned ki = 0; ki < KI_COUNT; ki++) {
+        if (k_keys[ki].id == id) {
+            return (int)ki;
+        }
+    }
+    return -1;
+}
+
+const config_key_t *config_key_by_id(uint16_t id)
+{
+    int ki = ki_by_id(id);
+    return ki >= 0 ? &k_keys[ki] : NULL;
+}
+
+bool config_view_item(const config_view_t *v, size_t idx, uint16_t *id, unsigned *elem)
+{
+    size_t pos = 0;
+    for (unsigned ki = 0; ki < KI_COUNT; ki++) {
+        unsigned n = used_count(v, ki);
+        if (idx < pos + n) {
+            *id = k_keys[ki].id;
+            *elem = (unsigned)(idx - pos);
+            return true;
+        }
+        pos += n;
+    }
+    return false;
+}
+
+sb_err_t config_view_value(const config_view_t *v, uint16_t id, unsigned elem, size_t off,
+                           uint8_t *out, size_t cap, size_t *n, size_t *total)
+{
+    int ki = ki_by_id(id);
+    if (ki < 0 || elem >= k_keys[ki].count) {
+        return SB_ERR_NOTFOUND;
+    }
+    const config_key_t *k = &k_keys[ki];
+    uint8_t num[4];
+    const uint8_t *p = num;
+    size_t len = sizeof(num);
+    if (k->type == CFG_T_TEXT) {
+        p = (const uint8_t *)vmodel(v);
+        len = 0;
+        while (len < 11u && p[len] != 0u) {
+            len++;
+        }
+    } else if (k->type == CFG_T_BLOB) {
+        uint16_t bl;
+        p = vblob(v, &bl);
+        len = p != NULL ? bl : 0u;
+    } else {
+        uint32_t raw = vget(v, (unsigned)ki, elem);
+        for (unsigned i = 0; i < 4u; i++) {
+            num[i] = (uint8_t)(raw >> (8u * i));
+        }
+    }
+    *total = len;
+    size_t start = off < len ? off : len;
+    *n = SB_MIN(len - start, cap);
+    if (*n > 0u) {
+        memcpy(out, &p[start], *n);
+    }
+    return SB_OK;
+}
+
+sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, const uint8_t *val,
+                          size_t n, bool append, const char **why)
+{
+    int ki = ki_by_id(id);
+    if (ki < 0 || elem >= k_keys[ki].count) {
         return fail(why, "unknown key", SB_ERR_NOTFOUND);
     }
     const config_key_t *k = &k_keys[ki];
@@ -1336,11 +1406,11 @@ sb_err_t config_stage_set(config_staging_t *st, const char *name, size_t nlen, c
     }
     const char *bad;
     if (k->type == CFG_T_TEXT) {
-        if ((bad = check_text(k, value, vlen)) != NULL) {
+        if ((bad = check_text(k, (const char *)val, n)) != NULL) {
             return fail(why, bad, SB_ERR_RANGE);
         }
         memset(st->model, 0, sizeof(st->model));
-        memcpy(st->model, value, vlen);
+        memcpy(st->model, val, n);
         st->model_set = true;
         return SB_OK;
     }
@@ -1348,26 +1418,30 @@ sb_err_t config_stage_set(config_staging_t *st, const char *name, size_t nlen, c
         config_view_t v = config_view_staged(st);
         uint16_t have = 0;
         const uint8_t *cur = vblob(&v, &have);
-        if (!append) {
+        if (!append || cur == NULL) {
             have = 0;
         }
-        if ((bad = check_hex(value, vlen, have)) != NULL) {
-            return fail(why, bad, SB_ERR_RANGE);
+        if (have + n < 1u || have + n > FRAME_ANS_BODY_MAX) {
+            return fail(why, "blob must be 1..507 bytes", SB_ERR_RANGE);
         }
         if (have > 0u && cur != st->blob) {
             memcpy(st->blob, cur, have);
         }
-        put_hex(&st->blob[have], value, vlen);
-        st->blob_len = (uint16_t)(have + vlen / 2u);
+        memcpy(&st->blob[have], val, n);
+        st->blob_len = (uint16_t)(have + n);
         st->blob_set = true;
         return SB_OK;
     }
-    uint32_t raw = 0;
-    if ((bad = parse_value(k, value, vlen, &raw)) != NULL) {
-        return fail(why, bad, SB_ERR_RANGE);
+    if (n != 4u) {
+        return fail(why, "a number is 4 bytes", SB_ERR_LENGTH);
     }
-    int i = edit_find(st, (unsigned)ki, e);
-    if (raw == raw_get(st->base, k, e)) {
+    uint32_t raw = (uint32_t)val[0] | ((uint32_t)val[1] << 8) | ((uint32_t)val[2] << 16) |
+                   ((uint32_t)val[3] << 24);
+    if (!raw_in_range(k, raw)) {
+        return fail(why, "out of range", SB_ERR_RANGE);
+    }
+    int i = edit_find(st, (unsigned)ki, elem);
+    if (raw == raw_get(st->base, k, elem)) {
         if (i >= 0) { /* back to the base value: the edit leaves the journal */
             st->n--;
             st->key[i] = st->key[st->n];
@@ -1382,8 +1456,110 @@ sb_err_t config_stage_set(config_staging_t *st, const char *name, size_t nlen, c
         }
         i = st->n++;
         st->key[i] = (uint8_t)ki;
-        st->elem[i] = (uint8_t)e;
+        st->elem[i] = (uint8_t)elem;
     }
     st->val[i] = raw;
     return SB_OK;
+}
+
+/* ---- text <-> binary values (host tools) ---- */
+
+const config_key_t *config_key_lookup(const char *name, unsigned *elem)
+{
+    int ki = lookup(name, str_len(name), elem);
+    return ki >= 0 ? &k_keys[ki] : NULL;
+}
+
+void config_key_item_name(const config_key_t *k, unsigned elem, char *out, size_t cap)
+{
+    size_t o = 0;
+    for (const char *p = config_key_name(k); *p != '\0' && o + 4u < cap; p++) {
+        if (*p == '#') {
+            if (elem >= 10u) {
+                out[o++] = (char)('0' + elem / 10u);
+            }
+            out[o++] = (char)('0' + elem % 10u);
+        } else {
+            out[o++] = *p;
+        }
+    }
+    out[o] = '\0';
+}
+
+sb_err_t config_value_to_text(const config_key_t *k, const uint8_t *val, size_t n, char *out,
+                              size_t cap)
+{
+    if (k->type == CFG_T_BLOB || k->type == CFG_T_TEXT) {
+        size_t need = k->type == CFG_T_BLOB ? 2u * n : n;
+        if (need + 1u > cap) {
+            return SB_ERR_LENGTH;
+        }
+        for (size_t i = 0; i < n; i++) {
+            if (k->type == CFG_T_BLOB) {
+                out[2u * i] = k_hex[val[i] >> 4];
+                out[2u * i + 1u] = k_hex[val[i] & 15u];
+            } else {
+                out[i] = (char)val[i];
+            }
+        }
+        out[need] = '\0';
+        return SB_OK;
+    }
+    if (n != 4u || cap < CONFIG_TEXT_MAX) {
+        return SB_ERR_LENGTH;
+    }
+    uint32_t raw = (uint32_t)val[0] | ((uint32_t)val[1] << 8) | ((uint32_t)val[2] << 16) |
+                   ((uint32_t)val[3] << 24);
+    unsigned fb = k->type == CFG_T_Q8 ? 8u : (k->type == CFG_T_Q16 ? 16u : 0u);
+    (void)fmt_fixed(out, raw, is_signed(k), fb);
+    return SB_OK;
+}
+
+sb_err_t config_value_from_text(const config_key_t *k, const char *text, uint8_t *out,
+                                size_t cap, size_t *n, const char **why)
+{
+    size_t len = str_len(text);
+    const char *bad;
+    if (k->type == CFG_T_TEXT) {
+        if (len > cap) {
+            return fail(why, "text length out of range", SB_ERR_RANGE);
+        }
+        memcpy(out, text, len);
+        *n = len;
+        return SB_OK;
+    }
+    if (k->type == CFG_T_BLOB) {
+        if ((bad = check_hex(text, len, 0)) != NULL || len / 2u > cap) {
+            return fail(why, bad != NULL ? bad : "blob must be 1..507 bytes of hex", SB_ERR_RANGE);
+        }
+        put_hex(out, text, len);
+        *n = len / 2u;
+        return SB_OK;
+    }
+    uint32_t raw = 0;
+    if (cap < 4u) {
+        return fail(why, "no room", SB_ERR_LENGTH);
+    }
+    if ((bad = parse_value(k, text, len, &raw, false)) != NULL) {
+        return fail(why, bad, SB_ERR_RANGE);
+    }
+    for (unsigned i = 0; i < 4u; i++) {
+        out[i] = (uint8_t)(raw >> (8u * i));
+    }
+    *n = 4u;
+    return SB_OK;
+}
+
+sb_err_t config_stage_set(config_staging_t *st, const char *name, const char *value,
+                          bool append, const char **why)
+{
+    unsigned e = 0;
+    const config_key_t *k = config_key_lookup(name, &e);
+    if (k == NULL) {
+        return fail(why, "unknown key", SB_ERR_NOTFOUND);
+    }
+    uint8_t val[FRAME_ANS_BODY_MAX];
+    size_t n = 0;
+    sb_err_t rc = config_value_from_text(k, value, val, sizeof(val), &n, why);
+    return rc != SB_OK ? rc : config_stage_put(st, k->id, e, val, n, append, why);
 }

@@ -185,50 +185,35 @@ static uint16_t arg_u16(const uint8_t *p, size_t n)
     return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
 }
 
-/* Position of the first c in p[0..n), or n. */
-static size_t find(const uint8_t *p, size_t n, uint8_t c)
-{
-    size_t i = 0;
-    while (i < n && p[i] != c) {
-        i++;
-    }
-    return i;
-}
-
-static size_t do_get(const config_view_t *v, const uint8_t *arg, size_t n, uint8_t *out,
+/* CONFIG_GET: u16 id, u8 element [, u16 offset] -> u16 total, value bytes. */
+static size_t do_get(const config_view_t *v, const uint8_t *pl, size_t n, uint8_t *out,
                      size_t cap)
 {
-    size_t nlen = find(arg, n, '@');
-    size_t off = 0;
-    for (size_t i = nlen + 1u; i < n; i++) {
-        if (arg[i] < '0' || arg[i] > '9' || off > 100000u) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "bad offset");
-        }
-        off = off * 10u + (size_t)(arg[i] - '0');
+    if (n != 3u && n != 5u) {
+        return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "expected id, element [, offset]");
     }
+    size_t off = n == 5u ? arg_u16(&pl[3], 2u) : 0u;
     size_t total = 0;
+    size_t chunk = 0;
     /* the chunk goes straight into the answer body after the u16 total */
-    if (config_view_get(v, (const char *)arg, nlen, off, (char *)&out[6], SVC_CHUNK_MAX + 1u,
-                        &total) != SB_OK) {
+    if (config_view_value(v, arg_u16(pl, n), pl[2], off, &out[6], SVC_CHUNK_MAX, &chunk,
+                          &total) != SB_OK) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown key");
     }
-    size_t start = off < total ? off : total;
-    size_t chunk = SB_MIN(total - start, (size_t)SVC_CHUNK_MAX);
     out[4] = (uint8_t)(total & 0xFFu);
     out[5] = (uint8_t)(total >> 8);
     return frame_finish_answer(out, cap, FRAME_CMD_ANS, chunk + 2u);
 }
 
-static size_t do_set(service_t *sv, const uint8_t *arg, size_t n, uint8_t *out, size_t cap)
+/* CONFIG_SET: u16 id, u8 element, u8 flags (bit 0: append to the blob), value bytes. */
+static size_t do_set(service_t *sv, const uint8_t *pl, size_t n, uint8_t *out, size_t cap)
 {
-    size_t eq = find(arg, n, '=');
-    if (eq >= n) {
-        return ans_reject(out, cap, SVC_ERR_REJECTED, "expected name=value");
+    if (n < 4u) {
+        return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "expected id, element, flags, value");
     }
-    bool append = eq > 0u && arg[eq - 1u] == '+';
     const char *why = NULL;
-    if (config_stage_set(&sv->staging, (const char *)arg, append ? eq - 1u : eq,
-                         (const char *)&arg[eq + 1u], n - eq - 1u, append, &why) != SB_OK) {
+    if (config_stage_put(&sv->staging, arg_u16(pl, n), pl[2], &pl[4], n - 4u,
+                         (pl[3] & SVC_SET_APPEND) != 0u, &why) != SB_OK) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, why);
     }
     return ans_empty(out, cap);
@@ -275,23 +260,23 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         return f->raw_len;
     case SVC_CMD_IDENTITY:
         return do_identity(sv, c, out, cap);
-    case SVC_CMD_CONFIG_LIST:
+    case SVC_CMD_CONFIG_LIST: {
+        uint16_t id = 0;
+        unsigned elem = 0;
         if (n < 2u) {
             return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "index missing");
         }
-        if (!config_view_item_name(&view, arg_u16(pl, n), (char *)&out[4], CONFIG_NAME_MAX)) {
+        if (!config_view_item(&view, arg_u16(pl, n), &id, &elem)) {
             return ans_empty(out, cap);
         }
-        return ans_body_text(out, cap);
+        out[4] = (uint8_t)(id & 0xFFu);
+        out[5] = (uint8_t)(id >> 8);
+        out[6] = (uint8_t)elem;
+        return frame_finish_answer(out, cap, FRAME_CMD_ANS, 3u);
+    }
     case SVC_CMD_CONFIG_GET:
-        if (find(pl, n, 0u) < n) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "bad name");
-        }
         return do_get(&view, pl, n, out, cap);
     case SVC_CMD_CONFIG_SET:
-        if (find(pl, n, 0u) < n) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "bad argument");
-        }
         return do_set(sv, pl, n, out, cap);
     case SVC_CMD_CONFIG_RESET:
         config_stage_init(&sv->staging, &settings_default);

@@ -83,5 +83,5 @@ const settings_t settings_default = {
 
 void settings_defaults(settings_t *s)
 {
-    *s = settings_default;
+    memcpy(s, &settings_default, sizeof(*s));
 }

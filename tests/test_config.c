@@ -376,7 +376,7 @@ static void test_CF_4_power_cut_after_every_byte_leaves_a_valid_record(void **st
         static config_staging_t next;
         config_stage_init(&next, &g_fw.core.cfg);
         const char *why = NULL;
-        assert_int_equal(config_stage_set(&next, "geom.track_mm", 13u, "400", 3u, false, &why),
+        assert_int_equal(config_stage_set(&next, "geom.track_mm", "400", false, &why),
                          SB_OK);
         config_view_t v = config_view_staged(&next);
         hal_stub_nvm_cut_after(cut);
@@ -424,16 +424,21 @@ static void test_CF_4_service_set_commit_restart(void **state)
     hal_stub_reset();
     boot_from_nvm();
     uint8_t a[600];
-    size_t n = svc(SVC_CMD_CONFIG_SET, "geom.track_mm=300", 17u, a, sizeof(a));
+    /* binary settings: u16 id (10 = geom.track_mm), u8 element, u8 flags, u32 value */
+    static const uint8_t set300[] = {10, 0, 0, 0, 0x2C, 0x01, 0, 0};
+    size_t n = svc(SVC_CMD_CONFIG_SET, set300, sizeof(set300), a, sizeof(a));
     assert_int_equal(n, 5u);
     assert_int_equal(a[3], FRAME_CMD_ANS);
-    n = svc(SVC_CMD_CONFIG_SET, "geom.track_mm=3", 15u, a, sizeof(a));
+    static const uint8_t set3[] = {10, 0, 0, 0, 3, 0, 0, 0};
+    n = svc(SVC_CMD_CONFIG_SET, set3, sizeof(set3), a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
     assert_int_equal(a[4] | (a[5] << 8), SVC_ERR_REJECTED);
     assert_memory_equal(&a[6], "out of range", 12u);
-    n = svc(SVC_CMD_CONFIG_GET, "geom.track_mm", 13u, a, sizeof(a));
-    assert_int_equal(a[4], 3); /* total length */
-    assert_memory_equal(&a[6], "300", 3u);
+    static const uint8_t get_track[] = {10, 0, 0};
+    n = svc(SVC_CMD_CONFIG_GET, get_track, sizeof(get_track), a, sizeof(a));
+    assert_int_equal(n, 5u + 2u + 4u);
+    assert_int_equal(a[4], 4); /* total length */
+    assert_int_equal(a[6] | (a[7] << 8), 300);
     /* not in effect before a restart (CF-4) */
     assert_int_equal(g_fw.core.cfg.track_mm, 236);
     n = svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));

@@ -207,18 +207,51 @@ SB_NODISCARD sb_err_t config_get_text(const config_image_t *img, const char *nam
                                       size_t cap);
 
 /* Parses and range-checks value; on error *why says why and nothing
- * changes. config_set_text edits an image in place. */
+ * changes. Edits an image in place. */
 SB_NODISCARD sb_err_t config_set_text(config_image_t *img, const char *name, const char *value,
                                       const char **why);
-/* The same into the staging journal; append adds hex to the blob
- * ("binconf.blob+=..."). SB_ERR_FULL when the journal is full. */
-SB_NODISCARD sb_err_t config_stage_set(config_staging_t *st, const char *name, size_t nlen,
-                                       const char *value, size_t vlen, bool append,
-                                       const char **why);
 
 /* Enumerates every (key, element) in order: writes "name" for item idx,
  * returns false past the end. Elements beyond a count key are skipped. */
 bool config_view_item_name(const config_view_t *v, size_t idx, char *out, size_t cap);
 bool config_item_name(const config_image_t *img, size_t idx, char *out, size_t cap);
+
+/* ---- binary value access (the service link: the firmware holds no key
+ * names and no text parser; host tools convert with the functions below) ----
+ * Values on the link: numbers as 4 bytes little-endian (raw field bits,
+ * signed fields sign-extended), identity.model as its characters,
+ * binconf.blob as its bytes. */
+
+const config_key_t *config_key_by_id(uint16_t id);
+
+/* Item idx of the enumeration above as (record id, element). */
+bool config_view_item(const config_view_t *v, size_t idx, uint16_t *id, unsigned *elem);
+
+/* Value bytes of (id, elem) from offset off: up to cap into out, *n
+ * written, *total the whole length. SB_ERR_NOTFOUND for an unknown key. */
+SB_NODISCARD sb_err_t config_view_value(const config_view_t *v, uint16_t id, unsigned elem,
+                                        size_t off, uint8_t *out, size_t cap, size_t *n,
+                                        size_t *total);
+
+/* Range-checks a value and puts it into the staging journal; append adds
+ * bytes to the blob. On error *why says why and nothing changes;
+ * SB_ERR_FULL when the journal is full. */
+SB_NODISCARD sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem,
+                                       const uint8_t *val, size_t n, bool append,
+                                       const char **why);
+
+/* Host side: name -> key and element (NULL if unknown); key and element ->
+ * name; value bytes <-> text. from_text only checks that a number fits 32
+ * bits (the firmware checks the range). */
+const config_key_t *config_key_lookup(const char *name, unsigned *elem);
+void config_key_item_name(const config_key_t *k, unsigned elem, char *out, size_t cap);
+SB_NODISCARD sb_err_t config_value_to_text(const config_key_t *k, const uint8_t *val, size_t n,
+                                           char *out, size_t cap);
+SB_NODISCARD sb_err_t config_value_from_text(const config_key_t *k, const char *text,
+                                             uint8_t *out, size_t cap, size_t *n,
+                                             const char **why);
+/* config_value_from_text + config_stage_put by name. */
+SB_NODISCARD sb_err_t config_stage_set(config_staging_t *st, const char *name, const char *value,
+                                       bool append, const char **why);
 
 #endif

@@ -12,9 +12,11 @@
 
 #define SVC_CMD_ECHO 0x01u
 #define SVC_CMD_IDENTITY 0x10u
-#define SVC_CMD_CONFIG_LIST 0x20u   /* u16 index -> "name=value" chunk, empty past the end */
-#define SVC_CMD_CONFIG_GET 0x21u    /* "name" or "name@offset" -> u16 total + text chunk */
-#define SVC_CMD_CONFIG_SET 0x22u    /* "name=value" (blob: "binconf.blob+=hex" appends) */
+/* Settings travel in binary (docs/service.md): keys by record id and
+ * element, values as in config.h; names and text live in the host tools. */
+#define SVC_CMD_CONFIG_LIST 0x20u   /* u16 index -> u16 id, u8 element; empty past the end */
+#define SVC_CMD_CONFIG_GET 0x21u    /* u16 id, u8 element [, u16 offset] -> u16 total + bytes */
+#define SVC_CMD_CONFIG_SET 0x22u    /* u16 id, u8 element, u8 flags, value bytes */
 #define SVC_CMD_CONFIG_RESET 0x23u  /* staging := built-in defaults, edits dropped */
 #define SVC_CMD_CONFIG_COMMIT 0x24u /* write staging to the inactive slot, verify */
 #define SVC_CMD_DIAG 0x25u          /* u16 index -> "name=value", empty past the end */
@@ -23,6 +25,7 @@
 
 #define SVC_ERR_REJECTED 0x8002u /* with a reason text */
 #define SVC_CHUNK_MAX 400u
+#define SVC_SET_APPEND 0x01u /* CONFIG_SET flag: append the bytes to binconf.blob */
 
 /* Commit hook, provided by the composition root (it owns the NVM). */
 typedef sb_err_t (*service_commit_fn)(void *ctx, const config_view_t *cfg, const char **why);

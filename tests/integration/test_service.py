@@ -76,9 +76,9 @@ def main():
     rc, o, err = ctl(a.basectl, s.service, "service", "config", "set", "motion.cmd_timeout_ms", "0")
     check(rc == 3, "MS-9: a zero watchdog timeout is rejected")
     rc, o, err = ctl(a.basectl, s.service, "service", "config", "set", "geom.track_mm", "abc")
-    check(rc == 3 and "not a number" in err, "type error rejected: not a number")
+    check(rc == 1 and "not a number" in err, "type error rejected by basectl: not a number")
     rc, o, err = ctl(a.basectl, s.service, "service", "config", "set", "no.such", "1")
-    check(rc == 3 and "unknown key" in err, "unknown key rejected")
+    check(rc == 1 and "unknown key" in err, "unknown key rejected by basectl")
     for k, v in (("geom.radius_mm", "200"), ("identity.model", "bot-7"),
                  ("geom.range_sensor.1.y_mm", "-110.5")):
         rc, _, _ = ctl(a.basectl, s.service, "service", "config", "set", k, v)
