@@ -479,6 +479,318 @@ static void test_LK_1_diag_counters_on_service_link(void **state)
     assert_true(seen);
 }
 
+/* ---- streaming: CRC in pieces, records read and written in chunks ---- */
+
+static void test_CF_1_crc32_streamed_in_pieces(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    size_t n = config_record_encode(&g_img, 9u, g_rec, sizeof(g_rec));
+    uint32_t whole = config_crc32(g_rec, n);
+    for (size_t piece = 1; piece <= 97u; piece += 8u) {
+        uint32_t crc = CONFIG_CRC_INIT;
+        for (size_t off = 0; off < n; off += piece) {
+            crc = config_crc32_update(crc, &g_rec[off], SB_MIN(piece, n - off));
+        }
+        assert_int_equal(crc ^ CONFIG_CRC_INIT, whole);
+    }
+}
+
+/* A memory source that records the largest read and the reads made. */
+static size_t g_max_read;
+static unsigned g_reads;
+static int counting_read(const config_src_t *src, size_t off, uint8_t *buf, size_t n)
+{
+    g_max_read = SB_MAX(g_max_read, n);
+    g_reads++;
+    if (off > src->size || n > src->size - off) {
+        return -1;
+    }
+    memcpy(buf, &src->mem[off], n);
+    return 0;
+}
+
+static const uint8_t *counting_map(const config_src_t *src, size_t off, size_t n)
+{
+    return off + n <= src->size ? &src->mem[off] : NULL;
+}
+
+static void test_CF_2_record_read_in_chunks_blob_in_place(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    const char *why = NULL;
+    assert_int_equal(config_set_text(&g_img, "geom.range_sensor_num", "8", &why), SB_OK);
+    assert_int_equal(config_set_text(&g_img, "geom.range_sensor.7.x_mm", "-12.5", &why), SB_OK);
+    assert_int_equal(config_set_text(&g_img, "identity.model", "chunky", &why), SB_OK);
+    size_t n = config_record_encode(&g_img, 41u, g_rec, sizeof(g_rec));
+    assert_true(n > 4u * CONFIG_CHUNK);
+    config_src_t src = {counting_read, counting_map, g_rec, sizeof(g_rec), 0u};
+    g_max_read = 0;
+    g_reads = 0;
+    uint32_t seq = 0;
+    assert_int_equal(config_record_check(&src, &seq), CONFIG_REC_OK);
+    assert_int_equal(seq, 41u);
+    assert_true(g_max_read <= CONFIG_CHUNK);
+    assert_true(g_reads >= n / CONFIG_CHUNK);
+    /* no blob buffer: the blob is read in place through map */
+    settings_t s;
+    assert_int_equal(config_record_read(&src, &s, NULL, 0u, &seq), CONFIG_REC_OK);
+    assert_true(g_max_read <= CONFIG_CHUNK);
+    assert_true(s.blob >= g_rec && s.blob < g_rec + n);
+    assert_int_equal(s.blob_len, settings_default_blob_len);
+    assert_memory_equal(s.blob, settings_default_blob, s.blob_len);
+    assert_int_equal(s.range_sensors[7].x_mm_q8, -3200);
+    assert_string_equal(s.model, "chunky");
+    /* every item of the decoded settings equals the encoded one */
+    config_view_t a = config_view_of(&g_img.s);
+    config_view_t b = config_view_of(&s);
+    char name[64];
+    for (size_t i = 0; config_view_item_name(&a, i, name, sizeof(name)); i++) {
+        char va[1100];
+        char vb[1100];
+        size_t ta = 0;
+        size_t tb = 0;
+        assert_int_equal(config_view_get(&a, name, strlen(name), 0, va, sizeof(va), &ta), SB_OK);
+        assert_int_equal(config_view_get(&b, name, strlen(name), 0, vb, sizeof(vb), &tb), SB_OK);
+        assert_string_equal(va, vb);
+    }
+    /* a read error in the middle of the body: not a valid record */
+    src.size = n - 10u;
+    assert_int_not_equal(config_record_check(&src, &seq), CONFIG_REC_OK);
+}
+
+/* The record as streamed equals the buffer encoding, for any sink piece. */
+static uint8_t g_sunk[CONFIG_RECORD_MAX];
+static size_t g_sunk_n;
+static size_t g_sunk_max;
+static int collect_sink(void *ctx, const uint8_t *p, size_t n)
+{
+    (void)ctx;
+    g_sunk_max = SB_MAX(g_sunk_max, n);
+    if (g_sunk_n + n > sizeof(g_sunk)) {
+        return -1;
+    }
+    memcpy(&g_sunk[g_sunk_n], p, n);
+    g_sunk_n += n;
+    return 0;
+}
+
+static void test_CF_1_record_streamed_equals_buffer(void **state)
+{
+    (void)state;
+    config_image_defaults(&g_img);
+    size_t n = config_record_encode(&g_img, 77u, g_rec, sizeof(g_rec));
+    config_view_t v = config_view_of(&g_img.s);
+    assert_int_equal(config_record_write(&v, 77u, NULL, NULL), n); /* measure only */
+    g_sunk_n = 0;
+    g_sunk_max = 0;
+    assert_int_equal(config_record_write(&v, 77u, collect_sink, NULL), n);
+    assert_int_equal(g_sunk_n, n);
+    assert_true(g_sunk_max <= CONFIG_CHUNK);
+    assert_memory_equal(g_sunk, g_rec, n);
+    /* too small a buffer: nothing claimed */
+    assert_int_equal(config_record_encode(&g_img, 77u, g_rec, n - 1u), 0u);
+}
+
+/* ---- the staging journal ---- */
+
+static void test_CF_4_staging_journal(void **state)
+{
+    (void)state;
+    static config_staging_t st;
+    config_image_defaults(&g_img);
+    config_stage_init(&st, &g_img.s);
+    const char *why = NULL;
+    config_view_t v = config_view_staged(&st);
+    char buf[64];
+    size_t total = 0;
+    /* an edit shows through the view, the base stays */
+    assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_OK);
+    assert_int_equal(st.n, 1u);
+    assert_int_equal(config_view_get(&v, "geom.track_mm", 13u, 0, buf, sizeof(buf), &total), SB_OK);
+    assert_string_equal(buf, "300");
+    assert_int_equal(g_img.s.track_mm, 236u);
+    /* setting it again replaces the entry; back to the base value drops it */
+    assert_int_equal(config_stage_set(&st, "geom.track_mm", "310", false, &why), SB_OK);
+    assert_int_equal(st.n, 1u);
+    assert_int_equal(config_stage_set(&st, "geom.track_mm", "236", false, &why), SB_OK);
+    assert_int_equal(st.n, 0u);
+    /* range errors leave the journal unchanged */
+    assert_int_equal(config_stage_set(&st, "geom.track_mm", "99", false, &why), SB_ERR_RANGE);
+    assert_string_equal(why, "out of range");
+    assert_int_equal(st.n, 0u);
+    /* a count raised through the journal exposes more elements */
+    size_t items = 0;
+    while (config_view_item_name(&v, items, buf, sizeof(buf))) {
+        items++;
+    }
+    assert_int_equal(config_stage_set(&st, "geom.bumper_num", "8", false, &why), SB_OK);
+    size_t items8 = 0;
+    while (config_view_item_name(&v, items8, buf, sizeof(buf))) {
+        items8++;
+    }
+    assert_int_equal(items8, items + 6u * 4u);
+    /* cross checks see the edits */
+    assert_int_equal(config_view_validate(&v, &why), SB_OK);
+    assert_int_equal(config_stage_set(&st, "battery.error_pct", "30", false, &why), SB_OK);
+    assert_int_equal(config_view_validate(&v, &why), SB_ERR_RANGE);
+    assert_int_equal(config_stage_set(&st, "battery.error_pct", "10", false, &why), SB_OK);
+    /* the journal is bounded */
+    config_stage_init(&st, &g_img.s);
+    for (unsigned i = 0; i < CONFIG_EDITS_MAX; i++) {
+        /* 64 values that differ from the base: x of 32 sensors, then their input lines */
+        char name[40];
+        char val[16];
+        unsigned j = i % 32u;
+        snprintf(name, sizeof(name), i < 32u ? "safety.sensor.%u.x_mm" : "safety.sensor.%u.input", j);
+        snprintf(val, sizeof(val), "%u", i < 32u ? 1000u + i : ((j % 2u) == 0u ? 30u : 29u));
+        assert_int_equal(config_stage_set(&st, name, val, false, &why), SB_OK);
+    }
+    assert_int_equal(st.n, CONFIG_EDITS_MAX);
+    assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_ERR_FULL);
+    assert_int_equal(config_stage_set(&st, "safety.sensor.0.x_mm", "5", false, &why), SB_OK);
+    /* blob: set, append, limits; the model text */
+    config_stage_init(&st, &g_img.s);
+    uint8_t bytes[400];
+    memset(bytes, 0x60, sizeof(bytes)); /* 0x60: an empty value, repeated */
+    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 300u, false, &why), SB_OK);
+    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 207u, true, &why), SB_OK);
+    assert_int_equal(st.blob_len, 507u);
+    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 1u, true, &why), SB_ERR_RANGE);
+    assert_int_equal(config_stage_put(&st, 10u, 0u, bytes, 4u, true, &why), SB_ERR_RANGE);
+    assert_string_equal(why, "+= is for binconf.blob only");
+    assert_int_equal(config_stage_put(&st, 10u, 0u, bytes, 2u, false, &why), SB_ERR_LENGTH);
+    assert_int_equal(config_stage_put(&st, 999u, 0u, bytes, 4u, false, &why), SB_ERR_NOTFOUND);
+    assert_int_equal(config_stage_put(&st, 1u, 0u, (const uint8_t *)"bot\x01", 4u, false, &why),
+                     SB_ERR_RANGE);
+    assert_int_equal(config_stage_put(&st, 1u, 0u, (const uint8_t *)"bot-9", 5u, false, &why), SB_OK);
+    uint8_t raw[16];
+    size_t got = 0;
+    assert_int_equal(config_view_value(&v, 1u, 0u, 0u, raw, sizeof(raw), &got, &total), SB_OK);
+    assert_int_equal(total, 5u);
+    assert_memory_equal(raw, "bot-9", 5u);
+    assert_string_equal(g_img.s.model, "base");
+    /* RESET: the defaults become the base, edits dropped */
+    config_stage_init(&st, &settings_default);
+    assert_int_equal(config_view_value(&v, 1u, 0u, 0u, raw, sizeof(raw), &got, &total), SB_OK);
+    (void)got;
+}
+
+static void test_CF_4_commit_never_writes_the_running_slot(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    provision(HAL_NVM_SLOT_A, "250", 1u);
+    boot_from_nvm();
+    assert_int_equal(g_fw.run_slot, 0u);
+    /* the running blob is read in place from slot A */
+    const uint8_t *a0 = hal_nvm_map(HAL_NVM_SLOT_A, 0, 1u);
+    assert_true(g_fw.core.cfg.blob > a0 && g_fw.core.cfg.blob < a0 + hal_nvm_slot_size());
+    uint8_t before[64];
+    assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_A, 0, before, sizeof(before)), 0);
+    static config_staging_t st;
+    const char *why = NULL;
+    for (unsigned i = 0; i < 3u; i++) {
+        config_stage_init(&st, &g_fw.core.cfg);
+        char v[8];
+        snprintf(v, sizeof(v), "%u", 260u + i);
+        assert_int_equal(config_stage_set(&st, "geom.track_mm", v, false, &why), SB_OK);
+        config_view_t view = config_view_staged(&st);
+        assert_int_equal(app_commit_config(&g_fw, &view, &why), SB_OK);
+        assert_int_equal(g_fw.active_slot, 1u);
+    }
+    uint8_t after[64];
+    assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_A, 0, after, sizeof(after)), 0);
+    assert_memory_equal(before, after, sizeof(before));
+    boot_from_nvm();
+    assert_int_equal(g_fw.core.cfg.track_mm, 262u);
+    assert_int_equal(g_fw.seq, 4u);
+}
+
+static void test_CF_4_stub_streaming_write(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    const uint8_t data[10] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+    assert_int_equal(hal_nvm_write_begin(HAL_NVM_SLOT_B), 0);
+    assert_int_equal(hal_nvm_write_begin(HAL_NVM_SLOT_A), -1); /* one at a time */
+    assert_int_equal(hal_nvm_write_append(data, 3u), 0);
+    assert_int_equal(hal_nvm_write_append(&data[3], 7u), 0);
+    assert_int_equal(hal_nvm_write_finish(), 0);
+    uint8_t back[11];
+    assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_B, 0, back, sizeof(back)), 0);
+    assert_memory_equal(back, data, 10u);
+    assert_int_equal(back[10], 0xFFu);
+    /* a cut: the rest is refused, finish reports it */
+    hal_stub_nvm_cut_after(4u);
+    assert_int_equal(hal_nvm_write_begin(HAL_NVM_SLOT_B), 0);
+    assert_int_equal(hal_nvm_write_append(data, 3u), 0);
+    assert_true(hal_nvm_write_append(&data[3], 3u) < 0);
+    assert_true(hal_nvm_write_append(&data[6], 1u) < 0);
+    assert_true(hal_nvm_write_finish() < 0);
+    assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_B, 0, back, sizeof(back)), 0);
+    assert_memory_equal(back, data, 4u);
+    assert_int_equal(back[4], 0xFFu);
+}
+
+static void test_CF_4_service_binary_list_get_set(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    boot_from_nvm();
+    uint8_t a[600];
+    /* LIST 0: u16 id, u8 element of the first item (identity.model) */
+    uint8_t idx[2] = {0, 0};
+    size_t n = svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
+    assert_int_equal(n, 5u + 3u);
+    assert_int_equal(a[4] | (a[5] << 8), 1);
+    assert_int_equal(a[6], 0);
+    /* past the end: empty */
+    idx[0] = 0xFF;
+    idx[1] = 0x0F;
+    n = svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
+    assert_int_equal(n, 5u);
+    /* the blob in two pieces: set 300 bytes, append 10, read back with an offset */
+    static uint8_t set[4u + 300u];
+    set[0] = 110;
+    set[2] = 0;
+    set[3] = 0;
+    memcpy(&set[4], settings_default_blob, 270u);
+    memset(&set[4 + 270], 0x60, 30u);
+    /* a valid tree: the default blob is one object; bytes after it make it malformed */
+    n = svc(SVC_CMD_CONFIG_SET, set, 4u + 300u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    set[3] = SVC_SET_APPEND;
+    n = svc(SVC_CMD_CONFIG_SET, set, 4u + 10u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    uint8_t get[5] = {110, 0, 0, 0x2C, 0x01}; /* offset 300 */
+    n = svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
+    assert_int_equal(a[4] | (a[5] << 8), 310);
+    assert_int_equal(n, 5u + 2u + 10u);
+    assert_memory_equal(&a[6], settings_default_blob, 10u);
+    n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a)); /* from 0: one chunk of 400 max */
+    assert_int_equal(n, 5u + 2u + 310u);
+    /* COMMIT validates the staged view: this blob is no well-formed tree */
+    n = svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
+    assert_memory_equal(&a[6], "binconf.blob: malformed tree", 28u);
+    /* RESET drops the edits */
+    n = svc(SVC_CMD_CONFIG_RESET, NULL, 0u, a, sizeof(a));
+    n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a));
+    assert_int_equal(a[4] | (a[5] << 8), settings_default_blob_len);
+    /* malformed requests and unknown keys */
+    n = svc(SVC_CMD_CONFIG_GET, get, 2u, a, sizeof(a));
+    assert_int_equal(a[4] | (a[5] << 8), FRAME_ERR_BAD_CMD);
+    n = svc(SVC_CMD_CONFIG_SET, set, 3u, a, sizeof(a));
+    assert_int_equal(a[4] | (a[5] << 8), FRAME_ERR_BAD_CMD);
+    uint8_t unk[3] = {0xE7, 0x03, 0};
+    n = svc(SVC_CMD_CONFIG_GET, unk, 3u, a, sizeof(a));
+    assert_int_equal(a[4] | (a[5] << 8), SVC_ERR_REJECTED);
+    assert_memory_equal(&a[6], "unknown key", 11u);
+    (void)n;
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -497,6 +809,13 @@ int main(void)
         cmocka_unit_test(test_CF_4_commit_refused_while_moving),
         cmocka_unit_test(test_CF_4_service_set_commit_restart),
         cmocka_unit_test(test_LK_1_diag_counters_on_service_link),
+        cmocka_unit_test(test_CF_1_crc32_streamed_in_pieces),
+        cmocka_unit_test(test_CF_2_record_read_in_chunks_blob_in_place),
+        cmocka_unit_test(test_CF_1_record_streamed_equals_buffer),
+        cmocka_unit_test(test_CF_4_staging_journal),
+        cmocka_unit_test(test_CF_4_commit_never_writes_the_running_slot),
+        cmocka_unit_test(test_CF_4_stub_streaming_write),
+        cmocka_unit_test(test_CF_4_service_binary_list_get_set),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -292,6 +292,32 @@ static void test_nvm_bounds(void **state)
     assert_int_equal(g_fake.erases, 0u);
 }
 
+static void test_nvm_streamed_write(void **state)
+{
+    (void)state;
+    const uint8_t rec[9] = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+    assert_int_equal(hal_nvm_write_begin(HAL_NVM_SLOT_B), 0);
+    assert_int_equal(g_fake.erases, 1u);
+    assert_true(hal_nvm_write_begin(HAL_NVM_SLOT_A) < 0); /* one write at a time */
+    assert_int_equal(hal_nvm_write_append(rec, 3u), 0);   /* partial words are buffered */
+    assert_int_equal(hal_nvm_write_append(&rec[3], 6u), 0);
+    assert_int_equal(fake_peek(FLASH_SECTOR2), 0x04030201u);
+    assert_int_equal(fake_peek(FLASH_SECTOR2 + 8u), 0xFFFFFFFFu); /* last byte not yet */
+    assert_int_equal(hal_nvm_write_finish(), 0);
+    assert_int_equal(fake_peek(FLASH_SECTOR2 + 8u), 0xFFFFFF09u);
+    assert_true((fake_peek(FLASH_CR) & FLASH_CR_LOCK) != 0u);
+    const uint8_t *p = hal_nvm_map(HAL_NVM_SLOT_B, 0, sizeof(rec));
+    assert_non_null(p);
+    assert_memory_equal(p, rec, sizeof(rec));
+    assert_null(hal_nvm_map(HAL_NVM_SLOT_B, 16380u, 8u));
+    /* past the slot end: refused, finish reports it */
+    assert_int_equal(hal_nvm_write_begin(HAL_NVM_SLOT_A), 0);
+    static uint8_t big[16385];
+    assert_true(hal_nvm_write_append(big, sizeof(big)) < 0);
+    assert_true(hal_nvm_write_finish() < 0);
+    assert_true(hal_nvm_write_finish() < 0); /* not open any more */
+}
+
 static void test_nvm_errors_bounded(void **state)
 {
     (void)state;
@@ -429,6 +455,7 @@ int main(void)
         cmocka_unit_test_setup(test_reset_cause, setup),
         cmocka_unit_test_setup(test_nvm_write_read, setup),
         cmocka_unit_test_setup(test_nvm_bounds, setup),
+        cmocka_unit_test_setup(test_nvm_streamed_write, setup),
         cmocka_unit_test_setup(test_nvm_errors_bounded, setup),
         cmocka_unit_test_setup(test_nvm_erase_wait_kicks_watchdog, setup),
         cmocka_unit_test_setup(test_uart_init, setup),
