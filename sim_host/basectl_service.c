@@ -212,25 +212,37 @@ static int list_item(bc_link_t *l, bc_out_t *o, const char *item, size_t n, FILE
     return BC_EXIT_OK;
 }
 
+static uint32_t le32(const char *p)
+{
+    return (uint32_t)(uint8_t)p[0] | ((uint32_t)(uint8_t)p[1] << 8) |
+           ((uint32_t)(uint8_t)p[2] << 16) | ((uint32_t)(uint8_t)p[3] << 24);
+}
+
+/* DIAG item (binary, docs/service.md): a counter by index, or a health condition. */
 static int diag_item(bc_link_t *l, bc_out_t *o, const char *item, size_t n, FILE *f)
 {
     (void)l;
-    (void)n;
     (void)f;
-    const char *eq = strchr(item, '=');
-    if (eq == NULL) {
-        return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad DIAG item '%s'", item);
+    if (n == 6u && (uint8_t)item[0] == SVC_DIAG_COUNTER) {
+        const char *name = service_diag_name((uint8_t)item[1]);
+        char key[32];
+        if (name == NULL) {
+            snprintf(key, sizeof(key), "counter.%u", (unsigned)(uint8_t)item[1]);
+            name = key;
+        }
+        bc_out_int(o, name, (long long)le32(&item[2]));
+        return BC_EXIT_OK;
     }
-    char key[96];
-    snprintf(key, sizeof(key), "%.*s", (int)(eq - item), item);
-    char *end = NULL;
-    long long v = strtoll(eq + 1, &end, 10);
-    if (end != NULL && *end == '\0') {
-        bc_out_int(o, key, v);
-    } else {
-        bc_out_str(o, key, eq + 1);
+    if (n == SVC_DIAG_ITEM_MAX && (uint8_t)item[0] == SVC_DIAG_HEALTH) {
+        char key[32];
+        char val[96];
+        snprintf(key, sizeof(key), "health.%08X", (unsigned)le32(&item[1]));
+        snprintf(val, sizeof(val), "count:%u,first_ms:%u,last_ms:%u%s", (unsigned)le32(&item[5]),
+                 (unsigned)le32(&item[9]), (unsigned)le32(&item[13]), item[17] != 0 ? ",listed" : "");
+        bc_out_str(o, key, val);
+        return BC_EXIT_OK;
     }
-    return BC_EXIT_OK;
+    return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad DIAG item (%zu bytes)", n);
 }
 
 /* import: "name = value" lines; '#' and ';' start comments; [sections]

@@ -214,7 +214,6 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     a->svc.config_defaults = a->on_defaults;
     a->svc.config_seq = a->seq;
     frame_rx_init(&a->svc_rx, chosen.byte_timeout_ms);
-    txq_init(&a->svc_tx);
     /* MS-3: wheels held at zero from the start. */
     write_outputs(a);
 }
@@ -232,23 +231,27 @@ static void service_step(app_t *a, uint32_t now)
     }
     frame_rx_poll(&a->svc_rx, now);
     const frame_t *f = frame_rx_peek(&a->svc_rx);
-    uint8_t *p = txq_reserve(&a->svc_tx, FRAME_MAX_SIZE);
-    if (f != NULL && p != NULL) {
-        size_t n = service_handle(&a->svc, &a->core, f, p, FRAME_MAX_SIZE, now);
-        txq_commit(&a->svc_tx, n);
+    /* One answer at a time (request/response): a single frame buffer
+     * instead of a queue. The next request waits until it is sent. */
+    bool idle = a->svc_out_off >= a->svc_out_len;
+    if (f != NULL && idle) {
+        a->svc_out_len = (uint16_t)service_handle(&a->svc, &a->core, f, a->svc_out,
+                                                  sizeof(a->svc_out), now);
+        a->svc_out_off = 0;
         frame_rx_pop(&a->svc_rx);
-    } else if (f == NULL && p != NULL) {
+    } else if (f == NULL && idle) {
         uint16_t code = frame_rx_take_error(&a->svc_rx, now);
         if (code != 0u) {
-            txq_commit(&a->svc_tx, frame_encode_error(p, FRAME_MAX_SIZE, code));
+            a->svc_out_len = (uint16_t)frame_encode_error(a->svc_out, sizeof(a->svc_out), code);
+            a->svc_out_off = 0;
         }
     }
-    const uint8_t *q = NULL;
-    size_t n = txq_peek(&a->svc_tx, &q);
-    if (n > 0u) {
-        txq_consume(&a->svc_tx, hal_uart_write(HAL_UART_SERVICE, q, n));
+    if (a->svc_out_off < a->svc_out_len) {
+        a->svc_out_off = (uint16_t)(a->svc_out_off +
+                                    hal_uart_write(HAL_UART_SERVICE, &a->svc_out[a->svc_out_off],
+                                                   (size_t)(a->svc_out_len - a->svc_out_off)));
     }
-    if (a->svc.restart_requested && txq_pending(&a->svc_tx) == 0u) {
+    if (a->svc.restart_requested && a->svc_out_off >= a->svc_out_len) {
         /* An explicit restart: the stored configuration takes effect. */
         app_init(a, NULL, a->watchdog_ms);
     }

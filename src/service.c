@@ -148,33 +148,43 @@ static uint32_t diag_value(const core_t *c, size_t idx)
     return v;
 }
 
-bool service_diag_item(const core_t *c, size_t idx, char *out, size_t cap)
+const char *service_diag_name(size_t idx)
 {
-    tb_t b = {out, cap, 0};
-    out[0] = '\0';
+    return idx < SB_ARRAY_LEN(k_diag) ? (const char *)&k_diag_names + k_diag[idx].name : NULL;
+}
+
+static void put_u32le(uint8_t *p, uint32_t v)
+{
+    for (unsigned i = 0; i < 4u; i++) {
+        p[i] = (uint8_t)(v >> (8u * i));
+    }
+}
+
+size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap)
+{
+    if (cap < SVC_DIAG_ITEM_MAX) {
+        return 0;
+    }
     if (idx < SB_ARRAY_LEN(k_diag)) {
-        tb_str(&b, (const char *)&k_diag_names + k_diag[idx].name);
-        tb_str(&b, "=");
-        tb_dec(&b, diag_value(c, idx));
-        return true;
+        out[0] = SVC_DIAG_COUNTER;
+        out[1] = (uint8_t)idx;
+        put_u32le(&out[2], diag_value(c, idx));
+        return 6u;
     }
     idx -= SB_ARRAY_LEN(k_diag);
     /* HE-10: occurrence count and first/last raise times per tracked entry. */
     if (idx < c->health.n_conds) {
         const health_cond_t *hc = &c->health.conds[idx];
-        tb_str(&b, "health.");
-        tb_hex(&b, health_code(&c->health, (health_cond_id_t)hc->cat, hc->instance,
-                               (hc_level_t)hc->level), 8u);
-        tb_str(&b, "=count:");
-        tb_dec(&b, hc->count);
-        tb_str(&b, ",first_ms:");
-        tb_dec(&b, hc->first_ms);
-        tb_str(&b, ",last_ms:");
-        tb_dec(&b, hc->last_ms);
-        tb_str(&b, hc->listed ? ",listed" : "");
-        return true;
+        out[0] = SVC_DIAG_HEALTH;
+        put_u32le(&out[1], health_code(&c->health, (health_cond_id_t)hc->cat, hc->instance,
+                                       (hc_level_t)hc->level));
+        put_u32le(&out[5], hc->count);
+        put_u32le(&out[9], hc->first_ms);
+        put_u32le(&out[13], hc->last_ms);
+        out[17] = hc->listed ? 1u : 0u;
+        return SVC_DIAG_ITEM_MAX;
     }
-    return false;
+    return 0;
 }
 
 static uint16_t arg_u16(const uint8_t *p, size_t n)
@@ -298,10 +308,9 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         if (n < 2u) {
             return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "index missing");
         }
-        if (!service_diag_item(c, arg_u16(pl, n), (char *)&out[4], FRAME_ANS_BODY_MAX + 1u)) {
-            return ans_empty(out, cap);
-        }
-        return ans_body_text(out, cap);
+        return frame_finish_answer(out, cap, FRAME_CMD_ANS,
+                                   service_diag_item(c, arg_u16(pl, n), &out[4],
+                                                     FRAME_ANS_BODY_MAX));
     case SVC_CMD_RESTART:
         sv->restart_requested = true;
         return ans_empty(out, cap);

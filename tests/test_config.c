@@ -472,7 +472,10 @@ static void test_LK_1_diag_counters_on_service_link(void **state)
         if (n == 5u) {
             break; /* past the end */
         }
-        if (n >= 5u + 21u && memcmp(&a[4], "link.checksum_fails=1", 21u) == 0) {
+        /* counter items: u8 0, u8 index, u32 value */
+        if (n == 5u + 6u && a[4] == SVC_DIAG_COUNTER &&
+            strcmp(service_diag_name(a[5]), "link.checksum_fails") == 0 &&
+            (a[6] | (a[7] << 8) | (a[8] << 16) | ((uint32_t)a[9] << 24)) == 1u) {
             seen = true;
         }
     }

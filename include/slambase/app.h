@@ -39,7 +39,9 @@ typedef struct {
     /* service link (CF-4): never the Core's UART */
     service_t svc;
     frame_rx_t svc_rx;
-    txq_t svc_tx;
+    uint8_t svc_out[FRAME_MAX_SIZE]; /* the answer being sent */
+    uint16_t svc_out_len;
+    uint16_t svc_out_off;
     uint8_t svc_pend[APP_RX_CHUNK];
     uint8_t svc_off;
     uint8_t svc_len;

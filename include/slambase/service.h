@@ -48,7 +48,17 @@ void service_init(service_t *sv, const settings_t *running, service_commit_fn co
 size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,
                       uint32_t now_ms);
 
-/* DIAG item idx as "name=value"; false past the end. */
-bool service_diag_item(const core_t *c, size_t idx, char *out, size_t cap);
+/* DIAG item idx in binary into out (cap >= SVC_DIAG_ITEM_MAX); returns its
+ * size, 0 past the end:
+ *   counter:          u8 SVC_DIAG_COUNTER, u8 counter index, u32 value
+ *   health condition: u8 SVC_DIAG_HEALTH, u32 code, u32 count,
+ *                     u32 first_ms, u32 last_ms, u8 listed (HE-10) */
+#define SVC_DIAG_COUNTER 0u
+#define SVC_DIAG_HEALTH 1u
+#define SVC_DIAG_ITEM_MAX 18u
+size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap);
+/* Name of counter idx ("link.checksum_fails"), NULL past the counters
+ * (host tools; the firmware sends indices). */
+const char *service_diag_name(size_t idx);
 
 #endif
