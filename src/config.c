@@ -102,10 +102,19 @@ static const struct name_pool k_names = {CONFIG_KEYS(NAME_INIT, NAME_INIT)};
 #define NOFF(id) ((uint16_t)offsetof(struct name_pool, n##id))
 #define FLD(f) ((uint16_t)offsetof(settings_t, f))
 #define ROW_S(id, name, type, field, min, max, unit, since) \
-    {NOFF(id), FLD(field), min, max, id, CFG_T_##type, 1u, 0u, unit, since, -1},
+    {min, max, FLD(field), id, CFG_T_##type, 1u, 0u, since, -1},
 #define ROW_A(id, name, type, field0, stride, count, min, max, unit, since, ck) \
-    {NOFF(id), FLD(field0), min, max, id, CFG_T_##type, count, (uint8_t)(stride), unit, since, ck},
+    {min, max, FLD(field0), id, CFG_T_##type, count, (uint8_t)(stride), since, ck},
 static const config_key_t k_keys[] = {CONFIG_KEYS(ROW_S, ROW_A)};
+
+/* Host-only columns: name offset and unit. */
+typedef struct {
+    uint16_t name;
+    uint8_t unit;
+} key_text_t;
+#define TXT_S(id, name, type, field, min, max, unit, since) {NOFF(id), unit},
+#define TXT_A(id, name, type, field0, stride, count, min, max, unit, since, ck) {NOFF(id), unit},
+static const key_text_t k_text[] = {CONFIG_KEYS(TXT_S, TXT_A)};
 
 _Static_assert(SB_ARRAY_LEN(k_keys) == KI_COUNT, "one row per key");
 _Static_assert(KI_COUNT < 256u, "table index fits the journal's u8");
@@ -127,12 +136,13 @@ const config_key_t *config_keys(size_t *n)
 
 const char *config_key_name(const config_key_t *k)
 {
-    return (const char *)&k_names + k->name;
+    return (const char *)&k_names + k_text[k - k_keys].name;
 }
 
 const char *config_key_unit(const config_key_t *k)
 {
-    return k->unit < SB_ARRAY_LEN(k_units) ? k_units[k->unit] : "";
+    uint8_t u = k_text[k - k_keys].unit;
+    return u < SB_ARRAY_LEN(k_units) ? k_units[u] : "";
 }
 
 /* ---- small string helpers (no libc str* on the firmware path) ---- */
@@ -774,58 +784,34 @@ static bool r_crc_matches(const rd_t *r)
     return (r->crc ^ CONFIG_CRC_INIT) == stored;
 }
 
-config_rec_status_t config_record_check(const config_src_t *src, uint32_t *seq)
+/* One streamed pass over a record. s NULL: checks header, CRC and entry
+ * structure only. Otherwise also applies each in-range field onto the
+ * defaults in *s (an out-of-range one keeps its default: field-by-field
+ * salvage) and runs the cross checks. */
+static config_rec_status_t record_pass(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
+                                       size_t blob_cap, uint32_t *seq)
 {
     rd_t r;
     rec_hdr_t h;
+    if (s != NULL) {
+        settings_defaults(s);
+    }
     config_rec_status_t st = r_header(&r, src, &h);
     if (st != CONFIG_REC_OK) {
         return st;
     }
     bool structure_ok = true;
-    while (r_left(&r) > 0u && r.ok) {
-        uint8_t idx;
-        uint16_t len;
-        if (structure_ok && r_entry(&r, h.schema, &idx, &len) != NULL) {
-            r_skip(&r, len);
-        } else {
-            structure_ok = false; /* keep reading for the CRC */
-            r_skip(&r, r_left(&r));
-        }
-    }
-    if (!r_crc_matches(&r)) {
-        return CONFIG_REC_CORRUPT;
-    }
-    if (h.schema == 0u || h.schema > CONFIG_SCHEMA) {
-        return CONFIG_REC_NEWER;
-    }
-    if (!structure_ok) {
-        return CONFIG_REC_CORRUPT;
-    }
-    *seq = h.seq;
-    return CONFIG_REC_OK;
-}
-
-/* Second pass: applies the fields of an intact record onto defaults. */
-static config_rec_status_t apply_record(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
-                                        size_t blob_cap)
-{
-    rd_t r;
-    rec_hdr_t h;
-    settings_defaults(s);
-    if (r_header(&r, src, &h) != CONFIG_REC_OK) {
-        return CONFIG_REC_CORRUPT;
-    }
     bool range = false;
     while (r_left(&r) > 0u && r.ok) {
         uint8_t e;
         uint16_t len;
-        const config_key_t *k = r_entry(&r, h.schema, &e, &len);
+        const config_key_t *k = structure_ok ? r_entry(&r, h.schema, &e, &len) : NULL;
         if (k == NULL) {
-            settings_defaults(s);
-            return CONFIG_REC_CORRUPT;
-        }
-        if (k->type == CFG_T_TEXT) {
+            structure_ok = false; /* keep reading for the CRC */
+            r_skip(&r, r_left(&r));
+        } else if (s == NULL) {
+            r_skip(&r, len);
+        } else if (k->type == CFG_T_TEXT) {
             char t[12] = {0};
             for (uint16_t i = 0; i < len; i++) {
                 t[i] = (char)r_byte(&r);
@@ -833,19 +819,19 @@ static config_rec_status_t apply_record(const config_src_t *src, settings_t *s, 
             if (text_ok(t, k)) {
                 memcpy((uint8_t *)s + k->offset, t, sizeof(t));
             } else {
-                range = true; /* left at its default (field by field) */
+                range = true; /* left at its default */
             }
         } else if (k->type == CFG_T_BLOB) {
             const uint8_t *p = NULL;
-            if (len >= (uint16_t)k->min && blob_buf != NULL && len <= blob_cap) {
+            if (len < (uint16_t)k->min) {
+                r_skip(&r, len);
+            } else if (blob_buf != NULL && len <= blob_cap) {
                 for (uint16_t i = 0; i < len; i++) {
                     blob_buf[i] = r_byte(&r);
                 }
                 p = blob_buf;
-            } else if (len >= (uint16_t)k->min && blob_buf == NULL && src->map != NULL) {
-                p = src->map(src, r_tell(&r), len);
-                r_skip(&r, len);
             } else {
+                p = blob_buf == NULL && src->map != NULL ? src->map(src, r_tell(&r), len) : NULL;
                 r_skip(&r, len);
             }
             if (p != NULL) {
@@ -863,17 +849,37 @@ static config_rec_status_t apply_record(const config_src_t *src, settings_t *s, 
             }
         }
     }
-    if (!r_crc_matches(&r)) {
-        settings_defaults(s); /* changed since the first pass */
-        return CONFIG_REC_CORRUPT;
-    }
+    st = CONFIG_REC_OK;
     const char *why = NULL;
-    if (config_validate(s, &why) != SB_OK) {
-        /* A cross-check failed: no field-by-field repair is meaningful. */
-        settings_defaults(s);
+    if (!r_crc_matches(&r)) {
+        st = CONFIG_REC_CORRUPT;
+    } else if (h.schema == 0u || h.schema > CONFIG_SCHEMA) {
+        st = CONFIG_REC_NEWER;
+    } else if (!structure_ok) {
+        st = CONFIG_REC_CORRUPT;
+    } else if (s != NULL && config_validate(s, &why) != SB_OK) {
+        st = CONFIG_REC_RANGE; /* a cross check: no field-by-field repair is meaningful */
+    } else if (range) {
         return CONFIG_REC_RANGE;
     }
-    return range ? CONFIG_REC_RANGE : CONFIG_REC_OK;
+    if (st == CONFIG_REC_OK) {
+        *seq = h.seq;
+    } else if (s != NULL) {
+        settings_defaults(s);
+    }
+    return st;
+}
+
+config_rec_status_t config_record_check(const config_src_t *src, uint32_t *seq)
+{
+    return record_pass(src, NULL, NULL, 0u, seq);
+}
+
+static config_rec_status_t apply_record(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
+                                        size_t blob_cap)
+{
+    uint32_t seq = 0;
+    return record_pass(src, s, blob_buf, blob_cap, &seq);
 }
 
 config_rec_status_t config_record_read(const config_src_t *src, settings_t *s, uint8_t *blob_buf,

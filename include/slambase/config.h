@@ -32,17 +32,16 @@ typedef enum {
     CFG_T_BLOB  /* the GET_BINARY_CONF blob, text as hex */
 } config_type_t;
 
-/* One row of the key table (20 bytes on the MCU). */
+/* One row of the key table (16 bytes on the MCU; names and units are in a
+ * separate table that only host tools link). */
 typedef struct {
-    uint16_t name;        /* offset in the name pool, see config_key_name */
-    uint16_t offset;      /* offsetof(settings_t, ...) of element 0 */
     int32_t min;          /* range, raw units of the field (text: length) */
     int32_t max;
+    uint16_t offset;      /* offsetof(settings_t, ...) of element 0 */
     uint8_t id;           /* stable id in the record (u16 on the wire) */
     uint8_t type;         /* config_type_t */
     uint8_t count;        /* elements (1 = scalar) */
     uint8_t stride;       /* bytes between elements */
-    uint8_t unit;         /* index, see config_key_unit */
     uint8_t since_schema; /* schema that introduced the key */
     int8_t count_key;     /* table index of the key holding the used element count, or -1 */
 } config_key_t;
