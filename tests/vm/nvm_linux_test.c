@@ -1,0 +1,96 @@
+/* SPDX-License-Identifier: MIT */
+/* Linux HAL configuration slots (label unit-linux): the streamed write
+ * (hal_nvm_write_begin/append/finish) in RAM mode and with slot files
+ * (--nvm DIR): the data goes to a temporary file that replaces the slot only
+ * at finish (fsync + rename), so the slot keeps its old content until then
+ * and after a failed write; hal_nvm_map gives the slot's bytes in place.
+ * Exit 0 pass, 1 fail. */
+#include "hal/hal.h"
+#include "hal_linux/hal_linux.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static int g_fail;
+
+#define CHECK(c)                                                          \
+    do {                                                                  \
+        if (!(c)) {                                                       \
+            fprintf(stderr, "FAIL %s:%d: %s\n", __FILE__, __LINE__, #c);  \
+            g_fail = 1;                                                   \
+        }                                                                 \
+    } while (0)
+
+static void write_all(hal_nvm_slot_t slot, const uint8_t *p, size_t n, size_t piece)
+{
+    CHECK(hal_nvm_write_begin(slot) == 0);
+    for (size_t off = 0; off < n; off += piece) {
+        CHECK(hal_nvm_write_append(&p[off], n - off < piece ? n - off : piece) == 0);
+    }
+    CHECK(hal_nvm_write_finish() == 0);
+}
+
+static void streamed(const char *mode)
+{
+    uint8_t rec[300];
+    uint8_t back[310];
+    for (size_t i = 0; i < sizeof(rec); i++) {
+        rec[i] = (uint8_t)(i * 7u + 1u);
+    }
+    write_all(HAL_NVM_SLOT_A, rec, sizeof(rec), 64u);
+    CHECK(hal_nvm_read(HAL_NVM_SLOT_A, 0, back, sizeof(back)) == 0);
+    CHECK(memcmp(back, rec, sizeof(rec)) == 0);
+    CHECK(back[300] == 0xFFu); /* past the record: erased */
+    const uint8_t *m = hal_nvm_map(HAL_NVM_SLOT_A, 10u, 20u);
+    CHECK(m != NULL && memcmp(m, &rec[10], 20u) == 0);
+    CHECK(hal_nvm_map(HAL_NVM_SLOT_A, hal_nvm_slot_size() - 4u, 8u) == NULL);
+    /* one write at a time; the slot keeps the old record until finish */
+    CHECK(hal_nvm_write_begin(HAL_NVM_SLOT_A) == 0);
+    CHECK(hal_nvm_write_begin(HAL_NVM_SLOT_B) != 0);
+    CHECK(hal_nvm_write_append(rec, 5u) == 0);
+    if (strcmp(mode, "file") == 0) {
+        CHECK(hal_nvm_read(HAL_NVM_SLOT_A, 0, back, 20u) == 0);
+        CHECK(memcmp(back, rec, 20u) == 0);
+    }
+    /* too much for the slot: refused, the write fails as a whole */
+    static uint8_t big[70000];
+    CHECK(hal_nvm_write_append(big, sizeof(big)) != 0);
+    CHECK(hal_nvm_write_append(rec, 1u) != 0);
+    CHECK(hal_nvm_write_finish() != 0);
+    CHECK(hal_nvm_write_finish() != 0); /* not open */
+    if (strcmp(mode, "file") == 0) {
+        CHECK(hal_nvm_read(HAL_NVM_SLOT_A, 0, back, sizeof(rec)) == 0);
+        CHECK(memcmp(back, rec, sizeof(rec)) == 0); /* old file intact */
+    }
+    /* the whole-image write still works and goes through the same path */
+    CHECK(hal_nvm_write(HAL_NVM_SLOT_B, rec, 10u) == 0);
+    CHECK(hal_nvm_read(HAL_NVM_SLOT_B, 0, back, 11u) == 0);
+    CHECK(memcmp(back, rec, 10u) == 0 && back[10] == 0xFFu);
+}
+
+int main(void)
+{
+    streamed("ram");
+    char dir[] = "/tmp/sb-nvm-XXXXXX";
+    if (mkdtemp(dir) == NULL) {
+        perror("mkdtemp");
+        return 1;
+    }
+    CHECK(hal_linux_nvm_dir(dir) == 0);
+    streamed("file");
+    char path[300];
+    snprintf(path, sizeof(path), "%s/slot_a.bin", dir);
+    struct stat st;
+    CHECK(stat(path, &st) == 0 && st.st_size == 300);
+    snprintf(path, sizeof(path), "%s/slot_a.bin.tmp", dir);
+    CHECK(stat(path, &st) != 0); /* a failed write leaves no temporary file */
+    snprintf(path, sizeof(path), "rm -rf %s", dir);
+    if (system(path) != 0) {
+        fprintf(stderr, "warning: could not remove %s\n", dir);
+    }
+    printf(g_fail ? "FAIL\n" : "PASS\n");
+    return g_fail;
+}
