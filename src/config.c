@@ -851,11 +851,10 @@ static config_rec_status_t record_pass(const config_src_t *src, settings_t *s, u
     }
     st = CONFIG_REC_OK;
     const char *why = NULL;
-    if (!r_crc_matches(&r)) {
-        st = CONFIG_REC_CORRUPT;
-    } else if (h.schema == 0u || h.schema > CONFIG_SCHEMA) {
-        st = CONFIG_REC_NEWER;
-    } else if (!structure_ok) {
+    bool crc_ok = r_crc_matches(&r);
+    if (crc_ok && (h.schema == 0u || h.schema > CONFIG_SCHEMA)) {
+        st = CONFIG_REC_NEWER; /* intact, but not ours to read */
+    } else if (!crc_ok || !structure_ok) {
         st = CONFIG_REC_CORRUPT;
     } else if (s != NULL && config_validate(s, &why) != SB_OK) {
         st = CONFIG_REC_RANGE; /* a cross check: no field-by-field repair is meaningful */
@@ -1284,7 +1283,8 @@ static const char *check_hex(const char *t, size_t n, size_t have)
 static void put_hex(uint8_t *dst, const char *t, size_t n)
 {
     for (size_t i = 0; i + 1u < n; i += 2u) {
-        dst[i / 2u] = (uint8_t)((hexval(t[i]) << 4) | hexval(t[i + 1u]));
+        /* the digits were checked by check_hex */
+        dst[i / 2u] = (uint8_t)(((unsigned)hexval(t[i]) << 4) | (unsigned)hexval(t[i + 1u]));
     }
 }
 
