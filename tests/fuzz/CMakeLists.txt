@@ -4,7 +4,7 @@
 # replay_main.c, run by CTest over the committed corpus/<t>/ and the seeds
 # generated from frames.tsv (label fuzz-replay). With SB_FUZZ=ON (clang):
 # fuzz_<t>, the target linked with libFuzzer.
-set(SB_FUZZ_TARGETS frame msg app)
+set(SB_FUZZ_TARGETS frame msg app config)
 set(SB_FUZZ_VECTORS "${SB_SHARED_DIR}/vectors/frames.tsv")
 set(SB_FUZZ_SEEDS "${CMAKE_CURRENT_BINARY_DIR}/seeds")
 
