@@ -341,17 +341,31 @@ int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, const char *const argv[]
                        "export FILE|import FILE, identity, diag, restart");
     }
     if (strcmp(argv[0], "identity") == 0) {
-        int rc = svc_call(l, SVC_IDENTITY, NULL, 0, body, sizeof(body), NULL);
+        size_t n = 0;
+        int rc = svc_call(l, SVC_IDENTITY, NULL, 0, body, sizeof(body), &n);
         if (rc != BC_EXIT_OK) {
             return rc;
         }
-        for (char *line = strtok(body, "\n"); line != NULL; line = strtok(NULL, "\n")) {
-            char *eq = strchr(line, '=');
-            if (eq != NULL) {
-                *eq = '\0';
-                bc_out_str(o, line, eq + 1);
-            }
+        /* binary (docs/service.md): u16 hw, 3 x u32 serial, u8 source,
+         * u32 seq, u8 model length, model, firmware text */
+        const uint8_t *b = (const uint8_t *)body;
+        size_t ml = n >= 20u ? b[19] : 0u;
+        if (n < 20u || 20u + ml > n) {
+            return bc_fail(BC_EXIT_MALFORMED, "malformed", "short IDENTITY answer");
         }
+        char text[96];
+        snprintf(text, sizeof(text), "%.*s", (int)ml, (const char *)&b[20]);
+        bc_out_str(o, "model", text);
+        snprintf(text, sizeof(text), "%.*s", (int)(n - 20u - ml), (const char *)&b[20u + ml]);
+        bc_out_str(o, "firmware", text);
+        snprintf(text, sizeof(text), "0x%04X", (unsigned)(b[0] | (b[1] << 8)));
+        bc_out_str(o, "hw_version", text);
+        snprintf(text, sizeof(text), "%08X-%08X-%08X", (unsigned)le32(&body[2]),
+                 (unsigned)le32(&body[6]), (unsigned)le32(&body[10]));
+        bc_out_str(o, "serial", text);
+        bc_out_str(o, "config", b[14] != 0u ? "defaults" : "stored");
+        snprintf(text, sizeof(text), "%u", (unsigned)le32(&body[15]));
+        bc_out_str(o, "config_seq", text);
         return BC_EXIT_OK;
     }
     if (strcmp(argv[0], "diag") == 0) {

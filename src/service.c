@@ -17,61 +17,6 @@ void service_init(service_t *sv, const settings_t *running, service_commit_fn co
     sv->commit_ctx = ctx;
 }
 
-/* ---- bounded text building ---- */
-
-typedef struct {
-    char *p;
-    size_t cap; /* bytes of p, NUL included */
-    size_t n;
-} tb_t;
-
-static void tb_str(tb_t *b, const char *s)
-{
-    while (*s != '\0' && b->n + 1u < b->cap) {
-        b->p[b->n++] = *s++;
-    }
-    b->p[b->n] = '\0';
-}
-
-static void tb_dec(tb_t *b, uint32_t v)
-{
-    char tmp[11];
-    size_t n = sizeof(tmp) - 1u;
-    tmp[n] = '\0';
-    do {
-        tmp[--n] = (char)('0' + v % 10u);
-        v /= 10u;
-    } while (v != 0u);
-    tb_str(b, &tmp[n]);
-}
-
-/* digits hex digits of v, upper case */
-static void tb_hex(tb_t *b, uint32_t v, unsigned digits)
-{
-    static const char hx[] = "0123456789ABCDEF";
-    char tmp[9];
-    for (unsigned i = 0; i < digits; i++) {
-        tmp[i] = hx[(v >> (4u * (digits - 1u - i))) & 15u];
-    }
-    tmp[digits] = '\0';
-    tb_str(b, tmp);
-}
-
-static size_t text_len(const char *s)
-{
-    size_t n = 0;
-    while (s[n] != '\0') {
-        n++;
-    }
-    return n;
-}
-
-/* The answer body is already at out[4]: a NUL-terminated text. */
-static size_t ans_body_text(uint8_t *out, size_t cap)
-{
-    return frame_finish_answer(out, cap, FRAME_CMD_ANS, text_len((const char *)&out[4]));
-}
-
 static size_t ans_empty(uint8_t *out, size_t cap)
 {
     return frame_finish_answer(out, cap, FRAME_CMD_ANS, 0u);
@@ -229,26 +174,28 @@ static size_t do_set(service_t *sv, const uint8_t *pl, size_t n, uint8_t *out, s
     return ans_empty(out, cap);
 }
 
+/* IDENTITY (CF-6): u16 hw_version, 3 x u32 serial, u8 config source
+ * (0 stored, 1 defaults), u32 config_seq, u8 model length, the model, then
+ * the firmware version text up to the end. */
 static size_t do_identity(const service_t *sv, const core_t *c, uint8_t *out, size_t cap)
 {
-    tb_t b = {(char *)&out[4], FRAME_ANS_BODY_MAX + 1u, 0};
-    char model[12];
-    memcpy(model, c->cfg.model, sizeof(model));
-    model[11] = '\0';
-    tb_str(&b, "model=");
-    tb_str(&b, model);
-    tb_str(&b, "\nfirmware=" SB_FW_TEXT "\nhw_version=0x");
-    tb_hex(&b, c->cfg.hw_version, 4u);
-    tb_str(&b, "\nserial=");
+    static const char k_fw[] = SB_FW_TEXT;
+    uint8_t *b = &out[4];
+    b[0] = (uint8_t)(c->cfg.hw_version & 0xFFu);
+    b[1] = (uint8_t)(c->cfg.hw_version >> 8);
     for (unsigned i = 0; i < 3u; i++) {
-        tb_hex(&b, c->serial[i], 8u);
-        tb_str(&b, i < 2u ? "-" : "");
+        put_u32le(&b[2u + 4u * i], c->serial[i]);
     }
-    tb_str(&b, "\nconfig=");
-    tb_str(&b, sv->config_defaults ? "defaults" : "stored");
-    tb_str(&b, "\nconfig_seq=");
-    tb_dec(&b, sv->config_seq);
-    return ans_body_text(out, cap);
+    b[14] = sv->config_defaults ? 1u : 0u;
+    put_u32le(&b[15], sv->config_seq);
+    size_t m = 0;
+    while (m < 11u && c->cfg.model[m] != '\0') {
+        b[20u + m] = (uint8_t)c->cfg.model[m];
+        m++;
+    }
+    b[19] = (uint8_t)m;
+    memcpy(&b[20u + m], k_fw, sizeof(k_fw) - 1u);
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS, 20u + m + sizeof(k_fw) - 1u);
 }
 
 size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,

@@ -743,9 +743,19 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     hal_stub_reset();
     boot_from_nvm();
     uint8_t a[600];
+    size_t n = 0;
+    /* IDENTITY in binary: hw_version, serial, config source and sequence, model, firmware */
+    n = svc(SVC_CMD_IDENTITY, NULL, 0u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    assert_int_equal(a[4] | (a[5] << 8), 0x0100);
+    assert_int_equal(a[6] | (a[7] << 8) | (a[8] << 16) | ((uint32_t)a[9] << 24), 0x12345678u);
+    assert_int_equal(a[18], 1); /* erased slots: running on defaults */
+    assert_int_equal(a[23], 4); /* model length */
+    assert_memory_equal(&a[24], "base", 4u);
+    assert_true(n > 5u + 24u); /* then the firmware version text */
     /* LIST 0: u16 id, u8 element of the first item (identity.model) */
     uint8_t idx[2] = {0, 0};
-    size_t n = svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
+    n = svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
     assert_int_equal(n, 5u + 3u);
     assert_int_equal(a[4] | (a[5] << 8), 1);
     assert_int_equal(a[6], 0);

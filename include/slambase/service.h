@@ -11,7 +11,7 @@
 #include "slambase/core.h"
 
 #define SVC_CMD_ECHO 0x01u
-#define SVC_CMD_IDENTITY 0x10u
+#define SVC_CMD_IDENTITY 0x10u     /* -> hw, serial, config source and seq, model, firmware */
 /* Settings travel in binary (docs/service.md): keys by record id and
  * element, values as in config.h; names and text live in the host tools. */
 #define SVC_CMD_CONFIG_LIST 0x20u   /* u16 index -> u16 id, u8 element; empty past the end */
