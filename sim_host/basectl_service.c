@@ -41,9 +41,9 @@ static int svc_call(bc_link_t *l, uint8_t cmd, const void *payload, size_t n, ch
         if (ans.payload_len >= 2u) {
             code = (uint16_t)((unsigned)b[0] | ((unsigned)b[1] << 8));
         }
-        int rl = (int)(ans.payload_len >= 2u ? ans.payload_len - 2u : 0u);
-        return bc_fail(BC_EXIT_ERRANS, frame_err_name(code), "rejected (0x%04X): %.*s", code, rl,
-                       (const char *)&b[2]);
+        /* u16 code, u8 reason (docs/service.md) */
+        const char *why = ans.payload_len >= 3u ? service_why_text(b[2]) : "";
+        return bc_fail(BC_EXIT_ERRANS, frame_err_name(code), "rejected (0x%04X): %s", code, why);
     }
     if (ans.cmd != FRAME_CMD_ANS) {
         return bc_fail(BC_EXIT_MALFORMED, "malformed", "unexpected status 0x%02X", ans.cmd);

@@ -104,7 +104,7 @@ static void load_config(app_t *a, settings_t *s)
     }
 }
 
-static sb_err_t commit_hook(void *ctx, const config_view_t *cfg, const char **why)
+static sb_err_t commit_hook(void *ctx, const config_view_t *cfg, uint8_t *why)
 {
     return app_commit_config((app_t *)ctx, cfg, why);
 }
@@ -132,14 +132,14 @@ static int nvm_verify_sink(void *ctx, const uint8_t *p, size_t n)
     return 0;
 }
 
-sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, const char **why)
+sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, uint8_t *why)
 {
     const motion_t *m = &a->core.motion;
     int32_t lim = APP_STOPPED_MM_S * 65536;
     for (unsigned w = 0; w < 2u; w++) {
         int32_t meas = odom_wheel_speed_mm_s_q16(&a->core.odom, w);
         if (m->wheel_mm_s_q16[w] != 0 || meas >= lim || meas <= -lim) {
-            *why = "wheels must be stopped";
+            *why = CONFIG_WHY_MOVING;
             return SB_ERR_STATE;
         }
     }
@@ -149,7 +149,7 @@ sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, const char **why)
     uint32_t seq = a->seq + 1u;
     size_t n = config_record_write(cfg, seq, NULL, NULL);
     if (n == 0u || n > hal_nvm_slot_size()) {
-        *why = "record does not fit the slot";
+        *why = CONFIG_WHY_NO_FIT;
         return SB_ERR_LENGTH;
     }
     /* Write a slot the firmware does not run on; the other one stays usable
@@ -164,7 +164,7 @@ sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, const char **why)
     ok = hal_nvm_write_finish() == 0 && ok;
     ok = ok && config_record_write(cfg, seq, nvm_verify_sink, &ver) == n;
     if (!ok) {
-        *why = "write or verify failed";
+        *why = CONFIG_WHY_IO;
         return SB_ERR_IO;
     }
     a->active_slot = (uint8_t)target;

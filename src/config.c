@@ -434,28 +434,28 @@ static bool blob_value(cur_r_t *r, const config_view_t *v, int depth, bool is_id
     return r->ok;
 }
 
-sb_err_t config_view_validate(const config_view_t *v, const char **why)
+sb_err_t config_view_validate(const config_view_t *v, uint8_t *why)
 {
     for (unsigned ki = 0; ki < KI_COUNT; ki++) {
         unsigned n = used_count(v, ki);
         for (unsigned e = 0; e < n; e++) {
             if (!in_range(v, ki, e)) {
-                *why = "a value is out of range";
+                *why = CONFIG_WHY_FIELD;
                 return SB_ERR_RANGE;
             }
         }
     }
     if (!baud_allowed(vget(v, KI_71, 0))) {
-        *why = "link.baud: not a supported rate";
+        *why = CONFIG_WHY_BAUD;
         return SB_ERR_RANGE;
     }
     if (vget(v, KI_92, 0) >= vget(v, KI_91, 0)) {
-        *why = "battery.error_pct must be below battery.warn_pct";
+        *why = CONFIG_WHY_BATTERY_PCT;
         return SB_ERR_RANGE;
     }
     for (unsigned i = 0; i + 1u < 11u; i++) {
         if (vget(v, KI_90, i + 1u) <= vget(v, KI_90, i)) {
-            *why = "battery.table_mv must be strictly increasing";
+            *why = CONFIG_WHY_BATTERY_TABLE;
             return SB_ERR_RANGE;
         }
     }
@@ -464,7 +464,7 @@ sb_err_t config_view_validate(const config_view_t *v, const char **why)
     for (unsigned i = 0; i < ns; i++) {
         uint32_t bit = 1u << (vget(v, KI_41, i) & 31u);
         if ((ids & bit) != 0u) {
-            *why = "safety.sensor ids must be unique";
+            *why = CONFIG_WHY_SAFETY_IDS;
             return SB_ERR_RANGE;
         }
         ids |= bit;
@@ -472,27 +472,59 @@ sb_err_t config_view_validate(const config_view_t *v, const char **why)
     uint16_t blen;
     const uint8_t *blob = vblob(v, &blen);
     if (blob == NULL || blen == 0u || blen > FRAME_ANS_BODY_MAX) {
-        *why = "binconf.blob: 1..507 bytes";
+        *why = CONFIG_WHY_BLOB_SIZE;
         return SB_ERR_RANGE;
     }
     cur_r_t r = cur_r_init(blob, blen);
     bool ids_ok = true;
     if (!blob_value(&r, v, 0, false, &ids_ok) || r.left != 0u) {
-        *why = "binconf.blob: malformed tree";
+        *why = CONFIG_WHY_BLOB_TREE;
         return SB_ERR_RANGE;
     }
     if (!ids_ok) {
-        *why = "binconf.blob: a sensor id is not in safety.sensors";
+        *why = CONFIG_WHY_BLOB_IDS;
         return SB_ERR_RANGE;
     }
-    *why = NULL;
+    *why = CONFIG_WHY_NONE;
     return SB_OK;
+}
+
+static const char *const k_why[CONFIG_WHY_COUNT] = {
+    "",
+    "unknown key",
+    "out of range",
+    "text length out of range",
+    "text must be printable ASCII",
+    "blob must be 1..507 bytes",
+    "+= is for binconf.blob only",
+    "a number is 4 bytes",
+    "too many pending changes: commit and restart first",
+    "a value is out of range",
+    "link.baud: not a supported rate",
+    "battery.error_pct must be below battery.warn_pct",
+    "battery.table_mv must be strictly increasing",
+    "safety.sensor ids must be unique",
+    "binconf.blob: 1..507 bytes",
+    "binconf.blob: malformed tree",
+    "binconf.blob: a sensor id is not in safety.sensors",
+    "wheels must be stopped",
+    "record does not fit the slot",
+    "write or verify failed",
+    "no storage",
+};
+
+const char *config_why_text(unsigned why)
+{
+    return why < CONFIG_WHY_COUNT ? k_why[why] : "?";
 }
 
 sb_err_t config_validate(const settings_t *s, const char **why)
 {
     config_view_t v = config_view_of(s);
-    return config_view_validate(&v, why);
+    uint8_t code = CONFIG_WHY_NONE;
+    sb_err_t rc = config_view_validate(&v, &code);
+    *why = rc == SB_OK ? NULL : config_why_text(code);
+    return rc;
 }
 
 /* ---- record writing: streamed through a chunk buffer ---- */
@@ -850,13 +882,14 @@ static config_rec_status_t record_pass(const config_src_t *src, settings_t *s, u
         }
     }
     st = CONFIG_REC_OK;
-    const char *why = NULL;
+    uint8_t why = CONFIG_WHY_NONE;
+    config_view_t view = config_view_of(s);
     bool crc_ok = r_crc_matches(&r);
     if (crc_ok && (h.schema == 0u || h.schema > CONFIG_SCHEMA)) {
         st = CONFIG_REC_NEWER; /* intact, but not ours to read */
     } else if (!crc_ok || !structure_ok) {
         st = CONFIG_REC_CORRUPT;
-    } else if (s != NULL && config_validate(s, &why) != SB_OK) {
+    } else if (s != NULL && config_view_validate(&view, &why) != SB_OK) {
         st = CONFIG_REC_RANGE; /* a cross check: no field-by-field repair is meaningful */
     } else if (range) {
         return CONFIG_REC_RANGE;
@@ -1253,17 +1286,23 @@ static const char *parse_value(const config_key_t *k, const char *t, size_t n, u
 }
 
 /* Text value check for identity.model. */
-static const char *check_text(const config_key_t *k, const char *t, size_t n)
+static uint8_t text_why(const config_key_t *k, const char *t, size_t n)
 {
     if (n < (size_t)k->min || n > (size_t)k->max) {
-        return "text length out of range";
+        return CONFIG_WHY_TEXT_LEN;
     }
     for (size_t i = 0; i < n; i++) {
         if ((uint8_t)t[i] < 0x20u || (uint8_t)t[i] > 0x7Eu) {
-            return "text must be printable ASCII";
+            return CONFIG_WHY_TEXT_CHARS;
         }
     }
-    return NULL;
+    return CONFIG_WHY_NONE;
+}
+
+static sb_err_t why_fail(uint8_t *why, uint8_t reason, sb_err_t rc)
+{
+    *why = reason;
+    return rc;
 }
 
 /* Hex check for the blob: have bytes already there, n hex digits to add. */
@@ -1306,8 +1345,9 @@ sb_err_t config_set_text(config_image_t *img, const char *name, const char *valu
     size_t n = str_len(value);
     const char *bad;
     if (k->type == CFG_T_TEXT) {
-        if ((bad = check_text(k, value, n)) != NULL) {
-            return fail(why, bad, SB_ERR_RANGE);
+        uint8_t tw = text_why(k, value, n);
+        if (tw != CONFIG_WHY_NONE) {
+            return fail(why, config_why_text(tw), SB_ERR_RANGE);
         }
         memset(img->s.model, 0, sizeof(img->s.model));
         memcpy(img->s.model, value, n);
@@ -1400,20 +1440,20 @@ sb_err_t config_view_value(const config_view_t *v, uint16_t id, unsigned elem, s
 }
 
 sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, const uint8_t *val,
-                          size_t n, bool append, const char **why)
+                          size_t n, bool append, uint8_t *why)
 {
     int ki = ki_by_id(id);
     if (ki < 0 || elem >= k_keys[ki].count) {
-        return fail(why, "unknown key", SB_ERR_NOTFOUND);
+        return why_fail(why, CONFIG_WHY_UNKNOWN_KEY, SB_ERR_NOTFOUND);
     }
     const config_key_t *k = &k_keys[ki];
     if (append && k->type != CFG_T_BLOB) {
-        return fail(why, "+= is for binconf.blob only", SB_ERR_RANGE);
+        return why_fail(why, CONFIG_WHY_APPEND, SB_ERR_RANGE);
     }
-    const char *bad;
     if (k->type == CFG_T_TEXT) {
-        if ((bad = check_text(k, (const char *)val, n)) != NULL) {
-            return fail(why, bad, SB_ERR_RANGE);
+        uint8_t bad = text_why(k, (const char *)val, n);
+        if (bad != CONFIG_WHY_NONE) {
+            return why_fail(why, bad, SB_ERR_RANGE);
         }
         memset(st->model, 0, sizeof(st->model));
         memcpy(st->model, val, n);
@@ -1428,7 +1468,7 @@ sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, cons
             have = 0;
         }
         if (have + n < 1u || have + n > FRAME_ANS_BODY_MAX) {
-            return fail(why, "blob must be 1..507 bytes", SB_ERR_RANGE);
+            return why_fail(why, CONFIG_WHY_BLOB_LEN, SB_ERR_RANGE);
         }
         if (have > 0u && cur != st->blob) {
             memcpy(st->blob, cur, have);
@@ -1439,12 +1479,12 @@ sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, cons
         return SB_OK;
     }
     if (n != 4u) {
-        return fail(why, "a number is 4 bytes", SB_ERR_LENGTH);
+        return why_fail(why, CONFIG_WHY_NUMBER_LEN, SB_ERR_LENGTH);
     }
     uint32_t raw = (uint32_t)val[0] | ((uint32_t)val[1] << 8) | ((uint32_t)val[2] << 16) |
                    ((uint32_t)val[3] << 24);
     if (!raw_in_range(k, raw)) {
-        return fail(why, "out of range", SB_ERR_RANGE);
+        return why_fail(why, CONFIG_WHY_RANGE, SB_ERR_RANGE);
     }
     int i = edit_find(st, (unsigned)ki, elem);
     if (raw == raw_get(st->base, k, elem)) {
@@ -1458,7 +1498,7 @@ sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, cons
     }
     if (i < 0) {
         if (st->n >= CONFIG_EDITS_MAX) {
-            return fail(why, "too many pending changes: commit and restart first", SB_ERR_FULL);
+            return why_fail(why, CONFIG_WHY_FULL, SB_ERR_FULL);
         }
         i = st->n++;
         st->key[i] = (uint8_t)ki;
@@ -1567,5 +1607,11 @@ sb_err_t config_stage_set(config_staging_t *st, const char *name, const char *va
     uint8_t val[FRAME_ANS_BODY_MAX];
     size_t n = 0;
     sb_err_t rc = config_value_from_text(k, value, val, sizeof(val), &n, why);
-    return rc != SB_OK ? rc : config_stage_put(st, k->id, e, val, n, append, why);
+    if (rc != SB_OK) {
+        return rc;
+    }
+    uint8_t code = CONFIG_WHY_NONE;
+    rc = config_stage_put(st, k->id, e, val, n, append, &code);
+    *why = rc == SB_OK ? NULL : config_why_text(code);
+    return rc;
 }

@@ -22,16 +22,26 @@ static size_t ans_empty(uint8_t *out, size_t cap)
     return frame_finish_answer(out, cap, FRAME_CMD_ANS, 0u);
 }
 
-static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, const char *why)
+/* ANS_RXERR: u16 code, u8 reason (config_why_t or SVC_WHY_*). */
+static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, uint8_t why)
 {
-    size_t n = 0;
     out[4] = (uint8_t)(code & 0xFFu);
     out[5] = (uint8_t)(code >> 8);
-    while (why != NULL && why[n] != '\0' && n < FRAME_ANS_BODY_MAX - 2u) {
-        out[6u + n] = (uint8_t)why[n]; /* text without NUL: the frame has its length */
-        n++;
+    out[6] = why;
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, 3u);
+}
+
+static const char *const k_svc_why[] = {
+    "index missing",           "malformed arguments",      "code missing",
+    "base-command queue full", "unknown code or bad data", "unknown service command",
+};
+
+const char *service_why_text(unsigned why)
+{
+    if (why >= SVC_WHY_FIRST && why - SVC_WHY_FIRST < SB_ARRAY_LEN(k_svc_why)) {
+        return k_svc_why[why - SVC_WHY_FIRST];
     }
-    return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, n + 2u);
+    return config_why_text(why);
 }
 
 /* ---- DIAG (LK-1, HE-10): u32 counters of the core by offset ---- */
@@ -145,7 +155,7 @@ static size_t do_get(const config_view_t *v, const uint8_t *pl, size_t n, uint8_
                      size_t cap)
 {
     if (n != 3u && n != 5u) {
-        return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "expected id, element [, offset]");
+        return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_BAD_ARGS);
     }
     size_t off = n == 5u ? arg_u16(&pl[3], 2u) : 0u;
     size_t total = 0;
@@ -153,7 +163,7 @@ static size_t do_get(const config_view_t *v, const uint8_t *pl, size_t n, uint8_
     /* the chunk goes straight into the answer body after the u16 total */
     if (config_view_value(v, arg_u16(pl, n), pl[2], off, &out[6], SVC_CHUNK_MAX, &chunk,
                           &total) != SB_OK) {
-        return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown key");
+        return ans_reject(out, cap, SVC_ERR_REJECTED, CONFIG_WHY_UNKNOWN_KEY);
     }
     out[4] = (uint8_t)(total & 0xFFu);
     out[5] = (uint8_t)(total >> 8);
@@ -164,9 +174,9 @@ static size_t do_get(const config_view_t *v, const uint8_t *pl, size_t n, uint8_
 static size_t do_set(service_t *sv, const uint8_t *pl, size_t n, uint8_t *out, size_t cap)
 {
     if (n < 4u) {
-        return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "expected id, element, flags, value");
+        return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_BAD_ARGS);
     }
-    const char *why = NULL;
+    uint8_t why = CONFIG_WHY_NONE;
     if (config_stage_put(&sv->staging, arg_u16(pl, n), pl[2], &pl[4], n - 4u,
                          (pl[3] & SVC_SET_APPEND) != 0u, &why) != SB_OK) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, why);
@@ -221,7 +231,7 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         uint16_t id = 0;
         unsigned elem = 0;
         if (n < 2u) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "index missing");
+            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_INDEX_MISSING);
         }
         if (!config_view_item(&view, arg_u16(pl, n), &id, &elem)) {
             return ans_empty(out, cap);
@@ -239,21 +249,21 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         config_stage_init(&sv->staging, &settings_default);
         return ans_empty(out, cap);
     case SVC_CMD_CONFIG_COMMIT: {
-        const char *why = NULL;
+        uint8_t why = CONFIG_WHY_NONE;
         if (config_view_validate(&view, &why) != SB_OK) {
             return ans_reject(out, cap, SVC_ERR_REJECTED, why);
         }
         if (sv->commit == NULL) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "no storage");
+            return ans_reject(out, cap, SVC_ERR_REJECTED, CONFIG_WHY_NO_STORAGE);
         }
         if (sv->commit(sv->commit_ctx, &view, &why) != SB_OK) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, why != NULL ? why : "write failed");
+            return ans_reject(out, cap, SVC_ERR_REJECTED, why != CONFIG_WHY_NONE ? why : CONFIG_WHY_IO);
         }
         return ans_empty(out, cap);
     }
     case SVC_CMD_DIAG:
         if (n < 2u) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "index missing");
+            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_INDEX_MISSING);
         }
         return frame_finish_answer(out, cap, FRAME_CMD_ANS,
                                    service_diag_item(c, arg_u16(pl, n), &out[4],
@@ -263,18 +273,18 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         return ans_empty(out, cap);
     case SVC_CMD_POST_BASECMD: {
         if (n < 1u) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "code missing");
+            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_CODE_MISSING);
         }
         sb_err_t rc = bq_post(&c->bq, pl[0], n > 1u ? &pl[1] : NULL, n - 1u, now_ms);
         if (rc == SB_ERR_FULL) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "base-command queue full");
+            return ans_reject(out, cap, SVC_ERR_REJECTED, SVC_WHY_QUEUE_FULL);
         }
         if (rc != SB_OK) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown code or bad data");
+            return ans_reject(out, cap, SVC_ERR_REJECTED, SVC_WHY_BAD_BASECMD);
         }
         return ans_empty(out, cap);
     }
     default:
-        return ans_reject(out, cap, FRAME_ERR_NOT_SUPPORT, "unknown service command");
+        return ans_reject(out, cap, FRAME_ERR_NOT_SUPPORT, SVC_WHY_UNKNOWN_CMD);
     }
 }

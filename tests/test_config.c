@@ -380,7 +380,8 @@ static void test_CF_4_power_cut_after_every_byte_leaves_a_valid_record(void **st
                          SB_OK);
         config_view_t v = config_view_staged(&next);
         hal_stub_nvm_cut_after(cut);
-        sb_err_t rc = app_commit_config(&g_fw, &v, &why);
+        uint8_t code = CONFIG_WHY_NONE;
+        sb_err_t rc = app_commit_config(&g_fw, &v, &code);
         boot_from_nvm(); /* the power came back */
         assert_false(g_fw.on_defaults);
         uint16_t t = g_fw.core.cfg.track_mm;
@@ -401,10 +402,11 @@ static void test_CF_4_commit_refused_while_moving(void **state)
     uint8_t out[64];
     (void)fw_xfer(setv, sizeof(setv), out, sizeof(out));
     fw_run(50u);
-    const char *why = NULL;
+    uint8_t why = CONFIG_WHY_NONE;
     config_view_t v = config_view_of(&g_fw.core.cfg);
     assert_int_equal(app_commit_config(&g_fw, &v, &why), SB_ERR_STATE);
-    assert_string_equal(why, "wheels must be stopped");
+    assert_int_equal(why, CONFIG_WHY_MOVING);
+    assert_string_equal(config_why_text(why), "wheels must be stopped");
 }
 
 /* Service frames through HAL_UART_SERVICE. */
@@ -433,7 +435,8 @@ static void test_CF_4_service_set_commit_restart(void **state)
     n = svc(SVC_CMD_CONFIG_SET, set3, sizeof(set3), a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
     assert_int_equal(a[4] | (a[5] << 8), SVC_ERR_REJECTED);
-    assert_memory_equal(&a[6], "out of range", 12u);
+    assert_int_equal(a[6], CONFIG_WHY_RANGE); /* the reason as a code */
+    assert_string_equal(service_why_text(a[6]), "out of range");
     static const uint8_t get_track[] = {10, 0, 0};
     n = svc(SVC_CMD_CONFIG_GET, get_track, sizeof(get_track), a, sizeof(a));
     assert_int_equal(n, 5u + 2u + 4u);
@@ -635,9 +638,11 @@ static void test_CF_4_staging_journal(void **state)
     }
     assert_int_equal(items8, items + 6u * 4u);
     /* cross checks see the edits */
-    assert_int_equal(config_view_validate(&v, &why), SB_OK);
+    uint8_t code = CONFIG_WHY_NONE;
+    assert_int_equal(config_view_validate(&v, &code), SB_OK);
     assert_int_equal(config_stage_set(&st, "battery.error_pct", "30", false, &why), SB_OK);
-    assert_int_equal(config_view_validate(&v, &why), SB_ERR_RANGE);
+    assert_int_equal(config_view_validate(&v, &code), SB_ERR_RANGE);
+    assert_int_equal(code, CONFIG_WHY_BATTERY_PCT);
     assert_int_equal(config_stage_set(&st, "battery.error_pct", "10", false, &why), SB_OK);
     /* the journal is bounded */
     config_stage_init(&st, &g_img.s);
@@ -657,17 +662,19 @@ static void test_CF_4_staging_journal(void **state)
     config_stage_init(&st, &g_img.s);
     uint8_t bytes[400];
     memset(bytes, 0x60, sizeof(bytes)); /* 0x60: an empty value, repeated */
-    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 300u, false, &why), SB_OK);
-    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 207u, true, &why), SB_OK);
+    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 300u, false, &code), SB_OK);
+    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 207u, true, &code), SB_OK);
     assert_int_equal(st.blob_len, 507u);
-    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 1u, true, &why), SB_ERR_RANGE);
-    assert_int_equal(config_stage_put(&st, 10u, 0u, bytes, 4u, true, &why), SB_ERR_RANGE);
-    assert_string_equal(why, "+= is for binconf.blob only");
-    assert_int_equal(config_stage_put(&st, 10u, 0u, bytes, 2u, false, &why), SB_ERR_LENGTH);
-    assert_int_equal(config_stage_put(&st, 999u, 0u, bytes, 4u, false, &why), SB_ERR_NOTFOUND);
-    assert_int_equal(config_stage_put(&st, 1u, 0u, (const uint8_t *)"bot\x01", 4u, false, &why),
+    assert_int_equal(config_stage_put(&st, 110u, 0u, bytes, 1u, true, &code), SB_ERR_RANGE);
+    assert_int_equal(config_stage_put(&st, 10u, 0u, bytes, 4u, true, &code), SB_ERR_RANGE);
+    assert_int_equal(code, CONFIG_WHY_APPEND);
+    assert_string_equal(config_why_text(code), "+= is for binconf.blob only");
+    assert_int_equal(config_stage_put(&st, 10u, 0u, bytes, 2u, false, &code), SB_ERR_LENGTH);
+    assert_int_equal(config_stage_put(&st, 999u, 0u, bytes, 4u, false, &code), SB_ERR_NOTFOUND);
+    assert_int_equal(code, CONFIG_WHY_UNKNOWN_KEY);
+    assert_int_equal(config_stage_put(&st, 1u, 0u, (const uint8_t *)"bot\x01", 4u, false, &code),
                      SB_ERR_RANGE);
-    assert_int_equal(config_stage_put(&st, 1u, 0u, (const uint8_t *)"bot-9", 5u, false, &why), SB_OK);
+    assert_int_equal(config_stage_put(&st, 1u, 0u, (const uint8_t *)"bot-9", 5u, false, &code), SB_OK);
     uint8_t raw[16];
     size_t got = 0;
     assert_int_equal(config_view_value(&v, 1u, 0u, 0u, raw, sizeof(raw), &got, &total), SB_OK);
@@ -700,7 +707,8 @@ static void test_CF_4_commit_never_writes_the_running_slot(void **state)
         snprintf(v, sizeof(v), "%u", 260u + i);
         assert_int_equal(config_stage_set(&st, "geom.track_mm", v, false, &why), SB_OK);
         config_view_t view = config_view_staged(&st);
-        assert_int_equal(app_commit_config(&g_fw, &view, &why), SB_OK);
+        uint8_t code = CONFIG_WHY_NONE;
+        assert_int_equal(app_commit_config(&g_fw, &view, &code), SB_OK);
         assert_int_equal(g_fw.active_slot, 1u);
     }
     uint8_t after[64];
@@ -787,7 +795,7 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     /* COMMIT validates the staged view: this blob is no well-formed tree */
     n = svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
-    assert_memory_equal(&a[6], "binconf.blob: malformed tree", 28u);
+    assert_int_equal(a[6], CONFIG_WHY_BLOB_TREE);
     /* RESET drops the edits */
     n = svc(SVC_CMD_CONFIG_RESET, NULL, 0u, a, sizeof(a));
     n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a));
@@ -800,7 +808,7 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     uint8_t unk[3] = {0xE7, 0x03, 0};
     n = svc(SVC_CMD_CONFIG_GET, unk, 3u, a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), SVC_ERR_REJECTED);
-    assert_memory_equal(&a[6], "unknown key", 11u);
+    assert_int_equal(a[6], CONFIG_WHY_UNKNOWN_KEY);
     (void)n;
 }
 

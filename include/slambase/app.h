@@ -66,7 +66,7 @@ void app_step(app_t *a);
 /* The service COMMIT path (CF-4): streams the record of cfg to a slot this
  * boot does not run on, only while the wheels are commanded to 0 and
  * measure < 5 mm/s, then reads it back chunk by chunk and verifies it.
- * *why explains a refusal. */
-SB_NODISCARD sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, const char **why);
+ * *why gives the reason of a refusal (config_why_t). */
+SB_NODISCARD sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, uint8_t *why);
 
 #endif

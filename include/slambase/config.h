@@ -110,9 +110,40 @@ static inline config_view_t config_view_staged(const config_staging_t *st)
     return v;
 }
 
+/* Why a value or a configuration is refused. The firmware passes codes
+ * (the service link sends them, docs/service.md); host tools print
+ * config_why_text(). */
+typedef enum {
+    CONFIG_WHY_NONE = 0,
+    CONFIG_WHY_UNKNOWN_KEY,    /* "unknown key" */
+    CONFIG_WHY_RANGE,          /* "out of range" */
+    CONFIG_WHY_TEXT_LEN,       /* "text length out of range" */
+    CONFIG_WHY_TEXT_CHARS,     /* "text must be printable ASCII" */
+    CONFIG_WHY_BLOB_LEN,       /* "blob must be 1..507 bytes" */
+    CONFIG_WHY_APPEND,         /* "+= is for binconf.blob only" */
+    CONFIG_WHY_NUMBER_LEN,     /* "a number is 4 bytes" */
+    CONFIG_WHY_FULL,           /* "too many pending changes: commit and restart first" */
+    CONFIG_WHY_FIELD,          /* "a value is out of range" */
+    CONFIG_WHY_BAUD,           /* "link.baud: not a supported rate" */
+    CONFIG_WHY_BATTERY_PCT,    /* "battery.error_pct must be below battery.warn_pct" */
+    CONFIG_WHY_BATTERY_TABLE,  /* "battery.table_mv must be strictly increasing" */
+    CONFIG_WHY_SAFETY_IDS,     /* "safety.sensor ids must be unique" */
+    CONFIG_WHY_BLOB_SIZE,      /* "binconf.blob: 1..507 bytes" */
+    CONFIG_WHY_BLOB_TREE,      /* "binconf.blob: malformed tree" */
+    CONFIG_WHY_BLOB_IDS,       /* "binconf.blob: a sensor id is not in safety.sensors" */
+    CONFIG_WHY_MOVING,         /* "wheels must be stopped" */
+    CONFIG_WHY_NO_FIT,         /* "record does not fit the slot" */
+    CONFIG_WHY_IO,             /* "write or verify failed" */
+    CONFIG_WHY_NO_STORAGE,     /* "no storage" */
+    CONFIG_WHY_COUNT
+} config_why_t;
+
+/* Text of a reason code ("?" when unknown). Host tools only. */
+const char *config_why_text(unsigned why);
+
 /* Range and cross checks of CF-2 on every field. Returns SB_OK, or
- * SB_ERR_RANGE with the first offending key name in *why (static text). */
-SB_NODISCARD sb_err_t config_view_validate(const config_view_t *v, const char **why);
+ * SB_ERR_RANGE with the reason in *why. config_validate gives the text. */
+SB_NODISCARD sb_err_t config_view_validate(const config_view_t *v, uint8_t *why);
 SB_NODISCARD sb_err_t config_validate(const settings_t *s, const char **why);
 
 /* ---- the slot record (CF-1) ---- */
@@ -236,8 +267,7 @@ SB_NODISCARD sb_err_t config_view_value(const config_view_t *v, uint16_t id, uns
  * bytes to the blob. On error *why says why and nothing changes;
  * SB_ERR_FULL when the journal is full. */
 SB_NODISCARD sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem,
-                                       const uint8_t *val, size_t n, bool append,
-                                       const char **why);
+                                       const uint8_t *val, size_t n, bool append, uint8_t *why);
 
 /* Host side: name -> key and element (NULL if unknown); key and element ->
  * name; value bytes <-> text. from_text only checks that a number fits 32

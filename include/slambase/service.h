@@ -23,12 +23,28 @@
 #define SVC_CMD_RESTART 0x30u       /* answer, then restart with the stored config */
 #define SVC_CMD_POST_BASECMD 0x40u  /* u8 code [data] -> queued for POLL_BASE_CMD (BQ-1) */
 
-#define SVC_ERR_REJECTED 0x8002u /* with a reason text */
+#define SVC_ERR_REJECTED 0x8002u /* with a reason code */
 #define SVC_CHUNK_MAX 400u
 #define SVC_SET_APPEND 0x01u /* CONFIG_SET flag: append the bytes to binconf.blob */
 
+/* Reasons of service-level refusals, after the config ones (config_why_t);
+ * ANS_RXERR carries u16 code, u8 reason. */
+#define SVC_WHY_FIRST 32u
+enum {
+    SVC_WHY_INDEX_MISSING = SVC_WHY_FIRST, /* "index missing" */
+    SVC_WHY_BAD_ARGS,                      /* "malformed arguments" */
+    SVC_WHY_CODE_MISSING,                  /* "code missing" */
+    SVC_WHY_QUEUE_FULL,                    /* "base-command queue full" */
+    SVC_WHY_BAD_BASECMD,                   /* "unknown code or bad data" */
+    SVC_WHY_UNKNOWN_CMD                    /* "unknown service command" */
+};
+_Static_assert(CONFIG_WHY_COUNT <= SVC_WHY_FIRST, "reason codes do not overlap");
+
+/* Text of any reason code, config ones included (host tools). */
+const char *service_why_text(unsigned why);
+
 /* Commit hook, provided by the composition root (it owns the NVM). */
-typedef sb_err_t (*service_commit_fn)(void *ctx, const config_view_t *cfg, const char **why);
+typedef sb_err_t (*service_commit_fn)(void *ctx, const config_view_t *cfg, uint8_t *why);
 
 typedef struct {
     config_staging_t staging; /* edits of SET on the running config (or the defaults after RESET) */

@@ -94,7 +94,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     unsigned elem = n > 1u ? rec[1] % (k->count + 1u) : 0u;
     const uint8_t *val = n > 2u ? &rec[2] : rec;
     size_t vn = n > 2u ? n - 2u : 0u;
-    if (config_stage_put(&st, k->id, elem, val, vn, false, &why) == SB_OK) {
+    uint8_t code = CONFIG_WHY_NONE;
+    if (config_stage_put(&st, k->id, elem, val, vn, false, &code) == SB_OK) {
         FZ_CHECK(elem < k->count);
         config_view_t sv = config_view_staged(&st);
         uint8_t out[8];
@@ -102,9 +103,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         size_t total = 0;
         FZ_CHECK(config_view_value(&sv, k->id, elem, 0u, out, sizeof(out), &got, &total) == SB_OK);
         FZ_CHECK(config_record_write(&sv, 1u, NULL, NULL) > 0u);
-        if (config_view_validate(&sv, &why) != SB_OK) {
-            FZ_CHECK(why != NULL); /* a refusal always says why */
+        if (config_view_validate(&sv, &code) != SB_OK) {
+            FZ_CHECK(code != CONFIG_WHY_NONE && code < CONFIG_WHY_COUNT); /* always says why */
         }
+    } else {
+        FZ_CHECK(code != CONFIG_WHY_NONE && code < CONFIG_WHY_COUNT);
     }
     return 0;
 }
