@@ -944,41 +944,29 @@ void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_bu
     for (unsigned i = 0; i < 2u; i++) {
         res->status[i] = config_record_check(&src[i], &seq[i]);
     }
-    /* Intact slots, the newer first (wrap-safe: (int32_t)(a - b) > 0). */
-    int order[2] = {-1, -1};
-    unsigned n = 0;
-    for (unsigned i = 0; i < 2u; i++) {
-        if (res->status[i] == CONFIG_REC_OK) {
-            order[n++] = (int)i;
-        }
-    }
-    if (n == 2u && (int32_t)(seq[1] - seq[0]) > 0) {
-        order[0] = 1;
-        order[1] = 0;
-    }
+    /* The newer intact slot first (wrap-safe: (int32_t)(a - b) > 0). */
+    unsigned first = res->status[1] == CONFIG_REC_OK &&
+                             (res->status[0] != CONFIG_REC_OK || (int32_t)(seq[1] - seq[0]) > 0)
+                         ? 1u
+                         : 0u;
     int pick = -1;
-    for (unsigned j = 0; j < n && pick < 0; j++) {
-        unsigned i = (unsigned)order[j];
-        res->status[i] = apply_record(&src[i], s, blob_buf, blob_cap);
+    for (unsigned j = 0; j < 2u && pick < 0; j++) {
+        unsigned i = j == 0u ? first : 1u - first;
         if (res->status[i] == CONFIG_REC_OK) {
-            pick = (int)i;
+            res->status[i] = apply_record(&src[i], s, blob_buf, blob_cap);
+            pick = res->status[i] == CONFIG_REC_OK ? (int)i : -1;
         }
     }
     if (pick < 0) {
         /* No valid slot: the newest intact one field by field (CF-2). */
-        for (unsigned j = 0; j < n && pick < 0; j++) {
-            unsigned i = (unsigned)order[j];
-            if (res->status[i] == CONFIG_REC_RANGE) {
-                pick = (int)i;
-                if (j + 1u < n) {
-                    (void)apply_record(&src[i], s, blob_buf, blob_cap); /* s holds the older */
-                }
-            }
+        pick = res->status[first] == CONFIG_REC_RANGE
+                   ? (int)first
+                   : (res->status[1u - first] == CONFIG_REC_RANGE ? (int)(1u - first) : -1);
+        if (pick < 0) {
+            settings_defaults(s);
+            return;
         }
-    }
-    if (pick < 0) {
-        settings_defaults(s);
-        return;
+        (void)apply_record(&src[pick], s, blob_buf, blob_cap); /* s may hold the other one */
     }
     res->slot = (uint8_t)pick;
     res->seq = seq[pick];

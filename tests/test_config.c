@@ -812,6 +812,45 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     (void)n;
 }
 
+static void test_CF_2_load_prefers_valid_then_newest_salvage(void **state)
+{
+    (void)state;
+    const char *why = NULL;
+    /* slot A: valid, seq 5, track 300; slot B: out of range, seq 6, track 250 */
+    config_image_defaults(&g_img);
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "300", &why), SB_OK);
+    size_t na = config_record_encode(&g_img, 5u, g_rec, sizeof(g_rec));
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "250", &why), SB_OK);
+    g_img.s.radius_mm = 5; /* out of range */
+    size_t nb = config_record_encode(&g_img, 6u, g_rec2, sizeof(g_rec2));
+    config_load_result_t res;
+    config_load(g_rec, na, g_rec2, nb, &g_out, &res);
+    assert_true(res.valid);
+    assert_int_equal(res.slot, 0);
+    assert_int_equal(g_out.s.track_mm, 300u);
+    assert_int_equal(res.status[1], CONFIG_REC_RANGE);
+    /* both out of range: the newer one, field by field */
+    config_image_defaults(&g_img);
+    assert_int_equal(config_set_text(&g_img, "geom.track_mm", "300", &why), SB_OK);
+    g_img.s.radius_mm = 5;
+    na = config_record_encode(&g_img, 5u, g_rec, sizeof(g_rec));
+    config_load(g_rec, na, g_rec2, nb, &g_out, &res);
+    assert_false(res.valid);
+    assert_true(res.salvaged);
+    assert_int_equal(res.slot, 1);
+    assert_int_equal(g_out.s.track_mm, 250u);
+    assert_int_equal(g_out.s.radius_mm, 180u);
+    /* the same with the newer one in slot A */
+    config_load(g_rec2, nb, g_rec, na, &g_out, &res);
+    assert_int_equal(res.slot, 0);
+    assert_int_equal(g_out.s.track_mm, 250u);
+    /* nothing intact: defaults */
+    g_rec[20] ^= 1u;
+    config_load(g_rec, na, NULL, 0u, &g_out, &res);
+    assert_false(res.valid || res.salvaged);
+    assert_int_equal(g_out.s.track_mm, 236u);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -831,6 +870,7 @@ int main(void)
         cmocka_unit_test(test_CF_4_service_set_commit_restart),
         cmocka_unit_test(test_LK_1_diag_counters_on_service_link),
         cmocka_unit_test(test_CF_1_crc32_streamed_in_pieces),
+        cmocka_unit_test(test_CF_2_load_prefers_valid_then_newest_salvage),
         cmocka_unit_test(test_CF_2_record_read_in_chunks_blob_in_place),
         cmocka_unit_test(test_CF_1_record_streamed_equals_buffer),
         cmocka_unit_test(test_CF_4_staging_journal),
