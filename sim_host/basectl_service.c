@@ -4,15 +4,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define SVC_IDENTITY 0x10u
-#define SVC_LIST 0x20u
-#define SVC_GET 0x21u
-#define SVC_SET 0x22u
-#define SVC_RESET 0x23u
-#define SVC_COMMIT 0x24u
-#define SVC_DIAG 0x25u
-#define SVC_RESTART 0x30u
-#define SVC_CHUNK 400u
+#include "slambase/config.h"
+#include "slambase/service.h"
+
+#define SVC_IDENTITY SVC_CMD_IDENTITY
+#define SVC_LIST SVC_CMD_CONFIG_LIST
+#define SVC_GET SVC_CMD_CONFIG_GET
+#define SVC_SET SVC_CMD_CONFIG_SET
+#define SVC_RESET SVC_CMD_CONFIG_RESET
+#define SVC_COMMIT SVC_CMD_CONFIG_COMMIT
+#define SVC_DIAG SVC_CMD_DIAG
+#define SVC_RESTART SVC_CMD_RESTART
+#define SVC_CHUNK SVC_CHUNK_MAX
 
 /* One service request; on ANS the body is copied into body (NUL-terminated).
  * An ANS_RXERR answer records BC_EXIT_ERRANS with the reason text. */
@@ -38,9 +41,9 @@ static int svc_call(bc_link_t *l, uint8_t cmd, const void *payload, size_t n, ch
         if (ans.payload_len >= 2u) {
             code = (uint16_t)((unsigned)b[0] | ((unsigned)b[1] << 8));
         }
-        int rl = (int)(ans.payload_len >= 2u ? ans.payload_len - 2u : 0u);
-        return bc_fail(BC_EXIT_ERRANS, frame_err_name(code), "rejected (0x%04X): %.*s", code, rl,
-                       (const char *)&b[2]);
+        /* u16 code, u8 reason (docs/service.md) */
+        const char *why = ans.payload_len >= 3u ? service_why_text(b[2]) : "";
+        return bc_fail(BC_EXIT_ERRANS, frame_err_name(code), "rejected (0x%04X): %s", code, why);
     }
     if (ans.cmd != FRAME_CMD_ANS) {
         return bc_fail(BC_EXIT_MALFORMED, "malformed", "unexpected status 0x%02X", ans.cmd);
@@ -54,17 +57,29 @@ static int svc_call(bc_link_t *l, uint8_t cmd, const void *payload, size_t n, ch
     return BC_EXIT_OK;
 }
 
-static int cfg_get(bc_link_t *l, const char *key, char *out, size_t cap)
+/* Settings go in binary (docs/service.md): the key table of this build
+ * (src/config.c) maps names to record ids and converts the values. */
+static const config_key_t *key_of(const char *name, unsigned *elem)
+{
+    const config_key_t *k = config_key_lookup(name, elem);
+    if (k == NULL) {
+        (void)bc_fail(BC_EXIT_USAGE, "usage", "unknown key '%s'", name);
+    }
+    return k;
+}
+
+/* The value bytes of (id, elem), read in chunks, into val (cap bytes). */
+static int cfg_get_raw(bc_link_t *l, uint16_t id, unsigned elem, uint8_t *val, size_t cap,
+                       size_t *len)
 {
     size_t total = 0;
     size_t got = 0;
-    out[0] = '\0';
     do {
-        char arg[128];
-        snprintf(arg, sizeof(arg), "%s@%zu", key, got);
+        uint8_t arg[5] = {(uint8_t)id, (uint8_t)(id >> 8), (uint8_t)elem, (uint8_t)got,
+                          (uint8_t)(got >> 8)};
         char body[FRAME_MAX_SIZE];
         size_t n = 0;
-        int rc = svc_call(l, SVC_GET, arg, strlen(arg), body, sizeof(body), &n);
+        int rc = svc_call(l, SVC_GET, arg, sizeof(arg), body, sizeof(body), &n);
         if (rc != BC_EXIT_OK) {
             return rc;
         }
@@ -73,44 +88,74 @@ static int cfg_get(bc_link_t *l, const char *key, char *out, size_t cap)
         }
         total = (size_t)((uint8_t)body[0] | ((uint8_t)body[1] << 8));
         size_t chunk = n - 2u;
-        if (got + chunk + 1u > cap || (chunk == 0u && got < total)) {
+        if (got + chunk > cap || (chunk == 0u && got < total)) {
             return bc_fail(BC_EXIT_MALFORMED, "malformed", "value does not fit");
         }
-        memcpy(&out[got], &body[2], chunk);
+        memcpy(&val[got], &body[2], chunk);
         got += chunk;
-        out[got] = '\0';
     } while (got < total);
+    *len = got;
     return BC_EXIT_OK;
+}
+
+static int cfg_get_key(bc_link_t *l, const config_key_t *k, unsigned elem, char *out, size_t cap)
+{
+    uint8_t val[FRAME_ANS_BODY_MAX + 8u];
+    size_t n = 0;
+    int rc = cfg_get_raw(l, k->id, elem, val, sizeof(val), &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    if (config_value_to_text(k, val, n, out, cap) != SB_OK) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad value of key %u", (unsigned)k->id);
+    }
+    return BC_EXIT_OK;
+}
+
+static int cfg_get(bc_link_t *l, const char *key, char *out, size_t cap)
+{
+    unsigned elem = 0;
+    const config_key_t *k = key_of(key, &elem);
+    return k == NULL ? BC_EXIT_USAGE : cfg_get_key(l, k, elem, out, cap);
 }
 
 static int cfg_set(bc_link_t *l, const char *key, const char *value)
 {
-    char body[64];
-    size_t vlen = strlen(value);
-    if (strcmp(key, "binconf.blob") == 0 && vlen > SVC_CHUNK) {
-        /* long blobs go in chunks: set the first, append the rest */
-        for (size_t off = 0; off < vlen; off += SVC_CHUNK) {
-            char arg[SVC_CHUNK + 32u];
-            size_t k = vlen - off < SVC_CHUNK ? vlen - off : SVC_CHUNK;
-            snprintf(arg, sizeof(arg), "%s%s%.*s", key, off == 0u ? "=" : "+=", (int)k,
-                     &value[off]);
-            int rc = svc_call(l, SVC_SET, arg, strlen(arg), body, sizeof(body), NULL);
-            if (rc != BC_EXIT_OK) {
-                return rc;
-            }
+    unsigned elem = 0;
+    const config_key_t *k = key_of(key, &elem);
+    if (k == NULL) {
+        return BC_EXIT_USAGE;
+    }
+    uint8_t val[FRAME_ANS_BODY_MAX];
+    size_t vlen = 0;
+    const char *why = NULL;
+    if (config_value_from_text(k, value, val, sizeof(val), &vlen, &why) != SB_OK) {
+        return bc_fail(BC_EXIT_USAGE, "usage", "%s = %s: %s", key, value, why);
+    }
+    /* long blobs go in chunks: set the first, append the rest */
+    size_t off = 0;
+    do {
+        uint8_t arg[4u + SVC_CHUNK];
+        size_t k_n = SB_MIN(vlen - off, (size_t)SVC_CHUNK);
+        arg[0] = (uint8_t)k->id;
+        arg[1] = (uint8_t)(k->id >> 8);
+        arg[2] = (uint8_t)elem;
+        arg[3] = (uint8_t)(off == 0u ? 0u : SVC_SET_APPEND);
+        memcpy(&arg[4], &val[off], k_n);
+        char body[64];
+        int rc = svc_call(l, SVC_SET, arg, 4u + k_n, body, sizeof(body), NULL);
+        if (rc != BC_EXIT_OK) {
+            return rc;
         }
-        return BC_EXIT_OK;
-    }
-    char arg[FRAME_LONG_LEN_MAX];
-    if ((size_t)snprintf(arg, sizeof(arg), "%s=%s", key, value) >= sizeof(arg)) {
-        return bc_fail(BC_EXIT_USAGE, "usage", "value too long");
-    }
-    return svc_call(l, SVC_SET, arg, strlen(arg), body, sizeof(body), NULL);
+        off += k_n;
+    } while (off < vlen);
+    return BC_EXIT_OK;
 }
 
 /* Calls fn for every indexed item (LIST or DIAG) until the empty answer. */
-static int walk(bc_link_t *l, uint8_t cmd, int (*fn)(bc_link_t *, bc_out_t *, const char *, FILE *),
-                bc_out_t *o, FILE *f)
+static int walk(bc_link_t *l, uint8_t cmd,
+                int (*fn)(bc_link_t *, bc_out_t *, const char *, size_t, FILE *), bc_out_t *o,
+                FILE *f)
 {
     for (unsigned i = 0; i < 4096u; i++) {
         uint8_t idx[2] = {(uint8_t)i, (uint8_t)(i >> 8)};
@@ -123,7 +168,7 @@ static int walk(bc_link_t *l, uint8_t cmd, int (*fn)(bc_link_t *, bc_out_t *, co
         if (n == 0u) {
             return BC_EXIT_OK;
         }
-        rc = fn(l, o, body, f);
+        rc = fn(l, o, body, n, f);
         if (rc != BC_EXIT_OK) {
             return rc;
         }
@@ -133,13 +178,26 @@ static int walk(bc_link_t *l, uint8_t cmd, int (*fn)(bc_link_t *, bc_out_t *, co
 
 static char g_value[2048];
 
-static int list_item(bc_link_t *l, bc_out_t *o, const char *name, FILE *f)
+/* LIST item: u16 id, u8 element. */
+static int list_item(bc_link_t *l, bc_out_t *o, const char *item, size_t n, FILE *f)
 {
-    int rc = cfg_get(l, name, g_value, sizeof(g_value));
+    if (n != 3u) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad CONFIG_LIST item");
+    }
+    uint16_t id = (uint16_t)((uint8_t)item[0] | ((uint8_t)item[1] << 8));
+    unsigned elem = (uint8_t)item[2];
+    const config_key_t *k = config_key_by_id(id);
+    if (k == NULL) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed",
+                       "key id %u unknown to this basectl (firmware newer?)", (unsigned)id);
+    }
+    char name[64];
+    config_key_item_name(k, elem, name, sizeof(name));
+    int rc = cfg_get_key(l, k, elem, g_value, sizeof(g_value));
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    if (f != NULL && strcmp(name, "binconf.blob") == 0) {
+    if (f != NULL && k->type == CFG_T_BLOB) {
         /* INI-friendly: 64 hex digits per line, continuation lines indented */
         size_t len = strlen(g_value);
         fprintf(f, "%s = %.64s\n", name, g_value);
@@ -154,24 +212,37 @@ static int list_item(bc_link_t *l, bc_out_t *o, const char *name, FILE *f)
     return BC_EXIT_OK;
 }
 
-static int diag_item(bc_link_t *l, bc_out_t *o, const char *item, FILE *f)
+static uint32_t le32(const char *p)
+{
+    return (uint32_t)(uint8_t)p[0] | ((uint32_t)(uint8_t)p[1] << 8) |
+           ((uint32_t)(uint8_t)p[2] << 16) | ((uint32_t)(uint8_t)p[3] << 24);
+}
+
+/* DIAG item (binary, docs/service.md): a counter by index, or a health condition. */
+static int diag_item(bc_link_t *l, bc_out_t *o, const char *item, size_t n, FILE *f)
 {
     (void)l;
     (void)f;
-    const char *eq = strchr(item, '=');
-    if (eq == NULL) {
-        return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad DIAG item '%s'", item);
+    if (n == 6u && (uint8_t)item[0] == SVC_DIAG_COUNTER) {
+        const char *name = service_diag_name((uint8_t)item[1]);
+        char key[32];
+        if (name == NULL) {
+            snprintf(key, sizeof(key), "counter.%u", (unsigned)(uint8_t)item[1]);
+            name = key;
+        }
+        bc_out_int(o, name, (long long)le32(&item[2]));
+        return BC_EXIT_OK;
     }
-    char key[96];
-    snprintf(key, sizeof(key), "%.*s", (int)(eq - item), item);
-    char *end = NULL;
-    long long v = strtoll(eq + 1, &end, 10);
-    if (end != NULL && *end == '\0') {
-        bc_out_int(o, key, v);
-    } else {
-        bc_out_str(o, key, eq + 1);
+    if (n == SVC_DIAG_ITEM_MAX && (uint8_t)item[0] == SVC_DIAG_HEALTH) {
+        char key[32];
+        char val[96];
+        snprintf(key, sizeof(key), "health.%08X", (unsigned)le32(&item[1]));
+        snprintf(val, sizeof(val), "count:%u,first_ms:%u,last_ms:%u%s", (unsigned)le32(&item[5]),
+                 (unsigned)le32(&item[9]), (unsigned)le32(&item[13]), item[17] != 0 ? ",listed" : "");
+        bc_out_str(o, key, val);
+        return BC_EXIT_OK;
     }
-    return BC_EXIT_OK;
+    return bc_fail(BC_EXIT_MALFORMED, "malformed", "bad DIAG item (%zu bytes)", n);
 }
 
 /* import: "name = value" lines; '#' and ';' start comments; [sections]
@@ -270,17 +341,31 @@ int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, const char *const argv[]
                        "export FILE|import FILE, identity, diag, restart");
     }
     if (strcmp(argv[0], "identity") == 0) {
-        int rc = svc_call(l, SVC_IDENTITY, NULL, 0, body, sizeof(body), NULL);
+        size_t n = 0;
+        int rc = svc_call(l, SVC_IDENTITY, NULL, 0, body, sizeof(body), &n);
         if (rc != BC_EXIT_OK) {
             return rc;
         }
-        for (char *line = strtok(body, "\n"); line != NULL; line = strtok(NULL, "\n")) {
-            char *eq = strchr(line, '=');
-            if (eq != NULL) {
-                *eq = '\0';
-                bc_out_str(o, line, eq + 1);
-            }
+        /* binary (docs/service.md): u16 hw, 3 x u32 serial, u8 source,
+         * u32 seq, u8 model length, model, firmware text */
+        const uint8_t *b = (const uint8_t *)body;
+        size_t ml = n >= 20u ? b[19] : 0u;
+        if (n < 20u || 20u + ml > n) {
+            return bc_fail(BC_EXIT_MALFORMED, "malformed", "short IDENTITY answer");
         }
+        char text[96];
+        snprintf(text, sizeof(text), "%.*s", (int)ml, (const char *)&b[20]);
+        bc_out_str(o, "model", text);
+        snprintf(text, sizeof(text), "%.*s", (int)(n - 20u - ml), (const char *)&b[20u + ml]);
+        bc_out_str(o, "firmware", text);
+        snprintf(text, sizeof(text), "0x%04X", (unsigned)(b[0] | (b[1] << 8)));
+        bc_out_str(o, "hw_version", text);
+        snprintf(text, sizeof(text), "%08X-%08X-%08X", (unsigned)le32(&body[2]),
+                 (unsigned)le32(&body[6]), (unsigned)le32(&body[10]));
+        bc_out_str(o, "serial", text);
+        bc_out_str(o, "config", b[14] != 0u ? "defaults" : "stored");
+        snprintf(text, sizeof(text), "%u", (unsigned)le32(&body[15]));
+        bc_out_str(o, "config_seq", text);
         return BC_EXIT_OK;
     }
     if (strcmp(argv[0], "diag") == 0) {

@@ -1,165 +1,145 @@
 /* SPDX-License-Identifier: MIT */
 #include "slambase/service.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #ifndef SB_FW_TEXT
 #define SB_FW_TEXT "0.0.0"
 #endif
 
-void service_init(service_t *sv, const config_image_t *running, service_commit_fn commit,
-                  void *ctx)
+void service_init(service_t *sv, const settings_t *running, service_commit_fn commit, void *ctx)
 {
     memset(sv, 0, sizeof(*sv));
-    config_image_copy(&sv->staging, running);
+    sv->running = running;
+    config_stage_init(&sv->staging, running);
     sv->commit = commit;
     sv->commit_ctx = ctx;
 }
 
-static size_t ans_text(uint8_t *out, size_t cap, const char *text)
+static size_t ans_empty(uint8_t *out, size_t cap)
 {
-    size_t n = strlen(text);
-    if (n > FRAME_ANS_BODY_MAX || cap < n + FRAME_ANS_OVERHEAD) {
-        n = 0;
-    }
-    memcpy(&out[4], text, n);
-    return frame_finish_answer(out, cap, FRAME_CMD_ANS, n);
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS, 0u);
 }
 
-static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, const char *why)
+/* ANS_RXERR: u16 code, u8 reason (config_why_t or SVC_WHY_*). */
+static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, uint8_t why)
 {
-    size_t n = why != NULL ? strlen(why) : 0u;
-    if (n > FRAME_ANS_BODY_MAX - 2u) {
-        n = FRAME_ANS_BODY_MAX - 2u;
-    }
     out[4] = (uint8_t)(code & 0xFFu);
     out[5] = (uint8_t)(code >> 8);
-    for (size_t i = 0; i < n; i++) {
-        out[6u + i] = (uint8_t)why[i]; /* text without NUL: the frame has its length */
-    }
-    return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, n + 2u);
+    out[6] = why;
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, 3u);
 }
 
-static size_t put_dec(char *out, size_t cap, uint32_t v)
-{
-    char tmp[12];
-    size_t n = 0;
-    do {
-        tmp[n++] = (char)('0' + v % 10u);
-        v /= 10u;
-    } while (v != 0u);
-    size_t o = 0;
-    while (n > 0u && o + 1u < cap) {
-        out[o++] = tmp[--n];
-    }
-    out[o] = '\0';
-    return o;
-}
-
-static size_t put_hex32(char *out, size_t cap, uint32_t v)
-{
-    static const char hx[] = "0123456789ABCDEF";
-    size_t o = 0;
-    for (int i = 7; i >= 0 && o + 1u < cap; i--) {
-        out[o++] = hx[(v >> (4 * i)) & 15u];
-    }
-    out[o] = '\0';
-    return o;
-}
-
-/* Appends s to out at *o, bounded. */
-static void cat(char *out, size_t cap, size_t *o, const char *s)
-{
-    while (*s != '\0' && *o + 1u < cap) {
-        out[(*o)++] = *s++;
-    }
-    out[*o] = '\0';
-}
-
-typedef struct {
-    const char *name;
-    uint32_t (*get)(const core_t *c);
-} diag_t;
-
-#define DIAG(fn, expr)                         \
-    static uint32_t fn(const core_t *c)        \
-    {                                          \
-        return (uint32_t)(expr);               \
-    }
-DIAG(d_frames, c->rx.stats.frames_accepted)
-DIAG(d_discarded, c->rx.stats.bytes_discarded)
-DIAG(d_size, c->rx.stats.size_overflows)
-DIAG(d_chk, c->rx.stats.checksum_fails)
-DIAG(d_trunc, c->rx.stats.truncations)
-DIAG(d_cancel, c->rx.stats.errors_cancelled)
-DIAG(d_errsent, c->link.error_frames_sent)
-DIAG(d_qover, c->rx.stats.frames_dropped)
-DIAG(d_loop, c->link.looped_back)
-DIAG(d_answers, c->link.answers_sent)
-DIAG(d_apperr, c->link.app_errors_sent)
-DIAG(d_lat, c->link.max_latency_ms)
-DIAG(d_overrun, c->link.rx_overruns)
-DIAG(d_sessions, c->link.session_resets)
-DIAG(d_wd, c->motion.wd_expiries)
-DIAG(d_live, c->motion.link_expiries)
-DIAG(d_vy, c->motion.vy_ignored)
-DIAG(d_hover, c->health.overflows)
-DIAG(d_bqdrop, c->bq.dropped_full)
-DIAG(d_bqexp, c->bq.expired)
-DIAG(d_events, c->events_seen)
-DIAG(d_evunk, c->events_unknown)
-DIAG(d_rej_l, odom_rejected_total(&c->odom, 0))
-DIAG(d_rej_r, odom_rejected_total(&c->odom, 1))
-
-static const diag_t k_diag[] = {
-    {"link.frames_accepted", d_frames},     {"link.bytes_discarded", d_discarded},
-    {"link.size_overflows", d_size},        {"link.checksum_fails", d_chk},
-    {"link.truncations", d_trunc},          {"link.errors_cancelled", d_cancel},
-    {"link.error_frames_sent", d_errsent},  {"link.queue_overflows", d_qover},
-    {"link.looped_back", d_loop},           {"link.answers_sent", d_answers},
-    {"link.app_errors_sent", d_apperr},     {"link.max_latency_ms", d_lat},
-    {"link.rx_overruns", d_overrun},        {"link.session_resets", d_sessions},
-    {"motion.watchdog_expiries", d_wd},     {"motion.link_expiries", d_live},
-    {"motion.vy_ignored", d_vy},            {"health.overflows", d_hover},
-    {"basecmd.dropped_full", d_bqdrop},     {"basecmd.expired", d_bqexp},
-    {"events.seen", d_events},              {"events.unknown", d_evunk},
-    {"odom.rejected_l", d_rej_l},           {"odom.rejected_r", d_rej_r},
+static const char *const k_svc_why[] = {
+    "index missing",           "malformed arguments",      "code missing",
+    "base-command queue full", "unknown code or bad data", "unknown service command",
 };
 
-bool service_diag_item(const core_t *c, size_t idx, char *out, size_t cap)
+const char *service_why_text(unsigned why)
 {
-    size_t o = 0;
-    out[0] = '\0';
+    if (why >= SVC_WHY_FIRST && why - SVC_WHY_FIRST < SB_ARRAY_LEN(k_svc_why)) {
+        return k_svc_why[why - SVC_WHY_FIRST];
+    }
+    return config_why_text(why);
+}
+
+/* ---- DIAG (LK-1, HE-10): u32 counters of the core by offset ---- */
+
+/* clang-format off */
+#define DIAG_LIST(X) \
+    X(frames, "link.frames_accepted", rx.stats.frames_accepted) \
+    X(discarded, "link.bytes_discarded", rx.stats.bytes_discarded) \
+    X(size, "link.size_overflows", rx.stats.size_overflows) \
+    X(chk, "link.checksum_fails", rx.stats.checksum_fails) \
+    X(trunc, "link.truncations", rx.stats.truncations) \
+    X(cancel, "link.errors_cancelled", rx.stats.errors_cancelled) \
+    X(errsent, "link.error_frames_sent", link.error_frames_sent) \
+    X(qover, "link.queue_overflows", rx.stats.frames_dropped) \
+    X(loop, "link.looped_back", link.looped_back) \
+    X(answers, "link.answers_sent", link.answers_sent) \
+    X(apperr, "link.app_errors_sent", link.app_errors_sent) \
+    X(lat, "link.max_latency_ms", link.max_latency_ms) \
+    X(overrun, "link.rx_overruns", link.rx_overruns) \
+    X(sessions, "link.session_resets", link.session_resets) \
+    X(wd, "motion.watchdog_expiries", motion.wd_expiries) \
+    X(live, "motion.link_expiries", motion.link_expiries) \
+    X(vy, "motion.vy_ignored", motion.vy_ignored) \
+    X(hover, "health.overflows", health.overflows) \
+    X(bqdrop, "basecmd.dropped_full", bq.dropped_full) \
+    X(bqexp, "basecmd.expired", bq.expired) \
+    X(events, "events.seen", events_seen) \
+    X(evunk, "events.unknown", events_unknown) \
+    X(rej_l, "odom.rejected_l", events_seen) \
+    X(rej_r, "odom.rejected_r", events_seen)
+/* clang-format on */
+
+#define DIAG_NAME_FIELD(id, name, field) char id[sizeof(name)];
+struct diag_names {
+    DIAG_LIST(DIAG_NAME_FIELD)
+};
+#define DIAG_NAME_INIT(id, name, field) name,
+static const struct diag_names k_diag_names = {DIAG_LIST(DIAG_NAME_INIT)};
+
+typedef struct {
+    uint16_t name;  /* offset in k_diag_names */
+    uint16_t field; /* offsetof(core_t, ...) of a uint32_t */
+} diag_t;
+
+#define DIAG_ROW(id, name, fld) \
+    {(uint16_t)offsetof(struct diag_names, id), (uint16_t)offsetof(core_t, fld)},
+static const diag_t k_diag[] = {DIAG_LIST(DIAG_ROW)};
+#define DIAG_ODOM_FIRST (SB_ARRAY_LEN(k_diag) - 2u) /* the last two: odom_rejected_total */
+
+_Static_assert(sizeof(core_t) < 65536u, "diag offsets are u16");
+
+static uint32_t diag_value(const core_t *c, size_t idx)
+{
+    if (idx >= DIAG_ODOM_FIRST) {
+        return odom_rejected_total(&c->odom, (unsigned)(idx - DIAG_ODOM_FIRST));
+    }
+    uint32_t v;
+    memcpy(&v, (const uint8_t *)c + k_diag[idx].field, sizeof(v));
+    return v;
+}
+
+const char *service_diag_name(size_t idx)
+{
+    return idx < SB_ARRAY_LEN(k_diag) ? (const char *)&k_diag_names + k_diag[idx].name : NULL;
+}
+
+static void put_u32le(uint8_t *p, uint32_t v)
+{
+    for (unsigned i = 0; i < 4u; i++) {
+        p[i] = (uint8_t)(v >> (8u * i));
+    }
+}
+
+size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap)
+{
+    if (cap < SVC_DIAG_ITEM_MAX) {
+        return 0;
+    }
     if (idx < SB_ARRAY_LEN(k_diag)) {
-        cat(out, cap, &o, k_diag[idx].name);
-        cat(out, cap, &o, "=");
-        char num[12];
-        put_dec(num, sizeof(num), k_diag[idx].get(c));
-        cat(out, cap, &o, num);
-        return true;
+        out[0] = SVC_DIAG_COUNTER;
+        out[1] = (uint8_t)idx;
+        put_u32le(&out[2], diag_value(c, idx));
+        return 6u;
     }
     idx -= SB_ARRAY_LEN(k_diag);
     /* HE-10: occurrence count and first/last raise times per tracked entry. */
     if (idx < c->health.n_conds) {
         const health_cond_t *hc = &c->health.conds[idx];
-        char num[12];
-        cat(out, cap, &o, "health.");
-        put_hex32(num, sizeof(num), health_code(&c->health, (health_cond_id_t)hc->cat,
-                                                hc->instance, (hc_level_t)hc->level));
-        cat(out, cap, &o, num);
-        cat(out, cap, &o, "=count:");
-        put_dec(num, sizeof(num), hc->count);
-        cat(out, cap, &o, num);
-        cat(out, cap, &o, ",first_ms:");
-        put_dec(num, sizeof(num), hc->first_ms);
-        cat(out, cap, &o, num);
-        cat(out, cap, &o, ",last_ms:");
-        put_dec(num, sizeof(num), hc->last_ms);
-        cat(out, cap, &o, num);
-        cat(out, cap, &o, hc->listed ? ",listed" : "");
-        return true;
+        out[0] = SVC_DIAG_HEALTH;
+        put_u32le(&out[1], health_code(&c->health, (health_cond_id_t)hc->cat, hc->instance,
+                                       (hc_level_t)hc->level));
+        put_u32le(&out[5], hc->count);
+        put_u32le(&out[9], hc->first_ms);
+        put_u32le(&out[13], hc->last_ms);
+        out[17] = hc->listed ? 1u : 0u;
+        return SVC_DIAG_ITEM_MAX;
     }
-    return false;
+    return 0;
 }
 
 static uint16_t arg_u16(const uint8_t *p, size_t n)
@@ -170,113 +150,62 @@ static uint16_t arg_u16(const uint8_t *p, size_t n)
     return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
 }
 
-/* Copies the payload as a NUL-terminated string; false if too long or it
- * holds a NUL. */
-static bool arg_text(const uint8_t *p, size_t n, char *out, size_t cap)
+/* CONFIG_GET: u16 id, u8 element [, u16 offset] -> u16 total, value bytes. */
+static size_t do_get(const config_view_t *v, const uint8_t *pl, size_t n, uint8_t *out,
+                     size_t cap)
 {
-    if (n + 1u > cap) {
-        return false;
+    if (n != 3u && n != 5u) {
+        return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_BAD_ARGS);
     }
-    for (size_t i = 0; i < n; i++) {
-        if (p[i] == 0u) {
-            return false;
-        }
-        out[i] = (char)p[i];
+    size_t off = n == 5u ? arg_u16(&pl[3], 2u) : 0u;
+    size_t total = 0;
+    size_t chunk = 0;
+    /* the chunk goes straight into the answer body after the u16 total */
+    if (config_view_value(v, arg_u16(pl, n), pl[2], off, &out[6], SVC_CHUNK_MAX, &chunk,
+                          &total) != SB_OK) {
+        return ans_reject(out, cap, SVC_ERR_REJECTED, CONFIG_WHY_UNKNOWN_KEY);
     }
-    out[n] = '\0';
-    return true;
-}
-
-static size_t do_get(const service_t *sv, const char *arg, uint8_t *out, size_t cap)
-{
-    char name[64];
-    size_t off = 0;
-    const char *at = strchr(arg, '@');
-    size_t nlen = at != NULL ? (size_t)(at - arg) : strlen(arg);
-    if (nlen + 1u > sizeof(name)) {
-        return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown key");
-    }
-    memcpy(name, arg, nlen);
-    name[nlen] = '\0';
-    if (at != NULL) {
-        for (const char *p = at + 1; *p != '\0'; p++) {
-            if (*p < '0' || *p > '9' || off > 100000u) {
-                return ans_reject(out, cap, SVC_ERR_REJECTED, "bad offset");
-            }
-            off = off * 10u + (size_t)(*p - '0');
-        }
-    }
-    static char value[2u * FRAME_ANS_BODY_MAX + 2u];
-    if (config_get_text(&sv->staging, name, value, sizeof(value)) != SB_OK) {
-        return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown key");
-    }
-    size_t total = strlen(value);
-    size_t start = off < total ? off : total;
-    size_t n = SB_MIN(total - start, (size_t)SVC_CHUNK_MAX);
     out[4] = (uint8_t)(total & 0xFFu);
     out[5] = (uint8_t)(total >> 8);
-    memcpy(&out[6], &value[start], n);
-    return frame_finish_answer(out, cap, FRAME_CMD_ANS, n + 2u);
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS, chunk + 2u);
 }
 
-static size_t do_set(service_t *sv, char *arg, uint8_t *out, size_t cap)
+/* CONFIG_SET: u16 id, u8 element, u8 flags (bit 0: append to the blob), value bytes. */
+static size_t do_set(service_t *sv, const uint8_t *pl, size_t n, uint8_t *out, size_t cap)
 {
-    char *eq = strchr(arg, '=');
-    if (eq == NULL) {
-        return ans_reject(out, cap, SVC_ERR_REJECTED, "expected name=value");
+    if (n < 4u) {
+        return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_BAD_ARGS);
     }
-    bool append = eq > arg && eq[-1] == '+';
-    eq[append ? -1 : 0] = '\0';
-    const char *value = eq + 1;
-    const char *why = NULL;
-    sb_err_t rc;
-    if (append) {
-        if (strcmp(arg, "binconf.blob") != 0) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "+= is for binconf.blob only");
-        }
-        static char joined[2u * FRAME_ANS_BODY_MAX + 2u];
-        if (config_get_text(&sv->staging, arg, joined, sizeof(joined)) != SB_OK ||
-            strlen(joined) + strlen(value) + 1u > sizeof(joined)) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "blob must be 1..507 bytes of hex");
-        }
-        size_t jl = strlen(joined);
-        memcpy(&joined[jl], value, strlen(value) + 1u);
-        rc = config_set_text(&sv->staging, arg, joined, &why);
-    } else {
-        rc = config_set_text(&sv->staging, arg, value, &why);
-    }
-    if (rc != SB_OK) {
+    uint8_t why = CONFIG_WHY_NONE;
+    if (config_stage_put(&sv->staging, arg_u16(pl, n), pl[2], &pl[4], n - 4u,
+                         (pl[3] & SVC_SET_APPEND) != 0u, &why) != SB_OK) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, why);
     }
-    return ans_text(out, cap, "");
+    return ans_empty(out, cap);
 }
 
+/* IDENTITY (CF-6): u16 hw_version, 3 x u32 serial, u8 config source
+ * (0 stored, 1 defaults), u32 config_seq, u8 model length, the model, then
+ * the firmware version text up to the end. */
 static size_t do_identity(const service_t *sv, const core_t *c, uint8_t *out, size_t cap)
 {
-    char t[160];
-    size_t o = 0;
-    char num[12];
-    t[0] = '\0';
-    cat(t, sizeof(t), &o, "model=");
-    char model[12];
-    memcpy(model, c->cfg.model, sizeof(model));
-    model[11] = '\0';
-    cat(t, sizeof(t), &o, model);
-    cat(t, sizeof(t), &o, "\nfirmware=" SB_FW_TEXT "\nhw_version=0x");
-    put_hex32(num, sizeof(num), c->cfg.hw_version);
-    cat(t, sizeof(t), &o, &num[4]);
-    cat(t, sizeof(t), &o, "\nserial=");
+    static const char k_fw[] = SB_FW_TEXT;
+    uint8_t *b = &out[4];
+    b[0] = (uint8_t)(c->cfg.hw_version & 0xFFu);
+    b[1] = (uint8_t)(c->cfg.hw_version >> 8);
     for (unsigned i = 0; i < 3u; i++) {
-        put_hex32(num, sizeof(num), c->serial[i]);
-        cat(t, sizeof(t), &o, num);
-        cat(t, sizeof(t), &o, i < 2u ? "-" : "");
+        put_u32le(&b[2u + 4u * i], c->serial[i]);
     }
-    cat(t, sizeof(t), &o, "\nconfig=");
-    cat(t, sizeof(t), &o, sv->config_defaults ? "defaults" : "stored");
-    cat(t, sizeof(t), &o, "\nconfig_seq=");
-    put_dec(num, sizeof(num), sv->config_seq);
-    cat(t, sizeof(t), &o, num);
-    return ans_text(out, cap, t);
+    b[14] = sv->config_defaults ? 1u : 0u;
+    put_u32le(&b[15], sv->config_seq);
+    size_t m = 0;
+    while (m < 11u && c->cfg.model[m] != '\0') {
+        b[20u + m] = (uint8_t)c->cfg.model[m];
+        m++;
+    }
+    b[19] = (uint8_t)m;
+    memcpy(&b[20u + m], k_fw, sizeof(k_fw) - 1u);
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS, 20u + m + sizeof(k_fw) - 1u);
 }
 
 size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,
@@ -287,7 +216,7 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
     }
     const uint8_t *pl = frame_payload(f);
     size_t n = frame_payload_len(f);
-    static char arg[FRAME_LONG_LEN_MAX + 1u];
+    config_view_t view = config_view_staged(&sv->staging);
     switch (f->cmd) {
     case FRAME_CMD_ANS:
     case FRAME_CMD_ANS_RXERR:
@@ -299,68 +228,63 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
     case SVC_CMD_IDENTITY:
         return do_identity(sv, c, out, cap);
     case SVC_CMD_CONFIG_LIST: {
-        char name[64];
+        uint16_t id = 0;
+        unsigned elem = 0;
         if (n < 2u) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "index missing");
+            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_INDEX_MISSING);
         }
-        if (!config_item_name(&sv->staging, arg_u16(pl, n), name, sizeof(name))) {
-            return ans_text(out, cap, "");
+        if (!config_view_item(&view, arg_u16(pl, n), &id, &elem)) {
+            return ans_empty(out, cap);
         }
-        return ans_text(out, cap, name);
+        out[4] = (uint8_t)(id & 0xFFu);
+        out[5] = (uint8_t)(id >> 8);
+        out[6] = (uint8_t)elem;
+        return frame_finish_answer(out, cap, FRAME_CMD_ANS, 3u);
     }
     case SVC_CMD_CONFIG_GET:
-        if (!arg_text(pl, n, arg, sizeof(arg))) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "bad name");
-        }
-        return do_get(sv, arg, out, cap);
+        return do_get(&view, pl, n, out, cap);
     case SVC_CMD_CONFIG_SET:
-        if (!arg_text(pl, n, arg, sizeof(arg))) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "bad argument");
-        }
-        return do_set(sv, arg, out, cap);
+        return do_set(sv, pl, n, out, cap);
     case SVC_CMD_CONFIG_RESET:
-        config_image_defaults(&sv->staging);
-        return ans_text(out, cap, "");
+        config_stage_init(&sv->staging, &settings_default);
+        return ans_empty(out, cap);
     case SVC_CMD_CONFIG_COMMIT: {
-        const char *why = NULL;
-        if (config_validate(&sv->staging.s, &why) != SB_OK) {
+        uint8_t why = CONFIG_WHY_NONE;
+        if (config_view_validate(&view, &why) != SB_OK) {
             return ans_reject(out, cap, SVC_ERR_REJECTED, why);
         }
         if (sv->commit == NULL) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "no storage");
+            return ans_reject(out, cap, SVC_ERR_REJECTED, CONFIG_WHY_NO_STORAGE);
         }
-        if (sv->commit(sv->commit_ctx, &sv->staging, &why) != SB_OK) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, why != NULL ? why : "write failed");
+        if (sv->commit(sv->commit_ctx, &view, &why) != SB_OK) {
+            return ans_reject(out, cap, SVC_ERR_REJECTED, why != CONFIG_WHY_NONE ? why : CONFIG_WHY_IO);
         }
-        return ans_text(out, cap, "");
+        return ans_empty(out, cap);
     }
-    case SVC_CMD_DIAG: {
-        char item[96];
+    case SVC_CMD_DIAG:
         if (n < 2u) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "index missing");
+            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_INDEX_MISSING);
         }
-        if (!service_diag_item(c, arg_u16(pl, n), item, sizeof(item))) {
-            return ans_text(out, cap, "");
-        }
-        return ans_text(out, cap, item);
-    }
+        return frame_finish_answer(out, cap, FRAME_CMD_ANS,
+                                   service_diag_item(c, arg_u16(pl, n), &out[4],
+                                                     FRAME_ANS_BODY_MAX));
     case SVC_CMD_RESTART:
         sv->restart_requested = true;
-        return ans_text(out, cap, "");
+        return ans_empty(out, cap);
     case SVC_CMD_POST_BASECMD: {
         if (n < 1u) {
-            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, "code missing");
+            return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_CODE_MISSING);
         }
         sb_err_t rc = bq_post(&c->bq, pl[0], n > 1u ? &pl[1] : NULL, n - 1u, now_ms);
         if (rc == SB_ERR_FULL) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "base-command queue full");
+            return ans_reject(out, cap, SVC_ERR_REJECTED, SVC_WHY_QUEUE_FULL);
         }
         if (rc != SB_OK) {
-            return ans_reject(out, cap, SVC_ERR_REJECTED, "unknown code or bad data");
+            return ans_reject(out, cap, SVC_ERR_REJECTED, SVC_WHY_BAD_BASECMD);
         }
-        return ans_text(out, cap, "");
+        return ans_empty(out, cap);
     }
     default:
-        return ans_reject(out, cap, FRAME_ERR_NOT_SUPPORT, "unknown service command");
+        return ans_reject(out, cap, FRAME_ERR_NOT_SUPPORT, SVC_WHY_UNKNOWN_CMD);
     }
 }

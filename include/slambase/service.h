@@ -11,24 +11,44 @@
 #include "slambase/core.h"
 
 #define SVC_CMD_ECHO 0x01u
-#define SVC_CMD_IDENTITY 0x10u
-#define SVC_CMD_CONFIG_LIST 0x20u   /* u16 index -> "name=value" chunk, empty past the end */
-#define SVC_CMD_CONFIG_GET 0x21u    /* "name" or "name@offset" -> u16 total + text chunk */
-#define SVC_CMD_CONFIG_SET 0x22u    /* "name=value" (blob: "binconf.blob+=hex" appends) */
-#define SVC_CMD_CONFIG_RESET 0x23u  /* staging := built-in defaults */
+#define SVC_CMD_IDENTITY 0x10u     /* -> hw, serial, config source and seq, model, firmware */
+/* Settings travel in binary (docs/service.md): keys by record id and
+ * element, values as in config.h; names and text live in the host tools. */
+#define SVC_CMD_CONFIG_LIST 0x20u   /* u16 index -> u16 id, u8 element; empty past the end */
+#define SVC_CMD_CONFIG_GET 0x21u    /* u16 id, u8 element [, u16 offset] -> u16 total + bytes */
+#define SVC_CMD_CONFIG_SET 0x22u    /* u16 id, u8 element, u8 flags, value bytes */
+#define SVC_CMD_CONFIG_RESET 0x23u  /* staging := built-in defaults, edits dropped */
 #define SVC_CMD_CONFIG_COMMIT 0x24u /* write staging to the inactive slot, verify */
 #define SVC_CMD_DIAG 0x25u          /* u16 index -> "name=value", empty past the end */
 #define SVC_CMD_RESTART 0x30u       /* answer, then restart with the stored config */
 #define SVC_CMD_POST_BASECMD 0x40u  /* u8 code [data] -> queued for POLL_BASE_CMD (BQ-1) */
 
-#define SVC_ERR_REJECTED 0x8002u /* with a reason text */
+#define SVC_ERR_REJECTED 0x8002u /* with a reason code */
 #define SVC_CHUNK_MAX 400u
+#define SVC_SET_APPEND 0x01u /* CONFIG_SET flag: append the bytes to binconf.blob */
+
+/* Reasons of service-level refusals, after the config ones (config_why_t);
+ * ANS_RXERR carries u16 code, u8 reason. */
+#define SVC_WHY_FIRST 32u
+enum {
+    SVC_WHY_INDEX_MISSING = SVC_WHY_FIRST, /* "index missing" */
+    SVC_WHY_BAD_ARGS,                      /* "malformed arguments" */
+    SVC_WHY_CODE_MISSING,                  /* "code missing" */
+    SVC_WHY_QUEUE_FULL,                    /* "base-command queue full" */
+    SVC_WHY_BAD_BASECMD,                   /* "unknown code or bad data" */
+    SVC_WHY_UNKNOWN_CMD                    /* "unknown service command" */
+};
+_Static_assert(CONFIG_WHY_COUNT <= SVC_WHY_FIRST, "reason codes do not overlap");
+
+/* Text of any reason code, config ones included (host tools). */
+const char *service_why_text(unsigned why);
 
 /* Commit hook, provided by the composition root (it owns the NVM). */
-typedef sb_err_t (*service_commit_fn)(void *ctx, const config_image_t *img, const char **why);
+typedef sb_err_t (*service_commit_fn)(void *ctx, const config_view_t *cfg, uint8_t *why);
 
 typedef struct {
-    config_image_t staging;   /* edited by SET, written by COMMIT */
+    config_staging_t staging; /* edits of SET on the running config (or the defaults after RESET) */
+    const settings_t *running;
     service_commit_fn commit;
     void *commit_ctx;
     bool restart_requested;
@@ -36,15 +56,25 @@ typedef struct {
     uint32_t config_seq;
 } service_t;
 
-void service_init(service_t *sv, const config_image_t *running, service_commit_fn commit,
-                  void *ctx);
+/* running must stay valid (the core's settings): the staging reads through it. */
+void service_init(service_t *sv, const settings_t *running, service_commit_fn commit, void *ctx);
 
 /* Handles one frame; writes the answer frame into out (cap >= 513) and
  * returns its size (0 = no answer, e.g. a looped-back answer). */
 size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,
                       uint32_t now_ms);
 
-/* DIAG item idx as "name=value"; false past the end. */
-bool service_diag_item(const core_t *c, size_t idx, char *out, size_t cap);
+/* DIAG item idx in binary into out (cap >= SVC_DIAG_ITEM_MAX); returns its
+ * size, 0 past the end:
+ *   counter:          u8 SVC_DIAG_COUNTER, u8 counter index, u32 value
+ *   health condition: u8 SVC_DIAG_HEALTH, u32 code, u32 count,
+ *                     u32 first_ms, u32 last_ms, u8 listed (HE-10) */
+#define SVC_DIAG_COUNTER 0u
+#define SVC_DIAG_HEALTH 1u
+#define SVC_DIAG_ITEM_MAX 18u
+size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap);
+/* Name of counter idx ("link.checksum_fails"), NULL past the counters
+ * (host tools; the firmware sends indices). */
+const char *service_diag_name(size_t idx);
 
 #endif
