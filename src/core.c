@@ -104,7 +104,9 @@ void core_sample_inputs(core_t *c, uint32_t inputs, uint32_t invalid, bool board
                       !(c->board_down &&
                         sb_elapsed(now_ms, c->board_down_since_ms, CORE_BOARD_SILENT_MS)),
                       now_ms};
-    safety_update(&c->safety, &c->cfg, &si);
+    /* c->cfg is fixed from core_init() on (CF-4: settings change at a
+     * restart), so the configuration safety_init() cached stays valid. */
+    safety_sample(&c->safety, &si);
     /* BQ-1: buttons post base commands. */
     uint8_t codes[SETTINGS_BUTTONS_MAX];
     size_t n = buttons_update(&c->buttons, &c->cfg, inputs, now_ms, codes);
@@ -117,7 +119,6 @@ void core_sample_inputs(core_t *c, uint32_t inputs, uint32_t invalid, bool board
 
 void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs_t *out)
 {
-    memset(out, 0, sizeof(*out));
     sensors_update(&c->sensors, in->range_mm_q16, in->probes, now_ms);
     power_update(&c->power, &in->power, now_ms);
 
@@ -143,18 +144,15 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
         }
     }
 
-    odom_tick_in_t oin;
-    memset(&oin, 0, sizeof(oin));
-    oin.count[0] = in->enc[0];
-    oin.count[1] = in->enc[1];
-    oin.now_ms = now_ms;
-    for (unsigned i = 0; i < 2u; i++) {
-        oin.cmd_mm_s[i] = out->wheel_mm_s_q16[i] / 65536;
-        oin.drive_current[i] = in->drive_current[i];
-        oin.drive_encoder_fault[i] = in->drive_encoder_fault[i];
-        oin.drive_stall[i] = in->drive_stall[i];
-    }
-    oin.wheel_drop = safety_wheel_drop(&c->safety);
+    const odom_tick_in_t oin = {
+        .count = {in->enc[0], in->enc[1]},
+        .now_ms = now_ms,
+        .cmd_mm_s = {out->wheel_mm_s_q16[0] / 65536, out->wheel_mm_s_q16[1] / 65536},
+        .drive_current = {in->drive_current[0], in->drive_current[1]},
+        .drive_encoder_fault = {in->drive_encoder_fault[0], in->drive_encoder_fault[1]},
+        .drive_stall = {in->drive_stall[0], in->drive_stall[1]},
+        .wheel_drop = safety_wheel_drop(&c->safety),
+    };
     odom_tick(&c->odom, &oin);
     c->last_tick_ms = now_ms;
     c->ticked = true;

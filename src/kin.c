@@ -124,23 +124,40 @@ int32_t kin_approach(int32_t cur, int32_t target, int32_t max_step)
     return cur;
 }
 
+void kin_ramp_steps(const kin_limits_t *lim, uint32_t dt_ms, kin_ramp_steps_t *out)
+{
+    SB_ASSERT(lim != NULL && out != NULL);
+    out->acc_mm_s_q16 = kin_step_mm_s_q16(lim->accel_mm_s2, dt_ms);
+    out->dec_mm_s_q16 = kin_step_mm_s_q16(lim->decel_mm_s2, dt_ms);
+    out->ang_rad_s_q16 = kin_step_rad_s_q16(lim->ang_accel_mrad_s2, dt_ms);
+}
+
+void kin_ramp_apply(const kin_ramp_steps_t *st, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16,
+                    int32_t v_target_mm_s_q16, int32_t w_target_rad_s_q16)
+{
+    SB_ASSERT(st != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
+    int32_t v = *v_mm_s_q16;
+    if (v == v_target_mm_s_q16) {
+        /* at the target: no step (kin_approach returns cur) */
+    } else if ((v > 0 && v_target_mm_s_q16 < 0) || (v < 0 && v_target_mm_s_q16 > 0)) {
+        /* KI-7 sign reversal: brake to zero first, stop there this step. */
+        v = kin_approach(v, 0, st->dec_mm_s_q16);
+    } else if (abs_s64(v_target_mm_s_q16) > abs_s64(v)) {
+        v = kin_approach(v, v_target_mm_s_q16, st->acc_mm_s_q16);
+    } else {
+        v = kin_approach(v, v_target_mm_s_q16, st->dec_mm_s_q16);
+    }
+    *v_mm_s_q16 = v;
+    if (*w_rad_s_q16 != w_target_rad_s_q16) {
+        *w_rad_s_q16 = kin_approach(*w_rad_s_q16, w_target_rad_s_q16, st->ang_rad_s_q16);
+    }
+}
+
 void kin_ramp_step(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16,
                    int32_t v_target_mm_s_q16, int32_t w_target_rad_s_q16, uint32_t dt_ms)
 {
     SB_ASSERT(lim != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
-    int32_t v = *v_mm_s_q16;
-    int32_t acc = kin_step_mm_s_q16(lim->accel_mm_s2, dt_ms);
-    int32_t dec = kin_step_mm_s_q16(lim->decel_mm_s2, dt_ms);
-
-    if ((v > 0 && v_target_mm_s_q16 < 0) || (v < 0 && v_target_mm_s_q16 > 0)) {
-        /* KI-7 sign reversal: brake to zero first, stop there this step. */
-        v = kin_approach(v, 0, dec);
-    } else if (abs_s64(v_target_mm_s_q16) > abs_s64(v)) {
-        v = kin_approach(v, v_target_mm_s_q16, acc);
-    } else {
-        v = kin_approach(v, v_target_mm_s_q16, dec);
-    }
-    *v_mm_s_q16 = v;
-    *w_rad_s_q16 = kin_approach(*w_rad_s_q16, w_target_rad_s_q16,
-                                kin_step_rad_s_q16(lim->ang_accel_mrad_s2, dt_ms));
+    kin_ramp_steps_t st;
+    kin_ramp_steps(lim, dt_ms, &st);
+    kin_ramp_apply(&st, v_mm_s_q16, w_rad_s_q16, v_target_mm_s_q16, w_target_rad_s_q16);
 }

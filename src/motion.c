@@ -13,6 +13,9 @@ void motion_init(motion_t *m, const kin_limits_t *lim, int32_t half_track_mm_q16
     m->cmd_timeout_ms = cmd_timeout_ms;
     m->liveness_timeout_ms = liveness_timeout_ms;
     m->tick_ms = tick_ms;
+    /* lim and tick_ms are fixed from here on: the per-tick steps once. */
+    kin_ramp_steps(lim, tick_ms, &m->steps);
+    m->quick_step_mm_s_q16 = kin_step_mm_s_q16(lim->quick_decel_mm_s2, tick_ms);
     /* MS-3: no command until the first motion command arrives. */
 }
 
@@ -128,10 +131,10 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
         m->v_mm_s_q16 = 0;
         m->w_rad_s_q16 = 0;
     } else {
-        kin_ramp_step(&m->lim, &m->v_mm_s_q16, &m->w_rad_s_q16, v_t, w_t, m->tick_ms);
+        kin_ramp_apply(&m->steps, &m->v_mm_s_q16, &m->w_rad_s_q16, v_t, w_t);
         kin_inverse(m->v_mm_s_q16, m->w_rad_s_q16, m->half_track_mm_q16, wheels);
         kin_clamp_wheels(m->lim.wheel_max_mm_s, wheels);
-        int32_t quick = kin_step_mm_s_q16(m->lim.quick_decel_mm_s2, m->tick_ms);
+        int32_t quick = m->quick_step_mm_s_q16;
         bool quick_all = (restrict_mask & MOTION_QUICK) != 0u || fault[0] || fault[1];
         bool clamped = false;
         for (unsigned i = 0; i < 2u; i++) {

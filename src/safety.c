@@ -11,15 +11,27 @@ typedef struct {
     uint32_t assert_ms;
     uint32_t release_ms;
     uint32_t release_readings; /* consecutive inactive readings needed */
+    uint32_t hold_ms;          /* SI-7 hold after the release; 0 = none */
 } deb_rule_t;
 
-static const deb_rule_t k_bumper_rule = {SAFETY_BUMPER_ASSERT_MS, SAFETY_BUMPER_RELEASE_MS, 1u};
+static const deb_rule_t k_bumper_rule = {SAFETY_BUMPER_ASSERT_MS, SAFETY_BUMPER_RELEASE_MS, 1u,
+                                         SAFETY_BUMPER_HOLD_MS};
 static const deb_rule_t k_cliff_rule = {SAFETY_CLIFF_ASSERT_MS, SAFETY_CLIFF_RELEASE_MS,
-                                        SAFETY_CLIFF_RELEASE_READINGS};
-static const deb_rule_t k_wheel_drop_rule = {SAFETY_WHEEL_DROP_ASSERT_MS,
-                                             SAFETY_WHEEL_DROP_RELEASE_MS, 1u};
-static const deb_rule_t k_estop_rule = {SAFETY_ESTOP_ASSERT_MS, SAFETY_ESTOP_RELEASE_MS, 1u};
-static const deb_rule_t k_brake_rule = {SAFETY_BRAKE_ASSERT_MS, SAFETY_BRAKE_RELEASE_MS, 1u};
+                                        SAFETY_CLIFF_RELEASE_READINGS, SAFETY_CLIFF_HOLD_MS};
+/* Indexed by safety_input_t. The e-stop and brake have no hold: their
+ * released state is all that is ever read. */
+static const deb_rule_t k_input_rule[SAFETY_INPUT_COUNT] = {
+    {SAFETY_ESTOP_ASSERT_MS, SAFETY_ESTOP_RELEASE_MS, 1u, 0u},
+    {SAFETY_BRAKE_ASSERT_MS, SAFETY_BRAKE_RELEASE_MS, 1u, 0u},
+    {SAFETY_WHEEL_DROP_ASSERT_MS, SAFETY_WHEEL_DROP_RELEASE_MS, 1u, SAFETY_WHEEL_DROP_HOLD_MS},
+    {SAFETY_WHEEL_DROP_ASSERT_MS, SAFETY_WHEEL_DROP_RELEASE_MS, 1u, SAFETY_WHEEL_DROP_HOLD_MS},
+};
+
+/* cand_n saturates at UINT8_MAX: every count a rule needs stays reachable. */
+SB_STATIC_ASSERT(SAFETY_CLIFF_RELEASE_READINGS < UINT8_MAX, "cand_n is a u8");
+SB_STATIC_ASSERT(SB_SAFETY_SENSORS_MAX <= UINT8_MAX, "n_slots is a u8");
+
+#define SF_STATE (SAFETY_SF_INVALID | SAFETY_SF_FAULT | SAFETY_SF_STUCK)
 
 static bool line_bit(uint32_t bits, uint8_t line)
 {
@@ -39,35 +51,32 @@ static void count(uint32_t *n, uint32_t *last_ms, uint32_t now_ms)
  * change needs a stable run of the required length (SI-2). */
 static int deb_step(safety_deb_t *d, const deb_rule_t *r, bool active, uint32_t now_ms)
 {
-    if (active == d->on) {
-        d->cand = false;
+    bool on = (d->st & SAFETY_DEB_ON) != 0u;
+    if (active == on) {
+        d->st &= (uint8_t)~SAFETY_DEB_CAND;
         return 0;
     }
-    if (!d->cand) {
-        d->cand = true;
+    if ((d->st & SAFETY_DEB_CAND) == 0u) {
+        d->st |= SAFETY_DEB_CAND;
         d->cand_ms = now_ms;
         d->cand_n = 0;
     }
-    if (d->cand_n != UINT32_MAX) {
+    if (d->cand_n != UINT8_MAX) {
         d->cand_n++;
     }
     if (active) {
         if (!sb_elapsed(now_ms, d->cand_ms, r->assert_ms)) {
             return 0;
         }
-        d->on = true;
-        d->cand = false;
-        d->holding = false;
-        d->on_since_ms = d->cand_ms;
+        d->st = SAFETY_DEB_ON; /* candidate and hold end */
+        d->t_ms = d->cand_ms;
         return 1;
     }
     if (!sb_elapsed(now_ms, d->cand_ms, r->release_ms) || d->cand_n < r->release_readings) {
         return 0;
     }
-    d->on = false;
-    d->cand = false;
-    d->holding = true;
-    d->release_ms = now_ms;
+    d->st = SAFETY_DEB_HOLD;
+    d->t_ms = now_ms;
     return -1;
 }
 
@@ -75,21 +84,27 @@ static int deb_step(safety_deb_t *d, const deb_rule_t *r, bool active, uint32_t 
  * make any change start over on valid readings. */
 static void deb_no_reading(safety_deb_t *d)
 {
-    d->cand = false;
+    d->st &= (uint8_t)~SAFETY_DEB_CAND;
 }
 
 /* SI-7: ends a finished hold here, so safety_restrict() (const, and maybe
  * called rarely) never meets a hold older than the u32 wrap. */
 static void deb_hold_tick(safety_deb_t *d, uint32_t hold_ms, uint32_t now_ms)
 {
-    if (d->holding && sb_elapsed(now_ms, d->release_ms, hold_ms)) {
-        d->holding = false;
+    if ((d->st & SAFETY_DEB_HOLD) != 0u && sb_elapsed(now_ms, d->t_ms, hold_ms)) {
+        d->st &= (uint8_t)~SAFETY_DEB_HOLD;
     }
+}
+
+static bool deb_on(const safety_deb_t *d)
+{
+    return (d->st & SAFETY_DEB_ON) != 0u;
 }
 
 static bool deb_inhibits(const safety_deb_t *d, uint32_t hold_ms, uint32_t now_ms)
 {
-    return d->on || (d->holding && !sb_elapsed(now_ms, d->release_ms, hold_ms));
+    return deb_on(d) ||
+           ((d->st & SAFETY_DEB_HOLD) != 0u && !sb_elapsed(now_ms, d->t_ms, hold_ms));
 }
 
 static uint8_t block_mask_of(const settings_safety_t *c)
@@ -115,38 +130,61 @@ static void refresh_sensor(safety_sensor_t *ss, const settings_safety_t *c, bool
         memset(ss, 0, sizeof(*ss));
         return;
     }
-    if (!ss->valid || ss->id != c->id || ss->kind != c->kind || ss->input != c->input) {
+    uint8_t cliff = c->kind == (uint8_t)SAFETY_KIND_CLIFF ? SAFETY_SF_CLIFF : 0u;
+    if ((ss->flags & SAFETY_SF_VALID) == 0u || ss->id != c->id ||
+        (ss->flags & SAFETY_SF_CLIFF) != cliff || ss->input != c->input) {
         memset(ss, 0, sizeof(*ss));
-        ss->valid = true;
         ss->id = c->id;
-        ss->kind = c->kind;
         ss->input = c->input;
     }
-    ss->ignored = c->ignored;
+    ss->flags = (uint8_t)((ss->flags & SF_STATE) | SAFETY_SF_VALID | cliff |
+                          (c->ignored ? SAFETY_SF_IGNORED : 0u));
     ss->block_mask = block_mask_of(c);
 }
 
-static void refresh_config(safety_t *s, const settings_t *cfg)
+void safety_configure(safety_t *s, const settings_t *cfg)
 {
+    SB_ASSERT(s != NULL && cfg != NULL);
+    uint32_t lines = 0;
+    uint8_t n = 0;
     /* Bounded by the array, whatever safety_num says. */
     for (unsigned i = 0; i < SB_SAFETY_SENSORS_MAX; i++) {
-        refresh_sensor(&s->sensors[i], &cfg->safety[i], i < (unsigned)cfg->safety_num);
+        safety_sensor_t *ss = &s->sensors[i];
+        refresh_sensor(ss, &cfg->safety[i], i < (unsigned)cfg->safety_num);
+        if ((ss->flags & SAFETY_SF_VALID) != 0u) {
+            lines |= 1u << ss->input;
+            n = (uint8_t)(i + 1u);
+        }
     }
+    s->n_slots = n;
+    const uint8_t line[SAFETY_INPUT_COUNT] = {cfg->estop_input, cfg->brake_input,
+                                              cfg->wheel_drop_input[0], cfg->wheel_drop_input[1]};
+    for (unsigned k = 0; k < (unsigned)SAFETY_INPUT_COUNT; k++) {
+        s->input_line[k] = line[k];
+        if (line[k] >= SAFETY_LINES) { /* SETTINGS_NO_INPUT or out of range: not fitted */
+            memset(&s->input[k], 0, sizeof(s->input[k]));
+        } else {
+            lines |= 1u << line[k];
+        }
+    }
+    s->lines = lines;
+    s->busy = true; /* the next sample recomputes it */
 }
 
 void safety_init(safety_t *s, const settings_t *cfg)
 {
     SB_ASSERT(s != NULL && cfg != NULL);
     memset(s, 0, sizeof(*s));
-    refresh_config(s, cfg);
+    safety_configure(s, cfg);
 }
 
-static void update_sensor(safety_t *s, safety_sensor_t *ss, const safety_in_t *in)
+/* Returns the sensor's state bits that keep the module busy. */
+static uint8_t update_sensor(safety_t *s, safety_sensor_t *ss, const safety_in_t *in)
 {
     bool invalid = !in->sensor_board_ok || line_bit(in->invalid, ss->input);
     bool active = line_bit(in->active, ss->input);
     int edge;
-    if (ss->kind == (uint8_t)SAFETY_KIND_CLIFF) {
+    if ((ss->flags & SAFETY_SF_CLIFF) != 0u) {
         /* SI-12: a cliff that cannot measure counts as a drop. */
         edge = deb_step(&ss->deb, &k_cliff_rule, active || invalid, in->now_ms);
         deb_hold_tick(&ss->deb, SAFETY_CLIFF_HOLD_MS, in->now_ms);
@@ -163,72 +201,91 @@ static void update_sensor(safety_t *s, safety_sensor_t *ss, const safety_in_t *i
         count(&s->id_assertions[ss->id], &s->id_last_ms[ss->id], in->now_ms);
     }
 
-    if (ss->kind == (uint8_t)SAFETY_KIND_CLIFF) {
+    if ((ss->flags & SAFETY_SF_CLIFF) != 0u) {
         if (!invalid) {
-            ss->invalid = false;
-            ss->fault = false;
-        } else if (!ss->invalid) {
-            ss->invalid = true;
+            ss->flags &= (uint8_t)~(SAFETY_SF_INVALID | SAFETY_SF_FAULT);
+        } else if ((ss->flags & SAFETY_SF_INVALID) == 0u) {
+            ss->flags |= SAFETY_SF_INVALID;
             ss->invalid_since_ms = in->now_ms;
         } else if (sb_elapsed(in->now_ms, ss->invalid_since_ms, SAFETY_CLIFF_FAULT_MS)) {
-            ss->fault = true; /* latched while invalid: survives the u32 wrap */
+            ss->flags |= SAFETY_SF_FAULT; /* latched while invalid: survives the u32 wrap */
         }
     } else {
-        if (!ss->deb.on) {
-            ss->stuck = false;
-        } else if (sb_elapsed(in->now_ms, ss->deb.on_since_ms, SAFETY_BUMPER_STUCK_MS)) {
-            ss->stuck = true;
+        if (!deb_on(&ss->deb)) {
+            ss->flags &= (uint8_t)~SAFETY_SF_STUCK;
+        } else if (sb_elapsed(in->now_ms, ss->deb.t_ms, SAFETY_BUMPER_STUCK_MS)) {
+            ss->flags |= SAFETY_SF_STUCK;
         }
     }
+    return (uint8_t)(ss->deb.st | (ss->flags & SF_STATE));
 }
 
-static void update_input(safety_t *s, safety_deb_t *d, const deb_rule_t *r, uint8_t line,
-                         const safety_in_t *in, safety_input_t which)
+/* Returns the input's debounce bits that keep the module busy. */
+static uint8_t update_input(safety_t *s, safety_input_t which, const safety_in_t *in)
 {
-    if (line >= SAFETY_LINES) { /* SETTINGS_NO_INPUT or out of range: not fitted */
-        memset(d, 0, sizeof(*d));
-        return;
+    uint8_t line = s->input_line[which];
+    safety_deb_t *d = &s->input[which];
+    const deb_rule_t *r = &k_input_rule[which];
+    if (line >= SAFETY_LINES) {
+        return 0u; /* not fitted: held at zero by safety_configure() */
     }
     if (line_bit(in->invalid, line)) {
         deb_no_reading(d);
+    } else if (deb_step(d, r, line_bit(in->active, line), in->now_ms) > 0) {
+        count(&s->input_assertions[which], &s->input_last_ms[which], in->now_ms);
+    }
+    deb_hold_tick(d, r->hold_ms, in->now_ms);
+    return d->st;
+}
+
+void safety_sample(safety_t *s, const safety_in_t *in)
+{
+    SB_ASSERT(s != NULL && in != NULL);
+    s->board_down = !in->sensor_board_ok;
+    s->started = true;
+    /* A quiet sample of a quiet module changes nothing: every debounce
+     * reads its own state, no hold runs, no sensor flag is set. */
+    uint32_t touched = (in->active | in->invalid) & s->lines;
+    if (!s->busy && touched == 0u && in->sensor_board_ok) {
         return;
     }
-    if (deb_step(d, r, line_bit(in->active, line), in->now_ms) > 0) {
-        count(&s->input_assertions[which], &s->input_last_ms[which], in->now_ms);
+    uint8_t busy = 0;
+    for (unsigned i = 0; i < s->n_slots; i++) {
+        safety_sensor_t *ss = &s->sensors[i];
+        if ((ss->flags & SAFETY_SF_VALID) == 0u) {
+            continue;
+        }
+        if (ss->deb.st == 0u && (ss->flags & SF_STATE) == 0u && in->sensor_board_ok &&
+            ((touched >> ss->input) & 1u) == 0u) {
+            continue; /* quiet sensor, quiet reading */
+        }
+        busy |= update_sensor(s, ss, in);
+    }
+    for (unsigned k = 0; k < (unsigned)SAFETY_INPUT_COUNT; k++) {
+        busy |= update_input(s, (safety_input_t)k, in);
+    }
+    s->busy = busy != 0u;
+    /* SI-10/SI-11: any debounced e-stop or brake assertion needs a new
+     * restart, and a zero command seen before the release does not count. */
+    if (deb_on(&s->input[SAFETY_INPUT_ESTOP]) || deb_on(&s->input[SAFETY_INPUT_BRAKE])) {
+        s->need_rearm = true;
     }
 }
 
 void safety_update(safety_t *s, const settings_t *cfg, const safety_in_t *in)
 {
     SB_ASSERT(s != NULL && cfg != NULL && in != NULL);
-    refresh_config(s, cfg);
-    for (unsigned i = 0; i < SB_SAFETY_SENSORS_MAX; i++) {
-        if (s->sensors[i].valid) {
-            update_sensor(s, &s->sensors[i], in);
-        }
-    }
-    update_input(s, &s->estop, &k_estop_rule, cfg->estop_input, in, SAFETY_INPUT_ESTOP);
-    update_input(s, &s->brake, &k_brake_rule, cfg->brake_input, in, SAFETY_INPUT_BRAKE);
-    for (unsigned w = 0; w < 2u; w++) {
-        update_input(s, &s->wheel_drop[w], &k_wheel_drop_rule, cfg->wheel_drop_input[w], in,
-                     w == 0u ? SAFETY_INPUT_WHEEL_DROP_LEFT : SAFETY_INPUT_WHEEL_DROP_RIGHT);
-        deb_hold_tick(&s->wheel_drop[w], SAFETY_WHEEL_DROP_HOLD_MS, in->now_ms);
-    }
-    /* SI-10/SI-11: any debounced e-stop or brake assertion needs a new
-     * restart, and a zero command seen before the release does not count. */
-    if (s->estop.on || s->brake.on) {
-        s->need_rearm = true;
-    }
-    s->board_down = !in->sensor_board_ok;
-    s->started = true;
+    safety_configure(s, cfg);
+    safety_sample(s, in);
 }
 
 uint32_t safety_bumper_bitmap(const safety_t *s)
 {
     uint32_t bits = UINT32_MAX;
-    for (unsigned i = 0; i < SB_SAFETY_SENSORS_MAX; i++) {
+    for (unsigned i = 0; i < s->n_slots; i++) {
         const safety_sensor_t *ss = &s->sensors[i];
-        if (ss->valid && !ss->ignored && ss->deb.on) {
+        if ((ss->flags & (SAFETY_SF_VALID | SAFETY_SF_IGNORED)) == SAFETY_SF_VALID &&
+            deb_on(&ss->deb)) {
             bits &= ~(1u << ss->id);
         }
     }
@@ -241,23 +298,25 @@ uint8_t safety_restrict(const safety_t *s, uint32_t now_ms)
         return MOTION_DISABLE; /* nothing sampled yet: fail safe */
     }
     uint8_t mask = 0;
-    for (unsigned i = 0; i < SB_SAFETY_SENSORS_MAX; i++) {
-        const safety_sensor_t *ss = &s->sensors[i];
-        if (!ss->valid || ss->ignored) {
-            continue;
+    if (s->busy) { /* else no debounce is on or holding */
+        for (unsigned i = 0; i < s->n_slots; i++) {
+            const safety_sensor_t *ss = &s->sensors[i];
+            if ((ss->flags & (SAFETY_SF_VALID | SAFETY_SF_IGNORED)) != SAFETY_SF_VALID) {
+                continue;
+            }
+            uint32_t hold_ms = (ss->flags & SAFETY_SF_CLIFF) != 0u ? SAFETY_CLIFF_HOLD_MS
+                                                                   : SAFETY_BUMPER_HOLD_MS;
+            if (deb_inhibits(&ss->deb, hold_ms, now_ms)) {
+                mask |= ss->block_mask;
+            }
         }
-        uint32_t hold_ms =
-            ss->kind == (uint8_t)SAFETY_KIND_CLIFF ? SAFETY_CLIFF_HOLD_MS : SAFETY_BUMPER_HOLD_MS;
-        if (deb_inhibits(&ss->deb, hold_ms, now_ms)) {
-            mask |= ss->block_mask;
+        for (unsigned w = SAFETY_INPUT_WHEEL_DROP_LEFT; w <= SAFETY_INPUT_WHEEL_DROP_RIGHT; w++) {
+            if (deb_inhibits(&s->input[w], SAFETY_WHEEL_DROP_HOLD_MS, now_ms)) {
+                mask |= (uint8_t)(MOTION_INHIBIT_FORWARD | MOTION_INHIBIT_BACKWARD); /* SI-9 */
+            }
         }
     }
-    for (unsigned w = 0; w < 2u; w++) {
-        if (deb_inhibits(&s->wheel_drop[w], SAFETY_WHEEL_DROP_HOLD_MS, now_ms)) {
-            mask |= (uint8_t)(MOTION_INHIBIT_FORWARD | MOTION_INHIBIT_BACKWARD); /* SI-9 */
-        }
-    }
-    if (s->estop.on || s->brake.on || s->need_rearm) {
+    if (safety_estop(s) || safety_brake(s) || s->need_rearm) {
         mask |= MOTION_DISABLE;
     }
     return mask;
@@ -268,7 +327,7 @@ uint8_t safety_restrict(const safety_t *s, uint32_t now_ms)
  * the loop, so the state at the call decides. */
 static void rearm_event(safety_t *s, uint32_t now_ms)
 {
-    if (!s->need_rearm || s->estop.on || s->brake.on) {
+    if (!s->need_rearm || safety_estop(s) || safety_brake(s)) {
         return;
     }
     s->need_rearm = false;
@@ -289,28 +348,31 @@ void safety_on_watchdog_expired(safety_t *s, uint32_t now_ms)
 
 bool safety_wheel_drop(const safety_t *s)
 {
-    return s->wheel_drop[0].on || s->wheel_drop[1].on;
+    return deb_on(&s->input[SAFETY_INPUT_WHEEL_DROP_LEFT]) ||
+           deb_on(&s->input[SAFETY_INPUT_WHEEL_DROP_RIGHT]);
 }
 
 bool safety_estop(const safety_t *s)
 {
-    return s->estop.on;
+    return deb_on(&s->input[SAFETY_INPUT_ESTOP]);
 }
 
 bool safety_brake(const safety_t *s)
 {
-    return s->brake.on;
+    return deb_on(&s->input[SAFETY_INPUT_BRAKE]);
 }
 
 bool safety_bumper_stuck(const safety_t *s, uint8_t id, uint32_t now_ms)
 {
-    for (unsigned i = 0; i < SB_SAFETY_SENSORS_MAX; i++) {
+    for (unsigned i = 0; i < s->n_slots; i++) {
         const safety_sensor_t *ss = &s->sensors[i];
-        if (!ss->valid || ss->id != id || ss->kind != (uint8_t)SAFETY_KIND_BUMPER ||
-            ss->ignored || !ss->deb.on) {
+        if ((ss->flags & (SAFETY_SF_VALID | SAFETY_SF_IGNORED | SAFETY_SF_CLIFF)) !=
+                SAFETY_SF_VALID ||
+            ss->id != id || !deb_on(&ss->deb)) {
             continue;
         }
-        if (ss->stuck || sb_elapsed(now_ms, ss->deb.on_since_ms, SAFETY_BUMPER_STUCK_MS)) {
+        if ((ss->flags & SAFETY_SF_STUCK) != 0u ||
+            sb_elapsed(now_ms, ss->deb.t_ms, SAFETY_BUMPER_STUCK_MS)) {
             return true;
         }
     }
@@ -320,17 +382,20 @@ bool safety_bumper_stuck(const safety_t *s, uint8_t id, uint32_t now_ms)
 bool safety_cliff_fault(const safety_t *s, uint8_t id, uint32_t now_ms, hc_level_t *level)
 {
     hc_level_t lvl = HC_LEVEL_NONE;
-    for (unsigned i = 0; i < SB_SAFETY_SENSORS_MAX; i++) {
+    for (unsigned i = 0; i < s->n_slots; i++) {
         const safety_sensor_t *ss = &s->sensors[i];
-        if (!ss->valid || ss->id != id || ss->kind != (uint8_t)SAFETY_KIND_CLIFF) {
+        if ((ss->flags & (SAFETY_SF_VALID | SAFETY_SF_CLIFF)) !=
+                (SAFETY_SF_VALID | SAFETY_SF_CLIFF) ||
+            ss->id != id) {
             continue;
         }
-        if (ss->ignored) {
+        if ((ss->flags & SAFETY_SF_IGNORED) != 0u) {
             if (lvl == HC_LEVEL_NONE) {
                 lvl = HC_LEVEL_WARN; /* SI-12: the override stays visible */
             }
-        } else if (ss->fault ||
-                   (ss->invalid && sb_elapsed(now_ms, ss->invalid_since_ms, SAFETY_CLIFF_FAULT_MS))) {
+        } else if ((ss->flags & SAFETY_SF_FAULT) != 0u ||
+                   ((ss->flags & SAFETY_SF_INVALID) != 0u &&
+                    sb_elapsed(now_ms, ss->invalid_since_ms, SAFETY_CLIFF_FAULT_MS))) {
             lvl = HC_LEVEL_ERROR;
         }
     }

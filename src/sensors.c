@@ -18,6 +18,9 @@ void sensors_update(sensors_t *s, const uint32_t range_mm_q16[SB_RANGE_SENSORS_M
         }
     }
     for (unsigned p = 0; p < MSG_PROBES_MAX; p++) {
+        if ((probes[p] & 7u) == 0u) {
+            continue; /* no beacon bit seen: nothing to stamp */
+        }
         for (unsigned b = 0; b < 3u; b++) {
             if (((probes[p] >> b) & 1u) != 0u) {
                 s->probe_ms[p][b] = now_ms;

@@ -78,4 +78,18 @@ int32_t kin_approach(int32_t cur, int32_t target, int32_t max_step);
 void kin_ramp_step(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16,
                    int32_t v_target_mm_s_q16, int32_t w_target_rad_s_q16, uint32_t dt_ms);
 
+/* The step sizes of kin_ramp_step() for one dt_ms, from kin_step_*_q16(). */
+typedef struct {
+    int32_t acc_mm_s_q16;
+    int32_t dec_mm_s_q16;
+    int32_t ang_rad_s_q16;
+} kin_ramp_steps_t;
+
+void kin_ramp_steps(const kin_limits_t *lim, uint32_t dt_ms, kin_ramp_steps_t *out);
+
+/* kin_ramp_step() with precomputed steps (a fixed dt and fixed limits):
+ * no division. */
+void kin_ramp_apply(const kin_ramp_steps_t *st, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16,
+                    int32_t v_target_mm_s_q16, int32_t w_target_rad_s_q16);
+
 #endif

@@ -25,6 +25,8 @@ typedef struct {
     uint32_t cmd_timeout_ms;
     uint32_t liveness_timeout_ms;
     uint32_t tick_ms;
+    kin_ramp_steps_t steps;      /* ramp steps of one tick, from lim and tick_ms */
+    int32_t quick_step_mm_s_q16; /* QUICK stop step of one tick */
 
     bool have_cmd;          /* a motion command is in force */
     bool ever_cmd;          /* a motion command was ever accepted */

@@ -63,41 +63,49 @@ typedef struct {
 } safety_in_t;
 
 /* One debounced input. Internal; exposed only so the caller can own it. */
+#define SAFETY_DEB_ON 0x01u   /* debounced state */
+#define SAFETY_DEB_CAND 0x02u /* a change of state is being timed */
+#define SAFETY_DEB_HOLD 0x04u /* released, SI-7 hold still running */
 typedef struct {
-    bool on;               /* debounced state */
-    bool cand;             /* a change of state is being timed */
+    uint8_t st;            /* SAFETY_DEB_* */
+    uint8_t cand_n;        /* consecutive readings in the candidate run, saturating at
+                              255 (above every rule's count) */
     uint32_t cand_ms;      /* first reading of the candidate run */
-    uint32_t cand_n;       /* consecutive readings in the candidate run (saturating) */
-    uint32_t on_since_ms;  /* first active reading of the run that asserted */
-    bool holding;          /* released, SI-7 hold still running */
-    uint32_t release_ms;   /* time of the debounced release */
+    uint32_t t_ms;         /* while on: first active reading of the run that asserted;
+                              while holding (never on): time of the debounced release */
 } safety_deb_t;
 
+/* Flags of one cached sensor slot. */
+#define SAFETY_SF_VALID 0x01u   /* id < 32, input < 32 and kind known */
+#define SAFETY_SF_IGNORED 0x02u /* SI-12 service override */
+#define SAFETY_SF_CLIFF 0x04u   /* kind: cliff (else bumper) */
+#define SAFETY_SF_INVALID 0x08u /* cannot measure now (SI-12) */
+#define SAFETY_SF_FAULT 0x10u   /* invalid for >= SAFETY_CLIFF_FAULT_MS */
+#define SAFETY_SF_STUCK 0x20u   /* pressed for >= SAFETY_BUMPER_STUCK_MS */
+
 /* One configured bumper or cliff (cfg->safety[i]), as cached at the last
- * safety_update(). */
+ * safety_configure(). A slot without SAFETY_SF_VALID is all zero. */
 typedef struct {
-    bool valid;            /* id < 32, input < 32 and kind known */
+    uint8_t flags;         /* SAFETY_SF_* */
     uint8_t id;
-    uint8_t kind;
     uint8_t input;
-    bool ignored;
     uint8_t block_mask;    /* MOTION_INHIBIT_FORWARD / _BACKWARD (SI-4) */
     safety_deb_t deb;
-    bool invalid;          /* cannot measure now (SI-12) */
     uint32_t invalid_since_ms;
-    bool fault;            /* invalid for >= SAFETY_CLIFF_FAULT_MS */
-    bool stuck;            /* pressed for >= SAFETY_BUMPER_STUCK_MS */
 } safety_sensor_t;
 
 typedef struct {
     bool started;          /* safety_update() has run at least once */
-    safety_sensor_t sensors[SB_SAFETY_SENSORS_MAX];
-    safety_deb_t estop;
-    safety_deb_t brake;
-    safety_deb_t wheel_drop[2];
     bool need_rearm;       /* SI-10/SI-11 restart condition not yet met */
-    uint32_t rearm_ms;     /* last time the restart condition was met */
     bool board_down;
+    bool busy;             /* a sample with every line inactive and valid would change
+                              some state (a debounce, hold or sensor flag is set) */
+    uint8_t n_slots;       /* sensors[] beyond this index are all invalid */
+    uint8_t input_line[SAFETY_INPUT_COUNT]; /* cached cfg lines, >= 32 = not fitted */
+    uint32_t lines;        /* every line a valid sensor or fitted input reads */
+    safety_sensor_t sensors[SB_SAFETY_SENSORS_MAX];
+    safety_deb_t input[SAFETY_INPUT_COUNT]; /* e-stop, brake, wheel drops */
+    uint32_t rearm_ms;     /* last time the restart condition was met */
     /* SI-14: debounced assertions, saturating, with the last assertion time */
     uint32_t id_assertions[SAFETY_IDS_MAX];
     uint32_t id_last_ms[SAFETY_IDS_MAX];
@@ -119,6 +127,19 @@ void safety_init(safety_t *s, const settings_t *cfg);
  * every call; entries with id >= 32, input >= 32 or an unknown kind are
  * skipped, an unknown `blocks` value blocks both directions. */
 void safety_update(safety_t *s, const settings_t *cfg, const safety_in_t *in);
+
+/* Re-reads cfg (not kept) into the cache that safety_sample() uses, with the
+ * rules of safety_update(): a changed id, kind or input line restarts that
+ * slot; `ignored` and the blocked direction take effect at once. Call it
+ * whenever the settings change. O(SB_SAFETY_SENSORS_MAX). */
+void safety_configure(safety_t *s, const settings_t *cfg);
+
+/* safety_update() on the configuration cached by the last safety_init() or
+ * safety_configure(), for a caller whose settings only change through
+ * safety_configure(). O(configured sensors); a sample with every monitored
+ * line inactive and valid while nothing is asserted, timed or held costs
+ * O(1). */
+void safety_sample(safety_t *s, const safety_in_t *in);
 
 /* GET_BASE_BUMPER_DATA (SI-3, protocol.md §9.7): bit id = 0 while that
  * sensor is debounced-triggered (a cliff that cannot measure is triggered),

@@ -19,6 +19,10 @@ static const board_pin_t s_outputs[HAL_OUT_COUNT] = {BOARD_OUTPUTS};
  * inputs report their idle level. One image serves both. */
 static bool s_gpio_modelled = true;
 
+/* Bit o = output o is on, as last written: a pin holds its level, so a call
+ * that would write the same level again is skipped (called every tick). */
+static uint32_t s_out_on;
+
 void stm32_gpio_mode(uint32_t port, uint32_t pin, uint32_t mode, uint32_t pull)
 {
     uint32_t sh = 2u * pin;
@@ -78,6 +82,7 @@ void stm32_io_init(void)
         }
         stm32_gpio_mode(p->port, p->pin, GPIO_MODE_OUT, GPIO_PULL_NONE);
     }
+    s_out_on = 0u; /* every output written inactive above */
     const board_pin_t *p0 = &s_outputs[0];
     s_gpio_modelled = ((REG_RD(GPIO_MODER(p0->port)) >> (2u * p0->pin)) & 3u) == GPIO_MODE_OUT;
 }
@@ -98,6 +103,11 @@ void hal_output_set(hal_output_t out, bool on)
     if ((unsigned)out >= (unsigned)HAL_OUT_COUNT) {
         return;
     }
+    uint32_t bit = 1u << (unsigned)out;
+    if (((s_out_on & bit) != 0u) == on) {
+        return;
+    }
+    s_out_on ^= bit;
     const board_pin_t *p = &s_outputs[out];
     stm32_gpio_write(p->port, p->pin, on != (p->active_low != 0u));
 }

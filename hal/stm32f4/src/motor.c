@@ -8,6 +8,9 @@
 static const uint32_t s_enc_tim[2] = {TIM1_BASE, TIM8_BASE};
 static uint16_t s_enc_last[2];
 static uint32_t s_enc_acc[2];
+/* Pin levels as last written (called every tick: skip rewriting a level). */
+static bool s_drv_en;
+static bool s_dir_fwd[2];
 
 static void encoder_init(uint32_t tim)
 {
@@ -31,6 +34,9 @@ void stm32_motor_init(void)
     stm32_gpio_mode(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, GPIO_MODE_OUT, GPIO_PULL_DOWN);
     stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_L_PIN, true);
     stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_R_PIN, true);
+    s_drv_en = false;
+    s_dir_fwd[0] = true;
+    s_dir_fwd[1] = true;
     stm32_gpio_mode(BOARD_DIR_PORT, BOARD_DIR_L_PIN, GPIO_MODE_OUT, GPIO_PULL_NONE);
     stm32_gpio_mode(BOARD_DIR_PORT, BOARD_DIR_R_PIN, GPIO_MODE_OUT, GPIO_PULL_NONE);
     stm32_gpio_mode(BOARD_DRV_FAULT_PORT, BOARD_DRV_FAULT_L_PIN, GPIO_MODE_IN, GPIO_PULL_UP);
@@ -60,26 +66,36 @@ void stm32_motor_init(void)
     }
 }
 
+/* duty = |v| / (max * 2^16) * period, rounded, saturated. Below the
+ * saturation point |v| * period + den/2 < 2^48, and floor(floor(x / 2^16) /
+ * max) = floor(x / (2^16 max)): a shift and a 32-bit division, exactly. */
+_Static_assert((uint64_t)BOARD_WHEEL_MAX_MM_S * BOARD_PWM_PERIOD + BOARD_WHEEL_MAX_MM_S <
+                   0xFFFFFFFFu,
+               "duty quotient fits 32 bits");
 uint32_t stm32_speed_to_duty(int32_t mm_s_q16)
 {
-    int64_t v = mm_s_q16;
-    uint64_t mag = (uint64_t)(v < 0 ? -v : v);
-    /* duty = |v| / (max * 2^16) * period, rounded, saturated */
-    uint64_t den = (uint64_t)BOARD_WHEEL_MAX_MM_S * 65536u;
-    uint64_t duty = (mag * BOARD_PWM_PERIOD + den / 2u) / den;
-    return duty > BOARD_PWM_PERIOD ? BOARD_PWM_PERIOD : (uint32_t)duty;
+    uint32_t mag = mm_s_q16 < 0 ? 0u - (uint32_t)mm_s_q16 : (uint32_t)mm_s_q16;
+    const uint32_t den = (uint32_t)BOARD_WHEEL_MAX_MM_S * 65536u;
+    if (mag >= den) {
+        return (uint32_t)BOARD_PWM_PERIOD; /* (den * period + den/2) / den >= period */
+    }
+    uint64_t x = (uint64_t)mag * BOARD_PWM_PERIOD + den / 2u;
+    return (uint32_t)(x >> 16) / (uint32_t)BOARD_WHEEL_MAX_MM_S;
 }
 
 void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
 {
-    uint32_t duty = stm32_speed_to_duty(mm_s_q16);
-    if (wheel == HAL_WHEEL_LEFT) {
-        stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_L_PIN, mm_s_q16 >= 0);
-        REG_WR(TIM_CCR1(TIM4_BASE), duty);
-    } else if (wheel == HAL_WHEEL_RIGHT) {
-        stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_R_PIN, mm_s_q16 >= 0);
-        REG_WR(TIM_CCR2(TIM4_BASE), duty);
+    if ((unsigned)wheel > 1u) {
+        return;
     }
+    uint32_t duty = stm32_speed_to_duty(mm_s_q16);
+    bool fwd = mm_s_q16 >= 0;
+    if (fwd != s_dir_fwd[wheel]) {
+        s_dir_fwd[wheel] = fwd;
+        stm32_gpio_write(BOARD_DIR_PORT, wheel == HAL_WHEEL_LEFT ? BOARD_DIR_L_PIN : BOARD_DIR_R_PIN,
+                         fwd);
+    }
+    REG_WR(wheel == HAL_WHEEL_LEFT ? TIM_CCR1(TIM4_BASE) : TIM_CCR2(TIM4_BASE), duty);
 }
 
 void hal_drive_enable(bool enable)
@@ -88,7 +104,10 @@ void hal_drive_enable(bool enable)
         REG_WR(TIM_CCR1(TIM4_BASE), 0u);
         REG_WR(TIM_CCR2(TIM4_BASE), 0u);
     }
-    stm32_gpio_write(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, enable);
+    if (enable != s_drv_en) {
+        s_drv_en = enable;
+        stm32_gpio_write(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, enable);
+    }
 }
 
 uint32_t hal_encoder_count(hal_wheel_t wheel)
@@ -124,6 +143,7 @@ void stm32_motors_safe(void)
     REG_WR(TIM_CCR1(TIM4_BASE), 0u);
     REG_WR(TIM_CCR2(TIM4_BASE), 0u);
     REG_WR(GPIO_BSRR(BOARD_DRV_EN_PORT), 1u << (BOARD_DRV_EN_PIN + 16u));
+    s_drv_en = false;
     REG_WR(GPIO_BSRR(BOARD_PWM_PORT), (1u << (BOARD_PWM_L_PIN + 16u)) | (1u << (BOARD_PWM_R_PIN + 16u)));
     uint32_t m = REG_RD(GPIO_MODER(BOARD_PWM_PORT));
     m &= ~((3u << (2u * BOARD_PWM_L_PIN)) | (3u << (2u * BOARD_PWM_R_PIN)));
