@@ -30,7 +30,11 @@ static void read_inputs(app_t *a)
     in->power.charger_active = p.charger_active;
     in->power.charge_done = p.charge_done;
     in->power.dock_negotiating = p.dock_negotiating;
-    for (unsigned k = 0; k < SB_RANGE_SENSORS_MAX && k < HAL_RANGE_SENSORS; k++) {
+    /* Only configured sensors are ever reported (GET_BASE_SENSOR_DATA); the
+     * rest stay 0 ("no reading"). */
+    for (unsigned k = 0; k < a->core.cfg.range_sensor_num && k < SB_RANGE_SENSORS_MAX &&
+                         k < HAL_RANGE_SENSORS;
+         k++) {
         in->range_mm_q16[k] = hal_range_read(k);
     }
     uint8_t any_beacon = 0;

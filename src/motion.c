@@ -127,17 +127,26 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
     int32_t w_t = m->have_cmd ? m->w_target_rad_s_q16 : 0;
 
     int32_t wheels[2] = {0, 0};
+    int32_t v_prev = m->v_mm_s_q16;
+    int32_t w_prev = m->w_rad_s_q16;
+    bool clamped = false;
     if (disable) {
         m->v_mm_s_q16 = 0;
         m->w_rad_s_q16 = 0;
     } else {
         kin_ramp_apply(&m->steps, &m->v_mm_s_q16, &m->w_rad_s_q16, v_t, w_t);
-        kin_inverse(m->v_mm_s_q16, m->w_rad_s_q16, m->half_track_mm_q16, wheels);
-        kin_clamp_wheels(m->lim.wheel_max_mm_s, wheels);
+        if (m->wheels_of_vw && m->v_mm_s_q16 == v_prev && m->w_rad_s_q16 == w_prev) {
+            /* steady: the same set-points as the last tick */
+            wheels[0] = m->wheel_mm_s_q16[0];
+            wheels[1] = m->wheel_mm_s_q16[1];
+        } else {
+            kin_inverse(m->v_mm_s_q16, m->w_rad_s_q16, m->half_track_mm_q16, wheels);
+            kin_clamp_wheels(m->lim.wheel_max_mm_s, wheels);
+        }
         int32_t quick = m->quick_step_mm_s_q16;
         bool quick_all = (restrict_mask & MOTION_QUICK) != 0u || fault[0] || fault[1];
-        bool clamped = false;
-        for (unsigned i = 0; i < 2u; i++) {
+        /* No restriction: every wheel keeps its set-point. */
+        for (unsigned i = 0; restrict_mask != 0u && i < 2u; i++) {
             int32_t want = wheels[i];
             if (quick_all) {
                 want = 0;
@@ -162,6 +171,7 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
             kin_forward(wheels, m->half_track_mm_q16, &m->v_mm_s_q16, &m->w_rad_s_q16);
         }
     }
+    m->wheels_of_vw = !disable && !clamped;
     m->drive_enable = !disable;
     m->restrict_mask = restrict_mask;
     m->wheel_mm_s_q16[0] = wheels[0];

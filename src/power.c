@@ -208,7 +208,8 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
 }
 
 /* Debounce: raw must hold its new value for on_ms (rising) / off_ms (falling). */
-static bool deb_step(power_deb_t *d, bool raw, uint32_t now_ms, uint32_t on_ms, uint32_t off_ms)
+static inline bool deb_step(power_deb_t *d, bool raw, uint32_t now_ms, uint32_t on_ms,
+                            uint32_t off_ms)
 {
     if (raw == d->on) {
         d->timing = false;

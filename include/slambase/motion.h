@@ -43,6 +43,7 @@ typedef struct {
     int32_t v_mm_s_q16;     /* applied, after ramps and clamps */
     int32_t w_rad_s_q16;
     int32_t wheel_mm_s_q16[2];
+    bool wheels_of_vw;      /* wheel_mm_s_q16 is kin_inverse + kin_clamp_wheels of (v, w) */
     uint8_t restrict_mask;  /* last tick's MOTION_* mask */
     bool drive_enable;      /* torque on (false under DISABLE) */
     bool derate;            /* KI-4 halved limits */
