@@ -16,6 +16,14 @@ typedef struct {
 static const cat_row_t k_cat[HEALTH_CATALOGUE_COUNT] = {HEALTH_CATALOGUE(CAT_ROW)};
 #undef CAT_ROW
 
+/* The bit fields of health_cond_t and the tracked_cats mask. */
+SB_STATIC_ASSERT(HEALTH_CATALOGUE_COUNT <= 32, "cat fits 5 bits and tracked_cats");
+#define CAT_INST_CHECK(name, comp, kind, lvl, latched, inst, text) \
+    SB_STATIC_ASSERT((inst) <= 32u, "instance fits 5 bits: " #name);
+HEALTH_CATALOGUE(CAT_INST_CHECK)
+#undef CAT_INST_CHECK
+SB_STATIC_ASSERT(HC_LEVEL_FATAL <= 7, "level fits 3 bits");
+
 /* HE-11: a message that would not fit is a build error. */
 #define CAT_LEN_CHECK(name, comp, kind, lvl, latched, inst, text) \
     SB_STATIC_ASSERT(sizeof(text) <= MSG_HEALTH_MSG_LEN, "health text too long: " #name);
@@ -41,6 +49,9 @@ uint32_t health_code(const health_t *h, health_cond_id_t cat, uint8_t instance, 
 
 static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
 {
+    if ((h->tracked_cats & (1u << cat)) == 0u) {
+        return NULL; /* most reports are of conditions never raised */
+    }
     for (uint8_t i = 0; i < h->n_conds; i++) {
         if (h->conds[i].cat == cat && h->conds[i].instance == instance) {
             return &h->conds[i];
@@ -93,8 +104,9 @@ static health_cond_t *find_or_add(health_t *h, uint8_t cat, uint8_t instance, ui
         c = &h->conds[h->n_conds++];
     }
     memset(c, 0, sizeof(*c));
-    c->cat = cat;
-    c->instance = instance;
+    c->cat = (uint8_t)(cat & 0x1Fu);
+    c->instance = (uint8_t)(instance & 0x1Fu);
+    h->tracked_cats |= 1u << cat; /* never cleared: a stale bit only costs a scan */
     return c;
 }
 
@@ -162,7 +174,7 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
     bool was = c->cause;
     c->cause = active;
     if (active) {
-        c->level = lvl;
+        c->level = (uint8_t)(lvl & 7u);
     }
     if (k_cat[cat].latched) {
         if (active && !was) {
@@ -224,8 +236,7 @@ static void take_snapshot(health_t *h, uint32_t now_ms)
         if (best == NULL) {
             break;
         }
-        h->snap[n].code = health_code(h, (health_cond_id_t)best->cat, best->instance,
-                                      (hc_level_t)best->level);
+        h->snap[n].level = best->level;
         h->snap[n].cat = best->cat;
         h->snap[n].instance = best->instance;
         last = best->seq;
@@ -251,7 +262,8 @@ sb_err_t health_get_error(health_t *h, uint8_t id, uint32_t now_ms, msg_error_an
     if (id >= h->snap_count) {
         return SB_ERR_RANGE;
     }
-    out->error_code = h->snap[id].code;
+    const health_snap_entry_t *e = &h->snap[id];
+    out->error_code = health_code(h, (health_cond_id_t)e->cat, e->instance, (hc_level_t)e->level);
     health_message((health_cond_id_t)h->snap[id].cat, h->snap[id].instance, out->message);
     return SB_OK;
 }

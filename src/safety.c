@@ -146,6 +146,7 @@ void safety_configure(safety_t *s, const settings_t *cfg)
 {
     SB_ASSERT(s != NULL && cfg != NULL);
     uint32_t lines = 0;
+    uint32_t ignored_cliffs = 0;
     uint8_t n = 0;
     /* Bounded by the array, whatever safety_num says. */
     for (unsigned i = 0; i < SB_SAFETY_SENSORS_MAX; i++) {
@@ -154,9 +155,14 @@ void safety_configure(safety_t *s, const settings_t *cfg)
         if ((ss->flags & SAFETY_SF_VALID) != 0u) {
             lines |= 1u << ss->input;
             n = (uint8_t)(i + 1u);
+            if ((ss->flags & (SAFETY_SF_CLIFF | SAFETY_SF_IGNORED)) ==
+                (SAFETY_SF_CLIFF | SAFETY_SF_IGNORED)) {
+                ignored_cliffs |= 1u << ss->id;
+            }
         }
     }
     s->n_slots = n;
+    s->ignored_cliff_ids = ignored_cliffs;
     const uint8_t line[SAFETY_INPUT_COUNT] = {cfg->estop_input, cfg->brake_input,
                                               cfg->wheel_drop_input[0], cfg->wheel_drop_input[1]};
     for (unsigned k = 0; k < (unsigned)SAFETY_INPUT_COUNT; k++) {
@@ -364,6 +370,9 @@ bool safety_brake(const safety_t *s)
 
 bool safety_bumper_stuck(const safety_t *s, uint8_t id, uint32_t now_ms)
 {
+    if (!s->busy) {
+        return false; /* no debounce is on */
+    }
     for (unsigned i = 0; i < s->n_slots; i++) {
         const safety_sensor_t *ss = &s->sensors[i];
         if ((ss->flags & (SAFETY_SF_VALID | SAFETY_SF_IGNORED | SAFETY_SF_CLIFF)) !=
@@ -382,7 +391,15 @@ bool safety_bumper_stuck(const safety_t *s, uint8_t id, uint32_t now_ms)
 bool safety_cliff_fault(const safety_t *s, uint8_t id, uint32_t now_ms, hc_level_t *level)
 {
     hc_level_t lvl = HC_LEVEL_NONE;
-    for (unsigned i = 0; i < s->n_slots; i++) {
+    /* Not busy: no cliff is invalid or faulted, only the overrides count. */
+    unsigned n = s->n_slots;
+    if (!s->busy) {
+        n = 0;
+        if (id < SAFETY_IDS_MAX && ((s->ignored_cliff_ids >> id) & 1u) != 0u) {
+            lvl = HC_LEVEL_WARN;
+        }
+    }
+    for (unsigned i = 0; i < n; i++) {
         const safety_sensor_t *ss = &s->sensors[i];
         if ((ss->flags & (SAFETY_SF_VALID | SAFETY_SF_CLIFF)) !=
                 (SAFETY_SF_VALID | SAFETY_SF_CLIFF) ||

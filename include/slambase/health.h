@@ -38,38 +38,42 @@
 typedef enum { HEALTH_CATALOGUE(HEALTH_ENUM) HEALTH_CATALOGUE_COUNT } health_cond_id_t;
 #undef HEALTH_ENUM
 
+/* One tracked condition. Bit fields keep the table small (48 entries). */
 typedef struct {
-    uint8_t cat;      /* health_cond_id_t */
-    uint8_t instance;
-    uint8_t level;    /* hc_level_t, current */
-    bool cause;       /* cause present now */
-    bool raised;      /* occurrence counted and not cleared/ended */
-    bool listed;      /* in the list */
-    uint32_t seq;     /* list position key: order of listing */
+    uint8_t cat : 5;      /* health_cond_id_t */
+    bool cause : 1;       /* cause present now */
+    bool raised : 1;      /* occurrence counted and not cleared/ended */
+    bool listed : 1;      /* in the list */
+    uint8_t instance : 5;
+    uint8_t level : 3;    /* hc_level_t, current */
+    uint16_t count;       /* occurrences, saturating (HE-10) */
+    uint32_t seq;         /* list position key: order of listing */
     uint32_t cause_end_ms;
-    uint16_t count;   /* occurrences, saturating (HE-10) */
     uint32_t first_ms;
     uint32_t last_ms;
 } health_cond_t;
 
+/* One entry of the GET_ERROR snapshot; the code is made from it on demand
+ * (health_code() depends only on these and the fixed fatal_level_3). */
 typedef struct {
-    uint32_t code; /* level byte included */
     uint8_t cat;
     uint8_t instance;
+    uint8_t level;
 } health_snap_entry_t;
 
 typedef struct {
     health_cond_t conds[SB_HEALTH_CONDS_MAX];
     uint8_t n_conds;
+    bool snap_valid;
+    bool fatal_level_3;
+    bool prompt;            /* HE-13: newly raised ERROR/FATAL */
+    uint32_t tracked_cats;  /* bit cat set: conds[] may hold an entry of that cat */
     uint32_t next_seq;
     health_snap_entry_t snap[SB_HEALTH_LIST_MAX];
     uint8_t snap_count;
-    bool snap_valid;
     uint32_t snap_ms;
     uint32_t overflows;     /* HE-2 */
     uint32_t latch_expiry_ms;
-    bool fatal_level_3;
-    bool prompt;            /* HE-13: newly raised ERROR/FATAL */
 } health_t;
 
 void health_init(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3);

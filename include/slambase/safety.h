@@ -103,6 +103,7 @@ typedef struct {
     uint8_t n_slots;       /* sensors[] beyond this index are all invalid */
     uint8_t input_line[SAFETY_INPUT_COUNT]; /* cached cfg lines, >= 32 = not fitted */
     uint32_t lines;        /* every line a valid sensor or fitted input reads */
+    uint32_t ignored_cliff_ids; /* bit id: a valid cliff with that id is ignored */
     safety_sensor_t sensors[SB_SAFETY_SENSORS_MAX];
     safety_deb_t input[SAFETY_INPUT_COUNT]; /* e-stop, brake, wheel drops */
     uint32_t rearm_ms;     /* last time the restart condition was met */
