@@ -16,9 +16,10 @@ static int32_t sat_s32(int64_t x)
     return (int32_t)x;
 }
 
-static int64_t abs_s64(int64_t x)
+/* |x| exactly, INT32_MIN included. */
+static uint32_t abs_u32(int32_t x)
 {
-    return x < 0 ? -x : x;
+    return x < 0 ? 0u - (uint32_t)x : (uint32_t)x;
 }
 
 int32_t kin_vx_m_s_q16_to_mm_s_q16(int32_t vx_m_s_q16)
@@ -77,9 +78,9 @@ void kin_clamp_wheels(int32_t wheel_max_mm_s, int32_t wheel_mm_s_q16[2])
     SB_ASSERT(wheel_mm_s_q16 != NULL);
     SB_ASSERT(wheel_max_mm_s >= 0);
     int64_t lim = (int64_t)wheel_max_mm_s * 65536;
-    int64_t al = abs_s64(wheel_mm_s_q16[0]);
-    int64_t ar = abs_s64(wheel_mm_s_q16[1]);
-    int64_t m = SB_MAX(al, ar);
+    uint32_t al = abs_u32(wheel_mm_s_q16[0]);
+    uint32_t ar = abs_u32(wheel_mm_s_q16[1]);
+    int64_t m = (int64_t)SB_MAX(al, ar);
     if (m <= lim) {
         return;
     }
@@ -113,13 +114,15 @@ int32_t kin_step_rad_s_q16(int32_t rate_mrad_s2, uint32_t dt_ms)
 int32_t kin_approach(int32_t cur, int32_t target, int32_t max_step)
 {
     SB_ASSERT(max_step >= 0);
-    int64_t c = cur;
-    int64_t t = target;
-    if (t > c) {
-        return (int32_t)((t - c) > max_step ? c + max_step : t);
+    /* The distance in u32 is exact (< 2^32); cur +- max_step is only formed
+     * when it lies strictly between cur and target, so it cannot overflow. */
+    if (target > cur) {
+        uint32_t d = (uint32_t)target - (uint32_t)cur;
+        return d > (uint32_t)max_step ? cur + max_step : target;
     }
-    if (t < c) {
-        return (int32_t)((c - t) > max_step ? c - max_step : t);
+    if (target < cur) {
+        uint32_t d = (uint32_t)cur - (uint32_t)target;
+        return d > (uint32_t)max_step ? cur - max_step : target;
     }
     return cur;
 }
@@ -142,7 +145,7 @@ void kin_ramp_apply(const kin_ramp_steps_t *st, int32_t *v_mm_s_q16, int32_t *w_
     } else if ((v > 0 && v_target_mm_s_q16 < 0) || (v < 0 && v_target_mm_s_q16 > 0)) {
         /* KI-7 sign reversal: brake to zero first, stop there this step. */
         v = kin_approach(v, 0, st->dec_mm_s_q16);
-    } else if (abs_s64(v_target_mm_s_q16) > abs_s64(v)) {
+    } else if (abs_u32(v_target_mm_s_q16) > abs_u32(v)) {
         v = kin_approach(v, v_target_mm_s_q16, st->acc_mm_s_q16);
     } else {
         v = kin_approach(v, v_target_mm_s_q16, st->dec_mm_s_q16);

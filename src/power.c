@@ -208,8 +208,7 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
 }
 
 /* Debounce: raw must hold its new value for on_ms (rising) / off_ms (falling). */
-static inline bool deb_step(power_deb_t *d, bool raw, uint32_t now_ms, uint32_t on_ms,
-                            uint32_t off_ms)
+static bool deb_step(power_deb_t *d, bool raw, uint32_t now_ms, uint32_t on_ms, uint32_t off_ms)
 {
     if (raw == d->on) {
         d->timing = false;
@@ -226,6 +225,12 @@ static inline bool deb_step(power_deb_t *d, bool raw, uint32_t now_ms, uint32_t 
     return d->on;
 }
 
+/* deb_step() of a settled input: nothing to time, the state stands. */
+static bool deb_settled(const power_deb_t *d, bool raw)
+{
+    return raw == d->on && !d->timing;
+}
+
 /* PW-8 CHARGING: asserted after 2 s of (charger active or >= 50 mA charge);
  * released when the charger goes inactive, or after 2 s below 20 mA with the
  * charger not active (an active charger is authoritative: the current may be
@@ -237,8 +242,8 @@ static bool charging_step(power_t *p, const power_in_t *in, bool current_ok, uin
     bool fell = p->chg_prev_active && !in->charger_active;
     p->chg_prev_active = in->charger_active;
     if (!d->on) {
-        return deb_step(d, in->charger_active || charge_ma >= CHG_ON_MA, now_ms, CHG_ON_MS,
-                        CHG_OFF_MS);
+        bool raw = in->charger_active || charge_ma >= CHG_ON_MA;
+        return deb_settled(d, raw) ? false : deb_step(d, raw, now_ms, CHG_ON_MS, CHG_OFF_MS);
     }
     if (fell) {
         d->on = false;
@@ -251,10 +256,14 @@ static bool charging_step(power_t *p, const power_in_t *in, bool current_ok, uin
 
 static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint32_t now_ms)
 {
-    bool dc = deb_step(&p->dc, in->dc_present, now_ms, DC_ON_MS, DC_OFF_MS);
+    bool dc = deb_settled(&p->dc, in->dc_present)
+                  ? p->dc.on
+                  : deb_step(&p->dc, in->dc_present, now_ms, DC_ON_MS, DC_OFF_MS);
     /* PW-9: powered contacts only, never IR or odometry. */
-    bool dock = deb_step(&p->dock, in->dock_power && in->dock_contact, now_ms, DOCK_ON_MS,
-                         DOCK_OFF_MS);
+    bool dock_raw = in->dock_power && in->dock_contact;
+    bool dock = deb_settled(&p->dock, dock_raw)
+                    ? p->dock.on
+                    : deb_step(&p->dock, dock_raw, now_ms, DOCK_ON_MS, DOCK_OFF_MS);
     bool chg = charging_step(p, in, current_ok, now_ms);
 
     if (in->dock_beacon) {

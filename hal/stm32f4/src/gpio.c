@@ -5,6 +5,8 @@
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
 
+#include <string.h>
+
 typedef struct {
     uint8_t port;
     uint8_t pin;
@@ -19,9 +21,9 @@ static const board_pin_t s_outputs[HAL_OUT_COUNT] = {BOARD_OUTPUTS};
  * inputs report their idle level. One image serves both. */
 static bool s_gpio_modelled = true;
 
-/* Bit o = output o is on, as last written: a pin holds its level, so a call
- * that would write the same level again is skipped (called every tick). */
-static uint32_t s_out_on;
+/* Output o is on, as last written: a pin holds its level, so a call that
+ * would write the same level again is skipped (called every tick). */
+static bool s_out_on[HAL_OUT_COUNT];
 
 void stm32_gpio_mode(uint32_t port, uint32_t pin, uint32_t mode, uint32_t pull)
 {
@@ -82,7 +84,7 @@ void stm32_io_init(void)
         }
         stm32_gpio_mode(p->port, p->pin, GPIO_MODE_OUT, GPIO_PULL_NONE);
     }
-    s_out_on = 0u; /* every output written inactive above */
+    memset(s_out_on, 0, sizeof(s_out_on)); /* every output written inactive above */
     const board_pin_t *p0 = &s_outputs[0];
     s_gpio_modelled = ((REG_RD(GPIO_MODER(p0->port)) >> (2u * p0->pin)) & 3u) == GPIO_MODE_OUT;
 }
@@ -100,14 +102,10 @@ uint32_t hal_input_invalid(void)
 
 void hal_output_set(hal_output_t out, bool on)
 {
-    if ((unsigned)out >= (unsigned)HAL_OUT_COUNT) {
+    if ((unsigned)out >= (unsigned)HAL_OUT_COUNT || s_out_on[out] == on) {
         return;
     }
-    uint32_t bit = 1u << (unsigned)out;
-    if (((s_out_on & bit) != 0u) == on) {
-        return;
-    }
-    s_out_on ^= bit;
+    s_out_on[out] = on;
     const board_pin_t *p = &s_outputs[out];
     stm32_gpio_write(p->port, p->pin, on != (p->active_low != 0u));
 }
