@@ -174,7 +174,7 @@ void safety_configure(safety_t *s, const settings_t *cfg)
         }
     }
     s->lines = lines;
-    s->busy = true; /* the next sample recomputes it */
+    /* busy stays: this only ever clears state, so a quiet module stays quiet. */
 }
 
 void safety_init(safety_t *s, const settings_t *cfg)

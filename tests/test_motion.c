@@ -576,6 +576,34 @@ static void test_MS_1_disable_gives_zero_at_once(void **state)
     assert_wheels(ACC_STEP, ACC_STEP);
 }
 
+/* The steady-state shortcut (same v, w as the last tick: same wheels) must
+ * give way to every change: a new target, a restriction, its release. */
+static void test_steady_wheels_follow_changes(void **state)
+{
+    (void)state;
+    motion_t *m = fresh();
+    run_to_0_2(m, 1000u);
+    (void)tick(m, NOMASK, 1210u);
+    assert_wheels(V_0_2, V_0_2);
+    /* turn: w ramps by 2621 (4000 mrad/s^2 * 10 ms) per tick, wheels by
+     * w * R = 2621 * 118 = 309278 mm/s Q16 each side */
+    motion_cmd_velocity(m, VX_0_2, 0, 65536, 1215u);
+    (void)tick(m, NOMASK, 1220u);
+    assert_wheels(V_0_2 - 309278, V_0_2 + 309278);
+    /* forward inhibited: QUICK step 3000 mm/s^2 * 10 ms = 30 mm/s per tick */
+    (void)tick(m, MOTION_INHIBIT_FORWARD, 1230u);
+    int32_t q = 30 * 65536;
+    assert_wheels(V_0_2 - 309278 - q, V_0_2 + 309278 - q);
+    (void)tick(m, MOTION_INHIBIT_FORWARD, 1240u);
+    assert_wheels(V_0_2 - 309278 - 2 * q, V_0_2 + 309278 - 2 * q);
+    /* released: the ramp goes on from the applied (v, w) */
+    (void)tick(m, NOMASK, 1250u);
+    int32_t w[2];
+    kin_inverse(m->v_mm_s_q16, m->w_rad_s_q16, R118_Q16, w);
+    assert_wheels(w[0], w[1]);
+    assert_true(g_w[0] > V_0_2 - 309278 - 2 * q);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -603,6 +631,7 @@ int main(void)
         cmocka_unit_test(test_SI_5_backward_and_both_inhibits),
         cmocka_unit_test(test_SI_6_inhibited_command_feeds_watchdog),
         cmocka_unit_test(test_MS_1_disable_gives_zero_at_once),
+        cmocka_unit_test(test_steady_wheels_follow_changes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

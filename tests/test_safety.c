@@ -763,6 +763,106 @@ static void test_bad_config_ignored_without_crash(void **state)
     assert_int_equal(safety_bumper_bitmap(s), 0xFFFFFFC6u);
 }
 
+/* ---- cached configuration (safety_configure / safety_sample) ------------- */
+
+static void sample(safety_t *s, uint32_t active, uint32_t now_ms)
+{
+    safety_in_t in = {active, 0u, true, now_ms};
+    safety_sample(s, &in);
+}
+
+static void test_cache_sample_uses_configure_not_cfg(void **state)
+{
+    (void)state;
+    safety_t *s = fresh();
+    /* Left bumper moved to line 7: safety_sample still reads line 0 ... */
+    g_cfg.safety[0].input = 7u;
+    for (uint32_t t = 1000u; t <= 1010u; t += 5u) {
+        sample(s, L_BUMPER_L, t);
+    }
+    assert_int_equal(safety_bumper_bitmap(s), 0xFFFFFFFEu);
+    assert_int_equal(safety_restrict(s, 1010u), FWD);
+    /* ... until safety_configure(): the slot restarts on its new line. */
+    safety_configure(s, &g_cfg);
+    assert_int_equal(safety_bumper_bitmap(s), ALL_ONES);
+    sample(s, L_BUMPER_L, 1015u);
+    assert_int_equal(safety_restrict(s, 1015u), 0u);
+    for (uint32_t t = 1020u; t <= 1030u; t += 5u) {
+        sample(s, 1u << 7, t);
+    }
+    assert_int_equal(safety_bumper_bitmap(s), 0xFFFFFFFEu);
+    /* An override takes effect at once, without a restart of the slot. */
+    g_cfg.safety[0].ignored = true;
+    safety_configure(s, &g_cfg);
+    assert_int_equal(safety_bumper_bitmap(s), ALL_ONES);
+    assert_int_equal(safety_restrict(s, 1030u), 0u);
+    g_cfg.safety[0].ignored = false;
+    safety_configure(s, &g_cfg);
+    assert_int_equal(safety_restrict(s, 1030u), FWD);
+    /* A sensor dropped from the list stops inhibiting. */
+    g_cfg.safety_num = 0u;
+    safety_configure(s, &g_cfg);
+    assert_int_equal(safety_restrict(s, 1030u), 0u);
+    assert_int_equal(safety_bumper_bitmap(s), ALL_ONES);
+    /* An e-stop line removed from the settings is not read any more. */
+    g_cfg.estop_input = SETTINGS_NO_INPUT;
+    safety_configure(s, &g_cfg);
+    sample(s, L_ESTOP, 1035u);
+    assert_false(safety_estop(s));
+}
+
+/* The quiet shortcut: back to all-inactive after a press, a hold and a
+ * blinded cliff, the module answers exactly as before; queries made while
+ * quiet still see an ignored cliff. */
+static void test_cache_quiet_after_activity(void **state)
+{
+    (void)state;
+    safety_t *s = fresh();
+    g_cfg.safety[3].ignored = true;
+    safety_configure(s, &g_cfg);
+    for (uint32_t t = 1000u; t <= 1010u; t += 5u) {
+        sample(s, L_BUMPER_R, t);
+    }
+    assert_int_equal(safety_restrict(s, 1010u), FWD);
+    /* released at 1065 (50 ms after the first inactive reading at 1015) */
+    for (uint32_t t = 1015u; t <= 1065u; t += 5u) {
+        sample(s, 0u, t);
+    }
+    assert_int_equal(safety_bumper_bitmap(s), ALL_ONES);
+    assert_int_equal(safety_restrict(s, 1360u), FWD); /* SI-7 hold, 300 ms */
+    for (uint32_t t = 1070u; t <= 1365u; t += 5u) {
+        sample(s, 0u, t);
+    }
+    assert_int_equal(safety_restrict(s, 1365u), 0u);
+    safety_in_t blind = {0u, L_CLIFF_FL, true, 1370u};
+    safety_sample(s, &blind);
+    assert_int_equal(safety_restrict(s, 1370u), FWD);
+    /* released at 1475 (100 ms after 1375, the first valid floor reading),
+     * then the 500 ms cliff hold */
+    for (uint32_t t = 1375u; t <= 1970u; t += 5u) {
+        sample(s, 0u, t);
+    }
+    assert_int_equal(safety_restrict(s, 1970u), FWD);
+    sample(s, 0u, 1975u);
+    assert_int_equal(safety_restrict(s, 1975u), 0u);
+    hc_level_t lvl = HC_LEVEL_NONE;
+    assert_false(safety_cliff_fault(s, 2u, 1975u, &lvl));
+    assert_true(safety_cliff_fault(s, 3u, 1975u, &lvl));
+    assert_int_equal(lvl, HC_LEVEL_WARN);
+    assert_false(safety_bumper_stuck(s, 1u, 1975u));
+    uint32_t last = 0;
+    assert_int_equal(safety_assertions(s, 1u, &last), 1u);
+    assert_int_equal(last, 1010u);
+    assert_int_equal(safety_assertions(s, 2u, &last), 1u);
+    assert_int_equal(last, 1370u);
+    /* and a new press from quiet asserts on the same schedule */
+    sample(s, L_BUMPER_L, 1980u);
+    sample(s, L_BUMPER_L, 1985u);
+    assert_int_equal(safety_restrict(s, 1985u), 0u);
+    sample(s, L_BUMPER_L, 1990u);
+    assert_int_equal(safety_restrict(s, 1990u), FWD);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -799,6 +899,8 @@ int main(void)
         cmocka_unit_test(test_TM_2_debounce_hold_and_fault_across_clock_wrap),
         cmocka_unit_test(test_TM_2_hold_does_not_return_after_full_clock_cycle),
         cmocka_unit_test(test_bad_config_ignored_without_crash),
+        cmocka_unit_test(test_cache_sample_uses_configure_not_cfg),
+        cmocka_unit_test(test_cache_quiet_after_activity),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

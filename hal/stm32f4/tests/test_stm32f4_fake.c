@@ -147,6 +147,22 @@ static void test_speed_to_duty(void **state)
     assert_int_equal(stm32_speed_to_duty(65536 / 10), 0u); /* 0.42 rounds to 0 */
     assert_int_equal(stm32_speed_to_duty(2000 * 65536), 4200u); /* saturates */
     assert_int_equal(stm32_speed_to_duty(INT32_MIN), 4200u);
+    /* Rounding edges, den = 1000 * 2^16 = 65536000: duty d once
+     * |v| * 4200 + den / 2 >= d * den. */
+    assert_int_equal(stm32_speed_to_duty(7801), 0u);
+    assert_int_equal(stm32_speed_to_duty(7802), 1u);
+    assert_int_equal(stm32_speed_to_duty(-7802), 1u);
+    assert_int_equal(stm32_speed_to_duty(65528198), 4199u);
+    assert_int_equal(stm32_speed_to_duty(65528199), 4200u);
+    assert_int_equal(stm32_speed_to_duty(-65528198), 4199u);
+    assert_int_equal(stm32_speed_to_duty(65535999), 4200u);
+    assert_int_equal(stm32_speed_to_duty(INT32_MAX), 4200u);
+    /* The formula in 64 bits, over a sweep of the whole range. */
+    for (int64_t v = INT32_MIN; v <= INT32_MAX; v += 104729) {
+        uint64_t mag = (uint64_t)(v < 0 ? -v : v);
+        uint64_t d = (mag * 4200u + 32768000u) / 65536000u;
+        assert_int_equal(stm32_speed_to_duty((int32_t)v), d > 4200u ? 4200u : d);
+    }
 }
 
 static void test_drive_outputs(void **state)
