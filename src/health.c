@@ -162,7 +162,13 @@ static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
 void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
                 hc_level_t level, uint32_t now_ms)
 {
-    if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT || instance >= k_cat[cat].instances) {
+    if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
+        return;
+    }
+    if (!active && (h->tracked_cats & (1u << cat)) == 0u) {
+        return; /* the usual report: a condition that was never raised */
+    }
+    if (instance >= k_cat[cat].instances) {
         return;
     }
     uint8_t lvl = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)k_cat[cat].level);

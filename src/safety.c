@@ -30,6 +30,9 @@ static const deb_rule_t k_input_rule[SAFETY_INPUT_COUNT] = {
 /* cand_n saturates at UINT8_MAX: every count a rule needs stays reachable. */
 SB_STATIC_ASSERT(SAFETY_CLIFF_RELEASE_READINGS < UINT8_MAX, "cand_n is a u8");
 SB_STATIC_ASSERT(SB_SAFETY_SENSORS_MAX <= UINT8_MAX, "n_slots is a u8");
+/* A blinded cliff asserts on its first reading, so SAFETY_SF_INVALID implies
+ * debounced-on and deb.t_ms is free to hold the invalid-since time. */
+SB_STATIC_ASSERT(SAFETY_CLIFF_ASSERT_MS == 0u, "cliff invalid time shares deb.t_ms");
 
 #define SF_STATE (SAFETY_SF_INVALID | SAFETY_SF_FAULT | SAFETY_SF_STUCK)
 
@@ -212,8 +215,8 @@ static uint8_t update_sensor(safety_t *s, safety_sensor_t *ss, const safety_in_t
             ss->flags &= (uint8_t)~(SAFETY_SF_INVALID | SAFETY_SF_FAULT);
         } else if ((ss->flags & SAFETY_SF_INVALID) == 0u) {
             ss->flags |= SAFETY_SF_INVALID;
-            ss->invalid_since_ms = in->now_ms;
-        } else if (sb_elapsed(in->now_ms, ss->invalid_since_ms, SAFETY_CLIFF_FAULT_MS)) {
+            ss->deb.t_ms = in->now_ms; /* deb is on (drop reading above) */
+        } else if (sb_elapsed(in->now_ms, ss->deb.t_ms, SAFETY_CLIFF_FAULT_MS)) {
             ss->flags |= SAFETY_SF_FAULT; /* latched while invalid: survives the u32 wrap */
         }
     } else {
@@ -412,7 +415,7 @@ bool safety_cliff_fault(const safety_t *s, uint8_t id, uint32_t now_ms, hc_level
             }
         } else if ((ss->flags & SAFETY_SF_FAULT) != 0u ||
                    ((ss->flags & SAFETY_SF_INVALID) != 0u &&
-                    sb_elapsed(now_ms, ss->invalid_since_ms, SAFETY_CLIFF_FAULT_MS))) {
+                    sb_elapsed(now_ms, ss->deb.t_ms, SAFETY_CLIFF_FAULT_MS))) {
             lvl = HC_LEVEL_ERROR;
         }
     }

@@ -71,7 +71,8 @@ typedef struct {
     uint8_t cand_n;        /* consecutive readings in the candidate run, saturating at
                               255 (above every rule's count) */
     uint32_t cand_ms;      /* first reading of the candidate run */
-    uint32_t t_ms;         /* while on: first active reading of the run that asserted;
+    uint32_t t_ms;         /* while on: first active reading of the run that asserted
+                              (a cliff that cannot measure: since when, see below);
                               while holding (never on): time of the debounced release */
 } safety_deb_t;
 
@@ -84,14 +85,16 @@ typedef struct {
 #define SAFETY_SF_STUCK 0x20u   /* pressed for >= SAFETY_BUMPER_STUCK_MS */
 
 /* One configured bumper or cliff (cfg->safety[i]), as cached at the last
- * safety_configure(). A slot without SAFETY_SF_VALID is all zero. */
+ * safety_configure(). A slot without SAFETY_SF_VALID is all zero. A cliff
+ * that cannot measure is always debounced-on (it reads as a drop, asserted
+ * at once), and its assertion time is never read: while SAFETY_SF_INVALID,
+ * deb.t_ms holds the time since which it cannot measure (SI-12). */
 typedef struct {
     uint8_t flags;         /* SAFETY_SF_* */
     uint8_t id;
     uint8_t input;
     uint8_t block_mask;    /* MOTION_INHIBIT_FORWARD / _BACKWARD (SI-4) */
     safety_deb_t deb;
-    uint32_t invalid_since_ms;
 } safety_sensor_t;
 
 typedef struct {
