@@ -32,9 +32,10 @@ static void read_inputs(app_t *a)
     in->power.dock_negotiating = p.dock_negotiating;
     /* Only configured sensors are ever reported (GET_BASE_SENSOR_DATA); the
      * rest stay 0 ("no reading"). */
-    for (unsigned k = 0; k < a->core.cfg.range_sensor_num && k < SB_RANGE_SENSORS_MAX &&
-                         k < HAL_RANGE_SENSORS;
-         k++) {
+    unsigned n_range = SB_MIN(SB_MIN((unsigned)a->core.cfg.range_sensor_num,
+                                     (unsigned)SB_RANGE_SENSORS_MAX),
+                              (unsigned)HAL_RANGE_SENSORS);
+    for (unsigned k = 0; k < n_range; k++) {
         in->range_mm_q16[k] = hal_range_read(k);
     }
     uint8_t any_beacon = 0;

@@ -12,7 +12,8 @@ size_t buttons_update(buttons_t *bt, const settings_t *cfg, uint32_t lines, uint
                       uint8_t codes[SETTINGS_BUTTONS_MAX])
 {
     size_t n = 0;
-    for (unsigned i = 0; i < cfg->button_num && i < SETTINGS_BUTTONS_MAX; i++) {
+    unsigned n_buttons = SB_MIN((unsigned)cfg->button_num, (unsigned)SETTINGS_BUTTONS_MAX);
+    for (unsigned i = 0; i < n_buttons; i++) {
         const settings_button_t *cb = &cfg->buttons[i];
         buttons_state_t *st = &bt->b[i];
         if (cb->input >= 32u) {

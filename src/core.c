@@ -248,7 +248,13 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
                now_ms);
     health_set(&c->health, HEALTH_SENSOR_BOARD, 0, safety_sensor_board_down(&c->safety),
                HC_LEVEL_NONE, now_ms);
-    for (unsigned i = 0; i < c->cfg.safety_num && i < SB_SAFETY_SENSORS_MAX; i++) {
+    /* All quiet and nothing of the kind tracked: every report below would
+     * be an inactive one that changes nothing. */
+    bool sensors_quiet = safety_quiet(&c->safety) &&
+                         !health_may_track(&c->health, HEALTH_BUMPER_STUCK) &&
+                         !health_may_track(&c->health, HEALTH_CLIFF_FAULT);
+    for (unsigned i = 0; !sensors_quiet && i < c->cfg.safety_num && i < SB_SAFETY_SENSORS_MAX;
+         i++) {
         const settings_safety_t *ss = &c->cfg.safety[i];
         if (ss->kind == (uint8_t)SAFETY_KIND_BUMPER) {
             health_set(&c->health, HEALTH_BUMPER_STUCK, ss->id,

@@ -202,6 +202,12 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
     }
 }
 
+bool health_may_track(const health_t *h, health_cond_id_t cat)
+{
+    return (unsigned)cat < (unsigned)HEALTH_CATALOGUE_COUNT &&
+           (h->tracked_cats & (1u << (unsigned)cat)) != 0u;
+}
+
 void health_tick(health_t *h, uint32_t now_ms)
 {
     for (uint8_t i = 0; i < h->n_conds; i++) {

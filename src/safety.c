@@ -425,6 +425,11 @@ bool safety_cliff_fault(const safety_t *s, uint8_t id, uint32_t now_ms, hc_level
     return lvl != HC_LEVEL_NONE;
 }
 
+bool safety_quiet(const safety_t *s)
+{
+    return !s->busy && s->ignored_cliff_ids == 0u;
+}
+
 bool safety_sensor_board_down(const safety_t *s)
 {
     return s->board_down;

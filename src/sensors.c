@@ -31,7 +31,7 @@ void sensors_update(sensors_t *s, const uint32_t range_mm_q16[SB_RANGE_SENSORS_M
         for (unsigned b = 0; b < 3u; b++) {
             if (((probes[p] >> b) & 1u) != 0u) {
                 s->probe_ms[p][b] = now_ms;
-                s->have_probe[p][b] = true;
+                s->have_probe[p] = (uint8_t)(s->have_probe[p] | (1u << b));
             }
         }
     }
@@ -53,7 +53,7 @@ uint8_t sensors_probe(const sensors_t *s, unsigned p, uint32_t now_ms)
         return 0;
     }
     for (unsigned b = 0; b < 3u; b++) {
-        if (s->have_probe[p][b] && !sb_elapsed(now_ms, s->probe_ms[p][b], SENSORS_BEACON_MAX_AGE_MS + 1u)) {
+        if (((s->have_probe[p] >> b) & 1u) != 0u && !sb_elapsed(now_ms, s->probe_ms[p][b], SENSORS_BEACON_MAX_AGE_MS + 1u)) {
             bits = (uint8_t)(bits | (1u << b));
         }
     }

@@ -507,6 +507,34 @@ static void test_EV_1_every_event_value_answered_empty(void **state)
     }
 }
 
+/* HE-1 / SI-12 / SI-13 through the 100 ms evaluation: a bumper held for
+ * 10 s is listed as stuck, a cliff that cannot measure for 1 s as faulted;
+ * both leave again, and the quiet robot lists neither. */
+static void test_HE_1_stuck_bumper_and_blind_cliff_listed(void **state)
+{
+    (void)state;
+    fw_run(500u);
+    assert_false(listed(HEALTH_BUMPER_STUCK, 0));
+    assert_false(listed(HEALTH_CLIFF_FAULT, 3));
+    hal_stub_inputs_set(1u << 0); /* left bumper, id 0 */
+    fw_run(9800u);
+    assert_false(listed(HEALTH_BUMPER_STUCK, 0));
+    fw_run(400u);
+    assert_true(listed(HEALTH_BUMPER_STUCK, 0));
+    hal_stub_inputs_set(0);
+    fw_run(200u);
+    assert_false(listed(HEALTH_BUMPER_STUCK, 0));
+    hal_stub_input_invalid_set(1u << 3); /* cliff id 3 blinded */
+    fw_run(800u);
+    assert_false(listed(HEALTH_CLIFF_FAULT, 3));
+    fw_run(400u);
+    assert_true(listed(HEALTH_CLIFF_FAULT, 3));
+    hal_stub_input_invalid_set(0);
+    fw_run(200u);
+    assert_false(listed(HEALTH_CLIFF_FAULT, 3));
+    assert_false(listed(HEALTH_BUMPER_STUCK, 0));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -533,6 +561,7 @@ int main(void)
         cmocka_unit_test_setup(test_HE_10_occurrence_counters, boot),
         cmocka_unit_test_setup(test_HE_11_every_message_printable_nul_padded, boot),
         cmocka_unit_test_setup(test_EV_1_every_event_value_answered_empty, boot),
+        cmocka_unit_test_setup(test_HE_1_stuck_bumper_and_blind_cliff_listed, boot),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

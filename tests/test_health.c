@@ -659,9 +659,38 @@ static void test_HE_13_prompt_on_new_error_or_fatal_not_warn(void **state)
     assert_true(health_take_prompt(h));
 }
 
+/* health_may_track: false until a condition of the category is raised;
+ * inactive reports of untracked categories leave everything unchanged. */
+static void test_HE_1_inactive_reports_of_untracked_conditions(void **state)
+{
+    (void)state;
+    health_t *h = fresh();
+    assert_false(health_may_track(h, HEALTH_CLIFF_FAULT));
+    health_set(h, HEALTH_CLIFF_FAULT, 3, false, HC_LEVEL_NONE, T0);
+    assert_false(health_may_track(h, HEALTH_CLIFF_FAULT));
+    assert_int_equal(h->n_conds, 0);
+    assert_int_equal(health_flag(h), 0);
+    health_set(h, HEALTH_CLIFF_FAULT, 3, true, HC_LEVEL_NONE, T0);
+    assert_true(health_may_track(h, HEALTH_CLIFF_FAULT));
+    assert_false(health_may_track(h, HEALTH_BUMPER_STUCK));
+    assert_false(health_may_track(h, HEALTH_CATALOGUE_COUNT));
+    /* another instance of a tracked category is found, not re-added */
+    health_set(h, HEALTH_CLIFF_FAULT, 4, false, HC_LEVEL_NONE, T0);
+    assert_int_equal(h->n_conds, 1);
+    assert_true(health_is_listed(h, HEALTH_CLIFF_FAULT, 3));
+    health_set(h, HEALTH_CLIFF_FAULT, 3, false, HC_LEVEL_NONE, T0 + 100u);
+    assert_false(health_is_listed(h, HEALTH_CLIFF_FAULT, 3));
+    assert_int_equal(health_flag(h), 0);
+    /* snapshot codes are made from the stored level */
+    health_set(h, HEALTH_CLIFF_FAULT, 3, true, HC_LEVEL_WARN, T0 + 200u);
+    assert_int_equal(snap_count(h, T0 + 200u), 1);
+    assert_int_equal(snap_code(h, 0, T0 + 200u), 0x01040203u); /* WARN, SENSOR, 02, #3 */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_HE_1_inactive_reports_of_untracked_conditions),
         cmocka_unit_test(test_HE_1_catalogue_membership),
         cmocka_unit_test(test_HE_1_messages_exact_and_nul_padded),
         cmocka_unit_test(test_HE_1_code_composition),

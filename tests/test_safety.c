@@ -855,8 +855,13 @@ static void test_cache_quiet_after_activity(void **state)
     assert_int_equal(last, 1010u);
     assert_int_equal(safety_assertions(s, 2u, &last), 1u);
     assert_int_equal(last, 1370u);
+    assert_false(safety_quiet(s)); /* cliff 3 is ignored */
+    g_cfg.safety[3].ignored = false;
+    safety_configure(s, &g_cfg);
+    assert_true(safety_quiet(s));
     /* and a new press from quiet asserts on the same schedule */
     sample(s, L_BUMPER_L, 1980u);
+    assert_false(safety_quiet(s)); /* a debounce is timing */
     sample(s, L_BUMPER_L, 1985u);
     assert_int_equal(safety_restrict(s, 1985u), 0u);
     sample(s, L_BUMPER_L, 1990u);

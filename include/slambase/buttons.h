@@ -11,10 +11,10 @@
 #define BUTTONS_DEBOUNCE_MS 20u
 
 typedef struct {
-    bool raw;          /* last raw state */
     uint32_t raw_ms;   /* since when raw is stable */
-    bool pressed;      /* debounced */
     uint32_t press_ms; /* debounced press time */
+    bool raw;          /* last raw state */
+    bool pressed;      /* debounced */
     bool long_sent;
 } buttons_state_t;
 

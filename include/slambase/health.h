@@ -87,6 +87,10 @@ void health_init(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3);
 void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
                 hc_level_t level, uint32_t now_ms);
 
+/* false: no condition of cat is tracked, so reporting one inactive
+ * (health_set(..., false, ...)) changes nothing. O(1). */
+bool health_may_track(const health_t *h, health_cond_id_t cat);
+
 /* Periodic housekeeping: latch expiry (HE-9). */
 void health_tick(health_t *h, uint32_t now_ms);
 

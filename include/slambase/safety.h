@@ -189,6 +189,11 @@ bool safety_bumper_stuck(const safety_t *s, uint8_t id, uint32_t now_ms);
  * stays visible. level may be NULL; it is set to HC_LEVEL_NONE when false. */
 bool safety_cliff_fault(const safety_t *s, uint8_t id, uint32_t now_ms, hc_level_t *level);
 
+/* Nothing is asserted, timing, held, blinded or faulted and no cliff is
+ * ignored: safety_bumper_stuck() and safety_cliff_fault() are false for
+ * every id. O(1). */
+bool safety_quiet(const safety_t *s);
+
 /* SENSOR / CONTROLLER_DOWN cause: sensor_board_ok was false at the last update. */
 bool safety_sensor_board_down(const safety_t *s);
 

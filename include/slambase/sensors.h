@@ -12,9 +12,8 @@
 typedef struct {
     uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX];
     uint32_t range_ms[SB_RANGE_SENSORS_MAX];
-    uint8_t probe[MSG_PROBES_MAX];
     uint32_t probe_ms[MSG_PROBES_MAX][3]; /* last time each beacon bit was seen */
-    bool have_probe[MSG_PROBES_MAX][3];
+    uint8_t have_probe[MSG_PROBES_MAX];   /* bit b: beacon bit b was ever seen */
 } sensors_t;
 
 void sensors_init(sensors_t *s);
