@@ -62,7 +62,21 @@ uint8_t power_pct_from_mv(const uint16_t table_mv[POWER_TABLE_POINTS], uint32_t 
 
 uint16_t power_voc_mv(uint16_t voltage_mv, int32_t current_ma, uint16_t r_int_mohm)
 {
-    /* mA * mOhm = uV; divide (never shift) a signed value, rounding half away. */
+    /* mA * mOhm = uV; divide (never shift) a signed value, rounding half away.
+     * Up to +-32767 mA the product fits 32 bits (32767 * 65535 + 500 < 2^31):
+     * the same arithmetic without a 64-bit division on the tick path. */
+    if (current_ma >= -32767 && current_ma <= 32767) {
+        int32_t drop32_uv = current_ma * (int32_t)r_int_mohm;
+        int32_t drop32_mv = (drop32_uv >= 0) ? (drop32_uv + 500) / 1000 : (drop32_uv - 500) / 1000;
+        int32_t voc32 = (int32_t)voltage_mv + drop32_mv;
+        if (voc32 < 0) {
+            voc32 = 0;
+        }
+        if (voc32 > (int32_t)UINT16_MAX) {
+            voc32 = (int32_t)UINT16_MAX;
+        }
+        return (uint16_t)voc32;
+    }
     int64_t drop_uv = (int64_t)current_ma * (int64_t)r_int_mohm;
     int64_t drop_mv = (drop_uv >= 0) ? (drop_uv + 500) / 1000 : (drop_uv - 500) / 1000;
     int64_t voc = (int64_t)voltage_mv + drop_mv;
@@ -117,6 +131,9 @@ static void filter_set(power_t *p, uint16_t mv, uint32_t now_ms)
     p->acc_n = 0;
 }
 
+SB_STATIC_ASSERT(65536ull * POWER_TAU_MS <= (unsigned long long)INT32_MAX,
+                 "filter_step works in 32 bits");
+
 /* PW-3: forward-Euler first-order low-pass, y += (x - y) * dt / tau, with the
  * division remainder carried so that y reaches x exactly (no stuck offset). */
 static void filter_step(power_t *p, uint16_t x_mv, uint32_t now_ms)
@@ -126,11 +143,12 @@ static void filter_step(power_t *p, uint16_t x_mv, uint32_t now_ms)
     if (dt_ms > POWER_TAU_MS) {
         dt_ms = POWER_TAU_MS; /* after a long gap the sample simply wins */
     }
-    int64_t err_mv = (int64_t)x_mv - (int64_t)p->filt_mv;
-    int64_t num = err_mv * (int64_t)dt_ms + (int64_t)p->filt_rem;
-    int64_t step_mv = num / (int64_t)POWER_TAU_MS; /* truncates toward zero */
-    p->filt_rem = (int32_t)(num - step_mv * (int64_t)POWER_TAU_MS);
-    p->filt_mv = (uint16_t)((int64_t)p->filt_mv + step_mv); /* |step| <= |err|: no overshoot */
+    /* |err| <= 65535, dt <= tau, |rem| < tau: |num| < 65536 * tau fits 32 bits. */
+    int32_t err_mv = (int32_t)x_mv - (int32_t)p->filt_mv;
+    int32_t num = err_mv * (int32_t)dt_ms + p->filt_rem;
+    int32_t step_mv = num / (int32_t)POWER_TAU_MS; /* truncates toward zero */
+    p->filt_rem = num - step_mv * (int32_t)POWER_TAU_MS;
+    p->filt_mv = (uint16_t)((int32_t)p->filt_mv + step_mv); /* |step| <= |err|: no overshoot */
 }
 
 /* PW-2: 8 valid samples within 100 ms initialise the filter (and the report). */
