@@ -45,7 +45,8 @@ typedef struct {
 } core_outputs_t;
 
 typedef struct {
-    settings_t cfg;
+    settings_t cfg;         /* fixed from core_init() on (CF-4: changes take effect at
+                               a restart); the modules cache values derived from it */
     uint32_t serial[3];
 
     frame_rx_t rx;

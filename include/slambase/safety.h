@@ -7,7 +7,8 @@
  *
  * Pure logic: no HAL, no clock, no heap. Time is a u32 ms parameter and every
  * comparison is wrap-safe (TM-2). All functions run in the cooperative loop
- * (never in an ISR); every call is O(SB_SAFETY_SENSORS_MAX).
+ * (never in an ISR); every call is O(SB_SAFETY_SENSORS_MAX) at most, and
+ * the per-sample and per-tick calls are O(1) while nothing is active.
  *
  * Blocked-direction stops: the mask only says which wheel directions are
  * blocked; motion_tick() already zeroes a blocked wheel in the same tick
