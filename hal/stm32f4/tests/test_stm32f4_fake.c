@@ -186,6 +186,21 @@ static void test_drive_outputs(void **state)
     assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 0u);
     assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 0u);
     assert_int_equal(fake_peek(GPIO_ODR(PORT_B)) & (1u << 12), 0u);
+    /* Re-enabled with the same set-points: the duties are back. */
+    hal_drive_enable(true);
+    hal_drive_set_speed(HAL_WHEEL_LEFT, 500 * 65536);
+    hal_drive_set_speed(HAL_WHEEL_RIGHT, -250 * 65536);
+    assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 2100u);
+    assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 1050u);
+    assert_true((fake_peek(GPIO_ODR(PORT_B)) & (1u << 12)) != 0u);
+    /* Direction follows a sign change; zero counts as forward. */
+    hal_drive_set_speed(HAL_WHEEL_LEFT, -500 * 65536);
+    hal_drive_set_speed(HAL_WHEEL_RIGHT, 0);
+    assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 2100u);
+    assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 0u);
+    odr = fake_peek(GPIO_ODR(PORT_B));
+    assert_true((odr & (1u << 0)) == 0u);
+    assert_true((odr & (1u << 1)) != 0u);
 }
 
 static void test_motors_safe(void **state)
