@@ -112,33 +112,47 @@ static health_cond_t *find_or_add(health_t *h, uint8_t cat, uint8_t instance, ui
 
 uint8_t health_listed_count(const health_t *h)
 {
-    uint8_t n = 0;
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        n = (uint8_t)(n + (h->conds[i].listed ? 1u : 0u));
+    return h->n_listed;
+}
+
+/* Takes c off the list; the entries after it move up (order kept). */
+static void unlist(health_t *h, health_cond_t *c)
+{
+    if (!c->listed) {
+        return;
     }
-    return n;
+    c->listed = false;
+    uint8_t idx = (uint8_t)(c - h->conds);
+    uint8_t n = h->n_listed;
+    for (uint8_t i = 0; i < n; i++) {
+        if (h->list[i] == idx) {
+            memmove(&h->list[i], &h->list[i + 1u], (size_t)(n - i - 1u));
+            h->n_listed = (uint8_t)(n - 1u);
+            return;
+        }
+    }
 }
 
 /* HE-2: list c, evicting the newest listed entry of strictly lower level
  * when the list is full. */
 static void try_list(health_t *h, health_cond_t *c)
 {
-    if (health_listed_count(h) >= SB_HEALTH_LIST_MAX) {
+    if (h->n_listed >= SB_HEALTH_LIST_MAX) {
         health_cond_t *victim = NULL;
-        for (uint8_t i = 0; i < h->n_conds; i++) {
-            health_cond_t *e = &h->conds[i];
-            if (e->listed && e->level < c->level && (victim == NULL || e->seq > victim->seq)) {
-                victim = e;
+        for (uint8_t i = h->n_listed; i > 0u && victim == NULL; i--) {
+            health_cond_t *e = &h->conds[h->list[i - 1u]];
+            if (e->level < c->level) {
+                victim = e; /* the newest of them: the list is in listing order */
             }
         }
         h->overflows++;
         if (victim == NULL) {
             return;
         }
-        victim->listed = false;
+        unlist(h, victim);
     }
     c->listed = true;
-    c->seq = ++h->next_seq;
+    h->list[h->n_listed++] = (uint8_t)(c - h->conds);
 }
 
 static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
@@ -198,7 +212,7 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
         }
     } else {
         c->raised = false;
-        c->listed = false;
+        unlist(h, c);
     }
 }
 
@@ -215,7 +229,7 @@ void health_tick(health_t *h, uint32_t now_ms)
         if (k_cat[c->cat].latched && c->raised && !c->cause &&
             sb_elapsed(now_ms, c->cause_end_ms, h->latch_expiry_ms)) {
             c->raised = false;
-            c->listed = false;
+            unlist(h, c);
         }
     }
 }
@@ -234,25 +248,13 @@ uint8_t health_flag(const health_t *h)
 
 static void take_snapshot(health_t *h, uint32_t now_ms)
 {
-    /* Listed entries in seq order (HE-4); n <= 32, so selection is cheap. */
+    /* Listed entries in order of listing (HE-4). */
     uint8_t n = 0;
-    uint32_t last = 0;
-    while (n < SB_HEALTH_LIST_MAX) {
-        const health_cond_t *best = NULL;
-        for (uint8_t i = 0; i < h->n_conds; i++) {
-            const health_cond_t *c = &h->conds[i];
-            if (c->listed && c->seq > last && (best == NULL || c->seq < best->seq)) {
-                best = c;
-            }
-        }
-        if (best == NULL) {
-            break;
-        }
-        h->snap[n].level = best->level;
-        h->snap[n].cat = best->cat;
-        h->snap[n].instance = best->instance;
-        last = best->seq;
-        n++;
+    for (; n < h->n_listed; n++) {
+        const health_cond_t *c = &h->conds[h->list[n]];
+        h->snap[n].level = c->level;
+        h->snap[n].cat = c->cat;
+        h->snap[n].instance = c->instance;
     }
     h->snap_count = n;
     h->snap_valid = true;
@@ -302,7 +304,7 @@ sb_err_t health_clear(health_t *h, uint32_t code, uint32_t now_ms)
         if (cat_id(c->cat, c->instance) == hc_id(code)) {
             /* HE-7: removed. A level-triggered cause still present is raised
              * again at the next evaluation; a latched one needs a new edge. */
-            c->listed = false;
+            unlist(h, c);
             c->raised = false;
         }
     }

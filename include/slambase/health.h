@@ -47,7 +47,6 @@ typedef struct {
     uint8_t instance : 5;
     uint8_t level : 3;    /* hc_level_t, current */
     uint16_t count;       /* occurrences, saturating (HE-10) */
-    uint32_t seq;         /* list position key: order of listing */
     uint32_t cause_end_ms;
     uint32_t first_ms;
     uint32_t last_ms;
@@ -68,7 +67,9 @@ typedef struct {
     bool fatal_level_3;
     bool prompt;            /* HE-13: newly raised ERROR/FATAL */
     uint32_t tracked_cats;  /* bit cat set: conds[] may hold an entry of that cat */
-    uint32_t next_seq;
+    uint8_t n_listed;
+    uint8_t list[SB_HEALTH_LIST_MAX]; /* conds[] indices of the listed entries, in
+                                         order of listing (HE-3, HE-4) */
     health_snap_entry_t snap[SB_HEALTH_LIST_MAX];
     uint8_t snap_count;
     uint32_t snap_ms;
