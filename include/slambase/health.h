@@ -55,9 +55,9 @@ typedef struct {
 /* One entry of the GET_ERROR snapshot; the code is made from it on demand
  * (health_code() depends only on these and the fixed fatal_level_3). */
 typedef struct {
-    uint8_t cat;
+    uint8_t cat : 5;
+    uint8_t level : 3;
     uint8_t instance;
-    uint8_t level;
 } health_snap_entry_t;
 
 typedef struct {
