@@ -535,6 +535,47 @@ static void test_HE_1_stuck_bumper_and_blind_cliff_listed(void **state)
     assert_false(listed(HEALTH_BUMPER_STUCK, 0));
 }
 
+/* Service frames through HAL_UART_SERVICE (as in test_config.c). */
+static size_t svc_req(uint8_t cmd, const void *payload, size_t n, uint8_t *ans, size_t cap)
+{
+    uint8_t req[600];
+    size_t len = frame_encode(req, sizeof(req), true, cmd, payload, n);
+    assert_true(len > 0u);
+    hal_stub_svc_inject(req, len);
+    fw_run(5u);
+    return hal_stub_svc_drain(ans, cap);
+}
+
+/* The modules cache what they derive from the settings: a change committed
+ * over the service link and taken into effect by a restart (CF-4) is what
+ * the safety chain then reads; before the restart nothing changes. */
+static void test_CF_4_safety_settings_picked_up_at_restart(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    app_init(&g_fw, NULL, 100u);
+    uint8_t a[600];
+    (void)svc_req(SVC_CMD_CONFIG_SET, "safety.estop_input=20", 21u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    (void)svc_req(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    hal_stub_inputs_set(1u << 20);
+    fw_run(200u);
+    assert_false(listed(HEALTH_EMERGENCY_STOP, 0)); /* still line 8 */
+    hal_stub_inputs_set(0);
+    (void)svc_req(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    fw_run(5u);
+    assert_int_equal(g_fw.core.cfg.estop_input, 20);
+    hal_stub_inputs_set(1u << 8);
+    fw_run(200u);
+    assert_false(listed(HEALTH_EMERGENCY_STOP, 0));
+    hal_stub_inputs_set(1u << 20);
+    fw_run(200u);
+    assert_true(listed(HEALTH_EMERGENCY_STOP, 0));
+    assert_false(hal_stub_drive_enabled());
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -562,6 +603,7 @@ int main(void)
         cmocka_unit_test_setup(test_HE_11_every_message_printable_nul_padded, boot),
         cmocka_unit_test_setup(test_EV_1_every_event_value_answered_empty, boot),
         cmocka_unit_test_setup(test_HE_1_stuck_bumper_and_blind_cliff_listed, boot),
+        cmocka_unit_test(test_CF_4_safety_settings_picked_up_at_restart),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
