@@ -133,6 +133,8 @@ void hal_power_read(hal_power_t *out)
     out->dock_power = false;
     out->dock_contact = false;
     out->charger_active = false;
+    out->charge_done = false;
+    out->dock_negotiating = false;
 }
 
 uint32_t hal_range_read(unsigned k)

@@ -440,10 +440,29 @@ static void test_uart_tx_queue(void **state)
     assert_int_equal(hal_uart_write((hal_uart_id_t)7, msg, 1), 0u);
 }
 
+/* No battery measurement on this board: every field is set, none says
+ * "charged" or "negotiating" (stack garbage would reach PW-6/PW-8). */
+static void test_power_read_all_fields(void **state)
+{
+    (void)state;
+    hal_power_t p;
+    memset(&p, 0xA5, sizeof(p));
+    hal_power_read(&p);
+    assert_false(p.valid);
+    assert_int_equal(p.soc_pct, 0xFFu);
+    assert_false(p.dc_present);
+    assert_false(p.dock_power);
+    assert_false(p.dock_contact);
+    assert_false(p.charger_active);
+    assert_false(p.charge_done);
+    assert_false(p.dock_negotiating);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_clock_pll_ok, setup),
+        cmocka_unit_test_setup(test_power_read_all_fields, setup),
         cmocka_unit_test_setup(test_clock_hse_fails_bounded, setup),
         cmocka_unit_test_setup(test_clock_pll_fails_bounded, setup),
         cmocka_unit_test_setup(test_time_from_systick, setup),
