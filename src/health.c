@@ -16,6 +16,14 @@ typedef struct {
 static const cat_row_t k_cat[HEALTH_CATALOGUE_COUNT] = {HEALTH_CATALOGUE(CAT_ROW)};
 #undef CAT_ROW
 
+/* The bit fields of health_cond_t and the tracked_cats mask. */
+SB_STATIC_ASSERT(HEALTH_CATALOGUE_COUNT <= 32, "cat fits 5 bits and tracked_cats");
+#define CAT_INST_CHECK(name, comp, kind, lvl, latched, inst, text) \
+    SB_STATIC_ASSERT((inst) <= 32u, "instance fits 5 bits: " #name);
+HEALTH_CATALOGUE(CAT_INST_CHECK)
+#undef CAT_INST_CHECK
+SB_STATIC_ASSERT(HC_LEVEL_FATAL <= 7, "level fits 3 bits");
+
 /* HE-11: a message that would not fit is a build error. */
 #define CAT_LEN_CHECK(name, comp, kind, lvl, latched, inst, text) \
     SB_STATIC_ASSERT(sizeof(text) <= MSG_HEALTH_MSG_LEN, "health text too long: " #name);
@@ -41,6 +49,9 @@ uint32_t health_code(const health_t *h, health_cond_id_t cat, uint8_t instance, 
 
 static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
 {
+    if ((h->tracked_cats & (1u << cat)) == 0u) {
+        return NULL; /* most reports are of conditions never raised */
+    }
     for (uint8_t i = 0; i < h->n_conds; i++) {
         if (h->conds[i].cat == cat && h->conds[i].instance == instance) {
             return &h->conds[i];
@@ -93,40 +104,55 @@ static health_cond_t *find_or_add(health_t *h, uint8_t cat, uint8_t instance, ui
         c = &h->conds[h->n_conds++];
     }
     memset(c, 0, sizeof(*c));
-    c->cat = cat;
-    c->instance = instance;
+    c->cat = (uint8_t)(cat & 0x1Fu);
+    c->instance = (uint8_t)(instance & 0x1Fu);
+    h->tracked_cats |= 1u << cat; /* never cleared: a stale bit only costs a scan */
     return c;
 }
 
 uint8_t health_listed_count(const health_t *h)
 {
-    uint8_t n = 0;
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        n = (uint8_t)(n + (h->conds[i].listed ? 1u : 0u));
+    return h->n_listed;
+}
+
+/* Takes c off the list; the entries after it move up (order kept). */
+static void unlist(health_t *h, health_cond_t *c)
+{
+    if (!c->listed) {
+        return;
     }
-    return n;
+    c->listed = false;
+    uint8_t idx = (uint8_t)(c - h->conds);
+    uint8_t n = h->n_listed;
+    for (uint8_t i = 0; i < n; i++) {
+        if (h->list[i] == idx) {
+            memmove(&h->list[i], &h->list[i + 1u], (size_t)(n - i - 1u));
+            h->n_listed = (uint8_t)(n - 1u);
+            return;
+        }
+    }
 }
 
 /* HE-2: list c, evicting the newest listed entry of strictly lower level
  * when the list is full. */
 static void try_list(health_t *h, health_cond_t *c)
 {
-    if (health_listed_count(h) >= SB_HEALTH_LIST_MAX) {
+    if (h->n_listed >= SB_HEALTH_LIST_MAX) {
         health_cond_t *victim = NULL;
-        for (uint8_t i = 0; i < h->n_conds; i++) {
-            health_cond_t *e = &h->conds[i];
-            if (e->listed && e->level < c->level && (victim == NULL || e->seq > victim->seq)) {
-                victim = e;
+        for (uint8_t i = h->n_listed; i > 0u && victim == NULL; i--) {
+            health_cond_t *e = &h->conds[h->list[i - 1u]];
+            if (e->level < c->level) {
+                victim = e; /* the newest of them: the list is in listing order */
             }
         }
         h->overflows++;
         if (victim == NULL) {
             return;
         }
-        victim->listed = false;
+        unlist(h, victim);
     }
     c->listed = true;
-    c->seq = ++h->next_seq;
+    h->list[h->n_listed++] = (uint8_t)(c - h->conds);
 }
 
 static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
@@ -150,7 +176,13 @@ static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
 void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
                 hc_level_t level, uint32_t now_ms)
 {
-    if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT || instance >= k_cat[cat].instances) {
+    if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
+        return;
+    }
+    if (!active && (h->tracked_cats & (1u << cat)) == 0u) {
+        return; /* the usual report: a condition that was never raised */
+    }
+    if (instance >= k_cat[cat].instances) {
         return;
     }
     uint8_t lvl = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)k_cat[cat].level);
@@ -162,7 +194,7 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
     bool was = c->cause;
     c->cause = active;
     if (active) {
-        c->level = lvl;
+        c->level = (uint8_t)(lvl & 7u);
     }
     if (k_cat[cat].latched) {
         if (active && !was) {
@@ -180,8 +212,14 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
         }
     } else {
         c->raised = false;
-        c->listed = false;
+        unlist(h, c);
     }
+}
+
+bool health_may_track(const health_t *h, health_cond_id_t cat)
+{
+    return (unsigned)cat < (unsigned)HEALTH_CATALOGUE_COUNT &&
+           (h->tracked_cats & (1u << (unsigned)cat)) != 0u;
 }
 
 void health_tick(health_t *h, uint32_t now_ms)
@@ -191,7 +229,7 @@ void health_tick(health_t *h, uint32_t now_ms)
         if (k_cat[c->cat].latched && c->raised && !c->cause &&
             sb_elapsed(now_ms, c->cause_end_ms, h->latch_expiry_ms)) {
             c->raised = false;
-            c->listed = false;
+            unlist(h, c);
         }
     }
 }
@@ -210,26 +248,13 @@ uint8_t health_flag(const health_t *h)
 
 static void take_snapshot(health_t *h, uint32_t now_ms)
 {
-    /* Listed entries in seq order (HE-4); n <= 32, so selection is cheap. */
+    /* Listed entries in order of listing (HE-4). */
     uint8_t n = 0;
-    uint32_t last = 0;
-    while (n < SB_HEALTH_LIST_MAX) {
-        const health_cond_t *best = NULL;
-        for (uint8_t i = 0; i < h->n_conds; i++) {
-            const health_cond_t *c = &h->conds[i];
-            if (c->listed && c->seq > last && (best == NULL || c->seq < best->seq)) {
-                best = c;
-            }
-        }
-        if (best == NULL) {
-            break;
-        }
-        h->snap[n].code = health_code(h, (health_cond_id_t)best->cat, best->instance,
-                                      (hc_level_t)best->level);
-        h->snap[n].cat = best->cat;
-        h->snap[n].instance = best->instance;
-        last = best->seq;
-        n++;
+    for (; n < h->n_listed; n++) {
+        const health_cond_t *c = &h->conds[h->list[n]];
+        h->snap[n].level = c->level;
+        h->snap[n].cat = c->cat;
+        h->snap[n].instance = c->instance;
     }
     h->snap_count = n;
     h->snap_valid = true;
@@ -251,7 +276,8 @@ sb_err_t health_get_error(health_t *h, uint8_t id, uint32_t now_ms, msg_error_an
     if (id >= h->snap_count) {
         return SB_ERR_RANGE;
     }
-    out->error_code = h->snap[id].code;
+    const health_snap_entry_t *e = &h->snap[id];
+    out->error_code = health_code(h, (health_cond_id_t)e->cat, e->instance, (hc_level_t)e->level);
     health_message((health_cond_id_t)h->snap[id].cat, h->snap[id].instance, out->message);
     return SB_OK;
 }
@@ -278,7 +304,7 @@ sb_err_t health_clear(health_t *h, uint32_t code, uint32_t now_ms)
         if (cat_id(c->cat, c->instance) == hc_id(code)) {
             /* HE-7: removed. A level-triggered cause still present is raised
              * again at the next evaluation; a latched one needs a new edge. */
-            c->listed = false;
+            unlist(h, c);
             c->raised = false;
         }
     }

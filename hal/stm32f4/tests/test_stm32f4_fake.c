@@ -147,6 +147,22 @@ static void test_speed_to_duty(void **state)
     assert_int_equal(stm32_speed_to_duty(65536 / 10), 0u); /* 0.42 rounds to 0 */
     assert_int_equal(stm32_speed_to_duty(2000 * 65536), 4200u); /* saturates */
     assert_int_equal(stm32_speed_to_duty(INT32_MIN), 4200u);
+    /* Rounding edges, den = 1000 * 2^16 = 65536000: duty d once
+     * |v| * 4200 + den / 2 >= d * den. */
+    assert_int_equal(stm32_speed_to_duty(7801), 0u);
+    assert_int_equal(stm32_speed_to_duty(7802), 1u);
+    assert_int_equal(stm32_speed_to_duty(-7802), 1u);
+    assert_int_equal(stm32_speed_to_duty(65528198), 4199u);
+    assert_int_equal(stm32_speed_to_duty(65528199), 4200u);
+    assert_int_equal(stm32_speed_to_duty(-65528198), 4199u);
+    assert_int_equal(stm32_speed_to_duty(65535999), 4200u);
+    assert_int_equal(stm32_speed_to_duty(INT32_MAX), 4200u);
+    /* The formula in 64 bits, over a sweep of the whole range. */
+    for (int64_t v = INT32_MIN; v <= INT32_MAX; v += 104729) {
+        uint64_t mag = (uint64_t)(v < 0 ? -v : v);
+        uint64_t d = (mag * 4200u + 32768000u) / 65536000u;
+        assert_int_equal(stm32_speed_to_duty((int32_t)v), d > 4200u ? 4200u : d);
+    }
 }
 
 static void test_drive_outputs(void **state)
@@ -170,6 +186,21 @@ static void test_drive_outputs(void **state)
     assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 0u);
     assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 0u);
     assert_int_equal(fake_peek(GPIO_ODR(PORT_B)) & (1u << 12), 0u);
+    /* Re-enabled with the same set-points: the duties are back. */
+    hal_drive_enable(true);
+    hal_drive_set_speed(HAL_WHEEL_LEFT, 500 * 65536);
+    hal_drive_set_speed(HAL_WHEEL_RIGHT, -250 * 65536);
+    assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 2100u);
+    assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 1050u);
+    assert_true((fake_peek(GPIO_ODR(PORT_B)) & (1u << 12)) != 0u);
+    /* Direction follows a sign change; zero counts as forward. */
+    hal_drive_set_speed(HAL_WHEEL_LEFT, -500 * 65536);
+    hal_drive_set_speed(HAL_WHEEL_RIGHT, 0);
+    assert_int_equal(fake_peek(TIM_CCR1(TIM4_BASE)), 2100u);
+    assert_int_equal(fake_peek(TIM_CCR2(TIM4_BASE)), 0u);
+    odr = fake_peek(GPIO_ODR(PORT_B));
+    assert_true((odr & (1u << 0)) == 0u);
+    assert_true((odr & (1u << 1)) != 0u);
 }
 
 static void test_motors_safe(void **state)
@@ -441,10 +472,29 @@ static void test_uart_tx_queue(void **state)
     assert_int_equal(hal_uart_write((hal_uart_id_t)7, msg, 1), 0u);
 }
 
+/* No battery measurement on this board: every field is set, none says
+ * "charged" or "negotiating" (stack garbage would reach PW-6/PW-8). */
+static void test_power_read_all_fields(void **state)
+{
+    (void)state;
+    hal_power_t p;
+    memset(&p, 0xA5, sizeof(p));
+    hal_power_read(&p);
+    assert_false(p.valid);
+    assert_int_equal(p.soc_pct, 0xFFu);
+    assert_false(p.dc_present);
+    assert_false(p.dock_power);
+    assert_false(p.dock_contact);
+    assert_false(p.charger_active);
+    assert_false(p.charge_done);
+    assert_false(p.dock_negotiating);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_clock_pll_ok, setup),
+        cmocka_unit_test_setup(test_power_read_all_fields, setup),
         cmocka_unit_test_setup(test_clock_hse_fails_bounded, setup),
         cmocka_unit_test_setup(test_clock_pll_fails_bounded, setup),
         cmocka_unit_test_setup(test_time_from_systick, setup),
