@@ -38,7 +38,6 @@ void frame_rx_init(frame_rx_t *rx, uint32_t byte_timeout_ms)
     SB_ASSERT(rx != NULL);
     memset(rx, 0, sizeof(*rx));
     rx->byte_timeout_ms = byte_timeout_ms;
-    rx->need = 1u;
 }
 
 /* §4.4 rule 1: keep only the highest-priority code. The codes are ordered so
@@ -51,92 +50,160 @@ static void record_error(frame_rx_t *rx, uint16_t code)
     }
 }
 
-static void consume(frame_rx_t *rx, uint16_t n)
+/* First byte still needed: the oldest completed frame, else the candidate. */
+static uint16_t held_from(const frame_rx_t *rx)
 {
-    rx->start = (uint16_t)(rx->start + n);
-    if (rx->start >= rx->end) {
-        rx->start = 0;
+    return rx->slot_count != 0u ? (uint16_t)(rx->slot[rx->slot_head].raw - rx->buf) : rx->cand;
+}
+
+/* Nothing held: start again at the front (keeps compaction rare). */
+static void reset_if_empty(frame_rx_t *rx)
+{
+    if (rx->slot_count == 0u && rx->cand == rx->end) {
+        rx->cand = 0;
+        rx->pos = 0;
         rx->end = 0;
+        rx->idle = false;
     }
-    rx->need = 1u;
 }
 
-/* The candidate at start is rejected: return to HUNT at the byte after its
- * FLAG (R2, R3, R4) so that the following bytes are examined afresh. */
-static void reject(frame_rx_t *rx, uint16_t code, uint32_t *counter)
+/* Moves the held bytes to the front of the storage. */
+static void compact(frame_rx_t *rx)
 {
-    stat_inc(counter);
-    record_error(rx, code);
-    consume(rx, 1u);
+    uint16_t from = held_from(rx);
+    if (from == 0u) {
+        return;
+    }
+    memmove(rx->buf, &rx->buf[from], (size_t)(rx->end - from));
+    for (unsigned k = 0; k < rx->slot_count; k++) {
+        rx->slot[(rx->slot_head + k) & (FRAME_RX_SLOTS - 1u)].raw -= from;
+    }
+    if (rx->idle) {
+        rx->idle_end = (uint16_t)(rx->idle_end - from);
+    }
+    rx->cand = (uint16_t)(rx->cand - from);
+    rx->pos = (uint16_t)(rx->pos - from);
+    rx->end = (uint16_t)(rx->end - from);
 }
 
-/* Examines buffered bytes until it needs more input, the budget is spent, or
- * no frame slot is free. Work is bounded by rx->budget bytes examined. */
-static void scan(frame_rx_t *rx)
+/* The state machine of §4.2 over buf[pos, lim): HUNT, LENGTH, BODY, CHECK
+ * with a running XOR, so every byte is examined once unless a candidate is
+ * rejected, when examination restarts at the byte after its FLAG (R2-R4).
+ * Stops at lim, when the budget is spent, or when a complete candidate finds
+ * no free slot (back-pressure: its bytes stay where they are). */
+static void scan(frame_rx_t *rx, uint16_t lim)
 {
-    while (rx->start < rx->end) {
-        if (rx->budget == 0u) {
-            rx->rescan_pending = true;
-            return;
-        }
-        const uint8_t *c = &rx->buf[rx->start];
-        uint16_t avail = (uint16_t)(rx->end - rx->start);
-        uint8_t flag = c[0];
-
-        if (flag != FRAME_FLAG_SHORT && flag != FRAME_FLAG_LONG) {
-            /* R1: not a frame start. */
-            rx->budget--;
-            stat_inc(&rx->stats.bytes_discarded);
-            record_error(rx, FRAME_ERR_NOT_SYNC_PKT);
-            consume(rx, 1u);
-            continue;
-        }
-        uint16_t hdr = (flag == FRAME_FLAG_LONG) ? 3u : 2u;
-        if (avail < hdr) {
-            if (rx->idle) {
-                reject(rx, FRAME_ERR_NOT_SYNC_PKT, &rx->stats.truncations); /* R4 */
+    const uint8_t *b = rx->buf;
+    uint16_t pos = rx->pos;
+    uint16_t cand = rx->cand;
+    uint16_t total = rx->total;
+    uint32_t budget = rx->budget;
+    uint8_t x = rx->x;
+    bool pending = false;
+    rx->blocked = false;
+    for (;;) {
+        if (rx->idle) {
+            if (cand >= rx->idle_end) {
+                rx->idle = false; /* examination has passed the gap */
+            } else if (pos == rx->idle_end) {
+                /* R4: the line went quiet inside this candidate. */
+                stat_inc(&rx->stats.truncations);
+                record_error(rx, FRAME_ERR_NOT_SYNC_PKT);
+                pos = (uint16_t)(cand + 1u);
+                cand = pos;
+                total = 0;
                 continue;
             }
-            rx->need = hdr;
+        }
+        if (pos >= lim) {
             break;
         }
-        uint16_t len = c[1];
-        if (flag == FRAME_FLAG_LONG) {
-            len = (uint16_t)(len | ((uint16_t)c[2] << 8));
+        if (budget == 0u) {
+            pending = true;
+            break;
         }
-        if (len == 0u || (flag == FRAME_FLAG_LONG && len > FRAME_LONG_LEN_MAX)) {
-            rx->budget--;
-            reject(rx, FRAME_ERR_SIZE_OVERFLOW, &rx->stats.size_overflows); /* R2 */
-            continue;
-        }
-        uint16_t total = (uint16_t)(len + hdr + 1u);
-        if (avail < total) {
-            if (rx->idle) {
-                reject(rx, FRAME_ERR_NOT_SYNC_PKT, &rx->stats.truncations); /* R4 */
+        if (cand == pos) {
+            /* HUNT */
+            uint8_t f = b[pos];
+            budget--;
+            pos++;
+            if (f != FRAME_FLAG_SHORT && f != FRAME_FLAG_LONG) {
+                /* R1: not a frame start. */
+                stat_inc(&rx->stats.bytes_discarded);
+                record_error(rx, FRAME_ERR_NOT_SYNC_PKT);
+                cand = pos;
                 continue;
             }
-            rx->need = total;
-            break;
+            x = f;
+            total = 0;
+            continue;
         }
+        if (total == 0u) {
+            /* LENGTH */
+            bool lng = b[cand] == FRAME_FLAG_LONG;
+            x ^= b[pos];
+            budget--;
+            pos++;
+            uint16_t hdr = lng ? 3u : 2u;
+            if ((uint16_t)(pos - cand) < hdr) {
+                continue;
+            }
+            uint16_t len = b[cand + 1u];
+            if (lng) {
+                len = (uint16_t)(len | ((uint16_t)b[cand + 2u] << 8));
+            }
+            if (len == 0u || (lng && len > FRAME_LONG_LEN_MAX)) {
+                /* R2 */
+                stat_inc(&rx->stats.size_overflows);
+                record_error(rx, FRAME_ERR_SIZE_OVERFLOW);
+                pos = (uint16_t)(cand + 1u);
+                cand = pos;
+                continue;
+            }
+            total = (uint16_t)(len + hdr + 1u);
+            continue;
+        }
+        uint16_t chk = (uint16_t)(cand + total - 1u);
+        if (pos < chk) {
+            /* BODY: the tight part. */
+            uint16_t stop = chk < lim ? chk : lim;
+            if (rx->idle && rx->idle_end < stop) {
+                stop = rx->idle_end;
+            }
+            if ((uint32_t)(stop - pos) > budget) {
+                stop = (uint16_t)(pos + budget);
+            }
+            budget -= (uint32_t)(stop - pos);
+            while (pos < stop) {
+                x ^= b[pos++];
+            }
+            continue;
+        }
+        /* CHECK */
         if (rx->slot_count >= FRAME_RX_SLOTS) {
-            /* No free slot: keep the bytes, stop taking input (back-pressure). */
-            rx->rescan_pending = true;
-            return;
+            rx->blocked = true;
+            pending = true;
+            break;
         }
-        rx->budget = (rx->budget > total) ? (uint16_t)(rx->budget - total) : 0u;
-        if (frame_xor(c, (size_t)total - 1u) != c[total - 1u]) {
-            reject(rx, FRAME_ERR_CHECKSUM_FAIL, &rx->stats.checksum_fails); /* R3 */
+        budget--;
+        if (x != b[pos]) {
+            /* R3 */
+            stat_inc(&rx->stats.checksum_fails);
+            record_error(rx, FRAME_ERR_CHECKSUM_FAIL);
+            pos = (uint16_t)(cand + 1u);
+            cand = pos;
+            total = 0;
             continue;
         }
-        /* R5: accepted. */
-        uint8_t idx = (uint8_t)((rx->slot_head + rx->slot_count) % FRAME_RX_SLOTS);
-        frame_t *f = &rx->slot[idx];
-        memcpy(f->raw, c, total);
+        /* R5: accepted where it lies. */
+        frame_t *f = &rx->slot[(rx->slot_head + rx->slot_count) & (FRAME_RX_SLOTS - 1u)];
+        f->raw = &b[cand];
         f->raw_len = total;
+        f->flag = b[cand];
+        uint16_t hdr = f->flag == FRAME_FLAG_LONG ? 3u : 2u;
+        f->len = (uint16_t)(total - hdr - 1u);
+        f->cmd = b[cand + hdr];
         f->rx_ms = rx->last_rx_ms;
-        f->len = len;
-        f->flag = flag;
-        f->cmd = c[hdr];
         rx->slot_count++;
         stat_inc(&rx->stats.frames_accepted);
         if (rx->pending_err != 0u) {
@@ -144,62 +211,133 @@ static void scan(frame_rx_t *rx)
             rx->pending_err = 0;
             stat_inc(&rx->stats.errors_cancelled);
         }
-        consume(rx, total);
+        pos++;
+        cand = pos;
+        total = 0;
     }
-    rx->rescan_pending = false;
+    rx->pos = pos;
+    rx->cand = cand;
+    rx->total = total;
+    rx->x = x;
+    rx->budget = (uint16_t)budget;
+    rx->rescan_pending = pending;
 }
+
+_Static_assert((FRAME_RX_SLOTS & (FRAME_RX_SLOTS - 1u)) == 0u, "power of two");
 
 static void check_gap(frame_rx_t *rx, uint32_t now_ms)
 {
-    if (rx->start != rx->end && !rx->idle && rx->have_rx &&
+    if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked && !rx->choked &&
         sb_elapsed(now_ms, rx->last_rx_ms, rx->byte_timeout_ms)) {
         /* R4: the line went quiet inside a candidate. */
         rx->idle = true;
+        rx->idle_end = rx->end;
         rx->rescan_pending = true;
     }
 }
 
 void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms)
 {
+    check_gap(rx, now_ms);
+    if (rx->rescan_pending) {
+        rx->budget = FRAME_RX_BUDGET;
+        scan(rx, rx->end);
+        reset_if_empty(rx);
+    }
+}
+
+/* Before new bytes: the gap check and any re-examination of what is held
+ * (the byte that ends a gap is processed after the re-examination, R4). */
+static void before_input(frame_rx_t *rx, uint32_t now_ms)
+{
     rx->budget = FRAME_RX_BUDGET;
     check_gap(rx, now_ms);
     if (rx->rescan_pending) {
-        scan(rx);
+        scan(rx, rx->end);
+        reset_if_empty(rx);
     }
+}
+
+static void took_input(frame_rx_t *rx, uint32_t now_ms)
+{
+    rx->last_rx_ms = now_ms;
+    rx->have_rx = true;
+}
+
+/* Room for at least want bytes if the storage can give it. */
+static size_t room_for(frame_rx_t *rx, size_t want)
+{
+    size_t room = sizeof(rx->buf) - rx->end;
+    if (room < want && held_from(rx) != 0u) {
+        compact(rx);
+        room = sizeof(rx->buf) - rx->end;
+    }
+    return room;
 }
 
 size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now_ms)
 {
-    size_t taken = 0;
-    rx->budget = FRAME_RX_BUDGET;
-    /* The byte that ends a gap is processed after the re-examination (R4). */
-    check_gap(rx, now_ms);
-    if (rx->rescan_pending) {
-        scan(rx);
+    before_input(rx, now_ms);
+    if (rx->rescan_pending || n == 0u) {
+        rx->choked = rx->choked && n != 0u;
+        return 0;
     }
-    while (taken < n && !rx->rescan_pending) {
-        if (rx->end >= sizeof(rx->buf)) {
-            /* Only the current candidate (< FRAME_MAX_SIZE bytes) is buffered
-             * here: move it to the front. */
-            uint16_t keep = (uint16_t)(rx->end - rx->start);
-            memmove(rx->buf, &rx->buf[rx->start], keep);
-            rx->start = 0;
+    /* All held bytes are examined here (pos == end). */
+    size_t k = SB_MIN(n, room_for(rx, n));
+    if (k == 0u) {
+        rx->choked = true;
+        return 0;
+    }
+    memcpy(&rx->buf[rx->end], data, k);
+    uint16_t from = rx->end;
+    rx->end = (uint16_t)(rx->end + k);
+    took_input(rx, now_ms);
+    scan(rx, rx->end);
+    if (rx->rescan_pending) {
+        /* Bytes not examined go back to the caller; a blocked candidate
+         * keeps its CHK byte (it was taken in, only its slot is missing). */
+        uint16_t keep = (uint16_t)(rx->pos + (rx->blocked ? 1u : 0u));
+        if (keep < from) {
+            keep = from;
+        }
+        if (keep < rx->end) {
+            k -= (size_t)(rx->end - keep);
             rx->end = keep;
         }
-        rx->buf[rx->end++] = data[taken++];
-        rx->last_rx_ms = now_ms;
-        rx->have_rx = true;
-        rx->idle = false;
-        if ((uint16_t)(rx->end - rx->start) >= rx->need) {
-            scan(rx);
+    }
+    reset_if_empty(rx);
+    rx->choked = k < n;
+    return k;
+}
+
+size_t frame_rx_room(frame_rx_t *rx, uint8_t **p)
+{
+    size_t room = room_for(rx, FRAME_MAX_SIZE);
+    rx->choked = room == 0u;
+    *p = &rx->buf[rx->end];
+    return room;
+}
+
+void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
+{
+    SB_ASSERT(n <= sizeof(rx->buf) - rx->end);
+    /* The gap check and any re-examination see the storage without the new
+     * bytes (R4: the byte that ends a gap is processed afterwards). */
+    before_input(rx, now_ms);
+    if (n != 0u) {
+        rx->end = (uint16_t)(rx->end + n);
+        took_input(rx, now_ms);
+        rx->choked = false;
+        if (!rx->rescan_pending) {
+            scan(rx, rx->end);
         }
     }
-    return taken;
+    reset_if_empty(rx);
 }
 
 void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
 {
-    if (rx->start != rx->end && !rx->idle) {
+    if (rx->cand != rx->end && !rx->idle) {
         rx->last_rx_ms = now_ms;
     }
 }
@@ -212,19 +350,20 @@ const frame_t *frame_rx_peek(const frame_rx_t *rx)
 void frame_rx_pop(frame_rx_t *rx)
 {
     if (rx->slot_count > 0u) {
-        rx->slot_head = (uint8_t)((rx->slot_head + 1u) % FRAME_RX_SLOTS);
+        rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
         rx->slot_count--;
         if (rx->rescan_pending) {
             /* A frame was waiting for this slot. */
             rx->budget = FRAME_RX_BUDGET;
-            scan(rx);
+            scan(rx, rx->end);
         }
+        reset_if_empty(rx);
     }
 }
 
 uint16_t frame_rx_take_error(frame_rx_t *rx, uint32_t now_ms)
 {
-    if (rx->pending_err == 0u || rx->start != rx->end || rx->rescan_pending ||
+    if (rx->pending_err == 0u || rx->cand != rx->end || rx->rescan_pending ||
         rx->slot_count != 0u || !sb_elapsed(now_ms, rx->last_rx_ms, rx->byte_timeout_ms)) {
         return 0;
     }
@@ -236,7 +375,7 @@ uint16_t frame_rx_take_error(frame_rx_t *rx, uint32_t now_ms)
 
 bool frame_rx_busy(const frame_rx_t *rx)
 {
-    return rx->start != rx->end || rx->rescan_pending;
+    return rx->cand != rx->end || rx->rescan_pending;
 }
 
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len)

@@ -316,7 +316,7 @@ int main(int argc, char **argv)
         /* Wake on bytes, or at least every millisecond (TM-4: <= 2 ms). */
         const uint8_t *p = NULL;
         bool busy = core_tx_peek(&g_app.core, &p) > 0u || frame_rx_peek(&g_app.core.rx) != NULL ||
-                    g_app.pend_off < g_app.pend_len;
+                    !app_core_rx_drained(&g_app);
         (void)poll(pfds, 2, busy ? 0 : 1);
         plant_step(&g_plant, hal_time_ms());
         if (can_on) {

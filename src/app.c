@@ -221,25 +221,25 @@ static void service_step(app_t *a, uint32_t now)
     }
 }
 
+/* The driver's bytes go straight into the deframer's storage, where
+ * frames are parsed in place (no intermediate chunk). */
 static void link_in(app_t *a, uint32_t now)
 {
-    if (a->pend_off >= a->pend_len) {
-        a->pend_off = 0;
-        a->pend_len = (uint8_t)hal_uart_read(HAL_UART_CORE, a->rx_pend, sizeof(a->rx_pend));
+    frame_rx_t *rx = &a->core.rx;
+    size_t n = 0;
+    if (!rx->rescan_pending) {
+        uint8_t *p = NULL;
+        size_t room = frame_rx_room(rx, &p);
+        n = room != 0u ? hal_uart_read(HAL_UART_CORE, p, room) : 0u;
         /* A pass that comes T_byte/2 or more after the previous one means the
          * loop itself stalled (a busy Linux host): the bytes just read may
          * have arrived during the stall, which is no line gap (R4). */
-        if (a->pend_len > 0u &&
-            sb_elapsed(now, a->last_pass_ms, a->core.cfg.byte_timeout_ms / 2u)) {
-            frame_rx_resume(&a->core.rx, now);
+        if (n > 0u && sb_elapsed(now, a->last_pass_ms, a->core.cfg.byte_timeout_ms / 2u)) {
+            frame_rx_resume(rx, now);
             a->stalls++;
         }
     }
-    if (a->pend_off < a->pend_len) {
-        size_t taken = core_rx(&a->core, &a->rx_pend[a->pend_off],
-                               (size_t)(a->pend_len - a->pend_off), now);
-        a->pend_off = (uint8_t)(a->pend_off + taken);
-    }
+    frame_rx_commit(rx, n, now);
 }
 
 static void link_out(app_t *a)

@@ -54,6 +54,17 @@ static int32_t s32_field(const vec_row_t *r, const char *key)
 
 /* Deframes row bytes; returns the number of frames accepted and the last
  * error reported after 25 ms of idle. */
+/* The first frame's bytes: frames are views into the deframer's storage,
+ * which later bytes reuse. */
+static uint8_t g_first_raw[FRAME_MAX_SIZE];
+
+static void keep_first(frame_t *first, const frame_t *f)
+{
+    *first = *f;
+    memcpy(g_first_raw, f->raw, f->raw_len);
+    first->raw = g_first_raw;
+}
+
 static int deframe(const vec_row_t *r, frame_t *first, uint16_t *err)
 {
     static frame_rx_t rx;
@@ -66,7 +77,7 @@ static int deframe(const vec_row_t *r, frame_t *first, uint16_t *err)
         const frame_t *f;
         while ((f = frame_rx_peek(&rx)) != NULL) {
             if (frames == 0 && first != NULL) {
-                *first = *f;
+                keep_first(first, f);
             }
             frames++;
             frame_rx_pop(&rx);
@@ -77,7 +88,7 @@ static int deframe(const vec_row_t *r, frame_t *first, uint16_t *err)
     const frame_t *f;
     while ((f = frame_rx_peek(&rx)) != NULL) {
         if (frames == 0 && first != NULL) {
-            *first = *f;
+            keep_first(first, f);
         }
         frames++;
         frame_rx_pop(&rx);

@@ -15,9 +15,6 @@
 
 typedef struct {
     core_t core;
-    uint8_t rx_pend[APP_RX_CHUNK];
-    uint8_t pend_off;
-    uint8_t pend_len;
     uint32_t next_tick_ms;
     uint32_t next_health_ms;
     uint32_t next_input_ms;
@@ -44,6 +41,13 @@ typedef struct {
     uint8_t svc_off;
     uint8_t svc_len;
 } app_t;
+
+/* True when no received Core-link byte waits to be examined (the loop may
+ * sleep until the next interrupt). */
+static inline bool app_core_rx_drained(const app_t *a)
+{
+    return !a->core.rx.rescan_pending;
+}
 
 #define APP_STOPPED_MM_S 5 /* CF-4: writes only below 5 mm/s measured */
 

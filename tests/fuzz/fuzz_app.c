@@ -175,11 +175,14 @@ static void step(void)
     uint32_t last0 = m->last_cmd_ms;
     bool have0 = m->have_cmd;
     uint32_t disp0 = dispatched();
-    static frame_t head;
+    /* frames are views into the deframer's storage: keep the bytes */
+    static uint8_t head_raw[FRAME_MAX_SIZE];
+    static size_t head_len;
     const frame_t *h = frame_rx_peek(&g_app.core.rx);
     bool have_head = h != NULL;
     if (have_head) {
-        memcpy(&head, h, sizeof(head));
+        memcpy(head_raw, h->raw, h->raw_len);
+        head_len = h->raw_len;
     }
     g.step_frames = 0;
 
@@ -197,7 +200,7 @@ static void step(void)
         g.wd_feeds++;
         FZ_CHECK(dispatched() == disp0 + 1u);
         if (have_head) {
-            FZ_CHECK(is_motion_request(head.raw, head.raw_len));
+            FZ_CHECK(is_motion_request(head_raw, head_len));
         }
         if (!g_tx_busy) { /* the answer went out in this step */
             FZ_CHECK(g.step_frames >= 1u && g.step_status == 0x02u);
@@ -284,7 +287,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         hal_stub_time_advance(5u);
         step();
         bool idle = sent == g.answers + g.echoes + g.link_errors &&
-                    g_app.pend_off >= g_app.pend_len && !frame_rx_busy(&g_app.core.rx) &&
+                    app_core_rx_drained(&g_app) && !frame_rx_busy(&g_app.core.rx) &&
                     frame_rx_peek(&g_app.core.rx) == NULL;
         quiet = idle ? quiet + 1u : 0u;
     }

@@ -15,7 +15,7 @@ int main(void)
     for (;;) {
         app_step(&s_app);
         /* idle: nothing received and nothing left of the last read */
-        if (s_app.pend_off >= s_app.pend_len && s_app.svc_off >= s_app.svc_len) {
+        if (app_core_rx_drained(&s_app) && s_app.svc_off >= s_app.svc_len) {
             stm32_idle_wait();
         }
     }

@@ -42,9 +42,12 @@ typedef enum { FRAME_ERR_NONE = 0, SB_ERR_CODE_LIST(SB_ERR_CODE_ENUM) } frame_er
 /* Name of an error code, "?" when unknown. */
 const char *frame_err_name(uint16_t code);
 
-/* One accepted frame, stored verbatim (SYNC/ECHO are echoed byte for byte). */
+/* One accepted frame: a view of its bytes where they were received, inside
+ * the receiver's buffer (no copy). Valid until frame_rx_pop, or until the
+ * next feed/commit when the caller copied the struct itself (the receiver
+ * may move the bytes it holds; its own slot follows them). */
 typedef struct {
-    uint8_t raw[FRAME_MAX_SIZE]; /* FLAG ... CHK */
+    const uint8_t *raw;          /* FLAG ... CHK */
     uint16_t raw_len;            /* LEN + 3 (short) or LEN + 4 (long) */
     uint16_t len;                /* LEN field: CMD + payload */
     uint8_t flag;                /* FRAME_FLAG_SHORT or FRAME_FLAG_LONG */
@@ -78,25 +81,34 @@ typedef struct {
 /* Re-examination budget per frame_rx_poll/feed call, in bytes examined. R5 asks
  * for >= 64 per pass; the bound keeps a pass short on the MCU. */
 #define FRAME_RX_BUDGET 1024u
+/* Receive storage: completed frames stay where they were received (the two
+ * frame buffers of §4.1 with no copy), followed by the current candidate.
+ * One completed frame plus a candidate of any size always fit, so a
+ * completing frame never waits for room while only one frame is pending. */
+#define FRAME_RX_BUF_SIZE (2u * FRAME_MAX_SIZE)
 
 typedef struct {
-    uint8_t buf[FRAME_MAX_SIZE + 1u]; /* bytes of the current candidate and any
-                                         bytes still to re-examine */
-    uint16_t start;                  /* first unexamined byte / candidate FLAG */
+    uint8_t buf[FRAME_RX_BUF_SIZE];
+    uint16_t cand;                   /* FLAG of the current candidate; == pos in HUNT */
+    uint16_t pos;                    /* next byte to examine */
     uint16_t end;                    /* one past the last buffered byte */
-    uint16_t need;                   /* buffered bytes the candidate needs
-                                        before it is worth examining again */
+    uint16_t total;                  /* candidate frame size once LEN is known, else 0 */
     uint16_t budget;                 /* bytes left to examine in this call */
-    bool idle;                       /* line idle: a candidate that runs out of
-                                        buffered bytes is truncated at once */
-    bool rescan_pending;             /* budget ran out during re-examination */
+    uint16_t idle_end;               /* see idle */
+    uint8_t x;                       /* running XOR of buf[cand, pos) */
+    bool idle;                       /* the line went quiet after buf[idle_end - 1]:
+                                        a candidate open there is truncated */
+    bool rescan_pending;             /* bytes wait to be examined (budget, slots) */
+    bool blocked;                    /* a complete candidate waits for a free slot */
+    bool choked;                     /* bytes were refused for lack of room: the
+                                        caller holds them, so no line gap */
     bool have_rx;                    /* a byte was ever received */
     uint32_t last_rx_ms;             /* time of the last received byte */
     uint32_t byte_timeout_ms;        /* T_byte */
     uint16_t pending_err;            /* §4.4: highest-priority pending code or 0 */
-    frame_t slot[FRAME_RX_SLOTS];
     uint8_t slot_head;
     uint8_t slot_count;
+    frame_t slot[FRAME_RX_SLOTS];
     frame_rx_stats_t stats;
 } frame_rx_t;
 
@@ -116,6 +128,16 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
  * needed on an MCU whose loop runs every few ms. A real truncation is
  * still caught by the checksum (R3) and re-examination. */
 void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms);
+
+/* Zero-copy input: contiguous free room at the end of the receiver's
+ * storage (compacting it when useful); *p points at it. A driver read goes
+ * straight there, then frame_rx_commit examines it. 0 when full: the bytes
+ * stay in the driver's ring (back-pressure). */
+size_t frame_rx_room(frame_rx_t *rx, uint8_t **p);
+/* n bytes (<= the room just returned) were written at the room, received
+ * at now_ms: as frame_rx_feed, except that every byte is taken (bytes that
+ * cannot be examined yet wait in the storage). n may be 0. */
+void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms);
 
 /* Advances the inter-byte timeout and any pending re-examination.
  * Call every loop pass. Bounded by FRAME_RX_BUDGET bytes examined. */

@@ -46,7 +46,7 @@ static size_t run_for_ms(uint32_t ms, size_t want)
         if (done && (uint32_t)(hal_time_ms() - t_done) >= 5u) {
             break;
         }
-        if (s_app.pend_off >= s_app.pend_len) {
+        if (app_core_rx_drained(&s_app)) {
             stm32_idle_wait();
         }
     }
