@@ -24,13 +24,32 @@ static void stat_inc(uint32_t *c)
     }
 }
 
-uint8_t frame_xor(const uint8_t *p, size_t n)
+/* x ^ XOR of n bytes, four at a time: the XOR of a word's bytes is the
+ * word folded onto itself, whatever the byte order. */
+static uint8_t xor_run(const uint8_t *p, size_t n, uint8_t x)
 {
-    uint8_t x = 0;
-    for (size_t i = 0; i < n; i++) {
-        x ^= p[i];
+    uint32_t acc = 0;
+    for (; n >= 4u; n -= 4u, p += 4) {
+        uint32_t w;
+#ifdef __GNUC__
+        __builtin_memcpy(&w, p, sizeof(w)); /* one load, even when freestanding */
+#else
+        memcpy(&w, p, sizeof(w));
+#endif
+        acc ^= w;
+    }
+    acc ^= acc >> 16;
+    acc ^= acc >> 8;
+    x = (uint8_t)(x ^ acc);
+    for (; n > 0u; n--) {
+        x ^= *p++;
     }
     return x;
+}
+
+uint8_t frame_xor(const uint8_t *p, size_t n)
+{
+    return xor_run(p, n, 0u);
 }
 
 void frame_rx_init(frame_rx_t *rx, uint32_t byte_timeout_ms)
@@ -174,9 +193,8 @@ static void scan(frame_rx_t *rx, uint16_t lim)
                 stop = (uint16_t)(pos + budget);
             }
             budget -= (uint32_t)(stop - pos);
-            while (pos < stop) {
-                x ^= b[pos++];
-            }
+            x = xor_run(&b[pos], (size_t)(stop - pos), x);
+            pos = stop;
             continue;
         }
         /* CHECK */

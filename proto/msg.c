@@ -139,11 +139,23 @@ bool msg_set_motor_req_decode(const uint8_t *args, size_t n, msg_set_motor_req_t
 
 bool msg_setv_req_decode(const uint8_t *args, size_t n, msg_setv_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->vx_m_s_q16 = cur_s32(&r);
-    m->vy_m_s_q16 = cur_s32(&r);
-    m->w_rad_s_q16 = cur_s32(&r);
-    return r.ok;
+    /* the hot request: one length check, direct loads */
+    if (args == NULL || n < 12u) {
+        m->vx_m_s_q16 = 0;
+        m->vy_m_s_q16 = 0;
+        m->w_rad_s_q16 = 0;
+        if (args != NULL && n >= 4u) {
+            m->vx_m_s_q16 = (int32_t)sb_get_le32(args);
+        }
+        if (args != NULL && n >= 8u) {
+            m->vy_m_s_q16 = (int32_t)sb_get_le32(&args[4]);
+        }
+        return false;
+    }
+    m->vx_m_s_q16 = (int32_t)sb_get_le32(args);
+    m->vy_m_s_q16 = (int32_t)sb_get_le32(&args[4]);
+    m->w_rad_s_q16 = (int32_t)sb_get_le32(&args[8]);
+    return true;
 }
 
 bool msg_event_req_decode(const uint8_t *args, size_t n, msg_event_req_t *m)
@@ -321,12 +333,17 @@ bool msg_autohome_ans_encode(cur_w_t *w, const msg_autohome_ans_t *m)
 
 bool msg_dr_ans_encode(cur_w_t *w, const msg_dr_ans_t *m, bool legacy)
 {
-    cur_put_s32(w, m->dx_mm_q16);
-    cur_put_s32(w, m->dy_mm_q16);
-    cur_put_s32(w, m->dtheta_deg_q16);
-    cur_put_u8(w, m->motor_status);
+    /* the hot answer: room checked once, direct stores */
+    uint8_t *p = cur_w_take(w, legacy ? 13u : 17u);
+    if (p == NULL) {
+        return false;
+    }
+    sb_put_le32(p, (uint32_t)m->dx_mm_q16);
+    sb_put_le32(&p[4], (uint32_t)m->dy_mm_q16);
+    sb_put_le32(&p[8], (uint32_t)m->dtheta_deg_q16);
+    p[12] = m->motor_status;
     if (!legacy) {
-        cur_put_u32(w, m->timestamp_ms);
+        sb_put_le32(&p[13], m->timestamp_ms);
     }
     return w->ok;
 }

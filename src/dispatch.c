@@ -228,6 +228,11 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
     uint8_t sub = payload[0];
     const uint8_t *args = &payload[1];
     size_t nargs = n - 1u;
+    if (sub == (uint8_t)MSG_SUB_SET_V_AND_GET_DEADRECKON && nargs >= 12u) {
+        /* the hot request, known and long enough: no table search */
+        do_setv(a, args, nargs, now_ms);
+        return;
+    }
     if (!msg_sub_known(sub)) {
         send_error(a, FRAME_ERR_NOT_SUPPORT); /* includes 0xA0 (§9.15) */
         return;

@@ -67,7 +67,10 @@ void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad
     SB_ASSERT(lim != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
     SB_ASSERT(lim->v_max_mm_s >= 0 && lim->w_max_mrad_s >= 0);
     int64_t v_lim = (int64_t)lim->v_max_mm_s * 65536;
-    int64_t w_lim = ((int64_t)lim->w_max_mrad_s * 65536) / 1000; /* toward zero */
+    /* w * 65536 / 1000 == w * 8192 / 125, split so that only 32-bit
+     * divisions by a constant remain (no 64-bit division on the hot path). */
+    uint32_t w = (uint32_t)lim->w_max_mrad_s;
+    int64_t w_lim = (int64_t)(w / 125u) * 8192 + (int64_t)(((w % 125u) * 8192u) / 125u);
     *v_mm_s_q16 = sat_s32(clamp_s64(*v_mm_s_q16, v_lim));
     *w_rad_s_q16 = sat_s32(clamp_s64(*w_rad_s_q16, w_lim));
 }

@@ -16,16 +16,12 @@
 typedef struct {
     uint32_t base;
     uint32_t irq;
-    uint8_t *rx;
+    stm32_rx_ring_t *r;
     uint8_t *tx;
-    uint16_t rx_mask;
     uint16_t tx_mask;
-    /* RX: ISR writes rx_head, loop writes rx_tail. TX: the reverse. */
-    volatile uint16_t rx_head;
-    volatile uint16_t rx_tail;
+    /* TX: the loop writes tx_head, the ISR writes tx_tail. */
     volatile uint16_t tx_head;
     volatile uint16_t tx_tail;
-    volatile uint32_t rx_overruns; /* ring full + hardware ORE */
     bool capture;
 } uart_t;
 
@@ -35,16 +31,18 @@ _Static_assert((BOARD_SVC_RX_RING & (BOARD_SVC_RX_RING - 1u)) == 0u, "power of t
 _Static_assert((BOARD_SVC_TX_RING & (BOARD_SVC_TX_RING - 1u)) == 0u, "power of two");
 _Static_assert(BOARD_CORE_RX_RING >= 1024u, "TM-4: RX ring >= 1024 bytes");
 
-static uint8_t s_core_rx[BOARD_CORE_RX_RING];
+uint8_t stm32_core_rx_buf[BOARD_CORE_RX_RING];
 static uint8_t s_core_tx[BOARD_CORE_TX_RING];
-static uint8_t s_svc_rx[BOARD_SVC_RX_RING];
+uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
 static uint8_t s_svc_tx[BOARD_SVC_TX_RING];
 
+stm32_rx_ring_t stm32_rx_ring[2];
+
 static uart_t s_uart[2] = {
-    {.base = USART1_BASE, .irq = IRQ_USART1, .rx = s_core_rx, .tx = s_core_tx,
-     .rx_mask = BOARD_CORE_RX_RING - 1u, .tx_mask = BOARD_CORE_TX_RING - 1u},
-    {.base = USART2_BASE, .irq = IRQ_USART2, .rx = s_svc_rx, .tx = s_svc_tx,
-     .rx_mask = BOARD_SVC_RX_RING - 1u, .tx_mask = BOARD_SVC_TX_RING - 1u},
+    {.base = USART1_BASE, .irq = IRQ_USART1, .r = &stm32_rx_ring[0], .tx = s_core_tx,
+     .tx_mask = BOARD_CORE_TX_RING - 1u},
+    {.base = USART2_BASE, .irq = IRQ_USART2, .r = &stm32_rx_ring[1], .tx = s_svc_tx,
+     .tx_mask = BOARD_SVC_TX_RING - 1u},
 };
 
 static uart_t *uart_of(hal_uart_id_t id)
@@ -87,22 +85,6 @@ void stm32_uart_init(void)
                  BOARD_SVC_UART_RX);
 }
 
-void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
-{
-    uart_t *u = uart_of(id);
-    if (u == NULL) {
-        return;
-    }
-    uint16_t head = u->rx_head;
-    uint16_t next = (uint16_t)((head + 1u) & u->rx_mask);
-    if (next == u->rx_tail) {
-        u->rx_overruns = u->rx_overruns + 1u;
-        return;
-    }
-    u->rx[head] = b;
-    u->rx_head = next;
-}
-
 static void uart_isr(hal_uart_id_t id)
 {
     uart_t *u = &s_uart[id];
@@ -112,7 +94,7 @@ static void uart_isr(hal_uart_id_t id)
     for (unsigned k = 0; k < 2u && (sr & (USART_SR_RXNE | USART_SR_ORE)) != 0u; k++) {
         uint8_t b = (uint8_t)REG_RD(USART_DR(u->base));
         if ((sr & USART_SR_ORE) != 0u) {
-            u->rx_overruns = u->rx_overruns + 1u;
+            u->r->overruns = u->r->overruns + 1u;
         }
         if ((sr & USART_SR_RXNE) != 0u) {
             stm32_uart_rx_push(id, b);
@@ -151,14 +133,21 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
     if (u == NULL) {
         return 0;
     }
-    uint16_t tail = u->rx_tail;
-    uint16_t head = u->rx_head;
-    size_t k = 0;
-    while (k < n && tail != head) {
-        buf[k++] = u->rx[tail];
-        tail = (uint16_t)((tail + 1u) & u->rx_mask);
+    stm32_rx_ring_t *r = u->r;
+    const uint8_t *rb = stm32_rx_buf(id);
+    uint16_t mask = stm32_rx_mask(id);
+    uint16_t tail = r->tail;
+    uint16_t head = r->head;
+    size_t avail = (size_t)((head - tail) & mask);
+    size_t k = n < avail ? n : avail;
+    /* at most two contiguous runs */
+    size_t first = (size_t)mask + 1u - tail;
+    if (first > k) {
+        first = k;
     }
-    u->rx_tail = tail;
+    memcpy(buf, &rb[tail], first);
+    memcpy(&buf[first], rb, k - first);
+    r->tail = (uint16_t)((tail + k) & mask);
     return k;
 }
 
@@ -192,7 +181,7 @@ size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
 uint32_t hal_uart_rx_overruns(hal_uart_id_t id)
 {
     const uart_t *u = uart_of(id);
-    return u != NULL ? u->rx_overruns : 0u;
+    return u != NULL ? u->r->overruns : 0u;
 }
 
 void stm32_uart_tx_capture(hal_uart_id_t id, bool on)
@@ -228,7 +217,7 @@ size_t stm32_uart_tx_pending(hal_uart_id_t id)
 size_t stm32_uart_rx_pending(hal_uart_id_t id)
 {
     const uart_t *u = uart_of(id);
-    return u != NULL ? (size_t)((u->rx_head - u->rx_tail) & u->rx_mask) : 0u;
+    return u != NULL ? (size_t)((u->r->head - u->r->tail) & stm32_rx_mask(id)) : 0u;
 }
 
 void stm32_idle_wait(void)

@@ -21,6 +21,21 @@ typedef struct {
     bool ok;     /* false once any write did not fit */
 } cur_w_t;
 
+/* Little-endian loads and stores at any alignment. */
+static inline uint32_t sb_get_le32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
+           ((uint32_t)p[3] << 24);
+}
+
+static inline void sb_put_le32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)(v & 0xFFu);
+    p[1] = (uint8_t)((v >> 8) & 0xFFu);
+    p[2] = (uint8_t)((v >> 16) & 0xFFu);
+    p[3] = (uint8_t)(v >> 24);
+}
+
 static inline cur_r_t cur_r_init(const uint8_t *p, size_t n)
 {
     cur_r_t c = {p, n, p != NULL || n == 0};
@@ -98,6 +113,21 @@ static inline void cur_skip(cur_r_t *c, size_t n)
     }
     c->p += n;
     c->left -= n;
+}
+
+/* Room for n bytes checked once: returns where to write them (and counts
+ * them as written), or NULL and clears ok when they do not fit. */
+static inline uint8_t *cur_w_take(cur_w_t *c, size_t n)
+{
+    if (c->left < n) {
+        c->ok = false;
+        return NULL;
+    }
+    uint8_t *p = c->p;
+    c->p += n;
+    c->left -= n;
+    c->used += n;
+    return p;
 }
 
 static inline void cur_put_u8(cur_w_t *c, uint8_t v)

@@ -5,6 +5,7 @@
 #define STM32F4_INTERNAL_H
 
 #include "hal/hal.h"
+#include "stm32f4/board.h"
 
 #include <stdbool.h>
 #include <stddef.h>
@@ -61,9 +62,46 @@ bool stm32_gpio_modelled(void);
 
 /* ---- uart.c ---- */
 void stm32_uart_init(void);
+/* Receive rings (TM-4): the ISR writes head, the loop writes tail; one
+ * slot tells full from empty. Sizes are powers of two (board.h). */
+typedef struct {
+    volatile uint16_t head;
+    volatile uint16_t tail;
+    volatile uint32_t overruns; /* ring full + hardware ORE */
+} stm32_rx_ring_t;
+extern stm32_rx_ring_t stm32_rx_ring[2];
+extern uint8_t stm32_core_rx_buf[BOARD_CORE_RX_RING];
+extern uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
+
+static inline uint8_t *stm32_rx_buf(hal_uart_id_t id)
+{
+    return id == HAL_UART_CORE ? stm32_core_rx_buf : stm32_svc_rx_buf;
+}
+
+static inline uint16_t stm32_rx_mask(hal_uart_id_t id)
+{
+    return id == HAL_UART_CORE ? (uint16_t)(BOARD_CORE_RX_RING - 1u)
+                               : (uint16_t)(BOARD_SVC_RX_RING - 1u);
+}
+
 /* Receive path of the ISR: one byte into the ring of uart id (counts an
- * overrun when full). Also used by the QEMU self-test to inject frames. */
-void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b);
+ * overrun when full). Also used by the QEMU self-test to inject frames.
+ * Inline, so that the ISR's per-byte work is a handful of instructions. */
+static inline void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
+{
+    if ((unsigned)id >= 2u) {
+        return;
+    }
+    stm32_rx_ring_t *r = &stm32_rx_ring[id];
+    uint16_t head = r->head;
+    uint16_t next = (uint16_t)((head + 1u) & stm32_rx_mask(id));
+    if (next == r->tail) {
+        r->overruns = r->overruns + 1u;
+        return;
+    }
+    stm32_rx_buf(id)[head] = b;
+    r->head = next;
+}
 void stm32_usart1_isr(void);
 void stm32_usart2_isr(void);
 /* Test images only: stop the TX interrupt path and take queued bytes out of
