@@ -105,6 +105,37 @@ static void compact(frame_rx_t *rx)
     rx->end = (uint16_t)(rx->end - from);
 }
 
+/* R5: the frame at buf[cand, cand + total) is accepted where it lies. */
+static void accept(frame_rx_t *rx, uint16_t cand, uint16_t total)
+{
+    const uint8_t *c = &rx->buf[cand];
+    frame_t *f = &rx->slot[(rx->slot_head + rx->slot_count) & (FRAME_RX_SLOTS - 1u)];
+    uint16_t hdr = c[0] == FRAME_FLAG_LONG ? 3u : 2u;
+    f->raw = c;
+    f->raw_len = total;
+    f->flag = c[0];
+    f->len = (uint16_t)(total - hdr - 1u);
+    f->cmd = c[hdr];
+    f->rx_ms = rx->last_rx_ms;
+    rx->slot_count++;
+    stat_inc(&rx->stats.frames_accepted);
+    if (rx->pending_err != 0u) {
+        /* §4.4 rule 2: cancelled, counted, not reported. */
+        rx->pending_err = 0;
+        stat_inc(&rx->stats.errors_cancelled);
+    }
+}
+
+/* LEN of a candidate whose header is buffered at c, or 0 when invalid (R2). */
+static uint16_t cand_len(const uint8_t *c)
+{
+    if (c[0] == FRAME_FLAG_LONG) {
+        uint16_t len = (uint16_t)(c[1] | ((uint16_t)c[2] << 8));
+        return len <= FRAME_LONG_LEN_MAX ? len : 0u;
+    }
+    return c[1];
+}
+
 /* The state machine of §4.2 over buf[pos, lim): HUNT, LENGTH, BODY, CHECK
  * with a running XOR, so every byte is examined once unless a candidate is
  * rejected, when examination restarts at the byte after its FLAG (R2-R4).
@@ -144,6 +175,27 @@ static void scan(frame_rx_t *rx, uint16_t lim)
         if (cand == pos) {
             /* HUNT */
             uint8_t f = b[pos];
+            if ((f == FRAME_FLAG_SHORT || f == FRAME_FLAG_LONG) && !rx->idle &&
+                rx->slot_count < FRAME_RX_SLOTS && (uint16_t)(lim - pos) >= 4u) {
+                /* Fast path, same outcome as byte by byte: a whole frame
+                 * with a valid LEN is buffered and a slot is free. */
+                uint16_t len = cand_len(&b[pos]);
+                uint16_t t = (uint16_t)(len + (f == FRAME_FLAG_LONG ? 4u : 3u));
+                if (len != 0u && t <= (uint16_t)(lim - pos) && t <= budget) {
+                    budget -= t;
+                    if (xor_run(&b[pos], (size_t)t - 1u, 0u) == b[pos + t - 1u]) {
+                        accept(rx, pos, t);
+                        pos = (uint16_t)(pos + t);
+                    } else {
+                        /* R3 */
+                        stat_inc(&rx->stats.checksum_fails);
+                        record_error(rx, FRAME_ERR_CHECKSUM_FAIL);
+                        pos++;
+                    }
+                    cand = pos;
+                    continue;
+                }
+            }
             budget--;
             pos++;
             if (f != FRAME_FLAG_SHORT && f != FRAME_FLAG_LONG) {
@@ -167,11 +219,8 @@ static void scan(frame_rx_t *rx, uint16_t lim)
             if ((uint16_t)(pos - cand) < hdr) {
                 continue;
             }
-            uint16_t len = b[cand + 1u];
-            if (lng) {
-                len = (uint16_t)(len | ((uint16_t)b[cand + 2u] << 8));
-            }
-            if (len == 0u || (lng && len > FRAME_LONG_LEN_MAX)) {
+            uint16_t len = cand_len(&b[cand]);
+            if (len == 0u) {
                 /* R2 */
                 stat_inc(&rx->stats.size_overflows);
                 record_error(rx, FRAME_ERR_SIZE_OVERFLOW);
@@ -213,22 +262,7 @@ static void scan(frame_rx_t *rx, uint16_t lim)
             total = 0;
             continue;
         }
-        /* R5: accepted where it lies. */
-        frame_t *f = &rx->slot[(rx->slot_head + rx->slot_count) & (FRAME_RX_SLOTS - 1u)];
-        f->raw = &b[cand];
-        f->raw_len = total;
-        f->flag = b[cand];
-        uint16_t hdr = f->flag == FRAME_FLAG_LONG ? 3u : 2u;
-        f->len = (uint16_t)(total - hdr - 1u);
-        f->cmd = b[cand + hdr];
-        f->rx_ms = rx->last_rx_ms;
-        rx->slot_count++;
-        stat_inc(&rx->stats.frames_accepted);
-        if (rx->pending_err != 0u) {
-            /* §4.4 rule 2: cancelled, counted, not reported. */
-            rx->pending_err = 0;
-            stat_inc(&rx->stats.errors_cancelled);
-        }
+        accept(rx, cand, total);
         pos++;
         cand = pos;
         total = 0;
@@ -396,7 +430,8 @@ bool frame_rx_busy(const frame_rx_t *rx)
     return rx->cand != rx->end || rx->rescan_pending;
 }
 
-size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len)
+size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status, size_t body_len,
+                               uint8_t body_xor)
 {
     if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
         return 0;
@@ -406,8 +441,17 @@ size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body
     out[1] = (uint8_t)(len & 0xFFu);
     out[2] = (uint8_t)(len >> 8);
     out[3] = status;
-    out[4u + body_len] = frame_xor(out, 4u + body_len);
+    out[4u + body_len] =
+        (uint8_t)(FRAME_FLAG_LONG ^ out[1] ^ out[2] ^ status ^ body_xor);
     return body_len + FRAME_ANS_OVERHEAD;
+}
+
+size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len)
+{
+    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
+        return 0;
+    }
+    return frame_finish_answer_xor(out, cap, status, body_len, frame_xor(&out[4], body_len));
 }
 
 size_t frame_encode_answer(uint8_t *out, size_t cap, uint8_t status, const uint8_t *body,

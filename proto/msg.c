@@ -348,6 +348,15 @@ bool msg_dr_ans_encode(cur_w_t *w, const msg_dr_ans_t *m, bool legacy)
     return w->ok;
 }
 
+uint8_t msg_dr_ans_xor(const msg_dr_ans_t *m, bool legacy)
+{
+    uint32_t w = (uint32_t)m->dx_mm_q16 ^ (uint32_t)m->dy_mm_q16 ^ (uint32_t)m->dtheta_deg_q16 ^
+                 (legacy ? 0u : m->timestamp_ms);
+    w ^= w >> 16;
+    w ^= w >> 8;
+    return (uint8_t)((uint8_t)w ^ m->motor_status);
+}
+
 bool msg_poll_ans_encode(cur_w_t *w, const msg_poll_ans_t *m)
 {
     if (!m->present) {

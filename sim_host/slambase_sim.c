@@ -314,8 +314,7 @@ int main(int argc, char **argv)
                              {hal_linux_service_fd(), POLLIN, 0}};
     while (!g_stop) {
         /* Wake on bytes, or at least every millisecond (TM-4: <= 2 ms). */
-        const uint8_t *p = NULL;
-        bool busy = core_tx_peek(&g_app.core, &p) > 0u || frame_rx_peek(&g_app.core.rx) != NULL ||
+        bool busy = hal_linux_uart_tx_queued() > 0u || frame_rx_peek(&g_app.core.rx) != NULL ||
                     !app_core_rx_drained(&g_app);
         (void)poll(pfds, 2, busy ? 0 : 1);
         plant_step(&g_plant, hal_time_ms());

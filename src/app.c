@@ -242,13 +242,18 @@ static void link_in(app_t *a, uint32_t now)
     frame_rx_commit(rx, n, now);
 }
 
-static void link_out(app_t *a)
+/* Answers are framed straight into the driver's transmit queue. */
+static void link_service(app_t *a, uint32_t now)
 {
-    const uint8_t *p = NULL;
-    size_t n = core_tx_peek(&a->core, &p);
+    size_t cap = FRAME_MAX_SIZE;
+    uint8_t *p = hal_uart_tx_reserve(HAL_UART_CORE, cap);
+    if (p == NULL) {
+        cap = CORE_ERR_FRAME_ROOM; /* still room for a link error report? */
+        p = hal_uart_tx_reserve(HAL_UART_CORE, cap);
+    }
+    size_t n = core_service(&a->core, now, p, p != NULL ? cap : 0u);
     if (n > 0u) {
-        size_t w = hal_uart_write(HAL_UART_CORE, p, n);
-        core_tx_consume(&a->core, w);
+        hal_uart_tx_commit(HAL_UART_CORE, n);
     }
 }
 
@@ -258,8 +263,7 @@ void app_step(app_t *a)
     a->passes++;
     link_in(a, now);
     a->last_pass_ms = now;
-    core_service(&a->core, now);
-    link_out(a);
+    link_service(a, now);
     a->link_checkin_ms = now;
     service_step(a, now);
 

@@ -23,7 +23,6 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     c->cfg = *cfg;
     memcpy(c->serial, serial, sizeof(c->serial));
     frame_rx_init(&c->rx, cfg->byte_timeout_ms);
-    txq_init(&c->tx);
     health_init(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
     bq_init(&c->bq, cfg->basecmd_expiry_ms);
     kin_limits_t lim = {cfg->v_max_mm_s,       cfg->w_max_mrad_s,  cfg->wheel_max_mm_s,
@@ -50,44 +49,36 @@ size_t core_rx(core_t *c, const uint8_t *data, size_t n, uint32_t now_ms)
     return frame_rx_feed(&c->rx, data, n, now_ms);
 }
 
-void core_service(core_t *c, uint32_t now_ms)
+size_t core_service(core_t *c, uint32_t now_ms, uint8_t *out, size_t cap)
 {
     frame_rx_poll(&c->rx, now_ms);
+    if (out == NULL) {
+        cap = 0;
+    }
     const frame_t *f = frame_rx_peek(&c->rx);
     if (f != NULL) {
         /* Room for the largest answer first, so nothing is ever lost. */
-        if (txq_reserve(&c->tx, FRAME_MAX_SIZE) == NULL) {
-            return;
+        if (cap < FRAME_MAX_SIZE) {
+            return 0;
         }
-        dispatch_frame(c, f, now_ms);
+        size_t n = dispatch_frame(c, f, now_ms, out);
         uint32_t lat = now_ms - f->rx_ms; /* LK-1 */
         if (lat > c->link.max_latency_ms) {
             c->link.max_latency_ms = lat;
         }
         frame_rx_pop(&c->rx);
-        return;
+        return n;
     }
-    uint8_t *p = txq_reserve(&c->tx, 8u);
-    if (p == NULL) {
-        return;
+    if (cap < CORE_ERR_FRAME_ROOM) {
+        return 0;
     }
     uint16_t code = frame_rx_take_error(&c->rx, now_ms);
-    if (code != 0u) {
-        size_t n = frame_encode_error(p, 8u, code);
-        txq_commit(&c->tx, n);
-        c->link.error_frames_sent++;
-        c->link.answers_sent++;
+    if (code == 0u) {
+        return 0;
     }
-}
-
-size_t core_tx_peek(const core_t *c, const uint8_t **p)
-{
-    return txq_peek(&c->tx, p);
-}
-
-void core_tx_consume(core_t *c, size_t n)
-{
-    txq_consume(&c->tx, n);
+    c->link.error_frames_sent++;
+    c->link.answers_sent++;
+    return frame_encode_error(out, cap, code);
 }
 
 /* HE-1: a sensor board silent for 500 ms counts as lost (SI-12). */

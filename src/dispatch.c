@@ -17,23 +17,32 @@
 
 typedef struct {
     core_t *c;
-    uint8_t *frame; /* reserved room in the transmit queue */
+    uint8_t *frame; /* room for FRAME_MAX_SIZE bytes in the transmit queue */
     cur_w_t body;   /* cursor over the answer body */
+    size_t size;    /* the answer frame written, 0 until sent */
 } answer_t;
 
-static void answer_begin(answer_t *a, core_t *c)
+static void answer_begin(answer_t *a, core_t *c, uint8_t *out)
 {
+    SB_ASSERT(out != NULL); /* core_service checked the room */
     a->c = c;
-    a->frame = txq_reserve(&c->tx, FRAME_MAX_SIZE);
-    SB_ASSERT(a->frame != NULL); /* core_service checked the room */
+    a->frame = out;
     a->body = cur_w_init(&a->frame[4], FRAME_ANS_BODY_MAX);
+    a->size = 0;
 }
 
 static void answer_send(answer_t *a, uint8_t status)
 {
     SB_ASSERT(a->body.ok); /* every answer fits 507 bytes by construction */
-    size_t n = frame_finish_answer(a->frame, FRAME_MAX_SIZE, status, a->body.used);
-    txq_commit(&a->c->tx, n);
+    a->size = frame_finish_answer(a->frame, FRAME_MAX_SIZE, status, a->body.used);
+    a->c->link.answers_sent++;
+}
+
+/* As answer_send, the body's XOR known from the codec. */
+static void answer_send_xor(answer_t *a, uint8_t status, uint8_t body_xor)
+{
+    SB_ASSERT(a->body.ok);
+    a->size = frame_finish_answer_xor(a->frame, FRAME_MAX_SIZE, status, a->body.used, body_xor);
     a->c->link.answers_sent++;
 }
 
@@ -173,7 +182,7 @@ static void do_setv(answer_t *a, const uint8_t *args, size_t n, uint32_t now_ms)
     msg_dr_ans_t ans = {d.dx_mm_q16, d.dy_mm_q16, d.dtheta_deg_q16, odom_motor_status(&c->odom),
                         d.timestamp_ms};
     (void)msg_dr_ans_encode(&a->body, &ans, c->cfg.legacy_lengths);
-    send_ok(a);
+    answer_send_xor(a, FRAME_CMD_ANS, msg_dr_ans_xor(&ans, c->cfg.legacy_lengths));
     motion_cmd_velocity(&c->motion, req.vx_m_s_q16, req.vy_m_s_q16, req.w_rad_s_q16, now_ms);
     safety_on_motion_cmd(&c->safety, req.vx_m_s_q16 == 0 && req.w_rad_s_q16 == 0, now_ms);
 }
@@ -315,13 +324,13 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
     }
 }
 
-void dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms)
+size_t dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms, uint8_t *out)
 {
     if (f->cmd == FRAME_CMD_ANS || f->cmd == FRAME_CMD_ANS_RXERR) {
         /* §3: our own answers looped back: discard, count, never answer,
          * and no liveness refresh (MS-4). */
         c->link.looped_back++;
-        return;
+        return 0;
     }
     /* OD-8: a valid frame after a long silence starts a new session; the
      * open increment is discarded before the frame is processed. */
@@ -337,18 +346,18 @@ void dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms)
         health_set(&c->health, HEALTH_CORE_LINK_LOST, 0, false, HC_LEVEL_NONE, now_ms);
     }
 
-    answer_t a;
-    answer_begin(&a, c);
     if (f->cmd == FRAME_CMD_SYNC || f->cmd == FRAME_CMD_ECHO) {
         /* §6: verbatim echo in the request's own form. */
-        memcpy(a.frame, f->raw, f->raw_len);
-        txq_commit(&c->tx, f->raw_len);
+        memcpy(out, f->raw, f->raw_len);
         c->link.answers_sent++;
-        return;
+        return f->raw_len;
     }
+    answer_t a;
+    answer_begin(&a, c, out);
     if (f->cmd != FRAME_CMD_CTRL_BUS) {
         send_error(&a, FRAME_ERR_NOT_SUPPORT); /* §9.16 */
-        return;
+        return a.size;
     }
     do_ctrl_bus(&a, frame_payload(f), frame_payload_len(f), now_ms);
+    return a.size;
 }

@@ -12,6 +12,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* The Core UART's transmit queue (hal_uart_tx_reserve): whole frames,
+ * contiguous, handed to hal_uart_write once per reserve and commit. */
+#define HAL_LINUX_TXQ_SIZE 1040u
+static struct {
+    uint8_t q[HAL_LINUX_TXQ_SIZE];
+    size_t head, tail;
+} s_txq;
+
 #define NVM_SLOT_SIZE 4096u
 
 static struct {
@@ -202,6 +210,47 @@ size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
         return 0;
     }
     return (size_t)w;
+}
+
+static void txq_flush(void)
+{
+    if (s_txq.tail > s_txq.head) {
+        size_t w = hal_uart_write(HAL_UART_CORE, &s_txq.q[s_txq.head], s_txq.tail - s_txq.head);
+        s_txq.head += w;
+    }
+    if (s_txq.head == s_txq.tail) {
+        s_txq.head = 0;
+        s_txq.tail = 0;
+    }
+}
+
+uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
+{
+    if (id != HAL_UART_CORE) {
+        return NULL;
+    }
+    txq_flush();
+    if (sizeof(s_txq.q) - s_txq.tail < n && s_txq.head > 0u) {
+        size_t keep = s_txq.tail - s_txq.head;
+        memmove(s_txq.q, &s_txq.q[s_txq.head], keep);
+        s_txq.head = 0;
+        s_txq.tail = keep;
+    }
+    return sizeof(s_txq.q) - s_txq.tail >= n ? &s_txq.q[s_txq.tail] : NULL;
+}
+
+void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
+{
+    if (id != HAL_UART_CORE || n == 0u) {
+        return;
+    }
+    s_txq.tail += n;
+    txq_flush();
+}
+
+size_t hal_linux_uart_tx_queued(void)
+{
+    return s_txq.tail - s_txq.head;
 }
 
 uint32_t hal_uart_rx_overruns(hal_uart_id_t id)

@@ -48,8 +48,7 @@ typedef struct {
     settings_t cfg;
     uint32_t serial[3];
 
-    frame_rx_t rx;
-    txq_t tx;
+    frame_rx_t rx;             /* the answers go straight to the driver's queue */
     link_stats_t link;
     bool any_valid_frame;
     uint32_t last_valid_ms;
@@ -100,14 +99,15 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
  * the caller, TM-4). */
 size_t core_rx(core_t *c, const uint8_t *data, size_t n, uint32_t now_ms);
 
-/* Link service: advances the deframer, handles at most one complete request
- * and queues its answer, or queues a pending link error report (§4.4).
+/* Link service: advances the deframer; then, given room for the largest
+ * answer (cap >= FRAME_MAX_SIZE) in the transmit queue at out, handles at
+ * most one complete request and writes its answer there, or, given room
+ * for an error frame (cap >= CORE_ERR_FRAME_ROOM) and no request waiting,
+ * writes a pending link error report (§4.4). Returns the bytes written.
+ * out may be NULL (cap 0): nothing is answered, so nothing is lost.
  * Bounded: one request, FRAME_RX_BUDGET bytes of re-examination. */
-void core_service(core_t *c, uint32_t now_ms);
-
-/* Bytes waiting for the UART; consume what the driver took. */
-size_t core_tx_peek(const core_t *c, const uint8_t **p);
-void core_tx_consume(core_t *c, size_t n);
+size_t core_service(core_t *c, uint32_t now_ms, uint8_t *out, size_t cap);
+#define CORE_ERR_FRAME_ROOM 8u
 
 /* The input task (SI-1): samples the safety inputs at >= 200 Hz (every
  * 5 ms or faster). inputs/invalid: bit i = line i active / cannot measure. */
@@ -120,7 +120,9 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
 /* The 100 ms health evaluation (TM-3). */
 void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms);
 
-/* Handles one accepted frame (dispatcher, src/dispatch.c). */
-void dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms);
+/* Handles one accepted frame (dispatcher, src/dispatch.c): writes its
+ * answer, if any, at out (room for FRAME_MAX_SIZE bytes) and returns its
+ * size (0 for looped-back status frames). */
+size_t dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms, uint8_t *out);
 
 #endif

@@ -29,6 +29,15 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n);
  * many were taken (0 when the driver is busy). Never blocks (TM-5). */
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n);
 
+/* Zero-copy transmit into the driver's own queue (TM-5: for HAL_UART_CORE
+ * it holds >= 2 x 513 bytes and is the only transmit buffer): contiguous
+ * room for n bytes, or NULL when the queue has not that much free now.
+ * Also moves queued bytes on towards the line. Never blocks. */
+uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n);
+/* Queues n (<= the reserved n) bytes written into the room just reserved
+ * and starts sending them. */
+void hal_uart_tx_commit(hal_uart_id_t id, size_t n);
+
 /* Bytes lost by the driver because its receive ring was full. */
 uint32_t hal_uart_rx_overruns(hal_uart_id_t id);
 

@@ -13,37 +13,53 @@
 
 #include <string.h>
 
+/* TX: a linear queue of whole frames, so that answers are built in place
+ * (hal_uart_tx_reserve). The ISR sends from tx_head and advances it; the
+ * loop appends at tx_tail, and moves the pending bytes to the front with
+ * the interrupt masked when the room at the end runs short. */
 typedef struct {
     uint32_t base;
     uint32_t irq;
     stm32_rx_ring_t *r;
     uint8_t *tx;
-    uint16_t tx_mask;
-    /* TX: the loop writes tx_head, the ISR writes tx_tail. */
+    uint16_t tx_size;
     volatile uint16_t tx_head;
     volatile uint16_t tx_tail;
     bool capture;
 } uart_t;
 
 _Static_assert((BOARD_CORE_RX_RING & (BOARD_CORE_RX_RING - 1u)) == 0u, "power of two");
-_Static_assert((BOARD_CORE_TX_RING & (BOARD_CORE_TX_RING - 1u)) == 0u, "power of two");
+_Static_assert(BOARD_CORE_TX_QUEUE >= 2u * 513u, "TM-5: TX queue >= 2 x 513 bytes");
 _Static_assert((BOARD_SVC_RX_RING & (BOARD_SVC_RX_RING - 1u)) == 0u, "power of two");
-_Static_assert((BOARD_SVC_TX_RING & (BOARD_SVC_TX_RING - 1u)) == 0u, "power of two");
 _Static_assert(BOARD_CORE_RX_RING >= 1024u, "TM-4: RX ring >= 1024 bytes");
 
 uint8_t stm32_core_rx_buf[BOARD_CORE_RX_RING];
-static uint8_t s_core_tx[BOARD_CORE_TX_RING];
+static uint8_t s_core_tx[BOARD_CORE_TX_QUEUE];
 uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
-static uint8_t s_svc_tx[BOARD_SVC_TX_RING];
+static uint8_t s_svc_tx[BOARD_SVC_TX_QUEUE];
 
 stm32_rx_ring_t stm32_rx_ring[2];
 
 static uart_t s_uart[2] = {
     {.base = USART1_BASE, .irq = IRQ_USART1, .r = &stm32_rx_ring[0], .tx = s_core_tx,
-     .tx_mask = BOARD_CORE_TX_RING - 1u},
+     .tx_size = BOARD_CORE_TX_QUEUE},
     {.base = USART2_BASE, .irq = IRQ_USART2, .r = &stm32_rx_ring[1], .tx = s_svc_tx,
-     .tx_mask = BOARD_SVC_TX_RING - 1u},
+     .tx_size = BOARD_SVC_TX_QUEUE},
 };
+
+/* Word-wise copy (the M4 takes unaligned word loads and stores; newlib's
+ * freestanding memcpy goes byte by byte). */
+static void copy_run(uint8_t *d, const uint8_t *s, size_t n)
+{
+    for (; n >= 4u; n -= 4u, d += 4, s += 4) {
+        uint32_t w;
+        __builtin_memcpy(&w, s, sizeof(w));
+        __builtin_memcpy(d, &w, sizeof(w));
+    }
+    for (; n > 0u; n--) {
+        *d++ = *s++;
+    }
+}
 
 static uart_t *uart_of(hal_uart_id_t id)
 {
@@ -104,15 +120,16 @@ static void uart_isr(hal_uart_id_t id)
     if (u->capture) {
         return;
     }
-    /* TX: bounded by the ring size (on silicon by TXE, 1-2 bytes). */
+    /* TX: bounded by the queue size (on silicon by TXE, 1-2 bytes). */
+    uint16_t head = u->tx_head;
     uint16_t tail = u->tx_tail;
-    while (tail != u->tx_head && (sr & USART_SR_TXE) != 0u) {
-        REG_WR(USART_DR(u->base), u->tx[tail]);
-        tail = (uint16_t)((tail + 1u) & u->tx_mask);
+    while (head != tail && (sr & USART_SR_TXE) != 0u) {
+        REG_WR(USART_DR(u->base), u->tx[head]);
+        head++;
         sr = REG_RD(USART_SR(u->base));
     }
-    u->tx_tail = tail;
-    if (tail == u->tx_head) {
+    u->tx_head = head;
+    if (head == tail) {
         REG_CLR(USART_CR1(u->base), USART_CR1_TXEIE);
     }
 }
@@ -136,8 +153,8 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
     stm32_rx_ring_t *r = u->r;
     const uint8_t *rb = stm32_rx_buf(id);
     uint16_t mask = stm32_rx_mask(id);
-    uint16_t tail = r->tail;
-    uint16_t head = r->head;
+    uint32_t tail = r->tail;
+    uint32_t head = r->head;
     size_t avail = (size_t)((head - tail) & mask);
     size_t k = n < avail ? n : avail;
     /* at most two contiguous runs */
@@ -145,10 +162,49 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
     if (first > k) {
         first = k;
     }
-    memcpy(buf, &rb[tail], first);
-    memcpy(&buf[first], rb, k - first);
-    r->tail = (uint16_t)((tail + k) & mask);
+    copy_run(buf, &rb[tail], first);
+    copy_run(&buf[first], rb, k - first);
+    r->tail = (uint32_t)((tail + k) & mask);
     return k;
+}
+
+uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
+{
+    uart_t *u = uart_of(id);
+    if (u == NULL) {
+        return NULL;
+    }
+    uint16_t tail = u->tx_tail;
+    if ((size_t)(u->tx_size - tail) >= n) {
+        return &u->tx[tail]; /* the usual case: room at the end */
+    }
+    /* Move what is pending to the front; the ISR is held off meanwhile
+     * (at most one queue of bytes copied, a few microseconds). */
+    uint32_t pm = cpu_irq_save();
+    uint16_t head = u->tx_head;
+    uint16_t keep = (uint16_t)(tail - head);
+    if (head != 0u) {
+        memmove(u->tx, &u->tx[head], keep);
+        u->tx_head = 0;
+        u->tx_tail = keep;
+    }
+    cpu_irq_restore(pm);
+    return (size_t)(u->tx_size - keep) >= n ? &u->tx[keep] : NULL;
+}
+
+void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
+{
+    uart_t *u = uart_of(id);
+    if (u == NULL || n == 0u) {
+        return;
+    }
+    u->tx_tail = (uint16_t)(u->tx_tail + n);
+    if (!u->capture) {
+        uint32_t pm = cpu_irq_save(); /* CR1 read-modify-write against the ISR */
+        REG_SET(USART_CR1(u->base), USART_CR1_TXEIE);
+        cpu_irq_restore(pm);
+        nvic_pend(u->irq);
+    }
 }
 
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
@@ -157,24 +213,14 @@ size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
     if (u == NULL || n == 0u) {
         return 0;
     }
-    uint16_t head = u->tx_head;
-    uint16_t tail = u->tx_tail;
-    size_t free_n = (size_t)((tail - head - 1u) & u->tx_mask);
+    size_t free_n = (size_t)u->tx_size - (size_t)(u->tx_tail - u->tx_head);
     size_t k = n < free_n ? n : free_n;
-    /* at most two contiguous runs */
-    size_t first = (size_t)u->tx_mask + 1u - head;
-    if (first > k) {
-        first = k;
+    uint8_t *p = k != 0u ? hal_uart_tx_reserve(id, k) : NULL;
+    if (p == NULL) {
+        return 0;
     }
-    memcpy(&u->tx[head], buf, first);
-    memcpy(&u->tx[0], &buf[first], k - first);
-    u->tx_head = (uint16_t)((head + k) & u->tx_mask);
-    if (k > 0u && !u->capture) {
-        uint32_t pm = cpu_irq_save(); /* CR1 read-modify-write against the ISR */
-        REG_SET(USART_CR1(u->base), USART_CR1_TXEIE);
-        cpu_irq_restore(pm);
-        nvic_pend(u->irq);
-    }
+    memcpy(p, buf, k);
+    hal_uart_tx_commit(id, k);
     return k;
 }
 
@@ -198,20 +244,20 @@ size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap)
     if (u == NULL) {
         return 0;
     }
-    size_t k = 0;
-    uint16_t tail = u->tx_tail;
-    while (k < cap && tail != u->tx_head) {
-        buf[k++] = u->tx[tail];
-        tail = (uint16_t)((tail + 1u) & u->tx_mask);
+    uint16_t head = u->tx_head;
+    size_t k = (size_t)(u->tx_tail - head);
+    if (k > cap) {
+        k = cap;
     }
-    u->tx_tail = tail;
+    memcpy(buf, &u->tx[head], k);
+    u->tx_head = (uint16_t)(head + k);
     return k;
 }
 
 size_t stm32_uart_tx_pending(hal_uart_id_t id)
 {
     const uart_t *u = uart_of(id);
-    return u != NULL ? (size_t)((u->tx_head - u->tx_tail) & u->tx_mask) : 0u;
+    return u != NULL ? (size_t)(u->tx_tail - u->tx_head) : 0u;
 }
 
 size_t stm32_uart_rx_pending(hal_uart_id_t id)

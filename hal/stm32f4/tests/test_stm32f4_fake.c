@@ -392,21 +392,66 @@ static void test_uart_tx_queue(void **state)
     assert_int_equal(g_fake.usart_tx_len[0], 5u);
     assert_memory_equal(g_fake.usart_tx[0], msg, 5);
     assert_int_equal(fake_peek(USART_CR1(USART1_BASE)) & USART_CR1_TXEIE, 0u);
-    /* full ring: 255 of 300 taken, never blocks; TXE low -> ISR sends nothing */
-    static uint8_t big[300];
+    /* full queue: 1040 of 1100 taken (TM-5: >= 2 x 513), never blocks;
+     * TXE low -> ISR sends nothing */
+    static uint8_t big[1100];
     for (size_t i = 0; i < sizeof(big); i++) {
         big[i] = (uint8_t)i;
     }
     fake_poke(USART_SR(USART1_BASE), 0u);
-    assert_int_equal(hal_uart_write(HAL_UART_CORE, big, sizeof(big)), 255u);
+    assert_int_equal(hal_uart_write(HAL_UART_CORE, big, sizeof(big)), 1040u);
     assert_int_equal(hal_uart_write(HAL_UART_CORE, big, 1), 0u);
+    assert_null(hal_uart_tx_reserve(HAL_UART_CORE, 1u));
     stm32_usart1_isr();
     assert_int_equal(g_fake.usart_tx_len[0], 5u);
     fake_poke(USART_SR(USART1_BASE), USART_SR_TXE);
     stm32_usart1_isr();
-    assert_int_equal(g_fake.usart_tx_len[0], 5u + 255u);
-    assert_memory_equal(&g_fake.usart_tx[0][5], big, 255);
+    assert_int_equal(g_fake.usart_tx_len[0], 5u + 1040u);
+    assert_memory_equal(&g_fake.usart_tx[0][5], big, 1040);
+    assert_int_equal(stm32_uart_tx_pending(HAL_UART_CORE), 0u);
     assert_int_equal(hal_uart_write((hal_uart_id_t)7, msg, 1), 0u);
+}
+
+/* Frames built in place in the TX queue: two maximum-size frames always
+ * fit; pending bytes move to the front when the end runs short. */
+static void test_uart_tx_reserve_in_place(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    stm32_uart_init();
+    fake_poke(USART_SR(USART1_BASE), 0u); /* line busy: nothing leaves */
+    uint8_t *p = hal_uart_tx_reserve(HAL_UART_CORE, 513u);
+    assert_non_null(p);
+    memset(p, 0xA1, 513u);
+    hal_uart_tx_commit(HAL_UART_CORE, 513u);
+    p = hal_uart_tx_reserve(HAL_UART_CORE, 513u);
+    assert_non_null(p);
+    memset(p, 0xB2, 513u);
+    hal_uart_tx_commit(HAL_UART_CORE, 513u);
+    assert_int_equal(stm32_uart_tx_pending(HAL_UART_CORE), 1026u);
+    assert_null(hal_uart_tx_reserve(HAL_UART_CORE, 15u)); /* 14 free */
+    /* 600 bytes leave: the 426 left move to the front for the next 513 */
+    fake_poke(USART_SR(USART1_BASE), USART_SR_TXE);
+    g_fake.usart_tx_len[0] = 0;
+    static uint8_t first[600];
+    stm32_uart_tx_capture(HAL_UART_CORE, true);
+    assert_int_equal(stm32_uart_tx_take(HAL_UART_CORE, first, sizeof(first)), 600u);
+    assert_int_equal(first[512], 0xA1);
+    assert_int_equal(first[513], 0xB2);
+    p = hal_uart_tx_reserve(HAL_UART_CORE, 513u);
+    assert_non_null(p);
+    memset(p, 0xC3, 513u);
+    hal_uart_tx_commit(HAL_UART_CORE, 513u);
+    static uint8_t rest[1100];
+    assert_int_equal(stm32_uart_tx_take(HAL_UART_CORE, rest, sizeof(rest)), 426u + 513u);
+    for (size_t i = 0; i < 426u; i++) {
+        assert_int_equal(rest[i], 0xB2);
+    }
+    for (size_t i = 426u; i < 426u + 513u; i++) {
+        assert_int_equal(rest[i], 0xC3);
+    }
+    stm32_uart_tx_capture(HAL_UART_CORE, false);
+    assert_null(hal_uart_tx_reserve((hal_uart_id_t)7, 1u));
 }
 
 int main(void)
@@ -434,6 +479,7 @@ int main(void)
         cmocka_unit_test_setup(test_uart_init, setup),
         cmocka_unit_test_setup(test_uart_rx_ring, setup),
         cmocka_unit_test_setup(test_uart_tx_queue, setup),
+        cmocka_unit_test_setup(test_uart_tx_reserve_in_place, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

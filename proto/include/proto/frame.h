@@ -175,5 +175,9 @@ size_t frame_encode(uint8_t *out, size_t cap, bool long_form, uint8_t cmd, const
 /* Finishes a long answer frame built in place: out[4..4+body_len) holds the
  * body already; writes FLAG, LEN, status and CHK. Returns size or 0. */
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len);
+/* The same, with the XOR of the body already known (a codec that computed
+ * it from the values it stored), so the body is not read again. */
+size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status, size_t body_len,
+                               uint8_t body_xor);
 
 #endif

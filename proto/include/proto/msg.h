@@ -203,6 +203,9 @@ typedef struct {
     uint32_t timestamp_ms; /* absent in legacy layout */
 } msg_dr_ans_t;
 
+/* XOR of the bytes msg_dr_ans_encode writes (the answer's CHK share). */
+uint8_t msg_dr_ans_xor(const msg_dr_ans_t *m, bool legacy);
+
 /* ---- 0x50 POLL_BASE_CMD ---- */
 typedef struct {
     bool present; /* false: empty answer */

@@ -25,6 +25,8 @@ int hal_linux_nvm_dir(const char *dir);
 
 /* The fd to poll() for received bytes, or -1. */
 int hal_linux_uart_fd(void);
+/* Bytes in the Core UART's transmit queue, not yet written to the fd. */
+size_t hal_linux_uart_tx_queued(void);
 
 void hal_linux_uart_close(void);
 

@@ -38,9 +38,9 @@
 #define BOARD_SVC_UART_RX 3u
 #define BOARD_UART_AF 7u
 #define BOARD_CORE_RX_RING 1024u /* TM-4: >= 1024 */
-#define BOARD_CORE_TX_RING 256u
+#define BOARD_CORE_TX_QUEUE 1040u /* TM-5: >= 2 x 513, the only Core TX buffer */
 #define BOARD_SVC_RX_RING 256u
-#define BOARD_SVC_TX_RING 256u
+#define BOARD_SVC_TX_QUEUE 256u
 
 /* ---- port letters ---- */
 #define PORT_A 0u

@@ -65,8 +65,8 @@ void stm32_uart_init(void);
 /* Receive rings (TM-4): the ISR writes head, the loop writes tail; one
  * slot tells full from empty. Sizes are powers of two (board.h). */
 typedef struct {
-    volatile uint16_t head;
-    volatile uint16_t tail;
+    volatile uint32_t head; /* words: one load or store each, no widening */
+    volatile uint32_t tail;
     volatile uint32_t overruns; /* ring full + hardware ORE */
 } stm32_rx_ring_t;
 extern stm32_rx_ring_t stm32_rx_ring[2];
@@ -93,8 +93,8 @@ static inline void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
         return;
     }
     stm32_rx_ring_t *r = &stm32_rx_ring[id];
-    uint16_t head = r->head;
-    uint16_t next = (uint16_t)((head + 1u) & stm32_rx_mask(id));
+    uint32_t head = r->head;
+    uint32_t next = (head + 1u) & stm32_rx_mask(id);
     if (next == r->tail) {
         r->overruns = r->overruns + 1u;
         return;

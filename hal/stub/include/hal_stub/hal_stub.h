@@ -30,6 +30,8 @@ size_t hal_stub_svc_drain(uint8_t *buf, size_t cap);
 /* Takes transmitted bytes (oldest first). */
 size_t hal_stub_tx_drain(uint8_t *buf, size_t cap);
 size_t hal_stub_tx_pending(void);
+/* Bytes in the driver's transmit queue, not yet on the wire. */
+size_t hal_stub_txq_pending(void);
 /* While busy, hal_uart_write takes nothing. limit > 0 takes at most limit
  * bytes per write call. */
 void hal_stub_tx_busy(bool busy);
