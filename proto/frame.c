@@ -26,7 +26,7 @@ static void stat_inc(uint32_t *c)
 
 /* x ^ XOR of n bytes, four at a time: the XOR of a word's bytes is the
  * word folded onto itself, whatever the byte order. */
-static uint8_t xor_run(const uint8_t *p, size_t n, uint8_t x)
+static SB_HOT_INLINE uint8_t xor_run(const uint8_t *p, size_t n, uint8_t x)
 {
     uint32_t acc = 0;
     for (; n >= 4u; n -= 4u, p += 4) {
@@ -70,13 +70,13 @@ static void record_error(frame_rx_t *rx, uint16_t code)
 }
 
 /* First byte still needed: the oldest completed frame, else the candidate. */
-static uint16_t held_from(const frame_rx_t *rx)
+static SB_HOT_INLINE uint16_t held_from(const frame_rx_t *rx)
 {
     return rx->slot_count != 0u ? (uint16_t)(rx->slot[rx->slot_head].raw - rx->buf) : rx->cand;
 }
 
 /* Nothing held: start again at the front (keeps compaction rare). */
-static void reset_if_empty(frame_rx_t *rx)
+static SB_HOT_INLINE void reset_if_empty(frame_rx_t *rx)
 {
     if (rx->slot_count == 0u && rx->cand == rx->end) {
         rx->cand = 0;
@@ -106,7 +106,7 @@ static void compact(frame_rx_t *rx)
 }
 
 /* R5: the frame at buf[cand, cand + total) is accepted where it lies. */
-static void accept(frame_rx_t *rx, uint16_t cand, uint16_t total)
+static SB_HOT_INLINE void accept(frame_rx_t *rx, uint16_t cand, uint16_t total)
 {
     const uint8_t *c = &rx->buf[cand];
     frame_t *f = &rx->slot[(rx->slot_head + rx->slot_count) & (FRAME_RX_SLOTS - 1u)];
@@ -127,7 +127,7 @@ static void accept(frame_rx_t *rx, uint16_t cand, uint16_t total)
 }
 
 /* LEN of a candidate whose header is buffered at c, or 0 when invalid (R2). */
-static uint16_t cand_len(const uint8_t *c)
+static SB_HOT_INLINE uint16_t cand_len(const uint8_t *c)
 {
     if (c[0] == FRAME_FLAG_LONG) {
         uint16_t len = (uint16_t)(c[1] | ((uint16_t)c[2] << 8));
@@ -277,7 +277,7 @@ static void scan(frame_rx_t *rx, uint16_t lim)
 
 _Static_assert((FRAME_RX_SLOTS & (FRAME_RX_SLOTS - 1u)) == 0u, "power of two");
 
-static void check_gap(frame_rx_t *rx, uint32_t now_ms)
+static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
 {
     if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked && !rx->choked &&
         sb_elapsed(now_ms, rx->last_rx_ms, rx->byte_timeout_ms)) {
@@ -290,6 +290,9 @@ static void check_gap(frame_rx_t *rx, uint32_t now_ms)
 
 void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms)
 {
+    if (rx->cand == rx->end && !rx->rescan_pending) {
+        return; /* nothing buffered to time out or examine */
+    }
     check_gap(rx, now_ms);
     if (rx->rescan_pending) {
         rx->budget = FRAME_RX_BUDGET;
@@ -300,7 +303,7 @@ void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms)
 
 /* Before new bytes: the gap check and any re-examination of what is held
  * (the byte that ends a gap is processed after the re-examination, R4). */
-static void before_input(frame_rx_t *rx, uint32_t now_ms)
+static SB_HOT_INLINE void before_input(frame_rx_t *rx, uint32_t now_ms)
 {
     rx->budget = FRAME_RX_BUDGET;
     check_gap(rx, now_ms);
@@ -310,14 +313,14 @@ static void before_input(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-static void took_input(frame_rx_t *rx, uint32_t now_ms)
+static SB_HOT_INLINE void took_input(frame_rx_t *rx, uint32_t now_ms)
 {
     rx->last_rx_ms = now_ms;
     rx->have_rx = true;
 }
 
 /* Room for at least want bytes if the storage can give it. */
-static size_t room_for(frame_rx_t *rx, size_t want)
+static SB_HOT_INLINE size_t room_for(frame_rx_t *rx, size_t want)
 {
     size_t room = sizeof(rx->buf) - rx->end;
     if (room < want && held_from(rx) != 0u) {
@@ -392,11 +395,6 @@ void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
     if (rx->cand != rx->end && !rx->idle) {
         rx->last_rx_ms = now_ms;
     }
-}
-
-const frame_t *frame_rx_peek(const frame_rx_t *rx)
-{
-    return rx->slot_count > 0u ? &rx->slot[rx->slot_head] : NULL;
 }
 
 void frame_rx_pop(frame_rx_t *rx)

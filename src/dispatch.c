@@ -22,7 +22,7 @@ typedef struct {
     size_t size;    /* the answer frame written, 0 until sent */
 } answer_t;
 
-static void answer_begin(answer_t *a, core_t *c, uint8_t *out)
+static SB_HOT_INLINE void answer_begin(answer_t *a, core_t *c, uint8_t *out)
 {
     SB_ASSERT(out != NULL); /* core_service checked the room */
     a->c = c;
@@ -39,7 +39,7 @@ static void answer_send(answer_t *a, uint8_t status)
 }
 
 /* As answer_send, the body's XOR known from the codec. */
-static void answer_send_xor(answer_t *a, uint8_t status, uint8_t body_xor)
+static SB_HOT_INLINE void answer_send_xor(answer_t *a, uint8_t status, uint8_t body_xor)
 {
     SB_ASSERT(a->body.ok);
     a->size = frame_finish_answer_xor(a->frame, FRAME_MAX_SIZE, status, a->body.used, body_xor);
@@ -294,9 +294,7 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         safety_on_motion_cmd(&c->safety, req.left_mm_s == 0 && req.right_mm_s == 0, now_ms);
         break;
     }
-    case MSG_SUB_SET_V_AND_GET_DEADRECKON:
-        do_setv(a, args, nargs, now_ms);
-        break;
+    /* MSG_SUB_SET_V_AND_GET_DEADRECKON: handled before the switch */
     case MSG_SUB_POLL_BASE_CMD: {
         msg_poll_ans_t ans;
         bq_poll(&c->bq, now_ms, &ans);

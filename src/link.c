@@ -10,6 +10,9 @@ void txq_init(txq_t *q)
 
 uint8_t *txq_reserve(txq_t *q, size_t n)
 {
+    if (q->head != q->tail && sizeof(q->buf) - q->tail >= n) {
+        return &q->buf[q->tail]; /* the usual case */
+    }
     if (q->head == q->tail) {
         q->head = 0;
         q->tail = 0;

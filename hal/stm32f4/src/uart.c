@@ -66,6 +66,13 @@ static uart_t *uart_of(hal_uart_id_t id)
     return (unsigned)id < 2u ? &s_uart[id] : NULL;
 }
 
+void stm32_uart_rx_overrun(hal_uart_id_t id)
+{
+    if ((unsigned)id < 2u) {
+        stm32_rx_ring[id].overruns = stm32_rx_ring[id].overruns + 1u;
+    }
+}
+
 static void nvic_enable(uint32_t irq)
 {
     REG_WR(NVIC_ISER(irq / 32u), 1u << (irq % 32u));
@@ -156,6 +163,9 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
     uint32_t tail = r->tail;
     uint32_t head = r->head;
     size_t avail = (size_t)((head - tail) & mask);
+    if (avail == 0u) {
+        return 0;
+    }
     size_t k = n < avail ? n : avail;
     /* at most two contiguous runs */
     size_t first = (size_t)mask + 1u - tail;
@@ -163,7 +173,9 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
         first = k;
     }
     copy_run(buf, &rb[tail], first);
-    copy_run(&buf[first], rb, k - first);
+    if (k > first) {
+        copy_run(&buf[first], rb, k - first);
+    }
     r->tail = (uint32_t)((tail + k) & mask);
     return k;
 }

@@ -22,6 +22,20 @@ typedef struct {
 } cur_w_t;
 
 /* Little-endian loads and stores at any alignment. */
+#if defined(__GNUC__) && defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+/* A little-endian target: one (unaligned) word access, even freestanding. */
+static inline uint32_t sb_get_le32(const uint8_t *p)
+{
+    uint32_t v;
+    __builtin_memcpy(&v, p, sizeof(v));
+    return v;
+}
+
+static inline void sb_put_le32(uint8_t *p, uint32_t v)
+{
+    __builtin_memcpy(p, &v, sizeof(v));
+}
+#else
 static inline uint32_t sb_get_le32(const uint8_t *p)
 {
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
@@ -35,6 +49,7 @@ static inline void sb_put_le32(uint8_t *p, uint32_t v)
     p[2] = (uint8_t)((v >> 16) & 0xFFu);
     p[3] = (uint8_t)(v >> 24);
 }
+#endif
 
 static inline cur_r_t cur_r_init(const uint8_t *p, size_t n)
 {

@@ -144,7 +144,10 @@ void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms);
 void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms);
 
 /* The oldest completed frame, or NULL. Valid until frame_rx_pop. */
-const frame_t *frame_rx_peek(const frame_rx_t *rx);
+static inline const frame_t *frame_rx_peek(const frame_rx_t *rx)
+{
+    return rx->slot_count > 0u ? &rx->slot[rx->slot_head] : NULL;
+}
 void frame_rx_pop(frame_rx_t *rx);
 
 /* §4.4 rule 3: returns the error code to report (and clears it) once the

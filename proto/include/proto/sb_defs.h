@@ -22,9 +22,13 @@ typedef int sb_err_t;
 #if defined(__GNUC__) || defined(__clang__)
 #define SB_NODISCARD __attribute__((warn_unused_result))
 #define SB_UNUSED __attribute__((unused))
+#define SB_HOT_INLINE inline __attribute__((always_inline)) /* hot path, -Os too */
+#define SB_LIKELY(x) __builtin_expect(!!(x), 1)
 #else
 #define SB_NODISCARD
 #define SB_UNUSED
+#define SB_HOT_INLINE inline
+#define SB_LIKELY(x) (x)
 #endif
 
 #define SB_STATIC_ASSERT(cond, msg) _Static_assert(cond, msg)

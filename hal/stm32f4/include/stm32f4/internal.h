@@ -84,6 +84,9 @@ static inline uint16_t stm32_rx_mask(hal_uart_id_t id)
                                : (uint16_t)(BOARD_SVC_RX_RING - 1u);
 }
 
+/* Counts a byte lost to a full ring. */
+void stm32_uart_rx_overrun(hal_uart_id_t id);
+
 /* Receive path of the ISR: one byte into the ring of uart id (counts an
  * overrun when full). Also used by the QEMU self-test to inject frames.
  * Inline, so that the ISR's per-byte work is a handful of instructions. */
@@ -96,7 +99,7 @@ static inline void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
     uint32_t head = r->head;
     uint32_t next = (head + 1u) & stm32_rx_mask(id);
     if (next == r->tail) {
-        r->overruns = r->overruns + 1u;
+        stm32_uart_rx_overrun(id); /* out of line: keeps the byte path short */
         return;
     }
     stm32_rx_buf(id)[head] = b;
