@@ -78,12 +78,26 @@ static SB_HOT_INLINE uint16_t held_from(const frame_rx_t *rx)
 /* Nothing held: start again at the front (keeps compaction rare). */
 static SB_HOT_INLINE void reset_if_empty(frame_rx_t *rx)
 {
-    if (rx->slot_count == 0u && rx->cand == rx->end) {
+    if (rx->slot_count == 0u && rx->cand == rx->end && !rx->external) {
         rx->cand = 0;
         rx->pos = 0;
         rx->end = 0;
         rx->idle = false;
     }
+}
+
+/* The held bytes moved from buf[from] to the front: follow them. */
+static void shift(frame_rx_t *rx, uint16_t from)
+{
+    for (unsigned k = 0; k < rx->slot_count; k++) {
+        rx->slot[(rx->slot_head + k) & (FRAME_RX_SLOTS - 1u)].raw -= from;
+    }
+    if (rx->idle) {
+        rx->idle_end = (uint16_t)(rx->idle_end - from);
+    }
+    rx->cand = (uint16_t)(rx->cand - from);
+    rx->pos = (uint16_t)(rx->pos - from);
+    rx->end = (uint16_t)(rx->end - from);
 }
 
 /* Moves the held bytes to the front of the storage. */
@@ -94,15 +108,29 @@ static void compact(frame_rx_t *rx)
         return;
     }
     memmove(rx->buf, &rx->buf[from], (size_t)(rx->end - from));
-    for (unsigned k = 0; k < rx->slot_count; k++) {
-        rx->slot[(rx->slot_head + k) & (FRAME_RX_SLOTS - 1u)].raw -= from;
+    shift(rx, from);
+}
+
+void frame_rx_external(frame_rx_t *rx)
+{
+    rx->external = true;
+}
+
+size_t frame_rx_compactable(const frame_rx_t *rx)
+{
+    if (rx->slot_count == 0u && rx->cand == rx->end) {
+        return rx->end; /* nothing held: start again at the front (cheap) */
     }
-    if (rx->idle) {
-        rx->idle_end = (uint16_t)(rx->idle_end - from);
+    if (sizeof(rx->buf) - rx->end >= FRAME_MAX_SIZE) {
+        return 0;
     }
-    rx->cand = (uint16_t)(rx->cand - from);
-    rx->pos = (uint16_t)(rx->pos - from);
-    rx->end = (uint16_t)(rx->end - from);
+    return held_from(rx);
+}
+
+void frame_rx_shifted(frame_rx_t *rx, size_t from)
+{
+    SB_ASSERT(from <= held_from(rx));
+    shift(rx, (uint16_t)from);
 }
 
 /* R5: the frame at buf[cand, cand + total) is accepted where it lies. */
@@ -323,7 +351,7 @@ static SB_HOT_INLINE void took_input(frame_rx_t *rx, uint32_t now_ms)
 static SB_HOT_INLINE size_t room_for(frame_rx_t *rx, size_t want)
 {
     size_t room = sizeof(rx->buf) - rx->end;
-    if (room < want && held_from(rx) != 0u) {
+    if (room < want && held_from(rx) != 0u && !rx->external) {
         compact(rx);
         room = sizeof(rx->buf) - rx->end;
     }

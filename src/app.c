@@ -160,6 +160,8 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     a->core.cfg = chosen; /* enc_read needs the invert flags */
     uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
     core_init(&a->core, &chosen, serial, enc, hal_watchdog_caused_reset(), now);
+    frame_rx_external(&a->core.rx);
+    hal_uart_rx_attach(HAL_UART_CORE, a->core.rx.buf, sizeof(a->core.rx.buf));
     /* PW-2: >= 8 valid battery samples before the UART is served. */
     power_in_t samples[8];
     for (unsigned i = 0; i < 8u; i++) {
@@ -221,23 +223,24 @@ static void service_step(app_t *a, uint32_t now)
     }
 }
 
-/* The driver's bytes go straight into the deframer's storage, where
- * frames are parsed in place (no intermediate chunk). */
+/* The driver appends the Core's bytes straight to the deframer's storage
+ * (attached in app_init), where frames are parsed in place: one buffer is
+ * the receive ring and the frame buffers (TM-4, protocol §4.1). */
 static void link_in(app_t *a, uint32_t now)
 {
     frame_rx_t *rx = &a->core.rx;
-    size_t n = 0;
-    if (!rx->rescan_pending) {
-        uint8_t *p = NULL;
-        size_t room = frame_rx_room(rx, &p);
-        n = room != 0u ? hal_uart_read(HAL_UART_CORE, p, room) : 0u;
-        /* A pass that comes T_byte/2 or more after the previous one means the
-         * loop itself stalled (a busy Linux host): the bytes just read may
-         * have arrived during the stall, which is no line gap (R4). */
-        if (n > 0u && sb_elapsed(now, a->last_pass_ms, a->core.cfg.byte_timeout_ms / 2u)) {
-            frame_rx_resume(rx, now);
-            a->stalls++;
-        }
+    size_t from = frame_rx_compactable(rx);
+    if (from != 0u) {
+        hal_uart_rx_compact(HAL_UART_CORE, from);
+        frame_rx_shifted(rx, from);
+    }
+    size_t n = hal_uart_rx_claim(HAL_UART_CORE);
+    /* A pass that comes T_byte/2 or more after the previous one means the
+     * loop itself stalled (a busy Linux host): the bytes just read may
+     * have arrived during the stall, which is no line gap (R4). */
+    if (n > 0u && sb_elapsed(now, a->last_pass_ms, a->core.cfg.byte_timeout_ms / 2u)) {
+        frame_rx_resume(rx, now);
+        a->stalls++;
     }
     frame_rx_commit(rx, n, now);
 }

@@ -20,6 +20,12 @@ static struct {
     size_t head, tail;
 } s_txq;
 
+/* Zero-copy receive for the Core UART, emulated over hal_uart_read. */
+static struct {
+    uint8_t *buf;
+    size_t cap, w;
+} s_rxa;
+
 #define NVM_SLOT_SIZE 4096u
 
 static struct {
@@ -251,6 +257,35 @@ void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
 size_t hal_linux_uart_tx_queued(void)
 {
     return s_txq.tail - s_txq.head;
+}
+
+
+void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap)
+{
+    if (id == HAL_UART_CORE) {
+        s_rxa.buf = buf;
+        s_rxa.cap = buf != NULL ? cap : 0u;
+        s_rxa.w = 0;
+    }
+}
+
+size_t hal_uart_rx_claim(hal_uart_id_t id)
+{
+    if (id != HAL_UART_CORE || s_rxa.buf == NULL || s_rxa.w >= s_rxa.cap) {
+        return 0;
+    }
+    size_t n = hal_uart_read(HAL_UART_CORE, &s_rxa.buf[s_rxa.w], s_rxa.cap - s_rxa.w);
+    s_rxa.w += n;
+    return n;
+}
+
+void hal_uart_rx_compact(hal_uart_id_t id, size_t from)
+{
+    if (id != HAL_UART_CORE || s_rxa.buf == NULL || from == 0u || from > s_rxa.w) {
+        return;
+    }
+    memmove(s_rxa.buf, &s_rxa.buf[from], s_rxa.w - from);
+    s_rxa.w -= from;
 }
 
 uint32_t hal_uart_rx_overruns(hal_uart_id_t id)

@@ -29,6 +29,18 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n);
  * many were taken (0 when the driver is busy). Never blocks (TM-5). */
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n);
 
+/* Zero-copy receive (TM-4): from now on the bytes received on id are
+ * appended to buf[0, cap) by the driver (its interrupt), not to a ring of
+ * its own: buf is the receive ring and the frame storage in one. A byte
+ * that finds buf full is counted as an overrun. Re-attaching restarts at 0. */
+void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap);
+/* Bytes appended to the attached buf since the last claim (they follow the
+ * previously claimed ones). Never blocks. */
+size_t hal_uart_rx_claim(hal_uart_id_t id);
+/* Drops buf[0, from) (all claimed): the rest moves to the front, safely
+ * against the interrupt that appends. */
+void hal_uart_rx_compact(hal_uart_id_t id, size_t from);
+
 /* Zero-copy transmit into the driver's own queue (TM-5: for HAL_UART_CORE
  * it holds >= 2 x 513 bytes and is the only transmit buffer): contiguous
  * room for n bytes, or NULL when the queue has not that much free now.

@@ -28,12 +28,9 @@ typedef struct {
     bool capture;
 } uart_t;
 
-_Static_assert((BOARD_CORE_RX_RING & (BOARD_CORE_RX_RING - 1u)) == 0u, "power of two");
 _Static_assert(BOARD_CORE_TX_QUEUE >= 2u * 513u, "TM-5: TX queue >= 2 x 513 bytes");
 _Static_assert((BOARD_SVC_RX_RING & (BOARD_SVC_RX_RING - 1u)) == 0u, "power of two");
-_Static_assert(BOARD_CORE_RX_RING >= 1024u, "TM-4: RX ring >= 1024 bytes");
 
-uint8_t stm32_core_rx_buf[BOARD_CORE_RX_RING];
 static uint8_t s_core_tx[BOARD_CORE_TX_QUEUE];
 uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
 static uint8_t s_svc_tx[BOARD_SVC_TX_QUEUE];
@@ -153,13 +150,11 @@ void stm32_usart2_isr(void)
 
 size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 {
-    uart_t *u = uart_of(id);
-    if (u == NULL) {
-        return 0;
+    if (id != HAL_UART_SERVICE) {
+        return 0; /* the Core UART appends to its attached storage */
     }
-    stm32_rx_ring_t *r = u->r;
-    const uint8_t *rb = stm32_rx_buf(id);
-    uint16_t mask = stm32_rx_mask(id);
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_SERVICE];
+    const uint32_t mask = BOARD_SVC_RX_RING - 1u;
     uint32_t tail = r->tail;
     uint32_t head = r->head;
     size_t avail = (size_t)((head - tail) & mask);
@@ -172,12 +167,56 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
     if (first > k) {
         first = k;
     }
-    copy_run(buf, &rb[tail], first);
+    copy_run(buf, &stm32_svc_rx_buf[tail], first);
     if (k > first) {
-        copy_run(&buf[first], rb, k - first);
+        copy_run(&buf[first], stm32_svc_rx_buf, k - first);
     }
     r->tail = (uint32_t)((tail + k) & mask);
     return k;
+}
+
+void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap)
+{
+    if (id != HAL_UART_CORE) {
+        return;
+    }
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    uint32_t pm = cpu_irq_save();
+    r->att = buf;
+    r->att_cap = buf != NULL ? (uint32_t)cap : 0u;
+    r->head = 0;
+    r->claimed = 0;
+    cpu_irq_restore(pm);
+}
+
+size_t hal_uart_rx_claim(hal_uart_id_t id)
+{
+    if (id != HAL_UART_CORE) {
+        return 0;
+    }
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    uint32_t w = r->head;
+    size_t n = (size_t)(w - r->claimed);
+    r->claimed = w;
+    return n;
+}
+
+void hal_uart_rx_compact(hal_uart_id_t id, size_t from)
+{
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    if (id != HAL_UART_CORE || from == 0u || from > r->claimed) {
+        return;
+    }
+    /* The interrupt is held off while the bytes move (at most the storage,
+     * a few microseconds: far less than one byte time at 115200 Bd). */
+    uint32_t pm = cpu_irq_save();
+    uint32_t w = r->head;
+    if (w != from) {
+        memmove(r->att, &r->att[from], (size_t)(w - from));
+    }
+    r->head = w - (uint32_t)from;
+    r->claimed -= (uint32_t)from;
+    cpu_irq_restore(pm);
 }
 
 uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
@@ -275,7 +314,10 @@ size_t stm32_uart_tx_pending(hal_uart_id_t id)
 size_t stm32_uart_rx_pending(hal_uart_id_t id)
 {
     const uart_t *u = uart_of(id);
-    return u != NULL ? (size_t)((u->r->head - u->r->tail) & stm32_rx_mask(id)) : 0u;
+    if (id == HAL_UART_CORE) {
+        return (size_t)(stm32_rx_ring[HAL_UART_CORE].head - stm32_rx_ring[HAL_UART_CORE].claimed);
+    }
+    return u != NULL ? (size_t)((u->r->head - u->r->tail) & (BOARD_SVC_RX_RING - 1u)) : 0u;
 }
 
 void stm32_idle_wait(void)

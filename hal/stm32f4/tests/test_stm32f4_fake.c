@@ -336,46 +336,60 @@ static void test_uart_rx_ring(void **state)
     (void)state;
     stm32_io_init();
     stm32_uart_init();
-    uint8_t drain[64];
-    while (hal_uart_read(HAL_UART_CORE, drain, sizeof(drain)) > 0u) {
-    }
+    /* the Core UART appends to the storage attached to it */
+    static uint8_t store[1026];
+    hal_uart_rx_attach(HAL_UART_CORE, store, sizeof(store));
     uint32_t ovr0 = hal_uart_rx_overruns(HAL_UART_CORE);
     fake_usart_rx(0, 0x50);
     stm32_usart1_isr();
     fake_usart_rx(0, 0x01);
     stm32_usart1_isr();
+    assert_int_equal(stm32_uart_rx_pending(HAL_UART_CORE), 2u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 2u);
+    assert_int_equal(store[0], 0x50u);
+    assert_int_equal(store[1], 0x01u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 0u);
     uint8_t buf[8];
-    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, sizeof(buf)), 2u);
-    assert_int_equal(buf[0], 0x50u);
-    assert_int_equal(buf[1], 0x01u);
-    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, sizeof(buf)), 0u);
+    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, sizeof(buf)), 0u); /* no ring */
     /* hardware overrun is counted */
     fake_usart_rx(0, 0x33);
     fake_poke(USART_SR(USART1_BASE), fake_peek(USART_SR(USART1_BASE)) | USART_SR_ORE);
     stm32_usart1_isr();
     assert_int_equal(hal_uart_rx_overruns(HAL_UART_CORE) - ovr0, 1u);
-    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, 1), 1u);
-    /* ring: 1023 usable bytes, the rest counted */
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 1u);
+    /* the storage fills up: the rest is counted */
     for (unsigned i = 0; i < 1030u; i++) {
         stm32_uart_rx_push(HAL_UART_CORE, (uint8_t)i);
     }
-    assert_int_equal(stm32_uart_rx_pending(HAL_UART_CORE), 1023u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 1023u);
     assert_int_equal(hal_uart_rx_overruns(HAL_UART_CORE) - ovr0, 1u + 7u);
-    size_t got = 0;
-    uint8_t b64[64];
-    size_t n;
-    while ((n = hal_uart_read(HAL_UART_CORE, b64, sizeof(b64))) > 0u) {
-        for (size_t k = 0; k < n; k++) {
-            assert_int_equal(b64[k], (uint8_t)(got + k));
-        }
-        got += n;
+    for (unsigned i = 0; i < 1023u; i++) {
+        assert_int_equal(store[3u + i], (uint8_t)i);
     }
-    assert_int_equal(got, 1023u);
+    /* compaction drops the front, keeps the order, and makes room */
+    hal_uart_rx_compact(HAL_UART_CORE, 1000u);
+    assert_int_equal(store[0], (uint8_t)997u);
+    stm32_uart_rx_push(HAL_UART_CORE, 0xEEu);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 1u);
+    assert_int_equal(store[26], 0xEEu);
+    /* a byte that arrived before the claim moves with the others */
+    stm32_uart_rx_push(HAL_UART_CORE, 0xEFu);
+    hal_uart_rx_compact(HAL_UART_CORE, 20u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 1u);
+    assert_int_equal(store[6], 0xEEu);
+    assert_int_equal(store[7], 0xEFu);
+    hal_uart_rx_compact(HAL_UART_CORE, 100u); /* more than claimed: ignored */
+    assert_int_equal(store[7], 0xEFu);
     /* the service UART has its own ring */
     fake_usart_rx(1, 0x7E);
     stm32_usart2_isr();
     assert_int_equal(hal_uart_read(HAL_UART_SERVICE, buf, sizeof(buf)), 1u);
     assert_int_equal(buf[0], 0x7Eu);
+    for (unsigned i = 0; i < 300u; i++) {
+        stm32_uart_rx_push(HAL_UART_SERVICE, (uint8_t)i);
+    }
+    assert_int_equal(stm32_uart_rx_pending(HAL_UART_SERVICE), 255u);
+    hal_uart_rx_attach(HAL_UART_CORE, NULL, 0u);
 }
 
 static void test_uart_tx_queue(void **state)

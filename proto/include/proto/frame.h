@@ -86,6 +86,9 @@ typedef struct {
  * One completed frame plus a candidate of any size always fit, so a
  * completing frame never waits for room while only one frame is pending. */
 #define FRAME_RX_BUF_SIZE (2u * FRAME_MAX_SIZE)
+/* TM-4: the storage doubles as the receive ring of >= 1024 bytes when a
+ * driver appends to it directly (frame_rx_external). */
+_Static_assert(FRAME_RX_BUF_SIZE >= 1024u, "TM-4: receive ring >= 1024 bytes");
 
 typedef struct {
     uint8_t buf[FRAME_RX_BUF_SIZE];
@@ -103,6 +106,7 @@ typedef struct {
     bool choked;                     /* bytes were refused for lack of room: the
                                         caller holds them, so no line gap */
     bool have_rx;                    /* a byte was ever received */
+    bool external;                   /* a driver appends to buf (frame_rx_external) */
     uint32_t last_rx_ms;             /* time of the last received byte */
     uint32_t byte_timeout_ms;        /* T_byte */
     uint16_t pending_err;            /* §4.4: highest-priority pending code or 0 */
@@ -128,6 +132,18 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
  * needed on an MCU whose loop runs every few ms. A real truncation is
  * still caught by the checksum (R3) and re-examination. */
 void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms);
+
+/* Zero-copy input with a driver that appends received bytes to buf itself
+ * (hal_uart_rx_attach): from now on the receiver never moves its bytes on
+ * its own; frame_rx_commit(rx, n, now) takes the n bytes appended, and the
+ * caller moves the storage when frame_rx_compactable says so. */
+void frame_rx_external(frame_rx_t *rx);
+/* How many leading bytes of buf are no longer needed, when moving the rest
+ * to the front is worth it now (nothing held, so only bytes not yet
+ * examined move, or room at the end below a maximum frame); else 0. */
+size_t frame_rx_compactable(const frame_rx_t *rx);
+/* The caller dropped buf[0, from) and moved the rest to the front. */
+void frame_rx_shifted(frame_rx_t *rx, size_t from);
 
 /* Zero-copy input: contiguous free room at the end of the receiver's
  * storage (compacting it when useful); *p points at it. A driver read goes

@@ -96,14 +96,17 @@ int main(void)
         (void)run_for_ms(SETTLE_MS, 0u);
     }
     check("no RX overruns on the core UART", hal_uart_rx_overruns(HAL_UART_CORE) == 0u);
-    /* RX ring: 1023 bytes fit (one slot tells full from empty), the rest
-     * are counted as overruns. */
+    /* RX (TM-4): the Core UART appends to the deframer's storage; when it
+     * is full, further bytes are counted as overruns. */
+    app_step(&s_app); /* an idle pass: the storage starts at the front again */
+    uint32_t ovr0 = hal_uart_rx_overruns(HAL_UART_CORE);
+    size_t room = sizeof(s_app.core.rx.buf) - s_app.core.rx.end;
     for (unsigned k = 0; k < 1100u; k++) {
         stm32_uart_rx_push(HAL_UART_CORE, 0x00u);
     }
-    check("RX ring holds 1023 bytes, counts the rest as overruns",
-          stm32_uart_rx_pending(HAL_UART_CORE) == 1023u &&
-              hal_uart_rx_overruns(HAL_UART_CORE) == 1100u - 1023u);
+    check("RX storage holds >= 1024 bytes, counts the rest as overruns",
+          room >= 1024u && stm32_uart_rx_pending(HAL_UART_CORE) == room &&
+              hal_uart_rx_overruns(HAL_UART_CORE) - ovr0 == 1100u - room);
 
     fw_puts("stack high-water mark: ");
     fw_putu(stm32_stack_high_water());

@@ -37,7 +37,8 @@
 #define BOARD_SVC_UART_TX 2u
 #define BOARD_SVC_UART_RX 3u
 #define BOARD_UART_AF 7u
-#define BOARD_CORE_RX_RING 1024u /* TM-4: >= 1024 */
+/* TM-4: the Core UART receives into the deframer's storage (frame.h
+ * FRAME_RX_BUF_SIZE >= 1024), attached by the app: no ring of its own. */
 #define BOARD_CORE_TX_QUEUE 1040u /* TM-5: >= 2 x 513, the only Core TX buffer */
 #define BOARD_SVC_RX_RING 256u
 #define BOARD_SVC_TX_QUEUE 256u

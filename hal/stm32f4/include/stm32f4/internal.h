@@ -62,47 +62,51 @@ bool stm32_gpio_modelled(void);
 
 /* ---- uart.c ---- */
 void stm32_uart_init(void);
-/* Receive rings (TM-4): the ISR writes head, the loop writes tail; one
- * slot tells full from empty. Sizes are powers of two (board.h). */
+/* Receive paths (TM-4). The Core UART has no ring of its own: its bytes
+ * go straight into the storage attached by hal_uart_rx_attach (the
+ * deframer's, >= 1024 bytes, frames parsed where they land). The service
+ * UART keeps a power-of-two ring (one slot tells full from empty). */
 typedef struct {
-    volatile uint32_t head; /* words: one load or store each, no widening */
-    volatile uint32_t tail;
-    volatile uint32_t overruns; /* ring full + hardware ORE */
+    volatile uint32_t head;     /* ring: ISR writes; attached: bytes appended */
+    volatile uint32_t tail;     /* ring: the loop writes */
+    volatile uint32_t overruns; /* no room + hardware ORE */
+    uint8_t *att;               /* attached storage (Core UART) */
+    uint32_t att_cap;           /* 0 until attached: bytes are counted as lost */
+    uint32_t claimed;           /* attached bytes handed out by hal_uart_rx_claim */
 } stm32_rx_ring_t;
 extern stm32_rx_ring_t stm32_rx_ring[2];
-extern uint8_t stm32_core_rx_buf[BOARD_CORE_RX_RING];
 extern uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
 
-static inline uint8_t *stm32_rx_buf(hal_uart_id_t id)
-{
-    return id == HAL_UART_CORE ? stm32_core_rx_buf : stm32_svc_rx_buf;
-}
-
-static inline uint16_t stm32_rx_mask(hal_uart_id_t id)
-{
-    return id == HAL_UART_CORE ? (uint16_t)(BOARD_CORE_RX_RING - 1u)
-                               : (uint16_t)(BOARD_SVC_RX_RING - 1u);
-}
-
-/* Counts a byte lost to a full ring. */
+/* Counts a byte lost for lack of room. */
 void stm32_uart_rx_overrun(hal_uart_id_t id);
 
-/* Receive path of the ISR: one byte into the ring of uart id (counts an
- * overrun when full). Also used by the QEMU self-test to inject frames.
+/* Receive path of the ISR: one byte for uart id (counts an overrun when
+ * there is no room). Also used by the QEMU images to inject frames.
  * Inline, so that the ISR's per-byte work is a handful of instructions. */
 static inline void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
 {
-    if ((unsigned)id >= 2u) {
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    if (id == HAL_UART_CORE) {
+        uint32_t w = r->head;
+        if (w >= r->att_cap) {
+            stm32_uart_rx_overrun(id); /* out of line: keeps the byte path short */
+            return;
+        }
+        r->att[w] = b;
+        r->head = w + 1u;
         return;
     }
-    stm32_rx_ring_t *r = &stm32_rx_ring[id];
+    if (id != HAL_UART_SERVICE) {
+        return;
+    }
+    r = &stm32_rx_ring[HAL_UART_SERVICE];
     uint32_t head = r->head;
-    uint32_t next = (head + 1u) & stm32_rx_mask(id);
+    uint32_t next = (head + 1u) & (BOARD_SVC_RX_RING - 1u);
     if (next == r->tail) {
-        stm32_uart_rx_overrun(id); /* out of line: keeps the byte path short */
+        stm32_uart_rx_overrun(id);
         return;
     }
-    stm32_rx_buf(id)[head] = b;
+    stm32_svc_rx_buf[head] = b;
     r->head = next;
 }
 void stm32_usart1_isr(void);
