@@ -17,7 +17,7 @@ const char *frame_err_name(uint16_t code)
 }
 #undef SB_ERR_CODE_NAME
 
-static void stat_inc(uint32_t *c)
+static SB_HOT_INLINE void stat_inc(uint32_t *c)
 {
     if (*c != UINT32_MAX) {
         (*c)++;
@@ -316,11 +316,8 @@ static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms)
+void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms)
 {
-    if (rx->cand == rx->end && !rx->rescan_pending) {
-        return; /* nothing buffered to time out or examine */
-    }
     check_gap(rx, now_ms);
     if (rx->rescan_pending) {
         rx->budget = FRAME_RX_BUDGET;
@@ -454,22 +451,6 @@ uint16_t frame_rx_take_error(frame_rx_t *rx, uint32_t now_ms)
 bool frame_rx_busy(const frame_rx_t *rx)
 {
     return rx->cand != rx->end || rx->rescan_pending;
-}
-
-size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status, size_t body_len,
-                               uint8_t body_xor)
-{
-    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
-        return 0;
-    }
-    size_t len = body_len + 1u;
-    out[0] = FRAME_FLAG_LONG;
-    out[1] = (uint8_t)(len & 0xFFu);
-    out[2] = (uint8_t)(len >> 8);
-    out[3] = status;
-    out[4u + body_len] =
-        (uint8_t)(FRAME_FLAG_LONG ^ out[1] ^ out[2] ^ status ^ body_xor);
-    return body_len + FRAME_ANS_OVERHEAD;
 }
 
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len)

@@ -201,7 +201,11 @@ static void service_step(app_t *a, uint32_t now)
     }
     frame_rx_poll(&a->svc_rx, now);
     const frame_t *f = frame_rx_peek(&a->svc_rx);
-    uint8_t *p = txq_reserve(&a->svc_tx, FRAME_MAX_SIZE);
+    /* Nothing to answer and no error pending (take_error would say 0): an
+     * idle service link costs the Core link's passes next to nothing. */
+    uint8_t *p = (f != NULL || a->svc_rx.pending_err != 0u)
+                     ? txq_reserve(&a->svc_tx, FRAME_MAX_SIZE)
+                     : NULL;
     if (f != NULL && p != NULL) {
         size_t n = service_handle(&a->svc, &a->core, f, p, FRAME_MAX_SIZE, now);
         txq_commit(&a->svc_tx, n);
@@ -212,9 +216,9 @@ static void service_step(app_t *a, uint32_t now)
             txq_commit(&a->svc_tx, frame_encode_error(p, FRAME_MAX_SIZE, code));
         }
     }
-    const uint8_t *q = NULL;
-    size_t n = txq_peek(&a->svc_tx, &q);
-    if (n > 0u) {
+    if (txq_pending(&a->svc_tx) > 0u) {
+        const uint8_t *q = NULL;
+        size_t n = txq_peek(&a->svc_tx, &q);
         txq_consume(&a->svc_tx, hal_uart_write(HAL_UART_SERVICE, q, n));
     }
     if (a->svc.restart_requested && txq_pending(&a->svc_tx) == 0u) {

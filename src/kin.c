@@ -66,10 +66,20 @@ void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad
 {
     SB_ASSERT(lim != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
     SB_ASSERT(lim->v_max_mm_s >= 0 && lim->w_max_mrad_s >= 0);
-    int64_t v_lim = (int64_t)lim->v_max_mm_s * 65536;
     /* w * 65536 / 1000 == w * 8192 / 125, split so that only 32-bit
      * divisions by a constant remain (no 64-bit division on the hot path). */
     uint32_t w = (uint32_t)lim->w_max_mrad_s;
+    if (lim->v_max_mm_s < 32768 && w < 262144u) {
+        /* Every configurable limit: both bounds fit 31 bits, 32-bit clamp. */
+        int32_t v_lim = lim->v_max_mm_s * 65536;
+        int32_t w_lim = (int32_t)((w * 8192u) / 125u);
+        int32_t v = *v_mm_s_q16;
+        int32_t r = *w_rad_s_q16;
+        *v_mm_s_q16 = v > v_lim ? v_lim : (v < -v_lim ? -v_lim : v);
+        *w_rad_s_q16 = r > w_lim ? w_lim : (r < -w_lim ? -w_lim : r);
+        return;
+    }
+    int64_t v_lim = (int64_t)lim->v_max_mm_s * 65536;
     int64_t w_lim = (int64_t)(w / 125u) * 8192 + (int64_t)(((w % 125u) * 8192u) / 125u);
     *v_mm_s_q16 = sat_s32(clamp_s64(*v_mm_s_q16, v_lim));
     *w_rad_s_q16 = sat_s32(clamp_s64(*w_rad_s_q16, w_lim));
