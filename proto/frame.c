@@ -116,17 +116,6 @@ void frame_rx_external(frame_rx_t *rx)
     rx->external = true;
 }
 
-size_t frame_rx_compactable(const frame_rx_t *rx)
-{
-    if (rx->slot_count == 0u && rx->cand == rx->end) {
-        return rx->end; /* nothing held: start again at the front (cheap) */
-    }
-    if (sizeof(rx->buf) - rx->end >= FRAME_MAX_SIZE) {
-        return 0;
-    }
-    return held_from(rx);
-}
-
 void frame_rx_shifted(frame_rx_t *rx, size_t from)
 {
     SB_ASSERT(from <= held_from(rx));
@@ -422,18 +411,14 @@ void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-void frame_rx_pop(frame_rx_t *rx)
+void frame_rx_popped(frame_rx_t *rx)
 {
-    if (rx->slot_count > 0u) {
-        rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
-        rx->slot_count--;
-        if (rx->rescan_pending) {
-            /* A frame was waiting for this slot. */
-            rx->budget = FRAME_RX_BUDGET;
-            scan(rx, rx->end);
-        }
-        reset_if_empty(rx);
+    if (rx->rescan_pending) {
+        /* A frame was waiting for this slot. */
+        rx->budget = FRAME_RX_BUDGET;
+        scan(rx, rx->end);
     }
+    reset_if_empty(rx);
 }
 
 uint16_t frame_rx_take_error(frame_rx_t *rx, uint32_t now_ms)

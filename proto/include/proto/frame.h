@@ -141,7 +141,19 @@ void frame_rx_external(frame_rx_t *rx);
 /* How many leading bytes of buf are no longer needed, when moving the rest
  * to the front is worth it now (nothing held, so only bytes not yet
  * examined move, or room at the end below a maximum frame); else 0. */
-size_t frame_rx_compactable(const frame_rx_t *rx);
+static inline size_t frame_rx_compactable(const frame_rx_t *rx)
+{
+    if (rx->slot_count == 0u) {
+        if (rx->cand == rx->end) {
+            return rx->end; /* nothing held: start again at the front (cheap) */
+        }
+        return sizeof(rx->buf) - rx->end >= FRAME_MAX_SIZE ? 0u : rx->cand;
+    }
+    if (sizeof(rx->buf) - rx->end >= FRAME_MAX_SIZE) {
+        return 0;
+    }
+    return (size_t)(rx->slot[rx->slot_head].raw - rx->buf);
+}
 /* The caller dropped buf[0, from) and moved the rest to the front. */
 void frame_rx_shifted(frame_rx_t *rx, size_t from);
 
@@ -170,7 +182,17 @@ static inline const frame_t *frame_rx_peek(const frame_rx_t *rx)
 {
     return rx->slot_count > 0u ? &rx->slot[rx->slot_head] : NULL;
 }
-void frame_rx_pop(frame_rx_t *rx);
+void frame_rx_popped(frame_rx_t *rx); /* the rest of frame_rx_pop */
+static inline void frame_rx_pop(frame_rx_t *rx)
+{
+    if (rx->slot_count > 0u) {
+        rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
+        rx->slot_count--;
+        if (rx->rescan_pending || !rx->external) {
+            frame_rx_popped(rx);
+        }
+    }
+}
 
 /* §4.4 rule 3: returns the error code to report (and clears it) once the
  * receiver is in HUNT with nothing to re-examine, no completed frame is
