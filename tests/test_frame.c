@@ -11,6 +11,7 @@
 
 #include "fw_util.h"
 #include "proto/frame.h"
+#include "proto/msg.h"
 
 static const uint8_t E1[] = {0x50, 0x02, 0x00, 0xF8, 0x30, 0x9A};         /* GET_BASE_STATUS */
 static const uint8_t ERR_0010[] = {0x50, 0x03, 0x00, 0x03, 0x10, 0x00, 0x40};
@@ -339,6 +340,191 @@ static void test_deframer_time_wrap(void **state)
     assert_int_equal(frame_rx_take_error(&rx, 0x00000030u), 0);
 }
 
+/* ---- in-place storage (one buffer: receive ring + frame buffers) ---- */
+
+/* A driver appending to the storage itself (as the MCU's ISR does). */
+static void ext_append(frame_rx_t *rx, const uint8_t *b, size_t n)
+{
+    memcpy(&rx->buf[rx->end], b, n);
+}
+
+/* A frame whose first bytes arrived before the storage moved is accepted
+ * whole after the move (the "ring wrap" of an in-place receiver). */
+static void test_inplace_compaction_in_the_middle_of_a_frame(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    frame_rx_init(&rx, 20u);
+    frame_rx_external(&rx);
+    /* 700 bytes of garbage (R1), then the first half of a long frame */
+    static uint8_t junk[700];
+    memset(junk, 0x77, sizeof(junk));
+    ext_append(&rx, junk, sizeof(junk));
+    frame_rx_commit(&rx, sizeof(junk), 100u);
+    uint8_t f[300];
+    uint8_t pl[290];
+    for (size_t i = 0; i < sizeof(pl); i++) {
+        pl[i] = (uint8_t)(i * 7u);
+    }
+    size_t n = frame_encode(f, sizeof(f), true, 0x01, pl, sizeof(pl));
+    assert_int_equal(n, 295u);
+    ext_append(&rx, f, 100u);
+    frame_rx_commit(&rx, 100u, 101u);
+    assert_null(frame_rx_peek(&rx));
+    /* room at the end < a frame: the garbage can go, the candidate moves */
+    size_t from = frame_rx_compactable(&rx);
+    assert_int_equal(from, 700u);
+    memmove(rx.buf, &rx.buf[from], rx.end - from);
+    frame_rx_shifted(&rx, from);
+    assert_int_equal(rx.end, 100u);
+    ext_append(&rx, &f[100], n - 100u);
+    frame_rx_commit(&rx, n - 100u, 102u);
+    const frame_t *got = frame_rx_peek(&rx);
+    assert_non_null(got);
+    assert_int_equal(got->raw_len, n);
+    assert_memory_equal(got->raw, f, n);
+    assert_ptr_equal(got->raw, rx.buf); /* parsed where it lies, no copy */
+    assert_int_equal(got->rx_ms, 102u);
+    frame_rx_pop(&rx);
+    assert_int_equal(rx.stats.bytes_discarded, 700u);
+    assert_int_equal(rx.stats.frames_accepted, 1u);
+    assert_int_equal(rx.stats.errors_cancelled, 1u); /* §4.4 rule 2 */
+}
+
+/* Two completed frames are held where they were received; a third waits
+ * in the storage (back-pressure), and the first ones never move or get
+ * overwritten while they wait, even when the storage is compacted. */
+static void test_inplace_backpressure_keeps_held_frames(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    frame_rx_init(&rx, 20u);
+    frame_rx_external(&rx);
+    uint8_t a[513], b[513], c[100];
+    static const uint8_t zeros[508];
+    assert_int_equal(frame_encode(a, sizeof(a), true, 0x01, zeros, 508u), 513u);
+    memset(&a[4], 0xAA, 508u);
+    a[512] = frame_xor(a, 512u);
+    assert_int_equal(frame_encode(b, sizeof(b), true, 0x00, zeros, 508u), 513u);
+    assert_int_equal(frame_encode(c, sizeof(c), false, 0x01, zeros, 50u), 54u);
+    ext_append(&rx, a, 513u);
+    frame_rx_commit(&rx, 513u, 10u);
+    ext_append(&rx, b, 513u);
+    frame_rx_commit(&rx, 513u, 11u);
+    assert_int_equal(rx.slot_count, 2u);
+    assert_int_equal(rx.end, FRAME_RX_BUF_SIZE); /* two maximum frames fill it */
+    assert_int_equal(frame_rx_compactable(&rx), 0u); /* nothing may move yet */
+    const frame_t *f = frame_rx_peek(&rx);
+    assert_ptr_equal(f->raw, rx.buf);
+    assert_memory_equal(f->raw, a, 513u);
+    frame_rx_pop(&rx);
+    /* the first one is done: the second moves to the front, room for c */
+    size_t from = frame_rx_compactable(&rx);
+    assert_int_equal(from, 513u);
+    memmove(rx.buf, &rx.buf[from], rx.end - from);
+    frame_rx_shifted(&rx, from);
+    f = frame_rx_peek(&rx);
+    assert_ptr_equal(f->raw, rx.buf);
+    assert_memory_equal(f->raw, b, 513u);
+    ext_append(&rx, c, 54u);
+    frame_rx_commit(&rx, 54u, 12u);
+    assert_int_equal(rx.slot_count, 2u);
+    ext_append(&rx, c, 54u); /* a third while both slots are taken: it waits */
+    frame_rx_commit(&rx, 54u, 13u);
+    assert_int_equal(rx.slot_count, 2u);
+    assert_true(rx.rescan_pending && rx.blocked);
+    frame_rx_poll(&rx, 200u); /* no line gap while it waits for a slot */
+    assert_int_equal(rx.stats.truncations, 0u);
+    assert_memory_equal(frame_rx_peek(&rx)->raw, b, 513u);
+    frame_rx_pop(&rx);
+    assert_memory_equal(frame_rx_peek(&rx)->raw, c, 54u);
+    frame_rx_pop(&rx);
+    assert_memory_equal(frame_rx_peek(&rx)->raw, c, 54u);
+    frame_rx_pop(&rx);
+    assert_null(frame_rx_peek(&rx));
+    assert_int_equal(rx.stats.frames_accepted, 4u);
+    assert_int_equal(rx.stats.frames_dropped, 0u);
+    assert_int_equal(frame_rx_compactable(&rx), rx.end); /* all done: back to the front */
+}
+
+/* The copying input keeps its semantics over the in-place storage: a frame
+ * that does not fit behind a held one waits with the caller. */
+static void test_feed_room_backpressure(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    frame_rx_init(&rx, 20u);
+    uint8_t big[513];
+    static const uint8_t zeros[508];
+    assert_int_equal(frame_encode(big, sizeof(big), true, 0x01, zeros, 508u), 513u);
+    assert_int_equal(frame_rx_feed(&rx, big, 513u, 0u), 513u);
+    assert_int_equal(frame_rx_feed(&rx, big, 513u, 0u), 513u);
+    assert_int_equal(rx.slot_count, 2u);
+    assert_int_equal(frame_rx_feed(&rx, big, 513u, 1u), 0u); /* full: held by the caller */
+    frame_rx_poll(&rx, 100u);
+    frame_rx_pop(&rx);
+    assert_int_equal(frame_rx_feed(&rx, big, 513u, 101u), 513u); /* moved, fits */
+    frame_rx_pop(&rx);
+    frame_rx_pop(&rx);
+    assert_null(frame_rx_peek(&rx));
+    assert_int_equal(rx.stats.frames_accepted, 3u);
+    assert_int_equal(rx.stats.truncations, 0u);
+}
+
+/* Through the whole firmware: 1500 bytes of garbage then a request, in
+ * small pieces, so the storage is compacted with a candidate open. */
+static void test_inplace_long_stream_then_request(void **state)
+{
+    (void)state;
+    uint8_t out[64];
+    static uint8_t junk[1500];
+    memset(junk, 0x33, sizeof(junk));
+    for (size_t off = 0; off < sizeof(junk); off += 100u) {
+        fw_send(&junk[off], 100u);
+    }
+    fw_send(E1, 3u);
+    fw_send(&E1[3], 3u);
+    fw_run(5u);
+    size_t n = fw_recv(out, sizeof(out));
+    assert_true(is_status_answer(out, n));
+    assert_int_equal(g_fw.core.rx.stats.bytes_discarded, 1500u);
+    assert_int_equal(hal_uart_rx_overruns(HAL_UART_CORE), 0u);
+}
+
+/* The SET_V answer's CHK comes from the values (msg_dr_ans_xor): the same
+ * as the XOR over the encoded body, in both layouts. */
+static void test_dr_answer_xor_matches_body(void **state)
+{
+    (void)state;
+    uint32_t seed = 12345u;
+    for (int i = 0; i < 2000; i++) {
+        msg_dr_ans_t m;
+        seed = seed * 1103515245u + 12345u;
+        m.dx_mm_q16 = (int32_t)seed;
+        seed = seed * 1103515245u + 12345u;
+        m.dy_mm_q16 = (int32_t)seed;
+        seed = seed * 1103515245u + 12345u;
+        m.dtheta_deg_q16 = (int32_t)seed;
+        m.motor_status = (uint8_t)(seed >> 24);
+        seed = seed * 1103515245u + 12345u;
+        m.timestamp_ms = seed;
+        for (int legacy = 0; legacy < 2; legacy++) {
+            uint8_t body[32];
+            cur_w_t w = cur_w_init(body, sizeof(body));
+            assert_true(msg_dr_ans_encode(&w, &m, legacy != 0));
+            assert_int_equal(msg_dr_ans_xor(&m, legacy != 0), frame_xor(body, w.used));
+            uint8_t a1[40], a2[40];
+            memcpy(&a1[4], body, w.used);
+            memcpy(&a2[4], body, w.used);
+            size_t n1 = frame_finish_answer(a1, sizeof(a1), 0x02, w.used);
+            size_t n2 = frame_finish_answer_xor(a2, sizeof(a2), 0x02, w.used,
+                                                msg_dr_ans_xor(&m, legacy != 0));
+            assert_int_equal(n1, n2);
+            assert_memory_equal(a1, a2, n1);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -359,6 +545,11 @@ int main(void)
         cmocka_unit_test_setup(test_4_5_back_to_back_requests_answered_in_order, boot),
         cmocka_unit_test_setup(test_LK_1_max_latency_counts_a_held_request, boot),
         cmocka_unit_test_setup(test_TM_5_tx_busy_loses_nothing, boot),
+        cmocka_unit_test(test_inplace_compaction_in_the_middle_of_a_frame),
+        cmocka_unit_test(test_inplace_backpressure_keeps_held_frames),
+        cmocka_unit_test(test_feed_room_backpressure),
+        cmocka_unit_test_setup(test_inplace_long_stream_then_request, boot),
+        cmocka_unit_test(test_dr_answer_xor_matches_body),
         cmocka_unit_test(test_deframer_limits_and_counters),
         cmocka_unit_test(test_deframer_backpressure_when_slots_full),
         cmocka_unit_test(test_deframer_time_wrap),
