@@ -379,14 +379,6 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
     return k;
 }
 
-size_t frame_rx_room(frame_rx_t *rx, uint8_t **p)
-{
-    size_t room = room_for(rx, FRAME_MAX_SIZE);
-    rx->choked = room == 0u;
-    *p = &rx->buf[rx->end];
-    return room;
-}
-
 void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
 {
     SB_ASSERT(n <= sizeof(rx->buf) - rx->end);

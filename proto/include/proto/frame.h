@@ -157,14 +157,10 @@ static inline size_t frame_rx_compactable(const frame_rx_t *rx)
 /* The caller dropped buf[0, from) and moved the rest to the front. */
 void frame_rx_shifted(frame_rx_t *rx, size_t from);
 
-/* Zero-copy input: contiguous free room at the end of the receiver's
- * storage (compacting it when useful); *p points at it. A driver read goes
- * straight there, then frame_rx_commit examines it. 0 when full: the bytes
- * stay in the driver's ring (back-pressure). */
-size_t frame_rx_room(frame_rx_t *rx, uint8_t **p);
-/* n bytes (<= the room just returned) were written at the room, received
- * at now_ms: as frame_rx_feed, except that every byte is taken (bytes that
- * cannot be examined yet wait in the storage). n may be 0. */
+/* Zero-copy input: n bytes (n may be 0) that the driver appended at
+ * buf[end] (external mode), received at now_ms: as frame_rx_feed, except
+ * that every byte is taken (bytes that cannot be examined yet wait in the
+ * storage, where they already are). */
 void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms);
 
 /* Advances the inter-byte timeout and any pending re-examination.
