@@ -17,7 +17,7 @@ const char *frame_err_name(uint16_t code)
 }
 #undef SB_ERR_CODE_NAME
 
-static SB_HOT_INLINE void stat_inc(uint32_t *c)
+static void stat_inc(uint32_t *c)
 {
     if (*c != UINT32_MAX) {
         (*c)++;
@@ -135,7 +135,9 @@ static SB_HOT_INLINE void accept(frame_rx_t *rx, uint16_t cand, uint16_t total)
     f->cmd = c[hdr];
     f->rx_ms = rx->last_rx_ms;
     rx->slot_count++;
-    stat_inc(&rx->stats.frames_accepted);
+    if (rx->stats.frames_accepted != UINT32_MAX) { /* stat_inc, inline here */
+        rx->stats.frames_accepted++;
+    }
     if (rx->pending_err != 0u) {
         /* §4.4 rule 2: cancelled, counted, not reported. */
         rx->pending_err = 0;
