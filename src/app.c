@@ -198,6 +198,8 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     a->core.cfg = chosen; /* enc_read needs the invert flags */
     uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
     core_init(&a->core, &chosen, serial, enc, hal_watchdog_caused_reset(), now);
+    frame_rx_external(&a->core.rx);
+    hal_uart_rx_attach(HAL_UART_CORE, a->core.rx.buf, sizeof(a->core.rx.buf));
     /* PW-2: >= 8 valid battery samples before the UART is served. */
     power_in_t samples[8];
     for (unsigned i = 0; i < 8u; i++) {
@@ -244,7 +246,9 @@ static void service_step(app_t *a, uint32_t now)
                                                   sizeof(a->svc_out), now);
         a->svc_out_off = 0;
         frame_rx_pop(&a->svc_rx);
-    } else if (f == NULL && idle) {
+    } else if (f == NULL && idle && a->svc_rx.pending_err != 0u) {
+        /* (take_error says 0 without a pending error: an idle service link
+         * costs the Core link's passes next to nothing) */
         uint16_t code = frame_rx_take_error(&a->svc_rx, now);
         if (code != 0u) {
             a->svc_out_len = (uint16_t)frame_encode_error(a->svc_out, sizeof(a->svc_out), code);
@@ -262,34 +266,40 @@ static void service_step(app_t *a, uint32_t now)
     }
 }
 
+/* The driver appends the Core's bytes straight to the deframer's storage
+ * (attached in app_init), where frames are parsed in place: one buffer is
+ * the receive ring and the frame buffers (TM-4, protocol §4.1). */
 static void link_in(app_t *a, uint32_t now)
 {
-    if (a->pend_off >= a->pend_len) {
-        a->pend_off = 0;
-        a->pend_len = (uint8_t)hal_uart_read(HAL_UART_CORE, a->rx_pend, sizeof(a->rx_pend));
-        /* A pass that comes T_byte/2 or more after the previous one means the
-         * loop itself stalled (a busy Linux host): the bytes just read may
-         * have arrived during the stall, which is no line gap (R4). */
-        if (a->pend_len > 0u &&
-            sb_elapsed(now, a->last_pass_ms, a->core.cfg.byte_timeout_ms / 2u)) {
-            frame_rx_resume(&a->core.rx, now);
-            a->stalls++;
-        }
+    frame_rx_t *rx = &a->core.rx;
+    size_t from = frame_rx_compactable(rx);
+    if (from != 0u) {
+        hal_uart_rx_compact(HAL_UART_CORE, from);
+        frame_rx_shifted(rx, from);
     }
-    if (a->pend_off < a->pend_len) {
-        size_t taken = core_rx(&a->core, &a->rx_pend[a->pend_off],
-                               (size_t)(a->pend_len - a->pend_off), now);
-        a->pend_off = (uint8_t)(a->pend_off + taken);
+    size_t n = hal_uart_rx_claim(HAL_UART_CORE);
+    /* A pass that comes T_byte/2 or more after the previous one means the
+     * loop itself stalled (a busy Linux host): the bytes just read may
+     * have arrived during the stall, which is no line gap (R4). */
+    if (n > 0u && sb_elapsed(now, a->last_pass_ms, a->core.cfg.byte_timeout_ms / 2u)) {
+        frame_rx_resume(rx, now);
+        a->stalls++;
     }
+    frame_rx_commit(rx, n, now);
 }
 
-static void link_out(app_t *a)
+/* Answers are framed straight into the driver's transmit queue. */
+static void link_service(app_t *a, uint32_t now)
 {
-    const uint8_t *p = NULL;
-    size_t n = core_tx_peek(&a->core, &p);
+    size_t cap = FRAME_MAX_SIZE;
+    uint8_t *p = hal_uart_tx_reserve(HAL_UART_CORE, cap);
+    if (p == NULL) {
+        cap = CORE_ERR_FRAME_ROOM; /* still room for a link error report? */
+        p = hal_uart_tx_reserve(HAL_UART_CORE, cap);
+    }
+    size_t n = core_service(&a->core, now, p, p != NULL ? cap : 0u);
     if (n > 0u) {
-        size_t w = hal_uart_write(HAL_UART_CORE, p, n);
-        core_tx_consume(&a->core, w);
+        hal_uart_tx_commit(HAL_UART_CORE, n);
     }
 }
 
@@ -299,8 +309,7 @@ void app_step(app_t *a)
     a->passes++;
     link_in(a, now);
     a->last_pass_ms = now;
-    core_service(&a->core, now);
-    link_out(a);
+    link_service(a, now);
     a->link_checkin_ms = now;
     service_step(a, now);
 

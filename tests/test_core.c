@@ -555,7 +555,11 @@ static void test_CF_4_safety_settings_picked_up_at_restart(void **state)
     hal_stub_reset();
     app_init(&g_fw, NULL, 100u);
     uint8_t a[600];
-    (void)svc_req(SVC_CMD_CONFIG_SET, "safety.estop_input=20", 21u, a, sizeof(a));
+    /* binary SET (docs/service.md): u16 id 50 = safety.estop_input, element 0,
+     * flags 0, u32 value 20 */
+    static const uint8_t set_estop20[] = {50, 0, 0, 0, 20, 0, 0, 0};
+    (void)svc_req(SVC_CMD_CONFIG_SET, set_estop20, sizeof(set_estop20), a,
+                  sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);
     (void)svc_req(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);

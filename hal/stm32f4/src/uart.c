@@ -13,43 +13,61 @@
 
 #include <string.h>
 
+/* TX: a linear queue of whole frames, so that answers are built in place
+ * (hal_uart_tx_reserve). The ISR sends from tx_head and advances it; the
+ * loop appends at tx_tail, and moves the pending bytes to the front with
+ * the interrupt masked when the room at the end runs short. */
 typedef struct {
     uint32_t base;
     uint32_t irq;
-    uint8_t *rx;
+    stm32_rx_ring_t *r;
     uint8_t *tx;
-    uint16_t rx_mask;
-    uint16_t tx_mask;
-    /* RX: ISR writes rx_head, loop writes rx_tail. TX: the reverse. */
-    volatile uint16_t rx_head;
-    volatile uint16_t rx_tail;
+    uint16_t tx_size;
     volatile uint16_t tx_head;
     volatile uint16_t tx_tail;
-    volatile uint32_t rx_overruns; /* ring full + hardware ORE */
     bool capture;
 } uart_t;
 
-_Static_assert((BOARD_CORE_RX_RING & (BOARD_CORE_RX_RING - 1u)) == 0u, "power of two");
-_Static_assert((BOARD_CORE_TX_RING & (BOARD_CORE_TX_RING - 1u)) == 0u, "power of two");
+_Static_assert(BOARD_CORE_TX_QUEUE >= 2u * 513u, "TM-5: TX queue >= 2 x 513 bytes");
 _Static_assert((BOARD_SVC_RX_RING & (BOARD_SVC_RX_RING - 1u)) == 0u, "power of two");
-_Static_assert((BOARD_SVC_TX_RING & (BOARD_SVC_TX_RING - 1u)) == 0u, "power of two");
-_Static_assert(BOARD_CORE_RX_RING >= 1024u, "TM-4: RX ring >= 1024 bytes");
 
-static uint8_t s_core_rx[BOARD_CORE_RX_RING];
-static uint8_t s_core_tx[BOARD_CORE_TX_RING];
-static uint8_t s_svc_rx[BOARD_SVC_RX_RING];
-static uint8_t s_svc_tx[BOARD_SVC_TX_RING];
+static uint8_t s_core_tx[BOARD_CORE_TX_QUEUE];
+uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
+static uint8_t s_svc_tx[BOARD_SVC_TX_QUEUE];
+
+stm32_rx_ring_t stm32_rx_ring[2];
 
 static uart_t s_uart[2] = {
-    {.base = USART1_BASE, .irq = IRQ_USART1, .rx = s_core_rx, .tx = s_core_tx,
-     .rx_mask = BOARD_CORE_RX_RING - 1u, .tx_mask = BOARD_CORE_TX_RING - 1u},
-    {.base = USART2_BASE, .irq = IRQ_USART2, .rx = s_svc_rx, .tx = s_svc_tx,
-     .rx_mask = BOARD_SVC_RX_RING - 1u, .tx_mask = BOARD_SVC_TX_RING - 1u},
+    {.base = USART1_BASE, .irq = IRQ_USART1, .r = &stm32_rx_ring[0], .tx = s_core_tx,
+     .tx_size = BOARD_CORE_TX_QUEUE},
+    {.base = USART2_BASE, .irq = IRQ_USART2, .r = &stm32_rx_ring[1], .tx = s_svc_tx,
+     .tx_size = BOARD_SVC_TX_QUEUE},
 };
+
+/* Word-wise copy (the M4 takes unaligned word loads and stores; newlib's
+ * freestanding memcpy goes byte by byte). */
+static void copy_run(uint8_t *d, const uint8_t *s, size_t n)
+{
+    for (; n >= 4u; n -= 4u, d += 4, s += 4) {
+        uint32_t w;
+        __builtin_memcpy(&w, s, sizeof(w));
+        __builtin_memcpy(d, &w, sizeof(w));
+    }
+    for (; n > 0u; n--) {
+        *d++ = *s++;
+    }
+}
 
 static uart_t *uart_of(hal_uart_id_t id)
 {
     return (unsigned)id < 2u ? &s_uart[id] : NULL;
+}
+
+void stm32_uart_rx_overrun(hal_uart_id_t id)
+{
+    if ((unsigned)id < 2u) {
+        stm32_rx_ring[id].overruns = stm32_rx_ring[id].overruns + 1u;
+    }
 }
 
 static void nvic_enable(uint32_t irq)
@@ -87,22 +105,6 @@ void stm32_uart_init(void)
                  BOARD_SVC_UART_RX);
 }
 
-void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
-{
-    uart_t *u = uart_of(id);
-    if (u == NULL) {
-        return;
-    }
-    uint16_t head = u->rx_head;
-    uint16_t next = (uint16_t)((head + 1u) & u->rx_mask);
-    if (next == u->rx_tail) {
-        u->rx_overruns = u->rx_overruns + 1u;
-        return;
-    }
-    u->rx[head] = b;
-    u->rx_head = next;
-}
-
 static void uart_isr(hal_uart_id_t id)
 {
     uart_t *u = &s_uart[id];
@@ -112,7 +114,7 @@ static void uart_isr(hal_uart_id_t id)
     for (unsigned k = 0; k < 2u && (sr & (USART_SR_RXNE | USART_SR_ORE)) != 0u; k++) {
         uint8_t b = (uint8_t)REG_RD(USART_DR(u->base));
         if ((sr & USART_SR_ORE) != 0u) {
-            u->rx_overruns = u->rx_overruns + 1u;
+            u->r->overruns = u->r->overruns + 1u;
         }
         if ((sr & USART_SR_RXNE) != 0u) {
             stm32_uart_rx_push(id, b);
@@ -122,15 +124,16 @@ static void uart_isr(hal_uart_id_t id)
     if (u->capture) {
         return;
     }
-    /* TX: bounded by the ring size (on silicon by TXE, 1-2 bytes). */
+    /* TX: bounded by the queue size (on silicon by TXE, 1-2 bytes). */
+    uint16_t head = u->tx_head;
     uint16_t tail = u->tx_tail;
-    while (tail != u->tx_head && (sr & USART_SR_TXE) != 0u) {
-        REG_WR(USART_DR(u->base), u->tx[tail]);
-        tail = (uint16_t)((tail + 1u) & u->tx_mask);
+    while (head != tail && (sr & USART_SR_TXE) != 0u) {
+        REG_WR(USART_DR(u->base), u->tx[head]);
+        head++;
         sr = REG_RD(USART_SR(u->base));
     }
-    u->tx_tail = tail;
-    if (tail == u->tx_head) {
+    u->tx_head = head;
+    if (head == tail) {
         REG_CLR(USART_CR1(u->base), USART_CR1_TXEIE);
     }
 }
@@ -147,19 +150,112 @@ void stm32_usart2_isr(void)
 
 size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 {
-    uart_t *u = uart_of(id);
-    if (u == NULL) {
+    if (id != HAL_UART_SERVICE) {
+        return 0; /* the Core UART appends to its attached storage */
+    }
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_SERVICE];
+    const uint32_t mask = BOARD_SVC_RX_RING - 1u;
+    uint32_t tail = r->tail;
+    uint32_t head = r->head;
+    size_t avail = (size_t)((head - tail) & mask);
+    if (avail == 0u) {
         return 0;
     }
-    uint16_t tail = u->rx_tail;
-    uint16_t head = u->rx_head;
-    size_t k = 0;
-    while (k < n && tail != head) {
-        buf[k++] = u->rx[tail];
-        tail = (uint16_t)((tail + 1u) & u->rx_mask);
+    size_t k = n < avail ? n : avail;
+    /* at most two contiguous runs */
+    size_t first = (size_t)mask + 1u - tail;
+    if (first > k) {
+        first = k;
     }
-    u->rx_tail = tail;
+    copy_run(buf, &stm32_svc_rx_buf[tail], first);
+    if (k > first) {
+        copy_run(&buf[first], stm32_svc_rx_buf, k - first);
+    }
+    r->tail = (uint32_t)((tail + k) & mask);
     return k;
+}
+
+void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap)
+{
+    if (id != HAL_UART_CORE) {
+        return;
+    }
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    uint32_t pm = cpu_irq_save();
+    r->att = buf;
+    r->att_cap = buf != NULL ? (uint32_t)cap : 0u;
+    r->head = 0;
+    r->claimed = 0;
+    cpu_irq_restore(pm);
+}
+
+size_t hal_uart_rx_claim(hal_uart_id_t id)
+{
+    if (id != HAL_UART_CORE) {
+        return 0;
+    }
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    uint32_t w = r->head;
+    size_t n = (size_t)(w - r->claimed);
+    r->claimed = w;
+    return n;
+}
+
+void hal_uart_rx_compact(hal_uart_id_t id, size_t from)
+{
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    if (id != HAL_UART_CORE || from == 0u || from > r->claimed) {
+        return;
+    }
+    /* The interrupt is held off while the bytes move (at most the storage,
+     * a few microseconds: far less than one byte time at 115200 Bd). */
+    uint32_t pm = cpu_irq_save();
+    uint32_t w = r->head;
+    if (w != from) {
+        memmove(r->att, &r->att[from], (size_t)(w - from));
+    }
+    r->head = w - (uint32_t)from;
+    r->claimed -= (uint32_t)from;
+    cpu_irq_restore(pm);
+}
+
+uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
+{
+    uart_t *u = uart_of(id);
+    if (u == NULL) {
+        return NULL;
+    }
+    uint16_t tail = u->tx_tail;
+    if ((size_t)(u->tx_size - tail) >= n) {
+        return &u->tx[tail]; /* the usual case: room at the end */
+    }
+    /* Move what is pending to the front; the ISR is held off meanwhile
+     * (at most one queue of bytes copied, a few microseconds). */
+    uint32_t pm = cpu_irq_save();
+    uint16_t head = u->tx_head;
+    uint16_t keep = (uint16_t)(tail - head);
+    if (head != 0u) {
+        memmove(u->tx, &u->tx[head], keep);
+        u->tx_head = 0;
+        u->tx_tail = keep;
+    }
+    cpu_irq_restore(pm);
+    return (size_t)(u->tx_size - keep) >= n ? &u->tx[keep] : NULL;
+}
+
+void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
+{
+    uart_t *u = uart_of(id);
+    if (u == NULL || n == 0u) {
+        return;
+    }
+    u->tx_tail = (uint16_t)(u->tx_tail + n);
+    if (!u->capture) {
+        uint32_t pm = cpu_irq_save(); /* CR1 read-modify-write against the ISR */
+        REG_SET(USART_CR1(u->base), USART_CR1_TXEIE);
+        cpu_irq_restore(pm);
+        nvic_pend(u->irq);
+    }
 }
 
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
@@ -168,31 +264,21 @@ size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
     if (u == NULL || n == 0u) {
         return 0;
     }
-    uint16_t head = u->tx_head;
-    uint16_t tail = u->tx_tail;
-    size_t free_n = (size_t)((tail - head - 1u) & u->tx_mask);
+    size_t free_n = (size_t)u->tx_size - (size_t)(u->tx_tail - u->tx_head);
     size_t k = n < free_n ? n : free_n;
-    /* at most two contiguous runs */
-    size_t first = (size_t)u->tx_mask + 1u - head;
-    if (first > k) {
-        first = k;
+    uint8_t *p = k != 0u ? hal_uart_tx_reserve(id, k) : NULL;
+    if (p == NULL) {
+        return 0;
     }
-    memcpy(&u->tx[head], buf, first);
-    memcpy(&u->tx[0], &buf[first], k - first);
-    u->tx_head = (uint16_t)((head + k) & u->tx_mask);
-    if (k > 0u && !u->capture) {
-        uint32_t pm = cpu_irq_save(); /* CR1 read-modify-write against the ISR */
-        REG_SET(USART_CR1(u->base), USART_CR1_TXEIE);
-        cpu_irq_restore(pm);
-        nvic_pend(u->irq);
-    }
+    memcpy(p, buf, k);
+    hal_uart_tx_commit(id, k);
     return k;
 }
 
 uint32_t hal_uart_rx_overruns(hal_uart_id_t id)
 {
     const uart_t *u = uart_of(id);
-    return u != NULL ? u->rx_overruns : 0u;
+    return u != NULL ? u->r->overruns : 0u;
 }
 
 void stm32_uart_tx_capture(hal_uart_id_t id, bool on)
@@ -209,26 +295,29 @@ size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap)
     if (u == NULL) {
         return 0;
     }
-    size_t k = 0;
-    uint16_t tail = u->tx_tail;
-    while (k < cap && tail != u->tx_head) {
-        buf[k++] = u->tx[tail];
-        tail = (uint16_t)((tail + 1u) & u->tx_mask);
+    uint16_t head = u->tx_head;
+    size_t k = (size_t)(u->tx_tail - head);
+    if (k > cap) {
+        k = cap;
     }
-    u->tx_tail = tail;
+    memcpy(buf, &u->tx[head], k);
+    u->tx_head = (uint16_t)(head + k);
     return k;
 }
 
 size_t stm32_uart_tx_pending(hal_uart_id_t id)
 {
     const uart_t *u = uart_of(id);
-    return u != NULL ? (size_t)((u->tx_head - u->tx_tail) & u->tx_mask) : 0u;
+    return u != NULL ? (size_t)(u->tx_tail - u->tx_head) : 0u;
 }
 
 size_t stm32_uart_rx_pending(hal_uart_id_t id)
 {
     const uart_t *u = uart_of(id);
-    return u != NULL ? (size_t)((u->rx_head - u->rx_tail) & u->rx_mask) : 0u;
+    if (id == HAL_UART_CORE) {
+        return (size_t)(stm32_rx_ring[HAL_UART_CORE].head - stm32_rx_ring[HAL_UART_CORE].claimed);
+    }
+    return u != NULL ? (size_t)((u->r->head - u->r->tail) & (BOARD_SVC_RX_RING - 1u)) : 0u;
 }
 
 void stm32_idle_wait(void)

@@ -399,46 +399,60 @@ static void test_uart_rx_ring(void **state)
     (void)state;
     stm32_io_init();
     stm32_uart_init();
-    uint8_t drain[64];
-    while (hal_uart_read(HAL_UART_CORE, drain, sizeof(drain)) > 0u) {
-    }
+    /* the Core UART appends to the storage attached to it */
+    static uint8_t store[1026];
+    hal_uart_rx_attach(HAL_UART_CORE, store, sizeof(store));
     uint32_t ovr0 = hal_uart_rx_overruns(HAL_UART_CORE);
     fake_usart_rx(0, 0x50);
     stm32_usart1_isr();
     fake_usart_rx(0, 0x01);
     stm32_usart1_isr();
+    assert_int_equal(stm32_uart_rx_pending(HAL_UART_CORE), 2u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 2u);
+    assert_int_equal(store[0], 0x50u);
+    assert_int_equal(store[1], 0x01u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 0u);
     uint8_t buf[8];
-    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, sizeof(buf)), 2u);
-    assert_int_equal(buf[0], 0x50u);
-    assert_int_equal(buf[1], 0x01u);
-    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, sizeof(buf)), 0u);
+    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, sizeof(buf)), 0u); /* no ring */
     /* hardware overrun is counted */
     fake_usart_rx(0, 0x33);
     fake_poke(USART_SR(USART1_BASE), fake_peek(USART_SR(USART1_BASE)) | USART_SR_ORE);
     stm32_usart1_isr();
     assert_int_equal(hal_uart_rx_overruns(HAL_UART_CORE) - ovr0, 1u);
-    assert_int_equal(hal_uart_read(HAL_UART_CORE, buf, 1), 1u);
-    /* ring: 1023 usable bytes, the rest counted */
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 1u);
+    /* the storage fills up: the rest is counted */
     for (unsigned i = 0; i < 1030u; i++) {
         stm32_uart_rx_push(HAL_UART_CORE, (uint8_t)i);
     }
-    assert_int_equal(stm32_uart_rx_pending(HAL_UART_CORE), 1023u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 1023u);
     assert_int_equal(hal_uart_rx_overruns(HAL_UART_CORE) - ovr0, 1u + 7u);
-    size_t got = 0;
-    uint8_t b64[64];
-    size_t n;
-    while ((n = hal_uart_read(HAL_UART_CORE, b64, sizeof(b64))) > 0u) {
-        for (size_t k = 0; k < n; k++) {
-            assert_int_equal(b64[k], (uint8_t)(got + k));
-        }
-        got += n;
+    for (unsigned i = 0; i < 1023u; i++) {
+        assert_int_equal(store[3u + i], (uint8_t)i);
     }
-    assert_int_equal(got, 1023u);
+    /* compaction drops the front, keeps the order, and makes room */
+    hal_uart_rx_compact(HAL_UART_CORE, 1000u);
+    assert_int_equal(store[0], (uint8_t)997u);
+    stm32_uart_rx_push(HAL_UART_CORE, 0xEEu);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 1u);
+    assert_int_equal(store[26], 0xEEu);
+    /* a byte that arrived before the claim moves with the others */
+    stm32_uart_rx_push(HAL_UART_CORE, 0xEFu);
+    hal_uart_rx_compact(HAL_UART_CORE, 20u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_CORE), 1u);
+    assert_int_equal(store[6], 0xEEu);
+    assert_int_equal(store[7], 0xEFu);
+    hal_uart_rx_compact(HAL_UART_CORE, 100u); /* more than claimed: ignored */
+    assert_int_equal(store[7], 0xEFu);
     /* the service UART has its own ring */
     fake_usart_rx(1, 0x7E);
     stm32_usart2_isr();
     assert_int_equal(hal_uart_read(HAL_UART_SERVICE, buf, sizeof(buf)), 1u);
     assert_int_equal(buf[0], 0x7Eu);
+    for (unsigned i = 0; i < 300u; i++) {
+        stm32_uart_rx_push(HAL_UART_SERVICE, (uint8_t)i);
+    }
+    assert_int_equal(stm32_uart_rx_pending(HAL_UART_SERVICE), 255u);
+    hal_uart_rx_attach(HAL_UART_CORE, NULL, 0u);
 }
 
 static void test_uart_tx_queue(void **state)
@@ -455,20 +469,23 @@ static void test_uart_tx_queue(void **state)
     assert_int_equal(g_fake.usart_tx_len[0], 5u);
     assert_memory_equal(g_fake.usart_tx[0], msg, 5);
     assert_int_equal(fake_peek(USART_CR1(USART1_BASE)) & USART_CR1_TXEIE, 0u);
-    /* full ring: 255 of 300 taken, never blocks; TXE low -> ISR sends nothing */
-    static uint8_t big[300];
+    /* full queue: 1040 of 1100 taken (TM-5: >= 2 x 513), never blocks;
+     * TXE low -> ISR sends nothing */
+    static uint8_t big[1100];
     for (size_t i = 0; i < sizeof(big); i++) {
         big[i] = (uint8_t)i;
     }
     fake_poke(USART_SR(USART1_BASE), 0u);
-    assert_int_equal(hal_uart_write(HAL_UART_CORE, big, sizeof(big)), 255u);
+    assert_int_equal(hal_uart_write(HAL_UART_CORE, big, sizeof(big)), 1040u);
     assert_int_equal(hal_uart_write(HAL_UART_CORE, big, 1), 0u);
+    assert_null(hal_uart_tx_reserve(HAL_UART_CORE, 1u));
     stm32_usart1_isr();
     assert_int_equal(g_fake.usart_tx_len[0], 5u);
     fake_poke(USART_SR(USART1_BASE), USART_SR_TXE);
     stm32_usart1_isr();
-    assert_int_equal(g_fake.usart_tx_len[0], 5u + 255u);
-    assert_memory_equal(&g_fake.usart_tx[0][5], big, 255);
+    assert_int_equal(g_fake.usart_tx_len[0], 5u + 1040u);
+    assert_memory_equal(&g_fake.usart_tx[0][5], big, 1040);
+    assert_int_equal(stm32_uart_tx_pending(HAL_UART_CORE), 0u);
     assert_int_equal(hal_uart_write((hal_uart_id_t)7, msg, 1), 0u);
 }
 
@@ -488,6 +505,48 @@ static void test_power_read_all_fields(void **state)
     assert_false(p.charger_active);
     assert_false(p.charge_done);
     assert_false(p.dock_negotiating);
+}
+
+/* Frames built in place in the TX queue: two maximum-size frames always
+ * fit; pending bytes move to the front when the end runs short. */
+static void test_uart_tx_reserve_in_place(void **state)
+{
+    (void)state;
+    stm32_io_init();
+    stm32_uart_init();
+    fake_poke(USART_SR(USART1_BASE), 0u); /* line busy: nothing leaves */
+    uint8_t *p = hal_uart_tx_reserve(HAL_UART_CORE, 513u);
+    assert_non_null(p);
+    memset(p, 0xA1, 513u);
+    hal_uart_tx_commit(HAL_UART_CORE, 513u);
+    p = hal_uart_tx_reserve(HAL_UART_CORE, 513u);
+    assert_non_null(p);
+    memset(p, 0xB2, 513u);
+    hal_uart_tx_commit(HAL_UART_CORE, 513u);
+    assert_int_equal(stm32_uart_tx_pending(HAL_UART_CORE), 1026u);
+    assert_null(hal_uart_tx_reserve(HAL_UART_CORE, 15u)); /* 14 free */
+    /* 600 bytes leave: the 426 left move to the front for the next 513 */
+    fake_poke(USART_SR(USART1_BASE), USART_SR_TXE);
+    g_fake.usart_tx_len[0] = 0;
+    static uint8_t first[600];
+    stm32_uart_tx_capture(HAL_UART_CORE, true);
+    assert_int_equal(stm32_uart_tx_take(HAL_UART_CORE, first, sizeof(first)), 600u);
+    assert_int_equal(first[512], 0xA1);
+    assert_int_equal(first[513], 0xB2);
+    p = hal_uart_tx_reserve(HAL_UART_CORE, 513u);
+    assert_non_null(p);
+    memset(p, 0xC3, 513u);
+    hal_uart_tx_commit(HAL_UART_CORE, 513u);
+    static uint8_t rest[1100];
+    assert_int_equal(stm32_uart_tx_take(HAL_UART_CORE, rest, sizeof(rest)), 426u + 513u);
+    for (size_t i = 0; i < 426u; i++) {
+        assert_int_equal(rest[i], 0xB2);
+    }
+    for (size_t i = 426u; i < 426u + 513u; i++) {
+        assert_int_equal(rest[i], 0xC3);
+    }
+    stm32_uart_tx_capture(HAL_UART_CORE, false);
+    assert_null(hal_uart_tx_reserve((hal_uart_id_t)7, 1u));
 }
 
 int main(void)
@@ -517,6 +576,7 @@ int main(void)
         cmocka_unit_test_setup(test_uart_init, setup),
         cmocka_unit_test_setup(test_uart_rx_ring, setup),
         cmocka_unit_test_setup(test_uart_tx_queue, setup),
+        cmocka_unit_test_setup(test_uart_tx_reserve_in_place, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

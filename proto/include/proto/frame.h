@@ -42,9 +42,12 @@ typedef enum { FRAME_ERR_NONE = 0, SB_ERR_CODE_LIST(SB_ERR_CODE_ENUM) } frame_er
 /* Name of an error code, "?" when unknown. */
 const char *frame_err_name(uint16_t code);
 
-/* One accepted frame, stored verbatim (SYNC/ECHO are echoed byte for byte). */
+/* One accepted frame: a view of its bytes where they were received, inside
+ * the receiver's buffer (no copy). Valid until frame_rx_pop, or until the
+ * next feed/commit when the caller copied the struct itself (the receiver
+ * may move the bytes it holds; its own slot follows them). */
 typedef struct {
-    uint8_t raw[FRAME_MAX_SIZE]; /* FLAG ... CHK */
+    const uint8_t *raw;          /* FLAG ... CHK */
     uint16_t raw_len;            /* LEN + 3 (short) or LEN + 4 (long) */
     uint16_t len;                /* LEN field: CMD + payload */
     uint8_t flag;                /* FRAME_FLAG_SHORT or FRAME_FLAG_LONG */
@@ -78,25 +81,38 @@ typedef struct {
 /* Re-examination budget per frame_rx_poll/feed call, in bytes examined. R5 asks
  * for >= 64 per pass; the bound keeps a pass short on the MCU. */
 #define FRAME_RX_BUDGET 1024u
+/* Receive storage: completed frames stay where they were received (the two
+ * frame buffers of §4.1 with no copy), followed by the current candidate.
+ * One completed frame plus a candidate of any size always fit, so a
+ * completing frame never waits for room while only one frame is pending. */
+#define FRAME_RX_BUF_SIZE (2u * FRAME_MAX_SIZE)
+/* TM-4: the storage doubles as the receive ring of >= 1024 bytes when a
+ * driver appends to it directly (frame_rx_external). */
+_Static_assert(FRAME_RX_BUF_SIZE >= 1024u, "TM-4: receive ring >= 1024 bytes");
 
 typedef struct {
-    uint8_t buf[FRAME_MAX_SIZE + 1u]; /* bytes of the current candidate and any
-                                         bytes still to re-examine */
-    uint16_t start;                  /* first unexamined byte / candidate FLAG */
+    uint8_t buf[FRAME_RX_BUF_SIZE];
+    uint16_t cand;                   /* FLAG of the current candidate; == pos in HUNT */
+    uint16_t pos;                    /* next byte to examine */
     uint16_t end;                    /* one past the last buffered byte */
-    uint16_t need;                   /* buffered bytes the candidate needs
-                                        before it is worth examining again */
+    uint16_t total;                  /* candidate frame size once LEN is known, else 0 */
     uint16_t budget;                 /* bytes left to examine in this call */
-    bool idle;                       /* line idle: a candidate that runs out of
-                                        buffered bytes is truncated at once */
-    bool rescan_pending;             /* budget ran out during re-examination */
+    uint16_t idle_end;               /* see idle */
+    uint8_t x;                       /* running XOR of buf[cand, pos) */
+    bool idle;                       /* the line went quiet after buf[idle_end - 1]:
+                                        a candidate open there is truncated */
+    bool rescan_pending;             /* bytes wait to be examined (budget, slots) */
+    bool blocked;                    /* a complete candidate waits for a free slot */
+    bool choked;                     /* bytes were refused for lack of room: the
+                                        caller holds them, so no line gap */
     bool have_rx;                    /* a byte was ever received */
+    bool external;                   /* a driver appends to buf (frame_rx_external) */
     uint32_t last_rx_ms;             /* time of the last received byte */
     uint32_t byte_timeout_ms;        /* T_byte */
     uint16_t pending_err;            /* §4.4: highest-priority pending code or 0 */
-    frame_t slot[FRAME_RX_SLOTS];
     uint8_t slot_head;
     uint8_t slot_count;
+    frame_t slot[FRAME_RX_SLOTS];
     frame_rx_stats_t stats;
 } frame_rx_t;
 
@@ -117,13 +133,62 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
  * still caught by the checksum (R3) and re-examination. */
 void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms);
 
+/* Zero-copy input with a driver that appends received bytes to buf itself
+ * (hal_uart_rx_attach): from now on the receiver never moves its bytes on
+ * its own; frame_rx_commit(rx, n, now) takes the n bytes appended, and the
+ * caller moves the storage when frame_rx_compactable says so. */
+void frame_rx_external(frame_rx_t *rx);
+/* How many leading bytes of buf are no longer needed, when moving the rest
+ * to the front is worth it now (nothing held, so only bytes not yet
+ * examined move, or room at the end below a maximum frame); else 0. */
+static inline size_t frame_rx_compactable(const frame_rx_t *rx)
+{
+    if (rx->slot_count == 0u) {
+        if (rx->cand == rx->end) {
+            return rx->end; /* nothing held: start again at the front (cheap) */
+        }
+        return sizeof(rx->buf) - rx->end >= FRAME_MAX_SIZE ? 0u : rx->cand;
+    }
+    if (sizeof(rx->buf) - rx->end >= FRAME_MAX_SIZE) {
+        return 0;
+    }
+    return (size_t)(rx->slot[rx->slot_head].raw - rx->buf);
+}
+/* The caller dropped buf[0, from) and moved the rest to the front. */
+void frame_rx_shifted(frame_rx_t *rx, size_t from);
+
+/* Zero-copy input: n bytes (n may be 0) that the driver appended at
+ * buf[end] (external mode), received at now_ms: as frame_rx_feed, except
+ * that every byte is taken (bytes that cannot be examined yet wait in the
+ * storage, where they already are). */
+void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms);
+
 /* Advances the inter-byte timeout and any pending re-examination.
  * Call every loop pass. Bounded by FRAME_RX_BUDGET bytes examined. */
-void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms);
+void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms);
+static inline void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms)
+{
+    if (rx->cand != rx->end || rx->rescan_pending) {
+        frame_rx_poll_work(rx, now_ms); /* else nothing to time out or examine */
+    }
+}
 
 /* The oldest completed frame, or NULL. Valid until frame_rx_pop. */
-const frame_t *frame_rx_peek(const frame_rx_t *rx);
-void frame_rx_pop(frame_rx_t *rx);
+static inline const frame_t *frame_rx_peek(const frame_rx_t *rx)
+{
+    return rx->slot_count > 0u ? &rx->slot[rx->slot_head] : NULL;
+}
+void frame_rx_popped(frame_rx_t *rx); /* the rest of frame_rx_pop */
+static inline void frame_rx_pop(frame_rx_t *rx)
+{
+    if (rx->slot_count > 0u) {
+        rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
+        rx->slot_count--;
+        if (rx->rescan_pending || !rx->external) {
+            frame_rx_popped(rx);
+        }
+    }
+}
 
 /* §4.4 rule 3: returns the error code to report (and clears it) once the
  * receiver is in HUNT with nothing to re-examine, no completed frame is
@@ -153,5 +218,21 @@ size_t frame_encode(uint8_t *out, size_t cap, bool long_form, uint8_t cmd, const
 /* Finishes a long answer frame built in place: out[4..4+body_len) holds the
  * body already; writes FLAG, LEN, status and CHK. Returns size or 0. */
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len);
+/* The same, with the XOR of the body already known (a codec that computed
+ * it from the values it stored), so the body is not read again. */
+static inline size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status,
+                                             size_t body_len, uint8_t body_xor)
+{
+    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
+        return 0;
+    }
+    size_t len = body_len + 1u;
+    out[0] = FRAME_FLAG_LONG;
+    out[1] = (uint8_t)(len & 0xFFu);
+    out[2] = (uint8_t)(len >> 8);
+    out[3] = status;
+    out[4u + body_len] = (uint8_t)(FRAME_FLAG_LONG ^ out[1] ^ out[2] ^ status ^ body_xor);
+    return body_len + FRAME_ANS_OVERHEAD;
+}
 
 #endif

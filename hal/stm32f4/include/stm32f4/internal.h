@@ -5,6 +5,7 @@
 #define STM32F4_INTERNAL_H
 
 #include "hal/hal.h"
+#include "stm32f4/board.h"
 
 #include <stdbool.h>
 #include <stddef.h>
@@ -61,9 +62,53 @@ bool stm32_gpio_modelled(void);
 
 /* ---- uart.c ---- */
 void stm32_uart_init(void);
-/* Receive path of the ISR: one byte into the ring of uart id (counts an
- * overrun when full). Also used by the QEMU self-test to inject frames. */
-void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b);
+/* Receive paths (TM-4). The Core UART has no ring of its own: its bytes
+ * go straight into the storage attached by hal_uart_rx_attach (the
+ * deframer's, >= 1024 bytes, frames parsed where they land). The service
+ * UART keeps a power-of-two ring (one slot tells full from empty). */
+typedef struct {
+    volatile uint32_t head;     /* ring: ISR writes; attached: bytes appended */
+    volatile uint32_t tail;     /* ring: the loop writes */
+    volatile uint32_t overruns; /* no room + hardware ORE */
+    uint8_t *att;               /* attached storage (Core UART) */
+    uint32_t att_cap;           /* 0 until attached: bytes are counted as lost */
+    uint32_t claimed;           /* attached bytes handed out by hal_uart_rx_claim */
+} stm32_rx_ring_t;
+extern stm32_rx_ring_t stm32_rx_ring[2];
+extern uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
+
+/* Counts a byte lost for lack of room. */
+void stm32_uart_rx_overrun(hal_uart_id_t id);
+
+/* Receive path of the ISR: one byte for uart id (counts an overrun when
+ * there is no room). Also used by the QEMU images to inject frames.
+ * Inline, so that the ISR's per-byte work is a handful of instructions. */
+static inline void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
+{
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    if (id == HAL_UART_CORE) {
+        uint32_t w = r->head;
+        if (w >= r->att_cap) {
+            stm32_uart_rx_overrun(id); /* out of line: keeps the byte path short */
+            return;
+        }
+        r->att[w] = b;
+        r->head = w + 1u;
+        return;
+    }
+    if (id != HAL_UART_SERVICE) {
+        return;
+    }
+    r = &stm32_rx_ring[HAL_UART_SERVICE];
+    uint32_t head = r->head;
+    uint32_t next = (head + 1u) & (BOARD_SVC_RX_RING - 1u);
+    if (next == r->tail) {
+        stm32_uart_rx_overrun(id);
+        return;
+    }
+    stm32_svc_rx_buf[head] = b;
+    r->head = next;
+}
 void stm32_usart1_isr(void);
 void stm32_usart2_isr(void);
 /* Test images only: stop the TX interrupt path and take queued bytes out of
