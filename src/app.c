@@ -184,20 +184,21 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     memset(a, 0, sizeof(*a));
     a->watchdog_ms = watchdog_ms;
     a->run_slot = APP_NO_SLOT;
-    settings_t chosen; /* copied into the core, which keeps the one running copy */
+    /* Loaded straight into the core, which keeps the one running copy
+     * (no settings_t on the stack; core_init accepts it in place). */
+    settings_t *run = &a->core.cfg;
     if (cfg != NULL) {
-        chosen = *cfg;
+        *run = *cfg;
         a->load.valid = true;
     } else {
-        load_config(a, &chosen);
+        load_config(a, run);
     }
     hal_watchdog_start(watchdog_ms);
     uint32_t now = hal_time_ms();
     uint32_t serial[3];
     hal_serial_number(serial);
-    a->core.cfg = chosen; /* enc_read needs the invert flags */
     uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
-    core_init(&a->core, &chosen, serial, enc, hal_watchdog_caused_reset(), now);
+    core_init(&a->core, run, serial, enc, hal_watchdog_caused_reset(), now);
     frame_rx_external(&a->core.rx);
     hal_uart_rx_attach(HAL_UART_CORE, a->core.rx.buf, sizeof(a->core.rx.buf));
     /* PW-2: >= 8 valid battery samples before the UART is served. */
@@ -220,7 +221,7 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     service_init(&a->svc, &a->core.cfg, commit_hook, a);
     a->svc.config_defaults = a->on_defaults;
     a->svc.config_seq = a->seq;
-    frame_rx_init(&a->svc_rx, chosen.byte_timeout_ms);
+    frame_rx_init(&a->svc_rx, run->byte_timeout_ms);
     /* MS-3: wheels held at zero from the start. */
     write_outputs(a);
 }

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "slambase/core.h"
 
+#include <stddef.h>
 #include <string.h>
 
 static odom_cfg_t odom_cfg_from(const settings_t *s)
@@ -19,8 +20,17 @@ static odom_cfg_t odom_cfg_from(const settings_t *s)
 void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
                bool watchdog_reset, uint32_t now_ms)
 {
-    memset(c, 0, sizeof(*c));
-    c->cfg = *cfg;
+    if (cfg != &c->cfg) {
+        memset(c, 0, sizeof(*c));
+        c->cfg = *cfg;
+    } else {
+        /* Loaded in place by the caller (no settings_t on the stack):
+         * everything around the settings starts from zero. */
+        size_t at = offsetof(core_t, cfg);
+        size_t past = at + sizeof(c->cfg);
+        memset(c, 0, at);
+        memset((uint8_t *)c + past, 0, sizeof(*c) - past);
+    }
     memcpy(c->serial, serial, sizeof(c->serial));
     frame_rx_init(&c->rx, cfg->byte_timeout_ms);
     health_init(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);

@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include <cmocka.h>
 
@@ -580,6 +581,37 @@ static void test_CF_4_safety_settings_picked_up_at_restart(void **state)
     assert_false(hal_stub_drive_enabled());
 }
 
+/* core_init with the settings already in place (&c->cfg, as app_init
+ * loads them) starts every module as from a separate copy, whatever the
+ * struct held before. */
+static void test_core_init_settings_in_place(void **state)
+{
+    (void)state;
+    static core_t ref;
+    static core_t inplace;
+    settings_t s;
+    settings_defaults(&s);
+    s.track_mm = 321;
+    s.cmd_timeout_ms = 700;
+    const uint32_t serial[3] = {1u, 2u, 3u};
+    const uint32_t enc[2] = {100u, 200u};
+    memset(&ref, 0x5A, sizeof(ref));
+    core_init(&ref, &s, serial, enc, true, 1000u);
+    memset(&inplace, 0xA5, sizeof(inplace));
+    inplace.cfg = s;
+    core_init(&inplace, &inplace.cfg, serial, enc, true, 1000u);
+    assert_memory_equal(&inplace.cfg, &s, sizeof(s));
+    assert_memory_equal(&inplace.odom, &ref.odom, sizeof(ref.odom));
+    assert_memory_equal(&inplace.motion, &ref.motion, sizeof(ref.motion));
+    assert_memory_equal(&inplace.power, &ref.power, sizeof(ref.power));
+    assert_memory_equal(&inplace.bq, &ref.bq, sizeof(ref.bq));
+    assert_memory_equal(&inplace.health, &ref.health, sizeof(ref.health));
+    assert_memory_equal(&inplace.link, &ref.link, sizeof(ref.link));
+    assert_int_equal(inplace.events_seen, 0u);
+    assert_int_equal(inplace.button_posts, 0u);
+    assert_int_equal(inplace.serial[2], 3u);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -608,6 +640,7 @@ int main(void)
         cmocka_unit_test_setup(test_EV_1_every_event_value_answered_empty, boot),
         cmocka_unit_test_setup(test_HE_1_stuck_bumper_and_blind_cliff_listed, boot),
         cmocka_unit_test(test_CF_4_safety_settings_picked_up_at_restart),
+        cmocka_unit_test(test_core_init_settings_in_place),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

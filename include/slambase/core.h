@@ -91,8 +91,9 @@ typedef struct {
     bool ticked;
 } core_t;
 
-/* Initialises every module from cfg (copied). serial is the 96-bit device
- * id; enc are the encoder counts at start-up. */
+/* Initialises every module from cfg (copied; cfg may also be &c->cfg,
+ * filled in place by the caller, which saves a settings_t on the stack).
+ * serial is the 96-bit device id; enc are the encoder counts at start-up. */
 void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
                bool watchdog_reset, uint32_t now_ms);
 
