@@ -3,7 +3,6 @@
 add_library(sb_core STATIC
   core.c
   dispatch.c
-  link.c
   health.c
   bqueue.c
   motion.c

@@ -7,7 +7,6 @@
 
 #define SB_CONTROL_PERIOD_MS 10u  /* TM-1 */
 #define SB_HEALTH_PERIOD_MS 100u  /* TM-3 */
-#define SB_TXQ_SIZE 1100u         /* TM-5: >= 2 x 513-byte frames */
 #define SB_HEALTH_LIST_MAX 32u    /* HE-2 */
 #define SB_HEALTH_CONDS_MAX 48u   /* conditions tracked at once (listed or active) */
 #define SB_BQ_SLOTS 8u            /* BQ-2 */
@@ -16,9 +15,6 @@
 #define SB_INPUTS_MAX 32u         /* digital input lines */
 #define SB_SNAPSHOT_MAX_AGE_MS 2000u /* HE-5 */
 
-#if SB_TXQ_SIZE < (2u * FRAME_MAX_SIZE)
-#error "SB_TXQ_SIZE must hold two maximum-size frames (TM-5)"
-#endif
 #if SB_CONTROL_PERIOD_MS < 5u || SB_CONTROL_PERIOD_MS > 20u
 #error "SB_CONTROL_PERIOD_MS must be within 5..20 ms (TM-1)"
 #endif
