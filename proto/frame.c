@@ -298,7 +298,10 @@ _Static_assert((FRAME_RX_SLOTS & (FRAME_RX_SLOTS - 1u)) == 0u, "power of two");
 
 static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
 {
-    if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked && !rx->choked &&
+    /* Refused bytes held by the caller are no line gap, unless the caller
+     * has not offered them again for T_byte: then they were lost. */
+    bool held = rx->choked && !sb_elapsed(now_ms, rx->last_offer_ms, rx->byte_timeout_ms);
+    if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked && !held &&
         sb_elapsed(now_ms, rx->last_rx_ms, rx->byte_timeout_ms)) {
         /* R4: the line went quiet inside a candidate. */
         rx->idle = true;
@@ -348,6 +351,7 @@ static SB_HOT_INLINE size_t room_for(frame_rx_t *rx, size_t want)
 
 size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now_ms)
 {
+    rx->last_offer_ms = now_ms;
     before_input(rx, now_ms);
     if (rx->rescan_pending || n == 0u) {
         rx->choked = rx->choked && n != 0u;

@@ -471,6 +471,40 @@ static void test_feed_room_backpressure(void **state)
     assert_int_equal(rx.stats.truncations, 0u);
 }
 
+/* Bytes refused for lack of a free slot are held by the caller, so they
+ * are no line gap; but a caller that never offers them again has lost
+ * them: T_byte after its last offer the open candidate is a truncation
+ * (R4) and the receiver returns to HUNT. (Found by fuzz_frame: the
+ * receiver stayed busy forever; corpus/frame/refused_never_reoffered.) */
+static void test_R4_refused_bytes_never_reoffered_are_lost(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    frame_rx_init(&rx, 4u);
+    /* two SYNC requests fill both slots, a third is blocked, then the head
+     * of a long candidate (LEN 0xF8) */
+    static const uint8_t b[] = {0x10, 0x02, 0x00, 0x10, 0x02, 0x10, 0x02, 0x00,
+                                0x10, 0x02, 0x10, 0x02, 0x10, 0xF8, 0x02, 0xF8};
+    size_t took = frame_rx_feed(&rx, b, sizeof(b), 1000u);
+    assert_true(took < sizeof(b)); /* refused: the caller would hold them */
+    assert_int_equal(rx.slot_count, 2u);
+    uint32_t now = 1000u;
+    unsigned popped = 0;
+    for (unsigned k = 0; k < 20u; k++) {
+        now += 4u;
+        frame_rx_poll(&rx, now);
+        while (frame_rx_peek(&rx) != NULL) {
+            frame_rx_pop(&rx);
+            popped++;
+        }
+        (void)frame_rx_take_error(&rx, now);
+    }
+    assert_int_equal(popped, 2u);
+    assert_false(frame_rx_busy(&rx));
+    assert_int_equal(rx.pending_err, 0u);
+    assert_true(rx.stats.errors_reported >= 1u);
+}
+
 /* Through the whole firmware: 1500 bytes of garbage then a request, in
  * small pieces, so the storage is compacted with a candidate open. */
 static void test_inplace_long_stream_then_request(void **state)
@@ -548,6 +582,7 @@ int main(void)
         cmocka_unit_test(test_inplace_compaction_in_the_middle_of_a_frame),
         cmocka_unit_test(test_inplace_backpressure_keeps_held_frames),
         cmocka_unit_test(test_feed_room_backpressure),
+        cmocka_unit_test(test_R4_refused_bytes_never_reoffered_are_lost),
         cmocka_unit_test_setup(test_inplace_long_stream_then_request, boot),
         cmocka_unit_test(test_dr_answer_xor_matches_body),
         cmocka_unit_test(test_deframer_limits_and_counters),

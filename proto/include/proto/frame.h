@@ -108,6 +108,7 @@ typedef struct {
     bool have_rx;                    /* a byte was ever received */
     bool external;                   /* a driver appends to buf (frame_rx_external) */
     uint32_t last_rx_ms;             /* time of the last received byte */
+    uint32_t last_offer_ms;          /* time of the last frame_rx_feed call */
     uint32_t byte_timeout_ms;        /* T_byte */
     uint16_t pending_err;            /* §4.4: highest-priority pending code or 0 */
     uint8_t slot_head;
