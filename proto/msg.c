@@ -5,16 +5,21 @@
 
 /* ---- tables ---- */
 
+/* Codes and limits apart from the names: the firmware looks up codes only,
+ * so the link drops the name strings (host tools use them). */
 typedef struct {
     uint8_t code;
     uint8_t min_args;
     bool feeds_mw;
-    const char *name;
 } sub_info_t;
 
-#define SUB_ROW(name, code, min, mw) {code, min, mw, #name},
+#define SUB_ROW(name, code, min, mw) {code, min, mw},
 static const sub_info_t k_subs[] = {MSG_SUB_LIST(SUB_ROW)};
 #undef SUB_ROW
+#define SUB_NAME(name, code, min, mw) #name,
+static const char *const k_sub_names[] = {MSG_SUB_LIST(SUB_NAME)};
+#undef SUB_NAME
+SB_STATIC_ASSERT(SB_ARRAY_LEN(k_subs) == SB_ARRAY_LEN(k_sub_names), "one row per sub-command");
 
 static const sub_info_t *sub_find(uint8_t sub)
 {
@@ -47,39 +52,53 @@ const char *msg_sub_name(uint8_t sub)
 {
     const sub_info_t *s = sub_find(sub);
     if (s != NULL) {
-        return s->name;
+        return k_sub_names[s - k_subs];
     }
     return sub == (uint8_t)MSG_SUB_USER_DEFINED_MESSAGE ? "USER_DEFINED_MESSAGE" : NULL;
 }
 
 typedef struct {
-    uint8_t code;
-    const char *name;
-} code_name_t;
+    const uint8_t *codes;
+    const char *const *names;
+    size_t n;
+} code_names_t;
 
-#define CODE_ROW(name, code) {code, #name},
-static const code_name_t k_events[] = {MSG_EVENT_LIST(CODE_ROW)};
-static const code_name_t k_basecmds[] = {MSG_BASECMD_LIST(CODE_ROW)};
-#undef CODE_ROW
+#define CODE_ONLY(name, code) code,
+#define NAME_ONLY(name, code) #name,
+static const uint8_t k_event_codes[] = {MSG_EVENT_LIST(CODE_ONLY)};
+static const char *const k_event_names[] = {MSG_EVENT_LIST(NAME_ONLY)};
+static const uint8_t k_basecmd_codes[] = {MSG_BASECMD_LIST(CODE_ONLY)};
+static const char *const k_basecmd_names[] = {MSG_BASECMD_LIST(NAME_ONLY)};
+#undef CODE_ONLY
+#undef NAME_ONLY
+static const code_names_t k_events = {k_event_codes, k_event_names, SB_ARRAY_LEN(k_event_codes)};
+static const code_names_t k_basecmds = {k_basecmd_codes, k_basecmd_names,
+                                        SB_ARRAY_LEN(k_basecmd_codes)};
 
-static const char *code_lookup(const code_name_t *t, size_t n, uint8_t code)
+/* Index of code in t, or t->n when unknown. */
+static size_t code_index(const code_names_t *t, uint8_t code)
 {
-    for (size_t i = 0; i < n; i++) {
-        if (t[i].code == code) {
-            return t[i].name;
-        }
+    size_t i = 0;
+    while (i < t->n && t->codes[i] != code) {
+        i++;
     }
-    return NULL;
+    return i;
 }
 
-static bool name_lookup(const code_name_t *t, size_t n, const char *name, uint8_t *code)
+static const char *code_lookup(const code_names_t *t, uint8_t code)
+{
+    size_t i = code_index(t, code);
+    return i < t->n ? t->names[i] : NULL;
+}
+
+static bool name_lookup(const code_names_t *t, const char *name, uint8_t *code)
 {
     if (name == NULL) {
         return false;
     }
-    for (size_t i = 0; i < n; i++) {
-        if (strcmp(t[i].name, name) == 0) {
-            *code = t[i].code;
+    for (size_t i = 0; i < t->n; i++) {
+        if (strcmp(t->names[i], name) == 0) {
+            *code = t->codes[i];
             return true;
         }
     }
@@ -88,27 +107,27 @@ static bool name_lookup(const code_name_t *t, size_t n, const char *name, uint8_
 
 const char *msg_event_name(uint8_t code)
 {
-    return code_lookup(k_events, SB_ARRAY_LEN(k_events), code);
+    return code_lookup(&k_events, code);
 }
 
 const char *msg_basecmd_name(uint8_t code)
 {
-    return code_lookup(k_basecmds, SB_ARRAY_LEN(k_basecmds), code);
+    return code_lookup(&k_basecmds, code);
 }
 
 bool msg_basecmd_known(uint8_t code)
 {
-    return msg_basecmd_name(code) != NULL;
+    return code_index(&k_basecmds, code) < k_basecmds.n;
 }
 
 bool msg_event_from_name(const char *name, uint8_t *code)
 {
-    return name_lookup(k_events, SB_ARRAY_LEN(k_events), name, code);
+    return name_lookup(&k_events, name, code);
 }
 
 bool msg_basecmd_from_name(const char *name, uint8_t *code)
 {
-    return name_lookup(k_basecmds, SB_ARRAY_LEN(k_basecmds), name, code);
+    return name_lookup(&k_basecmds, name, code);
 }
 
 /* ---- request decoders ---- */
