@@ -3,6 +3,7 @@
 #include "slambase/kin.h"
 
 #include "proto/sb_defs.h"
+#include "slambase/sb_div.h"
 #include "slambase/sb_fix.h"
 
 static int32_t sat_s32(int64_t x)
@@ -49,7 +50,12 @@ void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
     *v_mm_s_q16 = sat_s32(sb_round_div_s64(vl + vr, 2));
     /* (vr - vl) mm/s Q16 / (2 R mm Q16) is rad/s; * 2^16 gives Q16.
      * |vr - vl| < 2^33, so the product stays below 2^49. */
-    *w_rad_s_q16 = sat_s32(sb_round_div_s64((vr - vl) * 65536, 2 * (int64_t)half_track_mm_q16));
+    int64_t num = (vr - vl) * 65536;
+    /* round(num / 2R), ties away from zero: (|num| + R) / 2R with the sign
+     * of num; 2R < 2^32, a 64 by 32-bit division. */
+    uint64_t mag = (num >= 0 ? (uint64_t)num : 0u - (uint64_t)num) + (uint32_t)half_track_mm_q16;
+    int64_t q = sb_udiv_u64_u32_sat(mag, 2u * (uint32_t)half_track_mm_q16);
+    *w_rad_s_q16 = sat_s32(num >= 0 ? q : -q);
 }
 
 static int64_t clamp_s64(int64_t x, int64_t limit)
@@ -97,18 +103,22 @@ void kin_clamp_wheels(int32_t wheel_max_mm_s, int32_t wheel_mm_s_q16[2])
     if (m <= lim) {
         return;
     }
-    /* |w| * lim < 2^31 * 2^48: fits. C division truncates toward zero, so
-     * |result| <= lim and the faster wheel is exactly +-lim. */
-    wheel_mm_s_q16[0] = sat_s32(((int64_t)wheel_mm_s_q16[0] * lim) / m);
-    wheel_mm_s_q16[1] = sat_s32(((int64_t)wheel_mm_s_q16[1] * lim) / m);
+    /* lim < m <= 2^31 and |w| <= m: |w| * lim < 2^62, the quotient is at
+     * most lim. Truncation toward zero, so the faster wheel is exactly
+     * +-lim. */
+    for (unsigned i = 0; i < 2u; i++) {
+        int32_t w = wheel_mm_s_q16[i];
+        int64_t q = sb_udiv_u64_u32_sat((uint64_t)abs_u32(w) * (uint64_t)lim, (uint32_t)m);
+        wheel_mm_s_q16[i] = (int32_t)(w < 0 ? -q : q);
+    }
 }
 
-static int32_t step_q16(int32_t rate, uint32_t dt_ms, int64_t den)
+static int32_t step_q16(int32_t rate, uint32_t dt_ms, uint32_t den)
 {
     if (rate <= 0 || dt_ms == 0U) {
         return 0;
     }
-    int64_t s = ((int64_t)rate * (int64_t)dt_ms * 65536) / den;
+    int64_t s = sb_udiv_u64_u32_sat((uint64_t)rate * dt_ms * 65536u, den);
     return s < 1 ? 1 : sat_s32(s);
 }
 

@@ -3,6 +3,7 @@
 #include "slambase/power.h"
 
 #include "proto/msg.h"
+#include "slambase/sb_div.h"
 
 #include <string.h>
 
@@ -77,9 +78,12 @@ uint16_t power_voc_mv(uint16_t voltage_mv, int32_t current_ma, uint16_t r_int_mo
         }
         return (uint16_t)voc32;
     }
+    /* |drop| < 2^47 uV: a 64 by 32-bit division; a quotient of 2^32 mV or
+     * more saturates, which the clamp below turns into the same result. */
     int64_t drop_uv = (int64_t)current_ma * (int64_t)r_int_mohm;
-    int64_t drop_mv = (drop_uv >= 0) ? (drop_uv + 500) / 1000 : (drop_uv - 500) / 1000;
-    int64_t voc = (int64_t)voltage_mv + drop_mv;
+    uint64_t mag_uv = (drop_uv >= 0 ? (uint64_t)drop_uv : 0u - (uint64_t)drop_uv) + 500u;
+    int64_t drop_mv = sb_udiv_u64_u32_sat(mag_uv, 1000u);
+    int64_t voc = (int64_t)voltage_mv + (drop_uv >= 0 ? drop_mv : -drop_mv);
     if (voc < 0) {
         voc = 0;
     }
@@ -191,7 +195,7 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
 {
     SB_ASSERT(p != NULL && (samples != NULL || n == 0u));
     uint64_t sum_mv = 0; /* n is the caller's: no overflow for any n */
-    uint64_t n_v = 0;
+    size_t n_v = 0;
     const power_in_t *gauge = NULL;
     for (size_t i = 0; i < n; i++) {
         const power_in_t *s = &samples[i];
@@ -208,7 +212,16 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
     p->valid_last_ms = now_ms;
     p->stale = false;
     if (n_v >= POWER_BOOT_SAMPLES_MIN) {
-        filter_set(p, (uint16_t)((sum_mv + n_v / 2u) / n_v), now_ms);
+        /* the mean of u16 values (< 2^16) by a 64 by 32-bit division where
+         * size_t is 32 bits (no libgcc call) */
+        uint64_t num_mv = sum_mv + n_v / 2u;
+#if SIZE_MAX > UINT32_MAX
+        uint64_t mean_mv = n_v > UINT32_MAX ? num_mv / n_v
+                                            : sb_udiv_u64_u32_sat(num_mv, (uint32_t)n_v);
+#else
+        uint64_t mean_mv = sb_udiv_u64_u32_sat(num_mv, (uint32_t)n_v);
+#endif
+        filter_set(p, (uint16_t)mean_mv, now_ms);
     }
     if (gauge != NULL) {
         p->pct = gauge->soc_pct;

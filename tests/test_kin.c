@@ -14,6 +14,7 @@
 
 #include "proto/sb_defs.h"
 #include "slambase/kin.h"
+#include "slambase/sb_div.h"
 
 void sb_assert_fail(const char *file, int line)
 {
@@ -295,6 +296,107 @@ static void test_KI_approach_bounds(void **state)
     assert_int_equal(kin_approach(MM_S(100), 0, s), MM_S(70));
 }
 
+/* The 64 by 32-bit division used instead of libgcc, checked against the
+ * host's native 64-bit '/' on edges and on pseudo-random operands of every
+ * magnitude (the quotient saturates at UINT32_MAX when it needs 33+ bits). */
+static uint64_t lcg_state = 0x243F6A8885A308D3u;
+static uint64_t lcg64(void)
+{
+    lcg_state = lcg_state * 6364136223846793005u + 1442695040888963407u;
+    return lcg_state;
+}
+
+static uint32_t ref_udiv_sat(uint64_t n, uint32_t d)
+{
+    uint64_t q = n / d;
+    return q > UINT32_MAX ? UINT32_MAX : (uint32_t)q;
+}
+
+static void test_udiv_u64_u32_matches_native(void **state)
+{
+    (void)state;
+    static const uint64_t ns[] = {0u, 1u, 999u, 0xFFFFFFFFu, 0x100000000u, 0x1FFFFFFFFu,
+                                  0x7FFFFFFFFFFFFFFFu, 0xFFFFFFFFFFFFFFFFu,
+                                  0xFFFFFFFEFFFFFFFFu, 0x0000FFFF00000000u,
+                                  0x00007FFF80000000u, 0x8000000000000000u};
+    static const uint32_t ds[] = {1u, 2u, 3u, 125u, 1000u, 0xFFFFu, 0x10000u, 0x10001u,
+                                  15625u, 1000000u, 0x7FFFFFFFu, 0x80000000u, 0x80000001u,
+                                  0xFFFFFFFEu, 0xFFFFFFFFu};
+    for (size_t i = 0; i < SB_ARRAY_LEN(ns); i++) {
+        for (size_t k = 0; k < SB_ARRAY_LEN(ds); k++) {
+            assert_int_equal(sb_udiv_u64_u32_sat(ns[i], ds[k]), ref_udiv_sat(ns[i], ds[k]));
+        }
+    }
+    /* exact quotients with the largest remainders: q * d + d - 1 */
+    for (size_t k = 0; k < SB_ARRAY_LEN(ds); k++) {
+        uint64_t n = (uint64_t)0xFFFFFFFFu * ds[k] + (ds[k] - 1u);
+        assert_int_equal(sb_udiv_u64_u32_sat(n, ds[k]), 0xFFFFFFFFu);
+        assert_int_equal(sb_udiv_u64_u32_sat(n + 1u, ds[k]), UINT32_MAX);
+    }
+    for (unsigned i = 0; i < 200000u; i++) {
+        uint64_t n = lcg64() >> (lcg64() % 64u);
+        uint32_t d = (uint32_t)(lcg64() >> 32) >> (lcg64() % 32u);
+        if (d == 0u) {
+            d = 1u;
+        }
+        /* mostly quotients below 2^32: n < d * 2^32 */
+        if ((i & 1u) != 0u && (n >> 32) >= d) {
+            n %= (uint64_t)d << 32;
+        }
+        assert_int_equal(sb_udiv_u64_u32_sat(n, d), ref_udiv_sat(n, d));
+    }
+}
+
+static int32_t ref_sat(int64_t x)
+{
+    return x > INT32_MAX ? INT32_MAX : (x < INT32_MIN ? INT32_MIN : (int32_t)x);
+}
+
+/* kin_forward, kin_clamp_wheels and the ramp steps against the formulas
+ * with the host's 64-bit division (the firmware avoids it). */
+static void test_kin_divisions_match_native(void **state)
+{
+    (void)state;
+    for (unsigned i = 0; i < 50000u; i++) {
+        int32_t wh[2] = {(int32_t)(uint32_t)lcg64(), (int32_t)(uint32_t)lcg64()};
+        if ((i & 3u) != 0u) {
+            wh[0] >>= lcg64() % 31u;
+            wh[1] >>= lcg64() % 31u;
+        }
+        int32_t r = (int32_t)((uint32_t)lcg64() >> (1u + lcg64() % 31u));
+        if (r <= 0) {
+            r = 1;
+        }
+        int32_t v = 0;
+        int32_t w = 0;
+        kin_forward(wh, r, &v, &w);
+        int64_t num = ((int64_t)wh[1] - wh[0]) * 65536;
+        int64_t den = 2 * (int64_t)r;
+        int64_t ref_w = num >= 0 ? (num + den / 2) / den : -((-num + den / 2) / den);
+        assert_int_equal(w, ref_sat(ref_w));
+
+        int32_t wmax = (int32_t)((uint32_t)lcg64() >> (1u + lcg64() % 31u));
+        int32_t cw[2] = {wh[0], wh[1]};
+        kin_clamp_wheels(wmax, cw);
+        int64_t lim = (int64_t)wmax * 65536;
+        int64_t m = SB_MAX(llabs((long long)wh[0]), llabs((long long)wh[1]));
+        for (unsigned k = 0; k < 2u; k++) {
+            int32_t ref = m <= lim ? wh[k] : ref_sat(((int64_t)wh[k] * lim) / m);
+            assert_int_equal(cw[k], ref);
+        }
+
+        int32_t rate = (int32_t)((uint32_t)lcg64() >> (1u + lcg64() % 31u));
+        uint32_t dt = (uint32_t)lcg64() >> (17u + lcg64() % 15u); /* rate * dt * 2^16 < 2^63 */
+        int64_t prod = (int64_t)rate * (int64_t)dt * 65536;
+        int64_t s1 = prod / 1000;
+        int64_t s2 = prod / 1000000;
+        int32_t e1 = rate <= 0 || dt == 0u ? 0 : (s1 < 1 ? 1 : ref_sat(s1));
+        int32_t e2 = rate <= 0 || dt == 0u ? 0 : (s2 < 1 ? 1 : ref_sat(s2));
+        assert_int_equal(kin_step_mm_s_q16(rate, dt), e1);
+        assert_int_equal(kin_step_rad_s_q16(rate, dt), e2);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -311,6 +413,8 @@ int main(void)
         cmocka_unit_test(test_KI_7_sign_reversal_passes_through_zero),
         cmocka_unit_test(test_KI_7_angular_rate_limit),
         cmocka_unit_test(test_KI_approach_bounds),
+        cmocka_unit_test(test_udiv_u64_u32_matches_native),
+        cmocka_unit_test(test_kin_divisions_match_native),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -134,6 +134,17 @@ static void test_PW_3_load_compensation(void **state)
     assert_int_equal(power_voc_mv(14300u, 1000, 0u), 14300u);
     assert_int_equal(power_voc_mv(100u, -100000, 1000u), 0u);        /* clamped */
     assert_int_equal(power_voc_mv(65000u, 100000, 1000u), 65535u);   /* clamped */
+    /* beyond +-32767 mA (64-bit product), rounding half away from zero */
+    assert_int_equal(power_voc_mv(14300u, 40000, 1u), 14340u);  /* 40.000 mV */
+    assert_int_equal(power_voc_mv(14300u, 32768, 1u), 14333u);  /* 32.768 -> 33 */
+    assert_int_equal(power_voc_mv(14300u, -32768, 1u), 14267u); /* -32.768 -> -33 */
+    assert_int_equal(power_voc_mv(14300u, 33500, 1u), 14334u);  /* 33.5 -> 34 */
+    assert_int_equal(power_voc_mv(14300u, -33500, 1u), 14266u); /* -33.5 -> -34 */
+    assert_int_equal(power_voc_mv(14300u, 33499, 1u), 14333u);  /* 33.499 -> 33 */
+    assert_int_equal(power_voc_mv(14300u, 40000, 1000u), 54300u);   /* 40 V drop */
+    assert_int_equal(power_voc_mv(14300u, -40000, 1000u), 0u);      /* clamped */
+    assert_int_equal(power_voc_mv(0u, INT32_MAX, 65535u), 65535u);  /* 2^47 uV */
+    assert_int_equal(power_voc_mv(65535u, INT32_MIN, 65535u), 0u);
 
     power_in_t s = volt(14300u);
     s.current_ma = 1000;
@@ -146,6 +157,18 @@ static void test_PW_3_load_compensation(void **state)
     power_in_t b[8] = {s, s, s, s, s, s, s, s};
     assert_true(power_boot(&P, b, 8u, POWER_PCT_NONE, T0));
     assert_int_equal(power_pct(&P), 48);
+
+    /* the boot mean rounds half up: (4 * 14300 + 4 * 14303 + 4) / 8 = 14302 */
+    power_in_t hi = volt(14303u);
+    power_in_t mix[8] = {s, hi, s, hi, s, hi, s, hi};
+    power_init(&P, TABLE, 0u, false, 50u);
+    assert_true(power_boot(&P, mix, 8u, POWER_PCT_NONE, T0));
+    assert_int_equal(power_filtered_mv(&P), 14302u);
+    /* (5 * 14300 + 3 * 14303 + 4) / 8 = 14301 (14301.125) */
+    power_in_t mix2[8] = {s, hi, s, hi, s, hi, s, s};
+    power_init(&P, TABLE, 0u, false, 50u);
+    assert_true(power_boot(&P, mix2, 8u, POWER_PCT_NONE, T0));
+    assert_int_equal(power_filtered_mv(&P), 14301u);
 }
 
 /* Discrete model: the n-th sample after the step at the tau = 10 s, 10 ms rate. */
