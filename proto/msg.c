@@ -596,3 +596,9 @@ bool msg_anchor_report_decode(const uint8_t *data, size_t n, msg_anchor_report_t
     }
     return done_exact(&r);
 }
+
+bool msg_anchor_report_valid(const uint8_t *data, size_t n)
+{
+    return data != NULL && n >= 1u && (data[0] & 0x0Fu) != 0u &&
+           n == 1u + 12u * (size_t)(data[0] & 0x0Fu);
+}

@@ -36,8 +36,7 @@ sb_err_t bq_post(bq_t *q, uint8_t code, const uint8_t *data, size_t n, uint32_t 
         return SB_ERR_RANGE;
     }
     if (code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
-        msg_anchor_report_t rep;
-        if (data == NULL || n > sizeof(q->anchor) || !msg_anchor_report_decode(data, n, &rep)) {
+        if (data == NULL || n > sizeof(q->anchor) || !msg_anchor_report_valid(data, n)) {
             return SB_ERR_LENGTH;
         }
         memcpy(q->anchor, data, n);

@@ -238,7 +238,9 @@ static void ans_exact(uint8_t sel, const uint8_t *b, size_t n)
 static void anchor(const uint8_t *b, size_t n)
 {
     msg_anchor_report_t m;
-    if (!msg_anchor_report_decode(b, n, &m)) {
+    bool ok = msg_anchor_report_decode(b, n, &m);
+    FZ_CHECK(msg_anchor_report_valid(b, n) == ok);
+    if (!ok) {
         FZ_CHECK(!(n >= 1u && (b[0] & 0x0Fu) != 0u && n == 1u + 12u * (b[0] & 0x0Fu)));
         return;
     }

@@ -297,5 +297,8 @@ bool msg_poll_ans_decode(const uint8_t *body, size_t n, msg_poll_ans_t *m);
 bool msg_health_ans_decode(const uint8_t *body, size_t n, msg_health_ans_t *m);
 bool msg_error_ans_decode(const uint8_t *body, size_t n, msg_error_ans_t *m);
 bool msg_anchor_report_decode(const uint8_t *data, size_t n, msg_anchor_report_t *m);
+/* True exactly when msg_anchor_report_decode would accept data/n: a Flag
+ * with 1..15 anchors and 12 bytes per anchor, nothing more. */
+bool msg_anchor_report_valid(const uint8_t *data, size_t n);
 
 #endif
