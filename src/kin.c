@@ -58,15 +58,15 @@ void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
     *w_rad_s_q16 = sat_s32(num >= 0 ? q : -q);
 }
 
-static int64_t clamp_s64(int64_t x, int64_t limit)
+/* x clamped to [-limit, limit], limit >= 0; a limit of 2^31 or more leaves
+ * every s32 unchanged. */
+static int32_t clamp_sym(int32_t x, int64_t limit)
 {
-    if (x > limit) {
-        return limit;
+    if (limit > INT32_MAX) {
+        return x;
     }
-    if (x < -limit) {
-        return -limit;
-    }
-    return x;
+    int32_t l = (int32_t)limit;
+    return x > l ? l : (x < -l ? -l : x);
 }
 
 void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16)
@@ -76,20 +76,9 @@ void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad
     /* w * 65536 / 1000 == w * 8192 / 125, split so that only 32-bit
      * divisions by a constant remain (no 64-bit division on the hot path). */
     uint32_t w = (uint32_t)lim->w_max_mrad_s;
-    if (lim->v_max_mm_s < 32768 && w < 262144u) {
-        /* Every configurable limit: both bounds fit 31 bits, 32-bit clamp. */
-        int32_t v_lim = lim->v_max_mm_s * 65536;
-        int32_t w_lim = (int32_t)((w * 8192u) / 125u);
-        int32_t v = *v_mm_s_q16;
-        int32_t r = *w_rad_s_q16;
-        *v_mm_s_q16 = v > v_lim ? v_lim : (v < -v_lim ? -v_lim : v);
-        *w_rad_s_q16 = r > w_lim ? w_lim : (r < -w_lim ? -w_lim : r);
-        return;
-    }
-    int64_t v_lim = (int64_t)lim->v_max_mm_s * 65536;
     int64_t w_lim = (int64_t)(w / 125u) * 8192 + (int64_t)(((w % 125u) * 8192u) / 125u);
-    *v_mm_s_q16 = sat_s32(clamp_s64(*v_mm_s_q16, v_lim));
-    *w_rad_s_q16 = sat_s32(clamp_s64(*w_rad_s_q16, w_lim));
+    *v_mm_s_q16 = clamp_sym(*v_mm_s_q16, (int64_t)lim->v_max_mm_s * 65536);
+    *w_rad_s_q16 = clamp_sym(*w_rad_s_q16, w_lim);
 }
 
 void kin_clamp_wheels(int32_t wheel_max_mm_s, int32_t wheel_mm_s_q16[2])

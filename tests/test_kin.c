@@ -394,7 +394,35 @@ static void test_kin_divisions_match_native(void **state)
         int32_t e2 = rate <= 0 || dt == 0u ? 0 : (s2 < 1 ? 1 : ref_sat(s2));
         assert_int_equal(kin_step_mm_s_q16(rate, dt), e1);
         assert_int_equal(kin_step_rad_s_q16(rate, dt), e2);
+
+        /* body clamp: |v| <= v_max * 2^16, |w| <= floor(w_max * 2^16 / 1000) */
+        kin_limits_t bl = defaults();
+        bl.v_max_mm_s = (int32_t)((uint32_t)lcg64() >> (1u + lcg64() % 31u));
+        bl.w_max_mrad_s = (int32_t)((uint32_t)lcg64() >> (1u + lcg64() % 31u));
+        int32_t bv = wh[0];
+        int32_t bw = wh[1];
+        kin_clamp_body(&bl, &bv, &bw);
+        int64_t vl = (int64_t)bl.v_max_mm_s * 65536;
+        int64_t wl = ((int64_t)bl.w_max_mrad_s * 65536) / 1000;
+        assert_int_equal(bv, wh[0] > vl ? vl : (wh[0] < -vl ? -vl : wh[0]));
+        assert_int_equal(bw, wh[1] > wl ? wl : (wh[1] < -wl ? -wl : wh[1]));
     }
+    /* the edges: a limit of exactly 2^31 - 1 clamps INT32_MIN, 2^31 does not */
+    kin_limits_t big = defaults();
+    big.v_max_mm_s = 32768; /* 2^31 */
+    big.w_max_mrad_s = INT32_MAX;
+    int32_t v = INT32_MIN;
+    int32_t w = INT32_MIN;
+    kin_clamp_body(&big, &v, &w);
+    assert_int_equal(v, INT32_MIN);
+    assert_int_equal(w, INT32_MIN);
+    big.v_max_mm_s = 32767;
+    big.w_max_mrad_s = 32767; /* floor(32767 * 65536 / 1000) = 2147418 */
+    v = INT32_MIN;
+    w = INT32_MAX;
+    kin_clamp_body(&big, &v, &w);
+    assert_int_equal(v, -(32767 * 65536));
+    assert_int_equal(w, 2147418);
 }
 
 int main(void)
