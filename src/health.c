@@ -1,7 +1,20 @@
 /* SPDX-License-Identifier: MIT */
 #include "slambase/health.h"
 
+#include <stddef.h>
 #include <string.h>
+
+/* The texts as one block of char arrays, a row holding its offset: half
+ * the size of a pointer per row, and still generated from the one list. */
+#define CAT_TEXT(name, comp, kind, lvl, latched, inst, text) char name[sizeof(text)];
+typedef struct {
+    HEALTH_CATALOGUE(CAT_TEXT)
+} cat_texts_t;
+#undef CAT_TEXT
+#define CAT_TEXT(name, comp, kind, lvl, latched, inst, text) text,
+static const cat_texts_t k_cat_texts = {HEALTH_CATALOGUE(CAT_TEXT)};
+#undef CAT_TEXT
+SB_STATIC_ASSERT(sizeof(cat_texts_t) <= UINT16_MAX, "text offsets fit a u16");
 
 typedef struct {
     uint8_t component;
@@ -9,10 +22,11 @@ typedef struct {
     uint8_t level;
     bool latched;
     uint8_t instances;
-    const char *text;
+    uint16_t text_at; /* offset in k_cat_texts */
 } cat_row_t;
 
-#define CAT_ROW(name, comp, kind, lvl, latched, inst, text) {comp, kind, lvl, latched, inst, text},
+#define CAT_ROW(name, comp, kind, lvl, latched, inst, text) \
+    {comp, kind, lvl, latched, inst, (uint16_t)offsetof(cat_texts_t, name)},
 static const cat_row_t k_cat[HEALTH_CATALOGUE_COUNT] = {HEALTH_CATALOGUE(CAT_ROW)};
 #undef CAT_ROW
 
@@ -317,7 +331,7 @@ void health_message(health_cond_id_t cat, uint8_t instance, char out[MSG_HEALTH_
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return;
     }
-    const char *t = k_cat[cat].text;
+    const char *t = (const char *)&k_cat_texts + k_cat[cat].text_at;
     size_t o = 0;
     for (size_t i = 0; t[i] != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; i++) {
         if (t[i] == '*') {

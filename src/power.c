@@ -64,21 +64,8 @@ uint8_t power_pct_from_mv(const uint16_t table_mv[POWER_TABLE_POINTS], uint32_t 
 uint16_t power_voc_mv(uint16_t voltage_mv, int32_t current_ma, uint16_t r_int_mohm)
 {
     /* mA * mOhm = uV; divide (never shift) a signed value, rounding half away.
-     * Up to +-32767 mA the product fits 32 bits (32767 * 65535 + 500 < 2^31):
-     * the same arithmetic without a 64-bit division on the tick path. */
-    if (current_ma >= -32767 && current_ma <= 32767) {
-        int32_t drop32_uv = current_ma * (int32_t)r_int_mohm;
-        int32_t drop32_mv = (drop32_uv >= 0) ? (drop32_uv + 500) / 1000 : (drop32_uv - 500) / 1000;
-        int32_t voc32 = (int32_t)voltage_mv + drop32_mv;
-        if (voc32 < 0) {
-            voc32 = 0;
-        }
-        if (voc32 > (int32_t)UINT16_MAX) {
-            voc32 = (int32_t)UINT16_MAX;
-        }
-        return (uint16_t)voc32;
-    }
-    /* |drop| < 2^47 uV: a 64 by 32-bit division; a quotient of 2^32 mV or
+     * |drop| < 2^47 uV: a 64 by 32-bit division (one UDIV while the product
+     * fits 32 bits, as it does up to +-32767 mA); a quotient of 2^32 mV or
      * more saturates, which the clamp below turns into the same result. */
     int64_t drop_uv = (int64_t)current_ma * (int64_t)r_int_mohm;
     uint64_t mag_uv = (drop_uv >= 0 ? (uint64_t)drop_uv : 0u - (uint64_t)drop_uv) + 500u;
