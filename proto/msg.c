@@ -42,6 +42,16 @@ uint8_t msg_sub_min_args(uint8_t sub)
     return s != NULL ? s->min_args : 0u;
 }
 
+bool msg_sub_lookup(uint8_t sub, uint8_t *min_args)
+{
+    const sub_info_t *s = sub_find(sub);
+    if (s == NULL) {
+        return false;
+    }
+    *min_args = s->min_args;
+    return true;
+}
+
 bool msg_sub_feeds_watchdog(uint8_t sub)
 {
     const sub_info_t *s = sub_find(sub);

@@ -242,11 +242,12 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         do_setv(a, args, nargs, now_ms);
         return;
     }
-    if (!msg_sub_known(sub)) {
+    uint8_t min_args = 0;
+    if (!msg_sub_lookup(sub, &min_args)) {
         send_error(a, FRAME_ERR_NOT_SUPPORT); /* includes 0xA0 (§9.15) */
         return;
     }
-    if (nargs < msg_sub_min_args(sub)) {
+    if (nargs < min_args) {
         send_error(a, FRAME_ERR_BAD_CMD); /* no side effect (§8.3) */
         return;
     }

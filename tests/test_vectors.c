@@ -138,6 +138,10 @@ static void check_request_fields(const vec_row_t *r, const frame_t *f)
     const char *name = vec_field(r, "sub_name", buf, sizeof(buf));
     if (name != NULL && strcmp(name, "unknown") != 0) {
         assert_string_equal(msg_sub_name((uint8_t)sub), name);
+        uint8_t min_args = 0;
+        bool found = msg_sub_lookup((uint8_t)sub, &min_args);
+        assert_int_equal(found, msg_sub_known((uint8_t)sub));
+        assert_int_equal(min_args, msg_sub_min_args((uint8_t)sub));
     }
     long long v = 0;
     switch ((uint8_t)sub) {
@@ -719,9 +723,42 @@ static void test_every_row_handled(void **state)
     }
 }
 
+/* protocol.md §11 table: codes and minimum argument lengths, by hand. */
+static void test_sub_lookup_table(void **state)
+{
+    (void)state;
+    static const uint8_t known[][2] = {{0x10u, 1u}, {0x20u, 0u}, {0x21u, 0u}, {0x34u, 1u},
+                                       {0x40u, 16u}, {0x41u, 12u}, {0x5Fu, 0u}, {0x90u, 1u}};
+    for (size_t i = 0; i < sizeof(known) / sizeof(known[0]); i++) {
+        uint8_t min_args = 0xEEu;
+        assert_true(msg_sub_lookup(known[i][0], &min_args));
+        assert_int_equal(min_args, known[i][1]);
+    }
+    static const uint8_t unknown[] = {0x00u, 0x11u, 0x42u, 0xA0u, 0xFFu};
+    for (size_t i = 0; i < sizeof(unknown); i++) {
+        uint8_t min_args = 0xEEu;
+        assert_false(msg_sub_lookup(unknown[i], &min_args));
+        assert_int_equal(min_args, 0xEEu);
+    }
+    /* names stay with the codes after the tables were split */
+    assert_string_equal(msg_sub_name(0x41u), "SET_V_AND_GET_DEADRECKON");
+    assert_string_equal(msg_sub_name(0xA0u), "USER_DEFINED_MESSAGE");
+    assert_null(msg_sub_name(0x42u));
+    assert_string_equal(msg_basecmd_name(0xB0u), "GET_AUXILIARY_ANCHOR");
+    assert_true(msg_basecmd_known(0xAFu));
+    assert_false(msg_basecmd_known(0xA5u));
+    uint8_t code = 0;
+    assert_true(msg_basecmd_from_name("GO_HOME", &code));
+    assert_int_equal(code, 0xA4u);
+    assert_true(msg_event_from_name("END_VACUUM", &code));
+    assert_int_equal(code, 0x83u);
+    assert_false(msg_event_from_name("GO_HOME", &code));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sub_lookup_table),
         cmocka_unit_test(test_LK_3_core_to_base_rows_decode),
         cmocka_unit_test(test_LK_3_base_to_core_rows_encode_byte_exact),
         cmocka_unit_test(test_LK_3_expect_rows_through_firmware),

@@ -443,6 +443,10 @@ static void tables(const uint8_t *b, size_t n)
         if (!msg_sub_known(c)) {
             FZ_CHECK(msg_sub_min_args(c) == 0u && !msg_sub_feeds_watchdog(c));
         }
+        uint8_t min_args = 0xEEu;
+        bool found = msg_sub_lookup(c, &min_args);
+        FZ_CHECK(found == msg_sub_known(c));
+        FZ_CHECK(found ? min_args == msg_sub_min_args(c) : min_args == 0xEEu);
         FZ_CHECK(msg_sub_feeds_watchdog(c) == (c == 0x40u || c == 0x41u));
         const char *e = msg_event_name(c);
         if (e != NULL) {

@@ -81,6 +81,8 @@ typedef enum { MSG_BASECMD_LIST(MSG_BASECMD_ENUM) MSG_BASECMD_RESERVED = 0xFFu }
 /* Table look-ups. Return false / NULL for unknown codes. */
 bool msg_sub_known(uint8_t sub);
 uint8_t msg_sub_min_args(uint8_t sub);
+/* One search for both: false when sub is unknown, else *min_args set. */
+bool msg_sub_lookup(uint8_t sub, uint8_t *min_args);
 bool msg_sub_feeds_watchdog(uint8_t sub);
 const char *msg_sub_name(uint8_t sub);
 const char *msg_event_name(uint8_t code);
