@@ -238,7 +238,9 @@ static void ans_exact(uint8_t sel, const uint8_t *b, size_t n)
 static void anchor(const uint8_t *b, size_t n)
 {
     msg_anchor_report_t m;
-    if (!msg_anchor_report_decode(b, n, &m)) {
+    bool ok = msg_anchor_report_decode(b, n, &m);
+    FZ_CHECK(msg_anchor_report_valid(b, n) == ok);
+    if (!ok) {
         FZ_CHECK(!(n >= 1u && (b[0] & 0x0Fu) != 0u && n == 1u + 12u * (b[0] & 0x0Fu)));
         return;
     }
@@ -441,6 +443,10 @@ static void tables(const uint8_t *b, size_t n)
         if (!msg_sub_known(c)) {
             FZ_CHECK(msg_sub_min_args(c) == 0u && !msg_sub_feeds_watchdog(c));
         }
+        uint8_t min_args = 0xEEu;
+        bool found = msg_sub_lookup(c, &min_args);
+        FZ_CHECK(found == msg_sub_known(c));
+        FZ_CHECK(found ? min_args == msg_sub_min_args(c) : min_args == 0xEEu);
         FZ_CHECK(msg_sub_feeds_watchdog(c) == (c == 0x40u || c == 0x41u));
         const char *e = msg_event_name(c);
         if (e != NULL) {
