@@ -52,10 +52,15 @@ uint8_t frame_xor(const uint8_t *p, size_t n)
     return xor_run(p, n, 0u);
 }
 
-void frame_rx_init(frame_rx_t *rx, uint32_t byte_timeout_ms)
+void frame_rx_init(frame_rx_t *rx, uint8_t *buf, size_t cap, uint32_t byte_timeout_ms)
 {
-    SB_ASSERT(rx != NULL);
+    SB_ASSERT(rx != NULL && buf != NULL);
+    SB_ASSERT(cap >= FRAME_RX_STORAGE_MIN && cap <= UINT16_MAX);
     memset(rx, 0, sizeof(*rx));
+    rx->buf = buf;
+    rx->cap = (uint16_t)cap;
+    rx->frame_max = (uint16_t)SB_MIN(cap / 2u, (size_t)FRAME_MAX_SIZE);
+    rx->len_max = (uint16_t)(rx->frame_max - 4u);
     rx->byte_timeout_ms = byte_timeout_ms;
 }
 
@@ -145,14 +150,15 @@ static SB_HOT_INLINE void accept(frame_rx_t *rx, uint16_t cand, uint16_t total)
     }
 }
 
-/* LEN of a candidate whose header is buffered at c, or 0 when invalid (R2). */
-static SB_HOT_INLINE uint16_t cand_len(const uint8_t *c)
+/* LEN of a candidate whose header is buffered at c, or 0 when invalid (R2):
+ * above len_max, the link's limit (FRAME_LONG_LEN_MAX with full storage). */
+static SB_HOT_INLINE uint16_t cand_len(const uint8_t *c, uint16_t len_max)
 {
+    uint16_t len = c[1];
     if (c[0] == FRAME_FLAG_LONG) {
-        uint16_t len = (uint16_t)(c[1] | ((uint16_t)c[2] << 8));
-        return len <= FRAME_LONG_LEN_MAX ? len : 0u;
+        len = (uint16_t)(len | ((uint16_t)c[2] << 8));
     }
-    return c[1];
+    return len <= len_max ? len : 0u;
 }
 
 /* The state machine of §4.2 over buf[pos, lim): HUNT, LENGTH, BODY, CHECK
@@ -198,7 +204,7 @@ static void scan(frame_rx_t *rx, uint16_t lim)
                 rx->slot_count < FRAME_RX_SLOTS && (uint16_t)(lim - pos) >= 4u) {
                 /* Fast path, same outcome as byte by byte: a whole frame
                  * with a valid LEN is buffered and a slot is free. */
-                uint16_t len = cand_len(&b[pos]);
+                uint16_t len = cand_len(&b[pos], rx->len_max);
                 uint16_t t = (uint16_t)(len + (f == FRAME_FLAG_LONG ? 4u : 3u));
                 if (len != 0u && t <= (uint16_t)(lim - pos) && t <= budget) {
                     budget -= t;
@@ -238,7 +244,7 @@ static void scan(frame_rx_t *rx, uint16_t lim)
             if ((uint16_t)(pos - cand) < hdr) {
                 continue;
             }
-            uint16_t len = cand_len(&b[cand]);
+            uint16_t len = cand_len(&b[cand], rx->len_max);
             if (len == 0u) {
                 /* R2 */
                 stat_inc(&rx->stats.size_overflows);
@@ -338,10 +344,10 @@ static SB_HOT_INLINE void took_input(frame_rx_t *rx, uint32_t now_ms)
 /* Room for at least want bytes if the storage can give it. */
 static SB_HOT_INLINE size_t room_for(frame_rx_t *rx, size_t want)
 {
-    size_t room = sizeof(rx->buf) - rx->end;
+    size_t room = (size_t)(rx->cap - rx->end);
     if (room < want && held_from(rx) != 0u && !rx->external) {
         compact(rx);
-        room = sizeof(rx->buf) - rx->end;
+        room = (size_t)(rx->cap - rx->end);
     }
     return room;
 }
@@ -381,9 +387,11 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
     return k;
 }
 
-void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
+/* The Core link's input every pass: inlined into its caller (with LTO,
+ * into each of them) so the hot path pays no call. */
+SB_HOT_INLINE void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
 {
-    SB_ASSERT(n <= sizeof(rx->buf) - rx->end);
+    SB_ASSERT(n <= (size_t)(rx->cap - rx->end));
     /* The gap check and any re-examination see the storage without the new
      * bytes (R4: the byte that ends a gap is processed afterwards). */
     before_input(rx, now_ms);

@@ -199,7 +199,7 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
     core_init(&a->core, &chosen, serial, enc, hal_watchdog_caused_reset(), now);
     frame_rx_external(&a->core.rx);
-    hal_uart_rx_attach(HAL_UART_CORE, a->core.rx.buf, sizeof(a->core.rx.buf));
+    hal_uart_rx_attach(HAL_UART_CORE, a->core.rx.buf, a->core.rx.cap);
     /* PW-2: >= 8 valid battery samples before the UART is served. */
     power_in_t samples[8];
     for (unsigned i = 0; i < 8u; i++) {
@@ -220,23 +220,33 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     service_init(&a->svc, &a->core.cfg, commit_hook, a);
     a->svc.config_defaults = a->on_defaults;
     a->svc.config_seq = a->seq;
-    frame_rx_init(&a->svc_rx, chosen.byte_timeout_ms);
+    frame_rx_init(&a->svc_rx, a->svc_rx_buf, sizeof(a->svc_rx_buf), chosen.byte_timeout_ms);
+    frame_rx_external(&a->svc_rx);
     /* MS-3: wheels held at zero from the start. */
     write_outputs(a);
 }
 
-/* The service link: same framing, own command set, one request per pass. */
+/* The service link: same framing, own command set, one request per pass.
+ * The driver's bytes are read straight into the deframer's small storage
+ * (external mode: frames parsed where they land); when it is full they
+ * wait in the driver (back-pressure). */
 static void service_step(app_t *a, uint32_t now)
 {
-    if (a->svc_off >= a->svc_len) {
-        a->svc_off = 0;
-        a->svc_len = (uint8_t)hal_uart_read(HAL_UART_SERVICE, a->svc_pend, sizeof(a->svc_pend));
+    frame_rx_t *rx = &a->svc_rx;
+    if (rx->end != 0u) { /* (an idle link holds nothing: skipped) */
+        size_t from = frame_rx_compactable(rx);
+        if (from != 0u) {
+            memmove(rx->buf, &rx->buf[from], (size_t)(rx->end - from));
+            frame_rx_shifted(rx, from);
+        }
     }
-    if (a->svc_off < a->svc_len) {
-        a->svc_off = (uint8_t)(a->svc_off + frame_rx_feed(&a->svc_rx, &a->svc_pend[a->svc_off],
-                                                          (size_t)(a->svc_len - a->svc_off), now));
+    /* (room 0: the driver keeps its bytes) */
+    size_t n = hal_uart_read(HAL_UART_SERVICE, &rx->buf[rx->end], (size_t)(rx->cap - rx->end));
+    if (n != 0u) {
+        frame_rx_commit(rx, n, now);
+    } else {
+        frame_rx_poll(rx, now); /* an idle link costs next to nothing */
     }
-    frame_rx_poll(&a->svc_rx, now);
     const frame_t *f = frame_rx_peek(&a->svc_rx);
     /* One answer at a time (request/response): a single frame buffer
      * instead of a queue. The next request waits until it is sent. */

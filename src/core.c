@@ -22,7 +22,7 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     memset(c, 0, sizeof(*c));
     c->cfg = *cfg;
     memcpy(c->serial, serial, sizeof(c->serial));
-    frame_rx_init(&c->rx, cfg->byte_timeout_ms);
+    frame_rx_init(&c->rx, c->rx_buf, sizeof(c->rx_buf), cfg->byte_timeout_ms);
     health_init(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
     bq_init(&c->bq, cfg->basecmd_expiry_ms);
     kin_limits_t lim = {cfg->v_max_mm_s,       cfg->w_max_mrad_s,  cfg->wheel_max_mm_s,

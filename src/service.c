@@ -204,18 +204,25 @@ static size_t do_identity(const service_t *sv, const core_t *c, uint8_t *out, si
         m++;
     }
     b[19] = (uint8_t)m;
-    memcpy(&b[20u + m], k_fw, sizeof(k_fw) - 1u);
-    return frame_finish_answer(out, cap, FRAME_CMD_ANS, 20u + m + sizeof(k_fw) - 1u);
+    /* the version text to the end of the body, cut at SVC_PAYLOAD_MAX */
+    size_t fw = SB_MIN(sizeof(k_fw) - 1u, SVC_PAYLOAD_MAX - 20u - m);
+    memcpy(&b[20u + m], k_fw, fw);
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS, 20u + m + fw);
 }
 
 size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,
                       uint32_t now_ms)
 {
-    if (cap < FRAME_MAX_SIZE) {
+    if (cap < SVC_FRAME_MAX) {
         return 0;
     }
     const uint8_t *pl = frame_payload(f);
     size_t n = frame_payload_len(f);
+    if (n > SVC_PAYLOAD_MAX) {
+        /* Beyond the link's bound (the receiver of the service link refuses
+         * such a LEN already, R2): the same error answer. */
+        return frame_encode_error(out, cap, FRAME_ERR_SIZE_OVERFLOW);
+    }
     config_view_t view = config_view_staged(&sv->staging);
     switch (f->cmd) {
     case FRAME_CMD_ANS:
@@ -267,7 +274,7 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         }
         return frame_finish_answer(out, cap, FRAME_CMD_ANS,
                                    service_diag_item(c, arg_u16(pl, n), &out[4],
-                                                     FRAME_ANS_BODY_MAX));
+                                                     SVC_PAYLOAD_MAX));
     case SVC_CMD_RESTART:
         sv->restart_requested = true;
         return ans_empty(out, cap);

@@ -772,26 +772,49 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     idx[1] = 0x0F;
     n = svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
     assert_int_equal(n, 5u);
-    /* the blob in two pieces: set 300 bytes, append 10, read back with an offset */
-    static uint8_t set[4u + 300u];
+    /* the blob in pieces of SVC_CHUNK_MAX (the frame bound of the link):
+     * set 120 bytes, append 120, 60, then 10; read back with offsets */
+    static uint8_t blob[310];
+    memcpy(blob, settings_default_blob, 270u);
+    memset(&blob[270], 0x60, 30u); /* bytes after the tree make it malformed */
+    memcpy(&blob[300], settings_default_blob, 10u);
+    static const size_t piece[] = {SVC_CHUNK_MAX, SVC_CHUNK_MAX, 60u, 10u};
+    static uint8_t set[4u + SVC_CHUNK_MAX];
     set[0] = 110;
+    set[1] = 0;
     set[2] = 0;
-    set[3] = 0;
-    memcpy(&set[4], settings_default_blob, 270u);
-    memset(&set[4 + 270], 0x60, 30u);
-    /* a valid tree: the default blob is one object; bytes after it make it malformed */
-    n = svc(SVC_CMD_CONFIG_SET, set, 4u + 300u, a, sizeof(a));
-    assert_int_equal(a[3], FRAME_CMD_ANS);
-    set[3] = SVC_SET_APPEND;
-    n = svc(SVC_CMD_CONFIG_SET, set, 4u + 10u, a, sizeof(a));
-    assert_int_equal(a[3], FRAME_CMD_ANS);
+    size_t off = 0;
+    for (size_t i = 0; i < SB_ARRAY_LEN(piece); i++) {
+        set[3] = i == 0u ? 0u : SVC_SET_APPEND;
+        memcpy(&set[4], &blob[off], piece[i]);
+        n = svc(SVC_CMD_CONFIG_SET, set, 4u + piece[i], a, sizeof(a));
+        assert_int_equal(n, 5u);
+        assert_int_equal(a[3], FRAME_CMD_ANS);
+        off += piece[i];
+    }
+    assert_int_equal(off, sizeof(blob));
     uint8_t get[5] = {110, 0, 0, 0x2C, 0x01}; /* offset 300 */
     n = svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), 310);
     assert_int_equal(n, 5u + 2u + 10u);
     assert_memory_equal(&a[6], settings_default_blob, 10u);
-    n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a)); /* from 0: one chunk of 400 max */
-    assert_int_equal(n, 5u + 2u + 310u);
+    n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a)); /* from 0: one chunk of 120 max */
+    assert_int_equal(n, 5u + 2u + SVC_CHUNK_MAX);
+    assert_true(n <= SVC_FRAME_MAX);
+    /* the whole blob back, chunk by chunk: the bytes that were sent */
+    static uint8_t back[310];
+    for (off = 0; off < sizeof(back);) {
+        get[3] = (uint8_t)(off & 0xFFu);
+        get[4] = (uint8_t)(off >> 8);
+        n = svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
+        assert_int_equal(a[3], FRAME_CMD_ANS);
+        assert_int_equal(a[4] | (a[5] << 8), 310);
+        size_t k = n - 7u;
+        assert_true(k > 0u && k <= SVC_CHUNK_MAX && off + k <= sizeof(back));
+        memcpy(&back[off], &a[6], k);
+        off += k;
+    }
+    assert_memory_equal(back, blob, sizeof(blob));
     /* COMMIT validates the staged view: this blob is no well-formed tree */
     n = svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
@@ -851,6 +874,59 @@ static void test_CF_2_load_prefers_valid_then_newest_salvage(void **state)
     assert_int_equal(g_out.s.track_mm, 236u);
 }
 
+/* The service link takes frames of up to SVC_FRAME_MAX bytes: a request
+ * announcing more gets the link error answer SIZE_OVERFLOW (R2) once the
+ * line is quiet, nothing of it is applied, and the link goes on. */
+static void test_CF_4_service_oversize_request_error_answer(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    boot_from_nvm();
+    uint8_t a[600];
+    /* the largest request: 128 payload bytes (a SET of 124 bytes to the blob) */
+    static uint8_t set[4u + 125u];
+    set[0] = 110;
+    memset(&set[4], 0x11, 125u);
+    size_t n = svc(SVC_CMD_CONFIG_SET, set, SVC_PAYLOAD_MAX, a, sizeof(a));
+    assert_int_equal(n, 5u);
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    /* one byte more: no answer of the command, the error after T_byte */
+    uint8_t req[200];
+    size_t len = frame_encode(req, sizeof(req), true, SVC_CMD_CONFIG_SET, set,
+                              SVC_PAYLOAD_MAX + 1u);
+    assert_int_equal(len, SVC_FRAME_MAX + 1u);
+    hal_stub_svc_inject(req, len);
+    fw_run(5u);
+    assert_int_equal(hal_stub_svc_drain(a, sizeof(a)), 0u);
+    fw_run(30u);
+    static const uint8_t err_0020[] = {0x50, 0x03, 0x00, 0x03, 0x20, 0x00, 0x70};
+    n = hal_stub_svc_drain(a, sizeof(a));
+    assert_int_equal(n, sizeof(err_0020));
+    assert_memory_equal(a, err_0020, n);
+    fw_run(100u);
+    assert_int_equal(hal_stub_svc_drain(a, sizeof(a)), 0u); /* exactly one */
+    assert_int_equal(g_fw.svc_rx.stats.size_overflows, 1u);
+    /* the staged blob is still the one of the largest request */
+    uint8_t get[3] = {110, 0, 0};
+    n = svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
+    assert_int_equal(a[4] | (a[5] << 8), SVC_PAYLOAD_MAX - 4u);
+    assert_int_equal(a[6], 0x11);
+    /* a short frame beyond the bound too */
+    len = frame_encode(req, sizeof(req), false, SVC_CMD_ECHO, set, SVC_PAYLOAD_MAX + 1u);
+    hal_stub_svc_inject(req, len);
+    fw_run(40u);
+    n = hal_stub_svc_drain(a, sizeof(a));
+    assert_int_equal(n, sizeof(err_0020));
+    assert_memory_equal(a, err_0020, n);
+    /* the largest ECHO comes back whole */
+    len = frame_encode(req, sizeof(req), true, SVC_CMD_ECHO, set, SVC_PAYLOAD_MAX);
+    hal_stub_svc_inject(req, len);
+    fw_run(5u);
+    n = hal_stub_svc_drain(a, sizeof(a));
+    assert_int_equal(n, len);
+    assert_memory_equal(a, req, len);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -877,6 +953,7 @@ int main(void)
         cmocka_unit_test(test_CF_4_commit_never_writes_the_running_slot),
         cmocka_unit_test(test_CF_4_stub_streaming_write),
         cmocka_unit_test(test_CF_4_service_binary_list_get_set),
+        cmocka_unit_test(test_CF_4_service_oversize_request_error_answer),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -281,7 +281,8 @@ static void test_deframer_limits_and_counters(void **state)
 {
     (void)state;
     static frame_rx_t rx;
-    frame_rx_init(&rx, 20u);
+    static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
     /* Short frame with LEN 255 (largest) is accepted. */
     uint8_t f[260];
     size_t n = frame_encode(f, sizeof(f), false, 0x01, (const uint8_t[254]){0}, 254u);
@@ -306,7 +307,8 @@ static void test_deframer_backpressure_when_slots_full(void **state)
 {
     (void)state;
     static frame_rx_t rx;
-    frame_rx_init(&rx, 20u);
+    static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
     uint8_t three[18];
     memcpy(three, E1, 6u);
     memcpy(&three[6], E1, 6u);
@@ -331,7 +333,8 @@ static void test_deframer_time_wrap(void **state)
 {
     (void)state;
     static frame_rx_t rx;
-    frame_rx_init(&rx, 20u);
+    static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
     /* Bytes straddling the u32 ms wrap (TM-2): 10 ms apart is no gap. */
     assert_int_equal(frame_rx_feed(&rx, E1, 3u, 0xFFFFFFFBu), 3u);
     frame_rx_poll(&rx, 0x00000005u);
@@ -354,7 +357,8 @@ static void test_inplace_compaction_in_the_middle_of_a_frame(void **state)
 {
     (void)state;
     static frame_rx_t rx;
-    frame_rx_init(&rx, 20u);
+    static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
     frame_rx_external(&rx);
     /* 700 bytes of garbage (R1), then the first half of a long frame */
     static uint8_t junk[700];
@@ -398,7 +402,8 @@ static void test_inplace_backpressure_keeps_held_frames(void **state)
 {
     (void)state;
     static frame_rx_t rx;
-    frame_rx_init(&rx, 20u);
+    static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
     frame_rx_external(&rx);
     uint8_t a[513], b[513], c[100];
     static const uint8_t zeros[508];
@@ -453,7 +458,8 @@ static void test_feed_room_backpressure(void **state)
 {
     (void)state;
     static frame_rx_t rx;
-    frame_rx_init(&rx, 20u);
+    static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
     uint8_t big[513];
     static const uint8_t zeros[508];
     assert_int_equal(frame_encode(big, sizeof(big), true, 0x01, zeros, 508u), 513u);
@@ -469,6 +475,102 @@ static void test_feed_room_backpressure(void **state)
     assert_null(frame_rx_peek(&rx));
     assert_int_equal(rx.stats.frames_accepted, 3u);
     assert_int_equal(rx.stats.truncations, 0u);
+}
+
+/* A small storage (a link with a bounded frame size, e.g. the service
+ * link): frames up to cap / 2 bytes are taken; a larger LEN is R2
+ * (SIZE_OVERFLOW, reported once the line is quiet) and the bytes after the
+ * FLAG are examined again, so the next frame is found. */
+static void test_small_storage_oversize_is_size_overflow(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    static uint8_t rx_buf[40];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
+    assert_int_equal(rx.frame_max, 20u);
+    static const uint8_t pl[32] = {0};
+    uint8_t f[40];
+    /* largest: LEN 16, long (20 bytes) and short (19 bytes) */
+    size_t n = frame_encode(f, sizeof(f), true, 0x01, pl, 15u);
+    assert_int_equal(n, 20u);
+    assert_int_equal(frame_rx_feed(&rx, f, n, 0u), n);
+    assert_int_equal(frame_rx_peek(&rx)->len, 16u);
+    frame_rx_pop(&rx);
+    n = frame_encode(f, sizeof(f), false, 0x01, pl, 15u);
+    assert_int_equal(frame_rx_feed(&rx, f, n, 1u), n);
+    assert_int_equal(frame_rx_peek(&rx)->len, 16u);
+    frame_rx_pop(&rx);
+    /* one more byte: refused by LEN, whatever the form */
+    n = frame_encode(f, sizeof(f), true, 0x01, pl, 16u);
+    assert_int_equal(frame_rx_feed(&rx, f, n, 2u), n);
+    assert_null(frame_rx_peek(&rx));
+    n = frame_encode(f, sizeof(f), false, 0x01, pl, 16u);
+    assert_int_equal(frame_rx_feed(&rx, f, n, 3u), n);
+    assert_null(frame_rx_peek(&rx));
+    assert_int_equal(rx.stats.size_overflows, 2u);
+    assert_false(frame_rx_busy(&rx));
+    assert_int_equal(frame_rx_take_error(&rx, 10u), 0u); /* not before T_byte */
+    assert_int_equal(frame_rx_take_error(&rx, 30u), FRAME_ERR_SIZE_OVERFLOW);
+    /* the link goes on */
+    assert_int_equal(frame_rx_feed(&rx, E1, sizeof(E1), 40u), sizeof(E1));
+    assert_non_null(frame_rx_peek(&rx));
+    assert_memory_equal(frame_rx_peek(&rx)->raw, E1, sizeof(E1));
+}
+
+/* A small storage fed in pieces that do not line up with the frames: the
+ * held frames stay intact while the storage moves under them, and a full
+ * storage refuses bytes (the caller keeps them) instead of losing any. */
+static void test_small_storage_wrap_and_backpressure(void **state)
+{
+    (void)state;
+    static frame_rx_t rx;
+    static uint8_t rx_buf[48];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
+    /* 40 frames of 11..24 bytes back to back, payload = frame index */
+    static uint8_t stream[1200];
+    size_t len[40];
+    size_t total = 0;
+    for (unsigned i = 0; i < 40u; i++) {
+        uint8_t pl[24];
+        size_t k = 6u + (i * 5u) % 14u; /* long frames of 11..24 bytes */
+        memset(pl, (int)i, k);
+        len[i] = frame_encode(&stream[total], sizeof(stream) - total, true, 0x01, pl, k);
+        assert_true(len[i] >= 11u && len[i] <= 24u);
+        total += len[i];
+    }
+    size_t fed = 0;
+    unsigned got = 0;
+    unsigned refusals = 0;
+    uint32_t now = 0;
+    while (got < 40u) {
+        size_t piece = SB_MIN((size_t)7u, total - fed);
+        size_t k = frame_rx_feed(&rx, &stream[fed], piece, now);
+        if (k < piece) {
+            refusals++;
+        }
+        fed += k;
+        /* take a frame only every fourth pass: the slots fill up */
+        if ((now & 3u) == 3u || fed == total) {
+            const frame_t *f = frame_rx_peek(&rx);
+            if (f != NULL) {
+                assert_int_equal(f->raw_len, len[got]);
+                assert_int_equal(frame_payload(f)[0], got);
+                assert_int_equal(frame_payload(f)[frame_payload_len(f) - 1u], got);
+                assert_int_equal(frame_xor(f->raw, f->raw_len), 0u);
+                frame_rx_pop(&rx);
+                got++;
+            }
+        }
+        frame_rx_poll(&rx, now);
+        now++;
+        assert_true(now < 2000u);
+    }
+    assert_int_equal(fed, total);
+    assert_true(refusals > 0u); /* back-pressure was exercised */
+    assert_int_equal(rx.stats.frames_accepted, 40u);
+    assert_int_equal(rx.stats.frames_dropped, 0u);
+    assert_int_equal(rx.stats.truncations, 0u);
+    assert_int_equal(rx.stats.bytes_discarded, 0u);
 }
 
 /* Through the whole firmware: 1500 bytes of garbage then a request, in
@@ -548,6 +650,8 @@ int main(void)
         cmocka_unit_test(test_inplace_compaction_in_the_middle_of_a_frame),
         cmocka_unit_test(test_inplace_backpressure_keeps_held_frames),
         cmocka_unit_test(test_feed_room_backpressure),
+        cmocka_unit_test(test_small_storage_oversize_is_size_overflow),
+        cmocka_unit_test(test_small_storage_wrap_and_backpressure),
         cmocka_unit_test_setup(test_inplace_long_stream_then_request, boot),
         cmocka_unit_test(test_dr_answer_xor_matches_body),
         cmocka_unit_test(test_deframer_limits_and_counters),

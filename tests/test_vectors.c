@@ -68,7 +68,8 @@ static void keep_first(frame_t *first, const frame_t *f)
 static int deframe(const vec_row_t *r, frame_t *first, uint16_t *err)
 {
     static frame_rx_t rx;
-    frame_rx_init(&rx, 20u);
+    static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
+    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
     size_t off = 0;
     int frames = 0;
     uint32_t now = 1000u;

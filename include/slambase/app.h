@@ -8,7 +8,6 @@
 #include "slambase/core.h"
 #include "slambase/service.h"
 
-#define APP_RX_CHUNK 64u          /* bytes drained from the UART per pass */
 #define APP_WATCHDOG_MS 100u      /* MS-7 on an MCU */
 #define APP_CHECKIN_MAX_MS 30u    /* MS-7: tasks must have run within 30 ms */
 #define APP_INPUT_PERIOD_MS 5u    /* SI-1: safety inputs sampled at 200 Hz */
@@ -36,12 +35,10 @@ typedef struct {
     /* service link (CF-4): never the Core's UART */
     service_t svc;
     frame_rx_t svc_rx;
-    uint8_t svc_out[FRAME_MAX_SIZE]; /* the answer being sent */
+    uint8_t svc_rx_buf[SVC_RX_STORAGE]; /* frames of <= SVC_FRAME_MAX bytes */
+    uint8_t svc_out[SVC_FRAME_MAX]; /* the answer being sent */
     uint16_t svc_out_len;
     uint16_t svc_out_off;
-    uint8_t svc_pend[APP_RX_CHUNK];
-    uint8_t svc_off;
-    uint8_t svc_len;
 } app_t;
 
 /* True when no received Core-link byte waits to be examined (the loop may
@@ -49,6 +46,12 @@ typedef struct {
 static inline bool app_core_rx_drained(const app_t *a)
 {
     return !a->core.rx.rescan_pending;
+}
+
+/* True when no received service byte waits to be examined. */
+static inline bool app_svc_rx_drained(const app_t *a)
+{
+    return !a->svc_rx.rescan_pending;
 }
 
 #define APP_STOPPED_MM_S 5 /* CF-4: writes only below 5 mm/s measured */

@@ -50,6 +50,7 @@ typedef struct {
     uint32_t serial[3];
 
     frame_rx_t rx;             /* the answers go straight to the driver's queue */
+    uint8_t rx_buf[FRAME_RX_BUF_SIZE]; /* rx's storage: every frame of §4.1 (TM-4) */
     link_stats_t link;
     bool any_valid_frame;
     uint32_t last_valid_ms;

@@ -24,7 +24,16 @@
 #define SVC_CMD_POST_BASECMD 0x40u  /* u8 code [data] -> queued for POLL_BASE_CMD (BQ-1) */
 
 #define SVC_ERR_REJECTED 0x8002u /* with a reason code */
-#define SVC_CHUNK_MAX 400u
+/* Frame size bound of the service link (docs/service.md): requests and
+ * answers carry at most SVC_PAYLOAD_MAX bytes after CMD / status, so a
+ * frame is at most SVC_FRAME_MAX bytes (long form). The receiver refuses a
+ * larger LEN as SIZE_OVERFLOW (R2), reported with the link error answer. */
+#define SVC_PAYLOAD_MAX 128u
+#define SVC_FRAME_MAX (SVC_PAYLOAD_MAX + FRAME_ANS_OVERHEAD)
+#define SVC_RX_STORAGE FRAME_RX_STORAGE(SVC_FRAME_MAX)
+#define SVC_CHUNK_MAX 120u /* blob bytes per GET answer and per SET request */
+_Static_assert(SVC_CHUNK_MAX + 2u <= SVC_PAYLOAD_MAX, "GET answer: u16 total + chunk");
+_Static_assert(SVC_CHUNK_MAX + 4u <= SVC_PAYLOAD_MAX, "SET request: key, flags + chunk");
 #define SVC_SET_APPEND 0x01u /* CONFIG_SET flag: append the bytes to binconf.blob */
 
 /* Reasons of service-level refusals, after the config ones (config_why_t);
@@ -59,8 +68,8 @@ typedef struct {
 /* running must stay valid (the core's settings): the staging reads through it. */
 void service_init(service_t *sv, const settings_t *running, service_commit_fn commit, void *ctx);
 
-/* Handles one frame; writes the answer frame into out (cap >= 513) and
- * returns its size (0 = no answer, e.g. a looped-back answer). */
+/* Handles one frame; writes the answer frame into out (cap >= SVC_FRAME_MAX)
+ * and returns its size (0 = no answer, e.g. a looped-back answer). */
 size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, size_t cap,
                       uint32_t now_ms);
 

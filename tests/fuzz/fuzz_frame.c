@@ -22,6 +22,7 @@
 #include "proto/frame.h"
 
 static frame_rx_t g_rx;
+static uint8_t g_rx_buf[FRAME_RX_BUF_SIZE];
 static uint8_t g_fed[FZ_MAX_INPUT];
 static size_t g_fed_len;
 static uint32_t g_popped;
@@ -105,7 +106,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     uint32_t tb = 2u + data[0] % 99u;
     uint32_t now = (data[0] & 0x80u) != 0u ? 0xFFFFF000u : 1000u;
-    frame_rx_init(&g_rx, tb);
+    frame_rx_init(&g_rx, g_rx_buf, sizeof(g_rx_buf), tb);
     FZ_CHECK(!frame_rx_busy(&g_rx));
     g_fed_len = 0;
     g_popped = 0;

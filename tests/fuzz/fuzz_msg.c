@@ -46,6 +46,7 @@ enum {
 
 static uint8_t g_out[FRAME_MAX_SIZE + 64u];
 static frame_rx_t g_rx;
+static uint8_t g_rx_buf[FRAME_RX_BUF_SIZE];
 
 static size_t enc_done(const cur_w_t *w, bool ok)
 {
@@ -347,7 +348,7 @@ static void request(uint8_t sel, const uint8_t *a, size_t n)
  * same frame back and no error. */
 static void deframe_same(const uint8_t *out, size_t len, const uint8_t *cuts, size_t ncuts)
 {
-    frame_rx_init(&g_rx, 20u);
+    frame_rx_init(&g_rx, g_rx_buf, sizeof(g_rx_buf), 20u);
     size_t off = 0;
     size_t k = 0;
     while (off < len) {

@@ -133,6 +133,14 @@ def main():
     check(rc == 0 and o.get("radius_mm") == 220, "--config FILE: radius 220 mm served")
     rc, o, _ = ctl(a.basectl, s.service, "service", "config", "get", "geom.track_mm")
     check(o.get("geom.track_mm") == "300", "--config FILE: track 300 mm stored")
+    # A blob longer than one service frame goes in pieces (SET, then SET with
+    # the append flag) and comes back in pieces (GET with an offset).
+    blob = "".join("%02x" % ((i * 37 + 11) & 0xFF) for i in range(333))
+    rc, _, err = ctl(a.basectl, s.service, "service", "config", "set", "binconf.blob", blob)
+    check(rc == 0, "a 333-byte blob staged in pieces %s" % err.strip())
+    rc, o, _ = ctl(a.basectl, s.service, "service", "config", "get", "binconf.blob")
+    check(rc == 0 and str(o.get("binconf.blob", "")).lower() == blob,
+          "the staged blob reads back whole (round trip in pieces)")
     s.stop()
     bad = os.path.join(tmp, "bad.ini")
     with open(bad, "w") as f:

@@ -14,8 +14,8 @@ int main(void)
     app_init(&s_app, NULL, APP_WATCHDOG_MS);
     for (;;) {
         app_step(&s_app);
-        /* idle: nothing received and nothing left of the last read */
-        if (app_core_rx_drained(&s_app) && s_app.svc_off >= s_app.svc_len) {
+        /* idle: nothing received waits to be examined */
+        if (app_core_rx_drained(&s_app) && app_svc_rx_drained(&s_app)) {
             stm32_idle_wait();
         }
     }

@@ -451,7 +451,7 @@ static void test_uart_rx_ring(void **state)
     for (unsigned i = 0; i < 300u; i++) {
         stm32_uart_rx_push(HAL_UART_SERVICE, (uint8_t)i);
     }
-    assert_int_equal(stm32_uart_rx_pending(HAL_UART_SERVICE), 255u);
+    assert_int_equal(stm32_uart_rx_pending(HAL_UART_SERVICE), BOARD_SVC_RX_RING - 1u);
     hal_uart_rx_attach(HAL_UART_CORE, NULL, 0u);
 }
 

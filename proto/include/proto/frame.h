@@ -81,17 +81,26 @@ typedef struct {
 /* Re-examination budget per frame_rx_poll/feed call, in bytes examined. R5 asks
  * for >= 64 per pass; the bound keeps a pass short on the MCU. */
 #define FRAME_RX_BUDGET 1024u
-/* Receive storage: completed frames stay where they were received (the two
- * frame buffers of §4.1 with no copy), followed by the current candidate.
- * One completed frame plus a candidate of any size always fit, so a
- * completing frame never waits for room while only one frame is pending. */
-#define FRAME_RX_BUF_SIZE (2u * FRAME_MAX_SIZE)
+/* Receive storage, given by the caller (frame_rx_init): completed frames
+ * stay where they were received (the two frame buffers of §4.1 with no
+ * copy), followed by the current candidate. The receiver takes frames of
+ * up to cap / 2 bytes (at most FRAME_MAX_SIZE), so one completed frame plus
+ * a candidate of any size always fit, and a completing frame never waits
+ * for room while only one frame is pending. A LEN announcing a larger frame
+ * is invalid on that link (R2, SIZE_OVERFLOW). */
+#define FRAME_RX_STORAGE(frame_max) (2u * (frame_max))
+/* Storage of a link taking every frame of §4.1 (the Core link). */
+#define FRAME_RX_BUF_SIZE FRAME_RX_STORAGE(FRAME_MAX_SIZE)
+#define FRAME_RX_STORAGE_MIN 16u
 /* TM-4: the storage doubles as the receive ring of >= 1024 bytes when a
  * driver appends to it directly (frame_rx_external). */
 _Static_assert(FRAME_RX_BUF_SIZE >= 1024u, "TM-4: receive ring >= 1024 bytes");
 
 typedef struct {
-    uint8_t buf[FRAME_RX_BUF_SIZE];
+    uint8_t *buf;                    /* the caller's storage */
+    uint16_t cap;                    /* its size */
+    uint16_t frame_max;              /* largest frame taken: cap / 2, <= FRAME_MAX_SIZE */
+    uint16_t len_max;                /* largest valid LEN: frame_max - 4 (R2) */
     uint16_t cand;                   /* FLAG of the current candidate; == pos in HUNT */
     uint16_t pos;                    /* next byte to examine */
     uint16_t end;                    /* one past the last buffered byte */
@@ -116,9 +125,12 @@ typedef struct {
     frame_rx_stats_t stats;
 } frame_rx_t;
 
-/* Resets the receiver to HUNT with empty buffers and zero counters.
+/* Resets the receiver to HUNT with empty buffers and zero counters, on the
+ * storage buf[0, cap) (FRAME_RX_STORAGE_MIN <= cap <= UINT16_MAX; it stays
+ * the caller's and must outlive rx). Frames of up to cap / 2 bytes (at most
+ * FRAME_MAX_SIZE) are taken: FRAME_RX_BUF_SIZE takes every frame of §4.1.
  * byte_timeout_ms is T_byte (link.byte_timeout_ms, 2-100). */
-void frame_rx_init(frame_rx_t *rx, uint32_t byte_timeout_ms);
+void frame_rx_init(frame_rx_t *rx, uint8_t *buf, size_t cap, uint32_t byte_timeout_ms);
 
 /* Offers received bytes. Returns how many were taken; fewer than n when all
  * frame slots are full or a re-examination is still pending, so that the
@@ -141,15 +153,15 @@ void frame_rx_external(frame_rx_t *rx);
 /* How many leading bytes of buf are no longer needed, when moving the rest
  * to the front is worth it now (nothing held, so only bytes not yet
  * examined move, or room at the end below a maximum frame); else 0. */
-static inline size_t frame_rx_compactable(const frame_rx_t *rx)
+static SB_HOT_INLINE size_t frame_rx_compactable(const frame_rx_t *rx)
 {
     if (rx->slot_count == 0u) {
         if (rx->cand == rx->end) {
             return rx->end; /* nothing held: start again at the front (cheap) */
         }
-        return sizeof(rx->buf) - rx->end >= FRAME_MAX_SIZE ? 0u : rx->cand;
+        return (size_t)(rx->cap - rx->end) >= rx->frame_max ? 0u : rx->cand;
     }
-    if (sizeof(rx->buf) - rx->end >= FRAME_MAX_SIZE) {
+    if ((size_t)(rx->cap - rx->end) >= rx->frame_max) {
         return 0;
     }
     return (size_t)(rx->slot[rx->slot_head].raw - rx->buf);

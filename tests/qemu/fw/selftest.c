@@ -100,7 +100,7 @@ int main(void)
      * is full, further bytes are counted as overruns. */
     app_step(&s_app); /* an idle pass: the storage starts at the front again */
     uint32_t ovr0 = hal_uart_rx_overruns(HAL_UART_CORE);
-    size_t room = sizeof(s_app.core.rx.buf) - s_app.core.rx.end;
+    size_t room = (size_t)(s_app.core.rx.cap - s_app.core.rx.end);
     for (unsigned k = 0; k < 1100u; k++) {
         stm32_uart_rx_push(HAL_UART_CORE, 0x00u);
     }
