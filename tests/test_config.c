@@ -772,33 +772,36 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     idx[1] = 0x0F;
     n = svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
     assert_int_equal(n, 5u);
-    /* the blob in pieces of SVC_CHUNK_MAX (the frame bound of the link):
-     * set 120 bytes, append 120, 60, then 10; read back with offsets */
+    /* the blob in pieces of at most SVC_CHUNK_MAX (the frame bound of the
+     * link): set the first, append the rest (the last one 10 bytes); read
+     * back with offsets */
     static uint8_t blob[310];
     memcpy(blob, settings_default_blob, 270u);
     memset(&blob[270], 0x60, 30u); /* bytes after the tree make it malformed */
     memcpy(&blob[300], settings_default_blob, 10u);
-    static const size_t piece[] = {SVC_CHUNK_MAX, SVC_CHUNK_MAX, 60u, 10u};
     static uint8_t set[4u + SVC_CHUNK_MAX];
     set[0] = 110;
     set[1] = 0;
     set[2] = 0;
     size_t off = 0;
-    for (size_t i = 0; i < SB_ARRAY_LEN(piece); i++) {
-        set[3] = i == 0u ? 0u : SVC_SET_APPEND;
-        memcpy(&set[4], &blob[off], piece[i]);
-        n = svc(SVC_CMD_CONFIG_SET, set, 4u + piece[i], a, sizeof(a));
+    unsigned pieces = 0;
+    while (off < sizeof(blob)) {
+        size_t k = off < 300u ? SB_MIN((size_t)SVC_CHUNK_MAX, 300u - off) : 10u;
+        set[3] = off == 0u ? 0u : SVC_SET_APPEND;
+        memcpy(&set[4], &blob[off], k);
+        n = svc(SVC_CMD_CONFIG_SET, set, 4u + k, a, sizeof(a));
         assert_int_equal(n, 5u);
         assert_int_equal(a[3], FRAME_CMD_ANS);
-        off += piece[i];
+        off += k;
+        pieces++;
     }
-    assert_int_equal(off, sizeof(blob));
+    assert_true(pieces >= 3u);
     uint8_t get[5] = {110, 0, 0, 0x2C, 0x01}; /* offset 300 */
     n = svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), 310);
     assert_int_equal(n, 5u + 2u + 10u);
     assert_memory_equal(&a[6], settings_default_blob, 10u);
-    n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a)); /* from 0: one chunk of 120 max */
+    n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a)); /* from 0: one chunk at most */
     assert_int_equal(n, 5u + 2u + SVC_CHUNK_MAX);
     assert_true(n <= SVC_FRAME_MAX);
     /* the whole blob back, chunk by chunk: the bytes that were sent */
@@ -883,10 +886,10 @@ static void test_CF_4_service_oversize_request_error_answer(void **state)
     hal_stub_reset();
     boot_from_nvm();
     uint8_t a[600];
-    /* the largest request: 128 payload bytes (a SET of 124 bytes to the blob) */
-    static uint8_t set[4u + 125u];
+    /* the largest request: SVC_PAYLOAD_MAX bytes (a SET to the blob) */
+    static uint8_t set[SVC_PAYLOAD_MAX + 1u];
     set[0] = 110;
-    memset(&set[4], 0x11, 125u);
+    memset(&set[4], 0x11, SVC_PAYLOAD_MAX - 3u);
     size_t n = svc(SVC_CMD_CONFIG_SET, set, SVC_PAYLOAD_MAX, a, sizeof(a));
     assert_int_equal(n, 5u);
     assert_int_equal(a[3], FRAME_CMD_ANS);

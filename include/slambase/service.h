@@ -28,10 +28,10 @@
  * answers carry at most SVC_PAYLOAD_MAX bytes after CMD / status, so a
  * frame is at most SVC_FRAME_MAX bytes (long form). The receiver refuses a
  * larger LEN as SIZE_OVERFLOW (R2), reported with the link error answer. */
-#define SVC_PAYLOAD_MAX 128u
+#define SVC_PAYLOAD_MAX 64u
 #define SVC_FRAME_MAX (SVC_PAYLOAD_MAX + FRAME_ANS_OVERHEAD)
 #define SVC_RX_STORAGE FRAME_RX_STORAGE(SVC_FRAME_MAX)
-#define SVC_CHUNK_MAX 120u /* blob bytes per GET answer and per SET request */
+#define SVC_CHUNK_MAX 56u /* blob bytes per GET answer and per SET request */
 _Static_assert(SVC_CHUNK_MAX + 2u <= SVC_PAYLOAD_MAX, "GET answer: u16 total + chunk");
 _Static_assert(SVC_CHUNK_MAX + 4u <= SVC_PAYLOAD_MAX, "SET request: key, flags + chunk");
 #define SVC_SET_APPEND 0x01u /* CONFIG_SET flag: append the bytes to binconf.blob */
