@@ -22,8 +22,9 @@
 static int svc_call(bc_link_t *l, uint8_t cmd, const void *payload, size_t n, char *body,
                     size_t cap, size_t *body_len)
 {
-    uint8_t req[FRAME_MAX_SIZE];
-    size_t len = frame_encode(req, sizeof(req), true, cmd, payload, n);
+    uint8_t req[SVC_FRAME_MAX];
+    /* the service link takes frames of SVC_FRAME_MAX bytes at most */
+    size_t len = n <= SVC_PAYLOAD_MAX ? frame_encode(req, sizeof(req), true, cmd, payload, n) : 0u;
     if (len == 0u) {
         return bc_fail(BC_EXIT_USAGE, "usage", "argument too long for one frame");
     }

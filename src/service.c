@@ -11,7 +11,6 @@
 void service_init(service_t *sv, const settings_t *running, service_commit_fn commit, void *ctx)
 {
     memset(sv, 0, sizeof(*sv));
-    sv->running = running;
     config_stage_init(&sv->staging, running);
     sv->commit = commit;
     sv->commit_ctx = ctx;

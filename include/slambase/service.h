@@ -57,7 +57,6 @@ typedef sb_err_t (*service_commit_fn)(void *ctx, const config_view_t *cfg, uint8
 
 typedef struct {
     config_staging_t staging; /* edits of SET on the running config (or the defaults after RESET) */
-    const settings_t *running;
     service_commit_fn commit;
     void *commit_ctx;
     bool restart_requested;

@@ -2,8 +2,9 @@
 /* Fuzz target: the deframer (proto/frame.h), with time advancing from the
  * input.
  *
- * Input: byte 0 selects T_byte = 2 + b0 % 99 and (bit 7) a start time just
- * before the u32 wrap. Then operations, one op byte each:
+ * Input: byte 0 selects T_byte = 2 + b0 % 99, (bit 7) a start time just
+ * before the u32 wrap and (bit 6) a small storage of 138 bytes (the service
+ * link's: frames of at most 69 bytes) instead of the full one. Then operations, one op byte each:
  *   0x00-0x7F  feed the next (op & 0x7F) + 1 bytes at the current time
  *   0x80-0xBF  advance time by op & 0x3F ms, poll
  *   0xC0-0xFF  bit 5 toggles "hold" (frames are left in their slots, so the
@@ -34,7 +35,7 @@ static void check_frame(const frame_t *f)
     size_t hdr = 0;
     size_t len = 0;
     FZ_CHECK(f->flag == FRAME_FLAG_SHORT || f->flag == FRAME_FLAG_LONG);
-    FZ_CHECK(f->raw_len <= FRAME_MAX_SIZE);
+    FZ_CHECK(f->raw_len <= FRAME_MAX_SIZE && f->raw_len <= g_rx.frame_max);
     size_t total = fz_frame_at(f->raw, f->raw_len, &hdr, &len);
     FZ_CHECK(total == f->raw_len);
     FZ_CHECK(f->raw[0] == f->flag);
@@ -106,7 +107,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     uint32_t tb = 2u + data[0] % 99u;
     uint32_t now = (data[0] & 0x80u) != 0u ? 0xFFFFF000u : 1000u;
-    frame_rx_init(&g_rx, g_rx_buf, sizeof(g_rx_buf), tb);
+    frame_rx_init(&g_rx, g_rx_buf, (data[0] & 0x40u) != 0u ? 138u : sizeof(g_rx_buf), tb);
     FZ_CHECK(!frame_rx_busy(&g_rx));
     g_fed_len = 0;
     g_popped = 0;
