@@ -91,7 +91,11 @@ static void offer(const uint8_t *p, size_t n, uint32_t now, bool hold)
         }
         if (hold) {
             if (tries > 4u) {
-                return; /* the rest is lost on the line */
+                /* The rest is lost on the line: the caller no longer holds
+                 * refused bytes, which it says with an empty feed (else the
+                 * receiver rightly waits for them and sees no line gap). */
+                (void)frame_rx_feed(&g_rx, NULL, 0u, now);
+                return;
             }
             continue;
         }
