@@ -5,14 +5,18 @@ target_include_directories(sb_hal_api INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/incl
 
 if(SB_HOST_BUILD)
   # Host fake with control knobs, for unit tests.
-  add_library(sb_hal_stub STATIC stub/hal_stub.c)
-  target_include_directories(sb_hal_stub PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/stub/include)
+  # hal/host: what the host backends share (the in-place Core UART calls
+  # emulated over a byte-stream driver).
+  add_library(sb_hal_stub STATIC stub/hal_stub.c host/uart_inplace.c)
+  target_include_directories(sb_hal_stub PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/stub/include
+                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host)
   target_link_libraries(sb_hal_stub PUBLIC sb_hal_api PRIVATE sb_warnings)
 
   # Linux backend: termios/pty UART, monotonic clock; motors and inputs come
   # from a provider that the program registers (simulated plant, later CAN/GPIO).
-  add_library(sb_hal_linux STATIC linux/hal_linux.c linux/uart_termios.c)
-  target_include_directories(sb_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include)
+  add_library(sb_hal_linux STATIC linux/hal_linux.c linux/uart_termios.c host/uart_inplace.c)
+  target_include_directories(sb_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include
+                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host)
   target_link_libraries(sb_hal_linux PUBLIC sb_hal_api PRIVATE sb_warnings)
   target_compile_definitions(sb_hal_linux PRIVATE _GNU_SOURCE)
 

@@ -15,7 +15,7 @@ done || true)
 
 cppcheck --quiet --error-exitcode=1 --enable=warning,portability,performance \
   --std=c11 --inline-suppr --suppress=missingIncludeSystem \
-  -I proto/include -I include -I hal/include -I hal/stub/include -I hal/linux/include \
+  -I proto/include -I include -I hal/include -I hal/stub/include -I hal/linux/include -I hal/host \
   -I hal/stm32f4 \
   -D__GNUC__ $files
 

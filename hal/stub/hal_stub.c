@@ -6,22 +6,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "uart_inplace.h"
+
 #define NVM_SLOT_SIZE 2048u
 #define SB_STUB_MIN(a, b) ((a) < (b) ? (a) : (b))
 
-/* The Core UART's transmit queue (hal_uart_tx_reserve): whole frames,
- * contiguous, handed to hal_uart_write once per reserve and commit. */
-#define HAL_STUB_TXQ_SIZE 1040u
-static struct {
-    uint8_t q[HAL_STUB_TXQ_SIZE];
-    size_t head, tail;
-} s_txq;
-
-/* Zero-copy receive for the Core UART, emulated over hal_uart_read. */
-static struct {
-    uint8_t *buf;
-    size_t cap, w;
-} s_rxa;
 
 static struct {
     uint8_t rx[HAL_STUB_RX_RING];
@@ -82,8 +71,7 @@ void sb_assert_fail(const char *file, int line)
 void hal_stub_reset(void)
 {
     memset(&s, 0, sizeof(s));
-    memset(&s_txq, 0, sizeof(s_txq));
-    memset(&s_rxa, 0, sizeof(s_rxa));
+    uart_inplace_reset();
     s.serial[0] = 0x12345678u;
     s.serial[1] = 0x9ABCDEF0u;
     s.serial[2] = 0x0BADF00Du;
@@ -198,74 +186,9 @@ size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
     return n;
 }
 
-static void txq_flush(void)
-{
-    if (s_txq.tail > s_txq.head) {
-        size_t w = hal_uart_write(HAL_UART_CORE, &s_txq.q[s_txq.head], s_txq.tail - s_txq.head);
-        s_txq.head += w;
-    }
-    if (s_txq.head == s_txq.tail) {
-        s_txq.head = 0;
-        s_txq.tail = 0;
-    }
-}
-
-uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
-{
-    if (id != HAL_UART_CORE) {
-        return NULL;
-    }
-    txq_flush();
-    if (sizeof(s_txq.q) - s_txq.tail < n && s_txq.head > 0u) {
-        size_t keep = s_txq.tail - s_txq.head;
-        memmove(s_txq.q, &s_txq.q[s_txq.head], keep);
-        s_txq.head = 0;
-        s_txq.tail = keep;
-    }
-    return sizeof(s_txq.q) - s_txq.tail >= n ? &s_txq.q[s_txq.tail] : NULL;
-}
-
-void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
-{
-    if (id != HAL_UART_CORE || n == 0u) {
-        return;
-    }
-    s_txq.tail += n;
-    txq_flush();
-}
-
 size_t hal_stub_txq_pending(void)
 {
-    return s_txq.tail - s_txq.head;
-}
-
-
-void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap)
-{
-    if (id == HAL_UART_CORE) {
-        s_rxa.buf = buf;
-        s_rxa.cap = buf != NULL ? cap : 0u;
-        s_rxa.w = 0;
-    }
-}
-
-size_t hal_uart_rx_claim(hal_uart_id_t id)
-{
-    if (id != HAL_UART_CORE || s_rxa.buf == NULL || s_rxa.w >= s_rxa.cap) {
-        return 0;
-    }
-    size_t n = hal_uart_read(HAL_UART_CORE, &s_rxa.buf[s_rxa.w], s_rxa.cap - s_rxa.w);
-    s_rxa.w += n;
-    return n;
-}
-
-void hal_uart_rx_compact(hal_uart_id_t id, size_t from)
-{
-    if (id != HAL_UART_CORE || s_rxa.buf == NULL || from == 0u || from > s_rxa.w) {
-        return;
-    }
-    memmove(s_rxa.buf, &s_rxa.buf[from], s_rxa.w - from);
-    s_rxa.w -= from;
+    return uart_inplace_tx_queued();
 }
 
 uint32_t hal_uart_rx_overruns(hal_uart_id_t id)

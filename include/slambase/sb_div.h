@@ -41,6 +41,9 @@ static inline uint32_t sb_udiv_u64_u32_sat(uint64_t n, uint32_t d)
     uint32_t v = d << s;
     uint32_t vn1 = v >> 16;
     uint32_t vn0 = v & 0xFFFFu;
+    if (vn1 == 0u) {
+        return UINT32_MAX; /* unreachable (v has its top bit set); for the analyser */
+    }
     uint32_t un32 = s == 0u ? u1 : (u1 << s) | (u0 >> (32u - s));
     uint32_t un10 = u0 << s;
     uint32_t un1 = un10 >> 16;
