@@ -23,7 +23,7 @@ ROOT=$(pwd)
 JOBS=$(nproc 2>/dev/null || echo 2)
 SECS=${SB_FUZZ_SECONDS:-60}
 FUZZ_BUILD=${SB_FUZZ_BUILD:-build-fuzz}
-TARGETS="frame msg app"
+TARGETS="frame msg app config"
 
 gate_lint() {
   cmake -S . -B build -DSB_WERROR=ON >/dev/null &&
@@ -55,7 +55,8 @@ gate_fuzz() {
   mkdir -p "$fdir"
   local pids=()
   for t in $TARGETS; do
-    mkdir -p "$fdir/corpus-$t" "$fdir/artifacts"
+    # (targets without frames.tsv seeds, e.g. config, get an empty folder)
+    mkdir -p "$fdir/corpus-$t" "$fdir/artifacts" "$ROOT/$FUZZ_BUILD/tests/fuzz/seeds/$t"
     rm -f "$fdir/artifacts/$t-"*
     (cd "$fdir" && exec "$ROOT/$FUZZ_BUILD/tests/fuzz/fuzz_$t" -max_total_time="$SECS" \
         -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 \
@@ -75,7 +76,10 @@ gate_fuzz() {
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
     rate=$(( ${runs:-0} / (SECS > 0 ? SECS : 1) ))
     res=ok
-    if ls "$fdir/artifacts/$t-"* >/dev/null 2>&1 || grep -qE '^==[0-9]+==ERROR|fuzz invariant failed|SUMMARY:' "$log"; then
+    if [ -z "$runs" ]; then
+      res="DID NOT RUN (log: $log)"
+      bad=1
+    elif ls "$fdir/artifacts/$t-"* >/dev/null 2>&1 || grep -qE '^==[0-9]+==ERROR|fuzz invariant failed|SUMMARY:' "$log"; then
       res="CRASH (log: $log)"
       bad=1
     fi
