@@ -393,7 +393,7 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
 
 /* The Core link's input every pass: inlined into its caller (with LTO,
  * into each of them) so the hot path pays no call. */
-SB_HOT_INLINE void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
+SB_HOT_EXTERN void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
 {
     SB_ASSERT(n <= (size_t)(rx->cap - rx->end));
     /* The gap check and any re-examination see the storage without the new

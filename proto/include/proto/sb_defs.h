@@ -30,6 +30,17 @@ typedef int sb_err_t;
 #define SB_HOT_INLINE inline
 #define SB_LIKELY(x) (x)
 #endif
+/* The same for a function with external linkage (declared in a header),
+ * inlined into its callers under LTO. clang takes always_inline without
+ * `inline` (with it, it rejects calls to static helpers, -Wstatic-in-inline);
+ * gcc wants `inline` next to always_inline. */
+#if defined(__clang__)
+#define SB_HOT_EXTERN __attribute__((always_inline))
+#elif defined(__GNUC__)
+#define SB_HOT_EXTERN inline __attribute__((always_inline))
+#else
+#define SB_HOT_EXTERN
+#endif
 
 #define SB_STATIC_ASSERT(cond, msg) _Static_assert(cond, msg)
 #define SB_ARRAY_LEN(a) (sizeof(a) / sizeof((a)[0]))
