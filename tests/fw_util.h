@@ -4,6 +4,7 @@
 #define TESTS_FW_UTIL_H
 
 #include "hal_stub/hal_stub.h"
+#include "proto/frame.h"
 #include "slambase/app.h"
 
 #include <string.h>
@@ -58,6 +59,20 @@ static inline size_t fw_xfer(const uint8_t *b, size_t n, uint8_t *out, size_t ca
     fw_send(b, n);
     fw_run(30u);
     return fw_recv(out, cap);
+}
+
+/* A service request (long frame) through HAL_UART_SERVICE; runs 5 ms and
+ * returns the service answer bytes. */
+static inline size_t fw_svc(uint8_t cmd, const void *payload, size_t n, uint8_t *ans, size_t cap)
+{
+    uint8_t req[600];
+    size_t len = frame_encode(req, sizeof(req), true, cmd, payload, n);
+    if (len == 0u) {
+        return 0; /* the caller's assertion on the answer fails */
+    }
+    hal_stub_svc_inject(req, len);
+    fw_run(5u);
+    return hal_stub_svc_drain(ans, cap);
 }
 
 #define FW_HEX(...) ((const uint8_t[]){__VA_ARGS__}), sizeof((const uint8_t[]){__VA_ARGS__})

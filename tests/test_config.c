@@ -409,17 +409,6 @@ static void test_CF_4_commit_refused_while_moving(void **state)
     assert_string_equal(config_why_text(why), "wheels must be stopped");
 }
 
-/* Service frames through HAL_UART_SERVICE. */
-static size_t svc(uint8_t cmd, const void *payload, size_t n, uint8_t *ans, size_t cap)
-{
-    uint8_t req[600];
-    size_t len = frame_encode(req, sizeof(req), true, cmd, payload, n);
-    assert_true(len > 0u);
-    hal_stub_svc_inject(req, len);
-    fw_run(5u);
-    return hal_stub_svc_drain(ans, cap);
-}
-
 static void test_CF_4_service_set_commit_restart(void **state)
 {
     (void)state;
@@ -428,26 +417,26 @@ static void test_CF_4_service_set_commit_restart(void **state)
     uint8_t a[600];
     /* binary settings: u16 id (10 = geom.track_mm), u8 element, u8 flags, u32 value */
     static const uint8_t set300[] = {10, 0, 0, 0, 0x2C, 0x01, 0, 0};
-    size_t n = svc(SVC_CMD_CONFIG_SET, set300, sizeof(set300), a, sizeof(a));
+    size_t n = fw_svc(SVC_CMD_CONFIG_SET, set300, sizeof(set300), a, sizeof(a));
     assert_int_equal(n, 5u);
     assert_int_equal(a[3], FRAME_CMD_ANS);
     static const uint8_t set3[] = {10, 0, 0, 0, 3, 0, 0, 0};
-    n = svc(SVC_CMD_CONFIG_SET, set3, sizeof(set3), a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_SET, set3, sizeof(set3), a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
     assert_int_equal(a[4] | (a[5] << 8), SVC_ERR_REJECTED);
     assert_int_equal(a[6], CONFIG_WHY_RANGE); /* the reason as a code */
     assert_string_equal(service_why_text(a[6]), "out of range");
     static const uint8_t get_track[] = {10, 0, 0};
-    n = svc(SVC_CMD_CONFIG_GET, get_track, sizeof(get_track), a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_GET, get_track, sizeof(get_track), a, sizeof(a));
     assert_int_equal(n, 5u + 2u + 4u);
     assert_int_equal(a[4], 4); /* total length */
     assert_int_equal(a[6] | (a[7] << 8), 300);
     /* not in effect before a restart (CF-4) */
     assert_int_equal(g_fw.core.cfg.track_mm, 236);
-    n = svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
     assert_int_equal(n, 5u);
     assert_int_equal(a[3], FRAME_CMD_ANS);
-    n = svc(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);
     fw_run(5u);
     assert_int_equal(g_fw.core.cfg.track_mm, 300);
@@ -471,7 +460,7 @@ static void test_LK_1_diag_counters_on_service_link(void **state)
     bool seen = false;
     for (uint16_t i = 0; i < 200u; i++) {
         uint8_t idx[2] = {(uint8_t)i, (uint8_t)(i >> 8)};
-        size_t n = svc(SVC_CMD_DIAG, idx, 2u, a, sizeof(a));
+        size_t n = fw_svc(SVC_CMD_DIAG, idx, 2u, a, sizeof(a));
         if (n == 5u) {
             break; /* past the end */
         }
@@ -753,7 +742,7 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     uint8_t a[600];
     size_t n = 0;
     /* IDENTITY in binary: hw_version, serial, config source and sequence, model, firmware */
-    n = svc(SVC_CMD_IDENTITY, NULL, 0u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_IDENTITY, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);
     assert_int_equal(a[4] | (a[5] << 8), 0x0100);
     assert_int_equal(a[6] | (a[7] << 8) | (a[8] << 16) | ((uint32_t)a[9] << 24), 0x12345678u);
@@ -763,14 +752,14 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     assert_true(n > 5u + 24u); /* then the firmware version text */
     /* LIST 0: u16 id, u8 element of the first item (identity.model) */
     uint8_t idx[2] = {0, 0};
-    n = svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
     assert_int_equal(n, 5u + 3u);
     assert_int_equal(a[4] | (a[5] << 8), 1);
     assert_int_equal(a[6], 0);
     /* past the end: empty */
     idx[0] = 0xFF;
     idx[1] = 0x0F;
-    n = svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_LIST, idx, 2u, a, sizeof(a));
     assert_int_equal(n, 5u);
     /* the blob in pieces of at most SVC_CHUNK_MAX (the frame bound of the
      * link): set the first, append the rest (the last one 10 bytes); read
@@ -789,7 +778,7 @@ static void test_CF_4_service_binary_list_get_set(void **state)
         size_t k = off < 300u ? SB_MIN((size_t)SVC_CHUNK_MAX, 300u - off) : 10u;
         set[3] = off == 0u ? 0u : SVC_SET_APPEND;
         memcpy(&set[4], &blob[off], k);
-        n = svc(SVC_CMD_CONFIG_SET, set, 4u + k, a, sizeof(a));
+        n = fw_svc(SVC_CMD_CONFIG_SET, set, 4u + k, a, sizeof(a));
         assert_int_equal(n, 5u);
         assert_int_equal(a[3], FRAME_CMD_ANS);
         off += k;
@@ -797,11 +786,11 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     }
     assert_true(pieces >= 3u);
     uint8_t get[5] = {110, 0, 0, 0x2C, 0x01}; /* offset 300 */
-    n = svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), 310);
     assert_int_equal(n, 5u + 2u + 10u);
     assert_memory_equal(&a[6], settings_default_blob, 10u);
-    n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a)); /* from 0: one chunk at most */
+    n = fw_svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a)); /* from 0: one chunk at most */
     assert_int_equal(n, 5u + 2u + SVC_CHUNK_MAX);
     assert_true(n <= SVC_FRAME_MAX);
     /* the whole blob back, chunk by chunk: the bytes that were sent */
@@ -809,7 +798,7 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     for (off = 0; off < sizeof(back);) {
         get[3] = (uint8_t)(off & 0xFFu);
         get[4] = (uint8_t)(off >> 8);
-        n = svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
+        n = fw_svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
         assert_int_equal(a[3], FRAME_CMD_ANS);
         assert_int_equal(a[4] | (a[5] << 8), 310);
         size_t k = n - 7u;
@@ -819,20 +808,20 @@ static void test_CF_4_service_binary_list_get_set(void **state)
     }
     assert_memory_equal(back, blob, sizeof(blob));
     /* COMMIT validates the staged view: this blob is no well-formed tree */
-    n = svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
     assert_int_equal(a[6], CONFIG_WHY_BLOB_TREE);
     /* RESET drops the edits */
-    n = svc(SVC_CMD_CONFIG_RESET, NULL, 0u, a, sizeof(a));
-    n = svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_RESET, NULL, 0u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_GET, get, 3u, a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), settings_default_blob_len);
     /* malformed requests and unknown keys */
-    n = svc(SVC_CMD_CONFIG_GET, get, 2u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_GET, get, 2u, a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), FRAME_ERR_BAD_CMD);
-    n = svc(SVC_CMD_CONFIG_SET, set, 3u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_SET, set, 3u, a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), FRAME_ERR_BAD_CMD);
     uint8_t unk[3] = {0xE7, 0x03, 0};
-    n = svc(SVC_CMD_CONFIG_GET, unk, 3u, a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_GET, unk, 3u, a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), SVC_ERR_REJECTED);
     assert_int_equal(a[6], CONFIG_WHY_UNKNOWN_KEY);
     (void)n;
@@ -890,7 +879,7 @@ static void test_CF_4_service_oversize_request_error_answer(void **state)
     static uint8_t set[SVC_PAYLOAD_MAX + 1u];
     set[0] = 110;
     memset(&set[4], 0x11, SVC_PAYLOAD_MAX - 3u);
-    size_t n = svc(SVC_CMD_CONFIG_SET, set, SVC_PAYLOAD_MAX, a, sizeof(a));
+    size_t n = fw_svc(SVC_CMD_CONFIG_SET, set, SVC_PAYLOAD_MAX, a, sizeof(a));
     assert_int_equal(n, 5u);
     assert_int_equal(a[3], FRAME_CMD_ANS);
     /* one byte more: no answer of the command, the error after T_byte */
@@ -911,7 +900,7 @@ static void test_CF_4_service_oversize_request_error_answer(void **state)
     assert_int_equal(g_fw.svc_rx.stats.size_overflows, 1u);
     /* the staged blob is still the one of the largest request */
     uint8_t get[3] = {110, 0, 0};
-    n = svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
+    n = fw_svc(SVC_CMD_CONFIG_GET, get, sizeof(get), a, sizeof(a));
     assert_int_equal(a[4] | (a[5] << 8), SVC_PAYLOAD_MAX - 4u);
     assert_int_equal(a[6], 0x11);
     /* a short frame beyond the bound too */

@@ -536,17 +536,6 @@ static void test_HE_1_stuck_bumper_and_blind_cliff_listed(void **state)
     assert_false(listed(HEALTH_BUMPER_STUCK, 0));
 }
 
-/* Service frames through HAL_UART_SERVICE (as in test_config.c). */
-static size_t svc_req(uint8_t cmd, const void *payload, size_t n, uint8_t *ans, size_t cap)
-{
-    uint8_t req[600];
-    size_t len = frame_encode(req, sizeof(req), true, cmd, payload, n);
-    assert_true(len > 0u);
-    hal_stub_svc_inject(req, len);
-    fw_run(5u);
-    return hal_stub_svc_drain(ans, cap);
-}
-
 /* The modules cache what they derive from the settings: a change committed
  * over the service link and taken into effect by a restart (CF-4) is what
  * the safety chain then reads; before the restart nothing changes. */
@@ -559,16 +548,16 @@ static void test_CF_4_safety_settings_picked_up_at_restart(void **state)
     /* binary SET (docs/service.md): u16 id 50 = safety.estop_input, element 0,
      * flags 0, u32 value 20 */
     static const uint8_t set_estop20[] = {50, 0, 0, 0, 20, 0, 0, 0};
-    (void)svc_req(SVC_CMD_CONFIG_SET, set_estop20, sizeof(set_estop20), a,
+    (void)fw_svc(SVC_CMD_CONFIG_SET, set_estop20, sizeof(set_estop20), a,
                   sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);
-    (void)svc_req(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
+    (void)fw_svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);
     hal_stub_inputs_set(1u << 20);
     fw_run(200u);
     assert_false(listed(HEALTH_EMERGENCY_STOP, 0)); /* still line 8 */
     hal_stub_inputs_set(0);
-    (void)svc_req(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
+    (void)fw_svc(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);
     fw_run(5u);
     assert_int_equal(g_fw.core.cfg.estop_input, 20);
