@@ -3,6 +3,7 @@
 #include "slambase/odom.h"
 
 #include "proto/sb_defs.h"
+#include "slambase/sb_div.h"
 
 /* OD-5 sine nodes, Q30: sin(i * pi / 128), i = 0..64 (a quarter wave in 64
  * steps); entry 64 - i is the cosine of node i. sin/cos are evaluated at the
@@ -78,53 +79,15 @@ static int64_t round_shift_s64(int64_t x, unsigned s)
     return -((-x + half) >> s);
 }
 
-/* ---- divisions without __aeabi_ldivmod ---------------------------------- */
-/* A 64-bit '/' is a libgcc call on the Cortex-M4 (~60-120 instructions plus
- * ~700 bytes of __udivmoddi4); the M4 divides 32 bits in one UDIV. */
-
-/* n / d, 1 <= d < 2^16, any n: schoolbook long division in base 2^16 on
- * 32-bit words (every partial dividend is < d * 2^16 <= 2^32). */
-static uint64_t udiv_u64_small(uint64_t n, uint32_t d)
-{
-    uint32_t hi = (uint32_t)(n >> 32);
-    uint32_t lo = (uint32_t)n;
-    uint32_t q2 = hi / d;
-    uint32_t r = hi - q2 * d;
-    uint32_t t = (r << 16) | (lo >> 16);
-    uint32_t q1 = t / d; /* < 2^16 */
-    r = t - q1 * d;
-    t = (r << 16) | (lo & 0xFFFFU);
-    uint32_t q0 = t / d; /* < 2^16 */
-    return ((uint64_t)q2 << 32) | ((uint64_t)q1 << 16) | (uint64_t)q0;
-}
-
-/* n / d for any n and d >= 1: small divisors as above, larger ones bit by
- * bit (64 fixed steps; only configuration changes and time jumps get here). */
-static uint64_t udiv_u64(uint64_t n, uint32_t d)
-{
-    if (d <= 0xFFFFU) {
-        return udiv_u64_small(n, d);
-    }
-    uint64_t q = 0U;
-    uint64_t r = 0U;
-    for (unsigned i = 64U; i-- > 0U;) {
-        r = (r << 1) | ((n >> i) & 1U);
-        q <<= 1;
-        if (r >= d) {
-            r -= d;
-            q |= 1U;
-        }
-    }
-    return q;
-}
+/* ---- divisions without __aeabi_ldivmod (slambase/sb_div.h) -------------- */
 
 /* floor(num / d), 1 <= d < 2^16. */
 static int64_t floor_div_s64_small(int64_t num, uint32_t d)
 {
     if (num >= 0) {
-        return (int64_t)udiv_u64_small((uint64_t)num, d);
+        return (int64_t)sb_udiv_u64_small((uint64_t)num, d);
     }
-    return -(int64_t)udiv_u64_small((0U - (uint64_t)num) + (d - 1U), d);
+    return -(int64_t)sb_udiv_u64_small((0U - (uint64_t)num) + (d - 1U), d);
 }
 
 /* ---- sin / cos / degrees (OD-5) ----------------------------------------- */
@@ -233,7 +196,7 @@ void odom_set_cfg(odom_t *o, const odom_cfg_t *cfg)
      * (ties up): floor(floor((N + 128 R) / 2^8) / R), nested floors being
      * exact. For R >= 25 mm this is < 2^32; relative rounding error < 3e-10. */
     uint32_t r = (uint32_t)cfg->half_track_mm_q16;
-    uint64_t f = udiv_u64((INV_PI_Q62 + (uint64_t)r * 128U) >> 8, r);
+    uint64_t f = sb_udiv_u64((INV_PI_Q62 + (uint64_t)r * 128U) >> 8, r);
     SB_ASSERT(f > 0U && f <= UINT32_MAX);
     o->bam_per_mm_q24 = (uint32_t)f;
     o->count_mask = cfg->counter_bits >= 32U ? 0xFFFFFFFFU
@@ -400,7 +363,7 @@ static void integrate(odom_t *o, int32_t dl_mm_q16, int32_t dr_mm_q16)
 static ODOM_COLD int32_t speed_wide(int64_t d, uint32_t dt_ms)
 {
     uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + dt_ms / 2U;
-    uint64_t q = udiv_u64(m, dt_ms);
+    uint64_t q = sb_udiv_u64(m, dt_ms);
     if (d >= 0) {
         return q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q;
     }

@@ -325,6 +325,8 @@ static void test_udiv_u64_u32_matches_native(void **state)
     for (size_t i = 0; i < SB_ARRAY_LEN(ns); i++) {
         for (size_t k = 0; k < SB_ARRAY_LEN(ds); k++) {
             assert_int_equal(sb_udiv_u64_u32_sat(ns[i], ds[k]), ref_udiv_sat(ns[i], ds[k]));
+            /* the full 64-bit quotient (odometry's division) */
+            assert_true(sb_udiv_u64(ns[i], ds[k]) == ns[i] / ds[k]);
         }
     }
     /* exact quotients with the largest remainders: q * d + d - 1 */
@@ -344,6 +346,7 @@ static void test_udiv_u64_u32_matches_native(void **state)
             n %= (uint64_t)d << 32;
         }
         assert_int_equal(sb_udiv_u64_u32_sat(n, d), ref_udiv_sat(n, d));
+        assert_true(sb_udiv_u64(n, d) == n / d);
     }
 }
 

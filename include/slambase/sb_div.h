@@ -2,7 +2,9 @@
 /* 64 by 32-bit division without libgcc (style.md §9). On the Cortex-M4 a
  * 64-bit '/' calls __aeabi_ldivmod (~700 bytes of __udivmoddi4 and 60-120
  * cycles); the M4 divides 32 bits in one UDIV, so two 32-bit UDIVs on
- * 16-bit digits give the same quotient (Hacker's Delight, divlu). */
+ * 16-bit digits give the same quotient (Hacker's Delight, divlu). One
+ * place for every 64-bit division of the firmware (odometry, kinematics,
+ * power). */
 #ifndef SLAMBASE_SB_DIV_H
 #define SLAMBASE_SB_DIV_H
 
@@ -21,6 +23,43 @@ static inline unsigned sb_nlz32(uint32_t x)
     }
     return n;
 #endif
+}
+
+/* The full 64-bit quotient. */
+/* n / d, 1 <= d < 2^16, any n: schoolbook long division in base 2^16 on
+ * 32-bit words (every partial dividend is < d * 2^16 <= 2^32). */
+static inline uint64_t sb_udiv_u64_small(uint64_t n, uint32_t d)
+{
+    uint32_t hi = (uint32_t)(n >> 32);
+    uint32_t lo = (uint32_t)n;
+    uint32_t q2 = hi / d;
+    uint32_t r = hi - q2 * d;
+    uint32_t t = (r << 16) | (lo >> 16);
+    uint32_t q1 = t / d; /* < 2^16 */
+    r = t - q1 * d;
+    t = (r << 16) | (lo & 0xFFFFU);
+    uint32_t q0 = t / d; /* < 2^16 */
+    return ((uint64_t)q2 << 32) | ((uint64_t)q1 << 16) | (uint64_t)q0;
+}
+
+/* n / d for any n and d >= 1: small divisors as above, larger ones bit by
+ * bit (64 fixed steps; odometry: only configuration changes and time jumps get here). */
+static inline uint64_t sb_udiv_u64(uint64_t n, uint32_t d)
+{
+    if (d <= 0xFFFFU) {
+        return sb_udiv_u64_small(n, d);
+    }
+    uint64_t q = 0U;
+    uint64_t r = 0U;
+    for (unsigned i = 64U; i-- > 0U;) {
+        r = (r << 1) | ((n >> i) & 1U);
+        q <<= 1;
+        if (r >= d) {
+            r -= d;
+            q |= 1U;
+        }
+    }
+    return q;
 }
 
 /* floor(n / d) for d >= 1, or UINT32_MAX when the quotient is >= 2^32
