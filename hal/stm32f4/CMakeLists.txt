@@ -13,7 +13,11 @@ find_package(Python3 COMPONENTS Interpreter REQUIRED)
 
 set(SB_STM32F4_SRC
   src/clock.c src/gpio.c src/uart.c src/motor.c src/iwdg.c src/flash.c
-  src/fault.c src/startup.c src/semihost.c src/board.c)
+  src/fault.c src/startup.c src/semihost.c src/board.c src/mem.c)
+# mem.c defines memcpy & co.: no LTO, no builtins, no loop-to-call patterns
+# (the compiler would turn its loops into calls to itself).
+set_source_files_properties(src/mem.c PROPERTIES COMPILE_OPTIONS
+  "-fno-lto;-fno-builtin;-fno-tree-loop-distribute-patterns")
 set(SB_STM32F4_LD ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
 set(SB_QEMU_FW_DIR ${PROJECT_SOURCE_DIR}/tests/qemu/fw)
 

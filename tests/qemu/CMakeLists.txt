@@ -22,6 +22,17 @@ target_link_libraries(test_stm32f4_fake PRIVATE sb_hal_api sb_warnings ${CMOCKA_
 add_test(NAME mcu_fake.stm32f4 COMMAND test_stm32f4_fake)
 set_tests_properties(mcu_fake.stm32f4 PROPERTIES LABELS mcu-fake TIMEOUT 60)
 
+# The image's own memcpy/memmove/memset/memcmp (hal/stm32f4/src/mem.c, built
+# here with a stm32_ prefix) against the host libc.
+add_executable(test_stm32f4_mem ${SB_STM32F4_DIR}/tests/test_stm32f4_mem.c ${SB_STM32F4_DIR}/src/mem.c)
+set_source_files_properties(${SB_STM32F4_DIR}/src/mem.c PROPERTIES COMPILE_OPTIONS
+  "-fno-builtin;-fno-tree-loop-distribute-patterns")
+target_compile_definitions(test_stm32f4_mem PRIVATE SB_MCU_FAKE=1)
+target_include_directories(test_stm32f4_mem PRIVATE ${CMOCKA_INCLUDE})
+target_link_libraries(test_stm32f4_mem PRIVATE sb_warnings ${CMOCKA_LIB})
+add_test(NAME mcu_fake.mem COMMAND test_stm32f4_mem)
+set_tests_properties(mcu_fake.mem PROPERTIES LABELS mcu-fake TIMEOUT 60)
+
 set(SB_FW_DIR "${PROJECT_SOURCE_DIR}/build-stm32f4/hal/stm32f4" CACHE PATH
     "Folder with the cross-built stm32f4 images (slambase-*.elf) for the QEMU tests")
 find_program(SB_QEMU_SYSTEM_ARM qemu-system-arm)
