@@ -378,60 +378,74 @@ static bool baud_allowed(uint32_t b)
     return false;
 }
 
-/* Walks the blob's tagged tree and checks that every sensor id in it exists
- * in safety.sensors (CF-2). Returns false on a malformed tree. */
-static bool blob_value(cur_r_t *r, const config_view_t *v, int depth, bool is_id, bool *ok)
+/* Walks the blob's tagged tree and checks that every sensor id in it (a
+ * u8 value under object key 0x19) is set in ids, the mask of the
+ * configured safety.sensors ids (CF-2). Values nest at most 8 deep below
+ * the root. Iterative, with the open containers' remaining item counts
+ * in a small array: no recursion on the boot-time stack. Returns false on
+ * a malformed tree. */
+#define BLOB_DEPTH_MAX 8u
+static bool blob_walk(cur_r_t *r, uint32_t ids, bool *ok)
 {
-    if (depth > 8) {
-        return false;
-    }
-    uint8_t type = cur_u8(r);
-    switch (type) {
-    case 0x10: {
-        uint8_t val = cur_u8(r);
-        if (is_id) {
-            bool found = false;
-            unsigned n = used_count(v, KI_41);
-            for (unsigned i = 0; i < n; i++) {
-                found = found || vget(v, KI_41, i) == val;
-            }
-            *ok = *ok && found;
+    uint8_t left[BLOB_DEPTH_MAX + 1u]; /* items still to read per open container */
+    uint16_t is_obj = 0;               /* bit d: open container d is an object */
+    unsigned depth = 0;                /* open containers = depth of the next value */
+    for (;;) {
+        bool id = false;
+        if (depth > BLOB_DEPTH_MAX) {
+            return false;
         }
-        break;
-    }
-    case 0x11:
-        (void)cur_u16(r);
-        break;
-    case 0x20:
-        (void)cur_u32(r);
-        break;
-    case 0x30:
-        cur_skip(r, cur_u8(r));
-        break;
-    case 0x31:
-        (void)cur_u8(r);
-        break;
-    case 0x40:
-    case 0x50: {
-        /* array: n values; object: n (u8 key, value) pairs */
-        uint8_t n = cur_u8(r);
-        for (uint8_t i = 0; i < n && r->ok; i++) {
-            bool id = false;
-            if (type == 0x50u) {
-                id = cur_u8(r) == 0x19u;
-            }
-            if (!blob_value(r, v, depth + 1, id, ok)) {
-                return false;
-            }
+        if (depth > 0u && ((is_obj >> (depth - 1u)) & 1u) != 0u) {
+            id = cur_u8(r) == 0x19u;
         }
-        break;
+        uint8_t type = cur_u8(r);
+        switch (type) {
+        case 0x10: {
+            uint8_t val = cur_u8(r);
+            if (id && (val > 31u || ((ids >> val) & 1u) == 0u)) {
+                *ok = false;
+            }
+            break;
+        }
+        case 0x11:
+            (void)cur_u16(r);
+            break;
+        case 0x20:
+            (void)cur_u32(r);
+            break;
+        case 0x30:
+            cur_skip(r, cur_u8(r));
+            break;
+        case 0x31:
+            (void)cur_u8(r);
+            break;
+        case 0x40:
+        case 0x50: {
+            /* array: n values; object: n (u8 key, value) pairs */
+            uint8_t n = cur_u8(r);
+            if (n != 0u && r->ok) {
+                left[depth] = n;
+                is_obj = (uint16_t)((is_obj & ~(1u << depth)) | ((type == 0x50u ? 1u : 0u) << depth));
+                depth++;
+                continue;
+            }
+            break;
+        }
+        case 0x60:
+            break;
+        default:
+            return false;
+        }
+        if (!r->ok) {
+            return false;
+        }
+        while (depth > 0u && --left[depth - 1u] == 0u) {
+            depth--;
+        }
+        if (depth == 0u) {
+            return true;
+        }
     }
-    case 0x60:
-        break;
-    default:
-        return false;
-    }
-    return r->ok;
 }
 
 sb_err_t config_view_validate(const config_view_t *v, uint8_t *why)
@@ -477,7 +491,7 @@ sb_err_t config_view_validate(const config_view_t *v, uint8_t *why)
     }
     cur_r_t r = cur_r_init(blob, blen);
     bool ids_ok = true;
-    if (!blob_value(&r, v, 0, false, &ids_ok) || r.left != 0u) {
+    if (!blob_walk(&r, ids, &ids_ok) || r.left != 0u) {
         *why = CONFIG_WHY_BLOB_TREE;
         return SB_ERR_RANGE;
     }

@@ -212,6 +212,72 @@ static void test_CF_2_range_and_type_errors(void **state)
     assert_int_equal(config_validate(&g_img.s, &why), SB_OK);
 }
 
+/* CF-2 blob cross-check, on hand-built trees (tags of protocol.md §9:
+ * 0x10 u8, 0x11 u16, 0x20 u32, 0x30 bytes, 0x31 u8, 0x40 array, 0x50
+ * object, 0x60 null): values nest at most 8 below the root, every u8
+ * under object key 0x19 names a configured safety id (defaults 0..5),
+ * nothing may follow the root value. */
+static uint8_t blob_why(const uint8_t *tree, size_t n)
+{
+    static settings_t s;
+    settings_defaults(&s);
+    s.blob = tree;
+    s.blob_len = (uint16_t)n;
+    config_view_t v = config_view_of(&s);
+    uint8_t why = 0xFF;
+    sb_err_t e = config_view_validate(&v, &why);
+    assert_int_equal(e == SB_OK, why == CONFIG_WHY_NONE);
+    return why;
+}
+
+static void test_CF_2_blob_tree_depth_and_ids(void **state)
+{
+    (void)state;
+    uint8_t t[40];
+    size_t n = 0;
+    /* a u8 at depth 8 (eight one-element arrays around it): accepted */
+    for (int d = 0; d < 8; d++) {
+        t[n++] = 0x40;
+        t[n++] = 1;
+    }
+    t[n++] = 0x10;
+    t[n++] = 7;
+    assert_int_equal(blob_why(t, n), CONFIG_WHY_NONE);
+    /* one array more puts it at depth 9: refused */
+    uint8_t deep[40] = {0x40, 1};
+    memcpy(&deep[2], t, n);
+    assert_int_equal(blob_why(deep, n + 2u), CONFIG_WHY_BLOB_TREE);
+    /* ids under key 0x19: 5 is configured, 6 and 40 are not; key 0x18 is no id */
+    static const uint8_t id_ok[] = {0x50, 2, 0x19, 0x10, 5, 0x18, 0x10, 9};
+    assert_int_equal(blob_why(id_ok, sizeof(id_ok)), CONFIG_WHY_NONE);
+    static const uint8_t id_6[] = {0x40, 2, 0x60, 0x50, 1, 0x19, 0x10, 6};
+    assert_int_equal(blob_why(id_6, sizeof(id_6)), CONFIG_WHY_BLOB_IDS);
+    static const uint8_t id_40[] = {0x50, 1, 0x19, 0x10, 40};
+    assert_int_equal(blob_why(id_40, sizeof(id_40)), CONFIG_WHY_BLOB_IDS);
+    /* an id check deeper down, after a closed sibling object */
+    static const uint8_t nested[] = {0x40, 2, 0x50, 1, 0x01, 0x11, 0x34, 0x12,
+                                     0x50, 1, 0x19, 0x10, 3};
+    assert_int_equal(blob_why(nested, sizeof(nested)), CONFIG_WHY_NONE);
+    static const uint8_t nested_bad[] = {0x40, 2, 0x50, 1, 0x01, 0x11, 0x34, 0x12,
+                                         0x50, 1, 0x19, 0x10, 31};
+    assert_int_equal(blob_why(nested_bad, sizeof(nested_bad)), CONFIG_WHY_BLOB_IDS);
+    /* empty containers, every scalar tag, a 3-byte string */
+    static const uint8_t scalars[] = {0x40, 7, 0x40, 0, 0x50, 0, 0x11, 1, 2, 0x20, 1, 2, 3, 4,
+                                      0x30, 3, 'a', 'b', 'c', 0x31, 9, 0x60};
+    assert_int_equal(blob_why(scalars, sizeof(scalars)), CONFIG_WHY_NONE);
+    /* malformed: a missing element, trailing bytes, an unknown tag, a cut string */
+    static const uint8_t missing[] = {0x40, 2, 0x10, 1};
+    assert_int_equal(blob_why(missing, sizeof(missing)), CONFIG_WHY_BLOB_TREE);
+    static const uint8_t trailing[] = {0x10, 1, 0x10};
+    assert_int_equal(blob_why(trailing, sizeof(trailing)), CONFIG_WHY_BLOB_TREE);
+    static const uint8_t unknown[] = {0x40, 1, 0x70};
+    assert_int_equal(blob_why(unknown, sizeof(unknown)), CONFIG_WHY_BLOB_TREE);
+    static const uint8_t cut[] = {0x30, 4, 'a', 'b'};
+    assert_int_equal(blob_why(cut, sizeof(cut)), CONFIG_WHY_BLOB_TREE);
+    static const uint8_t key_only[] = {0x50, 1, 0x19};
+    assert_int_equal(blob_why(key_only, sizeof(key_only)), CONFIG_WHY_BLOB_TREE);
+}
+
 static void test_MS_9_no_off_value_for_the_watchdogs(void **state)
 {
     (void)state;
@@ -927,6 +993,7 @@ int main(void)
         cmocka_unit_test(test_CF_5_defaults_as_specified),
         cmocka_unit_test(test_CF_5_round_trip_of_every_key),
         cmocka_unit_test(test_CF_2_range_and_type_errors),
+        cmocka_unit_test(test_CF_2_blob_tree_depth_and_ids),
         cmocka_unit_test(test_MS_9_no_off_value_for_the_watchdogs),
         cmocka_unit_test(test_CF_2_corruption_of_every_byte_detected),
         cmocka_unit_test(test_CF_2_newer_schema_invalid_older_migrated),

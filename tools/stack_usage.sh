@@ -11,8 +11,8 @@
 # memset, ...) count 0 bytes and are listed; indirect calls and recursion are
 # reported (recursion makes the figure unbounded and fails the script, unless
 # it is a reviewed, depth-bounded self-recursion listed in
-# SB_STACK_RECURSION="name=max_depth,..."; default blob_value=10 for the
-# GET_BINARY_CONF blob walker in src/config.c, depth limit 8 + root).
+# SB_STACK_RECURSION="name=max_depth,..."; empty by default: the
+# GET_BINARY_CONF blob walker in src/config.c is iterative).
 # Usage: tools/stack_usage.sh [BUILD_DIR]     (default build-stack)
 # Env:   SB_STACK_LIMIT=bytes  fail when the maximum exceeds it.
 set -euo pipefail
@@ -30,7 +30,7 @@ if ! { cmake -S . -B "$BUILD" -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
   exit 1
 fi
 
-python3 - "$BUILD" "${SB_STACK_LIMIT:-0}" "${SB_STACK_RECURSION-blob_value=10}" <<'PY'
+python3 - "$BUILD" "${SB_STACK_LIMIT:-0}" "${SB_STACK_RECURSION-}" <<'PY'
 import glob, os, re, sys
 build, limit = sys.argv[1], int(sys.argv[2])
 # Reviewed, depth-bounded self-recursion: name=max depth (frames on the stack).
