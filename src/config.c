@@ -291,10 +291,41 @@ static bool raw_in_range(const config_key_t *k, uint32_t v)
     return v >= (uint32_t)k->min && v <= (uint32_t)k->max;
 }
 
+/* Journal entry i: CONFIG_EDIT_BYTES at the end of the store, entry 0 last. */
+static const uint8_t *edit_at(const config_staging_t *st, unsigned i)
+{
+    return &st->store[CONFIG_STAGE_BYTES - (i + 1u) * CONFIG_EDIT_BYTES];
+}
+
+static uint8_t *edit_mut(config_staging_t *st, unsigned i)
+{
+    return &st->store[CONFIG_STAGE_BYTES - (i + 1u) * CONFIG_EDIT_BYTES];
+}
+
+static uint32_t edit_val(const uint8_t *e)
+{
+    return (uint32_t)e[2] | ((uint32_t)e[3] << 8) | ((uint32_t)e[4] << 16) | ((uint32_t)e[5] << 24);
+}
+
+static void edit_set_val(uint8_t *e, uint32_t v)
+{
+    e[2] = (uint8_t)v;
+    e[3] = (uint8_t)(v >> 8);
+    e[4] = (uint8_t)(v >> 16);
+    e[5] = (uint8_t)(v >> 24);
+}
+
+/* Bytes of the store the staged blob occupies. */
+static size_t stage_blob_bytes(const config_staging_t *st)
+{
+    return st->blob_set ? st->blob_len : 0u;
+}
+
 static int edit_find(const config_staging_t *st, unsigned ki, unsigned e)
 {
     for (unsigned i = 0; i < st->n; i++) {
-        if (st->key[i] == ki && st->elem[i] == e) {
+        const uint8_t *p = edit_at(st, i);
+        if (p[0] == ki && p[1] == e) {
             return (int)i;
         }
     }
@@ -306,7 +337,7 @@ static uint32_t vget(const config_view_t *v, unsigned ki, unsigned e)
     if (v->st != NULL) {
         int i = edit_find(v->st, ki, e);
         if (i >= 0) {
-            return v->st->val[i];
+            return edit_val(edit_at(v->st, (unsigned)i));
         }
     }
     return raw_get(v->s, &k_keys[ki], e);
@@ -321,7 +352,7 @@ static const uint8_t *vblob(const config_view_t *v, uint16_t *len)
 {
     if (v->st != NULL && v->st->blob_set) {
         *len = v->st->blob_len;
-        return v->st->blob;
+        return v->st->store;
     }
     *len = v->s->blob_len;
     return v->s->blob;
@@ -1472,10 +1503,13 @@ sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, cons
         if (have + n < 1u || have + n > FRAME_ANS_BODY_MAX) {
             return why_fail(why, CONFIG_WHY_BLOB_LEN, SB_ERR_RANGE);
         }
-        if (have > 0u && cur != st->blob) {
-            memcpy(st->blob, cur, have);
+        if (have + n + (size_t)st->n * CONFIG_EDIT_BYTES > CONFIG_STAGE_BYTES) {
+            return why_fail(why, CONFIG_WHY_FULL, SB_ERR_FULL);
         }
-        memcpy(&st->blob[have], val, n);
+        if (have > 0u && cur != st->store) {
+            memcpy(st->store, cur, have);
+        }
+        memcpy(&st->store[have], val, n);
         st->blob_len = (uint16_t)(have + n);
         st->blob_set = true;
         return SB_OK;
@@ -1490,23 +1524,22 @@ sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, cons
     }
     int i = edit_find(st, (unsigned)ki, elem);
     if (raw == raw_get(st->base, k, elem)) {
-        if (i >= 0) { /* back to the base value: the edit leaves the journal */
+        if (i >= 0) { /* back to the base value: the last edit takes its place */
             st->n--;
-            st->key[i] = st->key[st->n];
-            st->elem[i] = st->elem[st->n];
-            st->val[i] = st->val[st->n];
+            memmove(edit_mut(st, (unsigned)i), edit_at(st, st->n), CONFIG_EDIT_BYTES);
         }
         return SB_OK;
     }
     if (i < 0) {
-        if (st->n >= CONFIG_EDITS_MAX) {
+        if (stage_blob_bytes(st) + ((size_t)st->n + 1u) * CONFIG_EDIT_BYTES > CONFIG_STAGE_BYTES) {
             return why_fail(why, CONFIG_WHY_FULL, SB_ERR_FULL);
         }
         i = st->n++;
-        st->key[i] = (uint8_t)ki;
-        st->elem[i] = (uint8_t)elem;
+        uint8_t *e = edit_mut(st, (unsigned)i);
+        e[0] = (uint8_t)ki;
+        e[1] = (uint8_t)elem;
     }
-    st->val[i] = raw;
+    edit_set_val(edit_mut(st, (unsigned)i), raw);
     return SB_OK;
 }
 

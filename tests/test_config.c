@@ -656,6 +656,13 @@ static void test_CF_1_record_streamed_equals_buffer(void **state)
 
 /* ---- the staging journal ---- */
 
+static sb_err_t stage_get(const config_staging_t *st, const char *name, char *out, size_t cap)
+{
+    config_view_t v = config_view_staged(st);
+    size_t total = 0;
+    return config_view_get(&v, name, strlen(name), 0u, out, cap, &total);
+}
+
 static void test_CF_4_staging_journal(void **state)
 {
     (void)state;
@@ -699,20 +706,68 @@ static void test_CF_4_staging_journal(void **state)
     assert_int_equal(config_view_validate(&v, &code), SB_ERR_RANGE);
     assert_int_equal(code, CONFIG_WHY_BATTERY_PCT);
     assert_int_equal(config_stage_set(&st, "battery.error_pct", "10", false, &why), SB_OK);
-    /* the journal is bounded */
+    /* the journal is bounded: 576 B of store at 6 B per edit = 96 edits */
     config_stage_init(&st, &g_img.s);
-    for (unsigned i = 0; i < CONFIG_EDITS_MAX; i++) {
-        /* 64 values that differ from the base: x of 32 sensors, then their input lines */
+    for (unsigned i = 0; i < 96u; i++) {
+        /* 96 values that differ from the base: x, input line and ignored of 32 sensors */
         char name[40];
         char val[16];
         unsigned j = i % 32u;
-        snprintf(name, sizeof(name), i < 32u ? "safety.sensor.%u.x_mm" : "safety.sensor.%u.input", j);
-        snprintf(val, sizeof(val), "%u", i < 32u ? 1000u + i : ((j % 2u) == 0u ? 30u : 29u));
+        static const char *const fmt[] = {"safety.sensor.%u.x_mm", "safety.sensor.%u.input",
+                                          "safety.sensor.%u.ignored"};
+        snprintf(name, sizeof(name), fmt[i / 32u], j);
+        if (i < 32u) {
+            snprintf(val, sizeof(val), "%u", 1000u + i);
+        } else if (i < 64u) {
+            snprintf(val, sizeof(val), "%u", (j % 2u) == 0u ? 30u : 29u);
+        } else {
+            snprintf(val, sizeof(val), "1");
+        }
         assert_int_equal(config_stage_set(&st, name, val, false, &why), SB_OK);
     }
-    assert_int_equal(st.n, CONFIG_EDITS_MAX);
+    assert_int_equal(st.n, 96u);
     assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_ERR_FULL);
+    assert_string_equal(why, "too many pending changes: commit and restart first");
     assert_int_equal(config_stage_set(&st, "safety.sensor.0.x_mm", "5", false, &why), SB_OK);
+    /* an edit set back to its base value frees its place; the others keep theirs */
+    char txt[16];
+    assert_int_equal(config_get_text(&g_img, "safety.sensor.3.x_mm", txt, sizeof(txt)), SB_OK);
+    assert_int_equal(config_stage_set(&st, "safety.sensor.3.x_mm", txt, false, &why), SB_OK);
+    assert_int_equal(st.n, 95u);
+    assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_OK);
+    assert_int_equal(stage_get(&st, "geom.track_mm", txt, sizeof(txt)), SB_OK);
+    assert_string_equal(txt, "300");
+    assert_int_equal(stage_get(&st, "safety.sensor.0.x_mm", txt, sizeof(txt)), SB_OK);
+    assert_string_equal(txt, "5");
+    assert_int_equal(stage_get(&st, "safety.sensor.31.ignored", txt, sizeof(txt)), SB_OK);
+    assert_string_equal(txt, "1");
+    /* with the journal full there is no room for a staged blob either */
+    uint8_t one = 0x60;
+    assert_int_equal(config_stage_put(&st, 110u, 0u, &one, 1u, false, &code), SB_ERR_FULL);
+    assert_int_equal(code, CONFIG_WHY_FULL);
+    /* a 507 B blob leaves room for (576 - 507) / 6 = 11 edits */
+    config_stage_init(&st, &g_img.s);
+    uint8_t big[507];
+    memset(big, 0x60, sizeof(big));
+    assert_int_equal(config_stage_put(&st, 110u, 0u, big, sizeof(big), false, &code), SB_OK);
+    for (unsigned i = 0; i < 11u; i++) {
+        char name[40];
+        snprintf(name, sizeof(name), "safety.sensor.%u.x_mm", i);
+        assert_int_equal(config_stage_set(&st, name, "77", false, &why), SB_OK);
+    }
+    assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_ERR_FULL);
+    /* the edits did not touch the blob's bytes */
+    config_view_t bv = config_view_staged(&st);
+    uint8_t chunk[8];
+    size_t blob_total = 0;
+    size_t got_n = 0;
+    assert_int_equal(config_view_value(&bv, 110u, 0u, 500u, chunk, sizeof(chunk), &got_n, &blob_total),
+                     SB_OK);
+    assert_int_equal(blob_total, 507u);
+    assert_int_equal(got_n, 7u);
+    for (size_t i = 0; i < got_n; i++) {
+        assert_int_equal(chunk[i], 0x60);
+    }
     /* blob: set, append, limits; the model text */
     config_stage_init(&st, &g_img.s);
     uint8_t bytes[400];

@@ -17,7 +17,12 @@
 #define CONFIG_RECORD_MAX 2048u  /* header + body + crc (a full record is < 2 KiB) */
 #define CONFIG_TEXT_MAX 48u      /* longest value text (except the blob) */
 #define CONFIG_CHUNK 64u         /* bytes per NVM read / write / verify step */
-#define CONFIG_EDITS_MAX 64u     /* pending numeric edits in the service staging */
+/* The service staging's storage (config_staging_t): the staged blob grows
+ * from its start, the numeric edits (CONFIG_EDIT_BYTES each) from its end.
+ * 576 B hold a 507 B blob and 11 edits, the default 310 B blob and 44
+ * edits, or 96 edits and no blob. */
+#define CONFIG_STAGE_BYTES 576u
+#define CONFIG_EDIT_BYTES 6u /* u8 table index, u8 element, u32 raw value (LE) */
 #define CONFIG_NAME_MAX 40u      /* longest item name, NUL included */
 
 typedef enum {
@@ -74,19 +79,16 @@ void config_image_copy(config_image_t *dst, const config_image_t *src);
 /* The service staging: the pending edits on top of a base configuration
  * (the running one, or the built-in defaults after RESET). Numeric values
  * are kept as a journal of (key, element, raw value); a value set back to
- * the base value leaves the journal. The model text and the blob have
- * their own copies. */
+ * the base value leaves the journal. The model text has its own copy; the
+ * staged blob and the journal share one store (CONFIG_STAGE_BYTES). */
 typedef struct {
     const settings_t *base;
     uint8_t n;                        /* journal entries in use */
-    uint8_t key[CONFIG_EDITS_MAX];    /* table index */
-    uint8_t elem[CONFIG_EDITS_MAX];
-    uint32_t val[CONFIG_EDITS_MAX];   /* raw field bits */
     bool model_set;
     bool blob_set;
     char model[12];
     uint16_t blob_len;
-    uint8_t blob[FRAME_ANS_BODY_MAX];
+    uint8_t store[CONFIG_STAGE_BYTES]; /* blob from the front, edits from the back */
 } config_staging_t;
 
 /* Staging with no edits on top of base. */
