@@ -37,6 +37,20 @@ SB_STATIC_ASSERT(HEALTH_CATALOGUE_COUNT <= 32, "cat fits 5 bits and tracked_cats
 HEALTH_CATALOGUE(CAT_INST_CHECK)
 #undef CAT_INST_CHECK
 SB_STATIC_ASSERT(HC_LEVEL_FATAL <= 7, "level fits 3 bits");
+#define CAT_LATCH_CHECK(name, comp, kind, lvl, latched, inst, text) \
+    SB_STATIC_ASSERT(!(latched) || (inst) == 1u, "a latched entry has one instance: " #name);
+HEALTH_CATALOGUE(CAT_LATCH_CHECK)
+#undef CAT_LATCH_CHECK
+
+/* Index of latched catalogue entry cat among the latched ones. */
+static unsigned latch_slot(uint8_t cat)
+{
+    unsigned k = 0;
+    for (uint8_t i = 0; i < cat; i++) {
+        k += k_cat[i].latched ? 1u : 0u;
+    }
+    return k;
+}
 
 /* HE-11: a message that would not fit is a build error. */
 #define CAT_LEN_CHECK(name, comp, kind, lvl, latched, inst, text) \
@@ -214,7 +228,7 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
         if (active && !was) {
             cond_raise(h, c, now_ms); /* a new occurrence */
         } else if (!active && was) {
-            c->cause_end_ms = now_ms;
+            h->latch_end_ms[latch_slot(c->cat)] = now_ms;
         }
         return;
     }
@@ -241,7 +255,7 @@ void health_tick(health_t *h, uint32_t now_ms)
     for (uint8_t i = 0; i < h->n_conds; i++) {
         health_cond_t *c = &h->conds[i];
         if (k_cat[c->cat].latched && c->raised && !c->cause &&
-            sb_elapsed(now_ms, c->cause_end_ms, h->latch_expiry_ms)) {
+            sb_elapsed(now_ms, h->latch_end_ms[latch_slot(c->cat)], h->latch_expiry_ms)) {
             c->raised = false;
             unlist(h, c);
         }

@@ -584,6 +584,25 @@ static void test_HE_9_latch_expires_600s_after_cause_ended(void **state)
     assert_int_equal(health_flag(h), 0);
 }
 
+/* Two latched entries whose causes end 300 s apart expire 300 s apart:
+ * each keeps its own cause-end time. */
+static void test_HE_9_two_latched_entries_expire_on_their_own(void **state)
+{
+    (void)state;
+    health_t *h = fresh();
+    health_set(h, HEALTH_WATCHDOG_RESET, 0, true, HC_LEVEL_NONE, T0);
+    health_set(h, HEALTH_CORE_LINK_LOST, 0, true, HC_LEVEL_NONE, T0);
+    health_set(h, HEALTH_CORE_LINK_LOST, 0, false, HC_LEVEL_NONE, T0 + 1000u);
+    health_set(h, HEALTH_WATCHDOG_RESET, 0, false, HC_LEVEL_NONE, T0 + 301000u);
+    health_tick(h, T0 + 601000u); /* link lost: 600 s after its end */
+    assert_false(health_is_listed(h, HEALTH_CORE_LINK_LOST, 0));
+    assert_true(health_is_listed(h, HEALTH_WATCHDOG_RESET, 0));
+    health_tick(h, T0 + 900999u);
+    assert_true(health_is_listed(h, HEALTH_WATCHDOG_RESET, 0));
+    health_tick(h, T0 + 901000u);
+    assert_false(health_is_listed(h, HEALTH_WATCHDOG_RESET, 0));
+}
+
 static void test_HE_9_latch_expiry_configurable_and_wrap_safe(void **state)
 {
     (void)state;
@@ -717,6 +736,7 @@ int main(void)
         cmocka_unit_test(test_HE_8_level_triggered_leaves_when_cause_clears),
         cmocka_unit_test(test_HE_9_latch_expires_600s_after_cause_ended),
         cmocka_unit_test(test_HE_9_latch_expiry_configurable_and_wrap_safe),
+        cmocka_unit_test(test_HE_9_two_latched_entries_expire_on_their_own),
         cmocka_unit_test(test_HE_12_flag_bits),
         cmocka_unit_test(test_HE_13_prompt_on_new_error_or_fatal_not_warn),
     };

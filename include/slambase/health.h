@@ -47,7 +47,6 @@ typedef struct {
     uint8_t instance : 5;
     uint8_t level : 3;    /* hc_level_t, current */
     uint16_t count;       /* occurrences, saturating (HE-10) */
-    uint32_t cause_end_ms;
     uint32_t first_ms;
     uint32_t last_ms;
 } health_cond_t;
@@ -60,8 +59,15 @@ typedef struct {
     uint8_t instance;
 } health_snap_entry_t;
 
+/* Latched catalogue entries (one instance each): their cause-end times
+ * (HE-9) live in health_t, not in every condition. */
+#define HEALTH_COUNT_LATCHED(name, comp, kind, lvl, latched, inst, text) +((latched) ? 1 : 0)
+enum { HEALTH_LATCHED_COUNT = 0 HEALTH_CATALOGUE(HEALTH_COUNT_LATCHED) };
+#undef HEALTH_COUNT_LATCHED
+
 typedef struct {
     health_cond_t conds[SB_HEALTH_CONDS_MAX];
+    uint32_t latch_end_ms[HEALTH_LATCHED_COUNT]; /* cause end of latched entry k (HE-9) */
     uint8_t n_conds;
     bool snap_valid;
     bool fatal_level_3;
