@@ -61,7 +61,7 @@ typedef struct {
 
 /* Latched catalogue entries (one instance each): their cause-end times
  * (HE-9) live in health_t, not in every condition. */
-#define HEALTH_COUNT_LATCHED(name, comp, kind, lvl, latched, inst, text) +((latched) ? 1 : 0)
+#define HEALTH_COUNT_LATCHED(name, comp, kind, lvl, latched, inst, text) +((latched) ? 1 : 0) /* NOLINT(bugprone-macro-parentheses): a term of a sum */
 enum { HEALTH_LATCHED_COUNT = 0 HEALTH_CATALOGUE(HEALTH_COUNT_LATCHED) };
 #undef HEALTH_COUNT_LATCHED
 

@@ -25,8 +25,9 @@ set_tests_properties(mcu_fake.stm32f4 PROPERTIES LABELS mcu-fake TIMEOUT 60)
 # The image's own memcpy/memmove/memset/memcmp (hal/stm32f4/src/mem.c, built
 # here with a stm32_ prefix) against the host libc.
 add_executable(test_stm32f4_mem ${SB_STM32F4_DIR}/tests/test_stm32f4_mem.c ${SB_STM32F4_DIR}/src/mem.c)
-set_source_files_properties(${SB_STM32F4_DIR}/src/mem.c PROPERTIES COMPILE_OPTIONS
-  "-fno-builtin;-fno-tree-loop-distribute-patterns")
+# (-fno-builtin also keeps clang's loop-idiom pass from emitting libc calls;
+# mem.c turns GCC's off with an attribute)
+set_source_files_properties(${SB_STM32F4_DIR}/src/mem.c PROPERTIES COMPILE_OPTIONS -fno-builtin)
 target_compile_definitions(test_stm32f4_mem PRIVATE SB_MCU_FAKE=1)
 target_include_directories(test_stm32f4_mem PRIVATE ${CMOCKA_INCLUDE})
 target_link_libraries(test_stm32f4_mem PRIVATE sb_warnings ${CMOCKA_LIB})

@@ -20,6 +20,11 @@
 
 typedef uint32_t __attribute__((may_alias)) mem_word_t;
 
+/* GCC would recognise the loops as memcpy/memset again: not here. */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("no-tree-loop-distribute-patterns")
+#endif
+
 void *MEM_FN(memmove)(void *dst, const void *src, size_t n);
 void *MEM_FN(memcpy)(void *restrict dst, const void *restrict src, size_t n);
 void *MEM_FN(memset)(void *dst, int c, size_t n);
