@@ -57,11 +57,18 @@ if(SB_HOST_BUILD)
   set(SB_HAVE_GPIOD ${SB_HAVE_GPIOD} PARENT_SCOPE)
   # ---- end sb_hal_linux_gpio ----
 
-  # CANopen CiA 402 drives over SocketCAN (docs/linux-base.md): the pure
-  # master logic (canopen.c, portable), the transport and the provider.
-  add_library(sb_hal_linux_can STATIC linux/canopen.c linux/socketcan.c linux/can_provider.c)
+  # The CANopen CiA 301/402 master (hal/canopen: pure logic, no OS, no
+  # heap, no float), shared with the stm32f4 bxCAN backend, which compiles
+  # canopen.c into its own object library with smaller capacities.
+  add_library(sb_canopen STATIC canopen/canopen.c)
+  target_include_directories(sb_canopen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/canopen)
+  target_link_libraries(sb_canopen PRIVATE sb_warnings)
+
+  # CANopen CiA 402 drives over SocketCAN (docs/linux-base.md): the master
+  # (sb_canopen), the transport and the provider.
+  add_library(sb_hal_linux_can STATIC linux/socketcan.c linux/can_provider.c)
   target_include_directories(sb_hal_linux_can PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux)
-  target_link_libraries(sb_hal_linux_can PUBLIC sb_hal_linux PRIVATE sb_warnings)
+  target_link_libraries(sb_hal_linux_can PUBLIC sb_hal_linux sb_canopen PRIVATE sb_warnings)
   target_compile_definitions(sb_hal_linux_can PRIVATE _GNU_SOURCE)
 endif()
 

@@ -66,7 +66,8 @@ set_tests_properties(scenario.bench_sim PROPERTIES LABELS "scenario;bench" TIMEO
 # QEMU (label vm; skip with 77 when QEMU, busybox-static or the kernel
 # cannot be had; SB_REQUIRE_VM=1 makes a skip fail).
 add_executable(unit_canopen vm/can/unit_canopen.c)
-target_include_directories(unit_canopen PRIVATE ${PROJECT_SOURCE_DIR}/hal/linux)
+target_include_directories(unit_canopen PRIVATE ${PROJECT_SOURCE_DIR}/hal/linux
+  ${PROJECT_SOURCE_DIR}/hal/canopen)
 target_link_libraries(unit_canopen PRIVATE sb_hal_linux_can sb_warnings)
 target_compile_definitions(unit_canopen PRIVATE _GNU_SOURCE)
 add_test(NAME unit-can.canopen COMMAND unit_canopen)

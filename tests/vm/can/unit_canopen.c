@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* Host unit tests of the CANopen master (hal/linux/canopen.c): hand-computed
+/* Host unit tests of the CANopen master (hal/canopen/canopen.c): hand-computed
  * frames for the start-up, SDO retries and aborts, heartbeat loss, EMCY and
  * the CiA 402 controlword table; then closed-loop runs against the drive
  * simulation core of sim_host/drive_sim.c in simulated time. No sockets. */
@@ -416,8 +416,47 @@ static void test_malformed(void)
     CHECK(m.tx_overflow >= 5u);
 }
 
+/* The configuration walk generated on demand (no stored step table):
+ * counts and entries by hand from the object choices in canopen.h. */
+static void test_cfg_steps(void)
+{
+    co_master_t m;
+    co_master_cfg_t c;
+    co_master_cfg_default(&c);
+    c.nodes = 2;
+    c.node[0].node_id = 1;
+    c.node[1].node_id = 2;
+    c.node[1].axes = 2;
+    co_master_init(&m, &c);
+    CHECK(co_cfg_step_count(&m, 0) == 32u); /* 2 + 30 */
+    CHECK(co_cfg_step_count(&m, 1) == 62u); /* 2 + 2 * 30 */
+    CHECK(co_cfg_step_count(&m, 2) == 0u);
+    co_sdo_step_t s;
+    /* step 0: 0x1017 heartbeat producer 100 ms */
+    CHECK(co_cfg_step(&m, 0, 0, &s) && s.index == 0x1017u && s.sub == 0u && s.size == 2u &&
+          !s.upload && s.value == 100u);
+    /* step 1: 0x1016:1 = master 0x7F, 200 ms */
+    CHECK(co_cfg_step(&m, 0, 1, &s) && s.index == 0x1016u && s.sub == 1u &&
+          s.value == 0x007F00C8u);
+    /* step 2: RPDO1 COB-ID 0x201 disabled */
+    CHECK(co_cfg_step(&m, 0, 2, &s) && s.index == 0x1400u && s.sub == 1u && s.size == 4u &&
+          s.value == 0x80000201u);
+    /* step 4: RPDO1 map entry 1 = 0x6040, 16 bit */
+    CHECK(co_cfg_step(&m, 0, 4, &s) && s.index == 0x1600u && s.sub == 1u &&
+          s.value == 0x60400010u);
+    /* step 22: 0x6060 = 3 (profile velocity), after 2 + 7 + 7 + 6 */
+    CHECK(co_cfg_step(&m, 0, 22, &s) && s.index == 0x6060u && !s.upload && s.value == 3u);
+    /* last step of one axis: read 0x6061 == 3 */
+    CHECK(co_cfg_step(&m, 0, 31, &s) && s.index == 0x6061u && s.upload && s.value == 3u);
+    CHECK(!co_cfg_step(&m, 0, 32, &s));
+    /* second axis of node 2: RPDO2 COB-ID 0x302 at step 32, 0x6861 last */
+    CHECK(co_cfg_step(&m, 1, 32, &s) && s.index == 0x1401u && s.value == 0x80000302u);
+    CHECK(co_cfg_step(&m, 1, 61, &s) && s.index == 0x6861u && s.upload);
+}
+
 int main(void)
 {
+    test_cfg_steps();
     test_statusword_table();
     test_conversion();
     test_startup_frames();

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* CANopen master, CiA 301 + CiA 402 (canopen.h). Pure logic: frames in,
- * frames out, time as a parameter. No heap, no float, no OS. */
+ * frames out, time as a parameter. No heap, no float, no OS; from libc only
+ * memset/memcpy (the firmware rules of the MCU backends). */
 #include "canopen.h"
 
 #include <string.h>
@@ -184,18 +185,26 @@ static void set_state(co_node_t *n, co_node_state_t s, uint32_t now)
     n->since_ms = now;
 }
 
-static void add_step(co_node_t *n, uint16_t index, uint8_t sub, uint8_t size, bool upload,
+/* The start-up configuration is a fixed walk over the node configuration;
+ * instead of storing it, the walk runs again whenever a step is needed and
+ * keeps the entry it is asked for (at most CO_CFG_STEPS_MAX entries). */
+typedef struct {
+    unsigned want;  /* index of the step wanted */
+    unsigned count; /* steps walked so far */
+    co_sdo_step_t hit;
+} step_walk_t;
+
+static void add_step(step_walk_t *w, uint16_t index, uint8_t sub, uint8_t size, bool upload,
                      uint32_t value)
 {
-    if (n->n_steps >= CO_CFG_STEPS) {
-        return; /* cannot happen with CO_MAX_AXES = 2 (62 steps) */
+    if (w->count == w->want) {
+        w->hit.index = index;
+        w->hit.sub = sub;
+        w->hit.size = size;
+        w->hit.upload = upload;
+        w->hit.value = value;
     }
-    co_sdo_step_t *s = &n->steps[n->n_steps++];
-    s->index = index;
-    s->sub = sub;
-    s->size = size;
-    s->upload = upload;
-    s->value = value;
+    w->count++;
 }
 
 static uint32_t map_entry(uint16_t index, uint8_t bits)
@@ -205,35 +214,33 @@ static uint32_t map_entry(uint16_t index, uint8_t bits)
 
 /* One PDO: disable (COB-ID bit 31), clear the map, write the entries, set
  * the count, transmission type, enable; the map is read back afterwards. */
-static void add_pdo(co_node_t *n, uint16_t comm, uint16_t map, uint32_t cob, uint8_t ttype,
+static void add_pdo(step_walk_t *w, uint16_t comm, uint16_t map, uint32_t cob, uint8_t ttype,
                     const uint32_t *entries, uint8_t count)
 {
-    add_step(n, comm, 1, 4, false, 0x80000000u | cob);
-    add_step(n, map, 0, 1, false, 0);
+    add_step(w, comm, 1, 4, false, 0x80000000u | cob);
+    add_step(w, map, 0, 1, false, 0);
     for (uint8_t i = 0; i < count; i++) {
-        add_step(n, map, (uint8_t)(i + 1u), 4, false, entries[i]);
+        add_step(w, map, (uint8_t)(i + 1u), 4, false, entries[i]);
     }
-    add_step(n, map, 0, 1, false, count);
-    add_step(n, comm, 2, 1, false, ttype);
-    add_step(n, comm, 1, 4, false, cob);
+    add_step(w, map, 0, 1, false, count);
+    add_step(w, comm, 2, 1, false, ttype);
+    add_step(w, comm, 1, 4, false, cob);
 }
 
-static void add_pdo_verify(co_node_t *n, uint16_t map, const uint32_t *entries, uint8_t count)
+static void add_pdo_verify(step_walk_t *w, uint16_t map, const uint32_t *entries, uint8_t count)
 {
-    add_step(n, map, 0, 1, true, count);
+    add_step(w, map, 0, 1, true, count);
     for (uint8_t i = 0; i < count; i++) {
-        add_step(n, map, (uint8_t)(i + 1u), 4, true, entries[i]);
+        add_step(w, map, (uint8_t)(i + 1u), 4, true, entries[i]);
     }
 }
 
-static void build_steps(const co_master_t *m, unsigned ni, co_node_t *n)
+static void walk_steps(const co_master_t *m, unsigned ni, step_walk_t *w)
 {
     const co_node_cfg_t *nc = &m->cfg.node[ni];
     uint32_t id = nc->node_id;
-    n->n_steps = 0;
-    n->step = 0;
-    add_step(n, 0x1017u, 0, 2, false, m->cfg.hb_producer_ms);
-    add_step(n, 0x1016u, 1, 4, false, ((uint32_t)m->cfg.master_id << 16) | m->cfg.drive_consumer_ms);
+    add_step(w, 0x1017u, 0, 2, false, m->cfg.hb_producer_ms);
+    add_step(w, 0x1016u, 1, 4, false, ((uint32_t)m->cfg.master_id << 16) | m->cfg.drive_consumer_ms);
     for (unsigned a = 0; a < nc->axes; a++) {
         uint16_t off = (uint16_t)(a * nc->axis_offset);
         uint32_t rpdo[2] = {map_entry((uint16_t)(0x6040u + off), 16),
@@ -242,17 +249,55 @@ static void build_steps(const co_master_t *m, unsigned ni, co_node_t *n)
                               map_entry((uint16_t)(0x6064u + off), 32)};
         uint32_t tpdo_b[1] = {map_entry((uint16_t)(0x606Cu + off), 32)};
         uint16_t r = (uint16_t)a, t = (uint16_t)(2u * a);
-        add_pdo(n, (uint16_t)(0x1400u + r), (uint16_t)(0x1600u + r),
+        add_pdo(w, (uint16_t)(0x1400u + r), (uint16_t)(0x1600u + r),
                 COB_RPDO1 + 0x100u * r + id, 0xFFu, rpdo, 2);
-        add_pdo(n, (uint16_t)(0x1800u + t), (uint16_t)(0x1A00u + t),
+        add_pdo(w, (uint16_t)(0x1800u + t), (uint16_t)(0x1A00u + t),
                 COB_TPDO1 + 0x100u * t + id, 1u, tpdo_a, 2);
-        add_pdo(n, (uint16_t)(0x1801u + t), (uint16_t)(0x1A01u + t),
+        add_pdo(w, (uint16_t)(0x1801u + t), (uint16_t)(0x1A01u + t),
                 COB_TPDO1 + 0x100u * (t + 1u) + id, 1u, tpdo_b, 1);
-        add_step(n, (uint16_t)(0x6060u + off), 0, 1, false, 3u); /* profile velocity */
-        add_pdo_verify(n, (uint16_t)(0x1600u + r), rpdo, 2);
-        add_pdo_verify(n, (uint16_t)(0x1A00u + t), tpdo_a, 2);
-        add_pdo_verify(n, (uint16_t)(0x1A01u + t), tpdo_b, 1);
-        add_step(n, (uint16_t)(0x6061u + off), 0, 1, true, 3u); /* mode display */
+        add_step(w, (uint16_t)(0x6060u + off), 0, 1, false, 3u); /* profile velocity */
+        add_pdo_verify(w, (uint16_t)(0x1600u + r), rpdo, 2);
+        add_pdo_verify(w, (uint16_t)(0x1A00u + t), tpdo_a, 2);
+        add_pdo_verify(w, (uint16_t)(0x1A01u + t), tpdo_b, 1);
+        add_step(w, (uint16_t)(0x6061u + off), 0, 1, true, 3u); /* mode display */
+    }
+}
+
+unsigned co_cfg_step_count(const co_master_t *m, unsigned node)
+{
+    if (node >= m->cfg.nodes) {
+        return 0u;
+    }
+    step_walk_t w;
+    memset(&w, 0, sizeof(w));
+    w.want = ~0u;
+    walk_steps(m, node, &w);
+    return w.count;
+}
+
+bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t *out)
+{
+    if (node >= m->cfg.nodes) {
+        return false;
+    }
+    step_walk_t w;
+    memset(&w, 0, sizeof(w));
+    w.want = k;
+    walk_steps(m, node, &w);
+    if (k >= w.count) {
+        return false;
+    }
+    *out = w.hit;
+    return true;
+}
+
+_Static_assert(CO_CFG_STEPS_MAX <= 255u, "n_steps and step are uint8_t");
+
+/* Loads step n->step of node ni into n->cur. */
+static void load_step(const co_master_t *m, unsigned ni, co_node_t *n)
+{
+    if (!co_cfg_step(m, ni, n->step, &n->cur)) {
+        memset(&n->cur, 0, sizeof(n->cur)); /* cannot happen: step < n_steps */
     }
 }
 
@@ -264,7 +309,7 @@ static void send_nmt(co_master_t *m, uint8_t cmd, uint8_t node_id)
 
 static void send_sdo(co_master_t *m, const co_node_t *n, uint8_t node_id)
 {
-    const co_sdo_step_t *s = &n->steps[n->step];
+    const co_sdo_step_t *s = &n->cur;
     uint8_t d[8] = {0};
     if (s->upload) {
         d[0] = 0x40u;
@@ -283,7 +328,9 @@ static void begin_config(co_master_t *m, unsigned ni, uint32_t now)
     co_node_t *n = &m->node[ni];
     uint8_t id = m->cfg.node[ni].node_id;
     send_nmt(m, CO_NMT_PREOP, id); /* PDO mapping may only change in pre-operational */
-    build_steps(m, ni, n);
+    n->n_steps = (uint8_t)co_cfg_step_count(m, ni);
+    n->step = 0;
+    load_step(m, ni, n);
     for (unsigned a = 0; a < CO_MAX_AXES; a++) {
         n->axis[a].have_status = false;
     }
@@ -322,8 +369,8 @@ static void config_fail(co_master_t *m, unsigned ni, uint32_t now)
 {
     co_node_t *n = &m->node[ni];
     n->config_fail++;
-    n->fail_index = n->steps[n->step].index;
-    n->fail_sub = n->steps[n->step].sub;
+    n->fail_index = n->cur.index;
+    n->fail_sub = n->cur.sub;
     go_offline(m, ni, now);
 }
 
@@ -421,7 +468,7 @@ static void rx_sdo(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t no
         m->rx_ignored++;
         return;
     }
-    const co_sdo_step_t *s = &n->steps[n->step];
+    const co_sdo_step_t *s = &n->cur;
     uint16_t idx = (uint16_t)rd_le(&f->data[1], 2);
     if (idx != s->index || f->data[3] != s->sub) {
         m->rx_ignored++; /* a late answer to an earlier try */
@@ -449,6 +496,7 @@ static void rx_sdo(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t no
         config_done(m, ni, now);
         return;
     }
+    load_step(m, ni, n);
     n->sdo_tries = 0;
     n->sdo_sent_ms = now;
     send_sdo(m, n, m->cfg.node[ni].node_id);

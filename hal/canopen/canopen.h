@@ -17,17 +17,44 @@
  *   TPDO(2+2a) = velocity actual 0x606C (statusword + position + velocity
  *   is 10 bytes and does not fit one 8-byte PDO). TPDOs are sent by the
  *   drive on every SYNC (transmission type 1); the master sends the RPDOs
- *   and then one SYNC per control tick. */
-#ifndef HAL_LINUX_CANOPEN_H
-#define HAL_LINUX_CANOPEN_H
+ *   and then one SYNC per control tick.
+ *
+ * Capacities are compile-time constants that a build may override with -D
+ * (the stm32f4 bxCAN backend uses a shorter queue and one axis per node).
+ * The start-up configuration is not stored: its SDO steps are generated
+ * on demand from the node configuration (co_cfg_step), so a node costs no
+ * step table. */
+#ifndef HAL_CANOPEN_H
+#define HAL_CANOPEN_H
 
 #include <stdbool.h>
 #include <stdint.h>
 
+#ifndef CO_MAX_NODES
 #define CO_MAX_NODES 2u
-#define CO_MAX_AXES 2u   /* per node */
-#define CO_TXQ_LEN 32u   /* frames queued between two drains (power of two) */
-#define CO_CFG_STEPS 64u /* SDO transfers of one node's start-up configuration */
+#endif
+#ifndef CO_MAX_AXES
+#define CO_MAX_AXES 2u /* per node */
+#endif
+#ifndef CO_TXQ_LEN
+#define CO_TXQ_LEN 32u /* frames queued between two drains */
+#endif
+/* SDO transfers of one node's start-up configuration: 2 heartbeat objects,
+ * then per axis 3 PDOs (7 + 7 + 6 writes), the mode of operation, the read
+ * back of the 3 maps (3 + 3 + 2) and the mode display: 30. */
+#define CO_CFG_STEPS_PER_AXIS 30u
+#define CO_CFG_STEPS(axes) (2u + CO_CFG_STEPS_PER_AXIS * (axes))
+#define CO_CFG_STEPS_MAX CO_CFG_STEPS(CO_MAX_AXES)
+
+#if CO_MAX_NODES < 1 || CO_MAX_NODES > 2
+#error "CO_MAX_NODES must be 1 or 2"
+#endif
+#if CO_MAX_AXES < 1 || CO_MAX_AXES > 2
+#error "CO_MAX_AXES must be 1 or 2"
+#endif
+#if CO_TXQ_LEN < 4 || (CO_TXQ_LEN & (CO_TXQ_LEN - 1)) != 0
+#error "CO_TXQ_LEN must be a power of two >= 4 (the indices wrap at 2^32)"
+#endif
 
 typedef struct {
     uint32_t id; /* 11-bit identifier */
@@ -124,8 +151,9 @@ typedef struct {
     uint32_t last_hb_ms;
     bool hb_seen;
     uint8_t nmt_state;        /* last heartbeat state byte */
-    /* configuration */
-    co_sdo_step_t steps[CO_CFG_STEPS];
+    /* configuration: step `step` of `n_steps` (co_cfg_step), a copy of
+     * the one in flight in `cur` */
+    co_sdo_step_t cur;
     uint8_t n_steps;
     uint8_t step;
     bool sdo_busy;
@@ -198,6 +226,13 @@ co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned
  * cannot take right now should be given back with co_master_unpop_tx(). */
 bool co_master_pop_tx(co_master_t *m, co_frame_t *out);
 void co_master_unpop_tx(co_master_t *m);
+
+/* The start-up configuration of node index `node` as the master runs it:
+ * co_cfg_step_count() SDO transfers (CO_CFG_STEPS(axes)); co_cfg_step()
+ * fills step k and returns false when k is out of range. Cost: one walk of
+ * the sequence (at most CO_CFG_STEPS_MAX entries). */
+unsigned co_cfg_step_count(const co_master_t *m, unsigned node);
+bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t *out);
 
 /* Conversion mm/s Q16 -> drive velocity unit (counts/s): counts_per_rev
  * counts per wheel revolution, circumference_um the wheel's circumference.
