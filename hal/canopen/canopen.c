@@ -709,21 +709,42 @@ bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis)
     return m->node[node].emcy_active || s == CO402_FAULT || s == CO402_FAULT_REACTION;
 }
 
+/* floor(x / d) for x < d * 2^31 (the quotient fits 31 bits) by shift and
+ * subtract: no 64-bit division, which on a Cortex-M4 would pull in libgcc's
+ * __aeabi_ldivmod (the firmware keeps those out). 31 steps. */
+static uint32_t div_u64_q31(uint64_t x, uint32_t d)
+{
+    uint32_t q = 0;
+    for (unsigned b = 31u; b-- > 0u;) {
+        uint64_t t = (uint64_t)d << b;
+        if (x >= t) {
+            x -= t;
+            q |= 1u << b;
+        }
+    }
+    return q;
+}
+
 int32_t co_mm_s_q16_to_counts_s(int32_t mm_s_q16, uint32_t counts_per_rev,
                                 uint32_t circumference_um)
 {
     if (circumference_um == 0u) {
         return 0;
     }
-    /* counts/s = mm/s * cpr / (circ_um / 1000) = mm_s_q16 * cpr * 1000 / (circ_um * 2^16) */
-    int64_t num = (int64_t)mm_s_q16 * (int64_t)counts_per_rev * 1000;
-    int64_t den = (int64_t)circumference_um * 65536;
-    int64_t q = num >= 0 ? (num + den / 2) / den : -((-num + den / 2) / den);
-    if (q > INT32_MAX) {
-        return INT32_MAX;
+    /* counts/s = mm/s * cpr / (circ_um / 1000) = |mm_s_q16| * cpr * 1000 / (circ_um * 2^16),
+     * rounded half away from zero: floor((num + circ * 2^15) / 2^16) / circ
+     * (nested floor divisions equal the single one). */
+    bool neg = mm_s_q16 < 0;
+    uint64_t mag = neg ? 0u - (uint64_t)(int64_t)mm_s_q16 : (uint64_t)mm_s_q16; /* <= 2^31 */
+    uint64_t num = mag * counts_per_rev;                                        /* < 2^63 */
+    if (num > UINT64_MAX / 1000u) {
+        return neg ? INT32_MIN : INT32_MAX;
     }
-    if (q < INT32_MIN) {
-        return INT32_MIN;
+    num *= 1000u;
+    uint64_t x = (num >> 16) + (((num & 0xFFFFu) + ((uint64_t)circumference_um << 15)) >> 16);
+    if (x >= (uint64_t)circumference_um << 31) {
+        return neg ? INT32_MIN : INT32_MAX; /* |q| >= 2^31 */
     }
-    return (int32_t)q;
+    uint32_t q = div_u64_q31(x, circumference_um);
+    return neg ? -(int32_t)q : (int32_t)q;
 }

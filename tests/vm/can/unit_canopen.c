@@ -79,6 +79,29 @@ static void test_conversion(void)
     CHECK(co_mm_s_q16_to_counts_s(0, 4096, 219911) == 0);
     CHECK(co_mm_s_q16_to_counts_s(INT32_MAX, 1u << 20, 1000) == INT32_MAX);
     CHECK(co_mm_s_q16_to_counts_s(5 * 65536, 4096, 0) == 0);
+    /* the firmware default wheel: 1000 mm/s * 4096 / 641.001 mm = 6390.006 */
+    CHECK(co_mm_s_q16_to_counts_s(1000 * 65536, 4096, 641001) == 6390);
+    CHECK(co_mm_s_q16_to_counts_s(INT32_MIN, 1u << 20, 1000) == INT32_MIN);
+    /* against native 64-bit division (the converter uses shift and subtract) */
+    uint32_t seed = 12345u;
+    for (unsigned i = 0; i < 20000u; i++) {
+        seed = seed * 1103515245u + 12345u;
+        int32_t v = (int32_t)(seed ^ (seed << 7));
+        seed = seed * 1103515245u + 12345u;
+        uint32_t cpr = 1u + (seed >> 12);          /* 1..2^20 */
+        seed = seed * 1103515245u + 12345u;
+        uint32_t circ = 1u + (seed >> (i % 24u)); /* 1..2^32 */
+        int64_t num = (int64_t)v * (int64_t)cpr * 1000;
+        int64_t den = (int64_t)circ * 65536;
+        int64_t q = num >= 0 ? (num + den / 2) / den : -((-num + den / 2) / den);
+        int32_t want = q > INT32_MAX ? INT32_MAX : q < INT32_MIN ? INT32_MIN : (int32_t)q;
+        int32_t got = co_mm_s_q16_to_counts_s(v, cpr, circ);
+        if (got != want) {
+            fprintf(stderr, "conversion %d %u %u: %d, want %d\n", v, cpr, circ, got, want);
+            g_fail++;
+            break;
+        }
+    }
 }
 
 static co_master_cfg_t one_node(void)
