@@ -11,20 +11,50 @@
 #   slambase-bench       instruction counts under -icount shift=0 (TIM2)
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 
-set(SB_STM32F4_SRC
-  src/clock.c src/gpio.c src/uart.c src/motor.c src/iwdg.c src/flash.c
-  src/fault.c src/startup.c src/semihost.c src/board.c)
+#   slambase-fw-can      slambase-fw with SB_STM32_DRIVE=canopen whatever the
+#                        option says (CiA 402 drives on bxCAN1), so CI always
+#                        builds both drive back ends
+#
+# SB_STM32_DRIVE selects the wheel drives of the other images:
+#   pwm      two H-bridges: PWM + direction + enable, timer encoders (motor.c)
+#   canopen  two CiA 402 drives on bxCAN1 (motor_can.c, can.c and the shared
+#            master hal/canopen/canopen.c), docs/porting.md
+set(SB_STM32_DRIVE "pwm" CACHE STRING "stm32f4 wheel drives: pwm (H-bridges) or canopen (CiA 402 on bxCAN1)")
+set_property(CACHE SB_STM32_DRIVE PROPERTY STRINGS pwm canopen)
+if(NOT SB_STM32_DRIVE MATCHES "^(pwm|canopen)$")
+  message(FATAL_ERROR "SB_STM32_DRIVE must be pwm or canopen, not '${SB_STM32_DRIVE}'")
+endif()
+
+# (the drive sources take motor.c's old place in the list: same link order,
+# same layout of the pwm images)
+set(SB_STM32F4_SRC_A src/clock.c src/gpio.c src/uart.c)
+set(SB_STM32F4_SRC_B src/iwdg.c src/flash.c src/fault.c src/startup.c src/semihost.c src/board.c)
+set(SB_STM32F4_DRIVE_pwm src/motor.c)
+set(SB_STM32F4_DRIVE_canopen src/motor_can.c src/can.c ${PROJECT_SOURCE_DIR}/hal/canopen/canopen.c)
+# CANopen master capacities on the MCU (hal/canopen/canopen.h): two
+# single-axis drives, 8 queued frames (the queue is emptied into the
+# driver's ring after every received frame). Keep in sync with
+# SB_STM32F4_CO_DEFS in tests/qemu/CMakeLists.txt (the register-fake tests).
+set(SB_STM32F4_CO_DEFS CO_MAX_NODES=2u CO_MAX_AXES=1u CO_TXQ_LEN=8u)
 set(SB_STM32F4_LD ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
 set(SB_QEMU_FW_DIR ${PROJECT_SOURCE_DIR}/tests/qemu/fw)
 
-foreach(variant "" "_qemu")
-  add_library(sb_hal_stm32f4${variant} OBJECT ${SB_STM32F4_SRC})
-  target_include_directories(sb_hal_stm32f4${variant} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(sb_hal_stm32f4${variant} PUBLIC sb_hal_api PRIVATE sb_warnings)
-  if(variant STREQUAL "_qemu")
-    target_compile_definitions(sb_hal_stm32f4${variant} PUBLIC SB_QEMU=1)
+function(sb_stm32f4_hal name drive qemu)
+  add_library(${name} OBJECT ${SB_STM32F4_SRC_A} ${SB_STM32F4_DRIVE_${drive}} ${SB_STM32F4_SRC_B})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(${name} PUBLIC sb_hal_api PRIVATE sb_warnings)
+  if(drive STREQUAL "canopen")
+    target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/hal/canopen)
+    target_compile_definitions(${name} PUBLIC SB_STM32_CAN=1 ${SB_STM32F4_CO_DEFS})
   endif()
-endforeach()
+  if(qemu)
+    target_compile_definitions(${name} PUBLIC SB_QEMU=1)
+  endif()
+endfunction()
+
+sb_stm32f4_hal(sb_hal_stm32f4 ${SB_STM32_DRIVE} OFF)
+sb_stm32f4_hal(sb_hal_stm32f4_qemu ${SB_STM32_DRIVE} ON)
+sb_stm32f4_hal(sb_hal_stm32f4_can canopen OFF)
 
 function(sb_stm32f4_image name hal)
   add_executable(${name} ${ARGN})
@@ -45,6 +75,7 @@ endfunction()
 
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu src/main.c)
+sb_stm32f4_image(slambase-fw-can sb_hal_stm32f4_can src/main.c)
 
 # Self-test vectors: requests and expected answers taken from frames.tsv.
 set(SB_SELFTEST_VEC ${CMAKE_CURRENT_BINARY_DIR}/selftest_vectors.h)
@@ -60,4 +91,5 @@ target_include_directories(slambase-bench PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${
 
 add_custom_target(size_report
   COMMAND cat $<TARGET_FILE_DIR:slambase-fw>/slambase-fw.size.txt
-  DEPENDS slambase-fw VERBATIM)
+  COMMAND cat $<TARGET_FILE_DIR:slambase-fw-can>/slambase-fw-can.size.txt
+  DEPENDS slambase-fw slambase-fw-can VERBATIM)

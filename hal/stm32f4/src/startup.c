@@ -22,6 +22,15 @@ void UsageFault_Handler(void);
 void SysTick_Handler(void);
 void USART1_IRQHandler(void);
 void USART2_IRQHandler(void);
+#ifdef SB_STM32_CAN
+void CAN1_TX_IRQHandler(void);
+void CAN1_RX0_IRQHandler(void);
+#define CAN1_TX_VEC CAN1_TX_IRQHandler
+#define CAN1_RX0_VEC CAN1_RX0_IRQHandler
+#else
+#define CAN1_TX_VEC Default_Handler
+#define CAN1_RX0_VEC Default_Handler
+#endif
 void fault_from_frame(const uint32_t *frame, uint32_t cause);
 
 #define D1 Default_Handler
@@ -43,8 +52,12 @@ __attribute__((section(".isr_vector"), used)) const vector_table_t g_vector_tabl
         D1,                                /* reserved */
         D1,                                /* PendSV */
         SysTick_Handler,
-        /* IRQ 0..36 */
-        D16, D16, D4, D1,
+        /* IRQ 0..18 */
+        D16, D1, D1, D1,
+        CAN1_TX_VEC,  /* 19 */
+        CAN1_RX0_VEC, /* 20 */
+        /* IRQ 21..36 */
+        D16,
         USART1_IRQHandler, /* 37 */
         USART2_IRQHandler, /* 38 */
         /* IRQ 39..81 */
@@ -136,3 +149,15 @@ void USART2_IRQHandler(void)
 {
     stm32_usart2_isr();
 }
+
+#ifdef SB_STM32_CAN
+void CAN1_TX_IRQHandler(void)
+{
+    stm32_can_tx_isr();
+}
+
+void CAN1_RX0_IRQHandler(void)
+{
+    stm32_can_rx0_isr();
+}
+#endif

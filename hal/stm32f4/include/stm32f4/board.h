@@ -92,6 +92,44 @@
  * BOARD_WHEEL_MAX_MM_S (no-load speed of the motor at the wheel). */
 #define BOARD_WHEEL_MAX_MM_S 1000
 
+/* ---- CANopen wheel drives on bxCAN1 (SB_STM32_DRIVE=canopen, image
+ * slambase-fw-can; docs/porting.md) ----
+ * CAN1 RX PB8, TX PB9 (AF9) to a 3.3 V transceiver (SN65HVD230, TCAN332,
+ * ...): PB8/PB9 are free in the pin map above (CAN1's other pair PD0/PD1
+ * holds digital inputs). RX is pulled up so an unplugged transceiver reads
+ * recessive. 500 kbit/s; the bit timing is computed from APB1 at start-up
+ * (stm32_can_btr): 42 MHz -> prescaler 6, 14 tq of 142.9 ns per bit
+ * (sync 1 + TS1 11 + TS2 2), sample point 12/14 = 85.7 %, SJW 1 tq. CiA
+ * 301's 87.5 % needs 8, 16 or 24 tq per bit, i.e. 42 MHz / 500 kHz = 84 tq
+ * divided by 10.5, 5.25 or 3.5: not possible, 85.7 % is the closest. On
+ * the HSI fallback (APB1 16 MHz) it is prescaler 2 x 16 tq, 87.5 %. */
+#define BOARD_CAN_PORT PORT_B
+#define BOARD_CAN_RX_PIN 8u
+#define BOARD_CAN_TX_PIN 9u
+#define BOARD_CAN_AF 9u
+#define BOARD_CAN_BITRATE 500000u
+/* Bounded waits for the init / sleep acknowledge (INAK, SLAK): entering
+ * init waits for the end of a frame on the bus (<= 135 bit times, 270 us),
+ * leaving it for 11 recessive bits; 100000 polls are several ms at
+ * 168 MHz. QEMU models no bxCAN (INAK never sets): the wait runs out, the
+ * failure is recorded and the drives read offline. */
+#define BOARD_CAN_WAIT_LOOPS 100000u
+/* Rings between the interrupts and the loop (powers of two), frames of
+ * 12 B. Per 10 ms tick the master sends 2 RPDOs + SYNC, a heartbeat every
+ * 5th tick and during start-up one SDO per node; the drives answer 2 TPDOs
+ * each per SYNC, heartbeats and SDO answers: 16 RX frames cover two ticks. */
+#define BOARD_CAN_RX_RING 16u
+#define BOARD_CAN_TX_RING 8u
+/* Drives: node ids of the left and right wheel (two single-axis CiA 402
+ * drives), position counts per wheel revolution and the wheel
+ * circumference: 641.001 mm / 4096 counts = 156.4945 um per count, the
+ * firmware's default geometry (the same defaults as the Linux backend's
+ * --motors can:). */
+#define BOARD_CAN_NODE_L 1u
+#define BOARD_CAN_NODE_R 2u
+#define BOARD_CAN_COUNTS_PER_REV 4096u
+#define BOARD_CAN_CIRCUMFERENCE_UM 641001u
+
 /* ---- digital inputs: lines 0..7 on PD0..PD7, pulled up, active low
  * (bumpers, cliff sensors pull to ground when triggered). ---- */
 #define BOARD_IN_PORT PORT_D

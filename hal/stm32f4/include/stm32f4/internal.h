@@ -123,10 +123,83 @@ size_t stm32_uart_rx_pending(hal_uart_id_t id);
  * SysTick wakes it at the latest after 1 ms. */
 void stm32_idle_wait(void);
 
-/* ---- motor.c ---- */
+/* ---- motor.c (SB_STM32_DRIVE=pwm) or motor_can.c (canopen) ---- */
 void stm32_motor_init(void);
 /* Duty 0..BOARD_PWM_PERIOD for mm_s_q16 (exposed for the host tests). */
 uint32_t stm32_speed_to_duty(int32_t mm_s_q16);
+
+/* ---- can.c: bxCAN1 frame driver (standard 11-bit data frames) ---- */
+typedef struct {
+    uint16_t id;  /* 11-bit identifier */
+    uint8_t dlc;  /* 0..8 */
+    uint8_t data[8];
+} stm32_can_frame_t;
+
+typedef enum {
+    STM32_CAN_DOWN = 0, /* not configured: init failed (stats.init_fail) */
+    STM32_CAN_SYNCING,  /* configured, waiting for 11 recessive bits */
+    STM32_CAN_ACTIVE,
+    STM32_CAN_WARNING,  /* an error counter >= 96 */
+    STM32_CAN_PASSIVE,  /* an error counter >= 128 */
+    STM32_CAN_BUS_OFF   /* TEC > 255; ABOM recovers after 128 x 11 recessive bits */
+} stm32_can_state_t;
+
+typedef enum {
+    STM32_CAN_FAIL_NONE = 0,
+    STM32_CAN_FAIL_CLOCK,     /* APB1 gives no exact bit timing for BOARD_CAN_BITRATE */
+    STM32_CAN_FAIL_INIT_MODE  /* INAK never set (no clock, no bxCAN model in QEMU) */
+} stm32_can_fail_t;
+
+typedef struct {
+    uint32_t rx_frames;     /* received into the ring */
+    uint32_t rx_overruns;   /* lost: FIFO0 overrun (FOVR0) or RX ring full */
+    uint32_t rx_ignored;    /* extended or remote frames */
+    uint32_t tx_frames;     /* transmitted (TXOK) */
+    uint32_t tx_errors;     /* a mailbox completed without TXOK (aborted) */
+    uint32_t tx_dropped;    /* refused because the controller is down or bus-off */
+    uint32_t bus_off_count; /* bus-off entries seen by stm32_can_service() */
+    uint8_t tec, rec, lec;  /* error counters and last error code, last service */
+    uint8_t init_fail;      /* stm32_can_fail_t */
+} stm32_can_stats_t;
+
+typedef enum {
+    STM32_CAN_TX_OK = 0, /* queued (in a mailbox or the TX ring) */
+    STM32_CAN_TX_FULL,   /* ring full: keep the frame and offer it again later */
+    STM32_CAN_TX_DOWN    /* controller down or bus-off: dropped and counted */
+} stm32_can_tx_t;
+
+/* BTR value for bitrate from an APB1 clock of pclk_hz: 16 tq (87.5 %) or
+ * else 14 tq (85.7 %) per bit, TS2 2 tq, SJW 1 tq; 0 when no prescaler
+ * 1..1024 gives the rate exactly. */
+uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate);
+/* RCC, pins (board.h), init mode with bounded waits, bit timing, ABOM,
+ * TXFP, filter 0, FIFO0 and TX-empty interrupts, normal mode. False when
+ * the controller could not be configured (the reason in init_fail): every
+ * later stm32_can_tx() is refused and the state reads DOWN. */
+bool stm32_can_init(void);
+stm32_can_state_t stm32_can_state(void);
+/* ACTIVE, WARNING or PASSIVE: frames get onto the bus. */
+bool stm32_can_usable(void);
+/* Loop: error counters and bus-off entries from ESR. */
+void stm32_can_service(void);
+/* Loop: queues f (id masked to 11 bits, dlc clamped to 8). Never waits. */
+stm32_can_tx_t stm32_can_tx(const stm32_can_frame_t *f);
+/* Loop: the oldest received frame; false when none. */
+bool stm32_can_rx(stm32_can_frame_t *out);
+/* Frames in the TX ring, not yet in a mailbox. */
+size_t stm32_can_tx_pending(void);
+void stm32_can_stats(stm32_can_stats_t *out);
+void stm32_can_tx_isr(void);
+void stm32_can_rx0_isr(void);
+/* Fault context, registers only: aborts the waiting mailboxes (bounded
+ * wait) and writes up to 3 frames of f straight into them. Does nothing
+ * when bxCAN has no clock or is not in normal mode. */
+void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n);
+
+/* ---- motor_can.c (SB_STM32_DRIVE=canopen) ---- */
+/* Quick-stop RPDO of one drive as stm32_motors_safe() sends it: controlword
+ * 0x0002, target velocity 0 (exposed for the host tests). */
+void stm32_can_quick_stop_frame(uint8_t node_id, stm32_can_frame_t *out);
 
 /* ---- fault.c ---- */
 typedef enum {

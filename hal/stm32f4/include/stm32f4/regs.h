@@ -64,6 +64,7 @@ const uint8_t *sb_fake_ptr(uintptr_t addr, uint32_t n);
 #define RCC_APB1ENR_TIM2 (1u << 0)
 #define RCC_APB1ENR_TIM4 (1u << 2)
 #define RCC_APB1ENR_USART2 (1u << 17)
+#define RCC_APB1ENR_CAN1 (1u << 25)
 #define RCC_APB2ENR_TIM1 (1u << 0)
 #define RCC_APB2ENR_TIM8 (1u << 1)
 #define RCC_APB2ENR_USART1 (1u << 4)
@@ -160,6 +161,68 @@ const uint8_t *sb_fake_ptr(uintptr_t addr, uint32_t n);
 #define TIM_CCER_CC2E (1u << 4)
 #define TIM_BDTR_MOE (1u << 15)
 
+/* ---- bxCAN (RM0090 §32.9) ----
+ * Standard identifiers only: STID in bits 31:21 of TIxR / RIxR, IDE and
+ * RTR 0. Data bytes little-endian: byte 0 in TDLxR / RDLxR bits 7:0. */
+#define CAN1_BASE 0x40006400u
+#define CAN_MCR(b) ((b) + 0x000u)
+#define CAN_MSR(b) ((b) + 0x004u)
+#define CAN_TSR(b) ((b) + 0x008u)
+#define CAN_RF0R(b) ((b) + 0x00Cu)
+#define CAN_IER(b) ((b) + 0x014u)
+#define CAN_ESR(b) ((b) + 0x018u)
+#define CAN_BTR(b) ((b) + 0x01Cu)
+#define CAN_TIR(b, n) ((b) + 0x180u + 0x10u * (uint32_t)(n))  /* TX mailbox n = 0..2 */
+#define CAN_TDTR(b, n) ((b) + 0x184u + 0x10u * (uint32_t)(n))
+#define CAN_TDLR(b, n) ((b) + 0x188u + 0x10u * (uint32_t)(n))
+#define CAN_TDHR(b, n) ((b) + 0x18Cu + 0x10u * (uint32_t)(n))
+#define CAN_RIR(b, f) ((b) + 0x1B0u + 0x10u * (uint32_t)(f))  /* FIFO f output mailbox */
+#define CAN_RDTR(b, f) ((b) + 0x1B4u + 0x10u * (uint32_t)(f))
+#define CAN_RDLR(b, f) ((b) + 0x1B8u + 0x10u * (uint32_t)(f))
+#define CAN_RDHR(b, f) ((b) + 0x1BCu + 0x10u * (uint32_t)(f))
+#define CAN_FMR(b) ((b) + 0x200u)
+#define CAN_FM1R(b) ((b) + 0x204u)
+#define CAN_FS1R(b) ((b) + 0x20Cu)
+#define CAN_FFA1R(b) ((b) + 0x214u)
+#define CAN_FA1R(b) ((b) + 0x21Cu)
+#define CAN_FR1(b, i) ((b) + 0x240u + 8u * (uint32_t)(i)) /* filter bank i, register 1 */
+#define CAN_FR2(b, i) ((b) + 0x244u + 8u * (uint32_t)(i))
+#define CAN_MCR_INRQ (1u << 0)
+#define CAN_MCR_SLEEP (1u << 1)
+#define CAN_MCR_TXFP (1u << 2)  /* transmit in request order, not by identifier */
+#define CAN_MCR_ABOM (1u << 6)  /* automatic bus-off management */
+#define CAN_MCR_DBF (1u << 16)  /* frozen while the core is halted by a debugger */
+#define CAN_MSR_INAK (1u << 0)
+#define CAN_MSR_SLAK (1u << 1)
+#define CAN_TSR_RQCP(n) (1u << (8u * (uint32_t)(n)))
+#define CAN_TSR_TXOK(n) (1u << (8u * (uint32_t)(n) + 1u))
+#define CAN_TSR_ALST(n) (1u << (8u * (uint32_t)(n) + 2u))
+#define CAN_TSR_TERR(n) (1u << (8u * (uint32_t)(n) + 3u))
+#define CAN_TSR_ABRQ(n) (1u << (8u * (uint32_t)(n) + 7u))
+#define CAN_TSR_TME(n) (1u << (26u + (uint32_t)(n)))
+#define CAN_TSR_TME_ALL (7u << 26)
+#define CAN_RF0R_FMP0_MASK 3u
+#define CAN_RF0R_FULL0 (1u << 3)
+#define CAN_RF0R_FOVR0 (1u << 4)
+#define CAN_RF0R_RFOM0 (1u << 5)
+#define CAN_IER_TMEIE (1u << 0)
+#define CAN_IER_FMPIE0 (1u << 1)
+#define CAN_ESR_EWGF (1u << 0)
+#define CAN_ESR_EPVF (1u << 1)
+#define CAN_ESR_BOFF (1u << 2)
+#define CAN_ESR_LEC_SHIFT 4u
+#define CAN_ESR_TEC_SHIFT 16u
+#define CAN_ESR_REC_SHIFT 24u
+#define CAN_BTR_BRP(v) ((uint32_t)(v) - 1u)          /* prescaler 1..1024 */
+#define CAN_BTR_TS1(v) (((uint32_t)(v) - 1u) << 16)  /* 1..16 tq */
+#define CAN_BTR_TS2(v) (((uint32_t)(v) - 1u) << 20)  /* 1..8 tq */
+#define CAN_BTR_SJW(v) (((uint32_t)(v) - 1u) << 24)  /* 1..4 tq */
+#define CAN_TIR_TXRQ (1u << 0)
+#define CAN_XIR_RTR (1u << 1)
+#define CAN_XIR_IDE (1u << 2)
+#define CAN_XIR_STID_SHIFT 21u
+#define CAN_FMR_FINIT (1u << 0)
+
 /* ---- IWDG (RM0090 §19) ---- */
 #define IWDG_BASE 0x40003000u
 #define IWDG_KR (IWDG_BASE + 0x00u)
@@ -192,6 +255,8 @@ const uint8_t *sb_fake_ptr(uintptr_t addr, uint32_t n);
 #define SCB_BFAR 0xE000ED38u
 
 /* IRQ numbers (RM0090 table 61) */
+#define IRQ_CAN1_TX 19u
+#define IRQ_CAN1_RX0 20u
 #define IRQ_USART1 37u
 #define IRQ_USART2 38u
 #define NUM_IRQS 82u

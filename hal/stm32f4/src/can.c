@@ -1,0 +1,336 @@
+/* SPDX-License-Identifier: MIT */
+/* bxCAN1 frame driver (RM0090 §32), registers only: standard 11-bit data
+ * frames, 500 kbit/s, automatic bus-off recovery, filter bank 0 passes
+ * every standard data frame into FIFO0.
+ *
+ * ISR moves frames, the loop thinks (style.md §7): CAN1_RX0 drains FIFO0
+ * into a ring that the loop reads with stm32_can_rx(); stm32_can_tx() puts
+ * a frame into a ring that is emptied into the three mailboxes right away
+ * (interrupts masked for the few register writes) and, when they are busy,
+ * by CAN1_TX on each transmission complete. TXFP keeps the request order on
+ * the bus, so the ring order is the bus order. */
+#include "stm32f4/board.h"
+#include "stm32f4/internal.h"
+#include "stm32f4/regs.h"
+
+#include <string.h>
+
+#define CANB CAN1_BASE
+#define CAN_MAILBOXES 3u
+
+_Static_assert((BOARD_CAN_RX_RING & (BOARD_CAN_RX_RING - 1u)) == 0u, "RX ring: power of two");
+_Static_assert((BOARD_CAN_TX_RING & (BOARD_CAN_TX_RING - 1u)) == 0u, "TX ring: power of two");
+
+typedef struct {
+    stm32_can_frame_t rx[BOARD_CAN_RX_RING];
+    stm32_can_frame_t tx[BOARD_CAN_TX_RING];
+    volatile uint32_t rx_head; /* ISR writes */
+    volatile uint32_t rx_tail; /* loop writes */
+    volatile uint32_t tx_head; /* loop writes */
+    volatile uint32_t tx_tail; /* mailbox refill (ISR, or the loop with interrupts masked) */
+    stm32_can_stats_t st;
+    bool up;          /* configured; false: init failed, frames are refused */
+    bool was_bus_off; /* at the last stm32_can_service() */
+} can_t;
+
+static can_t s_can;
+
+uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate)
+{
+    /* 16 tq gives 87.5 % (CiA 301); 14 tq 85.7 % where 16 does not divide
+     * the clock (42 MHz). TS2 = 2 tq, SJW = 1 tq. */
+    static const uint32_t k_tq[2] = {16u, 14u};
+    if (bitrate == 0u || bitrate > 1000000u) {
+        return 0u;
+    }
+    for (unsigned i = 0; i < 2u; i++) {
+        uint32_t per_brp = bitrate * k_tq[i];
+        if (pclk_hz % per_brp != 0u) {
+            continue;
+        }
+        uint32_t brp = pclk_hz / per_brp;
+        if (brp >= 1u && brp <= 1024u) {
+            return CAN_BTR_SJW(1u) | CAN_BTR_TS2(2u) | CAN_BTR_TS1(k_tq[i] - 3u) | CAN_BTR_BRP(brp);
+        }
+    }
+    return 0u;
+}
+
+static bool wait_msr(uint32_t mask, uint32_t want)
+{
+    for (uint32_t i = 0; i < BOARD_CAN_WAIT_LOOPS; i++) {
+        if ((REG_RD(CAN_MSR(CANB)) & mask) == want) {
+            return true;
+        }
+    }
+    return false;
+}
+
+static uint32_t le32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+static void put_le32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+static void mailbox_write(uint32_t n, const stm32_can_frame_t *f)
+{
+    REG_WR(CAN_TDTR(CANB, n), f->dlc);
+    REG_WR(CAN_TDLR(CANB, n), le32(&f->data[0]));
+    REG_WR(CAN_TDHR(CANB, n), le32(&f->data[4]));
+    REG_WR(CAN_TIR(CANB, n), ((uint32_t)f->id << CAN_XIR_STID_SHIFT) | CAN_TIR_TXRQ);
+}
+
+/* Moves ring frames into empty mailboxes. Caller: the TX ISR, or the loop
+ * with interrupts masked. At most 3 frames. */
+static void tx_fill(void)
+{
+    for (unsigned k = 0; k < CAN_MAILBOXES && s_can.tx_tail != s_can.tx_head; k++) {
+        uint32_t tsr = REG_RD(CAN_TSR(CANB));
+        uint32_t n = 0;
+        while (n < CAN_MAILBOXES && (tsr & CAN_TSR_TME(n)) == 0u) {
+            n++;
+        }
+        if (n == CAN_MAILBOXES) {
+            return; /* all busy: the TX interrupt continues */
+        }
+        uint32_t t = s_can.tx_tail;
+        mailbox_write(n, &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)]);
+        s_can.tx_tail = t + 1u;
+    }
+}
+
+static void tx_kick(void)
+{
+    uint32_t pm = cpu_irq_save();
+    tx_fill();
+    cpu_irq_restore(pm);
+}
+
+static void nvic_enable(uint32_t irq)
+{
+    REG_WR(NVIC_ISER(irq / 32u), 1u << (irq % 32u));
+}
+
+bool stm32_can_init(void)
+{
+    memset(&s_can, 0, sizeof(s_can));
+    REG_SET(RCC_APB1ENR, RCC_APB1ENR_CAN1);
+    cpu_dsb();
+    stm32_gpio_af(BOARD_CAN_PORT, BOARD_CAN_RX_PIN, BOARD_CAN_AF);
+    stm32_gpio_af(BOARD_CAN_PORT, BOARD_CAN_TX_PIN, BOARD_CAN_AF);
+    stm32_gpio_mode(BOARD_CAN_PORT, BOARD_CAN_RX_PIN, GPIO_MODE_AF, GPIO_PULL_UP);
+
+    uint32_t btr = stm32_can_btr(stm32_pclk1_hz(), BOARD_CAN_BITRATE);
+    if (btr == 0u) {
+        s_can.st.init_fail = STM32_CAN_FAIL_CLOCK; /* never join the bus at a wrong rate */
+        return false;
+    }
+    /* Out of sleep (the reset state) into init mode. */
+    REG_WR(CAN_MCR(CANB), CAN_MCR_INRQ | CAN_MCR_DBF);
+    if (!wait_msr(CAN_MSR_INAK | CAN_MSR_SLAK, CAN_MSR_INAK)) {
+        s_can.st.init_fail = STM32_CAN_FAIL_INIT_MODE; /* QEMU: no bxCAN model */
+        REG_WR(CAN_MCR(CANB), CAN_MCR_SLEEP | CAN_MCR_DBF);
+        return false;
+    }
+    REG_WR(CAN_MCR(CANB), CAN_MCR_INRQ | CAN_MCR_ABOM | CAN_MCR_TXFP | CAN_MCR_DBF);
+    REG_WR(CAN_BTR(CANB), btr);
+
+    /* Filter bank 0: 32-bit mask mode, identifier 0, mask IDE | RTR: every
+     * standard data frame, nothing extended or remote, into FIFO0. FMR's
+     * reserved bits and CAN2SB keep their reset values. */
+    REG_SET(CAN_FMR(CANB), CAN_FMR_FINIT);
+    REG_CLR(CAN_FA1R(CANB), 1u);
+    REG_SET(CAN_FS1R(CANB), 1u);
+    REG_CLR(CAN_FM1R(CANB), 1u);
+    REG_CLR(CAN_FFA1R(CANB), 1u);
+    REG_WR(CAN_FR1(CANB, 0), 0u);
+    REG_WR(CAN_FR2(CANB, 0), CAN_XIR_IDE | CAN_XIR_RTR);
+    REG_SET(CAN_FA1R(CANB), 1u);
+    REG_CLR(CAN_FMR(CANB), CAN_FMR_FINIT);
+
+    REG_WR(CAN_IER(CANB), CAN_IER_TMEIE | CAN_IER_FMPIE0);
+    nvic_enable(IRQ_CAN1_TX);
+    nvic_enable(IRQ_CAN1_RX0);
+    s_can.up = true;
+    /* Normal mode after 11 recessive bits. A bus held dominant keeps INAK
+     * set past the wait: the state reads SYNCING and the controller joins
+     * by itself once the bus is free (nothing to retry here). */
+    REG_WR(CAN_MCR(CANB), CAN_MCR_ABOM | CAN_MCR_TXFP | CAN_MCR_DBF);
+    (void)wait_msr(CAN_MSR_INAK, 0u);
+    return true;
+}
+
+stm32_can_state_t stm32_can_state(void)
+{
+    if (!s_can.up) {
+        return STM32_CAN_DOWN;
+    }
+    if ((REG_RD(CAN_MSR(CANB)) & CAN_MSR_INAK) != 0u) {
+        return STM32_CAN_SYNCING;
+    }
+    uint32_t esr = REG_RD(CAN_ESR(CANB));
+    if ((esr & CAN_ESR_BOFF) != 0u) {
+        return STM32_CAN_BUS_OFF;
+    }
+    if ((esr & CAN_ESR_EPVF) != 0u) {
+        return STM32_CAN_PASSIVE;
+    }
+    return (esr & CAN_ESR_EWGF) != 0u ? STM32_CAN_WARNING : STM32_CAN_ACTIVE;
+}
+
+bool stm32_can_usable(void)
+{
+    stm32_can_state_t s = stm32_can_state();
+    return s == STM32_CAN_ACTIVE || s == STM32_CAN_WARNING || s == STM32_CAN_PASSIVE;
+}
+
+void stm32_can_service(void)
+{
+    if (!s_can.up) {
+        return;
+    }
+    uint32_t esr = REG_RD(CAN_ESR(CANB));
+    bool boff = (esr & CAN_ESR_BOFF) != 0u;
+    if (boff && !s_can.was_bus_off) {
+        s_can.st.bus_off_count++;
+    }
+    s_can.was_bus_off = boff;
+    s_can.st.tec = (uint8_t)(esr >> CAN_ESR_TEC_SHIFT);
+    s_can.st.rec = (uint8_t)(esr >> CAN_ESR_REC_SHIFT);
+    s_can.st.lec = (uint8_t)((esr >> CAN_ESR_LEC_SHIFT) & 7u);
+}
+
+stm32_can_tx_t stm32_can_tx(const stm32_can_frame_t *f)
+{
+    stm32_can_state_t s = stm32_can_state();
+    if (s == STM32_CAN_DOWN || s == STM32_CAN_BUS_OFF) {
+        s_can.st.tx_dropped++; /* the master re-syncs; ABOM brings the bus back */
+        return STM32_CAN_TX_DOWN;
+    }
+    uint32_t h = s_can.tx_head;
+    if ((uint32_t)(h - s_can.tx_tail) >= BOARD_CAN_TX_RING) {
+        return STM32_CAN_TX_FULL;
+    }
+    stm32_can_frame_t *d = &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
+    memset(d, 0, sizeof(*d));
+    d->id = (uint16_t)(f->id & 0x7FFu);
+    d->dlc = f->dlc > 8u ? 8u : f->dlc;
+    memcpy(d->data, f->data, d->dlc);
+    s_can.tx_head = h + 1u;
+    tx_kick();
+    return STM32_CAN_TX_OK;
+}
+
+bool stm32_can_rx(stm32_can_frame_t *out)
+{
+    uint32_t t = s_can.rx_tail;
+    if (t == s_can.rx_head) {
+        return false;
+    }
+    *out = s_can.rx[t & (BOARD_CAN_RX_RING - 1u)];
+    s_can.rx_tail = t + 1u;
+    return true;
+}
+
+size_t stm32_can_tx_pending(void)
+{
+    return (size_t)(uint32_t)(s_can.tx_head - s_can.tx_tail);
+}
+
+void stm32_can_stats(stm32_can_stats_t *out)
+{
+    uint32_t pm = cpu_irq_save();
+    *out = s_can.st;
+    cpu_irq_restore(pm);
+}
+
+void stm32_can_tx_isr(void)
+{
+    uint32_t tsr = REG_RD(CAN_TSR(CANB));
+    uint32_t clear = 0u;
+    for (uint32_t n = 0; n < CAN_MAILBOXES; n++) {
+        if ((tsr & CAN_TSR_RQCP(n)) != 0u) {
+            clear |= CAN_TSR_RQCP(n); /* also clears TXOK, ALST, TERR of n */
+            if ((tsr & CAN_TSR_TXOK(n)) != 0u) {
+                s_can.st.tx_frames++;
+            } else {
+                s_can.st.tx_errors++; /* aborted */
+            }
+        }
+    }
+    if (clear != 0u) {
+        REG_WR(CAN_TSR(CANB), clear); /* rc_w1; the ABRQ bits stay 0 */
+    }
+    tx_fill();
+}
+
+void stm32_can_rx0_isr(void)
+{
+    /* FIFO0 holds 3 frames; a frame arriving meanwhile keeps FMP0 set and
+     * the interrupt pending. */
+    for (unsigned k = 0; k < 3u; k++) {
+        uint32_t rf = REG_RD(CAN_RF0R(CANB));
+        if ((rf & CAN_RF0R_FOVR0) != 0u) {
+            s_can.st.rx_overruns++;
+            REG_WR(CAN_RF0R(CANB), CAN_RF0R_FOVR0 | CAN_RF0R_FULL0);
+        }
+        if ((rf & CAN_RF0R_FMP0_MASK) == 0u || (rf & CAN_RF0R_RFOM0) != 0u) {
+            return; /* empty, or the last release still in progress: re-entered */
+        }
+        uint32_t rir = REG_RD(CAN_RIR(CANB, 0));
+        uint32_t rdtr = REG_RD(CAN_RDTR(CANB, 0));
+        uint32_t lo = REG_RD(CAN_RDLR(CANB, 0));
+        uint32_t hi = REG_RD(CAN_RDHR(CANB, 0));
+        REG_WR(CAN_RF0R(CANB), CAN_RF0R_RFOM0);
+        if ((rir & (CAN_XIR_IDE | CAN_XIR_RTR)) != 0u) {
+            s_can.st.rx_ignored++; /* not let through by filter 0: only if reconfigured */
+            continue;
+        }
+        uint32_t h = s_can.rx_head;
+        if ((uint32_t)(h - s_can.rx_tail) >= BOARD_CAN_RX_RING) {
+            s_can.st.rx_overruns++;
+            continue;
+        }
+        stm32_can_frame_t *f = &s_can.rx[h & (BOARD_CAN_RX_RING - 1u)];
+        f->id = (uint16_t)(rir >> CAN_XIR_STID_SHIFT);
+        uint32_t dlc = rdtr & 0xFu;
+        f->dlc = (uint8_t)(dlc > 8u ? 8u : dlc); /* DLC 9..15 means 8 bytes */
+        put_le32(&f->data[0], lo);
+        put_le32(&f->data[4], hi);
+        s_can.rx_head = h + 1u;
+        s_can.st.rx_frames++;
+    }
+}
+
+void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n)
+{
+    /* Fault context: registers only. Nothing to do when the controller
+     * has no clock or is not in normal mode (QEMU, init failed). */
+    if ((REG_RD(RCC_APB1ENR) & RCC_APB1ENR_CAN1) == 0u ||
+        (REG_RD(CAN_MSR(CANB)) & (CAN_MSR_INAK | CAN_MSR_SLAK)) != 0u) {
+        return;
+    }
+    /* Abort what waits (old set-points); a frame on the wire finishes. */
+    REG_WR(CAN_TSR(CANB), CAN_TSR_ABRQ(0) | CAN_TSR_ABRQ(1) | CAN_TSR_ABRQ(2));
+    for (uint32_t i = 0; i < BOARD_CAN_WAIT_LOOPS; i++) {
+        if ((REG_RD(CAN_TSR(CANB)) & CAN_TSR_TME_ALL) == CAN_TSR_TME_ALL) {
+            break;
+        }
+    }
+    uint32_t tsr = REG_RD(CAN_TSR(CANB));
+    for (uint32_t k = 0; k < n && k < CAN_MAILBOXES; k++) {
+        if ((tsr & CAN_TSR_TME(k)) != 0u) {
+            stm32_can_frame_t c = f[k];
+            c.id = (uint16_t)(c.id & 0x7FFu);
+            c.dlc = c.dlc > 8u ? 8u : c.dlc;
+            mailbox_write(k, &c);
+        }
+    }
+}

@@ -1,0 +1,148 @@
+/* SPDX-License-Identifier: MIT */
+/* Wheel drives over CANopen (SB_STM32_DRIVE=canopen, motor_can.h): the
+ * hal_drive_* / hal_encoder_count seam on the shared CiA 301/402 master,
+ * frames through the bxCAN driver (can.c). The same mapping as the Linux
+ * backend's can_provider.c: mm/s Q16 -> counts/s, position actual as the
+ * encoder count, online = bus usable + node operational with a fresh
+ * heartbeat, fault = CiA 402 fault or an active EMCY. */
+#include "stm32f4/motor_can.h"
+
+#include "stm32f4/board.h"
+#include "stm32f4/internal.h"
+
+#include <string.h>
+
+_Static_assert(CO_MAX_NODES >= 2u, "one node per wheel");
+_Static_assert(BOARD_CAN_NODE_L >= 1u && BOARD_CAN_NODE_L <= 127u && BOARD_CAN_NODE_R >= 1u &&
+                   BOARD_CAN_NODE_R <= 127u && BOARD_CAN_NODE_L != BOARD_CAN_NODE_R,
+               "drive node ids 1..127, distinct");
+
+static co_master_t s_co;
+static int32_t s_speed_mm_s_q16[2];
+static uint32_t s_dropped;
+
+const co_master_t *stm32_can_master(void)
+{
+    return &s_co;
+}
+
+uint32_t stm32_can_master_dropped(void)
+{
+    return s_dropped;
+}
+
+/* Master queue -> driver ring, order kept; what the ring cannot take now
+ * stays in the master's queue for the next call. */
+static void flush_tx(void)
+{
+    co_frame_t f;
+    for (unsigned k = 0; k < CO_TXQ_LEN && co_master_pop_tx(&s_co, &f); k++) {
+        stm32_can_frame_t c;
+        c.id = (uint16_t)(f.id & 0x7FFu);
+        c.dlc = f.dlc > 8u ? 8u : f.dlc;
+        memcpy(c.data, f.data, sizeof(c.data));
+        stm32_can_tx_t r = stm32_can_tx(&c);
+        if (r == STM32_CAN_TX_FULL) {
+            co_master_unpop_tx(&s_co);
+            return;
+        }
+        if (r == STM32_CAN_TX_DOWN) {
+            s_dropped++;
+        }
+    }
+}
+
+void stm32_motor_init(void)
+{
+    co_master_cfg_t c;
+    co_master_cfg_default(&c);
+    c.nodes = 2;
+    c.node[0].node_id = BOARD_CAN_NODE_L;
+    c.node[1].node_id = BOARD_CAN_NODE_R;
+    c.node[0].axes = 1;
+    c.node[1].axes = 1;
+    co_master_init(&s_co, &c);
+    s_speed_mm_s_q16[0] = 0;
+    s_speed_mm_s_q16[1] = 0;
+    s_dropped = 0;
+    (void)stm32_can_init(); /* a failure is in the driver's stats; drives read offline */
+    co_master_start(&s_co, hal_time_ms());
+    flush_tx();
+}
+
+void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
+{
+    if ((unsigned)wheel < 2u) {
+        s_speed_mm_s_q16[wheel] = mm_s_q16;
+    }
+}
+
+void hal_drive_enable(bool enable)
+{
+    uint32_t now = hal_time_ms();
+    stm32_can_service();
+    stm32_can_frame_t r;
+    for (unsigned k = 0; k < BOARD_CAN_RX_RING && stm32_can_rx(&r); k++) {
+        co_frame_t f;
+        memset(&f, 0, sizeof(f));
+        f.id = r.id;
+        f.dlc = r.dlc;
+        memcpy(f.data, r.data, sizeof(f.data));
+        co_master_rx(&s_co, &f, now);
+        flush_tx(); /* answers go out as they are made: the queue holds one call's worth */
+    }
+    for (unsigned w = 0; w < 2u; w++) {
+        int32_t v = co_mm_s_q16_to_counts_s(s_speed_mm_s_q16[w], BOARD_CAN_COUNTS_PER_REV,
+                                            BOARD_CAN_CIRCUMFERENCE_UM);
+        co_master_set_target(&s_co, w, 0, v);
+    }
+    co_master_enable(&s_co, enable);
+    co_master_step(&s_co, now);
+    co_master_tick(&s_co, now);
+    flush_tx();
+}
+
+uint32_t hal_encoder_count(hal_wheel_t wheel)
+{
+    if ((unsigned)wheel > 1u) {
+        return 0u;
+    }
+    return (uint32_t)s_co.node[wheel].axis[0].position;
+}
+
+void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
+{
+    memset(out, 0, sizeof(*out));
+    if ((unsigned)wheel > 1u) {
+        return;
+    }
+    unsigned n = (unsigned)wheel;
+    out->online = stm32_can_usable() && co_master_online(&s_co, n);
+    out->fault = co_master_fault(&s_co, n, 0);
+    out->current = co_master_axis_state(&s_co, n, 0) == CO402_OPERATION_ENABLED;
+}
+
+void stm32_can_quick_stop_frame(uint8_t node_id, stm32_can_frame_t *out)
+{
+    /* RPDO1 as the master maps it (canopen.h): controlword 0x0002 (quick
+     * stop: bit 1 set, bit 2 clear; from a disabled state it only disables
+     * voltage), target velocity 0. */
+    memset(out, 0, sizeof(*out));
+    out->id = (uint16_t)(0x200u + node_id);
+    out->dlc = 6u;
+    out->data[0] = 0x02u;
+}
+
+void stm32_motors_safe(void)
+{
+    /* Fault context, registers only (no master state is trusted): pending
+     * set-points are aborted and one quick-stop RPDO per drive goes out.
+     * Best effort: a drive that is not operational ignores it. The backstop
+     * is the drives' heartbeat consumer (0x1016, <= 200 ms, MS-8): the
+     * master's heartbeat stops with the loop, and the drive runs its
+     * communication-loss reaction (0x6007). */
+    stm32_can_frame_t f[2];
+    stm32_can_quick_stop_frame(BOARD_CAN_NODE_L, &f[0]);
+    stm32_can_quick_stop_frame(BOARD_CAN_NODE_R, &f[1]);
+    stm32_can_emergency(f, 2u);
+}
