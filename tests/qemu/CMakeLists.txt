@@ -22,6 +22,23 @@ target_link_libraries(test_stm32f4_fake PRIVATE sb_hal_api sb_warnings ${CMOCKA_
 add_test(NAME mcu_fake.stm32f4 COMMAND test_stm32f4_fake)
 set_tests_properties(mcu_fake.stm32f4 PROPERTIES LABELS mcu-fake TIMEOUT 60)
 
+# bxCAN driver and CANopen wheel drives (SB_STM32_DRIVE=canopen) against
+# the fake's bxCAN model, with the MCU's master capacities (keep in sync with
+# SB_STM32F4_CO_DEFS in hal/stm32f4/CMakeLists.txt).
+set(SB_STM32F4_CO_DEFS CO_MAX_NODES=2u CO_MAX_AXES=1u CO_TXQ_LEN=8u)
+add_executable(test_stm32f4_can
+  ${SB_STM32F4_DIR}/tests/test_stm32f4_can.c
+  ${SB_STM32F4_DIR}/tests/fake_regs.c
+  ${SB_STM32F4_DIR}/src/clock.c ${SB_STM32F4_DIR}/src/gpio.c
+  ${SB_STM32F4_DIR}/src/can.c ${SB_STM32F4_DIR}/src/motor_can.c
+  ${PROJECT_SOURCE_DIR}/hal/canopen/canopen.c)
+target_compile_definitions(test_stm32f4_can PRIVATE SB_MCU_FAKE=1 SB_STM32_CAN=1 ${SB_STM32F4_CO_DEFS})
+target_include_directories(test_stm32f4_can PRIVATE ${SB_STM32F4_DIR}/include
+  ${SB_STM32F4_DIR}/tests ${PROJECT_SOURCE_DIR}/hal/canopen ${CMOCKA_INCLUDE})
+target_link_libraries(test_stm32f4_can PRIVATE sb_hal_api sb_warnings ${CMOCKA_LIB})
+add_test(NAME mcu_fake.stm32f4_can COMMAND test_stm32f4_can)
+set_tests_properties(mcu_fake.stm32f4_can PROPERTIES LABELS mcu-fake TIMEOUT 60)
+
 set(SB_FW_DIR "${PROJECT_SOURCE_DIR}/build-stm32f4/hal/stm32f4" CACHE PATH
     "Folder with the cross-built stm32f4 images (slambase-*.elf) for the QEMU tests")
 find_program(SB_QEMU_SYSTEM_ARM qemu-system-arm)

@@ -28,6 +28,16 @@ static const window_t s_win[] = {
     {FLASH_BASE, sizeof(s_flash), s_flash}, {UID_BASE, sizeof(s_uid), s_uid},
 };
 
+/* bxCAN1 model state */
+typedef struct {
+    uint32_t rir, rdtr, rdlr, rdhr;
+} can_rx_t;
+static can_rx_t s_can_fifo[3];
+static unsigned s_can_fifo_len;
+static bool s_can_inak;
+static bool s_can_slak;
+static bool s_can_pending[3];
+
 static unsigned s_key_state;
 static bool s_iwdg_access;
 static uint32_t s_busy_left;
@@ -70,6 +80,180 @@ void fake_reset(void)
     fake_poke(FLASH_CR, FLASH_CR_LOCK); /* reset value: locked */
     fake_poke(USART_SR(USART1_BASE), USART_SR_TXE);
     fake_poke(USART_SR(USART2_BASE), USART_SR_TXE);
+    /* bxCAN reset values (RM0090 §32.9): sleep mode, mailboxes empty */
+    memset(s_can_fifo, 0, sizeof(s_can_fifo));
+    s_can_fifo_len = 0;
+    s_can_inak = false;
+    s_can_slak = true;
+    memset(s_can_pending, 0, sizeof(s_can_pending));
+    fake_poke(CAN_MCR(CAN1_BASE), 0x00010002u);
+    fake_poke(CAN_TSR(CAN1_BASE), 0x1C000000u);
+    fake_poke(CAN_BTR(CAN1_BASE), 0x01230000u);
+    fake_poke(CAN_FMR(CAN1_BASE), 0x2A1C0E01u);
+}
+
+/* ---- bxCAN1 ---- */
+
+static bool is_can(uintptr_t a)
+{
+    return a >= CAN1_BASE && a < CAN1_BASE + 0x400u;
+}
+
+static uint32_t can_msr(void)
+{
+    uint32_t mcr = fake_peek(CAN_MCR(CAN1_BASE));
+    if (!g_fake.can_inak_stuck) {
+        if ((mcr & CAN_MCR_INRQ) != 0u) {
+            s_can_inak = true;
+            s_can_slak = false;
+        } else if (!(g_fake.can_bus_dominant && s_can_inak)) {
+            s_can_inak = false;
+            s_can_slak = (mcr & CAN_MCR_SLEEP) != 0u;
+        }
+    }
+    /* SAMP/RX (bits 10, 11): recessive bus */
+    return (s_can_inak ? CAN_MSR_INAK : 0u) | (s_can_slak ? CAN_MSR_SLAK : 0u) | 0xC00u;
+}
+
+static void can_complete(unsigned n, bool ok)
+{
+    uint32_t tsr = fake_peek(CAN_TSR(CAN1_BASE));
+    tsr |= CAN_TSR_TME(n) | CAN_TSR_RQCP(n);
+    tsr = ok ? tsr | CAN_TSR_TXOK(n) : tsr & ~CAN_TSR_TXOK(n);
+    fake_poke(CAN_TSR(CAN1_BASE), tsr);
+    fake_poke(CAN_TIR(CAN1_BASE, n), fake_peek(CAN_TIR(CAN1_BASE, n)) & ~CAN_TIR_TXRQ);
+    s_can_pending[n] = false;
+}
+
+void fake_can_tx_release(void)
+{
+    for (unsigned n = 0; n < 3u; n++) {
+        if (s_can_pending[n]) {
+            can_complete(n, true);
+        }
+    }
+}
+
+static void can_tx_request(unsigned n, uint32_t tir)
+{
+    fake_poke(CAN_TIR(CAN1_BASE, n), tir);
+    uint32_t tsr = fake_peek(CAN_TSR(CAN1_BASE));
+    if ((tsr & CAN_TSR_TME(n)) == 0u) {
+        fprintf(stderr, "fake: TXRQ on the busy mailbox %u\n", n);
+        abort();
+    }
+    if (g_fake.can_tx_len < FAKE_CAN_TX_MAX) {
+        fake_can_tx_t *o = &g_fake.can_tx[g_fake.can_tx_len++];
+        o->mailbox = n;
+        o->tir = tir;
+        o->tdtr = fake_peek(CAN_TDTR(CAN1_BASE, n));
+        o->tdlr = fake_peek(CAN_TDLR(CAN1_BASE, n));
+        o->tdhr = fake_peek(CAN_TDHR(CAN1_BASE, n));
+    }
+    fake_poke(CAN_TSR(CAN1_BASE), tsr & ~CAN_TSR_TME(n));
+    s_can_pending[n] = true;
+    /* in init mode the request waits for normal mode (not modelled: sent) */
+    if (!g_fake.can_tx_hold && !g_fake.can_bus_off) {
+        can_complete(n, true);
+    }
+}
+
+static void can_tsr_write(uint32_t v)
+{
+    uint32_t tsr = fake_peek(CAN_TSR(CAN1_BASE));
+    for (unsigned n = 0; n < 3u; n++) {
+        if ((v & CAN_TSR_RQCP(n)) != 0u) { /* rc_w1: RQCP clears TXOK, ALST, TERR too */
+            tsr &= ~(CAN_TSR_RQCP(n) | CAN_TSR_TXOK(n) | CAN_TSR_ALST(n) | CAN_TSR_TERR(n));
+        }
+    }
+    fake_poke(CAN_TSR(CAN1_BASE), tsr);
+    for (unsigned n = 0; n < 3u; n++) {
+        if ((v & CAN_TSR_ABRQ(n)) != 0u && s_can_pending[n]) {
+            g_fake.can_aborts++;
+            can_complete(n, false);
+        }
+    }
+}
+
+void fake_can_rx_raw(uint32_t rir, uint32_t rdtr, uint32_t rdlr, uint32_t rdhr)
+{
+    uint32_t rf = fake_peek(CAN_RF0R(CAN1_BASE));
+    if (s_can_fifo_len == 3u) {
+        g_fake.can_rx_lost++;
+        fake_poke(CAN_RF0R(CAN1_BASE), rf | CAN_RF0R_FOVR0);
+        return;
+    }
+    s_can_fifo[s_can_fifo_len++] = (can_rx_t){rir, rdtr, rdlr, rdhr};
+    if (s_can_fifo_len == 3u) {
+        fake_poke(CAN_RF0R(CAN1_BASE), rf | CAN_RF0R_FULL0);
+    }
+}
+
+void fake_can_rx(uint16_t id, uint8_t dlc, const uint8_t *data)
+{
+    uint8_t d[8] = {0};
+    memcpy(d, data, dlc > 8u ? 8u : dlc);
+    uint32_t lo = (uint32_t)d[0] | (uint32_t)d[1] << 8 | (uint32_t)d[2] << 16 | (uint32_t)d[3] << 24;
+    uint32_t hi = (uint32_t)d[4] | (uint32_t)d[5] << 8 | (uint32_t)d[6] << 16 | (uint32_t)d[7] << 24;
+    fake_can_rx_raw((uint32_t)id << 21, dlc, lo, hi);
+}
+
+unsigned fake_can_fifo0_level(void)
+{
+    return s_can_fifo_len;
+}
+
+static uint32_t can_rd(uintptr_t addr)
+{
+    const uint32_t b = CAN1_BASE;
+    if (addr == CAN_MSR(b)) {
+        return can_msr();
+    }
+    if (addr == CAN_RF0R(b)) {
+        return (fake_peek(addr) & ~CAN_RF0R_FMP0_MASK) | s_can_fifo_len;
+    }
+    if (addr == CAN_ESR(b)) {
+        uint32_t esr = fake_peek(addr);
+        return g_fake.can_bus_off ? esr | CAN_ESR_BOFF | CAN_ESR_EPVF | CAN_ESR_EWGF | (255u << 16)
+                                  : esr;
+    }
+    if (addr >= CAN_RIR(b, 0) && addr <= CAN_RDHR(b, 0)) {
+        if (s_can_fifo_len == 0u) {
+            return 0u;
+        }
+        const can_rx_t *r = &s_can_fifo[0];
+        const uint32_t v[4] = {r->rir, r->rdtr, r->rdlr, r->rdhr};
+        return v[(addr - CAN_RIR(b, 0)) / 4u];
+    }
+    return fake_peek(addr);
+}
+
+static void can_wr(uintptr_t addr, uint32_t v)
+{
+    const uint32_t b = CAN1_BASE;
+    if (addr == CAN_MSR(b)) {
+        return; /* the w1c interrupt flags are not modelled */
+    }
+    if (addr == CAN_TSR(b)) {
+        can_tsr_write(v);
+        return;
+    }
+    if (addr == CAN_RF0R(b)) {
+        uint32_t rf = fake_peek(addr) & ~(v & (CAN_RF0R_FULL0 | CAN_RF0R_FOVR0)); /* rc_w1 */
+        if ((v & CAN_RF0R_RFOM0) != 0u && s_can_fifo_len > 0u) {
+            memmove(&s_can_fifo[0], &s_can_fifo[1], (--s_can_fifo_len) * sizeof(s_can_fifo[0]));
+            rf &= ~CAN_RF0R_FULL0;
+        }
+        fake_poke(addr, rf); /* RFOM0 reads 0 again at once */
+        return;
+    }
+    for (unsigned n = 0; n < 3u; n++) {
+        if (addr == CAN_TIR(b, n) && (v & CAN_TIR_TXRQ) != 0u) {
+            can_tx_request(n, v);
+            return;
+        }
+    }
+    fake_poke(addr, v);
 }
 
 static int usart_index(uintptr_t base)
@@ -93,6 +277,9 @@ uint32_t sb_fake_rd(uintptr_t addr)
 {
     if (g_fake.gpio_absent && is_gpio(addr)) {
         return 0u;
+    }
+    if (is_can(addr)) {
+        return can_rd(addr);
     }
     if (addr == FLASH_SR) {
         uint32_t sr = fake_peek(FLASH_SR);
@@ -154,6 +341,10 @@ static void flash_cr_write(uint32_t v)
 void sb_fake_wr(uintptr_t addr, uint32_t v)
 {
     if (g_fake.gpio_absent && is_gpio(addr)) {
+        return;
+    }
+    if (is_can(addr)) {
+        can_wr(addr, v);
         return;
     }
     if (addr >= FLASH_BASE && addr < FLASH_BASE + sizeof(s_flash)) {
