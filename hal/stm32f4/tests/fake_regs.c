@@ -192,7 +192,9 @@ void fake_can_rx_raw(uint32_t rir, uint32_t rdtr, uint32_t rdlr, uint32_t rdhr)
 void fake_can_rx(uint16_t id, uint8_t dlc, const uint8_t *data)
 {
     uint8_t d[8] = {0};
-    memcpy(d, data, dlc > 8u ? 8u : dlc);
+    if (data != NULL && dlc > 0u) {
+        memcpy(d, data, dlc > 8u ? 8u : dlc);
+    }
     uint32_t lo = (uint32_t)d[0] | (uint32_t)d[1] << 8 | (uint32_t)d[2] << 16 | (uint32_t)d[3] << 24;
     uint32_t hi = (uint32_t)d[4] | (uint32_t)d[5] << 8 | (uint32_t)d[6] << 16 | (uint32_t)d[7] << 24;
     fake_can_rx_raw((uint32_t)id << 21, dlc, lo, hi);
