@@ -37,9 +37,18 @@ void fault_from_frame(const uint32_t *frame, uint32_t cause);
 #define D4 D1, D1, D1, D1
 #define D16 D4, D4, D4, D4
 
+/* The table ends after the highest interrupt the firmware enables
+ * (USART2, IRQ 38): the 43 entries above it would all be Default_Handler,
+ * and an interrupt that is never enabled is never taken (172 B of flash). */
+#define VEC_IRQS 39u
+_Static_assert(IRQ_USART1 < VEC_IRQS && IRQ_USART2 < VEC_IRQS && IRQ_CAN1_TX < VEC_IRQS &&
+                   IRQ_CAN1_RX0 < VEC_IRQS,
+               "enabled IRQs have vectors");
+_Static_assert(VEC_IRQS <= NUM_IRQS, "the STM32F405 has 82 IRQs");
+
 typedef struct {
     uint32_t *initial_sp;
-    vector_t vec[15u + NUM_IRQS];
+    vector_t vec[15u + VEC_IRQS];
 } vector_table_t;
 
 __attribute__((section(".isr_vector"), used)) const vector_table_t g_vector_table = {
@@ -60,10 +69,8 @@ __attribute__((section(".isr_vector"), used)) const vector_table_t g_vector_tabl
         D16,
         USART1_IRQHandler, /* 37 */
         USART2_IRQHandler, /* 38 */
-        /* IRQ 39..81 */
-        D16, D16, D4, D4, D1, D1, D1,
     }};
-_Static_assert(sizeof(g_vector_table) == 4u * (16u + NUM_IRQS), "vector table size");
+_Static_assert(sizeof(g_vector_table) == 4u * (16u + VEC_IRQS), "vector table size");
 
 void Reset_Handler(void)
 {
