@@ -14,6 +14,7 @@ find_package(Python3 COMPONENTS Interpreter REQUIRED)
 #   slambase-fw-can      slambase-fw with SB_STM32_DRIVE=canopen whatever the
 #                        option says (CiA 402 drives on bxCAN1), so CI always
 #                        builds both drive back ends
+#   slambase-fw-can-qemu slambase-fw-can with SB_QEMU (QEMU boot test, can_boot.py)
 #
 # SB_STM32_DRIVE selects the wheel drives of the other images:
 #   pwm      two H-bridges: PWM + direction + enable, timer encoders (motor.c)
@@ -59,6 +60,7 @@ endfunction()
 sb_stm32f4_hal(sb_hal_stm32f4 ${SB_STM32_DRIVE} OFF)
 sb_stm32f4_hal(sb_hal_stm32f4_qemu ${SB_STM32_DRIVE} ON)
 sb_stm32f4_hal(sb_hal_stm32f4_can canopen OFF)
+sb_stm32f4_hal(sb_hal_stm32f4_can_qemu canopen ON)
 
 function(sb_stm32f4_image name hal)
   add_executable(${name} ${ARGN})
@@ -80,6 +82,9 @@ endfunction()
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu src/main.c)
 sb_stm32f4_image(slambase-fw-can sb_hal_stm32f4_can src/main.c)
+# (QEMU models no bxCAN: this image shows that the CAN build boots, answers
+# the Core and reports its drives offline; tests/qemu/can_boot.py)
+sb_stm32f4_image(slambase-fw-can-qemu sb_hal_stm32f4_can_qemu src/main.c)
 
 # Self-test vectors: requests and expected answers taken from frames.tsv.
 set(SB_SELFTEST_VEC ${CMAKE_CURRENT_BINARY_DIR}/selftest_vectors.h)

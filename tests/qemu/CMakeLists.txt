@@ -78,6 +78,15 @@ add_test(NAME qemu.pty
 # A timing test (T_byte gaps through QEMU and a pty): not next to other jobs.
 set_tests_properties(qemu.pty PROPERTIES LABELS qemu TIMEOUT 450 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 
+# The CAN drive build boots in QEMU (no bxCAN model there) and reports its
+# drives offline instead of hanging in the controller's init.
+add_test(NAME qemu.can_boot
+  COMMAND ${SB_QEMU_RUN} pty --qemu "${SB_QEMU_SYSTEM_ARM}" --elf ${SB_FW_DIR}/slambase-fw-can-qemu.elf
+          --basectl $<TARGET_FILE:basectl> --timeout 120
+          -- ${CMAKE_CURRENT_SOURCE_DIR}/can_boot.py)
+set_tests_properties(qemu.can_boot PROPERTIES LABELS qemu TIMEOUT 150 SKIP_RETURN_CODE 77
+  FAIL_REGULAR_EXPRESSION "FAIL")
+
 add_test(NAME qemu.size_report
   COMMAND ${SB_QEMU_RUN} size --elf ${SB_FW_DIR}/slambase-fw.elf)
 set_tests_properties(qemu.size_report PROPERTIES LABELS "qemu;size" TIMEOUT 30 SKIP_RETURN_CODE 77)
