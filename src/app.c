@@ -231,7 +231,7 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
  * The driver's bytes are read straight into the deframer's small storage
  * (external mode: frames parsed where they land); when it is full they
  * wait in the driver (back-pressure). */
-static void service_step(app_t *a, uint32_t now)
+static void service_step(app_t *a, uint32_t now, uint32_t prev_pass_ms)
 {
     frame_rx_t *rx = &a->svc_rx;
     if (rx->end != 0u) { /* (an idle link holds nothing: skipped) */
@@ -244,6 +244,12 @@ static void service_step(app_t *a, uint32_t now)
     /* (room 0: the driver keeps its bytes) */
     size_t n = hal_uart_read(HAL_UART_SERVICE, &rx->buf[rx->end], (size_t)(rx->cap - rx->end));
     if (n != 0u) {
+        /* As on the Core link: bytes read after a stalled loop are no line
+         * gap (the pass is counted in stalls by link_in when the Core link
+         * had bytes too). */
+        if (sb_elapsed(now, prev_pass_ms, rx->byte_timeout_ms / 2u)) {
+            frame_rx_resume(rx, now);
+        }
         frame_rx_commit(rx, n, now);
     } else {
         frame_rx_poll(rx, now); /* an idle link costs next to nothing */
@@ -317,12 +323,13 @@ static void link_service(app_t *a, uint32_t now)
 void app_step(app_t *a)
 {
     uint32_t now = hal_time_ms();
+    uint32_t prev_pass_ms = a->last_pass_ms;
     a->passes++;
     link_in(a, now);
     a->last_pass_ms = now;
     link_service(a, now);
     a->link_checkin_ms = now;
-    service_step(a, now);
+    service_step(a, now, prev_pass_ms);
 
     if ((int32_t)(now - a->next_input_ms) >= 0) {
         a->next_input_ms = now + APP_INPUT_PERIOD_MS;

@@ -12,6 +12,7 @@
 #include "fw_util.h"
 #include "proto/frame.h"
 #include "proto/msg.h"
+#include "slambase/service.h"
 
 static const uint8_t E1[] = {0x50, 0x02, 0x00, 0xF8, 0x30, 0x9A};         /* GET_BASE_STATUS */
 static const uint8_t ERR_0010[] = {0x50, 0x03, 0x00, 0x03, 0x10, 0x00, 0x40};
@@ -178,6 +179,34 @@ static void test_R4_host_stall_is_not_a_line_gap(void **state)
     assert_true(is_status_answer(out, n));
     assert_int_equal(g_fw.core.rx.stats.truncations, 0);
     assert_int_equal(g_fw.stalls, 1);
+}
+
+/* The same on the service link: a request split by a 30 ms loop stall
+ * (the second half read on the next pass) is answered, not truncated.
+ * Without the stall the 30 ms gap is a line gap: SERVICE answers an error. */
+static void test_R4_host_stall_on_the_service_link(void **state)
+{
+    (void)state;
+    uint8_t req[16];
+    uint8_t ans[80];
+    size_t len = frame_encode(req, sizeof(req), true, SVC_CMD_ECHO, (const uint8_t *)"abcd", 4u);
+    assert_int_equal(len, 9u); /* 50, u16 length 5, cmd, 4 bytes, xor */
+    assert_int_equal(hal_stub_svc_inject(req, 3u), 3u);
+    fw_run(2u);
+    assert_int_equal(hal_stub_svc_inject(&req[3], len - 3u), len - 3u);
+    hal_stub_time_advance(30u); /* the loop did not run meanwhile */
+    fw_run(5u);
+    size_t n = hal_stub_svc_drain(ans, sizeof(ans));
+    assert_int_equal(n, len); /* ECHO: the request frame comes back as it was */
+    assert_memory_equal(ans, req, len);
+    assert_int_equal(g_fw.svc_rx.stats.truncations, 0);
+    /* control: the loop runs through the same 30 ms gap, so it is a line gap */
+    assert_int_equal(hal_stub_svc_inject(req, 3u), 3u);
+    fw_run(30u);
+    assert_int_equal(hal_stub_svc_inject(&req[3], len - 3u), len - 3u);
+    fw_run(30u);
+    (void)hal_stub_svc_drain(ans, sizeof(ans));
+    assert_true(g_fw.svc_rx.stats.truncations >= 1u); /* (the tail may count once more) */
 }
 
 static void test_R5_flipped_bit_is_checksum_fail(void **state)
@@ -676,6 +705,7 @@ int main(void)
         cmocka_unit_test_setup(test_R4_dropped_byte_costs_one_timeout, boot),
         cmocka_unit_test_setup(test_R4_gap_inside_frame_then_new_request, boot),
         cmocka_unit_test_setup(test_R4_host_stall_is_not_a_line_gap, boot),
+        cmocka_unit_test_setup(test_R4_host_stall_on_the_service_link, boot),
         cmocka_unit_test_setup(test_R5_flipped_bit_is_checksum_fail, boot),
         cmocka_unit_test_setup(test_4_4_priority_checksum_over_others, boot),
         cmocka_unit_test_setup(test_3_looped_back_status_frame_discarded, boot),
