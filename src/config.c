@@ -426,7 +426,7 @@ static bool blob_walk(cur_r_t *r, uint32_t ids, bool *ok)
         if (depth > BLOB_DEPTH_MAX) {
             return false;
         }
-        if (depth > 0u && ((is_obj >> (depth - 1u)) & 1u) != 0u) {
+        if (depth > 0u && (((unsigned)is_obj >> (depth - 1u)) & 1u) != 0u) {
             id = cur_u8(r) == 0x19u;
         }
         uint8_t type = cur_u8(r);
