@@ -153,11 +153,13 @@ static void push(co_master_t *m, uint32_t id, const uint8_t *data, uint8_t dlc)
         return;
     }
     co_frame_t *f = &m->txq[m->tx_head % CO_TXQ_LEN];
-    memset(f, 0, sizeof(*f));
     f->id = id;
     f->dlc = dlc;
-    if (dlc > 0u) {
-        memcpy(f->data, data, dlc);
+    uint32_t zero = 0;
+    __builtin_memcpy(&f->data[0], &zero, 4u); /* (inline word stores, no calls per frame) */
+    __builtin_memcpy(&f->data[4], &zero, 4u);
+    for (unsigned i = 0; i < dlc && i < 8u; i++) {
+        f->data[i] = data[i];
     }
     m->tx_head++;
 }
@@ -723,6 +725,47 @@ static uint32_t div_u64_q31(uint64_t x, uint32_t d)
         }
     }
     return q;
+}
+
+co_speed_factor_t co_speed_factor(uint32_t counts_per_rev, uint32_t circumference_um)
+{
+    co_speed_factor_t f = {0u, 0u};
+    if (circumference_um == 0u || counts_per_rev > CO_CPR_MAX) {
+        return f;
+    }
+    /* floor(cpr * 1000 * 2^32 / circ) by long division (once, at start-up;
+     * no 64-bit division helper on the MCU): the numerator is < 2^62. */
+    uint64_t n = (uint64_t)counts_per_rev * 1000u;
+    uint64_t q = 0;
+    uint64_t r = 0;
+    for (unsigned b = 64u; b-- > 0u;) {
+        r = (r << 1) | (b >= 32u ? (n >> (b - 32u)) & 1u : 0u);
+        q <<= 1;
+        if (r >= circumference_um) {
+            r -= circumference_um;
+            q |= 1u;
+        }
+    }
+    f.hi = (uint32_t)(q >> 32);
+    f.lo = (uint32_t)q;
+    return f;
+}
+
+int32_t co_speed_apply(co_speed_factor_t f, int32_t mm_s_q16)
+{
+    /* t = floor(|x| * F / 2^32) exactly, from two 32 x 32 -> 64 products
+     * (|x| <= 2^31, F.hi < 2^30: no overflow); counts = (t + 2^15) >> 16.
+     * F is F_true rounded down by < 1, so t is low by < |x| / 2^32 < 1/2:
+     * the result is the exact one except within 2^-17 of a rounding tie,
+     * where it can be 1 count/s lower in magnitude. */
+    bool neg = mm_s_q16 < 0;
+    uint32_t x = neg ? 0u - (uint32_t)mm_s_q16 : (uint32_t)mm_s_q16;
+    uint64_t t = (uint64_t)x * f.hi + (((uint64_t)x * f.lo) >> 32);
+    uint64_t c = (t + 0x8000u) >> 16;
+    if (c > (uint64_t)INT32_MAX) {
+        return neg ? INT32_MIN : INT32_MAX;
+    }
+    return neg ? -(int32_t)(uint32_t)c : (int32_t)(uint32_t)c;
 }
 
 int32_t co_mm_s_q16_to_counts_s(int32_t mm_s_q16, uint32_t counts_per_rev,

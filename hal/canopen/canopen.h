@@ -240,4 +240,18 @@ bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t 
 int32_t co_mm_s_q16_to_counts_s(int32_t mm_s_q16, uint32_t counts_per_rev,
                                 uint32_t circumference_um);
 
+/* The same conversion for a fixed wheel, for every control tick: the
+ * factor floor(cpr * 1000 * 2^32 / circumference_um) once, then two
+ * 32 x 32 -> 64 bit products per call instead of a 31-step division.
+ * Equal to co_mm_s_q16_to_counts_s except where the exact value lies
+ * within 2^-17 of a rounding tie: there it can be 1 count/s smaller in
+ * magnitude. Saturates like it. A zero circumference or counts_per_rev
+ * above CO_CPR_MAX gives the zero factor (every speed converts to 0). */
+#define CO_CPR_MAX (1u << 20)
+typedef struct {
+    uint32_t hi, lo; /* F = hi * 2^32 + lo */
+} co_speed_factor_t;
+co_speed_factor_t co_speed_factor(uint32_t counts_per_rev, uint32_t circumference_um);
+int32_t co_speed_apply(co_speed_factor_t f, int32_t mm_s_q16);
+
 #endif

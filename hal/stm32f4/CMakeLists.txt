@@ -9,6 +9,7 @@
 #   slambase-selftest    canned frames from frames.tsv through the UART
 #                        ring, deframer, dispatcher and TX ring; exit code
 #   slambase-bench       instruction counts under -icount shift=0 (TIM2)
+#   slambase-bench-can   the same on the CAN drive build (drives played by bench.c)
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 
 #   slambase-fw-can      slambase-fw with SB_STM32_DRIVE=canopen whatever the
@@ -97,6 +98,9 @@ sb_stm32f4_image(slambase-selftest sb_hal_stm32f4_qemu ${SB_QEMU_FW_DIR}/selftes
 target_include_directories(slambase-selftest PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
 sb_stm32f4_image(slambase-bench sb_hal_stm32f4_qemu ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
 target_include_directories(slambase-bench PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
+# The same bench on the CAN drive build, the drives played by bench.c.
+sb_stm32f4_image(slambase-bench-can sb_hal_stm32f4_can_qemu ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
+target_include_directories(slambase-bench-can PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
 
 add_custom_target(size_report
   COMMAND cat $<TARGET_FILE_DIR:slambase-fw>/slambase-fw.size.txt

@@ -71,6 +71,13 @@ add_test(NAME qemu.bench
 set_tests_properties(qemu.bench PROPERTIES LABELS "qemu;bench" TIMEOUT 150 SKIP_RETURN_CODE 77
   FAIL_REGULAR_EXPRESSION "FAULT|bench: FAIL")
 
+# The same on the CAN drive build, with two drives played by bench.c.
+add_test(NAME qemu.bench_can
+  COMMAND ${SB_QEMU_RUN} image --qemu "${SB_QEMU_SYSTEM_ARM}" --elf ${SB_FW_DIR}/slambase-bench-can.elf
+          --icount --timeout 120)
+set_tests_properties(qemu.bench_can PROPERTIES LABELS "qemu;bench" TIMEOUT 150 SKIP_RETURN_CODE 77
+  FAIL_REGULAR_EXPRESSION "FAULT|bench: FAIL")
+
 add_test(NAME qemu.pty
   COMMAND ${SB_QEMU_RUN} pty --qemu "${SB_QEMU_SYSTEM_ARM}" --elf ${SB_FW_DIR}/slambase-fw-qemu.elf
           --basectl $<TARGET_FILE:basectl> --timeout 400

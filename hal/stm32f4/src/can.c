@@ -35,6 +35,15 @@ typedef struct {
 
 static can_t s_can;
 
+#ifdef SB_QEMU
+/* slambase-bench-can (QEMU has no bxCAN): the controller counts as
+ * started, the mailboxes as empty; each frame written to a mailbox is also
+ * kept for the bench's drive responder (stm32_can_bench_take). */
+static bool s_bench;
+static stm32_can_frame_t s_bench_sent[16];
+static uint32_t s_bench_n;
+#endif
+
 uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate)
 {
     /* 16 tq gives 87.5 % (CiA 301); 14 tq 85.7 % where 16 does not divide
@@ -93,6 +102,14 @@ static void tx_fill(void)
 {
     for (unsigned k = 0; k < CAN_MAILBOXES && s_can.tx_tail != s_can.tx_head; k++) {
         uint32_t tsr = REG_RD(CAN_TSR(CANB));
+#ifdef SB_QEMU
+        if (s_bench) {
+            tsr |= CAN_TSR_TME_ALL;
+            if (s_bench_n < sizeof(s_bench_sent) / sizeof(s_bench_sent[0])) {
+                s_bench_sent[s_bench_n++] = s_can.tx[s_can.tx_tail & (BOARD_CAN_TX_RING - 1u)];
+            }
+        }
+#endif
         uint32_t n = 0;
         while (n < CAN_MAILBOXES && (tsr & CAN_TSR_TME(n)) == 0u) {
             n++;
@@ -219,10 +236,19 @@ stm32_can_tx_t stm32_can_tx(const stm32_can_frame_t *f)
         return STM32_CAN_TX_FULL;
     }
     stm32_can_frame_t *d = &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
-    memset(d, 0, sizeof(*d));
     d->id = (uint16_t)(f->id & 0x7FFu);
-    d->dlc = f->dlc > 8u ? 8u : f->dlc;
-    memcpy(d->data, f->data, d->dlc);
+    uint8_t dlc = f->dlc > 8u ? 8u : f->dlc;
+    d->dlc = dlc;
+    /* bytes past the DLC are zero; two word moves (the M4 takes unaligned
+     * word loads and stores), no calls per frame */
+    uint32_t w0;
+    uint32_t w1;
+    __builtin_memcpy(&w0, &f->data[0], 4u);
+    __builtin_memcpy(&w1, &f->data[4], 4u);
+    w0 = dlc >= 4u ? w0 : w0 & ((1u << (8u * dlc)) - 1u);
+    w1 = dlc >= 8u ? w1 : (dlc <= 4u ? 0u : w1 & ((1u << (8u * (dlc - 4u))) - 1u));
+    __builtin_memcpy(&d->data[0], &w0, 4u);
+    __builtin_memcpy(&d->data[4], &w1, 4u);
     s_can.tx_head = h + 1u;
     tx_kick();
     return STM32_CAN_TX_OK;
@@ -234,7 +260,10 @@ bool stm32_can_rx(stm32_can_frame_t *out)
     if (t == s_can.rx_head) {
         return false;
     }
-    *out = s_can.rx[t & (BOARD_CAN_RX_RING - 1u)];
+    const stm32_can_frame_t *f = &s_can.rx[t & (BOARD_CAN_RX_RING - 1u)];
+    out->id = f->id;
+    out->dlc = f->dlc;
+    __builtin_memcpy(&out->data[0], &f->data[0], 8u); /* (inline: two word moves) */
     s_can.rx_tail = t + 1u;
     return true;
 }
@@ -270,6 +299,33 @@ void stm32_can_tx_isr(void)
     }
     tx_fill();
 }
+
+#ifdef SB_QEMU
+void stm32_can_bench_attach(void)
+{
+    s_can.up = true;
+    s_bench = true;
+}
+
+bool stm32_can_bench_rx(const stm32_can_frame_t *f)
+{
+    uint32_t h = s_can.rx_head;
+    if ((uint32_t)(h - s_can.rx_tail) >= BOARD_CAN_RX_RING) {
+        return false;
+    }
+    s_can.rx[h & (BOARD_CAN_RX_RING - 1u)] = *f;
+    s_can.rx_head = h + 1u;
+    return true;
+}
+
+size_t stm32_can_bench_take(stm32_can_frame_t *out, size_t cap)
+{
+    size_t n = s_bench_n < cap ? s_bench_n : cap;
+    memcpy(out, s_bench_sent, n * sizeof(*out));
+    s_bench_n = 0;
+    return n;
+}
+#endif
 
 void stm32_can_rx0_isr(void)
 {

@@ -19,6 +19,7 @@ _Static_assert(BOARD_CAN_NODE_L >= 1u && BOARD_CAN_NODE_L <= 127u && BOARD_CAN_N
 
 static co_master_t s_co;
 static int32_t s_speed_mm_s_q16[2];
+static co_speed_factor_t s_speed_factor; /* mm/s Q16 -> counts/s (board.h wheel) */
 static uint32_t s_dropped;
 
 const co_master_t *stm32_can_master(void)
@@ -40,7 +41,7 @@ static void flush_tx(void)
         stm32_can_frame_t c;
         c.id = (uint16_t)(f.id & 0x7FFu);
         c.dlc = f.dlc > 8u ? 8u : f.dlc;
-        memcpy(c.data, f.data, sizeof(c.data));
+        __builtin_memcpy(c.data, f.data, 8u); /* (inline: two word moves) */
         stm32_can_tx_t r = stm32_can_tx(&c);
         if (r == STM32_CAN_TX_FULL) {
             co_master_unpop_tx(&s_co);
@@ -62,6 +63,7 @@ void stm32_motor_init(void)
     c.node[0].axes = 1;
     c.node[1].axes = 1;
     co_master_init(&s_co, &c);
+    s_speed_factor = co_speed_factor(BOARD_CAN_COUNTS_PER_REV, BOARD_CAN_CIRCUMFERENCE_UM);
     s_speed_mm_s_q16[0] = 0;
     s_speed_mm_s_q16[1] = 0;
     s_dropped = 0;
@@ -84,17 +86,14 @@ void hal_drive_enable(bool enable)
     stm32_can_frame_t r;
     for (unsigned k = 0; k < BOARD_CAN_RX_RING && stm32_can_rx(&r); k++) {
         co_frame_t f;
-        memset(&f, 0, sizeof(f));
         f.id = r.id;
         f.dlc = r.dlc;
-        memcpy(f.data, r.data, sizeof(f.data));
+        __builtin_memcpy(f.data, r.data, 8u);
         co_master_rx(&s_co, &f, now);
         flush_tx(); /* answers go out as they are made: the queue holds one call's worth */
     }
     for (unsigned w = 0; w < 2u; w++) {
-        int32_t v = co_mm_s_q16_to_counts_s(s_speed_mm_s_q16[w], BOARD_CAN_COUNTS_PER_REV,
-                                            BOARD_CAN_CIRCUMFERENCE_UM);
-        co_master_set_target(&s_co, w, 0, v);
+        co_master_set_target(&s_co, w, 0, co_speed_apply(s_speed_factor, s_speed_mm_s_q16[w]));
     }
     co_master_enable(&s_co, enable);
     co_master_step(&s_co, now);

@@ -9,12 +9,25 @@
  *  tick:     an app_step pass that runs the 10 ms control tick (wheels
  *            commanded by the exchange), minus an idle pass;
  *  health:   a pass that runs tick and the 100 ms health evaluation.
- * Prints the figures; exits 0 (a benchmark, not a gate). */
+ * Prints the figures; exits 0 (a benchmark, not a gate).
+ *
+ * Built with the CAN drives (slambase-bench-can, SB_STM32_CAN): QEMU has
+ * no bxCAN, so the driver is attached in bench mode (the controller counts
+ * as started, mailboxes as empty; the mailbox writes still execute) and
+ * this file plays the two CiA 402 drives between passes, outside the
+ * counted windows: boot-up, SDO answers, and before every tick pass the
+ * frames two operational drives send per SYNC (heartbeat, TPDO1
+ * statusword + position, TPDO2 velocity). The tick window then holds the
+ * whole CAN work of a tick: six received frames into the master, its step
+ * and tick, two RPDOs and a SYNC into the mailboxes. */
 #include "fwtest.h"
 #include "slambase/app.h"
 
 #include <string.h>
 #include "stm32f4/regs.h"
+#ifdef SB_STM32_CAN
+#include "stm32f4/motor_can.h"
+#endif
 
 #include "selftest_vectors.h"
 
@@ -57,6 +70,128 @@ static void counter_init(void)
     REG_WR(TIM_EGR(TIM2_BASE), TIM_EGR_UG);
     REG_WR(TIM_CR1(TIM2_BASE), TIM_CR1_CEN);
 }
+
+#ifdef SB_STM32_CAN
+/* ---- two simulated drives (node ids 1 and 2) ---- */
+#define OD_MAX 48u
+typedef struct {
+    uint16_t index;
+    uint8_t sub;
+    uint32_t value;
+} od_entry_t;
+static struct {
+    od_entry_t od[2][OD_MAX];
+    unsigned od_n[2];
+    bool started[2];
+    int32_t pos[2];
+} s_drv;
+
+static od_entry_t *od_find(unsigned node, uint16_t index, uint8_t sub, bool add)
+{
+    for (unsigned i = 0; i < s_drv.od_n[node]; i++) {
+        if (s_drv.od[node][i].index == index && s_drv.od[node][i].sub == sub) {
+            return &s_drv.od[node][i];
+        }
+    }
+    if (!add || s_drv.od_n[node] >= OD_MAX) {
+        return NULL;
+    }
+    od_entry_t *e = &s_drv.od[node][s_drv.od_n[node]++];
+    e->index = index;
+    e->sub = sub;
+    e->value = 0;
+    return e;
+}
+
+static void drv_send(uint16_t id, uint8_t dlc, const uint8_t *d)
+{
+    stm32_can_frame_t f;
+    memset(&f, 0, sizeof(f));
+    f.id = id;
+    f.dlc = dlc;
+    memcpy(f.data, d, dlc);
+    (void)stm32_can_bench_rx(&f);
+}
+
+/* Answers what the master sent since the last call. */
+static void drives_answer(void)
+{
+    stm32_can_frame_t sent[16];
+    size_t n = stm32_can_bench_take(sent, 16u);
+    for (size_t i = 0; i < n; i++) {
+        const stm32_can_frame_t *f = &sent[i];
+        if (f->id == 0x000u) { /* NMT */
+            for (unsigned d = 0; d < 2u; d++) {
+                if (f->data[1] != 0u && f->data[1] != d + 1u) {
+                    continue;
+                }
+                if (f->data[0] == 0x81u || f->data[0] == 0x82u) { /* reset: boot-up */
+                    s_drv.started[d] = false;
+                    drv_send((uint16_t)(0x701u + d), 1u, (const uint8_t[]){0x00});
+                } else if (f->data[0] == 0x01u) {
+                    s_drv.started[d] = true;
+                }
+            }
+        } else if (f->id == 0x601u || f->id == 0x602u) { /* SDO request */
+            unsigned d = f->id - 0x601u;
+            uint16_t index = (uint16_t)(f->data[1] | (f->data[2] << 8));
+            uint8_t sub = f->data[3];
+            uint8_t a[8] = {0x60, f->data[1], f->data[2], sub, 0, 0, 0, 0};
+            /* 0x6061 (modes of operation display) reads back 0x6060 */
+            od_entry_t *e = od_find(d, index == 0x6061u ? 0x6060u : index, sub, f->data[0] != 0x40u);
+            if (f->data[0] == 0x40u) { /* upload: 4 bytes expedited */
+                uint32_t v = e != NULL ? e->value : 0u;
+                a[0] = 0x43;
+                a[4] = (uint8_t)v;
+                a[5] = (uint8_t)(v >> 8);
+                a[6] = (uint8_t)(v >> 16);
+                a[7] = (uint8_t)(v >> 24);
+            } else if (e != NULL) { /* expedited download */
+                unsigned size = 4u - ((f->data[0] >> 2) & 3u);
+                uint32_t v = 0;
+                for (unsigned k = 0; k < size; k++) {
+                    v |= (uint32_t)f->data[4u + k] << (8u * k);
+                }
+                e->value = v;
+            }
+            drv_send((uint16_t)(0x581u + d), 8u, a);
+        }
+    }
+}
+
+/* What two operational drives send per SYNC. */
+static void drives_sync_frames(void)
+{
+    for (unsigned d = 0; d < 2u; d++) {
+        if (!s_drv.started[d]) {
+            continue;
+        }
+        s_drv.pos[d] += 60;
+        uint32_t u = (uint32_t)s_drv.pos[d];
+        drv_send((uint16_t)(0x701u + d), 1u, (const uint8_t[]){0x05}); /* heartbeat: operational */
+        const uint8_t t1[6] = {0x37, 0x02, (uint8_t)u, (uint8_t)(u >> 8), (uint8_t)(u >> 16),
+                               (uint8_t)(u >> 24)}; /* statusword: operation enabled */
+        drv_send((uint16_t)(0x181u + d), 6u, t1);
+        const uint8_t t2[4] = {0x80, 0x17, 0x00, 0x00}; /* 6016 counts/s */
+        drv_send((uint16_t)(0x281u + d), 4u, t2);
+    }
+}
+
+static bool drives_online(void)
+{
+    return co_master_online(stm32_can_master(), 0) && co_master_online(stm32_can_master(), 1);
+}
+#define DRIVES_BEFORE_PASS(due) \
+    do {                          \
+        if (due) {                \
+            drives_sync_frames(); \
+        }                         \
+    } while (0)
+#define DRIVES_AFTER_PASS() drives_answer()
+#else
+#define DRIVES_BEFORE_PASS(due) ((void)(due))
+#define DRIVES_AFTER_PASS() ((void)0)
+#endif
 
 static bool tick_due(void)
 {
@@ -105,12 +240,28 @@ int main(void)
     counter_init();
     app_init(&s_app, NULL, APP_WATCHDOG_MS);
 
-    /* settle 300 ms (power filter, first health evaluations) */
+#ifdef SB_STM32_CAN
+    stm32_can_bench_attach();
+    drv_send(0x701u, 1u, (const uint8_t[]){0x00}); /* boot-up of both drives */
+    drv_send(0x702u, 1u, (const uint8_t[]){0x00});
+#endif
+    /* settle 300 ms (power filter, first health evaluations); with CAN
+     * drives until both are operational (at most 5 s) */
     uint32_t t_start = hal_time_ms();
-    while ((uint32_t)(hal_time_ms() - t_start) < 300u) {
+    while ((uint32_t)(hal_time_ms() - t_start) < 300u
+#ifdef SB_STM32_CAN
+           || (!drives_online() && (uint32_t)(hal_time_ms() - t_start) < 5000u)
+#endif
+    ) {
+        DRIVES_BEFORE_PASS(tick_due());
         app_step(&s_app);
+        DRIVES_AFTER_PASS();
         (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
     }
+#ifdef SB_STM32_CAN
+    fw_puts(drives_online() ? "bench: both CAN drives operational\n"
+                            : "bench: FAIL (CAN drives not operational)\n");
+#endif
     uint32_t pm = cpu_irq_save();
     uint32_t a = cnt();
     uint32_t b = cnt();
@@ -124,8 +275,11 @@ int main(void)
         /* start right after a tick, so the exchange window holds none */
         while (!tick_due()) {
             app_step(&s_app);
+            DRIVES_AFTER_PASS();
         }
+        DRIVES_BEFORE_PASS(true);
         app_step(&s_app);
+        DRIVES_AFTER_PASS();
         (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
 
         pm = cpu_irq_save();
@@ -156,10 +310,12 @@ int main(void)
             if (due && !hdue) {
                 sb_prof_win1();
             }
+            DRIVES_BEFORE_PASS(due);
             uint32_t p0 = cnt();
             app_step(&s_app);
             uint32_t p1 = cnt();
             sb_prof_off();
+            DRIVES_AFTER_PASS();
             cpu_irq_restore(pm);
             uint32_t c = p1 - p0 - overhead;
             if (!due) {

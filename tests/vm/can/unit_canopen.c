@@ -84,6 +84,7 @@ static void test_conversion(void)
     CHECK(co_mm_s_q16_to_counts_s(INT32_MIN, 1u << 20, 1000) == INT32_MIN);
     /* against native 64-bit division (the converter uses shift and subtract) */
     uint32_t seed = 12345u;
+    unsigned fast_off = 0;
     for (unsigned i = 0; i < 20000u; i++) {
         seed = seed * 1103515245u + 12345u;
         int32_t v = (int32_t)(seed ^ (seed << 7));
@@ -101,7 +102,32 @@ static void test_conversion(void)
             g_fail++;
             break;
         }
+        /* the per-tick form: the same, or 1 count/s smaller in magnitude
+         * right at a rounding tie */
+        int32_t fast = co_speed_apply(co_speed_factor(cpr, circ), v);
+        int64_t d = (int64_t)want - (int64_t)fast;
+        bool ok = d == 0 || (want > 0 && d == 1) || (want < 0 && d == -1);
+        if (!ok) {
+            fprintf(stderr, "fast conversion %d %u %u: %d, want %d\n", v, cpr, circ, fast, want);
+            g_fail++;
+            break;
+        }
+        fast_off += d != 0 ? 1u : 0u;
     }
+    if (fast_off > 20u) { /* 0.1 % of the cases at most: ties are rare */
+        fprintf(stderr, "fast conversion off by one in %u of 20000 cases\n", fast_off);
+        g_fail++;
+    }
+    /* the firmware's wheel (641.001 mm, 4096 counts): hand-computed
+     * 1000 mm/s * 4096 / 641.001 mm = 6390.0 counts/s; -500 -> -3195 */
+    co_speed_factor_t f = co_speed_factor(4096u, 641001u);
+    CHECK(co_speed_apply(f, 1000 * 65536) == 6390);
+    CHECK(co_speed_apply(f, -500 * 65536) == -3195);
+    CHECK(co_speed_apply(f, 0) == 0);
+    CHECK(co_speed_apply(co_speed_factor(1u << 20, 1000u), INT32_MAX) == INT32_MAX);
+    CHECK(co_speed_apply(co_speed_factor(1u << 20, 1000u), INT32_MIN) == INT32_MIN);
+    CHECK(co_speed_apply(co_speed_factor(4096u, 0u), 5 * 65536) == 0);
+    CHECK(co_speed_apply(co_speed_factor((1u << 20) + 1u, 1000u), 5 * 65536) == 0);
 }
 
 static co_master_cfg_t one_node(void)

@@ -195,6 +195,14 @@ void stm32_can_rx0_isr(void);
  * wait) and writes up to 3 frames of f straight into them. Does nothing
  * when bxCAN has no clock or is not in normal mode. */
 void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n);
+#ifdef SB_QEMU
+/* slambase-bench-can only (QEMU models no bxCAN): count the controller as
+ * started with empty mailboxes; feed received frames as the RX interrupt
+ * would; take the frames written to the mailboxes since the last call. */
+void stm32_can_bench_attach(void);
+bool stm32_can_bench_rx(const stm32_can_frame_t *f);
+size_t stm32_can_bench_take(stm32_can_frame_t *out, size_t cap);
+#endif
 
 /* ---- motor_can.c (SB_STM32_DRIVE=canopen) ---- */
 /* Quick-stop RPDO of one drive as stm32_motors_safe() sends it: controlword
