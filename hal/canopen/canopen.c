@@ -33,6 +33,17 @@ static uint32_t rd_le(const uint8_t *p, unsigned n)
     return v;
 }
 
+/* Fixed-width forms for the per-tick PDO path (no loop). */
+static uint16_t rd_u16(const uint8_t *p)
+{
+    return (uint16_t)((uint32_t)p[0] | ((uint32_t)p[1] << 8));
+}
+
+static uint32_t rd_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
 static void wr_le(uint8_t *p, uint32_t v, unsigned n)
 {
     for (unsigned i = 0; i < n; i++) {
@@ -569,11 +580,11 @@ void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
         }
         co_axis_t *ax = &n->axis[a];
         if ((k & 1u) == 0u && f->dlc >= 6u) {
-            ax->statusword = (uint16_t)rd_le(f->data, 2);
-            ax->position = (int32_t)rd_le(&f->data[2], 4);
+            ax->statusword = rd_u16(f->data);
+            ax->position = (int32_t)rd_u32(&f->data[2]);
             ax->have_status = true;
         } else if ((k & 1u) == 1u && f->dlc >= 4u) {
-            ax->velocity = (int32_t)rd_le(f->data, 4);
+            ax->velocity = (int32_t)rd_u32(f->data);
         } else {
             m->rx_ignored++;
         }

@@ -111,7 +111,12 @@ uint32_t hal_encoder_count(hal_wheel_t wheel)
 
 void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
 {
-    memset(out, 0, sizeof(*out));
+    /* every member set (no memset call: twice per tick) */
+    out->online = false;
+    out->fault = false;
+    out->current = false;
+    out->encoder_fault = false;
+    out->stall = false;
     if ((unsigned)wheel > 1u) {
         return;
     }
