@@ -33,7 +33,7 @@ static uint32_t rd_le(const uint8_t *p, unsigned n)
     return v;
 }
 
-/* Fixed-width forms for the per-tick PDO path (no loop). */
+/* Fixed-width forms (no loop; the PDO path runs every tick). */
 static uint16_t rd_u16(const uint8_t *p)
 {
     return (uint16_t)((uint32_t)p[0] | ((uint32_t)p[1] << 8));
@@ -482,7 +482,7 @@ static void rx_sdo(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t no
         return;
     }
     const co_sdo_step_t *s = &n->cur;
-    uint16_t idx = (uint16_t)rd_le(&f->data[1], 2);
+    uint16_t idx = rd_u16(&f->data[1]);
     if (idx != s->index || f->data[3] != s->sub) {
         m->rx_ignored++; /* a late answer to an earlier try */
         return;
@@ -491,7 +491,7 @@ static void rx_sdo(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t no
     bool ok = false;
     if (cmd == 0x80u) {
         n->sdo_aborts++;
-        n->last_abort = rd_le(&f->data[4], 4);
+        n->last_abort = rd_u32(&f->data[4]);
     } else if (!s->upload) {
         ok = cmd == 0x60u;
     } else if ((cmd & 0xE0u) == 0x40u && (cmd & 0x02u) != 0u) {
@@ -562,7 +562,7 @@ void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
             m->rx_ignored++;
             return;
         }
-        uint16_t code = (uint16_t)rd_le(f->data, 2);
+        uint16_t code = rd_u16(f->data);
         n->emcy_register = f->data[2];
         n->emcy_count++;
         if (code == 0u) {

@@ -239,16 +239,12 @@ stm32_can_tx_t stm32_can_tx(const stm32_can_frame_t *f)
     d->id = (uint16_t)(f->id & 0x7FFu);
     uint8_t dlc = f->dlc > 8u ? 8u : f->dlc;
     d->dlc = dlc;
-    /* bytes past the DLC are zero; two word moves (the M4 takes unaligned
-     * word loads and stores), no calls per frame */
-    uint32_t w0;
-    uint32_t w1;
-    __builtin_memcpy(&w0, &f->data[0], 4u);
-    __builtin_memcpy(&w1, &f->data[4], 4u);
-    w0 = dlc >= 4u ? w0 : w0 & ((1u << (8u * dlc)) - 1u);
-    w1 = dlc >= 8u ? w1 : (dlc <= 4u ? 0u : w1 & ((1u << (8u * (dlc - 4u))) - 1u));
-    __builtin_memcpy(&d->data[0], &w0, 4u);
-    __builtin_memcpy(&d->data[4], &w1, 4u);
+    /* two word moves (inline, no calls per frame), then the bytes past the
+     * DLC are zero */
+    __builtin_memcpy(d->data, f->data, 8u);
+    for (unsigned i = dlc; i < 8u; i++) {
+        d->data[i] = 0u;
+    }
     s_can.tx_head = h + 1u;
     tx_kick();
     return STM32_CAN_TX_OK;
