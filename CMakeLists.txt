@@ -19,6 +19,23 @@ set(SB_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
 # ("none" = portable libraries only; "stm32f4" = STM32F405, docs/porting.md).
 set(SB_BOARD "none" CACHE STRING "Board backend of a cross build (none, stm32f4)")
 set_property(CACHE SB_BOARD PROPERTY STRINGS none stm32f4)
+# Capacity of safety.sensors[] (include/slambase/sb_config.h): 32 as CF-5
+# allows, or the board's input lines. The STM32F4 board has 8 (PD0..PD7),
+# and 24 unusable slots would cost 672 B of RAM there. One value for the
+# whole build, as every struct layout depends on it.
+if(SB_BOARD STREQUAL "stm32f4")
+  set(_sb_safety_default 8)
+else()
+  set(_sb_safety_default 32)
+endif()
+set(SB_SAFETY_SENSORS ${_sb_safety_default} CACHE STRING
+    "Capacity of safety.sensors[] (6..32; default 32, 8 on the stm32f4 board)")
+if(NOT SB_SAFETY_SENSORS MATCHES "^[0-9]+$" OR SB_SAFETY_SENSORS LESS 6 OR SB_SAFETY_SENSORS GREATER 32)
+  message(FATAL_ERROR "SB_SAFETY_SENSORS must be 6..32, not '${SB_SAFETY_SENSORS}'")
+endif()
+if(NOT SB_SAFETY_SENSORS EQUAL 32)
+  add_compile_definitions(SB_SAFETY_SENSORS_MAX=${SB_SAFETY_SENSORS}u)
+endif()
 # __FILE__ (SB_ASSERT) relative to the source tree: shorter strings in the
 # image and reproducible builds wherever the tree is checked out.
 add_compile_options(-fmacro-prefix-map=${CMAKE_SOURCE_DIR}/=)

@@ -20,6 +20,20 @@ foreach(t frame msg health_code vectors dispatch health bqueue motion app odom k
   endif()
 endforeach()
 
+# The configuration at the STM32F4 board's safety-sensor capacity (8):
+# its own build of the configuration sources, as the capacity shapes
+# settings_t (include/slambase/sb_config.h).
+if(SB_SAFETY_SENSORS EQUAL 32)
+  add_executable(test_capacity test_capacity.c
+    ${PROJECT_SOURCE_DIR}/src/config.c ${PROJECT_SOURCE_DIR}/src/settings.c
+    ${PROJECT_SOURCE_DIR}/src/settings_blob.c)
+  target_include_directories(test_capacity PRIVATE ${CMOCKA_INCLUDE} ${PROJECT_SOURCE_DIR}/include)
+  target_compile_definitions(test_capacity PRIVATE SB_SAFETY_SENSORS_MAX=8u)
+  target_link_libraries(test_capacity PRIVATE sb_proto ${CMOCKA_LIB})
+  add_test(NAME unit.capacity COMMAND test_capacity)
+  set_tests_properties(unit.capacity PROPERTIES LABELS unit TIMEOUT 60)
+endif()
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_odom.c)
   add_executable(bench_odom bench_odom.c)
   target_link_libraries(bench_odom PRIVATE sb_core sb_proto sb_hal_stub m)

@@ -10,13 +10,24 @@
 #define SB_HEALTH_LIST_MAX 32u    /* HE-2 */
 #define SB_HEALTH_CONDS_MAX 48u   /* conditions tracked at once (listed or active) */
 #define SB_BQ_SLOTS 8u            /* BQ-2 */
-#define SB_SAFETY_SENSORS_MAX 32u /* safety.sensors[32] */
+/* Capacity of safety.sensors[]. CF-5 gives the key 32 elements, as many as
+ * there are bit positions (ids 0..31); a board with fewer input lines can
+ * wire no more sensors than it has lines and sets its own capacity (the
+ * STM32F4 board: 8, SB_SAFETY_SENSORS in CMake). A configuration with more
+ * sensors than the capacity is refused (CF-2). Every translation unit of a
+ * build must see the same value: set it for the whole build, never per file. */
+#ifndef SB_SAFETY_SENSORS_MAX
+#define SB_SAFETY_SENSORS_MAX 32u
+#endif
 #define SB_RANGE_SENSORS_MAX 8u   /* geom.range_sensors[8] */
 #define SB_INPUTS_MAX 32u         /* digital input lines */
 #define SB_SNAPSHOT_MAX_AGE_MS 2000u /* HE-5 */
 
 #if SB_CONTROL_PERIOD_MS < 5u || SB_CONTROL_PERIOD_MS > 20u
 #error "SB_CONTROL_PERIOD_MS must be within 5..20 ms (TM-1)"
+#endif
+#if SB_SAFETY_SENSORS_MAX < 6u || SB_SAFETY_SENSORS_MAX > 32u
+#error "SB_SAFETY_SENSORS_MAX must be within 6..32 (the defaults use 6, ids are bits 0..31)"
 #endif
 #if SB_HEALTH_LIST_MAX != 32u
 #error "HE-2 fixes the list at 32 entries"
