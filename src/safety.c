@@ -188,7 +188,7 @@ void safety_init(safety_t *s, const settings_t *cfg)
 }
 
 /* Returns the sensor's state bits that keep the module busy. */
-static uint8_t update_sensor(safety_t *s, safety_sensor_t *ss, const safety_in_t *in)
+static uint8_t update_sensor(safety_sensor_t *ss, const safety_in_t *in)
 {
     bool invalid = !in->sensor_board_ok || line_bit(in->invalid, ss->input);
     bool active = line_bit(in->active, ss->input);
@@ -207,7 +207,7 @@ static uint8_t update_sensor(safety_t *s, safety_sensor_t *ss, const safety_in_t
         deb_hold_tick(&ss->deb, SAFETY_BUMPER_HOLD_MS, in->now_ms);
     }
     if (edge > 0) {
-        count(&s->id_assertions[ss->id], &s->id_last_ms[ss->id], in->now_ms);
+        count(&ss->assertions, &ss->last_ms, in->now_ms);
     }
 
     if ((ss->flags & SAFETY_SF_CLIFF) != 0u) {
@@ -268,7 +268,7 @@ void safety_sample(safety_t *s, const safety_in_t *in)
             ((touched >> ss->input) & 1u) == 0u) {
             continue; /* quiet sensor, quiet reading */
         }
-        busy |= update_sensor(s, ss, in);
+        busy |= update_sensor(ss, in);
     }
     for (unsigned k = 0; k < (unsigned)SAFETY_INPUT_COUNT; k++) {
         busy |= update_input(s, (safety_input_t)k, in);
@@ -439,9 +439,14 @@ uint32_t safety_assertions(const safety_t *s, uint8_t id, uint32_t *last_ms)
 {
     uint32_t n = 0;
     uint32_t t = 0;
-    if (id < SAFETY_IDS_MAX) {
-        n = s->id_assertions[id];
-        t = s->id_last_ms[id];
+    /* Ids are unique (CF-2): the counters of the one slot holding it. */
+    for (unsigned i = 0; i < s->n_slots; i++) {
+        const safety_sensor_t *ss = &s->sensors[i];
+        if ((ss->flags & SAFETY_SF_VALID) != 0u && ss->id == id) {
+            n = ss->assertions;
+            t = ss->last_ms;
+            break;
+        }
     }
     if (last_ms != NULL) {
         *last_ms = t;

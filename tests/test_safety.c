@@ -660,10 +660,25 @@ static void test_SI_14_counters(void **state)
     step(s, L_CLIFF_FR, 1440u);
     assert_int_equal(safety_assertions(s, 3u, NULL), 1u);
     /* Saturation (white box). */
-    s->id_assertions[1] = UINT32_MAX;
+    assert_int_equal(s->sensors[1].id, 1);
+    s->sensors[1].assertions = UINT32_MAX;
     run(s, L_BUMPER_R, 1445u, 1460u);
     assert_int_equal(safety_assertions(s, 1u, &last), UINT32_MAX);
     assert_int_equal(last, 1455u);
+    /* The counters belong to the configured sensor: a slot given another
+     * id starts again, and the old id is no longer counted anywhere. */
+    g_cfg.safety[0].id = 9u;
+    safety_configure(s, &g_cfg);
+    assert_int_equal(safety_assertions(s, 0u, &last), 0u);
+    assert_int_equal(last, 0u);
+    assert_int_equal(safety_assertions(s, 9u, NULL), 0u);
+    run(s, 0u, 1465u, 1600u);
+    run(s, L_BUMPER_L, 1605u, 1700u); /* assertion at 1615 */
+    assert_int_equal(safety_assertions(s, 9u, &last), 1u);
+    assert_int_equal(last, 1615u);
+    assert_int_equal(safety_assertions(s, 0u, NULL), 0u);
+    /* the others kept theirs */
+    assert_int_equal(safety_assertions(s, 4u, NULL), 1u);
 }
 
 /* ---- TM-2 clock wrap ----------------------------------------------------- */

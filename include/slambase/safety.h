@@ -96,6 +96,8 @@ typedef struct {
     uint8_t input;
     uint8_t block_mask;    /* MOTION_INHIBIT_FORWARD / _BACKWARD (SI-4) */
     safety_deb_t deb;
+    uint32_t assertions;   /* SI-14: debounced assertions of this sensor, saturating */
+    uint32_t last_ms;      /* SI-14: time of the last one */
 } safety_sensor_t;
 
 typedef struct {
@@ -112,8 +114,6 @@ typedef struct {
     safety_deb_t input[SAFETY_INPUT_COUNT]; /* e-stop, brake, wheel drops */
     uint32_t rearm_ms;     /* last time the restart condition was met */
     /* SI-14: debounced assertions, saturating, with the last assertion time */
-    uint32_t id_assertions[SAFETY_IDS_MAX];
-    uint32_t id_last_ms[SAFETY_IDS_MAX];
     uint32_t input_assertions[SAFETY_INPUT_COUNT];
     uint32_t input_last_ms[SAFETY_INPUT_COUNT];
 } safety_t;
@@ -198,10 +198,11 @@ bool safety_quiet(const safety_t *s);
 /* SENSOR / CONTROLLER_DOWN cause: sensor_board_ok was false at the last update. */
 bool safety_sensor_board_down(const safety_t *s);
 
-/* SI-14: debounced assertions of sensor `id` (saturating; every configured
- * entry with that id adds to it, ignored ones included) and, via last_ms
- * (may be NULL), the time of the last one. 0 and *last_ms = 0 when never
- * asserted or id >= 32. */
+/* SI-14: debounced assertions of sensor `id` (saturating; ignored ones
+ * included) and, via last_ms (may be NULL), the time of the last one. The
+ * counters belong to the configured sensor with that id (ids are unique,
+ * CF-2) and restart when its slot changes id, kind or line. 0 and
+ * *last_ms = 0 when never asserted or no sensor has that id. */
 uint32_t safety_assertions(const safety_t *s, uint8_t id, uint32_t *last_ms);
 
 /* SI-14 for the e-stop, brake release and wheel drops; same contract. */
