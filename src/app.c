@@ -223,26 +223,28 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     a->svc.config_seq = a->seq;
     frame_rx_init(&a->svc_rx, a->svc_rx_buf, sizeof(a->svc_rx_buf), run->byte_timeout_ms);
     frame_rx_external(&a->svc_rx);
+    hal_uart_rx_attach(HAL_UART_SERVICE, a->svc_rx.buf, a->svc_rx.cap);
     /* MS-3: wheels held at zero from the start. */
     write_outputs(a);
 }
 
 /* The service link: same framing, own command set, one request per pass.
- * The driver's bytes are read straight into the deframer's small storage
- * (external mode: frames parsed where they land); when it is full they
- * wait in the driver (back-pressure). */
+ * As on the Core link, the driver appends the bytes straight to the
+ * deframer's small storage (two frames, parsed where they land) and
+ * answers are framed in place in the driver's TX queue, which holds one
+ * answer frame: the next request waits until the previous answer has
+ * left the queue far enough (request/response needs no more). */
 static void service_step(app_t *a, uint32_t now, uint32_t prev_pass_ms)
 {
     frame_rx_t *rx = &a->svc_rx;
     if (rx->end != 0u) { /* (an idle link holds nothing: skipped) */
         size_t from = frame_rx_compactable(rx);
         if (from != 0u) {
-            memmove(rx->buf, &rx->buf[from], (size_t)(rx->end - from));
+            hal_uart_rx_compact(HAL_UART_SERVICE, from);
             frame_rx_shifted(rx, from);
         }
     }
-    /* (room 0: the driver keeps its bytes) */
-    size_t n = hal_uart_read(HAL_UART_SERVICE, &rx->buf[rx->end], (size_t)(rx->cap - rx->end));
+    size_t n = hal_uart_rx_claim(HAL_UART_SERVICE);
     if (n != 0u) {
         /* As on the Core link: bytes read after a stalled loop are no line
          * gap (the pass is counted in stalls by link_in when the Core link
@@ -254,31 +256,30 @@ static void service_step(app_t *a, uint32_t now, uint32_t prev_pass_ms)
     } else {
         frame_rx_poll(rx, now); /* an idle link costs next to nothing */
     }
-    const frame_t *f = frame_rx_peek(&a->svc_rx);
-    /* One answer at a time (request/response): a single frame buffer
-     * instead of a queue. The next request waits until it is sent. */
-    bool idle = a->svc_out_off >= a->svc_out_len;
-    if (f != NULL && idle) {
-        a->svc_out_len = (uint16_t)service_handle(&a->svc, &a->core, f, a->svc_out,
-                                                  sizeof(a->svc_out), now);
-        a->svc_out_off = 0;
-        frame_rx_pop(&a->svc_rx);
-    } else if (f == NULL && idle && a->svc_rx.pending_err != 0u) {
-        /* (take_error says 0 without a pending error: an idle service link
-         * costs the Core link's passes next to nothing) */
-        uint16_t code = frame_rx_take_error(&a->svc_rx, now);
+    const frame_t *f = frame_rx_peek(rx);
+    /* (no frame and no pending error: an idle service link costs the Core
+     * link's passes next to nothing) */
+    if (f == NULL && rx->pending_err == 0u) {
+        return;
+    }
+    uint8_t *out = hal_uart_tx_reserve(HAL_UART_SERVICE, SVC_FRAME_MAX);
+    if (out == NULL) {
+        return; /* the previous answer is still on its way */
+    }
+    size_t len = 0;
+    if (f != NULL) {
+        len = service_handle(&a->svc, &a->core, f, out, SVC_FRAME_MAX, now);
+        frame_rx_pop(rx);
+    } else {
+        uint16_t code = frame_rx_take_error(rx, now);
         if (code != 0u) {
-            a->svc_out_len = (uint16_t)frame_encode_error(a->svc_out, sizeof(a->svc_out), code);
-            a->svc_out_off = 0;
+            len = frame_encode_error(out, SVC_FRAME_MAX, code);
         }
     }
-    if (a->svc_out_off < a->svc_out_len) {
-        a->svc_out_off = (uint16_t)(a->svc_out_off +
-                                    hal_uart_write(HAL_UART_SERVICE, &a->svc_out[a->svc_out_off],
-                                                   (size_t)(a->svc_out_len - a->svc_out_off)));
-    }
-    if (a->svc.restart_requested && a->svc_out_off >= a->svc_out_len) {
-        /* An explicit restart: the stored configuration takes effect. */
+    hal_uart_tx_commit(HAL_UART_SERVICE, len);
+    if (a->svc.restart_requested) {
+        /* An explicit restart, its answer queued: the stored configuration
+         * takes effect. */
         app_init(a, NULL, a->watchdog_ms);
     }
 }

@@ -5,9 +5,9 @@
 
 #include "hal/hal.h"
 
-/* Empties the transmit queue and detaches the receive storage. */
+/* Empties the transmit queues and detaches the receive storage. */
 void uart_inplace_reset(void);
-/* Bytes committed to the transmit queue and not yet written. */
-size_t uart_inplace_tx_queued(void);
+/* Bytes committed to id's transmit queue and not yet written. */
+size_t uart_inplace_tx_queued(hal_uart_id_t id);
 
 #endif

@@ -209,7 +209,7 @@ size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
 
 size_t hal_linux_uart_tx_queued(void)
 {
-    return uart_inplace_tx_queued();
+    return uart_inplace_tx_queued(HAL_UART_CORE);
 }
 
 uint32_t hal_uart_rx_overruns(hal_uart_id_t id)

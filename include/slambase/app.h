@@ -36,9 +36,6 @@ typedef struct {
     service_t svc;
     frame_rx_t svc_rx;
     uint8_t svc_rx_buf[SVC_RX_STORAGE]; /* frames of <= SVC_FRAME_MAX bytes */
-    uint8_t svc_out[SVC_FRAME_MAX]; /* the answer being sent */
-    uint16_t svc_out_len;
-    uint16_t svc_out_off;
 } app_t;
 
 /* True when no received Core-link byte waits to be examined (the loop may

@@ -20,6 +20,9 @@ void sb_assert_fail(const char *file, int line);
 
 /* ---- UART ---- */
 typedef enum { HAL_UART_CORE = 0, HAL_UART_SERVICE = 1 } hal_uart_id_t;
+/* The service UART's transmit queue holds at least one answer frame
+ * (docs/service.md: 69 bytes); answers are framed in it in place. */
+#define HAL_UART_SVC_TX_MIN 69u
 
 /* Non-blocking read of up to n received bytes from the driver's ring
  * (>= 1024 bytes, TM-4). Returns the count read (0 when none). */
@@ -42,7 +45,8 @@ size_t hal_uart_rx_claim(hal_uart_id_t id);
 void hal_uart_rx_compact(hal_uart_id_t id, size_t from);
 
 /* Zero-copy transmit into the driver's own queue (TM-5: for HAL_UART_CORE
- * it holds >= 2 x 513 bytes and is the only transmit buffer): contiguous
+ * it holds >= 2 x 513 bytes and is the only transmit buffer; for
+ * HAL_UART_SERVICE >= HAL_UART_SVC_TX_MIN): contiguous
  * room for n bytes, or NULL when the queue has not that much free now.
  * Also moves queued bytes on towards the line. Never blocks. */
 uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n);

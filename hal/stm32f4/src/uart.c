@@ -29,10 +29,9 @@ typedef struct {
 } uart_t;
 
 _Static_assert(BOARD_CORE_TX_QUEUE >= 2u * 513u, "TM-5: TX queue >= 2 x 513 bytes");
-_Static_assert((BOARD_SVC_RX_RING & (BOARD_SVC_RX_RING - 1u)) == 0u, "power of two");
+_Static_assert(BOARD_SVC_TX_QUEUE >= HAL_UART_SVC_TX_MIN, "one service answer frame");
 
 static uint8_t s_core_tx[BOARD_CORE_TX_QUEUE];
-uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
 static uint8_t s_svc_tx[BOARD_SVC_TX_QUEUE];
 
 stm32_rx_ring_t stm32_rx_ring[2];
@@ -43,20 +42,6 @@ static uart_t s_uart[2] = {
     {.base = USART2_BASE, .irq = IRQ_USART2, .r = &stm32_rx_ring[1], .tx = s_svc_tx,
      .tx_size = BOARD_SVC_TX_QUEUE},
 };
-
-/* Word-wise copy (the M4 takes unaligned word loads and stores; newlib's
- * freestanding memcpy goes byte by byte). */
-static void copy_run(uint8_t *d, const uint8_t *s, size_t n)
-{
-    for (; n >= 4u; n -= 4u, d += 4, s += 4) {
-        uint32_t w;
-        __builtin_memcpy(&w, s, sizeof(w));
-        __builtin_memcpy(d, &w, sizeof(w));
-    }
-    for (; n > 0u; n--) {
-        *d++ = *s++;
-    }
-}
 
 static uart_t *uart_of(hal_uart_id_t id)
 {
@@ -150,37 +135,19 @@ void stm32_usart2_isr(void)
 
 size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
 {
-    if (id != HAL_UART_SERVICE) {
-        return 0; /* the Core UART appends to its attached storage */
-    }
-    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_SERVICE];
-    const uint32_t mask = BOARD_SVC_RX_RING - 1u;
-    uint32_t tail = r->tail;
-    uint32_t head = r->head;
-    size_t avail = (size_t)((head - tail) & mask);
-    if (avail == 0u) {
-        return 0;
-    }
-    size_t k = n < avail ? n : avail;
-    /* at most two contiguous runs */
-    size_t first = (size_t)mask + 1u - tail;
-    if (first > k) {
-        first = k;
-    }
-    copy_run(buf, &stm32_svc_rx_buf[tail], first);
-    if (k > first) {
-        copy_run(&buf[first], stm32_svc_rx_buf, k - first);
-    }
-    r->tail = (uint32_t)((tail + k) & mask);
-    return k;
+    /* Both UARTs append to their attached storage (hal_uart_rx_attach). */
+    (void)id;
+    (void)buf;
+    (void)n;
+    return 0;
 }
 
 void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap)
 {
-    if (id != HAL_UART_CORE) {
+    if ((unsigned)id >= 2u) {
         return;
     }
-    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    stm32_rx_ring_t *r = &stm32_rx_ring[id];
     uint32_t pm = cpu_irq_save();
     r->att = buf;
     r->att_cap = buf != NULL ? (uint32_t)cap : 0u;
@@ -191,10 +158,10 @@ void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap)
 
 size_t hal_uart_rx_claim(hal_uart_id_t id)
 {
-    if (id != HAL_UART_CORE) {
+    if ((unsigned)id >= 2u) {
         return 0;
     }
-    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
+    stm32_rx_ring_t *r = &stm32_rx_ring[id];
     uint32_t w = r->head;
     size_t n = (size_t)(w - r->claimed);
     r->claimed = w;
@@ -203,8 +170,11 @@ size_t hal_uart_rx_claim(hal_uart_id_t id)
 
 void hal_uart_rx_compact(hal_uart_id_t id, size_t from)
 {
-    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
-    if (id != HAL_UART_CORE || from == 0u || from > r->claimed) {
+    if ((unsigned)id >= 2u) {
+        return;
+    }
+    stm32_rx_ring_t *r = &stm32_rx_ring[id];
+    if (from == 0u || from > r->claimed) {
         return;
     }
     /* The interrupt is held off while the bytes move (at most the storage,
@@ -313,11 +283,10 @@ size_t stm32_uart_tx_pending(hal_uart_id_t id)
 
 size_t stm32_uart_rx_pending(hal_uart_id_t id)
 {
-    const uart_t *u = uart_of(id);
-    if (id == HAL_UART_CORE) {
-        return (size_t)(stm32_rx_ring[HAL_UART_CORE].head - stm32_rx_ring[HAL_UART_CORE].claimed);
+    if ((unsigned)id >= 2u) {
+        return 0;
     }
-    return u != NULL ? (size_t)((u->r->head - u->r->tail) & (BOARD_SVC_RX_RING - 1u)) : 0u;
+    return (size_t)(stm32_rx_ring[id].head - stm32_rx_ring[id].claimed);
 }
 
 void stm32_idle_wait(void)

@@ -443,15 +443,35 @@ static void test_uart_rx_ring(void **state)
     assert_int_equal(store[7], 0xEFu);
     hal_uart_rx_compact(HAL_UART_CORE, 100u); /* more than claimed: ignored */
     assert_int_equal(store[7], 0xEFu);
-    /* the service UART has its own ring */
+    /* the service UART appends to its own attached storage the same way */
+    uint8_t svc[8];
+    memset(svc, 0, sizeof(svc));
+    fake_usart_rx(1, 0x7D);
+    stm32_usart2_isr(); /* not attached yet: lost, counted */
+    uint32_t svc_ovr0 = hal_uart_rx_overruns(HAL_UART_SERVICE);
+    assert_true(svc_ovr0 >= 1u);
+    hal_uart_rx_attach(HAL_UART_SERVICE, svc, sizeof(svc));
     fake_usart_rx(1, 0x7E);
     stm32_usart2_isr();
-    assert_int_equal(hal_uart_read(HAL_UART_SERVICE, buf, sizeof(buf)), 1u);
-    assert_int_equal(buf[0], 0x7Eu);
-    for (unsigned i = 0; i < 300u; i++) {
-        stm32_uart_rx_push(HAL_UART_SERVICE, (uint8_t)i);
+    assert_int_equal(stm32_uart_rx_pending(HAL_UART_SERVICE), 1u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_SERVICE), 1u);
+    assert_int_equal(svc[0], 0x7Eu);
+    assert_int_equal(hal_uart_read(HAL_UART_SERVICE, buf, sizeof(buf)), 0u); /* no ring */
+    for (unsigned i = 0; i < 10u; i++) {
+        stm32_uart_rx_push(HAL_UART_SERVICE, (uint8_t)(0x10u + i));
     }
-    assert_int_equal(stm32_uart_rx_pending(HAL_UART_SERVICE), BOARD_SVC_RX_RING - 1u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_SERVICE), 7u); /* 8 - 1: full */
+    assert_int_equal(hal_uart_rx_overruns(HAL_UART_SERVICE) - svc_ovr0, 3u);
+    assert_int_equal(svc[7], 0x16u);
+    hal_uart_rx_compact(HAL_UART_SERVICE, 5u);
+    assert_int_equal(svc[0], 0x14u);
+    assert_int_equal(svc[2], 0x16u);
+    stm32_uart_rx_push(HAL_UART_SERVICE, 0x55u);
+    assert_int_equal(hal_uart_rx_claim(HAL_UART_SERVICE), 1u);
+    assert_int_equal(svc[3], 0x55u);
+    /* the two UARTs do not share storage */
+    assert_int_equal(store[7], 0xEFu);
+    hal_uart_rx_attach(HAL_UART_SERVICE, NULL, 0u);
     hal_uart_rx_attach(HAL_UART_CORE, NULL, 0u);
 }
 

@@ -41,12 +41,10 @@
  * FRAME_RX_BUF_SIZE >= 1024), attached by the app: no ring of its own. */
 #define BOARD_CORE_TX_QUEUE 1040u /* TM-5: >= 2 x 513, the only Core TX buffer */
 /* The service UART (docs/service.md: request/response, frames of at most
- * SVC_FRAME_MAX = 133 bytes): the app reads the ring straight into the
- * deframer's storage every pass, so the ring only covers the bytes of one
- * long pass (64: 5.5 ms at 115200 Bd); the app keeps the answer frame and
- * writes it on as the queue drains. */
-#define BOARD_SVC_RX_RING 64u
-#define BOARD_SVC_TX_QUEUE 64u
+ * 69 bytes): it receives into the deframer's storage like the Core UART,
+ * and answers are framed in place in its TX queue, which holds one answer
+ * frame (HAL_UART_SVC_TX_MIN). */
+#define BOARD_SVC_TX_QUEUE 72u
 
 /* ---- port letters ---- */
 #define PORT_A 0u

@@ -62,20 +62,18 @@ bool stm32_gpio_modelled(void);
 
 /* ---- uart.c ---- */
 void stm32_uart_init(void);
-/* Receive paths (TM-4). The Core UART has no ring of its own: its bytes
- * go straight into the storage attached by hal_uart_rx_attach (the
- * deframer's, >= 1024 bytes, frames parsed where they land). The service
- * UART keeps a power-of-two ring (one slot tells full from empty). */
+/* Receive paths (TM-4). Neither UART has a ring of its own: the bytes go
+ * straight into the storage attached by hal_uart_rx_attach (the deframer's:
+ * >= 1024 bytes for the Core, two service frames for the service link),
+ * where frames are parsed as they land. */
 typedef struct {
-    volatile uint32_t head;     /* ring: ISR writes; attached: bytes appended */
-    volatile uint32_t tail;     /* ring: the loop writes */
+    volatile uint32_t head;     /* bytes appended to att */
     volatile uint32_t overruns; /* no room + hardware ORE */
-    uint8_t *att;               /* attached storage (Core UART) */
+    uint8_t *att;               /* attached storage */
     uint32_t att_cap;           /* 0 until attached: bytes are counted as lost */
-    uint32_t claimed;           /* attached bytes handed out by hal_uart_rx_claim */
+    uint32_t claimed;           /* bytes handed out by hal_uart_rx_claim */
 } stm32_rx_ring_t;
 extern stm32_rx_ring_t stm32_rx_ring[2];
-extern uint8_t stm32_svc_rx_buf[BOARD_SVC_RX_RING];
 
 /* Counts a byte lost for lack of room. */
 void stm32_uart_rx_overrun(hal_uart_id_t id);
@@ -85,29 +83,20 @@ void stm32_uart_rx_overrun(hal_uart_id_t id);
  * Inline, so that the ISR's per-byte work is a handful of instructions. */
 static inline void stm32_uart_rx_push(hal_uart_id_t id, uint8_t b)
 {
-    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE];
-    if (id == HAL_UART_CORE) {
-        uint32_t w = r->head;
-        if (w >= r->att_cap) {
-            stm32_uart_rx_overrun(id); /* out of line: keeps the byte path short */
+    stm32_rx_ring_t *r = &stm32_rx_ring[HAL_UART_CORE]; /* the hot path first */
+    if (id != HAL_UART_CORE) {
+        if (id != HAL_UART_SERVICE) {
             return;
         }
-        r->att[w] = b;
-        r->head = w + 1u;
+        r = &stm32_rx_ring[HAL_UART_SERVICE];
+    }
+    uint32_t w = r->head;
+    if (w >= r->att_cap) {
+        stm32_uart_rx_overrun(id); /* out of line: keeps the byte path short */
         return;
     }
-    if (id != HAL_UART_SERVICE) {
-        return;
-    }
-    r = &stm32_rx_ring[HAL_UART_SERVICE];
-    uint32_t head = r->head;
-    uint32_t next = (head + 1u) & (BOARD_SVC_RX_RING - 1u);
-    if (next == r->tail) {
-        stm32_uart_rx_overrun(id);
-        return;
-    }
-    stm32_svc_rx_buf[head] = b;
-    r->head = next;
+    r->att[w] = b;
+    r->head = w + 1u;
 }
 void stm32_usart1_isr(void);
 void stm32_usart2_isr(void);
@@ -115,7 +104,7 @@ void stm32_usart2_isr(void);
  * the TX ring instead (the self-test compares them with frames.tsv). */
 void stm32_uart_tx_capture(hal_uart_id_t id, bool on);
 size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap);
-/* Bytes waiting in the TX ring / the RX ring. */
+/* Bytes waiting in the TX queue / received and not yet claimed. */
 size_t stm32_uart_tx_pending(hal_uart_id_t id);
 size_t stm32_uart_rx_pending(hal_uart_id_t id);
 /* Sleeps (WFI) unless a UART ring holds received bytes; the check and the
