@@ -34,6 +34,12 @@ if(SB_SAFETY_SENSORS EQUAL 32)
   set_tests_properties(unit.capacity PROPERTIES LABELS unit TIMEOUT 60)
 endif()
 
+# tools/stack_image.py (the images' stack bound) on a hand-written image.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME tool.stack_image
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_stack_image.py)
+set_tests_properties(tool.stack_image PROPERTIES LABELS unit TIMEOUT 60)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_odom.c)
   add_executable(bench_odom bench_odom.c)
   target_link_libraries(bench_odom PRIVATE sb_core sb_proto sb_hal_stub m)

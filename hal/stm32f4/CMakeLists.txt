@@ -63,12 +63,22 @@ sb_stm32f4_hal(sb_hal_stm32f4_qemu ${SB_STM32_DRIVE} ON)
 sb_stm32f4_hal(sb_hal_stm32f4_can canopen OFF)
 sb_stm32f4_hal(sb_hal_stm32f4_can_qemu canopen ON)
 
-function(sb_stm32f4_image name hal)
+# The reviewed targets of the images' indirect calls (tools/stack_image.py):
+# the NVM record sink and source of src/config.c, the service commit hook
+# and the RAM-resident flash erase wait.
+set(SB_STACK_INDIRECT
+  --indirect w_flush=nvm_append_sink+nvm_verify_sink --indirect r_byte=nvm_src_read
+  --indirect record_pass=nvm_src_map+nvm_src_read --indirect commit_hook=flash_erase_wait
+  --indirect Reset_Handler=commit_hook --indirect app_step=commit_hook)
+
+# stack: bytes reserved (_stack_size); the build fails when the image's
+# worst-case stack (tools/stack_image.py, from its machine code) exceeds it.
+function(sb_stm32f4_image name hal stack)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE ${hal} sb_app sb_core sb_proto sb_warnings)
   target_link_options(${name} PRIVATE
     -nostartfiles -T${SB_STM32F4_LD} -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map
-    -Wl,--no-warn-rwx-segments)
+    -Wl,--no-warn-rwx-segments -Wl,--defsym=_stack_size=${stack})
   set_target_properties(${name} PROPERTIES LINK_DEPENDS ${SB_STM32F4_LD})
   add_custom_command(TARGET ${name} POST_BUILD
     COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:${name}> $<TARGET_FILE_DIR:${name}>/${name}.bin
@@ -76,16 +86,23 @@ function(sb_stm32f4_image name hal)
     COMMAND ${PROJECT_SOURCE_DIR}/tests/qemu/size_report.sh $<TARGET_FILE:${name}>
             $<TARGET_FILE_DIR:${name}>/${name}.map
             > $<TARGET_FILE_DIR:${name}>/${name}.size.txt
-    COMMENT "${name}: .bin .hex .map .size.txt"
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/stack_image.py $<TARGET_FILE:${name}>
+            --objdump ${CMAKE_OBJDUMP} --nm ${SB_ARM_TOOLCHAIN_PREFIX}nm ${SB_STACK_INDIRECT}
+            >> $<TARGET_FILE_DIR:${name}>/${name}.size.txt
+    COMMENT "${name}: .bin .hex .map .size.txt (with the stack bound)"
     VERBATIM)
 endfunction()
 
-sb_stm32f4_image(slambase-fw sb_hal_stm32f4 src/main.c)
-sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu src/main.c)
-sb_stm32f4_image(slambase-fw-can sb_hal_stm32f4_can src/main.c)
+# The flashable images get the stack their bound needs (PWM drives: bound
+# 836 B; CANopen drives: 1,004 B, the fault path builds quick-stop frames);
+# the QEMU and test images, with semihosting output on their fault path,
+# get 1,280 B (RAM is not their budget).
+sb_stm32f4_image(slambase-fw sb_hal_stm32f4 896 src/main.c)
+sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1280 src/main.c)
+sb_stm32f4_image(slambase-fw-can sb_hal_stm32f4_can 1024 src/main.c)
 # (QEMU models no bxCAN: this image shows that the CAN build boots, answers
 # the Core and reports its drives offline; tests/qemu/can_boot.py)
-sb_stm32f4_image(slambase-fw-can-qemu sb_hal_stm32f4_can_qemu src/main.c)
+sb_stm32f4_image(slambase-fw-can-qemu sb_hal_stm32f4_can_qemu 1280 src/main.c)
 
 # Self-test vectors: requests and expected answers taken from frames.tsv.
 set(SB_SELFTEST_VEC ${CMAKE_CURRENT_BINARY_DIR}/selftest_vectors.h)
@@ -94,12 +111,12 @@ add_custom_command(OUTPUT ${SB_SELFTEST_VEC}
           ${SB_SHARED_DIR}/vectors/frames.tsv ${SB_SELFTEST_VEC}
   DEPENDS ${SB_QEMU_FW_DIR}/gen_vectors.py ${SB_SHARED_DIR}/vectors/frames.tsv
   VERBATIM)
-sb_stm32f4_image(slambase-selftest sb_hal_stm32f4_qemu ${SB_QEMU_FW_DIR}/selftest.c ${SB_SELFTEST_VEC})
+sb_stm32f4_image(slambase-selftest sb_hal_stm32f4_qemu 1280 ${SB_QEMU_FW_DIR}/selftest.c ${SB_SELFTEST_VEC})
 target_include_directories(slambase-selftest PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
-sb_stm32f4_image(slambase-bench sb_hal_stm32f4_qemu ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
+sb_stm32f4_image(slambase-bench sb_hal_stm32f4_qemu 1280 ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
 target_include_directories(slambase-bench PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
 # The same bench on the CAN drive build, the drives played by bench.c.
-sb_stm32f4_image(slambase-bench-can sb_hal_stm32f4_can_qemu ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
+sb_stm32f4_image(slambase-bench-can sb_hal_stm32f4_can_qemu 1280 ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
 target_include_directories(slambase-bench-can PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
 
 add_custom_target(size_report

@@ -15,10 +15,11 @@ MEMORY
 /* The stack sits at the bottom of RAM, below .data: an overflow runs off
  * the start of SRAM into unmapped space and faults (then the watchdog
  * resets) instead of silently corrupting .bss. */
-/* 1 KiB: worst static call chain 616 B (tools/stack_usage.sh, -Os; the
- * gate fails above 768 B), plus the exception frames of the UART/SysTick
- * ISRs (32 B hardware frame + their own frames, under 100 B each). The
- * painted high-water mark in QEMU is printed by slambase-bench. */
+/* Each image sets its own (-Wl,--defsym=_stack_size=..., see
+ * hal/stm32f4/CMakeLists.txt) and its build fails when the worst case read
+ * off its machine code (tools/stack_image.py: main path + an interrupt +
+ * a fault + NMI, with their hardware frames) exceeds it. The painted
+ * high-water mark in QEMU is printed by slambase-bench. */
 _stack_size = DEFINED(_stack_size) ? _stack_size : 1024;
 
 ENTRY(Reset_Handler)
