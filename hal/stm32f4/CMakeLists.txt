@@ -69,7 +69,11 @@ sb_stm32f4_hal(sb_hal_stm32f4_can_qemu canopen ON)
 set(SB_STACK_INDIRECT
   --indirect w_flush=nvm_append_sink+nvm_verify_sink --indirect r_byte=nvm_src_read
   --indirect record_pass=nvm_src_map+nvm_src_read --indirect commit_hook=flash_erase_wait
+  --indirect hal_nvm_write_begin=flash_erase_wait --indirect service_handle=commit_hook
   --indirect Reset_Handler=commit_hook --indirect app_step=commit_hook)
+# (with LTO the commit hook's and the erase wait's call sites are inlined
+# into their callers; without it they stay in service_handle and
+# hal_nvm_write_begin: both spellings are listed)
 
 # stack: bytes reserved (_stack_size); the build fails when the image's
 # worst-case stack (tools/stack_image.py, from its machine code) exceeds it.
@@ -96,13 +100,20 @@ endfunction()
 # The flashable images get the stack their bound needs (PWM drives: bound
 # 836 B; CANopen drives: 1,004 B, the fault path builds quick-stop frames);
 # the QEMU and test images, with semihosting output on their fault path,
-# get 1,280 B (RAM is not their budget).
+# get 1,536 B (RAM is not their budget).
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 896 src/main.c)
-sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1280 src/main.c)
-sb_stm32f4_image(slambase-fw-can sb_hal_stm32f4_can 1024 src/main.c)
+sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1536 src/main.c)
+# (without LTO the CAN image's fault path keeps its frames apart: bound
+# 1,076 B there)
+if(SB_LTO)
+  set(SB_STM32F4_CAN_STACK 1024)
+else()
+  set(SB_STM32F4_CAN_STACK 1152)
+endif()
+sb_stm32f4_image(slambase-fw-can sb_hal_stm32f4_can ${SB_STM32F4_CAN_STACK} src/main.c)
 # (QEMU models no bxCAN: this image shows that the CAN build boots, answers
 # the Core and reports its drives offline; tests/qemu/can_boot.py)
-sb_stm32f4_image(slambase-fw-can-qemu sb_hal_stm32f4_can_qemu 1280 src/main.c)
+sb_stm32f4_image(slambase-fw-can-qemu sb_hal_stm32f4_can_qemu 1536 src/main.c)
 
 # Self-test vectors: requests and expected answers taken from frames.tsv.
 set(SB_SELFTEST_VEC ${CMAKE_CURRENT_BINARY_DIR}/selftest_vectors.h)
@@ -111,12 +122,12 @@ add_custom_command(OUTPUT ${SB_SELFTEST_VEC}
           ${SB_SHARED_DIR}/vectors/frames.tsv ${SB_SELFTEST_VEC}
   DEPENDS ${SB_QEMU_FW_DIR}/gen_vectors.py ${SB_SHARED_DIR}/vectors/frames.tsv
   VERBATIM)
-sb_stm32f4_image(slambase-selftest sb_hal_stm32f4_qemu 1280 ${SB_QEMU_FW_DIR}/selftest.c ${SB_SELFTEST_VEC})
+sb_stm32f4_image(slambase-selftest sb_hal_stm32f4_qemu 1536 ${SB_QEMU_FW_DIR}/selftest.c ${SB_SELFTEST_VEC})
 target_include_directories(slambase-selftest PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
-sb_stm32f4_image(slambase-bench sb_hal_stm32f4_qemu 1280 ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
+sb_stm32f4_image(slambase-bench sb_hal_stm32f4_qemu 1536 ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
 target_include_directories(slambase-bench PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
 # The same bench on the CAN drive build, the drives played by bench.c.
-sb_stm32f4_image(slambase-bench-can sb_hal_stm32f4_can_qemu 1280 ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
+sb_stm32f4_image(slambase-bench-can sb_hal_stm32f4_can_qemu 1536 ${SB_QEMU_FW_DIR}/bench.c ${SB_SELFTEST_VEC})
 target_include_directories(slambase-bench-can PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})
 
 add_custom_target(size_report
