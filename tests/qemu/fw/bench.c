@@ -307,10 +307,10 @@ int main(void)
             pm = cpu_irq_save(); /* freezes hal_time_ms for the pass */
             bool due = tick_due();
             bool hdue = health_due();
+            DRIVES_BEFORE_PASS(due); /* (outside the profile window too) */
             if (due && !hdue) {
                 sb_prof_win1();
             }
-            DRIVES_BEFORE_PASS(due);
             uint32_t p0 = cnt();
             app_step(&s_app);
             uint32_t p1 = cnt();
