@@ -79,7 +79,7 @@ static void emit(ds_t *d, uint32_t id, const uint8_t *data, uint8_t dlc)
 {
     co_frame_t f;
     memset(&f, 0, sizeof(f));
-    f.id = id;
+    f.id = (uint16_t)(id & 0x7FFu);
     f.dlc = dlc;
     if (dlc > 0u) {
         memcpy(f.data, data, dlc);

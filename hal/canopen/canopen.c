@@ -41,14 +41,7 @@ static uint16_t rd_u16(const uint8_t *p)
 
 static uint32_t rd_u32(const uint8_t *p)
 {
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
-}
-
-static void wr_le(uint8_t *p, uint32_t v, unsigned n)
-{
-    for (unsigned i = 0; i < n; i++) {
-        p[i] = (uint8_t)(v >> (8u * i));
-    }
+    return co_get_le32(p);
 }
 
 co402_state_t co402_decode(uint16_t sw)
@@ -155,23 +148,44 @@ void co_master_cfg_default(co_master_cfg_t *cfg)
     cfg->sync = true;
 }
 
-/* ---- transmit queue ---- */
+/* ---- transmit: every frame is built in the port's slot ---- */
 
-static void push(co_master_t *m, uint32_t id, const uint8_t *data, uint8_t dlc)
+/* One frame: data bytes 0..3 = lo, 4..7 = hi, little-endian (the bytes
+ * past dlc are 0 in lo / hi). Dropped and counted when the port has no
+ * slot. */
+static void send(co_master_t *m, uint32_t id, uint8_t dlc, uint32_t lo, uint32_t hi)
 {
-    if ((uint32_t)(m->tx_head - m->tx_tail) >= CO_TXQ_LEN) {
+    co_frame_t *f = m->port.begin != NULL ? m->port.begin(m->port.ctx) : NULL;
+    if (f == NULL) {
         m->tx_overflow++;
         return;
     }
-    co_frame_t *f = &m->txq[m->tx_head % CO_TXQ_LEN];
-    f->id = id;
+    f->id = (uint16_t)id;
     f->dlc = dlc;
-    uint32_t zero = 0;
-    __builtin_memcpy(&f->data[0], &zero, 4u); /* (inline word stores, no calls per frame) */
-    __builtin_memcpy(&f->data[4], &zero, 4u);
-    for (unsigned i = 0; i < dlc && i < 8u; i++) {
-        f->data[i] = data[i];
+    f->rsv = 0u;
+    co_put_le32(&f->data[0], lo);
+    co_put_le32(&f->data[4], hi);
+    m->port.commit(m->port.ctx);
+}
+
+void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port)
+{
+    m->port = *port;
+}
+
+#if CO_TXQ_LEN > 0
+static co_frame_t *txq_begin(void *ctx)
+{
+    co_master_t *m = ctx;
+    if ((uint32_t)(m->tx_head - m->tx_tail) >= CO_TXQ_LEN) {
+        return NULL;
     }
+    return &m->txq[m->tx_head % CO_TXQ_LEN];
+}
+
+static void txq_commit(void *ctx)
+{
+    co_master_t *m = ctx;
     m->tx_head++;
 }
 
@@ -189,6 +203,7 @@ void co_master_unpop_tx(co_master_t *m)
 {
     m->tx_tail--;
 }
+#endif
 
 /* ---- node life cycle ---- */
 
@@ -196,6 +211,14 @@ static void set_state(co_node_t *n, co_node_state_t s, uint32_t now)
 {
     n->state = s;
     n->since_ms = now;
+}
+
+static void forget_status(co_node_t *n)
+{
+    for (unsigned a = 0; a < CO_MAX_AXES; a++) {
+        n->axis[a].have_status = false;
+        n->axis[a].state = (uint8_t)CO402_UNKNOWN;
+    }
 }
 
 /* The start-up configuration is a fixed walk over the node configuration;
@@ -316,24 +339,22 @@ static void load_step(const co_master_t *m, unsigned ni, co_node_t *n)
 
 static void send_nmt(co_master_t *m, uint8_t cmd, uint8_t node_id)
 {
-    uint8_t d[2] = {cmd, node_id};
-    push(m, COB_NMT, d, 2);
+    send(m, COB_NMT, 2u, cmd | ((uint32_t)node_id << 8), 0u);
 }
 
+/* Expedited SDO request (CiA 301 7.2.4.3.3): initiate upload 0x40, or
+ * initiate download 0x23 | (4 - size) << 2 with the value's size bytes. */
 static void send_sdo(co_master_t *m, const co_node_t *n, uint8_t node_id)
 {
     const co_sdo_step_t *s = &n->cur;
-    uint8_t d[8] = {0};
-    if (s->upload) {
-        d[0] = 0x40u;
-    } else {
-        d[0] = (uint8_t)(0x23u | ((4u - s->size) << 2));
-        wr_le(&d[4], s->value, s->size);
+    uint32_t cmd = 0x40u;
+    uint32_t value = 0u;
+    if (!s->upload) {
+        cmd = 0x23u | ((4u - s->size) << 2);
+        value = s->size >= 4u ? s->value : s->value & ((1u << (8u * s->size)) - 1u);
     }
-    d[1] = (uint8_t)s->index;
-    d[2] = (uint8_t)(s->index >> 8);
-    d[3] = s->sub;
-    push(m, COB_SDO_RX + node_id, d, 8);
+    send(m, COB_SDO_RX + node_id, 8u,
+         cmd | ((uint32_t)s->index << 8) | ((uint32_t)s->sub << 24), value);
 }
 
 static void begin_config(co_master_t *m, unsigned ni, uint32_t now)
@@ -344,9 +365,7 @@ static void begin_config(co_master_t *m, unsigned ni, uint32_t now)
     n->n_steps = (uint8_t)co_cfg_step_count(m, ni);
     n->step = 0;
     load_step(m, ni, n);
-    for (unsigned a = 0; a < CO_MAX_AXES; a++) {
-        n->axis[a].have_status = false;
-    }
+    forget_status(n);
     n->hb_seen = false;
     n->fault_edge = false;
     set_state(n, CO_NODE_CONFIG, now);
@@ -360,9 +379,7 @@ static void go_offline(co_master_t *m, unsigned ni, uint32_t now)
 {
     co_node_t *n = &m->node[ni];
     n->sdo_busy = false;
-    for (unsigned a = 0; a < CO_MAX_AXES; a++) {
-        n->axis[a].have_status = false;
-    }
+    forget_status(n);
     set_state(n, CO_NODE_OFFLINE, now);
     (void)m;
 }
@@ -391,6 +408,11 @@ void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
 {
     memset(m, 0, sizeof(*m));
     m->cfg = *cfg;
+#if CO_TXQ_LEN > 0
+    m->port.begin = txq_begin;
+    m->port.commit = txq_commit;
+    m->port.ctx = m;
+#endif
     co_master_cfg_t *c = &m->cfg;
     if (c->nodes < 1u) {
         c->nodes = 1;
@@ -538,58 +560,86 @@ static void rx_hb(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t now
     }
 }
 
-void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
+/* TPDO(1+2a): statusword + position actual of axis a. */
+static void rx_status(co_master_t *m, unsigned ni, unsigned a, const co_frame_t *f)
 {
-    if (!m->started || f->dlc > 8u || f->id > 0x7FFu) {
+    if (a >= CO_MAX_AXES || a >= m->cfg.node[ni].axes || f->dlc < 6u) {
         m->rx_ignored++;
         return;
     }
-    uint32_t fn = f->id & 0x780u;
-    uint32_t nid = f->id & 0x7Fu;
+    co_axis_t *ax = &m->node[ni].axis[a];
+    uint16_t sw = rd_u16(f->data);
+    ax->statusword = sw;
+    ax->state = (uint8_t)co402_decode(sw);
+    ax->position = (int32_t)rd_u32(&f->data[2]);
+    ax->have_status = true;
+}
+
+/* TPDO(2+2a): velocity actual of axis a. */
+static void rx_velocity(co_master_t *m, unsigned ni, unsigned a, const co_frame_t *f)
+{
+    if (a >= CO_MAX_AXES || a >= m->cfg.node[ni].axes || f->dlc < 4u) {
+        m->rx_ignored++;
+        return;
+    }
+    m->node[ni].axis[a].velocity = (int32_t)rd_u32(f->data);
+}
+
+static void rx_emcy(co_master_t *m, co_node_t *n, const co_frame_t *f)
+{
+    if (f->dlc < 3u) {
+        m->rx_ignored++;
+        return;
+    }
+    uint16_t code = rd_u16(f->data);
+    n->emcy_register = f->data[2];
+    n->emcy_count++;
+    if (code == 0u) {
+        n->emcy_active = false; /* error reset; the last code stays for diagnostics */
+    } else {
+        n->emcy_code = code;
+        n->emcy_active = true;
+    }
+}
+
+void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
+{
+    uint32_t id = f->id;
+    uint32_t nid = id & 0x7Fu;
     int ni = nid != 0u ? node_index(m, nid) : -1;
-    if (ni < 0) {
+    if (!m->started || f->dlc > 8u || ni < 0) {
         m->rx_ignored++;
         return;
     }
     unsigned i = (unsigned)ni;
-    co_node_t *n = &m->node[i];
-    if (fn == COB_HB) {
+    /* One dispatch on the function code, COB-ID bits 10..7 (CiA 301
+     * 7.3.3, predefined connection set); an id above 0x7FF matches no
+     * case. */
+    switch (id >> 7) {
+    case COB_HB >> 7:
         rx_hb(m, i, f, now_ms);
-    } else if (fn == COB_SDO_TX) {
+        break;
+    case COB_TPDO1 >> 7:
+        rx_status(m, i, 0u, f);
+        break;
+    case (COB_TPDO1 + 0x100u) >> 7:
+        rx_velocity(m, i, 0u, f);
+        break;
+    case (COB_TPDO1 + 0x200u) >> 7:
+        rx_status(m, i, 1u, f);
+        break;
+    case (COB_TPDO1 + 0x300u) >> 7:
+        rx_velocity(m, i, 1u, f);
+        break;
+    case COB_SDO_TX >> 7:
         rx_sdo(m, i, f, now_ms);
-    } else if (fn == COB_EMCY) {
-        if (f->dlc < 3u) {
-            m->rx_ignored++;
-            return;
-        }
-        uint16_t code = rd_u16(f->data);
-        n->emcy_register = f->data[2];
-        n->emcy_count++;
-        if (code == 0u) {
-            n->emcy_active = false; /* error reset; the last code stays for diagnostics */
-        } else {
-            n->emcy_code = code;
-            n->emcy_active = true;
-        }
-    } else if (fn >= COB_TPDO1 && fn <= 0x480u && (fn & 0x7Fu) == 0u && (fn & 0x80u) != 0u) {
-        unsigned k = (fn - COB_TPDO1) >> 8; /* TPDO k+1 */
-        unsigned a = k / 2u;
-        if (a >= m->cfg.node[i].axes) {
-            m->rx_ignored++;
-            return;
-        }
-        co_axis_t *ax = &n->axis[a];
-        if ((k & 1u) == 0u && f->dlc >= 6u) {
-            ax->statusword = rd_u16(f->data);
-            ax->position = (int32_t)rd_u32(&f->data[2]);
-            ax->have_status = true;
-        } else if ((k & 1u) == 1u && f->dlc >= 4u) {
-            ax->velocity = (int32_t)rd_u32(f->data);
-        } else {
-            m->rx_ignored++;
-        }
-    } else {
+        break;
+    case COB_EMCY >> 7:
+        rx_emcy(m, &m->node[i], f);
+        break;
+    default:
         m->rx_ignored++;
+        break;
     }
 }
 
@@ -601,8 +651,7 @@ void co_master_step(co_master_t *m, uint32_t now_ms)
         return;
     }
     if (elapsed(now_ms, m->last_master_hb_ms, m->cfg.master_hb_ms)) {
-        uint8_t d[1] = {NMT_STATE_OPERATIONAL};
-        push(m, COB_HB + m->cfg.master_id, d, 1);
+        send(m, COB_HB + m->cfg.master_id, 1u, NMT_STATE_OPERATIONAL, 0u);
         m->last_master_hb_ms = now_ms;
     }
     for (unsigned i = 0; i < m->cfg.nodes; i++) {
@@ -657,40 +706,40 @@ void co_master_enable(co_master_t *m, bool on)
 void co_master_tick(co_master_t *m, uint32_t now_ms)
 {
     bool any = false;
+    bool enable = m->want_enable;
     for (unsigned i = 0; i < m->cfg.nodes; i++) {
         co_node_t *n = &m->node[i];
         if (n->state != CO_NODE_OPERATIONAL) {
             continue;
         }
         any = true;
+        unsigned axes = m->cfg.node[i].axes;
         bool in_fault = false;
-        for (unsigned a = 0; a < m->cfg.node[i].axes; a++) {
-            in_fault |= n->axis[a].have_status &&
-                        co402_decode(n->axis[a].statusword) == CO402_FAULT;
+        for (unsigned a = 0; a < axes; a++) {
+            in_fault |= n->axis[a].state == (uint8_t)CO402_FAULT;
         }
         /* Fault reset: a rising edge of bit 7, held one tick, at most once per
          * fault_reset_ms, only while the firmware asks for torque. */
         if (n->fault_edge) {
             n->fault_edge = false;
-        } else if (in_fault && m->want_enable &&
+        } else if (in_fault && enable &&
                    elapsed(now_ms, n->last_fault_reset_ms, m->cfg.fault_reset_ms)) {
             n->fault_edge = true;
             n->last_fault_reset_ms = now_ms;
         }
-        for (unsigned a = 0; a < m->cfg.node[i].axes; a++) {
+        for (unsigned a = 0; a < axes; a++) {
             co_axis_t *ax = &n->axis[a];
-            co402_state_t s = ax->have_status ? co402_decode(ax->statusword) : CO402_UNKNOWN;
-            uint16_t cw = co402_next_controlword(s, m->want_enable, n->fault_edge);
-            int32_t v = (m->want_enable && s == CO402_OPERATION_ENABLED) ? ax->target : 0;
-            uint8_t d[6];
-            wr_le(d, cw, 2);
-            wr_le(&d[2], (uint32_t)v, 4);
-            push(m, COB_RPDO1 + 0x100u * a + m->cfg.node[i].node_id, d, 6);
+            co402_state_t s = (co402_state_t)ax->state;
+            uint16_t cw = co402_next_controlword(s, enable, n->fault_edge);
+            int32_t v = (enable && s == CO402_OPERATION_ENABLED) ? ax->target : 0;
+            /* RPDO(1+a): controlword (bytes 0..1), target velocity (2..5) */
+            send(m, COB_RPDO1 + 0x100u * a + m->cfg.node[i].node_id, 6u,
+                 cw | ((uint32_t)v << 16), (uint32_t)v >> 16);
             ax->controlword = cw;
         }
     }
     if (any && m->cfg.sync) {
-        push(m, COB_SYNC, NULL, 0);
+        send(m, COB_SYNC, 0u, 0u, 0u);
     }
 }
 
@@ -707,10 +756,10 @@ bool co_master_online(const co_master_t *m, unsigned node)
 
 co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned axis)
 {
-    if (node >= m->cfg.nodes || axis >= CO_MAX_AXES || !m->node[node].axis[axis].have_status) {
+    if (node >= m->cfg.nodes || axis >= CO_MAX_AXES) {
         return CO402_UNKNOWN;
     }
-    return co402_decode(m->node[node].axis[axis].statusword);
+    return (co402_state_t)m->node[node].axis[axis].state; /* UNKNOWN without a statusword */
 }
 
 bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis)

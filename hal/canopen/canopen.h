@@ -3,10 +3,13 @@
  * heartbeat producer/consumer, PDOs, EMCY; CiA 402 state machine in profile
  * velocity mode). Pure logic: no sockets, no clock, no heap, no float. The
  * caller feeds received frames with co_master_rx(), calls co_master_step()
- * often (every loop pass) and co_master_tick() once per control tick, and
- * drains the frames to send with co_master_pop_tx(). Time is a u32
- * millisecond count passed in, compared wrap-safe. The same file serves a
- * Linux SocketCAN transport and an MCU bxCAN driver.
+ * often (every loop pass) and co_master_tick() once per control tick. The
+ * frames to send are built in place in the slots of a transmit port
+ * (co_tx_port_t): either the master's own queue, drained with
+ * co_master_pop_tx() (CO_TXQ_LEN > 0, the default; the Linux SocketCAN
+ * transport), or a transport's ring set with co_master_set_tx_port() (the
+ * MCU bxCAN driver: no copy between the master and the mailboxes). Time
+ * is a u32 millisecond count passed in, compared wrap-safe.
  *
  * Object choices (docs/linux-base.md):
  *   axis a of a node uses the CiA 402 objects at 0x6xxx + a * axis_offset
@@ -20,7 +23,8 @@
  *   and then one SYNC per control tick.
  *
  * Capacities are compile-time constants that a build may override with -D
- * (the stm32f4 bxCAN backend uses a shorter queue and one axis per node).
+ * (the stm32f4 bxCAN backend: no queue (its TX ring is the port) and one
+ * axis per node).
  * The start-up configuration is not stored: its SDO steps are generated
  * on demand from the node configuration (co_cfg_step), so a node costs no
  * step table. */
@@ -30,6 +34,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "co_frame.h"
+
 #ifndef CO_MAX_NODES
 #define CO_MAX_NODES 2u
 #endif
@@ -37,7 +43,7 @@
 #define CO_MAX_AXES 2u /* per node */
 #endif
 #ifndef CO_TXQ_LEN
-#define CO_TXQ_LEN 32u /* frames queued between two drains */
+#define CO_TXQ_LEN 32u /* frames queued between two drains; 0: no queue, a port must be set */
 #endif
 /* SDO transfers of one node's start-up configuration: 2 heartbeat objects,
  * then per axis 3 PDOs (7 + 7 + 6 writes), the mode of operation, the read
@@ -52,15 +58,22 @@
 #if CO_MAX_AXES < 1 || CO_MAX_AXES > 2
 #error "CO_MAX_AXES must be 1 or 2"
 #endif
-#if CO_TXQ_LEN < 4 || (CO_TXQ_LEN & (CO_TXQ_LEN - 1)) != 0
-#error "CO_TXQ_LEN must be a power of two >= 4 (the indices wrap at 2^32)"
+#if CO_TXQ_LEN != 0 && (CO_TXQ_LEN < 4 || (CO_TXQ_LEN & (CO_TXQ_LEN - 1)) != 0)
+#error "CO_TXQ_LEN must be 0 or a power of two >= 4 (the indices wrap at 2^32)"
 #endif
 
+/* Where the master's frames go, built in place. begin(ctx) returns the
+ * slot for the next frame (owned by the transport) or NULL when it cannot
+ * take one now (the frame is dropped and counted in tx_overflow); the
+ * master then fills id, dlc, rsv = 0 and all 8 data bytes (zeros past the
+ * DLC) and calls commit(ctx), which hands the frame on, in the order
+ * made. Both are called from the master's functions only, never
+ * re-entered. */
 typedef struct {
-    uint32_t id; /* 11-bit identifier */
-    uint8_t dlc;
-    uint8_t data[8];
-} co_frame_t;
+    co_frame_t *(*begin)(void *ctx);
+    void (*commit)(void *ctx);
+    void *ctx;
+} co_tx_port_t;
 
 /* NMT command specifiers (CiA 301 7.2.8.3.1). */
 #define CO_NMT_START 0x01u
@@ -139,6 +152,7 @@ typedef struct {
     /* per-axis process data */
     uint16_t statusword;
     bool have_status;
+    uint8_t state;         /* co402_decode(statusword); CO402_UNKNOWN without a statusword */
     int32_t position;      /* 0x6064, counts */
     int32_t velocity;      /* 0x606C, drive velocity unit */
     int32_t target;        /* 0x60FF sent, drive velocity unit */
@@ -184,20 +198,32 @@ typedef struct {
     bool started;
     bool want_enable;
     uint32_t last_master_hb_ms;
+    co_tx_port_t port;
+#if CO_TXQ_LEN > 0
     co_frame_t txq[CO_TXQ_LEN];
     uint32_t tx_head, tx_tail;
-    uint32_t tx_overflow;     /* frames dropped because the queue was full */
+#endif
+    uint32_t tx_overflow;     /* frames dropped: the queue / the port's transport was full */
     uint32_t rx_ignored;      /* frames not addressed to us / malformed */
 } co_master_t;
 
 /* Copies cfg; SB_ASSERT-free: invalid values are clamped (nodes 1..2,
- * axes 1..2, MS-8 consumer times capped at 200 ms). */
+ * axes 1..2, MS-8 consumer times capped at 200 ms). The transmit port is
+ * the master's queue (co_master_pop_tx), or with CO_TXQ_LEN 0 none: every
+ * frame counts as tx_overflow until co_master_set_tx_port(). */
 void co_master_init(co_master_t *m, const co_master_cfg_t *cfg);
+
+/* Sends every later frame through port (copied), e.g. straight into a
+ * driver's TX ring. Call after co_master_init, before co_master_start. */
+void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port);
 
 /* Starts (or restarts) the start-up of every node at now_ms. */
 void co_master_start(co_master_t *m, uint32_t now_ms);
 
-/* Feeds one received frame (untrusted: malformed frames are counted). */
+/* Feeds one received frame (untrusted: malformed frames are counted); f
+ * is only read during the call, so it may lie in a driver's RX ring.
+ * Heartbeats and TPDOs take a short path (one dispatch on the COB-ID);
+ * the CiA 402 state of a TPDO's statusword is decoded here, once. */
 void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms);
 
 /* Timeouts, retries, heartbeats, configuration progress. Call often. */
@@ -222,10 +248,13 @@ bool co_master_online(const co_master_t *m, unsigned node);
 bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis);
 co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned axis);
 
-/* Pops the next frame to send; false when none. A frame the transport
- * cannot take right now should be given back with co_master_unpop_tx(). */
+#if CO_TXQ_LEN > 0
+/* The master's own queue (the port after co_master_init). Pops the next
+ * frame to send; false when none. A frame the transport cannot take right
+ * now should be given back with co_master_unpop_tx(). */
 bool co_master_pop_tx(co_master_t *m, co_frame_t *out);
 void co_master_unpop_tx(co_master_t *m);
+#endif
 
 /* The start-up configuration of node index `node` as the master runs it:
  * co_cfg_step_count() SDO transfers (CO_CFG_STEPS(axes)); co_cfg_step()

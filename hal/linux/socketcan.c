@@ -160,7 +160,8 @@ int sc_recv(sc_t *sc, co_frame_t *out, uint32_t now_ms)
         if (sc->state == SC_BUS_OFF) {
             set_state(sc, SC_ACTIVE, now_ms); /* traffic again: restarted */
         }
-        out->id = cf.can_id & CAN_SFF_MASK;
+        out->id = (uint16_t)(cf.can_id & CAN_SFF_MASK);
+        out->rsv = 0u;
         out->dlc = cf.len;
         memset(out->data, 0, sizeof(out->data));
         memcpy(out->data, cf.data, cf.len);

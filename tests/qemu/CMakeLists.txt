@@ -37,7 +37,7 @@ set_tests_properties(mcu_fake.mem PROPERTIES LABELS mcu-fake TIMEOUT 60)
 # bxCAN driver and CANopen wheel drives (SB_STM32_DRIVE=canopen) against
 # the fake's bxCAN model, with the MCU's master capacities (keep in sync with
 # SB_STM32F4_CO_DEFS in hal/stm32f4/CMakeLists.txt).
-set(SB_STM32F4_CO_DEFS CO_MAX_NODES=2u CO_MAX_AXES=1u CO_TXQ_LEN=8u)
+set(SB_STM32F4_CO_DEFS CO_MAX_NODES=2u CO_MAX_AXES=1u CO_TXQ_LEN=0u)
 add_executable(test_stm32f4_can
   ${SB_STM32F4_DIR}/tests/test_stm32f4_can.c
   ${SB_STM32F4_DIR}/tests/fake_regs.c

@@ -4,11 +4,13 @@
  * every standard data frame into FIFO0.
  *
  * ISR moves frames, the loop thinks (style.md §7): CAN1_RX0 drains FIFO0
- * into a ring that the loop reads with stm32_can_rx(); stm32_can_tx() puts
- * a frame into a ring that is emptied into the three mailboxes right away
- * (interrupts masked for the few register writes) and, when they are busy,
- * by CAN1_TX on each transmission complete. TXFP keeps the request order on
- * the bus, so the ring order is the bus order. */
+ * into a ring that the loop reads in place (stm32_can_rx_peek/release);
+ * the loop builds frames in place in a TX ring (stm32_can_tx_slot/commit)
+ * that is emptied into the three mailboxes right away (interrupts masked
+ * for the few register writes) and, when they are busy, by CAN1_TX on each
+ * transmission complete. TXFP keeps the request order on the bus, so the
+ * ring order is the bus order. Both rings hold co_frame_t, the CANopen
+ * master's frame type: a frame is copied once, ring <-> registers. */
 #include "stm32f4/board.h"
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
@@ -22,8 +24,8 @@ _Static_assert((BOARD_CAN_RX_RING & (BOARD_CAN_RX_RING - 1u)) == 0u, "RX ring: p
 _Static_assert((BOARD_CAN_TX_RING & (BOARD_CAN_TX_RING - 1u)) == 0u, "TX ring: power of two");
 
 typedef struct {
-    stm32_can_frame_t rx[BOARD_CAN_RX_RING];
-    stm32_can_frame_t tx[BOARD_CAN_TX_RING];
+    co_frame_t rx[BOARD_CAN_RX_RING];
+    co_frame_t tx[BOARD_CAN_TX_RING];
     volatile uint32_t rx_head; /* ISR writes */
     volatile uint32_t rx_tail; /* loop writes */
     volatile uint32_t tx_head; /* loop writes */
@@ -40,7 +42,7 @@ static can_t s_can;
  * started, the mailboxes as empty; each frame written to a mailbox is also
  * kept for the bench's drive responder (stm32_can_bench_take). */
 static bool s_bench;
-static stm32_can_frame_t s_bench_sent[16];
+static co_frame_t s_bench_sent[16];
 static uint32_t s_bench_n;
 #endif
 
@@ -75,52 +77,43 @@ static bool wait_msr(uint32_t mask, uint32_t want)
     return false;
 }
 
-static uint32_t le32(const uint8_t *p)
+
+/* The frame's id masked to 11 bits and its DLC clamped to 8 (a slot is
+ * filled by the caller: the registers get valid values whatever it wrote). */
+static void mailbox_write(uint32_t n, const co_frame_t *f)
 {
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+    uint32_t dlc = f->dlc;
+    REG_WR(CAN_TDTR(CANB, n), dlc > 8u ? 8u : dlc);
+    REG_WR(CAN_TDLR(CANB, n), co_get_le32(&f->data[0]));
+    REG_WR(CAN_TDHR(CANB, n), co_get_le32(&f->data[4]));
+    REG_WR(CAN_TIR(CANB, n), (((uint32_t)f->id & 0x7FFu) << CAN_XIR_STID_SHIFT) | CAN_TIR_TXRQ);
 }
 
-static void put_le32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
-}
-
-static void mailbox_write(uint32_t n, const stm32_can_frame_t *f)
-{
-    REG_WR(CAN_TDTR(CANB, n), f->dlc);
-    REG_WR(CAN_TDLR(CANB, n), le32(&f->data[0]));
-    REG_WR(CAN_TDHR(CANB, n), le32(&f->data[4]));
-    REG_WR(CAN_TIR(CANB, n), ((uint32_t)f->id << CAN_XIR_STID_SHIFT) | CAN_TIR_TXRQ);
-}
-
-/* Moves ring frames into empty mailboxes. Caller: the TX ISR, or the loop
- * with interrupts masked. At most 3 frames. */
+/* Moves ring frames into empty mailboxes, the lowest empty one first.
+ * Caller: the TX ISR, or the loop with interrupts masked. At most 3
+ * frames. */
 static void tx_fill(void)
 {
-    for (unsigned k = 0; k < CAN_MAILBOXES && s_can.tx_tail != s_can.tx_head; k++) {
-        uint32_t tsr = REG_RD(CAN_TSR(CANB));
+    uint32_t t = s_can.tx_tail;
+    uint32_t h = s_can.tx_head;
+    for (unsigned k = 0; k < CAN_MAILBOXES && t != h; k++) {
+        uint32_t tme = (REG_RD(CAN_TSR(CANB)) & CAN_TSR_TME_ALL) >> 26;
+        const co_frame_t *f = &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)];
 #ifdef SB_QEMU
         if (s_bench) {
-            tsr |= CAN_TSR_TME_ALL;
+            tme = 7u;
             if (s_bench_n < sizeof(s_bench_sent) / sizeof(s_bench_sent[0])) {
-                s_bench_sent[s_bench_n++] = s_can.tx[s_can.tx_tail & (BOARD_CAN_TX_RING - 1u)];
+                s_bench_sent[s_bench_n++] = *f;
             }
         }
 #endif
-        uint32_t n = 0;
-        while (n < CAN_MAILBOXES && (tsr & CAN_TSR_TME(n)) == 0u) {
-            n++;
+        if (tme == 0u) {
+            break; /* all busy: the TX interrupt continues */
         }
-        if (n == CAN_MAILBOXES) {
-            return; /* all busy: the TX interrupt continues */
-        }
-        uint32_t t = s_can.tx_tail;
-        mailbox_write(n, &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)]);
-        s_can.tx_tail = t + 1u;
+        mailbox_write((uint32_t)__builtin_ctz(tme), f);
+        t++;
     }
+    s_can.tx_tail = t;
 }
 
 static void tx_kick(void)
@@ -224,43 +217,85 @@ void stm32_can_service(void)
     s_can.st.lec = (uint8_t)((esr >> CAN_ESR_LEC_SHIFT) & 7u);
 }
 
-stm32_can_tx_t stm32_can_tx(const stm32_can_frame_t *f)
+co_frame_t *stm32_can_tx_slot(void)
 {
-    stm32_can_state_t s = stm32_can_state();
-    if (s == STM32_CAN_DOWN || s == STM32_CAN_BUS_OFF) {
+    uint32_t h = s_can.tx_head;
+    if ((uint32_t)(h - s_can.tx_tail) >= BOARD_CAN_TX_RING) {
+        return NULL;
+    }
+    return &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
+}
+
+/* State DOWN or BUS_OFF (stm32_can_state) with one register read in the
+ * usual case. */
+static bool tx_refused(void)
+{
+    if (!s_can.up) {
+        return true;
+    }
+    if ((REG_RD(CAN_ESR(CANB)) & CAN_ESR_BOFF) == 0u) {
+        return false;
+    }
+    return (REG_RD(CAN_MSR(CANB)) & CAN_MSR_INAK) == 0u; /* INAK: SYNCING, not bus-off */
+}
+
+stm32_can_tx_t stm32_can_tx_commit(void)
+{
+    if (tx_refused()) {
         s_can.st.tx_dropped++; /* the master re-syncs; ABOM brings the bus back */
         return STM32_CAN_TX_DOWN;
     }
-    uint32_t h = s_can.tx_head;
-    if ((uint32_t)(h - s_can.tx_tail) >= BOARD_CAN_TX_RING) {
-        return STM32_CAN_TX_FULL;
-    }
-    stm32_can_frame_t *d = &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
-    d->id = (uint16_t)(f->id & 0x7FFu);
-    uint8_t dlc = f->dlc > 8u ? 8u : f->dlc;
-    d->dlc = dlc;
-    /* two word moves (inline, no calls per frame), then the bytes past the
-     * DLC are zero */
-    __builtin_memcpy(d->data, f->data, 8u);
-    for (unsigned i = dlc; i < 8u; i++) {
-        d->data[i] = 0u;
-    }
-    s_can.tx_head = h + 1u;
+    s_can.tx_head = s_can.tx_head + 1u;
     tx_kick();
     return STM32_CAN_TX_OK;
 }
 
-bool stm32_can_rx(stm32_can_frame_t *out)
+stm32_can_tx_t stm32_can_tx(const co_frame_t *f)
+{
+    co_frame_t *d = stm32_can_tx_slot();
+    if (d == NULL) {
+        if (tx_refused()) {
+            s_can.st.tx_dropped++;
+            return STM32_CAN_TX_DOWN;
+        }
+        return STM32_CAN_TX_FULL;
+    }
+    d->id = f->id;
+    uint8_t dlc = f->dlc > 8u ? 8u : f->dlc;
+    d->dlc = dlc;
+    d->rsv = 0u;
+    __builtin_memcpy(d->data, f->data, 8u);
+    for (unsigned i = dlc; i < 8u; i++) {
+        d->data[i] = 0u;
+    }
+    return stm32_can_tx_commit();
+}
+
+const co_frame_t *stm32_can_rx_peek(void)
 {
     uint32_t t = s_can.rx_tail;
     if (t == s_can.rx_head) {
+        return NULL;
+    }
+    return &s_can.rx[t & (BOARD_CAN_RX_RING - 1u)];
+}
+
+void stm32_can_rx_release(void)
+{
+    uint32_t t = s_can.rx_tail;
+    if (t != s_can.rx_head) {
+        s_can.rx_tail = t + 1u;
+    }
+}
+
+bool stm32_can_rx(co_frame_t *out)
+{
+    const co_frame_t *f = stm32_can_rx_peek();
+    if (f == NULL) {
         return false;
     }
-    const stm32_can_frame_t *f = &s_can.rx[t & (BOARD_CAN_RX_RING - 1u)];
-    out->id = f->id;
-    out->dlc = f->dlc;
-    __builtin_memcpy(&out->data[0], &f->data[0], 8u); /* (inline: two word moves) */
-    s_can.rx_tail = t + 1u;
+    *out = *f;
+    stm32_can_rx_release();
     return true;
 }
 
@@ -303,7 +338,7 @@ void stm32_can_bench_attach(void)
     s_bench = true;
 }
 
-bool stm32_can_bench_rx(const stm32_can_frame_t *f)
+bool stm32_can_bench_rx(const co_frame_t *f)
 {
     uint32_t h = s_can.rx_head;
     if ((uint32_t)(h - s_can.rx_tail) >= BOARD_CAN_RX_RING) {
@@ -314,7 +349,7 @@ bool stm32_can_bench_rx(const stm32_can_frame_t *f)
     return true;
 }
 
-size_t stm32_can_bench_take(stm32_can_frame_t *out, size_t cap)
+size_t stm32_can_bench_take(co_frame_t *out, size_t cap)
 {
     size_t n = s_bench_n < cap ? s_bench_n : cap;
     memcpy(out, s_bench_sent, n * sizeof(*out));
@@ -350,18 +385,19 @@ void stm32_can_rx0_isr(void)
             s_can.st.rx_overruns++;
             continue;
         }
-        stm32_can_frame_t *f = &s_can.rx[h & (BOARD_CAN_RX_RING - 1u)];
+        co_frame_t *f = &s_can.rx[h & (BOARD_CAN_RX_RING - 1u)];
         f->id = (uint16_t)(rir >> CAN_XIR_STID_SHIFT);
         uint32_t dlc = rdtr & 0xFu;
         f->dlc = (uint8_t)(dlc > 8u ? 8u : dlc); /* DLC 9..15 means 8 bytes */
-        put_le32(&f->data[0], lo);
-        put_le32(&f->data[4], hi);
+        f->rsv = 0u;
+        co_put_le32(&f->data[0], lo);
+        co_put_le32(&f->data[4], hi);
         s_can.rx_head = h + 1u;
         s_can.st.rx_frames++;
     }
 }
 
-void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n)
+void stm32_can_emergency(const co_frame_t *f, unsigned n)
 {
     /* Fault context: registers only. Nothing to do when the controller
      * has no clock or is not in normal mode (QEMU, init failed). */
@@ -379,10 +415,7 @@ void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n)
     uint32_t tsr = REG_RD(CAN_TSR(CANB));
     for (uint32_t k = 0; k < n && k < CAN_MAILBOXES; k++) {
         if ((tsr & CAN_TSR_TME(k)) != 0u) {
-            stm32_can_frame_t c = f[k];
-            c.id = (uint16_t)(c.id & 0x7FFu);
-            c.dlc = c.dlc > 8u ? 8u : c.dlc;
-            mailbox_write(k, &c);
+            mailbox_write(k, &f[k]); /* (id masked, DLC clamped there) */
         }
     }
 }

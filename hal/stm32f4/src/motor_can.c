@@ -4,7 +4,11 @@
  * frames through the bxCAN driver (can.c). The same mapping as the Linux
  * backend's can_provider.c: mm/s Q16 -> counts/s, position actual as the
  * encoder count, online = bus usable + node operational with a fresh
- * heartbeat, fault = CiA 402 fault or an active EMCY. */
+ * heartbeat, fault = CiA 402 fault or an active EMCY.
+ *
+ * No copies between the master and the driver: the master reads received
+ * frames where they lie in the driver's RX ring and builds its frames in
+ * the driver's TX ring (its transmit port; CO_TXQ_LEN is 0 here). */
 #include "stm32f4/motor_can.h"
 
 #include "stm32f4/board.h"
@@ -13,6 +17,7 @@
 #include <string.h>
 
 _Static_assert(CO_MAX_NODES >= 2u, "one node per wheel");
+_Static_assert(CO_TXQ_LEN == 0u, "the driver's TX ring is the master's queue");
 _Static_assert(BOARD_CAN_NODE_L >= 1u && BOARD_CAN_NODE_L <= 127u && BOARD_CAN_NODE_R >= 1u &&
                    BOARD_CAN_NODE_R <= 127u && BOARD_CAN_NODE_L != BOARD_CAN_NODE_R,
                "drive node ids 1..127, distinct");
@@ -32,24 +37,20 @@ uint32_t stm32_can_master_dropped(void)
     return s_dropped;
 }
 
-/* Master queue -> driver ring, order kept; what the ring cannot take now
- * stays in the master's queue for the next call. */
-static void flush_tx(void)
+/* The master's transmit port: a full ring drops the frame (the master
+ * counts it in tx_overflow), a controller that is down or bus-off too
+ * (counted here). */
+static co_frame_t *port_begin(void *ctx)
 {
-    co_frame_t f;
-    for (unsigned k = 0; k < CO_TXQ_LEN && co_master_pop_tx(&s_co, &f); k++) {
-        stm32_can_frame_t c;
-        c.id = (uint16_t)(f.id & 0x7FFu);
-        c.dlc = f.dlc > 8u ? 8u : f.dlc;
-        __builtin_memcpy(c.data, f.data, 8u); /* (inline: two word moves) */
-        stm32_can_tx_t r = stm32_can_tx(&c);
-        if (r == STM32_CAN_TX_FULL) {
-            co_master_unpop_tx(&s_co);
-            return;
-        }
-        if (r == STM32_CAN_TX_DOWN) {
-            s_dropped++;
-        }
+    (void)ctx;
+    return stm32_can_tx_slot();
+}
+
+static void port_commit(void *ctx)
+{
+    (void)ctx;
+    if (stm32_can_tx_commit() == STM32_CAN_TX_DOWN) {
+        s_dropped++;
     }
 }
 
@@ -63,13 +64,14 @@ void stm32_motor_init(void)
     c.node[0].axes = 1;
     c.node[1].axes = 1;
     co_master_init(&s_co, &c);
+    const co_tx_port_t port = {port_begin, port_commit, NULL};
+    co_master_set_tx_port(&s_co, &port);
     s_speed_factor = co_speed_factor(BOARD_CAN_COUNTS_PER_REV, BOARD_CAN_CIRCUMFERENCE_UM);
     s_speed_mm_s_q16[0] = 0;
     s_speed_mm_s_q16[1] = 0;
     s_dropped = 0;
     (void)stm32_can_init(); /* a failure is in the driver's stats; drives read offline */
     co_master_start(&s_co, hal_time_ms());
-    flush_tx();
 }
 
 void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
@@ -83,14 +85,13 @@ void hal_drive_enable(bool enable)
 {
     uint32_t now = hal_time_ms();
     stm32_can_service();
-    stm32_can_frame_t r;
-    for (unsigned k = 0; k < BOARD_CAN_RX_RING && stm32_can_rx(&r); k++) {
-        co_frame_t f;
-        f.id = r.id;
-        f.dlc = r.dlc;
-        __builtin_memcpy(f.data, r.data, 8u);
-        co_master_rx(&s_co, &f, now);
-        flush_tx(); /* answers go out as they are made: the queue holds one call's worth */
+    for (unsigned k = 0; k < BOARD_CAN_RX_RING; k++) {
+        const co_frame_t *f = stm32_can_rx_peek();
+        if (f == NULL) {
+            break;
+        }
+        co_master_rx(&s_co, f, now); /* answers go into the TX ring as they are made */
+        stm32_can_rx_release();
     }
     for (unsigned w = 0; w < 2u; w++) {
         co_master_set_target(&s_co, w, 0, co_speed_apply(s_speed_factor, s_speed_mm_s_q16[w]));
@@ -98,7 +99,6 @@ void hal_drive_enable(bool enable)
     co_master_enable(&s_co, enable);
     co_master_step(&s_co, now);
     co_master_tick(&s_co, now);
-    flush_tx();
 }
 
 uint32_t hal_encoder_count(hal_wheel_t wheel)
@@ -126,7 +126,7 @@ void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
     out->current = co_master_axis_state(&s_co, n, 0) == CO402_OPERATION_ENABLED;
 }
 
-void stm32_can_quick_stop_frame(uint8_t node_id, stm32_can_frame_t *out)
+void stm32_can_quick_stop_frame(uint8_t node_id, co_frame_t *out)
 {
     /* RPDO1 as the master maps it (canopen.h): controlword 0x0002 (quick
      * stop: bit 1 set, bit 2 clear; from a disabled state it only disables
@@ -145,7 +145,7 @@ void stm32_motors_safe(void)
      * is the drives' heartbeat consumer (0x1016, <= 200 ms, MS-8): the
      * master's heartbeat stops with the loop, and the drive runs its
      * communication-loss reaction (0x6007). */
-    stm32_can_frame_t f[2];
+    co_frame_t f[2];
     stm32_can_quick_stop_frame(BOARD_CAN_NODE_L, &f[0]);
     stm32_can_quick_stop_frame(BOARD_CAN_NODE_R, &f[1]);
     stm32_can_emergency(f, 2u);

@@ -25,9 +25,9 @@ static int setup(void **state)
     return 0;
 }
 
-static stm32_can_frame_t frame(uint16_t id, uint8_t dlc, const uint8_t *d)
+static co_frame_t frame(uint16_t id, uint8_t dlc, const uint8_t *d)
 {
-    stm32_can_frame_t f;
+    co_frame_t f;
     memset(&f, 0, sizeof(f));
     f.id = id;
     f.dlc = dlc;
@@ -107,7 +107,7 @@ static void test_can_init_no_inak_bounded(void **state)
     assert_int_equal(fake_peek(NVIC_ISER(0)) & 0x00180000u, 0u);
     assert_int_equal(fake_peek(CAN_BTR(CAN1_BASE)), 0x01230000u); /* untouched */
     const uint8_t d[2] = {1, 2};
-    stm32_can_frame_t f = frame(0x100, 2, d);
+    co_frame_t f = frame(0x100, 2, d);
     assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_DOWN);
     stm32_can_stats(&st);
     assert_int_equal(st.tx_dropped, 1u);
@@ -133,7 +133,7 @@ static void test_can_tx_mailbox_contents(void **state)
     assert_true(stm32_can_init());
     /* RPDO1 of node 1: controlword 0x000F, target velocity 5000 = 0x1388 */
     const uint8_t rpdo[6] = {0x0F, 0x00, 0x88, 0x13, 0x00, 0x00};
-    stm32_can_frame_t f = frame(0x201, 6, rpdo);
+    co_frame_t f = frame(0x201, 6, rpdo);
     assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_OK);
     stm32_can_tx_isr(); /* the fake completes at once; the interrupt follows */
     /* SDO download 0x1017 = 100 ms to node 1 */
@@ -177,36 +177,87 @@ static void test_can_tx_backpressure(void **state)
     (void)state;
     assert_true(stm32_can_init());
     g_fake.can_tx_hold = true; /* no ACK: mailboxes stay pending */
-    stm32_can_frame_t f;
-    /* 3 mailboxes + 8 ring slots take 11 frames; the 12th is refused */
-    for (unsigned i = 0; i < 11u; i++) {
+    co_frame_t f;
+    /* 3 mailboxes + 16 ring slots take 19 frames; the 20th is refused */
+    for (unsigned i = 0; i < 19u; i++) {
         uint8_t d[1] = {(uint8_t)i};
         f = frame((uint16_t)(0x100u + i), 1, d);
         assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_OK);
     }
-    uint8_t d12[1] = {11};
-    f = frame(0x10B, 1, d12);
+    uint8_t d20[1] = {19};
+    f = frame(0x113, 1, d20);
     assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_FULL);
+    assert_null(stm32_can_tx_slot());
     assert_int_equal(g_fake.can_tx_len, 3u);
-    assert_int_equal(stm32_can_tx_pending(), 8u);
-    /* the bus takes them: each TX interrupt refills the free mailboxes */
-    for (unsigned round = 0; round < 4u; round++) {
+    assert_int_equal(stm32_can_tx_pending(), 16u);
+    /* the bus takes them: each TX interrupt counts the completed mailboxes
+     * and refills them, 3 per round: the 16 in 6 rounds, the 7th completes
+     * the last one */
+    for (unsigned round = 0; round < 7u; round++) {
         fake_can_tx_release();
         stm32_can_tx_isr();
     }
     assert_int_equal(stm32_can_tx_pending(), 0u);
-    assert_int_equal(g_fake.can_tx_len, 11u);
-    for (unsigned i = 0; i < 11u; i++) { /* none lost, request order kept */
+    assert_int_equal(g_fake.can_tx_len, 19u);
+    for (unsigned i = 0; i < 19u; i++) { /* none lost, request order kept */
         assert_int_equal(g_fake.can_tx[i].tir, ((0x100u + i) << 21) | 1u);
         assert_int_equal(g_fake.can_tx[i].tdlr, i);
     }
     stm32_can_stats_t st;
     stm32_can_stats(&st);
-    assert_int_equal(st.tx_frames, 11u);
+    assert_int_equal(st.tx_frames, 19u);
     assert_int_equal(st.tx_dropped, 0u);
     /* the refused frame goes now */
     assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_OK);
-    assert_int_equal(g_fake.can_tx[11].tir, (0x10Bu << 21) | 1u);
+    assert_int_equal(g_fake.can_tx[19].tir, (0x113u << 21) | 1u);
+}
+
+/* Frames built in place in the TX ring (the CANopen master's path): the
+ * slot is the caller's until the commit, the registers get the id masked
+ * and the DLC clamped whatever was written. */
+static void test_can_tx_slot_in_place(void **state)
+{
+    (void)state;
+    assert_true(stm32_can_init());
+    g_fake.can_tx_hold = true;
+    co_frame_t *a = stm32_can_tx_slot();
+    assert_non_null(a);
+    assert_ptr_equal(stm32_can_tx_slot(), a); /* nothing queued before the commit */
+    assert_int_equal(stm32_can_tx_pending(), 0u);
+    /* RPDO1 of node 2: controlword 0x0006, target velocity -2 = 0xFFFFFFFE */
+    a->id = 0x202;
+    a->dlc = 6;
+    a->rsv = 0;
+    const uint8_t rpdo[8] = {0x06, 0x00, 0xFE, 0xFF, 0xFF, 0xFF, 0x00, 0x00};
+    memcpy(a->data, rpdo, 8);
+    assert_int_equal(stm32_can_tx_commit(), STM32_CAN_TX_OK);
+    assert_int_equal(g_fake.can_tx_len, 1u);
+    assert_int_equal(g_fake.can_tx[0].tir, (0x202u << 21) | 1u);
+    assert_int_equal(g_fake.can_tx[0].tdtr, 6u);
+    assert_int_equal(g_fake.can_tx[0].tdlr, 0xFFFE0006u);
+    assert_int_equal(g_fake.can_tx[0].tdhr, 0x0000FFFFu);
+    /* the next slot is another one; garbage id / DLC leave as 11 bits / 8 */
+    co_frame_t *b = stm32_can_tx_slot();
+    assert_non_null(b);
+    assert_ptr_not_equal(b, a);
+    b->id = 0xF801; /* 0x001 in 11 bits */
+    b->dlc = 15;
+    memset(b->data, 0xA5, 8);
+    assert_int_equal(stm32_can_tx_commit(), STM32_CAN_TX_OK);
+    assert_int_equal(g_fake.can_tx[1].tir, (0x001u << 21) | 1u);
+    assert_int_equal(g_fake.can_tx[1].tdtr, 8u);
+    assert_int_equal(g_fake.can_tx[1].tdhr, 0xA5A5A5A5u);
+    /* bus-off: the slot is offered, the commit drops and counts it */
+    g_fake.can_bus_off = true;
+    co_frame_t *c = stm32_can_tx_slot();
+    assert_non_null(c);
+    *c = frame(0x080, 0, NULL);
+    assert_int_equal(stm32_can_tx_commit(), STM32_CAN_TX_DOWN);
+    assert_int_equal(stm32_can_tx_pending(), 0u);
+    assert_int_equal(g_fake.can_tx_len, 2u);
+    stm32_can_stats_t st;
+    stm32_can_stats(&st);
+    assert_int_equal(st.tx_dropped, 1u);
 }
 
 /* ---- receive ---- */
@@ -222,7 +273,7 @@ static void test_can_rx_decode(void **state)
     assert_int_equal(fake_can_fifo0_level(), 2u);
     stm32_can_rx0_isr();
     assert_int_equal(fake_can_fifo0_level(), 0u); /* released with RFOM0 */
-    stm32_can_frame_t r;
+    co_frame_t r;
     assert_true(stm32_can_rx(&r));
     assert_int_equal(r.id, 0x181u);
     assert_int_equal(r.dlc, 6u);
@@ -250,6 +301,40 @@ static void test_can_rx_decode(void **state)
     assert_int_equal(st.rx_overruns, 0u);
 }
 
+/* Received frames read where they lie in the ring (the master's path). */
+static void test_can_rx_peek_in_place(void **state)
+{
+    (void)state;
+    assert_true(stm32_can_init());
+    assert_null(stm32_can_rx_peek());
+    stm32_can_rx_release(); /* nothing to free: no effect */
+    /* TPDO2 of node 2: velocity actual -1000 = 0xFFFFFC18 */
+    fake_can_rx(0x282, 4, (const uint8_t[]){0x18, 0xFC, 0xFF, 0xFF});
+    fake_can_rx(0x702, 1, (const uint8_t[]){0x7F});
+    stm32_can_rx0_isr();
+    const co_frame_t *f = stm32_can_rx_peek();
+    assert_non_null(f);
+    assert_ptr_equal(stm32_can_rx_peek(), f); /* the same until released */
+    assert_int_equal(f->id, 0x282u);
+    assert_int_equal(f->dlc, 4u);
+    assert_memory_equal(f->data, ((const uint8_t[]){0x18, 0xFC, 0xFF, 0xFF}), 4);
+    stm32_can_rx_release();
+    f = stm32_can_rx_peek();
+    assert_non_null(f);
+    assert_int_equal(f->id, 0x702u);
+    assert_int_equal(f->data[0], 0x7Fu);
+    stm32_can_rx_release();
+    assert_null(stm32_can_rx_peek());
+    stm32_can_rx_release();
+    /* raw DLC 12 reads as 8 bytes */
+    fake_can_rx_raw(0x181u << 21, 12u, 0x04030201u, 0x08070605u);
+    stm32_can_rx0_isr();
+    f = stm32_can_rx_peek();
+    assert_non_null(f);
+    assert_int_equal(f->dlc, 8u);
+    assert_memory_equal(f->data, ((const uint8_t[]){1, 2, 3, 4, 5, 6, 7, 8}), 8);
+}
+
 static void test_can_rx_overruns(void **state)
 {
     (void)state;
@@ -273,7 +358,7 @@ static void test_can_rx_overruns(void **state)
     stm32_can_stats(&st);
     assert_int_equal(st.rx_frames, 16u);
     assert_int_equal(st.rx_overruns, 1u + 5u);
-    stm32_can_frame_t r;
+    co_frame_t r;
     unsigned n = 0;
     while (stm32_can_rx(&r)) {
         n++;
@@ -297,7 +382,7 @@ static void test_can_bus_off(void **state)
     stm32_can_stats(&st);
     assert_int_equal(st.bus_off_count, 1u);
     assert_int_equal(st.tec, 255u);
-    stm32_can_frame_t f = frame(0x080, 0, NULL);
+    co_frame_t f = frame(0x080, 0, NULL);
     assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_DOWN);
     /* ABOM brought it back */
     g_fake.can_bus_off = false;
@@ -318,7 +403,7 @@ static void test_can_motors_safe_quick_stop(void **state)
     (void)state;
     assert_true(stm32_can_init());
     g_fake.can_tx_hold = true;
-    stm32_can_frame_t f;
+    co_frame_t f;
     for (unsigned i = 0; i < 5u; i++) { /* old set-points waiting */
         f = frame((uint16_t)(0x201u + (i & 1u)), 0, NULL);
         assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_OK);
@@ -609,8 +694,8 @@ static void test_can_drives_emcy_fault(void **state)
 }
 
 /* Mailboxes busy (no ACK): the master's frames back up into the driver's
- * ring and then the master's queue; none is lost and the bus order is the
- * order they were made in. */
+ * ring (the master builds them there); none is lost and the bus order is
+ * the order they were made in. */
 static void test_can_drives_backpressure_order(void **state)
 {
     (void)state;
@@ -624,7 +709,7 @@ static void test_can_drives_backpressure_order(void **state)
     assert_int_equal(g_fake.can_tx_len, 3u);
     assert_int_equal(stm32_can_tx_pending(), 4u);
     /* node 1 acknowledges its first 10 downloads at once: 10 more SDOs,
-     * 4 fit the ring, 6 wait in the master's queue */
+     * 14 of 16 ring slots in use */
     static const uint16_t k_idx[11] = {0x1017, 0x1016, 0x1400, 0x1600, 0x1600, 0x1600,
                                        0x1600, 0x1400, 0x1400, 0x1800, 0x1A00};
     static const uint8_t k_sub[11] = {0, 1, 1, 0, 1, 2, 0, 2, 1, 1, 0};
@@ -635,11 +720,11 @@ static void test_can_drives_backpressure_order(void **state)
     }
     advance_ms(1);
     hal_drive_enable(false);
-    assert_int_equal(stm32_can_tx_pending(), 8u);
+    assert_int_equal(stm32_can_tx_pending(), 14u);
     assert_int_equal(stm32_can_master()->tx_overflow, 0u);
-    /* the bus comes back */
+    /* the bus comes back: each TX interrupt moves 3 of the 14: 5 rounds */
     g_fake.can_tx_hold = false;
-    for (unsigned k = 0; k < 4u; k++) {
+    for (unsigned k = 0; k < 5u; k++) {
         fake_can_tx_release();
         stm32_can_tx_isr();
         advance_ms(1);
@@ -657,6 +742,70 @@ static void test_can_drives_backpressure_order(void **state)
         assert_int_equal(t->tdlr >> 24, k_sub[i]);
     }
     assert_int_equal(stm32_can_master()->tx_overflow, 0u);
+}
+
+/* More frames than the 16 ring slots while the bus is held up: the
+ * master's frame that finds the ring full is dropped and counted
+ * (tx_overflow); the SDO it carried is sent again after the SDO timeout
+ * (50 ms), so the configuration goes on. */
+static void test_can_drives_tx_ring_full(void **state)
+{
+    (void)state;
+    g_fake.can_tx_hold = true;
+    stm32_motor_init(); /* NMT reset 1, reset 2: mailboxes 0, 1 */
+    fake_can_rx(0x701, 1, (const uint8_t[]){0x00});
+    fake_can_rx(0x702, 1, (const uint8_t[]){0x00});
+    stm32_can_rx0_isr();
+    advance_ms(10);
+    hal_drive_enable(false); /* pre-op 1 (mailbox 2), SDO 1, pre-op 2, SDO 2, heartbeat: ring */
+    assert_int_equal(stm32_can_tx_pending(), 4u);
+    /* the first 14 steps of a node (canopen.h): 0x1017, 0x1016:1, RPDO1
+     * (0x1400:1 off, 0x1600:0 = 0, :1, :2, 0x1600:0 = 2, 0x1400:2, 0x1400:1
+     * on), TPDO1 (0x1800:1 off, 0x1A00:0 = 0, :1, :2, 0x1A00:0 = 2) */
+    static const uint16_t k_idx[14] = {0x1017, 0x1016, 0x1400, 0x1600, 0x1600, 0x1600, 0x1600,
+                                       0x1400, 0x1400, 0x1800, 0x1A00, 0x1A00, 0x1A00, 0x1A00};
+    static const uint8_t k_sub[14] = {0, 1, 1, 0, 1, 2, 0, 2, 1, 1, 0, 1, 2, 0};
+    /* 12 acknowledgements (steps 0..11): 12 more SDOs fill the ring (4 + 12 = 16) */
+    for (unsigned i = 0; i < 13u; i++) {
+        const uint8_t ack[8] = {0x60, (uint8_t)k_idx[i], (uint8_t)(k_idx[i] >> 8), k_sub[i], 0, 0, 0, 0};
+        fake_can_rx(0x581, 8, ack);
+        stm32_can_rx0_isr();
+        if (i == 11u) {
+            advance_ms(1);
+            hal_drive_enable(false);
+            assert_int_equal(stm32_can_tx_pending(), 16u);
+            assert_int_equal(stm32_can_master()->tx_overflow, 0u);
+        }
+    }
+    /* the 13th: the request for step 13 (0x1A00:0) finds no slot */
+    advance_ms(1);
+    hal_drive_enable(false);
+    assert_int_equal(stm32_can_master()->tx_overflow, 1u);
+    assert_int_equal(stm32_can_tx_pending(), 16u);
+    /* the bus comes back: 3 + 16 frames on the bus, the last one step 12 */
+    g_fake.can_tx_hold = false;
+    for (unsigned k = 0; k < 6u; k++) {
+        fake_can_tx_release();
+        stm32_can_tx_isr();
+    }
+    assert_int_equal(g_fake.can_tx_len, 19u);
+    const fake_can_tx_t *t = last_with_id(0, 0x601u);
+    assert_non_null(t);
+    /* download 4 bytes (0x23) to 0x1A00:2: map entry 0x6064, 32 bits */
+    assert_int_equal(t->tdlr, 0x021A0023u);
+    assert_int_equal(t->tdhr, 0x60640020u);
+    size_t from = g_fake.can_tx_len;
+    /* 50 ms after the lost request: the same request again */
+    for (unsigned ms = 0; ms < 50u; ms++) {
+        advance_ms(1);
+        hal_drive_enable(false);
+    }
+    t = last_with_id(from, 0x601u);
+    assert_non_null(t);
+    assert_int_equal(t->tdlr, 0x001A002Fu); /* download 1 byte (0x2F): 0x1A00:0 = 2 */
+    assert_int_equal(t->tdhr, 0x00000002u);
+    assert_int_equal(stm32_can_master()->node[0].sdo_timeouts, 1u);
+    assert_int_equal(stm32_can_master()->node[0].step, 13u);
 }
 
 static void test_can_drives_offline_when_controller_absent(void **state)
@@ -687,7 +836,9 @@ int main(void)
         cmocka_unit_test_setup(test_can_init_bus_dominant_syncing, setup),
         cmocka_unit_test_setup(test_can_tx_mailbox_contents, setup),
         cmocka_unit_test_setup(test_can_tx_backpressure, setup),
+        cmocka_unit_test_setup(test_can_tx_slot_in_place, setup),
         cmocka_unit_test_setup(test_can_rx_decode, setup),
+        cmocka_unit_test_setup(test_can_rx_peek_in_place, setup),
         cmocka_unit_test_setup(test_can_rx_overruns, setup),
         cmocka_unit_test_setup(test_can_bus_off, setup),
         cmocka_unit_test_setup(test_can_motors_safe_quick_stop, setup),
@@ -695,6 +846,7 @@ int main(void)
         cmocka_unit_test_setup(test_can_drives_end_to_end, setup),
         cmocka_unit_test_setup(test_can_drives_emcy_fault, setup),
         cmocka_unit_test_setup(test_can_drives_backpressure_order, setup),
+        cmocka_unit_test_setup(test_can_drives_tx_ring_full, setup),
         cmocka_unit_test_setup(test_can_drives_offline_when_controller_absent, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

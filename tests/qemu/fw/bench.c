@@ -105,7 +105,7 @@ static od_entry_t *od_find(unsigned node, uint16_t index, uint8_t sub, bool add)
 
 static void drv_send(uint16_t id, uint8_t dlc, const uint8_t *d)
 {
-    stm32_can_frame_t f;
+    co_frame_t f;
     memset(&f, 0, sizeof(f));
     f.id = id;
     f.dlc = dlc;
@@ -116,10 +116,10 @@ static void drv_send(uint16_t id, uint8_t dlc, const uint8_t *d)
 /* Answers what the master sent since the last call. */
 static void drives_answer(void)
 {
-    stm32_can_frame_t sent[16];
+    co_frame_t sent[16];
     size_t n = stm32_can_bench_take(sent, 16u);
     for (size_t i = 0; i < n; i++) {
-        const stm32_can_frame_t *f = &sent[i];
+        const co_frame_t *f = &sent[i];
         if (f->id == 0x000u) { /* NMT */
             for (unsigned d = 0; d < 2u; d++) {
                 if (f->data[1] != 0u && f->data[1] != d + 1u) {

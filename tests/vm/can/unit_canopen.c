@@ -45,7 +45,7 @@ static co_frame_t mk(uint32_t id, uint8_t dlc, const uint8_t *d)
 {
     co_frame_t f;
     memset(&f, 0, sizeof(f));
-    f.id = id;
+    f.id = (uint16_t)id;
     f.dlc = dlc;
     memcpy(f.data, d, dlc);
     return f;

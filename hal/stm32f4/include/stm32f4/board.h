@@ -115,11 +115,14 @@
  * failure is recorded and the drives read offline. */
 #define BOARD_CAN_WAIT_LOOPS 100000u
 /* Rings between the interrupts and the loop (powers of two), frames of
- * 12 B. Per 10 ms tick the master sends 2 RPDOs + SYNC, a heartbeat every
- * 5th tick and during start-up one SDO per node; the drives answer 2 TPDOs
- * each per SYNC, heartbeats and SDO answers: 16 RX frames cover two ticks. */
+ * 12 B (co_frame_t). Per 10 ms tick the master sends 2 RPDOs + SYNC, a
+ * heartbeat every 5th tick and during start-up one SDO per node; the
+ * drives answer 2 TPDOs each per SYNC, heartbeats and SDO answers: 16 RX
+ * frames cover two ticks. The master builds its frames straight in the TX
+ * ring (it has no queue of its own on the MCU): 16 slots + 3 mailboxes
+ * hold a burst of start-up frames while the bus is held up. */
 #define BOARD_CAN_RX_RING 16u
-#define BOARD_CAN_TX_RING 8u
+#define BOARD_CAN_TX_RING 16u
 /* Drives: node ids of the left and right wheel (two single-axis CiA 402
  * drives), position counts per wheel revolution and the wheel
  * circumference: 641.001 mm / 4096 counts = 156.4945 um per count, the

@@ -11,6 +11,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef SB_STM32_CAN
+#include "co_frame.h"
+#endif
+
 /* ---- CPU intrinsics (no CMSIS) ---- */
 #ifdef SB_MCU_FAKE
 static inline uint32_t cpu_irq_save(void) { return 0u; }
@@ -128,12 +132,13 @@ void stm32_motor_init(void);
 /* Duty 0..BOARD_PWM_PERIOD for mm_s_q16 (exposed for the host tests). */
 uint32_t stm32_speed_to_duty(int32_t mm_s_q16);
 
-/* ---- can.c: bxCAN1 frame driver (standard 11-bit data frames) ---- */
-typedef struct {
-    uint16_t id;  /* 11-bit identifier */
-    uint8_t dlc;  /* 0..8 */
-    uint8_t data[8];
-} stm32_can_frame_t;
+#ifdef SB_STM32_CAN
+/* ---- can.c: bxCAN1 frame driver (standard 11-bit data frames) ----
+ * The rings hold co_frame_t (hal/canopen/co_frame.h), the CANopen
+ * master's frame type: it reads received frames where they lie
+ * (stm32_can_rx_peek) and builds its frames in the TX slot
+ * (stm32_can_tx_slot / stm32_can_tx_commit); the frame is copied once,
+ * between a ring and the controller's registers. */
 
 typedef enum {
     STM32_CAN_DOWN = 0, /* not configured: init failed (stats.init_fail) */
@@ -175,17 +180,35 @@ uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate);
 /* RCC, pins (board.h), init mode with bounded waits, bit timing, ABOM,
  * TXFP, filter 0, FIFO0 and TX-empty interrupts, normal mode. False when
  * the controller could not be configured (the reason in init_fail): every
- * later stm32_can_tx() is refused and the state reads DOWN. */
+ * later frame is refused and the state reads DOWN. */
 bool stm32_can_init(void);
 stm32_can_state_t stm32_can_state(void);
 /* ACTIVE, WARNING or PASSIVE: frames get onto the bus. */
 bool stm32_can_usable(void);
 /* Loop: error counters and bus-off entries from ESR. */
 void stm32_can_service(void);
-/* Loop: queues f (id masked to 11 bits, dlc clamped to 8). Never waits. */
-stm32_can_tx_t stm32_can_tx(const stm32_can_frame_t *f);
-/* Loop: the oldest received frame; false when none. */
-bool stm32_can_rx(stm32_can_frame_t *out);
+/* Loop: the TX ring slot for the next frame, to be filled in place (id,
+ * dlc, data; the bytes past the DLC are not sent) and queued with
+ * stm32_can_tx_commit(); NULL when the ring is full (offer the frame again
+ * later). Until the commit the slot is the caller's; a second call returns
+ * the same slot. */
+co_frame_t *stm32_can_tx_slot(void);
+/* Loop: queues the frame filled in the slot and moves queued frames into
+ * the empty mailboxes at once (the TX interrupt moves the rest; ring order
+ * = bus order). The id goes out masked to 11 bits, the DLC clamped to 8.
+ * DOWN when the controller is down or bus-off: the frame is dropped and
+ * counted (tx_dropped). Only after a non-NULL stm32_can_tx_slot(). */
+stm32_can_tx_t stm32_can_tx_commit(void);
+/* Loop: queues a copy of f (slot + commit; the bytes past the DLC zero).
+ * Never waits. */
+stm32_can_tx_t stm32_can_tx(const co_frame_t *f);
+/* Loop: the oldest received frame, in place in the RX ring (id 11 bits,
+ * dlc 0..8, the bytes past the DLC as received), or NULL when none; valid
+ * until stm32_can_rx_release(), which frees it. */
+const co_frame_t *stm32_can_rx_peek(void);
+void stm32_can_rx_release(void);
+/* Loop: copies the oldest received frame out and frees it; false when none. */
+bool stm32_can_rx(co_frame_t *out);
 /* Frames in the TX ring, not yet in a mailbox. */
 size_t stm32_can_tx_pending(void);
 void stm32_can_stats(stm32_can_stats_t *out);
@@ -194,20 +217,21 @@ void stm32_can_rx0_isr(void);
 /* Fault context, registers only: aborts the waiting mailboxes (bounded
  * wait) and writes up to 3 frames of f straight into them. Does nothing
  * when bxCAN has no clock or is not in normal mode. */
-void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n);
+void stm32_can_emergency(const co_frame_t *f, unsigned n);
 #ifdef SB_QEMU
 /* slambase-bench-can only (QEMU models no bxCAN): count the controller as
  * started with empty mailboxes; feed received frames as the RX interrupt
  * would; take the frames written to the mailboxes since the last call. */
 void stm32_can_bench_attach(void);
-bool stm32_can_bench_rx(const stm32_can_frame_t *f);
-size_t stm32_can_bench_take(stm32_can_frame_t *out, size_t cap);
+bool stm32_can_bench_rx(const co_frame_t *f);
+size_t stm32_can_bench_take(co_frame_t *out, size_t cap);
 #endif
 
 /* ---- motor_can.c (SB_STM32_DRIVE=canopen) ---- */
 /* Quick-stop RPDO of one drive as stm32_motors_safe() sends it: controlword
  * 0x0002, target velocity 0 (exposed for the host tests). */
-void stm32_can_quick_stop_frame(uint8_t node_id, stm32_can_frame_t *out);
+void stm32_can_quick_stop_frame(uint8_t node_id, co_frame_t *out);
+#endif /* SB_STM32_CAN */
 
 /* ---- fault.c ---- */
 typedef enum {

@@ -6,11 +6,12 @@
  *
  * Timing: app.c calls hal_drive_set_speed(L), hal_drive_set_speed(R) and
  * then hal_drive_enable() once per 10 ms control tick. hal_drive_enable()
- * does the CAN work of the tick: received frames into the master,
- * co_master_step (timeouts, heartbeats, configuration), co_master_tick
- * (one RPDO per drive, zeros included (MS-8), then SYNC) and the queued
- * frames into the driver. Bound: BOARD_CAN_RX_RING frames in, CO_TXQ_LEN
- * frames out per call. */
+ * does the CAN work of the tick: received frames into the master (read in
+ * the driver's RX ring), co_master_step (timeouts, heartbeats,
+ * configuration) and co_master_tick (one RPDO per drive, zeros included
+ * (MS-8), then SYNC); the master builds its frames in the driver's TX
+ * ring, which feeds the mailboxes. Bound: BOARD_CAN_RX_RING frames in per
+ * call, each answered by at most one frame, plus the tick's frames. */
 #ifndef STM32F4_MOTOR_CAN_H
 #define STM32F4_MOTOR_CAN_H
 
