@@ -39,11 +39,12 @@ static can_t s_can;
 
 #ifdef SB_QEMU
 /* slambase-bench-can (QEMU has no bxCAN): the controller counts as
- * started, the mailboxes as empty; each frame written to a mailbox is also
- * kept for the bench's drive responder (stm32_can_bench_take). */
+ * started, the mailboxes as empty. The frames written to the mailboxes
+ * are read back from the TX ring, where they stay until the slot is used
+ * again, by the bench's drive responder (stm32_can_bench_take) between the
+ * counted passes: no copy in the measured path. */
 static bool s_bench;
-static co_frame_t s_bench_sent[16];
-static uint32_t s_bench_n;
+static uint32_t s_bench_seen; /* tx_tail at the last take */
 #endif
 
 uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate)
@@ -98,19 +99,15 @@ static void tx_fill(void)
     uint32_t h = s_can.tx_head;
     for (unsigned k = 0; k < CAN_MAILBOXES && t != h; k++) {
         uint32_t tme = (REG_RD(CAN_TSR(CANB)) & CAN_TSR_TME_ALL) >> 26;
-        const co_frame_t *f = &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)];
 #ifdef SB_QEMU
         if (s_bench) {
             tme = 7u;
-            if (s_bench_n < sizeof(s_bench_sent) / sizeof(s_bench_sent[0])) {
-                s_bench_sent[s_bench_n++] = *f;
-            }
         }
 #endif
         if (tme == 0u) {
             break; /* all busy: the TX interrupt continues */
         }
-        mailbox_write((uint32_t)__builtin_ctz(tme), f);
+        mailbox_write((uint32_t)__builtin_ctz(tme), &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)]);
         t++;
     }
     s_can.tx_tail = t;
@@ -351,9 +348,17 @@ bool stm32_can_bench_rx(const co_frame_t *f)
 
 size_t stm32_can_bench_take(co_frame_t *out, size_t cap)
 {
-    size_t n = s_bench_n < cap ? s_bench_n : cap;
-    memcpy(out, s_bench_sent, n * sizeof(*out));
-    s_bench_n = 0;
+    /* a slot holds its frame until the head comes round again: the oldest
+     * ones are gone when more than the ring was queued since */
+    uint32_t t = s_can.tx_tail;
+    uint32_t h = s_can.tx_head;
+    uint32_t from = (uint32_t)(h - s_bench_seen) > BOARD_CAN_TX_RING ? h - BOARD_CAN_TX_RING
+                                                                     : s_bench_seen;
+    size_t n = 0;
+    for (; from != t && n < cap; from++) {
+        out[n++] = s_can.tx[from & (BOARD_CAN_TX_RING - 1u)];
+    }
+    s_bench_seen = t;
     return n;
 }
 #endif
