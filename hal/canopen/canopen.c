@@ -148,14 +148,14 @@ void co_master_cfg_default(co_master_cfg_t *cfg)
     cfg->sync = true;
 }
 
-/* ---- transmit: every frame is built in the port's slot ---- */
+/* ---- transmit: every frame is built in the port's ring ---- */
 
 /* One frame: data bytes 0..3 = lo, 4..7 = hi, little-endian (the bytes
- * past dlc are 0 in lo / hi). Dropped and counted when the port has no
- * slot. */
+ * past dlc are 0 in lo / hi). Dropped and counted when the ring is full
+ * (or there is none). */
 static void send(co_master_t *m, uint32_t id, uint8_t dlc, uint32_t lo, uint32_t hi)
 {
-    co_frame_t *f = m->port.begin != NULL ? m->port.begin(m->port.ctx) : NULL;
+    co_frame_t *f = m->port.ring.slots != NULL ? co_ring_slot(&m->port.ring) : NULL;
     if (f == NULL) {
         m->tx_overflow++;
         return;
@@ -165,7 +165,25 @@ static void send(co_master_t *m, uint32_t id, uint8_t dlc, uint32_t lo, uint32_t
     f->rsv = 0u;
     co_put_le32(&f->data[0], lo);
     co_put_le32(&f->data[4], hi);
-    m->port.commit(m->port.ctx);
+    co_ring_push(&m->port.ring);
+    m->tx_queued = true;
+}
+
+static void tx_flush_now(co_master_t *m)
+{
+    m->tx_queued = false;
+    if (m->port.flush != NULL) {
+        m->port.flush(m->port.ctx);
+    }
+}
+
+/* At the end of every public call that may have queued frames (inline:
+ * most received frames queue none). */
+static inline __attribute__((always_inline)) void tx_flush(co_master_t *m)
+{
+    if (m->tx_queued) {
+        tx_flush_now(m);
+    }
 }
 
 void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port)
@@ -174,21 +192,6 @@ void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port)
 }
 
 #if CO_TXQ_LEN > 0
-static co_frame_t *txq_begin(void *ctx)
-{
-    co_master_t *m = ctx;
-    if ((uint32_t)(m->tx_head - m->tx_tail) >= CO_TXQ_LEN) {
-        return NULL;
-    }
-    return &m->txq[m->tx_head % CO_TXQ_LEN];
-}
-
-static void txq_commit(void *ctx)
-{
-    co_master_t *m = ctx;
-    m->tx_head++;
-}
-
 bool co_master_pop_tx(co_master_t *m, co_frame_t *out)
 {
     if (m->tx_head == m->tx_tail) {
@@ -409,9 +412,10 @@ void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
     memset(m, 0, sizeof(*m));
     m->cfg = *cfg;
 #if CO_TXQ_LEN > 0
-    m->port.begin = txq_begin;
-    m->port.commit = txq_commit;
-    m->port.ctx = m;
+    m->port.ring.slots = m->txq;
+    m->port.ring.size = CO_TXQ_LEN;
+    m->port.ring.head = &m->tx_head;
+    m->port.ring.tail = &m->tx_tail;
 #endif
     co_master_cfg_t *c = &m->cfg;
     if (c->nodes < 1u) {
@@ -460,6 +464,15 @@ void co_master_start(co_master_t *m, uint32_t now_ms)
             begin_config(m, i, now_ms);
         }
     }
+    tx_flush(m);
+}
+
+static void wait_boot(co_node_t *n, uint8_t command, uint32_t now)
+{
+    if (command == CO_NMT_RESET_NODE || command == CO_NMT_RESET_COMM) {
+        n->sdo_busy = false;
+        set_state(n, CO_NODE_WAIT_BOOT, now);
+    }
 }
 
 void co_master_nmt(co_master_t *m, unsigned node, uint8_t command, uint32_t now_ms)
@@ -467,33 +480,29 @@ void co_master_nmt(co_master_t *m, unsigned node, uint8_t command, uint32_t now_
     if (node >= CO_MAX_NODES) {
         send_nmt(m, command, 0);
         for (unsigned i = 0; i < m->cfg.nodes; i++) {
-            if (command == CO_NMT_RESET_NODE || command == CO_NMT_RESET_COMM) {
-                m->node[i].sdo_busy = false;
-                set_state(&m->node[i], CO_NODE_WAIT_BOOT, now_ms);
-            }
+            wait_boot(&m->node[i], command, now_ms);
         }
-        return;
+    } else if (node < m->cfg.nodes) {
+        send_nmt(m, command, m->cfg.node[node].node_id);
+        wait_boot(&m->node[node], command, now_ms);
     }
-    if (node >= m->cfg.nodes) {
-        return;
-    }
-    send_nmt(m, command, m->cfg.node[node].node_id);
-    if (command == CO_NMT_RESET_NODE || command == CO_NMT_RESET_COMM) {
-        m->node[node].sdo_busy = false;
-        set_state(&m->node[node], CO_NODE_WAIT_BOOT, now_ms);
-    }
+    tx_flush(m);
 }
 
 /* ---- receive ---- */
 
-static int node_index(const co_master_t *m, uint32_t id)
+/* The index of the node with node id nid (1..127), or CO_MAX_NODES when
+ * it is none of ours. (At most two nodes: no loop.) */
+_Static_assert(CO_MAX_NODES <= 2u, "node_index compares two ids");
+static unsigned node_index(const co_master_t *m, uint32_t nid)
 {
-    for (unsigned i = 0; i < m->cfg.nodes; i++) {
-        if (m->cfg.node[i].node_id == id) {
-            return (int)i;
-        }
+    if (nid == m->cfg.node[0].node_id) {
+        return nid != 0u ? 0u : CO_MAX_NODES;
     }
-    return -1;
+    if (CO_MAX_NODES > 1u && m->cfg.nodes > 1u && nid == m->cfg.node[CO_MAX_NODES - 1u].node_id) {
+        return nid != 0u ? CO_MAX_NODES - 1u : CO_MAX_NODES;
+    }
+    return CO_MAX_NODES;
 }
 
 static void rx_sdo(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t now)
@@ -602,16 +611,14 @@ static void rx_emcy(co_master_t *m, co_node_t *n, const co_frame_t *f)
     }
 }
 
-void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
+static void rx_frame(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
 {
     uint32_t id = f->id;
-    uint32_t nid = id & 0x7Fu;
-    int ni = nid != 0u ? node_index(m, nid) : -1;
-    if (!m->started || f->dlc > 8u || ni < 0) {
+    unsigned i = node_index(m, id & 0x7Fu);
+    if (i >= CO_MAX_NODES || !m->started || f->dlc > 8u) {
         m->rx_ignored++;
         return;
     }
-    unsigned i = (unsigned)ni;
     /* One dispatch on the function code, COB-ID bits 10..7 (CiA 301
      * 7.3.3, predefined connection set); an id above 0x7FF matches no
      * case. */
@@ -641,6 +648,12 @@ void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
         m->rx_ignored++;
         break;
     }
+}
+
+void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
+{
+    rx_frame(m, f, now_ms);
+    tx_flush(m); /* an SDO request, NMT start or pre-operational made on the way */
 }
 
 /* ---- periodic ---- */
@@ -689,6 +702,7 @@ void co_master_step(co_master_t *m, uint32_t now_ms)
             break;
         }
     }
+    tx_flush(m);
 }
 
 void co_master_set_target(co_master_t *m, unsigned node, unsigned axis, int32_t velocity)
@@ -741,6 +755,7 @@ void co_master_tick(co_master_t *m, uint32_t now_ms)
     if (any && m->cfg.sync) {
         send(m, COB_SYNC, 0u, 0u, 0u);
     }
+    tx_flush(m);
 }
 
 /* ---- status ---- */
@@ -769,6 +784,26 @@ bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis)
     }
     co402_state_t s = co_master_axis_state(m, node, axis);
     return m->node[node].emcy_active || s == CO402_FAULT || s == CO402_FAULT_REACTION;
+}
+
+unsigned co_master_axis_status(const co_master_t *m, unsigned node, unsigned axis)
+{
+    if (node >= m->cfg.nodes || axis >= CO_MAX_AXES) {
+        return 0u;
+    }
+    const co_node_t *n = &m->node[node];
+    unsigned s = n->axis[axis].state;
+    unsigned r = 0u;
+    if (n->state == CO_NODE_OPERATIONAL && n->hb_seen && n->nmt_state == NMT_STATE_OPERATIONAL) {
+        r |= CO_AXIS_ONLINE;
+    }
+    if (n->emcy_active || s == CO402_FAULT || s == CO402_FAULT_REACTION) {
+        r |= CO_AXIS_FAULT;
+    }
+    if (s == CO402_OPERATION_ENABLED) {
+        r |= CO_AXIS_ENABLED;
+    }
+    return r;
 }
 
 /* floor(x / d) for x < d * 2^31 (the quotient fits 31 bits) by shift and

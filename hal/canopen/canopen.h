@@ -4,11 +4,11 @@
  * velocity mode). Pure logic: no sockets, no clock, no heap, no float. The
  * caller feeds received frames with co_master_rx(), calls co_master_step()
  * often (every loop pass) and co_master_tick() once per control tick. The
- * frames to send are built in place in the slots of a transmit port
- * (co_tx_port_t): either the master's own queue, drained with
- * co_master_pop_tx() (CO_TXQ_LEN > 0, the default; the Linux SocketCAN
- * transport), or a transport's ring set with co_master_set_tx_port() (the
- * MCU bxCAN driver: no copy between the master and the mailboxes). Time
+ * frames to send are built in place in a ring of frames (co_tx_port_t):
+ * either the master's own queue, drained with co_master_pop_tx()
+ * (CO_TXQ_LEN > 0, the default; the Linux SocketCAN transport), or a ring
+ * a transport lends it with co_master_set_tx_port() (the MCU bxCAN
+ * driver's TX ring: no copy between the master and the mailboxes). Time
  * is a u32 millisecond count passed in, compared wrap-safe.
  *
  * Object choices (docs/linux-base.md):
@@ -62,16 +62,14 @@
 #error "CO_TXQ_LEN must be 0 or a power of two >= 4 (the indices wrap at 2^32)"
 #endif
 
-/* Where the master's frames go, built in place. begin(ctx) returns the
- * slot for the next frame (owned by the transport) or NULL when it cannot
- * take one now (the frame is dropped and counted in tx_overflow); the
- * master then fills id, dlc, rsv = 0 and all 8 data bytes (zeros past the
- * DLC) and calls commit(ctx), which hands the frame on, in the order
- * made. Both are called from the master's functions only, never
- * re-entered. */
+/* Where the master's frames go: the master builds each frame in the next
+ * slot of ring (id, dlc, rsv = 0 and all 8 data bytes, zeros past the
+ * DLC) and queues it (co_ring_push); a full ring drops the frame (counted
+ * in tx_overflow). At the end of a master call that queued frames it
+ * calls flush(ctx) (when not NULL), e.g. to start the transmission. */
 typedef struct {
-    co_frame_t *(*begin)(void *ctx);
-    void (*commit)(void *ctx);
+    co_ring_t ring;
+    void (*flush)(void *ctx);
     void *ctx;
 } co_tx_port_t;
 
@@ -198,7 +196,8 @@ typedef struct {
     bool started;
     bool want_enable;
     uint32_t last_master_hb_ms;
-    co_tx_port_t port;
+    co_tx_port_t port;        /* (points into the struct: never copy an initialised master) */
+    bool tx_queued;           /* frames queued since the last flush */
 #if CO_TXQ_LEN > 0
     co_frame_t txq[CO_TXQ_LEN];
     uint32_t tx_head, tx_tail;
@@ -213,8 +212,8 @@ typedef struct {
  * frame counts as tx_overflow until co_master_set_tx_port(). */
 void co_master_init(co_master_t *m, const co_master_cfg_t *cfg);
 
-/* Sends every later frame through port (copied), e.g. straight into a
- * driver's TX ring. Call after co_master_init, before co_master_start. */
+/* Builds every later frame in port's ring (port copied), e.g. a driver's
+ * TX ring. Call after co_master_init, before co_master_start. */
 void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port);
 
 /* Starts (or restarts) the start-up of every node at now_ms. */
@@ -247,6 +246,14 @@ bool co_master_online(const co_master_t *m, unsigned node);
 /* Drive fault: statusword FAULT / FAULT_REACTION or an uncleared EMCY. */
 bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis);
 co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned axis);
+/* The three above at once (one call per wheel and tick): CO_AXIS_ONLINE =
+ * co_master_online(node), CO_AXIS_FAULT = co_master_fault(node, axis),
+ * CO_AXIS_ENABLED = state OPERATION_ENABLED; 0 for a node or axis out of
+ * range. */
+#define CO_AXIS_ONLINE 1u
+#define CO_AXIS_FAULT 2u
+#define CO_AXIS_ENABLED 4u
+unsigned co_master_axis_status(const co_master_t *m, unsigned node, unsigned axis);
 
 #if CO_TXQ_LEN > 0
 /* The master's own queue (the port after co_master_init). Pops the next

@@ -4,10 +4,10 @@
  * every standard data frame into FIFO0.
  *
  * ISR moves frames, the loop thinks (style.md §7): CAN1_RX0 drains FIFO0
- * into a ring that the loop reads in place (stm32_can_rx_peek/release);
- * the loop builds frames in place in a TX ring (stm32_can_tx_slot/commit)
- * that is emptied into the three mailboxes right away (interrupts masked
- * for the few register writes) and, when they are busy, by CAN1_TX on each
+ * into a ring that the loop reads in place (stm32_can_rx_at/free); the
+ * loop builds frames in place in a TX ring (stm32_can_tx_ring) that
+ * stm32_can_tx_flush() empties into the three mailboxes (interrupts masked
+ * for the few register writes) and, when they are busy, CAN1_TX on each
  * transmission complete. TXFP keeps the request order on the bus, so the
  * ring order is the bus order. Both rings hold co_frame_t, the CANopen
  * master's frame type: a frame is copied once, ring <-> registers. */
@@ -15,6 +15,7 @@
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
 
+#include <stdatomic.h>
 #include <string.h>
 
 #define CANB CAN1_BASE
@@ -97,6 +98,7 @@ static void tx_fill(void)
 {
     uint32_t t = s_can.tx_tail;
     uint32_t h = s_can.tx_head;
+    atomic_signal_fence(memory_order_acquire); /* the frames after the producer's index */
     for (unsigned k = 0; k < CAN_MAILBOXES && t != h; k++) {
         uint32_t tme = (REG_RD(CAN_TSR(CANB)) & CAN_TSR_TME_ALL) >> 26;
 #ifdef SB_QEMU
@@ -111,13 +113,6 @@ static void tx_fill(void)
         t++;
     }
     s_can.tx_tail = t;
-}
-
-static void tx_kick(void)
-{
-    uint32_t pm = cpu_irq_save();
-    tx_fill();
-    cpu_irq_restore(pm);
 }
 
 static void nvic_enable(uint32_t irq)
@@ -194,8 +189,9 @@ stm32_can_state_t stm32_can_state(void)
 
 bool stm32_can_usable(void)
 {
-    stm32_can_state_t s = stm32_can_state();
-    return s == STM32_CAN_ACTIVE || s == STM32_CAN_WARNING || s == STM32_CAN_PASSIVE;
+    /* ACTIVE, WARNING or PASSIVE of stm32_can_state(): up, not syncing, not bus-off */
+    return s_can.up && (REG_RD(CAN_MSR(CANB)) & CAN_MSR_INAK) == 0u &&
+           (REG_RD(CAN_ESR(CANB)) & CAN_ESR_BOFF) == 0u;
 }
 
 void stm32_can_service(void)
@@ -214,13 +210,12 @@ void stm32_can_service(void)
     s_can.st.lec = (uint8_t)((esr >> CAN_ESR_LEC_SHIFT) & 7u);
 }
 
-co_frame_t *stm32_can_tx_slot(void)
+void stm32_can_tx_ring(co_ring_t *out)
 {
-    uint32_t h = s_can.tx_head;
-    if ((uint32_t)(h - s_can.tx_tail) >= BOARD_CAN_TX_RING) {
-        return NULL;
-    }
-    return &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
+    out->slots = s_can.tx;
+    out->size = BOARD_CAN_TX_RING;
+    out->head = &s_can.tx_head;
+    out->tail = &s_can.tx_tail;
 }
 
 /* State DOWN or BUS_OFF (stm32_can_state) with one register read in the
@@ -236,25 +231,33 @@ static bool tx_refused(void)
     return (REG_RD(CAN_MSR(CANB)) & CAN_MSR_INAK) == 0u; /* INAK: SYNCING, not bus-off */
 }
 
-stm32_can_tx_t stm32_can_tx_commit(void)
+uint32_t stm32_can_tx_flush(void)
 {
+    uint32_t dropped = 0u;
+    uint32_t pm = cpu_irq_save();
     if (tx_refused()) {
-        s_can.st.tx_dropped++; /* the master re-syncs; ABOM brings the bus back */
-        return STM32_CAN_TX_DOWN;
+        /* the master re-syncs; ABOM brings the bus back */
+        uint32_t h = s_can.tx_head;
+        dropped = (uint32_t)(h - s_can.tx_tail);
+        s_can.tx_tail = h;
+        s_can.st.tx_dropped += dropped;
+    } else {
+        tx_fill();
     }
-    s_can.tx_head = s_can.tx_head + 1u;
-    tx_kick();
-    return STM32_CAN_TX_OK;
+    cpu_irq_restore(pm);
+    return dropped;
 }
 
 stm32_can_tx_t stm32_can_tx(const co_frame_t *f)
 {
-    co_frame_t *d = stm32_can_tx_slot();
+    if (tx_refused()) {
+        s_can.st.tx_dropped++;
+        return STM32_CAN_TX_DOWN;
+    }
+    co_ring_t r;
+    stm32_can_tx_ring(&r);
+    co_frame_t *d = co_ring_slot(&r);
     if (d == NULL) {
-        if (tx_refused()) {
-            s_can.st.tx_dropped++;
-            return STM32_CAN_TX_DOWN;
-        }
         return STM32_CAN_TX_FULL;
     }
     d->id = f->id;
@@ -265,34 +268,46 @@ stm32_can_tx_t stm32_can_tx(const co_frame_t *f)
     for (unsigned i = dlc; i < 8u; i++) {
         d->data[i] = 0u;
     }
-    return stm32_can_tx_commit();
+    co_ring_push(&r);
+    (void)stm32_can_tx_flush();
+    return STM32_CAN_TX_OK;
 }
 
-const co_frame_t *stm32_can_rx_peek(void)
+uint32_t stm32_can_rx_pending(void)
 {
-    uint32_t t = s_can.rx_tail;
-    if (t == s_can.rx_head) {
-        return NULL;
-    }
-    return &s_can.rx[t & (BOARD_CAN_RX_RING - 1u)];
+    return (uint32_t)(s_can.rx_head - s_can.rx_tail);
 }
 
-void stm32_can_rx_release(void)
+const co_frame_t *stm32_can_rx_at(uint32_t k)
+{
+    atomic_signal_fence(memory_order_acquire); /* the frames after the ISR's index */
+    return &s_can.rx[(s_can.rx_tail + k) & (BOARD_CAN_RX_RING - 1u)];
+}
+
+uint32_t stm32_can_rx_run(const co_frame_t **first)
 {
     uint32_t t = s_can.rx_tail;
-    if (t != s_can.rx_head) {
-        s_can.rx_tail = t + 1u;
-    }
+    uint32_t n = (uint32_t)(s_can.rx_head - t);
+    uint32_t i = t & (BOARD_CAN_RX_RING - 1u);
+    atomic_signal_fence(memory_order_acquire); /* the frames after the ISR's index */
+    *first = &s_can.rx[i];
+    return n < BOARD_CAN_RX_RING - i ? n : BOARD_CAN_RX_RING - i;
+}
+
+void stm32_can_rx_free(uint32_t n)
+{
+    uint32_t t = s_can.rx_tail;
+    uint32_t avail = (uint32_t)(s_can.rx_head - t);
+    s_can.rx_tail = t + (n < avail ? n : avail);
 }
 
 bool stm32_can_rx(co_frame_t *out)
 {
-    const co_frame_t *f = stm32_can_rx_peek();
-    if (f == NULL) {
+    if (stm32_can_rx_pending() == 0u) {
         return false;
     }
-    *out = *f;
-    stm32_can_rx_release();
+    *out = *stm32_can_rx_at(0u);
+    stm32_can_rx_free(1u);
     return true;
 }
 

@@ -37,21 +37,14 @@ uint32_t stm32_can_master_dropped(void)
     return s_dropped;
 }
 
-/* The master's transmit port: a full ring drops the frame (the master
- * counts it in tx_overflow), a controller that is down or bus-off too
- * (counted here). */
-static co_frame_t *port_begin(void *ctx)
+/* The master's transmit port is the driver's TX ring; after each master
+ * call that queued frames they go to the mailboxes. A controller that is
+ * down or bus-off drops them (counted here); a full ring drops a frame
+ * before (the master counts it in tx_overflow). */
+static void port_flush(void *ctx)
 {
     (void)ctx;
-    return stm32_can_tx_slot();
-}
-
-static void port_commit(void *ctx)
-{
-    (void)ctx;
-    if (stm32_can_tx_commit() == STM32_CAN_TX_DOWN) {
-        s_dropped++;
-    }
+    s_dropped += stm32_can_tx_flush();
 }
 
 void stm32_motor_init(void)
@@ -64,7 +57,10 @@ void stm32_motor_init(void)
     c.node[0].axes = 1;
     c.node[1].axes = 1;
     co_master_init(&s_co, &c);
-    const co_tx_port_t port = {port_begin, port_commit, NULL};
+    co_tx_port_t port;
+    stm32_can_tx_ring(&port.ring);
+    port.flush = port_flush;
+    port.ctx = NULL;
     co_master_set_tx_port(&s_co, &port);
     s_speed_factor = co_speed_factor(BOARD_CAN_COUNTS_PER_REV, BOARD_CAN_CIRCUMFERENCE_UM);
     s_speed_mm_s_q16[0] = 0;
@@ -85,13 +81,15 @@ void hal_drive_enable(bool enable)
 {
     uint32_t now = hal_time_ms();
     stm32_can_service();
-    for (unsigned k = 0; k < BOARD_CAN_RX_RING; k++) {
-        const co_frame_t *f = stm32_can_rx_peek();
-        if (f == NULL) {
-            break;
+    /* the frames there now, read in place: at most two runs (the ring
+     * wraps), bounded by the ring's size */
+    for (unsigned run = 0; run < 2u; run++) {
+        const co_frame_t *f;
+        uint32_t n = stm32_can_rx_run(&f);
+        for (uint32_t k = 0; k < n; k++) {
+            co_master_rx(&s_co, &f[k], now); /* answers go into the TX ring */
         }
-        co_master_rx(&s_co, f, now); /* answers go into the TX ring as they are made */
-        stm32_can_rx_release();
+        stm32_can_rx_free(n);
     }
     for (unsigned w = 0; w < 2u; w++) {
         co_master_set_target(&s_co, w, 0, co_speed_apply(s_speed_factor, s_speed_mm_s_q16[w]));
@@ -121,9 +119,10 @@ void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
         return;
     }
     unsigned n = (unsigned)wheel;
-    out->online = stm32_can_usable() && co_master_online(&s_co, n);
-    out->fault = co_master_fault(&s_co, n, 0);
-    out->current = co_master_axis_state(&s_co, n, 0) == CO402_OPERATION_ENABLED;
+    unsigned st = co_master_axis_status(&s_co, n, 0);
+    out->online = (st & CO_AXIS_ONLINE) != 0u && stm32_can_usable();
+    out->fault = (st & CO_AXIS_FAULT) != 0u;
+    out->current = (st & CO_AXIS_ENABLED) != 0u;
 }
 
 void stm32_can_quick_stop_frame(uint8_t node_id, co_frame_t *out)

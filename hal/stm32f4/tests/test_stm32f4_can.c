@@ -187,7 +187,9 @@ static void test_can_tx_backpressure(void **state)
     uint8_t d20[1] = {19};
     f = frame(0x113, 1, d20);
     assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_FULL);
-    assert_null(stm32_can_tx_slot());
+    co_ring_t ring;
+    stm32_can_tx_ring(&ring);
+    assert_null(co_ring_slot(&ring));
     assert_int_equal(g_fake.can_tx_len, 3u);
     assert_int_equal(stm32_can_tx_pending(), 16u);
     /* the bus takes them: each TX interrupt counts the completed mailboxes
@@ -212,52 +214,70 @@ static void test_can_tx_backpressure(void **state)
     assert_int_equal(g_fake.can_tx[19].tir, (0x113u << 21) | 1u);
 }
 
-/* Frames built in place in the TX ring (the CANopen master's path): the
- * slot is the caller's until the commit, the registers get the id masked
- * and the DLC clamped whatever was written. */
-static void test_can_tx_slot_in_place(void **state)
+/* Frames built in place in the TX ring (the CANopen master's path): a
+ * slot is the producer's until it is pushed, the flush moves the queued
+ * frames to the mailboxes, the registers get the id masked and the DLC
+ * clamped whatever was written. */
+static void test_can_tx_ring_in_place(void **state)
 {
     (void)state;
     assert_true(stm32_can_init());
-    g_fake.can_tx_hold = true;
-    co_frame_t *a = stm32_can_tx_slot();
+    co_ring_t r;
+    stm32_can_tx_ring(&r);
+    assert_int_equal(r.size, 16u);
+    co_frame_t *a = co_ring_slot(&r);
     assert_non_null(a);
-    assert_ptr_equal(stm32_can_tx_slot(), a); /* nothing queued before the commit */
-    assert_int_equal(stm32_can_tx_pending(), 0u);
+    assert_ptr_equal(co_ring_slot(&r), a); /* nothing queued before the push */
     /* RPDO1 of node 2: controlword 0x0006, target velocity -2 = 0xFFFFFFFE */
     a->id = 0x202;
     a->dlc = 6;
     a->rsv = 0;
     const uint8_t rpdo[8] = {0x06, 0x00, 0xFE, 0xFF, 0xFF, 0xFF, 0x00, 0x00};
     memcpy(a->data, rpdo, 8);
-    assert_int_equal(stm32_can_tx_commit(), STM32_CAN_TX_OK);
-    assert_int_equal(g_fake.can_tx_len, 1u);
-    assert_int_equal(g_fake.can_tx[0].tir, (0x202u << 21) | 1u);
-    assert_int_equal(g_fake.can_tx[0].tdtr, 6u);
-    assert_int_equal(g_fake.can_tx[0].tdlr, 0xFFFE0006u);
-    assert_int_equal(g_fake.can_tx[0].tdhr, 0x0000FFFFu);
+    co_ring_push(&r);
+    assert_int_equal(stm32_can_tx_pending(), 1u);
+    assert_int_equal(g_fake.can_tx_len, 0u); /* queued, not yet in a mailbox */
     /* the next slot is another one; garbage id / DLC leave as 11 bits / 8 */
-    co_frame_t *b = stm32_can_tx_slot();
+    co_frame_t *b = co_ring_slot(&r);
     assert_non_null(b);
     assert_ptr_not_equal(b, a);
     b->id = 0xF801; /* 0x001 in 11 bits */
     b->dlc = 15;
     memset(b->data, 0xA5, 8);
-    assert_int_equal(stm32_can_tx_commit(), STM32_CAN_TX_OK);
+    co_ring_push(&r);
+    assert_int_equal(stm32_can_tx_flush(), 0u);
+    assert_int_equal(stm32_can_tx_pending(), 0u);
+    assert_int_equal(g_fake.can_tx_len, 2u);
+    assert_int_equal(g_fake.can_tx[0].tir, (0x202u << 21) | 1u);
+    assert_int_equal(g_fake.can_tx[0].tdtr, 6u);
+    assert_int_equal(g_fake.can_tx[0].tdlr, 0xFFFE0006u);
+    assert_int_equal(g_fake.can_tx[0].tdhr, 0x0000FFFFu);
     assert_int_equal(g_fake.can_tx[1].tir, (0x001u << 21) | 1u);
     assert_int_equal(g_fake.can_tx[1].tdtr, 8u);
     assert_int_equal(g_fake.can_tx[1].tdhr, 0xA5A5A5A5u);
-    /* bus-off: the slot is offered, the commit drops and counts it */
+    /* bus-off: the flush drops what was queued and counts it */
     g_fake.can_bus_off = true;
-    co_frame_t *c = stm32_can_tx_slot();
-    assert_non_null(c);
-    *c = frame(0x080, 0, NULL);
-    assert_int_equal(stm32_can_tx_commit(), STM32_CAN_TX_DOWN);
+    for (unsigned i = 0; i < 2u; i++) {
+        co_frame_t *c = co_ring_slot(&r);
+        assert_non_null(c);
+        *c = frame(0x080, 0, NULL);
+        co_ring_push(&r);
+    }
+    assert_int_equal(stm32_can_tx_flush(), 2u);
     assert_int_equal(stm32_can_tx_pending(), 0u);
     assert_int_equal(g_fake.can_tx_len, 2u);
     stm32_can_stats_t st;
     stm32_can_stats(&st);
-    assert_int_equal(st.tx_dropped, 1u);
+    assert_int_equal(st.tx_dropped, 2u);
+    /* back: the ring works on */
+    g_fake.can_bus_off = false;
+    co_frame_t *d = co_ring_slot(&r);
+    assert_non_null(d);
+    *d = frame(0x080, 0, NULL);
+    co_ring_push(&r);
+    assert_int_equal(stm32_can_tx_flush(), 0u);
+    assert_int_equal(g_fake.can_tx_len, 3u);
+    assert_int_equal(g_fake.can_tx[2].tir, (0x080u << 21) | 1u);
 }
 
 /* ---- receive ---- */
@@ -302,35 +322,37 @@ static void test_can_rx_decode(void **state)
 }
 
 /* Received frames read where they lie in the ring (the master's path). */
-static void test_can_rx_peek_in_place(void **state)
+static void test_can_rx_in_place(void **state)
 {
     (void)state;
     assert_true(stm32_can_init());
-    assert_null(stm32_can_rx_peek());
-    stm32_can_rx_release(); /* nothing to free: no effect */
+    assert_int_equal(stm32_can_rx_pending(), 0u);
+    stm32_can_rx_free(1u); /* nothing to free: no effect */
+    assert_int_equal(stm32_can_rx_pending(), 0u);
     /* TPDO2 of node 2: velocity actual -1000 = 0xFFFFFC18 */
     fake_can_rx(0x282, 4, (const uint8_t[]){0x18, 0xFC, 0xFF, 0xFF});
     fake_can_rx(0x702, 1, (const uint8_t[]){0x7F});
     stm32_can_rx0_isr();
-    const co_frame_t *f = stm32_can_rx_peek();
-    assert_non_null(f);
-    assert_ptr_equal(stm32_can_rx_peek(), f); /* the same until released */
+    assert_int_equal(stm32_can_rx_pending(), 2u);
+    const co_frame_t *f = stm32_can_rx_at(0u);
     assert_int_equal(f->id, 0x282u);
     assert_int_equal(f->dlc, 4u);
     assert_memory_equal(f->data, ((const uint8_t[]){0x18, 0xFC, 0xFF, 0xFF}), 4);
-    stm32_can_rx_release();
-    f = stm32_can_rx_peek();
-    assert_non_null(f);
-    assert_int_equal(f->id, 0x702u);
-    assert_int_equal(f->data[0], 0x7Fu);
-    stm32_can_rx_release();
-    assert_null(stm32_can_rx_peek());
-    stm32_can_rx_release();
+    const co_frame_t *g = stm32_can_rx_at(1u);
+    assert_int_equal(g->id, 0x702u);
+    assert_int_equal(g->dlc, 1u);
+    assert_int_equal(g->data[0], 0x7Fu);
+    stm32_can_rx_free(1u);
+    assert_int_equal(stm32_can_rx_pending(), 1u);
+    assert_ptr_equal(stm32_can_rx_at(0u), g); /* in place: not moved */
+    stm32_can_rx_free(5u);                    /* at most the pending ones */
+    assert_int_equal(stm32_can_rx_pending(), 0u);
     /* raw DLC 12 reads as 8 bytes */
     fake_can_rx_raw(0x181u << 21, 12u, 0x04030201u, 0x08070605u);
     stm32_can_rx0_isr();
-    f = stm32_can_rx_peek();
-    assert_non_null(f);
+    assert_int_equal(stm32_can_rx_pending(), 1u);
+    f = stm32_can_rx_at(0u);
+    assert_int_equal(f->id, 0x181u);
     assert_int_equal(f->dlc, 8u);
     assert_memory_equal(f->data, ((const uint8_t[]){1, 2, 3, 4, 5, 6, 7, 8}), 8);
 }
@@ -836,9 +858,9 @@ int main(void)
         cmocka_unit_test_setup(test_can_init_bus_dominant_syncing, setup),
         cmocka_unit_test_setup(test_can_tx_mailbox_contents, setup),
         cmocka_unit_test_setup(test_can_tx_backpressure, setup),
-        cmocka_unit_test_setup(test_can_tx_slot_in_place, setup),
+        cmocka_unit_test_setup(test_can_tx_ring_in_place, setup),
         cmocka_unit_test_setup(test_can_rx_decode, setup),
-        cmocka_unit_test_setup(test_can_rx_peek_in_place, setup),
+        cmocka_unit_test_setup(test_can_rx_in_place, setup),
         cmocka_unit_test_setup(test_can_rx_overruns, setup),
         cmocka_unit_test_setup(test_can_bus_off, setup),
         cmocka_unit_test_setup(test_can_motors_safe_quick_stop, setup),

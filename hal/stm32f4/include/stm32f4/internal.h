@@ -136,9 +136,9 @@ uint32_t stm32_speed_to_duty(int32_t mm_s_q16);
 /* ---- can.c: bxCAN1 frame driver (standard 11-bit data frames) ----
  * The rings hold co_frame_t (hal/canopen/co_frame.h), the CANopen
  * master's frame type: it reads received frames where they lie
- * (stm32_can_rx_peek) and builds its frames in the TX slot
- * (stm32_can_tx_slot / stm32_can_tx_commit); the frame is copied once,
- * between a ring and the controller's registers. */
+ * (stm32_can_rx_at) and builds its frames in the TX ring
+ * (stm32_can_tx_ring); a frame is copied once, between a ring and the
+ * controller's registers. */
 
 typedef enum {
     STM32_CAN_DOWN = 0, /* not configured: init failed (stats.init_fail) */
@@ -187,26 +187,32 @@ stm32_can_state_t stm32_can_state(void);
 bool stm32_can_usable(void);
 /* Loop: error counters and bus-off entries from ESR. */
 void stm32_can_service(void);
-/* Loop: the TX ring slot for the next frame, to be filled in place (id,
- * dlc, data; the bytes past the DLC are not sent) and queued with
- * stm32_can_tx_commit(); NULL when the ring is full (offer the frame again
- * later). Until the commit the slot is the caller's; a second call returns
- * the same slot. */
-co_frame_t *stm32_can_tx_slot(void);
-/* Loop: queues the frame filled in the slot and moves queued frames into
- * the empty mailboxes at once (the TX interrupt moves the rest; ring order
- * = bus order). The id goes out masked to 11 bits, the DLC clamped to 8.
- * DOWN when the controller is down or bus-off: the frame is dropped and
- * counted (tx_dropped). Only after a non-NULL stm32_can_tx_slot(). */
-stm32_can_tx_t stm32_can_tx_commit(void);
-/* Loop: queues a copy of f (slot + commit; the bytes past the DLC zero).
- * Never waits. */
+/* Loop: the TX ring as a producer sees it (co_frame.h), to build frames
+ * in place (the CANopen master): co_ring_slot, fill id, dlc and the 8 data
+ * bytes (the bytes past the DLC are not sent), co_ring_push, and then
+ * stm32_can_tx_flush(). The id goes out masked to 11 bits, the DLC clamped
+ * to 8. One producer only, the loop. */
+void stm32_can_tx_ring(co_ring_t *out);
+/* Loop: moves queued frames into the empty mailboxes at once (the TX
+ * interrupt moves the rest; ring order = bus order). While the controller
+ * is down or bus-off the queued frames are dropped instead and counted
+ * (tx_dropped): returns how many. */
+uint32_t stm32_can_tx_flush(void);
+/* Loop: queues a copy of f (the bytes past the DLC zero) and flushes;
+ * DOWN (dropped, counted) while down or bus-off, FULL when the ring is
+ * full. Never waits. */
 stm32_can_tx_t stm32_can_tx(const co_frame_t *f);
-/* Loop: the oldest received frame, in place in the RX ring (id 11 bits,
- * dlc 0..8, the bytes past the DLC as received), or NULL when none; valid
- * until stm32_can_rx_release(), which frees it. */
-const co_frame_t *stm32_can_rx_peek(void);
-void stm32_can_rx_release(void);
+/* Loop: received frames read in place in the RX ring: pending() of them,
+ * the k-th oldest at stm32_can_rx_at(k) for k < pending (id 11 bits, dlc
+ * 0..8, the bytes past the DLC as received), valid until
+ * stm32_can_rx_free(n) frees the n oldest (at most the pending ones). */
+uint32_t stm32_can_rx_pending(void);
+const co_frame_t *stm32_can_rx_at(uint32_t k);
+void stm32_can_rx_free(uint32_t n);
+/* The oldest pending frames that lie in one run (up to the ring's end):
+ * their number, the first at *first (the others follow it); free them
+ * with stm32_can_rx_free(). Twice gives all pending ones. */
+uint32_t stm32_can_rx_run(const co_frame_t **first);
 /* Loop: copies the oldest received frame out and frees it; false when none. */
 bool stm32_can_rx(co_frame_t *out);
 /* Frames in the TX ring, not yet in a mailbox. */
