@@ -148,41 +148,15 @@ void co_master_cfg_default(co_master_cfg_t *cfg)
     cfg->sync = true;
 }
 
-/* ---- transmit: every frame is built in the port's ring ---- */
+/* ---- transmit: every frame goes to the port by value ---- */
 
 /* One frame: data bytes 0..3 = lo, 4..7 = hi, little-endian (the bytes
- * past dlc are 0 in lo / hi). Dropped and counted when the ring is full
+ * past dlc are 0 in lo / hi). Dropped and counted when the port is full
  * (or there is none). */
-static void send(co_master_t *m, uint32_t id, uint8_t dlc, uint32_t lo, uint32_t hi)
+static void send(co_master_t *m, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
 {
-    co_frame_t *f = m->port.ring.slots != NULL ? co_ring_slot(&m->port.ring) : NULL;
-    if (f == NULL) {
+    if (m->port.send == NULL || !m->port.send(m->port.ctx, id, dlc, lo, hi)) {
         m->tx_overflow++;
-        return;
-    }
-    f->id = (uint16_t)id;
-    f->dlc = dlc;
-    f->rsv = 0u;
-    co_put_le32(&f->data[0], lo);
-    co_put_le32(&f->data[4], hi);
-    co_ring_push(&m->port.ring);
-    m->tx_queued = true;
-}
-
-static void tx_flush_now(co_master_t *m)
-{
-    m->tx_queued = false;
-    if (m->port.flush != NULL) {
-        m->port.flush(m->port.ctx);
-    }
-}
-
-/* At the end of every public call that may have queued frames (inline:
- * most received frames queue none). */
-static inline __attribute__((always_inline)) void tx_flush(co_master_t *m)
-{
-    if (m->tx_queued) {
-        tx_flush_now(m);
     }
 }
 
@@ -192,6 +166,23 @@ void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port)
 }
 
 #if CO_TXQ_LEN > 0
+/* The master's own queue as its port. */
+static bool txq_send(void *ctx, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
+{
+    co_master_t *m = ctx;
+    if ((uint32_t)(m->tx_head - m->tx_tail) >= CO_TXQ_LEN) {
+        return false;
+    }
+    co_frame_t *f = &m->txq[m->tx_head % CO_TXQ_LEN];
+    f->id = (uint16_t)id;
+    f->dlc = (uint8_t)dlc;
+    f->rsv = 0u;
+    co_put_le32(&f->data[0], lo);
+    co_put_le32(&f->data[4], hi);
+    m->tx_head++;
+    return true;
+}
+
 bool co_master_pop_tx(co_master_t *m, co_frame_t *out)
 {
     if (m->tx_head == m->tx_tail) {
@@ -412,10 +403,8 @@ void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
     memset(m, 0, sizeof(*m));
     m->cfg = *cfg;
 #if CO_TXQ_LEN > 0
-    m->port.ring.slots = m->txq;
-    m->port.ring.size = CO_TXQ_LEN;
-    m->port.ring.head = &m->tx_head;
-    m->port.ring.tail = &m->tx_tail;
+    m->port.send = txq_send;
+    m->port.ctx = m;
 #endif
     co_master_cfg_t *c = &m->cfg;
     if (c->nodes < 1u) {
@@ -464,7 +453,6 @@ void co_master_start(co_master_t *m, uint32_t now_ms)
             begin_config(m, i, now_ms);
         }
     }
-    tx_flush(m);
 }
 
 static void wait_boot(co_node_t *n, uint8_t command, uint32_t now)
@@ -486,7 +474,6 @@ void co_master_nmt(co_master_t *m, unsigned node, uint8_t command, uint32_t now_
         send_nmt(m, command, m->cfg.node[node].node_id);
         wait_boot(&m->node[node], command, now_ms);
     }
-    tx_flush(m);
 }
 
 /* ---- receive ---- */
@@ -653,7 +640,6 @@ static void rx_frame(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
 void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
 {
     rx_frame(m, f, now_ms);
-    tx_flush(m); /* an SDO request, NMT start or pre-operational made on the way */
 }
 
 /* ---- periodic ---- */
@@ -702,7 +688,6 @@ void co_master_step(co_master_t *m, uint32_t now_ms)
             break;
         }
     }
-    tx_flush(m);
 }
 
 void co_master_set_target(co_master_t *m, unsigned node, unsigned axis, int32_t velocity)
@@ -755,7 +740,6 @@ void co_master_tick(co_master_t *m, uint32_t now_ms)
     if (any && m->cfg.sync) {
         send(m, COB_SYNC, 0u, 0u, 0u);
     }
-    tx_flush(m);
 }
 
 /* ---- status ---- */

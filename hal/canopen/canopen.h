@@ -4,12 +4,13 @@
  * velocity mode). Pure logic: no sockets, no clock, no heap, no float. The
  * caller feeds received frames with co_master_rx(), calls co_master_step()
  * often (every loop pass) and co_master_tick() once per control tick. The
- * frames to send are built in place in a ring of frames (co_tx_port_t):
- * either the master's own queue, drained with co_master_pop_tx()
- * (CO_TXQ_LEN > 0, the default; the Linux SocketCAN transport), or a ring
- * a transport lends it with co_master_set_tx_port() (the MCU bxCAN
- * driver's TX ring: no copy between the master and the mailboxes). Time
- * is a u32 millisecond count passed in, compared wrap-safe.
+ * frames to send go to a transmit port (co_tx_port_t) by value, as the
+ * identifier, the DLC and the two data words: either the master's own
+ * queue, drained with co_master_pop_tx() (CO_TXQ_LEN > 0, the default; the
+ * Linux SocketCAN transport), or a transport's function set with
+ * co_master_set_tx_port() (the MCU bxCAN driver: straight into an empty
+ * mailbox, no frame copied in memory). Time is a u32 millisecond count
+ * passed in, compared wrap-safe.
  *
  * Object choices (docs/linux-base.md):
  *   axis a of a node uses the CiA 402 objects at 0x6xxx + a * axis_offset
@@ -62,14 +63,15 @@
 #error "CO_TXQ_LEN must be 0 or a power of two >= 4 (the indices wrap at 2^32)"
 #endif
 
-/* Where the master's frames go: the master builds each frame in the next
- * slot of ring (id, dlc, rsv = 0 and all 8 data bytes, zeros past the
- * DLC) and queues it (co_ring_push); a full ring drops the frame (counted
- * in tx_overflow). At the end of a master call that queued frames it
- * calls flush(ctx) (when not NULL), e.g. to start the transmission. */
+/* Where the master's frames go: send(ctx, id, dlc, lo, hi) takes one
+ * frame, id 11 bits, dlc 0..8, data bytes 0..3 = lo and 4..7 = hi
+ * little-endian (the bytes past the DLC are 0), and queues it behind the
+ * ones before (bus order = call order). false: the transport is full now,
+ * the frame is dropped and counted in tx_overflow; a transport that is
+ * down drops it on its own (and counts it) and returns true. Called from
+ * the master's functions only, never re-entered. */
 typedef struct {
-    co_ring_t ring;
-    void (*flush)(void *ctx);
+    bool (*send)(void *ctx, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi);
     void *ctx;
 } co_tx_port_t;
 
@@ -196,8 +198,7 @@ typedef struct {
     bool started;
     bool want_enable;
     uint32_t last_master_hb_ms;
-    co_tx_port_t port;        /* (points into the struct: never copy an initialised master) */
-    bool tx_queued;           /* frames queued since the last flush */
+    co_tx_port_t port;        /* (the queue's points into the struct: never copy an initialised master) */
 #if CO_TXQ_LEN > 0
     co_frame_t txq[CO_TXQ_LEN];
     uint32_t tx_head, tx_tail;
@@ -212,8 +213,8 @@ typedef struct {
  * frame counts as tx_overflow until co_master_set_tx_port(). */
 void co_master_init(co_master_t *m, const co_master_cfg_t *cfg);
 
-/* Builds every later frame in port's ring (port copied), e.g. a driver's
- * TX ring. Call after co_master_init, before co_master_start. */
+/* Sends every later frame through port (copied), e.g. a driver's
+ * transmit function. Call after co_master_init, before co_master_start. */
 void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port);
 
 /* Starts (or restarts) the start-up of every node at now_ms. */

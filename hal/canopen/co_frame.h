@@ -2,18 +2,12 @@
 /* One classic CAN data frame (11-bit identifier), the type shared by the
  * CANopen master (canopen.h) and its transports: the Linux SocketCAN
  * backend and the stm32f4 bxCAN driver, whose RX and TX rings hold these
- * frames so that the master reads and builds them in place. data is word
+ * frames (the master reads received frames where they lie). data is word
  * aligned: a driver moves it with two word accesses. Host byte order in
- * the fields, the wire bytes in data.
- *
- * co_ring_t: a single-producer / single-consumer ring of frames as its
- * owner lends it to a producer (the master builds its frames straight in
- * the bxCAN driver's TX ring, or in its own queue). */
+ * the fields, the wire bytes in data. */
 #ifndef HAL_CO_FRAME_H
 #define HAL_CO_FRAME_H
 
-#include <stdatomic.h>
-#include <stddef.h>
 #include <stdint.h>
 
 typedef struct {
@@ -55,35 +49,5 @@ static inline void co_put_le32(uint8_t *p, uint32_t v)
     p[3] = (uint8_t)(v >> 24);
 }
 #endif
-
-/* The producer's view of a ring: frames [*tail, *head) are queued, the
- * producer builds frame *head in slots[*head & (size - 1)] and then
- * advances *head (co_ring_push); the consumer (possibly an interrupt)
- * advances *tail. The indices wrap at 2^32; size is a power of two. */
-typedef struct {
-    co_frame_t *slots;
-    uint32_t size;
-    volatile uint32_t *head;       /* written by the producer only */
-    const volatile uint32_t *tail; /* written by the consumer only */
-} co_ring_t;
-
-/* The slot for the next frame, or NULL when the ring is full. The slot is
- * the producer's until co_ring_push(). */
-static inline co_frame_t *co_ring_slot(const co_ring_t *r)
-{
-    uint32_t h = *r->head;
-    if ((uint32_t)(h - *r->tail) >= r->size) {
-        return NULL;
-    }
-    return &r->slots[h & (r->size - 1u)];
-}
-
-/* Queues the frame built in the slot: the frame's stores happen before
- * the index store (the consumer may be an interrupt). */
-static inline void co_ring_push(const co_ring_t *r)
-{
-    atomic_signal_fence(memory_order_release);
-    *r->head = *r->head + 1u;
-}
 
 #endif

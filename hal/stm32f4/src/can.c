@@ -4,13 +4,14 @@
  * every standard data frame into FIFO0.
  *
  * ISR moves frames, the loop thinks (style.md §7): CAN1_RX0 drains FIFO0
- * into a ring that the loop reads in place (stm32_can_rx_at/free); the
- * loop builds frames in place in a TX ring (stm32_can_tx_ring) that
- * stm32_can_tx_flush() empties into the three mailboxes (interrupts masked
- * for the few register writes) and, when they are busy, CAN1_TX on each
+ * into a ring that the loop reads in place (stm32_can_rx_run/free).
+ * stm32_can_send() writes a frame given by value straight into an empty
+ * mailbox when none waits in the TX ring, else appends it to the ring,
+ * which is emptied into the mailboxes right away (interrupts masked for
+ * the few register writes) and, when they are busy, by CAN1_TX on each
  * transmission complete. TXFP keeps the request order on the bus, so the
- * ring order is the bus order. Both rings hold co_frame_t, the CANopen
- * master's frame type: a frame is copied once, ring <-> registers. */
+ * call order is the bus order. The rings hold co_frame_t, the CANopen
+ * master's frame type. */
 #include "stm32f4/board.h"
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
@@ -40,12 +41,14 @@ static can_t s_can;
 
 #ifdef SB_QEMU
 /* slambase-bench-can (QEMU has no bxCAN): the controller counts as
- * started, the mailboxes as empty. The frames written to the mailboxes
- * are read back from the TX ring, where they stay until the slot is used
- * again, by the bench's drive responder (stm32_can_bench_take) between the
- * counted passes: no copy in the measured path. */
+ * started, the mailboxes as empty; "the mailbox" is a log in RAM that
+ * takes the same four words the registers would, for the bench's drive
+ * responder (stm32_can_bench_take). */
 static bool s_bench;
-static uint32_t s_bench_seen; /* tx_tail at the last take */
+static struct {
+    uint32_t tir, tdtr, tdlr, tdhr;
+} s_bench_log[16];
+static uint32_t s_bench_n;
 #endif
 
 uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate)
@@ -80,15 +83,37 @@ static bool wait_msr(uint32_t mask, uint32_t want)
 }
 
 
-/* The frame's id masked to 11 bits and its DLC clamped to 8 (a slot is
- * filled by the caller: the registers get valid values whatever it wrote). */
-static void mailbox_write(uint32_t n, const co_frame_t *f)
+/* Transmit mailbox n: id masked to 11 bits, DLC clamped to 8; TIR (with
+ * TXRQ) last. */
+static void mailbox_write(uint32_t n, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
 {
-    uint32_t dlc = f->dlc;
-    REG_WR(CAN_TDTR(CANB, n), dlc > 8u ? 8u : dlc);
-    REG_WR(CAN_TDLR(CANB, n), co_get_le32(&f->data[0]));
-    REG_WR(CAN_TDHR(CANB, n), co_get_le32(&f->data[4]));
-    REG_WR(CAN_TIR(CANB, n), (((uint32_t)f->id & 0x7FFu) << CAN_XIR_STID_SHIFT) | CAN_TIR_TXRQ);
+    uint32_t tir = ((id & 0x7FFu) << CAN_XIR_STID_SHIFT) | CAN_TIR_TXRQ;
+    uint32_t tdtr = dlc > 8u ? 8u : dlc;
+#ifdef SB_QEMU
+    if (s_bench) {
+        s_bench_log[s_bench_n & 15u].tir = tir;
+        s_bench_log[s_bench_n & 15u].tdtr = tdtr;
+        s_bench_log[s_bench_n & 15u].tdlr = lo;
+        s_bench_log[s_bench_n & 15u].tdhr = hi;
+        s_bench_n++;
+        return;
+    }
+#endif
+    REG_WR(CAN_TDTR(CANB, n), tdtr);
+    REG_WR(CAN_TDLR(CANB, n), lo);
+    REG_WR(CAN_TDHR(CANB, n), hi);
+    REG_WR(CAN_TIR(CANB, n), tir);
+}
+
+/* The empty mailboxes as bits 0..2. */
+static uint32_t mailboxes_empty(void)
+{
+#ifdef SB_QEMU
+    if (s_bench) {
+        return 7u;
+    }
+#endif
+    return (REG_RD(CAN_TSR(CANB)) & CAN_TSR_TME_ALL) >> 26;
 }
 
 /* Moves ring frames into empty mailboxes, the lowest empty one first.
@@ -100,19 +125,18 @@ static void tx_fill(void)
     uint32_t h = s_can.tx_head;
     atomic_signal_fence(memory_order_acquire); /* the frames after the producer's index */
     for (unsigned k = 0; k < CAN_MAILBOXES && t != h; k++) {
-        uint32_t tme = (REG_RD(CAN_TSR(CANB)) & CAN_TSR_TME_ALL) >> 26;
-#ifdef SB_QEMU
-        if (s_bench) {
-            tme = 7u;
-        }
-#endif
+        uint32_t tme = mailboxes_empty();
         if (tme == 0u) {
             break; /* all busy: the TX interrupt continues */
         }
-        mailbox_write((uint32_t)__builtin_ctz(tme), &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)]);
+        const co_frame_t *f = &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)];
+        mailbox_write((uint32_t)__builtin_ctz(tme), f->id, f->dlc, co_get_le32(&f->data[0]),
+                      co_get_le32(&f->data[4]));
         t++;
     }
-    s_can.tx_tail = t;
+    if (t != s_can.tx_tail) {
+        s_can.tx_tail = t;
+    }
 }
 
 static void nvic_enable(uint32_t irq)
@@ -210,14 +234,6 @@ void stm32_can_service(void)
     s_can.st.lec = (uint8_t)((esr >> CAN_ESR_LEC_SHIFT) & 7u);
 }
 
-void stm32_can_tx_ring(co_ring_t *out)
-{
-    out->slots = s_can.tx;
-    out->size = BOARD_CAN_TX_RING;
-    out->head = &s_can.tx_head;
-    out->tail = &s_can.tx_tail;
-}
-
 /* State DOWN or BUS_OFF (stm32_can_state) with one register read in the
  * usual case. */
 static bool tx_refused(void)
@@ -231,46 +247,51 @@ static bool tx_refused(void)
     return (REG_RD(CAN_MSR(CANB)) & CAN_MSR_INAK) == 0u; /* INAK: SYNCING, not bus-off */
 }
 
-uint32_t stm32_can_tx_flush(void)
+stm32_can_tx_t stm32_can_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
 {
-    uint32_t dropped = 0u;
-    uint32_t pm = cpu_irq_save();
     if (tx_refused()) {
-        /* the master re-syncs; ABOM brings the bus back */
-        uint32_t h = s_can.tx_head;
-        dropped = (uint32_t)(h - s_can.tx_tail);
-        s_can.tx_tail = h;
-        s_can.st.tx_dropped += dropped;
-    } else {
-        tx_fill();
+        s_can.st.tx_dropped++; /* the master re-syncs; ABOM brings the bus back */
+        return STM32_CAN_TX_DOWN;
     }
+    uint32_t h = s_can.tx_head;
+    if (h == s_can.tx_tail) {
+        /* Nothing waits: straight into an empty mailbox. No masking needed:
+         * with the ring empty the TX interrupt writes no mailbox. */
+        uint32_t tme = mailboxes_empty();
+        if (tme != 0u) {
+            mailbox_write((uint32_t)__builtin_ctz(tme), id, dlc, lo, hi);
+            return STM32_CAN_TX_OK;
+        }
+    } else if ((uint32_t)(h - s_can.tx_tail) >= BOARD_CAN_TX_RING) {
+        return STM32_CAN_TX_FULL;
+    }
+    co_frame_t *f = &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
+    f->id = (uint16_t)(id & 0x7FFu);
+    f->dlc = (uint8_t)(dlc > 8u ? 8u : dlc);
+    f->rsv = 0u;
+    co_put_le32(&f->data[0], lo);
+    co_put_le32(&f->data[4], hi);
+    atomic_signal_fence(memory_order_release); /* the frame before the index */
+    s_can.tx_head = h + 1u;
+    uint32_t pm = cpu_irq_save();
+    tx_fill();
     cpu_irq_restore(pm);
-    return dropped;
+    return STM32_CAN_TX_OK;
 }
 
 stm32_can_tx_t stm32_can_tx(const co_frame_t *f)
 {
-    if (tx_refused()) {
-        s_can.st.tx_dropped++;
-        return STM32_CAN_TX_DOWN;
+    /* the bytes past the DLC zero */
+    uint32_t dlc = f->dlc > 8u ? 8u : f->dlc;
+    uint32_t lo = co_get_le32(&f->data[0]);
+    uint32_t hi = co_get_le32(&f->data[4]);
+    if (dlc < 4u) {
+        lo &= (1u << (8u * dlc)) - 1u;
     }
-    co_ring_t r;
-    stm32_can_tx_ring(&r);
-    co_frame_t *d = co_ring_slot(&r);
-    if (d == NULL) {
-        return STM32_CAN_TX_FULL;
+    if (dlc < 8u) {
+        hi = dlc <= 4u ? 0u : hi & ((1u << (8u * (dlc - 4u))) - 1u);
     }
-    d->id = f->id;
-    uint8_t dlc = f->dlc > 8u ? 8u : f->dlc;
-    d->dlc = dlc;
-    d->rsv = 0u;
-    __builtin_memcpy(d->data, f->data, 8u);
-    for (unsigned i = dlc; i < 8u; i++) {
-        d->data[i] = 0u;
-    }
-    co_ring_push(&r);
-    (void)stm32_can_tx_flush();
-    return STM32_CAN_TX_OK;
+    return stm32_can_send(f->id, dlc, lo, hi);
 }
 
 uint32_t stm32_can_rx_pending(void)
@@ -363,17 +384,18 @@ bool stm32_can_bench_rx(const co_frame_t *f)
 
 size_t stm32_can_bench_take(co_frame_t *out, size_t cap)
 {
-    /* a slot holds its frame until the head comes round again: the oldest
-     * ones are gone when more than the ring was queued since */
-    uint32_t t = s_can.tx_tail;
-    uint32_t h = s_can.tx_head;
-    uint32_t from = (uint32_t)(h - s_bench_seen) > BOARD_CAN_TX_RING ? h - BOARD_CAN_TX_RING
-                                                                     : s_bench_seen;
+    /* the last 16 when more were sent since the last take */
+    uint32_t from = s_bench_n > 16u ? s_bench_n - 16u : 0u;
     size_t n = 0;
-    for (; from != t && n < cap; from++) {
-        out[n++] = s_can.tx[from & (BOARD_CAN_TX_RING - 1u)];
+    for (uint32_t k = from; k < s_bench_n && n < cap; k++) {
+        co_frame_t *f = &out[n++];
+        f->id = (uint16_t)(s_bench_log[k & 15u].tir >> CAN_XIR_STID_SHIFT);
+        f->dlc = (uint8_t)s_bench_log[k & 15u].tdtr;
+        f->rsv = 0u;
+        co_put_le32(&f->data[0], s_bench_log[k & 15u].tdlr);
+        co_put_le32(&f->data[4], s_bench_log[k & 15u].tdhr);
     }
-    s_bench_seen = t;
+    s_bench_n = 0;
     return n;
 }
 #endif
@@ -435,7 +457,7 @@ void stm32_can_emergency(const co_frame_t *f, unsigned n)
     uint32_t tsr = REG_RD(CAN_TSR(CANB));
     for (uint32_t k = 0; k < n && k < CAN_MAILBOXES; k++) {
         if ((tsr & CAN_TSR_TME(k)) != 0u) {
-            mailbox_write(k, &f[k]); /* (id masked, DLC clamped there) */
+            mailbox_write(k, f[k].id, f[k].dlc, co_get_le32(&f[k].data[0]), co_get_le32(&f[k].data[4]));
         }
     }
 }

@@ -6,9 +6,10 @@
  * encoder count, online = bus usable + node operational with a fresh
  * heartbeat, fault = CiA 402 fault or an active EMCY.
  *
- * No copies between the master and the driver: the master reads received
- * frames where they lie in the driver's RX ring and builds its frames in
- * the driver's TX ring (its transmit port; CO_TXQ_LEN is 0 here). */
+ * No frame copies between the master and the driver: the master reads
+ * received frames where they lie in the driver's RX ring and hands its
+ * frames to the driver by value (its transmit port; CO_TXQ_LEN is 0
+ * here), which writes them into an empty mailbox. */
 #include "stm32f4/motor_can.h"
 
 #include "stm32f4/board.h"
@@ -37,14 +38,17 @@ uint32_t stm32_can_master_dropped(void)
     return s_dropped;
 }
 
-/* The master's transmit port is the driver's TX ring; after each master
- * call that queued frames they go to the mailboxes. A controller that is
- * down or bus-off drops them (counted here); a full ring drops a frame
- * before (the master counts it in tx_overflow). */
-static void port_flush(void *ctx)
+/* The master's transmit port: the driver (a mailbox, or its ring). A
+ * controller that is down or bus-off drops the frame (counted here); a
+ * full ring refuses it (the master counts it in tx_overflow). */
+static bool port_send(void *ctx, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
 {
     (void)ctx;
-    s_dropped += stm32_can_tx_flush();
+    stm32_can_tx_t r = stm32_can_send(id, dlc, lo, hi);
+    if (r == STM32_CAN_TX_DOWN) {
+        s_dropped++;
+    }
+    return r != STM32_CAN_TX_FULL;
 }
 
 void stm32_motor_init(void)
@@ -57,10 +61,7 @@ void stm32_motor_init(void)
     c.node[0].axes = 1;
     c.node[1].axes = 1;
     co_master_init(&s_co, &c);
-    co_tx_port_t port;
-    stm32_can_tx_ring(&port.ring);
-    port.flush = port_flush;
-    port.ctx = NULL;
+    const co_tx_port_t port = {port_send, NULL};
     co_master_set_tx_port(&s_co, &port);
     s_speed_factor = co_speed_factor(BOARD_CAN_COUNTS_PER_REV, BOARD_CAN_CIRCUMFERENCE_UM);
     s_speed_mm_s_q16[0] = 0;

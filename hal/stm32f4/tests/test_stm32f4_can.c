@@ -187,9 +187,7 @@ static void test_can_tx_backpressure(void **state)
     uint8_t d20[1] = {19};
     f = frame(0x113, 1, d20);
     assert_int_equal(stm32_can_tx(&f), STM32_CAN_TX_FULL);
-    co_ring_t ring;
-    stm32_can_tx_ring(&ring);
-    assert_null(co_ring_slot(&ring));
+    assert_int_equal(stm32_can_send(0x114, 0, 0, 0), STM32_CAN_TX_FULL);
     assert_int_equal(g_fake.can_tx_len, 3u);
     assert_int_equal(stm32_can_tx_pending(), 16u);
     /* the bus takes them: each TX interrupt counts the completed mailboxes
@@ -214,70 +212,51 @@ static void test_can_tx_backpressure(void **state)
     assert_int_equal(g_fake.can_tx[19].tir, (0x113u << 21) | 1u);
 }
 
-/* Frames built in place in the TX ring (the CANopen master's path): a
- * slot is the producer's until it is pushed, the flush moves the queued
- * frames to the mailboxes, the registers get the id masked and the DLC
- * clamped whatever was written. */
-static void test_can_tx_ring_in_place(void **state)
+/* Frames by value (the CANopen master's path): straight into an empty
+ * mailbox while nothing waits, else behind the waiting ones; id masked,
+ * DLC clamped whatever the caller passed. */
+static void test_can_send_by_value(void **state)
 {
     (void)state;
     assert_true(stm32_can_init());
-    co_ring_t r;
-    stm32_can_tx_ring(&r);
-    assert_int_equal(r.size, 16u);
-    co_frame_t *a = co_ring_slot(&r);
-    assert_non_null(a);
-    assert_ptr_equal(co_ring_slot(&r), a); /* nothing queued before the push */
-    /* RPDO1 of node 2: controlword 0x0006, target velocity -2 = 0xFFFFFFFE */
-    a->id = 0x202;
-    a->dlc = 6;
-    a->rsv = 0;
-    const uint8_t rpdo[8] = {0x06, 0x00, 0xFE, 0xFF, 0xFF, 0xFF, 0x00, 0x00};
-    memcpy(a->data, rpdo, 8);
-    co_ring_push(&r);
-    assert_int_equal(stm32_can_tx_pending(), 1u);
-    assert_int_equal(g_fake.can_tx_len, 0u); /* queued, not yet in a mailbox */
-    /* the next slot is another one; garbage id / DLC leave as 11 bits / 8 */
-    co_frame_t *b = co_ring_slot(&r);
-    assert_non_null(b);
-    assert_ptr_not_equal(b, a);
-    b->id = 0xF801; /* 0x001 in 11 bits */
-    b->dlc = 15;
-    memset(b->data, 0xA5, 8);
-    co_ring_push(&r);
-    assert_int_equal(stm32_can_tx_flush(), 0u);
-    assert_int_equal(stm32_can_tx_pending(), 0u);
-    assert_int_equal(g_fake.can_tx_len, 2u);
+    g_fake.can_tx_hold = true; /* no ACK: mailboxes stay pending */
+    /* RPDO1 of node 2: controlword 0x0006, target velocity -2 = 0xFFFFFFFE:
+     * bytes 06 00 FE FF FF FF */
+    assert_int_equal(stm32_can_send(0x202, 6, 0xFFFE0006u, 0x0000FFFFu), STM32_CAN_TX_OK);
+    assert_int_equal(g_fake.can_tx_len, 1u);
+    assert_int_equal(stm32_can_tx_pending(), 0u); /* not through the ring */
     assert_int_equal(g_fake.can_tx[0].tir, (0x202u << 21) | 1u);
     assert_int_equal(g_fake.can_tx[0].tdtr, 6u);
     assert_int_equal(g_fake.can_tx[0].tdlr, 0xFFFE0006u);
     assert_int_equal(g_fake.can_tx[0].tdhr, 0x0000FFFFu);
+    /* garbage id / DLC leave as 11 bits / 8 */
+    assert_int_equal(stm32_can_send(0xF801, 15, 0x01020304u, 0xA5A5A5A5u), STM32_CAN_TX_OK);
     assert_int_equal(g_fake.can_tx[1].tir, (0x001u << 21) | 1u);
     assert_int_equal(g_fake.can_tx[1].tdtr, 8u);
     assert_int_equal(g_fake.can_tx[1].tdhr, 0xA5A5A5A5u);
-    /* bus-off: the flush drops what was queued and counts it */
-    g_fake.can_bus_off = true;
-    for (unsigned i = 0; i < 2u; i++) {
-        co_frame_t *c = co_ring_slot(&r);
-        assert_non_null(c);
-        *c = frame(0x080, 0, NULL);
-        co_ring_push(&r);
-    }
-    assert_int_equal(stm32_can_tx_flush(), 2u);
+    /* third mailbox, then the ring */
+    assert_int_equal(stm32_can_send(0x080, 0, 0, 0), STM32_CAN_TX_OK);
+    assert_int_equal(stm32_can_send(0x77F, 1, 0x05u, 0), STM32_CAN_TX_OK);
+    assert_int_equal(g_fake.can_tx_len, 3u);
+    assert_int_equal(stm32_can_tx_pending(), 1u);
+    /* the mailboxes complete, the TX interrupt has not run yet: a new frame
+     * must not overtake the one waiting in the ring */
+    fake_can_tx_release();
+    assert_int_equal(stm32_can_send(0x181, 0, 0, 0), STM32_CAN_TX_OK);
     assert_int_equal(stm32_can_tx_pending(), 0u);
-    assert_int_equal(g_fake.can_tx_len, 2u);
+    assert_int_equal(g_fake.can_tx_len, 5u);
+    assert_int_equal(g_fake.can_tx[3].tir, (0x77Fu << 21) | 1u);
+    assert_int_equal(g_fake.can_tx[3].tdtr, 1u);
+    assert_int_equal(g_fake.can_tx[3].tdlr, 0x05u);
+    assert_int_equal(g_fake.can_tx[4].tir, (0x181u << 21) | 1u);
+    /* bus-off: dropped and counted, nothing written */
+    g_fake.can_bus_off = true;
+    assert_int_equal(stm32_can_send(0x080, 0, 0, 0), STM32_CAN_TX_DOWN);
+    assert_int_equal(g_fake.can_tx_len, 5u);
+    assert_int_equal(stm32_can_tx_pending(), 0u);
     stm32_can_stats_t st;
     stm32_can_stats(&st);
-    assert_int_equal(st.tx_dropped, 2u);
-    /* back: the ring works on */
-    g_fake.can_bus_off = false;
-    co_frame_t *d = co_ring_slot(&r);
-    assert_non_null(d);
-    *d = frame(0x080, 0, NULL);
-    co_ring_push(&r);
-    assert_int_equal(stm32_can_tx_flush(), 0u);
-    assert_int_equal(g_fake.can_tx_len, 3u);
-    assert_int_equal(g_fake.can_tx[2].tir, (0x080u << 21) | 1u);
+    assert_int_equal(st.tx_dropped, 1u);
 }
 
 /* ---- receive ---- */
@@ -858,7 +837,7 @@ int main(void)
         cmocka_unit_test_setup(test_can_init_bus_dominant_syncing, setup),
         cmocka_unit_test_setup(test_can_tx_mailbox_contents, setup),
         cmocka_unit_test_setup(test_can_tx_backpressure, setup),
-        cmocka_unit_test_setup(test_can_tx_ring_in_place, setup),
+        cmocka_unit_test_setup(test_can_send_by_value, setup),
         cmocka_unit_test_setup(test_can_rx_decode, setup),
         cmocka_unit_test_setup(test_can_rx_in_place, setup),
         cmocka_unit_test_setup(test_can_rx_overruns, setup),

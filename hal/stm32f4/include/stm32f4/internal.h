@@ -136,9 +136,8 @@ uint32_t stm32_speed_to_duty(int32_t mm_s_q16);
 /* ---- can.c: bxCAN1 frame driver (standard 11-bit data frames) ----
  * The rings hold co_frame_t (hal/canopen/co_frame.h), the CANopen
  * master's frame type: it reads received frames where they lie
- * (stm32_can_rx_at) and builds its frames in the TX ring
- * (stm32_can_tx_ring); a frame is copied once, between a ring and the
- * controller's registers. */
+ * (stm32_can_rx_run) and hands its frames over by value
+ * (stm32_can_send), mostly straight into a mailbox. */
 
 typedef enum {
     STM32_CAN_DOWN = 0, /* not configured: init failed (stats.init_fail) */
@@ -187,20 +186,15 @@ stm32_can_state_t stm32_can_state(void);
 bool stm32_can_usable(void);
 /* Loop: error counters and bus-off entries from ESR. */
 void stm32_can_service(void);
-/* Loop: the TX ring as a producer sees it (co_frame.h), to build frames
- * in place (the CANopen master): co_ring_slot, fill id, dlc and the 8 data
- * bytes (the bytes past the DLC are not sent), co_ring_push, and then
- * stm32_can_tx_flush(). The id goes out masked to 11 bits, the DLC clamped
- * to 8. One producer only, the loop. */
-void stm32_can_tx_ring(co_ring_t *out);
-/* Loop: moves queued frames into the empty mailboxes at once (the TX
- * interrupt moves the rest; ring order = bus order). While the controller
- * is down or bus-off the queued frames are dropped instead and counted
- * (tx_dropped): returns how many. */
-uint32_t stm32_can_tx_flush(void);
-/* Loop: queues a copy of f (the bytes past the DLC zero) and flushes;
- * DOWN (dropped, counted) while down or bus-off, FULL when the ring is
- * full. Never waits. */
+/* Loop: queues one frame given by value: id (masked to 11 bits), dlc
+ * (clamped to 8), data bytes 0..3 = lo and 4..7 = hi little-endian (the
+ * controller sends the DLC's bytes). Straight into an empty mailbox when
+ * no frame waits in the TX ring, else into the ring and on to the
+ * mailboxes (interrupts masked for that). FULL: ring full, keep the frame
+ * and offer it again later; DOWN: controller down or bus-off, dropped and
+ * counted (tx_dropped). Never waits. */
+stm32_can_tx_t stm32_can_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi);
+/* Loop: stm32_can_send of a frame (the bytes past the DLC sent as zero). */
 stm32_can_tx_t stm32_can_tx(const co_frame_t *f);
 /* Loop: received frames read in place in the RX ring: pending() of them,
  * the k-th oldest at stm32_can_rx_at(k) for k < pending (id 11 bits, dlc
