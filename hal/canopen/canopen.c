@@ -148,28 +148,12 @@ void co_master_cfg_default(co_master_cfg_t *cfg)
     cfg->sync = true;
 }
 
-/* ---- transmit: every frame goes to the port by value ---- */
-
-/* One frame: data bytes 0..3 = lo, 4..7 = hi, little-endian (the bytes
- * past dlc are 0 in lo / hi). Dropped and counted when the port is full
- * (or there is none). */
-static void send(co_master_t *m, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
-{
-    if (m->port.send == NULL || !m->port.send(m->port.ctx, id, dlc, lo, hi)) {
-        m->tx_overflow++;
-    }
-}
-
-void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port)
-{
-    m->port = *port;
-}
+/* ---- transmit: every frame is handed on by value ---- */
 
 #if CO_TXQ_LEN > 0
-/* The master's own queue as its port. */
-static bool txq_send(void *ctx, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
+/* The master's own queue (co_master_pop_tx drains it). */
+static bool txq_send(co_master_t *m, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
 {
-    co_master_t *m = ctx;
     if ((uint32_t)(m->tx_head - m->tx_tail) >= CO_TXQ_LEN) {
         return false;
     }
@@ -182,7 +166,24 @@ static bool txq_send(void *ctx, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t
     m->tx_head++;
     return true;
 }
+#endif
 
+/* One frame: data bytes 0..3 = lo, 4..7 = hi, little-endian (the bytes
+ * past dlc are 0 in lo / hi). Dropped and counted when the queue (the
+ * transport) is full. */
+static void send(co_master_t *m, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
+{
+#if CO_TXQ_LEN > 0
+    bool taken = txq_send(m, id, dlc, lo, hi);
+#else
+    bool taken = co_port_send(id, dlc, lo, hi);
+#endif
+    if (!taken) {
+        m->tx_overflow++;
+    }
+}
+
+#if CO_TXQ_LEN > 0
 bool co_master_pop_tx(co_master_t *m, co_frame_t *out)
 {
     if (m->tx_head == m->tx_tail) {
@@ -402,10 +403,6 @@ void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
 {
     memset(m, 0, sizeof(*m));
     m->cfg = *cfg;
-#if CO_TXQ_LEN > 0
-    m->port.send = txq_send;
-    m->port.ctx = m;
-#endif
     co_master_cfg_t *c = &m->cfg;
     if (c->nodes < 1u) {
         c->nodes = 1;
@@ -559,7 +556,8 @@ static void rx_hb(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t now
 /* TPDO(1+2a): statusword + position actual of axis a. */
 static void rx_status(co_master_t *m, unsigned ni, unsigned a, const co_frame_t *f)
 {
-    if (a >= CO_MAX_AXES || a >= m->cfg.node[ni].axes || f->dlc < 6u) {
+    /* (axes >= 1 after co_master_init: no test for axis 0) */
+    if (a >= CO_MAX_AXES || (a > 0u && a >= m->cfg.node[ni].axes) || f->dlc < 6u) {
         m->rx_ignored++;
         return;
     }
@@ -574,7 +572,7 @@ static void rx_status(co_master_t *m, unsigned ni, unsigned a, const co_frame_t 
 /* TPDO(2+2a): velocity actual of axis a. */
 static void rx_velocity(co_master_t *m, unsigned ni, unsigned a, const co_frame_t *f)
 {
-    if (a >= CO_MAX_AXES || a >= m->cfg.node[ni].axes || f->dlc < 4u) {
+    if (a >= CO_MAX_AXES || (a > 0u && a >= m->cfg.node[ni].axes) || f->dlc < 4u) {
         m->rx_ignored++;
         return;
     }
@@ -602,7 +600,7 @@ static void rx_frame(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
 {
     uint32_t id = f->id;
     unsigned i = node_index(m, id & 0x7Fu);
-    if (i >= CO_MAX_NODES || !m->started || f->dlc > 8u) {
+    if (i >= CO_MAX_NODES || f->dlc > 8u) {
         m->rx_ignored++;
         return;
     }
@@ -639,7 +637,22 @@ static void rx_frame(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
 
 void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
 {
+    if (!m->started) {
+        m->rx_ignored++;
+        return;
+    }
     rx_frame(m, f, now_ms);
+}
+
+void co_master_rx_run(co_master_t *m, const co_frame_t *f, unsigned n, uint32_t now_ms)
+{
+    if (!m->started) {
+        m->rx_ignored += n;
+        return;
+    }
+    for (unsigned k = 0; k < n; k++) {
+        rx_frame(m, &f[k], now_ms);
+    }
 }
 
 /* ---- periodic ---- */
@@ -702,6 +715,13 @@ void co_master_enable(co_master_t *m, bool on)
     m->want_enable = on;
 }
 
+/* Axis a exists on a node of `axes` axes (1..CO_MAX_AXES after
+ * co_master_init: axis 0 always; no loop with one axis per node). */
+static inline __attribute__((always_inline)) bool has_axis(unsigned a, unsigned axes)
+{
+    return a < CO_MAX_AXES && (a == 0u || a < axes);
+}
+
 void co_master_tick(co_master_t *m, uint32_t now_ms)
 {
     bool any = false;
@@ -714,7 +734,7 @@ void co_master_tick(co_master_t *m, uint32_t now_ms)
         any = true;
         unsigned axes = m->cfg.node[i].axes;
         bool in_fault = false;
-        for (unsigned a = 0; a < axes; a++) {
+        for (unsigned a = 0; has_axis(a, axes); a++) {
             in_fault |= n->axis[a].state == (uint8_t)CO402_FAULT;
         }
         /* Fault reset: a rising edge of bit 7, held one tick, at most once per
@@ -726,7 +746,7 @@ void co_master_tick(co_master_t *m, uint32_t now_ms)
             n->fault_edge = true;
             n->last_fault_reset_ms = now_ms;
         }
-        for (unsigned a = 0; a < axes; a++) {
+        for (unsigned a = 0; has_axis(a, axes); a++) {
             co_axis_t *ax = &n->axis[a];
             co402_state_t s = (co402_state_t)ax->state;
             uint16_t cw = co402_next_controlword(s, enable, n->fault_edge);

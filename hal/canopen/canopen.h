@@ -4,13 +4,13 @@
  * velocity mode). Pure logic: no sockets, no clock, no heap, no float. The
  * caller feeds received frames with co_master_rx(), calls co_master_step()
  * often (every loop pass) and co_master_tick() once per control tick. The
- * frames to send go to a transmit port (co_tx_port_t) by value, as the
- * identifier, the DLC and the two data words: either the master's own
- * queue, drained with co_master_pop_tx() (CO_TXQ_LEN > 0, the default; the
- * Linux SocketCAN transport), or a transport's function set with
- * co_master_set_tx_port() (the MCU bxCAN driver: straight into an empty
- * mailbox, no frame copied in memory). Time is a u32 millisecond count
- * passed in, compared wrap-safe.
+ * frames to send are handed on by value (identifier, DLC, two data
+ * words): into the master's own queue, drained with co_master_pop_tx()
+ * (CO_TXQ_LEN > 0, the default; the Linux SocketCAN transport), or with
+ * CO_TXQ_LEN 0 to co_port_send(), a function the transport links in (the
+ * MCU bxCAN driver: straight into an empty mailbox, no frame copied in
+ * memory). Time is a u32 millisecond count passed in, compared
+ * wrap-safe.
  *
  * Object choices (docs/linux-base.md):
  *   axis a of a node uses the CiA 402 objects at 0x6xxx + a * axis_offset
@@ -44,7 +44,7 @@
 #define CO_MAX_AXES 2u /* per node */
 #endif
 #ifndef CO_TXQ_LEN
-#define CO_TXQ_LEN 32u /* frames queued between two drains; 0: no queue, a port must be set */
+#define CO_TXQ_LEN 32u /* frames queued between two drains; 0: co_port_send() instead */
 #endif
 /* SDO transfers of one node's start-up configuration: 2 heartbeat objects,
  * then per axis 3 PDOs (7 + 7 + 6 writes), the mode of operation, the read
@@ -63,17 +63,18 @@
 #error "CO_TXQ_LEN must be 0 or a power of two >= 4 (the indices wrap at 2^32)"
 #endif
 
-/* Where the master's frames go: send(ctx, id, dlc, lo, hi) takes one
- * frame, id 11 bits, dlc 0..8, data bytes 0..3 = lo and 4..7 = hi
- * little-endian (the bytes past the DLC are 0), and queues it behind the
- * ones before (bus order = call order). false: the transport is full now,
- * the frame is dropped and counted in tx_overflow; a transport that is
- * down drops it on its own (and counts it) and returns true. Called from
- * the master's functions only, never re-entered. */
-typedef struct {
-    bool (*send)(void *ctx, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi);
-    void *ctx;
-} co_tx_port_t;
+#if CO_TXQ_LEN == 0
+/* With CO_TXQ_LEN 0 the master has no queue: each frame goes to this
+ * function, which the transport defines (a strong symbol: a build without
+ * one fails to link). It takes one frame, id 11 bits, dlc 0..8, data bytes
+ * 0..3 = lo and 4..7 = hi little-endian (the bytes past the DLC are 0),
+ * and queues it behind the ones before (bus order = call order). false:
+ * the transport is full now, the frame is dropped and counted in
+ * tx_overflow; a transport that is down drops it on its own (and counts
+ * it) and returns true. Called from the master's functions only (the
+ * caller's context), never re-entered. */
+bool co_port_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi);
+#endif
 
 /* NMT command specifiers (CiA 301 7.2.8.3.1). */
 #define CO_NMT_START 0x01u
@@ -198,24 +199,17 @@ typedef struct {
     bool started;
     bool want_enable;
     uint32_t last_master_hb_ms;
-    co_tx_port_t port;        /* (the queue's points into the struct: never copy an initialised master) */
 #if CO_TXQ_LEN > 0
     co_frame_t txq[CO_TXQ_LEN];
     uint32_t tx_head, tx_tail;
 #endif
-    uint32_t tx_overflow;     /* frames dropped: the queue / the port's transport was full */
+    uint32_t tx_overflow;     /* frames dropped: the queue (co_port_send's transport) was full */
     uint32_t rx_ignored;      /* frames not addressed to us / malformed */
 } co_master_t;
 
 /* Copies cfg; SB_ASSERT-free: invalid values are clamped (nodes 1..2,
- * axes 1..2, MS-8 consumer times capped at 200 ms). The transmit port is
- * the master's queue (co_master_pop_tx), or with CO_TXQ_LEN 0 none: every
- * frame counts as tx_overflow until co_master_set_tx_port(). */
+ * axes 1..2, MS-8 consumer times capped at 200 ms). */
 void co_master_init(co_master_t *m, const co_master_cfg_t *cfg);
-
-/* Sends every later frame through port (copied), e.g. a driver's
- * transmit function. Call after co_master_init, before co_master_start. */
-void co_master_set_tx_port(co_master_t *m, const co_tx_port_t *port);
 
 /* Starts (or restarts) the start-up of every node at now_ms. */
 void co_master_start(co_master_t *m, uint32_t now_ms);
@@ -225,6 +219,8 @@ void co_master_start(co_master_t *m, uint32_t now_ms);
  * Heartbeats and TPDOs take a short path (one dispatch on the COB-ID);
  * the CiA 402 state of a TPDO's statusword is decoded here, once. */
 void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms);
+/* co_master_rx of f[0..n-1] in order (a run of a driver's RX ring). */
+void co_master_rx_run(co_master_t *m, const co_frame_t *f, unsigned n, uint32_t now_ms);
 
 /* Timeouts, retries, heartbeats, configuration progress. Call often. */
 void co_master_step(co_master_t *m, uint32_t now_ms);
@@ -257,7 +253,7 @@ co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned
 unsigned co_master_axis_status(const co_master_t *m, unsigned node, unsigned axis);
 
 #if CO_TXQ_LEN > 0
-/* The master's own queue (the port after co_master_init). Pops the next
+/* The master's own queue. Pops the next
  * frame to send; false when none. A frame the transport cannot take right
  * now should be given back with co_master_unpop_tx(). */
 bool co_master_pop_tx(co_master_t *m, co_frame_t *out);

@@ -41,14 +41,13 @@ static can_t s_can;
 
 #ifdef SB_QEMU
 /* slambase-bench-can (QEMU has no bxCAN): the controller counts as
- * started, the mailboxes as empty; "the mailbox" is a log in RAM that
- * takes the same four words the registers would, for the bench's drive
- * responder (stm32_can_bench_take). */
+ * started and the three mailboxes are words in RAM (TIR, TDTR, TDLR,
+ * TDHR) with their own empty bits; they stay busy until the bench's drive
+ * responder transmits them (stm32_can_bench_take, between the counted
+ * passes), as the bus would some 100 us after the tick's code. */
 static bool s_bench;
-static struct {
-    uint32_t tir, tdtr, tdlr, tdhr;
-} s_bench_log[16];
-static uint32_t s_bench_n;
+static uint32_t s_bench_mb[3][4];
+static uint32_t s_bench_tme = 7u; /* empty mailboxes */
 #endif
 
 uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate)
@@ -91,11 +90,12 @@ static void mailbox_write(uint32_t n, uint32_t id, uint32_t dlc, uint32_t lo, ui
     uint32_t tdtr = dlc > 8u ? 8u : dlc;
 #ifdef SB_QEMU
     if (s_bench) {
-        s_bench_log[s_bench_n & 15u].tir = tir;
-        s_bench_log[s_bench_n & 15u].tdtr = tdtr;
-        s_bench_log[s_bench_n & 15u].tdlr = lo;
-        s_bench_log[s_bench_n & 15u].tdhr = hi;
-        s_bench_n++;
+        uint32_t *mb = s_bench_mb[n];
+        mb[1] = tdtr;
+        mb[2] = lo;
+        mb[3] = hi;
+        mb[0] = tir;
+        s_bench_tme &= ~(1u << n);
         return;
     }
 #endif
@@ -110,7 +110,7 @@ static uint32_t mailboxes_empty(void)
 {
 #ifdef SB_QEMU
     if (s_bench) {
-        return 7u;
+        return s_bench_tme;
     }
 #endif
     return (REG_RD(CAN_TSR(CANB)) & CAN_TSR_TME_ALL) >> 26;
@@ -384,18 +384,33 @@ bool stm32_can_bench_rx(const co_frame_t *f)
 
 size_t stm32_can_bench_take(co_frame_t *out, size_t cap)
 {
-    /* the last 16 when more were sent since the last take */
-    uint32_t from = s_bench_n > 16u ? s_bench_n - 16u : 0u;
+    /* The busy mailboxes go out and empty; then, as the TX interrupt
+     * would, the ring refills them; until nothing waits. Request order is
+     * mailbox order here: they all empty together, and are filled lowest
+     * first. */
     size_t n = 0;
-    for (uint32_t k = from; k < s_bench_n && n < cap; k++) {
-        co_frame_t *f = &out[n++];
-        f->id = (uint16_t)(s_bench_log[k & 15u].tir >> CAN_XIR_STID_SHIFT);
-        f->dlc = (uint8_t)s_bench_log[k & 15u].tdtr;
-        f->rsv = 0u;
-        co_put_le32(&f->data[0], s_bench_log[k & 15u].tdlr);
-        co_put_le32(&f->data[4], s_bench_log[k & 15u].tdhr);
+    for (unsigned round = 0; round < 16u; round++) {
+        for (uint32_t pick = 0; pick < 3u; pick++) {
+            if ((s_bench_tme & (1u << pick)) != 0u) {
+                continue;
+            }
+            if (n < cap) {
+                co_frame_t *f = &out[n++];
+                f->id = (uint16_t)(s_bench_mb[pick][0] >> CAN_XIR_STID_SHIFT);
+                f->dlc = (uint8_t)s_bench_mb[pick][1];
+                f->rsv = 0u;
+                co_put_le32(&f->data[0], s_bench_mb[pick][2]);
+                co_put_le32(&f->data[4], s_bench_mb[pick][3]);
+            }
+            s_bench_tme |= 1u << pick;
+        }
+        if (s_can.tx_head == s_can.tx_tail) {
+            break;
+        }
+        uint32_t pm = cpu_irq_save();
+        tx_fill();
+        cpu_irq_restore(pm);
     }
-    s_bench_n = 0;
     return n;
 }
 #endif

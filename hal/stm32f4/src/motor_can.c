@@ -8,8 +8,8 @@
  *
  * No frame copies between the master and the driver: the master reads
  * received frames where they lie in the driver's RX ring and hands its
- * frames to the driver by value (its transmit port; CO_TXQ_LEN is 0
- * here), which writes them into an empty mailbox. */
+ * frames to the driver by value (co_port_send; CO_TXQ_LEN is 0 here),
+ * which writes them into an empty mailbox. */
 #include "stm32f4/motor_can.h"
 
 #include "stm32f4/board.h"
@@ -38,12 +38,12 @@ uint32_t stm32_can_master_dropped(void)
     return s_dropped;
 }
 
-/* The master's transmit port: the driver (a mailbox, or its ring). A
- * controller that is down or bus-off drops the frame (counted here); a
- * full ring refuses it (the master counts it in tx_overflow). */
-static bool port_send(void *ctx, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
+/* The master's transmit function (canopen.h, CO_TXQ_LEN 0): the driver
+ * (a mailbox, or its ring). A controller that is down or bus-off drops
+ * the frame (counted here); a full ring refuses it (the master counts it
+ * in tx_overflow). */
+bool co_port_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
 {
-    (void)ctx;
     stm32_can_tx_t r = stm32_can_send(id, dlc, lo, hi);
     if (r == STM32_CAN_TX_DOWN) {
         s_dropped++;
@@ -61,8 +61,6 @@ void stm32_motor_init(void)
     c.node[0].axes = 1;
     c.node[1].axes = 1;
     co_master_init(&s_co, &c);
-    const co_tx_port_t port = {port_send, NULL};
-    co_master_set_tx_port(&s_co, &port);
     s_speed_factor = co_speed_factor(BOARD_CAN_COUNTS_PER_REV, BOARD_CAN_CIRCUMFERENCE_UM);
     s_speed_mm_s_q16[0] = 0;
     s_speed_mm_s_q16[1] = 0;
@@ -87,9 +85,7 @@ void hal_drive_enable(bool enable)
     for (unsigned run = 0; run < 2u; run++) {
         const co_frame_t *f;
         uint32_t n = stm32_can_rx_run(&f);
-        for (uint32_t k = 0; k < n; k++) {
-            co_master_rx(&s_co, &f[k], now); /* answers go into the TX ring */
-        }
+        co_master_rx_run(&s_co, f, n, now); /* answers go out as they are made */
         stm32_can_rx_free(n);
     }
     for (unsigned w = 0; w < 2u; w++) {

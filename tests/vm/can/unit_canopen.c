@@ -465,6 +465,83 @@ static void test_malformed(void)
     CHECK(m.tx_overflow >= 5u);
 }
 
+/* The per-tick paths: a run of received frames (heartbeat, TPDO1, TPDO2)
+ * into the process data, the statusword's CiA 402 state decoded once, the
+ * combined status query, and the RPDO + SYNC frames by hand (CiA 301 /
+ * 402, the PDO mapping in canopen.h). */
+static void test_tick_paths(void)
+{
+    static co_master_t m;
+    co_master_cfg_t c = one_node();
+    co_master_init(&m, &c);
+    const co_frame_t run[3] = {
+        mk(0x705, 1, (const uint8_t[]){0x05}),                               /* operational */
+        mk(0x185, 6, (const uint8_t[]){0x37, 0x02, 0x10, 0x27, 0x00, 0x00}), /* op. enabled, 10000 */
+        mk(0x285, 4, (const uint8_t[]){0x18, 0xFC, 0xFF, 0xFF}),             /* -1000 counts/s */
+    };
+    co_master_rx_run(&m, run, 3, 1); /* not started: all three ignored */
+    CHECK(m.rx_ignored == 3u);
+    CHECK(!m.node[0].axis[0].have_status);
+    co_master_start(&m, 1000);
+    drain(&m);
+    CHECK(co_master_axis_status(&m, 0, 0) == 0u);
+    CHECK(co_master_axis_state(&m, 0, 0) == CO402_UNKNOWN);
+    m.node[0].state = CO_NODE_OPERATIONAL; /* (as after the configuration) */
+    co_master_rx_run(&m, run, 3, 1005);
+    CHECK(m.rx_ignored == 3u);
+    CHECK(m.node[0].last_hb_ms == 1005u && m.node[0].nmt_state == 0x05u);
+    CHECK(m.node[0].axis[0].statusword == 0x0237u);
+    CHECK(m.node[0].axis[0].position == 10000);
+    CHECK(m.node[0].axis[0].velocity == -1000);
+    CHECK(co_master_axis_state(&m, 0, 0) == CO402_OPERATION_ENABLED);
+    CHECK(co_master_axis_status(&m, 0, 0) == (CO_AXIS_ONLINE | CO_AXIS_ENABLED));
+    CHECK(co_master_axis_status(&m, 1, 0) == 0u); /* no such node */
+    CHECK(co_master_axis_status(&m, 0, CO_MAX_AXES) == 0u);
+    /* tick: RPDO1 = controlword 0x000F, target -2 = FE FF FF FF; then SYNC */
+    co_master_set_target(&m, 0, 0, -2);
+    co_master_enable(&m, true);
+    co_master_tick(&m, 1010);
+    co_frame_t f;
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x205, 6, (const uint8_t[]){0x0F, 0x00, 0xFE, 0xFF, 0xFF, 0xFF}));
+    CHECK(f.rsv == 0u && f.data[6] == 0u && f.data[7] == 0u);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(f.id == 0x080u && f.dlc == 0u && f.rsv == 0u);
+    CHECK(memcmp(f.data, (const uint8_t[8]){0}, 8) == 0);
+    CHECK(!co_master_pop_tx(&m, &f));
+    /* a fault in the statusword (0x0218): the state is FAULT at once, the
+     * next tick sends the reset edge 0x0080 and velocity 0, the one after 0 */
+    const co_frame_t flt = mk(0x185, 6, (const uint8_t[]){0x18, 0x02, 0x10, 0x27, 0x00, 0x00});
+    co_master_rx_run(&m, &flt, 1, 1015);
+    CHECK(co_master_axis_state(&m, 0, 0) == CO402_FAULT);
+    CHECK(co_master_axis_status(&m, 0, 0) == (CO_AXIS_ONLINE | CO_AXIS_FAULT));
+    co_master_tick(&m, 1020);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x205, 6, (const uint8_t[]){0x80, 0x00, 0x00, 0x00, 0x00, 0x00}));
+    drain(&m);
+    co_master_tick(&m, 1030);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x205, 6, (const uint8_t[]){0x00, 0x00, 0x00, 0x00, 0x00, 0x00}));
+    drain(&m);
+    /* an active EMCY alone is a fault too */
+    co_master_rx_run(&m, run, 2, 1035);
+    CHECK(co_master_axis_status(&m, 0, 0) == (CO_AXIS_ONLINE | CO_AXIS_ENABLED));
+    const co_frame_t emcy = mk(0x085, 8, (const uint8_t[8]){0x10, 0x23, 0x03, 0, 0, 0, 0, 0});
+    co_master_rx(&m, &emcy, 1036);
+    CHECK(co_master_axis_status(&m, 0, 0) == (CO_AXIS_ONLINE | CO_AXIS_FAULT | CO_AXIS_ENABLED));
+    /* heartbeat lost: offline, the statusword forgotten */
+    co_master_step(&m, 1035 + 201);
+    CHECK(m.node[0].state == CO_NODE_OFFLINE);
+    CHECK(co_master_axis_state(&m, 0, 0) == CO402_UNKNOWN);
+    CHECK(co_master_axis_status(&m, 0, 0) == CO_AXIS_FAULT); /* the EMCY stays until reset */
+    /* frames of other nodes, node id 0 and ids above 11 bits are ignored */
+    uint32_t ign = m.rx_ignored;
+    const co_frame_t other[3] = {mk(0x706, 1, (const uint8_t[]){0x05}), mk(0x700, 1, (const uint8_t[]){0x05}),
+                                 mk(0x0F85, 6, (const uint8_t[]){0x37, 0x02, 0, 0, 0, 0})};
+    co_master_rx_run(&m, other, 3, 1300);
+    CHECK(m.rx_ignored == ign + 3u);
+}
+
 /* The configuration walk generated on demand (no stored step table):
  * counts and entries by hand from the object choices in canopen.h. */
 static void test_cfg_steps(void)
@@ -510,6 +587,7 @@ int main(void)
     test_conversion();
     test_startup_frames();
     test_malformed();
+    test_tick_paths();
     test_loop_dual_axis();
     test_loop_two_nodes_faults();
     if (g_fail != 0) {
