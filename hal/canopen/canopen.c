@@ -44,33 +44,28 @@ static uint32_t rd_u32(const uint8_t *p)
     return co_get_le32(p);
 }
 
+/* CiA 402 statusword -> state (CiA 402-2 table 30): the state is given by
+ * bits 0..3, 5 and 6 (bit 5 only where the table masks 0x6F); the table
+ * is indexed by those bits, bit 5 -> index bit 4, bit 6 -> index bit 5.
+ * One load per TPDO instead of a chain of up to eight tests. */
+static const uint8_t k_sw_state[64] = {
+    [0x00] = CO402_NOT_READY,          /* xxxx xxxx x0xx 0000 */
+    [0x10] = CO402_NOT_READY,
+    [0x20] = CO402_SWITCH_ON_DISABLED, /* xxxx xxxx x1xx 0000 */
+    [0x30] = CO402_SWITCH_ON_DISABLED,
+    [0x11] = CO402_READY_TO_SWITCH_ON, /* xxxx xxxx x01x 0001 */
+    [0x13] = CO402_SWITCHED_ON,        /* xxxx xxxx x01x 0011 */
+    [0x17] = CO402_OPERATION_ENABLED,  /* xxxx xxxx x01x 0111 */
+    [0x07] = CO402_QUICK_STOP_ACTIVE,  /* xxxx xxxx x00x 0111 */
+    [0x0F] = CO402_FAULT_REACTION,     /* xxxx xxxx x0xx 1111 */
+    [0x1F] = CO402_FAULT_REACTION,
+    [0x08] = CO402_FAULT,              /* xxxx xxxx x0xx 1000 */
+    [0x18] = CO402_FAULT,
+};
+
 co402_state_t co402_decode(uint16_t sw)
 {
-    if ((sw & 0x4Fu) == 0x00u) {
-        return CO402_NOT_READY;
-    }
-    if ((sw & 0x4Fu) == 0x40u) {
-        return CO402_SWITCH_ON_DISABLED;
-    }
-    if ((sw & 0x6Fu) == 0x21u) {
-        return CO402_READY_TO_SWITCH_ON;
-    }
-    if ((sw & 0x6Fu) == 0x23u) {
-        return CO402_SWITCHED_ON;
-    }
-    if ((sw & 0x6Fu) == 0x27u) {
-        return CO402_OPERATION_ENABLED;
-    }
-    if ((sw & 0x6Fu) == 0x07u) {
-        return CO402_QUICK_STOP_ACTIVE;
-    }
-    if ((sw & 0x4Fu) == 0x0Fu) {
-        return CO402_FAULT_REACTION;
-    }
-    if ((sw & 0x4Fu) == 0x08u) {
-        return CO402_FAULT;
-    }
-    return CO402_UNKNOWN;
+    return (co402_state_t)k_sw_state[(sw & 0x0Fu) | ((sw >> 1) & 0x30u)];
 }
 
 const char *co402_name(co402_state_t s)

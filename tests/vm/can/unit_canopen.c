@@ -51,8 +51,36 @@ static co_frame_t mk(uint32_t id, uint8_t dlc, const uint8_t *d)
     return f;
 }
 
+/* CiA 402-2 table 30, as written there: the mask and value per state. */
+static co402_state_t spec_state(uint16_t sw)
+{
+    static const struct {
+        uint16_t mask, value;
+        co402_state_t s;
+    } k_table[8] = {
+        {0x4F, 0x00, CO402_NOT_READY},          {0x4F, 0x40, CO402_SWITCH_ON_DISABLED},
+        {0x6F, 0x21, CO402_READY_TO_SWITCH_ON}, {0x6F, 0x23, CO402_SWITCHED_ON},
+        {0x6F, 0x27, CO402_OPERATION_ENABLED},  {0x6F, 0x07, CO402_QUICK_STOP_ACTIVE},
+        {0x4F, 0x0F, CO402_FAULT_REACTION},     {0x4F, 0x08, CO402_FAULT},
+    };
+    for (unsigned i = 0; i < 8u; i++) {
+        if ((sw & k_table[i].mask) == k_table[i].value) {
+            return k_table[i].s;
+        }
+    }
+    return CO402_UNKNOWN;
+}
+
 static void test_statusword_table(void)
 {
+    /* every statusword against the spec's table (the entries do not overlap) */
+    unsigned bad = 0;
+    for (uint32_t sw = 0; sw <= 0xFFFFu; sw++) {
+        bad += co402_decode((uint16_t)sw) != spec_state((uint16_t)sw) ? 1u : 0u;
+    }
+    CHECK(bad == 0u);
+    CHECK(co402_decode(0x0001) == CO402_UNKNOWN); /* x00x 0001: no state */
+    CHECK(co402_decode(0xFFFF) == CO402_UNKNOWN);
     CHECK(co402_decode(0x0250) == CO402_SWITCH_ON_DISABLED);
     CHECK(co402_decode(0x0231) == CO402_READY_TO_SWITCH_ON);
     CHECK(co402_decode(0x0233) == CO402_SWITCHED_ON);
