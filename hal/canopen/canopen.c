@@ -96,27 +96,30 @@ const char *co_node_state_name(co_node_state_t s)
     return "?";
 }
 
+/* Controlword commands (CiA 402-2 table 28): shutdown 0x06, switch on
+ * 0x07, enable operation 0x0F, disable voltage 0x00, quick stop 0x02;
+ * fault reset is the rising edge of 0x80. Per state: [0] the firmware
+ * wants no torque, [1] it wants the drive enabled. */
+static const uint8_t k_next_cw[2][CO402_FAULT + 1] = {
+    /* without torque: quick stop (bit 2 low, bit 1 high) from a running
+     * drive; the other states are already torque-free: disable voltage */
+    {[CO402_OPERATION_ENABLED] = 0x02u, [CO402_QUICK_STOP_ACTIVE] = 0x02u},
+    /* towards operation enabled; quick stop active: disable voltage, then
+     * again; not ready / fault reaction: wait (0); fault: see below */
+    {[CO402_UNKNOWN] = 0x06u, [CO402_SWITCH_ON_DISABLED] = 0x06u,
+     [CO402_READY_TO_SWITCH_ON] = 0x07u, [CO402_SWITCHED_ON] = 0x0Fu,
+     [CO402_OPERATION_ENABLED] = 0x0Fu},
+};
+
 uint16_t co402_next_controlword(co402_state_t s, bool want_enable, bool fault_edge)
 {
     if (s == CO402_FAULT) {
         return (want_enable && fault_edge) ? 0x0080u : 0x0000u;
     }
-    if (s == CO402_FAULT_REACTION || s == CO402_NOT_READY) {
-        return 0x0000u;
+    if ((unsigned)s > (unsigned)CO402_FAULT) {
+        return want_enable ? 0x0006u : 0x0000u; /* (no such state: as unknown) */
     }
-    if (!want_enable) {
-        /* Quick stop (bit 2 low, bit 1 high) from a running drive; the
-         * other states are already torque-free: disable voltage. */
-        return (s == CO402_OPERATION_ENABLED || s == CO402_QUICK_STOP_ACTIVE) ? 0x0002u
-                                                                               : 0x0000u;
-    }
-    switch (s) {
-    case CO402_READY_TO_SWITCH_ON: return 0x0007u; /* switch on */
-    case CO402_SWITCHED_ON:
-    case CO402_OPERATION_ENABLED: return 0x000Fu; /* enable operation */
-    case CO402_QUICK_STOP_ACTIVE: return 0x0000u;  /* disable voltage, then again */
-    default: return 0x0006u;                       /* shutdown */
-    }
+    return k_next_cw[want_enable ? 1 : 0][s];
 }
 
 void co_master_cfg_default(co_master_cfg_t *cfg)
@@ -432,6 +435,10 @@ void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
     if (c->retry_ms == 0u) {
         c->retry_ms = 1000u;
     }
+    for (unsigned i = 0; i < CO_MAX_NODES; i++) {
+        uint8_t id = c->node[i].node_id;
+        m->rx_node_id[i] = (i < c->nodes && id != 0u) ? id : 0xFFu;
+    }
 }
 
 void co_master_start(co_master_t *m, uint32_t now_ms)
@@ -470,16 +477,17 @@ void co_master_nmt(co_master_t *m, unsigned node, uint8_t command, uint32_t now_
 
 /* ---- receive ---- */
 
-/* The index of the node with node id nid (1..127), or CO_MAX_NODES when
- * it is none of ours. (At most two nodes: no loop.) */
+/* The index of the node with node id nid (0..127), or CO_MAX_NODES when
+ * it is none of ours (rx_node_id, set by co_master_init: node id 0 and
+ * unused nodes match nothing). At most two nodes: no loop. */
 _Static_assert(CO_MAX_NODES <= 2u, "node_index compares two ids");
 static unsigned node_index(const co_master_t *m, uint32_t nid)
 {
-    if (nid == m->cfg.node[0].node_id) {
-        return nid != 0u ? 0u : CO_MAX_NODES;
+    if (nid == m->rx_node_id[0]) {
+        return 0u;
     }
-    if (CO_MAX_NODES > 1u && m->cfg.nodes > 1u && nid == m->cfg.node[CO_MAX_NODES - 1u].node_id) {
-        return nid != 0u ? CO_MAX_NODES - 1u : CO_MAX_NODES;
+    if (CO_MAX_NODES > 1u && nid == m->rx_node_id[CO_MAX_NODES - 1u]) {
+        return CO_MAX_NODES - 1u;
     }
     return CO_MAX_NODES;
 }

@@ -205,6 +205,7 @@ typedef struct {
 #endif
     uint32_t tx_overflow;     /* frames dropped: the queue (co_port_send's transport) was full */
     uint32_t rx_ignored;      /* frames not addressed to us / malformed */
+    uint8_t rx_node_id[CO_MAX_NODES]; /* node id of node i, 0xFF: matches no frame (unused, id 0) */
 } co_master_t;
 
 /* Copies cfg; SB_ASSERT-free: invalid values are clamped (nodes 1..2,

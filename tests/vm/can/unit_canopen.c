@@ -97,6 +97,26 @@ static void test_statusword_table(void)
     CHECK(co402_next_controlword(CO402_FAULT, true, true) == 0x80);
     CHECK(co402_next_controlword(CO402_FAULT, true, false) == 0x00);
     CHECK(co402_next_controlword(CO402_FAULT, false, true) == 0x00);
+    /* every state, by hand from CiA 402-2 (table 28 commands, figure 4
+     * transitions): enable wanted / not wanted */
+    static const struct {
+        co402_state_t s;
+        uint16_t on, off;
+    } k_cw[8] = {
+        {CO402_UNKNOWN, 0x06, 0x00},            /* shutdown; disable voltage */
+        {CO402_NOT_READY, 0x00, 0x00},          /* wait for the drive */
+        {CO402_SWITCH_ON_DISABLED, 0x06, 0x00}, /* shutdown (transition 2) */
+        {CO402_READY_TO_SWITCH_ON, 0x07, 0x00}, /* switch on (3); disable voltage (7) */
+        {CO402_SWITCHED_ON, 0x0F, 0x00},        /* enable operation (4); disable voltage (10) */
+        {CO402_OPERATION_ENABLED, 0x0F, 0x02},  /* stay; quick stop (11) */
+        {CO402_QUICK_STOP_ACTIVE, 0x00, 0x02},  /* disable voltage (12); stay */
+        {CO402_FAULT_REACTION, 0x00, 0x00},     /* wait for the drive */
+    };
+    for (unsigned i = 0; i < 8u; i++) {
+        CHECK(co402_next_controlword(k_cw[i].s, true, false) == k_cw[i].on);
+        CHECK(co402_next_controlword(k_cw[i].s, true, true) == k_cw[i].on);
+        CHECK(co402_next_controlword(k_cw[i].s, false, false) == k_cw[i].off);
+    }
 }
 
 static void test_conversion(void)
