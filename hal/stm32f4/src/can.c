@@ -83,8 +83,10 @@ static bool wait_msr(uint32_t mask, uint32_t want)
 
 
 /* Transmit mailbox n: id masked to 11 bits, DLC clamped to 8; TIR (with
- * TXRQ) last. */
-static void mailbox_write(uint32_t n, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
+ * TXRQ) last. (Inlined: per frame, and five arguments.) */
+static inline __attribute__((always_inline)) void mailbox_write(uint32_t n, uint32_t id,
+                                                                uint32_t dlc, uint32_t lo,
+                                                                uint32_t hi)
 {
     uint32_t tir = ((id & 0x7FFu) << CAN_XIR_STID_SHIFT) | CAN_TIR_TXRQ;
     uint32_t tdtr = dlc > 8u ? 8u : dlc;
