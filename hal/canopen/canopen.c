@@ -801,7 +801,9 @@ unsigned co_master_axis_status(const co_master_t *m, unsigned node, unsigned axi
     const co_node_t *n = &m->node[node];
     unsigned s = n->axis[axis].state;
     unsigned r = 0u;
-    if (n->state == CO_NODE_OPERATIONAL && n->hb_seen && n->nmt_state == NMT_STATE_OPERATIONAL) {
+    /* co_master_online without hb_seen: operational, nmt_state is 0x7F
+     * until a heartbeat sets both */
+    if (n->state == CO_NODE_OPERATIONAL && n->nmt_state == NMT_STATE_OPERATIONAL) {
         r |= CO_AXIS_ONLINE;
     }
     if (n->emcy_active || s == CO402_FAULT || s == CO402_FAULT_REACTION) {

@@ -35,6 +35,7 @@ typedef struct {
     stm32_can_stats_t st;
     bool up;          /* configured; false: init failed, frames are refused */
     bool was_bus_off; /* at the last stm32_can_service() */
+    uint32_t esr;     /* ESR at the last stm32_can_service() (tec, rec, lec of the stats) */
 } can_t;
 
 static can_t s_can;
@@ -231,9 +232,7 @@ void stm32_can_service(void)
         s_can.st.bus_off_count++;
     }
     s_can.was_bus_off = boff;
-    s_can.st.tec = (uint8_t)(esr >> CAN_ESR_TEC_SHIFT);
-    s_can.st.rec = (uint8_t)(esr >> CAN_ESR_REC_SHIFT);
-    s_can.st.lec = (uint8_t)((esr >> CAN_ESR_LEC_SHIFT) & 7u);
+    s_can.esr = esr; /* decoded by stm32_can_stats() */
 }
 
 /* State DOWN or BUS_OFF (stm32_can_state) with one register read in the
@@ -343,7 +342,11 @@ void stm32_can_stats(stm32_can_stats_t *out)
 {
     uint32_t pm = cpu_irq_save();
     *out = s_can.st;
+    uint32_t esr = s_can.esr;
     cpu_irq_restore(pm);
+    out->tec = (uint8_t)(esr >> CAN_ESR_TEC_SHIFT);
+    out->rec = (uint8_t)(esr >> CAN_ESR_REC_SHIFT);
+    out->lec = (uint8_t)((esr >> CAN_ESR_LEC_SHIFT) & 7u);
 }
 
 void stm32_can_tx_isr(void)
