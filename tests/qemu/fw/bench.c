@@ -13,9 +13,11 @@
  *
  * Built with the CAN drives (slambase-bench-can, SB_STM32_CAN): QEMU has
  * no bxCAN, so the driver is attached in bench mode (the controller counts
- * as started, mailboxes as empty; the mailbox writes still execute) and
- * this file plays the two CiA 402 drives between passes, outside the
- * counted windows: boot-up, SDO answers, and before every tick pass the
+ * as started; the three mailboxes are RAM words written by the driver's
+ * own code path, emptied when this file takes the frames between passes,
+ * as the bus would some 100 us after the tick's code) and this file plays
+ * the two CiA 402 drives between passes, outside the counted windows:
+ * boot-up, SDO answers, and before every tick pass the
  * frames two operational drives send per SYNC (heartbeat, TPDO1
  * statusword + position, TPDO2 velocity). The tick window then holds the
  * whole CAN work of a tick: six received frames into the master, its step

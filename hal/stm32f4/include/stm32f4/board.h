@@ -118,9 +118,10 @@
  * 12 B (co_frame_t). Per 10 ms tick the master sends 2 RPDOs + SYNC, a
  * heartbeat every 5th tick and during start-up one SDO per node; the
  * drives answer 2 TPDOs each per SYNC, heartbeats and SDO answers: 16 RX
- * frames cover two ticks. The master builds its frames straight in the TX
- * ring (it has no queue of its own on the MCU): 16 slots + 3 mailboxes
- * hold a burst of start-up frames while the bus is held up. */
+ * frames cover two ticks. The master has no queue of its own on the MCU:
+ * its frames go straight into an empty mailbox, else into the TX ring;
+ * 16 slots + 3 mailboxes hold a burst of start-up frames while the bus is
+ * held up (as the old 8 + 8 of the master's queue did). */
 #define BOARD_CAN_RX_RING 16u
 #define BOARD_CAN_TX_RING 16u
 /* Drives: node ids of the left and right wheel (two single-axis CiA 402

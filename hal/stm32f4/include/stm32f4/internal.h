@@ -220,8 +220,10 @@ void stm32_can_rx0_isr(void);
 void stm32_can_emergency(const co_frame_t *f, unsigned n);
 #ifdef SB_QEMU
 /* slambase-bench-can only (QEMU models no bxCAN): count the controller as
- * started with empty mailboxes; feed received frames as the RX interrupt
- * would; take the frames written to the mailboxes since the last call. */
+ * started, with three mailboxes in RAM; feed received frames as the RX
+ * interrupt would; take transmits the busy mailboxes (empties them, and
+ * refills them from the TX ring as the TX interrupt would, until nothing
+ * waits) and returns those frames in bus order (at most cap). */
 void stm32_can_bench_attach(void);
 bool stm32_can_bench_rx(const co_frame_t *f);
 size_t stm32_can_bench_take(co_frame_t *out, size_t cap);
