@@ -316,11 +316,13 @@ uint32_t stm32_can_rx_run(const co_frame_t **first)
     return n < BOARD_CAN_RX_RING - i ? n : BOARD_CAN_RX_RING - i;
 }
 
-void stm32_can_rx_free(uint32_t n)
+uint32_t stm32_can_rx_free(uint32_t n)
 {
     uint32_t t = s_can.rx_tail;
     uint32_t avail = (uint32_t)(s_can.rx_head - t);
-    s_can.rx_tail = t + (n < avail ? n : avail);
+    uint32_t k = n < avail ? n : avail;
+    s_can.rx_tail = t + k;
+    return avail - k;
 }
 
 bool stm32_can_rx(co_frame_t *out)
@@ -329,7 +331,7 @@ bool stm32_can_rx(co_frame_t *out)
         return false;
     }
     *out = *stm32_can_rx_at(0u);
-    stm32_can_rx_free(1u);
+    (void)stm32_can_rx_free(1u);
     return true;
 }
 

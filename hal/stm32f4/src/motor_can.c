@@ -82,12 +82,13 @@ void hal_drive_enable(bool enable)
     stm32_can_service();
     /* the frames there now, read in place: at most two runs (the ring
      * wraps), bounded by the ring's size */
-    const co_frame_t *f;
-    uint32_t n = stm32_can_rx_run(&f);
-    for (unsigned run = 0; run < 2u && n != 0u; run++) {
+    for (unsigned run = 0; run < 2u; run++) {
+        const co_frame_t *f;
+        uint32_t n = stm32_can_rx_run(&f);
         co_master_rx_run(&s_co, f, n, now); /* answers go out as they are made */
-        stm32_can_rx_free(n);
-        n = stm32_can_rx_run(&f);
+        if (stm32_can_rx_free(n) == 0u) {
+            break;
+        }
     }
     for (unsigned w = 0; w < 2u; w++) {
         co_master_set_target(&s_co, w, 0, co_speed_apply(s_speed_factor, s_speed_mm_s_q16[w]));

@@ -306,7 +306,7 @@ static void test_can_rx_in_place(void **state)
     (void)state;
     assert_true(stm32_can_init());
     assert_int_equal(stm32_can_rx_pending(), 0u);
-    stm32_can_rx_free(1u); /* nothing to free: no effect */
+    assert_int_equal(stm32_can_rx_free(1u), 0u); /* nothing to free: no effect */
     assert_int_equal(stm32_can_rx_pending(), 0u);
     /* TPDO2 of node 2: velocity actual -1000 = 0xFFFFFC18 */
     fake_can_rx(0x282, 4, (const uint8_t[]){0x18, 0xFC, 0xFF, 0xFF});
@@ -321,10 +321,10 @@ static void test_can_rx_in_place(void **state)
     assert_int_equal(g->id, 0x702u);
     assert_int_equal(g->dlc, 1u);
     assert_int_equal(g->data[0], 0x7Fu);
-    stm32_can_rx_free(1u);
+    assert_int_equal(stm32_can_rx_free(1u), 1u); /* one left */
     assert_int_equal(stm32_can_rx_pending(), 1u);
     assert_ptr_equal(stm32_can_rx_at(0u), g); /* in place: not moved */
-    stm32_can_rx_free(5u);                    /* at most the pending ones */
+    assert_int_equal(stm32_can_rx_free(5u), 0u); /* at most the pending ones */
     assert_int_equal(stm32_can_rx_pending(), 0u);
     /* raw DLC 12 reads as 8 bytes */
     fake_can_rx_raw(0x181u << 21, 12u, 0x04030201u, 0x08070605u);
@@ -334,6 +334,29 @@ static void test_can_rx_in_place(void **state)
     assert_int_equal(f->id, 0x181u);
     assert_int_equal(f->dlc, 8u);
     assert_memory_equal(f->data, ((const uint8_t[]){1, 2, 3, 4, 5, 6, 7, 8}), 8);
+    /* runs: 3 frames taken so far; 11 more bring the ring's tail to slot
+     * 14, then 4 frames lie in slots 14, 15, 0, 1: two runs of 2 */
+    assert_int_equal(stm32_can_rx_free(1u), 0u);
+    for (unsigned i = 0; i < 11u; i++) {
+        fake_can_rx((uint16_t)(0x300u + i), 0, NULL);
+        stm32_can_rx0_isr();
+    }
+    assert_int_equal(stm32_can_rx_free(11u), 0u);
+    for (unsigned i = 0; i < 4u; i++) {
+        fake_can_rx((uint16_t)(0x400u + i), 1, (const uint8_t[]){(uint8_t)i});
+        stm32_can_rx0_isr();
+    }
+    const co_frame_t *run = NULL;
+    assert_int_equal(stm32_can_rx_run(&run), 2u);
+    assert_int_equal(run[0].id, 0x400u);
+    assert_int_equal(run[1].id, 0x401u);
+    assert_int_equal(run[1].data[0], 1u);
+    assert_int_equal(stm32_can_rx_free(2u), 2u);
+    assert_int_equal(stm32_can_rx_run(&run), 2u);
+    assert_int_equal(run[0].id, 0x402u);
+    assert_int_equal(run[1].id, 0x403u);
+    assert_int_equal(stm32_can_rx_free(2u), 0u);
+    assert_int_equal(stm32_can_rx_run(&run), 0u);
 }
 
 static void test_can_rx_overruns(void **state)

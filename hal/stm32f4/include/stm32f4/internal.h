@@ -202,7 +202,8 @@ stm32_can_tx_t stm32_can_tx(const co_frame_t *f);
  * stm32_can_rx_free(n) frees the n oldest (at most the pending ones). */
 uint32_t stm32_can_rx_pending(void);
 const co_frame_t *stm32_can_rx_at(uint32_t k);
-void stm32_can_rx_free(uint32_t n);
+/* (returns the frames still pending after) */
+uint32_t stm32_can_rx_free(uint32_t n);
 /* The oldest pending frames that lie in one run (up to the ring's end):
  * their number, the first at *first (the others follow it); free them
  * with stm32_can_rx_free(). Twice gives all pending ones. */
