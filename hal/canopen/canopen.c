@@ -603,14 +603,11 @@ static void rx_frame(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
 {
     uint32_t id = f->id;
     unsigned i = node_index(m, id & 0x7Fu);
-    if (i >= CO_MAX_NODES || f->dlc > 8u) {
-        m->rx_ignored++;
-        return;
-    }
     /* One dispatch on the function code, COB-ID bits 10..7 (CiA 301
-     * 7.3.3, predefined connection set); an id above 0x7FF matches no
-     * case. */
-    switch (id >> 7) {
+     * 7.3.3, predefined connection set); an id above 0x7FF, a node not
+     * ours or a DLC above 8 match no case (0 = NMT, never received). */
+    uint32_t fc = (i < CO_MAX_NODES && f->dlc <= 8u) ? id >> 7 : 0u;
+    switch (fc) {
     case COB_HB >> 7:
         rx_hb(m, i, f, now_ms);
         break;
@@ -671,8 +668,16 @@ void co_master_step(co_master_t *m, uint32_t now_ms)
     }
     for (unsigned i = 0; i < m->cfg.nodes; i++) {
         co_node_t *n = &m->node[i];
+        if (n->state == CO_NODE_OPERATIONAL) { /* (the usual case first) */
+            if (elapsed(now_ms, n->last_hb_ms, (uint32_t)m->cfg.hb_consumer_ms + 1u)) {
+                n->hb_lost++;
+                go_offline(m, i, now_ms);
+            }
+            continue;
+        }
         switch (n->state) {
         case CO_NODE_IDLE:
+        case CO_NODE_OPERATIONAL:
             break;
         case CO_NODE_WAIT_BOOT:
             if (elapsed(now_ms, n->since_ms, m->cfg.boot_wait_ms)) {
@@ -689,12 +694,6 @@ void co_master_step(co_master_t *m, uint32_t now_ms)
                 } else {
                     config_fail(m, i, now_ms);
                 }
-            }
-            break;
-        case CO_NODE_OPERATIONAL:
-            if (elapsed(now_ms, n->last_hb_ms, (uint32_t)m->cfg.hb_consumer_ms + 1u)) {
-                n->hb_lost++;
-                go_offline(m, i, now_ms);
             }
             break;
         case CO_NODE_OFFLINE:
