@@ -724,6 +724,16 @@ static inline __attribute__((always_inline)) bool has_axis(unsigned a, unsigned 
     return a < CO_MAX_AXES && (a == 0u || a < axes);
 }
 
+/* An axis of the node in CiA 402 FAULT. */
+static bool in_fault(const co_node_t *n, unsigned axes)
+{
+    bool f = false;
+    for (unsigned a = 0; has_axis(a, axes); a++) {
+        f |= n->axis[a].state == (uint8_t)CO402_FAULT;
+    }
+    return f;
+}
+
 void co_master_tick(co_master_t *m, uint32_t now_ms)
 {
     bool any = false;
@@ -735,15 +745,11 @@ void co_master_tick(co_master_t *m, uint32_t now_ms)
         }
         any = true;
         unsigned axes = m->cfg.node[i].axes;
-        bool in_fault = false;
-        for (unsigned a = 0; has_axis(a, axes); a++) {
-            in_fault |= n->axis[a].state == (uint8_t)CO402_FAULT;
-        }
         /* Fault reset: a rising edge of bit 7, held one tick, at most once per
          * fault_reset_ms, only while the firmware asks for torque. */
         if (n->fault_edge) {
             n->fault_edge = false;
-        } else if (in_fault && enable &&
+        } else if (enable && in_fault(n, axes) &&
                    elapsed(now_ms, n->last_fault_reset_ms, m->cfg.fault_reset_ms)) {
             n->fault_edge = true;
             n->last_fault_reset_ms = now_ms;
@@ -792,6 +798,13 @@ bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis)
     return m->node[node].emcy_active || s == CO402_FAULT || s == CO402_FAULT_REACTION;
 }
 
+/* The status bits a CiA 402 state gives (co_master_fault, ENABLED). */
+static const uint8_t k_state_bits[CO402_FAULT + 1] = {
+    [CO402_OPERATION_ENABLED] = CO_AXIS_ENABLED,
+    [CO402_FAULT_REACTION] = CO_AXIS_FAULT,
+    [CO402_FAULT] = CO_AXIS_FAULT,
+};
+
 unsigned co_master_axis_status(const co_master_t *m, unsigned node, unsigned axis)
 {
     if (node >= m->cfg.nodes || axis >= CO_MAX_AXES) {
@@ -799,17 +812,14 @@ unsigned co_master_axis_status(const co_master_t *m, unsigned node, unsigned axi
     }
     const co_node_t *n = &m->node[node];
     unsigned s = n->axis[axis].state;
-    unsigned r = 0u;
+    unsigned r = s <= (unsigned)CO402_FAULT ? k_state_bits[s] : 0u;
     /* co_master_online without hb_seen: operational, nmt_state is 0x7F
      * until a heartbeat sets both */
     if (n->state == CO_NODE_OPERATIONAL && n->nmt_state == NMT_STATE_OPERATIONAL) {
         r |= CO_AXIS_ONLINE;
     }
-    if (n->emcy_active || s == CO402_FAULT || s == CO402_FAULT_REACTION) {
+    if (n->emcy_active) {
         r |= CO_AXIS_FAULT;
-    }
-    if (s == CO402_OPERATION_ENABLED) {
-        r |= CO_AXIS_ENABLED;
     }
     return r;
 }
