@@ -41,43 +41,31 @@ static uint16_t rd_u16(const uint8_t *p)
 
 static uint32_t rd_u32(const uint8_t *p)
 {
-    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+    return co_get_le32(p);
 }
 
-static void wr_le(uint8_t *p, uint32_t v, unsigned n)
-{
-    for (unsigned i = 0; i < n; i++) {
-        p[i] = (uint8_t)(v >> (8u * i));
-    }
-}
+/* CiA 402 statusword -> state (CiA 402-2 table 30): the state is given by
+ * bits 0..3, 5 and 6 (bit 5 only where the table masks 0x6F); the table
+ * is indexed by those bits, bit 5 -> index bit 4, bit 6 -> index bit 5.
+ * One load per TPDO instead of a chain of up to eight tests. */
+static const uint8_t k_sw_state[64] = {
+    [0x00] = CO402_NOT_READY,          /* xxxx xxxx x0xx 0000 */
+    [0x10] = CO402_NOT_READY,
+    [0x20] = CO402_SWITCH_ON_DISABLED, /* xxxx xxxx x1xx 0000 */
+    [0x30] = CO402_SWITCH_ON_DISABLED,
+    [0x11] = CO402_READY_TO_SWITCH_ON, /* xxxx xxxx x01x 0001 */
+    [0x13] = CO402_SWITCHED_ON,        /* xxxx xxxx x01x 0011 */
+    [0x17] = CO402_OPERATION_ENABLED,  /* xxxx xxxx x01x 0111 */
+    [0x07] = CO402_QUICK_STOP_ACTIVE,  /* xxxx xxxx x00x 0111 */
+    [0x0F] = CO402_FAULT_REACTION,     /* xxxx xxxx x0xx 1111 */
+    [0x1F] = CO402_FAULT_REACTION,
+    [0x08] = CO402_FAULT,              /* xxxx xxxx x0xx 1000 */
+    [0x18] = CO402_FAULT,
+};
 
 co402_state_t co402_decode(uint16_t sw)
 {
-    if ((sw & 0x4Fu) == 0x00u) {
-        return CO402_NOT_READY;
-    }
-    if ((sw & 0x4Fu) == 0x40u) {
-        return CO402_SWITCH_ON_DISABLED;
-    }
-    if ((sw & 0x6Fu) == 0x21u) {
-        return CO402_READY_TO_SWITCH_ON;
-    }
-    if ((sw & 0x6Fu) == 0x23u) {
-        return CO402_SWITCHED_ON;
-    }
-    if ((sw & 0x6Fu) == 0x27u) {
-        return CO402_OPERATION_ENABLED;
-    }
-    if ((sw & 0x6Fu) == 0x07u) {
-        return CO402_QUICK_STOP_ACTIVE;
-    }
-    if ((sw & 0x4Fu) == 0x0Fu) {
-        return CO402_FAULT_REACTION;
-    }
-    if ((sw & 0x4Fu) == 0x08u) {
-        return CO402_FAULT;
-    }
-    return CO402_UNKNOWN;
+    return (co402_state_t)k_sw_state[(sw & 0x0Fu) | ((sw >> 1) & 0x30u)];
 }
 
 const char *co402_name(co402_state_t s)
@@ -108,27 +96,30 @@ const char *co_node_state_name(co_node_state_t s)
     return "?";
 }
 
+/* Controlword commands (CiA 402-2 table 28): shutdown 0x06, switch on
+ * 0x07, enable operation 0x0F, disable voltage 0x00, quick stop 0x02;
+ * fault reset is the rising edge of 0x80. Per state: [0] the firmware
+ * wants no torque, [1] it wants the drive enabled. */
+static const uint8_t k_next_cw[2][CO402_FAULT + 1] = {
+    /* without torque: quick stop (bit 2 low, bit 1 high) from a running
+     * drive; the other states are already torque-free: disable voltage */
+    {[CO402_OPERATION_ENABLED] = 0x02u, [CO402_QUICK_STOP_ACTIVE] = 0x02u},
+    /* towards operation enabled; quick stop active: disable voltage, then
+     * again; not ready / fault reaction: wait (0); fault: see below */
+    {[CO402_UNKNOWN] = 0x06u, [CO402_SWITCH_ON_DISABLED] = 0x06u,
+     [CO402_READY_TO_SWITCH_ON] = 0x07u, [CO402_SWITCHED_ON] = 0x0Fu,
+     [CO402_OPERATION_ENABLED] = 0x0Fu},
+};
+
 uint16_t co402_next_controlword(co402_state_t s, bool want_enable, bool fault_edge)
 {
     if (s == CO402_FAULT) {
         return (want_enable && fault_edge) ? 0x0080u : 0x0000u;
     }
-    if (s == CO402_FAULT_REACTION || s == CO402_NOT_READY) {
-        return 0x0000u;
+    if ((unsigned)s > (unsigned)CO402_FAULT) {
+        return want_enable ? 0x0006u : 0x0000u; /* (no such state: as unknown) */
     }
-    if (!want_enable) {
-        /* Quick stop (bit 2 low, bit 1 high) from a running drive; the
-         * other states are already torque-free: disable voltage. */
-        return (s == CO402_OPERATION_ENABLED || s == CO402_QUICK_STOP_ACTIVE) ? 0x0002u
-                                                                               : 0x0000u;
-    }
-    switch (s) {
-    case CO402_READY_TO_SWITCH_ON: return 0x0007u; /* switch on */
-    case CO402_SWITCHED_ON:
-    case CO402_OPERATION_ENABLED: return 0x000Fu; /* enable operation */
-    case CO402_QUICK_STOP_ACTIVE: return 0x0000u;  /* disable voltage, then again */
-    default: return 0x0006u;                       /* shutdown */
-    }
+    return k_next_cw[want_enable ? 1 : 0][s];
 }
 
 void co_master_cfg_default(co_master_cfg_t *cfg)
@@ -155,26 +146,42 @@ void co_master_cfg_default(co_master_cfg_t *cfg)
     cfg->sync = true;
 }
 
-/* ---- transmit queue ---- */
+/* ---- transmit: every frame is handed on by value ---- */
 
-static void push(co_master_t *m, uint32_t id, const uint8_t *data, uint8_t dlc)
+#if CO_TXQ_LEN > 0
+/* The master's own queue (co_master_pop_tx drains it). */
+static bool txq_send(co_master_t *m, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
 {
     if ((uint32_t)(m->tx_head - m->tx_tail) >= CO_TXQ_LEN) {
-        m->tx_overflow++;
-        return;
+        return false;
     }
     co_frame_t *f = &m->txq[m->tx_head % CO_TXQ_LEN];
-    f->id = id;
-    f->dlc = dlc;
-    uint32_t zero = 0;
-    __builtin_memcpy(&f->data[0], &zero, 4u); /* (inline word stores, no calls per frame) */
-    __builtin_memcpy(&f->data[4], &zero, 4u);
-    for (unsigned i = 0; i < dlc && i < 8u; i++) {
-        f->data[i] = data[i];
-    }
+    f->id = (uint16_t)id;
+    f->dlc = (uint8_t)dlc;
+    f->rsv = 0u;
+    co_put_le32(&f->data[0], lo);
+    co_put_le32(&f->data[4], hi);
     m->tx_head++;
+    return true;
+}
+#endif
+
+/* One frame: data bytes 0..3 = lo, 4..7 = hi, little-endian (the bytes
+ * past dlc are 0 in lo / hi). Dropped and counted when the queue (the
+ * transport) is full. */
+static void send(co_master_t *m, uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
+{
+#if CO_TXQ_LEN > 0
+    bool taken = txq_send(m, id, dlc, lo, hi);
+#else
+    bool taken = co_port_send(id, dlc, lo, hi);
+#endif
+    if (!taken) {
+        m->tx_overflow++;
+    }
 }
 
+#if CO_TXQ_LEN > 0
 bool co_master_pop_tx(co_master_t *m, co_frame_t *out)
 {
     if (m->tx_head == m->tx_tail) {
@@ -189,6 +196,7 @@ void co_master_unpop_tx(co_master_t *m)
 {
     m->tx_tail--;
 }
+#endif
 
 /* ---- node life cycle ---- */
 
@@ -196,6 +204,14 @@ static void set_state(co_node_t *n, co_node_state_t s, uint32_t now)
 {
     n->state = s;
     n->since_ms = now;
+}
+
+static void forget_status(co_node_t *n)
+{
+    for (unsigned a = 0; a < CO_MAX_AXES; a++) {
+        n->axis[a].have_status = false;
+        n->axis[a].state = (uint8_t)CO402_UNKNOWN;
+    }
 }
 
 /* The start-up configuration is a fixed walk over the node configuration;
@@ -316,24 +332,22 @@ static void load_step(const co_master_t *m, unsigned ni, co_node_t *n)
 
 static void send_nmt(co_master_t *m, uint8_t cmd, uint8_t node_id)
 {
-    uint8_t d[2] = {cmd, node_id};
-    push(m, COB_NMT, d, 2);
+    send(m, COB_NMT, 2u, cmd | ((uint32_t)node_id << 8), 0u);
 }
 
+/* Expedited SDO request (CiA 301 7.2.4.3.3): initiate upload 0x40, or
+ * initiate download 0x23 | (4 - size) << 2 with the value's size bytes. */
 static void send_sdo(co_master_t *m, const co_node_t *n, uint8_t node_id)
 {
     const co_sdo_step_t *s = &n->cur;
-    uint8_t d[8] = {0};
-    if (s->upload) {
-        d[0] = 0x40u;
-    } else {
-        d[0] = (uint8_t)(0x23u | ((4u - s->size) << 2));
-        wr_le(&d[4], s->value, s->size);
+    uint32_t cmd = 0x40u;
+    uint32_t value = 0u;
+    if (!s->upload) {
+        cmd = 0x23u | ((4u - s->size) << 2);
+        value = s->size >= 4u ? s->value : s->value & ((1u << (8u * s->size)) - 1u);
     }
-    d[1] = (uint8_t)s->index;
-    d[2] = (uint8_t)(s->index >> 8);
-    d[3] = s->sub;
-    push(m, COB_SDO_RX + node_id, d, 8);
+    send(m, COB_SDO_RX + node_id, 8u,
+         cmd | ((uint32_t)s->index << 8) | ((uint32_t)s->sub << 24), value);
 }
 
 static void begin_config(co_master_t *m, unsigned ni, uint32_t now)
@@ -344,9 +358,7 @@ static void begin_config(co_master_t *m, unsigned ni, uint32_t now)
     n->n_steps = (uint8_t)co_cfg_step_count(m, ni);
     n->step = 0;
     load_step(m, ni, n);
-    for (unsigned a = 0; a < CO_MAX_AXES; a++) {
-        n->axis[a].have_status = false;
-    }
+    forget_status(n);
     n->hb_seen = false;
     n->fault_edge = false;
     set_state(n, CO_NODE_CONFIG, now);
@@ -360,9 +372,7 @@ static void go_offline(co_master_t *m, unsigned ni, uint32_t now)
 {
     co_node_t *n = &m->node[ni];
     n->sdo_busy = false;
-    for (unsigned a = 0; a < CO_MAX_AXES; a++) {
-        n->axis[a].have_status = false;
-    }
+    forget_status(n);
     set_state(n, CO_NODE_OFFLINE, now);
     (void)m;
 }
@@ -425,6 +435,10 @@ void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
     if (c->retry_ms == 0u) {
         c->retry_ms = 1000u;
     }
+    for (unsigned i = 0; i < CO_MAX_NODES; i++) {
+        uint8_t id = c->node[i].node_id;
+        m->rx_node_id[i] = (i < c->nodes && id != 0u) ? id : 0xFFu;
+    }
 }
 
 void co_master_start(co_master_t *m, uint32_t now_ms)
@@ -440,38 +454,42 @@ void co_master_start(co_master_t *m, uint32_t now_ms)
     }
 }
 
+static void wait_boot(co_node_t *n, uint8_t command, uint32_t now)
+{
+    if (command == CO_NMT_RESET_NODE || command == CO_NMT_RESET_COMM) {
+        n->sdo_busy = false;
+        set_state(n, CO_NODE_WAIT_BOOT, now);
+    }
+}
+
 void co_master_nmt(co_master_t *m, unsigned node, uint8_t command, uint32_t now_ms)
 {
     if (node >= CO_MAX_NODES) {
         send_nmt(m, command, 0);
         for (unsigned i = 0; i < m->cfg.nodes; i++) {
-            if (command == CO_NMT_RESET_NODE || command == CO_NMT_RESET_COMM) {
-                m->node[i].sdo_busy = false;
-                set_state(&m->node[i], CO_NODE_WAIT_BOOT, now_ms);
-            }
+            wait_boot(&m->node[i], command, now_ms);
         }
-        return;
-    }
-    if (node >= m->cfg.nodes) {
-        return;
-    }
-    send_nmt(m, command, m->cfg.node[node].node_id);
-    if (command == CO_NMT_RESET_NODE || command == CO_NMT_RESET_COMM) {
-        m->node[node].sdo_busy = false;
-        set_state(&m->node[node], CO_NODE_WAIT_BOOT, now_ms);
+    } else if (node < m->cfg.nodes) {
+        send_nmt(m, command, m->cfg.node[node].node_id);
+        wait_boot(&m->node[node], command, now_ms);
     }
 }
 
 /* ---- receive ---- */
 
-static int node_index(const co_master_t *m, uint32_t id)
+/* The index of the node with node id nid (0..127), or CO_MAX_NODES when
+ * it is none of ours (rx_node_id, set by co_master_init: node id 0 and
+ * unused nodes match nothing). At most two nodes: no loop. */
+_Static_assert(CO_MAX_NODES <= 2u, "node_index compares two ids");
+static unsigned node_index(const co_master_t *m, uint32_t nid)
 {
-    for (unsigned i = 0; i < m->cfg.nodes; i++) {
-        if (m->cfg.node[i].node_id == id) {
-            return (int)i;
-        }
+    if (nid == m->rx_node_id[0]) {
+        return 0u;
     }
-    return -1;
+    if (CO_MAX_NODES > 1u && nid == m->rx_node_id[CO_MAX_NODES - 1u]) {
+        return CO_MAX_NODES - 1u;
+    }
+    return CO_MAX_NODES;
 }
 
 static void rx_sdo(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t now)
@@ -538,58 +556,102 @@ static void rx_hb(co_master_t *m, unsigned ni, const co_frame_t *f, uint32_t now
     }
 }
 
+/* TPDO(1+2a): statusword + position actual of axis a. */
+static void rx_status(co_master_t *m, unsigned ni, unsigned a, const co_frame_t *f)
+{
+    /* (axes >= 1 after co_master_init: no test for axis 0) */
+    if (a >= CO_MAX_AXES || (a > 0u && a >= m->cfg.node[ni].axes) || f->dlc < 6u) {
+        m->rx_ignored++;
+        return;
+    }
+    co_axis_t *ax = &m->node[ni].axis[a];
+    uint16_t sw = rd_u16(f->data);
+    ax->statusword = sw;
+    ax->state = (uint8_t)co402_decode(sw);
+    ax->position = (int32_t)rd_u32(&f->data[2]);
+    ax->have_status = true;
+}
+
+/* TPDO(2+2a): velocity actual of axis a. */
+static void rx_velocity(co_master_t *m, unsigned ni, unsigned a, const co_frame_t *f)
+{
+    if (a >= CO_MAX_AXES || (a > 0u && a >= m->cfg.node[ni].axes) || f->dlc < 4u) {
+        m->rx_ignored++;
+        return;
+    }
+    m->node[ni].axis[a].velocity = (int32_t)rd_u32(f->data);
+}
+
+static void rx_emcy(co_master_t *m, co_node_t *n, const co_frame_t *f)
+{
+    if (f->dlc < 3u) {
+        m->rx_ignored++;
+        return;
+    }
+    uint16_t code = rd_u16(f->data);
+    n->emcy_register = f->data[2];
+    n->emcy_count++;
+    if (code == 0u) {
+        n->emcy_active = false; /* error reset; the last code stays for diagnostics */
+    } else {
+        n->emcy_code = code;
+        n->emcy_active = true;
+    }
+}
+
+static void rx_frame(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
+{
+    uint32_t id = f->id;
+    unsigned i = node_index(m, id & 0x7Fu);
+    /* One dispatch on the function code, COB-ID bits 10..7 (CiA 301
+     * 7.3.3, predefined connection set); an id above 0x7FF, a node not
+     * ours or a DLC above 8 match no case (0 = NMT, never received). */
+    uint32_t fc = (i < CO_MAX_NODES && f->dlc <= 8u) ? id >> 7 : 0u;
+    switch (fc) {
+    case COB_HB >> 7:
+        rx_hb(m, i, f, now_ms);
+        break;
+    case COB_TPDO1 >> 7:
+        rx_status(m, i, 0u, f);
+        break;
+    case (COB_TPDO1 + 0x100u) >> 7:
+        rx_velocity(m, i, 0u, f);
+        break;
+    case (COB_TPDO1 + 0x200u) >> 7:
+        rx_status(m, i, 1u, f);
+        break;
+    case (COB_TPDO1 + 0x300u) >> 7:
+        rx_velocity(m, i, 1u, f);
+        break;
+    case COB_SDO_TX >> 7:
+        rx_sdo(m, i, f, now_ms);
+        break;
+    case COB_EMCY >> 7:
+        rx_emcy(m, &m->node[i], f);
+        break;
+    default:
+        m->rx_ignored++;
+        break;
+    }
+}
+
 void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms)
 {
-    if (!m->started || f->dlc > 8u || f->id > 0x7FFu) {
+    if (!m->started) {
         m->rx_ignored++;
         return;
     }
-    uint32_t fn = f->id & 0x780u;
-    uint32_t nid = f->id & 0x7Fu;
-    int ni = nid != 0u ? node_index(m, nid) : -1;
-    if (ni < 0) {
-        m->rx_ignored++;
+    rx_frame(m, f, now_ms);
+}
+
+void co_master_rx_run(co_master_t *m, const co_frame_t *f, unsigned n, uint32_t now_ms)
+{
+    if (!m->started) {
+        m->rx_ignored += n;
         return;
     }
-    unsigned i = (unsigned)ni;
-    co_node_t *n = &m->node[i];
-    if (fn == COB_HB) {
-        rx_hb(m, i, f, now_ms);
-    } else if (fn == COB_SDO_TX) {
-        rx_sdo(m, i, f, now_ms);
-    } else if (fn == COB_EMCY) {
-        if (f->dlc < 3u) {
-            m->rx_ignored++;
-            return;
-        }
-        uint16_t code = rd_u16(f->data);
-        n->emcy_register = f->data[2];
-        n->emcy_count++;
-        if (code == 0u) {
-            n->emcy_active = false; /* error reset; the last code stays for diagnostics */
-        } else {
-            n->emcy_code = code;
-            n->emcy_active = true;
-        }
-    } else if (fn >= COB_TPDO1 && fn <= 0x480u && (fn & 0x7Fu) == 0u && (fn & 0x80u) != 0u) {
-        unsigned k = (fn - COB_TPDO1) >> 8; /* TPDO k+1 */
-        unsigned a = k / 2u;
-        if (a >= m->cfg.node[i].axes) {
-            m->rx_ignored++;
-            return;
-        }
-        co_axis_t *ax = &n->axis[a];
-        if ((k & 1u) == 0u && f->dlc >= 6u) {
-            ax->statusword = rd_u16(f->data);
-            ax->position = (int32_t)rd_u32(&f->data[2]);
-            ax->have_status = true;
-        } else if ((k & 1u) == 1u && f->dlc >= 4u) {
-            ax->velocity = (int32_t)rd_u32(f->data);
-        } else {
-            m->rx_ignored++;
-        }
-    } else {
-        m->rx_ignored++;
+    for (unsigned k = 0; k < n; k++) {
+        rx_frame(m, &f[k], now_ms);
     }
 }
 
@@ -601,14 +663,21 @@ void co_master_step(co_master_t *m, uint32_t now_ms)
         return;
     }
     if (elapsed(now_ms, m->last_master_hb_ms, m->cfg.master_hb_ms)) {
-        uint8_t d[1] = {NMT_STATE_OPERATIONAL};
-        push(m, COB_HB + m->cfg.master_id, d, 1);
+        send(m, COB_HB + m->cfg.master_id, 1u, NMT_STATE_OPERATIONAL, 0u);
         m->last_master_hb_ms = now_ms;
     }
     for (unsigned i = 0; i < m->cfg.nodes; i++) {
         co_node_t *n = &m->node[i];
+        if (n->state == CO_NODE_OPERATIONAL) { /* (the usual case first) */
+            if (elapsed(now_ms, n->last_hb_ms, (uint32_t)m->cfg.hb_consumer_ms + 1u)) {
+                n->hb_lost++;
+                go_offline(m, i, now_ms);
+            }
+            continue;
+        }
         switch (n->state) {
         case CO_NODE_IDLE:
+        case CO_NODE_OPERATIONAL:
             break;
         case CO_NODE_WAIT_BOOT:
             if (elapsed(now_ms, n->since_ms, m->cfg.boot_wait_ms)) {
@@ -625,12 +694,6 @@ void co_master_step(co_master_t *m, uint32_t now_ms)
                 } else {
                     config_fail(m, i, now_ms);
                 }
-            }
-            break;
-        case CO_NODE_OPERATIONAL:
-            if (elapsed(now_ms, n->last_hb_ms, (uint32_t)m->cfg.hb_consumer_ms + 1u)) {
-                n->hb_lost++;
-                go_offline(m, i, now_ms);
             }
             break;
         case CO_NODE_OFFLINE:
@@ -654,43 +717,56 @@ void co_master_enable(co_master_t *m, bool on)
     m->want_enable = on;
 }
 
+/* Axis a exists on a node of `axes` axes (1..CO_MAX_AXES after
+ * co_master_init: axis 0 always; no loop with one axis per node). */
+static inline __attribute__((always_inline)) bool has_axis(unsigned a, unsigned axes)
+{
+    return a < CO_MAX_AXES && (a == 0u || a < axes);
+}
+
+/* An axis of the node in CiA 402 FAULT. */
+static bool in_fault(const co_node_t *n, unsigned axes)
+{
+    bool f = false;
+    for (unsigned a = 0; has_axis(a, axes); a++) {
+        f |= n->axis[a].state == (uint8_t)CO402_FAULT;
+    }
+    return f;
+}
+
 void co_master_tick(co_master_t *m, uint32_t now_ms)
 {
     bool any = false;
+    bool enable = m->want_enable;
     for (unsigned i = 0; i < m->cfg.nodes; i++) {
         co_node_t *n = &m->node[i];
         if (n->state != CO_NODE_OPERATIONAL) {
             continue;
         }
         any = true;
-        bool in_fault = false;
-        for (unsigned a = 0; a < m->cfg.node[i].axes; a++) {
-            in_fault |= n->axis[a].have_status &&
-                        co402_decode(n->axis[a].statusword) == CO402_FAULT;
-        }
+        unsigned axes = m->cfg.node[i].axes;
         /* Fault reset: a rising edge of bit 7, held one tick, at most once per
          * fault_reset_ms, only while the firmware asks for torque. */
         if (n->fault_edge) {
             n->fault_edge = false;
-        } else if (in_fault && m->want_enable &&
+        } else if (enable && in_fault(n, axes) &&
                    elapsed(now_ms, n->last_fault_reset_ms, m->cfg.fault_reset_ms)) {
             n->fault_edge = true;
             n->last_fault_reset_ms = now_ms;
         }
-        for (unsigned a = 0; a < m->cfg.node[i].axes; a++) {
+        for (unsigned a = 0; has_axis(a, axes); a++) {
             co_axis_t *ax = &n->axis[a];
-            co402_state_t s = ax->have_status ? co402_decode(ax->statusword) : CO402_UNKNOWN;
-            uint16_t cw = co402_next_controlword(s, m->want_enable, n->fault_edge);
-            int32_t v = (m->want_enable && s == CO402_OPERATION_ENABLED) ? ax->target : 0;
-            uint8_t d[6];
-            wr_le(d, cw, 2);
-            wr_le(&d[2], (uint32_t)v, 4);
-            push(m, COB_RPDO1 + 0x100u * a + m->cfg.node[i].node_id, d, 6);
+            co402_state_t s = (co402_state_t)ax->state;
+            uint16_t cw = co402_next_controlword(s, enable, n->fault_edge);
+            int32_t v = (enable && s == CO402_OPERATION_ENABLED) ? ax->target : 0;
+            /* RPDO(1+a): controlword (bytes 0..1), target velocity (2..5) */
+            send(m, COB_RPDO1 + 0x100u * a + m->cfg.node[i].node_id, 6u,
+                 cw | ((uint32_t)v << 16), (uint32_t)v >> 16);
             ax->controlword = cw;
         }
     }
     if (any && m->cfg.sync) {
-        push(m, COB_SYNC, NULL, 0);
+        send(m, COB_SYNC, 0u, 0u, 0u);
     }
 }
 
@@ -707,10 +783,10 @@ bool co_master_online(const co_master_t *m, unsigned node)
 
 co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned axis)
 {
-    if (node >= m->cfg.nodes || axis >= CO_MAX_AXES || !m->node[node].axis[axis].have_status) {
+    if (node >= m->cfg.nodes || axis >= CO_MAX_AXES) {
         return CO402_UNKNOWN;
     }
-    return co402_decode(m->node[node].axis[axis].statusword);
+    return (co402_state_t)m->node[node].axis[axis].state; /* UNKNOWN without a statusword */
 }
 
 bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis)
@@ -720,6 +796,32 @@ bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis)
     }
     co402_state_t s = co_master_axis_state(m, node, axis);
     return m->node[node].emcy_active || s == CO402_FAULT || s == CO402_FAULT_REACTION;
+}
+
+/* The status bits a CiA 402 state gives (co_master_fault, ENABLED). */
+static const uint8_t k_state_bits[CO402_FAULT + 1] = {
+    [CO402_OPERATION_ENABLED] = CO_AXIS_ENABLED,
+    [CO402_FAULT_REACTION] = CO_AXIS_FAULT,
+    [CO402_FAULT] = CO_AXIS_FAULT,
+};
+
+unsigned co_master_axis_status(const co_master_t *m, unsigned node, unsigned axis)
+{
+    if (node >= m->cfg.nodes || axis >= CO_MAX_AXES) {
+        return 0u;
+    }
+    const co_node_t *n = &m->node[node];
+    unsigned s = n->axis[axis].state;
+    unsigned r = s <= (unsigned)CO402_FAULT ? k_state_bits[s] : 0u;
+    /* co_master_online without hb_seen: operational, nmt_state is 0x7F
+     * until a heartbeat sets both */
+    if (n->state == CO_NODE_OPERATIONAL && n->nmt_state == NMT_STATE_OPERATIONAL) {
+        r |= CO_AXIS_ONLINE;
+    }
+    if (n->emcy_active) {
+        r |= CO_AXIS_FAULT;
+    }
+    return r;
 }
 
 /* floor(x / d) for x < d * 2^31 (the quotient fits 31 bits) by shift and

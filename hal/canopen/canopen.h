@@ -3,10 +3,14 @@
  * heartbeat producer/consumer, PDOs, EMCY; CiA 402 state machine in profile
  * velocity mode). Pure logic: no sockets, no clock, no heap, no float. The
  * caller feeds received frames with co_master_rx(), calls co_master_step()
- * often (every loop pass) and co_master_tick() once per control tick, and
- * drains the frames to send with co_master_pop_tx(). Time is a u32
- * millisecond count passed in, compared wrap-safe. The same file serves a
- * Linux SocketCAN transport and an MCU bxCAN driver.
+ * often (every loop pass) and co_master_tick() once per control tick. The
+ * frames to send are handed on by value (identifier, DLC, two data
+ * words): into the master's own queue, drained with co_master_pop_tx()
+ * (CO_TXQ_LEN > 0, the default; the Linux SocketCAN transport), or with
+ * CO_TXQ_LEN 0 to co_port_send(), a function the transport links in (the
+ * MCU bxCAN driver: straight into an empty mailbox, no frame copied in
+ * memory). Time is a u32 millisecond count passed in, compared
+ * wrap-safe.
  *
  * Object choices (docs/linux-base.md):
  *   axis a of a node uses the CiA 402 objects at 0x6xxx + a * axis_offset
@@ -20,7 +24,8 @@
  *   and then one SYNC per control tick.
  *
  * Capacities are compile-time constants that a build may override with -D
- * (the stm32f4 bxCAN backend uses a shorter queue and one axis per node).
+ * (the stm32f4 bxCAN backend: no queue (its TX ring is the port) and one
+ * axis per node).
  * The start-up configuration is not stored: its SDO steps are generated
  * on demand from the node configuration (co_cfg_step), so a node costs no
  * step table. */
@@ -30,6 +35,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "co_frame.h"
+
 #ifndef CO_MAX_NODES
 #define CO_MAX_NODES 2u
 #endif
@@ -37,7 +44,7 @@
 #define CO_MAX_AXES 2u /* per node */
 #endif
 #ifndef CO_TXQ_LEN
-#define CO_TXQ_LEN 32u /* frames queued between two drains */
+#define CO_TXQ_LEN 32u /* frames queued between two drains; 0: co_port_send() instead */
 #endif
 /* SDO transfers of one node's start-up configuration: 2 heartbeat objects,
  * then per axis 3 PDOs (7 + 7 + 6 writes), the mode of operation, the read
@@ -52,15 +59,22 @@
 #if CO_MAX_AXES < 1 || CO_MAX_AXES > 2
 #error "CO_MAX_AXES must be 1 or 2"
 #endif
-#if CO_TXQ_LEN < 4 || (CO_TXQ_LEN & (CO_TXQ_LEN - 1)) != 0
-#error "CO_TXQ_LEN must be a power of two >= 4 (the indices wrap at 2^32)"
+#if CO_TXQ_LEN != 0 && (CO_TXQ_LEN < 4 || (CO_TXQ_LEN & (CO_TXQ_LEN - 1)) != 0)
+#error "CO_TXQ_LEN must be 0 or a power of two >= 4 (the indices wrap at 2^32)"
 #endif
 
-typedef struct {
-    uint32_t id; /* 11-bit identifier */
-    uint8_t dlc;
-    uint8_t data[8];
-} co_frame_t;
+#if CO_TXQ_LEN == 0
+/* With CO_TXQ_LEN 0 the master has no queue: each frame goes to this
+ * function, which the transport defines (a strong symbol: a build without
+ * one fails to link). It takes one frame, id 11 bits, dlc 0..8, data bytes
+ * 0..3 = lo and 4..7 = hi little-endian (the bytes past the DLC are 0),
+ * and queues it behind the ones before (bus order = call order). false:
+ * the transport is full now, the frame is dropped and counted in
+ * tx_overflow; a transport that is down drops it on its own (and counts
+ * it) and returns true. Called from the master's functions only (the
+ * caller's context), never re-entered. */
+bool co_port_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi);
+#endif
 
 /* NMT command specifiers (CiA 301 7.2.8.3.1). */
 #define CO_NMT_START 0x01u
@@ -139,6 +153,7 @@ typedef struct {
     /* per-axis process data */
     uint16_t statusword;
     bool have_status;
+    uint8_t state;         /* co402_decode(statusword); CO402_UNKNOWN without a statusword */
     int32_t position;      /* 0x6064, counts */
     int32_t velocity;      /* 0x606C, drive velocity unit */
     int32_t target;        /* 0x60FF sent, drive velocity unit */
@@ -184,10 +199,13 @@ typedef struct {
     bool started;
     bool want_enable;
     uint32_t last_master_hb_ms;
+#if CO_TXQ_LEN > 0
     co_frame_t txq[CO_TXQ_LEN];
     uint32_t tx_head, tx_tail;
-    uint32_t tx_overflow;     /* frames dropped because the queue was full */
+#endif
+    uint32_t tx_overflow;     /* frames dropped: the queue (co_port_send's transport) was full */
     uint32_t rx_ignored;      /* frames not addressed to us / malformed */
+    uint8_t rx_node_id[CO_MAX_NODES]; /* node id of node i, 0xFF: matches no frame (unused, id 0) */
 } co_master_t;
 
 /* Copies cfg; SB_ASSERT-free: invalid values are clamped (nodes 1..2,
@@ -197,8 +215,13 @@ void co_master_init(co_master_t *m, const co_master_cfg_t *cfg);
 /* Starts (or restarts) the start-up of every node at now_ms. */
 void co_master_start(co_master_t *m, uint32_t now_ms);
 
-/* Feeds one received frame (untrusted: malformed frames are counted). */
+/* Feeds one received frame (untrusted: malformed frames are counted); f
+ * is only read during the call, so it may lie in a driver's RX ring.
+ * Heartbeats and TPDOs take a short path (one dispatch on the COB-ID);
+ * the CiA 402 state of a TPDO's statusword is decoded here, once. */
 void co_master_rx(co_master_t *m, const co_frame_t *f, uint32_t now_ms);
+/* co_master_rx of f[0..n-1] in order (a run of a driver's RX ring). */
+void co_master_rx_run(co_master_t *m, const co_frame_t *f, unsigned n, uint32_t now_ms);
 
 /* Timeouts, retries, heartbeats, configuration progress. Call often. */
 void co_master_step(co_master_t *m, uint32_t now_ms);
@@ -221,11 +244,22 @@ bool co_master_online(const co_master_t *m, unsigned node);
 /* Drive fault: statusword FAULT / FAULT_REACTION or an uncleared EMCY. */
 bool co_master_fault(const co_master_t *m, unsigned node, unsigned axis);
 co402_state_t co_master_axis_state(const co_master_t *m, unsigned node, unsigned axis);
+/* The three above at once (one call per wheel and tick): CO_AXIS_ONLINE =
+ * co_master_online(node), CO_AXIS_FAULT = co_master_fault(node, axis),
+ * CO_AXIS_ENABLED = state OPERATION_ENABLED; 0 for a node or axis out of
+ * range. */
+#define CO_AXIS_ONLINE 1u
+#define CO_AXIS_FAULT 2u
+#define CO_AXIS_ENABLED 4u
+unsigned co_master_axis_status(const co_master_t *m, unsigned node, unsigned axis);
 
-/* Pops the next frame to send; false when none. A frame the transport
- * cannot take right now should be given back with co_master_unpop_tx(). */
+#if CO_TXQ_LEN > 0
+/* The master's own queue. Pops the next
+ * frame to send; false when none. A frame the transport cannot take right
+ * now should be given back with co_master_unpop_tx(). */
 bool co_master_pop_tx(co_master_t *m, co_frame_t *out);
 void co_master_unpop_tx(co_master_t *m);
+#endif
 
 /* The start-up configuration of node index `node` as the master runs it:
  * co_cfg_step_count() SDO transfers (CO_CFG_STEPS(axes)); co_cfg_step()

@@ -4,15 +4,19 @@
  * every standard data frame into FIFO0.
  *
  * ISR moves frames, the loop thinks (style.md §7): CAN1_RX0 drains FIFO0
- * into a ring that the loop reads with stm32_can_rx(); stm32_can_tx() puts
- * a frame into a ring that is emptied into the three mailboxes right away
- * (interrupts masked for the few register writes) and, when they are busy,
- * by CAN1_TX on each transmission complete. TXFP keeps the request order on
- * the bus, so the ring order is the bus order. */
+ * into a ring that the loop reads in place (stm32_can_rx_run/free).
+ * stm32_can_send() writes a frame given by value straight into an empty
+ * mailbox when none waits in the TX ring, else appends it to the ring,
+ * which is emptied into the mailboxes right away (interrupts masked for
+ * the few register writes) and, when they are busy, by CAN1_TX on each
+ * transmission complete. TXFP keeps the request order on the bus, so the
+ * call order is the bus order. The rings hold co_frame_t, the CANopen
+ * master's frame type. */
 #include "stm32f4/board.h"
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
 
+#include <stdatomic.h>
 #include <string.h>
 
 #define CANB CAN1_BASE
@@ -22,8 +26,8 @@ _Static_assert((BOARD_CAN_RX_RING & (BOARD_CAN_RX_RING - 1u)) == 0u, "RX ring: p
 _Static_assert((BOARD_CAN_TX_RING & (BOARD_CAN_TX_RING - 1u)) == 0u, "TX ring: power of two");
 
 typedef struct {
-    stm32_can_frame_t rx[BOARD_CAN_RX_RING];
-    stm32_can_frame_t tx[BOARD_CAN_TX_RING];
+    co_frame_t rx[BOARD_CAN_RX_RING];
+    co_frame_t tx[BOARD_CAN_TX_RING];
     volatile uint32_t rx_head; /* ISR writes */
     volatile uint32_t rx_tail; /* loop writes */
     volatile uint32_t tx_head; /* loop writes */
@@ -31,17 +35,20 @@ typedef struct {
     stm32_can_stats_t st;
     bool up;          /* configured; false: init failed, frames are refused */
     bool was_bus_off; /* at the last stm32_can_service() */
+    uint32_t esr;     /* ESR at the last stm32_can_service() (tec, rec, lec of the stats) */
 } can_t;
 
 static can_t s_can;
 
 #ifdef SB_QEMU
 /* slambase-bench-can (QEMU has no bxCAN): the controller counts as
- * started, the mailboxes as empty; each frame written to a mailbox is also
- * kept for the bench's drive responder (stm32_can_bench_take). */
+ * started and the three mailboxes are words in RAM (TIR, TDTR, TDLR,
+ * TDHR) with their own empty bits; they stay busy until the bench's drive
+ * responder transmits them (stm32_can_bench_take, between the counted
+ * passes), as the bus would some 100 us after the tick's code. */
 static bool s_bench;
-static stm32_can_frame_t s_bench_sent[16];
-static uint32_t s_bench_n;
+static uint32_t s_bench_mb[3][4];
+static uint32_t s_bench_tme = 7u; /* empty mailboxes */
 #endif
 
 uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate)
@@ -75,59 +82,64 @@ static bool wait_msr(uint32_t mask, uint32_t want)
     return false;
 }
 
-static uint32_t le32(const uint8_t *p)
+
+/* Transmit mailbox n: id masked to 11 bits, DLC clamped to 8; TIR (with
+ * TXRQ) last. (Inlined: per frame, and five arguments.) */
+static inline __attribute__((always_inline)) void mailbox_write(uint32_t n, uint32_t id,
+                                                                uint32_t dlc, uint32_t lo,
+                                                                uint32_t hi)
 {
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+    uint32_t tir = ((id & 0x7FFu) << CAN_XIR_STID_SHIFT) | CAN_TIR_TXRQ;
+    uint32_t tdtr = dlc > 8u ? 8u : dlc;
+#ifdef SB_QEMU
+    if (s_bench) {
+        uint32_t *mb = s_bench_mb[n];
+        mb[1] = tdtr;
+        mb[2] = lo;
+        mb[3] = hi;
+        mb[0] = tir;
+        s_bench_tme &= ~(1u << n);
+        return;
+    }
+#endif
+    REG_WR(CAN_TDTR(CANB, n), tdtr);
+    REG_WR(CAN_TDLR(CANB, n), lo);
+    REG_WR(CAN_TDHR(CANB, n), hi);
+    REG_WR(CAN_TIR(CANB, n), tir);
 }
 
-static void put_le32(uint8_t *p, uint32_t v)
+/* The empty mailboxes as bits 0..2. */
+static uint32_t mailboxes_empty(void)
 {
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
+#ifdef SB_QEMU
+    if (s_bench) {
+        return s_bench_tme;
+    }
+#endif
+    return (REG_RD(CAN_TSR(CANB)) & CAN_TSR_TME_ALL) >> 26;
 }
 
-static void mailbox_write(uint32_t n, const stm32_can_frame_t *f)
-{
-    REG_WR(CAN_TDTR(CANB, n), f->dlc);
-    REG_WR(CAN_TDLR(CANB, n), le32(&f->data[0]));
-    REG_WR(CAN_TDHR(CANB, n), le32(&f->data[4]));
-    REG_WR(CAN_TIR(CANB, n), ((uint32_t)f->id << CAN_XIR_STID_SHIFT) | CAN_TIR_TXRQ);
-}
-
-/* Moves ring frames into empty mailboxes. Caller: the TX ISR, or the loop
- * with interrupts masked. At most 3 frames. */
+/* Moves ring frames into empty mailboxes, the lowest empty one first.
+ * Caller: the TX ISR, or the loop with interrupts masked. At most 3
+ * frames. */
 static void tx_fill(void)
 {
-    for (unsigned k = 0; k < CAN_MAILBOXES && s_can.tx_tail != s_can.tx_head; k++) {
-        uint32_t tsr = REG_RD(CAN_TSR(CANB));
-#ifdef SB_QEMU
-        if (s_bench) {
-            tsr |= CAN_TSR_TME_ALL;
-            if (s_bench_n < sizeof(s_bench_sent) / sizeof(s_bench_sent[0])) {
-                s_bench_sent[s_bench_n++] = s_can.tx[s_can.tx_tail & (BOARD_CAN_TX_RING - 1u)];
-            }
+    uint32_t t = s_can.tx_tail;
+    uint32_t h = s_can.tx_head;
+    atomic_signal_fence(memory_order_acquire); /* the frames after the producer's index */
+    for (unsigned k = 0; k < CAN_MAILBOXES && t != h; k++) {
+        uint32_t tme = mailboxes_empty();
+        if (tme == 0u) {
+            break; /* all busy: the TX interrupt continues */
         }
-#endif
-        uint32_t n = 0;
-        while (n < CAN_MAILBOXES && (tsr & CAN_TSR_TME(n)) == 0u) {
-            n++;
-        }
-        if (n == CAN_MAILBOXES) {
-            return; /* all busy: the TX interrupt continues */
-        }
-        uint32_t t = s_can.tx_tail;
-        mailbox_write(n, &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)]);
-        s_can.tx_tail = t + 1u;
+        const co_frame_t *f = &s_can.tx[t & (BOARD_CAN_TX_RING - 1u)];
+        mailbox_write((uint32_t)__builtin_ctz(tme), f->id, f->dlc, co_get_le32(&f->data[0]),
+                      co_get_le32(&f->data[4]));
+        t++;
     }
-}
-
-static void tx_kick(void)
-{
-    uint32_t pm = cpu_irq_save();
-    tx_fill();
-    cpu_irq_restore(pm);
+    if (t != s_can.tx_tail) {
+        s_can.tx_tail = t;
+    }
 }
 
 static void nvic_enable(uint32_t irq)
@@ -204,8 +216,9 @@ stm32_can_state_t stm32_can_state(void)
 
 bool stm32_can_usable(void)
 {
-    stm32_can_state_t s = stm32_can_state();
-    return s == STM32_CAN_ACTIVE || s == STM32_CAN_WARNING || s == STM32_CAN_PASSIVE;
+    /* ACTIVE, WARNING or PASSIVE of stm32_can_state(): up, not syncing, not bus-off */
+    return s_can.up && (REG_RD(CAN_MSR(CANB)) & CAN_MSR_INAK) == 0u &&
+           (REG_RD(CAN_ESR(CANB)) & CAN_ESR_BOFF) == 0u;
 }
 
 void stm32_can_service(void)
@@ -219,48 +232,106 @@ void stm32_can_service(void)
         s_can.st.bus_off_count++;
     }
     s_can.was_bus_off = boff;
-    s_can.st.tec = (uint8_t)(esr >> CAN_ESR_TEC_SHIFT);
-    s_can.st.rec = (uint8_t)(esr >> CAN_ESR_REC_SHIFT);
-    s_can.st.lec = (uint8_t)((esr >> CAN_ESR_LEC_SHIFT) & 7u);
+    s_can.esr = esr; /* decoded by stm32_can_stats() */
 }
 
-stm32_can_tx_t stm32_can_tx(const stm32_can_frame_t *f)
+/* State DOWN or BUS_OFF (stm32_can_state) with one register read in the
+ * usual case. */
+static bool tx_refused(void)
 {
-    stm32_can_state_t s = stm32_can_state();
-    if (s == STM32_CAN_DOWN || s == STM32_CAN_BUS_OFF) {
+    if (!s_can.up) {
+        return true;
+    }
+    if ((REG_RD(CAN_ESR(CANB)) & CAN_ESR_BOFF) == 0u) {
+        return false;
+    }
+    return (REG_RD(CAN_MSR(CANB)) & CAN_MSR_INAK) == 0u; /* INAK: SYNCING, not bus-off */
+}
+
+stm32_can_tx_t stm32_can_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
+{
+    if (tx_refused()) {
         s_can.st.tx_dropped++; /* the master re-syncs; ABOM brings the bus back */
         return STM32_CAN_TX_DOWN;
     }
     uint32_t h = s_can.tx_head;
-    if ((uint32_t)(h - s_can.tx_tail) >= BOARD_CAN_TX_RING) {
+    if (h == s_can.tx_tail) {
+        /* Nothing waits: straight into an empty mailbox. No masking needed:
+         * with the ring empty the TX interrupt writes no mailbox. */
+        uint32_t tme = mailboxes_empty();
+        if (tme != 0u) {
+            mailbox_write((uint32_t)__builtin_ctz(tme), id, dlc, lo, hi);
+            return STM32_CAN_TX_OK;
+        }
+    } else if ((uint32_t)(h - s_can.tx_tail) >= BOARD_CAN_TX_RING) {
         return STM32_CAN_TX_FULL;
     }
-    stm32_can_frame_t *d = &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
-    d->id = (uint16_t)(f->id & 0x7FFu);
-    uint8_t dlc = f->dlc > 8u ? 8u : f->dlc;
-    d->dlc = dlc;
-    /* two word moves (inline, no calls per frame), then the bytes past the
-     * DLC are zero */
-    __builtin_memcpy(d->data, f->data, 8u);
-    for (unsigned i = dlc; i < 8u; i++) {
-        d->data[i] = 0u;
-    }
+    co_frame_t *f = &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
+    f->id = (uint16_t)(id & 0x7FFu);
+    f->dlc = (uint8_t)(dlc > 8u ? 8u : dlc);
+    f->rsv = 0u;
+    co_put_le32(&f->data[0], lo);
+    co_put_le32(&f->data[4], hi);
+    atomic_signal_fence(memory_order_release); /* the frame before the index */
     s_can.tx_head = h + 1u;
-    tx_kick();
+    uint32_t pm = cpu_irq_save();
+    tx_fill();
+    cpu_irq_restore(pm);
     return STM32_CAN_TX_OK;
 }
 
-bool stm32_can_rx(stm32_can_frame_t *out)
+stm32_can_tx_t stm32_can_tx(const co_frame_t *f)
+{
+    /* the bytes past the DLC zero */
+    uint32_t dlc = f->dlc > 8u ? 8u : f->dlc;
+    uint32_t lo = co_get_le32(&f->data[0]);
+    uint32_t hi = co_get_le32(&f->data[4]);
+    if (dlc < 4u) {
+        lo &= (1u << (8u * dlc)) - 1u;
+    }
+    if (dlc < 8u) {
+        hi = dlc <= 4u ? 0u : hi & ((1u << (8u * (dlc - 4u))) - 1u);
+    }
+    return stm32_can_send(f->id, dlc, lo, hi);
+}
+
+uint32_t stm32_can_rx_pending(void)
+{
+    return (uint32_t)(s_can.rx_head - s_can.rx_tail);
+}
+
+const co_frame_t *stm32_can_rx_at(uint32_t k)
+{
+    atomic_signal_fence(memory_order_acquire); /* the frames after the ISR's index */
+    return &s_can.rx[(s_can.rx_tail + k) & (BOARD_CAN_RX_RING - 1u)];
+}
+
+uint32_t stm32_can_rx_run(const co_frame_t **first)
 {
     uint32_t t = s_can.rx_tail;
-    if (t == s_can.rx_head) {
+    uint32_t n = (uint32_t)(s_can.rx_head - t);
+    uint32_t i = t & (BOARD_CAN_RX_RING - 1u);
+    atomic_signal_fence(memory_order_acquire); /* the frames after the ISR's index */
+    *first = &s_can.rx[i];
+    return n < BOARD_CAN_RX_RING - i ? n : BOARD_CAN_RX_RING - i;
+}
+
+uint32_t stm32_can_rx_free(uint32_t n)
+{
+    uint32_t t = s_can.rx_tail;
+    uint32_t avail = (uint32_t)(s_can.rx_head - t);
+    uint32_t k = n < avail ? n : avail;
+    s_can.rx_tail = t + k;
+    return avail - k;
+}
+
+bool stm32_can_rx(co_frame_t *out)
+{
+    if (stm32_can_rx_pending() == 0u) {
         return false;
     }
-    const stm32_can_frame_t *f = &s_can.rx[t & (BOARD_CAN_RX_RING - 1u)];
-    out->id = f->id;
-    out->dlc = f->dlc;
-    __builtin_memcpy(&out->data[0], &f->data[0], 8u); /* (inline: two word moves) */
-    s_can.rx_tail = t + 1u;
+    *out = *stm32_can_rx_at(0u);
+    (void)stm32_can_rx_free(1u);
     return true;
 }
 
@@ -273,7 +344,11 @@ void stm32_can_stats(stm32_can_stats_t *out)
 {
     uint32_t pm = cpu_irq_save();
     *out = s_can.st;
+    uint32_t esr = s_can.esr;
     cpu_irq_restore(pm);
+    out->tec = (uint8_t)(esr >> CAN_ESR_TEC_SHIFT);
+    out->rec = (uint8_t)(esr >> CAN_ESR_REC_SHIFT);
+    out->lec = (uint8_t)((esr >> CAN_ESR_LEC_SHIFT) & 7u);
 }
 
 void stm32_can_tx_isr(void)
@@ -303,7 +378,7 @@ void stm32_can_bench_attach(void)
     s_bench = true;
 }
 
-bool stm32_can_bench_rx(const stm32_can_frame_t *f)
+bool stm32_can_bench_rx(const co_frame_t *f)
 {
     uint32_t h = s_can.rx_head;
     if ((uint32_t)(h - s_can.rx_tail) >= BOARD_CAN_RX_RING) {
@@ -314,11 +389,35 @@ bool stm32_can_bench_rx(const stm32_can_frame_t *f)
     return true;
 }
 
-size_t stm32_can_bench_take(stm32_can_frame_t *out, size_t cap)
+size_t stm32_can_bench_take(co_frame_t *out, size_t cap)
 {
-    size_t n = s_bench_n < cap ? s_bench_n : cap;
-    memcpy(out, s_bench_sent, n * sizeof(*out));
-    s_bench_n = 0;
+    /* The busy mailboxes go out and empty; then, as the TX interrupt
+     * would, the ring refills them; until nothing waits. Request order is
+     * mailbox order here: they all empty together, and are filled lowest
+     * first. */
+    size_t n = 0;
+    for (unsigned round = 0; round < 16u; round++) {
+        for (uint32_t pick = 0; pick < 3u; pick++) {
+            if ((s_bench_tme & (1u << pick)) != 0u) {
+                continue;
+            }
+            if (n < cap) {
+                co_frame_t *f = &out[n++];
+                f->id = (uint16_t)(s_bench_mb[pick][0] >> CAN_XIR_STID_SHIFT);
+                f->dlc = (uint8_t)s_bench_mb[pick][1];
+                f->rsv = 0u;
+                co_put_le32(&f->data[0], s_bench_mb[pick][2]);
+                co_put_le32(&f->data[4], s_bench_mb[pick][3]);
+            }
+            s_bench_tme |= 1u << pick;
+        }
+        if (s_can.tx_head == s_can.tx_tail) {
+            break;
+        }
+        uint32_t pm = cpu_irq_save();
+        tx_fill();
+        cpu_irq_restore(pm);
+    }
     return n;
 }
 #endif
@@ -350,18 +449,19 @@ void stm32_can_rx0_isr(void)
             s_can.st.rx_overruns++;
             continue;
         }
-        stm32_can_frame_t *f = &s_can.rx[h & (BOARD_CAN_RX_RING - 1u)];
+        co_frame_t *f = &s_can.rx[h & (BOARD_CAN_RX_RING - 1u)];
         f->id = (uint16_t)(rir >> CAN_XIR_STID_SHIFT);
         uint32_t dlc = rdtr & 0xFu;
         f->dlc = (uint8_t)(dlc > 8u ? 8u : dlc); /* DLC 9..15 means 8 bytes */
-        put_le32(&f->data[0], lo);
-        put_le32(&f->data[4], hi);
+        f->rsv = 0u;
+        co_put_le32(&f->data[0], lo);
+        co_put_le32(&f->data[4], hi);
         s_can.rx_head = h + 1u;
         s_can.st.rx_frames++;
     }
 }
 
-void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n)
+void stm32_can_emergency(const co_frame_t *f, unsigned n)
 {
     /* Fault context: registers only. Nothing to do when the controller
      * has no clock or is not in normal mode (QEMU, init failed). */
@@ -379,10 +479,7 @@ void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n)
     uint32_t tsr = REG_RD(CAN_TSR(CANB));
     for (uint32_t k = 0; k < n && k < CAN_MAILBOXES; k++) {
         if ((tsr & CAN_TSR_TME(k)) != 0u) {
-            stm32_can_frame_t c = f[k];
-            c.id = (uint16_t)(c.id & 0x7FFu);
-            c.dlc = c.dlc > 8u ? 8u : c.dlc;
-            mailbox_write(k, &c);
+            mailbox_write(k, f[k].id, f[k].dlc, co_get_le32(&f[k].data[0]), co_get_le32(&f[k].data[4]));
         }
     }
 }

@@ -4,7 +4,12 @@
  * frames through the bxCAN driver (can.c). The same mapping as the Linux
  * backend's can_provider.c: mm/s Q16 -> counts/s, position actual as the
  * encoder count, online = bus usable + node operational with a fresh
- * heartbeat, fault = CiA 402 fault or an active EMCY. */
+ * heartbeat, fault = CiA 402 fault or an active EMCY.
+ *
+ * No frame copies between the master and the driver: the master reads
+ * received frames where they lie in the driver's RX ring and hands its
+ * frames to the driver by value (co_port_send; CO_TXQ_LEN is 0 here),
+ * which writes them into an empty mailbox. */
 #include "stm32f4/motor_can.h"
 
 #include "stm32f4/board.h"
@@ -13,6 +18,7 @@
 #include <string.h>
 
 _Static_assert(CO_MAX_NODES >= 2u, "one node per wheel");
+_Static_assert(CO_TXQ_LEN == 0u, "the driver's TX ring is the master's queue");
 _Static_assert(BOARD_CAN_NODE_L >= 1u && BOARD_CAN_NODE_L <= 127u && BOARD_CAN_NODE_R >= 1u &&
                    BOARD_CAN_NODE_R <= 127u && BOARD_CAN_NODE_L != BOARD_CAN_NODE_R,
                "drive node ids 1..127, distinct");
@@ -32,25 +38,17 @@ uint32_t stm32_can_master_dropped(void)
     return s_dropped;
 }
 
-/* Master queue -> driver ring, order kept; what the ring cannot take now
- * stays in the master's queue for the next call. */
-static void flush_tx(void)
+/* The master's transmit function (canopen.h, CO_TXQ_LEN 0): the driver
+ * (a mailbox, or its ring). A controller that is down or bus-off drops
+ * the frame (counted here); a full ring refuses it (the master counts it
+ * in tx_overflow). */
+bool co_port_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
 {
-    co_frame_t f;
-    for (unsigned k = 0; k < CO_TXQ_LEN && co_master_pop_tx(&s_co, &f); k++) {
-        stm32_can_frame_t c;
-        c.id = (uint16_t)(f.id & 0x7FFu);
-        c.dlc = f.dlc > 8u ? 8u : f.dlc;
-        __builtin_memcpy(c.data, f.data, 8u); /* (inline: two word moves) */
-        stm32_can_tx_t r = stm32_can_tx(&c);
-        if (r == STM32_CAN_TX_FULL) {
-            co_master_unpop_tx(&s_co);
-            return;
-        }
-        if (r == STM32_CAN_TX_DOWN) {
-            s_dropped++;
-        }
+    stm32_can_tx_t r = stm32_can_send(id, dlc, lo, hi);
+    if (r == STM32_CAN_TX_DOWN) {
+        s_dropped++;
     }
+    return r != STM32_CAN_TX_FULL;
 }
 
 void stm32_motor_init(void)
@@ -69,7 +67,6 @@ void stm32_motor_init(void)
     s_dropped = 0;
     (void)stm32_can_init(); /* a failure is in the driver's stats; drives read offline */
     co_master_start(&s_co, hal_time_ms());
-    flush_tx();
 }
 
 void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
@@ -83,14 +80,15 @@ void hal_drive_enable(bool enable)
 {
     uint32_t now = hal_time_ms();
     stm32_can_service();
-    stm32_can_frame_t r;
-    for (unsigned k = 0; k < BOARD_CAN_RX_RING && stm32_can_rx(&r); k++) {
-        co_frame_t f;
-        f.id = r.id;
-        f.dlc = r.dlc;
-        __builtin_memcpy(f.data, r.data, 8u);
-        co_master_rx(&s_co, &f, now);
-        flush_tx(); /* answers go out as they are made: the queue holds one call's worth */
+    /* the frames there now, read in place: at most two runs (the ring
+     * wraps), bounded by the ring's size */
+    for (unsigned run = 0; run < 2u; run++) {
+        const co_frame_t *f;
+        uint32_t n = stm32_can_rx_run(&f);
+        co_master_rx_run(&s_co, f, n, now); /* answers go out as they are made */
+        if (stm32_can_rx_free(n) == 0u) {
+            break;
+        }
     }
     for (unsigned w = 0; w < 2u; w++) {
         co_master_set_target(&s_co, w, 0, co_speed_apply(s_speed_factor, s_speed_mm_s_q16[w]));
@@ -98,7 +96,6 @@ void hal_drive_enable(bool enable)
     co_master_enable(&s_co, enable);
     co_master_step(&s_co, now);
     co_master_tick(&s_co, now);
-    flush_tx();
 }
 
 uint32_t hal_encoder_count(hal_wheel_t wheel)
@@ -121,12 +118,13 @@ void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
         return;
     }
     unsigned n = (unsigned)wheel;
-    out->online = stm32_can_usable() && co_master_online(&s_co, n);
-    out->fault = co_master_fault(&s_co, n, 0);
-    out->current = co_master_axis_state(&s_co, n, 0) == CO402_OPERATION_ENABLED;
+    unsigned st = co_master_axis_status(&s_co, n, 0);
+    out->online = (st & CO_AXIS_ONLINE) != 0u && stm32_can_usable();
+    out->fault = (st & CO_AXIS_FAULT) != 0u;
+    out->current = (st & CO_AXIS_ENABLED) != 0u;
 }
 
-void stm32_can_quick_stop_frame(uint8_t node_id, stm32_can_frame_t *out)
+void stm32_can_quick_stop_frame(uint8_t node_id, co_frame_t *out)
 {
     /* RPDO1 as the master maps it (canopen.h): controlword 0x0002 (quick
      * stop: bit 1 set, bit 2 clear; from a disabled state it only disables
@@ -145,7 +143,7 @@ void stm32_motors_safe(void)
      * is the drives' heartbeat consumer (0x1016, <= 200 ms, MS-8): the
      * master's heartbeat stops with the loop, and the drive runs its
      * communication-loss reaction (0x6007). */
-    stm32_can_frame_t f[2];
+    co_frame_t f[2];
     stm32_can_quick_stop_frame(BOARD_CAN_NODE_L, &f[0]);
     stm32_can_quick_stop_frame(BOARD_CAN_NODE_R, &f[1]);
     stm32_can_emergency(f, 2u);

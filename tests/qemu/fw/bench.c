@@ -13,9 +13,11 @@
  *
  * Built with the CAN drives (slambase-bench-can, SB_STM32_CAN): QEMU has
  * no bxCAN, so the driver is attached in bench mode (the controller counts
- * as started, mailboxes as empty; the mailbox writes still execute) and
- * this file plays the two CiA 402 drives between passes, outside the
- * counted windows: boot-up, SDO answers, and before every tick pass the
+ * as started; the three mailboxes are RAM words written by the driver's
+ * own code path, emptied when this file takes the frames between passes,
+ * as the bus would some 100 us after the tick's code) and this file plays
+ * the two CiA 402 drives between passes, outside the counted windows:
+ * boot-up, SDO answers, and before every tick pass the
  * frames two operational drives send per SYNC (heartbeat, TPDO1
  * statusword + position, TPDO2 velocity). The tick window then holds the
  * whole CAN work of a tick: six received frames into the master, its step
@@ -105,7 +107,7 @@ static od_entry_t *od_find(unsigned node, uint16_t index, uint8_t sub, bool add)
 
 static void drv_send(uint16_t id, uint8_t dlc, const uint8_t *d)
 {
-    stm32_can_frame_t f;
+    co_frame_t f;
     memset(&f, 0, sizeof(f));
     f.id = id;
     f.dlc = dlc;
@@ -116,10 +118,10 @@ static void drv_send(uint16_t id, uint8_t dlc, const uint8_t *d)
 /* Answers what the master sent since the last call. */
 static void drives_answer(void)
 {
-    stm32_can_frame_t sent[16];
+    co_frame_t sent[16];
     size_t n = stm32_can_bench_take(sent, 16u);
     for (size_t i = 0; i < n; i++) {
-        const stm32_can_frame_t *f = &sent[i];
+        const co_frame_t *f = &sent[i];
         if (f->id == 0x000u) { /* NMT */
             for (unsigned d = 0; d < 2u; d++) {
                 if (f->data[1] != 0u && f->data[1] != d + 1u) {
@@ -307,10 +309,10 @@ int main(void)
             pm = cpu_irq_save(); /* freezes hal_time_ms for the pass */
             bool due = tick_due();
             bool hdue = health_due();
+            DRIVES_BEFORE_PASS(due); /* (outside the profile window too) */
             if (due && !hdue) {
                 sb_prof_win1();
             }
-            DRIVES_BEFORE_PASS(due);
             uint32_t p0 = cnt();
             app_step(&s_app);
             uint32_t p1 = cnt();

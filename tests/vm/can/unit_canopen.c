@@ -45,14 +45,42 @@ static co_frame_t mk(uint32_t id, uint8_t dlc, const uint8_t *d)
 {
     co_frame_t f;
     memset(&f, 0, sizeof(f));
-    f.id = id;
+    f.id = (uint16_t)id;
     f.dlc = dlc;
     memcpy(f.data, d, dlc);
     return f;
 }
 
+/* CiA 402-2 table 30, as written there: the mask and value per state. */
+static co402_state_t spec_state(uint16_t sw)
+{
+    static const struct {
+        uint16_t mask, value;
+        co402_state_t s;
+    } k_table[8] = {
+        {0x4F, 0x00, CO402_NOT_READY},          {0x4F, 0x40, CO402_SWITCH_ON_DISABLED},
+        {0x6F, 0x21, CO402_READY_TO_SWITCH_ON}, {0x6F, 0x23, CO402_SWITCHED_ON},
+        {0x6F, 0x27, CO402_OPERATION_ENABLED},  {0x6F, 0x07, CO402_QUICK_STOP_ACTIVE},
+        {0x4F, 0x0F, CO402_FAULT_REACTION},     {0x4F, 0x08, CO402_FAULT},
+    };
+    for (unsigned i = 0; i < 8u; i++) {
+        if ((sw & k_table[i].mask) == k_table[i].value) {
+            return k_table[i].s;
+        }
+    }
+    return CO402_UNKNOWN;
+}
+
 static void test_statusword_table(void)
 {
+    /* every statusword against the spec's table (the entries do not overlap) */
+    unsigned bad = 0;
+    for (uint32_t sw = 0; sw <= 0xFFFFu; sw++) {
+        bad += co402_decode((uint16_t)sw) != spec_state((uint16_t)sw) ? 1u : 0u;
+    }
+    CHECK(bad == 0u);
+    CHECK(co402_decode(0x0001) == CO402_UNKNOWN); /* x00x 0001: no state */
+    CHECK(co402_decode(0xFFFF) == CO402_UNKNOWN);
     CHECK(co402_decode(0x0250) == CO402_SWITCH_ON_DISABLED);
     CHECK(co402_decode(0x0231) == CO402_READY_TO_SWITCH_ON);
     CHECK(co402_decode(0x0233) == CO402_SWITCHED_ON);
@@ -69,6 +97,26 @@ static void test_statusword_table(void)
     CHECK(co402_next_controlword(CO402_FAULT, true, true) == 0x80);
     CHECK(co402_next_controlword(CO402_FAULT, true, false) == 0x00);
     CHECK(co402_next_controlword(CO402_FAULT, false, true) == 0x00);
+    /* every state, by hand from CiA 402-2 (table 28 commands, figure 4
+     * transitions): enable wanted / not wanted */
+    static const struct {
+        co402_state_t s;
+        uint16_t on, off;
+    } k_cw[8] = {
+        {CO402_UNKNOWN, 0x06, 0x00},            /* shutdown; disable voltage */
+        {CO402_NOT_READY, 0x00, 0x00},          /* wait for the drive */
+        {CO402_SWITCH_ON_DISABLED, 0x06, 0x00}, /* shutdown (transition 2) */
+        {CO402_READY_TO_SWITCH_ON, 0x07, 0x00}, /* switch on (3); disable voltage (7) */
+        {CO402_SWITCHED_ON, 0x0F, 0x00},        /* enable operation (4); disable voltage (10) */
+        {CO402_OPERATION_ENABLED, 0x0F, 0x02},  /* stay; quick stop (11) */
+        {CO402_QUICK_STOP_ACTIVE, 0x00, 0x02},  /* disable voltage (12); stay */
+        {CO402_FAULT_REACTION, 0x00, 0x00},     /* wait for the drive */
+    };
+    for (unsigned i = 0; i < 8u; i++) {
+        CHECK(co402_next_controlword(k_cw[i].s, true, false) == k_cw[i].on);
+        CHECK(co402_next_controlword(k_cw[i].s, true, true) == k_cw[i].on);
+        CHECK(co402_next_controlword(k_cw[i].s, false, false) == k_cw[i].off);
+    }
 }
 
 static void test_conversion(void)
@@ -465,6 +513,83 @@ static void test_malformed(void)
     CHECK(m.tx_overflow >= 5u);
 }
 
+/* The per-tick paths: a run of received frames (heartbeat, TPDO1, TPDO2)
+ * into the process data, the statusword's CiA 402 state decoded once, the
+ * combined status query, and the RPDO + SYNC frames by hand (CiA 301 /
+ * 402, the PDO mapping in canopen.h). */
+static void test_tick_paths(void)
+{
+    static co_master_t m;
+    co_master_cfg_t c = one_node();
+    co_master_init(&m, &c);
+    const co_frame_t run[3] = {
+        mk(0x705, 1, (const uint8_t[]){0x05}),                               /* operational */
+        mk(0x185, 6, (const uint8_t[]){0x37, 0x02, 0x10, 0x27, 0x00, 0x00}), /* op. enabled, 10000 */
+        mk(0x285, 4, (const uint8_t[]){0x18, 0xFC, 0xFF, 0xFF}),             /* -1000 counts/s */
+    };
+    co_master_rx_run(&m, run, 3, 1); /* not started: all three ignored */
+    CHECK(m.rx_ignored == 3u);
+    CHECK(!m.node[0].axis[0].have_status);
+    co_master_start(&m, 1000);
+    drain(&m);
+    CHECK(co_master_axis_status(&m, 0, 0) == 0u);
+    CHECK(co_master_axis_state(&m, 0, 0) == CO402_UNKNOWN);
+    m.node[0].state = CO_NODE_OPERATIONAL; /* (as after the configuration) */
+    co_master_rx_run(&m, run, 3, 1005);
+    CHECK(m.rx_ignored == 3u);
+    CHECK(m.node[0].last_hb_ms == 1005u && m.node[0].nmt_state == 0x05u);
+    CHECK(m.node[0].axis[0].statusword == 0x0237u);
+    CHECK(m.node[0].axis[0].position == 10000);
+    CHECK(m.node[0].axis[0].velocity == -1000);
+    CHECK(co_master_axis_state(&m, 0, 0) == CO402_OPERATION_ENABLED);
+    CHECK(co_master_axis_status(&m, 0, 0) == (CO_AXIS_ONLINE | CO_AXIS_ENABLED));
+    CHECK(co_master_axis_status(&m, 1, 0) == 0u); /* no such node */
+    CHECK(co_master_axis_status(&m, 0, CO_MAX_AXES) == 0u);
+    /* tick: RPDO1 = controlword 0x000F, target -2 = FE FF FF FF; then SYNC */
+    co_master_set_target(&m, 0, 0, -2);
+    co_master_enable(&m, true);
+    co_master_tick(&m, 1010);
+    co_frame_t f;
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x205, 6, (const uint8_t[]){0x0F, 0x00, 0xFE, 0xFF, 0xFF, 0xFF}));
+    CHECK(f.rsv == 0u && f.data[6] == 0u && f.data[7] == 0u);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(f.id == 0x080u && f.dlc == 0u && f.rsv == 0u);
+    CHECK(memcmp(f.data, (const uint8_t[8]){0}, 8) == 0);
+    CHECK(!co_master_pop_tx(&m, &f));
+    /* a fault in the statusword (0x0218): the state is FAULT at once, the
+     * next tick sends the reset edge 0x0080 and velocity 0, the one after 0 */
+    const co_frame_t flt = mk(0x185, 6, (const uint8_t[]){0x18, 0x02, 0x10, 0x27, 0x00, 0x00});
+    co_master_rx_run(&m, &flt, 1, 1015);
+    CHECK(co_master_axis_state(&m, 0, 0) == CO402_FAULT);
+    CHECK(co_master_axis_status(&m, 0, 0) == (CO_AXIS_ONLINE | CO_AXIS_FAULT));
+    co_master_tick(&m, 1020);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x205, 6, (const uint8_t[]){0x80, 0x00, 0x00, 0x00, 0x00, 0x00}));
+    drain(&m);
+    co_master_tick(&m, 1030);
+    CHECK(co_master_pop_tx(&m, &f));
+    CHECK(frame_is(&f, 0x205, 6, (const uint8_t[]){0x00, 0x00, 0x00, 0x00, 0x00, 0x00}));
+    drain(&m);
+    /* an active EMCY alone is a fault too */
+    co_master_rx_run(&m, run, 2, 1035);
+    CHECK(co_master_axis_status(&m, 0, 0) == (CO_AXIS_ONLINE | CO_AXIS_ENABLED));
+    const co_frame_t emcy = mk(0x085, 8, (const uint8_t[8]){0x10, 0x23, 0x03, 0, 0, 0, 0, 0});
+    co_master_rx(&m, &emcy, 1036);
+    CHECK(co_master_axis_status(&m, 0, 0) == (CO_AXIS_ONLINE | CO_AXIS_FAULT | CO_AXIS_ENABLED));
+    /* heartbeat lost: offline, the statusword forgotten */
+    co_master_step(&m, 1035 + 201);
+    CHECK(m.node[0].state == CO_NODE_OFFLINE);
+    CHECK(co_master_axis_state(&m, 0, 0) == CO402_UNKNOWN);
+    CHECK(co_master_axis_status(&m, 0, 0) == CO_AXIS_FAULT); /* the EMCY stays until reset */
+    /* frames of other nodes, node id 0 and ids above 11 bits are ignored */
+    uint32_t ign = m.rx_ignored;
+    const co_frame_t other[3] = {mk(0x706, 1, (const uint8_t[]){0x05}), mk(0x700, 1, (const uint8_t[]){0x05}),
+                                 mk(0x0F85, 6, (const uint8_t[]){0x37, 0x02, 0, 0, 0, 0})};
+    co_master_rx_run(&m, other, 3, 1300);
+    CHECK(m.rx_ignored == ign + 3u);
+}
+
 /* The configuration walk generated on demand (no stored step table):
  * counts and entries by hand from the object choices in canopen.h. */
 static void test_cfg_steps(void)
@@ -510,6 +635,7 @@ int main(void)
     test_conversion();
     test_startup_frames();
     test_malformed();
+    test_tick_paths();
     test_loop_dual_axis();
     test_loop_two_nodes_faults();
     if (g_fail != 0) {

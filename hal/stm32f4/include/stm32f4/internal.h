@@ -11,6 +11,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef SB_STM32_CAN
+#include "co_frame.h"
+#endif
+
 /* ---- CPU intrinsics (no CMSIS) ---- */
 #ifdef SB_MCU_FAKE
 static inline uint32_t cpu_irq_save(void) { return 0u; }
@@ -117,12 +121,12 @@ void stm32_motor_init(void);
 /* Duty 0..BOARD_PWM_PERIOD for mm_s_q16 (exposed for the host tests). */
 uint32_t stm32_speed_to_duty(int32_t mm_s_q16);
 
-/* ---- can.c: bxCAN1 frame driver (standard 11-bit data frames) ---- */
-typedef struct {
-    uint16_t id;  /* 11-bit identifier */
-    uint8_t dlc;  /* 0..8 */
-    uint8_t data[8];
-} stm32_can_frame_t;
+#ifdef SB_STM32_CAN
+/* ---- can.c: bxCAN1 frame driver (standard 11-bit data frames) ----
+ * The rings hold co_frame_t (hal/canopen/co_frame.h), the CANopen
+ * master's frame type: it reads received frames where they lie
+ * (stm32_can_rx_run) and hands its frames over by value
+ * (stm32_can_send), mostly straight into a mailbox. */
 
 typedef enum {
     STM32_CAN_DOWN = 0, /* not configured: init failed (stats.init_fail) */
@@ -164,17 +168,37 @@ uint32_t stm32_can_btr(uint32_t pclk_hz, uint32_t bitrate);
 /* RCC, pins (board.h), init mode with bounded waits, bit timing, ABOM,
  * TXFP, filter 0, FIFO0 and TX-empty interrupts, normal mode. False when
  * the controller could not be configured (the reason in init_fail): every
- * later stm32_can_tx() is refused and the state reads DOWN. */
+ * later frame is refused and the state reads DOWN. */
 bool stm32_can_init(void);
 stm32_can_state_t stm32_can_state(void);
 /* ACTIVE, WARNING or PASSIVE: frames get onto the bus. */
 bool stm32_can_usable(void);
 /* Loop: error counters and bus-off entries from ESR. */
 void stm32_can_service(void);
-/* Loop: queues f (id masked to 11 bits, dlc clamped to 8). Never waits. */
-stm32_can_tx_t stm32_can_tx(const stm32_can_frame_t *f);
-/* Loop: the oldest received frame; false when none. */
-bool stm32_can_rx(stm32_can_frame_t *out);
+/* Loop: queues one frame given by value: id (masked to 11 bits), dlc
+ * (clamped to 8), data bytes 0..3 = lo and 4..7 = hi little-endian (the
+ * controller sends the DLC's bytes). Straight into an empty mailbox when
+ * no frame waits in the TX ring, else into the ring and on to the
+ * mailboxes (interrupts masked for that). FULL: ring full, keep the frame
+ * and offer it again later; DOWN: controller down or bus-off, dropped and
+ * counted (tx_dropped). Never waits. */
+stm32_can_tx_t stm32_can_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi);
+/* Loop: stm32_can_send of a frame (the bytes past the DLC sent as zero). */
+stm32_can_tx_t stm32_can_tx(const co_frame_t *f);
+/* Loop: received frames read in place in the RX ring: pending() of them,
+ * the k-th oldest at stm32_can_rx_at(k) for k < pending (id 11 bits, dlc
+ * 0..8, the bytes past the DLC as received), valid until
+ * stm32_can_rx_free(n) frees the n oldest (at most the pending ones). */
+uint32_t stm32_can_rx_pending(void);
+const co_frame_t *stm32_can_rx_at(uint32_t k);
+/* (returns the frames still pending after) */
+uint32_t stm32_can_rx_free(uint32_t n);
+/* The oldest pending frames that lie in one run (up to the ring's end):
+ * their number, the first at *first (the others follow it); free them
+ * with stm32_can_rx_free(). Twice gives all pending ones. */
+uint32_t stm32_can_rx_run(const co_frame_t **first);
+/* Loop: copies the oldest received frame out and frees it; false when none. */
+bool stm32_can_rx(co_frame_t *out);
 /* Frames in the TX ring, not yet in a mailbox. */
 size_t stm32_can_tx_pending(void);
 void stm32_can_stats(stm32_can_stats_t *out);
@@ -183,20 +207,23 @@ void stm32_can_rx0_isr(void);
 /* Fault context, registers only: aborts the waiting mailboxes (bounded
  * wait) and writes up to 3 frames of f straight into them. Does nothing
  * when bxCAN has no clock or is not in normal mode. */
-void stm32_can_emergency(const stm32_can_frame_t *f, unsigned n);
+void stm32_can_emergency(const co_frame_t *f, unsigned n);
 #ifdef SB_QEMU
 /* slambase-bench-can only (QEMU models no bxCAN): count the controller as
- * started with empty mailboxes; feed received frames as the RX interrupt
- * would; take the frames written to the mailboxes since the last call. */
+ * started, with three mailboxes in RAM; feed received frames as the RX
+ * interrupt would; take transmits the busy mailboxes (empties them, and
+ * refills them from the TX ring as the TX interrupt would, until nothing
+ * waits) and returns those frames in bus order (at most cap). */
 void stm32_can_bench_attach(void);
-bool stm32_can_bench_rx(const stm32_can_frame_t *f);
-size_t stm32_can_bench_take(stm32_can_frame_t *out, size_t cap);
+bool stm32_can_bench_rx(const co_frame_t *f);
+size_t stm32_can_bench_take(co_frame_t *out, size_t cap);
 #endif
 
 /* ---- motor_can.c (SB_STM32_DRIVE=canopen) ---- */
 /* Quick-stop RPDO of one drive as stm32_motors_safe() sends it: controlword
  * 0x0002, target velocity 0 (exposed for the host tests). */
-void stm32_can_quick_stop_frame(uint8_t node_id, stm32_can_frame_t *out);
+void stm32_can_quick_stop_frame(uint8_t node_id, co_frame_t *out);
+#endif /* SB_STM32_CAN */
 
 /* ---- fault.c ---- */
 typedef enum {
