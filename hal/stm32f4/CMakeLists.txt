@@ -38,8 +38,9 @@ set_source_files_properties(src/mem.c PROPERTIES COMPILE_OPTIONS
 set(SB_STM32F4_DRIVE_pwm src/motor.c)
 set(SB_STM32F4_DRIVE_canopen src/motor_can.c src/can.c ${PROJECT_SOURCE_DIR}/hal/canopen/canopen.c)
 # CANopen master capacities on the MCU (hal/canopen/canopen.h): two
-# single-axis drives, no queue of its own (it builds its frames in the
-# driver's TX ring, motor_can.c). Keep in sync with
+# single-axis drives, no queue of its own (CO_TXQ_LEN 0: each frame goes by
+# value through co_port_send(), motor_can.c, straight into an empty mailbox
+# or else the driver's TX ring). Keep in sync with
 # SB_STM32F4_CO_DEFS in tests/qemu/CMakeLists.txt (the register-fake tests).
 set(SB_STM32F4_CO_DEFS CO_MAX_NODES=2u CO_MAX_AXES=1u CO_TXQ_LEN=0u)
 set(SB_STM32F4_LD ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
