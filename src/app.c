@@ -332,6 +332,7 @@ void app_step(app_t *a)
     a->link_checkin_ms = now;
     service_step(a, now, prev_pass_ms);
 
+    hal_drive_poll(now); /* a drive bus: what the drives sent since */
     if ((int32_t)(now - a->next_input_ms) >= 0) {
         a->next_input_ms = now + APP_INPUT_PERIOD_MS;
         core_sample_inputs(&a->core, hal_input_read(), hal_input_invalid(), hal_sensor_board_ok(0),

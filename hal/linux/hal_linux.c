@@ -272,6 +272,13 @@ void hal_drive_enable(bool enable)
     }
 }
 
+void hal_drive_poll(uint32_t now_ms)
+{
+    /* The Linux drive providers read their sockets in their own calls of
+     * the tick (hal/linux/can_provider.c, the simulator's plant). */
+    (void)now_ms;
+}
+
 uint32_t hal_encoder_count(hal_wheel_t wheel)
 {
     return g.prov.encoder != NULL ? g.prov.encoder(g.prov.ctx, wheel) : 0u;

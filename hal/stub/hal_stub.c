@@ -251,6 +251,11 @@ void hal_drive_enable(bool enable)
     s.enabled = enable;
 }
 
+void hal_drive_poll(uint32_t now_ms)
+{
+    (void)now_ms; /* the stub's drives are set directly by the tests */
+}
+
 uint32_t hal_encoder_count(hal_wheel_t wheel)
 {
     return s.enc[wheel == HAL_WHEEL_RIGHT ? 1 : 0];

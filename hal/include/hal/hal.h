@@ -68,8 +68,15 @@ typedef enum { HAL_WHEEL_LEFT = 0, HAL_WHEEL_RIGHT = 1 } hal_wheel_t;
  * (geom.invert_* is applied by the caller). Sent every control tick (MS-8). */
 void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16);
 
-/* Enables or disables torque on both drives (DISABLE stop). */
+/* Enables or disables torque on both drives (DISABLE stop). Called once
+ * per control tick, after the two set-points: a drive bus sends them here. */
 void hal_drive_enable(bool enable);
+
+/* Every loop pass, between the ticks: a drive backend on a bus takes what
+ * its drives have sent since (CANopen: the received frames into the
+ * master), so that the next tick reads positions that answer the previous
+ * tick's SYNC. Never blocks; nothing to do for drives without a bus. */
+void hal_drive_poll(uint32_t now_ms);
 
 /* Raw position counter of the wheel (encoder or drive position register),
  * modulo 2^32 or the counter width the backend reports. */

@@ -98,6 +98,11 @@ void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
     REG_WR(wheel == HAL_WHEEL_LEFT ? TIM_CCR1(TIM4_BASE) : TIM_CCR2(TIM4_BASE), duty);
 }
 
+void hal_drive_poll(uint32_t now_ms)
+{
+    (void)now_ms; /* PWM drives and timer encoders: nothing to take */
+}
+
 void hal_drive_enable(bool enable)
 {
     if (!enable) {

@@ -76,12 +76,10 @@ void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
     }
 }
 
-void hal_drive_enable(bool enable)
+/* The frames received so far into the master, read in place: at most two
+ * runs (the ring wraps), bounded by the ring's size. */
+static void take_frames(uint32_t now)
 {
-    uint32_t now = hal_time_ms();
-    stm32_can_service();
-    /* the frames there now, read in place: at most two runs (the ring
-     * wraps), bounded by the ring's size */
     for (unsigned run = 0; run < 2u; run++) {
         const co_frame_t *f;
         uint32_t n = stm32_can_rx_run(&f);
@@ -90,6 +88,23 @@ void hal_drive_enable(bool enable)
             break;
         }
     }
+}
+
+/* Every loop pass: the drives answer a tick's SYNC within a few hundred
+ * microseconds, so their TPDOs are in the master (and the positions fresh)
+ * long before the next tick reads them. */
+void hal_drive_poll(uint32_t now_ms)
+{
+    if (stm32_can_rx_pending() != 0u) {
+        take_frames(now_ms);
+    }
+}
+
+void hal_drive_enable(bool enable)
+{
+    uint32_t now = hal_time_ms();
+    stm32_can_service();
+    take_frames(now); /* whatever came after the last pass */
     for (unsigned w = 0; w < 2u; w++) {
         co_master_set_target(&s_co, w, 0, co_speed_apply(s_speed_factor, s_speed_mm_s_q16[w]));
     }

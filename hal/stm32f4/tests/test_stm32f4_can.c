@@ -655,6 +655,23 @@ static void test_can_drives_end_to_end(void **state)
     hal_drive_status(HAL_WHEEL_RIGHT, &st);
     assert_true(st.online);
 
+    /* Between ticks the loop's passes take the drives' answers
+     * (hal_drive_poll): the new positions read before the next tick, and
+     * nothing is sent by a pass. */
+    from = g_fake.can_tx_len;
+    const uint8_t tp_l[6] = {0x37, 0x02, 0x80, 0xE2, 0x01, 0x00}; /* 123,456 + 64 = 0x1E280 */
+    const uint8_t tp_r[6] = {0x37, 0x02, 0x05, 0x00, 0x00, 0x00}; /* 5 */
+    fake_can_rx(0x181, 6, tp_l);
+    fake_can_rx(0x182, 6, tp_r);
+    stm32_can_rx0_isr();
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_LEFT), 123456u); /* not yet taken */
+    hal_drive_poll(hal_time_ms());
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_LEFT), 123520u);
+    assert_int_equal(hal_encoder_count(HAL_WHEEL_RIGHT), 5u);
+    assert_int_equal(stm32_can_rx_pending(), 0u);
+    hal_drive_poll(hal_time_ms()); /* nothing pending: nothing happens */
+    assert_int_equal(g_fake.can_tx_len, from);
+
     /* disable: quick stop controlword 0x0002 and velocity 0 (MS-8: still sent) */
     from = g_fake.can_tx_len;
     fake_can_rx(0x701, 1, (const uint8_t[]){0x05});

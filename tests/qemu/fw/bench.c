@@ -17,11 +17,13 @@
  * own code path, emptied when this file takes the frames between passes,
  * as the bus would some 100 us after the tick's code) and this file plays
  * the two CiA 402 drives between passes, outside the counted windows:
- * boot-up, SDO answers, and before every tick pass the
+ * boot-up, SDO answers, and after every tick pass (its SYNC sent) the
  * frames two operational drives send per SYNC (heartbeat, TPDO1
- * statusword + position, TPDO2 velocity). The tick window then holds the
- * whole CAN work of a tick: six received frames into the master, its step
- * and tick, two RPDOs and a SYNC into the mailboxes. */
+ * statusword + position, TPDO2 velocity), as the bus brings them a few
+ * hundred microseconds later. The next pass takes them into the master
+ * (hal_drive_poll): that pass is reported as can_rx_pass. The tick window
+ * holds the rest of the CAN work: the master's step and tick, two RPDOs
+ * and a SYNC into the mailboxes (and the heartbeat every 5th tick). */
 #include "fwtest.h"
 #include "slambase/app.h"
 
@@ -183,16 +185,20 @@ static bool drives_online(void)
 {
     return co_master_online(stm32_can_master(), 0) && co_master_online(stm32_can_master(), 1);
 }
-#define DRIVES_BEFORE_PASS(due) \
-    do {                          \
-        if (due) {                \
-            drives_sync_frames(); \
-        }                         \
+/* After a pass that ran a tick (its SYNC went out): the drives' answers,
+ * as the bus brings them a few hundred microseconds later; the next pass
+ * takes them (hal_drive_poll). Otherwise the SDO answers of start-up. */
+#define DRIVES_AFTER_PASS(ticked)  \
+    do {                           \
+        drives_answer();           \
+        if (ticked) {              \
+            drives_sync_frames();  \
+        }                          \
     } while (0)
-#define DRIVES_AFTER_PASS() drives_answer()
+#define SB_BENCH_CAN 1
 #else
-#define DRIVES_BEFORE_PASS(due) ((void)(due))
-#define DRIVES_AFTER_PASS() ((void)0)
+#define DRIVES_AFTER_PASS(ticked) ((void)(ticked))
+#define SB_BENCH_CAN 0
 #endif
 
 static bool tick_due(void)
@@ -255,9 +261,9 @@ int main(void)
            || (!drives_online() && (uint32_t)(hal_time_ms() - t_start) < 5000u)
 #endif
     ) {
-        DRIVES_BEFORE_PASS(tick_due());
+        bool due = tick_due();
         app_step(&s_app);
-        DRIVES_AFTER_PASS();
+        DRIVES_AFTER_PASS(due);
         (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
     }
 #ifdef SB_STM32_CAN
@@ -271,17 +277,19 @@ int main(void)
     uint32_t overhead = b - a; /* one counter read */
 
     range_t ex = {UINT32_MAX, 0}, idle = {UINT32_MAX, 0}, tick = {UINT32_MAX, 0},
-            health = {UINT32_MAX, 0};
+            health = {UINT32_MAX, 0}, canrx = {UINT32_MAX, 0};
+    bool answers_waiting = false; /* the drives' answers to a SYNC, not yet taken */
     unsigned bad = 0;
     for (unsigned r = 0; r < ROUNDS; r++) {
         /* start right after a tick, so the exchange window holds none */
         while (!tick_due()) {
             app_step(&s_app);
-            DRIVES_AFTER_PASS();
+            DRIVES_AFTER_PASS(false);
         }
-        DRIVES_BEFORE_PASS(true);
         app_step(&s_app);
-        DRIVES_AFTER_PASS();
+        DRIVES_AFTER_PASS(true);
+        app_step(&s_app); /* takes the drives' answers: not in the exchange window */
+        DRIVES_AFTER_PASS(false);
         (void)stm32_uart_tx_take(HAL_UART_CORE, s_out, sizeof(s_out));
 
         pm = cpu_irq_save();
@@ -309,7 +317,6 @@ int main(void)
             pm = cpu_irq_save(); /* freezes hal_time_ms for the pass */
             bool due = tick_due();
             bool hdue = health_due();
-            DRIVES_BEFORE_PASS(due); /* (outside the profile window too) */
             if (due && !hdue) {
                 sb_prof_win1();
             }
@@ -317,10 +324,14 @@ int main(void)
             app_step(&s_app);
             uint32_t p1 = cnt();
             sb_prof_off();
-            DRIVES_AFTER_PASS();
+            DRIVES_AFTER_PASS(due);
             cpu_irq_restore(pm);
             uint32_t c = p1 - p0 - overhead;
-            if (!due) {
+            bool took = answers_waiting;
+            answers_waiting = SB_BENCH_CAN != 0 && due;
+            if (!due && took) {
+                add(&canrx, c); /* the pass that took the six frames */
+            } else if (!due) {
                 add(&idle, c);
             } else if (hdue) {
                 add(&health, c);
@@ -369,6 +380,12 @@ int main(void)
     report("control_tick(pass-idle)", tick.min - idle.min, tick.max - idle.min, TARGET_TICK);
     if (health.max != 0u) {
         report("pass_with_tick_and_health", health.min, health.max, 0u);
+    }
+    if (canrx.max != 0u) {
+        /* the drives' six frames per SYNC, taken by hal_drive_poll in the
+         * first pass after the tick (counted here, not in the tick) */
+        report("pass_taking_can_frames", canrx.min, canrx.max, 0u);
+        report("can_rx_pass(pass-idle)", canrx.min - idle.min, canrx.max - idle.min, 0u);
     }
     fw_puts("stack high-water mark: ");
     fw_putu(stm32_stack_high_water());
