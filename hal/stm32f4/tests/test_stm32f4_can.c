@@ -734,19 +734,26 @@ static void test_can_drives_emcy_fault(void **state)
     assert_int_equal(stm32_can_master()->node[0].hb_lost, 1u);
 }
 
-/* Mailboxes busy (no ACK): the master's frames back up into the driver's
- * ring (the master builds them there); none is lost and the bus order is
- * the order they were made in. */
-static void test_can_drives_backpressure_order(void **state)
+/* The bus held up (no ACK) from the start: NMT reset 1 and 2 take
+ * mailboxes 0 and 1; both drives boot; the first tick sends pre-op 1
+ * (mailbox 2), then SDO 1, pre-op 2, SDO 2 and the heartbeat into the ring. */
+static void boot_two_drives_bus_held(void)
 {
-    (void)state;
     g_fake.can_tx_hold = true;
-    stm32_motor_init(); /* NMT reset 1, reset 2: mailboxes 0, 1 */
+    stm32_motor_init();
     fake_can_rx(0x701, 1, (const uint8_t[]){0x00});
     fake_can_rx(0x702, 1, (const uint8_t[]){0x00});
     stm32_can_rx0_isr();
     advance_ms(10);
-    hal_drive_enable(false); /* pre-op 1 (mailbox 2), SDO 1, pre-op 2, SDO 2, heartbeat: ring */
+    hal_drive_enable(false);
+}
+
+/* Mailboxes busy (no ACK): the master's frames back up into the driver's
+ * ring; none is lost and the bus order is the order they were made in. */
+static void test_can_drives_backpressure_order(void **state)
+{
+    (void)state;
+    boot_two_drives_bus_held();
     assert_int_equal(g_fake.can_tx_len, 3u);
     assert_int_equal(stm32_can_tx_pending(), 4u);
     /* node 1 acknowledges its first 10 downloads at once: 10 more SDOs,
@@ -792,13 +799,7 @@ static void test_can_drives_backpressure_order(void **state)
 static void test_can_drives_tx_ring_full(void **state)
 {
     (void)state;
-    g_fake.can_tx_hold = true;
-    stm32_motor_init(); /* NMT reset 1, reset 2: mailboxes 0, 1 */
-    fake_can_rx(0x701, 1, (const uint8_t[]){0x00});
-    fake_can_rx(0x702, 1, (const uint8_t[]){0x00});
-    stm32_can_rx0_isr();
-    advance_ms(10);
-    hal_drive_enable(false); /* pre-op 1 (mailbox 2), SDO 1, pre-op 2, SDO 2, heartbeat: ring */
+    boot_two_drives_bus_held();
     assert_int_equal(stm32_can_tx_pending(), 4u);
     /* the first 14 steps of a node (canopen.h): 0x1017, 0x1016:1, RPDO1
      * (0x1400:1 off, 0x1600:0 = 0, :1, :2, 0x1600:0 = 2, 0x1400:2, 0x1400:1
