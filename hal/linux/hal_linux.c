@@ -274,8 +274,9 @@ void hal_drive_enable(bool enable)
 
 void hal_drive_poll(uint32_t now_ms)
 {
-    /* The Linux drive providers read their sockets in their own calls of
-     * the tick (hal/linux/can_provider.c, the simulator's plant). */
+    /* Nothing here: slambase-sim polls its CANopen provider itself on
+     * every loop iteration (can_provider_poll, hal/linux/can_provider.c),
+     * and the simulated plant has no bus. */
     (void)now_ms;
 }
 
