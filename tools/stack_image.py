@@ -58,23 +58,20 @@ dis = subprocess.run([args.objdump, "-d", "--no-show-raw-insn", args.elf],
 
 func_re = re.compile(r"^([0-9a-f]+) <([^>]+)>:$")
 insn_re = re.compile(r"^\s*([0-9a-f]+):\s+(\S+)\s*(.*)$")
-funcs = {}     # name -> dict(addr, frame, calls:set, indirect:bool, dynamic:bool)
+funcs = {}     # name -> dict(frame, calls, tails, indirect, dynamic)
 by_addr = {}
-order = []
 cur = None
 pools = []     # literal words seen in code
 for line in dis.splitlines():
     m = func_re.match(line)
     if m:
         addr, name = int(m.group(1), 16), m.group(2)
-        cur = {"addr": addr, "name": name, "run": 0, "frame": 0, "calls": set(),
-               "tails": set(), "indirect": False, "dynamic": False, "section": section}
+        cur = {"name": name, "run": 0, "frame": 0, "calls": set(), "tails": set(),
+               "indirect": False, "dynamic": False}
         funcs[name] = cur
         by_addr[addr] = name
-        order.append(name)
         continue
     if line.startswith("Disassembly of section"):
-        section = line.split()[-1].rstrip(":")
         cur = None
         continue
     m = insn_re.match(line)
@@ -102,8 +99,7 @@ for line in dis.splitlines():
         delta = int(ops.rsplit("#", 1)[1], 0)
     elif mn in ("add", "add.w", "addw", "adds") and re.match(r"sp,\s*(sp,\s*)?#", ops):
         delta = -int(ops.rsplit("#", 1)[1], 0)
-    elif mn.startswith(("sub", "add", "mov")) and re.match(r"sp,\s*(sp,\s*)?r", ops) \
-            and not mn.startswith("mov"):
+    elif mn.startswith(("sub", "add")) and re.match(r"sp,\s*(sp,\s*)?r", ops):
         cur["dynamic"] = True
     if delta:
         cur["run"] = max(cur["run"] + delta, 0)

@@ -155,12 +155,7 @@ static bool txq_send(co_master_t *m, uint32_t id, uint32_t dlc, uint32_t lo, uin
     if ((uint32_t)(m->tx_head - m->tx_tail) >= CO_TXQ_LEN) {
         return false;
     }
-    co_frame_t *f = &m->txq[m->tx_head % CO_TXQ_LEN];
-    f->id = (uint16_t)id;
-    f->dlc = (uint8_t)dlc;
-    f->rsv = 0u;
-    co_put_le32(&f->data[0], lo);
-    co_put_le32(&f->data[4], hi);
+    co_frame_fill(&m->txq[m->tx_head % CO_TXQ_LEN], id, dlc, lo, hi);
     m->tx_head++;
     return true;
 }

@@ -50,4 +50,17 @@ static inline void co_put_le32(uint8_t *p, uint32_t v)
 }
 #endif
 
+/* Fills a frame from its parts (the id and dlc as given: callers mask and
+ * clamp; data bytes 0..3 = lo, 4..7 = hi, little-endian). */
+static inline __attribute__((always_inline)) void co_frame_fill(co_frame_t *f, uint32_t id,
+                                                                uint32_t dlc, uint32_t lo,
+                                                                uint32_t hi)
+{
+    f->id = (uint16_t)id;
+    f->dlc = (uint8_t)dlc;
+    f->rsv = 0u;
+    co_put_le32(&f->data[0], lo);
+    co_put_le32(&f->data[4], hi);
+}
+
 #endif

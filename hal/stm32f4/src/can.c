@@ -266,12 +266,8 @@ stm32_can_tx_t stm32_can_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t h
     } else if ((uint32_t)(h - s_can.tx_tail) >= BOARD_CAN_TX_RING) {
         return STM32_CAN_TX_FULL;
     }
-    co_frame_t *f = &s_can.tx[h & (BOARD_CAN_TX_RING - 1u)];
-    f->id = (uint16_t)(id & 0x7FFu);
-    f->dlc = (uint8_t)(dlc > 8u ? 8u : dlc);
-    f->rsv = 0u;
-    co_put_le32(&f->data[0], lo);
-    co_put_le32(&f->data[4], hi);
+    co_frame_fill(&s_can.tx[h & (BOARD_CAN_TX_RING - 1u)], id & 0x7FFu, dlc > 8u ? 8u : dlc, lo,
+                  hi);
     atomic_signal_fence(memory_order_release); /* the frame before the index */
     s_can.tx_head = h + 1u;
     uint32_t pm = cpu_irq_save();
@@ -402,12 +398,8 @@ size_t stm32_can_bench_take(co_frame_t *out, size_t cap)
                 continue;
             }
             if (n < cap) {
-                co_frame_t *f = &out[n++];
-                f->id = (uint16_t)(s_bench_mb[pick][0] >> CAN_XIR_STID_SHIFT);
-                f->dlc = (uint8_t)s_bench_mb[pick][1];
-                f->rsv = 0u;
-                co_put_le32(&f->data[0], s_bench_mb[pick][2]);
-                co_put_le32(&f->data[4], s_bench_mb[pick][3]);
+                const uint32_t *mb = s_bench_mb[pick];
+                co_frame_fill(&out[n++], mb[0] >> CAN_XIR_STID_SHIFT, mb[1], mb[2], mb[3]);
             }
             s_bench_tme |= 1u << pick;
         }
@@ -449,13 +441,9 @@ void stm32_can_rx0_isr(void)
             s_can.st.rx_overruns++;
             continue;
         }
-        co_frame_t *f = &s_can.rx[h & (BOARD_CAN_RX_RING - 1u)];
-        f->id = (uint16_t)(rir >> CAN_XIR_STID_SHIFT);
         uint32_t dlc = rdtr & 0xFu;
-        f->dlc = (uint8_t)(dlc > 8u ? 8u : dlc); /* DLC 9..15 means 8 bytes */
-        f->rsv = 0u;
-        co_put_le32(&f->data[0], lo);
-        co_put_le32(&f->data[4], hi);
+        co_frame_fill(&s_can.rx[h & (BOARD_CAN_RX_RING - 1u)], rir >> CAN_XIR_STID_SHIFT,
+                      dlc > 8u ? 8u : dlc /* DLC 9..15 means 8 bytes */, lo, hi);
         s_can.rx_head = h + 1u;
         s_can.st.rx_frames++;
     }
