@@ -10,7 +10,7 @@ static uint32_t enc_read(const app_t *a, hal_wheel_t w)
 {
     uint32_t v = hal_encoder_count(w);
     /* KI-8: geom.invert_* applies at the HAL boundary, to counts and speeds. */
-    return a->core.cfg.invert[w] ? (uint32_t)(0u - v) : v;
+    return a->core.cfg->invert[w] ? (uint32_t)(0u - v) : v;
 }
 
 static void read_inputs(app_t *a)
@@ -32,7 +32,7 @@ static void read_inputs(app_t *a)
     in->power.dock_negotiating = p.dock_negotiating;
     /* Only configured sensors are ever reported (GET_BASE_SENSOR_DATA); the
      * rest stay 0 ("no reading"). */
-    unsigned n_range = SB_MIN(SB_MIN((unsigned)a->core.cfg.range_sensor_num,
+    unsigned n_range = SB_MIN(SB_MIN((unsigned)a->core.cfg->range_sensor_num,
                                      (unsigned)SB_RANGE_SENSORS_MAX),
                               (unsigned)HAL_RANGE_SENSORS);
     for (unsigned k = 0; k < n_range; k++) {
@@ -61,7 +61,7 @@ static void write_outputs(const app_t *a)
     const core_outputs_t *o = &a->out;
     for (unsigned w = 0; w < 2u; w++) {
         int32_t v = o->wheel_mm_s_q16[w];
-        if (a->core.cfg.invert[w]) {
+        if (a->core.cfg->invert[w]) {
             v = (v == INT32_MIN) ? INT32_MAX : -v;
         }
         hal_drive_set_speed((hal_wheel_t)w, v); /* every tick, zeros included (MS-8) */
@@ -92,21 +92,84 @@ static config_src_t nvm_src(hal_nvm_slot_t slot)
     return s;
 }
 
-/* CF-2 / CF-3 at boot: decodes straight into *s; a stored blob stays in
- * the slot (mapped), it is not copied. */
-static void load_config(app_t *a, settings_t *s)
+/* ---- the running settings, in place ----
+ * A settings_t is not kept in RAM: the record is decoded once at boot (into
+ * the service staging's storage, idle then), and the firmware runs on a
+ * byte image of the result stored in the record's slot, behind the record.
+ * Images sit at fixed steps from the first 16-byte boundary after it; the
+ * first one equal to this boot's decode is used, or the first erased step
+ * is programmed with it. Every boot decodes again and compares, so an image
+ * is only ever a checked copy of the record (a firmware with another
+ * settings_t layout, or a cut while programming, gives a mismatch and the
+ * next step). A commit erases the other slot, record and images. When no
+ * image can be used, the settings run from the staging storage and the
+ * staging is locked (docs/configuration.md). */
+#define APP_IMAGE_STEP ((sizeof(settings_t) + 15u) & ~(size_t)15u)
+
+static bool nvm_erased(const uint8_t *p, size_t n)
 {
+    for (size_t i = 0; i < n; i++) {
+        if (p[i] != 0xFFu) {
+            return false;
+        }
+    }
+    return true;
+}
+
+/* The image of *dec (rec_len bytes of record at the start of slot) in the
+ * slot, programmed if need be; NULL when there is none. */
+static const settings_t *image_in_slot(hal_nvm_slot_t slot, size_t rec_len, settings_t *dec)
+{
+    const settings_t *found = NULL;
+    size_t size = hal_nvm_slot_size();
+    for (size_t at = (rec_len + 15u) & ~(size_t)15u;
+         found == NULL && at <= size && APP_IMAGE_STEP <= size - at; at += APP_IMAGE_STEP) {
+        const uint8_t *p = hal_nvm_map(slot, at, APP_IMAGE_STEP);
+        if (p == NULL) {
+            break;
+        }
+        settings_rebase_blob(dec, dec, p); /* dec as its copy at p would read */
+        bool same = memcmp(p, dec, sizeof(*dec)) == 0;
+        if (!same && nvm_erased(p, APP_IMAGE_STEP)) {
+            /* one attempt per boot: a cut or a failure leaves this step
+             * spoilt, and the next boot takes the next one */
+            if (hal_nvm_program(slot, at, (const uint8_t *)dec, sizeof(*dec)) == 0) {
+                /* (a backend may re-read the slot to the same place) */
+                const uint8_t *q = hal_nvm_map(slot, at, APP_IMAGE_STEP);
+                same = q == p && memcmp(p, dec, sizeof(*dec)) == 0;
+            }
+            at = size;
+        }
+        settings_rebase_blob(dec, p, dec);
+        if (same) {
+            found = (const settings_t *)(const void *)p;
+        }
+    }
+    return found;
+}
+
+/* CF-2 / CF-3 at boot: the settings to run on. A stored blob stays in the
+ * slot (mapped), it is not copied. */
+static const settings_t *load_config(app_t *a)
+{
+    settings_t *dec = &a->svc.staging.u.settings;
     config_src_t src[2] = {nvm_src(HAL_NVM_SLOT_A), nvm_src(HAL_NVM_SLOT_B)};
-    config_load_from(src, s, NULL, 0u, &a->load);
+    config_load_from(src, dec, NULL, 0u, &a->load);
     a->on_defaults = !a->load.valid;
     bool from_slot = a->load.valid || a->load.salvaged;
     a->run_slot = from_slot ? a->load.slot : APP_NO_SLOT;
     /* With no record at all, the first commit goes to slot A. */
     a->active_slot = from_slot ? a->load.slot : 1u;
     a->seq = a->load.seq;
-    if (a->on_defaults) {
-        config_apply_safe_limits(s);
+    if (!from_slot) {
+        return &settings_default;
     }
+    const uint8_t *h = hal_nvm_map((hal_nvm_slot_t)a->load.slot, 0u, CONFIG_HEADER_LEN);
+    size_t rec_len = h != NULL ? CONFIG_HEADER_LEN + ((size_t)h[6] | ((size_t)h[7] << 8)) + 4u : 0u;
+    const settings_t *img =
+        h != NULL ? image_in_slot((hal_nvm_slot_t)a->load.slot, rec_len, dec) : NULL;
+    a->cfg_in_ram = img == NULL;
+    return img != NULL ? img : dec;
 }
 
 static sb_err_t commit_hook(void *ctx, const config_view_t *cfg, uint8_t *why)
@@ -184,21 +247,19 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     memset(a, 0, sizeof(*a));
     a->watchdog_ms = watchdog_ms;
     a->run_slot = APP_NO_SLOT;
-    /* Loaded straight into the core, which keeps the one running copy
-     * (no settings_t on the stack; core_init accepts it in place). */
-    settings_t *run = &a->core.cfg;
+    const settings_t *run = cfg;
     if (cfg != NULL) {
-        *run = *cfg;
         a->load.valid = true;
     } else {
-        load_config(a, run);
+        run = load_config(a);
     }
+    a->core.cfg = run; /* (for enc_read; core_init keeps it) */
     hal_watchdog_start(watchdog_ms);
     uint32_t now = hal_time_ms();
     uint32_t serial[3];
     hal_serial_number(serial);
     uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
-    core_init(&a->core, run, serial, enc, hal_watchdog_caused_reset(), now);
+    core_init(&a->core, run, serial, enc, hal_watchdog_caused_reset(), a->on_defaults, now);
     frame_rx_external(&a->core.rx);
     hal_uart_rx_attach(HAL_UART_CORE, a->core.rx.buf, a->core.rx.cap);
     /* PW-2: >= 8 valid battery samples before the UART is served. */
@@ -218,7 +279,8 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     if (a->on_defaults) {
         health_set(&a->core.health, HEALTH_CONFIG_DEFAULTS, 0, true, HC_LEVEL_NONE, now);
     }
-    service_init(&a->svc, &a->core.cfg, commit_hook, a);
+    service_init(&a->svc, run, commit_hook, a);
+    a->svc.staging.locked = a->cfg_in_ram;
     a->svc.config_defaults = a->on_defaults;
     a->svc.config_seq = a->seq;
     frame_rx_init(&a->svc_rx, a->svc_rx_buf, sizeof(a->svc_rx_buf), run->byte_timeout_ms);
@@ -299,7 +361,7 @@ static void link_in(app_t *a, uint32_t now)
     /* A pass that comes T_byte/2 or more after the previous one means the
      * loop itself stalled (a busy Linux host): the bytes just read may
      * have arrived during the stall, which is no line gap (R4). */
-    if (n > 0u && sb_elapsed(now, a->last_pass_ms, a->core.cfg.byte_timeout_ms / 2u)) {
+    if (n > 0u && sb_elapsed(now, a->last_pass_ms, a->core.cfg->byte_timeout_ms / 2u)) {
         frame_rx_resume(rx, now);
         a->stalls++;
     }

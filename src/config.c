@@ -86,7 +86,7 @@ enum {
     S(102, "home_ir.probes", U8, home_probes, 1, 8, U_COUNT, 1) \
     S(103, "uwb.enabled", BOOL, uwb_enabled, 0, 1, U_NONE, 1) \
     S(104, "health.latch_expiry_s", U32, latch_expiry_s, 10, 3600, U_S, 1) \
-    S(110, "binconf.blob", BLOB, blob, 1, FRAME_ANS_BODY_MAX, U_HEX, 1)
+    S(110, "binconf.blob", BLOB, blob_rel, 1, FRAME_ANS_BODY_MAX, U_HEX, 1)
 /* clang-format on */
 
 #define KI_ENUM(id, ...) KI_##id,
@@ -190,8 +190,8 @@ void config_image_defaults(config_image_t *img)
 {
     memset(img, 0, sizeof(*img));
     settings_defaults(&img->s);
-    memcpy(img->blob, img->s.blob, img->s.blob_len);
-    img->s.blob = img->blob;
+    memcpy(img->blob, settings_blob(&img->s), img->s.blob_len);
+    settings_set_blob(&img->s, img->blob, img->s.blob_len);
 }
 
 void config_image_copy(config_image_t *dst, const config_image_t *src)
@@ -199,17 +199,17 @@ void config_image_copy(config_image_t *dst, const config_image_t *src)
     if (dst != src) {
         memcpy(dst, src, sizeof(*dst));
     }
-    dst->s.blob = dst->blob;
+    settings_set_blob(&dst->s, dst->blob, dst->s.blob_len);
 }
 
 /* An image whose blob points elsewhere gets its own copy. */
 static void image_own_blob(config_image_t *img)
 {
-    if (img->s.blob != img->blob) {
+    const uint8_t *b = settings_blob(&img->s);
+    if (b != img->blob) {
         size_t n = SB_MIN((size_t)img->s.blob_len, sizeof(img->blob));
-        memmove(img->blob, img->s.blob, n);
-        img->s.blob = img->blob;
-        img->s.blob_len = (uint16_t)n;
+        memmove(img->blob, b, n);
+        settings_set_blob(&img->s, img->blob, (uint16_t)n);
     }
 }
 
@@ -219,6 +219,7 @@ void config_stage_init(config_staging_t *st, const settings_t *base)
     st->n = 0;
     st->model_set = false;
     st->blob_set = false;
+    st->locked = false;
     st->blob_len = 0;
 }
 
@@ -294,12 +295,12 @@ static bool raw_in_range(const config_key_t *k, uint32_t v)
 /* Journal entry i: CONFIG_EDIT_BYTES at the end of the store, entry 0 last. */
 static const uint8_t *edit_at(const config_staging_t *st, unsigned i)
 {
-    return &st->store[CONFIG_STAGE_BYTES - (i + 1u) * CONFIG_EDIT_BYTES];
+    return &st->u.store[CONFIG_STAGE_BYTES - (i + 1u) * CONFIG_EDIT_BYTES];
 }
 
 static uint8_t *edit_mut(config_staging_t *st, unsigned i)
 {
-    return &st->store[CONFIG_STAGE_BYTES - (i + 1u) * CONFIG_EDIT_BYTES];
+    return &st->u.store[CONFIG_STAGE_BYTES - (i + 1u) * CONFIG_EDIT_BYTES];
 }
 
 static uint32_t edit_val(const uint8_t *e)
@@ -352,10 +353,10 @@ static const uint8_t *vblob(const config_view_t *v, uint16_t *len)
 {
     if (v->st != NULL && v->st->blob_set) {
         *len = v->st->blob_len;
-        return v->st->store;
+        return v->st->u.store;
     }
     *len = v->s->blob_len;
-    return v->s->blob;
+    return settings_blob(v->s);
 }
 
 /* Elements of key ki in use (arrays with a count key store only those). */
@@ -556,6 +557,7 @@ static const char *const k_why[CONFIG_WHY_COUNT] = {
     "record does not fit the slot",
     "write or verify failed",
     "no storage",
+    "settings run from RAM: commit and restart first",
 };
 
 const char *config_why_text(unsigned why)
@@ -912,8 +914,7 @@ static config_rec_status_t record_pass(const config_src_t *src, settings_t *s, u
                 r_skip(&r, len);
             }
             if (p != NULL) {
-                s->blob = p;
-                s->blob_len = len;
+                settings_set_blob(s, p, len);
             } else {
                 range = true;
             }
@@ -1391,8 +1392,7 @@ sb_err_t config_set_text(config_image_t *img, const char *name, const char *valu
             return fail(why, bad, SB_ERR_RANGE);
         }
         put_hex(img->blob, value, n);
-        img->s.blob = img->blob;
-        img->s.blob_len = (uint16_t)(n / 2u);
+        settings_set_blob(&img->s, img->blob, (uint16_t)(n / 2u));
         return SB_OK;
     }
     uint32_t raw = 0;
@@ -1475,6 +1475,9 @@ sb_err_t config_view_value(const config_view_t *v, uint16_t id, unsigned elem, s
 sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, const uint8_t *val,
                           size_t n, bool append, uint8_t *why)
 {
+    if (st->locked) {
+        return why_fail(why, CONFIG_WHY_LOCKED, SB_ERR_STATE);
+    }
     int ki = ki_by_id(id);
     if (ki < 0 || elem >= k_keys[ki].count) {
         return why_fail(why, CONFIG_WHY_UNKNOWN_KEY, SB_ERR_NOTFOUND);
@@ -1506,10 +1509,10 @@ sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, cons
         if (have + n + (size_t)st->n * CONFIG_EDIT_BYTES > CONFIG_STAGE_BYTES) {
             return why_fail(why, CONFIG_WHY_FULL, SB_ERR_FULL);
         }
-        if (have > 0u && cur != st->store) {
-            memcpy(st->store, cur, have);
+        if (have > 0u && cur != st->u.store) {
+            memcpy(st->u.store, cur, have);
         }
-        memcpy(&st->store[have], val, n);
+        memcpy(&st->u.store[have], val, n);
         st->blob_len = (uint16_t)(have + n);
         st->blob_set = true;
         return SB_OK;

@@ -18,19 +18,10 @@ static odom_cfg_t odom_cfg_from(const settings_t *s)
 }
 
 void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
-               bool watchdog_reset, uint32_t now_ms)
+               bool watchdog_reset, bool safe_limits, uint32_t now_ms)
 {
-    if (cfg != &c->cfg) {
-        memset(c, 0, sizeof(*c));
-        c->cfg = *cfg;
-    } else {
-        /* Loaded in place by the caller (no settings_t on the stack):
-         * everything around the settings starts from zero. */
-        size_t at = offsetof(core_t, cfg);
-        size_t past = at + sizeof(c->cfg);
-        memset(c, 0, at);
-        memset((uint8_t *)c + past, 0, sizeof(*c) - past);
-    }
+    memset(c, 0, sizeof(*c));
+    c->cfg = cfg;
     memcpy(c->serial, serial, sizeof(c->serial));
     frame_rx_init(&c->rx, c->rx_buf, sizeof(c->rx_buf), cfg->byte_timeout_ms);
     health_init(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
@@ -38,6 +29,10 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     kin_limits_t lim = {cfg->v_max_mm_s,       cfg->w_max_mrad_s,  cfg->wheel_max_mm_s,
                         cfg->accel_mm_s2,      cfg->decel_mm_s2,   cfg->quick_decel_mm_s2,
                         cfg->ang_accel_mrad_s2};
+    if (safe_limits) {
+        lim.v_max_mm_s = SB_MIN(lim.v_max_mm_s, CORE_SAFE_V_MM_S);
+        lim.w_max_mrad_s = SB_MIN(lim.w_max_mrad_s, CORE_SAFE_W_MRAD_S);
+    }
     motion_init(&c->motion, &lim, (int32_t)((uint32_t)cfg->track_mm << 15), cfg->cmd_timeout_ms,
                 cfg->liveness_timeout_ms, SB_CONTROL_PERIOD_MS);
     odom_cfg_t oc = odom_cfg_from(cfg);
@@ -45,7 +40,7 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     power_init(&c->power, cfg->battery_table_mv, cfg->battery_r_int_mohm, cfg->extended_power_bits,
                50u);
     sensors_init(&c->sensors);
-    safety_init(&c->safety, &c->cfg);
+    safety_init(&c->safety, cfg);
     buttons_init(&c->buttons);
     c->last_tick_ms = now_ms;
     if (watchdog_reset) {
@@ -110,7 +105,7 @@ void core_sample_inputs(core_t *c, uint32_t inputs, uint32_t invalid, bool board
     safety_sample(&c->safety, &si);
     /* BQ-1: buttons post base commands. */
     uint8_t codes[SETTINGS_BUTTONS_MAX];
-    size_t n = buttons_update(&c->buttons, &c->cfg, inputs, now_ms, codes);
+    size_t n = buttons_update(&c->buttons, c->cfg, inputs, now_ms, codes);
     for (size_t i = 0; i < n; i++) {
         if (bq_post(&c->bq, codes[i], NULL, 0, now_ms) == SB_OK) {
             c->button_posts++;
@@ -240,7 +235,7 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
     health_set(&c->health, HEALTH_BATTERY_MONITOR, 0, power_monitor_fault(&c->power, now_ms),
                HC_LEVEL_NONE, now_ms);
     health_set(&c->health, HEALTH_OVER_CURRENT, 0,
-               power_overcurrent(&c->power, c->cfg.battery_overcurrent_ma, now_ms),
+               power_overcurrent(&c->power, c->cfg->battery_overcurrent_ma, now_ms),
                HC_LEVEL_NONE, now_ms);
     /* Safety sensors (SI-10..SI-13) */
     health_set(&c->health, HEALTH_EMERGENCY_STOP, 0, safety_estop(&c->safety), HC_LEVEL_NONE,
@@ -254,9 +249,9 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
     bool sensors_quiet = safety_quiet(&c->safety) &&
                          !health_may_track(&c->health, HEALTH_BUMPER_STUCK) &&
                          !health_may_track(&c->health, HEALTH_CLIFF_FAULT);
-    for (unsigned i = 0; !sensors_quiet && i < c->cfg.safety_num && i < SB_SAFETY_SENSORS_MAX;
+    for (unsigned i = 0; !sensors_quiet && i < c->cfg->safety_num && i < SB_SAFETY_SENSORS_MAX;
          i++) {
-        const settings_safety_t *ss = &c->cfg.safety[i];
+        const settings_safety_t *ss = &c->cfg->safety[i];
         if (ss->kind == (uint8_t)SAFETY_KIND_BUMPER) {
             health_set(&c->health, HEALTH_BUMPER_STUCK, ss->id,
                        safety_bumper_stuck(&c->safety, ss->id, now_ms), HC_LEVEL_NONE, now_ms);
@@ -276,11 +271,11 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
     uint8_t pct = power_pct(&c->power);
     hc_level_t prev = c->batt_level;
     hc_level_t lvl = HC_LEVEL_NONE;
-    if (pct <= c->cfg.battery_error_pct ||
-        (prev == HC_LEVEL_ERROR && pct < c->cfg.battery_error_pct + 3u)) {
+    if (pct <= c->cfg->battery_error_pct ||
+        (prev == HC_LEVEL_ERROR && pct < c->cfg->battery_error_pct + 3u)) {
         lvl = HC_LEVEL_ERROR;
-    } else if (pct <= c->cfg.battery_warn_pct ||
-               (prev != HC_LEVEL_NONE && pct < c->cfg.battery_warn_pct + 3u)) {
+    } else if (pct <= c->cfg->battery_warn_pct ||
+               (prev != HC_LEVEL_NONE && pct < c->cfg->battery_warn_pct + 3u)) {
         lvl = HC_LEVEL_WARN;
     }
     c->batt_level = lvl;

@@ -111,20 +111,20 @@ static void do_connect(answer_t *a, const uint8_t *args, size_t n)
     const core_t *c = a->c;
     msg_connect_ans_t ans;
     memset(&ans, 0, sizeof(ans));
-    memcpy(ans.model, c->cfg.model, sizeof(ans.model));
+    memcpy(ans.model, c->cfg->model, sizeof(ans.model));
     ans.model[sizeof(ans.model) - 1u] = '\0';
     ans.fw_version = (uint16_t)(((unsigned)SB_FW_MAJOR << 8) | (unsigned)SB_FW_MINOR);
-    ans.hw_version = c->cfg.hw_version;
+    ans.hw_version = c->cfg->hw_version;
     memcpy(ans.serial, c->serial, sizeof(ans.serial));
     static const char suffix[] = SB_FW_TEXT;
     memcpy(ans.fw_suffix, suffix, SB_MIN(sizeof(suffix), sizeof(ans.fw_suffix) - 1u));
-    (void)msg_connect_ans_encode(&a->body, &ans, c->cfg.legacy_lengths);
+    (void)msg_connect_ans_encode(&a->body, &ans, c->cfg->legacy_lengths);
     send_ok(a);
 }
 
 static void do_base_conf(answer_t *a)
 {
-    const settings_t *s = &a->c->cfg;
+    const settings_t *s = a->c->cfg;
     msg_base_conf_ans_t ans;
     memset(&ans, 0, sizeof(ans));
     ans.base_type = s->base_type;
@@ -143,7 +143,7 @@ static void do_sensor_data(answer_t *a, uint32_t now_ms)
     const core_t *c = a->c;
     msg_sensor_data_ans_t ans;
     memset(&ans, 0, sizeof(ans));
-    for (unsigned k = 0; k < c->cfg.range_sensor_num && k < SB_RANGE_SENSORS_MAX; k++) {
+    for (unsigned k = 0; k < c->cfg->range_sensor_num && k < SB_RANGE_SENSORS_MAX; k++) {
         ans.range_mm_q16[k] = sensors_range(&c->sensors, k, now_ms);
     }
     (void)msg_sensor_data_ans_encode(&a->body, &ans);
@@ -161,8 +161,8 @@ static void do_autohome(answer_t *a, const uint8_t *args, size_t n, uint32_t now
     const core_t *c = a->c;
     msg_autohome_ans_t ans;
     memset(&ans, 0, sizeof(ans));
-    ans.beacon_count = c->cfg.home_beacons;
-    ans.probe_count = (uint8_t)SB_MIN(c->cfg.home_probes, MSG_PROBES_MAX);
+    ans.beacon_count = c->cfg->home_beacons;
+    ans.probe_count = (uint8_t)SB_MIN(c->cfg->home_probes, MSG_PROBES_MAX);
     for (unsigned p = 0; p < ans.probe_count; p++) {
         ans.probes[p] = sensors_probe(&c->sensors, p, now_ms);
     }
@@ -181,8 +181,8 @@ static void do_setv(answer_t *a, const uint8_t *args, size_t n, uint32_t now_ms)
     odom_take_increment(&c->odom, &d);
     msg_dr_ans_t ans = {d.dx_mm_q16, d.dy_mm_q16, d.dtheta_deg_q16, odom_motor_status(&c->odom),
                         d.timestamp_ms};
-    (void)msg_dr_ans_encode(&a->body, &ans, c->cfg.legacy_lengths);
-    answer_send_xor(a, FRAME_CMD_ANS, msg_dr_ans_xor(&ans, c->cfg.legacy_lengths));
+    (void)msg_dr_ans_encode(&a->body, &ans, c->cfg->legacy_lengths);
+    answer_send_xor(a, FRAME_CMD_ANS, msg_dr_ans_xor(&ans, c->cfg->legacy_lengths));
     motion_cmd_velocity(&c->motion, req.vx_m_s_q16, req.vy_m_s_q16, req.w_rad_s_q16, now_ms);
     safety_on_motion_cmd(&c->safety, req.vx_m_s_q16 == 0 && req.w_rad_s_q16 == 0, now_ms);
 }
@@ -259,7 +259,7 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         do_base_conf(a);
         break;
     case MSG_SUB_GET_BINARY_CONF:
-        cur_put_bytes(&a->body, c->cfg.blob, c->cfg.blob_len);
+        cur_put_bytes(&a->body, settings_blob(c->cfg), c->cfg->blob_len);
         send_ok(a);
         break;
     case MSG_SUB_GET_BASE_STATUS: {
@@ -333,7 +333,7 @@ size_t dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms, uint8_t *out
     }
     /* OD-8: a valid frame after a long silence starts a new session; the
      * open increment is discarded before the frame is processed. */
-    if (c->any_valid_frame && sb_elapsed(now_ms, c->last_valid_ms, c->cfg.session_gap_ms)) {
+    if (c->any_valid_frame && sb_elapsed(now_ms, c->last_valid_ms, c->cfg->session_gap_ms)) {
         odom_discard_increment(&c->odom);
         c->link.session_resets++;
     }

@@ -10,8 +10,11 @@
 
 void service_init(service_t *sv, const settings_t *running, service_commit_fn commit, void *ctx)
 {
-    memset(sv, 0, sizeof(*sv));
+    /* (the staging's storage is left as it is: it may hold *running) */
     config_stage_init(&sv->staging, running);
+    sv->restart_requested = false;
+    sv->config_defaults = false;
+    sv->config_seq = 0;
     sv->commit = commit;
     sv->commit_ctx = ctx;
 }
@@ -190,16 +193,16 @@ static size_t do_identity(const service_t *sv, const core_t *c, uint8_t *out, si
 {
     static const char k_fw[] = SB_FW_TEXT;
     uint8_t *b = &out[4];
-    b[0] = (uint8_t)(c->cfg.hw_version & 0xFFu);
-    b[1] = (uint8_t)(c->cfg.hw_version >> 8);
+    b[0] = (uint8_t)(c->cfg->hw_version & 0xFFu);
+    b[1] = (uint8_t)(c->cfg->hw_version >> 8);
     for (unsigned i = 0; i < 3u; i++) {
         put_u32le(&b[2u + 4u * i], c->serial[i]);
     }
     b[14] = sv->config_defaults ? 1u : 0u;
     put_u32le(&b[15], sv->config_seq);
     size_t m = 0;
-    while (m < 11u && c->cfg.model[m] != '\0') {
-        b[20u + m] = (uint8_t)c->cfg.model[m];
+    while (m < 11u && c->cfg->model[m] != '\0') {
+        b[20u + m] = (uint8_t)c->cfg->model[m];
         m++;
     }
     b[19] = (uint8_t)m;
@@ -252,6 +255,9 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
     case SVC_CMD_CONFIG_SET:
         return do_set(sv, pl, n, out, cap);
     case SVC_CMD_CONFIG_RESET:
+        if (sv->staging.locked) {
+            return ans_reject(out, cap, SVC_ERR_REJECTED, CONFIG_WHY_LOCKED);
+        }
         config_stage_init(&sv->staging, &settings_default);
         return ans_empty(out, cap);
     case SVC_CMD_CONFIG_COMMIT: {

@@ -77,11 +77,48 @@ const settings_t settings_default = {
     .home_probes = 3u,
     .uwb_enabled = false,
     .latch_expiry_s = 600u,
-    .blob = settings_default_blob,
+    .blob_rel = 0, /* settings_default_blob */
     .blob_len = SETTINGS_DEFAULT_BLOB_LEN,
 };
 
 void settings_defaults(settings_t *s)
 {
     memcpy(s, &settings_default, sizeof(*s));
+}
+
+/* Addresses as integers (uintptr_t, wrapping): no pointer arithmetic across
+ * objects. */
+static const uint8_t *blob_at(const void *base, intptr_t rel)
+{
+    if (rel == 0) {
+        return settings_default_blob;
+    }
+    /* NOLINTNEXTLINE(performance-no-int-to-ptr): the stored distance, back to an address */
+    return (const uint8_t *)((uintptr_t)base + (uintptr_t)rel);
+}
+
+static intptr_t blob_rel_from(const void *base, const uint8_t *p)
+{
+    if (p == settings_default_blob) {
+        return 0;
+    }
+    uintptr_t d = (uintptr_t)p - (uintptr_t)base;
+    /* two's complement without an implementation-defined conversion */
+    return d <= (uintptr_t)INTPTR_MAX ? (intptr_t)d : -(intptr_t)(~d) - 1;
+}
+
+const uint8_t *settings_blob(const settings_t *s)
+{
+    return blob_at(s, s->blob_rel);
+}
+
+void settings_set_blob(settings_t *s, const uint8_t *p, uint16_t len)
+{
+    s->blob_rel = blob_rel_from(s, p);
+    s->blob_len = len;
+}
+
+void settings_rebase_blob(settings_t *s, const void *from, const void *to)
+{
+    s->blob_rel = blob_rel_from(to, blob_at(from, s->blob_rel));
 }

@@ -11,15 +11,20 @@
 
 static app_t g_fw;
 
-/* Boots with cfg, or with the built-in defaults as a provisioned
+/* Boots with a copy of cfg, or with the built-in defaults as a provisioned
  * configuration when cfg is NULL (the NVM path has its own tests). */
+static settings_t g_fw_cfg; /* the app reads its settings in place */
+
 static inline void fw_boot(const settings_t *cfg)
 {
-    settings_t d;
-    settings_defaults(&d);
+    settings_defaults(&g_fw_cfg);
+    if (cfg != NULL) {
+        memcpy(&g_fw_cfg, cfg, sizeof(g_fw_cfg));
+        settings_rebase_blob(&g_fw_cfg, cfg, &g_fw_cfg); /* the copy keeps cfg's blob */
+    }
     hal_stub_reset();
     hal_stub_time_set(5000u);
-    app_init(&g_fw, cfg != NULL ? cfg : &d, 100u);
+    app_init(&g_fw, &g_fw_cfg, 100u);
 }
 
 /* Runs the main loop for ms milliseconds, 4 passes per ms. */

@@ -221,8 +221,7 @@ static uint8_t blob_why(const uint8_t *tree, size_t n)
 {
     static settings_t s;
     settings_defaults(&s);
-    s.blob = tree;
-    s.blob_len = (uint16_t)n;
+    settings_set_blob(&s, tree, (uint16_t)n);
     config_view_t v = config_view_of(&s);
     uint8_t why = 0xFF;
     sb_err_t e = config_view_validate(&v, &why);
@@ -413,8 +412,13 @@ static void test_CF_3_no_valid_slot_defaults_and_reduced_limits(void **state)
     boot_from_nvm();
     assert_true(g_fw.on_defaults);
     assert_true(health_is_listed(&g_fw.core.health, HEALTH_CONFIG_DEFAULTS, 0));
-    assert_int_equal(g_fw.core.cfg.v_max_mm_s, 300);
-    assert_int_equal(g_fw.core.cfg.w_max_mrad_s, 1000);
+    /* KI-4 limits applied by the motion chain; the configuration itself (what a
+     * COMMIT would store) keeps the CF-5 defaults, read in place from flash */
+    assert_int_equal(g_fw.core.motion.lim.v_max_mm_s, 300);
+    assert_int_equal(g_fw.core.motion.lim.w_max_mrad_s, 1000);
+    assert_ptr_equal(g_fw.core.cfg, &settings_default);
+    assert_int_equal(g_fw.core.cfg->v_max_mm_s, 500);
+    assert_int_equal(g_fw.core.cfg->w_max_mrad_s, 2000);
 }
 
 /* Writes a record to a slot as provisioning would. */
@@ -437,10 +441,10 @@ static void test_CF_4_power_cut_after_every_byte_leaves_a_valid_record(void **st
         provision(HAL_NVM_SLOT_A, "250", 1u);
         boot_from_nvm();
         assert_false(g_fw.on_defaults);
-        assert_int_equal(g_fw.core.cfg.track_mm, 250);
+        assert_int_equal(g_fw.core.cfg->track_mm, 250);
         /* the running config with one staged edit */
         static config_staging_t next;
-        config_stage_init(&next, &g_fw.core.cfg);
+        config_stage_init(&next, g_fw.core.cfg);
         const char *why = NULL;
         assert_int_equal(config_stage_set(&next, "geom.track_mm", "400", false, &why),
                          SB_OK);
@@ -450,7 +454,7 @@ static void test_CF_4_power_cut_after_every_byte_leaves_a_valid_record(void **st
         sb_err_t rc = app_commit_config(&g_fw, &v, &code);
         boot_from_nvm(); /* the power came back */
         assert_false(g_fw.on_defaults);
-        uint16_t t = g_fw.core.cfg.track_mm;
+        uint16_t t = g_fw.core.cfg->track_mm;
         if (rc == SB_OK) {
             assert_int_equal(t, 400);
         } else {
@@ -469,7 +473,7 @@ static void test_CF_4_commit_refused_while_moving(void **state)
     (void)fw_xfer(setv, sizeof(setv), out, sizeof(out));
     fw_run(50u);
     uint8_t why = CONFIG_WHY_NONE;
-    config_view_t v = config_view_of(&g_fw.core.cfg);
+    config_view_t v = config_view_of(g_fw.core.cfg);
     assert_int_equal(app_commit_config(&g_fw, &v, &why), SB_ERR_STATE);
     assert_int_equal(why, CONFIG_WHY_MOVING);
     assert_string_equal(config_why_text(why), "wheels must be stopped");
@@ -498,14 +502,14 @@ static void test_CF_4_service_set_commit_restart(void **state)
     assert_int_equal(a[4], 4); /* total length */
     assert_int_equal(a[6] | (a[7] << 8), 300);
     /* not in effect before a restart (CF-4) */
-    assert_int_equal(g_fw.core.cfg.track_mm, 236);
+    assert_int_equal(g_fw.core.cfg->track_mm, 236);
     n = fw_svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
     assert_int_equal(n, 5u);
     assert_int_equal(a[3], FRAME_CMD_ANS);
     n = fw_svc(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);
     fw_run(5u);
-    assert_int_equal(g_fw.core.cfg.track_mm, 300);
+    assert_int_equal(g_fw.core.cfg->track_mm, 300);
     assert_false(g_fw.on_defaults);
     assert_false(health_is_listed(&g_fw.core.health, HEALTH_CONFIG_DEFAULTS, 0));
     /* the Core's link never reaches the service commands */
@@ -598,9 +602,9 @@ static void test_CF_2_record_read_in_chunks_blob_in_place(void **state)
     settings_t s;
     assert_int_equal(config_record_read(&src, &s, NULL, 0u, &seq), CONFIG_REC_OK);
     assert_true(g_max_read <= CONFIG_CHUNK);
-    assert_true(s.blob >= g_rec && s.blob < g_rec + n);
+    assert_true(settings_blob(&s) >= g_rec && settings_blob(&s) < g_rec + n);
     assert_int_equal(s.blob_len, settings_default_blob_len);
-    assert_memory_equal(s.blob, settings_default_blob, s.blob_len);
+    assert_memory_equal(settings_blob(&s), settings_default_blob, s.blob_len);
     assert_int_equal(s.range_sensors[7].x_mm_q8, -3200);
     assert_string_equal(s.model, "chunky");
     /* every item of the decoded settings equals the encoded one */
@@ -797,6 +801,150 @@ static void test_CF_4_staging_journal(void **state)
     (void)got;
 }
 
+/* ---- the running settings in place (app.c, docs/configuration.md) ---- */
+
+/* Where the images lie: from the first 16-byte boundary after the record,
+ * in steps of sizeof(settings_t) rounded up to 16. */
+#define IMG_STEP ((sizeof(settings_t) + 15u) / 16u * 16u)
+
+static size_t provisioned_len(void)
+{
+    return config_record_encode(&g_img, 1u, g_rec2, sizeof(g_rec2));
+}
+
+static const uint8_t *slot_at(hal_nvm_slot_t slot, size_t off)
+{
+    return hal_nvm_map(slot, off, 1u);
+}
+
+static void test_CF_settings_run_in_place_from_an_image_behind_the_record(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    provision(HAL_NVM_SLOT_A, "250", 1u);
+    size_t first = (provisioned_len() + 15u) / 16u * 16u;
+    assert_int_equal(hal_stub_nvm_programs(), 0u);
+    boot_from_nvm();
+    /* the first boot programs the image once, right behind the record */
+    assert_int_equal(hal_stub_nvm_programs(), 1u);
+    assert_false(g_fw.cfg_in_ram);
+    assert_false(g_fw.svc.staging.locked);
+    assert_ptr_equal((const uint8_t *)g_fw.core.cfg, slot_at(HAL_NVM_SLOT_A, first));
+    assert_int_equal(g_fw.core.cfg->track_mm, 250);
+    /* its blob is the record's, in the same slot: the default 280 bytes */
+    const uint8_t *b = settings_blob(g_fw.core.cfg);
+    assert_true(b > slot_at(HAL_NVM_SLOT_A, 0u) && b < slot_at(HAL_NVM_SLOT_A, first));
+    assert_int_equal(g_fw.core.cfg->blob_len, 280u);
+    assert_memory_equal(b, settings_default_blob, 280u);
+    /* the next boot finds it again: nothing programmed */
+    boot_from_nvm();
+    assert_int_equal(hal_stub_nvm_programs(), 1u);
+    assert_ptr_equal((const uint8_t *)g_fw.core.cfg, slot_at(HAL_NVM_SLOT_A, first));
+    /* the service edits on top of it as on any running configuration */
+    uint8_t a[600];
+    static const uint8_t set300[] = {10, 0, 0, 0, 0x2C, 0x01, 0, 0};
+    (void)fw_svc(SVC_CMD_CONFIG_SET, set300, sizeof(set300), a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+}
+
+/* A step that holds something else (another firmware's image, a cut while
+ * programming) is passed over: the next erased step is programmed. */
+static void test_CF_settings_image_skips_a_step_that_does_not_match(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    provision(HAL_NVM_SLOT_A, "250", 1u);
+    size_t first = (provisioned_len() + 15u) / 16u * 16u;
+    static const uint8_t junk[4] = {0, 1, 2, 3};
+    assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_A, first + 64u, junk, sizeof(junk)), 0);
+    boot_from_nvm();
+    assert_false(g_fw.cfg_in_ram);
+    assert_ptr_equal((const uint8_t *)g_fw.core.cfg, slot_at(HAL_NVM_SLOT_A, first + IMG_STEP));
+    assert_int_equal(g_fw.core.cfg->track_mm, 250);
+}
+
+/* Power cut while the image is programmed: that boot runs on the decoded
+ * settings in RAM, with the staging locked (SET and RESET refused, COMMIT
+ * still allowed); the next boot programs the next step. */
+static void test_CF_settings_image_cut_runs_from_ram_then_next_boot_in_place(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    provision(HAL_NVM_SLOT_A, "250", 1u);
+    size_t first = (provisioned_len() + 15u) / 16u * 16u;
+    hal_stub_nvm_cut_after(100u);
+    boot_from_nvm();
+    assert_true(g_fw.cfg_in_ram);
+    assert_true(g_fw.svc.staging.locked);
+    assert_ptr_equal(g_fw.core.cfg, &g_fw.svc.staging.u.settings);
+    assert_int_equal(g_fw.core.cfg->track_mm, 250);
+    assert_false(g_fw.on_defaults);
+    uint8_t a[600];
+    static const uint8_t set300[] = {10, 0, 0, 0, 0x2C, 0x01, 0, 0};
+    (void)fw_svc(SVC_CMD_CONFIG_SET, set300, sizeof(set300), a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
+    assert_int_equal(a[4] | (a[5] << 8), SVC_ERR_REJECTED);
+    assert_int_equal(a[6], CONFIG_WHY_LOCKED);
+    assert_string_equal(config_why_text(a[6]), "settings run from RAM: commit and restart first");
+    (void)fw_svc(SVC_CMD_CONFIG_RESET, NULL, 0u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS_RXERR);
+    assert_int_equal(a[6], CONFIG_WHY_LOCKED);
+    /* the running values still read back */
+    static const uint8_t get_track[] = {10, 0, 0};
+    (void)fw_svc(SVC_CMD_CONFIG_GET, get_track, sizeof(get_track), a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    assert_int_equal(a[6] | (a[7] << 8), 250);
+    /* COMMIT writes slot B; after the restart the settings are in place */
+    (void)fw_svc(SVC_CMD_CONFIG_COMMIT, NULL, 0u, a, sizeof(a));
+    assert_int_equal(a[3], FRAME_CMD_ANS);
+    (void)fw_svc(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
+    assert_false(g_fw.cfg_in_ram);
+    assert_false(g_fw.svc.staging.locked);
+    assert_int_equal(g_fw.run_slot, 1u);
+    assert_int_equal(g_fw.core.cfg->track_mm, 250);
+    /* and slot A, booted again on its own, uses its next step */
+    hal_stub_reset();
+    provision(HAL_NVM_SLOT_A, "250", 1u);
+    hal_stub_nvm_cut_after(100u);
+    boot_from_nvm();
+    assert_true(g_fw.cfg_in_ram);
+    boot_from_nvm();
+    assert_false(g_fw.cfg_in_ram);
+    assert_ptr_equal((const uint8_t *)g_fw.core.cfg, slot_at(HAL_NVM_SLOT_A, first + IMG_STEP));
+}
+
+/* No step left (the slot's remainder holds no erased step): RAM, locked. */
+static void test_CF_settings_full_slot_runs_from_ram(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    provision(HAL_NVM_SLOT_A, "250", 1u);
+    size_t first = (provisioned_len() + 15u) / 16u * 16u;
+    static uint8_t zeros[64];
+    for (size_t at = first; at + IMG_STEP <= hal_nvm_slot_size(); at += IMG_STEP) {
+        assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_A, at, zeros, sizeof(zeros)), 0);
+    }
+    boot_from_nvm();
+    assert_int_equal(hal_stub_nvm_programs(), (hal_nvm_slot_size() - first) / IMG_STEP);
+    assert_true(g_fw.cfg_in_ram);
+    assert_int_equal(g_fw.core.cfg->track_mm, 250);
+}
+
+/* hal_nvm_program: erased bytes only, word-aligned, whole slot kept. */
+static void test_hal_nvm_program_rules(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    static const uint8_t w[4] = {1, 2, 3, 4};
+    assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_B, 8u, w, 4u), 0);
+    assert_memory_equal(slot_at(HAL_NVM_SLOT_B, 8u), w, 4u);
+    assert_int_equal(*slot_at(HAL_NVM_SLOT_B, 12u), 0xFF);
+    assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_B, 8u, w, 4u), -1);  /* not erased */
+    assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_B, 14u, w, 4u), -1); /* not aligned */
+    assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_B, 16u, w, 3u), -1);
+    assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_B, hal_nvm_slot_size(), w, 4u), -1);
+}
+
 static void test_CF_4_commit_never_writes_the_running_slot(void **state)
 {
     (void)state;
@@ -806,13 +954,14 @@ static void test_CF_4_commit_never_writes_the_running_slot(void **state)
     assert_int_equal(g_fw.run_slot, 0u);
     /* the running blob is read in place from slot A */
     const uint8_t *a0 = hal_nvm_map(HAL_NVM_SLOT_A, 0, 1u);
-    assert_true(g_fw.core.cfg.blob > a0 && g_fw.core.cfg.blob < a0 + hal_nvm_slot_size());
+    const uint8_t *b0 = settings_blob(g_fw.core.cfg);
+    assert_true(b0 > a0 && b0 < a0 + hal_nvm_slot_size());
     uint8_t before[64];
     assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_A, 0, before, sizeof(before)), 0);
     static config_staging_t st;
     const char *why = NULL;
     for (unsigned i = 0; i < 3u; i++) {
-        config_stage_init(&st, &g_fw.core.cfg);
+        config_stage_init(&st, g_fw.core.cfg);
         char v[8];
         snprintf(v, sizeof(v), "%u", 260u + i);
         assert_int_equal(config_stage_set(&st, "geom.track_mm", v, false, &why), SB_OK);
@@ -825,7 +974,7 @@ static void test_CF_4_commit_never_writes_the_running_slot(void **state)
     assert_int_equal(hal_nvm_read(HAL_NVM_SLOT_A, 0, after, sizeof(after)), 0);
     assert_memory_equal(before, after, sizeof(before));
     boot_from_nvm();
-    assert_int_equal(g_fw.core.cfg.track_mm, 262u);
+    assert_int_equal(g_fw.core.cfg->track_mm, 262u);
     assert_int_equal(g_fw.seq, 4u);
 }
 
@@ -1065,6 +1214,11 @@ int main(void)
         cmocka_unit_test(test_CF_1_record_streamed_equals_buffer),
         cmocka_unit_test(test_CF_4_staging_journal),
         cmocka_unit_test(test_CF_4_commit_never_writes_the_running_slot),
+        cmocka_unit_test(test_CF_settings_run_in_place_from_an_image_behind_the_record),
+        cmocka_unit_test(test_CF_settings_image_skips_a_step_that_does_not_match),
+        cmocka_unit_test(test_CF_settings_image_cut_runs_from_ram_then_next_boot_in_place),
+        cmocka_unit_test(test_CF_settings_full_slot_runs_from_ram),
+        cmocka_unit_test(test_hal_nvm_program_rules),
         cmocka_unit_test(test_CF_4_stub_streaming_write),
         cmocka_unit_test(test_CF_4_service_binary_list_get_set),
         cmocka_unit_test(test_CF_4_service_oversize_request_error_answer),

@@ -78,7 +78,7 @@ static void test_MS_7_watchdog_kicked_only_while_tasks_run(void **state)
 static void test_MS_7_watchdog_reset_raises_latched_warn(void **state)
 {
     (void)state;
-    settings_t d;
+    static settings_t d;
     settings_defaults(&d);
     hal_stub_reset();
     hal_stub_watchdog_reset_flag(true);
@@ -271,7 +271,7 @@ static uint8_t battery_level_byte(void)
 static void test_PW_7_battery_drain_crosses_thresholds_without_flapping(void **state)
 {
     (void)state;
-    settings_t d;
+    static settings_t d;
     settings_defaults(&d);
     hal_stub_reset();
     set_battery_mv(16000); /* 83 % on 12.0..16.8 V, measured at boot (PW-2) */
@@ -560,7 +560,7 @@ static void test_CF_4_safety_settings_picked_up_at_restart(void **state)
     (void)fw_svc(SVC_CMD_RESTART, NULL, 0u, a, sizeof(a));
     assert_int_equal(a[3], FRAME_CMD_ANS);
     fw_run(5u);
-    assert_int_equal(g_fw.core.cfg.estop_input, 20);
+    assert_int_equal(g_fw.core.cfg->estop_input, 20);
     hal_stub_inputs_set(1u << 8);
     fw_run(200u);
     assert_false(listed(HEALTH_EMERGENCY_STOP, 0));
@@ -570,35 +570,31 @@ static void test_CF_4_safety_settings_picked_up_at_restart(void **state)
     assert_false(hal_stub_drive_enabled());
 }
 
-/* core_init with the settings already in place (&c->cfg, as app_init
- * loads them) starts every module as from a separate copy, whatever the
- * struct held before. */
-static void test_core_init_settings_in_place(void **state)
+/* core_init reads the settings where they are (no copy: the firmware's
+ * lie in flash), and safe_limits gives the KI-4 / CF-3 speed limits. */
+static void test_core_init_settings_in_place_and_safe_limits(void **state)
 {
     (void)state;
-    static core_t ref;
-    static core_t inplace;
-    settings_t s;
+    static core_t c;
+    static settings_t s;
     settings_defaults(&s);
     s.track_mm = 321;
-    s.cmd_timeout_ms = 700;
+    s.v_max_mm_s = 800;
+    s.w_max_mrad_s = 250;
     const uint32_t serial[3] = {1u, 2u, 3u};
     const uint32_t enc[2] = {100u, 200u};
-    memset(&ref, 0x5A, sizeof(ref));
-    core_init(&ref, &s, serial, enc, true, 1000u);
-    memset(&inplace, 0xA5, sizeof(inplace));
-    inplace.cfg = s;
-    core_init(&inplace, &inplace.cfg, serial, enc, true, 1000u);
-    assert_memory_equal(&inplace.cfg, &s, sizeof(s));
-    assert_memory_equal(&inplace.odom, &ref.odom, sizeof(ref.odom));
-    assert_memory_equal(&inplace.motion, &ref.motion, sizeof(ref.motion));
-    assert_memory_equal(&inplace.power, &ref.power, sizeof(ref.power));
-    assert_memory_equal(&inplace.bq, &ref.bq, sizeof(ref.bq));
-    assert_memory_equal(&inplace.health, &ref.health, sizeof(ref.health));
-    assert_memory_equal(&inplace.link, &ref.link, sizeof(ref.link));
-    assert_int_equal(inplace.events_seen, 0u);
-    assert_int_equal(inplace.button_posts, 0u);
-    assert_int_equal(inplace.serial[2], 3u);
+    memset(&c, 0x5A, sizeof(c));
+    core_init(&c, &s, serial, enc, true, false, 1000u);
+    assert_ptr_equal(c.cfg, &s);
+    assert_int_equal(c.motion.lim.v_max_mm_s, 800);
+    assert_int_equal(c.motion.lim.w_max_mrad_s, 250);
+    assert_int_equal(c.events_seen, 0u); /* everything else from zero */
+    assert_int_equal(c.button_posts, 0u);
+    assert_int_equal(c.serial[2], 3u);
+    core_init(&c, &s, serial, enc, false, true, 1000u);
+    assert_int_equal(c.motion.lim.v_max_mm_s, 300); /* min(800, 300) */
+    assert_int_equal(c.motion.lim.w_max_mrad_s, 250); /* min(250, 1000) */
+    assert_int_equal(s.v_max_mm_s, 800); /* the settings are not changed */
 }
 
 int main(void)
@@ -629,7 +625,7 @@ int main(void)
         cmocka_unit_test_setup(test_EV_1_every_event_value_answered_empty, boot),
         cmocka_unit_test_setup(test_HE_1_stuck_bumper_and_blind_cliff_listed, boot),
         cmocka_unit_test(test_CF_4_safety_settings_picked_up_at_restart),
-        cmocka_unit_test(test_core_init_settings_in_place),
+        cmocka_unit_test(test_core_init_settings_in_place_and_safe_limits),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

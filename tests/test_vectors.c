@@ -474,7 +474,7 @@ static app_t g_app;
 
 static void fw_start(void)
 {
-    settings_t d;
+    static settings_t d;
     settings_defaults(&d);
     hal_stub_reset();
     hal_stub_time_set(5000u);
@@ -696,7 +696,7 @@ static void test_known_answers_through_firmware(void **state)
 static void test_legacy_lengths_option(void **state)
 {
     (void)state;
-    settings_t s;
+    static settings_t s;
     settings_defaults(&s);
     s.legacy_lengths = true;
     hal_stub_reset();

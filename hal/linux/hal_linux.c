@@ -507,6 +507,39 @@ int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n)
     return rc != 0 ? rc : rf;
 }
 
+/* With files: the slot read into its RAM copy, the bytes put there, and the
+ * file replaced as by a write (temporary file, rename), up to the end of
+ * the new bytes or of the old file, whichever is further. */
+int hal_nvm_program(hal_nvm_slot_t slot, size_t off, const uint8_t *buf, size_t n)
+{
+    if ((unsigned)slot > 1u || g_wr.open || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off ||
+        (off % 4u) != 0u || (n % 4u) != 0u) {
+        return -EINVAL;
+    }
+    size_t keep = 0;
+    if (!g_nvm_ram()) {
+        char path[256];
+        slot_path(path, sizeof(path), slot, "");
+        struct stat st;
+        if (stat(path, &st) == 0) {
+            keep = (size_t)st.st_size < NVM_SLOT_SIZE ? (size_t)st.st_size : NVM_SLOT_SIZE;
+        }
+        if (hal_nvm_read(slot, 0, g.nvm[slot], NVM_SLOT_SIZE) != 0) {
+            return -EIO;
+        }
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (g.nvm[slot][off + i] != 0xFFu) {
+            return -EINVAL;
+        }
+    }
+    memcpy(&g.nvm[slot][off], buf, n);
+    if (g_nvm_ram()) {
+        return 0;
+    }
+    return hal_nvm_write(slot, g.nvm[slot], off + n > keep ? off + n : keep);
+}
+
 /* In RAM mode the slot itself; with files, the slot read into the RAM copy
  * (a file is only replaced by rename, never changed in place). */
 const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)

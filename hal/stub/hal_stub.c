@@ -8,7 +8,7 @@
 
 #include "uart_inplace.h"
 
-#define NVM_SLOT_SIZE 2048u
+#define NVM_SLOT_SIZE 4096u
 #define SB_STUB_MIN(a, b) ((a) < (b) ? (a) : (b))
 
 
@@ -51,6 +51,7 @@ static struct {
     uint8_t nvm[2][NVM_SLOT_SIZE];
     bool nvm_cut;
     size_t nvm_cut_n;
+    unsigned nvm_programs; /* hal_nvm_program calls that programmed */
 } s;
 
 /* Streaming write; hal_stub_nvm_cut_after(n) makes it stop after n bytes
@@ -417,6 +418,34 @@ const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)
         return NULL;
     }
     return &s.nvm[slot][off];
+}
+
+/* Like flash: only over erased bytes; a pending hal_stub_nvm_cut_after(k)
+ * cuts the power after k bytes of this call too. */
+int hal_nvm_program(hal_nvm_slot_t slot, size_t off, const uint8_t *buf, size_t n)
+{
+    if ((unsigned)slot > 1u || s_wr.open || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off ||
+        (off % 4u) != 0u || (n % 4u) != 0u) {
+        return -1;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (s.nvm[slot][off + i] != 0xFFu) {
+            return -1;
+        }
+    }
+    s.nvm_programs++;
+    size_t k = n;
+    if (s.nvm_cut) {
+        k = n < s.nvm_cut_n ? n : s.nvm_cut_n;
+        s.nvm_cut = false;
+    }
+    memcpy(&s.nvm[slot][off], buf, k);
+    return k == n ? 0 : -1;
+}
+
+unsigned hal_stub_nvm_programs(void)
+{
+    return s.nvm_programs;
 }
 
 void hal_stub_nvm_cut_after(size_t n)

@@ -25,9 +25,12 @@ typedef struct {
     uint32_t stalls;         /* passes that came >= T_byte/2 late (a stalled host) */
     core_inputs_t in;
     core_outputs_t out;
-    /* configuration (CF-1..CF-4); the running settings are core.cfg */
+    /* configuration (CF-1..CF-4); the running settings are *core.cfg: the
+     * built-in defaults, an image next to the record in its slot, or (see
+     * cfg_in_ram) svc.staging.u.settings */
     config_load_result_t load;
     bool on_defaults;           /* CF-3 */
+    bool cfg_in_ram;            /* no usable image: the staging is locked */
     uint8_t active_slot;        /* slot of the newest record (loaded or committed) */
     uint8_t run_slot;           /* slot this boot was loaded from, APP_NO_SLOT if none */
     uint32_t seq;
@@ -56,10 +59,12 @@ static inline bool app_svc_rx_drained(const app_t *a)
 
 /* Starts the firmware. cfg NULL loads the configuration from the HAL's NVM
  * slots (CF-2), falling back to the built-in defaults with reduced limits
- * and CONFIG_DEFAULTS raised (CF-3); a stored blob is then read in place
- * from its slot (hal_nvm_map). A non-NULL cfg is used as given (tests,
- * provisioning): its blob must stay valid. Starts the hardware watchdog
- * before the main loop (MS-7). */
+ * and CONFIG_DEFAULTS raised (CF-3). The settings are then read in place:
+ * an image of them stored behind the record in its slot (programmed at the
+ * first boot after a commit, hal_nvm_program), the stored blob in the
+ * record (hal_nvm_map). A non-NULL cfg is used as given, in place (tests,
+ * provisioning): it and its blob must stay valid while the app runs.
+ * Starts the hardware watchdog before the main loop (MS-7). */
 void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms);
 
 /* One pass of the cooperative main loop (architecture.md "Main loop"):

@@ -87,8 +87,15 @@ typedef struct {
     bool model_set;
     bool blob_set;
     char model[12];
+    bool locked;                      /* SET and RESET refused (CONFIG_WHY_LOCKED) */
     uint16_t blob_len;
-    uint8_t store[CONFIG_STAGE_BYTES]; /* blob from the front, edits from the back */
+    union {
+        uint8_t store[CONFIG_STAGE_BYTES]; /* blob from the front, edits from the back */
+        /* While locked: the running settings, when no flash image of them
+         * could be used (app.c, docs/configuration.md). At boot, before the
+         * service starts: where the stored record is decoded. */
+        settings_t settings;
+    } u;
 } config_staging_t;
 
 /* Staging with no edits on top of base. */
@@ -137,6 +144,7 @@ typedef enum {
     CONFIG_WHY_NO_FIT,         /* "record does not fit the slot" */
     CONFIG_WHY_IO,             /* "write or verify failed" */
     CONFIG_WHY_NO_STORAGE,     /* "no storage" */
+    CONFIG_WHY_LOCKED,         /* "settings run from RAM: commit and restart first" */
     CONFIG_WHY_COUNT
 } config_why_t;
 

@@ -45,8 +45,9 @@ typedef struct {
 } core_outputs_t;
 
 typedef struct {
-    settings_t cfg;         /* fixed from core_init() on (CF-4: changes take effect at
-                               a restart); the modules cache values derived from it */
+    const settings_t *cfg;  /* fixed from core_init() on (CF-4: changes take effect at
+                               a restart), read in place (the firmware's lies in flash,
+                               next to its record); the modules cache values from it */
     uint32_t serial[3];
 
     frame_rx_t rx;             /* the answers go straight to the driver's queue */
@@ -92,11 +93,15 @@ typedef struct {
     bool ticked;
 } core_t;
 
-/* Initialises every module from cfg (copied; cfg may also be &c->cfg,
- * filled in place by the caller, which saves a settings_t on the stack).
- * serial is the 96-bit device id; enc are the encoder counts at start-up. */
+/* Initialises every module from *cfg, which must stay as it is while the
+ * core runs (it is not copied). serial is the 96-bit device id; enc are the
+ * encoder counts at start-up. safe_limits: the speed limits are reduced to
+ * CORE_SAFE_V_MM_S and CORE_SAFE_W_MRAD_S (CF-3, KI-4: running on the
+ * built-in defaults). */
+#define CORE_SAFE_V_MM_S 300
+#define CORE_SAFE_W_MRAD_S 1000
 void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
-               bool watchdog_reset, uint32_t now_ms);
+               bool watchdog_reset, bool safe_limits, uint32_t now_ms);
 
 /* Offers received bytes; returns how many were taken (the rest stays with
  * the caller, TM-4). */

@@ -89,16 +89,31 @@ typedef struct {
     uint8_t home_probes;
     bool uwb_enabled;
     uint32_t latch_expiry_s;
-    /* GET_BINARY_CONF blob (1..507 bytes), not owned */
-    const uint8_t *blob;
+    /* GET_BINARY_CONF blob (1..507 bytes), not owned: read it with
+     * settings_blob(). Kept as its distance from this struct (0: the
+     * built-in default blob), so that a byte image of the struct stays true
+     * wherever it is mapped: the firmware runs on such an image, stored
+     * next to the record in its flash slot (docs/configuration.md). */
+    intptr_t blob_rel;
     uint16_t blob_len;
 } settings_t;
 
 /* The built-in defaults of CF-5 (in flash). */
 extern const settings_t settings_default;
 
-/* Fills s with the built-in defaults of CF-5. */
+/* Fills s with the built-in defaults of CF-5 (padding included: two
+ * decodes of one record give the same bytes). */
 void settings_defaults(settings_t *s);
+
+/* The blob of s. */
+const uint8_t *settings_blob(const settings_t *s);
+/* Points the blob of s at p (len bytes). */
+void settings_set_blob(settings_t *s, const uint8_t *p, uint16_t len);
+/* Re-expresses the blob of *s, whose distance is counted from `from`, as
+ * seen from `to`: settings_rebase_blob(s, s, at) readies a byte copy of *s
+ * for address at (an image about to be written there), and
+ * settings_rebase_blob(s, at, s) undoes it. */
+void settings_rebase_blob(settings_t *s, const void *from, const void *to);
 
 /* The default GET_BINARY_CONF blob, matching settings_defaults()
  * (tools/gen_default_blob.py; a size mismatch fails to compile). */

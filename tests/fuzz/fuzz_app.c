@@ -235,7 +235,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     uint8_t conf = data[0];
     hal_stub_reset();
     hal_stub_time_set((conf & 0x80u) != 0u ? 0xFFFFF000u : 1000u);
-    settings_t cfg;
+    static settings_t cfg;
     settings_defaults(&cfg);
     g_legacy = (conf & 0x01u) != 0u;
     cfg.legacy_lengths = g_legacy;

@@ -68,6 +68,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         config_view_t v = config_view_of(&s);
         static config_image_t img;
         img.s = s;
+        settings_rebase_blob(&img.s, &s, &img.s); /* the copy keeps s's blob */
         size_t m = config_record_write(&v, seq + 1u, NULL, NULL);
         FZ_CHECK(m > 0u && m <= sizeof(g_rec2));
         FZ_CHECK(config_record_encode(&img, seq + 1u, g_rec2, sizeof(g_rec2)) == m);

@@ -173,6 +173,13 @@ int hal_nvm_write(hal_nvm_slot_t slot, const uint8_t *buf, size_t n);
 int hal_nvm_write_begin(hal_nvm_slot_t slot);
 int hal_nvm_write_append(const uint8_t *buf, size_t n);
 int hal_nvm_write_finish(void);
+/* Programs n bytes at off of a slot without erasing it, into bytes that
+ * read 0xFF (erased); off and n multiples of 4. Leaves the slot's other
+ * bytes as they are. Refused (negative) while a streaming write is open,
+ * out of range, or over bytes not erased. Blocks while it programs (on the
+ * STM32F4 about 16 us per word): the firmware calls it at boot only, before
+ * the main loop. Returns 0 on success. */
+int hal_nvm_program(hal_nvm_slot_t slot, size_t off, const uint8_t *buf, size_t n);
 /* n bytes at off of a slot, readable in place (memory-mapped flash, or the
  * backend's copy) until that slot is next written; NULL if out of range. */
 const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n);

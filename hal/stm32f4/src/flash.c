@@ -194,3 +194,32 @@ const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)
     }
     return MEM_PTR(s_slot_addr[slot] + (uint32_t)off, (uint32_t)n);
 }
+
+int hal_nvm_program(hal_nvm_slot_t slot, size_t off, const uint8_t *buf, size_t n)
+{
+    if ((unsigned)slot > 1u || s_wr.open || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off ||
+        (off % 4u) != 0u || (n % 4u) != 0u) {
+        return -1;
+    }
+    uint32_t a = s_slot_addr[slot] + (uint32_t)off;
+    for (size_t i = 0; i < n; i++) {
+        if (MEM_RD8(a + i) != 0xFFu) {
+            return -1; /* flash only clears bits */
+        }
+    }
+    s_wr.addr = a;
+    s_wr.end = a + (uint32_t)n;
+    if (!wait_not_busy(FLASH_PROG_LOOPS) || !flash_unlock()) {
+        REG_WR(FLASH_CR, FLASH_CR_LOCK);
+        return -2;
+    }
+    REG_WR(FLASH_SR, FLASH_SR_EOP | FLASH_SR_ERRORS);
+    REG_WR(FLASH_CR, FLASH_CR_PSIZE_X32 | FLASH_CR_PG);
+    int rc = 0;
+    for (size_t i = 0; i < n && rc == 0; i += 4u) {
+        rc = program_word((uint32_t)buf[i] | ((uint32_t)buf[i + 1u] << 8) |
+                          ((uint32_t)buf[i + 2u] << 16) | ((uint32_t)buf[i + 3u] << 24));
+    }
+    flash_lock_and_flush();
+    return rc;
+}

@@ -60,7 +60,10 @@ bool hal_stub_output(hal_output_t out);
 uint32_t hal_stub_watchdog_kicks(void);
 uint32_t hal_stub_watchdog_timeout(void);
 
-/* NVM fault knob: the next write stops after n bytes (power cut). */
+/* NVM fault knob: the next write (or hal_nvm_program) stops after n bytes
+ * (power cut). */
 void hal_stub_nvm_cut_after(size_t n);
+/* hal_nvm_program calls that got as far as programming, since reset. */
+unsigned hal_stub_nvm_programs(void);
 
 #endif
