@@ -148,9 +148,17 @@ static const settings_t *image_in_slot(hal_nvm_slot_t slot, size_t rec_len, sett
     return found;
 }
 
+/* The boot steps with large frames run one after the other, not nested
+ * (their frames would add up on the stack bound, tools/stack_image.py). */
+#if defined(__GNUC__) || defined(__clang__)
+#define APP_NOINLINE __attribute__((noinline))
+#else
+#define APP_NOINLINE
+#endif
+
 /* CF-2 / CF-3 at boot: the settings to run on. A stored blob stays in the
  * slot (mapped), it is not copied. */
-static const settings_t *load_config(app_t *a)
+APP_NOINLINE static const settings_t *load_config(app_t *a)
 {
     settings_t *dec = &a->svc.staging.u.settings;
     config_src_t src[2] = {nvm_src(HAL_NVM_SLOT_A), nvm_src(HAL_NVM_SLOT_B)};
@@ -188,12 +196,13 @@ typedef struct {
     size_t off;
 } nvm_verify_t;
 
-/* Compares the record as generated again with the slot, chunk by chunk. */
+/* Compares the record as generated again with the slot, chunk by chunk,
+ * where it lies (hal_nvm_map: no copy on the stack). */
 static int nvm_verify_sink(void *ctx, const uint8_t *p, size_t n)
 {
     nvm_verify_t *v = ctx;
-    uint8_t back[CONFIG_CHUNK];
-    if (n > sizeof(back) || hal_nvm_read(v->slot, v->off, back, n) != 0 || memcmp(back, p, n) != 0) {
+    const uint8_t *back = hal_nvm_map(v->slot, v->off, n);
+    if (back == NULL || memcmp(back, p, n) != 0) {
         return -1;
     }
     v->off += n;
@@ -242,6 +251,25 @@ sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, uint8_t *why)
     return SB_OK;
 }
 
+APP_NOINLINE static void boot_core(app_t *a, const settings_t *run, uint32_t now)
+{
+    uint32_t serial[3];
+    hal_serial_number(serial);
+    uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
+    core_init(&a->core, run, serial, enc, hal_watchdog_caused_reset(), a->on_defaults, now);
+}
+
+/* PW-2: >= 8 valid battery samples before the UART is served. */
+APP_NOINLINE static void boot_power(app_t *a, uint32_t now)
+{
+    power_in_t samples[8];
+    for (unsigned i = 0; i < 8u; i++) {
+        read_inputs(a);
+        samples[i] = a->in.power;
+    }
+    (void)power_boot(&a->core.power, samples, 8u, 0xFFu, now);
+}
+
 void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
 {
     memset(a, 0, sizeof(*a));
@@ -256,19 +284,10 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     a->core.cfg = run; /* (for enc_read; core_init keeps it) */
     hal_watchdog_start(watchdog_ms);
     uint32_t now = hal_time_ms();
-    uint32_t serial[3];
-    hal_serial_number(serial);
-    uint32_t enc[2] = {enc_read(a, HAL_WHEEL_LEFT), enc_read(a, HAL_WHEEL_RIGHT)};
-    core_init(&a->core, run, serial, enc, hal_watchdog_caused_reset(), a->on_defaults, now);
+    boot_core(a, run, now);
     frame_rx_external(&a->core.rx);
     hal_uart_rx_attach(HAL_UART_CORE, a->core.rx.buf, a->core.rx.cap);
-    /* PW-2: >= 8 valid battery samples before the UART is served. */
-    power_in_t samples[8];
-    for (unsigned i = 0; i < 8u; i++) {
-        read_inputs(a);
-        samples[i] = a->in.power;
-    }
-    (void)power_boot(&a->core.power, samples, 8u, 0xFFu, now);
+    boot_power(a, now);
     a->next_tick_ms = now + SB_CONTROL_PERIOD_MS;
     a->next_health_ms = now + SB_HEALTH_PERIOD_MS;
     a->next_input_ms = now;

@@ -16,7 +16,7 @@
 #define CONFIG_HEADER_LEN 12u    /* magic u32, schema u16, length u16, sequence u32 */
 #define CONFIG_RECORD_MAX 2048u  /* header + body + crc (a full record is < 2 KiB) */
 #define CONFIG_TEXT_MAX 48u      /* longest value text (except the blob) */
-#define CONFIG_CHUNK 64u         /* bytes per NVM read / write / verify step */
+#define CONFIG_CHUNK 16u         /* bytes per NVM read / write / verify step (on the stack) */
 /* The service staging's storage (config_staging_t): the staged blob grows
  * from its start, the numeric edits (CONFIG_EDIT_BYTES each) from its end.
  * 576 B hold a 507 B blob and 11 edits, the default 310 B blob and 44
