@@ -97,24 +97,14 @@ static config_src_t nvm_src(hal_nvm_slot_t slot)
  * the service staging's storage, idle then), and the firmware runs on a
  * byte image of the result stored in the record's slot, behind the record.
  * Images sit at fixed steps from the first 16-byte boundary after it; the
- * first one equal to this boot's decode is used, or the first erased step
- * is programmed with it. Every boot decodes again and compares, so an image
+ * first one equal to this boot's decode is used, or else the first step
+ * that can be programmed with it (erased, and programming verifies). Every boot decodes again and compares, so an image
  * is only ever a checked copy of the record (a firmware with another
  * settings_t layout, or a cut while programming, gives a mismatch and the
  * next step). A commit erases the other slot, record and images. When no
  * image can be used, the settings run from the staging storage and the
  * staging is locked (docs/configuration.md). */
 #define APP_IMAGE_STEP ((sizeof(settings_t) + 15u) & ~(size_t)15u)
-
-static bool nvm_erased(const uint8_t *p, size_t n)
-{
-    for (size_t i = 0; i < n; i++) {
-        if (p[i] != 0xFFu) {
-            return false;
-        }
-    }
-    return true;
-}
 
 /* The image of *dec (rec_len bytes of record at the start of slot) in the
  * slot, programmed if need be; NULL when there is none. */
@@ -129,21 +119,14 @@ static const settings_t *image_in_slot(hal_nvm_slot_t slot, size_t rec_len, sett
             break;
         }
         settings_rebase_blob(dec, dec, p); /* dec as its copy at p would read */
-        bool same = memcmp(p, dec, sizeof(*dec)) == 0;
-        if (!same && nvm_erased(p, APP_IMAGE_STEP)) {
-            /* one attempt per boot: a cut or a failure leaves this step
-             * spoilt, and the next boot takes the next one */
-            if (hal_nvm_program(slot, at, (const uint8_t *)dec, sizeof(*dec)) == 0) {
-                /* (a backend may re-read the slot to the same place) */
-                const uint8_t *q = hal_nvm_map(slot, at, APP_IMAGE_STEP);
-                same = q == p && memcmp(p, dec, sizeof(*dec)) == 0;
-            }
-            at = size;
-        }
-        settings_rebase_blob(dec, p, dec);
-        if (same) {
+        /* a step that is not erased is refused by hal_nvm_program; one that
+         * fails (spoilt) is passed over like one holding another image */
+        if (memcmp(p, dec, sizeof(*dec)) == 0 ||
+            (hal_nvm_program(slot, at, (const uint8_t *)dec, sizeof(*dec)) == 0 &&
+             hal_nvm_map(slot, at, APP_IMAGE_STEP) == p && memcmp(p, dec, sizeof(*dec)) == 0)) {
             found = (const settings_t *)(const void *)p;
         }
+        settings_rebase_blob(dec, p, dec);
     }
     return found;
 }

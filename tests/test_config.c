@@ -863,10 +863,9 @@ static void test_CF_settings_image_skips_a_step_that_does_not_match(void **state
     assert_int_equal(g_fw.core.cfg->track_mm, 250);
 }
 
-/* Power cut while the image is programmed: that boot runs on the decoded
- * settings in RAM, with the staging locked (SET and RESET refused, COMMIT
- * still allowed); the next boot programs the next step. */
-static void test_CF_settings_image_cut_runs_from_ram_then_next_boot_in_place(void **state)
+/* Programming that fails (a cut: the step is left partly programmed) is
+ * passed over like any spoilt step: the next one is programmed. */
+static void test_CF_settings_image_failed_programming_takes_the_next_step(void **state)
 {
     (void)state;
     hal_stub_reset();
@@ -874,11 +873,37 @@ static void test_CF_settings_image_cut_runs_from_ram_then_next_boot_in_place(voi
     size_t first = (provisioned_len() + 15u) / 16u * 16u;
     hal_stub_nvm_cut_after(100u);
     boot_from_nvm();
+    assert_int_equal(hal_stub_nvm_programs(), 2u);
+    assert_false(g_fw.cfg_in_ram);
+    assert_ptr_equal((const uint8_t *)g_fw.core.cfg, slot_at(HAL_NVM_SLOT_A, first + IMG_STEP));
+    assert_int_equal(g_fw.core.cfg->track_mm, 250);
+    boot_from_nvm(); /* found again */
+    assert_int_equal(hal_stub_nvm_programs(), 2u);
+    assert_ptr_equal((const uint8_t *)g_fw.core.cfg, slot_at(HAL_NVM_SLOT_A, first + IMG_STEP));
+}
+
+/* No step left (none matches, none can be programmed): the settings run on
+ * the decode in RAM, with the staging locked (SET and RESET refused, COMMIT
+ * allowed); after COMMIT and RESTART they run in place from the new slot. */
+static void test_CF_settings_full_slot_runs_from_ram_until_commit(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    provision(HAL_NVM_SLOT_A, "250", 1u);
+    size_t first = (provisioned_len() + 15u) / 16u * 16u;
+    static uint8_t zeros[64];
+    for (size_t at = first; at + IMG_STEP <= hal_nvm_slot_size(); at += IMG_STEP) {
+        assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_A, at, zeros, sizeof(zeros)), 0);
+    }
+    unsigned junk = hal_stub_nvm_programs();
+    boot_from_nvm();
+    assert_int_equal(hal_stub_nvm_programs(), junk); /* nothing could be programmed */
     assert_true(g_fw.cfg_in_ram);
     assert_true(g_fw.svc.staging.locked);
     assert_ptr_equal(g_fw.core.cfg, &g_fw.svc.staging.u.settings);
     assert_int_equal(g_fw.core.cfg->track_mm, 250);
     assert_false(g_fw.on_defaults);
+    assert_int_equal(settings_blob(g_fw.core.cfg)[0], settings_default_blob[0]);
     uint8_t a[600];
     static const uint8_t set300[] = {10, 0, 0, 0, 0x2C, 0x01, 0, 0};
     (void)fw_svc(SVC_CMD_CONFIG_SET, set300, sizeof(set300), a, sizeof(a));
@@ -902,32 +927,9 @@ static void test_CF_settings_image_cut_runs_from_ram_then_next_boot_in_place(voi
     assert_false(g_fw.svc.staging.locked);
     assert_int_equal(g_fw.run_slot, 1u);
     assert_int_equal(g_fw.core.cfg->track_mm, 250);
-    /* and slot A, booted again on its own, uses its next step */
-    hal_stub_reset();
-    provision(HAL_NVM_SLOT_A, "250", 1u);
-    hal_stub_nvm_cut_after(100u);
-    boot_from_nvm();
-    assert_true(g_fw.cfg_in_ram);
-    boot_from_nvm();
-    assert_false(g_fw.cfg_in_ram);
-    assert_ptr_equal((const uint8_t *)g_fw.core.cfg, slot_at(HAL_NVM_SLOT_A, first + IMG_STEP));
-}
-
-/* No step left (the slot's remainder holds no erased step): RAM, locked. */
-static void test_CF_settings_full_slot_runs_from_ram(void **state)
-{
-    (void)state;
-    hal_stub_reset();
-    provision(HAL_NVM_SLOT_A, "250", 1u);
-    size_t first = (provisioned_len() + 15u) / 16u * 16u;
-    static uint8_t zeros[64];
-    for (size_t at = first; at + IMG_STEP <= hal_nvm_slot_size(); at += IMG_STEP) {
-        assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_A, at, zeros, sizeof(zeros)), 0);
-    }
-    boot_from_nvm();
-    assert_int_equal(hal_stub_nvm_programs(), (hal_nvm_slot_size() - first) / IMG_STEP);
-    assert_true(g_fw.cfg_in_ram);
-    assert_int_equal(g_fw.core.cfg->track_mm, 250);
+    const uint8_t *b0 = slot_at(HAL_NVM_SLOT_B, 0u);
+    assert_true((const uint8_t *)g_fw.core.cfg > b0 &&
+                (const uint8_t *)g_fw.core.cfg < b0 + hal_nvm_slot_size());
 }
 
 /* hal_nvm_program: erased bytes only, word-aligned, whole slot kept. */
@@ -1216,8 +1218,8 @@ int main(void)
         cmocka_unit_test(test_CF_4_commit_never_writes_the_running_slot),
         cmocka_unit_test(test_CF_settings_run_in_place_from_an_image_behind_the_record),
         cmocka_unit_test(test_CF_settings_image_skips_a_step_that_does_not_match),
-        cmocka_unit_test(test_CF_settings_image_cut_runs_from_ram_then_next_boot_in_place),
-        cmocka_unit_test(test_CF_settings_full_slot_runs_from_ram),
+        cmocka_unit_test(test_CF_settings_image_failed_programming_takes_the_next_step),
+        cmocka_unit_test(test_CF_settings_full_slot_runs_from_ram_until_commit),
         cmocka_unit_test(test_hal_nvm_program_rules),
         cmocka_unit_test(test_CF_4_stub_streaming_write),
         cmocka_unit_test(test_CF_4_service_binary_list_get_set),

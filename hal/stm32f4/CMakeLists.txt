@@ -102,7 +102,13 @@ endfunction()
 # 684 B; CANopen drives: 964 B, the fault path builds quick-stop frames);
 # the QEMU and test images, with semihosting output on their fault path,
 # get 1,536 B (RAM is not their budget).
-sb_stm32f4_image(slambase-fw sb_hal_stm32f4 736 src/main.c)
+# (without LTO: bound 788 B)
+if(SB_LTO)
+  set(SB_STM32F4_STACK 736)
+else()
+  set(SB_STM32F4_STACK 832)
+endif()
+sb_stm32f4_image(slambase-fw sb_hal_stm32f4 ${SB_STM32F4_STACK} src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1536 src/main.c)
 # (without LTO the CAN image's fault path keeps its frames apart: bound
 # 1,076 B there)

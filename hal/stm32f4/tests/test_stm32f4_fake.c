@@ -355,6 +355,34 @@ static void test_nvm_streamed_write(void **state)
     assert_true(hal_nvm_write_finish() < 0); /* not open any more */
 }
 
+/* hal_nvm_program: words into erased bytes of a slot, no erase, the rest
+ * of the slot kept (the settings image behind the record, app.c). */
+static void test_nvm_program_in_place(void **state)
+{
+    (void)state;
+    const uint8_t rec[5] = {1, 2, 3, 4, 5};
+    assert_int_equal(hal_nvm_write(HAL_NVM_SLOT_A, rec, sizeof(rec)), 0);
+    assert_int_equal(g_fake.erases, 1u);
+    const uint8_t img[8] = {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88};
+    assert_int_equal(hal_nvm_program(HAL_NVM_SLOT_A, 16u, img, sizeof(img)), 0);
+    assert_int_equal(g_fake.erases, 1u); /* no erase */
+    assert_int_equal(fake_peek(FLASH_SECTOR1 + 16u), 0x44332211u);
+    assert_int_equal(fake_peek(FLASH_SECTOR1 + 20u), 0x88776655u);
+    assert_int_equal(fake_peek(FLASH_SECTOR1 + 24u), 0xFFFFFFFFu);
+    assert_int_equal(fake_peek(FLASH_SECTOR1), 0x04030201u); /* the record kept */
+    assert_true((fake_peek(FLASH_CR) & FLASH_CR_LOCK) != 0u);   /* locked again */
+    assert_true(hal_nvm_program(HAL_NVM_SLOT_A, 16u, img, 4u) < 0); /* not erased */
+    assert_true(hal_nvm_program(HAL_NVM_SLOT_A, 4u, img, 4u) < 0);  /* byte 4 holds 5 */
+    assert_true(hal_nvm_program(HAL_NVM_SLOT_A, 30u, img, 4u) < 0); /* not aligned */
+    assert_true(hal_nvm_program(HAL_NVM_SLOT_A, 32u, img, 6u) < 0);
+    assert_true(hal_nvm_program(HAL_NVM_SLOT_A, 16384u, img, 4u) < 0);
+    assert_true(hal_nvm_program((hal_nvm_slot_t)2, 0u, img, 4u) < 0);
+    assert_int_equal(fake_peek(FLASH_SECTOR1 + 32u), 0xFFFFFFFFu);
+    assert_int_equal(hal_nvm_write_begin(HAL_NVM_SLOT_B), 0);
+    assert_true(hal_nvm_program(HAL_NVM_SLOT_A, 64u, img, 4u) < 0); /* a write is open */
+    assert_int_equal(hal_nvm_write_finish(), 0);
+}
+
 static void test_nvm_errors_bounded(void **state)
 {
     (void)state;
@@ -590,6 +618,7 @@ int main(void)
         cmocka_unit_test_setup(test_reset_cause, setup),
         cmocka_unit_test_setup(test_nvm_write_read, setup),
         cmocka_unit_test_setup(test_nvm_bounds, setup),
+        cmocka_unit_test_setup(test_nvm_program_in_place, setup),
         cmocka_unit_test_setup(test_nvm_streamed_write, setup),
         cmocka_unit_test_setup(test_nvm_errors_bounded, setup),
         cmocka_unit_test_setup(test_nvm_erase_wait_kicks_watchdog, setup),
