@@ -15,7 +15,7 @@
 #include <unistd.h>
 
 
-#define NVM_SLOT_SIZE 4096u
+#define NVM_SLOT_SIZE 16384u /* as the STM32F4 sectors: room for many settings images */
 
 static struct {
     int fd;       /* master (pty) or tty */
