@@ -69,6 +69,19 @@ static void streamed(const char *mode)
     CHECK(hal_nvm_write(HAL_NVM_SLOT_B, rec, 10u) == 0);
     CHECK(hal_nvm_read(HAL_NVM_SLOT_B, 0, back, 11u) == 0);
     CHECK(memcmp(back, rec, 10u) == 0 && back[10] == 0xFFu);
+    /* hal_nvm_program: erased bytes only, the record kept (file: replaced
+     * as a whole, up to the new bytes) */
+    const uint8_t w[8] = {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88};
+    CHECK(hal_nvm_program(HAL_NVM_SLOT_B, 12u, w, 8u) == 0);
+    CHECK(hal_nvm_program(HAL_NVM_SLOT_B, 8u, w, 4u) != 0);  /* the record's bytes 8, 9 */
+    CHECK(hal_nvm_program(HAL_NVM_SLOT_B, 12u, w, 4u) != 0); /* programmed */
+    CHECK(hal_nvm_program(HAL_NVM_SLOT_B, 22u, w, 4u) != 0); /* not aligned */
+    CHECK(hal_nvm_program(HAL_NVM_SLOT_B, 2000u, w, 8u) == 0); /* past the file's end */
+    CHECK(hal_nvm_read(HAL_NVM_SLOT_B, 0, back, 21u) == 0);
+    CHECK(memcmp(back, rec, 10u) == 0 && back[10] == 0xFFu && back[11] == 0xFFu);
+    CHECK(memcmp(&back[12], w, 8u) == 0 && back[20] == 0xFFu);
+    const uint8_t *mp = hal_nvm_map(HAL_NVM_SLOT_B, 2000u, 9u);
+    CHECK(mp != NULL && memcmp(mp, w, 8u) == 0 && mp[8] == 0xFFu);
 }
 
 int main(void)
@@ -85,6 +98,8 @@ int main(void)
     snprintf(path, sizeof(path), "%s/slot_a.bin", dir);
     struct stat st;
     CHECK(stat(path, &st) == 0 && st.st_size == 300);
+    snprintf(path, sizeof(path), "%s/slot_b.bin", dir);
+    CHECK(stat(path, &st) == 0 && st.st_size == 2008); /* up to the programmed bytes */
     snprintf(path, sizeof(path), "%s/slot_a.bin.tmp", dir);
     CHECK(stat(path, &st) != 0); /* a failed write leaves no temporary file */
     snprintf(path, sizeof(path), "rm -rf %s", dir);
