@@ -119,11 +119,14 @@ static const settings_t *image_in_slot(hal_nvm_slot_t slot, size_t rec_len, sett
             break;
         }
         settings_rebase_blob(dec, dec, p); /* dec as its copy at p would read */
-        /* a step that is not erased is refused by hal_nvm_program; one that
-         * fails (spoilt) is passed over like one holding another image */
-        if (memcmp(p, dec, sizeof(*dec)) == 0 ||
-            (hal_nvm_program(slot, at, (const uint8_t *)dec, sizeof(*dec)) == 0 &&
-             hal_nvm_map(slot, at, APP_IMAGE_STEP) == p && memcmp(p, dec, sizeof(*dec)) == 0)) {
+        /* Byte images, padding included: the decode starts from a copy of
+         * the static defaults (zero padding) and writes fields only. A step
+         * that is not erased is refused by hal_nvm_program; one that fails
+         * (spoilt) is passed over like one holding another image. */
+        const uint8_t *bytes = (const uint8_t *)dec;
+        if (memcmp(p, bytes, sizeof(*dec)) == 0 ||
+            (hal_nvm_program(slot, at, bytes, sizeof(*dec)) == 0 &&
+             hal_nvm_map(slot, at, APP_IMAGE_STEP) == p && memcmp(p, bytes, sizeof(*dec)) == 0)) {
             found = (const settings_t *)(const void *)p;
         }
         settings_rebase_blob(dec, p, dec);
