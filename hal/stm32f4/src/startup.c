@@ -3,6 +3,8 @@
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
 
+#include <string.h>
+
 typedef void (*vector_t)(void);
 
 #define STACK_PAINT 0x5AC4A11Fu
@@ -15,10 +17,7 @@ int main(void);
 void Reset_Handler(void);
 void Default_Handler(void);
 void NMI_Handler(void);
-void HardFault_Handler(void);
-void MemManage_Handler(void);
-void BusFault_Handler(void);
-void UsageFault_Handler(void);
+void HardFault_Handler(void); /* also MemManage, BusFault and UsageFault */
 void SysTick_Handler(void);
 void USART1_IRQHandler(void);
 void USART2_IRQHandler(void);
@@ -54,8 +53,11 @@ typedef struct {
 __attribute__((section(".isr_vector"), used)) const vector_table_t g_vector_table = {
     &_estack,
     {
-        Reset_Handler, NMI_Handler, HardFault_Handler, MemManage_Handler, BusFault_Handler,
-        UsageFault_Handler, D1, D1, D1, D1, /* reserved */
+        Reset_Handler, NMI_Handler, HardFault_Handler,
+        HardFault_Handler, /* MemManage */
+        HardFault_Handler, /* BusFault */
+        HardFault_Handler, /* UsageFault */
+        D1, D1, D1, D1,    /* reserved */
         D1,                                /* SVCall */
         D1,                                /* DebugMon */
         D1,                                /* reserved */
@@ -74,15 +76,11 @@ _Static_assert(sizeof(g_vector_table) == 4u * (16u + VEC_IRQS), "vector table si
 
 void Reset_Handler(void)
 {
-    /* Word loops over linker-defined ranges, compared as addresses. */
-    const uintptr_t data_words = ((uintptr_t)_edata - (uintptr_t)_sdata) / 4u;
-    for (uintptr_t i = 0; i < data_words; i++) {
-        _sdata[i] = _sidata[i];
-    }
-    const uintptr_t bss_words = ((uintptr_t)_ebss - (uintptr_t)_sbss) / 4u;
-    for (uintptr_t i = 0; i < bss_words; i++) {
-        _sbss[i] = 0u;
-    }
+    /* Linker-defined ranges, compared as addresses (word aligned by the
+     * linker script); mem.c's word loops do the copy and the clearing
+     * (they use no static data). */
+    (void)memcpy(_sdata, _sidata, (size_t)((uintptr_t)_edata - (uintptr_t)_sdata));
+    (void)memset(_sbss, 0, (size_t)((uintptr_t)_ebss - (uintptr_t)_sbss));
     /* Paint the stack below the current frame for the high-water mark. */
     uintptr_t sp_now;
     __asm__ volatile("mov %0, sp" : "=r"(sp_now));
@@ -114,21 +112,22 @@ __attribute__((used)) void fault_from_frame(const uint32_t *frame, uint32_t caus
     stm32_fault((fault_cause_t)cause, frame[6], frame[5]);
 }
 
-#define FAULT_ENTRY(name, code)                                                            \
-    __attribute__((naked)) void name(void)                                                 \
-    {                                                                                      \
-        __asm__ volatile("tst lr, #4\n\t"                                                  \
-                         "ite eq\n\t"                                                      \
-                         "mrseq r0, msp\n\t"                                               \
-                         "mrsne r0, psp\n\t"                                               \
-                         "movs r1, #" #code "\n\t"                                         \
-                         "b fault_from_frame\n\t");                                        \
-    }
-
-FAULT_ENTRY(HardFault_Handler, 2)
-FAULT_ENTRY(MemManage_Handler, 3)
-FAULT_ENTRY(BusFault_Handler, 4)
-FAULT_ENTRY(UsageFault_Handler, 5)
+/* One entry for the four fault exceptions: the cause is the exception
+ * number (IPSR) minus 1, i.e. HardFault 3 -> FAULT_HARD 2, MemManage 4 ->
+ * FAULT_MEM 3, BusFault 5 -> FAULT_BUS 4, UsageFault 6 -> FAULT_USAGE 5. */
+_Static_assert(FAULT_HARD == 3 - 1 && FAULT_MEM == 4 - 1 && FAULT_BUS == 5 - 1 &&
+                   FAULT_USAGE == 6 - 1,
+               "fault cause = exception number - 1");
+__attribute__((naked)) void HardFault_Handler(void)
+{
+    __asm__ volatile("tst lr, #4\n\t"
+                     "ite eq\n\t"
+                     "mrseq r0, msp\n\t"
+                     "mrsne r0, psp\n\t"
+                     "mrs r1, ipsr\n\t"
+                     "subs r1, #1\n\t"
+                     "b fault_from_frame\n\t");
+}
 
 void NMI_Handler(void)
 {
