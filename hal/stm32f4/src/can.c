@@ -152,9 +152,12 @@ bool stm32_can_init(void)
     memset(&s_can, 0, sizeof(s_can));
     REG_SET(RCC_APB1ENR, RCC_APB1ENR_CAN1);
     cpu_dsb();
-    stm32_gpio_af(BOARD_CAN_PORT, BOARD_CAN_RX_PIN, BOARD_CAN_AF);
-    stm32_gpio_af(BOARD_CAN_PORT, BOARD_CAN_TX_PIN, BOARD_CAN_AF);
-    stm32_gpio_mode(BOARD_CAN_PORT, BOARD_CAN_RX_PIN, GPIO_MODE_AF, GPIO_PULL_UP);
+    /* RX pulled up: an unplugged transceiver reads recessive */
+    static const uint16_t k_pins[] = {
+        STM32_PIN_AF(BOARD_CAN_PORT, BOARD_CAN_RX_PIN, BOARD_CAN_AF, GPIO_PULL_UP),
+        STM32_PIN_AF(BOARD_CAN_PORT, BOARD_CAN_TX_PIN, BOARD_CAN_AF, GPIO_PULL_NONE),
+    };
+    stm32_gpio_setup(k_pins, 2u);
 
     uint32_t btr = stm32_can_btr(stm32_pclk1_hz(), BOARD_CAN_BITRATE);
     if (btr == 0u) {

@@ -5,8 +5,6 @@
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
 
-#include <string.h>
-
 typedef struct {
     uint8_t port;
     uint8_t pin;
@@ -15,34 +13,38 @@ typedef struct {
 
 static const board_pin_t s_outputs[HAL_OUT_COUNT] = {BOARD_OUTPUTS};
 
-/* QEMU 7.2 models no GPIO: registers read 0, so pulled-up idle inputs would
- * read as "all active" (every bumper pressed, both drives in fault). The
- * MODER read-back at init tells silicon from the stub; without GPIO the
- * inputs report their idle level. One image serves both. */
-static bool s_gpio_modelled = true;
+/* absent: QEMU 7.2 models no GPIO: registers read 0, so pulled-up idle
+ * inputs would read as "all active" (every bumper pressed, both drives in
+ * fault). The MODER read-back at init tells silicon from the stub; without
+ * GPIO the inputs report their idle level. One image serves both.
+ * out_on[o]: output o is on, as last written: a pin holds its level, so a
+ * call that would write the same level again is skipped (called every
+ * tick). One struct: one address for the functions that use both. */
+static struct {
+    bool absent;
+    bool out_on[HAL_OUT_COUNT];
+} s_io;
 
-/* Output o is on, as last written: a pin holds its level, so a call that
- * would write the same level again is skipped (called every tick). */
-static bool s_out_on[HAL_OUT_COUNT];
-
-void stm32_gpio_mode(uint32_t port, uint32_t pin, uint32_t mode, uint32_t pull)
+void stm32_gpio_pin(uint32_t c)
 {
+    uint32_t port = c >> 12;
+    uint32_t pin = (c >> 8) & 0xFu;
+    uint32_t mode = c & 3u;
+    if (mode == GPIO_MODE_AF) {
+        uint32_t a = GPIO_AFR(port, pin);
+        uint32_t sh = 4u * (pin & 7u);
+        REG_WR(a, (REG_RD(a) & ~(0xFu << sh)) | (((c >> 4) & 0xFu) << sh));
+    }
     uint32_t sh = 2u * pin;
     REG_WR(GPIO_MODER(port), (REG_RD(GPIO_MODER(port)) & ~(3u << sh)) | (mode << sh));
-    REG_WR(GPIO_PUPDR(port), (REG_RD(GPIO_PUPDR(port)) & ~(3u << sh)) | (pull << sh));
+    REG_WR(GPIO_PUPDR(port), (REG_RD(GPIO_PUPDR(port)) & ~(3u << sh)) | (((c >> 2) & 3u) << sh));
 }
 
-void stm32_gpio_af(uint32_t port, uint32_t pin, uint32_t af)
+void stm32_gpio_setup(const uint16_t *pins, unsigned n)
 {
-    uint32_t sh = 4u * (pin & 7u);
-    uint32_t a = GPIO_AFR(port, pin);
-    REG_WR(a, (REG_RD(a) & ~(0xFu << sh)) | (af << sh));
-    stm32_gpio_mode(port, pin, GPIO_MODE_AF, GPIO_PULL_NONE);
-}
-
-void stm32_gpio_open_drain(uint32_t port, uint32_t pin)
-{
-    REG_SET(GPIO_OTYPER(port), 1u << pin);
+    for (unsigned i = 0; i < n; i++) {
+        stm32_gpio_pin(pins[i]);
+    }
 }
 
 void stm32_gpio_write(uint32_t port, uint32_t pin, bool high)
@@ -53,12 +55,12 @@ void stm32_gpio_write(uint32_t port, uint32_t pin, bool high)
 
 bool stm32_gpio_modelled(void)
 {
-    return s_gpio_modelled;
+    return !s_io.absent;
 }
 
 static uint32_t idr_read(uint32_t port)
 {
-    return s_gpio_modelled ? REG_RD(GPIO_IDR(port)) : 0xFFFFu; /* pulled up, idle */
+    return s_io.absent ? 0xFFFFu : REG_RD(GPIO_IDR(port)); /* absent: pulled up, idle */
 }
 
 bool stm32_gpio_read(uint32_t port, uint32_t pin)
@@ -73,20 +75,20 @@ void stm32_io_init(void)
                              RCC_AHB1ENR_GPIO(PORT_E));
     cpu_dsb();
     for (uint32_t i = 0; i < BOARD_IN_LINES; i++) {
-        stm32_gpio_mode(BOARD_IN_PORT, i, GPIO_MODE_IN, GPIO_PULL_UP);
+        stm32_gpio_pin(STM32_PIN(BOARD_IN_PORT, i, GPIO_MODE_IN, GPIO_PULL_UP, 0u));
     }
     for (unsigned o = 0; o < (unsigned)HAL_OUT_COUNT; o++) {
         const board_pin_t *p = &s_outputs[o];
         /* inactive level first, then output mode: no glitch at boot */
         stm32_gpio_write(p->port, p->pin, p->active_low != 0u);
-        if ((BOARD_OUT_OPEN_DRAIN_MASK & (1u << o)) != 0u) {
-            stm32_gpio_open_drain(p->port, p->pin);
+        if (((BOARD_OUT_OPEN_DRAIN_MASK >> o) & 1u) != 0u) {
+            REG_SET(GPIO_OTYPER(p->port), 1u << p->pin);
         }
-        stm32_gpio_mode(p->port, p->pin, GPIO_MODE_OUT, GPIO_PULL_NONE);
+        stm32_gpio_pin(STM32_PIN(p->port, p->pin, GPIO_MODE_OUT, GPIO_PULL_NONE, 0u));
+        s_io.out_on[o] = false; /* written inactive just now */
     }
-    memset(s_out_on, 0, sizeof(s_out_on)); /* every output written inactive above */
     const board_pin_t *p0 = &s_outputs[0];
-    s_gpio_modelled = ((REG_RD(GPIO_MODER(p0->port)) >> (2u * p0->pin)) & 3u) == GPIO_MODE_OUT;
+    s_io.absent = ((REG_RD(GPIO_MODER(p0->port)) >> (2u * p0->pin)) & 3u) != GPIO_MODE_OUT;
 }
 
 uint32_t hal_input_read(void)
@@ -102,10 +104,10 @@ uint32_t hal_input_invalid(void)
 
 void hal_output_set(hal_output_t out, bool on)
 {
-    if ((unsigned)out >= (unsigned)HAL_OUT_COUNT || s_out_on[out] == on) {
+    if ((unsigned)out >= (unsigned)HAL_OUT_COUNT || s_io.out_on[out] == on) {
         return;
     }
-    s_out_on[out] = on;
+    s_io.out_on[out] = on;
     const board_pin_t *p = &s_outputs[out];
     stm32_gpio_write(p->port, p->pin, on != (p->active_low != 0u));
 }

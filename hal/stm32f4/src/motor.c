@@ -5,14 +5,48 @@
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
 
+/* Encoder timer of wheel w: TIM1 (left), TIM8 (right) (a table: one load
+ * on the odometry's path, every tick). */
 static const uint32_t s_enc_tim[2] = {TIM1_BASE, TIM8_BASE};
+#define ENC_TIM(w) (s_enc_tim[(w)])
+/* The right wheel's pins and PWM channel follow from the left one's. */
+#define DIR_PIN(w) (BOARD_DIR_L_PIN + (BOARD_DIR_R_PIN - BOARD_DIR_L_PIN) * (uint32_t)(w))
+#define FAULT_PIN(w) (BOARD_DRV_FAULT_L_PIN + (BOARD_DRV_FAULT_R_PIN - BOARD_DRV_FAULT_L_PIN) * (uint32_t)(w))
+_Static_assert(TIM_CCR2(0u) == TIM_CCR1(0u) + 4u, "CCR2 follows CCR1");
+#define PWM_CCR(w) (TIM_CCR1(TIM4_BASE) + 4u * (uint32_t)(w))
+
+/* The encoders extended to 32 bits (apart: the odometry's path, every
+ * tick, reads them with the fewest registers). */
 static uint16_t s_enc_last[2];
 static uint32_t s_enc_acc[2];
 /* Pin levels as last written (called every tick: skip rewriting a level). */
-static bool s_drv_en;
-static bool s_dir_fwd[2];
+static struct {
+    bool drv_en;
+    bool dir_fwd[2];
+} s_mot;
 
-static void encoder_init(uint32_t tim)
+/* Pins before the PWM timer is set up: enable (pulled down, low), the
+ * directions, the drivers' fault inputs (open-drain, pulled up). */
+static const uint16_t k_drv_pins[] = {
+    STM32_PIN(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, GPIO_MODE_OUT, GPIO_PULL_DOWN, 0u),
+    STM32_PIN(BOARD_DIR_PORT, BOARD_DIR_L_PIN, GPIO_MODE_OUT, GPIO_PULL_NONE, 0u),
+    STM32_PIN(BOARD_DIR_PORT, BOARD_DIR_R_PIN, GPIO_MODE_OUT, GPIO_PULL_NONE, 0u),
+    STM32_PIN(BOARD_DRV_FAULT_PORT, BOARD_DRV_FAULT_L_PIN, GPIO_MODE_IN, GPIO_PULL_UP, 0u),
+    STM32_PIN(BOARD_DRV_FAULT_PORT, BOARD_DRV_FAULT_R_PIN, GPIO_MODE_IN, GPIO_PULL_UP, 0u),
+};
+
+/* Pins after it: the PWM outputs and the encoder inputs. */
+static const uint16_t k_tim_pins[] = {
+    STM32_PIN_AF(BOARD_PWM_PORT, BOARD_PWM_L_PIN, BOARD_PWM_AF, GPIO_PULL_NONE),
+    STM32_PIN_AF(BOARD_PWM_PORT, BOARD_PWM_R_PIN, BOARD_PWM_AF, GPIO_PULL_NONE),
+    STM32_PIN_AF(BOARD_ENC_L_PORT, BOARD_ENC_L_PIN_A, BOARD_ENC_L_AF, GPIO_PULL_NONE),
+    STM32_PIN_AF(BOARD_ENC_L_PORT, BOARD_ENC_L_PIN_B, BOARD_ENC_L_AF, GPIO_PULL_NONE),
+    STM32_PIN_AF(BOARD_ENC_R_PORT, BOARD_ENC_R_PIN_A, BOARD_ENC_R_AF, GPIO_PULL_NONE),
+    STM32_PIN_AF(BOARD_ENC_R_PORT, BOARD_ENC_R_PIN_B, BOARD_ENC_R_AF, GPIO_PULL_NONE),
+};
+
+/* (out of line: one body for both timers) */
+__attribute__((noinline)) static void encoder_init(uint32_t tim)
 {
     REG_WR(TIM_CR1(tim), 0u);
     REG_WR(TIM_SMCR(tim), TIM_SMCR_SMS_ENC3);
@@ -24,23 +58,20 @@ static void encoder_init(uint32_t tim)
     REG_WR(TIM_CR1(tim), TIM_CR1_CEN);
 }
 
+_Static_assert(BOARD_DRV_EN_PORT == BOARD_DIR_PORT, "enable and directions: one BSRR write");
+
 void stm32_motor_init(void)
 {
     REG_SET(RCC_APB2ENR, RCC_APB2ENR_TIM1 | RCC_APB2ENR_TIM8);
     REG_SET(RCC_APB1ENR, RCC_APB1ENR_TIM4);
     cpu_dsb();
-    /* safe levels before the pins become outputs */
-    stm32_gpio_write(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, false);
-    stm32_gpio_mode(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, GPIO_MODE_OUT, GPIO_PULL_DOWN);
-    stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_L_PIN, true);
-    stm32_gpio_write(BOARD_DIR_PORT, BOARD_DIR_R_PIN, true);
-    s_drv_en = false;
-    s_dir_fwd[0] = true;
-    s_dir_fwd[1] = true;
-    stm32_gpio_mode(BOARD_DIR_PORT, BOARD_DIR_L_PIN, GPIO_MODE_OUT, GPIO_PULL_NONE);
-    stm32_gpio_mode(BOARD_DIR_PORT, BOARD_DIR_R_PIN, GPIO_MODE_OUT, GPIO_PULL_NONE);
-    stm32_gpio_mode(BOARD_DRV_FAULT_PORT, BOARD_DRV_FAULT_L_PIN, GPIO_MODE_IN, GPIO_PULL_UP);
-    stm32_gpio_mode(BOARD_DRV_FAULT_PORT, BOARD_DRV_FAULT_R_PIN, GPIO_MODE_IN, GPIO_PULL_UP);
+    /* safe levels before the pins become outputs: disabled, forward */
+    REG_WR(GPIO_BSRR(BOARD_DIR_PORT), (1u << (BOARD_DRV_EN_PIN + 16u)) | (1u << BOARD_DIR_L_PIN) |
+                                          (1u << BOARD_DIR_R_PIN));
+    s_mot.drv_en = false;
+    s_mot.dir_fwd[0] = true;
+    s_mot.dir_fwd[1] = true;
+    stm32_gpio_setup(k_drv_pins, sizeof(k_drv_pins) / sizeof(k_drv_pins[0]));
 
     /* TIM4: edge-aligned PWM mode 1 on CH1/CH2, duty 0 */
     REG_WR(TIM_CR1(TIM4_BASE), TIM_CR1_ARPE);
@@ -52,15 +83,9 @@ void stm32_motor_init(void)
     REG_WR(TIM_CCER(TIM4_BASE), TIM_CCER_CC1E | TIM_CCER_CC2E);
     REG_WR(TIM_EGR(TIM4_BASE), TIM_EGR_UG);
     REG_WR(TIM_CR1(TIM4_BASE), TIM_CR1_ARPE | TIM_CR1_CEN);
-    stm32_gpio_af(BOARD_PWM_PORT, BOARD_PWM_L_PIN, BOARD_PWM_AF);
-    stm32_gpio_af(BOARD_PWM_PORT, BOARD_PWM_R_PIN, BOARD_PWM_AF);
-
-    stm32_gpio_af(BOARD_ENC_L_PORT, BOARD_ENC_L_PIN_A, BOARD_ENC_L_AF);
-    stm32_gpio_af(BOARD_ENC_L_PORT, BOARD_ENC_L_PIN_B, BOARD_ENC_L_AF);
-    stm32_gpio_af(BOARD_ENC_R_PORT, BOARD_ENC_R_PIN_A, BOARD_ENC_R_AF);
-    stm32_gpio_af(BOARD_ENC_R_PORT, BOARD_ENC_R_PIN_B, BOARD_ENC_R_AF);
+    stm32_gpio_setup(k_tim_pins, sizeof(k_tim_pins) / sizeof(k_tim_pins[0]));
     for (unsigned w = 0; w < 2u; w++) {
-        encoder_init(s_enc_tim[w]);
+        encoder_init(ENC_TIM(w));
         s_enc_last[w] = 0u;
         s_enc_acc[w] = 0u;
     }
@@ -90,12 +115,11 @@ void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
     }
     uint32_t duty = stm32_speed_to_duty(mm_s_q16);
     bool fwd = mm_s_q16 >= 0;
-    if (fwd != s_dir_fwd[wheel]) {
-        s_dir_fwd[wheel] = fwd;
-        stm32_gpio_write(BOARD_DIR_PORT, wheel == HAL_WHEEL_LEFT ? BOARD_DIR_L_PIN : BOARD_DIR_R_PIN,
-                         fwd);
+    if (fwd != s_mot.dir_fwd[wheel]) {
+        s_mot.dir_fwd[wheel] = fwd;
+        stm32_gpio_write(BOARD_DIR_PORT, DIR_PIN(wheel), fwd);
     }
-    REG_WR(wheel == HAL_WHEEL_LEFT ? TIM_CCR1(TIM4_BASE) : TIM_CCR2(TIM4_BASE), duty);
+    REG_WR(PWM_CCR(wheel), duty);
 }
 
 void hal_drive_poll(uint32_t now_ms)
@@ -109,8 +133,8 @@ void hal_drive_enable(bool enable)
         REG_WR(TIM_CCR1(TIM4_BASE), 0u);
         REG_WR(TIM_CCR2(TIM4_BASE), 0u);
     }
-    if (enable != s_drv_en) {
-        s_drv_en = enable;
+    if (enable != s_mot.drv_en) {
+        s_mot.drv_en = enable;
         stm32_gpio_write(BOARD_DRV_EN_PORT, BOARD_DRV_EN_PIN, enable);
     }
 }
@@ -123,7 +147,7 @@ uint32_t hal_encoder_count(hal_wheel_t wheel)
     /* Called every control tick (10 ms): |delta| < 32768 counts per tick is
      * 3.2 M counts/s, far above any wheel encoder. */
     unsigned w = (unsigned)wheel;
-    uint16_t now = (uint16_t)REG_RD(TIM_CNT(s_enc_tim[w]));
+    uint16_t now = (uint16_t)REG_RD(TIM_CNT(ENC_TIM(w)));
     int32_t delta = (int16_t)(uint16_t)(now - s_enc_last[w]);
     s_enc_last[w] = now;
     uint32_t acc = s_enc_acc[w] + (uint32_t)delta;
@@ -133,9 +157,9 @@ uint32_t hal_encoder_count(hal_wheel_t wheel)
 
 void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
 {
-    uint32_t pin = wheel == HAL_WHEEL_LEFT ? BOARD_DRV_FAULT_L_PIN : BOARD_DRV_FAULT_R_PIN;
+    /* (wheel 0 or 1: the core's loop over its wheels) */
     out->online = true; /* plain H-bridge: no bus, always "answering" */
-    out->fault = !stm32_gpio_read(BOARD_DRV_FAULT_PORT, pin);
+    out->fault = !stm32_gpio_read(BOARD_DRV_FAULT_PORT, FAULT_PIN(wheel == HAL_WHEEL_LEFT ? 0u : 1u));
     out->current = false;
     out->encoder_fault = false;
     out->stall = false;
@@ -148,7 +172,7 @@ void stm32_motors_safe(void)
     REG_WR(TIM_CCR1(TIM4_BASE), 0u);
     REG_WR(TIM_CCR2(TIM4_BASE), 0u);
     REG_WR(GPIO_BSRR(BOARD_DRV_EN_PORT), 1u << (BOARD_DRV_EN_PIN + 16u));
-    s_drv_en = false;
+    s_mot.drv_en = false;
     REG_WR(GPIO_BSRR(BOARD_PWM_PORT), (1u << (BOARD_PWM_L_PIN + 16u)) | (1u << (BOARD_PWM_R_PIN + 16u)));
     uint32_t m = REG_RD(GPIO_MODER(BOARD_PWM_PORT));
     m &= ~((3u << (2u * BOARD_PWM_L_PIN)) | (3u << (2u * BOARD_PWM_R_PIN)));

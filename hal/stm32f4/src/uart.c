@@ -13,6 +13,14 @@
 
 #include <string.h>
 
+/* The TX capture of the test images (stm32_uart_tx_capture): not in the
+ * flashable images, where it would always be off. */
+#if defined(SB_QEMU) || defined(SB_MCU_FAKE)
+#define UART_CAPTURE 1
+#else
+#define UART_CAPTURE 0
+#endif
+
 /* TX: a linear queue of whole frames, so that answers are built in place
  * (hal_uart_tx_reserve). The ISR sends from tx_head and advances it; the
  * loop appends at tx_tail, and moves the pending bytes to the front with
@@ -25,7 +33,9 @@ typedef struct {
     uint16_t tx_size;
     volatile uint16_t tx_head;
     volatile uint16_t tx_tail;
+#if UART_CAPTURE
     bool capture;
+#endif
 } uart_t;
 
 _Static_assert(BOARD_CORE_TX_QUEUE >= 2u * 513u, "TM-5: TX queue >= 2 x 513 bytes");
@@ -65,11 +75,16 @@ static void nvic_pend(uint32_t irq)
     REG_WR(NVIC_ISPR(irq / 32u), 1u << (irq % 32u));
 }
 
-static void uart_hw_init(uart_t *u, uint32_t pclk_hz, uint32_t port, uint32_t tx_pin, uint32_t rx_pin)
+/* TX pins, and RX pins pulled up (idle high when unplugged). */
+static const uint16_t k_uart_pins[] = {
+    STM32_PIN_AF(BOARD_CORE_UART_PORT, BOARD_CORE_UART_TX, BOARD_UART_AF, GPIO_PULL_NONE),
+    STM32_PIN_AF(BOARD_CORE_UART_PORT, BOARD_CORE_UART_RX, BOARD_UART_AF, GPIO_PULL_UP),
+    STM32_PIN_AF(BOARD_SVC_UART_PORT, BOARD_SVC_UART_TX, BOARD_UART_AF, GPIO_PULL_NONE),
+    STM32_PIN_AF(BOARD_SVC_UART_PORT, BOARD_SVC_UART_RX, BOARD_UART_AF, GPIO_PULL_UP),
+};
+
+static void uart_hw_init(const uart_t *u, uint32_t pclk_hz)
 {
-    stm32_gpio_af(port, tx_pin, BOARD_UART_AF);
-    stm32_gpio_af(port, rx_pin, BOARD_UART_AF);
-    stm32_gpio_mode(port, rx_pin, GPIO_MODE_AF, GPIO_PULL_UP); /* idle high when unplugged */
     REG_WR(USART_CR1(u->base), 0u);
     REG_WR(USART_BRR(u->base), (pclk_hz + BOARD_UART_BAUD / 2u) / BOARD_UART_BAUD);
     REG_WR(USART_CR2(u->base), 0u);
@@ -84,10 +99,9 @@ void stm32_uart_init(void)
     REG_SET(RCC_APB2ENR, RCC_APB2ENR_USART1);
     REG_SET(RCC_APB1ENR, RCC_APB1ENR_USART2);
     cpu_dsb();
-    uart_hw_init(&s_uart[HAL_UART_CORE], stm32_pclk2_hz(), BOARD_CORE_UART_PORT, BOARD_CORE_UART_TX,
-                 BOARD_CORE_UART_RX);
-    uart_hw_init(&s_uart[HAL_UART_SERVICE], stm32_pclk1_hz(), BOARD_SVC_UART_PORT, BOARD_SVC_UART_TX,
-                 BOARD_SVC_UART_RX);
+    stm32_gpio_setup(k_uart_pins, sizeof(k_uart_pins) / sizeof(k_uart_pins[0]));
+    uart_hw_init(&s_uart[HAL_UART_CORE], stm32_pclk2_hz());
+    uart_hw_init(&s_uart[HAL_UART_SERVICE], stm32_pclk1_hz());
 }
 
 static void uart_isr(hal_uart_id_t id)
@@ -102,13 +116,23 @@ static void uart_isr(hal_uart_id_t id)
             u->r->overruns = u->r->overruns + 1u;
         }
         if ((sr & USART_SR_RXNE) != 0u) {
-            stm32_uart_rx_push(id, b);
+            /* stm32_uart_rx_push on the ring at hand */
+            stm32_rx_ring_t *r = u->r;
+            uint32_t w = r->head;
+            if (w >= r->att_cap) {
+                r->overruns = r->overruns + 1u; /* no room */
+            } else {
+                r->att[w] = b;
+                r->head = w + 1u;
+            }
         }
         sr = REG_RD(USART_SR(u->base));
     }
+#if UART_CAPTURE
     if (u->capture) {
         return;
     }
+#endif
     /* TX: bounded by the queue size (on silicon by TXE, 1-2 bytes). */
     uint16_t head = u->tx_head;
     uint16_t tail = u->tx_tail;
@@ -220,12 +244,15 @@ void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
         return;
     }
     u->tx_tail = (uint16_t)(u->tx_tail + n);
-    if (!u->capture) {
-        uint32_t pm = cpu_irq_save(); /* CR1 read-modify-write against the ISR */
-        REG_SET(USART_CR1(u->base), USART_CR1_TXEIE);
-        cpu_irq_restore(pm);
-        nvic_pend(u->irq);
+#if UART_CAPTURE
+    if (u->capture) {
+        return;
     }
+#endif
+    uint32_t pm = cpu_irq_save(); /* CR1 read-modify-write against the ISR */
+    REG_SET(USART_CR1(u->base), USART_CR1_TXEIE);
+    cpu_irq_restore(pm);
+    nvic_pend(u->irq);
 }
 
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
@@ -251,6 +278,7 @@ uint32_t hal_uart_rx_overruns(hal_uart_id_t id)
     return u != NULL ? u->r->overruns : 0u;
 }
 
+#if UART_CAPTURE
 void stm32_uart_tx_capture(hal_uart_id_t id, bool on)
 {
     uart_t *u = uart_of(id);
@@ -274,6 +302,7 @@ size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap)
     u->tx_head = (uint16_t)(head + k);
     return k;
 }
+#endif
 
 size_t stm32_uart_tx_pending(hal_uart_id_t id)
 {

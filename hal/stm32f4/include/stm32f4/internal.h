@@ -54,9 +54,18 @@ void stm32_systick_isr(void);
 void stm32_reset_cause_latch(void);
 
 /* ---- gpio.c ---- */
-void stm32_gpio_mode(uint32_t port, uint32_t pin, uint32_t mode, uint32_t pull);
-void stm32_gpio_af(uint32_t port, uint32_t pin, uint32_t af);
-void stm32_gpio_open_drain(uint32_t port, uint32_t pin);
+/* One pin's set-up in 16 bits, for the drivers' pin tables: port, pin,
+ * mode and pull (regs.h GPIO_MODE_*, GPIO_PULL_*), and the alternate
+ * function for GPIO_MODE_AF (0 otherwise). */
+#define STM32_PIN(port, pin, mode, pull, af)                                              \
+    ((uint16_t)((uint32_t)(port) << 12 | (uint32_t)(pin) << 8 | (uint32_t)(af) << 4 |      \
+                (uint32_t)(pull) << 2 | (uint32_t)(mode)))
+#define STM32_PIN_AF(port, pin, af, pull) STM32_PIN((port), (pin), GPIO_MODE_AF, (pull), (af))
+/* Sets up one pin (an STM32_PIN value): for GPIO_MODE_AF the function
+ * first (AFR), then the mode and the pull (an output's level and type
+ * come before); stm32_gpio_setup does pins[0..n-1] in order. */
+void stm32_gpio_pin(uint32_t c);
+void stm32_gpio_setup(const uint16_t *pins, unsigned n);
 void stm32_gpio_write(uint32_t port, uint32_t pin, bool high);
 bool stm32_gpio_read(uint32_t port, uint32_t pin);
 void stm32_io_init(void);
