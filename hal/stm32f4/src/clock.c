@@ -4,9 +4,14 @@
 #include "stm32f4/internal.h"
 #include "stm32f4/regs.h"
 
-static volatile uint32_t s_ms;
-static uint32_t s_sysclk_hz = BOARD_HSI_HZ;
-static uint32_t s_csr_at_boot;
+/* ms: the SysTick count; csr_at_boot: RCC_CSR as latched at boot; fast:
+ * SYSCLK is BOARD_SYSCLK_HZ (the PLL, or QEMU's SysTick), else HSI at
+ * BOARD_HSI_HZ (also before stm32_clock_init). One struct in .bss. */
+static struct {
+    volatile uint32_t ms;
+    uint32_t csr_at_boot;
+    bool fast;
+} s_clk;
 
 /* Bounded poll: true when (REG_RD(addr) & mask) == want within the loops. */
 static bool wait_flag(uint32_t addr, uint32_t mask, uint32_t want, uint32_t loops)
@@ -41,12 +46,12 @@ bool stm32_clock_init(void)
         REG_CLR(RCC_CR, RCC_CR_PLLON | RCC_CR_HSEON);
     }
 #ifdef SB_QEMU
-    s_sysclk_hz = BOARD_SYSCLK_HZ; /* QEMU's SysTick runs at 168 MHz regardless */
+    s_clk.fast = true; /* QEMU's SysTick runs at 168 MHz regardless */
 #else
-    s_sysclk_hz = ok ? BOARD_SYSCLK_HZ : BOARD_HSI_HZ;
+    s_clk.fast = ok;
 #endif
     /* SysTick on the core clock, 1 ms. */
-    REG_WR(SYST_RVR, s_sysclk_hz / 1000u - 1u);
+    REG_WR(SYST_RVR, stm32_sysclk_hz() / 1000u - 1u);
     REG_WR(SYST_CVR, 0u);
     REG_WR(SYST_CSR, SYST_CSR_ENABLE_TICKINT_CORE);
     return ok;
@@ -54,38 +59,38 @@ bool stm32_clock_init(void)
 
 uint32_t stm32_sysclk_hz(void)
 {
-    return s_sysclk_hz;
+    return s_clk.fast ? BOARD_SYSCLK_HZ : BOARD_HSI_HZ;
 }
 
 uint32_t stm32_pclk1_hz(void)
 {
-    return s_sysclk_hz == BOARD_SYSCLK_HZ ? s_sysclk_hz / BOARD_APB1_DIV : s_sysclk_hz;
+    return s_clk.fast ? BOARD_SYSCLK_HZ / BOARD_APB1_DIV : BOARD_HSI_HZ;
 }
 
 uint32_t stm32_pclk2_hz(void)
 {
-    return s_sysclk_hz == BOARD_SYSCLK_HZ ? s_sysclk_hz / BOARD_APB2_DIV : s_sysclk_hz;
+    return s_clk.fast ? BOARD_SYSCLK_HZ / BOARD_APB2_DIV : BOARD_HSI_HZ;
 }
 
 void stm32_systick_isr(void)
 {
-    s_ms = s_ms + 1u;
+    s_clk.ms = s_clk.ms + 1u;
 }
 
 uint32_t hal_time_ms(void)
 {
-    return s_ms; /* one aligned 32-bit load: atomic against the ISR */
+    return s_clk.ms; /* one aligned 32-bit load: atomic against the ISR */
 }
 
 void stm32_reset_cause_latch(void)
 {
-    s_csr_at_boot = REG_RD(RCC_CSR);
+    s_clk.csr_at_boot = REG_RD(RCC_CSR);
     REG_SET(RCC_CSR, RCC_CSR_RMVF);
 }
 
 bool hal_watchdog_caused_reset(void)
 {
-    return (s_csr_at_boot & RCC_CSR_IWDGRSTF) != 0u;
+    return (s_clk.csr_at_boot & RCC_CSR_IWDGRSTF) != 0u;
 }
 
 void hal_serial_number(uint32_t out[3])

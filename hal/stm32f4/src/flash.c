@@ -19,8 +19,10 @@
 #define RAMFUNC __attribute__((section(".ramfunc"), noinline, long_call))
 #endif
 
-static const uint32_t s_slot_addr[2] = {FLASH_SECTOR1, FLASH_SECTOR2};
-static const uint32_t s_slot_sector[2] = {1u, 2u};
+/* Slot s (0 = A, 1 = B) is sector 1 + s. */
+_Static_assert(FLASH_SECTOR2 == FLASH_SECTOR1 + NVM_SLOT_SIZE, "slot B follows slot A");
+#define SLOT_ADDR(s) (FLASH_SECTOR1 + NVM_SLOT_SIZE * (uint32_t)(s))
+#define SLOT_SECTOR(s) (1u + (uint32_t)(s))
 
 /* Starts the erase and waits for BSY to clear. Runs from RAM; touches only
  * peripheral registers. Returns the final SR, or SR | BSY on timeout. */
@@ -78,7 +80,7 @@ int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n)
     if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
         return -1;
     }
-    uint32_t a = s_slot_addr[slot] + (uint32_t)off;
+    uint32_t a = SLOT_ADDR(slot) + (uint32_t)off;
     for (size_t i = 0; i < n; i++) {
         buf[i] = MEM_RD8(a + i);
     }
@@ -120,8 +122,8 @@ int hal_nvm_write_begin(hal_nvm_slot_t slot)
     }
     s_wr.open = true;
     s_wr.rc = 0;
-    s_wr.addr = s_slot_addr[slot];
-    s_wr.end = s_slot_addr[slot] + NVM_SLOT_SIZE;
+    s_wr.addr = SLOT_ADDR(slot);
+    s_wr.end = SLOT_ADDR(slot) + NVM_SLOT_SIZE;
     s_wr.word = 0xFFFFFFFFu;
     s_wr.fill = 0;
     if (!wait_not_busy(FLASH_PROG_LOOPS) || !flash_unlock()) {
@@ -131,7 +133,7 @@ int hal_nvm_write_begin(hal_nvm_slot_t slot)
     }
     REG_WR(FLASH_SR, FLASH_SR_EOP | FLASH_SR_ERRORS); /* rc_w1: clear stale flags */
     uint32_t pm = cpu_irq_save(); /* vectors and ISRs live in flash */
-    uint32_t sr = flash_erase_wait(FLASH_CR_SER | FLASH_CR_SNB(s_slot_sector[slot]) | FLASH_CR_PSIZE_X32);
+    uint32_t sr = flash_erase_wait(FLASH_CR_SER | FLASH_CR_SNB(SLOT_SECTOR(slot)) | FLASH_CR_PSIZE_X32);
     cpu_irq_restore(pm);
     if ((sr & (FLASH_SR_BSY | FLASH_SR_ERRORS)) != 0u) {
         s_wr.rc = -3;
@@ -192,5 +194,5 @@ const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)
     if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
         return NULL;
     }
-    return MEM_PTR(s_slot_addr[slot] + (uint32_t)off, (uint32_t)n);
+    return MEM_PTR(SLOT_ADDR(slot) + (uint32_t)off, (uint32_t)n);
 }

@@ -21,7 +21,7 @@ void hal_watchdog_start(uint32_t timeout_ms)
     uint32_t ticks = (timeout_ms * (LSI_HZ / 4000u));
     while (ticks > IWDG_RLR_MAX && pr < 6u) {
         pr++;
-        ticks = (timeout_ms * (LSI_HZ / 4000u)) >> pr;
+        ticks >>= 1; /* (ms * 8) >> pr */
     }
     if (ticks > IWDG_RLR_MAX) {
         ticks = IWDG_RLR_MAX;

@@ -27,16 +27,20 @@
  * the interrupt masked when the room at the end runs short. */
 typedef struct {
     uint32_t base;
-    uint32_t irq;
     stm32_rx_ring_t *r;
     uint8_t *tx;
+    volatile uint32_t tx_head; /* (< 2^16: tx_head <= tx_tail <= tx_size) */
+    volatile uint32_t tx_tail;
     uint16_t tx_size;
-    volatile uint16_t tx_head;
-    volatile uint16_t tx_tail;
+    uint8_t irq;
 #if UART_CAPTURE
     bool capture;
 #endif
 } uart_t;
+
+/* Both IRQs in one NVIC word: the word index is a constant. */
+_Static_assert(IRQ_USART1 / 32u == IRQ_USART2 / 32u, "USART1/2 IRQs in one NVIC word");
+#define UART_NVIC_WORD (IRQ_USART1 / 32u)
 
 _Static_assert(BOARD_CORE_TX_QUEUE >= 2u * 513u, "TM-5: TX queue >= 2 x 513 bytes");
 _Static_assert(BOARD_SVC_TX_QUEUE >= HAL_UART_SVC_TX_MIN, "one service answer frame");
@@ -65,14 +69,9 @@ void stm32_uart_rx_overrun(hal_uart_id_t id)
     }
 }
 
-static void nvic_enable(uint32_t irq)
+static void nvic_pend(const uart_t *u)
 {
-    REG_WR(NVIC_ISER(irq / 32u), 1u << (irq % 32u));
-}
-
-static void nvic_pend(uint32_t irq)
-{
-    REG_WR(NVIC_ISPR(irq / 32u), 1u << (irq % 32u));
+    REG_WR(NVIC_ISPR(UART_NVIC_WORD), 1u << (u->irq % 32u));
 }
 
 /* TX pins, and RX pins pulled up (idle high when unplugged). */
@@ -85,13 +84,14 @@ static const uint16_t k_uart_pins[] = {
 
 static void uart_hw_init(const uart_t *u, uint32_t pclk_hz)
 {
-    REG_WR(USART_CR1(u->base), 0u);
-    REG_WR(USART_BRR(u->base), (pclk_hz + BOARD_UART_BAUD / 2u) / BOARD_UART_BAUD);
-    REG_WR(USART_CR2(u->base), 0u);
-    REG_WR(USART_CR3(u->base), 0u);
-    REG_WR(USART_CR1(u->base), USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE);
-    nvic_enable(u->irq);
-    nvic_pend(u->irq); /* a byte that arrived before RXNEIE is taken now */
+    const uint32_t b = u->base;
+    REG_WR(USART_CR1(b), 0u);
+    REG_WR(USART_BRR(b), (pclk_hz + BOARD_UART_BAUD / 2u) / BOARD_UART_BAUD);
+    REG_WR(USART_CR2(b), 0u);
+    REG_WR(USART_CR3(b), 0u);
+    REG_WR(USART_CR1(b), USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE);
+    REG_WR(NVIC_ISER(UART_NVIC_WORD), 1u << (u->irq % 32u));
+    nvic_pend(u); /* a byte that arrived before RXNEIE is taken now */
 }
 
 void stm32_uart_init(void)
@@ -104,29 +104,29 @@ void stm32_uart_init(void)
     uart_hw_init(&s_uart[HAL_UART_SERVICE], stm32_pclk1_hz());
 }
 
-static void uart_isr(hal_uart_id_t id)
+static void uart_isr(uart_t *u)
 {
-    uart_t *u = &s_uart[id];
-    uint32_t sr = REG_RD(USART_SR(u->base));
+    const uint32_t base = u->base;
+    stm32_rx_ring_t *r = u->r;
+    uint32_t sr = REG_RD(USART_SR(base));
     /* The data register holds one byte; two rounds cover a byte landing
      * while the first is stored. SR then DR read clears RXNE and ORE. */
     for (unsigned k = 0; k < 2u && (sr & (USART_SR_RXNE | USART_SR_ORE)) != 0u; k++) {
-        uint8_t b = (uint8_t)REG_RD(USART_DR(u->base));
-        if ((sr & USART_SR_ORE) != 0u) {
-            u->r->overruns = u->r->overruns + 1u;
-        }
+        uint8_t b = (uint8_t)REG_RD(USART_DR(base));
+        /* overruns: hardware ORE, and a byte with no room (as
+         * stm32_uart_rx_push counts it) */
+        uint32_t lost = (sr & USART_SR_ORE) != 0u ? 1u : 0u;
         if ((sr & USART_SR_RXNE) != 0u) {
-            /* stm32_uart_rx_push on the ring at hand */
-            stm32_rx_ring_t *r = u->r;
             uint32_t w = r->head;
             if (w >= r->att_cap) {
-                r->overruns = r->overruns + 1u; /* no room */
+                lost++;
             } else {
                 r->att[w] = b;
                 r->head = w + 1u;
             }
         }
-        sr = REG_RD(USART_SR(u->base));
+        r->overruns = r->overruns + lost;
+        sr = REG_RD(USART_SR(base));
     }
 #if UART_CAPTURE
     if (u->capture) {
@@ -134,27 +134,27 @@ static void uart_isr(hal_uart_id_t id)
     }
 #endif
     /* TX: bounded by the queue size (on silicon by TXE, 1-2 bytes). */
-    uint16_t head = u->tx_head;
-    uint16_t tail = u->tx_tail;
+    uint32_t head = u->tx_head;
+    const uint32_t tail = u->tx_tail;
     while (head != tail && (sr & USART_SR_TXE) != 0u) {
-        REG_WR(USART_DR(u->base), u->tx[head]);
+        REG_WR(USART_DR(base), u->tx[head]);
         head++;
-        sr = REG_RD(USART_SR(u->base));
+        sr = REG_RD(USART_SR(base));
     }
     u->tx_head = head;
     if (head == tail) {
-        REG_CLR(USART_CR1(u->base), USART_CR1_TXEIE);
+        REG_CLR(USART_CR1(base), USART_CR1_TXEIE);
     }
 }
 
 void stm32_usart1_isr(void)
 {
-    uart_isr(HAL_UART_CORE);
+    uart_isr(&s_uart[HAL_UART_CORE]);
 }
 
 void stm32_usart2_isr(void)
 {
-    uart_isr(HAL_UART_SERVICE);
+    uart_isr(&s_uart[HAL_UART_SERVICE]);
 }
 
 size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
@@ -219,15 +219,15 @@ uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
     if (u == NULL) {
         return NULL;
     }
-    uint16_t tail = u->tx_tail;
+    uint32_t tail = u->tx_tail;
     if ((size_t)(u->tx_size - tail) >= n) {
         return &u->tx[tail]; /* the usual case: room at the end */
     }
     /* Move what is pending to the front; the ISR is held off meanwhile
      * (at most one queue of bytes copied, a few microseconds). */
     uint32_t pm = cpu_irq_save();
-    uint16_t head = u->tx_head;
-    uint16_t keep = (uint16_t)(tail - head);
+    uint32_t head = u->tx_head;
+    uint32_t keep = tail - head;
     if (head != 0u) {
         memmove(u->tx, &u->tx[head], keep);
         u->tx_head = 0;
@@ -243,7 +243,7 @@ void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
     if (u == NULL || n == 0u) {
         return;
     }
-    u->tx_tail = (uint16_t)(u->tx_tail + n);
+    u->tx_tail = u->tx_tail + (uint32_t)n;
 #if UART_CAPTURE
     if (u->capture) {
         return;
@@ -252,7 +252,7 @@ void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
     uint32_t pm = cpu_irq_save(); /* CR1 read-modify-write against the ISR */
     REG_SET(USART_CR1(u->base), USART_CR1_TXEIE);
     cpu_irq_restore(pm);
-    nvic_pend(u->irq);
+    nvic_pend(u);
 }
 
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
@@ -293,13 +293,13 @@ size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap)
     if (u == NULL) {
         return 0;
     }
-    uint16_t head = u->tx_head;
+    uint32_t head = u->tx_head;
     size_t k = (size_t)(u->tx_tail - head);
     if (k > cap) {
         k = cap;
     }
     memcpy(buf, &u->tx[head], k);
-    u->tx_head = (uint16_t)(head + k);
+    u->tx_head = head + (uint32_t)k;
     return k;
 }
 #endif
