@@ -209,94 +209,81 @@ static void forget_status(co_node_t *n)
     }
 }
 
-/* The start-up configuration is a fixed walk over the node configuration;
- * instead of storing it, the walk runs again whenever a step is needed and
- * keeps the entry it is asked for (at most CO_CFG_STEPS_MAX entries). */
+/* The start-up configuration of a node: its two heartbeat objects, then
+ * per axis a the steps of k_axis_steps, which are the same for every axis
+ * but for the object indices (+ a for the RPDO objects, + 2a for the
+ * TPDOs', + a * axis_offset for the CiA 402 objects), the COB-IDs
+ * (+ 0x100 or 0x200 per axis, + the node id) and the mapped objects
+ * (+ a * axis_offset). Per axis: three PDOs (disable (COB-ID bit 31),
+ * clear the map, write the entries, set the count, transmission type,
+ * enable), the mode of operation, the read back of the maps and the mode
+ * display. */
 typedef struct {
-    unsigned want;  /* index of the step wanted */
-    unsigned count; /* steps walked so far */
-    co_sdo_step_t hit;
-} step_walk_t;
+    uint16_t index;
+    uint8_t sub;
+    uint8_t flags; /* CS_* */
+    uint32_t v;    /* per CS_V_*: the value, a COB-ID (CS_COB) or a map entry */
+} co_step_tpl_t;
 
-static void add_step(step_walk_t *w, uint16_t index, uint8_t sub, uint8_t size, bool upload,
-                     uint32_t value)
-{
-    if (w->count == w->want) {
-        w->hit.index = index;
-        w->hit.sub = sub;
-        w->hit.size = size;
-        w->hit.upload = upload;
-        w->hit.value = value;
-    }
-    w->count++;
-}
+#define CS_SIZE 0x07u   /* 1, 2 or 4 bytes */
+#define CS_UP 0x08u     /* upload: read back and compare */
+#define CS_IDX_R 0x10u  /* index + a */
+#define CS_IDX_T 0x20u  /* index + 2a */
+#define CS_IDX_O 0x30u  /* index + a * axis_offset */
+#define CS_IDX 0x30u
+#define CS_V_COB 0x40u  /* v: (bit 31) | mult << 16 | base: (bit 31) | base + mult * a + node id */
+#define CS_V_MAP 0x80u  /* v: index << 16 | bits, the index + a * axis_offset */
+#define CS_COB(base, mult) ((uint32_t)(mult) << 16 | (uint32_t)(base))
+#define CS_COB_OFF 0x80000000u /* PDO disabled */
+#define CS_MAP(index, bits) ((uint32_t)(index) << 16 | (uint32_t)(bits))
 
-static uint32_t map_entry(uint16_t index, uint8_t bits)
-{
-    return ((uint32_t)index << 16) | bits;
-}
-
-/* One PDO: disable (COB-ID bit 31), clear the map, write the entries, set
- * the count, transmission type, enable; the map is read back afterwards. */
-static void add_pdo(step_walk_t *w, uint16_t comm, uint16_t map, uint32_t cob, uint8_t ttype,
-                    const uint32_t *entries, uint8_t count)
-{
-    add_step(w, comm, 1, 4, false, 0x80000000u | cob);
-    add_step(w, map, 0, 1, false, 0);
-    for (uint8_t i = 0; i < count; i++) {
-        add_step(w, map, (uint8_t)(i + 1u), 4, false, entries[i]);
-    }
-    add_step(w, map, 0, 1, false, count);
-    add_step(w, comm, 2, 1, false, ttype);
-    add_step(w, comm, 1, 4, false, cob);
-}
-
-static void add_pdo_verify(step_walk_t *w, uint16_t map, const uint32_t *entries, uint8_t count)
-{
-    add_step(w, map, 0, 1, true, count);
-    for (uint8_t i = 0; i < count; i++) {
-        add_step(w, map, (uint8_t)(i + 1u), 4, true, entries[i]);
-    }
-}
-
-static void walk_steps(const co_master_t *m, unsigned ni, step_walk_t *w)
-{
-    const co_node_cfg_t *nc = &m->cfg.node[ni];
-    uint32_t id = nc->node_id;
-    add_step(w, 0x1017u, 0, 2, false, m->cfg.hb_producer_ms);
-    add_step(w, 0x1016u, 1, 4, false, ((uint32_t)m->cfg.master_id << 16) | m->cfg.drive_consumer_ms);
-    for (unsigned a = 0; a < nc->axes; a++) {
-        uint16_t off = (uint16_t)(a * nc->axis_offset);
-        uint32_t rpdo[2] = {map_entry((uint16_t)(0x6040u + off), 16),
-                            map_entry((uint16_t)(0x60FFu + off), 32)};
-        uint32_t tpdo_a[2] = {map_entry((uint16_t)(0x6041u + off), 16),
-                              map_entry((uint16_t)(0x6064u + off), 32)};
-        uint32_t tpdo_b[1] = {map_entry((uint16_t)(0x606Cu + off), 32)};
-        uint16_t r = (uint16_t)a, t = (uint16_t)(2u * a);
-        add_pdo(w, (uint16_t)(0x1400u + r), (uint16_t)(0x1600u + r),
-                COB_RPDO1 + 0x100u * r + id, 0xFFu, rpdo, 2);
-        add_pdo(w, (uint16_t)(0x1800u + t), (uint16_t)(0x1A00u + t),
-                COB_TPDO1 + 0x100u * t + id, 1u, tpdo_a, 2);
-        add_pdo(w, (uint16_t)(0x1801u + t), (uint16_t)(0x1A01u + t),
-                COB_TPDO1 + 0x100u * (t + 1u) + id, 1u, tpdo_b, 1);
-        add_step(w, (uint16_t)(0x6060u + off), 0, 1, false, 3u); /* profile velocity */
-        add_pdo_verify(w, (uint16_t)(0x1600u + r), rpdo, 2);
-        add_pdo_verify(w, (uint16_t)(0x1A00u + t), tpdo_a, 2);
-        add_pdo_verify(w, (uint16_t)(0x1A01u + t), tpdo_b, 1);
-        add_step(w, (uint16_t)(0x6061u + off), 0, 1, true, 3u); /* mode display */
-    }
-}
+/* RPDO(1+a): 0x1400/0x1600 + a, COB-ID 0x200 + 0x100 a + id, type 0xFF;
+ * TPDO(1+2a): 0x1800/0x1A00 + 2a, 0x180 + 0x200 a + id, type 1;
+ * TPDO(2+2a): 0x1801/0x1A01 + 2a, 0x280 + 0x200 a + id, type 1. */
+#define CS_RPDO_COB CS_COB(COB_RPDO1, 0x100u)
+#define CS_TPDOA_COB CS_COB(COB_TPDO1, 0x200u)
+#define CS_TPDOB_COB CS_COB(COB_TPDO1 + 0x100u, 0x200u)
+#define DL(i, s, n, f, v) {(i), (s), (uint8_t)((n) | (f)), (v)}
+#define UP(i, s, n, f, v) {(i), (s), (uint8_t)((n) | CS_UP | (f)), (v)}
+static const co_step_tpl_t k_axis_steps[CO_CFG_STEPS_PER_AXIS] = {
+    DL(0x1400u, 1u, 4u, CS_IDX_R | CS_V_COB, CS_COB_OFF | CS_RPDO_COB),
+    DL(0x1600u, 0u, 1u, CS_IDX_R, 0u),
+    DL(0x1600u, 1u, 4u, CS_IDX_R | CS_V_MAP, CS_MAP(0x6040u, 16u)),
+    DL(0x1600u, 2u, 4u, CS_IDX_R | CS_V_MAP, CS_MAP(0x60FFu, 32u)),
+    DL(0x1600u, 0u, 1u, CS_IDX_R, 2u),
+    DL(0x1400u, 2u, 1u, CS_IDX_R, 0xFFu),
+    DL(0x1400u, 1u, 4u, CS_IDX_R | CS_V_COB, CS_RPDO_COB),
+    DL(0x1800u, 1u, 4u, CS_IDX_T | CS_V_COB, CS_COB_OFF | CS_TPDOA_COB),
+    DL(0x1A00u, 0u, 1u, CS_IDX_T, 0u),
+    DL(0x1A00u, 1u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x6041u, 16u)),
+    DL(0x1A00u, 2u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x6064u, 32u)),
+    DL(0x1A00u, 0u, 1u, CS_IDX_T, 2u),
+    DL(0x1800u, 2u, 1u, CS_IDX_T, 1u),
+    DL(0x1800u, 1u, 4u, CS_IDX_T | CS_V_COB, CS_TPDOA_COB),
+    DL(0x1801u, 1u, 4u, CS_IDX_T | CS_V_COB, CS_COB_OFF | CS_TPDOB_COB),
+    DL(0x1A01u, 0u, 1u, CS_IDX_T, 0u),
+    DL(0x1A01u, 1u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x606Cu, 32u)),
+    DL(0x1A01u, 0u, 1u, CS_IDX_T, 1u),
+    DL(0x1801u, 2u, 1u, CS_IDX_T, 1u),
+    DL(0x1801u, 1u, 4u, CS_IDX_T | CS_V_COB, CS_TPDOB_COB),
+    DL(0x6060u, 0u, 1u, CS_IDX_O, 3u), /* profile velocity */
+    UP(0x1600u, 0u, 1u, CS_IDX_R, 2u),
+    UP(0x1600u, 1u, 4u, CS_IDX_R | CS_V_MAP, CS_MAP(0x6040u, 16u)),
+    UP(0x1600u, 2u, 4u, CS_IDX_R | CS_V_MAP, CS_MAP(0x60FFu, 32u)),
+    UP(0x1A00u, 0u, 1u, CS_IDX_T, 2u),
+    UP(0x1A00u, 1u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x6041u, 16u)),
+    UP(0x1A00u, 2u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x6064u, 32u)),
+    UP(0x1A01u, 0u, 1u, CS_IDX_T, 1u),
+    UP(0x1A01u, 1u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x606Cu, 32u)),
+    UP(0x6061u, 0u, 1u, CS_IDX_O, 3u), /* mode display */
+};
 
 unsigned co_cfg_step_count(const co_master_t *m, unsigned node)
 {
     if (node >= m->cfg.nodes) {
         return 0u;
     }
-    step_walk_t w;
-    memset(&w, 0, sizeof(w));
-    w.want = ~0u;
-    walk_steps(m, node, &w);
-    return w.count;
+    return CO_CFG_STEPS(m->cfg.node[node].axes);
 }
 
 bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t *out)
@@ -304,14 +291,36 @@ bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t 
     if (node >= m->cfg.nodes) {
         return false;
     }
-    step_walk_t w;
-    memset(&w, 0, sizeof(w));
-    w.want = k;
-    walk_steps(m, node, &w);
-    if (k >= w.count) {
+    const co_node_cfg_t *nc = &m->cfg.node[node];
+    if (k >= CO_CFG_STEPS(nc->axes)) {
         return false;
     }
-    *out = w.hit;
+    if (k < 2u) {
+        /* the drive's heartbeat producer, and its consumer of ours */
+        out->index = k == 0u ? 0x1017u : 0x1016u;
+        out->sub = (uint8_t)k;
+        out->size = k == 0u ? 2u : 4u;
+        out->upload = false;
+        out->value = k == 0u ? m->cfg.hb_producer_ms
+                             : ((uint32_t)m->cfg.master_id << 16) | m->cfg.drive_consumer_ms;
+        return true;
+    }
+    unsigned a = (k - 2u) / CO_CFG_STEPS_PER_AXIS;
+    const co_step_tpl_t *t = &k_axis_steps[(k - 2u) % CO_CFG_STEPS_PER_AXIS];
+    uint32_t off = (uint16_t)(a * nc->axis_offset);
+    uint32_t f = t->flags;
+    uint32_t idx_add = (f & CS_IDX) == CS_IDX_R ? a : (f & CS_IDX) == CS_IDX_T ? 2u * a : off;
+    uint32_t v = t->v;
+    if ((f & CS_V_COB) != 0u) {
+        v = (v & CS_COB_OFF) | ((v & 0xFFFFu) + ((v >> 16) & 0x7FFFu) * a + nc->node_id);
+    } else if ((f & CS_V_MAP) != 0u) {
+        v += off << 16; /* the object index + off, 16 bits */
+    }
+    out->index = (uint16_t)(t->index + idx_add);
+    out->sub = t->sub;
+    out->size = (uint8_t)(f & CS_SIZE);
+    out->upload = (f & CS_UP) != 0u;
+    out->value = v;
     return true;
 }
 

@@ -27,8 +27,8 @@
  * (the stm32f4 bxCAN backend: no queue (its TX ring is the port) and one
  * axis per node).
  * The start-up configuration is not stored: its SDO steps are generated
- * on demand from the node configuration (co_cfg_step), so a node costs no
- * step table. */
+ * on demand from the node configuration and one const table of an axis's
+ * steps (co_cfg_step), so a node costs no step table. */
 #ifndef HAL_CANOPEN_H
 #define HAL_CANOPEN_H
 
@@ -263,8 +263,8 @@ void co_master_unpop_tx(co_master_t *m);
 
 /* The start-up configuration of node index `node` as the master runs it:
  * co_cfg_step_count() SDO transfers (CO_CFG_STEPS(axes)); co_cfg_step()
- * fills step k and returns false when k is out of range. Cost: one walk of
- * the sequence (at most CO_CFG_STEPS_MAX entries). */
+ * fills step k and returns false when k is out of range. Cost: one look-up
+ * in the master's table of an axis's steps. */
 unsigned co_cfg_step_count(const co_master_t *m, unsigned node);
 bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t *out);
 
