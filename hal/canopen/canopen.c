@@ -403,45 +403,47 @@ static void config_fail(co_master_t *m, unsigned ni, uint32_t now)
 
 void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
 {
+    /* Clamped in a local copy (scalars for the compiler: a configuration
+     * known at build time is clamped at build time), then stored. */
+    co_master_cfg_t c = *cfg;
+    if (c.nodes < 1u) {
+        c.nodes = 1;
+    }
+    if (c.nodes > CO_MAX_NODES) {
+        c.nodes = CO_MAX_NODES;
+    }
+    for (unsigned i = 0; i < CO_MAX_NODES; i++) {
+        if (c.node[i].axes < 1u) {
+            c.node[i].axes = 1;
+        }
+        if (c.node[i].axes > CO_MAX_AXES) {
+            c.node[i].axes = CO_MAX_AXES;
+        }
+        c.node[i].node_id &= 0x7Fu;
+    }
+    if (c.hb_consumer_ms == 0u || c.hb_consumer_ms > MS8_MAX_MS) {
+        c.hb_consumer_ms = MS8_MAX_MS;
+    }
+    if (c.drive_consumer_ms == 0u || c.drive_consumer_ms > MS8_MAX_MS) {
+        c.drive_consumer_ms = MS8_MAX_MS;
+    }
+    if (c.hb_producer_ms == 0u || c.hb_producer_ms >= c.hb_consumer_ms) {
+        c.hb_producer_ms = (uint16_t)(c.hb_consumer_ms / 2u);
+    }
+    if (c.master_hb_ms == 0u || c.master_hb_ms >= c.drive_consumer_ms) {
+        c.master_hb_ms = (uint16_t)(c.drive_consumer_ms / 4u);
+    }
+    if (c.sdo_timeout_ms == 0u) {
+        c.sdo_timeout_ms = 50u;
+    }
+    if (c.retry_ms == 0u) {
+        c.retry_ms = 1000u;
+    }
     memset(m, 0, sizeof(*m));
-    m->cfg = *cfg;
-    co_master_cfg_t *c = &m->cfg;
-    if (c->nodes < 1u) {
-        c->nodes = 1;
-    }
-    if (c->nodes > CO_MAX_NODES) {
-        c->nodes = CO_MAX_NODES;
-    }
+    m->cfg = c;
     for (unsigned i = 0; i < CO_MAX_NODES; i++) {
-        if (c->node[i].axes < 1u) {
-            c->node[i].axes = 1;
-        }
-        if (c->node[i].axes > CO_MAX_AXES) {
-            c->node[i].axes = CO_MAX_AXES;
-        }
-        c->node[i].node_id &= 0x7Fu;
-    }
-    if (c->hb_consumer_ms == 0u || c->hb_consumer_ms > MS8_MAX_MS) {
-        c->hb_consumer_ms = MS8_MAX_MS;
-    }
-    if (c->drive_consumer_ms == 0u || c->drive_consumer_ms > MS8_MAX_MS) {
-        c->drive_consumer_ms = MS8_MAX_MS;
-    }
-    if (c->hb_producer_ms == 0u || c->hb_producer_ms >= c->hb_consumer_ms) {
-        c->hb_producer_ms = (uint16_t)(c->hb_consumer_ms / 2u);
-    }
-    if (c->master_hb_ms == 0u || c->master_hb_ms >= c->drive_consumer_ms) {
-        c->master_hb_ms = (uint16_t)(c->drive_consumer_ms / 4u);
-    }
-    if (c->sdo_timeout_ms == 0u) {
-        c->sdo_timeout_ms = 50u;
-    }
-    if (c->retry_ms == 0u) {
-        c->retry_ms = 1000u;
-    }
-    for (unsigned i = 0; i < CO_MAX_NODES; i++) {
-        uint8_t id = c->node[i].node_id;
-        m->rx_node_id[i] = (i < c->nodes && id != 0u) ? id : 0xFFu;
+        uint8_t id = c.node[i].node_id;
+        m->rx_node_id[i] = (i < c.nodes && id != 0u) ? id : 0xFFu;
     }
 }
 

@@ -102,10 +102,12 @@ static inline __attribute__((always_inline)) void mailbox_write(uint32_t n, uint
         return;
     }
 #endif
-    REG_WR(CAN_TDTR(CANB, n), tdtr);
-    REG_WR(CAN_TDLR(CANB, n), lo);
-    REG_WR(CAN_TDHR(CANB, n), hi);
-    REG_WR(CAN_TIR(CANB, n), tir);
+    /* (one base: TDTR, TDLR, TDHR follow TIR) */
+    const uint32_t mb = CAN_TIR(CANB, n);
+    REG_WR(mb + (CAN_TDTR(0u, 0u) - CAN_TIR(0u, 0u)), tdtr);
+    REG_WR(mb + (CAN_TDLR(0u, 0u) - CAN_TIR(0u, 0u)), lo);
+    REG_WR(mb + (CAN_TDHR(0u, 0u) - CAN_TIR(0u, 0u)), hi);
+    REG_WR(mb, tir);
 }
 
 /* The empty mailboxes as bits 0..2. */

@@ -15,7 +15,6 @@
 #include "stm32f4/board.h"
 #include "stm32f4/internal.h"
 
-#include <string.h>
 
 _Static_assert(CO_MAX_NODES >= 2u, "one node per wheel");
 _Static_assert(CO_TXQ_LEN == 0u, "the driver's TX ring is the master's queue");
@@ -25,8 +24,18 @@ _Static_assert(BOARD_CAN_NODE_L >= 1u && BOARD_CAN_NODE_L <= 127u && BOARD_CAN_N
 
 static co_master_t s_co;
 static int32_t s_speed_mm_s_q16[2];
-static co_speed_factor_t s_speed_factor; /* mm/s Q16 -> counts/s (board.h wheel) */
 static uint32_t s_dropped;
+
+/* mm/s Q16 -> counts/s for the board's wheel: co_speed_factor(cpr, circ),
+ * floor(cpr * 1000 * 2^32 / circ), as a constant (the numerator fits 64
+ * bits while cpr * 1000 < 2^32). */
+_Static_assert(BOARD_CAN_COUNTS_PER_REV <= CO_CPR_MAX && BOARD_CAN_CIRCUMFERENCE_UM != 0u,
+               "co_speed_factor's domain");
+_Static_assert((uint64_t)BOARD_CAN_COUNTS_PER_REV * 1000u < (uint64_t)1 << 32,
+               "the factor's numerator fits 64 bits");
+#define SPEED_F \
+    (((uint64_t)BOARD_CAN_COUNTS_PER_REV * 1000u << 32) / (uint64_t)BOARD_CAN_CIRCUMFERENCE_UM)
+static const co_speed_factor_t k_speed_factor = {(uint32_t)(SPEED_F >> 32), (uint32_t)SPEED_F};
 
 const co_master_t *stm32_can_master(void)
 {
@@ -51,17 +60,31 @@ bool co_port_send(uint32_t id, uint32_t dlc, uint32_t lo, uint32_t hi)
     return r != STM32_CAN_TX_FULL;
 }
 
+/* The master's configuration: co_master_cfg_default()'s values (the
+ * host test checks that they stay the same) for two single-axis drives,
+ * the board's node ids. A constant: co_master_init clamps it at build
+ * time. */
+static const co_master_cfg_t k_co_cfg = {
+    .nodes = 2u,
+    .node = {{.node_id = BOARD_CAN_NODE_L, .axes = 1u, .axis_offset = 0x800u},
+             {.node_id = BOARD_CAN_NODE_R, .axes = 1u, .axis_offset = 0x800u}},
+    .master_id = 0x7Fu,
+    .hb_producer_ms = 100u,
+    .hb_consumer_ms = 200u,
+    .master_hb_ms = 50u,
+    .drive_consumer_ms = 200u,
+    .sdo_timeout_ms = 50u,
+    .sdo_retries = 3u,
+    .boot_wait_ms = 1000u,
+    .retry_ms = 1000u,
+    .fault_reset_ms = 500u,
+    .reset_on_start = true,
+    .sync = true,
+};
+
 void stm32_motor_init(void)
 {
-    co_master_cfg_t c;
-    co_master_cfg_default(&c);
-    c.nodes = 2;
-    c.node[0].node_id = BOARD_CAN_NODE_L;
-    c.node[1].node_id = BOARD_CAN_NODE_R;
-    c.node[0].axes = 1;
-    c.node[1].axes = 1;
-    co_master_init(&s_co, &c);
-    s_speed_factor = co_speed_factor(BOARD_CAN_COUNTS_PER_REV, BOARD_CAN_CIRCUMFERENCE_UM);
+    co_master_init(&s_co, &k_co_cfg);
     s_speed_mm_s_q16[0] = 0;
     s_speed_mm_s_q16[1] = 0;
     s_dropped = 0;
@@ -106,7 +129,7 @@ void hal_drive_enable(bool enable)
     stm32_can_service();
     take_frames(now); /* whatever came after the last pass */
     for (unsigned w = 0; w < 2u; w++) {
-        co_master_set_target(&s_co, w, 0, co_speed_apply(s_speed_factor, s_speed_mm_s_q16[w]));
+        co_master_set_target(&s_co, w, 0, co_speed_apply(k_speed_factor, s_speed_mm_s_q16[w]));
     }
     co_master_enable(&s_co, enable);
     co_master_step(&s_co, now);
@@ -139,15 +162,15 @@ void hal_drive_status(hal_wheel_t wheel, hal_drive_status_t *out)
     out->current = (st & CO_AXIS_ENABLED) != 0u;
 }
 
+/* RPDO1 as the master maps it (canopen.h): controlword 0x0002 (quick
+ * stop: bit 1 set, bit 2 clear; from a disabled state it only disables
+ * voltage), target velocity 0. */
+#define QUICK_STOP_FRAME(node_id) {(uint16_t)(0x200u + (node_id)), 6u, 0u, {0x02u}}
+
 void stm32_can_quick_stop_frame(uint8_t node_id, co_frame_t *out)
 {
-    /* RPDO1 as the master maps it (canopen.h): controlword 0x0002 (quick
-     * stop: bit 1 set, bit 2 clear; from a disabled state it only disables
-     * voltage), target velocity 0. */
-    memset(out, 0, sizeof(*out));
-    out->id = (uint16_t)(0x200u + node_id);
-    out->dlc = 6u;
-    out->data[0] = 0x02u;
+    const co_frame_t f = QUICK_STOP_FRAME(node_id);
+    *out = f;
 }
 
 void stm32_motors_safe(void)
@@ -157,9 +180,9 @@ void stm32_motors_safe(void)
      * Best effort: a drive that is not operational ignores it. The backstop
      * is the drives' heartbeat consumer (0x1016, <= 200 ms, MS-8): the
      * master's heartbeat stops with the loop, and the drive runs its
-     * communication-loss reaction (0x6007). */
-    co_frame_t f[2];
-    stm32_can_quick_stop_frame(BOARD_CAN_NODE_L, &f[0]);
-    stm32_can_quick_stop_frame(BOARD_CAN_NODE_R, &f[1]);
-    stm32_can_emergency(f, 2u);
+     * communication-loss reaction (0x6007). (Constant frames: nothing
+     * built on the fault path's stack.) */
+    static const co_frame_t k_quick_stop[2] = {QUICK_STOP_FRAME(BOARD_CAN_NODE_L),
+                                               QUICK_STOP_FRAME(BOARD_CAN_NODE_R)};
+    stm32_can_emergency(k_quick_stop, 2u);
 }
