@@ -446,6 +446,44 @@ static void test_can_motors_safe_quick_stop(void **state)
     assert_int_equal(g_fake.can_tx[before + 1u].tdlr, 0x00000002u);
 }
 
+/* motor_can.c's constant master configuration is co_master_cfg_default()
+ * for two single-axis drives with the board's node ids. */
+static void test_can_master_cfg_is_default(void **state)
+{
+    (void)state;
+    stm32_motor_init();
+    co_master_cfg_t c;
+    co_master_cfg_default(&c);
+    c.nodes = 2;
+    c.node[0].node_id = BOARD_CAN_NODE_L;
+    c.node[1].node_id = BOARD_CAN_NODE_R;
+    c.node[0].axes = 1;
+    c.node[1].axes = 1;
+    static co_master_t m;
+    co_master_init(&m, &c);
+    const co_master_cfg_t *a = &stm32_can_master()->cfg;
+    const co_master_cfg_t *b = &m.cfg;
+    assert_int_equal(a->nodes, b->nodes);
+    for (unsigned i = 0; i < CO_MAX_NODES; i++) {
+        assert_int_equal(a->node[i].node_id, b->node[i].node_id);
+        assert_int_equal(a->node[i].axes, b->node[i].axes);
+        assert_int_equal(a->node[i].axis_offset, b->node[i].axis_offset);
+    }
+    assert_int_equal(a->master_id, b->master_id);
+    assert_int_equal(a->hb_producer_ms, b->hb_producer_ms);
+    assert_int_equal(a->hb_consumer_ms, b->hb_consumer_ms);
+    assert_int_equal(a->master_hb_ms, b->master_hb_ms);
+    assert_int_equal(a->drive_consumer_ms, b->drive_consumer_ms);
+    assert_int_equal(a->sdo_timeout_ms, b->sdo_timeout_ms);
+    assert_int_equal(a->sdo_retries, b->sdo_retries);
+    assert_int_equal(a->boot_wait_ms, b->boot_wait_ms);
+    assert_int_equal(a->retry_ms, b->retry_ms);
+    assert_int_equal(a->fault_reset_ms, b->fault_reset_ms);
+    assert_int_equal(a->reset_on_start, b->reset_on_start);
+    assert_int_equal(a->sync, b->sync);
+    assert_memory_equal(stm32_can_master()->rx_node_id, m.rx_node_id, sizeof(m.rx_node_id));
+}
+
 static void test_can_motors_safe_without_controller(void **state)
 {
     (void)state;
@@ -884,6 +922,7 @@ int main(void)
         cmocka_unit_test_setup(test_can_rx_overruns, setup),
         cmocka_unit_test_setup(test_can_bus_off, setup),
         cmocka_unit_test_setup(test_can_motors_safe_quick_stop, setup),
+        cmocka_unit_test_setup(test_can_master_cfg_is_default, setup),
         cmocka_unit_test_setup(test_can_motors_safe_without_controller, setup),
         cmocka_unit_test_setup(test_can_drives_end_to_end, setup),
         cmocka_unit_test_setup(test_can_drives_emcy_fault, setup),
