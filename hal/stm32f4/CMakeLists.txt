@@ -84,6 +84,14 @@ function(sb_stm32f4_image name hal stack)
   target_link_options(${name} PRIVATE
     -nostartfiles -T${SB_STM32F4_LD} -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map
     -Wl,--no-warn-rwx-segments -Wl,--defsym=_stack_size=${stack})
+  if(SB_LTO)
+    # The LTO code generation puts the image's code in one .text section
+    # instead of one per function: no alignment padding between the
+    # functions' sections (-56 B of flash on slambase-fw, -68 B on
+    # slambase-fw-can); the link-time optimiser has already dropped every
+    # unreferenced function, so --gc-sections loses nothing by it.
+    target_link_options(${name} PRIVATE -fno-function-sections)
+  endif()
   set_target_properties(${name} PROPERTIES LINK_DEPENDS ${SB_STM32F4_LD})
   add_custom_command(TARGET ${name} POST_BUILD
     COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:${name}> $<TARGET_FILE_DIR:${name}>/${name}.bin
