@@ -51,7 +51,7 @@ bool stm32_clock_init(void)
     s_clk.fast = ok;
 #endif
     /* SysTick on the core clock, 1 ms. */
-    REG_WR(SYST_RVR, stm32_sysclk_hz() / 1000u - 1u);
+    REG_WR(SYST_RVR, s_clk.fast ? BOARD_SYSCLK_HZ / 1000u - 1u : BOARD_HSI_HZ / 1000u - 1u);
     REG_WR(SYST_CVR, 0u);
     REG_WR(SYST_CSR, SYST_CSR_ENABLE_TICKINT_CORE);
     return ok;

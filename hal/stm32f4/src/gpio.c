@@ -27,17 +27,18 @@ static struct {
 
 void stm32_gpio_pin(uint32_t c)
 {
-    uint32_t port = c >> 12;
-    uint32_t pin = (c >> 8) & 0xFu;
-    uint32_t mode = c & 3u;
+    const uint32_t port = c >> 12;
+    const uint32_t pin = (c >> 8) & 0xFu;
+    const uint32_t mode = c & 3u;
     if (mode == GPIO_MODE_AF) {
-        uint32_t a = GPIO_AFR(port, pin);
+        uint32_t a = GPIO_AFR(0u, 0u) - GPIO_BASE(0u) + GPIO_BASE(port) + 4u * (pin >> 3);
         uint32_t sh = 4u * (pin & 7u);
         REG_WR(a, (REG_RD(a) & ~(0xFu << sh)) | (((c >> 4) & 0xFu) << sh));
     }
-    uint32_t sh = 2u * pin;
-    REG_WR(GPIO_MODER(port), (REG_RD(GPIO_MODER(port)) & ~(3u << sh)) | (mode << sh));
-    REG_WR(GPIO_PUPDR(port), (REG_RD(GPIO_PUPDR(port)) & ~(3u << sh)) | (((c >> 2) & 3u) << sh));
+    const uint32_t sh = 2u * pin;
+    const uint32_t m = ~(3u << sh);
+    REG_WR(GPIO_MODER(port), (REG_RD(GPIO_MODER(port)) & m) | (mode << sh));
+    REG_WR(GPIO_PUPDR(port), (REG_RD(GPIO_PUPDR(port)) & m) | (((c >> 2) & 3u) << sh));
 }
 
 void stm32_gpio_setup(const uint16_t *pins, unsigned n)

@@ -220,21 +220,23 @@ uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
         return NULL;
     }
     uint32_t tail = u->tx_tail;
-    if ((size_t)(u->tx_size - tail) >= n) {
-        return &u->tx[tail]; /* the usual case: room at the end */
+    if ((size_t)(u->tx_size - tail) < n) {
+        /* Move what is pending to the front; the ISR is held off meanwhile
+         * (at most one queue of bytes copied, a few microseconds). */
+        uint32_t pm = cpu_irq_save();
+        uint32_t head = u->tx_head;
+        if (head != 0u) {
+            tail -= head; /* the bytes kept */
+            memmove(u->tx, &u->tx[head], tail);
+            u->tx_head = 0;
+            u->tx_tail = tail;
+        }
+        cpu_irq_restore(pm);
+        if ((size_t)(u->tx_size - tail) < n) {
+            return NULL;
+        }
     }
-    /* Move what is pending to the front; the ISR is held off meanwhile
-     * (at most one queue of bytes copied, a few microseconds). */
-    uint32_t pm = cpu_irq_save();
-    uint32_t head = u->tx_head;
-    uint32_t keep = tail - head;
-    if (head != 0u) {
-        memmove(u->tx, &u->tx[head], keep);
-        u->tx_head = 0;
-        u->tx_tail = keep;
-    }
-    cpu_irq_restore(pm);
-    return (size_t)(u->tx_size - keep) >= n ? &u->tx[keep] : NULL;
+    return &u->tx[tail]; /* the usual case: room at the end */
 }
 
 void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
