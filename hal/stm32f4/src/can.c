@@ -179,11 +179,19 @@ bool stm32_can_init(void)
     /* Filter bank 0: 32-bit mask mode, identifier 0, mask IDE | RTR: every
      * standard data frame, nothing extended or remote, into FIFO0. FMR's
      * reserved bits and CAN2SB keep their reset values. */
-    REG_SET(CAN_FMR(CANB), CAN_FMR_FINIT);
-    REG_CLR(CAN_FA1R(CANB), 1u);
-    REG_SET(CAN_FS1R(CANB), 1u);
-    REG_CLR(CAN_FM1R(CANB), 1u);
-    REG_CLR(CAN_FFA1R(CANB), 1u);
+    /* Bit 0 of each register (FINIT, bank 0), set or cleared in this
+     * order: filter init mode, bank 0 inactive, 32 bit, mask mode, FIFO0;
+     * then its identifier and mask; active, init mode off. */
+    static const uint16_t k_filter_bit0[] = {
+        (uint16_t)(CAN_FMR(0u) | 0x8000u), (uint16_t)CAN_FA1R(0u),  (uint16_t)(CAN_FS1R(0u) | 0x8000u),
+        (uint16_t)CAN_FM1R(0u),            (uint16_t)CAN_FFA1R(0u),
+    };
+    _Static_assert(CAN_FMR_FINIT == 1u, "FINIT is bit 0");
+    for (unsigned i = 0; i < sizeof(k_filter_bit0) / sizeof(k_filter_bit0[0]); i++) {
+        uint32_t a = CANB + (k_filter_bit0[i] & 0x7FFFu);
+        uint32_t v = REG_RD(a) & ~1u;
+        REG_WR(a, v | (uint32_t)(k_filter_bit0[i] >> 15));
+    }
     REG_WR(CAN_FR1(CANB, 0), 0u);
     REG_WR(CAN_FR2(CANB, 0), CAN_XIR_IDE | CAN_XIR_RTR);
     REG_SET(CAN_FA1R(CANB), 1u);
