@@ -219,63 +219,65 @@ static void forget_status(co_node_t *n)
  * enable), the mode of operation, the read back of the maps and the mode
  * display. */
 typedef struct {
-    uint16_t index;
+    uint8_t idx;   /* CS_I_*: the object index (k_cs_index), and what is added per axis */
     uint8_t sub;
     uint8_t flags; /* CS_* */
-    uint32_t v;    /* per CS_V_*: the value, a COB-ID (CS_COB) or a map entry */
+    uint8_t v;     /* the value; with CS_V_COB a k_cs_cob entry, with CS_V_MAP a k_cs_map one */
 } co_step_tpl_t;
 
-#define CS_SIZE 0x07u   /* 1, 2 or 4 bytes */
-#define CS_UP 0x08u     /* upload: read back and compare */
-#define CS_IDX_R 0x10u  /* index + a */
-#define CS_IDX_T 0x20u  /* index + 2a */
-#define CS_IDX_O 0x30u  /* index + a * axis_offset */
-#define CS_IDX 0x30u
-#define CS_V_COB 0x40u  /* v: (bit 31) | mult << 16 | base: (bit 31) | base + mult * a + node id */
-#define CS_V_MAP 0x80u  /* v: index << 16 | bits, the index + a * axis_offset */
-#define CS_COB(base, mult) ((uint32_t)(mult) << 16 | (uint32_t)(base))
-#define CS_COB_OFF 0x80000000u /* PDO disabled */
-#define CS_MAP(index, bits) ((uint32_t)(index) << 16 | (uint32_t)(bits))
+#define CS_SIZE 0x07u    /* 1, 2 or 4 bytes */
+#define CS_UP 0x08u      /* upload: read back and compare */
+#define CS_COB_OFF 0x10u /* the COB-ID with bit 31 (PDO disabled) */
+#define CS_V_COB 0x40u   /* value: base + mult * a + node id, k_cs_cob[v] = mult << 16 | base */
+#define CS_V_MAP 0x80u   /* value: k_cs_map[v] (index << 16 | bits), the index + a * axis_offset */
 
-/* RPDO(1+a): 0x1400/0x1600 + a, COB-ID 0x200 + 0x100 a + id, type 0xFF;
- * TPDO(1+2a): 0x1800/0x1A00 + 2a, 0x180 + 0x200 a + id, type 1;
- * TPDO(2+2a): 0x1801/0x1A01 + 2a, 0x280 + 0x200 a + id, type 1. */
-#define CS_RPDO_COB CS_COB(COB_RPDO1, 0x100u)
-#define CS_TPDOA_COB CS_COB(COB_TPDO1, 0x200u)
-#define CS_TPDOB_COB CS_COB(COB_TPDO1 + 0x100u, 0x200u)
+/* Object indices: + a (RPDO objects), + 2a (TPDO objects), + a *
+ * axis_offset (CiA 402 objects). */
+enum { CS_I_RPDO, CS_I_RMAP, CS_I_TPDOA, CS_I_TMAPA, CS_I_TPDOB, CS_I_TMAPB, CS_I_MODE, CS_I_MODED };
+static const uint16_t k_cs_index[] = {0x1400u, 0x1600u, 0x1800u, 0x1A00u,
+                                      0x1801u, 0x1A01u, 0x6060u, 0x6061u};
+/* RPDO(1+a): COB-ID 0x200 + 0x100 a + id, type 0xFF; TPDO(1+2a): 0x180 +
+ * 0x200 a + id, type 1; TPDO(2+2a): 0x280 + 0x200 a + id, type 1. */
+enum { CS_C_RPDO, CS_C_TPDOA, CS_C_TPDOB };
+static const uint32_t k_cs_cob[] = {0x100u << 16 | COB_RPDO1, 0x200u << 16 | COB_TPDO1,
+                                    0x200u << 16 | (COB_TPDO1 + 0x100u)};
+enum { CS_M_CW, CS_M_TV, CS_M_SW, CS_M_POS, CS_M_VEL };
+static const uint32_t k_cs_map[] = {0x6040u << 16 | 16u, 0x60FFu << 16 | 32u, 0x6041u << 16 | 16u,
+                                    0x6064u << 16 | 32u, 0x606Cu << 16 | 32u};
+
 #define DL(i, s, n, f, v) {(i), (s), (uint8_t)((n) | (f)), (v)}
 #define UP(i, s, n, f, v) {(i), (s), (uint8_t)((n) | CS_UP | (f)), (v)}
 static const co_step_tpl_t k_axis_steps[CO_CFG_STEPS_PER_AXIS] = {
-    DL(0x1400u, 1u, 4u, CS_IDX_R | CS_V_COB, CS_COB_OFF | CS_RPDO_COB),
-    DL(0x1600u, 0u, 1u, CS_IDX_R, 0u),
-    DL(0x1600u, 1u, 4u, CS_IDX_R | CS_V_MAP, CS_MAP(0x6040u, 16u)),
-    DL(0x1600u, 2u, 4u, CS_IDX_R | CS_V_MAP, CS_MAP(0x60FFu, 32u)),
-    DL(0x1600u, 0u, 1u, CS_IDX_R, 2u),
-    DL(0x1400u, 2u, 1u, CS_IDX_R, 0xFFu),
-    DL(0x1400u, 1u, 4u, CS_IDX_R | CS_V_COB, CS_RPDO_COB),
-    DL(0x1800u, 1u, 4u, CS_IDX_T | CS_V_COB, CS_COB_OFF | CS_TPDOA_COB),
-    DL(0x1A00u, 0u, 1u, CS_IDX_T, 0u),
-    DL(0x1A00u, 1u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x6041u, 16u)),
-    DL(0x1A00u, 2u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x6064u, 32u)),
-    DL(0x1A00u, 0u, 1u, CS_IDX_T, 2u),
-    DL(0x1800u, 2u, 1u, CS_IDX_T, 1u),
-    DL(0x1800u, 1u, 4u, CS_IDX_T | CS_V_COB, CS_TPDOA_COB),
-    DL(0x1801u, 1u, 4u, CS_IDX_T | CS_V_COB, CS_COB_OFF | CS_TPDOB_COB),
-    DL(0x1A01u, 0u, 1u, CS_IDX_T, 0u),
-    DL(0x1A01u, 1u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x606Cu, 32u)),
-    DL(0x1A01u, 0u, 1u, CS_IDX_T, 1u),
-    DL(0x1801u, 2u, 1u, CS_IDX_T, 1u),
-    DL(0x1801u, 1u, 4u, CS_IDX_T | CS_V_COB, CS_TPDOB_COB),
-    DL(0x6060u, 0u, 1u, CS_IDX_O, 3u), /* profile velocity */
-    UP(0x1600u, 0u, 1u, CS_IDX_R, 2u),
-    UP(0x1600u, 1u, 4u, CS_IDX_R | CS_V_MAP, CS_MAP(0x6040u, 16u)),
-    UP(0x1600u, 2u, 4u, CS_IDX_R | CS_V_MAP, CS_MAP(0x60FFu, 32u)),
-    UP(0x1A00u, 0u, 1u, CS_IDX_T, 2u),
-    UP(0x1A00u, 1u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x6041u, 16u)),
-    UP(0x1A00u, 2u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x6064u, 32u)),
-    UP(0x1A01u, 0u, 1u, CS_IDX_T, 1u),
-    UP(0x1A01u, 1u, 4u, CS_IDX_T | CS_V_MAP, CS_MAP(0x606Cu, 32u)),
-    UP(0x6061u, 0u, 1u, CS_IDX_O, 3u), /* mode display */
+    DL(CS_I_RPDO, 1u, 4u, CS_V_COB | CS_COB_OFF, CS_C_RPDO),
+    DL(CS_I_RMAP, 0u, 1u, 0u, 0u),
+    DL(CS_I_RMAP, 1u, 4u, CS_V_MAP, CS_M_CW),
+    DL(CS_I_RMAP, 2u, 4u, CS_V_MAP, CS_M_TV),
+    DL(CS_I_RMAP, 0u, 1u, 0u, 2u),
+    DL(CS_I_RPDO, 2u, 1u, 0u, 0xFFu),
+    DL(CS_I_RPDO, 1u, 4u, CS_V_COB, CS_C_RPDO),
+    DL(CS_I_TPDOA, 1u, 4u, CS_V_COB | CS_COB_OFF, CS_C_TPDOA),
+    DL(CS_I_TMAPA, 0u, 1u, 0u, 0u),
+    DL(CS_I_TMAPA, 1u, 4u, CS_V_MAP, CS_M_SW),
+    DL(CS_I_TMAPA, 2u, 4u, CS_V_MAP, CS_M_POS),
+    DL(CS_I_TMAPA, 0u, 1u, 0u, 2u),
+    DL(CS_I_TPDOA, 2u, 1u, 0u, 1u),
+    DL(CS_I_TPDOA, 1u, 4u, CS_V_COB, CS_C_TPDOA),
+    DL(CS_I_TPDOB, 1u, 4u, CS_V_COB | CS_COB_OFF, CS_C_TPDOB),
+    DL(CS_I_TMAPB, 0u, 1u, 0u, 0u),
+    DL(CS_I_TMAPB, 1u, 4u, CS_V_MAP, CS_M_VEL),
+    DL(CS_I_TMAPB, 0u, 1u, 0u, 1u),
+    DL(CS_I_TPDOB, 2u, 1u, 0u, 1u),
+    DL(CS_I_TPDOB, 1u, 4u, CS_V_COB, CS_C_TPDOB),
+    DL(CS_I_MODE, 0u, 1u, 0u, 3u), /* profile velocity */
+    UP(CS_I_RMAP, 0u, 1u, 0u, 2u),
+    UP(CS_I_RMAP, 1u, 4u, CS_V_MAP, CS_M_CW),
+    UP(CS_I_RMAP, 2u, 4u, CS_V_MAP, CS_M_TV),
+    UP(CS_I_TMAPA, 0u, 1u, 0u, 2u),
+    UP(CS_I_TMAPA, 1u, 4u, CS_V_MAP, CS_M_SW),
+    UP(CS_I_TMAPA, 2u, 4u, CS_V_MAP, CS_M_POS),
+    UP(CS_I_TMAPB, 0u, 1u, 0u, 1u),
+    UP(CS_I_TMAPB, 1u, 4u, CS_V_MAP, CS_M_VEL),
+    UP(CS_I_MODED, 0u, 1u, 0u, 3u), /* mode display */
 };
 
 unsigned co_cfg_step_count(const co_master_t *m, unsigned node)
@@ -309,14 +311,16 @@ bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t 
     const co_step_tpl_t *t = &k_axis_steps[(k - 2u) % CO_CFG_STEPS_PER_AXIS];
     uint32_t off = (uint16_t)(a * nc->axis_offset);
     uint32_t f = t->flags;
-    uint32_t idx_add = (f & CS_IDX) == CS_IDX_R ? a : (f & CS_IDX) == CS_IDX_T ? 2u * a : off;
+    uint32_t ic = t->idx;
+    uint32_t idx_add = ic <= CS_I_RMAP ? a : ic <= CS_I_TMAPB ? 2u * a : off;
     uint32_t v = t->v;
     if ((f & CS_V_COB) != 0u) {
-        v = (v & CS_COB_OFF) | ((v & 0xFFFFu) + ((v >> 16) & 0x7FFFu) * a + nc->node_id);
+        uint32_t c = k_cs_cob[v];
+        v = ((f & CS_COB_OFF) != 0u ? 0x80000000u : 0u) | ((c & 0xFFFFu) + (c >> 16) * a + nc->node_id);
     } else if ((f & CS_V_MAP) != 0u) {
-        v += off << 16; /* the object index + off, 16 bits */
+        v = k_cs_map[v] + (off << 16); /* the object index + off, 16 bits */
     }
-    out->index = (uint16_t)(t->index + idx_add);
+    out->index = (uint16_t)(k_cs_index[ic] + idx_add);
     out->sub = t->sub;
     out->size = (uint8_t)(f & CS_SIZE);
     out->upload = (f & CS_UP) != 0u;
