@@ -107,13 +107,13 @@ function(sb_stm32f4_image name hal stack)
 endfunction()
 
 # The flashable images get the stack their bound needs (PWM drives: bound
-# 836 B; CANopen drives: 1,004 B, the fault path builds quick-stop frames);
+# 844 B; CANopen drives: 940 B);
 # the QEMU and test images, with semihosting output on their fault path,
 # get 1,536 B (RAM is not their budget).
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 896 src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1536 src/main.c)
-# (without LTO the CAN image's fault path keeps its frames apart: bound
-# 1,076 B there)
+# (without LTO the CAN image's bound is 876 B; the 1,152 B it gets there
+# predate the constant quick-stop frames)
 if(SB_LTO)
   set(SB_STM32F4_CAN_STACK 1024)
 else()

@@ -104,11 +104,14 @@ static inline __attribute__((always_inline)) void mailbox_write(uint32_t n, uint
 #endif
     /* (one base: TDTR, TDLR, TDHR follow TIR) */
     const uint32_t mb = CAN_TIR(CANB, n);
-    REG_WR(mb + (CAN_TDTR(0u, 0u) - CAN_TIR(0u, 0u)), tdtr);
-    REG_WR(mb + (CAN_TDLR(0u, 0u) - CAN_TIR(0u, 0u)), lo);
-    REG_WR(mb + (CAN_TDHR(0u, 0u) - CAN_TIR(0u, 0u)), hi);
+    REG_WR(mb + 4u, tdtr);
+    REG_WR(mb + 8u, lo);
+    REG_WR(mb + 12u, hi);
     REG_WR(mb, tir);
 }
+_Static_assert(CAN_TDTR(0u, 1u) == CAN_TIR(0u, 1u) + 4u && CAN_TDLR(0u, 1u) == CAN_TIR(0u, 1u) + 8u &&
+                   CAN_TDHR(0u, 1u) == CAN_TIR(0u, 1u) + 12u,
+               "a mailbox's TDTR, TDLR, TDHR follow its TIR");
 
 /* The empty mailboxes as bits 0..2. */
 static uint32_t mailboxes_empty(void)

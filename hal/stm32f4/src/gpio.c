@@ -31,7 +31,7 @@ void stm32_gpio_pin(uint32_t c)
     const uint32_t pin = (c >> 8) & 0xFu;
     const uint32_t mode = c & 3u;
     if (mode == GPIO_MODE_AF) {
-        uint32_t a = GPIO_AFR(0u, 0u) - GPIO_BASE(0u) + GPIO_BASE(port) + 4u * (pin >> 3);
+        uint32_t a = GPIO_AFR(port, pin);
         uint32_t sh = 4u * (pin & 7u);
         REG_WR(a, (REG_RD(a) & ~(0xFu << sh)) | (((c >> 4) & 0xFu) << sh));
     }
