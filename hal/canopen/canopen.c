@@ -209,94 +209,83 @@ static void forget_status(co_node_t *n)
     }
 }
 
-/* The start-up configuration is a fixed walk over the node configuration;
- * instead of storing it, the walk runs again whenever a step is needed and
- * keeps the entry it is asked for (at most CO_CFG_STEPS_MAX entries). */
+/* The start-up configuration of a node: its two heartbeat objects, then
+ * per axis a the steps of k_axis_steps, which are the same for every axis
+ * but for the object indices (+ a for the RPDO objects, + 2a for the
+ * TPDOs', + a * axis_offset for the CiA 402 objects), the COB-IDs
+ * (+ 0x100 or 0x200 per axis, + the node id) and the mapped objects
+ * (+ a * axis_offset). Per axis: three PDOs (disable (COB-ID bit 31),
+ * clear the map, write the entries, set the count, transmission type,
+ * enable), the mode of operation, the read back of the maps and the mode
+ * display. */
 typedef struct {
-    unsigned want;  /* index of the step wanted */
-    unsigned count; /* steps walked so far */
-    co_sdo_step_t hit;
-} step_walk_t;
+    uint8_t idx;   /* CS_I_*: the object index (k_cs_index), and what is added per axis */
+    uint8_t sub;
+    uint8_t flags; /* CS_* */
+    uint8_t v;     /* the value; with CS_V_COB a k_cs_cob entry, with CS_V_MAP a k_cs_map one */
+} co_step_tpl_t;
 
-static void add_step(step_walk_t *w, uint16_t index, uint8_t sub, uint8_t size, bool upload,
-                     uint32_t value)
-{
-    if (w->count == w->want) {
-        w->hit.index = index;
-        w->hit.sub = sub;
-        w->hit.size = size;
-        w->hit.upload = upload;
-        w->hit.value = value;
-    }
-    w->count++;
-}
+#define CS_SIZE 0x07u    /* 1, 2 or 4 bytes */
+#define CS_UP 0x08u      /* upload: read back and compare */
+#define CS_COB_OFF 0x10u /* the COB-ID with bit 31 (PDO disabled) */
+#define CS_V_COB 0x40u   /* value: base + mult * a + node id, k_cs_cob[v] = mult << 16 | base */
+#define CS_V_MAP 0x80u   /* value: k_cs_map[v] (index << 16 | bits), the index + a * axis_offset */
 
-static uint32_t map_entry(uint16_t index, uint8_t bits)
-{
-    return ((uint32_t)index << 16) | bits;
-}
+/* Object indices: + a (RPDO objects), + 2a (TPDO objects), + a *
+ * axis_offset (CiA 402 objects). */
+enum { CS_I_RPDO, CS_I_RMAP, CS_I_TPDOA, CS_I_TMAPA, CS_I_TPDOB, CS_I_TMAPB, CS_I_MODE, CS_I_MODED };
+static const uint16_t k_cs_index[] = {0x1400u, 0x1600u, 0x1800u, 0x1A00u,
+                                      0x1801u, 0x1A01u, 0x6060u, 0x6061u};
+/* RPDO(1+a): COB-ID 0x200 + 0x100 a + id, type 0xFF; TPDO(1+2a): 0x180 +
+ * 0x200 a + id, type 1; TPDO(2+2a): 0x280 + 0x200 a + id, type 1. */
+enum { CS_C_RPDO, CS_C_TPDOA, CS_C_TPDOB };
+static const uint32_t k_cs_cob[] = {0x100u << 16 | COB_RPDO1, 0x200u << 16 | COB_TPDO1,
+                                    0x200u << 16 | (COB_TPDO1 + 0x100u)};
+enum { CS_M_CW, CS_M_TV, CS_M_SW, CS_M_POS, CS_M_VEL };
+static const uint32_t k_cs_map[] = {0x6040u << 16 | 16u, 0x60FFu << 16 | 32u, 0x6041u << 16 | 16u,
+                                    0x6064u << 16 | 32u, 0x606Cu << 16 | 32u};
 
-/* One PDO: disable (COB-ID bit 31), clear the map, write the entries, set
- * the count, transmission type, enable; the map is read back afterwards. */
-static void add_pdo(step_walk_t *w, uint16_t comm, uint16_t map, uint32_t cob, uint8_t ttype,
-                    const uint32_t *entries, uint8_t count)
-{
-    add_step(w, comm, 1, 4, false, 0x80000000u | cob);
-    add_step(w, map, 0, 1, false, 0);
-    for (uint8_t i = 0; i < count; i++) {
-        add_step(w, map, (uint8_t)(i + 1u), 4, false, entries[i]);
-    }
-    add_step(w, map, 0, 1, false, count);
-    add_step(w, comm, 2, 1, false, ttype);
-    add_step(w, comm, 1, 4, false, cob);
-}
-
-static void add_pdo_verify(step_walk_t *w, uint16_t map, const uint32_t *entries, uint8_t count)
-{
-    add_step(w, map, 0, 1, true, count);
-    for (uint8_t i = 0; i < count; i++) {
-        add_step(w, map, (uint8_t)(i + 1u), 4, true, entries[i]);
-    }
-}
-
-static void walk_steps(const co_master_t *m, unsigned ni, step_walk_t *w)
-{
-    const co_node_cfg_t *nc = &m->cfg.node[ni];
-    uint32_t id = nc->node_id;
-    add_step(w, 0x1017u, 0, 2, false, m->cfg.hb_producer_ms);
-    add_step(w, 0x1016u, 1, 4, false, ((uint32_t)m->cfg.master_id << 16) | m->cfg.drive_consumer_ms);
-    for (unsigned a = 0; a < nc->axes; a++) {
-        uint16_t off = (uint16_t)(a * nc->axis_offset);
-        uint32_t rpdo[2] = {map_entry((uint16_t)(0x6040u + off), 16),
-                            map_entry((uint16_t)(0x60FFu + off), 32)};
-        uint32_t tpdo_a[2] = {map_entry((uint16_t)(0x6041u + off), 16),
-                              map_entry((uint16_t)(0x6064u + off), 32)};
-        uint32_t tpdo_b[1] = {map_entry((uint16_t)(0x606Cu + off), 32)};
-        uint16_t r = (uint16_t)a, t = (uint16_t)(2u * a);
-        add_pdo(w, (uint16_t)(0x1400u + r), (uint16_t)(0x1600u + r),
-                COB_RPDO1 + 0x100u * r + id, 0xFFu, rpdo, 2);
-        add_pdo(w, (uint16_t)(0x1800u + t), (uint16_t)(0x1A00u + t),
-                COB_TPDO1 + 0x100u * t + id, 1u, tpdo_a, 2);
-        add_pdo(w, (uint16_t)(0x1801u + t), (uint16_t)(0x1A01u + t),
-                COB_TPDO1 + 0x100u * (t + 1u) + id, 1u, tpdo_b, 1);
-        add_step(w, (uint16_t)(0x6060u + off), 0, 1, false, 3u); /* profile velocity */
-        add_pdo_verify(w, (uint16_t)(0x1600u + r), rpdo, 2);
-        add_pdo_verify(w, (uint16_t)(0x1A00u + t), tpdo_a, 2);
-        add_pdo_verify(w, (uint16_t)(0x1A01u + t), tpdo_b, 1);
-        add_step(w, (uint16_t)(0x6061u + off), 0, 1, true, 3u); /* mode display */
-    }
-}
+#define DL(i, s, n, f, v) {(i), (s), (uint8_t)((n) | (f)), (v)}
+#define UP(i, s, n, f, v) {(i), (s), (uint8_t)((n) | CS_UP | (f)), (v)}
+static const co_step_tpl_t k_axis_steps[CO_CFG_STEPS_PER_AXIS] = {
+    DL(CS_I_RPDO, 1u, 4u, CS_V_COB | CS_COB_OFF, CS_C_RPDO),
+    DL(CS_I_RMAP, 0u, 1u, 0u, 0u),
+    DL(CS_I_RMAP, 1u, 4u, CS_V_MAP, CS_M_CW),
+    DL(CS_I_RMAP, 2u, 4u, CS_V_MAP, CS_M_TV),
+    DL(CS_I_RMAP, 0u, 1u, 0u, 2u),
+    DL(CS_I_RPDO, 2u, 1u, 0u, 0xFFu),
+    DL(CS_I_RPDO, 1u, 4u, CS_V_COB, CS_C_RPDO),
+    DL(CS_I_TPDOA, 1u, 4u, CS_V_COB | CS_COB_OFF, CS_C_TPDOA),
+    DL(CS_I_TMAPA, 0u, 1u, 0u, 0u),
+    DL(CS_I_TMAPA, 1u, 4u, CS_V_MAP, CS_M_SW),
+    DL(CS_I_TMAPA, 2u, 4u, CS_V_MAP, CS_M_POS),
+    DL(CS_I_TMAPA, 0u, 1u, 0u, 2u),
+    DL(CS_I_TPDOA, 2u, 1u, 0u, 1u),
+    DL(CS_I_TPDOA, 1u, 4u, CS_V_COB, CS_C_TPDOA),
+    DL(CS_I_TPDOB, 1u, 4u, CS_V_COB | CS_COB_OFF, CS_C_TPDOB),
+    DL(CS_I_TMAPB, 0u, 1u, 0u, 0u),
+    DL(CS_I_TMAPB, 1u, 4u, CS_V_MAP, CS_M_VEL),
+    DL(CS_I_TMAPB, 0u, 1u, 0u, 1u),
+    DL(CS_I_TPDOB, 2u, 1u, 0u, 1u),
+    DL(CS_I_TPDOB, 1u, 4u, CS_V_COB, CS_C_TPDOB),
+    DL(CS_I_MODE, 0u, 1u, 0u, 3u), /* profile velocity */
+    UP(CS_I_RMAP, 0u, 1u, 0u, 2u),
+    UP(CS_I_RMAP, 1u, 4u, CS_V_MAP, CS_M_CW),
+    UP(CS_I_RMAP, 2u, 4u, CS_V_MAP, CS_M_TV),
+    UP(CS_I_TMAPA, 0u, 1u, 0u, 2u),
+    UP(CS_I_TMAPA, 1u, 4u, CS_V_MAP, CS_M_SW),
+    UP(CS_I_TMAPA, 2u, 4u, CS_V_MAP, CS_M_POS),
+    UP(CS_I_TMAPB, 0u, 1u, 0u, 1u),
+    UP(CS_I_TMAPB, 1u, 4u, CS_V_MAP, CS_M_VEL),
+    UP(CS_I_MODED, 0u, 1u, 0u, 3u), /* mode display */
+};
 
 unsigned co_cfg_step_count(const co_master_t *m, unsigned node)
 {
     if (node >= m->cfg.nodes) {
         return 0u;
     }
-    step_walk_t w;
-    memset(&w, 0, sizeof(w));
-    w.want = ~0u;
-    walk_steps(m, node, &w);
-    return w.count;
+    return CO_CFG_STEPS(m->cfg.node[node].axes);
 }
 
 bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t *out)
@@ -304,14 +293,38 @@ bool co_cfg_step(const co_master_t *m, unsigned node, unsigned k, co_sdo_step_t 
     if (node >= m->cfg.nodes) {
         return false;
     }
-    step_walk_t w;
-    memset(&w, 0, sizeof(w));
-    w.want = k;
-    walk_steps(m, node, &w);
-    if (k >= w.count) {
+    const co_node_cfg_t *nc = &m->cfg.node[node];
+    if (k >= CO_CFG_STEPS(nc->axes)) {
         return false;
     }
-    *out = w.hit;
+    if (k < 2u) {
+        /* the drive's heartbeat producer, and its consumer of ours */
+        out->index = k == 0u ? 0x1017u : 0x1016u;
+        out->sub = (uint8_t)k;
+        out->size = k == 0u ? 2u : 4u;
+        out->upload = false;
+        out->value = k == 0u ? m->cfg.hb_producer_ms
+                             : ((uint32_t)m->cfg.master_id << 16) | m->cfg.drive_consumer_ms;
+        return true;
+    }
+    unsigned a = (k - 2u) / CO_CFG_STEPS_PER_AXIS;
+    const co_step_tpl_t *t = &k_axis_steps[(k - 2u) % CO_CFG_STEPS_PER_AXIS];
+    uint32_t off = (uint16_t)(a * nc->axis_offset);
+    uint32_t f = t->flags;
+    uint32_t ic = t->idx;
+    uint32_t idx_add = ic <= CS_I_RMAP ? a : ic <= CS_I_TMAPB ? 2u * a : off;
+    uint32_t v = t->v;
+    if ((f & CS_V_COB) != 0u) {
+        uint32_t c = k_cs_cob[v];
+        v = ((f & CS_COB_OFF) != 0u ? 0x80000000u : 0u) | ((c & 0xFFFFu) + (c >> 16) * a + nc->node_id);
+    } else if ((f & CS_V_MAP) != 0u) {
+        v = k_cs_map[v] + (off << 16); /* the object index + off, 16 bits */
+    }
+    out->index = (uint16_t)(k_cs_index[ic] + idx_add);
+    out->sub = t->sub;
+    out->size = (uint8_t)(f & CS_SIZE);
+    out->upload = (f & CS_UP) != 0u;
+    out->value = v;
     return true;
 }
 
@@ -394,45 +407,47 @@ static void config_fail(co_master_t *m, unsigned ni, uint32_t now)
 
 void co_master_init(co_master_t *m, const co_master_cfg_t *cfg)
 {
+    /* Clamped in a local copy (scalars for the compiler: a configuration
+     * known at build time is clamped at build time), then stored. */
+    co_master_cfg_t c = *cfg;
+    if (c.nodes < 1u) {
+        c.nodes = 1;
+    }
+    if (c.nodes > CO_MAX_NODES) {
+        c.nodes = CO_MAX_NODES;
+    }
+    for (unsigned i = 0; i < CO_MAX_NODES; i++) {
+        if (c.node[i].axes < 1u) {
+            c.node[i].axes = 1;
+        }
+        if (c.node[i].axes > CO_MAX_AXES) {
+            c.node[i].axes = CO_MAX_AXES;
+        }
+        c.node[i].node_id &= 0x7Fu;
+    }
+    if (c.hb_consumer_ms == 0u || c.hb_consumer_ms > MS8_MAX_MS) {
+        c.hb_consumer_ms = MS8_MAX_MS;
+    }
+    if (c.drive_consumer_ms == 0u || c.drive_consumer_ms > MS8_MAX_MS) {
+        c.drive_consumer_ms = MS8_MAX_MS;
+    }
+    if (c.hb_producer_ms == 0u || c.hb_producer_ms >= c.hb_consumer_ms) {
+        c.hb_producer_ms = (uint16_t)(c.hb_consumer_ms / 2u);
+    }
+    if (c.master_hb_ms == 0u || c.master_hb_ms >= c.drive_consumer_ms) {
+        c.master_hb_ms = (uint16_t)(c.drive_consumer_ms / 4u);
+    }
+    if (c.sdo_timeout_ms == 0u) {
+        c.sdo_timeout_ms = 50u;
+    }
+    if (c.retry_ms == 0u) {
+        c.retry_ms = 1000u;
+    }
     memset(m, 0, sizeof(*m));
-    m->cfg = *cfg;
-    co_master_cfg_t *c = &m->cfg;
-    if (c->nodes < 1u) {
-        c->nodes = 1;
-    }
-    if (c->nodes > CO_MAX_NODES) {
-        c->nodes = CO_MAX_NODES;
-    }
+    m->cfg = c;
     for (unsigned i = 0; i < CO_MAX_NODES; i++) {
-        if (c->node[i].axes < 1u) {
-            c->node[i].axes = 1;
-        }
-        if (c->node[i].axes > CO_MAX_AXES) {
-            c->node[i].axes = CO_MAX_AXES;
-        }
-        c->node[i].node_id &= 0x7Fu;
-    }
-    if (c->hb_consumer_ms == 0u || c->hb_consumer_ms > MS8_MAX_MS) {
-        c->hb_consumer_ms = MS8_MAX_MS;
-    }
-    if (c->drive_consumer_ms == 0u || c->drive_consumer_ms > MS8_MAX_MS) {
-        c->drive_consumer_ms = MS8_MAX_MS;
-    }
-    if (c->hb_producer_ms == 0u || c->hb_producer_ms >= c->hb_consumer_ms) {
-        c->hb_producer_ms = (uint16_t)(c->hb_consumer_ms / 2u);
-    }
-    if (c->master_hb_ms == 0u || c->master_hb_ms >= c->drive_consumer_ms) {
-        c->master_hb_ms = (uint16_t)(c->drive_consumer_ms / 4u);
-    }
-    if (c->sdo_timeout_ms == 0u) {
-        c->sdo_timeout_ms = 50u;
-    }
-    if (c->retry_ms == 0u) {
-        c->retry_ms = 1000u;
-    }
-    for (unsigned i = 0; i < CO_MAX_NODES; i++) {
-        uint8_t id = c->node[i].node_id;
-        m->rx_node_id[i] = (i < c->nodes && id != 0u) ? id : 0xFFu;
+        uint8_t id = c.node[i].node_id;
+        m->rx_node_id[i] = (i < c.nodes && id != 0u) ? id : 0xFFu;
     }
 }
 

@@ -84,6 +84,14 @@ function(sb_stm32f4_image name hal stack)
   target_link_options(${name} PRIVATE
     -nostartfiles -T${SB_STM32F4_LD} -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map
     -Wl,--no-warn-rwx-segments -Wl,--defsym=_stack_size=${stack})
+  if(SB_LTO)
+    # The LTO code generation puts the image's code in one .text section
+    # instead of one per function: no alignment padding between the
+    # functions' sections (-56 B of flash on slambase-fw, -68 B on
+    # slambase-fw-can); the link-time optimiser has already dropped every
+    # unreferenced function, so --gc-sections loses nothing by it.
+    target_link_options(${name} PRIVATE -fno-function-sections)
+  endif()
   set_target_properties(${name} PROPERTIES LINK_DEPENDS ${SB_STM32F4_LD})
   add_custom_command(TARGET ${name} POST_BUILD
     COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:${name}> $<TARGET_FILE_DIR:${name}>/${name}.bin
@@ -98,8 +106,8 @@ function(sb_stm32f4_image name hal stack)
     VERBATIM)
 endfunction()
 
-# The flashable images get the stack their bound needs (PWM drives: bound
-# 684 B; CANopen drives: 964 B, the fault path builds quick-stop frames);
+# The flashable images get the stack their bound needs, with a margin (the
+# bounds are the last lines of each image's .size.txt);
 # the QEMU and test images, with semihosting output on their fault path,
 # get 1,536 B (RAM is not their budget).
 # (without LTO: bound 788 B)
@@ -110,10 +118,10 @@ else()
 endif()
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 ${SB_STM32F4_STACK} src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1536 src/main.c)
-# (without LTO the CAN image's fault path keeps its frames apart: bound
-# 1,076 B there)
+# (without LTO the CAN image's bound is 876 B; the 1,152 B it gets there
+# predate the constant quick-stop frames)
 if(SB_LTO)
-  set(SB_STM32F4_CAN_STACK 1024)
+  set(SB_STM32F4_CAN_STACK 832)
 else()
   set(SB_STM32F4_CAN_STACK 1152)
 endif()

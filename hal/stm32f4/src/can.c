@@ -102,11 +102,16 @@ static inline __attribute__((always_inline)) void mailbox_write(uint32_t n, uint
         return;
     }
 #endif
-    REG_WR(CAN_TDTR(CANB, n), tdtr);
-    REG_WR(CAN_TDLR(CANB, n), lo);
-    REG_WR(CAN_TDHR(CANB, n), hi);
-    REG_WR(CAN_TIR(CANB, n), tir);
+    /* (one base: TDTR, TDLR, TDHR follow TIR) */
+    const uint32_t mb = CAN_TIR(CANB, n);
+    REG_WR(mb + 4u, tdtr);
+    REG_WR(mb + 8u, lo);
+    REG_WR(mb + 12u, hi);
+    REG_WR(mb, tir);
 }
+_Static_assert(CAN_TDTR(0u, 1u) == CAN_TIR(0u, 1u) + 4u && CAN_TDLR(0u, 1u) == CAN_TIR(0u, 1u) + 8u &&
+                   CAN_TDHR(0u, 1u) == CAN_TIR(0u, 1u) + 12u,
+               "a mailbox's TDTR, TDLR, TDHR follow its TIR");
 
 /* The empty mailboxes as bits 0..2. */
 static uint32_t mailboxes_empty(void)
@@ -152,9 +157,12 @@ bool stm32_can_init(void)
     memset(&s_can, 0, sizeof(s_can));
     REG_SET(RCC_APB1ENR, RCC_APB1ENR_CAN1);
     cpu_dsb();
-    stm32_gpio_af(BOARD_CAN_PORT, BOARD_CAN_RX_PIN, BOARD_CAN_AF);
-    stm32_gpio_af(BOARD_CAN_PORT, BOARD_CAN_TX_PIN, BOARD_CAN_AF);
-    stm32_gpio_mode(BOARD_CAN_PORT, BOARD_CAN_RX_PIN, GPIO_MODE_AF, GPIO_PULL_UP);
+    /* RX pulled up: an unplugged transceiver reads recessive */
+    static const uint16_t k_pins[] = {
+        STM32_PIN_AF(BOARD_CAN_PORT, BOARD_CAN_RX_PIN, BOARD_CAN_AF, GPIO_PULL_UP),
+        STM32_PIN_AF(BOARD_CAN_PORT, BOARD_CAN_TX_PIN, BOARD_CAN_AF, GPIO_PULL_NONE),
+    };
+    stm32_gpio_setup(k_pins, 2u);
 
     uint32_t btr = stm32_can_btr(stm32_pclk1_hz(), BOARD_CAN_BITRATE);
     if (btr == 0u) {
@@ -174,11 +182,19 @@ bool stm32_can_init(void)
     /* Filter bank 0: 32-bit mask mode, identifier 0, mask IDE | RTR: every
      * standard data frame, nothing extended or remote, into FIFO0. FMR's
      * reserved bits and CAN2SB keep their reset values. */
-    REG_SET(CAN_FMR(CANB), CAN_FMR_FINIT);
-    REG_CLR(CAN_FA1R(CANB), 1u);
-    REG_SET(CAN_FS1R(CANB), 1u);
-    REG_CLR(CAN_FM1R(CANB), 1u);
-    REG_CLR(CAN_FFA1R(CANB), 1u);
+    /* Bit 0 of each register (FINIT, bank 0), set or cleared in this
+     * order: filter init mode, bank 0 inactive, 32 bit, mask mode, FIFO0;
+     * then its identifier and mask; active, init mode off. */
+    static const uint16_t k_filter_bit0[] = {
+        (uint16_t)(CAN_FMR(0u) | 0x8000u), (uint16_t)CAN_FA1R(0u),  (uint16_t)(CAN_FS1R(0u) | 0x8000u),
+        (uint16_t)CAN_FM1R(0u),            (uint16_t)CAN_FFA1R(0u),
+    };
+    _Static_assert(CAN_FMR_FINIT == 1u, "FINIT is bit 0");
+    for (unsigned i = 0; i < sizeof(k_filter_bit0) / sizeof(k_filter_bit0[0]); i++) {
+        uint32_t a = CANB + (k_filter_bit0[i] & 0x7FFFu);
+        uint32_t v = REG_RD(a) & ~1u;
+        REG_WR(a, v | (uint32_t)(k_filter_bit0[i] >> 15));
+    }
     REG_WR(CAN_FR1(CANB, 0), 0u);
     REG_WR(CAN_FR2(CANB, 0), CAN_XIR_IDE | CAN_XIR_RTR);
     REG_SET(CAN_FA1R(CANB), 1u);
