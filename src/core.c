@@ -179,100 +179,54 @@ static uint32_t link_error_total(const core_t *c)
 
 /* LK-2 / HE-1: > 20 framing errors per second for 5 s raises LINK_ERRORS;
  * it clears after 10 s without. */
-static void eval_link_errors(core_t *c, uint32_t now_ms)
+static bool eval_link_errors(core_t *c, uint32_t now_ms)
 {
     uint32_t total = link_error_total(c);
     uint32_t old = c->link_err_hist[c->link_err_idx];
     c->link_err_hist[c->link_err_idx] = total;
     c->link_err_idx = (uint8_t)((c->link_err_idx + 1u) % CORE_LINK_ERR_WINDOW);
     bool high = (uint32_t)(total - old) > 20u;
-    if (high && !c->link_err_high) {
-        c->link_err_high_since_ms = now_ms;
-    }
-    if (!high && c->link_err_high) {
-        c->link_err_low_since_ms = now_ms;
+    if (high != c->link_err_high) {
+        if (high) {
+            c->link_err_high_since_ms = now_ms;
+        } else {
+            c->link_err_low_since_ms = now_ms;
+        }
     }
     c->link_err_high = high;
-    if (high && sb_elapsed(now_ms, c->link_err_high_since_ms, 5000u)) {
-        c->link_err_active = true;
-    }
-    if (!high && c->link_err_active && sb_elapsed(now_ms, c->link_err_low_since_ms, 10000u)) {
+    if (high) {
+        if (sb_elapsed(now_ms, c->link_err_high_since_ms, 5000u)) {
+            c->link_err_active = true;
+        }
+    } else if (sb_elapsed(now_ms, c->link_err_low_since_ms, 10000u)) {
         c->link_err_active = false;
     }
-    health_set(&c->health, HEALTH_LINK_ERRORS, 0, c->link_err_active, HC_LEVEL_NONE, now_ms);
+    return c->link_err_active;
 }
 
 /* HE-1: >= 70 degC WARN, >= 80 degC ERROR, each clearing 5 degC lower;
  * <= -10 degC WARN, clearing at -5 degC. KI-4 halves the limits at ERROR. */
-static void eval_temperature(core_t *c, int16_t t_dc, uint32_t now_ms)
+static void eval_temperature(core_t *c, int16_t t_dc)
 {
-    if (t_dc == CORE_TEMP_NONE) {
-        c->temp_high = HC_LEVEL_NONE;
-        c->temp_low = false;
-    } else {
-        hc_level_t h = HC_LEVEL_NONE;
+    hc_level_t h = HC_LEVEL_NONE;
+    bool low = false;
+    if (t_dc != CORE_TEMP_NONE) {
         if (t_dc >= 800 || (c->temp_high == HC_LEVEL_ERROR && t_dc > 750)) {
             h = HC_LEVEL_ERROR;
         } else if (t_dc >= 700 || (c->temp_high != HC_LEVEL_NONE && t_dc > 650)) {
             h = HC_LEVEL_WARN;
         }
-        c->temp_high = h;
-        c->temp_low = t_dc <= -100 || (c->temp_low && t_dc < -50);
+        low = t_dc <= -100 || (c->temp_low && t_dc < -50);
     }
-    health_set(&c->health, HEALTH_TEMPERATURE_HIGH, 0, c->temp_high != HC_LEVEL_NONE,
-               c->temp_high, now_ms);
-    health_set(&c->health, HEALTH_TEMPERATURE_LOW, 0, c->temp_low, HC_LEVEL_NONE, now_ms);
-    motion_set_derate(&c->motion, c->temp_high == HC_LEVEL_ERROR);
+    c->temp_high = h;
+    c->temp_low = low;
+    motion_set_derate(&c->motion, h == HC_LEVEL_ERROR);
 }
 
-void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
+/* PW-7 with its hysteresis: WARN <= warn_pct, cleared >= warn + 3;
+ * ERROR <= error_pct, cleared >= error + 3. */
+static hc_level_t eval_battery(core_t *c)
 {
-    health_tick(&c->health, now_ms);
-    for (unsigned w = 0; w < 2u; w++) {
-        health_set(&c->health, HEALTH_DRIVE_OFFLINE, (uint8_t)w, !in->drive_online[w],
-                   HC_LEVEL_NONE, now_ms);
-        health_set(&c->health, HEALTH_MOTOR_ALARM, (uint8_t)w,
-                   in->drive_online[w] && (in->drive_fault[w] || in->drive_stall[w]),
-                   HC_LEVEL_NONE, now_ms);
-    }
-    eval_temperature(c, in->temperature_dc, now_ms);
-    /* Power (HE-1): monitor silent or out of range for 2 s; over-current. */
-    health_set(&c->health, HEALTH_BATTERY_MONITOR, 0, power_monitor_fault(&c->power, now_ms),
-               HC_LEVEL_NONE, now_ms);
-    health_set(&c->health, HEALTH_OVER_CURRENT, 0,
-               power_overcurrent(&c->power, c->cfg.battery_overcurrent_ma, now_ms),
-               HC_LEVEL_NONE, now_ms);
-    /* Safety sensors (SI-10..SI-13) */
-    health_set(&c->health, HEALTH_EMERGENCY_STOP, 0, safety_estop(&c->safety), HC_LEVEL_NONE,
-               now_ms);
-    health_set(&c->health, HEALTH_BRAKE_RELEASED, 0, safety_brake(&c->safety), HC_LEVEL_NONE,
-               now_ms);
-    health_set(&c->health, HEALTH_SENSOR_BOARD, 0, safety_sensor_board_down(&c->safety),
-               HC_LEVEL_NONE, now_ms);
-    /* All quiet and nothing of the kind tracked: every report below would
-     * be an inactive one that changes nothing. */
-    bool sensors_quiet = safety_quiet(&c->safety) &&
-                         !health_may_track(&c->health, HEALTH_BUMPER_STUCK) &&
-                         !health_may_track(&c->health, HEALTH_CLIFF_FAULT);
-    for (unsigned i = 0; !sensors_quiet && i < c->cfg.safety_num && i < SB_SAFETY_SENSORS_MAX;
-         i++) {
-        const settings_safety_t *ss = &c->cfg.safety[i];
-        if (ss->kind == (uint8_t)SAFETY_KIND_BUMPER) {
-            health_set(&c->health, HEALTH_BUMPER_STUCK, ss->id,
-                       safety_bumper_stuck(&c->safety, ss->id, now_ms), HC_LEVEL_NONE, now_ms);
-        } else if (ss->kind == (uint8_t)SAFETY_KIND_CLIFF) {
-            hc_level_t lvl = HC_LEVEL_NONE;
-            bool f = safety_cliff_fault(&c->safety, ss->id, now_ms, &lvl);
-            health_set(&c->health, HEALTH_CLIFF_FAULT, ss->id, f, lvl, now_ms);
-        }
-    }
-    eval_link_errors(c, now_ms);
-    for (unsigned w = 0; w < 2u; w++) {
-        health_set(&c->health, HEALTH_ENCODER_FAULT, (uint8_t)w,
-                   odom_encoder_fault(&c->odom, w), HC_LEVEL_NONE, now_ms);
-    }
-    /* PW-7 with its hysteresis: WARN <= warn_pct, cleared >= warn + 3;
-     * ERROR <= error_pct, cleared >= error + 3. */
     uint8_t pct = power_pct(&c->power);
     hc_level_t prev = c->batt_level;
     hc_level_t lvl = HC_LEVEL_NONE;
@@ -284,7 +238,96 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
         lvl = HC_LEVEL_WARN;
     }
     c->batt_level = lvl;
-    health_set(&c->health, HEALTH_BATTERY_LOW, 0, lvl != HC_LEVEL_NONE, lvl, now_ms);
+    return lvl;
+}
+
+/* The fixed reports of one evaluation, in the order they are made (it is
+ * the order of first raise when several appear together, HE-3): catalogue
+ * entry << 1 | instance. The bumpers and cliffs come after EVAL_SENSORS_AT. */
+#define EVAL_ID(cat, inst) (uint8_t)(((unsigned)(cat) << 1) | (inst))
+static const uint8_t k_eval_ids[] = {
+    EVAL_ID(HEALTH_DRIVE_OFFLINE, 0u),  EVAL_ID(HEALTH_MOTOR_ALARM, 0u),
+    EVAL_ID(HEALTH_DRIVE_OFFLINE, 1u),  EVAL_ID(HEALTH_MOTOR_ALARM, 1u),
+    EVAL_ID(HEALTH_TEMPERATURE_HIGH, 0u), EVAL_ID(HEALTH_TEMPERATURE_LOW, 0u),
+    EVAL_ID(HEALTH_BATTERY_MONITOR, 0u), EVAL_ID(HEALTH_OVER_CURRENT, 0u),
+    EVAL_ID(HEALTH_EMERGENCY_STOP, 0u), EVAL_ID(HEALTH_BRAKE_RELEASED, 0u),
+    EVAL_ID(HEALTH_SENSOR_BOARD, 0u),
+    /* EVAL_SENSORS_AT */
+    EVAL_ID(HEALTH_LINK_ERRORS, 0u),    EVAL_ID(HEALTH_ENCODER_FAULT, 0u),
+    EVAL_ID(HEALTH_ENCODER_FAULT, 1u),  EVAL_ID(HEALTH_BATTERY_LOW, 0u),
+};
+#undef EVAL_ID
+#define EVAL_SENSORS_AT 11u
+#define EVAL_N SB_ARRAY_LEN(k_eval_ids)
+/* A report's state: 0 inactive, else active at level (state & 7), where
+ * EVAL_ON is active at the catalogue default. */
+#define EVAL_ON 8u
+SB_STATIC_ASSERT(HEALTH_CATALOGUE_COUNT <= 128, "an entry and an instance bit fit a byte");
+
+static uint8_t eval_on(bool active)
+{
+    return active ? EVAL_ON : 0u;
+}
+
+/* SI-12, SI-13: each configured bumper (stuck) and cliff (fault). */
+static void eval_sensors(core_t *c, uint32_t now_ms)
+{
+    /* All quiet and nothing of the kind tracked: every report would be an
+     * inactive one that changes nothing. */
+    if (safety_quiet(&c->safety) && !health_may_track(&c->health, HEALTH_BUMPER_STUCK) &&
+        !health_may_track(&c->health, HEALTH_CLIFF_FAULT)) {
+        return;
+    }
+    unsigned n = SB_MIN((unsigned)c->cfg.safety_num, (unsigned)SB_SAFETY_SENSORS_MAX);
+    for (unsigned i = 0; i < n; i++) {
+        const settings_safety_t *ss = &c->cfg.safety[i];
+        hc_level_t lvl = HC_LEVEL_NONE;
+        bool f;
+        health_cond_id_t cat;
+        if (ss->kind == (uint8_t)SAFETY_KIND_BUMPER) {
+            cat = HEALTH_BUMPER_STUCK;
+            f = safety_bumper_stuck(&c->safety, ss->id, now_ms);
+        } else if (ss->kind == (uint8_t)SAFETY_KIND_CLIFF) {
+            cat = HEALTH_CLIFF_FAULT;
+            f = safety_cliff_fault(&c->safety, ss->id, now_ms, &lvl);
+        } else {
+            continue;
+        }
+        health_set(&c->health, cat, ss->id, f, lvl, now_ms);
+    }
+}
+
+void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
+{
+    health_tick(&c->health, now_ms);
+    /* The states first (none of them depends on the health registry), then
+     * the reports in their fixed order. */
+    uint8_t st[EVAL_N];
+    for (unsigned w = 0; w < 2u; w++) {
+        bool online = in->drive_online[w];
+        st[2u * w] = eval_on(!online);
+        st[2u * w + 1u] = eval_on(online && (in->drive_fault[w] || in->drive_stall[w]));
+        st[12u + w] = eval_on(odom_encoder_fault(&c->odom, w));
+    }
+    eval_temperature(c, in->temperature_dc);
+    st[4] = (uint8_t)c->temp_high; /* active exactly when not NONE */
+    st[5] = eval_on(c->temp_low);
+    /* Power (HE-1): monitor silent or out of range for 2 s; over-current. */
+    st[6] = eval_on(power_monitor_fault(&c->power, now_ms));
+    st[7] = eval_on(power_overcurrent(&c->power, c->cfg.battery_overcurrent_ma, now_ms));
+    /* Safety sensors (SI-10..SI-13) */
+    st[8] = eval_on(safety_estop(&c->safety));
+    st[9] = eval_on(safety_brake(&c->safety));
+    st[10] = eval_on(safety_sensor_board_down(&c->safety));
+    st[11] = eval_on(eval_link_errors(c, now_ms));
+    st[14] = (uint8_t)eval_battery(c);
+    for (unsigned k = 0; k < EVAL_N; k++) {
+        if (k == EVAL_SENSORS_AT) {
+            eval_sensors(c, now_ms);
+        }
+        health_set(&c->health, (health_cond_id_t)(k_eval_ids[k] >> 1), (uint8_t)(k_eval_ids[k] & 1u),
+                   st[k] != 0u, (hc_level_t)(st[k] & 7u), now_ms);
+    }
     if (health_take_prompt(&c->health)) {
         /* HE-13: make the Core fetch health now. */
         if (bq_post(&c->bq, MSG_BASECMD_GET_HEALTH, NULL, 0, now_ms) != SB_OK) {
