@@ -4,8 +4,8 @@
 #include <stddef.h>
 #include <string.h>
 
-/* The texts as one block of char arrays, a row holding its offset: half
- * the size of a pointer per row, and still generated from the one list. */
+/* The texts as one block of char arrays (no padding between them): the
+ * text of entry k follows the k-th NUL, so a row needs no offset. */
 #define CAT_TEXT(name, comp, kind, lvl, latched, inst, text) char name[sizeof(text)];
 typedef struct {
     HEALTH_CATALOGUE(CAT_TEXT)
@@ -14,21 +14,28 @@ typedef struct {
 #define CAT_TEXT(name, comp, kind, lvl, latched, inst, text) text,
 static const cat_texts_t k_cat_texts = {HEALTH_CATALOGUE(CAT_TEXT)};
 #undef CAT_TEXT
-SB_STATIC_ASSERT(sizeof(cat_texts_t) <= UINT16_MAX, "text offsets fit a u16");
+
+/* Slot of each latched entry in latch_end_ms: LATCH_<name> is the number of
+ * latched entries up to and including <name>, minus one. */
+#define CAT_LATCH(name, comp, kind, lvl, latched, inst, text) \
+    LATCH_AT_##name, LATCH_##name = LATCH_AT_##name - 1 + ((latched) ? 1 : 0),
+enum { HEALTH_CATALOGUE(CAT_LATCH) LATCH_TOTAL };
+#undef CAT_LATCH
+SB_STATIC_ASSERT((int)LATCH_TOTAL == (int)HEALTH_LATCHED_COUNT, "one slot per latched entry");
 
 typedef struct {
     uint8_t component;
     uint8_t kind;
     uint8_t level;
-    bool latched;
+    uint8_t latch; /* 0: level-triggered; else latched, latch_end_ms[latch - 1] */
     uint8_t instances;
-    uint16_t text_at; /* offset in k_cat_texts */
 } cat_row_t;
 
 #define CAT_ROW(name, comp, kind, lvl, latched, inst, text) \
-    {comp, kind, lvl, latched, inst, (uint16_t)offsetof(cat_texts_t, name)},
+    {comp, kind, lvl, (uint8_t)((latched) ? LATCH_##name + 1 : 0), inst},
 static const cat_row_t k_cat[HEALTH_CATALOGUE_COUNT] = {HEALTH_CATALOGUE(CAT_ROW)};
 #undef CAT_ROW
+SB_STATIC_ASSERT(HEALTH_LATCHED_COUNT < UINT8_MAX, "latch slots fit a u8");
 
 /* The bit fields of health_cond_t and the tracked_cats mask. */
 SB_STATIC_ASSERT(HEALTH_CATALOGUE_COUNT <= 32, "cat fits 5 bits and tracked_cats");
@@ -41,16 +48,6 @@ SB_STATIC_ASSERT(HC_LEVEL_FATAL <= 7, "level fits 3 bits");
     SB_STATIC_ASSERT(!(latched) || (inst) == 1u, "a latched entry has one instance: " #name);
 HEALTH_CATALOGUE(CAT_LATCH_CHECK)
 #undef CAT_LATCH_CHECK
-
-/* Index of latched catalogue entry cat among the latched ones. */
-static unsigned latch_slot(uint8_t cat)
-{
-    unsigned k = 0;
-    for (uint8_t i = 0; i < cat; i++) {
-        k += k_cat[i].latched ? 1u : 0u;
-    }
-    return k;
-}
 
 /* HE-11: a message that would not fit is a build error. */
 #define CAT_LEN_CHECK(name, comp, kind, lvl, latched, inst, text) \
@@ -116,12 +113,10 @@ static health_cond_t *reclaim(health_t *h, uint8_t lvl)
     return any;
 }
 
-static health_cond_t *find_or_add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lvl)
+/* A new condition (cat, instance), not tracked yet, of level lvl. */
+static health_cond_t *add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lvl)
 {
-    health_cond_t *c = find(h, cat, instance);
-    if (c != NULL) {
-        return c;
-    }
+    health_cond_t *c;
     if (h->n_conds >= SB_HEALTH_CONDS_MAX) {
         c = reclaim(h, lvl);
         if (c == NULL) {
@@ -207,28 +202,32 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return;
     }
-    if (!active && (h->tracked_cats & (1u << cat)) == 0u) {
-        return; /* the usual report: a condition that was never raised */
-    }
-    if (instance >= k_cat[cat].instances) {
+    const cat_row_t *r = &k_cat[cat];
+    if (instance >= r->instances) {
         return;
     }
-    uint8_t lvl = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)k_cat[cat].level);
-    health_cond_t *c = active ? find_or_add(h, (uint8_t)cat, instance, lvl)
-                              : find(h, (uint8_t)cat, instance);
+    /* The usual report, of a condition that was never raised, ends in find(). */
+    health_cond_t *c = find(h, (uint8_t)cat, instance);
+    uint8_t lvl = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)r->level);
     if (c == NULL) {
-        return;
+        if (!active) {
+            return;
+        }
+        c = add(h, (uint8_t)cat, instance, lvl);
+        if (c == NULL) {
+            return;
+        }
     }
     bool was = c->cause;
     c->cause = active;
     if (active) {
         c->level = (uint8_t)(lvl & 7u);
     }
-    if (k_cat[cat].latched) {
+    if (r->latch != 0u) {
         if (active && !was) {
             cond_raise(h, c, now_ms); /* a new occurrence */
         } else if (!active && was) {
-            h->latch_end_ms[latch_slot(c->cat)] = now_ms;
+            h->latch_end_ms[r->latch - 1u] = now_ms;
         }
         return;
     }
@@ -254,8 +253,9 @@ void health_tick(health_t *h, uint32_t now_ms)
 {
     for (uint8_t i = 0; i < h->n_conds; i++) {
         health_cond_t *c = &h->conds[i];
-        if (k_cat[c->cat].latched && c->raised && !c->cause &&
-            sb_elapsed(now_ms, h->latch_end_ms[latch_slot(c->cat)], h->latch_expiry_ms)) {
+        unsigned latch = k_cat[c->cat].latch;
+        if (latch != 0u && c->raised && !c->cause &&
+            sb_elapsed(now_ms, h->latch_end_ms[latch - 1u], h->latch_expiry_ms)) {
             c->raised = false;
             unlist(h, c);
         }
@@ -310,31 +310,38 @@ sb_err_t health_get_error(health_t *h, uint8_t id, uint32_t now_ms, msg_error_an
     return SB_OK;
 }
 
-bool health_in_catalogue(uint32_t code)
+/* The catalogue entry of code (bits 23:0), or HEALTH_CATALOGUE_COUNT. */
+static unsigned cat_of(uint32_t code)
 {
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_cat); i++) {
+    unsigned i = 0;
+    for (; i < (unsigned)HEALTH_CATALOGUE_COUNT; i++) {
         if (hc_component(code) == k_cat[i].component && hc_kind(code) == k_cat[i].kind &&
             hc_instance(code) < k_cat[i].instances) {
-            return true;
+            break;
         }
     }
-    return false;
+    return i;
+}
+
+bool health_in_catalogue(uint32_t code)
+{
+    return cat_of(code) < (unsigned)HEALTH_CATALOGUE_COUNT;
 }
 
 sb_err_t health_clear(health_t *h, uint32_t code, uint32_t now_ms)
 {
     (void)now_ms;
-    if (!health_in_catalogue(code)) {
+    unsigned cat = cat_of(code);
+    if (cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return SB_ERR_NOTFOUND;
     }
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        health_cond_t *c = &h->conds[i];
-        if (cat_id(c->cat, c->instance) == hc_id(code)) {
-            /* HE-7: removed. A level-triggered cause still present is raised
-             * again at the next evaluation; a latched one needs a new edge. */
-            unlist(h, c);
-            c->raised = false;
-        }
+    /* (component, kind) names one entry, and (cat, instance) one condition. */
+    health_cond_t *c = find(h, (uint8_t)cat, hc_instance(code));
+    if (c != NULL) {
+        /* HE-7: removed. A level-triggered cause still present is raised
+         * again at the next evaluation; a latched one needs a new edge. */
+        unlist(h, c);
+        c->raised = false;
     }
     return SB_OK;
 }
@@ -345,26 +352,31 @@ void health_message(health_cond_id_t cat, uint8_t instance, char out[MSG_HEALTH_
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return;
     }
-    const char *t = (const char *)&k_cat_texts + k_cat[cat].text_at;
+    const char *t = (const char *)&k_cat_texts;
+    for (unsigned k = (unsigned)cat; k > 0u; k--) {
+        t += strlen(t) + 1u;
+    }
     size_t o = 0;
-    for (size_t i = 0; t[i] != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; i++) {
-        if (t[i] == '*') {
-            const char *w = instance == 0u ? "Left" : "Right";
-            for (size_t j = 0; w[j] != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; j++) {
-                out[o++] = w[j];
-            }
-        } else if (t[i] == '#') {
-            if (instance >= 100u && o + 1u < MSG_HEALTH_MSG_LEN) {
-                out[o++] = (char)('0' + instance / 100u);
-            }
-            if (instance >= 10u && o + 1u < MSG_HEALTH_MSG_LEN) {
-                out[o++] = (char)('0' + (instance / 10u) % 10u);
-            }
-            if (o + 1u < MSG_HEALTH_MSG_LEN) {
-                out[o++] = (char)('0' + instance % 10u);
-            }
+    for (; *t != '\0'; t++) {
+        char tmp[4]; /* one character, or the instance in decimal */
+        const char *w;
+        tmp[3] = '\0';
+        if (*t == '*') {
+            w = instance == 0u ? "Left" : "Right";
+        } else if (*t == '#') {
+            unsigned v = instance;
+            char *d = &tmp[3];
+            do {
+                *--d = (char)('0' + v % 10u);
+                v /= 10u;
+            } while (v != 0u);
+            w = d;
         } else {
-            out[o++] = t[i];
+            tmp[2] = *t;
+            w = &tmp[2];
+        }
+        for (; *w != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; w++) {
+            out[o++] = *w;
         }
     }
 }
