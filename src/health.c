@@ -353,8 +353,10 @@ void health_message(health_cond_id_t cat, uint8_t instance, char out[MSG_HEALTH_
         return;
     }
     const char *t = (const char *)&k_cat_texts;
-    for (unsigned k = (unsigned)cat; k > 0u; k--) {
-        t += strlen(t) + 1u;
+    for (unsigned k = (unsigned)cat; k > 0u; t++) {
+        if (*t == '\0') {
+            k--; /* past the text of one more entry (no strlen: no libc copy) */
+        }
     }
     size_t o = 0;
     for (; *t != '\0'; t++) {

@@ -63,19 +63,18 @@ uint8_t power_pct_from_mv(const uint16_t table_mv[POWER_TABLE_POINTS], uint32_t 
 
 uint16_t power_voc_mv(uint16_t voltage_mv, int32_t current_ma, uint16_t r_int_mohm)
 {
-    /* mA * mOhm = uV; divide (never shift) a signed value, rounding half away.
-     * |drop| < 2^47 uV: a 64 by 32-bit division (one UDIV while the product
-     * fits 32 bits, as it does up to +-32767 mA); a quotient of 2^32 mV or
-     * more saturates, which the clamp below turns into the same result. */
-    int64_t drop_uv = (int64_t)current_ma * (int64_t)r_int_mohm;
-    uint64_t mag_uv = (drop_uv >= 0 ? (uint64_t)drop_uv : 0u - (uint64_t)drop_uv) + 500u;
-    int64_t drop_mv = sb_udiv_u64_u32_sat(mag_uv, 1000u);
-    int64_t voc = (int64_t)voltage_mv + (drop_uv >= 0 ? drop_mv : -drop_mv);
+    /* mA * mOhm = uV (one UMULL), rounded half away from zero to mV. A drop
+     * of 65536 mV or more clamps to the same end either way, so it stops
+     * there and the rest is 32-bit. */
+    uint32_t mag_ma = current_ma >= 0 ? (uint32_t)current_ma : 0u - (uint32_t)current_ma;
+    uint64_t mag_uv = (uint64_t)mag_ma * r_int_mohm;
+    int32_t drop_mv = mag_uv >= 65536000u ? 65536 : (int32_t)(((uint32_t)mag_uv + 500u) / 1000u);
+    int32_t voc = (int32_t)voltage_mv + (current_ma >= 0 ? drop_mv : -drop_mv);
     if (voc < 0) {
         voc = 0;
     }
-    if (voc > (int64_t)UINT16_MAX) {
-        voc = (int64_t)UINT16_MAX;
+    if (voc > (int32_t)UINT16_MAX) {
+        voc = (int32_t)UINT16_MAX;
     }
     return (uint16_t)voc;
 }
@@ -99,13 +98,6 @@ static bool voltage_ok(const power_t *p, const power_in_t *in)
 {
     return in->valid && voltage_plausible(p, in->voltage_mv) &&
            (in->soc_pct == POWER_PCT_NONE || in->soc_pct <= 100u);
-}
-
-/* A valid measurement: the gauge answered in range, or there is no gauge and
- * the voltage is plausible. A gauge value 101..254 is invalid. */
-static bool sample_valid(const power_t *p, const power_in_t *in)
-{
-    return gauge_valid(in) || (in->soc_pct == POWER_PCT_NONE && voltage_ok(p, in));
 }
 
 static uint16_t sample_voc_mv(const power_t *p, const power_in_t *in)
@@ -256,11 +248,12 @@ static bool deb_settled(const power_deb_t *d, bool raw)
 static bool charging_step(power_t *p, const power_in_t *in, bool current_ok, uint32_t now_ms)
 {
     power_deb_t *d = &p->chg;
-    int64_t charge_ma = current_ok ? -(int64_t)in->current_ma : 0;
+    /* charge current >= x mA: current_ma <= -x (no negation to overflow) */
+    int32_t current_ma = current_ok ? in->current_ma : 0;
     bool fell = p->chg_prev_active && !in->charger_active;
     p->chg_prev_active = in->charger_active;
     if (!d->on) {
-        bool raw = in->charger_active || charge_ma >= CHG_ON_MA;
+        bool raw = in->charger_active || current_ma <= -CHG_ON_MA;
         return deb_settled(d, raw) ? false : deb_step(d, raw, now_ms, CHG_ON_MS, CHG_OFF_MS);
     }
     if (fell) {
@@ -268,7 +261,7 @@ static bool charging_step(power_t *p, const power_in_t *in, bool current_ok, uin
         d->timing = false;
         return false;
     }
-    bool hold = in->charger_active || charge_ma >= CHG_OFF_MA;
+    bool hold = in->charger_active || current_ma <= -CHG_OFF_MA;
     return deb_step(d, hold, now_ms, CHG_ON_MS, CHG_OFF_MS);
 }
 
@@ -378,8 +371,11 @@ static void report_update(power_t *p, const power_in_t *in, uint16_t voc_mv, uin
 void power_update(power_t *p, const power_in_t *in, uint32_t now_ms)
 {
     SB_ASSERT(p != NULL && in != NULL);
-    bool valid = sample_valid(p, in);
     bool v_ok = voltage_ok(p, in);
+    bool gauge = gauge_valid(in);
+    /* A valid measurement: the gauge answered in range, or there is no gauge
+     * and the voltage is plausible. A gauge value 101..254 is invalid. */
+    bool valid = gauge || (in->soc_pct == POWER_PCT_NONE && v_ok);
 
     /* Monitor fault timing (HE-1 02 00 00). */
     if (!p->t_ref_set) {
@@ -395,7 +391,8 @@ void power_update(power_t *p, const power_in_t *in, uint32_t now_ms)
     }
 
     /* Over-current (HE-1 02 02 00): discharge current, valid samples only. */
-    if (valid && p->oc_limit_ma != 0u && (int64_t)in->current_ma >= (int64_t)p->oc_limit_ma) {
+    if (valid && p->oc_limit_ma != 0u && in->current_ma > 0 &&
+        (uint32_t)in->current_ma >= p->oc_limit_ma) {
         if (!p->oc_timing) {
             p->oc_timing = true;
             p->oc_since_ms = now_ms;
@@ -417,7 +414,7 @@ void power_update(power_t *p, const power_in_t *in, uint32_t now_ms)
         }
     }
 
-    if (gauge_valid(in)) {
+    if (gauge) {
         report_set(p, in->soc_pct, now_ms); /* PW-1: a fuel gauge wins */
         p->empty_timing = false;
         return;
