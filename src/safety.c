@@ -8,24 +8,37 @@
 #define SAFETY_LINES 32u
 
 typedef struct {
-    uint32_t assert_ms;
-    uint32_t release_ms;
-    uint32_t release_readings; /* consecutive inactive readings needed */
-    uint32_t hold_ms;          /* SI-7 hold after the release; 0 = none */
+    uint16_t assert_ms;
+    uint16_t release_ms;
+    uint8_t release_readings; /* consecutive inactive readings needed */
+    bool blind_is_active;     /* a reading that cannot measure counts as active (SI-12) */
+    uint16_t hold_ms;         /* SI-7 hold after the release; 0 = none */
 } deb_rule_t;
 
-static const deb_rule_t k_bumper_rule = {SAFETY_BUMPER_ASSERT_MS, SAFETY_BUMPER_RELEASE_MS, 1u,
-                                         SAFETY_BUMPER_HOLD_MS};
-static const deb_rule_t k_cliff_rule = {SAFETY_CLIFF_ASSERT_MS, SAFETY_CLIFF_RELEASE_MS,
-                                        SAFETY_CLIFF_RELEASE_READINGS, SAFETY_CLIFF_HOLD_MS};
-/* Indexed by safety_input_t. The e-stop and brake have no hold: their
- * released state is all that is ever read. */
-static const deb_rule_t k_input_rule[SAFETY_INPUT_COUNT] = {
-    {SAFETY_ESTOP_ASSERT_MS, SAFETY_ESTOP_RELEASE_MS, 1u, 0u},
-    {SAFETY_BRAKE_ASSERT_MS, SAFETY_BRAKE_RELEASE_MS, 1u, 0u},
-    {SAFETY_WHEEL_DROP_ASSERT_MS, SAFETY_WHEEL_DROP_RELEASE_MS, 1u, SAFETY_WHEEL_DROP_HOLD_MS},
-    {SAFETY_WHEEL_DROP_ASSERT_MS, SAFETY_WHEEL_DROP_RELEASE_MS, 1u, SAFETY_WHEEL_DROP_HOLD_MS},
+/* Indexed by safety_input_t, then the bumper and cliff rules. The e-stop
+ * and brake have no hold: their released state is all that is ever read. */
+#define RULE_BUMPER ((unsigned)SAFETY_INPUT_COUNT)
+#define RULE_CLIFF (RULE_BUMPER + 1u)
+static const deb_rule_t k_rule[SAFETY_INPUT_COUNT + 2] = {
+    {SAFETY_ESTOP_ASSERT_MS, SAFETY_ESTOP_RELEASE_MS, 1u, false, 0u},
+    {SAFETY_BRAKE_ASSERT_MS, SAFETY_BRAKE_RELEASE_MS, 1u, false, 0u},
+    {SAFETY_WHEEL_DROP_ASSERT_MS, SAFETY_WHEEL_DROP_RELEASE_MS, 1u, false,
+     SAFETY_WHEEL_DROP_HOLD_MS},
+    {SAFETY_WHEEL_DROP_ASSERT_MS, SAFETY_WHEEL_DROP_RELEASE_MS, 1u, false,
+     SAFETY_WHEEL_DROP_HOLD_MS},
+    {SAFETY_BUMPER_ASSERT_MS, SAFETY_BUMPER_RELEASE_MS, 1u, false, SAFETY_BUMPER_HOLD_MS},
+    {SAFETY_CLIFF_ASSERT_MS, SAFETY_CLIFF_RELEASE_MS, SAFETY_CLIFF_RELEASE_READINGS, true,
+     SAFETY_CLIFF_HOLD_MS},
 };
+SB_STATIC_ASSERT(SAFETY_ESTOP_RELEASE_MS <= UINT16_MAX && SAFETY_BRAKE_RELEASE_MS <= UINT16_MAX &&
+                     SAFETY_WHEEL_DROP_HOLD_MS <= UINT16_MAX && SAFETY_CLIFF_HOLD_MS <= UINT16_MAX &&
+                     SAFETY_BUMPER_HOLD_MS <= UINT16_MAX,
+                 "debounce times fit a u16");
+
+static const deb_rule_t *sensor_rule(const safety_sensor_t *ss)
+{
+    return &k_rule[(ss->flags & SAFETY_SF_CLIFF) != 0u ? RULE_CLIFF : RULE_BUMPER];
+}
 
 /* cand_n saturates at UINT8_MAX: every count a rule needs stays reachable. */
 SB_STATIC_ASSERT(SAFETY_CLIFF_RELEASE_READINGS < UINT8_MAX, "cand_n is a u8");
@@ -49,15 +62,15 @@ static void count(uint32_t *n, uint32_t *last_ms, uint32_t now_ms)
     *last_ms = now_ms;
 }
 
-/* One reading. Returns +1 on a debounced assertion, -1 on a release, else 0.
- * A reading equal to the debounced state cancels a running candidate, so a
- * change needs a stable run of the required length (SI-2). */
-static int deb_step(safety_deb_t *d, const deb_rule_t *r, bool active, uint32_t now_ms)
+/* One reading. Returns true on a debounced assertion. A reading equal to
+ * the debounced state cancels a running candidate, so a change needs a
+ * stable run of the required length (SI-2). */
+static bool deb_step(safety_deb_t *d, const deb_rule_t *r, bool active, uint32_t now_ms)
 {
     bool on = (d->st & SAFETY_DEB_ON) != 0u;
     if (active == on) {
         d->st &= (uint8_t)~SAFETY_DEB_CAND;
-        return 0;
+        return false;
     }
     if ((d->st & SAFETY_DEB_CAND) == 0u) {
         d->st |= SAFETY_DEB_CAND;
@@ -69,25 +82,17 @@ static int deb_step(safety_deb_t *d, const deb_rule_t *r, bool active, uint32_t 
     }
     if (active) {
         if (!sb_elapsed(now_ms, d->cand_ms, r->assert_ms)) {
-            return 0;
+            return false;
         }
         d->st = SAFETY_DEB_ON; /* candidate and hold end */
         d->t_ms = d->cand_ms;
-        return 1;
+        return true;
     }
-    if (!sb_elapsed(now_ms, d->cand_ms, r->release_ms) || d->cand_n < r->release_readings) {
-        return 0;
+    if (sb_elapsed(now_ms, d->cand_ms, r->release_ms) && d->cand_n >= r->release_readings) {
+        d->st = SAFETY_DEB_HOLD;
+        d->t_ms = now_ms;
     }
-    d->st = SAFETY_DEB_HOLD;
-    d->t_ms = now_ms;
-    return -1;
-}
-
-/* An input that cannot measure gives no information: hold the state and
- * make any change start over on valid readings. */
-static void deb_no_reading(safety_deb_t *d)
-{
-    d->st &= (uint8_t)~SAFETY_DEB_CAND;
+    return false;
 }
 
 /* SI-7: ends a finished hold here, so safety_restrict() (const, and maybe
@@ -97,6 +102,24 @@ static void deb_hold_tick(safety_deb_t *d, uint32_t hold_ms, uint32_t now_ms)
     if ((d->st & SAFETY_DEB_HOLD) != 0u && sb_elapsed(now_ms, d->t_ms, hold_ms)) {
         d->st &= (uint8_t)~SAFETY_DEB_HOLD;
     }
+}
+
+/* One reading of a line under rule r, then the SI-7 hold bookkeeping.
+ * A line that cannot measure is active under a blind_is_active rule (a
+ * cliff reads a drop); otherwise it gives no information: the state holds
+ * and any change starts over on valid readings. Returns true on a
+ * debounced assertion. */
+static bool deb_line(safety_deb_t *d, const deb_rule_t *r, bool active, bool invalid,
+                     uint32_t now_ms)
+{
+    bool asserted = false;
+    if (invalid && !r->blind_is_active) {
+        d->st &= (uint8_t)~SAFETY_DEB_CAND;
+    } else {
+        asserted = deb_step(d, r, active || invalid, now_ms);
+    }
+    deb_hold_tick(d, r->hold_ms, now_ms);
+    return asserted;
 }
 
 static bool deb_on(const safety_deb_t *d)
@@ -191,22 +214,9 @@ void safety_init(safety_t *s, const settings_t *cfg)
 static uint8_t update_sensor(safety_sensor_t *ss, const safety_in_t *in)
 {
     bool invalid = !in->sensor_board_ok || line_bit(in->invalid, ss->input);
-    bool active = line_bit(in->active, ss->input);
-    int edge;
-    if ((ss->flags & SAFETY_SF_CLIFF) != 0u) {
-        /* SI-12: a cliff that cannot measure counts as a drop. */
-        edge = deb_step(&ss->deb, &k_cliff_rule, active || invalid, in->now_ms);
-        deb_hold_tick(&ss->deb, SAFETY_CLIFF_HOLD_MS, in->now_ms);
-    } else {
-        if (invalid) {
-            deb_no_reading(&ss->deb);
-            edge = 0;
-        } else {
-            edge = deb_step(&ss->deb, &k_bumper_rule, active, in->now_ms);
-        }
-        deb_hold_tick(&ss->deb, SAFETY_BUMPER_HOLD_MS, in->now_ms);
-    }
-    if (edge > 0) {
+    /* SI-12: a cliff that cannot measure counts as a drop. */
+    if (deb_line(&ss->deb, sensor_rule(ss), line_bit(in->active, ss->input), invalid,
+                 in->now_ms)) {
         count(&ss->assertions, &ss->last_ms, in->now_ms);
     }
 
@@ -234,16 +244,13 @@ static uint8_t update_input(safety_t *s, safety_input_t which, const safety_in_t
 {
     uint8_t line = s->input_line[which];
     safety_deb_t *d = &s->input[which];
-    const deb_rule_t *r = &k_input_rule[which];
     if (line >= SAFETY_LINES) {
         return 0u; /* not fitted: held at zero by safety_configure() */
     }
-    if (line_bit(in->invalid, line)) {
-        deb_no_reading(d);
-    } else if (deb_step(d, r, line_bit(in->active, line), in->now_ms) > 0) {
+    if (deb_line(d, &k_rule[which], line_bit(in->active, line), line_bit(in->invalid, line),
+                 in->now_ms)) {
         count(&s->input_assertions[which], &s->input_last_ms[which], in->now_ms);
     }
-    deb_hold_tick(d, r->hold_ms, in->now_ms);
     return d->st;
 }
 
@@ -313,14 +320,12 @@ uint8_t safety_restrict(const safety_t *s, uint32_t now_ms)
             if ((ss->flags & (SAFETY_SF_VALID | SAFETY_SF_IGNORED)) != SAFETY_SF_VALID) {
                 continue;
             }
-            uint32_t hold_ms = (ss->flags & SAFETY_SF_CLIFF) != 0u ? SAFETY_CLIFF_HOLD_MS
-                                                                   : SAFETY_BUMPER_HOLD_MS;
-            if (deb_inhibits(&ss->deb, hold_ms, now_ms)) {
+            if (deb_inhibits(&ss->deb, sensor_rule(ss)->hold_ms, now_ms)) {
                 mask |= ss->block_mask;
             }
         }
         for (unsigned w = SAFETY_INPUT_WHEEL_DROP_LEFT; w <= SAFETY_INPUT_WHEEL_DROP_RIGHT; w++) {
-            if (deb_inhibits(&s->input[w], SAFETY_WHEEL_DROP_HOLD_MS, now_ms)) {
+            if (deb_inhibits(&s->input[w], k_rule[w].hold_ms, now_ms)) {
                 mask |= (uint8_t)(MOTION_INHIBIT_FORWARD | MOTION_INHIBIT_BACKWARD); /* SI-9 */
             }
         }
