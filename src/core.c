@@ -325,8 +325,11 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
         if (k == EVAL_SENSORS_AT) {
             eval_sensors(c, now_ms);
         }
-        health_set(&c->health, (health_cond_id_t)(k_eval_ids[k] >> 1), (uint8_t)(k_eval_ids[k] & 1u),
-                   st[k] != 0u, (hc_level_t)(st[k] & 7u), now_ms);
+        health_cond_id_t cat = (health_cond_id_t)(k_eval_ids[k] >> 1);
+        if (st[k] != 0u || health_may_track(&c->health, cat)) { /* else nothing changes */
+            health_set(&c->health, cat, (uint8_t)(k_eval_ids[k] & 1u), st[k] != 0u,
+                       (hc_level_t)(st[k] & 7u), now_ms);
+        }
     }
     if (health_take_prompt(&c->health)) {
         /* HE-13: make the Core fetch health now. */

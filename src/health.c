@@ -202,11 +202,13 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return;
     }
+    if (!active && (h->tracked_cats & (1u << cat)) == 0u) {
+        return; /* the usual report: a condition that was never raised */
+    }
     const cat_row_t *r = &k_cat[cat];
     if (instance >= r->instances) {
         return;
     }
-    /* The usual report, of a condition that was never raised, ends in find(). */
     health_cond_t *c = find(h, (uint8_t)cat, instance);
     uint8_t lvl = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)r->level);
     if (c == NULL) {
