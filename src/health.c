@@ -77,9 +77,10 @@ static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
     if ((h->tracked_cats & (1u << cat)) == 0u) {
         return NULL; /* most reports are of conditions never raised */
     }
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        if (h->conds[i].cat == cat && h->conds[i].instance == instance) {
-            return &h->conds[i];
+    health_cond_t *end = &h->conds[h->n_conds];
+    for (health_cond_t *c = h->conds; c < end; c++) {
+        if (c->cat == cat && c->instance == instance) {
+            return c;
         }
     }
     return NULL;
@@ -91,23 +92,24 @@ static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
  * any unlisted condition of lower level. It retries at its next report. */
 static health_cond_t *reclaim(health_t *h, uint8_t lvl)
 {
-    health_cond_t *any = NULL;
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        health_cond_t *c = &h->conds[i];
+    uint8_t carried[8] = {0}; /* conditions per level that health_flag counts */
+    health_cond_t *end = &h->conds[h->n_conds];
+    for (health_cond_t *c = h->conds; c < end; c++) {
         if (!c->listed && !c->cause && !c->raised) {
             return c;
         }
+        if (c->cause || c->listed) {
+            carried[c->level]++;
+        }
     }
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        health_cond_t *c = &h->conds[i];
+    health_cond_t *any = NULL;
+    for (health_cond_t *c = h->conds; c < end; c++) {
         if (c->listed || c->level >= lvl) {
             continue;
         }
         any = c;
-        for (uint8_t j = 0; j < h->n_conds; j++) {
-            if (j != i && h->conds[j].level == c->level && (h->conds[j].cause || h->conds[j].listed)) {
-                return c;
-            }
+        if (carried[c->level] > (c->cause ? 1u : 0u)) {
+            return c; /* another condition carries its level */
         }
     }
     return any;
@@ -146,14 +148,14 @@ static void unlist(health_t *h, health_cond_t *c)
     }
     c->listed = false;
     uint8_t idx = (uint8_t)(c - h->conds);
-    uint8_t n = h->n_listed;
-    for (uint8_t i = 0; i < n; i++) {
-        if (h->list[i] == idx) {
-            memmove(&h->list[i], &h->list[i + 1u], (size_t)(n - i - 1u));
-            h->n_listed = (uint8_t)(n - 1u);
-            return;
+    unsigned n = h->n_listed;
+    unsigned k = 0;
+    for (unsigned i = 0; i < n; i++) {
+        if (h->list[i] != idx) { /* a listed condition is in the list once */
+            h->list[k++] = h->list[i];
         }
     }
+    h->n_listed = (uint8_t)k;
 }
 
 /* HE-2: list c, evicting the newest listed entry of strictly lower level
@@ -162,10 +164,11 @@ static void try_list(health_t *h, health_cond_t *c)
 {
     if (h->n_listed >= SB_HEALTH_LIST_MAX) {
         health_cond_t *victim = NULL;
-        for (uint8_t i = h->n_listed; i > 0u && victim == NULL; i--) {
-            health_cond_t *e = &h->conds[h->list[i - 1u]];
+        for (unsigned i = h->n_listed; i-- > 0u;) {
+            health_cond_t *e = &h->conds[h->list[i]];
             if (e->level < c->level) {
                 victim = e; /* the newest of them: the list is in listing order */
+                break;
             }
         }
         h->overflows++;
@@ -253,8 +256,8 @@ bool health_may_track(const health_t *h, health_cond_id_t cat)
 
 void health_tick(health_t *h, uint32_t now_ms)
 {
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        health_cond_t *c = &h->conds[i];
+    health_cond_t *end = &h->conds[h->n_conds];
+    for (health_cond_t *c = h->conds; c < end; c++) {
         unsigned latch = k_cat[c->cat].latch;
         if (latch != 0u && c->raised && !c->cause &&
             sb_elapsed(now_ms, h->latch_end_ms[latch - 1u], h->latch_expiry_ms)) {
@@ -267,8 +270,8 @@ void health_tick(health_t *h, uint32_t now_ms)
 uint8_t health_flag(const health_t *h)
 {
     uint8_t flag = 0;
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        const health_cond_t *c = &h->conds[i];
+    const health_cond_t *end = &h->conds[h->n_conds];
+    for (const health_cond_t *c = h->conds; c < end; c++) {
         if (c->listed || c->raised || c->cause) {
             flag |= c->level;
         }
@@ -279,14 +282,15 @@ uint8_t health_flag(const health_t *h)
 static void take_snapshot(health_t *h, uint32_t now_ms)
 {
     /* Listed entries in order of listing (HE-4). */
-    uint8_t n = 0;
-    for (; n < h->n_listed; n++) {
-        const health_cond_t *c = &h->conds[h->list[n]];
-        h->snap[n].level = c->level;
-        h->snap[n].cat = c->cat;
-        h->snap[n].instance = c->instance;
+    unsigned n = h->n_listed;
+    for (unsigned i = 0; i < n; i++) {
+        const health_cond_t *c = &h->conds[h->list[i]];
+        health_snap_entry_t *e = &h->snap[i];
+        e->level = c->level;
+        e->cat = c->cat;
+        e->instance = c->instance;
     }
-    h->snap_count = n;
+    h->snap_count = (uint8_t)n;
     h->snap_valid = true;
     h->snap_ms = now_ms;
 }
