@@ -262,11 +262,12 @@ static const uint8_t k_eval_ids[] = {
 /* A report's state: 0 inactive, else active at level (state & 7), where
  * EVAL_ON is active at the catalogue default. */
 #define EVAL_ON 8u
+SB_STATIC_ASSERT(EVAL_ON == 1u << 3, "eval_on shifts");
 SB_STATIC_ASSERT(HEALTH_CATALOGUE_COUNT <= 128, "an entry and an instance bit fit a byte");
 
 static uint8_t eval_on(bool active)
 {
-    return active ? EVAL_ON : 0u;
+    return (uint8_t)((unsigned)active << 3); /* EVAL_ON or 0 */
 }
 
 /* SI-12, SI-13: each configured bumper (stuck) and cliff (fault). */

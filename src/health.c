@@ -72,7 +72,13 @@ uint32_t health_code(const health_t *h, health_cond_id_t cat, uint8_t instance, 
     return hc_make(hc_level_byte(level, h->fatal_level_3), cat_id((uint8_t)cat, instance));
 }
 
-static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
+#if defined(__GNUC__) || defined(__clang__)
+#define HEALTH_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
+#else
+#define HEALTH_NOINLINE
+#endif
+
+static HEALTH_NOINLINE health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
 {
     if ((h->tracked_cats & (1u << cat)) == 0u) {
         return NULL; /* most reports are of conditions never raised */

@@ -49,9 +49,11 @@ SB_STATIC_ASSERT(SAFETY_CLIFF_ASSERT_MS == 0u, "cliff invalid time shares deb.t_
 
 #define SF_STATE (SAFETY_SF_INVALID | SAFETY_SF_FAULT | SAFETY_SF_STUCK)
 
+/* Every caller reads a fitted line (< SAFETY_LINES): a valid sensor slot
+ * (refresh_sensor) or an input that update_input() found fitted. */
 static bool line_bit(uint32_t bits, uint8_t line)
 {
-    return line < SAFETY_LINES && ((bits >> line) & 1u) != 0u;
+    return ((bits >> (line & (SAFETY_LINES - 1u))) & 1u) != 0u;
 }
 
 static void count(uint32_t *n, uint32_t *last_ms, uint32_t now_ms)
