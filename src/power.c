@@ -223,65 +223,63 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
     return true;
 }
 
-/* Debounce: raw must hold its new value for on_ms (rising) / off_ms (falling). */
-static bool deb_step(power_deb_t *d, bool raw, uint32_t now_ms, uint32_t on_ms, uint32_t off_ms)
+/* PW-8 debounce times, ms: raw must hold its new value for on (rising) /
+ * off (falling). Indexed like power_t.deb. */
+static const uint16_t k_deb_ms[3][2] = {
+    {CHG_ON_MS, CHG_OFF_MS},   /* MSG_POWER_CHARGING */
+    {DC_ON_MS, DC_OFF_MS},     /* MSG_POWER_DC_CONNECTED */
+    {DOCK_ON_MS, DOCK_OFF_MS}, /* MSG_POWER_ON_DOCK */
+};
+SB_STATIC_ASSERT(MSG_POWER_CHARGING == 1u && MSG_POWER_DC_CONNECTED == 2u &&
+                     MSG_POWER_ON_DOCK == 4u,
+                 "power_t.deb[k] is bit k");
+
+static void deb_step(power_deb_t *d, bool raw, uint32_t now_ms, const uint16_t ms[2])
 {
     if (raw == d->on) {
         d->timing = false;
-        return d->on;
+        return;
     }
     if (!d->timing) {
         d->timing = true;
         d->since_ms = now_ms;
     }
-    if (sb_elapsed(now_ms, d->since_ms, raw ? on_ms : off_ms)) {
+    if (sb_elapsed(now_ms, d->since_ms, ms[raw ? 0 : 1])) {
         d->on = raw;
         d->timing = false;
     }
-    return d->on;
-}
-
-/* deb_step() of a settled input: nothing to time, the state stands. */
-static bool deb_settled(const power_deb_t *d, bool raw)
-{
-    return raw == d->on && !d->timing;
-}
-
-/* PW-8 CHARGING: asserted after 2 s of (charger active or >= 50 mA charge);
- * released when the charger goes inactive, or after 2 s below 20 mA with the
- * charger not active (an active charger is authoritative: the current may be
- * small in the CV tail, or not measured at all). */
-static bool charging_step(power_t *p, const power_in_t *in, bool current_ok, uint32_t now_ms)
-{
-    power_deb_t *d = &p->chg;
-    /* charge current >= x mA: current_ma <= -x (no negation to overflow) */
-    int32_t current_ma = current_ok ? in->current_ma : 0;
-    bool fell = p->chg_prev_active && !in->charger_active;
-    p->chg_prev_active = in->charger_active;
-    if (!d->on) {
-        bool raw = in->charger_active || current_ma <= -CHG_ON_MA;
-        return deb_settled(d, raw) ? false : deb_step(d, raw, now_ms, CHG_ON_MS, CHG_OFF_MS);
-    }
-    if (fell) {
-        d->on = false;
-        d->timing = false;
-        return false;
-    }
-    bool hold = in->charger_active || current_ma <= -CHG_OFF_MA;
-    return deb_step(d, hold, now_ms, CHG_ON_MS, CHG_OFF_MS);
 }
 
 static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint32_t now_ms)
 {
-    bool dc = deb_settled(&p->dc, in->dc_present)
-                  ? p->dc.on
-                  : deb_step(&p->dc, in->dc_present, now_ms, DC_ON_MS, DC_OFF_MS);
-    /* PW-9: powered contacts only, never IR or odometry. */
-    bool dock_raw = in->dock_power && in->dock_contact;
-    bool dock = deb_settled(&p->dock, dock_raw)
-                    ? p->dock.on
-                    : deb_step(&p->dock, dock_raw, now_ms, DOCK_ON_MS, DOCK_OFF_MS);
-    bool chg = charging_step(p, in, current_ok, now_ms);
+    /* PW-8 CHARGING: asserted after 2 s of (charger active or >= 50 mA
+     * charge); released when the charger goes inactive, or after 2 s below
+     * 20 mA with the charger not active (an active charger is authoritative:
+     * the current may be small in the CV tail, or not measured at all).
+     * Charge current >= x mA is current_ma <= -x (no negation to overflow). */
+    power_deb_t *chg = &p->deb[0];
+    int32_t current_ma = current_ok ? in->current_ma : 0;
+    bool raw[3];
+    if (chg->on && p->chg_prev_active && !in->charger_active) {
+        chg->on = false; /* released at once; the step below then stops any timing */
+        raw[0] = false;
+    } else {
+        raw[0] = in->charger_active || current_ma <= (chg->on ? -CHG_OFF_MA : -CHG_ON_MA);
+    }
+    p->chg_prev_active = in->charger_active;
+    raw[1] = in->dc_present;
+    raw[2] = in->dock_power && in->dock_contact; /* PW-9: powered contacts only, never IR or odometry */
+
+    uint8_t bits = 0;
+    for (unsigned k = 0; k < 3u; k++) {
+        power_deb_t *d = &p->deb[k];
+        if (raw[k] != d->on || d->timing) { /* else settled: nothing to time */
+            deb_step(d, raw[k], now_ms, k_deb_ms[k]);
+        }
+        bits |= (uint8_t)((d->on ? 1u : 0u) << k);
+    }
+    bool chg_on = (bits & MSG_POWER_CHARGING) != 0u;
+    bool dock = (bits & MSG_POWER_ON_DOCK) != 0u;
 
     if (in->dock_beacon) {
         p->beacon_recent = true;
@@ -290,16 +288,6 @@ static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint3
         p->beacon_recent = false; /* latched off so a 49.7-day silence cannot wrap back */
     }
 
-    uint8_t bits = 0;
-    if (chg) {
-        bits |= MSG_POWER_CHARGING;
-    }
-    if (dc) {
-        bits |= MSG_POWER_DC_CONNECTED;
-    }
-    if (dock) {
-        bits |= MSG_POWER_ON_DOCK;
-    }
     if (p->extended_bits) {
         if (p->beacon_recent) {
             bits |= MSG_POWER_DOCK_DETECTED;
@@ -307,7 +295,7 @@ static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint3
         if (in->dock_contact && !dock) {
             bits |= MSG_POWER_DOCK_CONTACTED;
         }
-        if (in->dock_negotiating && !chg) {
+        if (in->dock_negotiating && !chg_on) {
             bits |= MSG_POWER_DOCK_NEGOTIATING; /* §9.4: until charging has begun */
         }
     }

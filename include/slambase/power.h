@@ -91,9 +91,7 @@ typedef struct {
     uint32_t oc_since_ms;
 
     /* PW-8 */
-    power_deb_t dc;
-    power_deb_t dock;
-    power_deb_t chg;
+    power_deb_t deb[3]; /* CHARGING, DC_CONNECTED, ON_DOCK: bit k of power_status */
     bool chg_prev_active;
     bool beacon_recent;
     uint32_t beacon_last_ms;
