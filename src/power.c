@@ -232,23 +232,7 @@ static const uint16_t k_deb_ms[3][2] = {
 };
 SB_STATIC_ASSERT(MSG_POWER_CHARGING == 1u && MSG_POWER_DC_CONNECTED == 2u &&
                      MSG_POWER_ON_DOCK == 4u,
-                 "power_t.deb[k] is bit k");
-
-static void deb_step(power_deb_t *d, bool raw, uint32_t now_ms, const uint16_t ms[2])
-{
-    if (raw == d->on) {
-        d->timing = false;
-        return;
-    }
-    if (!d->timing) {
-        d->timing = true;
-        d->since_ms = now_ms;
-    }
-    if (sb_elapsed(now_ms, d->since_ms, ms[raw ? 0 : 1])) {
-        d->on = raw;
-        d->timing = false;
-    }
-}
+                 "debounced input k is bit k of power_status");
 
 static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint32_t now_ms)
 {
@@ -257,28 +241,40 @@ static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint3
      * 20 mA with the charger not active (an active charger is authoritative:
      * the current may be small in the CV tail, or not measured at all).
      * Charge current >= x mA is current_ma <= -x (no negation to overflow). */
-    power_deb_t *chg = &p->deb[0];
     int32_t current_ma = current_ok ? in->current_ma : 0;
-    bool raw[3];
-    if (chg->on && p->chg_prev_active && !in->charger_active) {
-        chg->on = false; /* released at once; the step below then stops any timing */
-        raw[0] = false;
+    bool chg_on = (p->deb_on & MSG_POWER_CHARGING) != 0u;
+    unsigned raw; /* bit k: raw input k */
+    if (chg_on && p->chg_prev_active && !in->charger_active) {
+        p->deb_on &= (uint8_t)~MSG_POWER_CHARGING; /* released at once; any timing stops below */
+        raw = 0u;
     } else {
-        raw[0] = in->charger_active || current_ma <= (chg->on ? -CHG_OFF_MA : -CHG_ON_MA);
+        raw = (in->charger_active || current_ma <= (chg_on ? -CHG_OFF_MA : -CHG_ON_MA)) ? 1u : 0u;
     }
     p->chg_prev_active = in->charger_active;
-    raw[1] = in->dc_present;
-    raw[2] = in->dock_power && in->dock_contact; /* PW-9: powered contacts only, never IR or odometry */
+    raw |= in->dc_present ? 2u : 0u;
+    raw |= (in->dock_power && in->dock_contact) ? 4u : 0u; /* PW-9: powered contacts only */
 
-    uint8_t bits = 0;
-    for (unsigned k = 0; k < 3u; k++) {
-        power_deb_t *d = &p->deb[k];
-        if (raw[k] != d->on || d->timing) { /* else settled: nothing to time */
-            deb_step(d, raw[k], now_ms, k_deb_ms[k]);
+    /* Debounce: raw must hold its new value for on (rising) / off (falling)
+     * ms. Settled inputs (raw = state, nothing timed) need nothing. */
+    if (((raw ^ p->deb_on) | p->deb_timing) != 0u) {
+        for (unsigned k = 0; k < 3u; k++) {
+            uint8_t bit = (uint8_t)(1u << k);
+            if (((raw ^ p->deb_on) & bit) == 0u) {
+                p->deb_timing &= (uint8_t)~bit; /* at its state: nothing to time */
+                continue;
+            }
+            if ((p->deb_timing & bit) == 0u) {
+                p->deb_timing |= bit;
+                p->deb_since_ms[k] = now_ms;
+            }
+            if (sb_elapsed(now_ms, p->deb_since_ms[k], k_deb_ms[k][(raw & bit) != 0u ? 0 : 1])) {
+                p->deb_on ^= bit;
+                p->deb_timing &= (uint8_t)~bit;
+            }
         }
-        bits |= (uint8_t)((d->on ? 1u : 0u) << k);
     }
-    bool chg_on = (bits & MSG_POWER_CHARGING) != 0u;
+    uint8_t bits = p->deb_on;
+    chg_on = (bits & MSG_POWER_CHARGING) != 0u;
     bool dock = (bits & MSG_POWER_ON_DOCK) != 0u;
 
     if (in->dock_beacon) {

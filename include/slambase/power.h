@@ -45,13 +45,6 @@ typedef struct {
     bool dock_negotiating; /* a charge start was requested from the dock (PW-8 0x20) */
 } power_in_t;
 
-/* Debounced boolean (internal, PW-8). */
-typedef struct {
-    bool on;
-    bool timing;
-    uint32_t since_ms;
-} power_deb_t;
-
 /* Caller-owned state. Treat every field as private: use the functions. */
 typedef struct {
     uint16_t table_mv[POWER_TABLE_POINTS]; /* PW-4: 0, 10, ..., 100 % */
@@ -91,7 +84,10 @@ typedef struct {
     uint32_t oc_since_ms;
 
     /* PW-8 */
-    power_deb_t deb[3]; /* CHARGING, DC_CONNECTED, ON_DOCK: bit k of power_status */
+    /* Debounced CHARGING, DC_CONNECTED, ON_DOCK: bit k of power_status */
+    uint8_t deb_on;                  /* bit k: debounced state */
+    uint8_t deb_timing;              /* bit k: a change of state is being timed */
+    uint32_t deb_since_ms[3];        /* start of that timing */
     bool chg_prev_active;
     bool beacon_recent;
     uint32_t beacon_last_ms;
