@@ -318,7 +318,7 @@ sb_err_t health_get_error(health_t *h, uint8_t id, uint32_t now_ms, msg_error_an
     }
     const health_snap_entry_t *e = &h->snap[id];
     out->error_code = health_code(h, (health_cond_id_t)e->cat, e->instance, (hc_level_t)e->level);
-    health_message((health_cond_id_t)h->snap[id].cat, h->snap[id].instance, out->message);
+    health_message((health_cond_id_t)e->cat, e->instance, out->message);
     return SB_OK;
 }
 

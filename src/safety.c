@@ -135,18 +135,19 @@ static bool deb_inhibits(const safety_deb_t *d, uint32_t hold_ms, uint32_t now_m
            ((d->st & SAFETY_DEB_HOLD) != 0u && !sb_elapsed(now_ms, d->t_ms, hold_ms));
 }
 
+/* FORWARD, BACKWARD and BOTH are their own masks. */
+SB_STATIC_ASSERT(SAFETY_BLOCKS_FORWARD == MOTION_INHIBIT_FORWARD &&
+                     SAFETY_BLOCKS_BACKWARD == MOTION_INHIBIT_BACKWARD &&
+                     SAFETY_BLOCKS_BOTH == (MOTION_INHIBIT_FORWARD | MOTION_INHIBIT_BACKWARD),
+                 "blocks values are inhibit masks");
+
 static uint8_t block_mask_of(const settings_safety_t *c)
 {
-    switch (c->blocks) {
-    case SAFETY_BLOCKS_AUTO:
+    if (c->blocks == (uint8_t)SAFETY_BLOCKS_AUTO) {
         return c->x_mm >= 0 ? MOTION_INHIBIT_FORWARD : MOTION_INHIBIT_BACKWARD; /* SI-4 */
-    case SAFETY_BLOCKS_FORWARD:
-        return MOTION_INHIBIT_FORWARD;
-    case SAFETY_BLOCKS_BACKWARD:
-        return MOTION_INHIBIT_BACKWARD;
-    default: /* BOTH, and an unknown value fails safe */
-        return (uint8_t)(MOTION_INHIBIT_FORWARD | MOTION_INHIBIT_BACKWARD);
     }
+    /* an unknown value fails safe: both */
+    return c->blocks <= (uint8_t)SAFETY_BLOCKS_BOTH ? c->blocks : (uint8_t)SAFETY_BLOCKS_BOTH;
 }
 
 /* Re-reads cfg->safety[i]; a changed id, kind or line restarts that slot. */
