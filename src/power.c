@@ -256,22 +256,26 @@ static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint3
 
     /* Debounce: raw must hold its new value for on (rising) / off (falling)
      * ms. Settled inputs (raw = state, nothing timed) need nothing. */
-    if (((raw ^ p->deb_on) | p->deb_timing) != 0u) {
+    unsigned on = p->deb_on;
+    unsigned timing = p->deb_timing;
+    if (((raw ^ on) | timing) != 0u) {
         for (unsigned k = 0; k < 3u; k++) {
-            uint8_t bit = (uint8_t)(1u << k);
-            if (((raw ^ p->deb_on) & bit) == 0u) {
-                p->deb_timing &= (uint8_t)~bit; /* at its state: nothing to time */
-                continue;
-            }
-            if ((p->deb_timing & bit) == 0u) {
-                p->deb_timing |= bit;
-                p->deb_since_ms[k] = now_ms;
-            }
-            if (sb_elapsed(now_ms, p->deb_since_ms[k], k_deb_ms[k][(raw & bit) != 0u ? 0 : 1])) {
-                p->deb_on ^= bit;
-                p->deb_timing &= (uint8_t)~bit;
+            unsigned bit = 1u << k;
+            if (((raw ^ on) & bit) == 0u) {
+                timing &= ~bit; /* at its state: nothing to time */
+            } else {
+                if ((timing & bit) == 0u) {
+                    timing |= bit;
+                    p->deb_since_ms[k] = now_ms;
+                }
+                if (sb_elapsed(now_ms, p->deb_since_ms[k], k_deb_ms[k][(raw & bit) != 0u ? 0 : 1])) {
+                    on ^= bit;
+                    timing &= ~bit;
+                }
             }
         }
+        p->deb_on = (uint8_t)on;
+        p->deb_timing = (uint8_t)timing;
     }
     uint8_t bits = p->deb_on;
     chg_on = (bits & MSG_POWER_CHARGING) != 0u;
