@@ -34,11 +34,11 @@ size_t buttons_update(buttons_t *bt, const settings_t *cfg, uint32_t lines, uint
             if (raw) {
                 st->press_ms = now_ms;
                 st->long_sent = false;
-                if (cb->long_code == 0u && cb->code != 0u) {
-                    codes[n++] = cb->code; /* plain button: on the press */
-                }
-            } else if (cb->long_code != 0u && !st->long_sent && cb->code != 0u) {
-                codes[n++] = cb->code; /* short press: on release */
+            }
+            /* A plain button posts on the press; one with a long code posts
+             * on the release of a short press. */
+            if ((cb->long_code == 0u) == raw && !st->long_sent && cb->code != 0u) {
+                codes[n++] = cb->code;
             }
         }
         if (st->pressed && cb->long_code != 0u && !st->long_sent &&

@@ -4,17 +4,15 @@
 #include <stddef.h>
 #include <string.h>
 
-static odom_cfg_t odom_cfg_from(const settings_t *s)
+static void odom_cfg_from(const settings_t *s, odom_cfg_t *oc)
 {
-    odom_cfg_t oc;
-    memset(&oc, 0, sizeof(oc));
-    oc.um_per_count_q16[0] = s->um_per_count_q16[0];
-    oc.um_per_count_q16[1] = s->um_per_count_q16[1];
-    oc.half_track_mm_q16 = (int32_t)((uint32_t)s->track_mm << 15); /* track/2 in Q16 */
-    oc.wheel_max_mm_s = s->wheel_max_mm_s;
-    oc.tick_ms = SB_CONTROL_PERIOD_MS;
-    oc.counter_bits = 32u;
-    return oc;
+    memset(oc, 0, sizeof(*oc));
+    oc->um_per_count_q16[0] = s->um_per_count_q16[0];
+    oc->um_per_count_q16[1] = s->um_per_count_q16[1];
+    oc->half_track_mm_q16 = (int32_t)((uint32_t)s->track_mm << 15); /* track/2 in Q16 */
+    oc->wheel_max_mm_s = s->wheel_max_mm_s;
+    oc->tick_ms = SB_CONTROL_PERIOD_MS;
+    oc->counter_bits = 32u;
 }
 
 void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
@@ -40,7 +38,8 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
                         cfg->ang_accel_mrad_s2};
     motion_init(&c->motion, &lim, (int32_t)((uint32_t)cfg->track_mm << 15), cfg->cmd_timeout_ms,
                 cfg->liveness_timeout_ms, SB_CONTROL_PERIOD_MS);
-    odom_cfg_t oc = odom_cfg_from(cfg);
+    odom_cfg_t oc;
+    odom_cfg_from(cfg, &oc);
     odom_init(&c->odom, &oc, enc[0], enc[1], now_ms);
     power_init(&c->power, cfg->battery_table_mv, cfg->battery_r_int_mohm, cfg->extended_power_bits,
                50u);
