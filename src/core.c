@@ -303,11 +303,11 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
     /* The states first (none of them depends on the health registry), then
      * the reports in their fixed order. */
     uint8_t st[EVAL_N];
-    for (unsigned w = 0; w < 2u; w++) {
+    for (size_t w = 0; w < 2u; w++) {
         bool online = in->drive_online[w];
         st[2u * w] = eval_on(!online);
         st[2u * w + 1u] = eval_on(online && (in->drive_fault[w] || in->drive_stall[w]));
-        st[12u + w] = eval_on(odom_encoder_fault(&c->odom, w));
+        st[12u + w] = eval_on(odom_encoder_fault(&c->odom, (unsigned)w));
     }
     eval_temperature(c, in->temperature_dc);
     st[4] = (uint8_t)c->temp_high; /* active exactly when not NONE */
