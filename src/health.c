@@ -4,8 +4,8 @@
 #include <stddef.h>
 #include <string.h>
 
-/* The texts as one block of char arrays, a row holding its offset: half
- * the size of a pointer per row, and still generated from the one list. */
+/* The texts as one block of char arrays (no padding between them): the
+ * text of entry k follows the k-th NUL, so a row needs no offset. */
 #define CAT_TEXT(name, comp, kind, lvl, latched, inst, text) char name[sizeof(text)];
 typedef struct {
     HEALTH_CATALOGUE(CAT_TEXT)
@@ -14,21 +14,28 @@ typedef struct {
 #define CAT_TEXT(name, comp, kind, lvl, latched, inst, text) text,
 static const cat_texts_t k_cat_texts = {HEALTH_CATALOGUE(CAT_TEXT)};
 #undef CAT_TEXT
-SB_STATIC_ASSERT(sizeof(cat_texts_t) <= UINT16_MAX, "text offsets fit a u16");
+
+/* Slot of each latched entry in latch_end_ms: LATCH_<name> is the number of
+ * latched entries up to and including <name>, minus one. */
+#define CAT_LATCH(name, comp, kind, lvl, latched, inst, text) \
+    LATCH_AT_##name, LATCH_##name = LATCH_AT_##name - 1 + ((latched) ? 1 : 0),
+enum { HEALTH_CATALOGUE(CAT_LATCH) LATCH_TOTAL };
+#undef CAT_LATCH
+SB_STATIC_ASSERT((int)LATCH_TOTAL == (int)HEALTH_LATCHED_COUNT, "one slot per latched entry");
 
 typedef struct {
     uint8_t component;
     uint8_t kind;
     uint8_t level;
-    bool latched;
+    uint8_t latch; /* 0: level-triggered; else latched, latch_end_ms[latch - 1] */
     uint8_t instances;
-    uint16_t text_at; /* offset in k_cat_texts */
 } cat_row_t;
 
 #define CAT_ROW(name, comp, kind, lvl, latched, inst, text) \
-    {comp, kind, lvl, latched, inst, (uint16_t)offsetof(cat_texts_t, name)},
+    {comp, kind, lvl, (uint8_t)((latched) ? LATCH_##name + 1 : 0), inst},
 static const cat_row_t k_cat[HEALTH_CATALOGUE_COUNT] = {HEALTH_CATALOGUE(CAT_ROW)};
 #undef CAT_ROW
+SB_STATIC_ASSERT(HEALTH_LATCHED_COUNT < UINT8_MAX, "latch slots fit a u8");
 
 /* The bit fields of health_cond_t and the tracked_cats mask. */
 SB_STATIC_ASSERT(HEALTH_CATALOGUE_COUNT <= 32, "cat fits 5 bits and tracked_cats");
@@ -41,16 +48,6 @@ SB_STATIC_ASSERT(HC_LEVEL_FATAL <= 7, "level fits 3 bits");
     SB_STATIC_ASSERT(!(latched) || (inst) == 1u, "a latched entry has one instance: " #name);
 HEALTH_CATALOGUE(CAT_LATCH_CHECK)
 #undef CAT_LATCH_CHECK
-
-/* Index of latched catalogue entry cat among the latched ones. */
-static unsigned latch_slot(uint8_t cat)
-{
-    unsigned k = 0;
-    for (uint8_t i = 0; i < cat; i++) {
-        k += k_cat[i].latched ? 1u : 0u;
-    }
-    return k;
-}
 
 /* HE-11: a message that would not fit is a build error. */
 #define CAT_LEN_CHECK(name, comp, kind, lvl, latched, inst, text) \
@@ -75,14 +72,21 @@ uint32_t health_code(const health_t *h, health_cond_id_t cat, uint8_t instance, 
     return hc_make(hc_level_byte(level, h->fatal_level_3), cat_id((uint8_t)cat, instance));
 }
 
-static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
+#if defined(__GNUC__) || defined(__clang__)
+#define HEALTH_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
+#else
+#define HEALTH_NOINLINE
+#endif
+
+static HEALTH_NOINLINE health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
 {
     if ((h->tracked_cats & (1u << cat)) == 0u) {
         return NULL; /* most reports are of conditions never raised */
     }
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        if (h->conds[i].cat == cat && h->conds[i].instance == instance) {
-            return &h->conds[i];
+    health_cond_t *end = &h->conds[h->n_conds];
+    for (health_cond_t *c = h->conds; c < end; c++) {
+        if (c->cat == cat && c->instance == instance) {
+            return c;
         }
     }
     return NULL;
@@ -94,34 +98,33 @@ static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
  * any unlisted condition of lower level. It retries at its next report. */
 static health_cond_t *reclaim(health_t *h, uint8_t lvl)
 {
-    health_cond_t *any = NULL;
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        health_cond_t *c = &h->conds[i];
+    uint8_t carried[8] = {0}; /* conditions per level that health_flag counts */
+    health_cond_t *end = &h->conds[h->n_conds];
+    for (health_cond_t *c = h->conds; c < end; c++) {
         if (!c->listed && !c->cause && !c->raised) {
             return c;
         }
+        if (c->cause || c->listed) {
+            carried[c->level]++;
+        }
     }
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        health_cond_t *c = &h->conds[i];
+    health_cond_t *any = NULL;
+    for (health_cond_t *c = h->conds; c < end; c++) {
         if (c->listed || c->level >= lvl) {
             continue;
         }
         any = c;
-        for (uint8_t j = 0; j < h->n_conds; j++) {
-            if (j != i && h->conds[j].level == c->level && (h->conds[j].cause || h->conds[j].listed)) {
-                return c;
-            }
+        if (carried[c->level] > (c->cause ? 1u : 0u)) {
+            return c; /* another condition carries its level */
         }
     }
     return any;
 }
 
-static health_cond_t *find_or_add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lvl)
+/* A new condition (cat, instance), not tracked yet, of level lvl. */
+static health_cond_t *add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lvl)
 {
-    health_cond_t *c = find(h, cat, instance);
-    if (c != NULL) {
-        return c;
-    }
+    health_cond_t *c;
     if (h->n_conds >= SB_HEALTH_CONDS_MAX) {
         c = reclaim(h, lvl);
         if (c == NULL) {
@@ -151,14 +154,14 @@ static void unlist(health_t *h, health_cond_t *c)
     }
     c->listed = false;
     uint8_t idx = (uint8_t)(c - h->conds);
-    uint8_t n = h->n_listed;
-    for (uint8_t i = 0; i < n; i++) {
-        if (h->list[i] == idx) {
-            memmove(&h->list[i], &h->list[i + 1u], (size_t)(n - i - 1u));
-            h->n_listed = (uint8_t)(n - 1u);
-            return;
+    unsigned n = h->n_listed;
+    unsigned k = 0;
+    for (unsigned i = 0; i < n; i++) {
+        if (h->list[i] != idx) { /* a listed condition is in the list once */
+            h->list[k++] = h->list[i];
         }
     }
+    h->n_listed = (uint8_t)k;
 }
 
 /* HE-2: list c, evicting the newest listed entry of strictly lower level
@@ -167,10 +170,11 @@ static void try_list(health_t *h, health_cond_t *c)
 {
     if (h->n_listed >= SB_HEALTH_LIST_MAX) {
         health_cond_t *victim = NULL;
-        for (uint8_t i = h->n_listed; i > 0u && victim == NULL; i--) {
-            health_cond_t *e = &h->conds[h->list[i - 1u]];
+        for (unsigned i = h->n_listed; i-- > 0u;) {
+            health_cond_t *e = &h->conds[h->list[i]];
             if (e->level < c->level) {
                 victim = e; /* the newest of them: the list is in listing order */
+                break;
             }
         }
         h->overflows++;
@@ -210,25 +214,31 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
     if (!active && (h->tracked_cats & (1u << cat)) == 0u) {
         return; /* the usual report: a condition that was never raised */
     }
-    if (instance >= k_cat[cat].instances) {
+    const cat_row_t *r = &k_cat[cat];
+    if (instance >= r->instances) {
         return;
     }
-    uint8_t lvl = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)k_cat[cat].level);
-    health_cond_t *c = active ? find_or_add(h, (uint8_t)cat, instance, lvl)
-                              : find(h, (uint8_t)cat, instance);
+    health_cond_t *c = find(h, (uint8_t)cat, instance);
+    uint8_t lvl = (uint8_t)(level != HC_LEVEL_NONE ? level : (hc_level_t)r->level);
     if (c == NULL) {
-        return;
+        if (!active) {
+            return;
+        }
+        c = add(h, (uint8_t)cat, instance, lvl);
+        if (c == NULL) {
+            return;
+        }
     }
     bool was = c->cause;
     c->cause = active;
     if (active) {
         c->level = (uint8_t)(lvl & 7u);
     }
-    if (k_cat[cat].latched) {
+    if (r->latch != 0u) {
         if (active && !was) {
             cond_raise(h, c, now_ms); /* a new occurrence */
         } else if (!active && was) {
-            h->latch_end_ms[latch_slot(c->cat)] = now_ms;
+            h->latch_end_ms[r->latch - 1u] = now_ms;
         }
         return;
     }
@@ -252,10 +262,11 @@ bool health_may_track(const health_t *h, health_cond_id_t cat)
 
 void health_tick(health_t *h, uint32_t now_ms)
 {
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        health_cond_t *c = &h->conds[i];
-        if (k_cat[c->cat].latched && c->raised && !c->cause &&
-            sb_elapsed(now_ms, h->latch_end_ms[latch_slot(c->cat)], h->latch_expiry_ms)) {
+    health_cond_t *end = &h->conds[h->n_conds];
+    for (health_cond_t *c = h->conds; c < end; c++) {
+        unsigned latch = k_cat[c->cat].latch;
+        if (latch != 0u && c->raised && !c->cause &&
+            sb_elapsed(now_ms, h->latch_end_ms[latch - 1u], h->latch_expiry_ms)) {
             c->raised = false;
             unlist(h, c);
         }
@@ -265,8 +276,8 @@ void health_tick(health_t *h, uint32_t now_ms)
 uint8_t health_flag(const health_t *h)
 {
     uint8_t flag = 0;
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        const health_cond_t *c = &h->conds[i];
+    const health_cond_t *end = &h->conds[h->n_conds];
+    for (const health_cond_t *c = h->conds; c < end; c++) {
         if (c->listed || c->raised || c->cause) {
             flag |= c->level;
         }
@@ -277,14 +288,15 @@ uint8_t health_flag(const health_t *h)
 static void take_snapshot(health_t *h, uint32_t now_ms)
 {
     /* Listed entries in order of listing (HE-4). */
-    uint8_t n = 0;
-    for (; n < h->n_listed; n++) {
-        const health_cond_t *c = &h->conds[h->list[n]];
-        h->snap[n].level = c->level;
-        h->snap[n].cat = c->cat;
-        h->snap[n].instance = c->instance;
+    unsigned n = h->n_listed;
+    for (unsigned i = 0; i < n; i++) {
+        const health_cond_t *c = &h->conds[h->list[i]];
+        health_snap_entry_t *e = &h->snap[i];
+        e->level = c->level;
+        e->cat = c->cat;
+        e->instance = c->instance;
     }
-    h->snap_count = n;
+    h->snap_count = (uint8_t)n;
     h->snap_valid = true;
     h->snap_ms = now_ms;
 }
@@ -306,35 +318,42 @@ sb_err_t health_get_error(health_t *h, uint8_t id, uint32_t now_ms, msg_error_an
     }
     const health_snap_entry_t *e = &h->snap[id];
     out->error_code = health_code(h, (health_cond_id_t)e->cat, e->instance, (hc_level_t)e->level);
-    health_message((health_cond_id_t)h->snap[id].cat, h->snap[id].instance, out->message);
+    health_message((health_cond_id_t)e->cat, e->instance, out->message);
     return SB_OK;
+}
+
+/* The catalogue entry of code (bits 23:0), or HEALTH_CATALOGUE_COUNT. */
+static unsigned cat_of(uint32_t code)
+{
+    unsigned i = 0;
+    for (; i < (unsigned)HEALTH_CATALOGUE_COUNT; i++) {
+        if (hc_component(code) == k_cat[i].component && hc_kind(code) == k_cat[i].kind &&
+            hc_instance(code) < k_cat[i].instances) {
+            break;
+        }
+    }
+    return i;
 }
 
 bool health_in_catalogue(uint32_t code)
 {
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_cat); i++) {
-        if (hc_component(code) == k_cat[i].component && hc_kind(code) == k_cat[i].kind &&
-            hc_instance(code) < k_cat[i].instances) {
-            return true;
-        }
-    }
-    return false;
+    return cat_of(code) < (unsigned)HEALTH_CATALOGUE_COUNT;
 }
 
 sb_err_t health_clear(health_t *h, uint32_t code, uint32_t now_ms)
 {
     (void)now_ms;
-    if (!health_in_catalogue(code)) {
+    unsigned cat = cat_of(code);
+    if (cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return SB_ERR_NOTFOUND;
     }
-    for (uint8_t i = 0; i < h->n_conds; i++) {
-        health_cond_t *c = &h->conds[i];
-        if (cat_id(c->cat, c->instance) == hc_id(code)) {
-            /* HE-7: removed. A level-triggered cause still present is raised
-             * again at the next evaluation; a latched one needs a new edge. */
-            unlist(h, c);
-            c->raised = false;
-        }
+    /* (component, kind) names one entry, and (cat, instance) one condition. */
+    health_cond_t *c = find(h, (uint8_t)cat, hc_instance(code));
+    if (c != NULL) {
+        /* HE-7: removed. A level-triggered cause still present is raised
+         * again at the next evaluation; a latched one needs a new edge. */
+        unlist(h, c);
+        c->raised = false;
     }
     return SB_OK;
 }
@@ -345,26 +364,33 @@ void health_message(health_cond_id_t cat, uint8_t instance, char out[MSG_HEALTH_
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return;
     }
-    const char *t = (const char *)&k_cat_texts + k_cat[cat].text_at;
+    const char *t = (const char *)&k_cat_texts;
+    for (unsigned k = (unsigned)cat; k > 0u; t++) {
+        if (*t == '\0') {
+            k--; /* past the text of one more entry (no strlen: no libc copy) */
+        }
+    }
     size_t o = 0;
-    for (size_t i = 0; t[i] != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; i++) {
-        if (t[i] == '*') {
-            const char *w = instance == 0u ? "Left" : "Right";
-            for (size_t j = 0; w[j] != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; j++) {
-                out[o++] = w[j];
-            }
-        } else if (t[i] == '#') {
-            if (instance >= 100u && o + 1u < MSG_HEALTH_MSG_LEN) {
-                out[o++] = (char)('0' + instance / 100u);
-            }
-            if (instance >= 10u && o + 1u < MSG_HEALTH_MSG_LEN) {
-                out[o++] = (char)('0' + (instance / 10u) % 10u);
-            }
-            if (o + 1u < MSG_HEALTH_MSG_LEN) {
-                out[o++] = (char)('0' + instance % 10u);
-            }
+    for (; *t != '\0'; t++) {
+        char tmp[4]; /* one character, or the instance in decimal */
+        const char *w;
+        tmp[3] = '\0';
+        if (*t == '*') {
+            w = instance == 0u ? "Left" : "Right";
+        } else if (*t == '#') {
+            unsigned v = instance;
+            char *d = &tmp[3];
+            do {
+                *--d = (char)('0' + v % 10u);
+                v /= 10u;
+            } while (v != 0u);
+            w = d;
         } else {
-            out[o++] = t[i];
+            tmp[2] = *t;
+            w = &tmp[2];
+        }
+        for (; *w != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; w++) {
+            out[o++] = *w;
         }
     }
 }

@@ -63,19 +63,18 @@ uint8_t power_pct_from_mv(const uint16_t table_mv[POWER_TABLE_POINTS], uint32_t 
 
 uint16_t power_voc_mv(uint16_t voltage_mv, int32_t current_ma, uint16_t r_int_mohm)
 {
-    /* mA * mOhm = uV; divide (never shift) a signed value, rounding half away.
-     * |drop| < 2^47 uV: a 64 by 32-bit division (one UDIV while the product
-     * fits 32 bits, as it does up to +-32767 mA); a quotient of 2^32 mV or
-     * more saturates, which the clamp below turns into the same result. */
-    int64_t drop_uv = (int64_t)current_ma * (int64_t)r_int_mohm;
-    uint64_t mag_uv = (drop_uv >= 0 ? (uint64_t)drop_uv : 0u - (uint64_t)drop_uv) + 500u;
-    int64_t drop_mv = sb_udiv_u64_u32_sat(mag_uv, 1000u);
-    int64_t voc = (int64_t)voltage_mv + (drop_uv >= 0 ? drop_mv : -drop_mv);
+    /* mA * mOhm = uV (one UMULL), rounded half away from zero to mV. A drop
+     * of 65536 mV or more clamps to the same end either way, so it stops
+     * there and the rest is 32-bit. */
+    uint32_t mag_ma = current_ma >= 0 ? (uint32_t)current_ma : 0u - (uint32_t)current_ma;
+    uint64_t mag_uv = (uint64_t)mag_ma * r_int_mohm;
+    int32_t drop_mv = mag_uv >= 65536000u ? 65536 : (int32_t)(((uint32_t)mag_uv + 500u) / 1000u);
+    int32_t voc = (int32_t)voltage_mv + (current_ma >= 0 ? drop_mv : -drop_mv);
     if (voc < 0) {
         voc = 0;
     }
-    if (voc > (int64_t)UINT16_MAX) {
-        voc = (int64_t)UINT16_MAX;
+    if (voc > (int32_t)UINT16_MAX) {
+        voc = (int32_t)UINT16_MAX;
     }
     return (uint16_t)voc;
 }
@@ -99,13 +98,6 @@ static bool voltage_ok(const power_t *p, const power_in_t *in)
 {
     return in->valid && voltage_plausible(p, in->voltage_mv) &&
            (in->soc_pct == POWER_PCT_NONE || in->soc_pct <= 100u);
-}
-
-/* A valid measurement: the gauge answered in range, or there is no gauge and
- * the voltage is plausible. A gauge value 101..254 is invalid. */
-static bool sample_valid(const power_t *p, const power_in_t *in)
-{
-    return gauge_valid(in) || (in->soc_pct == POWER_PCT_NONE && voltage_ok(p, in));
 }
 
 static uint16_t sample_voc_mv(const power_t *p, const power_in_t *in)
@@ -160,7 +152,13 @@ static bool accumulate(power_t *p, uint16_t voc_mv, uint32_t now_ms)
     return true;
 }
 
-static void report_set(power_t *p, uint8_t pct, uint32_t now_ms)
+#if defined(__GNUC__) || defined(__clang__)
+#define POWER_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
+#else
+#define POWER_NOINLINE
+#endif
+
+static POWER_NOINLINE void report_set(power_t *p, uint8_t pct, uint32_t now_ms)
 {
     if (pct != p->pct) {
         p->move_last_ms = now_ms;
@@ -225,64 +223,63 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
     return true;
 }
 
-/* Debounce: raw must hold its new value for on_ms (rising) / off_ms (falling). */
-static bool deb_step(power_deb_t *d, bool raw, uint32_t now_ms, uint32_t on_ms, uint32_t off_ms)
-{
-    if (raw == d->on) {
-        d->timing = false;
-        return d->on;
-    }
-    if (!d->timing) {
-        d->timing = true;
-        d->since_ms = now_ms;
-    }
-    if (sb_elapsed(now_ms, d->since_ms, raw ? on_ms : off_ms)) {
-        d->on = raw;
-        d->timing = false;
-    }
-    return d->on;
-}
-
-/* deb_step() of a settled input: nothing to time, the state stands. */
-static bool deb_settled(const power_deb_t *d, bool raw)
-{
-    return raw == d->on && !d->timing;
-}
-
-/* PW-8 CHARGING: asserted after 2 s of (charger active or >= 50 mA charge);
- * released when the charger goes inactive, or after 2 s below 20 mA with the
- * charger not active (an active charger is authoritative: the current may be
- * small in the CV tail, or not measured at all). */
-static bool charging_step(power_t *p, const power_in_t *in, bool current_ok, uint32_t now_ms)
-{
-    power_deb_t *d = &p->chg;
-    int64_t charge_ma = current_ok ? -(int64_t)in->current_ma : 0;
-    bool fell = p->chg_prev_active && !in->charger_active;
-    p->chg_prev_active = in->charger_active;
-    if (!d->on) {
-        bool raw = in->charger_active || charge_ma >= CHG_ON_MA;
-        return deb_settled(d, raw) ? false : deb_step(d, raw, now_ms, CHG_ON_MS, CHG_OFF_MS);
-    }
-    if (fell) {
-        d->on = false;
-        d->timing = false;
-        return false;
-    }
-    bool hold = in->charger_active || charge_ma >= CHG_OFF_MA;
-    return deb_step(d, hold, now_ms, CHG_ON_MS, CHG_OFF_MS);
-}
+/* PW-8 debounce times, ms: raw must hold its new value for on (rising) /
+ * off (falling). Indexed like power_t.deb. */
+static const uint16_t k_deb_ms[3][2] = {
+    {CHG_ON_MS, CHG_OFF_MS},   /* MSG_POWER_CHARGING */
+    {DC_ON_MS, DC_OFF_MS},     /* MSG_POWER_DC_CONNECTED */
+    {DOCK_ON_MS, DOCK_OFF_MS}, /* MSG_POWER_ON_DOCK */
+};
+SB_STATIC_ASSERT(MSG_POWER_CHARGING == 1u && MSG_POWER_DC_CONNECTED == 2u &&
+                     MSG_POWER_ON_DOCK == 4u,
+                 "debounced input k is bit k of power_status");
 
 static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint32_t now_ms)
 {
-    bool dc = deb_settled(&p->dc, in->dc_present)
-                  ? p->dc.on
-                  : deb_step(&p->dc, in->dc_present, now_ms, DC_ON_MS, DC_OFF_MS);
-    /* PW-9: powered contacts only, never IR or odometry. */
-    bool dock_raw = in->dock_power && in->dock_contact;
-    bool dock = deb_settled(&p->dock, dock_raw)
-                    ? p->dock.on
-                    : deb_step(&p->dock, dock_raw, now_ms, DOCK_ON_MS, DOCK_OFF_MS);
-    bool chg = charging_step(p, in, current_ok, now_ms);
+    /* PW-8 CHARGING: asserted after 2 s of (charger active or >= 50 mA
+     * charge); released when the charger goes inactive, or after 2 s below
+     * 20 mA with the charger not active (an active charger is authoritative:
+     * the current may be small in the CV tail, or not measured at all).
+     * Charge current >= x mA is current_ma <= -x (no negation to overflow). */
+    int32_t current_ma = current_ok ? in->current_ma : 0;
+    bool chg_on = (p->deb_on & MSG_POWER_CHARGING) != 0u;
+    unsigned raw; /* bit k: raw input k */
+    if (chg_on && p->chg_prev_active && !in->charger_active) {
+        p->deb_on &= (uint8_t)~MSG_POWER_CHARGING; /* released at once; any timing stops below */
+        raw = 0u;
+    } else {
+        raw = (in->charger_active || current_ma <= (chg_on ? -CHG_OFF_MA : -CHG_ON_MA)) ? 1u : 0u;
+    }
+    p->chg_prev_active = in->charger_active;
+    raw |= in->dc_present ? 2u : 0u;
+    raw |= (in->dock_power && in->dock_contact) ? 4u : 0u; /* PW-9: powered contacts only */
+
+    /* Debounce: raw must hold its new value for on (rising) / off (falling)
+     * ms. Settled inputs (raw = state, nothing timed) need nothing. */
+    unsigned on = p->deb_on;
+    unsigned timing = p->deb_timing;
+    if (((raw ^ on) | timing) != 0u) {
+        for (unsigned k = 0; k < 3u; k++) {
+            unsigned bit = 1u << k;
+            if (((raw ^ on) & bit) == 0u) {
+                timing &= ~bit; /* at its state: nothing to time */
+            } else {
+                if ((timing & bit) == 0u) {
+                    timing |= bit;
+                    p->deb_since_ms[k] = now_ms;
+                }
+                if (sb_elapsed(now_ms, p->deb_since_ms[k], k_deb_ms[k][(raw & bit) != 0u ? 0 : 1])) {
+                    on ^= bit;
+                    timing &= ~bit;
+                }
+            }
+        }
+        p->deb_on = (uint8_t)on;
+        p->deb_timing = (uint8_t)timing;
+    }
+    uint8_t bits = p->deb_on;
+    chg_on = (bits & MSG_POWER_CHARGING) != 0u;
+    bool dock = (bits & MSG_POWER_ON_DOCK) != 0u;
 
     if (in->dock_beacon) {
         p->beacon_recent = true;
@@ -291,16 +288,6 @@ static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint3
         p->beacon_recent = false; /* latched off so a 49.7-day silence cannot wrap back */
     }
 
-    uint8_t bits = 0;
-    if (chg) {
-        bits |= MSG_POWER_CHARGING;
-    }
-    if (dc) {
-        bits |= MSG_POWER_DC_CONNECTED;
-    }
-    if (dock) {
-        bits |= MSG_POWER_ON_DOCK;
-    }
     if (p->extended_bits) {
         if (p->beacon_recent) {
             bits |= MSG_POWER_DOCK_DETECTED;
@@ -308,7 +295,7 @@ static void bits_update(power_t *p, const power_in_t *in, bool current_ok, uint3
         if (in->dock_contact && !dock) {
             bits |= MSG_POWER_DOCK_CONTACTED;
         }
-        if (in->dock_negotiating && !chg) {
+        if (in->dock_negotiating && !chg_on) {
             bits |= MSG_POWER_DOCK_NEGOTIATING; /* §9.4: until charging has begun */
         }
     }
@@ -378,8 +365,11 @@ static void report_update(power_t *p, const power_in_t *in, uint16_t voc_mv, uin
 void power_update(power_t *p, const power_in_t *in, uint32_t now_ms)
 {
     SB_ASSERT(p != NULL && in != NULL);
-    bool valid = sample_valid(p, in);
     bool v_ok = voltage_ok(p, in);
+    bool gauge = gauge_valid(in);
+    /* A valid measurement: the gauge answered in range, or there is no gauge
+     * and the voltage is plausible. A gauge value 101..254 is invalid. */
+    bool valid = gauge || (in->soc_pct == POWER_PCT_NONE && v_ok);
 
     /* Monitor fault timing (HE-1 02 00 00). */
     if (!p->t_ref_set) {
@@ -395,7 +385,8 @@ void power_update(power_t *p, const power_in_t *in, uint32_t now_ms)
     }
 
     /* Over-current (HE-1 02 02 00): discharge current, valid samples only. */
-    if (valid && p->oc_limit_ma != 0u && (int64_t)in->current_ma >= (int64_t)p->oc_limit_ma) {
+    if (valid && p->oc_limit_ma != 0u && in->current_ma > 0 &&
+        (uint32_t)in->current_ma >= p->oc_limit_ma) {
         if (!p->oc_timing) {
             p->oc_timing = true;
             p->oc_since_ms = now_ms;
@@ -417,7 +408,7 @@ void power_update(power_t *p, const power_in_t *in, uint32_t now_ms)
         }
     }
 
-    if (gauge_valid(in)) {
+    if (gauge) {
         report_set(p, in->soc_pct, now_ms); /* PW-1: a fuel gauge wins */
         p->empty_timing = false;
         return;
