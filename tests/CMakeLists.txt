@@ -21,12 +21,12 @@ foreach(t frame msg health_code vectors dispatch health bqueue motion app odom k
 endforeach()
 
 # The configuration at the STM32F4 board's safety-sensor capacity (8):
-# its own build of the configuration sources, as the capacity shapes
-# settings_t (include/slambase/sb_config.h).
+# its own build of the configuration and health sources, as the capacity
+# shapes settings_t and the health table (include/slambase/sb_config.h).
 if(SB_SAFETY_SENSORS EQUAL 32)
   add_executable(test_capacity test_capacity.c
     ${PROJECT_SOURCE_DIR}/src/config.c ${PROJECT_SOURCE_DIR}/src/settings.c
-    ${PROJECT_SOURCE_DIR}/src/settings_blob.c)
+    ${PROJECT_SOURCE_DIR}/src/settings_blob.c ${PROJECT_SOURCE_DIR}/src/health.c)
   target_include_directories(test_capacity PRIVATE ${CMOCKA_INCLUDE} ${PROJECT_SOURCE_DIR}/include)
   target_compile_definitions(test_capacity PRIVATE SB_SAFETY_SENSORS_MAX=8u)
   target_link_libraries(test_capacity PRIVATE sb_proto ${CMOCKA_LIB})

@@ -15,6 +15,7 @@
 #include <cmocka.h>
 
 #include "slambase/config.h"
+#include "slambase/health.h"
 
 #if SB_SAFETY_SENSORS_MAX != 8u
 #error "test_capacity is built with SB_SAFETY_SENSORS_MAX=8"
@@ -137,6 +138,41 @@ static void test_capacity_record_with_9_sensors_refused(void **state)
     assert_int_equal(g_img.s.safety_num, 6);
 }
 
+/* At capacity 8 the health table has 32 entries: every condition the
+ * firmware can raise at once (18 + 8 = 26, sb_config.h) fits, listed, with
+ * nothing counted as overflow. */
+static void test_capacity_health_table_holds_every_reachable_condition(void **state)
+{
+    (void)state;
+    assert_int_equal(SB_HEALTH_CONDS_MAX, 32);
+    static health_t h;
+    health_init(&h, 600u, false);
+    static const health_cond_id_t singles[] = {
+        HEALTH_EMERGENCY_STOP, HEALTH_TEMPERATURE_HIGH, HEALTH_TEMPERATURE_LOW,
+        HEALTH_BRAKE_RELEASED, HEALTH_CORE_LINK_LOST,   HEALTH_CONFIG_DEFAULTS,
+        HEALTH_WATCHDOG_RESET, HEALTH_LINK_ERRORS,      HEALTH_BATTERY_MONITOR,
+        HEALTH_BATTERY_LOW,    HEALTH_OVER_CURRENT,     HEALTH_SENSOR_BOARD};
+    uint32_t t = 1000u;
+    for (size_t i = 0; i < sizeof(singles) / sizeof(singles[0]); i++) {
+        health_set(&h, singles[i], 0, true, HC_LEVEL_NONE, t++);
+    }
+    for (uint8_t w = 0; w < 2u; w++) {
+        health_set(&h, HEALTH_DRIVE_OFFLINE, w, true, HC_LEVEL_NONE, t++);
+        health_set(&h, HEALTH_MOTOR_ALARM, w, true, HC_LEVEL_NONE, t++);
+        health_set(&h, HEALTH_ENCODER_FAULT, w, true, HC_LEVEL_NONE, t++);
+    }
+    /* 8 sensors with unique ids, among them the highest id 31 */
+    static const uint8_t ids[8] = {0, 1, 2, 3, 4, 5, 17, 31};
+    for (unsigned i = 0; i < 8u; i++) {
+        health_set(&h, i < 4u ? HEALTH_BUMPER_STUCK : HEALTH_CLIFF_FAULT, ids[i], true,
+                   HC_LEVEL_NONE, t++);
+    }
+    assert_int_equal(health_listed_count(&h), 26);
+    assert_int_equal(h.overflows, 0);
+    assert_true(health_is_listed(&h, HEALTH_CLIFF_FAULT, 31));
+    assert_true(health_is_listed(&h, HEALTH_EMERGENCY_STOP, 0));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -144,6 +180,7 @@ int main(void)
         cmocka_unit_test(test_capacity_service_accepts_8_refuses_9),
         cmocka_unit_test(test_capacity_record_with_8_sensors_loads),
         cmocka_unit_test(test_capacity_record_with_9_sensors_refused),
+        cmocka_unit_test(test_capacity_health_table_holds_every_reachable_condition),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

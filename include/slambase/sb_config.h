@@ -8,7 +8,6 @@
 #define SB_CONTROL_PERIOD_MS 10u  /* TM-1 */
 #define SB_HEALTH_PERIOD_MS 100u  /* TM-3 */
 #define SB_HEALTH_LIST_MAX 32u    /* HE-2 */
-#define SB_HEALTH_CONDS_MAX 48u   /* conditions tracked at once (listed or active) */
 #define SB_BQ_SLOTS 8u            /* BQ-2 */
 /* Capacity of safety.sensors[]. CF-5 gives the key 32 elements, as many as
  * there are bit positions (ids 0..31); a board with fewer input lines can
@@ -18,6 +17,18 @@
  * build must see the same value: set it for the whole build, never per file. */
 #ifndef SB_SAFETY_SENSORS_MAX
 #define SB_SAFETY_SENSORS_MAX 32u
+#endif
+/* Conditions tracked at once (listed or active), each (category, instance)
+ * at most once. The firmware raises at most 18 + SB_SAFETY_SENSORS_MAX
+ * distinct ones: 11 single entries, drive offline / motor alarm / encoder
+ * fault per wheel (6), sensor board 0, and per configured safety sensor its
+ * bumper-stuck or cliff-fault entry (ids unique). At 8 sensors (the STM32F4
+ * board) that is 26: the 32 entries HE-2 lists never overflow
+ * (unit.capacity). With more sensors, 48. */
+#if SB_SAFETY_SENSORS_MAX + 18u <= 32u
+#define SB_HEALTH_CONDS_MAX 32u
+#else
+#define SB_HEALTH_CONDS_MAX 48u
 #endif
 #define SB_RANGE_SENSORS_MAX 8u   /* geom.range_sensors[8] */
 #define SB_INPUTS_MAX 32u         /* digital input lines */
