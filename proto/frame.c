@@ -74,6 +74,13 @@ static void record_error(frame_rx_t *rx, uint16_t code)
     }
 }
 
+/* A rejected byte or candidate (R1-R4): counted, its code recorded. */
+static void reject(frame_rx_t *rx, uint32_t *counter, uint16_t code)
+{
+    stat_inc(counter);
+    record_error(rx, code);
+}
+
 /* First byte still needed: the oldest completed frame, else the candidate. */
 static SB_HOT_INLINE uint16_t held_from(const frame_rx_t *rx)
 {
@@ -182,8 +189,7 @@ static void scan(frame_rx_t *rx, uint16_t lim)
                 rx->idle = false; /* examination has passed the gap */
             } else if (pos == rx->idle_end) {
                 /* R4: the line went quiet inside this candidate. */
-                stat_inc(&rx->stats.truncations);
-                record_error(rx, FRAME_ERR_NOT_SYNC_PKT);
+                reject(rx, &rx->stats.truncations, FRAME_ERR_NOT_SYNC_PKT);
                 pos = (uint16_t)(cand + 1u);
                 cand = pos;
                 total = 0;
@@ -200,41 +206,33 @@ static void scan(frame_rx_t *rx, uint16_t lim)
         if (cand == pos) {
             /* HUNT */
             uint8_t f = b[pos];
-            if ((f == FRAME_FLAG_SHORT || f == FRAME_FLAG_LONG) && !rx->idle &&
-                rx->slot_count < FRAME_RX_SLOTS && (uint16_t)(lim - pos) >= 4u) {
-                /* Fast path, same outcome as byte by byte: a whole frame
-                 * with a valid LEN is buffered and a slot is free. */
-                uint16_t len = cand_len(&b[pos], rx->len_max);
-                uint16_t t = (uint16_t)(len + (f == FRAME_FLAG_LONG ? 4u : 3u));
-                if (len != 0u && t <= (uint16_t)(lim - pos) && t <= budget) {
-                    budget -= t;
-                    if (xor_run(&b[pos], (size_t)t - 1u, 0u) == b[pos + t - 1u]) {
-                        accept(rx, pos, t);
-                        pos = (uint16_t)(pos + t);
-                    } else {
-                        /* R3 */
-                        stat_inc(&rx->stats.checksum_fails);
-                        record_error(rx, FRAME_ERR_CHECKSUM_FAIL);
-                        pos++;
-                    }
-                    cand = pos;
-                    continue;
-                }
-            }
-            budget--;
-            pos++;
             if (f != FRAME_FLAG_SHORT && f != FRAME_FLAG_LONG) {
                 /* R1: not a frame start. */
-                stat_inc(&rx->stats.bytes_discarded);
-                record_error(rx, FRAME_ERR_NOT_SYNC_PKT);
+                budget--;
+                pos++;
+                reject(rx, &rx->stats.bytes_discarded, FRAME_ERR_NOT_SYNC_PKT);
                 cand = pos;
                 continue;
             }
-            x = f;
-            total = 0;
-            continue;
-        }
-        if (total == 0u) {
+            uint16_t t = 0;
+            if (!rx->idle && rx->slot_count < FRAME_RX_SLOTS && (uint16_t)(lim - pos) >= 4u) {
+                uint16_t len = cand_len(&b[pos], rx->len_max);
+                t = len != 0u ? (uint16_t)(len + (f == FRAME_FLAG_LONG ? 4u : 3u)) : 0u;
+            }
+            if (t == 0u || t > (uint16_t)(lim - pos) || t > budget) {
+                budget--;
+                pos++;
+                x = f;
+                continue;
+            }
+            /* Fast path, same outcome as byte by byte: a whole frame with a
+             * valid LEN is buffered and a slot is free, so LENGTH and BODY
+             * take one pass and CHECK follows. */
+            total = t;
+            budget -= (uint32_t)t - 1u;
+            x = xor_run(&b[pos], (size_t)t - 1u, 0u);
+            pos = (uint16_t)(pos + t - 1u);
+        } else if (total == 0u) {
             /* LENGTH */
             bool lng = b[cand] == FRAME_FLAG_LONG;
             x ^= b[pos];
@@ -247,31 +245,32 @@ static void scan(frame_rx_t *rx, uint16_t lim)
             uint16_t len = cand_len(&b[cand], rx->len_max);
             if (len == 0u) {
                 /* R2 */
-                stat_inc(&rx->stats.size_overflows);
-                record_error(rx, FRAME_ERR_SIZE_OVERFLOW);
+                reject(rx, &rx->stats.size_overflows, FRAME_ERR_SIZE_OVERFLOW);
                 pos = (uint16_t)(cand + 1u);
                 cand = pos;
                 continue;
             }
             total = (uint16_t)(len + hdr + 1u);
             continue;
-        }
-        uint16_t chk = (uint16_t)(cand + total - 1u);
-        if (pos < chk) {
-            /* BODY: the tight part. */
-            uint16_t stop = chk < lim ? chk : lim;
-            if (rx->idle && rx->idle_end < stop) {
-                stop = rx->idle_end;
+        } else {
+            uint16_t chk = (uint16_t)(cand + total - 1u);
+            if (pos < chk) {
+                /* BODY: the tight part. */
+                uint16_t stop = chk < lim ? chk : lim;
+                if (rx->idle && rx->idle_end < stop) {
+                    stop = rx->idle_end;
+                }
+                if ((uint32_t)(stop - pos) > budget) {
+                    stop = (uint16_t)(pos + budget);
+                }
+                budget -= (uint32_t)(stop - pos);
+                x = xor_run(&b[pos], (size_t)(stop - pos), x);
+                pos = stop;
+                continue;
             }
-            if ((uint32_t)(stop - pos) > budget) {
-                stop = (uint16_t)(pos + budget);
-            }
-            budget -= (uint32_t)(stop - pos);
-            x = xor_run(&b[pos], (size_t)(stop - pos), x);
-            pos = stop;
-            continue;
+            /* CHECK, below */
         }
-        /* CHECK */
+        /* CHECK: pos is the CHK byte of the candidate at cand. */
         if (rx->slot_count >= FRAME_RX_SLOTS) {
             rx->blocked = true;
             pending = true;
@@ -280,15 +279,12 @@ static void scan(frame_rx_t *rx, uint16_t lim)
         budget--;
         if (x != b[pos]) {
             /* R3 */
-            stat_inc(&rx->stats.checksum_fails);
-            record_error(rx, FRAME_ERR_CHECKSUM_FAIL);
+            reject(rx, &rx->stats.checksum_fails, FRAME_ERR_CHECKSUM_FAIL);
             pos = (uint16_t)(cand + 1u);
-            cand = pos;
-            total = 0;
-            continue;
+        } else {
+            accept(rx, cand, total);
+            pos++;
         }
-        accept(rx, cand, total);
-        pos++;
         cand = pos;
         total = 0;
     }
