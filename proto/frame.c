@@ -3,6 +3,12 @@
 
 #include <string.h>
 
+#if defined(__GNUC__) || defined(__clang__)
+#define FRAME_NOINLINE __attribute__((noinline)) /* one copy, not one per caller */
+#else
+#define FRAME_NOINLINE
+#endif
+
 #define SB_ERR_CODE_NAME(name, val) \
     case val:                       \
         return #name;
@@ -312,19 +318,10 @@ static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms)
-{
-    check_gap(rx, now_ms);
-    if (rx->rescan_pending) {
-        rx->budget = FRAME_RX_BUDGET;
-        scan(rx, rx->end);
-        reset_if_empty(rx);
-    }
-}
-
-/* Before new bytes: the gap check and any re-examination of what is held
- * (the byte that ends a gap is processed after the re-examination, R4). */
-static SB_HOT_INLINE void before_input(frame_rx_t *rx, uint32_t now_ms)
+/* The gap check and any re-examination of what is held: every poll, and
+ * before new bytes (the byte that ends a gap is processed after the
+ * re-examination, R4). */
+FRAME_NOINLINE void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms)
 {
     rx->budget = FRAME_RX_BUDGET;
     check_gap(rx, now_ms);
@@ -354,7 +351,7 @@ static SB_HOT_INLINE size_t room_for(frame_rx_t *rx, size_t want)
 size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now_ms)
 {
     rx->last_offer_ms = now_ms;
-    before_input(rx, now_ms);
+    frame_rx_poll_work(rx, now_ms);
     if (rx->rescan_pending || n == 0u) {
         rx->choked = rx->choked && n != 0u;
         return 0;
@@ -387,14 +384,13 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
     return k;
 }
 
-/* The Core link's input every pass: inlined into its caller (with LTO,
- * into each of them) so the hot path pays no call. */
-SB_HOT_EXTERN void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
+void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
 {
     SB_ASSERT(n <= (size_t)(rx->cap - rx->end));
     /* The gap check and any re-examination see the storage without the new
      * bytes (R4: the byte that ends a gap is processed afterwards). */
-    before_input(rx, now_ms);
+    rx->budget = FRAME_RX_BUDGET;
+    frame_rx_poll(rx, now_ms);
     if (n != 0u) {
         rx->end = (uint16_t)(rx->end + n);
         took_input(rx, now_ms);
@@ -413,7 +409,7 @@ void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-void frame_rx_popped(frame_rx_t *rx)
+FRAME_NOINLINE void frame_rx_popped(frame_rx_t *rx)
 {
     if (rx->rescan_pending) {
         /* A frame was waiting for this slot. */

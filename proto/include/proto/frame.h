@@ -179,7 +179,7 @@ void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms);
 /* Advances the inter-byte timeout and any pending re-examination.
  * Call every loop pass. Bounded by FRAME_RX_BUDGET bytes examined. */
 void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms);
-static inline void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms)
+static SB_HOT_INLINE void frame_rx_poll(frame_rx_t *rx, uint32_t now_ms)
 {
     if (rx->cand != rx->end || rx->rescan_pending) {
         frame_rx_poll_work(rx, now_ms); /* else nothing to time out or examine */
@@ -192,7 +192,7 @@ static inline const frame_t *frame_rx_peek(const frame_rx_t *rx)
     return rx->slot_count > 0u ? &rx->slot[rx->slot_head] : NULL;
 }
 void frame_rx_popped(frame_rx_t *rx); /* the rest of frame_rx_pop */
-static inline void frame_rx_pop(frame_rx_t *rx)
+static SB_HOT_INLINE void frame_rx_pop(frame_rx_t *rx)
 {
     if (rx->slot_count > 0u) {
         rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
