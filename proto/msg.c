@@ -42,14 +42,19 @@ uint8_t msg_sub_min_args(uint8_t sub)
     return s != NULL ? s->min_args : 0u;
 }
 
-bool msg_sub_lookup(uint8_t sub, uint8_t *min_args)
+msg_sub_row_t msg_sub_row(uint8_t sub, uint8_t *min_args)
 {
     const sub_info_t *s = sub_find(sub);
     if (s == NULL) {
-        return false;
+        return MSG_SUB_ROWS;
     }
     *min_args = s->min_args;
-    return true;
+    return (msg_sub_row_t)(s - k_subs);
+}
+
+bool msg_sub_lookup(uint8_t sub, uint8_t *min_args)
+{
+    return msg_sub_row(sub, min_args) != MSG_SUB_ROWS;
 }
 
 bool msg_sub_feeds_watchdog(uint8_t sub)

@@ -243,7 +243,8 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         return;
     }
     uint8_t min_args = 0;
-    if (!msg_sub_lookup(sub, &min_args)) {
+    msg_sub_row_t row = msg_sub_row(sub, &min_args);
+    if (row == MSG_SUB_ROWS) {
         send_error(a, FRAME_ERR_NOT_SUPPORT); /* includes 0xA0 (§9.15) */
         return;
     }
@@ -251,43 +252,43 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         send_error(a, FRAME_ERR_BAD_CMD); /* no side effect (§8.3) */
         return;
     }
-    switch (sub) {
-    case MSG_SUB_CONNECT_BASE:
+    switch (row) {
+    case MSG_SUB_ROW_CONNECT_BASE:
         do_connect(a, args, nargs);
         break;
-    case MSG_SUB_GET_BASE_CONF:
+    case MSG_SUB_ROW_GET_BASE_CONF:
         do_base_conf(a);
         break;
-    case MSG_SUB_GET_BINARY_CONF:
+    case MSG_SUB_ROW_GET_BINARY_CONF:
         cur_put_bytes(&a->body, c->cfg.blob, c->cfg.blob_len);
         send_ok(a);
         break;
-    case MSG_SUB_GET_BASE_STATUS: {
+    case MSG_SUB_ROW_GET_BASE_STATUS: {
         msg_status_ans_t ans = {power_pct(&c->power), power_status_bits(&c->power)};
         (void)msg_status_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
     }
-    case MSG_SUB_GET_BASE_MOTOR_DATA: {
+    case MSG_SUB_ROW_GET_BASE_MOTOR_DATA: {
         msg_motor_data_ans_t ans = {odom_cum_mm(&c->odom, 0), odom_cum_mm(&c->odom, 1),
                                     odom_motor_status(&c->odom)};
         (void)msg_motor_data_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
     }
-    case MSG_SUB_GET_BASE_SENSOR_DATA:
+    case MSG_SUB_ROW_GET_BASE_SENSOR_DATA:
         do_sensor_data(a, now_ms);
         break;
-    case MSG_SUB_GET_BASE_BUMPER_DATA: {
+    case MSG_SUB_ROW_GET_BASE_BUMPER_DATA: {
         msg_bumper_ans_t ans = {safety_bumper_bitmap(&c->safety)};
         (void)msg_bumper_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
     }
-    case MSG_SUB_GET_AUTO_HOME_DATA:
+    case MSG_SUB_ROW_GET_AUTO_HOME_DATA:
         do_autohome(a, args, nargs, now_ms);
         break;
-    case MSG_SUB_SET_BASE_MOTOR: {
+    case MSG_SUB_ROW_SET_BASE_MOTOR: {
         msg_set_motor_req_t req;
         (void)msg_set_motor_req_decode(args, nargs, &req);
         send_ok(a);
@@ -296,25 +297,25 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         break;
     }
     /* MSG_SUB_SET_V_AND_GET_DEADRECKON: handled before the switch */
-    case MSG_SUB_POLL_BASE_CMD: {
+    case MSG_SUB_ROW_POLL_BASE_CMD: {
         msg_poll_ans_t ans;
         bq_poll(&c->bq, now_ms, &ans);
         (void)msg_poll_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
     }
-    case MSG_SUB_POLL_BASE_ANS_CMD:
+    case MSG_SUB_ROW_POLL_BASE_ANS_CMD:
         send_ok(a);
         bq_ack(&c->bq, now_ms);
         break;
-    case MSG_SUB_SEND_EVENT: {
+    case MSG_SUB_ROW_SEND_EVENT: {
         msg_event_req_t req;
         (void)msg_event_req_decode(args, nargs, &req);
         send_ok(a); /* EV-1: answer first, then handle */
         on_event(c, req.code, now_ms);
         break;
     }
-    case MSG_SUB_HEALTH_MGMT:
+    case MSG_SUB_ROW_HEALTH_MGMT:
         do_health(a, args, nargs, now_ms);
         break;
     default:

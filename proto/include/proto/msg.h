@@ -32,6 +32,10 @@
 #define MSG_SUB_ENUM(name, code, min, mw) MSG_SUB_##name = (code),
 typedef enum { MSG_SUB_LIST(MSG_SUB_ENUM) MSG_SUB_USER_DEFINED_MESSAGE = 0xA0u } msg_sub_t;
 #undef MSG_SUB_ENUM
+/* The rows of MSG_SUB_LIST in order: a dense index for switches and tables. */
+#define MSG_SUB_ROW_ENUM(name, code, min, mw) MSG_SUB_ROW_##name,
+typedef enum { MSG_SUB_LIST(MSG_SUB_ROW_ENUM) MSG_SUB_ROWS } msg_sub_row_t;
+#undef MSG_SUB_ROW_ENUM
 
 /* HEALTH_MGMT sub-commands: X(name, code, min_arg_len after the health sub). */
 #define MSG_HEALTH_SUB_LIST(X)  \
@@ -83,6 +87,9 @@ bool msg_sub_known(uint8_t sub);
 uint8_t msg_sub_min_args(uint8_t sub);
 /* One search for both: false when sub is unknown, else *min_args set. */
 bool msg_sub_lookup(uint8_t sub, uint8_t *min_args);
+/* The same search: sub's row (MSG_SUB_ROW_<name>) with *min_args set, or
+ * MSG_SUB_ROWS (*min_args untouched) when sub is unknown. */
+msg_sub_row_t msg_sub_row(uint8_t sub, uint8_t *min_args);
 bool msg_sub_feeds_watchdog(uint8_t sub);
 const char *msg_sub_name(uint8_t sub);
 const char *msg_event_name(uint8_t code);
