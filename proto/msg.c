@@ -147,43 +147,57 @@ bool msg_basecmd_from_name(const char *name, uint8_t *code)
 
 /* ---- request decoders ---- */
 
+/* The first argument byte, 0 when absent: what a cursor read gives. */
+static bool get_arg_u8(const uint8_t *args, size_t n, uint8_t *v)
+{
+    bool ok = args != NULL && n >= 1u;
+    *v = ok ? args[0] : 0u;
+    return ok;
+}
+
+/* count s32 arguments, each 0 from the first one missing on (as a cursor
+ * reads them); true when all were there. */
+static bool get_args_s32(const uint8_t *args, size_t n, int32_t *v, size_t count)
+{
+    if (args == NULL) {
+        n = 0;
+    }
+    for (size_t i = 0; i < count; i++) {
+        v[i] = n >= 4u * (i + 1u) ? (int32_t)sb_get_le32(&args[4u * i]) : 0;
+    }
+    return n >= 4u * count;
+}
+
 bool msg_connect_req_decode(const uint8_t *args, size_t n, msg_connect_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->protocol_version = cur_u8(&r);
-    return r.ok;
+    return get_arg_u8(args, n, &m->protocol_version);
 }
 
 bool msg_autohome_req_decode(const uint8_t *args, size_t n, msg_autohome_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->data_type = cur_u8(&r);
-    return r.ok;
+    return get_arg_u8(args, n, &m->data_type);
 }
 
 bool msg_set_motor_req_decode(const uint8_t *args, size_t n, msg_set_motor_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->left_mm_s = cur_s32(&r);
-    m->right_mm_s = cur_s32(&r);
-    m->reserved[0] = cur_s32(&r);
-    m->reserved[1] = cur_s32(&r);
-    return r.ok;
+    int32_t v[4];
+    bool ok = get_args_s32(args, n, v, 4u);
+    m->left_mm_s = v[0];
+    m->right_mm_s = v[1];
+    m->reserved[0] = v[2];
+    m->reserved[1] = v[3];
+    return ok;
 }
 
 bool msg_setv_req_decode(const uint8_t *args, size_t n, msg_setv_req_t *m)
 {
     /* the hot request: one length check, direct loads */
     if (args == NULL || n < 12u) {
-        m->vx_m_s_q16 = 0;
-        m->vy_m_s_q16 = 0;
-        m->w_rad_s_q16 = 0;
-        if (args != NULL && n >= 4u) {
-            m->vx_m_s_q16 = (int32_t)sb_get_le32(args);
-        }
-        if (args != NULL && n >= 8u) {
-            m->vy_m_s_q16 = (int32_t)sb_get_le32(&args[4]);
-        }
+        int32_t v[3];
+        (void)get_args_s32(args, n, v, 3u);
+        m->vx_m_s_q16 = v[0];
+        m->vy_m_s_q16 = v[1];
+        m->w_rad_s_q16 = v[2];
         return false;
     }
     m->vx_m_s_q16 = (int32_t)sb_get_le32(args);
@@ -194,26 +208,26 @@ bool msg_setv_req_decode(const uint8_t *args, size_t n, msg_setv_req_t *m)
 
 bool msg_event_req_decode(const uint8_t *args, size_t n, msg_event_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->code = cur_u8(&r);
-    return r.ok;
+    return get_arg_u8(args, n, &m->code);
 }
 
 bool msg_health_req_decode(const uint8_t *args, size_t n, msg_health_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->sub = cur_u8(&r);
     m->error_id = 0;
     m->error_code = 0;
-    if (!r.ok) {
+    if (!get_arg_u8(args, n, &m->sub)) {
         return false;
     }
     if (m->sub == (uint8_t)MSG_HEALTH_GET_ERROR) {
-        m->error_id = cur_u8(&r);
-    } else if (m->sub == (uint8_t)MSG_HEALTH_CLR_ERROR) {
-        m->error_code = cur_u32(&r);
+        return get_arg_u8(&args[1], n - 1u, &m->error_id);
     }
-    return r.ok;
+    if (m->sub == (uint8_t)MSG_HEALTH_CLR_ERROR) {
+        if (n < 5u) {
+            return false;
+        }
+        m->error_code = sb_get_le32(&args[1]);
+    }
+    return true;
 }
 
 /* ---- request encoders ---- */
