@@ -3,6 +3,12 @@
 
 #include <string.h>
 
+#if defined(__GNUC__) || defined(__clang__)
+#define MSG_NOINLINE __attribute__((noinline)) /* cold: one copy, not one per caller */
+#else
+#define MSG_NOINLINE
+#endif
+
 /* ---- tables ---- */
 
 /* Codes and limits apart from the names: the firmware looks up codes only,
@@ -292,37 +298,71 @@ bool msg_health_req_encode(cur_w_t *w, const msg_health_req_t *m)
 
 /* ---- answer encoders ---- */
 
+/* Cold answers write through these, one copy each (not one per encoder). */
+static MSG_NOINLINE void put_u8(cur_w_t *w, uint8_t v)
+{
+    cur_put_u8(w, v);
+}
+
+/* n little-endian bytes of v. */
+static MSG_NOINLINE void put_le(cur_w_t *w, uint32_t v, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        put_u8(w, (uint8_t)(v & 0xFFu));
+        v >>= 8;
+    }
+}
+
+static void put_u16(cur_w_t *w, uint16_t v)
+{
+    put_le(w, v, 2u);
+}
+
+static void put_u32(cur_w_t *w, uint32_t v)
+{
+    put_le(w, v, 4u);
+}
+
+static MSG_NOINLINE void put_bytes(cur_w_t *w, const uint8_t *src, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        put_u8(w, src[i]);
+    }
+}
+
+static MSG_NOINLINE void put_text(cur_w_t *w, const char *s, size_t n)
+{
+    cur_put_text(w, s, n);
+}
+
 bool msg_connect_ans_encode(cur_w_t *w, const msg_connect_ans_t *m, bool legacy)
 {
-    cur_put_text(w, m->model, sizeof(m->model));
-    cur_put_u16(w, m->fw_version);
-    cur_put_u16(w, m->hw_version);
+    put_text(w, m->model, sizeof(m->model));
+    put_u16(w, m->fw_version);
+    put_u16(w, m->hw_version);
     for (size_t i = 0; i < 3u; i++) {
-        cur_put_u32(w, m->serial[i]);
+        put_u32(w, m->serial[i]);
     }
     if (!legacy) {
-        cur_put_text(w, m->fw_suffix, sizeof(m->fw_suffix));
+        put_text(w, m->fw_suffix, sizeof(m->fw_suffix));
     }
     return w->ok;
 }
 
-static void put_pose(cur_w_t *w, const msg_pose_t *p)
-{
-    cur_put_s32(w, p->x_mm_q8);
-    cur_put_s32(w, p->y_mm_q8);
-    cur_put_s32(w, p->z_mm_q8);
-    cur_put_u32(w, p->angle_deg_q8);
-}
+SB_STATIC_ASSERT(sizeof(msg_pose_t) == 16u, "four 32-bit fields, no padding");
 
+/* count, then MSG_POSES_MAX poses as 4 x 32 bits each, unused slots all
+ * zero (§9.2); a pose's fields are read in their declaration order. */
 static void put_poses(cur_w_t *w, uint8_t count, const msg_pose_t *poses)
 {
-    cur_put_u8(w, count);
-    for (uint8_t i = 0; i < MSG_POSES_MAX; i++) {
-        if (i < count) {
-            put_pose(w, &poses[i]);
-        } else {
-            cur_put_zeros(w, 16u); /* unused slots all zero (§9.2) */
+    const uint8_t *b = (const uint8_t *)poses;
+    put_u8(w, count);
+    for (size_t k = 0; k < 4u * MSG_POSES_MAX; k++) {
+        uint32_t v = 0;
+        if (k < 4u * (size_t)count) {
+            memcpy(&v, &b[4u * k], sizeof(v));
         }
+        put_u32(w, v);
     }
 }
 
@@ -331,9 +371,9 @@ bool msg_base_conf_ans_encode(cur_w_t *w, const msg_base_conf_ans_t *m)
     if (m->sensor_num > MSG_POSES_MAX || m->bumper_num > MSG_POSES_MAX) {
         return false;
     }
-    cur_put_u8(w, m->base_type);
-    cur_put_u32(w, m->radius_mm_q8);
-    cur_put_u8(w, m->motor_type);
+    put_u8(w, m->base_type);
+    put_u32(w, m->radius_mm_q8);
+    put_u8(w, m->motor_type);
     put_poses(w, m->sensor_num, m->sensors);
     put_poses(w, m->bumper_num, m->bumpers);
     return w->ok;
@@ -341,30 +381,30 @@ bool msg_base_conf_ans_encode(cur_w_t *w, const msg_base_conf_ans_t *m)
 
 bool msg_status_ans_encode(cur_w_t *w, const msg_status_ans_t *m)
 {
-    cur_put_u8(w, m->battery_pct);
-    cur_put_u8(w, m->power_status);
+    put_u8(w, m->battery_pct);
+    put_u8(w, m->power_status);
     return w->ok;
 }
 
 bool msg_motor_data_ans_encode(cur_w_t *w, const msg_motor_data_ans_t *m)
 {
-    cur_put_s32(w, m->left_mm);
-    cur_put_s32(w, m->right_mm);
-    cur_put_u8(w, m->motor_status);
+    put_u32(w, (uint32_t)m->left_mm);
+    put_u32(w, (uint32_t)m->right_mm);
+    put_u8(w, m->motor_status);
     return w->ok;
 }
 
 bool msg_sensor_data_ans_encode(cur_w_t *w, const msg_sensor_data_ans_t *m)
 {
     for (size_t i = 0; i < MSG_RANGE_SENSORS; i++) {
-        cur_put_u32(w, m->range_mm_q16[i]);
+        put_u32(w, m->range_mm_q16[i]);
     }
     return w->ok;
 }
 
 bool msg_bumper_ans_encode(cur_w_t *w, const msg_bumper_ans_t *m)
 {
-    cur_put_u32(w, m->bitmap_active_low);
+    put_u32(w, m->bitmap_active_low);
     return w->ok;
 }
 
@@ -373,9 +413,9 @@ bool msg_autohome_ans_encode(cur_w_t *w, const msg_autohome_ans_t *m)
     if (m->probe_count > MSG_PROBES_MAX) {
         return false;
     }
-    cur_put_u8(w, m->beacon_count);
-    cur_put_u8(w, m->probe_count);
-    cur_put_bytes(w, m->probes, m->probe_count);
+    put_u8(w, m->beacon_count);
+    put_u8(w, m->probe_count);
+    put_bytes(w, m->probes, m->probe_count);
     return w->ok;
 }
 
@@ -413,22 +453,22 @@ bool msg_poll_ans_encode(cur_w_t *w, const msg_poll_ans_t *m)
     if (m->data_len == 0u || m->data_len > MSG_BASECMD_DATA_MAX) {
         return false;
     }
-    cur_put_u8(w, m->code);
-    cur_put_bytes(w, m->data, m->data_len);
+    put_u8(w, m->code);
+    put_bytes(w, m->data, m->data_len);
     return w->ok;
 }
 
 bool msg_health_ans_encode(cur_w_t *w, const msg_health_ans_t *m)
 {
-    cur_put_u8(w, m->health_flag);
-    cur_put_u8(w, m->error_count);
+    put_u8(w, m->health_flag);
+    put_u8(w, m->error_count);
     return w->ok;
 }
 
 bool msg_error_ans_encode(cur_w_t *w, const msg_error_ans_t *m)
 {
-    cur_put_u32(w, m->error_code);
-    cur_put_text(w, m->message, sizeof(m->message));
+    put_u32(w, m->error_code);
+    put_text(w, m->message, sizeof(m->message));
     return w->ok;
 }
 

@@ -51,12 +51,14 @@ static void send_ok(answer_t *a)
     answer_send(a, FRAME_CMD_ANS);
 }
 
+/* Any body written so far is replaced by the error code (LE u16). */
 static void send_error(answer_t *a, uint16_t code)
 {
-    a->body = cur_w_init(&a->frame[4], FRAME_ANS_BODY_MAX);
-    cur_put_u16(&a->body, code);
+    a->frame[4] = (uint8_t)(code & 0xFFu);
+    a->frame[5] = (uint8_t)(code >> 8);
     a->c->link.app_errors_sent++;
-    answer_send(a, FRAME_CMD_ANS_RXERR);
+    a->c->link.answers_sent++;
+    a->size = frame_finish_answer(a->frame, FRAME_MAX_SIZE, FRAME_CMD_ANS_RXERR, 2u);
 }
 
 static void on_event(core_t *c, uint8_t code, uint32_t now_ms)
@@ -125,8 +127,7 @@ static void do_connect(answer_t *a, const uint8_t *args, size_t n)
 static void do_base_conf(answer_t *a)
 {
     const settings_t *s = &a->c->cfg;
-    msg_base_conf_ans_t ans;
-    memset(&ans, 0, sizeof(ans));
+    msg_base_conf_ans_t ans; /* every field set below */
     ans.base_type = s->base_type;
     ans.radius_mm_q8 = (uint32_t)s->radius_mm * 256u;
     ans.motor_type = 0u;
