@@ -58,7 +58,7 @@ typedef struct {
 /* Payload (bytes after CMD) of a stored frame, and its length (LEN - 1). */
 static inline const uint8_t *frame_payload(const frame_t *f)
 {
-    return &f->raw[f->flag == FRAME_FLAG_LONG ? 4u : 3u];
+    return &f->raw[f->raw_len - f->len]; /* FLAG, LEN (1 or 2), CMD */
 }
 static inline size_t frame_payload_len(const frame_t *f)
 {
