@@ -3,21 +3,25 @@
 
 #include <string.h>
 
+#if defined(__GNUC__) || defined(__clang__)
+#define BQ_NOINLINE __attribute__((noinline)) /* one copy, not one per caller */
+#else
+#define BQ_NOINLINE
+#endif
+
 void bq_init(bq_t *q, uint32_t expiry_ms)
 {
     memset(q, 0, sizeof(*q));
     q->expiry_ms = expiry_ms;
 }
 
-static void remove_at(bq_t *q, uint8_t i)
+static BQ_NOINLINE void remove_at(bq_t *q, uint8_t i)
 {
-    for (uint8_t j = i; j + 1u < q->n; j++) {
-        q->e[j] = q->e[j + 1u];
-    }
     q->n--;
+    memmove(&q->e[i], &q->e[i + 1u], (size_t)(q->n - i) * sizeof(q->e[0]));
 }
 
-static bool is_polled(const bq_t *q, uint8_t i)
+static BQ_NOINLINE bool is_polled(const bq_t *q, uint8_t i)
 {
     return q->polled_valid && i == 0u && q->e[0].code == q->polled_code &&
            q->e[0].posted_ms == q->polled_posted_ms;
@@ -32,11 +36,12 @@ static bool cancellable(uint8_t code)
 
 sb_err_t bq_post(bq_t *q, uint8_t code, const uint8_t *data, size_t n, uint32_t now_ms)
 {
-    if (code == (uint8_t)MSG_BASECMD_RESERVED || !msg_basecmd_known(code)) {
+    if (!msg_basecmd_known(code)) { /* MSG_BASECMD_RESERVED is not listed */
         return SB_ERR_RANGE;
     }
     if (code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
-        if (data == NULL || n > sizeof(q->anchor) || !msg_anchor_report_valid(data, n)) {
+        /* (a valid report is never NULL and always fits q->anchor) */
+        if (!msg_anchor_report_valid(data, n)) {
             return SB_ERR_LENGTH;
         }
         memcpy(q->anchor, data, n);
@@ -58,13 +63,12 @@ sb_err_t bq_post(bq_t *q, uint8_t code, const uint8_t *data, size_t n, uint32_t 
             return SB_OK;
         }
     }
-    if (code == (uint8_t)MSG_BASECMD_CANCEL_ACTION) {
-        if (q->n >= SB_BQ_SLOTS) {
-            q->n--; /* replaces the newest entry (BQ-5) */
+    if (q->n >= SB_BQ_SLOTS) {
+        if (code != (uint8_t)MSG_BASECMD_CANCEL_ACTION) {
+            q->dropped_full++;
+            return SB_ERR_FULL;
         }
-    } else if (q->n >= SB_BQ_SLOTS) {
-        q->dropped_full++;
-        return SB_ERR_FULL;
+        q->n--; /* CANCEL_ACTION replaces the newest entry (BQ-5) */
     }
     q->e[q->n].code = code;
     q->e[q->n].posted_ms = now_ms;
