@@ -53,9 +53,15 @@ static SB_HOT_INLINE uint8_t xor_run(const uint8_t *p, size_t n, uint8_t x)
     return x;
 }
 
+/* The same out of line: the scan's fast path has its own copy. */
+static FRAME_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
+{
+    return xor_run(p, n, x);
+}
+
 uint8_t frame_xor(const uint8_t *p, size_t n)
 {
-    return xor_run(p, n, 0u);
+    return xor_more(p, n, 0u);
 }
 
 void frame_rx_init(frame_rx_t *rx, uint8_t *buf, size_t cap, uint32_t byte_timeout_ms)
@@ -270,7 +276,7 @@ static void scan(frame_rx_t *rx, uint16_t lim)
                     stop = (uint16_t)(pos + budget);
                 }
                 budget -= (uint32_t)(stop - pos);
-                x = xor_run(&b[pos], (size_t)(stop - pos), x);
+                x = xor_more(&b[pos], (size_t)(stop - pos), x);
                 pos = stop;
                 continue;
             }
@@ -459,8 +465,12 @@ size_t frame_encode_answer(uint8_t *out, size_t cap, uint8_t status, const uint8
 
 size_t frame_encode_error(uint8_t *out, size_t cap, uint16_t code)
 {
-    uint8_t body[2] = {(uint8_t)(code & 0xFFu), (uint8_t)(code >> 8)};
-    return frame_encode_answer(out, cap, FRAME_CMD_ANS_RXERR, body, sizeof(body));
+    if (out == NULL || cap < 2u + FRAME_ANS_OVERHEAD) {
+        return 0;
+    }
+    out[4] = (uint8_t)(code & 0xFFu);
+    out[5] = (uint8_t)(code >> 8);
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, 2u);
 }
 
 size_t frame_encode(uint8_t *out, size_t cap, bool long_form, uint8_t cmd, const uint8_t *payload,

@@ -51,14 +51,12 @@ static void send_ok(answer_t *a)
     answer_send(a, FRAME_CMD_ANS);
 }
 
-/* Any body written so far is replaced by the error code (LE u16). */
+/* Any body written so far is replaced by the error code. */
 static void send_error(answer_t *a, uint16_t code)
 {
-    a->frame[4] = (uint8_t)(code & 0xFFu);
-    a->frame[5] = (uint8_t)(code >> 8);
     a->c->link.app_errors_sent++;
     a->c->link.answers_sent++;
-    a->size = frame_finish_answer(a->frame, FRAME_MAX_SIZE, FRAME_CMD_ANS_RXERR, 2u);
+    a->size = frame_encode_error(a->frame, FRAME_MAX_SIZE, code);
 }
 
 static void on_event(core_t *c, uint8_t code, uint32_t now_ms)
