@@ -187,10 +187,12 @@ static SB_HOT_INLINE uint16_t cand_len(const uint8_t *c, uint16_t len_max)
  * no free slot (back-pressure: its bytes stay where they are). */
 static void scan(frame_rx_t *rx, uint16_t lim)
 {
+    /* Offsets in unsigned (all stay below cap <= UINT16_MAX), so they take
+     * no 16-bit truncation; only chk keeps the 16-bit sum. */
     const uint8_t *b = rx->buf;
-    uint16_t pos = rx->pos;
-    uint16_t cand = rx->cand;
-    uint16_t total = rx->total;
+    unsigned pos = rx->pos;
+    unsigned cand = rx->cand;
+    unsigned total = rx->total;
     uint32_t budget = rx->budget;
     uint8_t x = rx->x;
     bool pending = false;
@@ -202,7 +204,7 @@ static void scan(frame_rx_t *rx, uint16_t lim)
             } else if (pos == rx->idle_end) {
                 /* R4: the line went quiet inside this candidate. */
                 reject(rx, &rx->stats.truncations, FRAME_ERR_NOT_SYNC_PKT);
-                pos = (uint16_t)(cand + 1u);
+                pos = cand + 1u;
                 cand = pos;
                 total = 0;
                 continue;
@@ -226,12 +228,12 @@ static void scan(frame_rx_t *rx, uint16_t lim)
                 cand = pos;
                 continue;
             }
-            uint16_t t = 0;
-            if (!rx->idle && rx->slot_count < FRAME_RX_SLOTS && (uint16_t)(lim - pos) >= 4u) {
-                uint16_t len = cand_len(&b[pos], rx->len_max);
-                t = len != 0u ? (uint16_t)(len + (f == FRAME_FLAG_LONG ? 4u : 3u)) : 0u;
+            unsigned t = 0;
+            if (!rx->idle && rx->slot_count < FRAME_RX_SLOTS && lim - pos >= 4u) {
+                unsigned len = cand_len(&b[pos], rx->len_max);
+                t = len != 0u ? len + (f == FRAME_FLAG_LONG ? 4u : 3u) : 0u;
             }
-            if (t == 0u || t > (uint16_t)(lim - pos) || t > budget) {
+            if (t == 0u || t > lim - pos || t > budget) {
                 budget--;
                 pos++;
                 x = f;
@@ -241,41 +243,41 @@ static void scan(frame_rx_t *rx, uint16_t lim)
              * valid LEN is buffered and a slot is free, so LENGTH and BODY
              * take one pass and CHECK follows. */
             total = t;
-            budget -= (uint32_t)t - 1u;
+            budget -= t - 1u;
             x = xor_run(&b[pos], (size_t)t - 1u, 0u);
-            pos = (uint16_t)(pos + t - 1u);
+            pos += t - 1u;
         } else if (total == 0u) {
             /* LENGTH */
             bool lng = b[cand] == FRAME_FLAG_LONG;
             x ^= b[pos];
             budget--;
             pos++;
-            uint16_t hdr = lng ? 3u : 2u;
-            if ((uint16_t)(pos - cand) < hdr) {
+            unsigned hdr = lng ? 3u : 2u;
+            if (pos - cand < hdr) {
                 continue;
             }
-            uint16_t len = cand_len(&b[cand], rx->len_max);
+            unsigned len = cand_len(&b[cand], rx->len_max);
             if (len == 0u) {
                 /* R2 */
                 reject(rx, &rx->stats.size_overflows, FRAME_ERR_SIZE_OVERFLOW);
-                pos = (uint16_t)(cand + 1u);
+                pos = cand + 1u;
                 cand = pos;
                 continue;
             }
-            total = (uint16_t)(len + hdr + 1u);
+            total = len + hdr + 1u;
             continue;
         } else {
-            uint16_t chk = (uint16_t)(cand + total - 1u);
+            unsigned chk = (uint16_t)(cand + total - 1u);
             if (pos < chk) {
                 /* BODY: the tight part. */
-                uint16_t stop = chk < lim ? chk : lim;
+                unsigned stop = chk < lim ? chk : lim;
                 if (rx->idle && rx->idle_end < stop) {
                     stop = rx->idle_end;
                 }
-                if ((uint32_t)(stop - pos) > budget) {
-                    stop = (uint16_t)(pos + budget);
+                if (stop - pos > budget) {
+                    stop = pos + budget;
                 }
-                budget -= (uint32_t)(stop - pos);
+                budget -= stop - pos;
                 x = xor_more(&b[pos], (size_t)(stop - pos), x);
                 pos = stop;
                 continue;
@@ -292,17 +294,17 @@ static void scan(frame_rx_t *rx, uint16_t lim)
         if (x != b[pos]) {
             /* R3 */
             reject(rx, &rx->stats.checksum_fails, FRAME_ERR_CHECKSUM_FAIL);
-            pos = (uint16_t)(cand + 1u);
+            pos = cand + 1u;
         } else {
-            accept(rx, cand, total);
+            accept(rx, (uint16_t)cand, (uint16_t)total);
             pos++;
         }
         cand = pos;
         total = 0;
     }
-    rx->pos = pos;
-    rx->cand = cand;
-    rx->total = total;
+    rx->pos = (uint16_t)pos;
+    rx->cand = (uint16_t)cand;
+    rx->total = (uint16_t)total;
     rx->x = x;
     rx->budget = (uint16_t)budget;
     rx->rescan_pending = pending;
