@@ -357,7 +357,7 @@ static void put_poses(cur_w_t *w, uint8_t count, const msg_pose_t *poses)
 {
     const uint8_t *b = (const uint8_t *)poses;
     put_u8(w, count);
-    for (size_t k = 0; k < 4u * MSG_POSES_MAX; k++) {
+    for (size_t k = 0; k < 4u * (size_t)MSG_POSES_MAX; k++) {
         uint32_t v = 0;
         if (k < 4u * (size_t)count) {
             memcpy(&v, &b[4u * k], sizeof(v));
