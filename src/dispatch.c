@@ -109,10 +109,10 @@ static void do_connect(answer_t *a, const uint8_t *args, size_t n)
         return;
     }
     const core_t *c = a->c;
+    /* The text fields are read up to their last byte but one, or a NUL:
+     * model is copied whole, the suffix up to its NUL or that length. */
     msg_connect_ans_t ans;
-    memset(&ans, 0, sizeof(ans));
     memcpy(ans.model, c->cfg.model, sizeof(ans.model));
-    ans.model[sizeof(ans.model) - 1u] = '\0';
     ans.fw_version = (uint16_t)(((unsigned)SB_FW_MAJOR << 8) | (unsigned)SB_FW_MINOR);
     ans.hw_version = c->cfg.hw_version;
     memcpy(ans.serial, c->serial, sizeof(ans.serial));
