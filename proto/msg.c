@@ -13,49 +13,50 @@
 
 /* Codes and limits apart from the names: the firmware looks up codes only,
  * so the link drops the name strings (host tools use them). */
-typedef struct {
-    uint8_t code;
-    uint8_t min_args;
-    bool feeds_mw;
-} sub_info_t;
-
-#define SUB_ROW(name, code, min, mw) {code, min, mw},
-static const sub_info_t k_subs[] = {MSG_SUB_LIST(SUB_ROW)};
-#undef SUB_ROW
+#define SUB_CODE(name, code, min, mw) code,
+static const uint8_t k_sub_codes[] = {MSG_SUB_LIST(SUB_CODE)};
+#undef SUB_CODE
+#define SUB_MIN(name, code, min, mw) min,
+static const uint8_t k_sub_min_args[] = {MSG_SUB_LIST(SUB_MIN)};
+#undef SUB_MIN
+/* Bit r set: the sub-command of row r feeds the motion watchdog. */
+#define SUB_MW(name, code, min, mw) | ((mw) ? 1u << MSG_SUB_ROW_##name : 0u)
+#define SUB_MW_BITS (0u MSG_SUB_LIST(SUB_MW))
 #define SUB_NAME(name, code, min, mw) #name,
 static const char *const k_sub_names[] = {MSG_SUB_LIST(SUB_NAME)};
 #undef SUB_NAME
-SB_STATIC_ASSERT(SB_ARRAY_LEN(k_subs) == SB_ARRAY_LEN(k_sub_names), "one row per sub-command");
+SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sub_codes) == MSG_SUB_ROWS &&
+                     SB_ARRAY_LEN(k_sub_names) == MSG_SUB_ROWS && MSG_SUB_ROWS <= 32u,
+                 "one row per sub-command");
 
-static const sub_info_t *sub_find(uint8_t sub)
+/* Row of sub in the tables, MSG_SUB_ROWS when unknown. */
+static msg_sub_row_t sub_find(uint8_t sub)
 {
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_subs); i++) {
-        if (k_subs[i].code == sub) {
-            return &k_subs[i];
-        }
+    unsigned i = 0;
+    while (i < (unsigned)MSG_SUB_ROWS && k_sub_codes[i] != sub) {
+        i++;
     }
-    return NULL;
+    return (msg_sub_row_t)i;
 }
 
 bool msg_sub_known(uint8_t sub)
 {
-    return sub_find(sub) != NULL;
+    return sub_find(sub) != MSG_SUB_ROWS;
 }
 
 uint8_t msg_sub_min_args(uint8_t sub)
 {
-    const sub_info_t *s = sub_find(sub);
-    return s != NULL ? s->min_args : 0u;
+    msg_sub_row_t r = sub_find(sub);
+    return r != MSG_SUB_ROWS ? k_sub_min_args[r] : 0u;
 }
 
 msg_sub_row_t msg_sub_row(uint8_t sub, uint8_t *min_args)
 {
-    const sub_info_t *s = sub_find(sub);
-    if (s == NULL) {
-        return MSG_SUB_ROWS;
+    msg_sub_row_t r = sub_find(sub);
+    if (r != MSG_SUB_ROWS) {
+        *min_args = k_sub_min_args[r];
     }
-    *min_args = s->min_args;
-    return (msg_sub_row_t)(s - k_subs);
+    return r;
 }
 
 bool msg_sub_lookup(uint8_t sub, uint8_t *min_args)
@@ -65,15 +66,15 @@ bool msg_sub_lookup(uint8_t sub, uint8_t *min_args)
 
 bool msg_sub_feeds_watchdog(uint8_t sub)
 {
-    const sub_info_t *s = sub_find(sub);
-    return s != NULL && s->feeds_mw;
+    msg_sub_row_t r = sub_find(sub);
+    return r != MSG_SUB_ROWS && ((SUB_MW_BITS >> r) & 1u) != 0u;
 }
 
 const char *msg_sub_name(uint8_t sub)
 {
-    const sub_info_t *s = sub_find(sub);
-    if (s != NULL) {
-        return k_sub_names[s - k_subs];
+    msg_sub_row_t r = sub_find(sub);
+    if (r != MSG_SUB_ROWS) {
+        return k_sub_names[r];
     }
     return sub == (uint8_t)MSG_SUB_USER_DEFINED_MESSAGE ? "USER_DEFINED_MESSAGE" : NULL;
 }
