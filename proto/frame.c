@@ -3,6 +3,12 @@
 
 #include <string.h>
 
+#if defined(__GNUC__) || defined(__clang__)
+#define FRAME_NOINLINE __attribute__((noinline)) /* one copy, not one per caller */
+#else
+#define FRAME_NOINLINE
+#endif
+
 #define SB_ERR_CODE_NAME(name, val) \
     case val:                       \
         return #name;
@@ -47,9 +53,15 @@ static SB_HOT_INLINE uint8_t xor_run(const uint8_t *p, size_t n, uint8_t x)
     return x;
 }
 
+/* The same out of line: the scan's fast path has its own copy. */
+static FRAME_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
+{
+    return xor_run(p, n, x);
+}
+
 uint8_t frame_xor(const uint8_t *p, size_t n)
 {
-    return xor_run(p, n, 0u);
+    return xor_more(p, n, 0u);
 }
 
 void frame_rx_init(frame_rx_t *rx, uint8_t *buf, size_t cap, uint32_t byte_timeout_ms)
@@ -72,6 +84,13 @@ static void record_error(frame_rx_t *rx, uint16_t code)
     if (code > rx->pending_err) {
         rx->pending_err = code;
     }
+}
+
+/* A rejected byte or candidate (R1-R4): counted, its code recorded. */
+static void reject(frame_rx_t *rx, uint32_t *counter, uint16_t code)
+{
+    stat_inc(counter);
+    record_error(rx, code);
 }
 
 /* First byte still needed: the oldest completed frame, else the candidate. */
@@ -168,10 +187,12 @@ static SB_HOT_INLINE uint16_t cand_len(const uint8_t *c, uint16_t len_max)
  * no free slot (back-pressure: its bytes stay where they are). */
 static void scan(frame_rx_t *rx, uint16_t lim)
 {
+    /* Offsets in unsigned (all stay below cap <= UINT16_MAX), so they take
+     * no 16-bit truncation; only chk keeps the 16-bit sum. */
     const uint8_t *b = rx->buf;
-    uint16_t pos = rx->pos;
-    uint16_t cand = rx->cand;
-    uint16_t total = rx->total;
+    unsigned pos = rx->pos;
+    unsigned cand = rx->cand;
+    unsigned total = rx->total;
     uint32_t budget = rx->budget;
     uint8_t x = rx->x;
     bool pending = false;
@@ -182,9 +203,8 @@ static void scan(frame_rx_t *rx, uint16_t lim)
                 rx->idle = false; /* examination has passed the gap */
             } else if (pos == rx->idle_end) {
                 /* R4: the line went quiet inside this candidate. */
-                stat_inc(&rx->stats.truncations);
-                record_error(rx, FRAME_ERR_NOT_SYNC_PKT);
-                pos = (uint16_t)(cand + 1u);
+                reject(rx, &rx->stats.truncations, FRAME_ERR_NOT_SYNC_PKT);
+                pos = cand + 1u;
                 cand = pos;
                 total = 0;
                 continue;
@@ -200,78 +220,71 @@ static void scan(frame_rx_t *rx, uint16_t lim)
         if (cand == pos) {
             /* HUNT */
             uint8_t f = b[pos];
-            if ((f == FRAME_FLAG_SHORT || f == FRAME_FLAG_LONG) && !rx->idle &&
-                rx->slot_count < FRAME_RX_SLOTS && (uint16_t)(lim - pos) >= 4u) {
-                /* Fast path, same outcome as byte by byte: a whole frame
-                 * with a valid LEN is buffered and a slot is free. */
-                uint16_t len = cand_len(&b[pos], rx->len_max);
-                uint16_t t = (uint16_t)(len + (f == FRAME_FLAG_LONG ? 4u : 3u));
-                if (len != 0u && t <= (uint16_t)(lim - pos) && t <= budget) {
-                    budget -= t;
-                    if (xor_run(&b[pos], (size_t)t - 1u, 0u) == b[pos + t - 1u]) {
-                        accept(rx, pos, t);
-                        pos = (uint16_t)(pos + t);
-                    } else {
-                        /* R3 */
-                        stat_inc(&rx->stats.checksum_fails);
-                        record_error(rx, FRAME_ERR_CHECKSUM_FAIL);
-                        pos++;
-                    }
-                    cand = pos;
-                    continue;
-                }
-            }
-            budget--;
-            pos++;
             if (f != FRAME_FLAG_SHORT && f != FRAME_FLAG_LONG) {
                 /* R1: not a frame start. */
-                stat_inc(&rx->stats.bytes_discarded);
-                record_error(rx, FRAME_ERR_NOT_SYNC_PKT);
+                budget--;
+                pos++;
+                reject(rx, &rx->stats.bytes_discarded, FRAME_ERR_NOT_SYNC_PKT);
                 cand = pos;
                 continue;
             }
-            x = f;
-            total = 0;
-            continue;
-        }
-        if (total == 0u) {
+            unsigned t = 0;
+            if (!rx->idle && rx->slot_count < FRAME_RX_SLOTS && lim - pos >= 4u) {
+                unsigned len = cand_len(&b[pos], rx->len_max);
+                t = len != 0u ? len + (f == FRAME_FLAG_LONG ? 4u : 3u) : 0u;
+            }
+            if (t == 0u || t > lim - pos || t > budget) {
+                budget--;
+                pos++;
+                x = f;
+                continue;
+            }
+            /* Fast path, same outcome as byte by byte: a whole frame with a
+             * valid LEN is buffered and a slot is free, so LENGTH and BODY
+             * take one pass and CHECK follows. */
+            total = t;
+            budget -= t - 1u;
+            x = xor_run(&b[pos], (size_t)t - 1u, 0u);
+            pos += t - 1u;
+        } else if (total == 0u) {
             /* LENGTH */
             bool lng = b[cand] == FRAME_FLAG_LONG;
             x ^= b[pos];
             budget--;
             pos++;
-            uint16_t hdr = lng ? 3u : 2u;
-            if ((uint16_t)(pos - cand) < hdr) {
+            unsigned hdr = lng ? 3u : 2u;
+            if (pos - cand < hdr) {
                 continue;
             }
-            uint16_t len = cand_len(&b[cand], rx->len_max);
+            unsigned len = cand_len(&b[cand], rx->len_max);
             if (len == 0u) {
                 /* R2 */
-                stat_inc(&rx->stats.size_overflows);
-                record_error(rx, FRAME_ERR_SIZE_OVERFLOW);
-                pos = (uint16_t)(cand + 1u);
+                reject(rx, &rx->stats.size_overflows, FRAME_ERR_SIZE_OVERFLOW);
+                pos = cand + 1u;
                 cand = pos;
                 continue;
             }
-            total = (uint16_t)(len + hdr + 1u);
+            total = len + hdr + 1u;
             continue;
-        }
-        uint16_t chk = (uint16_t)(cand + total - 1u);
-        if (pos < chk) {
-            /* BODY: the tight part. */
-            uint16_t stop = chk < lim ? chk : lim;
-            if (rx->idle && rx->idle_end < stop) {
-                stop = rx->idle_end;
+        } else {
+            unsigned chk = (uint16_t)(cand + total - 1u);
+            if (pos < chk) {
+                /* BODY: the tight part. */
+                unsigned stop = chk < lim ? chk : lim;
+                if (rx->idle && rx->idle_end < stop) {
+                    stop = rx->idle_end;
+                }
+                if (stop - pos > budget) {
+                    stop = pos + budget;
+                }
+                budget -= stop - pos;
+                x = xor_more(&b[pos], (size_t)(stop - pos), x);
+                pos = stop;
+                continue;
             }
-            if ((uint32_t)(stop - pos) > budget) {
-                stop = (uint16_t)(pos + budget);
-            }
-            budget -= (uint32_t)(stop - pos);
-            x = xor_run(&b[pos], (size_t)(stop - pos), x);
-            pos = stop;
-            continue;
+            /* CHECK, below */
         }
-        /* CHECK */
+        /* CHECK: pos is the CHK byte of the candidate at cand. */
         if (rx->slot_count >= FRAME_RX_SLOTS) {
             rx->blocked = true;
             pending = true;
@@ -280,21 +293,18 @@ static void scan(frame_rx_t *rx, uint16_t lim)
         budget--;
         if (x != b[pos]) {
             /* R3 */
-            stat_inc(&rx->stats.checksum_fails);
-            record_error(rx, FRAME_ERR_CHECKSUM_FAIL);
-            pos = (uint16_t)(cand + 1u);
-            cand = pos;
-            total = 0;
-            continue;
+            reject(rx, &rx->stats.checksum_fails, FRAME_ERR_CHECKSUM_FAIL);
+            pos = cand + 1u;
+        } else {
+            accept(rx, (uint16_t)cand, (uint16_t)total);
+            pos++;
         }
-        accept(rx, cand, total);
-        pos++;
         cand = pos;
         total = 0;
     }
-    rx->pos = pos;
-    rx->cand = cand;
-    rx->total = total;
+    rx->pos = (uint16_t)pos;
+    rx->cand = (uint16_t)cand;
+    rx->total = (uint16_t)total;
     rx->x = x;
     rx->budget = (uint16_t)budget;
     rx->rescan_pending = pending;
@@ -316,19 +326,10 @@ static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms)
-{
-    check_gap(rx, now_ms);
-    if (rx->rescan_pending) {
-        rx->budget = FRAME_RX_BUDGET;
-        scan(rx, rx->end);
-        reset_if_empty(rx);
-    }
-}
-
-/* Before new bytes: the gap check and any re-examination of what is held
- * (the byte that ends a gap is processed after the re-examination, R4). */
-static SB_HOT_INLINE void before_input(frame_rx_t *rx, uint32_t now_ms)
+/* The gap check and any re-examination of what is held: every poll, and
+ * before new bytes (the byte that ends a gap is processed after the
+ * re-examination, R4). */
+FRAME_NOINLINE void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms)
 {
     rx->budget = FRAME_RX_BUDGET;
     check_gap(rx, now_ms);
@@ -358,7 +359,7 @@ static SB_HOT_INLINE size_t room_for(frame_rx_t *rx, size_t want)
 size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now_ms)
 {
     rx->last_offer_ms = now_ms;
-    before_input(rx, now_ms);
+    frame_rx_poll_work(rx, now_ms);
     if (rx->rescan_pending || n == 0u) {
         rx->choked = rx->choked && n != 0u;
         return 0;
@@ -391,14 +392,13 @@ size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now
     return k;
 }
 
-/* The Core link's input every pass: inlined into its caller (with LTO,
- * into each of them) so the hot path pays no call. */
-SB_HOT_EXTERN void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
+void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
 {
     SB_ASSERT(n <= (size_t)(rx->cap - rx->end));
     /* The gap check and any re-examination see the storage without the new
      * bytes (R4: the byte that ends a gap is processed afterwards). */
-    before_input(rx, now_ms);
+    rx->budget = FRAME_RX_BUDGET;
+    frame_rx_poll(rx, now_ms);
     if (n != 0u) {
         rx->end = (uint16_t)(rx->end + n);
         took_input(rx, now_ms);
@@ -417,7 +417,7 @@ void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-void frame_rx_popped(frame_rx_t *rx)
+FRAME_NOINLINE void frame_rx_popped(frame_rx_t *rx)
 {
     if (rx->rescan_pending) {
         /* A frame was waiting for this slot. */
@@ -467,8 +467,12 @@ size_t frame_encode_answer(uint8_t *out, size_t cap, uint8_t status, const uint8
 
 size_t frame_encode_error(uint8_t *out, size_t cap, uint16_t code)
 {
-    uint8_t body[2] = {(uint8_t)(code & 0xFFu), (uint8_t)(code >> 8)};
-    return frame_encode_answer(out, cap, FRAME_CMD_ANS_RXERR, body, sizeof(body));
+    if (out == NULL || cap < 2u + FRAME_ANS_OVERHEAD) {
+        return 0;
+    }
+    out[4] = (uint8_t)(code & 0xFFu);
+    out[5] = (uint8_t)(code >> 8);
+    return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, 2u);
 }
 
 size_t frame_encode(uint8_t *out, size_t cap, bool long_form, uint8_t cmd, const uint8_t *payload,

@@ -3,66 +3,78 @@
 
 #include <string.h>
 
+#if defined(__GNUC__) || defined(__clang__)
+#define MSG_NOINLINE __attribute__((noinline)) /* cold: one copy, not one per caller */
+#else
+#define MSG_NOINLINE
+#endif
+
 /* ---- tables ---- */
 
 /* Codes and limits apart from the names: the firmware looks up codes only,
  * so the link drops the name strings (host tools use them). */
-typedef struct {
-    uint8_t code;
-    uint8_t min_args;
-    bool feeds_mw;
-} sub_info_t;
-
-#define SUB_ROW(name, code, min, mw) {code, min, mw},
-static const sub_info_t k_subs[] = {MSG_SUB_LIST(SUB_ROW)};
-#undef SUB_ROW
+#define SUB_CODE(name, code, min, mw) code,
+static const uint8_t k_sub_codes[] = {MSG_SUB_LIST(SUB_CODE)};
+#undef SUB_CODE
+#define SUB_MIN(name, code, min, mw) min,
+static const uint8_t k_sub_min_args[] = {MSG_SUB_LIST(SUB_MIN)};
+#undef SUB_MIN
+/* Bit r set: the sub-command of row r feeds the motion watchdog. */
+#define SUB_MW(name, code, min, mw) | ((mw) ? 1u << MSG_SUB_ROW_##name : 0u)
+#define SUB_MW_BITS (0u MSG_SUB_LIST(SUB_MW))
 #define SUB_NAME(name, code, min, mw) #name,
 static const char *const k_sub_names[] = {MSG_SUB_LIST(SUB_NAME)};
 #undef SUB_NAME
-SB_STATIC_ASSERT(SB_ARRAY_LEN(k_subs) == SB_ARRAY_LEN(k_sub_names), "one row per sub-command");
+SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sub_codes) == MSG_SUB_ROWS &&
+                     SB_ARRAY_LEN(k_sub_names) == MSG_SUB_ROWS && MSG_SUB_ROWS <= 32u,
+                 "one row per sub-command");
 
-static const sub_info_t *sub_find(uint8_t sub)
+/* Row of sub in the tables, MSG_SUB_ROWS when unknown. */
+static msg_sub_row_t sub_find(uint8_t sub)
 {
-    for (size_t i = 0; i < SB_ARRAY_LEN(k_subs); i++) {
-        if (k_subs[i].code == sub) {
-            return &k_subs[i];
-        }
+    unsigned i = 0;
+    while (i < (unsigned)MSG_SUB_ROWS && k_sub_codes[i] != sub) {
+        i++;
     }
-    return NULL;
+    return (msg_sub_row_t)i;
 }
 
 bool msg_sub_known(uint8_t sub)
 {
-    return sub_find(sub) != NULL;
+    return sub_find(sub) != MSG_SUB_ROWS;
 }
 
 uint8_t msg_sub_min_args(uint8_t sub)
 {
-    const sub_info_t *s = sub_find(sub);
-    return s != NULL ? s->min_args : 0u;
+    msg_sub_row_t r = sub_find(sub);
+    return r != MSG_SUB_ROWS ? k_sub_min_args[r] : 0u;
+}
+
+msg_sub_row_t msg_sub_row(uint8_t sub, uint8_t *min_args)
+{
+    msg_sub_row_t r = sub_find(sub);
+    if (r != MSG_SUB_ROWS) {
+        *min_args = k_sub_min_args[r];
+    }
+    return r;
 }
 
 bool msg_sub_lookup(uint8_t sub, uint8_t *min_args)
 {
-    const sub_info_t *s = sub_find(sub);
-    if (s == NULL) {
-        return false;
-    }
-    *min_args = s->min_args;
-    return true;
+    return msg_sub_row(sub, min_args) != MSG_SUB_ROWS;
 }
 
 bool msg_sub_feeds_watchdog(uint8_t sub)
 {
-    const sub_info_t *s = sub_find(sub);
-    return s != NULL && s->feeds_mw;
+    msg_sub_row_t r = sub_find(sub);
+    return r != MSG_SUB_ROWS && ((SUB_MW_BITS >> r) & 1u) != 0u;
 }
 
 const char *msg_sub_name(uint8_t sub)
 {
-    const sub_info_t *s = sub_find(sub);
-    if (s != NULL) {
-        return k_sub_names[s - k_subs];
+    msg_sub_row_t r = sub_find(sub);
+    if (r != MSG_SUB_ROWS) {
+        return k_sub_names[r];
     }
     return sub == (uint8_t)MSG_SUB_USER_DEFINED_MESSAGE ? "USER_DEFINED_MESSAGE" : NULL;
 }
@@ -142,43 +154,57 @@ bool msg_basecmd_from_name(const char *name, uint8_t *code)
 
 /* ---- request decoders ---- */
 
+/* The first argument byte, 0 when absent: what a cursor read gives. */
+static bool get_arg_u8(const uint8_t *args, size_t n, uint8_t *v)
+{
+    bool ok = args != NULL && n >= 1u;
+    *v = ok ? args[0] : 0u;
+    return ok;
+}
+
+/* count s32 arguments, each 0 from the first one missing on (as a cursor
+ * reads them); true when all were there. */
+static bool get_args_s32(const uint8_t *args, size_t n, int32_t *v, size_t count)
+{
+    if (args == NULL) {
+        n = 0;
+    }
+    for (size_t i = 0; i < count; i++) {
+        v[i] = n >= 4u * (i + 1u) ? (int32_t)sb_get_le32(&args[4u * i]) : 0;
+    }
+    return n >= 4u * count;
+}
+
 bool msg_connect_req_decode(const uint8_t *args, size_t n, msg_connect_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->protocol_version = cur_u8(&r);
-    return r.ok;
+    return get_arg_u8(args, n, &m->protocol_version);
 }
 
 bool msg_autohome_req_decode(const uint8_t *args, size_t n, msg_autohome_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->data_type = cur_u8(&r);
-    return r.ok;
+    return get_arg_u8(args, n, &m->data_type);
 }
 
 bool msg_set_motor_req_decode(const uint8_t *args, size_t n, msg_set_motor_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->left_mm_s = cur_s32(&r);
-    m->right_mm_s = cur_s32(&r);
-    m->reserved[0] = cur_s32(&r);
-    m->reserved[1] = cur_s32(&r);
-    return r.ok;
+    int32_t v[4];
+    bool ok = get_args_s32(args, n, v, 4u);
+    m->left_mm_s = v[0];
+    m->right_mm_s = v[1];
+    m->reserved[0] = v[2];
+    m->reserved[1] = v[3];
+    return ok;
 }
 
 bool msg_setv_req_decode(const uint8_t *args, size_t n, msg_setv_req_t *m)
 {
     /* the hot request: one length check, direct loads */
     if (args == NULL || n < 12u) {
-        m->vx_m_s_q16 = 0;
-        m->vy_m_s_q16 = 0;
-        m->w_rad_s_q16 = 0;
-        if (args != NULL && n >= 4u) {
-            m->vx_m_s_q16 = (int32_t)sb_get_le32(args);
-        }
-        if (args != NULL && n >= 8u) {
-            m->vy_m_s_q16 = (int32_t)sb_get_le32(&args[4]);
-        }
+        int32_t v[3];
+        (void)get_args_s32(args, n, v, 3u);
+        m->vx_m_s_q16 = v[0];
+        m->vy_m_s_q16 = v[1];
+        m->w_rad_s_q16 = v[2];
         return false;
     }
     m->vx_m_s_q16 = (int32_t)sb_get_le32(args);
@@ -189,26 +215,26 @@ bool msg_setv_req_decode(const uint8_t *args, size_t n, msg_setv_req_t *m)
 
 bool msg_event_req_decode(const uint8_t *args, size_t n, msg_event_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->code = cur_u8(&r);
-    return r.ok;
+    return get_arg_u8(args, n, &m->code);
 }
 
 bool msg_health_req_decode(const uint8_t *args, size_t n, msg_health_req_t *m)
 {
-    cur_r_t r = cur_r_init(args, n);
-    m->sub = cur_u8(&r);
     m->error_id = 0;
     m->error_code = 0;
-    if (!r.ok) {
+    if (!get_arg_u8(args, n, &m->sub)) {
         return false;
     }
     if (m->sub == (uint8_t)MSG_HEALTH_GET_ERROR) {
-        m->error_id = cur_u8(&r);
-    } else if (m->sub == (uint8_t)MSG_HEALTH_CLR_ERROR) {
-        m->error_code = cur_u32(&r);
+        return get_arg_u8(&args[1], n - 1u, &m->error_id);
     }
-    return r.ok;
+    if (m->sub == (uint8_t)MSG_HEALTH_CLR_ERROR) {
+        if (n < 5u) {
+            return false;
+        }
+        m->error_code = sb_get_le32(&args[1]);
+    }
+    return true;
 }
 
 /* ---- request encoders ---- */
@@ -273,37 +299,71 @@ bool msg_health_req_encode(cur_w_t *w, const msg_health_req_t *m)
 
 /* ---- answer encoders ---- */
 
+/* Cold answers write through these, one copy each (not one per encoder). */
+static MSG_NOINLINE void put_u8(cur_w_t *w, uint8_t v)
+{
+    cur_put_u8(w, v);
+}
+
+/* n little-endian bytes of v. */
+static MSG_NOINLINE void put_le(cur_w_t *w, uint32_t v, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        put_u8(w, (uint8_t)(v & 0xFFu));
+        v >>= 8;
+    }
+}
+
+static void put_u16(cur_w_t *w, uint16_t v)
+{
+    put_le(w, v, 2u);
+}
+
+static void put_u32(cur_w_t *w, uint32_t v)
+{
+    put_le(w, v, 4u);
+}
+
+static MSG_NOINLINE void put_bytes(cur_w_t *w, const uint8_t *src, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        put_u8(w, src[i]);
+    }
+}
+
+static MSG_NOINLINE void put_text(cur_w_t *w, const char *s, size_t n)
+{
+    cur_put_text(w, s, n);
+}
+
 bool msg_connect_ans_encode(cur_w_t *w, const msg_connect_ans_t *m, bool legacy)
 {
-    cur_put_text(w, m->model, sizeof(m->model));
-    cur_put_u16(w, m->fw_version);
-    cur_put_u16(w, m->hw_version);
+    put_text(w, m->model, sizeof(m->model));
+    put_u16(w, m->fw_version);
+    put_u16(w, m->hw_version);
     for (size_t i = 0; i < 3u; i++) {
-        cur_put_u32(w, m->serial[i]);
+        put_u32(w, m->serial[i]);
     }
     if (!legacy) {
-        cur_put_text(w, m->fw_suffix, sizeof(m->fw_suffix));
+        put_text(w, m->fw_suffix, sizeof(m->fw_suffix));
     }
     return w->ok;
 }
 
-static void put_pose(cur_w_t *w, const msg_pose_t *p)
-{
-    cur_put_s32(w, p->x_mm_q8);
-    cur_put_s32(w, p->y_mm_q8);
-    cur_put_s32(w, p->z_mm_q8);
-    cur_put_u32(w, p->angle_deg_q8);
-}
+SB_STATIC_ASSERT(sizeof(msg_pose_t) == 16u, "four 32-bit fields, no padding");
 
+/* count, then MSG_POSES_MAX poses as 4 x 32 bits each, unused slots all
+ * zero (§9.2); a pose's fields are read in their declaration order. */
 static void put_poses(cur_w_t *w, uint8_t count, const msg_pose_t *poses)
 {
-    cur_put_u8(w, count);
-    for (uint8_t i = 0; i < MSG_POSES_MAX; i++) {
-        if (i < count) {
-            put_pose(w, &poses[i]);
-        } else {
-            cur_put_zeros(w, 16u); /* unused slots all zero (§9.2) */
+    const uint8_t *b = (const uint8_t *)poses;
+    put_u8(w, count);
+    for (size_t k = 0; k < 4u * (size_t)MSG_POSES_MAX; k++) {
+        uint32_t v = 0;
+        if (k < 4u * (size_t)count) {
+            memcpy(&v, &b[4u * k], sizeof(v));
         }
+        put_u32(w, v);
     }
 }
 
@@ -312,9 +372,9 @@ bool msg_base_conf_ans_encode(cur_w_t *w, const msg_base_conf_ans_t *m)
     if (m->sensor_num > MSG_POSES_MAX || m->bumper_num > MSG_POSES_MAX) {
         return false;
     }
-    cur_put_u8(w, m->base_type);
-    cur_put_u32(w, m->radius_mm_q8);
-    cur_put_u8(w, m->motor_type);
+    put_u8(w, m->base_type);
+    put_u32(w, m->radius_mm_q8);
+    put_u8(w, m->motor_type);
     put_poses(w, m->sensor_num, m->sensors);
     put_poses(w, m->bumper_num, m->bumpers);
     return w->ok;
@@ -322,30 +382,30 @@ bool msg_base_conf_ans_encode(cur_w_t *w, const msg_base_conf_ans_t *m)
 
 bool msg_status_ans_encode(cur_w_t *w, const msg_status_ans_t *m)
 {
-    cur_put_u8(w, m->battery_pct);
-    cur_put_u8(w, m->power_status);
+    put_u8(w, m->battery_pct);
+    put_u8(w, m->power_status);
     return w->ok;
 }
 
 bool msg_motor_data_ans_encode(cur_w_t *w, const msg_motor_data_ans_t *m)
 {
-    cur_put_s32(w, m->left_mm);
-    cur_put_s32(w, m->right_mm);
-    cur_put_u8(w, m->motor_status);
+    put_u32(w, (uint32_t)m->left_mm);
+    put_u32(w, (uint32_t)m->right_mm);
+    put_u8(w, m->motor_status);
     return w->ok;
 }
 
 bool msg_sensor_data_ans_encode(cur_w_t *w, const msg_sensor_data_ans_t *m)
 {
     for (size_t i = 0; i < MSG_RANGE_SENSORS; i++) {
-        cur_put_u32(w, m->range_mm_q16[i]);
+        put_u32(w, m->range_mm_q16[i]);
     }
     return w->ok;
 }
 
 bool msg_bumper_ans_encode(cur_w_t *w, const msg_bumper_ans_t *m)
 {
-    cur_put_u32(w, m->bitmap_active_low);
+    put_u32(w, m->bitmap_active_low);
     return w->ok;
 }
 
@@ -354,9 +414,9 @@ bool msg_autohome_ans_encode(cur_w_t *w, const msg_autohome_ans_t *m)
     if (m->probe_count > MSG_PROBES_MAX) {
         return false;
     }
-    cur_put_u8(w, m->beacon_count);
-    cur_put_u8(w, m->probe_count);
-    cur_put_bytes(w, m->probes, m->probe_count);
+    put_u8(w, m->beacon_count);
+    put_u8(w, m->probe_count);
+    put_bytes(w, m->probes, m->probe_count);
     return w->ok;
 }
 
@@ -394,22 +454,22 @@ bool msg_poll_ans_encode(cur_w_t *w, const msg_poll_ans_t *m)
     if (m->data_len == 0u || m->data_len > MSG_BASECMD_DATA_MAX) {
         return false;
     }
-    cur_put_u8(w, m->code);
-    cur_put_bytes(w, m->data, m->data_len);
+    put_u8(w, m->code);
+    put_bytes(w, m->data, m->data_len);
     return w->ok;
 }
 
 bool msg_health_ans_encode(cur_w_t *w, const msg_health_ans_t *m)
 {
-    cur_put_u8(w, m->health_flag);
-    cur_put_u8(w, m->error_count);
+    put_u8(w, m->health_flag);
+    put_u8(w, m->error_count);
     return w->ok;
 }
 
 bool msg_error_ans_encode(cur_w_t *w, const msg_error_ans_t *m)
 {
-    cur_put_u32(w, m->error_code);
-    cur_put_text(w, m->message, sizeof(m->message));
+    put_u32(w, m->error_code);
+    put_text(w, m->message, sizeof(m->message));
     return w->ok;
 }
 

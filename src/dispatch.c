@@ -51,12 +51,12 @@ static void send_ok(answer_t *a)
     answer_send(a, FRAME_CMD_ANS);
 }
 
+/* Any body written so far is replaced by the error code. */
 static void send_error(answer_t *a, uint16_t code)
 {
-    a->body = cur_w_init(&a->frame[4], FRAME_ANS_BODY_MAX);
-    cur_put_u16(&a->body, code);
     a->c->link.app_errors_sent++;
-    answer_send(a, FRAME_CMD_ANS_RXERR);
+    a->c->link.answers_sent++;
+    a->size = frame_encode_error(a->frame, FRAME_MAX_SIZE, code);
 }
 
 static void on_event(core_t *c, uint8_t code, uint32_t now_ms)
@@ -109,10 +109,10 @@ static void do_connect(answer_t *a, const uint8_t *args, size_t n)
         return;
     }
     const core_t *c = a->c;
+    /* The text fields are read up to their last byte but one, or a NUL:
+     * model is copied whole, the suffix up to its NUL or that length. */
     msg_connect_ans_t ans;
-    memset(&ans, 0, sizeof(ans));
     memcpy(ans.model, c->cfg->model, sizeof(ans.model));
-    ans.model[sizeof(ans.model) - 1u] = '\0';
     ans.fw_version = (uint16_t)(((unsigned)SB_FW_MAJOR << 8) | (unsigned)SB_FW_MINOR);
     ans.hw_version = c->cfg->hw_version;
     memcpy(ans.serial, c->serial, sizeof(ans.serial));
@@ -125,8 +125,7 @@ static void do_connect(answer_t *a, const uint8_t *args, size_t n)
 static void do_base_conf(answer_t *a)
 {
     const settings_t *s = a->c->cfg;
-    msg_base_conf_ans_t ans;
-    memset(&ans, 0, sizeof(ans));
+    msg_base_conf_ans_t ans; /* every field set below */
     ans.base_type = s->base_type;
     ans.radius_mm_q8 = (uint32_t)s->radius_mm * 256u;
     ans.motor_type = 0u;
@@ -243,7 +242,8 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         return;
     }
     uint8_t min_args = 0;
-    if (!msg_sub_lookup(sub, &min_args)) {
+    msg_sub_row_t row = msg_sub_row(sub, &min_args);
+    if (row == MSG_SUB_ROWS) {
         send_error(a, FRAME_ERR_NOT_SUPPORT); /* includes 0xA0 (§9.15) */
         return;
     }
@@ -251,43 +251,43 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         send_error(a, FRAME_ERR_BAD_CMD); /* no side effect (§8.3) */
         return;
     }
-    switch (sub) {
-    case MSG_SUB_CONNECT_BASE:
+    switch (row) {
+    case MSG_SUB_ROW_CONNECT_BASE:
         do_connect(a, args, nargs);
         break;
-    case MSG_SUB_GET_BASE_CONF:
+    case MSG_SUB_ROW_GET_BASE_CONF:
         do_base_conf(a);
         break;
-    case MSG_SUB_GET_BINARY_CONF:
+    case MSG_SUB_ROW_GET_BINARY_CONF:
         cur_put_bytes(&a->body, settings_blob(c->cfg), c->cfg->blob_len);
         send_ok(a);
         break;
-    case MSG_SUB_GET_BASE_STATUS: {
+    case MSG_SUB_ROW_GET_BASE_STATUS: {
         msg_status_ans_t ans = {power_pct(&c->power), power_status_bits(&c->power)};
         (void)msg_status_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
     }
-    case MSG_SUB_GET_BASE_MOTOR_DATA: {
+    case MSG_SUB_ROW_GET_BASE_MOTOR_DATA: {
         msg_motor_data_ans_t ans = {odom_cum_mm(&c->odom, 0), odom_cum_mm(&c->odom, 1),
                                     odom_motor_status(&c->odom)};
         (void)msg_motor_data_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
     }
-    case MSG_SUB_GET_BASE_SENSOR_DATA:
+    case MSG_SUB_ROW_GET_BASE_SENSOR_DATA:
         do_sensor_data(a, now_ms);
         break;
-    case MSG_SUB_GET_BASE_BUMPER_DATA: {
+    case MSG_SUB_ROW_GET_BASE_BUMPER_DATA: {
         msg_bumper_ans_t ans = {safety_bumper_bitmap(&c->safety)};
         (void)msg_bumper_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
     }
-    case MSG_SUB_GET_AUTO_HOME_DATA:
+    case MSG_SUB_ROW_GET_AUTO_HOME_DATA:
         do_autohome(a, args, nargs, now_ms);
         break;
-    case MSG_SUB_SET_BASE_MOTOR: {
+    case MSG_SUB_ROW_SET_BASE_MOTOR: {
         msg_set_motor_req_t req;
         (void)msg_set_motor_req_decode(args, nargs, &req);
         send_ok(a);
@@ -296,25 +296,25 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         break;
     }
     /* MSG_SUB_SET_V_AND_GET_DEADRECKON: handled before the switch */
-    case MSG_SUB_POLL_BASE_CMD: {
+    case MSG_SUB_ROW_POLL_BASE_CMD: {
         msg_poll_ans_t ans;
         bq_poll(&c->bq, now_ms, &ans);
         (void)msg_poll_ans_encode(&a->body, &ans);
         send_ok(a);
         break;
     }
-    case MSG_SUB_POLL_BASE_ANS_CMD:
+    case MSG_SUB_ROW_POLL_BASE_ANS_CMD:
         send_ok(a);
         bq_ack(&c->bq, now_ms);
         break;
-    case MSG_SUB_SEND_EVENT: {
+    case MSG_SUB_ROW_SEND_EVENT: {
         msg_event_req_t req;
         (void)msg_event_req_decode(args, nargs, &req);
         send_ok(a); /* EV-1: answer first, then handle */
         on_event(c, req.code, now_ms);
         break;
     }
-    case MSG_SUB_HEALTH_MGMT:
+    case MSG_SUB_ROW_HEALTH_MGMT:
         do_health(a, args, nargs, now_ms);
         break;
     default:
