@@ -112,7 +112,7 @@ endfunction()
 # get 1,536 B (RAM is not their budget).
 # (without LTO: bound 788 B)
 if(SB_LTO)
-  set(SB_STM32F4_STACK 736)
+  set(SB_STM32F4_STACK 712)
 else()
   set(SB_STM32F4_STACK 832)
 endif()

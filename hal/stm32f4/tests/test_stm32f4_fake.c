@@ -517,22 +517,22 @@ static void test_uart_tx_queue(void **state)
     assert_int_equal(g_fake.usart_tx_len[0], 5u);
     assert_memory_equal(g_fake.usart_tx[0], msg, 5);
     assert_int_equal(fake_peek(USART_CR1(USART1_BASE)) & USART_CR1_TXEIE, 0u);
-    /* full queue: 1040 of 1100 taken (TM-5: >= 2 x 513), never blocks;
+    /* full queue: 1028 of 1100 taken (TM-5: >= 2 x 513), never blocks;
      * TXE low -> ISR sends nothing */
     static uint8_t big[1100];
     for (size_t i = 0; i < sizeof(big); i++) {
         big[i] = (uint8_t)i;
     }
     fake_poke(USART_SR(USART1_BASE), 0u);
-    assert_int_equal(hal_uart_write(HAL_UART_CORE, big, sizeof(big)), 1040u);
+    assert_int_equal(hal_uart_write(HAL_UART_CORE, big, sizeof(big)), 1028u);
     assert_int_equal(hal_uart_write(HAL_UART_CORE, big, 1), 0u);
     assert_null(hal_uart_tx_reserve(HAL_UART_CORE, 1u));
     stm32_usart1_isr();
     assert_int_equal(g_fake.usart_tx_len[0], 5u);
     fake_poke(USART_SR(USART1_BASE), USART_SR_TXE);
     stm32_usart1_isr();
-    assert_int_equal(g_fake.usart_tx_len[0], 5u + 1040u);
-    assert_memory_equal(&g_fake.usart_tx[0][5], big, 1040);
+    assert_int_equal(g_fake.usart_tx_len[0], 5u + 1028u);
+    assert_memory_equal(&g_fake.usart_tx[0][5], big, 1028);
     assert_int_equal(stm32_uart_tx_pending(HAL_UART_CORE), 0u);
     assert_int_equal(hal_uart_write((hal_uart_id_t)7, msg, 1), 0u);
 }

@@ -39,7 +39,7 @@
 #define BOARD_UART_AF 7u
 /* TM-4: the Core UART receives into the deframer's storage (frame.h
  * FRAME_RX_BUF_SIZE >= 1024), attached by the app: no ring of its own. */
-#define BOARD_CORE_TX_QUEUE 1040u /* TM-5: >= 2 x 513, the only Core TX buffer */
+#define BOARD_CORE_TX_QUEUE 1028u /* TM-5: >= 2 x 513 (rounded to words), the only Core TX buffer */
 /* The service UART (docs/service.md: request/response, frames of at most
  * 69 bytes): it receives into the deframer's storage like the Core UART,
  * and answers are framed in place in its TX queue, which holds one answer
