@@ -24,6 +24,8 @@ static const int32_t k_sin_q30[65] = {
     1073741824,
 };
 SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sin_q30) == 65U, "quarter-wave node table size");
+SB_STATIC_ASSERT((ODOM_SPEED_WINDOW_TICKS & (ODOM_SPEED_WINDOW_TICKS - 1U)) == 0U,
+                 "the history ring index wraps with a mask");
 
 #define THETA_CARRY_BITS 24                    /* fraction bits of bam_per_mm_q24 */
 #define INV_PI_Q62 UINT64_C(1467945251641000613) /* round(2^62 / pi) */
@@ -37,6 +39,7 @@ SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sin_q30) == 65U, "quarter-wave node table size")
 #define STALL_SET_MS 1000U                     /* OD-10 */
 #define STALL_CLEAR_MS 500U                    /* OD-10 */
 #define CMD_MIN_MM_S 50                        /* OD-2 (c), OD-10 */
+#define REM_BIAS 0x7D000000U /* 1000 * 2^21 (an ARM immediate): travel remainder offset */
 
 #if defined(__GNUC__) || defined(__clang__)
 #define ODOM_COLD __attribute__((noinline, cold)) /* keep rare paths off the hot one */
@@ -206,10 +209,12 @@ void odom_set_cfg(odom_t *o, const odom_cfg_t *cfg)
      * (a conservative 32-bit quotient; bound <= 10^6 < 2^20). */
     uint32_t bound_um = 2U * (uint32_t)cfg->wheel_max_mm_s * cfg->tick_ms;
     for (unsigned i = 0U; i < 2U; i++) {
-        o->plaus_fast_counts[i] = bound_um * 4096U / ((cfg->um_per_count_q16[i] + 15U) >> 4) + 2U;
+        odom_wheel_t *w = &o->w[i];
+        uint32_t k = cfg->um_per_count_q16[i];
+        w->k_um_q16 = k;
+        w->plaus_fast_counts = bound_um * 4096U / ((k + 15U) >> 4) + 2U;
+        w->prev_count &= o->count_mask;
     }
-    o->w[0].prev_count &= o->count_mask;
-    o->w[1].prev_count &= o->count_mask;
 }
 
 void odom_init(odom_t *o, const odom_cfg_t *cfg, uint32_t count_l, uint32_t count_r,
@@ -221,8 +226,15 @@ void odom_init(odom_t *o, const odom_cfg_t *cfg, uint32_t count_l, uint32_t coun
     o->w[1].prev_count = count_r;
     odom_set_cfg(o, cfg);
     o->last_tick_ms = now_ms;
-    o->hist_ms[0] = now_ms;
-    o->hist_n = 1U;
+    /* every history slot holds the power-up sample (time now, totals 0) until
+     * a tick overwrites it, so the window always starts at the oldest sample
+     * available; the first tick has no speed yet (KI-8: >= 2 ticks) */
+    for (unsigned i = 0U; i < ODOM_SPEED_WINDOW_TICKS; i++) {
+        o->hist_ms[i] = now_ms;
+    }
+    o->no_speed = true;
+    o->w[0].rem_b = REM_BIAS + 500U;
+    o->w[1].rem_b = REM_BIAS + 500U;
 }
 
 /* ---- per tick ----------------------------------------------------------- */
@@ -239,60 +251,88 @@ void odom_init(odom_t *o, const odom_cfg_t *cfg, uint32_t count_l, uint32_t coun
 #define WF_LOW 0x08U    /* OD-10 "measured < 10 % of command" timer running */
 #define WF_TRACK 0x10U  /* OD-10 normal tracking while stalled, timer running */
 
-/* Per-tick values shared by both wheels. */
-typedef struct {
-    uint32_t now_ms;
-    uint32_t prev_tick_ms;
-    uint32_t dt_ms;    /* OD-2 dt */
-    uint32_t win_ms;   /* KI-8 window span, 0 = no speed yet */
-    uint32_t half_win_ms; /* win_ms / 2, the rounding term of the speed */
-    unsigned newest;   /* history slots */
-    unsigned oldest;
-} tick_ctx_t;
-
 /* OD-2: |delta| > 2 * wheel_max * dt + 2 counts, compared in um Q16
- * (mm/s * ms = um). 2 * wheel_max * dt <= 2e6, k < 2^30: no overflow. */
-static ODOM_COLD bool implausible(const odom_t *o, unsigned wheel, uint32_t mag, uint32_t dt_ms)
+ * (mm/s * ms = um). dt: the real time since the previous tick (a late tick
+ * legitimately moved further), at least one period, capped so the per-tick
+ * travel stays bounded. 2 * wheel_max * dt <= 2e6, k < 2^30: no overflow. */
+static ODOM_COLD bool implausible(const odom_t *o, const odom_wheel_t *w, uint32_t mag,
+                                  uint32_t now_ms)
 {
-    uint64_t travel_um_q16 = (uint64_t)(mag - 2U) * o->cfg.um_per_count_q16[wheel];
+    uint32_t dt_ms = now_ms - o->last_tick_ms;
+    if (dt_ms < o->cfg.tick_ms) {
+        dt_ms = o->cfg.tick_ms;
+    }
+    if (dt_ms > PLAUS_DT_MAX_MS) {
+        dt_ms = PLAUS_DT_MAX_MS;
+    }
+    uint64_t travel_um_q16 = (uint64_t)(mag - 2U) * w->k_um_q16;
     uint64_t bound_um_q16 = (uint64_t)(2U * (uint32_t)o->cfg.wheel_max_mm_s * dt_ms) << 16;
     return travel_um_q16 > bound_um_q16;
 }
 
-/* floor(e / 1000) for any e (|e| > 2e9: > 30 mm per tick). */
-static ODOM_COLD int32_t floor_div1000_wide(int64_t e)
+/* travel_mm_q16 for e outside [-REM_BIAS, 2^32 - REM_BIAS) (> 30 mm per
+ * tick): ue = e + REM_BIAS modulo 2^64; q = floor(e / 1000) in the low word,
+ * r = e - 1000 q in [0, 1000) in the high word. */
+static ODOM_COLD uint64_t travel_wide(uint64_t ue)
 {
-    return (int32_t)floor_div_s64_small(e, 1000U);
+    int64_t e = (int64_t)(ue - REM_BIAS); /* |e| < 2^62: the wrap is undone */
+    int32_t q = (int32_t)floor_div_s64_small(e, 1000U);
+    uint32_t r = (uint32_t)(e - (int64_t)q * 1000);
+    return ((uint64_t)r << 32) | (uint32_t)q;
 }
 
-/* OD-3/OD-9: add du to the exact um Q16 total and return the change of
- * round(total / 1000) (ties away from zero), from the carried remainder
- * rem = total - 1000 * round(total / 1000), in [-500, 500]. The result is
- * bounded by the OD-2 limit: |return| <= 2020 mm Q16 < 2^27. */
-static ODOM_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16)
+/* OD-3/OD-9: the exact um Q16 total is total (already including du); return
+ * the change of round(total / 1000) (ties away from zero), from the carried
+ * remainder rem = old total - 1000 * round(old total / 1000), in [-500, 500],
+ * kept as rem_b = rem + 500 + REM_BIAS. The result is bounded by the OD-2
+ * limit: |return| <= 2020 mm Q16 < 2^27. */
+static ODOM_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16, int64_t total)
 {
-    int64_t total = w->total_um_q16 + du_um_q16;
-    w->total_um_q16 = total;
-    int64_t e = du_um_q16 + w->mm_rem_um_q16 + 500; /* total - 1000 * old round + 500 */
-    /* q = floor(e / 1000), r = e - 1000 q in [0, 1000); shifted by
-     * 2e9 = 1000 * 2e6 into [0, 2^32): one UDIV */
-    uint64_t ue = (uint64_t)e + 2000000000U;
+    /* e = du + rem + 500 = total - 1000 * old round + 500; q = floor(e / 1000),
+     * r = e - 1000 q in [0, 1000). Shifted by REM_BIAS = 1000 * 2^21 (about
+     * 2.1e9), e + REM_BIAS is in [0, 2^32) on the common path: one UDIV. */
+    uint64_t ue = (uint64_t)du_um_q16 + w->rem_b;
     int32_t q;
-    int32_t r;
+    uint32_t r;
     if ((ue >> 32) == 0U) {
         uint32_t uq = (uint32_t)ue / 1000U;
-        r = (int32_t)((uint32_t)ue - uq * 1000U);
-        q = (int32_t)uq - 2000000;
+        r = (uint32_t)ue - uq * 1000U;
+        q = (int32_t)uq - (int32_t)(REM_BIAS / 1000U);
     } else {
-        q = floor_div1000_wide(e);
-        r = (int32_t)(e - (int64_t)q * 1000);
+        uint64_t qr = travel_wide(ue);
+        q = u32_to_s32((uint32_t)qr);
+        r = (uint32_t)(qr >> 32);
     }
-    if (r == 0 && total < 0) { /* a tie below zero rounds away from zero, down */
+    if (r == 0U && total < 0) { /* a tie below zero rounds away from zero, down */
         q -= 1;
-        r = 1000;
+        r = 1000U;
     }
-    w->mm_rem_um_q16 = r - 500;
+    w->rem_b = r + REM_BIAS;
     return q;
+}
+
+/* KI-8: round(d / dt) saturated to s32, d = position change in um Q16 over
+ * dt ms (um Q16 per ms = mm/s Q16); any d, dt >= 1. */
+static ODOM_COLD int32_t speed_wide(int64_t d, uint32_t dt_ms)
+{
+    uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + dt_ms / 2U;
+    uint64_t q = sb_udiv_u64(m, dt_ms);
+    if (d >= 0) {
+        return q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q;
+    }
+    return q >= UINT64_C(0x80000000) ? INT32_MIN : -(int32_t)q;
+}
+
+/* speed_wide's common case, |d| + dt/2 < 2^32 and a quotient < 2^31: one
+ * UDIV. half_dt_ms = dt_ms / 2. */
+static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t half_dt_ms)
+{
+    uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + half_dt_ms;
+    uint32_t q;
+    if ((m >> 32) != 0U || (q = (uint32_t)m / dt_ms) > (uint32_t)INT32_MAX) {
+        return speed_wide(d, dt_ms);
+    }
+    return d < 0 ? -(int32_t)q : (int32_t)q;
 }
 
 /* a + b saturated at the s64 limits. */
@@ -319,14 +359,12 @@ static int64_t add_q15_sat(int64_t a, int64_t p)
     return sat_add_s64(a, b);
 }
 
-/* Half-angle chord update (OD-4). d_mm_q16: per-wheel travel this tick,
- * |d| <= 2020 mm Q16 < 2^27 by the OD-2 bound and the config ranges, so
- * sum and diff are < 2^28. */
-static void integrate(odom_t *o, int32_t dl_mm_q16, int32_t dr_mm_q16)
+/* Half-angle chord update (OD-4). sum = dl + dr (2 ds), diff = dr - dl
+ * (2 R dtheta) of the per-wheel travel this tick in mm Q16; |d| <= 2020 mm
+ * Q16 < 2^27 by the OD-2 bound and the config ranges, so sum and diff are
+ * < 2^28. */
+static ODOM_INLINE void integrate(odom_t *o, int32_t sum, int32_t diff)
 {
-    int32_t sum = dl_mm_q16 + dr_mm_q16;  /* 2 ds, mm Q16 */
-    int32_t diff = dr_mm_q16 - dl_mm_q16; /* 2 R dtheta, mm Q16 */
-
     /* Heading in binary angle with the sub-LSB remainder carried, so the
      * heading is exactly (sum of diffs) * factor over any number of ticks.
      * acc = dtheta_bam * 2^24 + carry, carry in [0, 2^24); |acc| < 2^60. The
@@ -358,38 +396,24 @@ static void integrate(odom_t *o, int32_t dl_mm_q16, int32_t dr_mm_q16)
     o->theta_bam += dth_bam;
 }
 
-/* KI-8: round(d / dt) saturated to s32, d = position change in um Q16 over
- * dt ms (um Q16 per ms = mm/s Q16); any d, dt >= 1. */
-static ODOM_COLD int32_t speed_wide(int64_t d, uint32_t dt_ms)
-{
-    uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + dt_ms / 2U;
-    uint64_t q = sb_udiv_u64(m, dt_ms);
-    if (d >= 0) {
-        return q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q;
-    }
-    return q >= UINT64_C(0x80000000) ? INT32_MIN : -(int32_t)q;
-}
+/* Events of one wheel's tick for update_status. */
+#define EV_REJECTED 0x01U
+#define EV_STUCK 0x02U    /* commanded, no counts, drive reports current */
+#define EV_ENC_FAULT 0x04U
+#define EV_LOW 0x08U      /* measured < 10 % of the command */
+#define EV_DRIVE_STALL 0x10U
 
-/* speed_wide's common case, |d| + dt/2 < 2^32 and a quotient < 2^31: one
- * UDIV. half_dt_ms = dt_ms / 2. */
-static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t half_dt_ms)
+/* OD-2 fault bookkeeping and OD-10 per-wheel stall, called only when an
+ * event or a state bit is set (otherwise it would change nothing). now: this
+ * tick, prev_tick_ms: the previous one. OD-10 low: measured < 10 % of a
+ * command >= 50 mm/s. */
+static ODOM_COLD void update_status(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms,
+                                    unsigned ev)
 {
-    uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + half_dt_ms;
-    uint32_t q;
-    if ((m >> 32) != 0U || (q = (uint32_t)m / dt_ms) > (uint32_t)INT32_MAX) {
-        return speed_wide(d, dt_ms);
-    }
-    return d < 0 ? -(int32_t)q : (int32_t)q;
-}
+    unsigned f = w->flags;
+    bool event = (ev & EV_ENC_FAULT) != 0U;
 
-/* OD-2 fault bookkeeping; a no-op without a rejection, a stuck condition, an
- * encoder fault or fault state. */
-static void update_fault(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms, bool rejected,
-                         bool stuck, bool enc_fault)
-{
-    bool event = enc_fault;
-
-    if (rejected) {
+    if ((ev & EV_REJECTED) != 0U) {
         w->rej_ms[w->rej_head] = now;
         w->rej_head = (uint8_t)((w->rej_head + 1U) % 3U);
         if (w->rej_n < 3U) {
@@ -400,8 +424,7 @@ static void update_fault(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms, b
             event = true;
         }
     }
-    unsigned f = w->flags;
-    if (stuck) {
+    if ((ev & EV_STUCK) != 0U) {
         if ((f & WF_STUCK) == 0U) {
             f |= WF_STUCK;
             w->stuck_since_ms = prev_tick_ms; /* no counts since the previous tick */
@@ -412,21 +435,14 @@ static void update_fault(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms, b
     } else {
         f &= ~WF_STUCK;
     }
-
     if (event) {
         f |= WF_FAULT;
         w->fault_event_ms = now;
     } else if ((f & WF_FAULT) != 0U && sb_elapsed(now, w->fault_event_ms, FAULT_CLEAR_MS)) {
         f &= ~WF_FAULT;
     }
-    w->flags = (uint8_t)f;
-}
 
-/* OD-10 per-wheel stall; low: measured < 10 % of a command >= 50 mm/s.
- * Without low, a drive stall or STALL it only clears WF_LOW. */
-static void update_stall(odom_wheel_t *w, uint32_t now, bool low, bool drive_stall)
-{
-    unsigned f = w->flags;
+    bool low = (ev & EV_LOW) != 0U;
     if (low) {
         if ((f & WF_LOW) == 0U) {
             f |= WF_LOW;
@@ -438,10 +454,9 @@ static void update_stall(odom_wheel_t *w, uint32_t now, bool low, bool drive_sta
     } else {
         f &= ~WF_LOW;
     }
-    if (drive_stall) {
+    if ((ev & EV_DRIVE_STALL) != 0U) {
         f |= WF_STALL;
-    }
-    if ((f & WF_STALL) != 0U && !low && !drive_stall) {
+    } else if ((f & WF_STALL) != 0U && !low) {
         if ((f & WF_TRACK) == 0U) {
             f |= WF_TRACK;
             w->track_since_ms = now;
@@ -449,93 +464,74 @@ static void update_stall(odom_wheel_t *w, uint32_t now, bool low, bool drive_sta
         if (sb_elapsed(now, w->track_since_ms, STALL_CLEAR_MS)) {
             f &= ~(WF_STALL | WF_TRACK);
         }
-    } else {
-        f &= ~WF_TRACK;
+        w->flags = (uint8_t)f;
+        return;
     }
-    w->flags = (uint8_t)f;
-}
-
-/* Events of one wheel's tick for update_status. */
-#define EV_REJECTED 0x01U
-#define EV_STUCK 0x02U    /* commanded, no counts, drive reports current */
-#define EV_ENC_FAULT 0x04U
-#define EV_LOW 0x08U      /* measured < 10 % of the command */
-#define EV_DRIVE_STALL 0x10U
-
-/* OD-2 and OD-10 bookkeeping, called only when an event or a state bit is
- * set (otherwise both updates are no-ops). */
-static ODOM_COLD void update_status(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms,
-                                    unsigned ev)
-{
-    update_fault(w, now, prev_tick_ms, (ev & EV_REJECTED) != 0U, (ev & EV_STUCK) != 0U,
-                 (ev & EV_ENC_FAULT) != 0U);
-    update_stall(w, now, (ev & EV_LOW) != 0U, (ev & EV_DRIVE_STALL) != 0U);
+    w->flags = (uint8_t)(f & ~WF_TRACK);
 }
 
 /* One wheel of a tick: OD-1 ... OD-3, OD-9, KI-8, OD-2 faults, OD-10 stall.
+ * slot: the history slot of the oldest sample, overwritten by this tick's.
  * Returns the wheel's travel this tick in mm Q16. */
-static ODOM_INLINE int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsigned i, const tick_ctx_t *t)
+static ODOM_NOINLINE int32_t wheel_tick(odom_t *o, odom_wheel_t *w, const odom_tick_in_t *in,
+                                        unsigned i, uint32_t win_ms)
 {
-    odom_wheel_t *w = &o->w[i];
+    unsigned slot = o->hist_head;
     uint32_t mask = o->count_mask;
+    /* OD-1: signed difference modulo the counter width: d in [0, mask],
+     * delta = d - (mask + 1) for d above mask / 2, mag = |delta| <= 2^31 */
     uint32_t count = in->count[i] & mask;
-    /* OD-1: signed difference modulo the counter width, mag = |delta| */
     uint32_t d = (count - w->prev_count) & mask;
     w->prev_count = count;
-    int32_t delta;
-    uint32_t mag;
-    if (d > (mask >> 1)) {
-        mag = mask - d + 1U; /* <= 2^31 */
-        delta = -(int32_t)(mag - 1U) - 1;
-    } else {
-        mag = d;
-        delta = (int32_t)d;
+    uint32_t top = mask - (mask >> 1); /* the sign bit of the counter width */
+    int32_t delta = u32_to_s32((d ^ top) - top);
+    uint32_t mag = delta < 0 ? 0U - (uint32_t)delta : (uint32_t)delta;
+
+    int32_t cmd = in->cmd_mm_s[i];
+    /* commanded: |cmd| >= CMD_MIN_MM_S (OD-2 (c), OD-10) */
+    bool commanded = (uint32_t)cmd + (uint32_t)(CMD_MIN_MM_S - 1) > 2U * (CMD_MIN_MM_S - 1);
+    unsigned ev = ((unsigned)in->drive_encoder_fault[i] * EV_ENC_FAULT) |
+                  ((unsigned)in->drive_stall[i] * EV_DRIVE_STALL);
+    if (commanded && d == 0U && in->drive_current[i]) {
+        ev |= EV_STUCK;
     }
+
+    /* OD-3/OD-9: exact um Q16 total; the mm Q16 travel is the change of
+     * round(total / 1000), so the remainder is carried and the integrated
+     * travel never drifts from the total by > 0.5 LSB.
+     * k <= 10000 * 2^16 < 2^31: a signed 32 x 32 product. */
+    int64_t du = (int64_t)delta * (int32_t)w->k_um_q16;
     /* OD-2: below the precomputed bound a delta is plausible for any dt */
-    bool rejected = mag > o->plaus_fast_counts[i] && implausible(o, i, mag, t->dt_ms);
-    int64_t du = 0;
-    if (rejected) {
+    if (mag > w->plaus_fast_counts && implausible(o, w, mag, in->now_ms)) {
         w->rejected_total++;
-    } else {
-        /* OD-3/OD-9: exact um Q16 total; the mm Q16 travel is the change of
-         * round(total / 1000), so the remainder is carried and the integrated
-         * travel never drifts from the total by > 0.5 LSB.
-         * k <= 10000 * 2^16 < 2^31: a signed 32 x 32 product. */
-        du = (int64_t)delta * (int32_t)o->cfg.um_per_count_q16[i];
+        du = 0; /* a rejected delta counts as zero travel */
+        ev |= EV_REJECTED;
     }
-    int32_t d_mm_q16 = travel_mm_q16(w, du);
-    int64_t total = w->total_um_q16;
-    w->hist_um_q16[t->newest] = total;
+    int64_t total = w->total_um_q16 + du;
+    w->total_um_q16 = total;
+    int32_t d_mm_q16 = travel_mm_q16(w, du, total);
+    int64_t *h = &w->hist_um_q16[slot];
+    int64_t d_pos = total - *h;
+    *h = total;
     int32_t v = 0;
-    if (t->win_ms != 0U) {
-        v = speed_mm_s_q16(total - w->hist_um_q16[t->oldest], t->win_ms, t->half_win_ms);
+    if (win_ms != 0U) {
+        v = speed_mm_s_q16(d_pos, win_ms, win_ms / 2U);
     }
     w->speed_mm_s_q16 = v;
 
-    int32_t cmd = in->cmd_mm_s[i];
-    bool commanded = (uint32_t)cmd + (uint32_t)(CMD_MIN_MM_S - 1) > 2U * (CMD_MIN_MM_S - 1);
-    unsigned ev = rejected ? EV_REJECTED : 0U;
     if (commanded) {
-        if (delta == 0 && in->drive_current[i]) {
-            ev |= EV_STUCK;
-        }
         /* measured speed along the commanded direction < 10 % of |command|:
-         * v * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), 32 x 32 -> 64 bit */
-        int64_t v10 = (int64_t)v * 10;
-        int64_t c16 = (int64_t)cmd * 65536;
-        if (cmd > 0 ? v10 < c16 : v10 > c16) {
+         * v * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), i.e. with the sign
+         * s of cmd, s * 10 * v - |cmd| * 65536 < 0 (32 x 32 -> 64 bit) */
+        int32_t m10 = cmd < 0 ? -10 : 10;
+        int32_t nabs = cmd < 0 ? cmd : -cmd; /* -|cmd|, INT32_MIN included */
+        if ((int64_t)v * m10 + (int64_t)nabs * 65536 < 0) {
             ev |= EV_LOW;
         }
     }
-    if (in->drive_encoder_fault[i]) {
-        ev |= EV_ENC_FAULT;
-    }
-    if (in->drive_stall[i]) {
-        ev |= EV_DRIVE_STALL;
-    }
     unsigned f = w->flags;
     if ((ev | (f & (WF_FAULT | WF_STUCK | WF_STALL))) != 0U) {
-        update_status(w, t->now_ms, t->prev_tick_ms, ev);
+        update_status(w, in->now_ms, o->last_tick_ms, ev);
     } else if (f != 0U) {
         w->flags = 0U; /* only WF_LOW can be left: all update_status would do */
     }
@@ -545,47 +541,23 @@ static ODOM_INLINE int32_t wheel_tick(odom_t *o, const odom_tick_in_t *in, unsig
 void odom_tick(odom_t *o, const odom_tick_in_t *in)
 {
     SB_ASSERT(o != NULL && in != NULL);
-    tick_ctx_t t;
     uint32_t now = in->now_ms;
-    t.now_ms = now;
-    t.prev_tick_ms = o->last_tick_ms;
-    uint32_t dt_ms = now - t.prev_tick_ms;
-    /* OD-2 dt: the real elapsed time (a late tick legitimately moved further),
-     * at least one period, capped so the per-tick travel stays bounded. */
-    if (dt_ms < o->cfg.tick_ms) {
-        dt_ms = o->cfg.tick_ms;
+    /* KI-8 window: the ring holds the last ODOM_SPEED_WINDOW_TICKS samples;
+     * slot is the oldest, replaced by this tick's */
+    unsigned slot = o->hist_head;
+    uint32_t win_ms = now - o->hist_ms[slot];
+    if (o->no_speed) {
+        o->no_speed = false;
+        win_ms = 0U;
     }
-    if (dt_ms > PLAUS_DT_MAX_MS) {
-        dt_ms = PLAUS_DT_MAX_MS;
-    }
-    t.dt_ms = dt_ms;
-
-    const unsigned slots = ODOM_SPEED_WINDOW_TICKS + 1U;
-    unsigned newest = o->hist_head + 1U;
-    if (newest >= slots) {
-        newest = 0U;
-    }
-    o->hist_head = (uint8_t)newest;
-    o->hist_ms[newest] = now;
-    unsigned n = o->hist_n;
-    if (n < slots) {
-        n++;
-        o->hist_n = (uint8_t)n;
-    }
-    /* KI-8 window: oldest of the n samples, its time span */
-    unsigned oldest = newest + slots - (n - 1U);
-    if (oldest >= slots) {
-        oldest -= slots;
-    }
-    t.newest = newest;
-    t.oldest = oldest;
-    t.win_ms = n >= 3U ? now - o->hist_ms[oldest] : 0U; /* KI-8: >= 2 ticks */
-    t.half_win_ms = t.win_ms / 2U;
-
-    int32_t dl = wheel_tick(o, in, 0U, &t);
-    int32_t dr = wheel_tick(o, in, 1U, &t);
-    if ((dl | dr) != 0) {
-        integrate(o, dl, dr);
+    int32_t dl = wheel_tick(o, &o->w[0], in, 0U, win_ms);
+    int32_t dr = wheel_tick(o, &o->w[1], in, 1U, win_ms);
+    o->hist_ms[slot] = now;
+    o->hist_head = (uint8_t)((slot + 1U) & (ODOM_SPEED_WINDOW_TICKS - 1U));
+    int32_t sum = dl + dr;
+    int32_t diff = dr - dl;
+    if ((sum | diff) != 0) { /* both zero iff dl = dr = 0 */
+        integrate(o, sum, diff);
     }
     o->wheel_drop = in->wheel_drop;
     o->last_tick_ms = now;

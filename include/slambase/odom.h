@@ -35,7 +35,8 @@
 #define ODOM_DEFAULT_UM_PER_COUNT_Q16 10256024U
 
 /* Measured speed window (KI-8): position difference over up to this many
- * ticks (at least 2 must be available, else the speed reads 0). */
+ * ticks (at least 2 must be available, else the speed reads 0). A power of
+ * two (the history ring's index wraps with a mask). */
 #define ODOM_SPEED_WINDOW_TICKS 4U
 
 /* Configuration, copied by odom_init/odom_set_cfg. Ranges (SB_ASSERT):
@@ -70,10 +71,12 @@ typedef struct {
 /* Per-wheel state. Private: read only through the functions below. */
 typedef struct {
     uint32_t prev_count;       /* last raw count (masked) */
-    int32_t mm_rem_um_q16;     /* total_um_q16 - 1000 * round(total_um_q16 / 1000), [-500, 500]:
-                                  the remainder of the mm Q16 travel already integrated */
+    uint32_t k_um_q16;         /* cfg.um_per_count_q16 of this wheel */
+    uint32_t plaus_fast_counts; /* OD-2: |delta| <= this is plausible for any dt >= tick_ms */
+    uint32_t rem_b;            /* total_um_q16 - 1000 * round(total_um_q16 / 1000), in [-500, 500],
+                                  + 500 + 2e9: the remainder of the mm Q16 travel already integrated */
     int64_t total_um_q16;      /* OD-9 cumulative signed travel, um Q16 */
-    int64_t hist_um_q16[ODOM_SPEED_WINDOW_TICKS + 1U]; /* KI-8 position history */
+    int64_t hist_um_q16[ODOM_SPEED_WINDOW_TICKS]; /* KI-8 position history (ring) */
     int32_t speed_mm_s_q16;    /* KI-8 measured speed */
     uint32_t rejected_total;   /* OD-2 rejected deltas since power-up */
     uint8_t flags;             /* fault / timer state bits (odom.c WF_*); 0 = all normal */
@@ -91,16 +94,15 @@ typedef struct {
     odom_cfg_t cfg;
     uint32_t bam_per_mm_q24;   /* heading per (dR - dL) mm Q16 LSB, binary angle Q24 (< 2^32 for R >= 25 mm) */
     uint32_t count_mask;
-    uint32_t plaus_fast_counts[2]; /* OD-2: |delta| <= this is plausible for any dt >= tick_ms */
     int64_t x_mm_q32;          /* OD-4/OD-5 open increment */
     int64_t y_mm_q32;
     uint32_t theta_bam;
     int32_t theta_sub45;       /* heading residual below 1 bam, 1/45 bam units, [0, 45) */
     uint32_t theta_carry_q24;  /* sub-binary-angle remainder of the heading, [0, 2^24) */
     uint32_t last_tick_ms;     /* OD-7 */
-    uint32_t hist_ms[ODOM_SPEED_WINDOW_TICKS + 1U];
-    uint8_t hist_head;         /* slot of the newest history sample */
-    uint8_t hist_n;            /* valid samples (<= window + 1) */
+    uint32_t hist_ms[ODOM_SPEED_WINDOW_TICKS]; /* KI-8 sample times (ring, power-up time at first) */
+    uint8_t hist_head;         /* slot of the oldest history sample, the next one replaced */
+    bool no_speed;             /* before the first tick: no speed on it (KI-8: >= 2 ticks) */
     bool wheel_drop;
     odom_wheel_t w[2];
 } odom_t;
