@@ -72,14 +72,13 @@ static int32_t round_shift_to_s32(int64_t x, unsigned s)
     return u32_to_s32((uint32_t)(((uint64_t)x + (UINT64_C(1) << (s - 1U))) >> s));
 }
 
-/* round(x / 2^s), ties away from zero, |x| < 2^63 - 2^s. */
-static int64_t round_shift_s64(int64_t x, unsigned s)
+/* x + 2^(s-1) - [x < 0] modulo 2^64, |x| < 2^63 - 2^s: its floor shift by
+ * s (arithmetic) is round(x / 2^s) with ties away from zero (a negative tie
+ * moves down by the 1 subtracted, nothing else does); bits s..s+31 of it are
+ * the low word of that result whatever the sign. */
+static uint64_t round_away_biased(int64_t x, unsigned s)
 {
-    int64_t half = INT64_C(1) << (s - 1U);
-    if (x >= 0) {
-        return (x + half) >> s;
-    }
-    return -((-x + half) >> s);
+    return (uint64_t)x + (UINT64_C(1) << (s - 1U)) - (x < 0 ? 1U : 0U);
 }
 
 /* ---- divisions without __aeabi_ldivmod (slambase/sb_div.h) -------------- */
@@ -101,13 +100,13 @@ static int32_t hi32(int64_t p)
     return u32_to_s32((uint32_t)((uint64_t)p >> 32));
 }
 
-/* sin and cos of a binary angle, Q30 (table comment above for the error);
- * inlined into integrate (the hot caller), out of line for the others.
+/* sin and cos of a binary angle, Q30 (table comment above for the error),
+ * packed: sin in the low word, cos in the high word (returned in r0:r1).
  * Node n = round(theta / 2^24) of 256, offset d = theta - n 2^24 in
  * [-2^23, 2^23) bam; with (s0, c0) the first-quadrant node values:
  * sin = s0 + c0 sin(d) - s0 (1 - cos(d)), cos = c0 - s0 sin(d) - c0 (1 - cos(d)),
  * then rotated by the node's quadrant. All terms are high words of SMLALs. */
-static ODOM_INLINE void sin_cos_q30_inl(uint32_t theta_bam, int32_t *s, int32_t *c)
+static ODOM_NOINLINE uint64_t sin_cos_q30(uint32_t theta_bam)
 {
     uint32_t t = theta_bam + 0x800000U;
     uint32_t k = t >> 24;
@@ -122,56 +121,52 @@ static ODOM_INLINE void sin_cos_q30_inl(uint32_t theta_bam, int32_t *s, int32_t 
     /* Q30 x Q32 = Q62: the high word is Q30, 2^31 rounds it */
     int32_t vs = s0 + hi32(INT64_C(0x80000000) + (int64_t)c0 * sin_d + (int64_t)s0 * ncos1);
     int32_t vc = c0 + hi32(INT64_C(0x80000000) - (int64_t)s0 * sin_d + (int64_t)c0 * ncos1);
-    switch (k >> 6) {
-    case 0U:
-        *s = vs;
-        *c = vc;
-        break;
-    case 1U:
-        *s = vc;
-        *c = -vs;
-        break;
-    case 2U:
-        *s = -vs;
-        *c = -vc;
-        break;
-    default:
-        *s = -vc;
-        *c = vs;
-        break;
+    /* quadrant q = k / 64: (sin, cos) = (vs, vc), (vc, -vs), (-vs, -vc), (-vc, vs) */
+    int32_t x = vs;
+    int32_t y = vc;
+    if ((k & 64U) != 0U) {
+        x = vc;
+        y = vs;
     }
+    if ((k & 128U) != 0U) {
+        x = -x;
+    }
+    if (((k + 64U) & 128U) != 0U) {
+        y = -y;
+    }
+    return ((uint64_t)(uint32_t)y << 32) | (uint32_t)x;
 }
 
-static void sin_cos_q30(uint32_t theta_bam, int32_t *s, int32_t *c)
+static int32_t sin_of(uint64_t sc)
 {
-    sin_cos_q30_inl(theta_bam, s, c);
+    return u32_to_s32((uint32_t)sc);
+}
+
+static int32_t cos_of(uint64_t sc)
+{
+    return u32_to_s32((uint32_t)(sc >> 32));
 }
 
 int32_t odom_sin_q30(uint32_t theta_bam)
 {
-    int32_t s;
-    int32_t c;
-    sin_cos_q30(theta_bam, &s, &c);
-    return s;
+    return sin_of(sin_cos_q30(theta_bam));
 }
 
 int32_t odom_cos_q30(uint32_t theta_bam)
 {
-    int32_t s;
-    int32_t c;
-    sin_cos_q30(theta_bam, &s, &c);
-    return c;
+    return cos_of(sin_cos_q30(theta_bam));
 }
 
 /* Heading in 1/45 binary-angle units, |h| <= 2^31 * 45: deg Q16 = h / 8192. */
 static ODOM_NOINLINE int32_t deg45_to_deg_q16(int64_t h45)
 {
-    /* 2^32 bam = 360 deg = 360 * 2^16 deg Q16: deg_q16 = bam * 45 / 8192. */
-    int64_t deg = round_shift_s64(h45, 13); /* = sb_round_div_s64(h45, 8192) */
-    if (deg == -(int64_t)DEG180_Q16) {
+    /* 2^32 bam = 360 deg = 360 * 2^16 deg Q16: deg_q16 = bam * 45 / 8192,
+     * rounded (ties away from zero); |deg| <= 180 deg fits s32 */
+    int32_t deg = u32_to_s32((uint32_t)(round_away_biased(h45, 13U) >> 13));
+    if (deg == -DEG180_Q16) {
         deg = DEG180_Q16; /* OD-6: -180 deg is sent as +180 deg */
     }
-    return (int32_t)deg;
+    return deg;
 }
 
 int32_t odom_bam_to_deg_q16(uint32_t theta_bam)
@@ -387,9 +382,9 @@ static ODOM_INLINE void integrate(odom_t *o, int32_t sum, int32_t diff)
     int32_t g = (int32_t)(uint32_t)(((uint64_t)sq * PI2_6_Q31) >> 31);
     int32_t chord = sum - round_shift_to_s32((int64_t)sum * g, 32); /* 2c, mm Q16 */
 
-    int32_t s;
-    int32_t c;
-    sin_cos_q30_inl(o->theta_bam + half_bam, &s, &c);
+    uint64_t sc = sin_cos_q30(o->theta_bam + half_bam);
+    int32_t s = sin_of(sc);
+    int32_t c = cos_of(sc);
     /* (2c mm Q16) * (Q30) = c mm Q47 -> Q32: / 2^15; |term| < 2^43. */
     o->x_mm_q32 = add_q15_sat(o->x_mm_q32, (int64_t)chord * c);
     o->y_mm_q32 = add_q15_sat(o->y_mm_q32, (int64_t)chord * s);
@@ -522,10 +517,10 @@ static ODOM_NOINLINE int32_t wheel_tick(odom_t *o, odom_wheel_t *w, const odom_t
     if (commanded) {
         /* measured speed along the commanded direction < 10 % of |command|:
          * v * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), i.e. with the sign
-         * s of cmd, s * 10 * v - |cmd| * 65536 < 0 (32 x 32 -> 64 bit) */
+         * s of cmd, s * 10 * v < |cmd| * 65536 (32 x 32 -> 64 bit) */
         int32_t m10 = cmd < 0 ? -10 : 10;
-        int32_t nabs = cmd < 0 ? cmd : -cmd; /* -|cmd|, INT32_MIN included */
-        if ((int64_t)v * m10 + (int64_t)nabs * 65536 < 0) {
+        uint32_t a = cmd < 0 ? 0U - (uint32_t)cmd : (uint32_t)cmd; /* |cmd| <= 2^31 */
+        if ((int64_t)v * m10 < (int64_t)((uint64_t)a << 16)) {
             ev |= EV_LOW;
         }
     }
@@ -565,20 +560,18 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
 
 /* ---- reporting ---------------------------------------------------------- */
 
-/* OD-6: round(x / 2^16), ties away from zero, saturated to s32; returns
- * true when saturated. In range iff -2^47 - 2^15 < x < 2^47 - 2^15. */
-static ODOM_NOINLINE bool q32_to_q16_sat(int64_t x, int32_t *out)
+/* OD-6: round(x / 2^16), ties away from zero, saturated to s32; sets
+ * *saturated when saturated. In range iff -2^47 - 2^15 < x < 2^47 - 2^15,
+ * i.e. iff t = x + 2^15 - [x < 0] (the floor of t / 2^16 is the rounded
+ * value) is in [-2^47, 2^47): its high word in [-2^15, 2^15). */
+static ODOM_INLINE int32_t q32_to_q16_sat(int64_t x, bool *saturated)
 {
-    if (x >= (INT64_C(1) << 47) - 32768) {
-        *out = INT32_MAX;
-        return true;
+    uint64_t t = round_away_biased(x, 16U);
+    if ((((uint32_t)(t >> 32) + 0x8000U) >> 16) != 0U) {
+        *saturated = true;
+        return x < 0 ? INT32_MIN : INT32_MAX;
     }
-    if (x <= -(INT64_C(1) << 47) - 32768) {
-        *out = INT32_MIN;
-        return true;
-    }
-    *out = (int32_t)round_shift_s64(x, 16);
-    return false;
+    return u32_to_s32((uint32_t)(t >> 16));
 }
 
 void odom_take_increment(odom_t *o, odom_delta_t *out)
@@ -586,8 +579,9 @@ void odom_take_increment(odom_t *o, odom_delta_t *out)
     SB_ASSERT(o != NULL && out != NULL);
     int64_t x = o->x_mm_q32;
     int64_t y = o->y_mm_q32;
-    bool saturated = q32_to_q16_sat(x, &out->dx_mm_q16);
-    saturated = q32_to_q16_sat(y, &out->dy_mm_q16) || saturated;
+    bool saturated = false;
+    out->dx_mm_q16 = q32_to_q16_sat(x, &saturated);
+    out->dy_mm_q16 = q32_to_q16_sat(y, &saturated);
     uint32_t th = o->theta_bam;
     int32_t sub45_old = o->theta_sub45;
     int32_t deg = deg45_to_deg_q16((int64_t)u32_to_s32(th) * 45 + sub45_old);
@@ -618,9 +612,9 @@ void odom_take_increment(odom_t *o, odom_delta_t *out)
     /* residuals in [-2^15, 2^15]: the low 32 bits are exact */
     int32_t rx = u32_to_s32((uint32_t)(uint64_t)x - ((uint32_t)out->dx_mm_q16 << 16));
     int32_t ry = u32_to_s32((uint32_t)(uint64_t)y - ((uint32_t)out->dy_mm_q16 << 16));
-    int32_t s;
-    int32_t c;
-    sin_cos_q30(rep_bam, &s, &c);
+    uint64_t sc = sin_cos_q30(rep_bam);
+    int32_t s = sin_of(sc);
+    int32_t c = cos_of(sc);
     o->x_mm_q32 = round_shift_to_s32((int64_t)rx * c + (int64_t)ry * s, 30);
     o->y_mm_q32 = round_shift_to_s32((int64_t)ry * c - (int64_t)rx * s, 30);
 }
