@@ -15,7 +15,8 @@ add_library(sb_core STATIC
   service.c
   buttons.c
   odom.c
-  kin.c)
+  kin.c
+  sb_div.c)
 target_include_directories(sb_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(sb_core PUBLIC sb_proto PRIVATE sb_warnings)
 target_compile_definitions(sb_core PRIVATE

@@ -192,11 +192,11 @@ void odom_set_cfg(odom_t *o, const odom_cfg_t *cfg)
     /* dtheta_bam = (dR - dL) / (2R) * 2^32 / (2 pi) = diff_q16 * 2^30 / (pi R_q16).
      * In Q24: 2^54 / (pi R_q16) = round(2^62 / pi) / (R_q16 * 2^8), rounded
      * (ties up): floor(floor((N + 128 R) / 2^8) / R), nested floors being
-     * exact. For R >= 25 mm this is < 2^32; relative rounding error < 3e-10. */
+     * exact. For R in [25 mm, 1000 mm] (cfg_ok) this is in [2^25, 2^32), so
+     * the saturating 64 / 32 division is exact; relative rounding error
+     * < 3e-10. */
     uint32_t r = (uint32_t)cfg->half_track_mm_q16;
-    uint64_t f = sb_udiv_u64((INV_PI_Q62 + (uint64_t)r * 128U) >> 8, r);
-    SB_ASSERT(f > 0U && f <= UINT32_MAX);
-    o->bam_per_mm_q24 = (uint32_t)f;
+    o->bam_per_mm_q24 = sb_udiv_u64_u32_sat((INV_PI_Q62 + (uint64_t)r * 128U) >> 8, r);
     o->count_mask = cfg->counter_bits >= 32U ? 0xFFFFFFFFU
                                              : (uint32_t)((1UL << cfg->counter_bits) - 1UL);
     /* OD-2 fast accept: (|d| - 2) * k <= 2 * wheel_max * tick_ms * 2^16 holds
@@ -311,11 +311,11 @@ static ODOM_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16, int
 static ODOM_COLD int32_t speed_wide(int64_t d, uint32_t dt_ms)
 {
     uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + dt_ms / 2U;
-    uint64_t q = sb_udiv_u64(m, dt_ms);
+    uint32_t q = sb_udiv_u64_u32_sat(m, dt_ms); /* >= 2^31 saturates anyway */
     if (d >= 0) {
-        return q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q;
+        return q > (uint32_t)INT32_MAX ? INT32_MAX : (int32_t)q;
     }
-    return q >= UINT64_C(0x80000000) ? INT32_MIN : -(int32_t)q;
+    return q >= 0x80000000U ? INT32_MIN : -(int32_t)q;
 }
 
 /* speed_wide's common case, |d| + dt/2 < 2^32 and a quotient < 2^31: one
