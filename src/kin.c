@@ -4,17 +4,30 @@
 
 #include "proto/sb_defs.h"
 #include "slambase/sb_div.h"
-#include "slambase/sb_fix.h"
 
+#if defined(__GNUC__) || defined(__clang__)
+#define KIN_NOINLINE __attribute__((noinline)) /* setup only: one copy, not one per caller */
+#else
+#define KIN_NOINLINE
+#endif
+
+/* x saturated at the s32 limits: in range iff x + 2^31 is in [0, 2^32). */
 static int32_t sat_s32(int64_t x)
 {
-    if (x > INT32_MAX) {
-        return INT32_MAX;
-    }
-    if (x < INT32_MIN) {
-        return INT32_MIN;
+    if ((uint64_t)x + 0x80000000U > UINT32_MAX) {
+        return x < 0 ? INT32_MIN : INT32_MAX;
     }
     return (int32_t)x;
+}
+
+/* Two's complement reinterpretation without implementation-defined casts
+ * (compiles to nothing). */
+static int32_t u32_to_s32(uint32_t u)
+{
+    if (u <= (uint32_t)INT32_MAX) {
+        return (int32_t)u;
+    }
+    return -(int32_t)(~u) - 1;
 }
 
 /* |x| exactly, INT32_MIN included. */
@@ -32,10 +45,12 @@ void kin_inverse(int32_t v_mm_s_q16, int32_t w_rad_s_q16, int32_t half_track_mm_
                  int32_t wheel_mm_s_q16[2])
 {
     SB_ASSERT(wheel_mm_s_q16 != NULL);
-    /* KI-2: (w * R + 2^15) >> 16 is round-half-up; floor division gives the
-     * same result as an arithmetic shift without implementation-defined
-     * behaviour on negative values. |w * R| < 2^62, no overflow. */
-    int64_t wr = sb_floor_div_s64((int64_t)w_rad_s_q16 * half_track_mm_q16 + 32768, 65536);
+    /* KI-2: (w * R + 2^15) >> 16 is round-half-up; the floor shift goes
+     * through uint64_t (no implementation-defined shift of a negative
+     * value): |w * R| <= 2^62, so w * R + 2^15 + 2^62 is in (0, 2^63], and
+     * 2^62 / 2^16 = 2^46 comes off again. */
+    uint64_t p = (uint64_t)((int64_t)w_rad_s_q16 * half_track_mm_q16) + 32768U + (UINT64_C(1) << 62);
+    int64_t wr = (int64_t)(p >> 16) - (INT64_C(1) << 46);
     wheel_mm_s_q16[0] = sat_s32((int64_t)v_mm_s_q16 - wr);
     wheel_mm_s_q16[1] = sat_s32((int64_t)v_mm_s_q16 + wr);
 }
@@ -47,7 +62,11 @@ void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
     SB_ASSERT(half_track_mm_q16 > 0);
     int64_t vl = wheel_mm_s_q16[0];
     int64_t vr = wheel_mm_s_q16[1];
-    *v_mm_s_q16 = sat_s32(sb_round_div_s64(vl + vr, 2));
+    /* round((vl + vr) / 2), ties away from zero, = floor((sum + 1 - [sum <
+     * 0]) / 2); the mean of two s32 always fits, so the low word of the
+     * shift (through uint64_t) is the result */
+    int64_t sum = vl + vr;
+    *v_mm_s_q16 = u32_to_s32((uint32_t)(((uint64_t)sum + 1U - (sum < 0 ? 1U : 0U)) >> 1));
     /* (vr - vl) mm/s Q16 / (2 R mm Q16) is rad/s; * 2^16 gives Q16.
      * |vr - vl| < 2^33, so the product stays below 2^49. */
     int64_t num = (vr - vl) * 65536;
@@ -58,27 +77,33 @@ void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
     *w_rad_s_q16 = sat_s32(num >= 0 ? q : -q);
 }
 
-/* x clamped to [-limit, limit], limit >= 0; a limit of 2^31 or more leaves
- * every s32 unchanged. */
-static int32_t clamp_sym(int32_t x, int64_t limit)
+int32_t kin_clamp_abs(int32_t x, uint32_t limit)
 {
-    if (limit > INT32_MAX) {
-        return x;
+    if (x >= 0) {
+        return (uint32_t)x > limit ? (int32_t)limit : x; /* here limit < 2^31 */
     }
-    int32_t l = (int32_t)limit;
-    return x > l ? l : (x < -l ? -l : x);
+    return 0u - (uint32_t)x > limit ? -(int32_t)limit : x;
+}
+
+KIN_NOINLINE void kin_body_limits(int32_t v_max_mm_s, int32_t w_max_mrad_s, kin_body_lim_t *out)
+{
+    SB_ASSERT(out != NULL && v_max_mm_s >= 0 && w_max_mrad_s >= 0);
+    /* v * 65536, and w * 65536 / 1000 == w * 8192 / 125 rounded down, split
+     * so that only 32-bit divisions by a constant remain; each reaches 2^31
+     * at v = 32768, w = 32768000 (capped there). */
+    uint32_t v = (uint32_t)v_max_mm_s;
+    uint32_t w = (uint32_t)w_max_mrad_s;
+    out->v_q16 = v >= 32768u ? 0x80000000u : v << 16;
+    out->w_q16 = w >= 32768000u ? 0x80000000u : (w / 125u) * 8192u + ((w % 125u) * 8192u) / 125u;
 }
 
 void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16)
 {
     SB_ASSERT(lim != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
-    SB_ASSERT(lim->v_max_mm_s >= 0 && lim->w_max_mrad_s >= 0);
-    /* w * 65536 / 1000 == w * 8192 / 125, split so that only 32-bit
-     * divisions by a constant remain (no 64-bit division on the hot path). */
-    uint32_t w = (uint32_t)lim->w_max_mrad_s;
-    int64_t w_lim = (int64_t)(w / 125u) * 8192 + (int64_t)(((w % 125u) * 8192u) / 125u);
-    *v_mm_s_q16 = clamp_sym(*v_mm_s_q16, (int64_t)lim->v_max_mm_s * 65536);
-    *w_rad_s_q16 = clamp_sym(*w_rad_s_q16, w_lim);
+    kin_body_lim_t bl;
+    kin_body_limits(lim->v_max_mm_s, lim->w_max_mrad_s, &bl);
+    *v_mm_s_q16 = kin_clamp_abs(*v_mm_s_q16, bl.v_q16);
+    *w_rad_s_q16 = kin_clamp_abs(*w_rad_s_q16, bl.w_q16);
 }
 
 void kin_clamp_wheels(int32_t wheel_max_mm_s, int32_t wheel_mm_s_q16[2])

@@ -7,13 +7,17 @@ void motion_init(motion_t *m, const kin_limits_t *lim, int32_t half_track_mm_q16
                  uint32_t cmd_timeout_ms, uint32_t liveness_timeout_ms, uint32_t tick_ms)
 {
     memset(m, 0, sizeof(*m));
-    m->lim = *lim;
+    /* lim and tick_ms are fixed from here on: the KI-4 limits (normal and
+     * halved) and the per-tick steps once. */
+    kin_body_limits(lim->v_max_mm_s, lim->w_max_mrad_s, &m->body_lim[0]);
+    kin_body_limits(SB_MAX(lim->v_max_mm_s / 2, 1), SB_MAX(lim->w_max_mrad_s / 2, 1),
+                    &m->body_lim[1]);
+    m->wheel_max_mm_s = lim->wheel_max_mm_s;
     m->drive_enable = true;
     m->half_track_mm_q16 = half_track_mm_q16;
     m->cmd_timeout_ms = cmd_timeout_ms;
     m->liveness_timeout_ms = liveness_timeout_ms;
     m->tick_ms = tick_ms;
-    /* lim and tick_ms are fixed from here on: the per-tick steps once. */
     kin_ramp_steps(lim, tick_ms, &m->steps);
     m->quick_step_mm_s_q16 = kin_step_mm_s_q16(lim->quick_decel_mm_s2, tick_ms);
     /* MS-3: no command until the first motion command arrives. */
@@ -26,14 +30,9 @@ void motion_set_derate(motion_t *m, bool half)
 
 static void set_target(motion_t *m, int32_t v_mm_s_q16, int32_t w_rad_s_q16, uint32_t now_ms)
 {
-    kin_limits_t lim = m->lim;
-    if (m->derate) {
-        lim.v_max_mm_s = SB_MAX(lim.v_max_mm_s / 2, 1);
-        lim.w_max_mrad_s = SB_MAX(lim.w_max_mrad_s / 2, 1);
-    }
-    kin_clamp_body(&lim, &v_mm_s_q16, &w_rad_s_q16);
-    m->v_target_mm_s_q16 = v_mm_s_q16;
-    m->w_target_rad_s_q16 = w_rad_s_q16;
+    const kin_body_lim_t *bl = &m->body_lim[m->derate ? 1 : 0];
+    m->v_target_mm_s_q16 = kin_clamp_abs(v_mm_s_q16, bl->v_q16);
+    m->w_target_rad_s_q16 = kin_clamp_abs(w_rad_s_q16, bl->w_q16);
     m->have_cmd = true;
     m->ever_cmd = true;
     m->last_cmd_ms = now_ms; /* MS-2: fed only here */
@@ -48,16 +47,17 @@ void motion_cmd_velocity(motion_t *m, int32_t vx_m_s_q16, int32_t vy_m_s_q16,
     set_target(m, kin_vx_m_s_q16_to_mm_s_q16(vx_m_s_q16), w_rad_s_q16, now_ms);
 }
 
+/* mm/s -> mm/s Q16, saturated: mm_s * 65536 fits s32 iff mm_s is in
+ * [-32768, 32767]. */
 static int32_t mm_s_to_q16(int32_t mm_s)
 {
-    int64_t q = (int64_t)mm_s * 65536;
-    if (q > INT32_MAX) {
+    if (mm_s > 32767) {
         return INT32_MAX;
     }
-    if (q < INT32_MIN) {
+    if (mm_s < -32768) {
         return INT32_MIN;
     }
-    return (int32_t)q;
+    return mm_s * 65536;
 }
 
 void motion_cmd_wheels(motion_t *m, int32_t left_mm_s, int32_t right_mm_s, uint32_t now_ms)
@@ -141,7 +141,7 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
             wheels[1] = m->wheel_mm_s_q16[1];
         } else {
             kin_inverse(m->v_mm_s_q16, m->w_rad_s_q16, m->half_track_mm_q16, wheels);
-            kin_clamp_wheels(m->lim.wheel_max_mm_s, wheels);
+            kin_clamp_wheels(m->wheel_max_mm_s, wheels);
         }
         int32_t quick = m->quick_step_mm_s_q16;
         bool quick_all = (restrict_mask & MOTION_QUICK) != 0u || fault[0] || fault[1];

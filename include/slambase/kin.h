@@ -49,6 +49,18 @@ void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
  * Q16 rounding toward zero, so the limit is never exceeded). In/out. */
 void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16);
 
+/* kin_clamp_body in two steps, for limits fixed in advance: the KI-4 limits
+ * in Q16 (v_max_mm_s, w_max_mrad_s >= 0; each at most 2^31, which leaves
+ * every s32 unchanged), and the clamp of one value to [-limit, limit],
+ * limit <= 2^31 (no division). */
+typedef struct {
+    uint32_t v_q16; /* mm/s Q16 */
+    uint32_t w_q16; /* rad/s Q16 */
+} kin_body_lim_t;
+
+void kin_body_limits(int32_t v_max_mm_s, int32_t w_max_mrad_s, kin_body_lim_t *out);
+int32_t kin_clamp_abs(int32_t x, uint32_t limit);
+
 /* KI-5: if |vl| or |vr| exceeds wheel_max_mm_s, scale both by the same factor
  * wheel_max / max(|vl|, |vr|) (products rounded toward zero, so the faster
  * wheel lands exactly on the limit and curvature is kept). In/out. */

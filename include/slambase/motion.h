@@ -20,7 +20,8 @@
 #define MOTION_FAULT_RIGHT 0x20u      /* right drive offline/faulted */
 
 typedef struct {
-    kin_limits_t lim;
+    kin_body_lim_t body_lim[2]; /* KI-4 limits, [1] halved (derate) */
+    int32_t wheel_max_mm_s;      /* KI-5 */
     int32_t half_track_mm_q16;
     uint32_t cmd_timeout_ms;
     uint32_t liveness_timeout_ms;
