@@ -344,7 +344,7 @@ static ODOM_COLD int64_t sat_add_s64(int64_t a, int64_t b)
 
 /* a + round(p / 2^15), saturated, |p| < 2^58: one range test of a's high
  * word on the common path (|a| < 2^60 cannot overflow). */
-static int64_t add_q15_sat(int64_t a, int64_t p)
+static ODOM_NOINLINE int64_t add_q15_sat(int64_t a, int64_t p)
 {
     /* floor((p + 2^14) / 2^15) through uint64_t: p + 2^62 > 0 */
     int64_t b = (int64_t)(((uint64_t)p + (UINT64_C(1) << 62) + 16384U) >> 15) - (INT64_C(1) << 47);
@@ -483,8 +483,8 @@ static ODOM_NOINLINE int32_t wheel_tick(odom_t *o, odom_wheel_t *w, const odom_t
     uint32_t mag = delta < 0 ? 0U - (uint32_t)delta : (uint32_t)delta;
 
     int32_t cmd = in->cmd_mm_s[i];
-    /* commanded: |cmd| >= CMD_MIN_MM_S (OD-2 (c), OD-10) */
-    bool commanded = (uint32_t)cmd + (uint32_t)(CMD_MIN_MM_S - 1) > 2U * (CMD_MIN_MM_S - 1);
+    uint32_t cmd_abs = cmd < 0 ? 0U - (uint32_t)cmd : (uint32_t)cmd; /* <= 2^31 */
+    bool commanded = cmd_abs >= (uint32_t)CMD_MIN_MM_S; /* OD-2 (c), OD-10 */
     unsigned ev = ((unsigned)in->drive_encoder_fault[i] * EV_ENC_FAULT) |
                   ((unsigned)in->drive_stall[i] * EV_DRIVE_STALL);
     if (commanded && d == 0U && in->drive_current[i]) {
@@ -519,8 +519,7 @@ static ODOM_NOINLINE int32_t wheel_tick(odom_t *o, odom_wheel_t *w, const odom_t
          * v * 10 < cmd * 65536 (cmd > 0) or > (cmd < 0), i.e. with the sign
          * s of cmd, s * 10 * v < |cmd| * 65536 (32 x 32 -> 64 bit) */
         int32_t m10 = cmd < 0 ? -10 : 10;
-        uint32_t a = cmd < 0 ? 0U - (uint32_t)cmd : (uint32_t)cmd; /* |cmd| <= 2^31 */
-        if ((int64_t)v * m10 < (int64_t)((uint64_t)a << 16)) {
+        if ((int64_t)v * m10 < (int64_t)((uint64_t)cmd_abs << 16)) {
             ev |= EV_LOW;
         }
     }
