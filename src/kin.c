@@ -177,17 +177,16 @@ void kin_ramp_apply(const kin_ramp_steps_t *st, int32_t *v_mm_s_q16, int32_t *w_
 {
     SB_ASSERT(st != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
     int32_t v = *v_mm_s_q16;
-    if (v == v_target_mm_s_q16) {
-        /* at the target: no step (kin_approach returns cur) */
-    } else if ((v > 0 && v_target_mm_s_q16 < 0) || (v < 0 && v_target_mm_s_q16 > 0)) {
-        /* KI-7 sign reversal: brake to zero first, stop there this step. */
-        v = kin_approach(v, 0, st->dec_mm_s_q16);
-    } else if (abs_u32(v_target_mm_s_q16) > abs_u32(v)) {
-        v = kin_approach(v, v_target_mm_s_q16, st->acc_mm_s_q16);
-    } else {
-        v = kin_approach(v, v_target_mm_s_q16, st->dec_mm_s_q16);
+    if (v != v_target_mm_s_q16) { /* at the target: no step */
+        int32_t to = v_target_mm_s_q16;
+        int32_t step = st->dec_mm_s_q16;
+        if ((v > 0 && to < 0) || (v < 0 && to > 0)) {
+            to = 0; /* KI-7 sign reversal: brake to zero first, stop there this step. */
+        } else if (abs_u32(to) > abs_u32(v)) {
+            step = st->acc_mm_s_q16;
+        }
+        *v_mm_s_q16 = kin_approach(v, to, step);
     }
-    *v_mm_s_q16 = v;
     if (*w_rad_s_q16 != w_target_rad_s_q16) {
         *w_rad_s_q16 = kin_approach(*w_rad_s_q16, w_target_rad_s_q16, st->ang_rad_s_q16);
     }

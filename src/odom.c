@@ -627,7 +627,7 @@ void odom_discard_increment(odom_t *o)
     o->theta_sub45 = 0;
 }
 
-int32_t odom_cum_mm(const odom_t *o, unsigned wheel)
+ODOM_NOINLINE int32_t odom_cum_mm(const odom_t *o, unsigned wheel)
 {
     SB_ASSERT(o != NULL && wheel < 2U);
     /* um Q16 -> whole mm, floor (protocol §9.5), then modulo 2^32:
