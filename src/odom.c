@@ -409,13 +409,16 @@ static ODOM_COLD void update_status(odom_wheel_t *w, uint32_t now, uint32_t prev
     bool event = (ev & EV_ENC_FAULT) != 0U;
 
     if ((ev & EV_REJECTED) != 0U) {
-        w->rej_ms[w->rej_head] = now;
-        w->rej_head = (uint8_t)((w->rej_head + 1U) % 3U);
-        if (w->rej_n < 3U) {
-            w->rej_n++;
+        unsigned h = w->rej_head;
+        w->rej_ms[h] = now;
+        h = h >= 2U ? 0U : h + 1U;
+        w->rej_head = (uint8_t)h;
+        unsigned n = w->rej_n;
+        if (n < 3U) {
+            w->rej_n = (uint8_t)++n;
         }
         /* rej_ms[rej_head] is now the oldest of the last three */
-        if (w->rej_n == 3U && !sb_elapsed(now, w->rej_ms[w->rej_head], REJECT_WINDOW_MS)) {
+        if (n == 3U && !sb_elapsed(now, w->rej_ms[h], REJECT_WINDOW_MS)) {
             event = true;
         }
     }
@@ -563,7 +566,7 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
  * *saturated when saturated. In range iff -2^47 - 2^15 < x < 2^47 - 2^15,
  * i.e. iff t = x + 2^15 - [x < 0] (the floor of t / 2^16 is the rounded
  * value) is in [-2^47, 2^47): its high word in [-2^15, 2^15). */
-static ODOM_INLINE int32_t q32_to_q16_sat(int64_t x, bool *saturated)
+static ODOM_NOINLINE int32_t q32_to_q16_sat(int64_t x, bool *saturated)
 {
     uint64_t t = round_away_biased(x, 16U);
     if ((((uint32_t)(t >> 32) + 0x8000U) >> 16) != 0U) {
