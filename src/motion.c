@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+SB_STATIC_ASSERT(MOTION_FAULT_RIGHT == MOTION_FAULT_LEFT << 1u, "fault bit of wheel i: LEFT << i");
+
 void motion_init(motion_t *m, const kin_limits_t *lim, int32_t half_track_mm_q16,
                  uint32_t cmd_timeout_ms, uint32_t liveness_timeout_ms, uint32_t tick_ms)
 {
@@ -118,9 +120,8 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
         }
     }
     bool disable = (restrict_mask & MOTION_DISABLE) != 0u;
-    bool fault[2] = {(restrict_mask & MOTION_FAULT_LEFT) != 0u,
-                     (restrict_mask & MOTION_FAULT_RIGHT) != 0u};
-    if (disable || fault[0] || fault[1]) {
+    bool any_fault = (restrict_mask & (MOTION_FAULT_LEFT | MOTION_FAULT_RIGHT)) != 0u;
+    if (disable || any_fault) {
         m->have_cmd = false; /* released only by a new motion command */
     }
     int32_t v_t = m->have_cmd ? m->v_target_mm_s_q16 : 0;
@@ -144,7 +145,7 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
             kin_clamp_wheels(m->wheel_max_mm_s, wheels);
         }
         int32_t quick = m->quick_step_mm_s_q16;
-        bool quick_all = (restrict_mask & MOTION_QUICK) != 0u || fault[0] || fault[1];
+        bool quick_all = (restrict_mask & MOTION_QUICK) != 0u || any_fault;
         /* No restriction: every wheel keeps its set-point. */
         for (unsigned i = 0; restrict_mask != 0u && i < 2u; i++) {
             int32_t want = wheels[i];
@@ -157,7 +158,7 @@ bool motion_tick(motion_t *m, uint8_t restrict_mask, uint32_t now_ms, int32_t wh
             if ((restrict_mask & MOTION_INHIBIT_BACKWARD) != 0u && want < 0) {
                 want = 0;
             }
-            if (fault[i]) {
+            if ((restrict_mask & (MOTION_FAULT_LEFT << i)) != 0u) {
                 wheels[i] = 0; /* that drive is disabled */
                 clamped = true;
             } else if (want != wheels[i]) {
