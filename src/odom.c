@@ -43,7 +43,7 @@ SB_STATIC_ASSERT((ODOM_SPEED_WINDOW_TICKS & (ODOM_SPEED_WINDOW_TICKS - 1U)) == 0
 
 #if defined(__GNUC__) || defined(__clang__)
 #define ODOM_COLD __attribute__((noinline, cold)) /* keep rare paths off the hot one */
-#define ODOM_INLINE __attribute__((always_inline)) inline /* per wheel: constant offsets */
+#define ODOM_INLINE __attribute__((always_inline)) inline /* one caller: no call */
 #define ODOM_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
 #else
 #define ODOM_NOINLINE

@@ -14,8 +14,8 @@
  *  - Cost bound: every function is O(1), no loops over data. odom_tick's
  *    common path has no 64-bit division: 32-bit divisions (M4 UDIV) of
  *    values proven to fit, a carried mm remainder, 32 x 32 -> 64 multiplies
- *    and one sin/cos evaluation; exact 64-bit fallbacks (at worst a fixed
- *    64-step shift-subtract division, no libgcc __aeabi_*divmod) only for
+ *    and one sin/cos evaluation; exact 64-bit fallbacks (the 64 / 32-bit
+ *    divisions of slambase/sb_div.h, no libgcc __aeabi_*divmod) only for
  *    out-of-range inputs (measured cost: docs/odometry.md "Cost").
  *  - Pointers must be non-NULL and wheel indices 0 (left) or 1 (right):
  *    violations are programming errors (SB_ASSERT). Encoder data is untrusted
