@@ -270,7 +270,10 @@ static ODOM_COLD bool implausible(const odom_t *o, const odom_wheel_t *w, uint32
  * r = e - 1000 q in [0, 1000) in the high word. */
 static ODOM_COLD uint64_t travel_wide(uint64_t ue)
 {
-    int64_t e = (int64_t)(ue - REM_BIAS); /* |e| < 2^62: the wrap is undone */
+    /* |e| < 2^62: the wrap is undone, as a two's complement reinterpretation
+     * without an implementation-defined conversion */
+    uint64_t ub = ue - REM_BIAS;
+    int64_t e = ub <= (uint64_t)INT64_MAX ? (int64_t)ub : -(int64_t)(~ub) - 1;
     int32_t q = (int32_t)floor_div_s64_small(e, 1000U);
     uint32_t r = (uint32_t)(e - (int64_t)q * 1000);
     return ((uint64_t)r << 32) | (uint32_t)q;
