@@ -414,8 +414,8 @@ static void test_CF_3_no_valid_slot_defaults_and_reduced_limits(void **state)
     assert_true(health_is_listed(&g_fw.core.health, HEALTH_CONFIG_DEFAULTS, 0));
     /* KI-4 limits applied by the motion chain; the configuration itself (what a
      * COMMIT would store) keeps the CF-5 defaults, read in place from flash */
-    assert_int_equal(g_fw.core.motion.lim.v_max_mm_s, 300);
-    assert_int_equal(g_fw.core.motion.lim.w_max_mrad_s, 1000);
+    assert_int_equal(g_fw.core.motion.body_lim[0].v_q16, 300u * 65536u); /* 300 mm/s */
+    assert_int_equal(g_fw.core.motion.body_lim[0].w_q16, 65536u);        /* 1 rad/s */
     assert_ptr_equal(g_fw.core.cfg, &settings_default);
     assert_int_equal(g_fw.core.cfg->v_max_mm_s, 500);
     assert_int_equal(g_fw.core.cfg->w_max_mrad_s, 2000);

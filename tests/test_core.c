@@ -586,14 +586,15 @@ static void test_core_init_settings_in_place_and_safe_limits(void **state)
     memset(&c, 0x5A, sizeof(c));
     core_init(&c, &s, serial, enc, true, false, 1000u);
     assert_ptr_equal(c.cfg, &s);
-    assert_int_equal(c.motion.lim.v_max_mm_s, 800);
-    assert_int_equal(c.motion.lim.w_max_mrad_s, 250);
+    /* KI-4 body limits in Q16: 800 mm/s, 250 mrad/s = 0.25 rad/s */
+    assert_int_equal(c.motion.body_lim[0].v_q16, 800u * 65536u);
+    assert_int_equal(c.motion.body_lim[0].w_q16, 16384u);
     assert_int_equal(c.events_seen, 0u); /* everything else from zero */
     assert_int_equal(c.button_posts, 0u);
     assert_int_equal(c.serial[2], 3u);
     core_init(&c, &s, serial, enc, false, true, 1000u);
-    assert_int_equal(c.motion.lim.v_max_mm_s, 300); /* min(800, 300) */
-    assert_int_equal(c.motion.lim.w_max_mrad_s, 250); /* min(250, 1000) */
+    assert_int_equal(c.motion.body_lim[0].v_q16, 300u * 65536u); /* min(800, 300) */
+    assert_int_equal(c.motion.body_lim[0].w_q16, 16384u);         /* min(250, 1000) */
     assert_int_equal(s.v_max_mm_s, 800); /* the settings are not changed */
 }
 
