@@ -26,16 +26,21 @@
  * loop appends at tx_tail, and moves the pending bytes to the front with
  * the interrupt masked when the room at the end runs short. */
 typedef struct {
-    uint32_t base;
-    stm32_rx_ring_t *r;
-    uint8_t *tx;
     volatile uint32_t tx_head; /* (< 2^16: tx_head <= tx_tail <= tx_size) */
     volatile uint32_t tx_tail;
-    uint16_t tx_size;
-    uint8_t irq;
 #if UART_CAPTURE
     bool capture;
 #endif
+} uart_state_t;
+
+/* A port: constant (flash), its state apart (RAM). */
+typedef struct {
+    uint32_t base;
+    stm32_rx_ring_t *r;
+    uint8_t *tx;
+    uart_state_t *st;
+    uint16_t tx_size;
+    uint8_t irq;
 } uart_t;
 
 /* Both IRQs in one NVIC word: the word index is a constant. */
@@ -50,14 +55,16 @@ static uint8_t s_svc_tx[BOARD_SVC_TX_QUEUE];
 
 stm32_rx_ring_t stm32_rx_ring[2];
 
-static uart_t s_uart[2] = {
+static uart_state_t s_uart_st[2];
+
+static const uart_t s_uart[2] = {
     {.base = USART1_BASE, .irq = IRQ_USART1, .r = &stm32_rx_ring[0], .tx = s_core_tx,
-     .tx_size = BOARD_CORE_TX_QUEUE},
+     .st = &s_uart_st[0], .tx_size = BOARD_CORE_TX_QUEUE},
     {.base = USART2_BASE, .irq = IRQ_USART2, .r = &stm32_rx_ring[1], .tx = s_svc_tx,
-     .tx_size = BOARD_SVC_TX_QUEUE},
+     .st = &s_uart_st[1], .tx_size = BOARD_SVC_TX_QUEUE},
 };
 
-static uart_t *uart_of(hal_uart_id_t id)
+static const uart_t *uart_of(hal_uart_id_t id)
 {
     return (unsigned)id < 2u ? &s_uart[id] : NULL;
 }
@@ -104,7 +111,7 @@ void stm32_uart_init(void)
     uart_hw_init(&s_uart[HAL_UART_SERVICE], stm32_pclk1_hz());
 }
 
-static void uart_isr(uart_t *u)
+static void uart_isr(const uart_t *u)
 {
     const uint32_t base = u->base;
     stm32_rx_ring_t *r = u->r;
@@ -129,19 +136,19 @@ static void uart_isr(uart_t *u)
         sr = REG_RD(USART_SR(base));
     }
 #if UART_CAPTURE
-    if (u->capture) {
+    if (u->st->capture) {
         return;
     }
 #endif
     /* TX: bounded by the queue size (on silicon by TXE, 1-2 bytes). */
-    uint32_t head = u->tx_head;
-    const uint32_t tail = u->tx_tail;
+    uint32_t head = u->st->tx_head;
+    const uint32_t tail = u->st->tx_tail;
     while (head != tail && (sr & USART_SR_TXE) != 0u) {
         REG_WR(USART_DR(base), u->tx[head]);
         head++;
         sr = REG_RD(USART_SR(base));
     }
-    u->tx_head = head;
+    u->st->tx_head = head;
     if (head == tail) {
         REG_CLR(USART_CR1(base), USART_CR1_TXEIE);
     }
@@ -215,21 +222,21 @@ void hal_uart_rx_compact(hal_uart_id_t id, size_t from)
 
 uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
 {
-    uart_t *u = uart_of(id);
+    const uart_t *u = uart_of(id);
     if (u == NULL) {
         return NULL;
     }
-    uint32_t tail = u->tx_tail;
+    uint32_t tail = u->st->tx_tail;
     if ((size_t)(u->tx_size - tail) < n) {
         /* Move what is pending to the front; the ISR is held off meanwhile
          * (at most one queue of bytes copied, a few microseconds). */
         uint32_t pm = cpu_irq_save();
-        uint32_t head = u->tx_head;
+        uint32_t head = u->st->tx_head;
         if (head != 0u) {
             tail -= head; /* the bytes kept */
             memmove(u->tx, &u->tx[head], tail);
-            u->tx_head = 0;
-            u->tx_tail = tail;
+            u->st->tx_head = 0;
+            u->st->tx_tail = tail;
         }
         cpu_irq_restore(pm);
         if ((size_t)(u->tx_size - tail) < n) {
@@ -241,13 +248,13 @@ uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
 
 void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
 {
-    uart_t *u = uart_of(id);
+    const uart_t *u = uart_of(id);
     if (u == NULL || n == 0u) {
         return;
     }
-    u->tx_tail = u->tx_tail + (uint32_t)n;
+    u->st->tx_tail = u->st->tx_tail + (uint32_t)n;
 #if UART_CAPTURE
-    if (u->capture) {
+    if (u->st->capture) {
         return;
     }
 #endif
@@ -259,11 +266,11 @@ void hal_uart_tx_commit(hal_uart_id_t id, size_t n)
 
 size_t hal_uart_write(hal_uart_id_t id, const uint8_t *buf, size_t n)
 {
-    uart_t *u = uart_of(id);
+    const uart_t *u = uart_of(id);
     if (u == NULL || n == 0u) {
         return 0;
     }
-    size_t free_n = (size_t)u->tx_size - (size_t)(u->tx_tail - u->tx_head);
+    size_t free_n = (size_t)u->tx_size - (size_t)(u->st->tx_tail - u->st->tx_head);
     size_t k = n < free_n ? n : free_n;
     uint8_t *p = k != 0u ? hal_uart_tx_reserve(id, k) : NULL;
     if (p == NULL) {
@@ -283,25 +290,25 @@ uint32_t hal_uart_rx_overruns(hal_uart_id_t id)
 #if UART_CAPTURE
 void stm32_uart_tx_capture(hal_uart_id_t id, bool on)
 {
-    uart_t *u = uart_of(id);
+    const uart_t *u = uart_of(id);
     if (u != NULL) {
-        u->capture = on;
+        u->st->capture = on;
     }
 }
 
 size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap)
 {
-    uart_t *u = uart_of(id);
+    const uart_t *u = uart_of(id);
     if (u == NULL) {
         return 0;
     }
-    uint32_t head = u->tx_head;
-    size_t k = (size_t)(u->tx_tail - head);
+    uint32_t head = u->st->tx_head;
+    size_t k = (size_t)(u->st->tx_tail - head);
     if (k > cap) {
         k = cap;
     }
     memcpy(buf, &u->tx[head], k);
-    u->tx_head = head + (uint32_t)k;
+    u->st->tx_head = head + (uint32_t)k;
     return k;
 }
 #endif
@@ -309,7 +316,7 @@ size_t stm32_uart_tx_take(hal_uart_id_t id, uint8_t *buf, size_t cap)
 size_t stm32_uart_tx_pending(hal_uart_id_t id)
 {
     const uart_t *u = uart_of(id);
-    return u != NULL ? (size_t)(u->tx_tail - u->tx_head) : 0u;
+    return u != NULL ? (size_t)(u->st->tx_tail - u->st->tx_head) : 0u;
 }
 
 size_t stm32_uart_rx_pending(hal_uart_id_t id)
