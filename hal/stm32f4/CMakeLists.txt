@@ -110,20 +110,19 @@ endfunction()
 # bounds are the last lines of each image's .size.txt);
 # the QEMU and test images, with semihosting output on their fault path,
 # get 1,536 B (RAM is not their budget).
-# (without LTO: bound 788 B)
+# (without LTO: bound 732 B)
 if(SB_LTO)
   set(SB_STM32F4_STACK 672)
 else()
-  set(SB_STM32F4_STACK 832)
+  set(SB_STM32F4_STACK 784)
 endif()
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 ${SB_STM32F4_STACK} src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1536 src/main.c)
-# (without LTO the CAN image's bound is 876 B; the 1,152 B it gets there
-# predate the constant quick-stop frames)
+# (without LTO the CAN image's bound is 812 B)
 if(SB_LTO)
   set(SB_STM32F4_CAN_STACK 704)
 else()
-  set(SB_STM32F4_CAN_STACK 1152)
+  set(SB_STM32F4_CAN_STACK 864)
 endif()
 sb_stm32f4_image(slambase-fw-can sb_hal_stm32f4_can ${SB_STM32F4_CAN_STACK} src/main.c)
 # (QEMU models no bxCAN: this image shows that the CAN build boots, answers
