@@ -115,8 +115,8 @@ static const settings_t *image_in_slot(hal_nvm_slot_t slot, size_t rec_len, sett
     for (size_t at = (rec_len + 15u) & ~(size_t)15u;
          found == NULL && at <= size && APP_IMAGE_STEP <= size - at; at += APP_IMAGE_STEP) {
         const uint8_t *p = hal_nvm_map(slot, at, APP_IMAGE_STEP);
-        if (p == NULL) {
-            break;
+        if (p == NULL || ((uintptr_t)p % _Alignof(settings_t)) != 0u) {
+            break; /* (a mapping not aligned for a settings_t: RAM) */
         }
         settings_rebase_blob(dec, dec, p); /* dec as its copy at p would read */
         /* Byte images, padding included: the decode starts from a copy of

@@ -28,7 +28,7 @@ static struct {
     hal_linux_provider_t prov;
     uint32_t serial[3];
     uint32_t wd_kicks;
-    uint8_t nvm[2][NVM_SLOT_SIZE];
+    _Alignas(16) uint8_t nvm[2][NVM_SLOT_SIZE]; /* (settings images are read in place) */
     int svc_fd;        /* service link pty master, or -1 */
     int svc_slave_fd;
     char nvm_dir[200]; /* "" = RAM only */

@@ -48,7 +48,7 @@ static struct {
     uint32_t wd_kicks;
     uint32_t wd_timeout;
     bool wd_reset;
-    uint8_t nvm[2][NVM_SLOT_SIZE];
+    _Alignas(16) uint8_t nvm[2][NVM_SLOT_SIZE]; /* (settings images are read in place) */
     bool nvm_cut;
     size_t nvm_cut_n;
     unsigned nvm_programs; /* hal_nvm_program calls that programmed */
