@@ -98,10 +98,10 @@ static config_src_t nvm_src(hal_nvm_slot_t slot)
  * byte image of the result stored in the record's slot, behind the record.
  * Images sit at fixed steps from the first 16-byte boundary after it; the
  * first one equal to this boot's decode is used, or else the first step
- * that can be programmed with it (erased, and programming verifies). Every boot decodes again and compares, so an image
- * is only ever a checked copy of the record (a firmware with another
- * settings_t layout, or a cut while programming, gives a mismatch and the
- * next step). A commit erases the other slot, record and images. When no
+ * that can be programmed with it (erased, and programming verifies).
+ * Every boot decodes again and compares, so an image is only ever a
+ * checked copy of the record (a firmware with another settings_t layout,
+ * or a cut while programming, gives a mismatch and the next step). A commit erases the other slot, record and images. When no
  * image can be used, the settings run from the staging storage and the
  * staging is locked (docs/configuration.md). */
 #define APP_IMAGE_STEP ((sizeof(settings_t) + 15u) & ~(size_t)15u)
