@@ -1028,12 +1028,6 @@ void config_load(const uint8_t *rec_a, size_t na, const uint8_t *rec_b, size_t n
     image_own_blob(img);
 }
 
-void config_apply_safe_limits(settings_t *s)
-{
-    s->v_max_mm_s = SB_MIN(s->v_max_mm_s, 300);
-    s->w_max_mrad_s = SB_MIN(s->w_max_mrad_s, 1000);
-}
-
 /* ---- names and text values ---- */
 
 /* Resolves "a.b.3.c" (n characters) against "a.b.#.c"; returns the table

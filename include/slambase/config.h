@@ -230,9 +230,6 @@ void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_bu
 void config_load(const uint8_t *rec_a, size_t na, const uint8_t *rec_b, size_t nb,
                  config_image_t *img, config_load_result_t *res);
 
-/* CF-3: the speed limits while running on defaults. */
-void config_apply_safe_limits(settings_t *s);
-
 /* ---- text access (service interface, host configuration file) ----
  * name is a key name with the index in place of '#', e.g.
  * "battery.table_mv.3" or "geom.range_sensor.1.x_mm"; names and values
