@@ -74,24 +74,6 @@ static void write_outputs(const app_t *a)
     hal_output_set(HAL_OUT_LED_WAIT, o->led_wait);
 }
 
-/* ---- configuration slots: streamed in CONFIG_CHUNK steps, never held whole ---- */
-
-static int nvm_src_read(const config_src_t *src, size_t off, uint8_t *buf, size_t n)
-{
-    return hal_nvm_read((hal_nvm_slot_t)src->slot, off, buf, n);
-}
-
-static const uint8_t *nvm_src_map(const config_src_t *src, size_t off, size_t n)
-{
-    return hal_nvm_map((hal_nvm_slot_t)src->slot, off, n);
-}
-
-static config_src_t nvm_src(hal_nvm_slot_t slot)
-{
-    config_src_t s = {nvm_src_read, nvm_src_map, NULL, hal_nvm_slot_size(), (unsigned)slot};
-    return s;
-}
-
 /* ---- the running settings, in place ----
  * A settings_t is not kept in RAM: the record is decoded once at boot (into
  * the service staging's storage, idle then), and the firmware runs on a
@@ -147,8 +129,12 @@ static const settings_t *image_in_slot(hal_nvm_slot_t slot, size_t rec_len, sett
 APP_NOINLINE static const settings_t *load_config(app_t *a)
 {
     settings_t *dec = &a->svc.staging.u.settings;
-    config_src_t src[2] = {nvm_src(HAL_NVM_SLOT_A), nvm_src(HAL_NVM_SLOT_B)};
-    config_load_from(src, dec, NULL, 0u, &a->load);
+    /* The slots are read where they lie (mapped), never copied. */
+    size_t size = hal_nvm_slot_size();
+    const uint8_t *const rec[2] = {hal_nvm_map(HAL_NVM_SLOT_A, 0u, size),
+                                   hal_nvm_map(HAL_NVM_SLOT_B, 0u, size)};
+    const size_t n[2] = {size, size};
+    config_load_from(rec, n, dec, &a->load);
     a->on_defaults = !a->load.valid;
     bool from_slot = a->load.valid || a->load.salvaged;
     a->run_slot = from_slot ? a->load.slot : APP_NO_SLOT;
@@ -158,10 +144,7 @@ APP_NOINLINE static const settings_t *load_config(app_t *a)
     if (!from_slot) {
         return &settings_default;
     }
-    const uint8_t *h = hal_nvm_map((hal_nvm_slot_t)a->load.slot, 0u, CONFIG_HEADER_LEN);
-    size_t rec_len = h != NULL ? CONFIG_HEADER_LEN + ((size_t)h[6] | ((size_t)h[7] << 8)) + 4u : 0u;
-    const settings_t *img =
-        h != NULL ? image_in_slot((hal_nvm_slot_t)a->load.slot, rec_len, dec) : NULL;
+    const settings_t *img = image_in_slot((hal_nvm_slot_t)a->load.slot, a->load.rec_len, dec);
     a->cfg_in_ram = img == NULL;
     return img != NULL ? img : dec;
 }

@@ -705,92 +705,7 @@ size_t config_record_encode(const config_image_t *img, uint32_t seq, uint8_t *ou
     return config_record_write(&v, seq, mem_sink, &m);
 }
 
-/* ---- record reading: streamed, CRC computed on the way ---- */
-
-static int mem_read(const config_src_t *src, size_t off, uint8_t *buf, size_t n)
-{
-    if (src->mem == NULL || off > src->size || n > src->size - off) {
-        return -1;
-    }
-    memcpy(buf, &src->mem[off], n);
-    return 0;
-}
-
-static const uint8_t *mem_map(const config_src_t *src, size_t off, size_t n)
-{
-    return src->mem != NULL && off <= src->size && n <= src->size - off ? &src->mem[off] : NULL;
-}
-
-config_src_t config_src_mem(const uint8_t *mem, size_t n)
-{
-    config_src_t s = {mem_read, mem_map, mem, mem != NULL ? n : 0u, 0u};
-    return s;
-}
-
-typedef struct {
-    const config_src_t *src;
-    size_t off; /* source offset of buf[len] */
-    size_t end; /* bytes readable through the reader (CRC-covered) */
-    uint32_t crc;
-    bool ok;
-    uint8_t pos;
-    uint8_t len;
-    uint8_t buf[CONFIG_CHUNK];
-} rd_t;
-
-static void r_init(rd_t *r, const config_src_t *src, size_t end)
-{
-    r->src = src;
-    r->off = 0;
-    r->end = end;
-    r->crc = CONFIG_CRC_INIT;
-    r->ok = true;
-    r->pos = 0;
-    r->len = 0;
-}
-
-static uint8_t r_byte(rd_t *r)
-{
-    if (r->pos >= r->len) {
-        size_t n = SB_MIN((size_t)CONFIG_CHUNK, r->end - r->off);
-        if (!r->ok || n == 0u || r->src->read(r->src, r->off, r->buf, n) != 0) {
-            r->ok = false;
-            return 0;
-        }
-        r->crc = config_crc32_update(r->crc, r->buf, n);
-        r->off += n;
-        r->len = (uint8_t)n;
-        r->pos = 0;
-    }
-    return r->buf[r->pos++];
-}
-
-static uint32_t r_le(rd_t *r, unsigned n)
-{
-    uint32_t v = 0;
-    for (unsigned i = 0; i < n; i++) {
-        v |= (uint32_t)r_byte(r) << (8u * i);
-    }
-    return v;
-}
-
-/* Source offset of the next byte r_byte returns. */
-static size_t r_tell(const rd_t *r)
-{
-    return r->off - (size_t)(r->len - r->pos);
-}
-
-static size_t r_left(const rd_t *r)
-{
-    return r->end - r_tell(r);
-}
-
-static void r_skip(rd_t *r, size_t n)
-{
-    for (size_t i = 0; i < n && r->ok; i++) {
-        (void)r_byte(r);
-    }
-}
+/* ---- record reading: in place ---- */
 
 static const config_key_t *key_by_id(uint16_t id)
 {
@@ -802,44 +717,13 @@ static const config_key_t *key_by_id(uint16_t id)
     return NULL;
 }
 
-typedef struct {
-    uint16_t schema;
-    uint16_t body;
-    uint32_t seq;
-} rec_hdr_t;
-
-/* Reads the header; EMPTY without magic, CORRUPT when the record cannot
- * fit the source. r is then set to cover header + body. */
-static config_rec_status_t r_header(rd_t *r, const config_src_t *src, rec_hdr_t *h)
-{
-    if (src == NULL || src->read == NULL || src->size < CONFIG_HEADER_LEN) {
-        return CONFIG_REC_EMPTY;
-    }
-    r_init(r, src, CONFIG_HEADER_LEN);
-    uint32_t magic = r_le(r, 4u);
-    h->schema = (uint16_t)r_le(r, 2u);
-    h->body = (uint16_t)r_le(r, 2u);
-    h->seq = r_le(r, 4u);
-    if (!r->ok || magic != CONFIG_MAGIC) {
-        return CONFIG_REC_EMPTY;
-    }
-    if ((size_t)h->body + CONFIG_HEADER_LEN + 4u > src->size) {
-        return CONFIG_REC_CORRUPT;
-    }
-    r->end = CONFIG_HEADER_LEN + (size_t)h->body;
-    return CONFIG_REC_OK;
-}
-
 /* Entry header; NULL when malformed for this schema. */
-static const config_key_t *r_entry(rd_t *r, uint16_t schema, uint8_t *idx, uint16_t *len)
+static const config_key_t *r_entry(cur_r_t *r, uint16_t schema, uint8_t *idx, uint16_t *len)
 {
-    if (r_left(r) < 5u) {
-        return NULL;
-    }
-    const config_key_t *k = key_by_id((uint16_t)r_le(r, 2u));
-    *idx = r_byte(r);
-    *len = (uint16_t)r_le(r, 2u);
-    if (!r->ok || k == NULL || k->since_schema > schema || *idx >= k->count || *len > r_left(r)) {
+    const config_key_t *k = key_by_id(cur_u16(r));
+    *idx = cur_u8(r);
+    *len = cur_u16(r);
+    if (!r->ok || k == NULL || k->since_schema > schema || *idx >= k->count || *len > r->left) {
         return NULL;
     }
     if (k->type == CFG_T_TEXT) {
@@ -851,75 +735,69 @@ static const config_key_t *r_entry(rd_t *r, uint16_t schema, uint8_t *idx, uint1
     return *len == type_size(k->type) ? k : NULL;
 }
 
-/* Stored CRC after the body (not CRC-covered); reads it directly. */
-static bool r_crc_matches(const rd_t *r)
+/* One pass over the record at rec (n bytes readable). s NULL: checks
+ * header, CRC and entry structure only. Otherwise also applies each
+ * in-range field onto the defaults in *s (an out-of-range one keeps its
+ * default: field-by-field salvage) and runs the cross checks. *len gets the
+ * record's length when it fits n. */
+static config_rec_status_t record_pass(const uint8_t *rec, size_t n, settings_t *s,
+                                       uint32_t *seq, size_t *len)
 {
-    uint8_t c[4];
-    if (!r->ok || r_left(r) != 0u || r->src->read(r->src, r->end, c, 4u) != 0) {
-        return false;
-    }
-    uint32_t stored = (uint32_t)c[0] | ((uint32_t)c[1] << 8) | ((uint32_t)c[2] << 16) |
-                      ((uint32_t)c[3] << 24);
-    return (r->crc ^ CONFIG_CRC_INIT) == stored;
-}
-
-/* One streamed pass over a record. s NULL: checks header, CRC and entry
- * structure only. Otherwise also applies each in-range field onto the
- * defaults in *s (an out-of-range one keeps its default: field-by-field
- * salvage) and runs the cross checks. */
-static config_rec_status_t record_pass(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
-                                       size_t blob_cap, uint32_t *seq)
-{
-    rd_t r;
-    rec_hdr_t h;
     if (s != NULL) {
         settings_defaults(s);
     }
-    config_rec_status_t st = r_header(&r, src, &h);
-    if (st != CONFIG_REC_OK) {
-        return st;
+    if (rec == NULL || n < CONFIG_HEADER_LEN) {
+        return CONFIG_REC_EMPTY;
     }
+    cur_r_t r = cur_r_init(rec, CONFIG_HEADER_LEN);
+    uint32_t magic = cur_u32(&r);
+    uint16_t schema = cur_u16(&r);
+    uint16_t body = cur_u16(&r);
+    uint32_t sq = cur_u32(&r);
+    if (magic != CONFIG_MAGIC) {
+        return CONFIG_REC_EMPTY;
+    }
+    size_t end = CONFIG_HEADER_LEN + (size_t)body;
+    if (end + 4u > n) {
+        return CONFIG_REC_CORRUPT;
+    }
+    *len = end + 4u;
+    bool crc_ok = config_crc32(rec, end) == sb_get_le32(&rec[end]);
+    r = cur_r_init(&rec[CONFIG_HEADER_LEN], body);
     bool structure_ok = true;
     bool range = false;
-    while (r_left(&r) > 0u && r.ok) {
+    while (r.left > 0u) {
         uint8_t e;
-        uint16_t len;
-        const config_key_t *k = structure_ok ? r_entry(&r, h.schema, &e, &len) : NULL;
+        uint16_t vlen;
+        const config_key_t *k = r_entry(&r, schema, &e, &vlen);
         if (k == NULL) {
-            structure_ok = false; /* keep reading for the CRC */
-            r_skip(&r, r_left(&r));
-        } else if (s == NULL) {
-            r_skip(&r, len);
-        } else if (k->type == CFG_T_TEXT) {
+            structure_ok = false;
+            break;
+        }
+        const uint8_t *val = r.p;
+        cur_skip(&r, vlen);
+        if (s == NULL) {
+            continue;
+        }
+        if (k->type == CFG_T_TEXT) {
             char t[12] = {0};
-            for (uint16_t i = 0; i < len; i++) {
-                t[i] = (char)r_byte(&r);
-            }
+            memcpy(t, val, vlen);
             if (text_ok(t, k)) {
                 memcpy((uint8_t *)s + k->offset, t, sizeof(t));
             } else {
                 range = true; /* left at its default */
             }
         } else if (k->type == CFG_T_BLOB) {
-            const uint8_t *p = NULL;
-            if (len < (uint16_t)k->min) {
-                r_skip(&r, len);
-            } else if (blob_buf != NULL && len <= blob_cap) {
-                for (uint16_t i = 0; i < len; i++) {
-                    blob_buf[i] = r_byte(&r);
-                }
-                p = blob_buf;
-            } else {
-                p = blob_buf == NULL && src->map != NULL ? src->map(src, r_tell(&r), len) : NULL;
-                r_skip(&r, len);
-            }
-            if (p != NULL) {
-                settings_set_blob(s, p, len);
+            if (vlen >= (uint16_t)k->min) {
+                settings_set_blob(s, val, vlen);
             } else {
                 range = true;
             }
         } else {
-            uint32_t v = r_le(&r, len);
+            uint32_t v = 0;
+            for (unsigned i = vlen; i-- > 0u;) {
+                v = (v << 8) | val[i];
+            }
             if (raw_in_range(k, v)) {
                 raw_set(s, k, e, v);
             } else {
@@ -927,68 +805,56 @@ static config_rec_status_t record_pass(const config_src_t *src, settings_t *s, u
             }
         }
     }
-    st = CONFIG_REC_OK;
+    config_rec_status_t st = CONFIG_REC_OK;
     uint8_t why = CONFIG_WHY_NONE;
     config_view_t view = config_view_of(s);
-    bool crc_ok = r_crc_matches(&r);
-    if (crc_ok && (h.schema == 0u || h.schema > CONFIG_SCHEMA)) {
+    if (crc_ok && (schema == 0u || schema > CONFIG_SCHEMA)) {
         st = CONFIG_REC_NEWER; /* intact, but not ours to read */
     } else if (!crc_ok || !structure_ok) {
         st = CONFIG_REC_CORRUPT;
-    } else if (s != NULL && config_view_validate(&view, &why) != SB_OK) {
-        st = CONFIG_REC_RANGE; /* a cross check: no field-by-field repair is meaningful */
-    } else if (range) {
-        return CONFIG_REC_RANGE;
+    } else {
+        *seq = sq; /* intact: OK, or RANGE below */
+        if (s != NULL && config_view_validate(&view, &why) != SB_OK) {
+            st = CONFIG_REC_RANGE; /* a cross check: no field-by-field repair is meaningful */
+        } else if (range) {
+            return CONFIG_REC_RANGE;
+        }
     }
-    if (st == CONFIG_REC_OK) {
-        *seq = h.seq;
-    } else if (s != NULL) {
+    if (st != CONFIG_REC_OK && s != NULL) {
         settings_defaults(s);
     }
     return st;
 }
 
-config_rec_status_t config_record_check(const config_src_t *src, uint32_t *seq)
+config_rec_status_t config_record_check(const uint8_t *rec, size_t n, uint32_t *seq)
 {
-    return record_pass(src, NULL, NULL, 0u, seq);
+    size_t len = 0;
+    return record_pass(rec, n, NULL, seq, &len);
 }
 
-static config_rec_status_t apply_record(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
-                                        size_t blob_cap)
+config_rec_status_t config_record_read(const uint8_t *rec, size_t n, settings_t *s,
+                                       uint32_t *seq)
 {
-    uint32_t seq = 0;
-    return record_pass(src, s, blob_buf, blob_cap, &seq);
-}
-
-config_rec_status_t config_record_read(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
-                                       size_t blob_cap, uint32_t *seq)
-{
-    uint32_t sq = 0;
-    config_rec_status_t st = config_record_check(src, &sq);
-    if (st != CONFIG_REC_OK) {
-        settings_defaults(s);
-        return st;
-    }
-    *seq = sq;
-    return apply_record(src, s, blob_buf, blob_cap);
+    size_t len = 0;
+    return record_pass(rec, n, s, seq, &len);
 }
 
 config_rec_status_t config_record_decode(const uint8_t *rec, size_t n, config_image_t *img,
                                          uint32_t *seq)
 {
-    config_src_t src = config_src_mem(rec, n);
-    config_rec_status_t st = config_record_read(&src, &img->s, img->blob, sizeof(img->blob), seq);
+    config_rec_status_t st = config_record_read(rec, n, &img->s, seq);
     image_own_blob(img);
     return st;
 }
 
-void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_buf,
-                      size_t blob_cap, config_load_result_t *res)
+void config_load_from(const uint8_t *const rec[2], const size_t n[2], settings_t *s,
+                      config_load_result_t *res)
 {
     uint32_t seq[2] = {0, 0};
+    size_t len[2] = {0, 0};
     memset(res, 0, sizeof(*res));
     for (unsigned i = 0; i < 2u; i++) {
-        res->status[i] = config_record_check(&src[i], &seq[i]);
+        res->status[i] = (uint8_t)record_pass(rec[i], n[i], NULL, &seq[i], &len[i]);
     }
     /* The newer intact slot first (wrap-safe: (int32_t)(a - b) > 0). */
     unsigned first = res->status[1] == CONFIG_REC_OK &&
@@ -999,7 +865,7 @@ void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_bu
     for (unsigned j = 0; j < 2u && pick < 0; j++) {
         unsigned i = j == 0u ? first : 1u - first;
         if (res->status[i] == CONFIG_REC_OK) {
-            res->status[i] = apply_record(&src[i], s, blob_buf, blob_cap);
+            res->status[i] = (uint8_t)record_pass(rec[i], n[i], s, &seq[i], &len[i]);
             pick = res->status[i] == CONFIG_REC_OK ? (int)i : -1;
         }
     }
@@ -1012,10 +878,12 @@ void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_bu
             settings_defaults(s);
             return;
         }
-        (void)apply_record(&src[pick], s, blob_buf, blob_cap); /* s may hold the other one */
+        /* s may hold the other one */
+        (void)record_pass(rec[pick], n[pick], s, &seq[pick], &len[pick]);
     }
     res->slot = (uint8_t)pick;
     res->seq = seq[pick];
+    res->rec_len = (uint16_t)len[pick];
     res->valid = res->status[pick] == CONFIG_REC_OK;
     res->salvaged = !res->valid;
 }
@@ -1023,8 +891,9 @@ void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_bu
 void config_load(const uint8_t *rec_a, size_t na, const uint8_t *rec_b, size_t nb,
                  config_image_t *img, config_load_result_t *res)
 {
-    config_src_t src[2] = {config_src_mem(rec_a, na), config_src_mem(rec_b, nb)};
-    config_load_from(src, &img->s, img->blob, sizeof(img->blob), res);
+    const uint8_t *const rec[2] = {rec_a, rec_b};
+    const size_t n[2] = {rec_a != NULL ? na : 0u, rec_b != NULL ? nb : 0u};
+    config_load_from(rec, n, &img->s, res);
     image_own_blob(img);
 }
 

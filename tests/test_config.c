@@ -561,26 +561,9 @@ static void test_CF_1_crc32_streamed_in_pieces(void **state)
     }
 }
 
-/* A memory source that records the largest read and the reads made. */
-static size_t g_max_read;
-static unsigned g_reads;
-static int counting_read(const config_src_t *src, size_t off, uint8_t *buf, size_t n)
-{
-    g_max_read = SB_MAX(g_max_read, n);
-    g_reads++;
-    if (off > src->size || n > src->size - off) {
-        return -1;
-    }
-    memcpy(buf, &src->mem[off], n);
-    return 0;
-}
-
-static const uint8_t *counting_map(const config_src_t *src, size_t off, size_t n)
-{
-    return off + n <= src->size ? &src->mem[off] : NULL;
-}
-
-static void test_CF_2_record_read_in_chunks_blob_in_place(void **state)
+/* Records are read where they lie: the blob of the decode points into the
+ * record, and the record bytes are not written. */
+static void test_CF_2_record_read_in_place(void **state)
 {
     (void)state;
     config_image_defaults(&g_img);
@@ -590,19 +573,18 @@ static void test_CF_2_record_read_in_chunks_blob_in_place(void **state)
     assert_int_equal(config_set_text(&g_img, "identity.model", "chunky", &why), SB_OK);
     size_t n = config_record_encode(&g_img, 41u, g_rec, sizeof(g_rec));
     assert_true(n > 4u * CONFIG_CHUNK);
-    config_src_t src = {counting_read, counting_map, g_rec, sizeof(g_rec), 0u};
-    g_max_read = 0;
-    g_reads = 0;
+    memcpy(g_rec2, g_rec, n);
     uint32_t seq = 0;
-    assert_int_equal(config_record_check(&src, &seq), CONFIG_REC_OK);
+    assert_int_equal(config_record_check(g_rec, sizeof(g_rec), &seq), CONFIG_REC_OK);
     assert_int_equal(seq, 41u);
-    assert_true(g_max_read <= CONFIG_CHUNK);
-    assert_true(g_reads >= n / CONFIG_CHUNK);
-    /* no blob buffer: the blob is read in place through map */
     settings_t s;
-    assert_int_equal(config_record_read(&src, &s, NULL, 0u, &seq), CONFIG_REC_OK);
-    assert_true(g_max_read <= CONFIG_CHUNK);
+    seq = 0;
+    assert_int_equal(config_record_read(g_rec, sizeof(g_rec), &s, &seq), CONFIG_REC_OK);
+    assert_int_equal(seq, 41u);
+    assert_memory_equal(g_rec, g_rec2, n); /* read only */
+    /* the blob in place: it lies in the record, just before the CRC */
     assert_true(settings_blob(&s) >= g_rec && settings_blob(&s) < g_rec + n);
+    assert_ptr_equal(settings_blob(&s) + s.blob_len, g_rec + n - 4u);
     assert_int_equal(s.blob_len, settings_default_blob_len);
     assert_memory_equal(settings_blob(&s), settings_default_blob, s.blob_len);
     assert_int_equal(s.range_sensors[7].x_mm_q8, -3200);
@@ -620,9 +602,12 @@ static void test_CF_2_record_read_in_chunks_blob_in_place(void **state)
         assert_int_equal(config_view_get(&b, name, strlen(name), 0, vb, sizeof(vb), &tb), SB_OK);
         assert_string_equal(va, vb);
     }
-    /* a read error in the middle of the body: not a valid record */
-    src.size = n - 10u;
-    assert_int_not_equal(config_record_check(&src, &seq), CONFIG_REC_OK);
+    /* fewer bytes readable than the header announces: not a valid record */
+    assert_int_equal(config_record_check(g_rec, n - 10u, &seq), CONFIG_REC_CORRUPT);
+    assert_int_equal(config_record_check(g_rec, n - 1u, &seq), CONFIG_REC_CORRUPT);
+    assert_int_equal(config_record_check(g_rec, n, &seq), CONFIG_REC_OK);
+    assert_int_equal(config_record_check(NULL, n, &seq), CONFIG_REC_EMPTY);
+    assert_int_equal(config_record_check(g_rec, CONFIG_HEADER_LEN - 1u, &seq), CONFIG_REC_EMPTY);
 }
 
 /* The record as streamed equals the buffer encoding, for any sink piece. */
@@ -1212,7 +1197,7 @@ int main(void)
         cmocka_unit_test(test_LK_1_diag_counters_on_service_link),
         cmocka_unit_test(test_CF_1_crc32_streamed_in_pieces),
         cmocka_unit_test(test_CF_2_load_prefers_valid_then_newest_salvage),
-        cmocka_unit_test(test_CF_2_record_read_in_chunks_blob_in_place),
+        cmocka_unit_test(test_CF_2_record_read_in_place),
         cmocka_unit_test(test_CF_1_record_streamed_equals_buffer),
         cmocka_unit_test(test_CF_4_staging_journal),
         cmocka_unit_test(test_CF_4_commit_never_writes_the_running_slot),

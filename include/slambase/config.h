@@ -2,10 +2,10 @@
 /* Persistent configuration (behaviour.md §10, CF-1..CF-6): one key table for
  * every setting (name, range, default from settings_defaults), the versioned
  * A/B slot record with CRC-32, loading with migration and fallback, and text
- * get/set for the service interface. Pure logic: records are streamed in
- * CONFIG_CHUNK-byte steps through caller-given read/write functions (the
- * composition root connects them to the HAL's NVM), so no whole record is
- * ever held in RAM. */
+ * get/set for the service interface. Pure logic: records are read where
+ * they lie (the composition root maps the HAL's NVM slots) and written in
+ * CONFIG_CHUNK-byte steps through a caller-given sink, so no whole record
+ * is ever held in RAM. */
 #ifndef SLAMBASE_CONFIG_H
 #define SLAMBASE_CONFIG_H
 
@@ -16,7 +16,7 @@
 #define CONFIG_HEADER_LEN 12u    /* magic u32, schema u16, length u16, sequence u32 */
 #define CONFIG_RECORD_MAX 2048u  /* header + body + crc (a full record is < 2 KiB) */
 #define CONFIG_TEXT_MAX 48u      /* longest value text (except the blob) */
-#define CONFIG_CHUNK 16u         /* bytes per NVM read / write / verify step (on the stack) */
+#define CONFIG_CHUNK 16u         /* bytes per NVM write / verify step (on the stack) */
 /* The service staging's storage (config_staging_t): the staged blob grows
  * from its start, the numeric edits (CONFIG_EDIT_BYTES each) from its end.
  * 576 B hold a 507 B blob and 11 edits, the default 310 B blob and 44
@@ -170,20 +170,6 @@ size_t config_record_write(const config_view_t *v, uint32_t seq, config_sink_fn 
 /* The same into a buffer; 0 if it does not fit cap. */
 size_t config_record_encode(const config_image_t *img, uint32_t seq, uint8_t *out, size_t cap);
 
-/* Where record bytes come from: read fills buf with n bytes at off
- * (0 on success). map, when not NULL, returns a pointer to n bytes at off
- * that stay readable in place, or NULL. */
-typedef struct config_src {
-    int (*read)(const struct config_src *src, size_t off, uint8_t *buf, size_t n);
-    const uint8_t *(*map)(const struct config_src *src, size_t off, size_t n);
-    const uint8_t *mem; /* memory sources: the bytes */
-    size_t size;        /* readable bytes */
-    unsigned slot;      /* free for the read function (NVM slot) */
-} config_src_t;
-
-/* A source over n bytes in memory (mem NULL: nothing readable). */
-config_src_t config_src_mem(const uint8_t *mem, size_t n);
-
 typedef enum {
     CONFIG_REC_OK = 0,       /* valid, current or migrated schema */
     CONFIG_REC_EMPTY,        /* erased / no magic / unreadable */
@@ -192,39 +178,43 @@ typedef enum {
     CONFIG_REC_RANGE         /* intact, but a field is out of range (CF-2) */
 } config_rec_status_t;
 
-/* First pass: header, CRC over header and body (streamed) and the entry
- * structure. Returns CONFIG_REC_OK for an intact record (its fields are
- * not range-checked yet), and *seq. */
-config_rec_status_t config_record_check(const config_src_t *src, uint32_t *seq);
+/* Records are read where they lie: rec points at n readable bytes (a
+ * memory-mapped slot, or a buffer; NULL: unreadable), nothing is copied.
+ *
+ * First pass: header, CRC over header and body, and the entry structure.
+ * Returns CONFIG_REC_OK for an intact record (its fields are not
+ * range-checked yet), and *seq. */
+config_rec_status_t config_record_check(const uint8_t *rec, size_t n, uint32_t *seq);
 
-/* Both passes: checks the record, then applies it onto the built-in
- * defaults in *s (keys absent from an older schema keep their defaults).
- * The blob is copied into blob_buf (blob_cap bytes) when blob_buf is not
- * NULL, else it points into src->map. With CONFIG_REC_RANGE, *s holds the
- * record with each offending field at its default (field-by-field
- * salvage); with other failures *s holds the defaults. */
-config_rec_status_t config_record_read(const config_src_t *src, settings_t *s, uint8_t *blob_buf,
-                                       size_t blob_cap, uint32_t *seq);
+/* Both passes: checks the record and applies it onto the built-in defaults
+ * in *s (keys absent from an older schema keep their defaults). The blob
+ * points into rec. With CONFIG_REC_RANGE, *s holds the record with each
+ * offending field at its default (field-by-field salvage); with other
+ * failures *s holds the defaults. */
+config_rec_status_t config_record_read(const uint8_t *rec, size_t n, settings_t *s,
+                                       uint32_t *seq);
 
-/* config_record_read of a record in memory into an image. */
+/* config_record_read into an image (the blob copied into it). */
 config_rec_status_t config_record_decode(const uint8_t *rec, size_t n, config_image_t *img,
                                          uint32_t *seq);
 
 typedef struct {
-    bool valid;            /* a slot was fully valid */
-    bool salvaged;         /* no valid slot; an intact one was used field by field */
-    uint8_t slot;          /* slot used (0 = A, 1 = B) when valid or salvaged */
-    uint32_t seq;          /* its sequence */
-    config_rec_status_t status[2]; /* OK or RANGE of a slot not decoded: its first-pass result */
+    bool valid;        /* a slot was fully valid */
+    bool salvaged;     /* no valid slot; an intact one was used field by field */
+    uint8_t slot;      /* slot used (0 = A, 1 = B) when valid or salvaged */
+    uint8_t status[2]; /* config_rec_status_t; OK or RANGE of a slot not decoded: its first pass */
+    uint16_t rec_len;  /* record bytes (header, body, CRC) of the slot used */
+    uint32_t seq;      /* its sequence */
 } config_load_result_t;
 
 /* CF-2 / CF-3: picks the valid slot with the higher sequence (wrap-safe);
  * otherwise salvages an intact record field by field; otherwise defaults.
  * Decodes straight into *s (no candidate copies): the newest intact slot
- * first, the older one only if the newer is not valid. Blob as in
+ * first, the older one only if the newer is not valid. rec[i] holds n[i]
+ * readable bytes of slot i; the blob points into the slot used, as in
  * config_record_read. */
-void config_load_from(const config_src_t src[2], settings_t *s, uint8_t *blob_buf,
-                      size_t blob_cap, config_load_result_t *res);
+void config_load_from(const uint8_t *const rec[2], const size_t n[2], settings_t *s,
+                      config_load_result_t *res);
 
 /* config_load_from over records in memory (NULL: unreadable). */
 void config_load(const uint8_t *rec_a, size_t na, const uint8_t *rec_b, size_t nb,

@@ -1,13 +1,12 @@
 /* SPDX-License-Identifier: MIT */
-/* Fuzz target: the streamed slot-record decoder and the staging journal
- * (docs/configuration.md).
+/* Fuzz target: the slot-record decoder (reading in place) and the staging
+ * journal (docs/configuration.md).
  *
- * Input: byte 0 selects the chunk size of the reads (1..64) and whether
- * slot B gets a copy; the rest is slot A's bytes.
+ * Input: byte 0, bit 7 says whether slot B gets a copy; the rest is slot
+ * A's bytes, read where they lie (ASan sees any read outside them).
  *
  * Invariants (abort on violation):
  *  - check, read and load never crash and never read outside the slot;
- *  - every read asks for at most CONFIG_CHUNK bytes;
  *  - check says OK exactly when read does not say EMPTY/CORRUPT/NEWER;
  *  - a record that reads OK validates, and re-encodes to a record that
  *    reads OK again with the same items and values (a fixed point);
@@ -17,27 +16,6 @@
 
 #include "slambase/config.h"
 
-static size_t g_piece;
-
-static int piece_read(const config_src_t *src, size_t off, uint8_t *buf, size_t n)
-{
-    FZ_CHECK(n <= CONFIG_CHUNK);
-    if (off > src->size || n > src->size - off) {
-        return -1;
-    }
-    /* the reader may ask for up to 64 bytes; serve them as the input says */
-    for (size_t done = 0; done < n; done += g_piece) {
-        size_t k = n - done < g_piece ? n - done : g_piece;
-        memcpy(&buf[done], &src->mem[off + done], k);
-    }
-    return 0;
-}
-
-static const uint8_t *piece_map(const config_src_t *src, size_t off, size_t n)
-{
-    return off <= src->size && n <= src->size - off ? &src->mem[off] : NULL;
-}
-
 static uint8_t g_rec2[CONFIG_RECORD_MAX];
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -45,17 +23,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size < 1u || size > FZ_MAX_INPUT) {
         return 0;
     }
-    g_piece = (size_t)(data[0] & 63u) + 1u;
     const uint8_t *rec = &data[1];
     size_t n = size - 1u;
-    config_src_t src = {piece_read, piece_map, rec, n, 0u};
     uint32_t seq = 0;
-    config_rec_status_t c = config_record_check(&src, &seq);
+    config_rec_status_t c = config_record_check(rec, n, &seq);
     static settings_t s;
-    static uint8_t blob[FRAME_ANS_BODY_MAX];
     uint32_t seq2 = 0;
-    config_rec_status_t r = config_record_read(&src, &s, (data[0] & 64u) != 0u ? blob : NULL,
-                                               sizeof(blob), &seq2);
+    config_rec_status_t r = config_record_read(rec, n, &s, &seq2);
     if (c != CONFIG_REC_OK) {
         FZ_CHECK(r == c);
     } else {
@@ -81,10 +55,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         FZ_CHECK(memcmp(again, g_rec2, m) == 0);
     }
     /* two slots: the load picks one or the defaults, never crashes */
-    config_src_t two[2] = {src, src};
-    two[1].size = (data[0] & 128u) != 0u ? n : 0u;
+    const uint8_t *const two[2] = {rec, rec};
+    const size_t two_n[2] = {n, (data[0] & 128u) != 0u ? n : 0u};
     static config_load_result_t res;
-    config_load_from(two, &s, NULL, 0u, &res);
+    config_load_from(two, two_n, &s, &res);
     FZ_CHECK(!(res.valid && res.salvaged));
     /* the input as a staged value of a key chosen by its first bytes */
     static config_staging_t st;
