@@ -25,68 +25,107 @@ enum {
 #define NBTN SETTINGS_BUTTONS_MAX
 
 /* clang-format off */
+/* The value ranges of the keys, each pair once (a key row holds its index). */
+#define CONFIG_RANGES(R) \
+    R(R_MODEL, 1, 11) \
+    R(R_U16, 0, 0xFFFF) \
+    R(R_100_2000, 100, 2000) \
+    R(R_UM_Q16, 65536, 655360000) \
+    R(R_0_1, 0, 1) \
+    R(R_50_1000, 50, 1000) \
+    R(R_0_8, 0, 8) \
+    R(R_POS_Q8, Q8MM(-10000), Q8MM(10000)) \
+    R(R_DEG_Q8, 0, 360 * 256 - 1) \
+    R(R_NSAFE, 0, NSAFE) \
+    R(R_0_31, 0, 31) \
+    R(R_MM, -10000, 10000) \
+    R(R_0_3, 0, 3) \
+    R(R_0_255, 0, 255) \
+    R(R_NBTN, 0, NBTN) \
+    R(R_0_60000, 0, 60000) \
+    R(R_50_2000, 50, 2000) \
+    R(R_100_6000, 100, 6000) \
+    R(R_50_3000, 50, 3000) \
+    R(R_100_5000, 100, 5000) \
+    R(R_500_10000, 500, 10000) \
+    R(R_500_20000, 500, 20000) \
+    R(R_500_5000, 500, 5000) \
+    R(R_BAUD, 9600, 921600) \
+    R(R_2_100, 2, 100) \
+    R(R_2000_60000, 2000, 60000) \
+    R(R_3_4, 3, 4) \
+    R(R_MV, 1, 65535) \
+    R(R_5_50, 5, 50) \
+    R(R_1_30, 1, 30) \
+    R(R_0_1000, 0, 1000) \
+    R(R_500_100000, 500, 100000) \
+    R(R_1000_60000, 1000, 60000) \
+    R(R_1_8, 1, 8) \
+    R(R_10_3600, 10, 3600) \
+    R(R_BLOB, 1, FRAME_ANS_BODY_MAX)
+
 #define CONFIG_KEYS(S, A) \
-    S(1, "identity.model", TEXT, model, 1, 11, U_TEXT, 1) \
-    S(2, "identity.hw_version", U16, hw_version, 0, 0xFFFF, U_HWVER, 1) \
-    S(10, "geom.track_mm", U16, track_mm, 100, 2000, U_MM, 1) \
-    S(11, "geom.um_per_count_l", Q16, um_per_count_q16[0], 65536, 655360000, U_UM, 1) \
-    S(12, "geom.um_per_count_r", Q16, um_per_count_q16[1], 65536, 655360000, U_UM, 1) \
-    S(13, "geom.invert_l", BOOL, invert[0], 0, 1, U_NONE, 1) \
-    S(14, "geom.invert_r", BOOL, invert[1], 0, 1, U_NONE, 1) \
-    S(15, "geom.base_type", U8, base_type, 0, 1, U_SHAPE, 1) \
-    S(16, "geom.radius_mm", U16, radius_mm, 50, 1000, U_MM, 1) \
-    S(20, "geom.range_sensor_num", U8, range_sensor_num, 0, 8, U_COUNT, 1) \
-    A(21, "geom.range_sensor.#.x_mm", Q8, range_sensors[0].x_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_20) \
-    A(22, "geom.range_sensor.#.y_mm", Q8, range_sensors[0].y_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_20) \
-    A(23, "geom.range_sensor.#.z_mm", Q8, range_sensors[0].z_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_20) \
-    A(24, "geom.range_sensor.#.angle_deg", Q8, range_sensors[0].angle_deg_q8, POSE, 8, 0, 360 * 256 - 1, U_DEG, 1, KI_20) \
-    S(30, "geom.bumper_num", U8, bumper_num, 0, 8, U_COUNT, 1) \
-    A(31, "geom.bumper.#.x_mm", Q8, bumpers[0].x_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_30) \
-    A(32, "geom.bumper.#.y_mm", Q8, bumpers[0].y_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_30) \
-    A(33, "geom.bumper.#.z_mm", Q8, bumpers[0].z_mm_q8, POSE, 8, Q8MM(-10000), Q8MM(10000), U_MM, 1, KI_30) \
-    A(34, "geom.bumper.#.angle_deg", Q8, bumpers[0].angle_deg_q8, POSE, 8, 0, 360 * 256 - 1, U_DEG, 1, KI_30) \
-    S(40, "safety.sensor_num", U8, safety_num, 0, NSAFE, U_COUNT, 1) \
-    A(41, "safety.sensor.#.id", U8, safety[0].id, SAFE, NSAFE, 0, 31, U_BIT, 1, KI_40) \
-    A(42, "safety.sensor.#.kind", U8, safety[0].kind, SAFE, NSAFE, 0, 1, U_KIND, 1, KI_40) \
-    A(43, "safety.sensor.#.input", U8, safety[0].input, SAFE, NSAFE, 0, 31, U_LINE, 1, KI_40) \
-    A(44, "safety.sensor.#.x_mm", S32, safety[0].x_mm, SAFE, NSAFE, -10000, 10000, U_MM, 1, KI_40) \
-    A(45, "safety.sensor.#.blocks", U8, safety[0].blocks, SAFE, NSAFE, 0, 3, U_BLOCKS, 1, KI_40) \
-    A(46, "safety.sensor.#.ignored", BOOL, safety[0].ignored, SAFE, NSAFE, 0, 1, U_NONE, 1, KI_40) \
-    S(50, "safety.estop_input", U8, estop_input, 0, 255, U_LINE_NONE, 2) \
-    S(51, "safety.brake_input", U8, brake_input, 0, 255, U_LINE_NONE, 2) \
-    S(52, "safety.wheel_drop_l_input", U8, wheel_drop_input[0], 0, 255, U_LINE_NONE, 2) \
-    S(53, "safety.wheel_drop_r_input", U8, wheel_drop_input[1], 0, 255, U_LINE_NONE, 2) \
-    S(54, "buttons.num", U8, button_num, 0, NBTN, U_COUNT, 2) \
-    A(55, "buttons.#.input", U8, buttons[0].input, BTN, NBTN, 0, 31, U_LINE, 2, KI_54) \
-    A(56, "buttons.#.code", U8, buttons[0].code, BTN, NBTN, 0, 255, U_BASECMD, 2, KI_54) \
-    A(57, "buttons.#.long_code", U8, buttons[0].long_code, BTN, NBTN, 0, 255, U_BASECMD0, 2, KI_54) \
-    A(58, "buttons.#.long_ms", U16, buttons[0].long_ms, BTN, NBTN, 0, 60000, U_MS, 2, KI_54) \
-    S(60, "motion.v_max_mm_s", S32, v_max_mm_s, 50, 2000, U_MM_S, 1) \
-    S(61, "motion.w_max_mrad_s", S32, w_max_mrad_s, 100, 6000, U_MRAD_S, 1) \
-    S(62, "motion.wheel_max_mm_s", S32, wheel_max_mm_s, 50, 3000, U_MM_S, 1) \
-    S(63, "motion.accel_mm_s2", S32, accel_mm_s2, 100, 5000, U_MM_S2, 1) \
-    S(64, "motion.decel_mm_s2", S32, decel_mm_s2, 100, 5000, U_MM_S2, 1) \
-    S(65, "motion.quick_decel_mm_s2", S32, quick_decel_mm_s2, 500, 10000, U_MM_S2, 1) \
-    S(66, "motion.ang_accel_mrad_s2", S32, ang_accel_mrad_s2, 500, 20000, U_MRAD_S2, 1) \
-    S(67, "motion.cmd_timeout_ms", U32, cmd_timeout_ms, 100, 2000, U_MS, 1) \
-    S(70, "link.liveness_timeout_ms", U32, liveness_timeout_ms, 500, 5000, U_MS, 1) \
-    S(71, "link.baud", U32, baud, 9600, 921600, U_BAUD, 1) \
-    S(72, "link.byte_timeout_ms", U32, byte_timeout_ms, 2, 100, U_MS, 1) \
-    S(73, "odom.session_gap_ms", U32, session_gap_ms, 2000, 60000, U_MS, 1) \
-    S(80, "compat.legacy_lengths", BOOL, legacy_lengths, 0, 1, U_NONE, 1) \
-    S(81, "compat.health_fatal_level", U8, health_fatal_level, 3, 4, U_NONE, 1) \
-    S(82, "compat.extended_power_bits", BOOL, extended_power_bits, 0, 1, U_NONE, 1) \
-    A(90, "battery.table_mv.#", U16, battery_table_mv[0], sizeof(uint16_t), 11, 1, 65535, U_MV, 1, -1) \
-    S(91, "battery.warn_pct", U8, battery_warn_pct, 5, 50, U_PCT, 1) \
-    S(92, "battery.error_pct", U8, battery_error_pct, 1, 30, U_PCT, 1) \
-    S(93, "battery.r_int_mohm", U16, battery_r_int_mohm, 0, 1000, U_MOHM, 1) \
-    S(94, "battery.overcurrent_ma", U32, battery_overcurrent_ma, 500, 100000, U_MA, 1) \
-    S(100, "basecmd.expiry_ms", U32, basecmd_expiry_ms, 1000, 60000, U_MS, 1) \
-    S(101, "home_ir.beacons", U8, home_beacons, 1, 8, U_COUNT, 1) \
-    S(102, "home_ir.probes", U8, home_probes, 1, 8, U_COUNT, 1) \
-    S(103, "uwb.enabled", BOOL, uwb_enabled, 0, 1, U_NONE, 1) \
-    S(104, "health.latch_expiry_s", U32, latch_expiry_s, 10, 3600, U_S, 1) \
-    S(110, "binconf.blob", BLOB, blob_rel, 1, FRAME_ANS_BODY_MAX, U_HEX, 1)
+    S(1, "identity.model", TEXT, model, R_MODEL, U_TEXT, 1) \
+    S(2, "identity.hw_version", U16, hw_version, R_U16, U_HWVER, 1) \
+    S(10, "geom.track_mm", U16, track_mm, R_100_2000, U_MM, 1) \
+    S(11, "geom.um_per_count_l", Q16, um_per_count_q16[0], R_UM_Q16, U_UM, 1) \
+    S(12, "geom.um_per_count_r", Q16, um_per_count_q16[1], R_UM_Q16, U_UM, 1) \
+    S(13, "geom.invert_l", BOOL, invert[0], R_0_1, U_NONE, 1) \
+    S(14, "geom.invert_r", BOOL, invert[1], R_0_1, U_NONE, 1) \
+    S(15, "geom.base_type", U8, base_type, R_0_1, U_SHAPE, 1) \
+    S(16, "geom.radius_mm", U16, radius_mm, R_50_1000, U_MM, 1) \
+    S(20, "geom.range_sensor_num", U8, range_sensor_num, R_0_8, U_COUNT, 1) \
+    A(21, "geom.range_sensor.#.x_mm", Q8, range_sensors[0].x_mm_q8, POSE, 8, R_POS_Q8, U_MM, 1, KI_20) \
+    A(22, "geom.range_sensor.#.y_mm", Q8, range_sensors[0].y_mm_q8, POSE, 8, R_POS_Q8, U_MM, 1, KI_20) \
+    A(23, "geom.range_sensor.#.z_mm", Q8, range_sensors[0].z_mm_q8, POSE, 8, R_POS_Q8, U_MM, 1, KI_20) \
+    A(24, "geom.range_sensor.#.angle_deg", Q8, range_sensors[0].angle_deg_q8, POSE, 8, R_DEG_Q8, U_DEG, 1, KI_20) \
+    S(30, "geom.bumper_num", U8, bumper_num, R_0_8, U_COUNT, 1) \
+    A(31, "geom.bumper.#.x_mm", Q8, bumpers[0].x_mm_q8, POSE, 8, R_POS_Q8, U_MM, 1, KI_30) \
+    A(32, "geom.bumper.#.y_mm", Q8, bumpers[0].y_mm_q8, POSE, 8, R_POS_Q8, U_MM, 1, KI_30) \
+    A(33, "geom.bumper.#.z_mm", Q8, bumpers[0].z_mm_q8, POSE, 8, R_POS_Q8, U_MM, 1, KI_30) \
+    A(34, "geom.bumper.#.angle_deg", Q8, bumpers[0].angle_deg_q8, POSE, 8, R_DEG_Q8, U_DEG, 1, KI_30) \
+    S(40, "safety.sensor_num", U8, safety_num, R_NSAFE, U_COUNT, 1) \
+    A(41, "safety.sensor.#.id", U8, safety[0].id, SAFE, NSAFE, R_0_31, U_BIT, 1, KI_40) \
+    A(42, "safety.sensor.#.kind", U8, safety[0].kind, SAFE, NSAFE, R_0_1, U_KIND, 1, KI_40) \
+    A(43, "safety.sensor.#.input", U8, safety[0].input, SAFE, NSAFE, R_0_31, U_LINE, 1, KI_40) \
+    A(44, "safety.sensor.#.x_mm", S32, safety[0].x_mm, SAFE, NSAFE, R_MM, U_MM, 1, KI_40) \
+    A(45, "safety.sensor.#.blocks", U8, safety[0].blocks, SAFE, NSAFE, R_0_3, U_BLOCKS, 1, KI_40) \
+    A(46, "safety.sensor.#.ignored", BOOL, safety[0].ignored, SAFE, NSAFE, R_0_1, U_NONE, 1, KI_40) \
+    S(50, "safety.estop_input", U8, estop_input, R_0_255, U_LINE_NONE, 2) \
+    S(51, "safety.brake_input", U8, brake_input, R_0_255, U_LINE_NONE, 2) \
+    S(52, "safety.wheel_drop_l_input", U8, wheel_drop_input[0], R_0_255, U_LINE_NONE, 2) \
+    S(53, "safety.wheel_drop_r_input", U8, wheel_drop_input[1], R_0_255, U_LINE_NONE, 2) \
+    S(54, "buttons.num", U8, button_num, R_NBTN, U_COUNT, 2) \
+    A(55, "buttons.#.input", U8, buttons[0].input, BTN, NBTN, R_0_31, U_LINE, 2, KI_54) \
+    A(56, "buttons.#.code", U8, buttons[0].code, BTN, NBTN, R_0_255, U_BASECMD, 2, KI_54) \
+    A(57, "buttons.#.long_code", U8, buttons[0].long_code, BTN, NBTN, R_0_255, U_BASECMD0, 2, KI_54) \
+    A(58, "buttons.#.long_ms", U16, buttons[0].long_ms, BTN, NBTN, R_0_60000, U_MS, 2, KI_54) \
+    S(60, "motion.v_max_mm_s", S32, v_max_mm_s, R_50_2000, U_MM_S, 1) \
+    S(61, "motion.w_max_mrad_s", S32, w_max_mrad_s, R_100_6000, U_MRAD_S, 1) \
+    S(62, "motion.wheel_max_mm_s", S32, wheel_max_mm_s, R_50_3000, U_MM_S, 1) \
+    S(63, "motion.accel_mm_s2", S32, accel_mm_s2, R_100_5000, U_MM_S2, 1) \
+    S(64, "motion.decel_mm_s2", S32, decel_mm_s2, R_100_5000, U_MM_S2, 1) \
+    S(65, "motion.quick_decel_mm_s2", S32, quick_decel_mm_s2, R_500_10000, U_MM_S2, 1) \
+    S(66, "motion.ang_accel_mrad_s2", S32, ang_accel_mrad_s2, R_500_20000, U_MRAD_S2, 1) \
+    S(67, "motion.cmd_timeout_ms", U32, cmd_timeout_ms, R_100_2000, U_MS, 1) \
+    S(70, "link.liveness_timeout_ms", U32, liveness_timeout_ms, R_500_5000, U_MS, 1) \
+    S(71, "link.baud", U32, baud, R_BAUD, U_BAUD, 1) \
+    S(72, "link.byte_timeout_ms", U32, byte_timeout_ms, R_2_100, U_MS, 1) \
+    S(73, "odom.session_gap_ms", U32, session_gap_ms, R_2000_60000, U_MS, 1) \
+    S(80, "compat.legacy_lengths", BOOL, legacy_lengths, R_0_1, U_NONE, 1) \
+    S(81, "compat.health_fatal_level", U8, health_fatal_level, R_3_4, U_NONE, 1) \
+    S(82, "compat.extended_power_bits", BOOL, extended_power_bits, R_0_1, U_NONE, 1) \
+    A(90, "battery.table_mv.#", U16, battery_table_mv[0], sizeof(uint16_t), 11, R_MV, U_MV, 1, -1) \
+    S(91, "battery.warn_pct", U8, battery_warn_pct, R_5_50, U_PCT, 1) \
+    S(92, "battery.error_pct", U8, battery_error_pct, R_1_30, U_PCT, 1) \
+    S(93, "battery.r_int_mohm", U16, battery_r_int_mohm, R_0_1000, U_MOHM, 1) \
+    S(94, "battery.overcurrent_ma", U32, battery_overcurrent_ma, R_500_100000, U_MA, 1) \
+    S(100, "basecmd.expiry_ms", U32, basecmd_expiry_ms, R_1000_60000, U_MS, 1) \
+    S(101, "home_ir.beacons", U8, home_beacons, R_1_8, U_COUNT, 1) \
+    S(102, "home_ir.probes", U8, home_probes, R_1_8, U_COUNT, 1) \
+    S(103, "uwb.enabled", BOOL, uwb_enabled, R_0_1, U_NONE, 1) \
+    S(104, "health.latch_expiry_s", U32, latch_expiry_s, R_10_3600, U_S, 1) \
+    S(110, "binconf.blob", BLOB, blob_rel, R_BLOB, U_HEX, 1)
 /* clang-format on */
 
 #define KI_ENUM(id, ...) KI_##id,
@@ -99,21 +138,52 @@ struct name_pool {
 #define NAME_INIT(id, name, ...) name,
 static const struct name_pool k_names = {CONFIG_KEYS(NAME_INIT, NAME_INIT)};
 
+#define R_ENUM(name, min, max) name,
+enum { CONFIG_RANGES(R_ENUM) R_COUNT };
+#define R_ROW(name, min, max) {min, max},
+typedef struct {
+    int32_t min;
+    int32_t max;
+} range_t;
+static const range_t k_ranges[] = {CONFIG_RANGES(R_ROW)};
+_Static_assert(R_COUNT <= CONFIG_KEY_RANGES_MAX, "range index fits its bits");
+
 #define NOFF(id) ((uint16_t)offsetof(struct name_pool, n##id))
 #define FLD(f) ((uint16_t)offsetof(settings_t, f))
-#define ROW_S(id, name, type, field, min, max, unit, since) \
-    {min, max, FLD(field), id, CFG_T_##type, 1u, 0u, since, -1},
-#define ROW_A(id, name, type, field0, stride, count, min, max, unit, since, ck) \
-    {min, max, FLD(field0), id, CFG_T_##type, count, (uint8_t)(stride), since, ck},
+#define RS(range, since) ((uint8_t)((range) | (((since) - 1u) << 6)))
+#define ROW_S(id, name, type, field, range, unit, since) \
+    {FLD(field), id, CFG_T_##type, 1u, 0u, -1, RS(range, since)},
+#define ROW_A(id, name, type, field0, stride, count, range, unit, since, ck) \
+    {FLD(field0), id, CFG_T_##type, count, (uint8_t)(stride), ck, RS(range, since)},
 static const config_key_t k_keys[] = {CONFIG_KEYS(ROW_S, ROW_A)};
+
+static const range_t *key_range(const config_key_t *k)
+{
+    return &k_ranges[k->range_since & (CONFIG_KEY_RANGES_MAX - 1u)];
+}
+
+int32_t config_key_min(const config_key_t *k)
+{
+    return key_range(k)->min;
+}
+
+int32_t config_key_max(const config_key_t *k)
+{
+    return key_range(k)->max;
+}
+
+unsigned config_key_since(const config_key_t *k)
+{
+    return ((unsigned)k->range_since >> 6) + 1u;
+}
 
 /* Host-only columns: name offset and unit. */
 typedef struct {
     uint16_t name;
     uint8_t unit;
 } key_text_t;
-#define TXT_S(id, name, type, field, min, max, unit, since) {NOFF(id), unit},
-#define TXT_A(id, name, type, field0, stride, count, min, max, unit, since, ck) {NOFF(id), unit},
+#define TXT_S(id, name, type, field, range, unit, since) {NOFF(id), unit},
+#define TXT_A(id, name, type, field0, stride, count, range, unit, since, ck) {NOFF(id), unit},
 static const key_text_t k_text[] = {CONFIG_KEYS(TXT_S, TXT_A)};
 
 _Static_assert(SB_ARRAY_LEN(k_keys) == KI_COUNT, "one row per key");
@@ -245,7 +315,7 @@ static size_t type_size(uint8_t type)
 
 static bool is_signed(const config_key_t *k)
 {
-    return k->type == CFG_T_S32 || k->min < 0;
+    return k->type == CFG_T_S32 || config_key_min(k) < 0;
 }
 
 static uint32_t raw_get(const settings_t *s, const config_key_t *k, unsigned e)
@@ -287,9 +357,9 @@ static bool raw_in_range(const config_key_t *k, uint32_t v)
 {
     if (is_signed(k)) {
         int32_t sv = (int32_t)v;
-        return sv >= k->min && sv <= k->max;
+        return sv >= config_key_min(k) && sv <= config_key_max(k);
     }
-    return v >= (uint32_t)k->min && v <= (uint32_t)k->max;
+    return v >= (uint32_t)config_key_min(k) && v <= (uint32_t)config_key_max(k);
 }
 
 /* Journal entry i: CONFIG_EDIT_BYTES at the end of the store, entry 0 last. */
@@ -380,7 +450,7 @@ static bool text_ok(const char *t, const config_key_t *k)
         }
         len++;
     }
-    return len >= (size_t)k->min && len <= (size_t)k->max;
+    return len >= (size_t)config_key_min(k) && len <= (size_t)config_key_max(k);
 }
 
 static bool in_range(const config_view_t *v, unsigned ki, unsigned e)
@@ -391,7 +461,7 @@ static bool in_range(const config_view_t *v, unsigned ki, unsigned e)
     }
     if (k->type == CFG_T_BLOB) {
         uint16_t len;
-        return vblob(v, &len) != NULL && len >= k->min && len <= k->max;
+        return vblob(v, &len) != NULL && len >= config_key_min(k) && len <= config_key_max(k);
     }
     return raw_in_range(k, vget(v, ki, e));
 }
@@ -723,7 +793,7 @@ static const config_key_t *r_entry(cur_r_t *r, uint16_t schema, uint8_t *idx, ui
     const config_key_t *k = key_by_id(cur_u16(r));
     *idx = cur_u8(r);
     *len = cur_u16(r);
-    if (!r->ok || k == NULL || k->since_schema > schema || *idx >= k->count || *len > r->left) {
+    if (!r->ok || k == NULL || config_key_since(k) > schema || *idx >= k->count || *len > r->left) {
         return NULL;
     }
     if (k->type == CFG_T_TEXT) {
@@ -788,7 +858,7 @@ static config_rec_status_t record_pass(const uint8_t *rec, size_t n, settings_t 
                 range = true; /* left at its default */
             }
         } else if (k->type == CFG_T_BLOB) {
-            if (vlen >= (uint16_t)k->min) {
+            if (vlen >= (uint16_t)config_key_min(k)) {
                 settings_set_blob(s, val, vlen);
             } else {
                 range = true;
@@ -1185,7 +1255,7 @@ static const char *parse_value(const config_key_t *k, const char *t, size_t n, u
 /* Text value check for identity.model. */
 static uint8_t text_why(const config_key_t *k, const char *t, size_t n)
 {
-    if (n < (size_t)k->min || n > (size_t)k->max) {
+    if (n < (size_t)config_key_min(k) || n > (size_t)config_key_max(k)) {
         return CONFIG_WHY_TEXT_LEN;
     }
     for (size_t i = 0; i < n; i++) {

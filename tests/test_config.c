@@ -87,7 +87,9 @@ static void test_CF_5_defaults_as_specified(void **state)
 /* A value in range for each key: min, max and a middle value. */
 static void sample_value(const config_key_t *k, int which, char *out, size_t cap)
 {
-    int64_t v = which == 0 ? k->min : (which == 1 ? k->max : k->min + (k->max - k->min) / 3);
+    int64_t mn = config_key_min(k);
+    int64_t mx = config_key_max(k);
+    int64_t v = which == 0 ? mn : (which == 1 ? mx : mn + (mx - mn) / 3);
     if (k->type == CFG_T_Q8 || k->type == CFG_T_Q16) {
         /* raw -> exact decimal by hand: value = raw / 2^f */
         unsigned f = k->type == CFG_T_Q8 ? 8u : 16u;
@@ -99,6 +101,68 @@ static void sample_value(const config_key_t *k, int which, char *out, size_t cap
         snprintf(out, cap, "%s", which == 1 ? "ABCDEFGHIJK" : "r2");
     } else {
         snprintf(out, cap, "%lld", (long long)v);
+    }
+}
+
+/* CF-5's ranges, typed from behaviour.md (raw units: Q16 for um per
+ * count, text and blob lengths), against the key table's range table. */
+static void test_CF_5_ranges_as_specified(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *name;
+        int32_t min;
+        int32_t max;
+    } want[] = {
+        {"identity.model", 1, 11},
+        {"identity.hw_version", 0, 65535},
+        {"geom.track_mm", 100, 2000},
+        {"geom.um_per_count_l", 65536, 10000 * 65536},
+        {"geom.um_per_count_r", 65536, 10000 * 65536},
+        {"geom.invert_l", 0, 1},
+        {"geom.base_type", 0, 1},
+        {"geom.radius_mm", 50, 1000},
+        {"geom.range_sensor_num", 0, 8},
+        {"geom.bumper_num", 0, 8},
+        {"motion.v_max_mm_s", 50, 2000},
+        {"motion.w_max_mrad_s", 100, 6000},
+        {"motion.wheel_max_mm_s", 50, 3000},
+        {"motion.accel_mm_s2", 100, 5000},
+        {"motion.decel_mm_s2", 100, 5000},
+        {"motion.quick_decel_mm_s2", 500, 10000},
+        {"motion.ang_accel_mrad_s2", 500, 20000},
+        {"motion.cmd_timeout_ms", 100, 2000},
+        {"link.liveness_timeout_ms", 500, 5000},
+        {"link.byte_timeout_ms", 2, 100},
+        {"odom.session_gap_ms", 2000, 60000},
+        {"compat.legacy_lengths", 0, 1},
+        {"compat.health_fatal_level", 3, 4},
+        {"battery.warn_pct", 5, 50},
+        {"battery.error_pct", 1, 30},
+        {"battery.r_int_mohm", 0, 1000},
+        {"battery.overcurrent_ma", 500, 100000},
+        {"basecmd.expiry_ms", 1000, 60000},
+        {"home_ir.beacons", 1, 8},
+        {"home_ir.probes", 1, 8},
+        {"uwb.enabled", 0, 1},
+        {"health.latch_expiry_s", 10, 3600},
+        {"binconf.blob", 1, 507},
+    };
+    for (size_t i = 0; i < SB_ARRAY_LEN(want); i++) {
+        unsigned e = 0;
+        const config_key_t *k = config_key_lookup(want[i].name, &e);
+        assert_non_null(k);
+        if (config_key_min(k) != want[i].min || config_key_max(k) != want[i].max) {
+            fail_msg("%s: %ld..%ld, want %ld..%ld", want[i].name, (long)config_key_min(k),
+                     (long)config_key_max(k), (long)want[i].min, (long)want[i].max);
+        }
+    }
+    /* schema 2 introduced the safety lines and the buttons, nothing else */
+    size_t nk = 0;
+    const config_key_t *keys = config_keys(&nk);
+    for (size_t i = 0; i < nk; i++) {
+        unsigned want_since = keys[i].id >= 50u && keys[i].id <= 58u ? 2u : 1u;
+        assert_int_equal(config_key_since(&keys[i]), want_since);
     }
 }
 
@@ -347,7 +411,7 @@ static void test_CF_2_newer_schema_invalid_older_migrated(void **state)
         size_t len = (size_t)(g_rec[p + 3] | (g_rec[p + 4] << 8));
         bool since2 = false;
         for (size_t i = 0; i < nk; i++) {
-            since2 = since2 || (keys[i].id == id && keys[i].since_schema == 2u);
+            since2 = since2 || (keys[i].id == id && config_key_since(&keys[i]) == 2u);
         }
         if (!since2) {
             memcpy(&g_rec2[o], &g_rec[p], 5u + len);
@@ -1182,6 +1246,7 @@ int main(void)
         cmocka_unit_test(test_CF_1_crc32_check_value),
         cmocka_unit_test(test_CF_1_record_header_layout),
         cmocka_unit_test(test_CF_5_defaults_as_specified),
+        cmocka_unit_test(test_CF_5_ranges_as_specified),
         cmocka_unit_test(test_CF_5_round_trip_of_every_key),
         cmocka_unit_test(test_CF_2_range_and_type_errors),
         cmocka_unit_test(test_CF_2_blob_tree_depth_and_ids),

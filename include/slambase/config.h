@@ -37,19 +37,26 @@ typedef enum {
     CFG_T_BLOB  /* the GET_BINARY_CONF blob, text as hex */
 } config_type_t;
 
-/* One row of the key table (16 bytes on the MCU; names and units are in a
- * separate table that only host tools link). */
+/* One row of the key table (8 bytes; the value ranges are in a table of
+ * their own, each pair once, and names and units in one that only host
+ * tools link). */
 typedef struct {
-    int32_t min;          /* range, raw units of the field (text: length) */
-    int32_t max;
-    uint16_t offset;      /* offsetof(settings_t, ...) of element 0 */
-    uint8_t id;           /* stable id in the record (u16 on the wire) */
-    uint8_t type;         /* config_type_t */
-    uint8_t count;        /* elements (1 = scalar) */
-    uint8_t stride;       /* bytes between elements */
-    uint8_t since_schema; /* schema that introduced the key */
-    int8_t count_key;     /* table index of the key holding the used element count, or -1 */
+    uint16_t offset;     /* offsetof(settings_t, ...) of element 0 */
+    uint8_t id;          /* stable id in the record (u16 on the wire) */
+    uint8_t type;        /* config_type_t */
+    uint8_t count;       /* elements (1 = scalar) */
+    uint8_t stride;      /* bytes between elements */
+    int8_t count_key;    /* table index of the key holding the used element count, or -1 */
+    uint8_t range_since; /* range index (bits 0-5), schema that introduced the key - 1 (bits 6-7) */
 } config_key_t;
+
+#define CONFIG_KEY_RANGES_MAX 64u
+
+/* Range of a key's values, in raw units of the field (text, blob: length). */
+int32_t config_key_min(const config_key_t *k);
+int32_t config_key_max(const config_key_t *k);
+/* Schema that introduced the key. */
+unsigned config_key_since(const config_key_t *k);
 
 /* The key table; n set to its length. */
 const config_key_t *config_keys(size_t *n);
