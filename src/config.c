@@ -928,28 +928,23 @@ void config_load_from(const uint8_t *const rec[2], const size_t n[2], settings_t
     }
     /* The newer intact slot first (wrap-safe: (int32_t)(a - b) > 0). */
     unsigned first = res->status[1] == CONFIG_REC_OK &&
-                             (res->status[0] != CONFIG_REC_OK || (int32_t)(seq[1] - seq[0]) > 0)
-                         ? 1u
-                         : 0u;
-    int pick = -1;
-    for (unsigned j = 0; j < 2u && pick < 0; j++) {
-        unsigned i = j == 0u ? first : 1u - first;
-        if (res->status[i] == CONFIG_REC_OK) {
+                     (res->status[0] != CONFIG_REC_OK || (int32_t)(seq[1] - seq[0]) > 0);
+    /* A valid slot, the newer first; else the newest intact one whose only
+     * faults are out-of-range fields, field by field (CF-2). */
+    unsigned pick = 2u;
+    for (unsigned j = 0; j < 4u && pick == 2u; j++) {
+        unsigned i = first ^ (j & 1u);
+        if (j < 2u && res->status[i] == CONFIG_REC_OK) {
             res->status[i] = (uint8_t)record_pass(rec[i], n[i], s, &seq[i], &len[i]);
-            pick = res->status[i] == CONFIG_REC_OK ? (int)i : -1;
+            pick = res->status[i] == CONFIG_REC_OK ? i : 2u;
+        } else if (j >= 2u && res->status[i] == CONFIG_REC_RANGE) {
+            pick = i;
+            (void)record_pass(rec[i], n[i], s, &seq[i], &len[i]); /* s may hold the other one */
         }
     }
-    if (pick < 0) {
-        /* No valid slot: the newest intact one field by field (CF-2). */
-        pick = res->status[first] == CONFIG_REC_RANGE
-                   ? (int)first
-                   : (res->status[1u - first] == CONFIG_REC_RANGE ? (int)(1u - first) : -1);
-        if (pick < 0) {
-            settings_defaults(s);
-            return;
-        }
-        /* s may hold the other one */
-        (void)record_pass(rec[pick], n[pick], s, &seq[pick], &len[pick]);
+    if (pick == 2u) {
+        settings_defaults(s);
+        return;
     }
     res->slot = (uint8_t)pick;
     res->seq = seq[pick];
