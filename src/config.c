@@ -819,21 +819,20 @@ static config_rec_status_t record_pass(const uint8_t *rec, size_t n, settings_t 
     if (rec == NULL || n < CONFIG_HEADER_LEN) {
         return CONFIG_REC_EMPTY;
     }
-    cur_r_t r = cur_r_init(rec, CONFIG_HEADER_LEN);
-    uint32_t magic = cur_u32(&r);
-    uint16_t schema = cur_u16(&r);
-    uint16_t body = cur_u16(&r);
-    uint32_t sq = cur_u32(&r);
-    if (magic != CONFIG_MAGIC) {
+    if (sb_get_le32(rec) != CONFIG_MAGIC) {
         return CONFIG_REC_EMPTY;
     }
+    uint32_t schema_body = sb_get_le32(&rec[4]); /* schema u16, body length u16 */
+    uint16_t schema = (uint16_t)schema_body;
+    uint16_t body = (uint16_t)(schema_body >> 16);
+    uint32_t sq = sb_get_le32(&rec[8]);
     size_t end = CONFIG_HEADER_LEN + (size_t)body;
     if (end + 4u > n) {
         return CONFIG_REC_CORRUPT;
     }
     *len = end + 4u;
     bool crc_ok = config_crc32(rec, end) == sb_get_le32(&rec[end]);
-    r = cur_r_init(&rec[CONFIG_HEADER_LEN], body);
+    cur_r_t r = cur_r_init(&rec[CONFIG_HEADER_LEN], body);
     bool structure_ok = true;
     bool range = false;
     while (r.left > 0u) {
@@ -1448,8 +1447,7 @@ sb_err_t config_stage_put(config_staging_t *st, uint16_t id, unsigned elem, cons
     if (n != 4u) {
         return why_fail(why, CONFIG_WHY_NUMBER_LEN, SB_ERR_LENGTH);
     }
-    uint32_t raw = (uint32_t)val[0] | ((uint32_t)val[1] << 8) | ((uint32_t)val[2] << 16) |
-                   ((uint32_t)val[3] << 24);
+    uint32_t raw = sb_get_le32(val);
     if (!raw_in_range(k, raw)) {
         return why_fail(why, CONFIG_WHY_RANGE, SB_ERR_RANGE);
     }
