@@ -981,6 +981,35 @@ static void test_CF_settings_full_slot_runs_from_ram_until_commit(void **state)
                 (const uint8_t *)g_fw.core.cfg < b0 + hal_nvm_slot_size());
 }
 
+/* A board whose slots are not mapped at an address aligned for a
+ * settings_t: no image can be used in place (it would be a misaligned
+ * object), so the settings run on the decode in RAM with the staging
+ * locked, nothing programmed; the record itself is read where it lies. */
+static void test_CF_settings_misaligned_slot_runs_from_ram(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    hal_stub_nvm_misalign(1u);
+    assert_int_equal((uintptr_t)hal_nvm_map(HAL_NVM_SLOT_A, 0u, 1u) % 16u, 1u);
+    provision(HAL_NVM_SLOT_A, "250", 1u);
+    boot_from_nvm();
+    assert_int_equal(hal_stub_nvm_programs(), 0u);
+    assert_true(g_fw.cfg_in_ram);
+    assert_true(g_fw.svc.staging.locked);
+    assert_ptr_equal(g_fw.core.cfg, &g_fw.svc.staging.u.settings);
+    assert_false(g_fw.on_defaults);
+    assert_int_equal(g_fw.run_slot, 0u);
+    assert_int_equal(g_fw.core.cfg->track_mm, 250);
+    /* the blob is read in place, in the (misaligned) slot */
+    const uint8_t *a0 = hal_nvm_map(HAL_NVM_SLOT_A, 0u, 1u);
+    const uint8_t *b = settings_blob(g_fw.core.cfg);
+    assert_true(b > a0 && b < a0 + hal_nvm_slot_size());
+    assert_int_equal(g_fw.core.cfg->blob_len, 280u);
+    assert_memory_equal(b, settings_default_blob, 280u);
+    hal_stub_reset();
+    assert_int_equal((uintptr_t)hal_nvm_map(HAL_NVM_SLOT_A, 0u, 1u) % 16u, 0u);
+}
+
 /* hal_nvm_program: erased bytes only, word-aligned, whole slot kept. */
 static void test_hal_nvm_program_rules(void **state)
 {
@@ -1270,6 +1299,7 @@ int main(void)
         cmocka_unit_test(test_CF_settings_image_skips_a_step_that_does_not_match),
         cmocka_unit_test(test_CF_settings_image_failed_programming_takes_the_next_step),
         cmocka_unit_test(test_CF_settings_full_slot_runs_from_ram_until_commit),
+        cmocka_unit_test(test_CF_settings_misaligned_slot_runs_from_ram),
         cmocka_unit_test(test_hal_nvm_program_rules),
         cmocka_unit_test(test_CF_4_stub_streaming_write),
         cmocka_unit_test(test_CF_4_service_binary_list_get_set),

@@ -48,11 +48,16 @@ static struct {
     uint32_t wd_kicks;
     uint32_t wd_timeout;
     bool wd_reset;
-    _Alignas(16) uint8_t nvm[2][NVM_SLOT_SIZE]; /* (settings images are read in place) */
+    /* (settings images are read in place); each slot is nvm[i] from
+     * nvm_shift on (0, or a misaligned mapping: hal_stub_nvm_misalign) */
+    _Alignas(16) uint8_t nvm_store[2][NVM_SLOT_SIZE + 16u];
+    size_t nvm_shift;
     bool nvm_cut;
     size_t nvm_cut_n;
     unsigned nvm_programs; /* hal_nvm_program calls that programmed */
 } s;
+
+#define NVM(slot) (&s.nvm_store[(slot)][s.nvm_shift])
 
 /* Streaming write; hal_stub_nvm_cut_after(n) makes it stop after n bytes
  * as a power cut would (the slot stays as far as it got). */
@@ -82,7 +87,7 @@ void hal_stub_reset(void)
     s.power.voltage_mv = 14400u; /* 50 % on the default table */
     s.power.soc_pct = 0xFFu;
     s.temp_dc = HAL_TEMP_NONE;
-    memset(s.nvm, 0xFF, sizeof(s.nvm));
+    memset(s.nvm_store, 0xFF, sizeof(s.nvm_store));
     memset(&s_wr, 0, sizeof(s_wr));
 }
 
@@ -356,7 +361,7 @@ int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n)
     if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
         return -1;
     }
-    memcpy(buf, &s.nvm[slot][off], n);
+    memcpy(buf, &NVM(slot)[off], n);
     return 0;
 }
 
@@ -365,7 +370,7 @@ int hal_nvm_write_begin(hal_nvm_slot_t slot)
     if ((unsigned)slot > 1u || s_wr.open) {
         return -1;
     }
-    memset(s.nvm[slot], 0xFF, NVM_SLOT_SIZE);
+    memset(NVM(slot), 0xFF, NVM_SLOT_SIZE);
     s_wr.open = true;
     s_wr.failed = false;
     s_wr.slot = (unsigned)slot;
@@ -384,7 +389,7 @@ int hal_nvm_write_append(const uint8_t *buf, size_t n)
         size_t room = s.nvm_cut_n > s_wr.used ? s.nvm_cut_n - s_wr.used : 0u;
         k = n < room ? n : room;
     }
-    memcpy(&s.nvm[s_wr.slot][s_wr.used], buf, k);
+    memcpy(&NVM(s_wr.slot)[s_wr.used], buf, k);
     s_wr.used += k;
     if (k != n) {
         s_wr.failed = true; /* the power is gone */
@@ -417,7 +422,7 @@ const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)
     if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
         return NULL;
     }
-    return &s.nvm[slot][off];
+    return &NVM(slot)[off];
 }
 
 /* Like flash: only over erased bytes; a pending hal_stub_nvm_cut_after(k)
@@ -429,7 +434,7 @@ int hal_nvm_program(hal_nvm_slot_t slot, size_t off, const uint8_t *buf, size_t 
         return -1;
     }
     for (size_t i = 0; i < n; i++) {
-        if (s.nvm[slot][off + i] != 0xFFu) {
+        if (NVM(slot)[off + i] != 0xFFu) {
             return -1;
         }
     }
@@ -439,13 +444,19 @@ int hal_nvm_program(hal_nvm_slot_t slot, size_t off, const uint8_t *buf, size_t 
         k = n < s.nvm_cut_n ? n : s.nvm_cut_n;
         s.nvm_cut = false;
     }
-    memcpy(&s.nvm[slot][off], buf, k);
+    memcpy(&NVM(slot)[off], buf, k);
     return k == n ? 0 : -1;
 }
 
 unsigned hal_stub_nvm_programs(void)
 {
     return s.nvm_programs;
+}
+
+void hal_stub_nvm_misalign(size_t shift)
+{
+    s.nvm_shift = shift < 16u ? shift : 0u;
+    memset(s.nvm_store, 0xFF, sizeof(s.nvm_store));
 }
 
 void hal_stub_nvm_cut_after(size_t n)

@@ -63,6 +63,10 @@ uint32_t hal_stub_watchdog_timeout(void);
 /* NVM fault knob: the next write (or hal_nvm_program) stops after n bytes
  * (power cut). */
 void hal_stub_nvm_cut_after(size_t n);
+/* Maps both slots `shift` bytes (0..15) past a 16-byte boundary from now
+ * on, as a board whose slots are not aligned for a settings_t would
+ * (erases them), until hal_stub_reset. */
+void hal_stub_nvm_misalign(size_t shift);
 /* hal_nvm_program calls that got as far as programming, since reset. */
 unsigned hal_stub_nvm_programs(void);
 
