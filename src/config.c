@@ -295,22 +295,15 @@ void config_stage_init(config_staging_t *st, const settings_t *base)
 
 /* ---- raw field access through a view ---- */
 
+/* Bytes of a numeric field (a record entry's value length); 0 for text
+ * and the blob. */
 static size_t type_size(uint8_t type)
 {
-    switch (type) {
-    case CFG_T_U8:
-    case CFG_T_BOOL:
-        return 1u;
-    case CFG_T_U16:
-        return 2u;
-    case CFG_T_U32:
-    case CFG_T_S32:
-    case CFG_T_Q8:
-    case CFG_T_Q16:
-        return 4u;
-    default:
-        return 0u;
-    }
+    static const uint8_t k_size[] = {
+        [CFG_T_U8] = 1u, [CFG_T_U16] = 2u, [CFG_T_U32] = 4u, [CFG_T_S32] = 4u, [CFG_T_BOOL] = 1u,
+        [CFG_T_Q8] = 4u, [CFG_T_Q16] = 4u, [CFG_T_TEXT] = 0u, [CFG_T_BLOB] = 0u,
+    };
+    return type < SB_ARRAY_LEN(k_size) ? k_size[type] : 0u;
 }
 
 static bool is_signed(const config_key_t *k)
@@ -318,39 +311,24 @@ static bool is_signed(const config_key_t *k)
     return k->type == CFG_T_S32 || config_key_min(k) < 0;
 }
 
+/* Numeric fields by size: a bool is one byte holding 0 or 1 (stored
+ * values are range-checked first). */
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "config.c reads and writes the low bytes of a u32: little-endian targets only"
+#endif
 static uint32_t raw_get(const settings_t *s, const config_key_t *k, unsigned e)
 {
     const uint8_t *p = (const uint8_t *)s + k->offset + (size_t)k->stride * e;
-    switch (type_size(k->type)) {
-    case 1u:
-        return p[0] != 0u && k->type == CFG_T_BOOL ? 1u : p[0];
-    case 2u: {
-        uint16_t v;
-        memcpy(&v, p, 2);
-        return v;
-    }
-    default: {
-        uint32_t v;
-        memcpy(&v, p, 4);
-        return v;
-    }
-    }
+    size_t n = type_size(k->type);
+    uint32_t v = 0;
+    memcpy(&v, p, n); /* the low n bytes: little-endian (checked above) */
+    return v;
 }
 
 static void raw_set(settings_t *s, const config_key_t *k, unsigned e, uint32_t v)
 {
     uint8_t *p = (uint8_t *)s + k->offset + (size_t)k->stride * e;
-    if (k->type == CFG_T_BOOL) {
-        bool x = v != 0u;
-        memcpy(p, &x, sizeof(x));
-    } else if (k->type == CFG_T_U8) {
-        p[0] = (uint8_t)v;
-    } else if (k->type == CFG_T_U16) {
-        uint16_t x = (uint16_t)v;
-        memcpy(p, &x, 2);
-    } else {
-        memcpy(p, &v, 4);
-    }
+    memcpy(p, &v, type_size(k->type));
 }
 
 static bool raw_in_range(const config_key_t *k, uint32_t v)
