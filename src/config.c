@@ -418,17 +418,28 @@ static unsigned used_count(const config_view_t *v, unsigned ki)
     return n > k->count ? k->count : (unsigned)n;
 }
 
-/* Printable ASCII of min..max characters within a 12-byte field. */
+/* Why text t[0..n) is refused: length out of min..max, or not printable ASCII. */
+static uint8_t text_why(const config_key_t *k, const char *t, size_t n)
+{
+    if (n < (size_t)config_key_min(k) || n > (size_t)config_key_max(k)) {
+        return CONFIG_WHY_TEXT_LEN;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if ((uint8_t)t[i] < 0x20u || (uint8_t)t[i] > 0x7Eu) {
+            return CONFIG_WHY_TEXT_CHARS;
+        }
+    }
+    return CONFIG_WHY_NONE;
+}
+
+/* The 12-byte text field t: printable ASCII of min..max characters. */
 static bool text_ok(const char *t, const config_key_t *k)
 {
     size_t len = 0;
     while (len < 12u && t[len] != '\0') {
-        if ((uint8_t)t[len] < 0x20u || (uint8_t)t[len] > 0x7Eu) {
-            return false;
-        }
         len++;
     }
-    return len >= (size_t)config_key_min(k) && len <= (size_t)config_key_max(k);
+    return text_why(k, t, len) == CONFIG_WHY_NONE;
 }
 
 static bool in_range(const config_view_t *v, unsigned ki, unsigned e)
@@ -1225,19 +1236,6 @@ static const char *parse_value(const config_key_t *k, const char *t, size_t n, u
 }
 
 /* Text value check for identity.model. */
-static uint8_t text_why(const config_key_t *k, const char *t, size_t n)
-{
-    if (n < (size_t)config_key_min(k) || n > (size_t)config_key_max(k)) {
-        return CONFIG_WHY_TEXT_LEN;
-    }
-    for (size_t i = 0; i < n; i++) {
-        if ((uint8_t)t[i] < 0x20u || (uint8_t)t[i] > 0x7Eu) {
-            return CONFIG_WHY_TEXT_CHARS;
-        }
-    }
-    return CONFIG_WHY_NONE;
-}
-
 static sb_err_t why_fail(uint8_t *why, uint8_t reason, sb_err_t rc)
 {
     *why = reason;
