@@ -418,6 +418,16 @@ static unsigned used_count(const config_view_t *v, unsigned ki)
     return n > k->count ? k->count : (unsigned)n;
 }
 
+/* Characters of t before its NUL, at most max. */
+static size_t text_len(const char *t, size_t max)
+{
+    size_t len = 0;
+    while (len < max && t[len] != '\0') {
+        len++;
+    }
+    return len;
+}
+
 /* Why text t[0..n) is refused: length out of min..max, or not printable ASCII. */
 static uint8_t text_why(const config_key_t *k, const char *t, size_t n)
 {
@@ -435,11 +445,7 @@ static uint8_t text_why(const config_key_t *k, const char *t, size_t n)
 /* The 12-byte text field t: printable ASCII of min..max characters. */
 static bool text_ok(const char *t, const config_key_t *k)
 {
-    size_t len = 0;
-    while (len < 12u && t[len] != '\0') {
-        len++;
-    }
-    return text_why(k, t, len) == CONFIG_WHY_NONE;
+    return text_why(k, t, text_len(t, 12u)) == CONFIG_WHY_NONE;
 }
 
 static bool in_range(const config_view_t *v, unsigned ki, unsigned e)
@@ -693,10 +699,7 @@ static void w_record(wr_t *w, const config_view_t *v, uint32_t seq, uint16_t bod
             w_byte(w, (uint8_t)e);
             if (k->type == CFG_T_TEXT) {
                 const char *t = vmodel(v);
-                size_t len = 0;
-                while (len < 11u && t[len] != '\0') {
-                    len++;
-                }
+                size_t len = text_len(t, 11u);
                 w_le(w, (uint32_t)len, 2u);
                 w_bytes(w, (const uint8_t *)t, len);
             } else if (k->type == CFG_T_BLOB) {
@@ -1352,10 +1355,7 @@ sb_err_t config_view_value(const config_view_t *v, uint16_t id, unsigned elem, s
     size_t len = sizeof(num);
     if (k->type == CFG_T_TEXT) {
         p = (const uint8_t *)vmodel(v);
-        len = 0;
-        while (len < 11u && p[len] != 0u) {
-            len++;
-        }
+        len = text_len(vmodel(v), 11u);
     } else if (k->type == CFG_T_BLOB) {
         uint16_t bl;
         p = vblob(v, &bl);
