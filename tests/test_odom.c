@@ -259,14 +259,23 @@ static void test_OD_5_sin_cos_abs_error_le_3e_7(void **state)
             worst = fmax(worst, fabs(odom_cos_q30(a) / 1073741824.0 - cos(th)));
         }
     }
+    /* half-way between the 64 nodes of the 17-entry table (|d| = pi/64) */
+    for (uint32_t k = 0U; k < 64U; k++) {
+        for (uint32_t e = 0U; e < 3U; e++) {
+            uint32_t a = (k << 26) + (1U << 25) - 1U + e;
+            double th = (double)a * (2.0 * PI / 4294967296.0);
+            worst = fmax(worst, fabs(odom_sin_q30(a) / 1073741824.0 - sin(th)));
+            worst = fmax(worst, fabs(odom_cos_q30(a) / 1073741824.0 - cos(th)));
+        }
+    }
     for (uint32_t k = 0U; k < 4096U; k++) {
         uint32_t a = (k << 20) + (1U << 19);
         double th = (double)a * (2.0 * PI / 4294967296.0);
         worst = fmax(worst, fabs(odom_sin_q30(a) / 1073741824.0 - sin(th)));
     }
     assert_true(worst <= 3e-7); /* OD-5 */
-    /* the implementation's own bound (65 nodes, Taylor step; 2.0e-9 measured
-     * over a 997-bam sweep of the whole turn) */
+    /* the implementation's own bound (17 nodes, Taylor step to d^5; 1.26e-9
+     * measured over a 997-bam sweep of the whole turn) */
     assert_true(worst <= 2.5e-9);
     /* exact nodes from the spec's definition */
     assert_int_equal(odom_sin_q30(0U), 0);

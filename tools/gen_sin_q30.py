@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: MIT
 """Print the quarter-wave sine table used by src/odom.c (OD-5).
 
-Entry i is round(sin(i * pi / 2 / N) * 2^30) for i = 0 .. N (N = 64,
-65 entries: node values for the nearest-node Taylor evaluation; entry N - i
+Entry i is round(sin(i * pi / 2 / N) * 2^30) for i = 0 .. N (N = 16,
+17 entries: node values for the nearest-node Taylor evaluation; entry N - i
 is the cosine of node i).
 Uses the decimal module at 50 digits so the rounding is exact, independent
 of the host libm. Usage: tools/gen_sin_q30.py > /tmp/table.inc, then paste
@@ -12,7 +12,7 @@ between the GENERATED markers in src/odom.c.
 from decimal import Decimal, getcontext
 
 getcontext().prec = 50
-N = 64
+N = 16
 
 
 def arctan_inv(x):

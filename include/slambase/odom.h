@@ -8,7 +8,7 @@
  *    tick, the others between ticks (OD-6: a tick is never split).
  *  - Time and inputs are parameters (style.md §4); no clock, no HAL.
  *  - Integer only: poses X, Y are s64 mm Q32, heading a u32 binary angle
- *    (2^32 = one turn, CCW positive), sin/cos from a 65-node Q30
+ *    (2^32 = one turn, CCW positive), sin/cos from a 17-node Q30
  *    quarter-wave table with a Taylor step at the nearest node
  *    (|err| <= 2e-9, i.e. 150 x inside OD-5's 3e-7).
  *  - Cost bound: every function is O(1), no loops over data. odom_tick's
@@ -153,7 +153,7 @@ uint32_t odom_rejected_total(const odom_t *o, unsigned wheel);
 int32_t odom_wheel_speed_mm_s_q16(const odom_t *o, unsigned wheel);
 
 /* Numeric helpers, exposed for tests and other modules. */
-/* sin/cos of a binary angle (2^32 = one turn), Q30, |err| <= 2e-9 (1.82e-9
+/* sin/cos of a binary angle (2^32 = one turn), Q30, |err| <= 2e-9 (1.26e-9
  * measured); exact at multiples of a quarter turn. */
 int32_t odom_sin_q30(uint32_t theta_bam);
 int32_t odom_cos_q30(uint32_t theta_bam);
