@@ -73,8 +73,13 @@ void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
     /* round(num / 2R), ties away from zero: (|num| + R) / 2R with the sign
      * of num; 2R < 2^32, a 64 by 32-bit division. */
     uint64_t mag = (num >= 0 ? (uint64_t)num : 0u - (uint64_t)num) + (uint32_t)half_track_mm_q16;
-    int64_t q = sb_udiv_u64_u32_sat(mag, 2u * (uint32_t)half_track_mm_q16);
-    *w_rad_s_q16 = sat_s32(num >= 0 ? q : -q);
+    uint32_t q = sb_udiv_u64_u32_sat(mag, 2u * (uint32_t)half_track_mm_q16);
+    /* saturated at the s32 limits: 2^31 - 1 up, 2^31 down */
+    uint32_t lim = num >= 0 ? (uint32_t)INT32_MAX : 0x80000000u;
+    if (q > lim) {
+        q = lim;
+    }
+    *w_rad_s_q16 = u32_to_s32(num >= 0 ? q : 0u - q);
 }
 
 int32_t kin_clamp_abs(int32_t x, uint32_t limit)
@@ -94,7 +99,7 @@ KIN_NOINLINE void kin_body_limits(int32_t v_max_mm_s, int32_t w_max_mrad_s, kin_
     uint32_t v = (uint32_t)v_max_mm_s;
     uint32_t w = (uint32_t)w_max_mrad_s;
     out->v_q16 = v >= 32768u ? 0x80000000u : v << 16;
-    out->w_q16 = w >= 32768000u ? 0x80000000u : (w / 125u) * 8192u + ((w % 125u) * 8192u) / 125u;
+    out->w_q16 = w >= 32768000u ? 0x80000000u : sb_udiv_u64_u32_sat((uint64_t)w << 13, 125u);
 }
 
 void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad_s_q16)
@@ -110,20 +115,21 @@ void kin_clamp_wheels(int32_t wheel_max_mm_s, int32_t wheel_mm_s_q16[2])
 {
     SB_ASSERT(wheel_mm_s_q16 != NULL);
     SB_ASSERT(wheel_max_mm_s >= 0);
-    int64_t lim = (int64_t)wheel_max_mm_s * 65536;
     uint32_t al = abs_u32(wheel_mm_s_q16[0]);
     uint32_t ar = abs_u32(wheel_mm_s_q16[1]);
-    int64_t m = (int64_t)SB_MAX(al, ar);
-    if (m <= lim) {
+    uint32_t m = SB_MAX(al, ar); /* <= 2^31 */
+    /* lim = wheel_max * 2^16 >= 2^31 >= m for wheel_max >= 32768 */
+    if (wheel_max_mm_s >= 32768 || m <= (uint32_t)wheel_max_mm_s << 16) {
         return;
     }
     /* lim < m <= 2^31 and |w| <= m: |w| * lim < 2^62, the quotient is at
      * most lim. Truncation toward zero, so the faster wheel is exactly
      * +-lim. */
+    uint32_t lim = (uint32_t)wheel_max_mm_s << 16;
     for (unsigned i = 0; i < 2u; i++) {
         int32_t w = wheel_mm_s_q16[i];
-        int64_t q = sb_udiv_u64_u32_sat((uint64_t)abs_u32(w) * (uint64_t)lim, (uint32_t)m);
-        wheel_mm_s_q16[i] = (int32_t)(w < 0 ? -q : q);
+        uint32_t q = sb_udiv_u64_u32_sat((uint64_t)abs_u32(w) * lim, m);
+        wheel_mm_s_q16[i] = u32_to_s32(w < 0 ? 0u - q : q);
     }
 }
 

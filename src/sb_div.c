@@ -19,18 +19,12 @@ static unsigned sb_nlz32(uint32_t x)
 
 uint64_t sb_udiv_u64_small(uint64_t n, uint32_t d)
 {
-    /* schoolbook long division in base 2^16 on 32-bit words (every partial
-     * dividend is < d * 2^16 <= 2^32) */
+    /* the high word's quotient, then its remainder r < d above the low word
+     * (a quotient < 2^32: the saturating division is exact) */
     uint32_t hi = (uint32_t)(n >> 32);
-    uint32_t lo = (uint32_t)n;
-    uint32_t q2 = hi / d;
-    uint32_t r = hi - q2 * d;
-    uint32_t t = (r << 16) | (lo >> 16);
-    uint32_t q1 = t / d; /* < 2^16 */
-    r = t - q1 * d;
-    t = (r << 16) | (lo & 0xFFFFU);
-    uint32_t q0 = t / d; /* < 2^16 */
-    return ((uint64_t)q2 << 32) | ((uint64_t)q1 << 16) | (uint64_t)q0;
+    uint32_t q1 = hi / d;
+    uint32_t r = hi - q1 * d;
+    return ((uint64_t)q1 << 32) | sb_udiv_u64_u32_sat(((uint64_t)r << 32) | (uint32_t)n, d);
 }
 
 uint64_t sb_udiv_u64(uint64_t n, uint32_t d)
@@ -71,30 +65,24 @@ uint32_t sb_udiv_u64_u32_sat(uint64_t n, uint32_t d)
     if (vn1 == 0u) {
         return UINT32_MAX; /* unreachable (v has its top bit set); for the analyser */
     }
-    uint32_t un32 = s == 0u ? u1 : (u1 << s) | (u0 >> (32u - s));
-    uint32_t un10 = u0 << s;
-    uint32_t un1 = un10 >> 16;
-    uint32_t un0 = un10 & 0xFFFFu;
-
-    uint32_t q1 = un32 / vn1;
-    uint32_t rhat = un32 - q1 * vn1;
-    while (q1 > 0xFFFFu || q1 * vn0 > ((rhat << 16) | un1)) {
-        q1--;
-        rhat += vn1;
-        if (rhat > 0xFFFFu) {
-            break;
+    /* un: the partial remainder (< v), lo: the digits still to bring down */
+    uint32_t un = s == 0u ? u1 : (u1 << s) | (u0 >> (32u - s));
+    uint32_t lo = u0 << s;
+    uint32_t q = 0u;
+    for (unsigned i = 0u; i < 2u; i++) {
+        uint32_t un1 = lo >> 16; /* the next digit */
+        lo <<= 16;
+        uint32_t qd = un / vn1;
+        uint32_t rhat = un - qd * vn1;
+        while (qd > 0xFFFFu || qd * vn0 > ((rhat << 16) | un1)) {
+            qd--;
+            rhat += vn1;
+            if (rhat > 0xFFFFu) {
+                break;
+            }
         }
+        un = (un << 16) + un1 - qd * v; /* mod 2^32: the true value is < v */
+        q = (q << 16) | qd;
     }
-    uint32_t un21 = (un32 << 16) + un1 - q1 * v; /* mod 2^32: the true value is < v */
-
-    uint32_t q0 = un21 / vn1;
-    rhat = un21 - q0 * vn1;
-    while (q0 > 0xFFFFu || q0 * vn0 > ((rhat << 16) | un0)) {
-        q0--;
-        rhat += vn1;
-        if (rhat > 0xFFFFu) {
-            break;
-        }
-    }
-    return (q1 << 16) | q0;
+    return q;
 }

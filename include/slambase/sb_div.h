@@ -10,8 +10,9 @@
 
 #include <stdint.h>
 
-/* The full 64-bit quotient n / d, 1 <= d < 2^16, any n: schoolbook long
- * division in base 2^16 on 32-bit words (three UDIVs). */
+/* The full 64-bit quotient n / d, 1 <= d < 2^16, any n: the high word's
+ * quotient (one UDIV), then the saturating division below of its remainder
+ * and the low word (exact: that quotient is < 2^32). */
 uint64_t sb_udiv_u64_small(uint64_t n, uint32_t d);
 
 /* The full 64-bit quotient n / d for any n and d >= 1: small divisors as
