@@ -76,17 +76,6 @@ static uint64_t round_away_biased(int64_t x, unsigned s)
     return (uint64_t)x + (UINT64_C(1) << (s - 1U)) - (x < 0 ? 1U : 0U);
 }
 
-/* ---- divisions without __aeabi_ldivmod (slambase/sb_div.h) -------------- */
-
-/* floor(num / d), 1 <= d < 2^16. */
-static int64_t floor_div_s64_small(int64_t num, uint32_t d)
-{
-    if (num >= 0) {
-        return (int64_t)sb_udiv_u64_small((uint64_t)num, d);
-    }
-    return -(int64_t)sb_udiv_u64_small((0U - (uint64_t)num) + (d - 1U), d);
-}
-
 /* ---- sin / cos / degrees (OD-5) ----------------------------------------- */
 
 /* floor(p / 2^32): the high word of a 32 x 32 -> 64 product (SMULL/SMLAL). */
@@ -194,8 +183,7 @@ void odom_set_cfg(odom_t *o, const odom_cfg_t *cfg)
      * < 3e-10. */
     uint32_t r = (uint32_t)cfg->half_track_mm_q16;
     o->bam_per_mm_q24 = sb_udiv_u64_u32_sat((INV_PI_Q62 + (uint64_t)r * 128U) >> 8, r);
-    o->count_mask = cfg->counter_bits >= 32U ? 0xFFFFFFFFU
-                                             : (uint32_t)((1UL << cfg->counter_bits) - 1UL);
+    o->count_mask = 0xFFFFFFFFU >> (32U - cfg->counter_bits); /* 16..32 bits */
     /* OD-2 fast accept: (|d| - 2) * k <= 2 * wheel_max * tick_ms * 2^16 holds
      * for every dt >= tick_ms when |d| - 2 <= bound * 2^12 / ceil(k / 16)
      * (a conservative 32-bit quotient; bound <= 10^6 < 2^20). */
@@ -263,17 +251,17 @@ static ODOM_COLD bool implausible(const odom_t *o, const odom_wheel_t *w, uint32
 }
 
 /* travel_mm_q16 for e outside [-REM_BIAS, 2^32 - REM_BIAS) (> 30 mm per
- * tick): ue = e + REM_BIAS modulo 2^64; q = floor(e / 1000) in the low word,
- * r = e - 1000 q in [0, 1000) in the high word. */
+ * tick): ue = e + REM_BIAS modulo 2^64, |e| < 2^38 (the OD-2 bound: |du| <=
+ * 2020 mm Q16 = 1.33e11 um Q16); q = floor(e / 1000) in the low word, r = e -
+ * 1000 q in [0, 1000) in the high word. */
 static ODOM_COLD uint64_t travel_wide(uint64_t ue)
 {
-    /* |e| < 2^62: the wrap is undone, as a two's complement reinterpretation
-     * without an implementation-defined conversion */
-    uint64_t ub = ue - REM_BIAS;
-    int64_t e = ub <= (uint64_t)INT64_MAX ? (int64_t)ub : -(int64_t)(~ub) - 1;
-    int32_t q = (int32_t)floor_div_s64_small(e, 1000U);
-    uint32_t r = (uint32_t)(e - (int64_t)q * 1000);
-    return ((uint64_t)r << 32) | (uint32_t)q;
+    /* b = e + 1000 * 2^31 is in [0, 2^42): its quotient by 1000, q + 2^31,
+     * is < 2^32, and the low words give the remainder exactly */
+    uint64_t b = ue - REM_BIAS + UINT64_C(1000) * 0x80000000U;
+    uint32_t qb = sb_udiv_u64_u32_sat(b, 1000U);
+    uint32_t r = (uint32_t)b - qb * 1000U;
+    return ((uint64_t)r << 32) | (qb ^ 0x80000000U);
 }
 
 /* OD-3/OD-9: the exact um Q16 total is total (already including du); return
@@ -330,28 +318,18 @@ static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t ha
     return d < 0 ? -(int32_t)q : (int32_t)q;
 }
 
-/* a + b saturated at the s64 limits. */
-static ODOM_COLD int64_t sat_add_s64(int64_t a, int64_t b)
-{
-    if (b > 0 && a > INT64_MAX - b) {
-        return INT64_MAX;
-    }
-    if (b < 0 && a < INT64_MIN - b) {
-        return INT64_MIN;
-    }
-    return a + b;
-}
-
 /* a + round(p / 2^15), saturated, |p| < 2^58: one range test of a's high
  * word on the common path (|a| < 2^60 cannot overflow). */
 static ODOM_NOINLINE int64_t add_q15_sat(int64_t a, int64_t p)
 {
     /* floor((p + 2^14) / 2^15) through uint64_t: p + 2^62 > 0 */
     int64_t b = (int64_t)(((uint64_t)p + (UINT64_C(1) << 62) + 16384U) >> 15) - (INT64_C(1) << 47);
-    if ((uint32_t)((uint64_t)a >> 32) + 0x10000000U < 0x20000000U) {
-        return a + b;
+    if ((uint32_t)((uint64_t)a >> 32) + 0x10000000U >= 0x20000000U &&
+        (((uint64_t)a + (uint64_t)b) ^ (uint64_t)a) >> 63 != 0U) {
+        /* |a| >= 2^60 > |b|: a + b overflows iff its sign is not a's */
+        return a < 0 ? INT64_MIN : INT64_MAX;
     }
-    return sat_add_s64(a, b);
+    return a + b;
 }
 
 /* Half-angle chord update (OD-4). sum = dl + dr (2 ds), diff = dr - dl
@@ -635,9 +613,11 @@ ODOM_NOINLINE int32_t odom_cum_mm(const odom_t *o, unsigned wheel)
     SB_ASSERT(o != NULL && wheel < 2U);
     /* um Q16 -> whole mm, floor (protocol §9.5), then modulo 2^32:
      * floor(t / (2^16 * 1000)) = floor(floor(t / 2^16) / 1000) */
-    int64_t t = o->w[wheel].total_um_q16;
-    int64_t um = t >= 0 ? t >> 16 : -(int64_t)((0U - (uint64_t)t + 0xFFFFU) >> 16);
-    return u32_to_s32((uint32_t)(uint64_t)floor_div_s64_small(um, 1000U));
+    uint64_t ub = ((uint64_t)o->w[wheel].total_um_q16 ^ (UINT64_C(1) << 63)) >> 16;
+    /* ub = floor(t / 2^16) + 2^47 (t + 2^63 >= 0, shifted), so the dividend
+     * is floor(t / 2^16) + 1000 * 2^47 >= 0 and its quotient floor(t /
+     * 2^16 / 1000) + 2^47, 2^47 being 0 modulo 2^32 */
+    return u32_to_s32((uint32_t)sb_udiv_u64_small(ub + UINT64_C(999) * (UINT64_C(1) << 47), 1000U));
 }
 
 uint8_t odom_motor_status(const odom_t *o)
