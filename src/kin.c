@@ -58,8 +58,8 @@ void kin_inverse(int32_t v_mm_s_q16, int32_t w_rad_s_q16, int32_t half_track_mm_
 void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
                  int32_t *v_mm_s_q16, int32_t *w_rad_s_q16)
 {
-    SB_ASSERT(wheel_mm_s_q16 != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL);
-    SB_ASSERT(half_track_mm_q16 > 0);
+    SB_ASSERT(wheel_mm_s_q16 != NULL && v_mm_s_q16 != NULL && w_rad_s_q16 != NULL &&
+              half_track_mm_q16 > 0);
     int64_t vl = wheel_mm_s_q16[0];
     int64_t vr = wheel_mm_s_q16[1];
     /* round((vl + vr) / 2), ties away from zero, = floor((sum + 1 - [sum <
@@ -72,14 +72,7 @@ void kin_forward(const int32_t wheel_mm_s_q16[2], int32_t half_track_mm_q16,
     int64_t num = (vr - vl) * 65536;
     /* round(num / 2R), ties away from zero: (|num| + R) / 2R with the sign
      * of num; 2R < 2^32, a 64 by 32-bit division. */
-    uint64_t mag = (num >= 0 ? (uint64_t)num : 0u - (uint64_t)num) + (uint32_t)half_track_mm_q16;
-    uint32_t q = sb_udiv_u64_u32_sat(mag, 2u * (uint32_t)half_track_mm_q16);
-    /* saturated at the s32 limits: 2^31 - 1 up, 2^31 down */
-    uint32_t lim = num >= 0 ? (uint32_t)INT32_MAX : 0x80000000u;
-    if (q > lim) {
-        q = lim;
-    }
-    *w_rad_s_q16 = u32_to_s32(num >= 0 ? q : 0u - q);
+    *w_rad_s_q16 = sb_sdiv_s64_sat(num, (uint32_t)half_track_mm_q16, 2u * (uint32_t)half_track_mm_q16);
 }
 
 int32_t kin_clamp_abs(int32_t x, uint32_t limit)
@@ -113,8 +106,7 @@ void kin_clamp_body(const kin_limits_t *lim, int32_t *v_mm_s_q16, int32_t *w_rad
 
 void kin_clamp_wheels(int32_t wheel_max_mm_s, int32_t wheel_mm_s_q16[2])
 {
-    SB_ASSERT(wheel_mm_s_q16 != NULL);
-    SB_ASSERT(wheel_max_mm_s >= 0);
+    SB_ASSERT(wheel_mm_s_q16 != NULL && wheel_max_mm_s >= 0);
     uint32_t al = abs_u32(wheel_mm_s_q16[0]);
     uint32_t ar = abs_u32(wheel_mm_s_q16[1]);
     uint32_t m = SB_MAX(al, ar); /* <= 2^31 */

@@ -295,25 +295,14 @@ static ODOM_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16, int
 }
 
 /* KI-8: round(d / dt) saturated to s32, d = position change in um Q16 over
- * dt ms (um Q16 per ms = mm/s Q16); any d, dt >= 1. */
-static ODOM_COLD int32_t speed_wide(int64_t d, uint32_t dt_ms)
-{
-    uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + dt_ms / 2U;
-    uint32_t q = sb_udiv_u64_u32_sat(m, dt_ms); /* >= 2^31 saturates anyway */
-    if (d >= 0) {
-        return q > (uint32_t)INT32_MAX ? INT32_MAX : (int32_t)q;
-    }
-    return q >= 0x80000000U ? INT32_MIN : -(int32_t)q;
-}
-
-/* speed_wide's common case, |d| + dt/2 < 2^32 and a quotient < 2^31: one
- * UDIV. half_dt_ms = dt_ms / 2. */
+ * dt ms (um Q16 per ms = mm/s Q16); any d, dt >= 1. The common case, |d| +
+ * dt/2 < 2^32 and a quotient < 2^31, is one UDIV. half_dt_ms = dt_ms / 2. */
 static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t half_dt_ms)
 {
     uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + half_dt_ms;
     uint32_t q;
     if ((m >> 32) != 0U || (q = (uint32_t)m / dt_ms) > (uint32_t)INT32_MAX) {
-        return speed_wide(d, dt_ms);
+        return sb_sdiv_s64_sat(d, half_dt_ms, dt_ms); /* rare: exact, saturated */
     }
     return d < 0 ? -(int32_t)q : (int32_t)q;
 }

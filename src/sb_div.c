@@ -2,6 +2,8 @@
 /* 64 by 32-bit division without libgcc (slambase/sb_div.h, style.md §9). */
 #include "slambase/sb_div.h"
 
+#include <stdbool.h>
+
 /* Leading zero bits of x, x != 0. */
 static unsigned sb_nlz32(uint32_t x)
 {
@@ -85,4 +87,20 @@ uint32_t sb_udiv_u64_u32_sat(uint64_t n, uint32_t d)
         q = (q << 16) | qd;
     }
     return q;
+}
+
+int32_t sb_sdiv_s64_sat(int64_t n, uint32_t bias, uint32_t d)
+{
+    bool neg = n < 0;
+    /* |n| <= 2^63: the biased magnitude fits */
+    uint64_t m = (neg ? 0u - (uint64_t)n : (uint64_t)n) + bias;
+    uint32_t q = sb_udiv_u64_u32_sat(m, d);
+    uint32_t lim = neg ? 0x80000000u : 0x7FFFFFFFu;
+    if (q > lim) {
+        q = lim;
+    }
+    q = neg ? 0u - q : q;
+    /* two's complement reinterpretation without an implementation-defined
+     * conversion (compiles to nothing) */
+    return q <= 0x7FFFFFFFu ? (int32_t)q : -(int32_t)(~q) - 1;
 }

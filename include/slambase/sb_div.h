@@ -23,4 +23,9 @@ uint64_t sb_udiv_u64(uint64_t n, uint32_t d);
  * (callers saturate anyway). Exact: no rounding, no libgcc call. */
 uint32_t sb_udiv_u64_u32_sat(uint64_t n, uint32_t d);
 
+/* sign(n) * floor((|n| + bias) / d) saturated at the s32 limits, d >= 1:
+ * the signed rounded quotients of kinematics and odometry (bias = d / 2
+ * rounds to nearest, ties away from zero, for even d). Any n, bias. */
+int32_t sb_sdiv_s64_sat(int64_t n, uint32_t bias, uint32_t d);
+
 #endif
