@@ -12,7 +12,7 @@
 #endif
 
 /* x saturated at the s32 limits: in range iff x + 2^31 is in [0, 2^32). */
-static int32_t sat_s32(int64_t x)
+static KIN_NOINLINE int32_t sat_s32(int64_t x)
 {
     if ((uint64_t)x + 0x80000000U > UINT32_MAX) {
         return x < 0 ? INT32_MIN : INT32_MAX;
