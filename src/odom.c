@@ -376,16 +376,15 @@ static ODOM_COLD void update_status(odom_wheel_t *w, uint32_t now, uint32_t prev
     bool event = (ev & EV_ENC_FAULT) != 0U;
 
     if ((ev & EV_REJECTED) != 0U) {
-        unsigned h = w->rej_head;
-        w->rej_ms[h] = now;
-        h = h >= 2U ? 0U : h + 1U;
-        w->rej_head = (uint8_t)h;
+        /* with this one, the last three are now, rej_ms[0], rej_ms[1] */
+        uint32_t oldest = w->rej_ms[1];
+        w->rej_ms[1] = w->rej_ms[0];
+        w->rej_ms[0] = now;
         unsigned n = w->rej_n;
         if (n < 3U) {
             w->rej_n = (uint8_t)++n;
         }
-        /* rej_ms[rej_head] is now the oldest of the last three */
-        if (n == 3U && !sb_elapsed(now, w->rej_ms[h], REJECT_WINDOW_MS)) {
+        if (n == 3U && !sb_elapsed(now, oldest, REJECT_WINDOW_MS)) {
             event = true;
         }
     }

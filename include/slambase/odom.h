@@ -80,9 +80,8 @@ typedef struct {
     int32_t speed_mm_s_q16;    /* KI-8 measured speed */
     uint32_t rejected_total;   /* OD-2 rejected deltas since power-up */
     uint8_t flags;             /* fault / timer state bits (odom.c WF_*); 0 = all normal */
-    uint8_t rej_n;             /* number of valid entries in rej_ms (<= 3) */
-    uint8_t rej_head;          /* next slot of rej_ms */
-    uint32_t rej_ms[3];        /* times of the last three rejections (ring) */
+    uint8_t rej_n;             /* number of rejections so far, counted up to 3 */
+    uint32_t rej_ms[2];        /* times of the last two rejections, newest first */
     uint32_t fault_event_ms;   /* OD-2: last time a fault condition held */
     uint32_t stuck_since_ms;   /* OD-2 (c) timer start */
     uint32_t stall_cond_since_ms; /* OD-10 "measured < 10 % of command" timer start */
