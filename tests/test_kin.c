@@ -350,6 +350,37 @@ static void test_udiv_u64_u32_matches_native(void **state)
     }
 }
 
+/* sb_udiv_u64_small and sb_sdiv_s64_sat against the host's division. */
+static void test_small_and_signed_divisions_match_native(void **state)
+{
+    (void)state;
+    static const int64_t ns[] = {0, 1, -1, 999, -1000, INT64_MAX, INT64_MIN, INT64_MIN + 1,
+                                 (int64_t)1 << 49, -((int64_t)1 << 49), 0x7FFFFFFF, -0x80000000LL};
+    static const uint32_t bs[] = {0u, 1u, 500u, 0x7FFFFFFFu, 0xFFFFFFFFu};
+    static const uint32_t ds[] = {1u, 2u, 1000u, 0xFFFFu, 0x10000u, 3276800u, 0xFFFFFFFFu};
+    for (unsigned i = 0; i < 400000u; i++) {
+        int64_t n = i < 420u ? ns[i % SB_ARRAY_LEN(ns)]
+                             : (int64_t)(lcg64() >> (lcg64() % 64u)) * ((i & 1u) != 0u ? -1 : 1);
+        uint32_t b = i < 420u ? bs[(i / 12u) % SB_ARRAY_LEN(bs)] : (uint32_t)lcg64() >> (lcg64() % 32u);
+        uint32_t d = i < 420u ? ds[(i / 60u) % SB_ARRAY_LEN(ds)]
+                              : (uint32_t)(lcg64() >> 32) >> (lcg64() % 32u);
+        if (d == 0u) {
+            d = 1u;
+        }
+        uint64_t m = (n < 0 ? 0u - (uint64_t)n : (uint64_t)n) + b;
+        uint64_t q = m / d;
+        int32_t want;
+        if (n < 0) {
+            want = q >= 0x80000000u ? INT32_MIN : -(int32_t)q;
+        } else {
+            want = q > (uint64_t)INT32_MAX ? INT32_MAX : (int32_t)q;
+        }
+        assert_int_equal(sb_sdiv_s64_sat(n, b, d), want);
+        uint32_t ds16 = (d & 0xFFFFu) != 0u ? (d & 0xFFFFu) : 1u;
+        assert_true(sb_udiv_u64_small((uint64_t)n, ds16) == (uint64_t)n / ds16);
+    }
+}
+
 static int32_t ref_sat(int64_t x)
 {
     return x > INT32_MAX ? INT32_MAX : (x < INT32_MIN ? INT32_MIN : (int32_t)x);
@@ -445,6 +476,7 @@ int main(void)
         cmocka_unit_test(test_KI_7_angular_rate_limit),
         cmocka_unit_test(test_KI_approach_bounds),
         cmocka_unit_test(test_udiv_u64_u32_matches_native),
+        cmocka_unit_test(test_small_and_signed_divisions_match_native),
         cmocka_unit_test(test_kin_divisions_match_native),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
