@@ -8,7 +8,7 @@
  *    tick, the others between ticks (OD-6: a tick is never split).
  *  - Time and inputs are parameters (style.md §4); no clock, no HAL.
  *  - Integer only: poses X, Y are s64 mm Q32, heading a u32 binary angle
- *    (2^32 = one turn, CCW positive), sin/cos from a 65-node Q30
+ *    (2^32 = one turn, CCW positive), sin/cos from a 17-node Q30
  *    quarter-wave table with a Taylor step at the nearest node
  *    (|err| <= 2e-9, i.e. 150 x inside OD-5's 3e-7).
  *  - Cost bound: every function is O(1), no loops over data. odom_tick's
@@ -80,9 +80,8 @@ typedef struct {
     int32_t speed_mm_s_q16;    /* KI-8 measured speed */
     uint32_t rejected_total;   /* OD-2 rejected deltas since power-up */
     uint8_t flags;             /* fault / timer state bits (odom.c WF_*); 0 = all normal */
-    uint8_t rej_n;             /* number of valid entries in rej_ms (<= 3) */
-    uint8_t rej_head;          /* next slot of rej_ms */
-    uint32_t rej_ms[3];        /* times of the last three rejections (ring) */
+    uint8_t rej_n;             /* number of rejections so far, counted up to 3 */
+    uint32_t rej_ms[2];        /* times of the last two rejections, newest first */
     uint32_t fault_event_ms;   /* OD-2: last time a fault condition held */
     uint32_t stuck_since_ms;   /* OD-2 (c) timer start */
     uint32_t stall_cond_since_ms; /* OD-10 "measured < 10 % of command" timer start */
@@ -153,7 +152,7 @@ uint32_t odom_rejected_total(const odom_t *o, unsigned wheel);
 int32_t odom_wheel_speed_mm_s_q16(const odom_t *o, unsigned wheel);
 
 /* Numeric helpers, exposed for tests and other modules. */
-/* sin/cos of a binary angle (2^32 = one turn), Q30, |err| <= 2e-9 (1.82e-9
+/* sin/cos of a binary angle (2^32 = one turn), Q30, |err| <= 2e-9 (1.26e-9
  * measured); exact at multiples of a quarter turn. */
 int32_t odom_sin_q30(uint32_t theta_bam);
 int32_t odom_cos_q30(uint32_t theta_bam);

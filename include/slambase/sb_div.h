@@ -10,8 +10,9 @@
 
 #include <stdint.h>
 
-/* The full 64-bit quotient n / d, 1 <= d < 2^16, any n: schoolbook long
- * division in base 2^16 on 32-bit words (three UDIVs). */
+/* The full 64-bit quotient n / d, 1 <= d < 2^16, any n: the high word's
+ * quotient (one UDIV), then the saturating division below of its remainder
+ * and the low word (exact: that quotient is < 2^32). */
 uint64_t sb_udiv_u64_small(uint64_t n, uint32_t d);
 
 /* The full 64-bit quotient n / d for any n and d >= 1: small divisors as
@@ -21,5 +22,10 @@ uint64_t sb_udiv_u64(uint64_t n, uint32_t d);
 /* floor(n / d) for d >= 1, or UINT32_MAX when the quotient is >= 2^32
  * (callers saturate anyway). Exact: no rounding, no libgcc call. */
 uint32_t sb_udiv_u64_u32_sat(uint64_t n, uint32_t d);
+
+/* sign(n) * floor((|n| + bias) / d) saturated at the s32 limits, d >= 1:
+ * the signed rounded quotients of kinematics and odometry (bias = d / 2
+ * rounds to nearest, ties away from zero, for even d). Any n, bias. */
+int32_t sb_sdiv_s64_sat(int64_t n, uint32_t bias, uint32_t d);
 
 #endif
