@@ -13,8 +13,9 @@ static struct {
     bool fast;
 } s_clk;
 
-/* Bounded poll: true when (REG_RD(addr) & mask) == want within the loops. */
-static bool wait_flag(uint32_t addr, uint32_t mask, uint32_t want, uint32_t loops)
+/* Bounded poll: true when (REG_RD(addr) & mask) == want within the loops.
+ * (out of line: one body for the three waits) */
+__attribute__((noinline)) static bool wait_flag(uint32_t addr, uint32_t mask, uint32_t want, uint32_t loops)
 {
     for (uint32_t i = 0; i < loops; i++) {
         if ((REG_RD(addr) & mask) == want) {

@@ -1,9 +1,13 @@
 /* SPDX-License-Identifier: MIT */
 /* memcpy, memmove, memset and memcmp for the image: newlib-nano's
  * versions are tuned for speed and cost 824 B of flash together; these
- * cost about a fifth of that and keep a word loop where source and
- * destination share their alignment (the deframer's compaction and the
- * TX queue's move are such copies). memcpy is memmove: one body.
+ * are plain byte loops (about 90 B together). The image's copies are
+ * short (frames, answers, settings) or run once at boot (.data, .bss, the
+ * app's state); the longest ones in the loop, the deframer's compaction
+ * and the TX queue's move, are at most one storage (1 KiB: some 40 us at
+ * 168 MHz, under one byte time at 115200 Bd) and had no common word
+ * alignment anyway (they start at any byte offset). memcpy is memmove:
+ * one body.
  *
  * Built without LTO and without loop-to-call pattern matching
  * (CMakeLists.txt): the compiler must not turn these loops back into
@@ -17,8 +21,6 @@
 #else
 #define MEM_FN(name) name
 #endif
-
-typedef uint32_t __attribute__((may_alias)) mem_word_t;
 
 /* GCC would recognise the loops as memcpy/memset again: not here. */
 #if defined(__GNUC__) && !defined(__clang__)
@@ -36,21 +38,8 @@ void *MEM_FN(memmove)(void *dst, const void *src, size_t n)
     const uint8_t *s = src;
     if ((uintptr_t)d - (uintptr_t)s >= n) {
         /* Forward: d below s, or no overlap (the difference wraps when d < s). */
-        if ((((uintptr_t)d ^ (uintptr_t)s) & 3u) == 0u) {
-            while (n != 0u && ((uintptr_t)d & 3u) != 0u) {
-                *d++ = *s++;
-                n--;
-            }
-            while (n >= 4u) {
-                *(mem_word_t *)(void *)d = *(const mem_word_t *)(const void *)s;
-                d += 4;
-                s += 4;
-                n -= 4u;
-            }
-        }
-        while (n != 0u) {
-            *d++ = *s++;
-            n--;
+        for (size_t i = 0; i < n; i++) {
+            d[i] = s[i];
         }
     } else {
         /* Backward: d overlaps the tail of s. */
@@ -69,20 +58,11 @@ void *MEM_FN(memcpy)(void *restrict dst, const void *restrict src, size_t n)
 
 void *MEM_FN(memset)(void *dst, int c, size_t n)
 {
+    /* Bytes only: the image's big fills (.bss, the app's state) run once
+     * at boot, the others are a few dozen bytes. */
     uint8_t *d = dst;
-    uint8_t b = (uint8_t)c;
-    while (n != 0u && ((uintptr_t)d & 3u) != 0u) {
-        *d++ = b;
-        n--;
-    }
-    uint32_t w = (uint32_t)b * 0x01010101u;
-    while (n >= 4u) {
-        *(mem_word_t *)(void *)d = w;
-        d += 4;
-        n -= 4u;
-    }
     while (n != 0u) {
-        *d++ = b;
+        *d++ = (uint8_t)c;
         n--;
     }
     return dst;

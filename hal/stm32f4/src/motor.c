@@ -108,7 +108,8 @@ uint32_t stm32_speed_to_duty(int32_t mm_s_q16)
     return (uint32_t)(x >> 16) / (uint32_t)BOARD_WHEEL_MAX_MM_S;
 }
 
-void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
+/* (out of line: the app's loop over the wheels would get a copy per wheel) */
+__attribute__((noinline)) void hal_drive_set_speed(hal_wheel_t wheel, int32_t mm_s_q16)
 {
     if ((unsigned)wheel > 1u) {
         return;

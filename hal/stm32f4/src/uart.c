@@ -209,7 +209,7 @@ void hal_uart_rx_compact(hal_uart_id_t id, size_t from)
         return;
     }
     /* The interrupt is held off while the bytes move (at most the storage,
-     * a few microseconds: far less than one byte time at 115200 Bd). */
+     * at most some 40 us at 168 MHz: under one byte time at 115200 Bd). */
     uint32_t pm = cpu_irq_save();
     uint32_t w = r->head;
     if (w != from) {
@@ -229,7 +229,7 @@ uint8_t *hal_uart_tx_reserve(hal_uart_id_t id, size_t n)
     uint32_t tail = u->st->tx_tail;
     if ((size_t)(u->tx_size - tail) < n) {
         /* Move what is pending to the front; the ISR is held off meanwhile
-         * (at most one queue of bytes copied, a few microseconds). */
+         * (at most one queue of bytes copied, some 40 us, mem.c). */
         uint32_t pm = cpu_irq_save();
         uint32_t head = u->st->tx_head;
         if (head != 0u) {
