@@ -77,12 +77,12 @@ size_t hal_nvm_slot_size(void)
 
 int hal_nvm_read(hal_nvm_slot_t slot, size_t off, uint8_t *buf, size_t n)
 {
-    if ((unsigned)slot > 1u || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off) {
+    const uint8_t *p = hal_nvm_map(slot, off, n); /* (the bounds checked there) */
+    if (p == NULL) {
         return -1;
     }
-    uint32_t a = SLOT_ADDR(slot) + (uint32_t)off;
     for (size_t i = 0; i < n; i++) {
-        buf[i] = MEM_RD8(a + i);
+        buf[i] = p[i];
     }
     return 0;
 }
@@ -115,15 +115,15 @@ static int program_word(uint32_t w)
     return 0;
 }
 
-int hal_nvm_write_begin(hal_nvm_slot_t slot)
+/* Opens a write of the words [addr, end): the streaming state reset, the
+ * controller idle and unlocked, stale flags cleared. On failure (-2) the
+ * controller is locked again and the write stays open (s_wr.rc). */
+static int wr_open(uint32_t addr, uint32_t end)
 {
-    if ((unsigned)slot > 1u || s_wr.open) {
-        return -1;
-    }
     s_wr.open = true;
     s_wr.rc = 0;
-    s_wr.addr = SLOT_ADDR(slot);
-    s_wr.end = SLOT_ADDR(slot) + NVM_SLOT_SIZE;
+    s_wr.addr = addr;
+    s_wr.end = end;
     s_wr.word = 0xFFFFFFFFu;
     s_wr.fill = 0;
     if (!wait_not_busy(FLASH_PROG_LOOPS) || !flash_unlock()) {
@@ -132,6 +132,17 @@ int hal_nvm_write_begin(hal_nvm_slot_t slot)
         return s_wr.rc;
     }
     REG_WR(FLASH_SR, FLASH_SR_EOP | FLASH_SR_ERRORS); /* rc_w1: clear stale flags */
+    return 0;
+}
+
+int hal_nvm_write_begin(hal_nvm_slot_t slot)
+{
+    if ((unsigned)slot > 1u || s_wr.open) {
+        return -1;
+    }
+    if (wr_open(SLOT_ADDR(slot), SLOT_ADDR(slot) + NVM_SLOT_SIZE) != 0) {
+        return s_wr.rc;
+    }
     uint32_t pm = cpu_irq_save(); /* vectors and ISRs live in flash */
     uint32_t sr = flash_erase_wait(FLASH_CR_SER | FLASH_CR_SNB(SLOT_SECTOR(slot)) | FLASH_CR_PSIZE_X32);
     cpu_irq_restore(pm);
@@ -199,29 +210,22 @@ const uint8_t *hal_nvm_map(hal_nvm_slot_t slot, size_t off, size_t n)
 
 int hal_nvm_program(hal_nvm_slot_t slot, size_t off, const uint8_t *buf, size_t n)
 {
-    if ((unsigned)slot > 1u || s_wr.open || off > NVM_SLOT_SIZE || n > NVM_SLOT_SIZE - off ||
-        (off % 4u) != 0u || (n % 4u) != 0u) {
+    const uint8_t *p = hal_nvm_map(slot, off, n); /* (the bounds checked there) */
+    if (p == NULL || s_wr.open || (off % 4u) != 0u || (n % 4u) != 0u) {
         return -1;
     }
-    uint32_t a = SLOT_ADDR(slot) + (uint32_t)off;
     for (size_t i = 0; i < n; i++) {
-        if (MEM_RD8(a + i) != 0xFFu) {
+        if (p[i] != 0xFFu) {
             return -1; /* flash only clears bits */
         }
     }
-    s_wr.addr = a;
-    s_wr.end = a + (uint32_t)n;
-    if (!wait_not_busy(FLASH_PROG_LOOPS) || !flash_unlock()) {
-        REG_WR(FLASH_CR, FLASH_CR_LOCK);
+    uint32_t a = SLOT_ADDR(slot) + (uint32_t)off;
+    if (wr_open(a, a + (uint32_t)n) != 0) {
+        s_wr.open = false;
         return -2;
     }
-    REG_WR(FLASH_SR, FLASH_SR_EOP | FLASH_SR_ERRORS);
+    /* the words as a streamed write of whole words (no tail to pad) */
     REG_WR(FLASH_CR, FLASH_CR_PSIZE_X32 | FLASH_CR_PG);
-    int rc = 0;
-    for (size_t i = 0; i < n && rc == 0; i += 4u) {
-        rc = program_word((uint32_t)buf[i] | ((uint32_t)buf[i + 1u] << 8) |
-                          ((uint32_t)buf[i + 2u] << 16) | ((uint32_t)buf[i + 3u] << 24));
-    }
-    flash_lock_and_flush();
-    return rc;
+    (void)hal_nvm_write_append(buf, n);
+    return hal_nvm_write_finish();
 }
