@@ -256,7 +256,8 @@ APP_NOINLINE static void boot_power(app_t *a, uint32_t now)
     (void)power_boot(&a->core.power, samples, 8u, 0xFFu, now);
 }
 
-void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
+/* app_init but the watchdog: also the service restart. */
+APP_NOINLINE static void app_boot(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
 {
     memset(a, 0, sizeof(*a));
     a->watchdog_ms = watchdog_ms;
@@ -268,7 +269,6 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
         run = load_config(a);
     }
     a->core.cfg = run; /* (for enc_read; core_init keeps it) */
-    hal_watchdog_start(watchdog_ms);
     uint32_t now = hal_time_ms();
     boot_core(a, run, now);
     frame_rx_external(&a->core.rx);
@@ -293,6 +293,14 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     hal_uart_rx_attach(HAL_UART_SERVICE, a->svc_rx.buf, a->svc_rx.cap);
     /* MS-3: wheels held at zero from the start. */
     write_outputs(a);
+}
+
+void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
+{
+    app_boot(a, cfg, watchdog_ms);
+    /* MS-7: started before the main loop, once (the firmware's only call,
+     * with its constant timeout); a restart leaves it running as it is. */
+    hal_watchdog_start(watchdog_ms);
 }
 
 /* The service link: same framing, own command set, one request per pass.
@@ -346,8 +354,8 @@ static void service_step(app_t *a, uint32_t now, uint32_t prev_pass_ms)
     hal_uart_tx_commit(HAL_UART_SERVICE, len);
     if (a->svc.restart_requested) {
         /* An explicit restart, its answer queued: the stored configuration
-         * takes effect. */
-        app_init(a, NULL, a->watchdog_ms);
+         * takes effect (app_init but the watchdog, which runs on). */
+        app_boot(a, NULL, a->watchdog_ms);
     }
 }
 
