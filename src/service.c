@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 #include "slambase/service.h"
 
+#include "proto/cursor.h" /* sb_put_le32: one word store on the MCU */
+
 #include <stddef.h>
 #include <string.h>
 
@@ -19,6 +21,34 @@ void service_init(service_t *sv, const settings_t *running, service_commit_fn co
     sv->commit_ctx = ctx;
 }
 
+/* Little-endian u16 at any alignment: one halfword access on the MCU (as
+ * cursor.h does for u32). */
+#if defined(__GNUC__) && defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+static inline void put_u16le(uint8_t *p, uint32_t v)
+{
+    uint16_t h = (uint16_t)v;
+    __builtin_memcpy(p, &h, sizeof(h));
+}
+
+static inline uint16_t get_u16le(const uint8_t *p)
+{
+    uint16_t h;
+    __builtin_memcpy(&h, p, sizeof(h));
+    return h;
+}
+#else
+static inline void put_u16le(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)(v & 0xFFu);
+    p[1] = (uint8_t)((v >> 8) & 0xFFu);
+}
+
+static inline uint16_t get_u16le(const uint8_t *p)
+{
+    return get_u16le(p);
+}
+#endif
+
 static size_t ans_empty(uint8_t *out, size_t cap)
 {
     return frame_finish_answer(out, cap, FRAME_CMD_ANS, 0u);
@@ -27,8 +57,7 @@ static size_t ans_empty(uint8_t *out, size_t cap)
 /* ANS_RXERR: u16 code, u8 reason (config_why_t or SVC_WHY_*). */
 static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, uint8_t why)
 {
-    out[4] = (uint8_t)(code & 0xFFu);
-    out[5] = (uint8_t)(code >> 8);
+    put_u16le(&out[4], code);
     out[6] = why;
     return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, 3u);
 }
@@ -100,9 +129,8 @@ static uint32_t diag_value(const core_t *c, size_t idx)
     if (idx >= DIAG_ODOM_FIRST) {
         return odom_rejected_total(&c->odom, (unsigned)(idx - DIAG_ODOM_FIRST));
     }
-    uint32_t v;
-    memcpy(&v, (const uint8_t *)c + k_diag[idx].field, sizeof(v));
-    return v;
+    /* (the offset of a uint32_t member: an aligned load) */
+    return *(const uint32_t *)(const void *)((const uint8_t *)c + k_diag[idx].field);
 }
 
 const char *service_diag_name(size_t idx)
@@ -110,12 +138,6 @@ const char *service_diag_name(size_t idx)
     return idx < SB_ARRAY_LEN(k_diag) ? (const char *)&k_diag_names + k_diag[idx].name : NULL;
 }
 
-static void put_u32le(uint8_t *p, uint32_t v)
-{
-    for (unsigned i = 0; i < 4u; i++) {
-        p[i] = (uint8_t)(v >> (8u * i));
-    }
-}
 
 size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap)
 {
@@ -125,7 +147,7 @@ size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap)
     if (idx < SB_ARRAY_LEN(k_diag)) {
         out[0] = SVC_DIAG_COUNTER;
         out[1] = (uint8_t)idx;
-        put_u32le(&out[2], diag_value(c, idx));
+        sb_put_le32(&out[2], diag_value(c, idx));
         return 6u;
     }
     idx -= SB_ARRAY_LEN(k_diag);
@@ -133,11 +155,11 @@ size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap)
     if (idx < c->health.n_conds) {
         const health_cond_t *hc = &c->health.conds[idx];
         out[0] = SVC_DIAG_HEALTH;
-        put_u32le(&out[1], health_code(&c->health, (health_cond_id_t)hc->cat, hc->instance,
+        sb_put_le32(&out[1], health_code(&c->health, (health_cond_id_t)hc->cat, hc->instance,
                                        (hc_level_t)hc->level));
-        put_u32le(&out[5], hc->count);
-        put_u32le(&out[9], hc->first_ms);
-        put_u32le(&out[13], hc->last_ms);
+        sb_put_le32(&out[5], hc->count);
+        sb_put_le32(&out[9], hc->first_ms);
+        sb_put_le32(&out[13], hc->last_ms);
         out[17] = hc->listed ? 1u : 0u;
         return SVC_DIAG_ITEM_MAX;
     }
@@ -149,7 +171,7 @@ static uint16_t arg_u16(const uint8_t *p, size_t n)
     if (n < 2u) {
         return 0u;
     }
-    return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
+    return get_u16le(p);
 }
 
 /* CONFIG_GET: u16 id, u8 element [, u16 offset] -> u16 total, value bytes. */
@@ -167,8 +189,7 @@ static size_t do_get(const config_view_t *v, const uint8_t *pl, size_t n, uint8_
                           &total) != SB_OK) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, CONFIG_WHY_UNKNOWN_KEY);
     }
-    out[4] = (uint8_t)(total & 0xFFu);
-    out[5] = (uint8_t)(total >> 8);
+    put_u16le(&out[4], (uint32_t)total);
     return frame_finish_answer(out, cap, FRAME_CMD_ANS, chunk + 2u);
 }
 
@@ -193,13 +214,12 @@ static size_t do_identity(const service_t *sv, const core_t *c, uint8_t *out, si
 {
     static const char k_fw[] = SB_FW_TEXT;
     uint8_t *b = &out[4];
-    b[0] = (uint8_t)(c->cfg->hw_version & 0xFFu);
-    b[1] = (uint8_t)(c->cfg->hw_version >> 8);
+    put_u16le(b, c->cfg->hw_version);
     for (unsigned i = 0; i < 3u; i++) {
-        put_u32le(&b[2u + 4u * i], c->serial[i]);
+        sb_put_le32(&b[2u + 4u * i], c->serial[i]);
     }
     b[14] = sv->config_defaults ? 1u : 0u;
-    put_u32le(&b[15], sv->config_seq);
+    sb_put_le32(&b[15], sv->config_seq);
     size_t m = 0;
     while (m < 11u && c->cfg->model[m] != '\0') {
         b[20u + m] = (uint8_t)c->cfg->model[m];
@@ -245,8 +265,7 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         if (!config_view_item(&view, arg_u16(pl, n), &id, &elem)) {
             return ans_empty(out, cap);
         }
-        out[4] = (uint8_t)(id & 0xFFu);
-        out[5] = (uint8_t)(id >> 8);
+        put_u16le(&out[4], id);
         out[6] = (uint8_t)elem;
         return frame_finish_answer(out, cap, FRAME_CMD_ANS, 3u);
     }
