@@ -112,14 +112,12 @@ struct diag_names {
 #define DIAG_NAME_INIT(id, name, field) name,
 static const struct diag_names k_diag_names = {DIAG_LIST(DIAG_NAME_INIT)};
 
-typedef struct {
-    uint16_t name;  /* offset in k_diag_names */
-    uint16_t field; /* offsetof(core_t, ...) of a uint32_t */
-} diag_t;
-
-#define DIAG_ROW(id, name, fld) \
-    {(uint16_t)offsetof(struct diag_names, id), (uint16_t)offsetof(core_t, fld)},
-static const diag_t k_diag[] = {DIAG_LIST(DIAG_ROW)};
+/* Two tables, not one of pairs: the firmware sends indices and keeps only
+ * the fields' (the names are the host tools'). */
+#define DIAG_NAME_AT(id, name, fld) (uint16_t)offsetof(struct diag_names, id),
+static const uint16_t k_diag_name[] = {DIAG_LIST(DIAG_NAME_AT)}; /* offsets in k_diag_names */
+#define DIAG_FIELD_AT(id, name, fld) (uint16_t)offsetof(core_t, fld),
+static const uint16_t k_diag[] = {DIAG_LIST(DIAG_FIELD_AT)}; /* offsetof(core_t, a uint32_t) */
 #define DIAG_ODOM_FIRST (SB_ARRAY_LEN(k_diag) - 2u) /* the last two: odom_rejected_total */
 
 _Static_assert(sizeof(core_t) < 65536u, "diag offsets are u16");
@@ -130,12 +128,12 @@ static uint32_t diag_value(const core_t *c, size_t idx)
         return odom_rejected_total(&c->odom, (unsigned)(idx - DIAG_ODOM_FIRST));
     }
     /* (the offset of a uint32_t member: an aligned load) */
-    return *(const uint32_t *)(const void *)((const uint8_t *)c + k_diag[idx].field);
+    return *(const uint32_t *)(const void *)((const uint8_t *)c + k_diag[idx]);
 }
 
 const char *service_diag_name(size_t idx)
 {
-    return idx < SB_ARRAY_LEN(k_diag) ? (const char *)&k_diag_names + k_diag[idx].name : NULL;
+    return idx < SB_ARRAY_LEN(k_diag_name) ? (const char *)&k_diag_names + k_diag_name[idx] : NULL;
 }
 
 
