@@ -48,7 +48,8 @@ void stm32_gpio_setup(const uint16_t *pins, unsigned n)
     }
 }
 
-void stm32_gpio_write(uint32_t port, uint32_t pin, bool high)
+/* (out of line: one body for the outputs, the directions and the enable) */
+__attribute__((noinline)) void stm32_gpio_write(uint32_t port, uint32_t pin, bool high)
 {
     /* BSRR: atomic set/reset, no read-modify-write against ISRs */
     REG_WR(GPIO_BSRR(port), high ? (1u << pin) : (1u << (pin + 16u)));
@@ -59,7 +60,8 @@ bool stm32_gpio_modelled(void)
     return !s_io.absent;
 }
 
-static uint32_t idr_read(uint32_t port)
+/* (out of line: one body for the inputs and both drive fault lines) */
+__attribute__((noinline)) static uint32_t idr_read(uint32_t port)
 {
     return s_io.absent ? 0xFFFFu : REG_RD(GPIO_IDR(port)); /* absent: pulled up, idle */
 }

@@ -173,7 +173,8 @@ size_t hal_uart_read(hal_uart_id_t id, uint8_t *buf, size_t n)
     return 0;
 }
 
-void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap)
+/* (out of line: one body for both links) */
+__attribute__((noinline)) void hal_uart_rx_attach(hal_uart_id_t id, uint8_t *buf, size_t cap)
 {
     if ((unsigned)id >= 2u) {
         return;
