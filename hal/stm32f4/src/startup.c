@@ -30,7 +30,6 @@ void CAN1_RX0_IRQHandler(void);
 #define CAN1_TX_VEC Default_Handler
 #define CAN1_RX0_VEC Default_Handler
 #endif
-void fault_from_frame(const uint32_t *frame, uint32_t cause);
 
 #define D1 Default_Handler
 #define D4 D1, D1, D1, D1
@@ -106,15 +105,13 @@ uint32_t stm32_stack_high_water(void)
     return (uint32_t)((words - i) * 4u);
 }
 
-__attribute__((used)) void fault_from_frame(const uint32_t *frame, uint32_t cause)
-{
-    /* exception frame: r0 r1 r2 r3 r12 lr pc xpsr */
-    stm32_fault((fault_cause_t)cause, frame[6], frame[5]);
-}
-
 /* One entry for the four fault exceptions: the cause is the exception
  * number (IPSR) minus 1, i.e. HardFault 3 -> FAULT_HARD 2, MemManage 4 ->
- * FAULT_MEM 3, BusFault 5 -> FAULT_BUS 4, UsageFault 6 -> FAULT_USAGE 5. */
+ * FAULT_MEM 3, BusFault 5 -> FAULT_BUS 4, UsageFault 6 -> FAULT_USAGE 5;
+ * then stm32_fault(cause, stacked pc, stacked lr) straight from the
+ * exception frame (r0 r1 r2 r3 r12 lr pc xpsr). (stm32_fault is called
+ * from C too, so it keeps its name under LTO; were it ever renamed, the
+ * link would fail on this branch, never silently.) */
 _Static_assert(FAULT_HARD == 3 - 1 && FAULT_MEM == 4 - 1 && FAULT_BUS == 5 - 1 &&
                    FAULT_USAGE == 6 - 1,
                "fault cause = exception number - 1");
@@ -122,11 +119,13 @@ __attribute__((naked)) void HardFault_Handler(void)
 {
     __asm__ volatile("tst lr, #4\n\t"
                      "ite eq\n\t"
-                     "mrseq r0, msp\n\t"
-                     "mrsne r0, psp\n\t"
-                     "mrs r1, ipsr\n\t"
-                     "subs r1, #1\n\t"
-                     "b fault_from_frame\n\t");
+                     "mrseq r3, msp\n\t"
+                     "mrsne r3, psp\n\t"
+                     "mrs r0, ipsr\n\t"
+                     "subs r0, #1\n\t"
+                     "ldr r1, [r3, #24]\n\t"
+                     "ldr r2, [r3, #20]\n\t"
+                     "b stm32_fault\n\t");
 }
 
 void NMI_Handler(void)
