@@ -243,6 +243,10 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
          * such a LEN already, R2): the same error answer. */
         return frame_encode_error(out, cap, FRAME_ERR_SIZE_OVERFLOW);
     }
+    if (f->cmd == SVC_CMD_RESTART) { /* (apart: the switch's table spans 0x20..0x25) */
+        sv->restart_requested = true;
+        return ans_empty(out, cap);
+    }
     config_view_t view = config_view_staged(&sv->staging);
     switch (f->cmd) {
     case FRAME_CMD_ANS:
@@ -297,9 +301,6 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         return frame_finish_answer(out, cap, FRAME_CMD_ANS,
                                    service_diag_item(c, arg_u16(pl, n), &out[4],
                                                      SVC_PAYLOAD_MAX));
-    case SVC_CMD_RESTART:
-        sv->restart_requested = true;
-        return ans_empty(out, cap);
     case SVC_CMD_POST_BASECMD: {
         if (n < 1u) {
             return ans_reject(out, cap, FRAME_ERR_BAD_CMD, SVC_WHY_CODE_MISSING);
