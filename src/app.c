@@ -4,6 +4,7 @@
 
 #include "hal/hal.h"
 
+#include <stddef.h>
 #include <string.h>
 
 static uint32_t enc_read(const app_t *a, hal_wheel_t w)
@@ -67,12 +68,21 @@ static void write_outputs(const app_t *a)
         hal_drive_set_speed((hal_wheel_t)w, v); /* every tick, zeros included (MS-8) */
     }
     hal_drive_enable(o->drive_enable);
-    hal_output_set(HAL_OUT_NCMD, o->ncmd_low);
-    hal_output_set(HAL_OUT_SWEEP, o->sweep);
-    hal_output_set(HAL_OUT_VACUUM, o->vacuum);
-    hal_output_set(HAL_OUT_LED_FAULT, o->led_fault);
-    hal_output_set(HAL_OUT_LED_WAIT, o->led_wait);
+    /* ncmd_low .. led_wait, in the order of HAL_OUT_NCMD .. HAL_OUT_LED_WAIT */
+    const uint8_t *on = (const uint8_t *)o + offsetof(core_outputs_t, ncmd_low);
+    for (unsigned k = 0; k <= (unsigned)HAL_OUT_LED_WAIT; k++) {
+        hal_output_set((hal_output_t)k, on[k] != 0u);
+    }
 }
+_Static_assert(HAL_OUT_NCMD == 0 && HAL_OUT_SWEEP == 1 && HAL_OUT_VACUUM == 2 &&
+                   HAL_OUT_LED_FAULT == 3 && HAL_OUT_LED_WAIT == 4,
+               "outputs in hal_output_t order");
+_Static_assert(offsetof(core_outputs_t, sweep) == offsetof(core_outputs_t, ncmd_low) + 1u &&
+                   offsetof(core_outputs_t, vacuum) == offsetof(core_outputs_t, ncmd_low) + 2u &&
+                   offsetof(core_outputs_t, led_fault) == offsetof(core_outputs_t, ncmd_low) + 3u &&
+                   offsetof(core_outputs_t, led_wait) == offsetof(core_outputs_t, ncmd_low) + 4u &&
+                   sizeof(bool) == 1u,
+               "the outputs' flags follow each other in core_outputs_t");
 
 /* ---- the running settings, in place ----
  * A settings_t is not kept in RAM: the record is decoded once at boot (into
@@ -239,7 +249,8 @@ APP_NOINLINE static void boot_power(app_t *a, uint32_t now)
     (void)power_boot(&a->core.power, samples, 8u, 0xFFu, now);
 }
 
-void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
+/* app_init but the watchdog: also the service restart. */
+APP_NOINLINE static void app_boot(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
 {
     memset(a, 0, sizeof(*a));
     a->watchdog_ms = watchdog_ms;
@@ -251,7 +262,6 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
         run = load_config(a);
     }
     a->core.cfg = run; /* (for enc_read; core_init keeps it) */
-    hal_watchdog_start(watchdog_ms);
     uint32_t now = hal_time_ms();
     boot_core(a, run, now);
     frame_rx_external(&a->core.rx);
@@ -276,6 +286,14 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
     hal_uart_rx_attach(HAL_UART_SERVICE, a->svc_rx.buf, a->svc_rx.cap);
     /* MS-3: wheels held at zero from the start. */
     write_outputs(a);
+}
+
+void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
+{
+    app_boot(a, cfg, watchdog_ms);
+    /* MS-7: started before the main loop, once (the firmware's only call,
+     * with its constant timeout); a restart leaves it running as it is. */
+    hal_watchdog_start(watchdog_ms);
 }
 
 /* The service link: same framing, own command set, one request per pass.
@@ -329,8 +347,8 @@ static void service_step(app_t *a, uint32_t now, uint32_t prev_pass_ms)
     hal_uart_tx_commit(HAL_UART_SERVICE, len);
     if (a->svc.restart_requested) {
         /* An explicit restart, its answer queued: the stored configuration
-         * takes effect. */
-        app_init(a, NULL, a->watchdog_ms);
+         * takes effect (app_init but the watchdog, which runs on). */
+        app_boot(a, NULL, a->watchdog_ms);
     }
 }
 
