@@ -22,7 +22,7 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     c->cfg = cfg;
     memcpy(c->serial, serial, sizeof(c->serial));
     frame_rx_init(&c->rx, c->rx_buf, sizeof(c->rx_buf), cfg->byte_timeout_ms);
-    health_init(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
+    health_init_zeroed(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
     bq_init(&c->bq, cfg->basecmd_expiry_ms);
     kin_limits_t lim = {cfg->v_max_mm_s,       cfg->w_max_mrad_s,  cfg->wheel_max_mm_s,
                         cfg->accel_mm_s2,      cfg->decel_mm_s2,   cfg->quick_decel_mm_s2,
@@ -36,11 +36,11 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     odom_cfg_t oc;
     odom_cfg_from(cfg, &oc);
     odom_init(&c->odom, &oc, enc[0], enc[1], now_ms);
-    power_init(&c->power, cfg->battery_table_mv, cfg->battery_r_int_mohm, cfg->extended_power_bits,
+    power_init_zeroed(&c->power, cfg->battery_table_mv, cfg->battery_r_int_mohm, cfg->extended_power_bits,
                50u);
-    sensors_init(&c->sensors);
-    safety_init(&c->safety, cfg);
-    buttons_init(&c->buttons);
+    /* *c is zeroed above: sensors_init() and buttons_init() (a memset each)
+     * have nothing left to do, and safety_init() is its configure step. */
+    safety_configure(&c->safety, cfg);
     c->last_tick_ms = now_ms;
     if (watchdog_reset) {
         health_set(&c->health, HEALTH_WATCHDOG_RESET, 0, true, HC_LEVEL_NONE, now_ms);
@@ -267,12 +267,9 @@ static uint8_t eval_on(bool active)
 /* SI-12, SI-13: each configured bumper (stuck) and cliff (fault). */
 static void eval_sensors(core_t *c, uint32_t now_ms)
 {
-    /* All quiet and nothing of the kind tracked: every report would be an
-     * inactive one that changes nothing. */
-    if (safety_quiet(&c->safety) && !health_may_track(&c->health, HEALTH_BUMPER_STUCK) &&
-        !health_may_track(&c->health, HEALTH_CLIFF_FAULT)) {
-        return;
-    }
+    /* (No quiet-module shortcut: this runs at 100 ms, outside the control
+     * tick, and an inactive report of an untracked condition returns at
+     * once in health_set().) */
     unsigned n = SB_MIN((unsigned)c->cfg->safety_num, (unsigned)SB_SAFETY_SENSORS_MAX);
     for (unsigned i = 0; i < n; i++) {
         const settings_safety_t *ss = &c->cfg->safety[i];
@@ -321,10 +318,8 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
             eval_sensors(c, now_ms);
         }
         health_cond_id_t cat = (health_cond_id_t)(k_eval_ids[k] >> 1);
-        if (st[k] != 0u || health_may_track(&c->health, cat)) { /* else nothing changes */
-            health_set(&c->health, cat, (uint8_t)(k_eval_ids[k] & 1u), st[k] != 0u,
-                       (hc_level_t)(st[k] & 7u), now_ms);
-        }
+        health_set(&c->health, cat, (uint8_t)(k_eval_ids[k] & 1u), st[k] != 0u,
+                   (hc_level_t)(st[k] & 7u), now_ms);
     }
     if (health_take_prompt(&c->health)) {
         /* HE-13: make the Core fetch health now. */

@@ -58,8 +58,7 @@ HEALTH_CATALOGUE(CAT_LEN_CHECK)
 void health_init(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3)
 {
     memset(h, 0, sizeof(*h));
-    h->latch_expiry_ms = latch_expiry_s * 1000u;
-    h->fatal_level_3 = fatal_level_3;
+    health_init_zeroed(h, latch_expiry_s, fatal_level_3);
 }
 
 static uint32_t cat_id(uint8_t cat, uint8_t instance)

@@ -33,6 +33,12 @@ void power_init(power_t *p, const uint16_t table_mv[POWER_TABLE_POINTS], uint16_
 {
     SB_ASSERT(p != NULL && table_mv != NULL);
     memset(p, 0, sizeof(*p));
+    power_init_zeroed(p, table_mv, r_int_mohm, extended_bits, initial_pct);
+}
+
+void power_init_zeroed(power_t *p, const uint16_t table_mv[POWER_TABLE_POINTS],
+                       uint16_t r_int_mohm, bool extended_bits, uint8_t initial_pct)
+{
     memcpy(p->table_mv, table_mv, sizeof(p->table_mv));
     p->r_int_mohm = r_int_mohm;
     p->extended_bits = extended_bits;

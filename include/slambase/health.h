@@ -85,6 +85,13 @@ typedef struct {
 
 void health_init(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3);
 
+/* health_init() on a *h that is all zero already (a zeroed owner). */
+static inline void health_init_zeroed(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3)
+{
+    h->latch_expiry_ms = latch_expiry_s * 1000u;
+    h->fatal_level_3 = fatal_level_3;
+}
+
 /* Reports the state of one condition (called by the 100 ms evaluation, or
  * at once on an event). Level-triggered entries are listed while active
  * and leave when inactive; latched ones are raised on an inactive->active

@@ -100,6 +100,9 @@ typedef struct {
  * or 50); clamped to 1..99 since neither end point (PW-6) is known. */
 void power_init(power_t *p, const uint16_t table_mv[POWER_TABLE_POINTS], uint16_t r_int_mohm,
                 bool extended_bits, uint8_t initial_pct);
+/* power_init() on a *p that is all zero already (a zeroed owner). */
+void power_init_zeroed(power_t *p, const uint16_t table_mv[POWER_TABLE_POINTS],
+                       uint16_t r_int_mohm, bool extended_bits, uint8_t initial_pct);
 
 /* PW-2: start-up, after power_init() and before the UART is served.
  * samples[0..n): taken by the caller within the last 100 ms (POWER_BOOT_WINDOW_MS);
