@@ -80,7 +80,7 @@ uint32_t health_code(const health_t *h, health_cond_id_t cat, uint8_t instance, 
 static HEALTH_NOINLINE health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
 {
     if ((h->tracked_cats & (1u << cat)) == 0u) {
-        return NULL; /* most reports are of conditions never raised */
+        return NULL; /* the usual report: a condition never raised */
     }
     health_cond_t *end = &h->conds[h->n_conds];
     for (health_cond_t *c = h->conds; c < end; c++) {
@@ -209,9 +209,6 @@ void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active
 {
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return;
-    }
-    if (!active && (h->tracked_cats & (1u << cat)) == 0u) {
-        return; /* the usual report: a condition that was never raised */
     }
     const cat_row_t *r = &k_cat[cat];
     if (instance >= r->instances) {

@@ -3,7 +3,6 @@
 #include "slambase/power.h"
 
 #include "proto/msg.h"
-#include "slambase/sb_div.h"
 
 #include <string.h>
 
@@ -184,9 +183,10 @@ static uint8_t boot_pct(const power_t *p)
 bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_pct,
                 uint32_t now_ms)
 {
-    SB_ASSERT(p != NULL && (samples != NULL || n == 0u));
-    uint64_t sum_mv = 0; /* n is the caller's: no overflow for any n */
-    size_t n_v = 0;
+    /* n <= 65536: the sum of the u16 values plus n / 2 fits 32 bits. */
+    SB_ASSERT(p != NULL && (samples != NULL || n == 0u) && n <= POWER_BOOT_SAMPLES_MAX);
+    uint32_t sum_mv = 0;
+    uint32_t n_v = 0;
     const power_in_t *gauge = NULL;
     for (size_t i = 0; i < n; i++) {
         const power_in_t *s = &samples[i];
@@ -203,16 +203,7 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
     p->valid_last_ms = now_ms;
     p->stale = false;
     if (n_v >= POWER_BOOT_SAMPLES_MIN) {
-        /* the mean of u16 values (< 2^16) by a 64 by 32-bit division where
-         * size_t is 32 bits (no libgcc call) */
-        uint64_t num_mv = sum_mv + n_v / 2u;
-#if SIZE_MAX > UINT32_MAX
-        uint64_t mean_mv = n_v > UINT32_MAX ? num_mv / n_v
-                                            : sb_udiv_u64_u32_sat(num_mv, (uint32_t)n_v);
-#else
-        uint64_t mean_mv = sb_udiv_u64_u32_sat(num_mv, (uint32_t)n_v);
-#endif
-        filter_set(p, (uint16_t)mean_mv, now_ms);
+        filter_set(p, (uint16_t)((sum_mv + n_v / 2u) / n_v), now_ms);
     }
     if (gauge != NULL) {
         p->pct = gauge->soc_pct;

@@ -16,6 +16,7 @@
 #define POWER_PCT_NONE 0xFFu         /* "no value": soc_pct absent, nothing to save */
 #define POWER_BOOT_SAMPLES_MIN 8u    /* PW-2 */
 #define POWER_BOOT_WINDOW_MS 100u    /* PW-2: the samples lie within 100 ms */
+#define POWER_BOOT_SAMPLES_MAX 65536u /* power_boot()'s n: its mean is 32-bit */
 #define POWER_FALLBACK_PCT 50u       /* PW-2: nothing saved, nothing measured */
 #define POWER_TAU_MS 10000u          /* PW-3 */
 #define POWER_STEP_MIN_PCT 2u        /* PW-5 dead band */
@@ -105,7 +106,8 @@ void power_init_zeroed(power_t *p, const uint16_t table_mv[POWER_TABLE_POINTS],
                        uint16_t r_int_mohm, bool extended_bits, uint8_t initial_pct);
 
 /* PW-2: start-up, after power_init() and before the UART is served.
- * samples[0..n): taken by the caller within the last 100 ms (POWER_BOOT_WINDOW_MS);
+ * samples[0..n): taken by the caller within the last 100 ms (POWER_BOOT_WINDOW_MS),
+ * n <= POWER_BOOT_SAMPLES_MAX;
  * now_ms: time of the last one. saved_pct: the persisted value or POWER_PCT_NONE.
  * With >= 8 valid voltage samples the filter is set to their mean V_oc and the
  * report to its percentage; a valid fuel-gauge sample (the last one) sets the
