@@ -21,9 +21,9 @@ void sensors_update(sensors_t *s, const uint32_t range_mm_q16[SB_RANGE_SENSORS_M
             s->range_ms[k] = now_ms;
         }
     }
-    uint32_t any_probe = (uint32_t)(probes[0] | probes[1] | probes[2] | probes[3] | probes[4] |
-                                    probes[5] | probes[6] | probes[7]) &
-                         7u; /* beacon bits 0..2 */
+    uint32_t w[2]; /* the 8 probe bytes as two words: one test for all */
+    memcpy(w, probes, sizeof(w));
+    uint32_t any_probe = (w[0] | w[1]) & 0x07070707u; /* beacon bits 0..2 */
     for (unsigned p = 0; any_probe != 0u && p < MSG_PROBES_MAX; p++) {
         if ((probes[p] & 7u) == 0u) {
             continue; /* no beacon bit seen: nothing to stamp */
