@@ -198,19 +198,37 @@ static bool eval_link_errors(core_t *c, uint32_t now_ms)
     return c->link_err_active;
 }
 
-/* HE-1: >= 70 degC WARN, >= 80 degC ERROR, each clearing 5 degC lower;
- * <= -10 degC WARN, clearing at -5 degC. KI-4 halves the limits at ERROR. */
+/* Two levels with hysteresis: ERROR from v >= err_at, WARN from v >=
+ * warn_at, each held down to band below its threshold once reached. */
+#if defined(__GNUC__) || defined(__clang__)
+#define CORE_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
+#else
+#define CORE_NOINLINE
+#endif
+
+static CORE_NOINLINE hc_level_t eval_two_level(int32_t v, int32_t err_at, int32_t warn_at, int32_t band,
+                                 hc_level_t prev)
+{
+    if (v >= err_at - (prev == HC_LEVEL_ERROR ? band : 0)) {
+        return HC_LEVEL_ERROR;
+    }
+    if (v >= warn_at - (prev != HC_LEVEL_NONE ? band : 0)) {
+        return HC_LEVEL_WARN;
+    }
+    return HC_LEVEL_NONE;
+}
+
+/* HE-1: >= 70 degC WARN, >= 80 degC ERROR, each clearing 5 degC lower
+ * (> 65.0 / > 75.0 degC hold); <= -10 degC WARN, clearing at -5 degC.
+ * KI-4 halves the limits at ERROR. */
 static void eval_temperature(core_t *c, int16_t t_dc)
 {
     hc_level_t h = HC_LEVEL_NONE;
     bool low = false;
     if (t_dc != CORE_TEMP_NONE) {
-        if (t_dc >= 800 || (c->temp_high == HC_LEVEL_ERROR && t_dc > 750)) {
-            h = HC_LEVEL_ERROR;
-        } else if (t_dc >= 700 || (c->temp_high != HC_LEVEL_NONE && t_dc > 650)) {
-            h = HC_LEVEL_WARN;
-        }
-        low = t_dc <= -100 || (c->temp_low && t_dc < -50);
+        h = eval_two_level(t_dc, 800, 700, 49, c->temp_high);
+        low = eval_two_level(-(int32_t)t_dc, INT32_MAX, 100, 49,
+                             c->temp_low ? HC_LEVEL_WARN : HC_LEVEL_NONE) != HC_LEVEL_NONE;
     }
     c->temp_high = h;
     c->temp_low = low;
@@ -221,16 +239,8 @@ static void eval_temperature(core_t *c, int16_t t_dc)
  * ERROR <= error_pct, cleared >= error + 3. */
 static hc_level_t eval_battery(core_t *c)
 {
-    uint8_t pct = power_pct(&c->power);
-    hc_level_t prev = c->batt_level;
-    hc_level_t lvl = HC_LEVEL_NONE;
-    if (pct <= c->cfg->battery_error_pct ||
-        (prev == HC_LEVEL_ERROR && pct < c->cfg->battery_error_pct + 3u)) {
-        lvl = HC_LEVEL_ERROR;
-    } else if (pct <= c->cfg->battery_warn_pct ||
-               (prev != HC_LEVEL_NONE && pct < c->cfg->battery_warn_pct + 3u)) {
-        lvl = HC_LEVEL_WARN;
-    }
+    hc_level_t lvl = eval_two_level(-(int32_t)power_pct(&c->power), -(int32_t)c->cfg->battery_error_pct,
+                                    -(int32_t)c->cfg->battery_warn_pct, 2, c->batt_level);
     c->batt_level = lvl;
     return lvl;
 }
