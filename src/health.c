@@ -91,6 +91,7 @@ static HEALTH_NOINLINE health_cond_t *find(health_t *h, uint8_t cat, uint8_t ins
     return NULL;
 }
 
+#if SB_HEALTH_CONDS_MAX > SB_HEALTH_LIST_MAX
 /* A slot for a new condition of level lvl when the table is full: a slot
  * holding nothing, else an unlisted condition of lower level whose level
  * another tracked condition still carries (so health_flag keeps it), else
@@ -119,13 +120,22 @@ static health_cond_t *reclaim(health_t *h, uint8_t lvl)
     }
     return any;
 }
+#endif
 
 /* A new condition (cat, instance), not tracked yet, of level lvl. */
 static health_cond_t *add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lvl)
 {
     health_cond_t *c;
     if (h->n_conds >= SB_HEALTH_CONDS_MAX) {
+#if SB_HEALTH_CONDS_MAX > SB_HEALTH_LIST_MAX
         c = reclaim(h, lvl);
+#else
+        /* A table no larger than the list: the firmware of such a build
+         * raises fewer distinct conditions than it holds (sb_config.h,
+         * unit.capacity), so this is never reached there. */
+        (void)lvl;
+        c = NULL;
+#endif
         if (c == NULL) {
             h->overflows++;
             return NULL;
@@ -167,6 +177,9 @@ static void unlist(health_t *h, health_cond_t *c)
  * when the list is full. */
 static void try_list(health_t *h, health_cond_t *c)
 {
+#if SB_HEALTH_CONDS_MAX > SB_HEALTH_LIST_MAX
+    /* (With no more conditions than list entries the list never fills
+     * before c, unlisted, is in it: n_listed < n_conds <= the list's size.) */
     if (h->n_listed >= SB_HEALTH_LIST_MAX) {
         health_cond_t *victim = NULL;
         for (unsigned i = h->n_listed; i-- > 0u;) {
@@ -182,6 +195,7 @@ static void try_list(health_t *h, health_cond_t *c)
         }
         unlist(h, victim);
     }
+#endif
     c->listed = true;
     h->list[h->n_listed++] = (uint8_t)(c - h->conds);
 }
