@@ -300,11 +300,7 @@ static void take_snapshot(health_t *h, uint32_t now_ms)
     /* Listed entries in order of listing (HE-4). */
     unsigned n = h->n_listed;
     for (unsigned i = 0; i < n; i++) {
-        const health_cond_t *c = &h->conds[h->list[i]];
-        health_snap_entry_t *e = &h->snap[i];
-        e->level = c->level;
-        e->cat = c->cat;
-        e->instance = c->instance;
+        memcpy(&h->snap[i], &h->conds[h->list[i]], sizeof(h->snap[i]));
     }
     h->snap_count = (uint8_t)n;
     h->snap_valid = true;

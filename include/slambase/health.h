@@ -5,6 +5,8 @@
 #ifndef SLAMBASE_HEALTH_H
 #define SLAMBASE_HEALTH_H
 
+#include <stddef.h>
+
 #include "proto/health_code.h"
 #include "proto/msg.h"
 #include "slambase/sb_config.h"
@@ -38,26 +40,31 @@
 typedef enum { HEALTH_CATALOGUE(HEALTH_ENUM) HEALTH_CATALOGUE_COUNT } health_cond_id_t;
 #undef HEALTH_ENUM
 
+/* The first two bytes of a tracked condition, and a GET_ERROR snapshot
+ * entry (a copy of them: the code is made from it on demand, health_code()
+ * depends only on cat, instance, level and the fixed fatal_level_3). */
+#define HEALTH_COND_HEAD                                                   \
+    uint8_t cat : 5;      /* health_cond_id_t */                            \
+    bool cause : 1;       /* cause present now */                           \
+    bool raised : 1;      /* occurrence counted and not cleared/ended */    \
+    bool listed : 1;      /* in the list */                                 \
+    uint8_t instance : 5;                                                   \
+    uint8_t level : 3;    /* hc_level_t, current */
+
 /* One tracked condition. Bit fields keep the table small (48 entries). */
 typedef struct {
-    uint8_t cat : 5;      /* health_cond_id_t */
-    bool cause : 1;       /* cause present now */
-    bool raised : 1;      /* occurrence counted and not cleared/ended */
-    bool listed : 1;      /* in the list */
-    uint8_t instance : 5;
-    uint8_t level : 3;    /* hc_level_t, current */
+    HEALTH_COND_HEAD
     uint16_t count;       /* occurrences, saturating (HE-10) */
     uint32_t first_ms;
     uint32_t last_ms;
 } health_cond_t;
 
-/* One entry of the GET_ERROR snapshot; the code is made from it on demand
- * (health_code() depends only on these and the fixed fatal_level_3). */
 typedef struct {
-    uint8_t cat : 5;
-    uint8_t level : 3;
-    uint8_t instance;
+    HEALTH_COND_HEAD
 } health_snap_entry_t;
+SB_STATIC_ASSERT(sizeof(health_snap_entry_t) == 2u &&
+                     offsetof(health_cond_t, count) == sizeof(health_snap_entry_t),
+                 "a snapshot entry is a condition's first two bytes");
 
 /* Latched catalogue entries (one instance each): their cause-end times
  * (HE-9) live in health_t, not in every condition. */
