@@ -274,28 +274,20 @@ static uint8_t eval_on(bool active)
     return (uint8_t)((unsigned)active << 3); /* EVAL_ON or 0 */
 }
 
-/* SI-12, SI-13: each configured bumper (stuck) and cliff (fault). */
+/* SI-12, SI-13: each configured bumper (stuck) and cliff (fault), in the
+ * order of the configuration (safety slot i is cfg->safety[i]). No
+ * quiet-module shortcut: this runs at 100 ms, outside the control tick,
+ * and an inactive report of an untracked condition returns at once in
+ * health_set(). A bumper's level is its catalogue's (WARN). */
+SB_STATIC_ASSERT(SAFETY_IDS_MAX == 32u, "an invalid slot's id is outside every instance range");
 static void eval_sensors(core_t *c, uint32_t now_ms)
 {
-    /* (No quiet-module shortcut: this runs at 100 ms, outside the control
-     * tick, and an inactive report of an untracked condition returns at
-     * once in health_set().) */
-    unsigned n = SB_MIN((unsigned)c->cfg->safety_num, (unsigned)SB_SAFETY_SENSORS_MAX);
+    unsigned n = safety_slot_count(&c->safety);
     for (unsigned i = 0; i < n; i++) {
-        const settings_safety_t *ss = &c->cfg->safety[i];
-        hc_level_t lvl = HC_LEVEL_NONE;
-        bool f;
-        health_cond_id_t cat;
-        if (ss->kind == (uint8_t)SAFETY_KIND_BUMPER) {
-            cat = HEALTH_BUMPER_STUCK;
-            f = safety_bumper_stuck(&c->safety, ss->id, now_ms);
-        } else if (ss->kind == (uint8_t)SAFETY_KIND_CLIFF) {
-            cat = HEALTH_CLIFF_FAULT;
-            f = safety_cliff_fault(&c->safety, ss->id, now_ms, &lvl);
-        } else {
-            continue;
-        }
-        health_set(&c->health, cat, ss->id, f, lvl, now_ms);
+        safety_health_t r = safety_slot_health(&c->safety, i, now_ms);
+        /* id 32 (no sensor) is beyond both entries' instances: ignored */
+        health_set(&c->health, r.cliff ? HEALTH_CLIFF_FAULT : HEALTH_BUMPER_STUCK, r.id,
+                   r.level != (uint8_t)HC_LEVEL_NONE, (hc_level_t)r.level, now_ms);
     }
 }
 

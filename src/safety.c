@@ -433,6 +433,37 @@ bool safety_cliff_fault(const safety_t *s, uint8_t id, uint32_t now_ms, hc_level
     return lvl != HC_LEVEL_NONE;
 }
 
+safety_health_t safety_slot_health(const safety_t *s, unsigned i, uint32_t now_ms)
+{
+    safety_health_t r = {SAFETY_IDS_MAX, false, (uint8_t)HC_LEVEL_NONE};
+    if (i >= s->n_slots) {
+        return r;
+    }
+    const safety_sensor_t *ss = &s->sensors[i];
+    uint8_t f = ss->flags;
+    if ((f & SAFETY_SF_VALID) == 0u) {
+        return r;
+    }
+    r.id = ss->id;
+    r.cliff = (f & SAFETY_SF_CLIFF) != 0u;
+    /* (Not busy: no debounce on and no sensor flag set, so both answers
+     * below come out as in safety_bumper_stuck() / safety_cliff_fault().) */
+    if (r.cliff) {
+        if ((f & SAFETY_SF_IGNORED) != 0u) {
+            r.level = (uint8_t)HC_LEVEL_WARN; /* SI-12: the override stays visible */
+        } else if ((f & SAFETY_SF_FAULT) != 0u ||
+                   ((f & SAFETY_SF_INVALID) != 0u &&
+                    sb_elapsed(now_ms, ss->deb.t_ms, SAFETY_CLIFF_FAULT_MS))) {
+            r.level = (uint8_t)HC_LEVEL_ERROR;
+        }
+    } else if ((f & SAFETY_SF_IGNORED) == 0u && deb_on(&ss->deb) &&
+               ((f & SAFETY_SF_STUCK) != 0u ||
+                sb_elapsed(now_ms, ss->deb.t_ms, SAFETY_BUMPER_STUCK_MS))) {
+        r.level = (uint8_t)HC_LEVEL_WARN;
+    }
+    return r;
+}
+
 bool safety_quiet(const safety_t *s)
 {
     return !s->busy && s->ignored_cliff_ids == 0u;

@@ -883,6 +883,68 @@ static void test_cache_quiet_after_activity(void **state)
     assert_int_equal(safety_restrict(s, 1990u), FWD);
 }
 
+/* safety_slot_health() answers, slot by slot, as safety_bumper_stuck() and
+ * safety_cliff_fault() do by id (ids unique, CF-2): through presses, a
+ * stuck bumper, blinded and faulted cliffs, an ignored cliff, the board
+ * lost, and back to quiet. */
+static void check_slots_match_ids(const safety_t *s, uint32_t now_ms)
+{
+    unsigned valid = 0;
+    for (unsigned i = 0; i < SB_SAFETY_SENSORS_MAX; i++) {
+        safety_health_t r = safety_slot_health(s, i, now_ms);
+        if (i >= safety_slot_count(s) || i >= g_cfg.safety_num) {
+            assert_int_equal(r.id, SAFETY_IDS_MAX);
+            continue;
+        }
+        const settings_safety_t *c = &g_cfg.safety[i];
+        assert_int_equal(r.id, c->id);
+        assert_int_equal(r.cliff, c->kind == (uint8_t)SAFETY_KIND_CLIFF);
+        valid++;
+        if (r.cliff) {
+            hc_level_t lvl = HC_LEVEL_FATAL;
+            bool f = safety_cliff_fault(s, c->id, now_ms, &lvl);
+            assert_int_equal(r.level, (uint8_t)lvl);
+            assert_int_equal(f, r.level != (uint8_t)HC_LEVEL_NONE);
+        } else {
+            bool f = safety_bumper_stuck(s, c->id, now_ms);
+            assert_int_equal(r.level, f ? (uint8_t)HC_LEVEL_WARN : (uint8_t)HC_LEVEL_NONE);
+        }
+    }
+    assert_int_equal(valid, g_cfg.safety_num);
+}
+
+static void test_slot_health_matches_id_queries(void **state)
+{
+    (void)state;
+    safety_t *s = fresh();
+    g_cfg.safety[5].ignored = true; /* a rear cliff overridden */
+    uint32_t t = 1000u;
+    check_slots_match_ids(s, t);
+    for (; t < 1100u; t += 5u) { /* bumper L pressed, cliff FL blinded */
+        step_full(s, L_BUMPER_L, L_CLIFF_FL, true, t);
+        check_slots_match_ids(s, t);
+    }
+    for (; t < 12500u; t += 5u) { /* ... long enough to be stuck / faulted */
+        step_full(s, L_BUMPER_L | L_CLIFF_RL, L_CLIFF_FL, true, t);
+        if (t % 500u == 0u) {
+            check_slots_match_ids(s, t);
+        }
+    }
+    check_slots_match_ids(s, t);
+    for (; t < 13000u; t += 5u) { /* the board lost */
+        step_full(s, 0u, 0u, false, t);
+        check_slots_match_ids(s, t);
+    }
+    for (; t < 16000u; t += 5u) { /* back to quiet */
+        step(s, 0u, t);
+        if (t % 100u == 0u) {
+            check_slots_match_ids(s, t);
+        }
+    }
+    check_slots_match_ids(s, t);
+    assert_int_equal(safety_slot_health(s, 255u, t).id, SAFETY_IDS_MAX);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -921,6 +983,7 @@ int main(void)
         cmocka_unit_test(test_bad_config_ignored_without_crash),
         cmocka_unit_test(test_cache_sample_uses_configure_not_cfg),
         cmocka_unit_test(test_cache_quiet_after_activity),
+        cmocka_unit_test(test_slot_health_matches_id_queries),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -190,6 +190,25 @@ bool safety_bumper_stuck(const safety_t *s, uint8_t id, uint32_t now_ms);
  * stays visible. level may be NULL; it is set to HC_LEVEL_NONE when false. */
 bool safety_cliff_fault(const safety_t *s, uint8_t id, uint32_t now_ms, hc_level_t *level);
 
+/* The SI-12 / SI-13 health condition of sensor slot i (cfg->safety[i] as
+ * cached): id SAFETY_IDS_MAX for a slot without a valid sensor (or i >=
+ * safety_slot_count()); else its id, whether it is a cliff, and the level:
+ * HC_LEVEL_NONE when safety_bumper_stuck() / safety_cliff_fault() would
+ * be false for that id, else the level they give (a stuck bumper:
+ * HC_LEVEL_WARN). With unique ids (CF-2) the same answers by slot. */
+typedef struct {
+    uint8_t id;
+    bool cliff;
+    uint8_t level; /* hc_level_t */
+} safety_health_t;
+safety_health_t safety_slot_health(const safety_t *s, unsigned i, uint32_t now_ms);
+
+/* Slots below this may hold a valid sensor. */
+static inline unsigned safety_slot_count(const safety_t *s)
+{
+    return s->n_slots;
+}
+
 /* Nothing is asserted, timing, held, blinded or faulted and no cliff is
  * ignored: safety_bumper_stuck() and safety_cliff_fault() are false for
  * every id. O(1). */
