@@ -176,24 +176,17 @@ static uint32_t link_error_total(const core_t *c)
 static bool eval_link_errors(core_t *c, uint32_t now_ms)
 {
     uint32_t total = link_error_total(c);
-    uint32_t old = c->link_err_hist[c->link_err_idx];
-    c->link_err_hist[c->link_err_idx] = total;
-    c->link_err_idx = (uint8_t)((c->link_err_idx + 1u) % CORE_LINK_ERR_WINDOW);
+    unsigned idx = c->link_err_idx;
+    uint32_t old = c->link_err_hist[idx];
+    c->link_err_hist[idx] = total;
+    c->link_err_idx = (uint8_t)(idx + 1u < CORE_LINK_ERR_WINDOW ? idx + 1u : 0u);
     bool high = (uint32_t)(total - old) > 20u;
     if (high != c->link_err_high) {
-        if (high) {
-            c->link_err_high_since_ms = now_ms;
-        } else {
-            c->link_err_low_since_ms = now_ms;
-        }
+        c->link_err_since_ms = now_ms; /* the high or the low run starts */
     }
     c->link_err_high = high;
-    if (high) {
-        if (sb_elapsed(now_ms, c->link_err_high_since_ms, 5000u)) {
-            c->link_err_active = true;
-        }
-    } else if (sb_elapsed(now_ms, c->link_err_low_since_ms, 10000u)) {
-        c->link_err_active = false;
+    if (sb_elapsed(now_ms, c->link_err_since_ms, high ? 5000u : 10000u)) {
+        c->link_err_active = high;
     }
     return c->link_err_active;
 }

@@ -63,8 +63,7 @@ typedef struct {
     uint32_t link_err_hist[CORE_LINK_ERR_WINDOW];
     uint8_t link_err_idx;
     bool link_err_high;
-    uint32_t link_err_high_since_ms;
-    uint32_t link_err_low_since_ms;
+    uint32_t link_err_since_ms; /* start of the current high or low run */
     bool link_err_active;
 
     health_t health;
