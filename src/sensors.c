@@ -22,7 +22,11 @@ void sensors_update(sensors_t *s, const uint32_t range_mm_q16[SB_RANGE_SENSORS_M
         }
     }
     uint32_t w[2]; /* the 8 probe bytes as two words: one test for all */
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_memcpy(w, probes, sizeof(w)); /* inline (-ffreestanding: memcpy is a call) */
+#else
     memcpy(w, probes, sizeof(w));
+#endif
     uint32_t any_probe = (w[0] | w[1]) & 0x07070707u; /* beacon bits 0..2 */
     for (unsigned p = 0; any_probe != 0u && p < MSG_PROBES_MAX; p++) {
         if ((probes[p] & 7u) == 0u) {
