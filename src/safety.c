@@ -37,7 +37,8 @@ SB_STATIC_ASSERT(SAFETY_ESTOP_RELEASE_MS <= UINT16_MAX && SAFETY_BRAKE_RELEASE_M
 
 static const deb_rule_t *sensor_rule(const safety_sensor_t *ss)
 {
-    return &k_rule[(ss->flags & SAFETY_SF_CLIFF) != 0u ? RULE_CLIFF : RULE_BUMPER];
+    SB_STATIC_ASSERT(SAFETY_SF_CLIFF == 4u && RULE_CLIFF == RULE_BUMPER + 1u, "cliff bit picks the row");
+    return &k_rule[RULE_BUMPER + ((ss->flags & SAFETY_SF_CLIFF) >> 2)];
 }
 
 /* cand_n saturates at UINT8_MAX: every count a rule needs stays reachable. */
@@ -53,7 +54,7 @@ SB_STATIC_ASSERT(SAFETY_CLIFF_ASSERT_MS == 0u, "cliff invalid time shares deb.t_
  * (refresh_sensor) or an input that update_input() found fitted. */
 static bool line_bit(uint32_t bits, uint8_t line)
 {
-    return ((bits >> (line & (SAFETY_LINES - 1u))) & 1u) != 0u;
+    return ((bits >> line) & 1u) != 0u;
 }
 
 static void count(uint32_t *n, uint32_t *last_ms, uint32_t now_ms)
