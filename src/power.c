@@ -53,17 +53,18 @@ uint8_t power_pct_from_mv(const uint16_t table_mv[POWER_TABLE_POINTS], uint32_t 
     if (mv >= table_mv[POWER_TABLE_POINTS - 1u]) {
         return 100u;
     }
-    for (unsigned i = 0; i < POWER_TABLE_POINTS - 1u; i++) {
-        uint32_t lo = table_mv[i];
-        uint32_t hi = table_mv[i + 1u];
-        if (mv >= lo && mv < hi) {
-            /* 10 points per segment, rounded to nearest (half up) */
-            uint32_t span = hi - lo;
-            uint32_t frac = ((mv - lo) * 10u + span / 2u) / span;
-            return (uint8_t)(i * 10u + frac);
-        }
+    /* The first segment that ends above mv: it starts at or below mv (the
+     * one before ended there, or it is the first), whatever the table, and
+     * one exists before the last point, which is above mv. */
+    unsigned i = 0;
+    while (mv >= table_mv[i + 1u]) {
+        i++;
     }
-    return 100u; /* only for a table that is not strictly increasing */
+    uint32_t lo = table_mv[i];
+    uint32_t span = table_mv[i + 1u] - lo;
+    /* 10 points per segment, rounded to nearest (half up) */
+    uint32_t frac = ((mv - lo) * 10u + span / 2u) / span;
+    return (uint8_t)(i * 10u + frac);
 }
 
 uint16_t power_voc_mv(uint16_t voltage_mv, int32_t current_ma, uint16_t r_int_mohm)
