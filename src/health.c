@@ -143,7 +143,7 @@ static health_cond_t *add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lv
     } else {
         c = &h->conds[h->n_conds++];
     }
-    memset(c, 0, sizeof(*c));
+    *c = (health_cond_t){0}; /* (not memset: -ffreestanding makes that a call) */
     c->cat = (uint8_t)(cat & 0x1Fu);
     c->instance = (uint8_t)(instance & 0x1Fu);
     h->tracked_cats |= 1u << cat; /* never cleared: a stale bit only costs a scan */
