@@ -54,6 +54,15 @@ HEALTH_CATALOGUE(CAT_LATCH_CHECK)
     SB_STATIC_ASSERT(sizeof(text) <= MSG_HEALTH_MSG_LEN, "health text too long: " #name);
 HEALTH_CATALOGUE(CAT_LEN_CHECK)
 #undef CAT_LEN_CHECK
+/* A multi-instance text has one placeholder: '*' (Left/Right, +4
+ * characters) or '#' (the instance, two characters at most: +1), and fits with
+ * it (health_message() does not bound the expansion itself; HE-11's test
+ * prints every entry at every instance). A single-instance text has none. */
+#define CAT_SUBST_CHECK(name, comp, kind, lvl, latched, inst, text) \
+    SB_STATIC_ASSERT((inst) == 1u || sizeof(text) + 4u <= MSG_HEALTH_MSG_LEN, \
+                     "health text too long with its instance: " #name);
+HEALTH_CATALOGUE(CAT_SUBST_CHECK)
+#undef CAT_SUBST_CHECK
 
 void health_init(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3)
 {
@@ -376,28 +385,22 @@ void health_message(health_cond_id_t cat, uint8_t instance, char out[MSG_HEALTH_
             k--; /* past the text of one more entry (no strlen: no libc copy) */
         }
     }
+    /* A placeholder grows the text by at most 4 (checked at build). */
     size_t o = 0;
-    for (; *t != '\0'; t++) {
-        char tmp[4]; /* one character, or the instance in decimal */
-        const char *w;
-        tmp[3] = '\0';
-        if (*t == '*') {
-            w = instance == 0u ? "Left" : "Right";
-        } else if (*t == '#') {
-            unsigned v = instance;
-            char *d = &tmp[3];
-            do {
-                *--d = (char)('0' + v % 10u);
-                v /= 10u;
-            } while (v != 0u);
-            w = d;
-        } else {
-            tmp[2] = *t;
-            w = &tmp[2];
+    for (char ch; (ch = *t) != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; t++) {
+        if (ch == '*') {
+            for (const char *w = instance == 0u ? "Left" : "Right"; *w != '\0'; w++) {
+                out[o++] = *w;
+            }
+            continue;
         }
-        for (; *w != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; w++) {
-            out[o++] = *w;
+        if (ch == '#') {
+            if (instance >= 10u) { /* a listed instance is < 32 */
+                out[o++] = (char)('0' + instance / 10u);
+            }
+            ch = (char)('0' + instance % 10u);
         }
+        out[o++] = ch;
     }
 }
 
