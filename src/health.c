@@ -304,7 +304,7 @@ uint8_t health_flag(const health_t *h)
     return (uint8_t)(flag & 0x07u);
 }
 
-static void take_snapshot(health_t *h, uint32_t now_ms)
+static HEALTH_NOINLINE void take_snapshot(health_t *h, uint32_t now_ms)
 {
     /* Listed entries in order of listing (HE-4). */
     unsigned n = h->n_listed;
