@@ -184,7 +184,7 @@ static void unlist(health_t *h, health_cond_t *c)
 
 /* HE-2: list c, evicting the newest listed entry of strictly lower level
  * when the list is full. */
-static void try_list(health_t *h, health_cond_t *c)
+static HEALTH_NOINLINE void try_list(health_t *h, health_cond_t *c)
 {
 #if SB_HEALTH_CONDS_MAX > SB_HEALTH_LIST_MAX
     /* (With no more conditions than list entries the list never fills
@@ -227,8 +227,8 @@ static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
     }
 }
 
-void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
-                hc_level_t level, uint32_t now_ms)
+HEALTH_NOINLINE void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
+                                 hc_level_t level, uint32_t now_ms)
 {
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return;
