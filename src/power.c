@@ -174,8 +174,9 @@ static POWER_NOINLINE void report_set(power_t *p, uint8_t pct, uint32_t now_ms)
     p->jump_timing = false;
 }
 
-/* The estimate's report at start-up: never 0 without the 10 s of PW-6. */
-static uint8_t boot_pct(const power_t *p)
+/* The filtered estimate as a report (start-up, PW-5 target): never 0
+ * without the 10 s of PW-6. */
+static uint8_t est_pct(const power_t *p)
 {
     uint8_t est = power_pct_from_mv(p->table_mv, p->filt_mv);
     return est == 0u ? 1u : est;
@@ -209,7 +210,7 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
     if (gauge != NULL) {
         p->pct = gauge->soc_pct;
     } else if (p->filt_ready) {
-        p->pct = boot_pct(p);
+        p->pct = est_pct(p);
     } else {
         p->pct = clamp_fallback_pct(saved_pct);
         p->have_sample = false;
@@ -323,10 +324,7 @@ static void report_update(power_t *p, const power_in_t *in, uint16_t voc_mv, uin
         return;
     }
     /* Rounded half up, so "estimate >= 99.5 %" is exactly target 100. */
-    uint8_t target = power_pct_from_mv(p->table_mv, p->filt_mv);
-    if (target == 0u) {
-        target = 1u;
-    }
+    uint8_t target = est_pct(p); /* never 0 here either: that is PW-6's above */
     uint8_t r = p->pct;
     unsigned diff = target > r ? (unsigned)(target - r) : (unsigned)(r - target);
 
@@ -416,7 +414,7 @@ void power_update(power_t *p, const power_in_t *in, uint32_t now_ms)
         return;
     }
     if (fresh) {
-        report_set(p, boot_pct(p), now_ms); /* PW-2 late start (no valid boot samples) */
+        report_set(p, est_pct(p), now_ms); /* PW-2 late start (no valid boot samples) */
         return;
     }
     if (p->filt_ready) {
