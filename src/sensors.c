@@ -11,11 +11,8 @@ void sensors_init(sensors_t *s)
 void sensors_update(sensors_t *s, const uint32_t range_mm_q16[SB_RANGE_SENSORS_MAX],
                     const uint8_t probes[MSG_PROBES_MAX], uint32_t now_ms)
 {
-    /* Most ticks bring no reading at all: one test for all of them. */
-    SB_STATIC_ASSERT(SB_RANGE_SENSORS_MAX == 8u && MSG_PROBES_MAX == 8u, "unrolled below");
-    uint32_t any_range = range_mm_q16[0] | range_mm_q16[1] | range_mm_q16[2] | range_mm_q16[3] |
-                         range_mm_q16[4] | range_mm_q16[5] | range_mm_q16[6] | range_mm_q16[7];
-    for (unsigned k = 0; any_range != 0u && k < SB_RANGE_SENSORS_MAX; k++) {
+    SB_STATIC_ASSERT(MSG_PROBES_MAX == 8u, "two words below");
+    for (unsigned k = 0; k < SB_RANGE_SENSORS_MAX; k++) {
         if (range_mm_q16[k] != 0u) {
             s->range_mm_q16[k] = range_mm_q16[k];
             s->range_ms[k] = now_ms;
