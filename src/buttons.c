@@ -20,10 +20,6 @@ size_t buttons_update(buttons_t *bt, const settings_t *cfg, uint32_t lines, uint
             continue;
         }
         bool raw = ((lines >> cb->input) & 1u) != 0u;
-        if (raw == st->raw && raw == st->pressed &&
-            (!raw || st->long_sent || cb->long_code == 0u)) {
-            continue; /* settled, no long press pending: nothing can change */
-        }
         if (raw != st->raw) {
             st->raw = raw;
             st->raw_ms = now_ms;
