@@ -22,7 +22,7 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     c->cfg = cfg;
     memcpy(c->serial, serial, sizeof(c->serial));
     frame_rx_init(&c->rx, c->rx_buf, sizeof(c->rx_buf), cfg->byte_timeout_ms);
-    health_init(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
+    health_init_zeroed(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
     bq_init(&c->bq, cfg->basecmd_expiry_ms);
     kin_limits_t lim = {cfg->v_max_mm_s,       cfg->w_max_mrad_s,  cfg->wheel_max_mm_s,
                         cfg->accel_mm_s2,      cfg->decel_mm_s2,   cfg->quick_decel_mm_s2,
@@ -36,11 +36,11 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     odom_cfg_t oc;
     odom_cfg_from(cfg, &oc);
     odom_init(&c->odom, &oc, enc[0], enc[1], now_ms);
-    power_init(&c->power, cfg->battery_table_mv, cfg->battery_r_int_mohm, cfg->extended_power_bits,
+    power_init_zeroed(&c->power, cfg->battery_table_mv, cfg->battery_r_int_mohm, cfg->extended_power_bits,
                50u);
-    sensors_init(&c->sensors);
-    safety_init(&c->safety, cfg);
-    buttons_init(&c->buttons);
+    /* *c is zeroed above: sensors_init() and buttons_init() (a memset each)
+     * have nothing left to do, and safety_init() is its configure step. */
+    safety_configure(&c->safety, cfg);
     c->last_tick_ms = now_ms;
     if (watchdog_reset) {
         health_set(&c->health, HEALTH_WATCHDOG_RESET, 0, true, HC_LEVEL_NONE, now_ms);
@@ -176,41 +176,52 @@ static uint32_t link_error_total(const core_t *c)
 static bool eval_link_errors(core_t *c, uint32_t now_ms)
 {
     uint32_t total = link_error_total(c);
-    uint32_t old = c->link_err_hist[c->link_err_idx];
-    c->link_err_hist[c->link_err_idx] = total;
-    c->link_err_idx = (uint8_t)((c->link_err_idx + 1u) % CORE_LINK_ERR_WINDOW);
+    unsigned idx = c->link_err_idx;
+    uint32_t old = c->link_err_hist[idx];
+    c->link_err_hist[idx] = total;
+    c->link_err_idx = (uint8_t)(idx + 1u < CORE_LINK_ERR_WINDOW ? idx + 1u : 0u);
     bool high = (uint32_t)(total - old) > 20u;
     if (high != c->link_err_high) {
-        if (high) {
-            c->link_err_high_since_ms = now_ms;
-        } else {
-            c->link_err_low_since_ms = now_ms;
-        }
+        c->link_err_since_ms = now_ms; /* the high or the low run starts */
     }
     c->link_err_high = high;
-    if (high) {
-        if (sb_elapsed(now_ms, c->link_err_high_since_ms, 5000u)) {
-            c->link_err_active = true;
-        }
-    } else if (sb_elapsed(now_ms, c->link_err_low_since_ms, 10000u)) {
-        c->link_err_active = false;
+    if (sb_elapsed(now_ms, c->link_err_since_ms, high ? 5000u : 10000u)) {
+        c->link_err_active = high;
     }
     return c->link_err_active;
 }
 
-/* HE-1: >= 70 degC WARN, >= 80 degC ERROR, each clearing 5 degC lower;
- * <= -10 degC WARN, clearing at -5 degC. KI-4 halves the limits at ERROR. */
+/* Two levels with hysteresis: ERROR from v >= err_at, WARN from v >=
+ * warn_at, each held down to band below its threshold once reached. */
+#if defined(__GNUC__) || defined(__clang__)
+#define CORE_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
+#else
+#define CORE_NOINLINE
+#endif
+
+static CORE_NOINLINE hc_level_t eval_two_level(int32_t v, int32_t err_at, int32_t warn_at, int32_t band,
+                                 hc_level_t prev)
+{
+    if (v >= err_at - (prev == HC_LEVEL_ERROR ? band : 0)) {
+        return HC_LEVEL_ERROR;
+    }
+    if (v >= warn_at - (prev != HC_LEVEL_NONE ? band : 0)) {
+        return HC_LEVEL_WARN;
+    }
+    return HC_LEVEL_NONE;
+}
+
+/* HE-1: >= 70 degC WARN, >= 80 degC ERROR, each clearing 5 degC lower
+ * (> 65.0 / > 75.0 degC hold); <= -10 degC WARN, clearing at -5 degC.
+ * KI-4 halves the limits at ERROR. */
 static void eval_temperature(core_t *c, int16_t t_dc)
 {
     hc_level_t h = HC_LEVEL_NONE;
     bool low = false;
     if (t_dc != CORE_TEMP_NONE) {
-        if (t_dc >= 800 || (c->temp_high == HC_LEVEL_ERROR && t_dc > 750)) {
-            h = HC_LEVEL_ERROR;
-        } else if (t_dc >= 700 || (c->temp_high != HC_LEVEL_NONE && t_dc > 650)) {
-            h = HC_LEVEL_WARN;
-        }
-        low = t_dc <= -100 || (c->temp_low && t_dc < -50);
+        h = eval_two_level(t_dc, 800, 700, 49, c->temp_high);
+        low = eval_two_level(-(int32_t)t_dc, INT32_MAX, 100, 49,
+                             c->temp_low ? HC_LEVEL_WARN : HC_LEVEL_NONE) != HC_LEVEL_NONE;
     }
     c->temp_high = h;
     c->temp_low = low;
@@ -221,16 +232,8 @@ static void eval_temperature(core_t *c, int16_t t_dc)
  * ERROR <= error_pct, cleared >= error + 3. */
 static hc_level_t eval_battery(core_t *c)
 {
-    uint8_t pct = power_pct(&c->power);
-    hc_level_t prev = c->batt_level;
-    hc_level_t lvl = HC_LEVEL_NONE;
-    if (pct <= c->cfg->battery_error_pct ||
-        (prev == HC_LEVEL_ERROR && pct < c->cfg->battery_error_pct + 3u)) {
-        lvl = HC_LEVEL_ERROR;
-    } else if (pct <= c->cfg->battery_warn_pct ||
-               (prev != HC_LEVEL_NONE && pct < c->cfg->battery_warn_pct + 3u)) {
-        lvl = HC_LEVEL_WARN;
-    }
+    hc_level_t lvl = eval_two_level(-(int32_t)power_pct(&c->power), -(int32_t)c->cfg->battery_error_pct,
+                                    -(int32_t)c->cfg->battery_warn_pct, 2, c->batt_level);
     c->batt_level = lvl;
     return lvl;
 }
@@ -264,31 +267,20 @@ static uint8_t eval_on(bool active)
     return (uint8_t)((unsigned)active << 3); /* EVAL_ON or 0 */
 }
 
-/* SI-12, SI-13: each configured bumper (stuck) and cliff (fault). */
+/* SI-12, SI-13: each configured bumper (stuck) and cliff (fault), in the
+ * order of the configuration (safety slot i is cfg->safety[i]). No
+ * quiet-module shortcut: this runs at 100 ms, outside the control tick,
+ * and an inactive report of an untracked condition returns at once in
+ * health_set(). A bumper's level is its catalogue's (WARN). */
+SB_STATIC_ASSERT(SAFETY_IDS_MAX == 32u, "an invalid slot's id is outside every instance range");
 static void eval_sensors(core_t *c, uint32_t now_ms)
 {
-    /* All quiet and nothing of the kind tracked: every report would be an
-     * inactive one that changes nothing. */
-    if (safety_quiet(&c->safety) && !health_may_track(&c->health, HEALTH_BUMPER_STUCK) &&
-        !health_may_track(&c->health, HEALTH_CLIFF_FAULT)) {
-        return;
-    }
-    unsigned n = SB_MIN((unsigned)c->cfg->safety_num, (unsigned)SB_SAFETY_SENSORS_MAX);
+    unsigned n = safety_slot_count(&c->safety);
     for (unsigned i = 0; i < n; i++) {
-        const settings_safety_t *ss = &c->cfg->safety[i];
-        hc_level_t lvl = HC_LEVEL_NONE;
-        bool f;
-        health_cond_id_t cat;
-        if (ss->kind == (uint8_t)SAFETY_KIND_BUMPER) {
-            cat = HEALTH_BUMPER_STUCK;
-            f = safety_bumper_stuck(&c->safety, ss->id, now_ms);
-        } else if (ss->kind == (uint8_t)SAFETY_KIND_CLIFF) {
-            cat = HEALTH_CLIFF_FAULT;
-            f = safety_cliff_fault(&c->safety, ss->id, now_ms, &lvl);
-        } else {
-            continue;
-        }
-        health_set(&c->health, cat, ss->id, f, lvl, now_ms);
+        safety_health_t r = safety_slot_health(&c->safety, i, now_ms);
+        /* id 32 (no sensor) is beyond both entries' instances: ignored */
+        health_set(&c->health, r.cliff ? HEALTH_CLIFF_FAULT : HEALTH_BUMPER_STUCK, r.id,
+                   r.level != (uint8_t)HC_LEVEL_NONE, (hc_level_t)r.level, now_ms);
     }
 }
 
@@ -321,10 +313,8 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
             eval_sensors(c, now_ms);
         }
         health_cond_id_t cat = (health_cond_id_t)(k_eval_ids[k] >> 1);
-        if (st[k] != 0u || health_may_track(&c->health, cat)) { /* else nothing changes */
-            health_set(&c->health, cat, (uint8_t)(k_eval_ids[k] & 1u), st[k] != 0u,
-                       (hc_level_t)(st[k] & 7u), now_ms);
-        }
+        health_set(&c->health, cat, (uint8_t)(k_eval_ids[k] & 1u), st[k] != 0u,
+                   (hc_level_t)(st[k] & 7u), now_ms);
     }
     if (health_take_prompt(&c->health)) {
         /* HE-13: make the Core fetch health now. */

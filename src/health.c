@@ -54,12 +54,20 @@ HEALTH_CATALOGUE(CAT_LATCH_CHECK)
     SB_STATIC_ASSERT(sizeof(text) <= MSG_HEALTH_MSG_LEN, "health text too long: " #name);
 HEALTH_CATALOGUE(CAT_LEN_CHECK)
 #undef CAT_LEN_CHECK
+/* A multi-instance text has one placeholder: '*' (Left/Right, +4
+ * characters) or '#' (the instance, two characters at most: +1), and fits with
+ * it (health_message() does not bound the expansion itself; HE-11's test
+ * prints every entry at every instance). A single-instance text has none. */
+#define CAT_SUBST_CHECK(name, comp, kind, lvl, latched, inst, text) \
+    SB_STATIC_ASSERT((inst) == 1u || sizeof(text) + 4u <= MSG_HEALTH_MSG_LEN, \
+                     "health text too long with its instance: " #name);
+HEALTH_CATALOGUE(CAT_SUBST_CHECK)
+#undef CAT_SUBST_CHECK
 
 void health_init(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3)
 {
     memset(h, 0, sizeof(*h));
-    h->latch_expiry_ms = latch_expiry_s * 1000u;
-    h->fatal_level_3 = fatal_level_3;
+    health_init_zeroed(h, latch_expiry_s, fatal_level_3);
 }
 
 static uint32_t cat_id(uint8_t cat, uint8_t instance)
@@ -81,7 +89,7 @@ uint32_t health_code(const health_t *h, health_cond_id_t cat, uint8_t instance, 
 static HEALTH_NOINLINE health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
 {
     if ((h->tracked_cats & (1u << cat)) == 0u) {
-        return NULL; /* most reports are of conditions never raised */
+        return NULL; /* the usual report: a condition never raised */
     }
     health_cond_t *end = &h->conds[h->n_conds];
     for (health_cond_t *c = h->conds; c < end; c++) {
@@ -92,6 +100,7 @@ static HEALTH_NOINLINE health_cond_t *find(health_t *h, uint8_t cat, uint8_t ins
     return NULL;
 }
 
+#if SB_HEALTH_CONDS_MAX > SB_HEALTH_LIST_MAX
 /* A slot for a new condition of level lvl when the table is full: a slot
  * holding nothing, else an unlisted condition of lower level whose level
  * another tracked condition still carries (so health_flag keeps it), else
@@ -120,13 +129,22 @@ static health_cond_t *reclaim(health_t *h, uint8_t lvl)
     }
     return any;
 }
+#endif
 
 /* A new condition (cat, instance), not tracked yet, of level lvl. */
 static health_cond_t *add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lvl)
 {
     health_cond_t *c;
     if (h->n_conds >= SB_HEALTH_CONDS_MAX) {
+#if SB_HEALTH_CONDS_MAX > SB_HEALTH_LIST_MAX
         c = reclaim(h, lvl);
+#else
+        /* A table no larger than the list: the firmware of such a build
+         * raises fewer distinct conditions than it holds (sb_config.h,
+         * unit.capacity), so this is never reached there. */
+        (void)lvl;
+        c = NULL;
+#endif
         if (c == NULL) {
             h->overflows++;
             return NULL;
@@ -134,7 +152,7 @@ static health_cond_t *add(health_t *h, uint8_t cat, uint8_t instance, uint8_t lv
     } else {
         c = &h->conds[h->n_conds++];
     }
-    memset(c, 0, sizeof(*c));
+    *c = (health_cond_t){0}; /* (not memset: -ffreestanding makes that a call) */
     c->cat = (uint8_t)(cat & 0x1Fu);
     c->instance = (uint8_t)(instance & 0x1Fu);
     h->tracked_cats |= 1u << cat; /* never cleared: a stale bit only costs a scan */
@@ -166,8 +184,11 @@ static void unlist(health_t *h, health_cond_t *c)
 
 /* HE-2: list c, evicting the newest listed entry of strictly lower level
  * when the list is full. */
-static void try_list(health_t *h, health_cond_t *c)
+static HEALTH_NOINLINE void try_list(health_t *h, health_cond_t *c)
 {
+#if SB_HEALTH_CONDS_MAX > SB_HEALTH_LIST_MAX
+    /* (With no more conditions than list entries the list never fills
+     * before c, unlisted, is in it: n_listed < n_conds <= the list's size.) */
     if (h->n_listed >= SB_HEALTH_LIST_MAX) {
         health_cond_t *victim = NULL;
         for (unsigned i = h->n_listed; i-- > 0u;) {
@@ -183,6 +204,7 @@ static void try_list(health_t *h, health_cond_t *c)
         }
         unlist(h, victim);
     }
+#endif
     c->listed = true;
     h->list[h->n_listed++] = (uint8_t)(c - h->conds);
 }
@@ -205,14 +227,11 @@ static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
     }
 }
 
-void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
-                hc_level_t level, uint32_t now_ms)
+HEALTH_NOINLINE void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
+                                 hc_level_t level, uint32_t now_ms)
 {
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
         return;
-    }
-    if (!active && (h->tracked_cats & (1u << cat)) == 0u) {
-        return; /* the usual report: a condition that was never raised */
     }
     const cat_row_t *r = &k_cat[cat];
     if (instance >= r->instances) {
@@ -285,16 +304,12 @@ uint8_t health_flag(const health_t *h)
     return (uint8_t)(flag & 0x07u);
 }
 
-static void take_snapshot(health_t *h, uint32_t now_ms)
+static HEALTH_NOINLINE void take_snapshot(health_t *h, uint32_t now_ms)
 {
     /* Listed entries in order of listing (HE-4). */
     unsigned n = h->n_listed;
     for (unsigned i = 0; i < n; i++) {
-        const health_cond_t *c = &h->conds[h->list[i]];
-        health_snap_entry_t *e = &h->snap[i];
-        e->level = c->level;
-        e->cat = c->cat;
-        e->instance = c->instance;
+        memcpy(&h->snap[i], &h->conds[h->list[i]], sizeof(h->snap[i]));
     }
     h->snap_count = (uint8_t)n;
     h->snap_valid = true;
@@ -370,28 +385,22 @@ void health_message(health_cond_id_t cat, uint8_t instance, char out[MSG_HEALTH_
             k--; /* past the text of one more entry (no strlen: no libc copy) */
         }
     }
+    /* A placeholder grows the text by at most 4 (checked at build). */
     size_t o = 0;
-    for (; *t != '\0'; t++) {
-        char tmp[4]; /* one character, or the instance in decimal */
-        const char *w;
-        tmp[3] = '\0';
-        if (*t == '*') {
-            w = instance == 0u ? "Left" : "Right";
-        } else if (*t == '#') {
-            unsigned v = instance;
-            char *d = &tmp[3];
-            do {
-                *--d = (char)('0' + v % 10u);
-                v /= 10u;
-            } while (v != 0u);
-            w = d;
-        } else {
-            tmp[2] = *t;
-            w = &tmp[2];
+    for (char ch; (ch = *t) != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; t++) {
+        if (ch == '*') {
+            for (const char *w = instance == 0u ? "Left" : "Right"; *w != '\0'; w++) {
+                out[o++] = *w;
+            }
+            continue;
         }
-        for (; *w != '\0' && o + 1u < MSG_HEALTH_MSG_LEN; w++) {
-            out[o++] = *w;
+        if (ch == '#') {
+            if (instance >= 10u) { /* a listed instance is < 32 */
+                out[o++] = (char)('0' + instance / 10u);
+            }
+            ch = (char)('0' + instance % 10u);
         }
+        out[o++] = ch;
     }
 }
 

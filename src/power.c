@@ -3,7 +3,6 @@
 #include "slambase/power.h"
 
 #include "proto/msg.h"
-#include "slambase/sb_div.h"
 
 #include <string.h>
 
@@ -33,6 +32,12 @@ void power_init(power_t *p, const uint16_t table_mv[POWER_TABLE_POINTS], uint16_
 {
     SB_ASSERT(p != NULL && table_mv != NULL);
     memset(p, 0, sizeof(*p));
+    power_init_zeroed(p, table_mv, r_int_mohm, extended_bits, initial_pct);
+}
+
+void power_init_zeroed(power_t *p, const uint16_t table_mv[POWER_TABLE_POINTS],
+                       uint16_t r_int_mohm, bool extended_bits, uint8_t initial_pct)
+{
     memcpy(p->table_mv, table_mv, sizeof(p->table_mv));
     p->r_int_mohm = r_int_mohm;
     p->extended_bits = extended_bits;
@@ -48,17 +53,18 @@ uint8_t power_pct_from_mv(const uint16_t table_mv[POWER_TABLE_POINTS], uint32_t 
     if (mv >= table_mv[POWER_TABLE_POINTS - 1u]) {
         return 100u;
     }
-    for (unsigned i = 0; i < POWER_TABLE_POINTS - 1u; i++) {
-        uint32_t lo = table_mv[i];
-        uint32_t hi = table_mv[i + 1u];
-        if (mv >= lo && mv < hi) {
-            /* 10 points per segment, rounded to nearest (half up) */
-            uint32_t span = hi - lo;
-            uint32_t frac = ((mv - lo) * 10u + span / 2u) / span;
-            return (uint8_t)(i * 10u + frac);
-        }
+    /* The first segment that ends above mv: it starts at or below mv (the
+     * one before ended there, or it is the first), whatever the table, and
+     * one exists before the last point, which is above mv. */
+    unsigned i = 0;
+    while (mv >= table_mv[i + 1u]) {
+        i++;
     }
-    return 100u; /* only for a table that is not strictly increasing */
+    uint32_t lo = table_mv[i];
+    uint32_t span = table_mv[i + 1u] - lo;
+    /* 10 points per segment, rounded to nearest (half up) */
+    uint32_t frac = ((mv - lo) * 10u + span / 2u) / span;
+    return (uint8_t)(i * 10u + frac);
 }
 
 uint16_t power_voc_mv(uint16_t voltage_mv, int32_t current_ma, uint16_t r_int_mohm)
@@ -168,8 +174,9 @@ static POWER_NOINLINE void report_set(power_t *p, uint8_t pct, uint32_t now_ms)
     p->jump_timing = false;
 }
 
-/* The estimate's report at start-up: never 0 without the 10 s of PW-6. */
-static uint8_t boot_pct(const power_t *p)
+/* The filtered estimate as a report (start-up, PW-5 target): never 0
+ * without the 10 s of PW-6. */
+static uint8_t est_pct(const power_t *p)
 {
     uint8_t est = power_pct_from_mv(p->table_mv, p->filt_mv);
     return est == 0u ? 1u : est;
@@ -178,9 +185,10 @@ static uint8_t boot_pct(const power_t *p)
 bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_pct,
                 uint32_t now_ms)
 {
-    SB_ASSERT(p != NULL && (samples != NULL || n == 0u));
-    uint64_t sum_mv = 0; /* n is the caller's: no overflow for any n */
-    size_t n_v = 0;
+    /* n <= 65536: the sum of the u16 values plus n / 2 fits 32 bits. */
+    SB_ASSERT(p != NULL && (samples != NULL || n == 0u) && n <= POWER_BOOT_SAMPLES_MAX);
+    uint32_t sum_mv = 0;
+    uint32_t n_v = 0;
     const power_in_t *gauge = NULL;
     for (size_t i = 0; i < n; i++) {
         const power_in_t *s = &samples[i];
@@ -197,21 +205,12 @@ bool power_boot(power_t *p, const power_in_t samples[], size_t n, uint8_t saved_
     p->valid_last_ms = now_ms;
     p->stale = false;
     if (n_v >= POWER_BOOT_SAMPLES_MIN) {
-        /* the mean of u16 values (< 2^16) by a 64 by 32-bit division where
-         * size_t is 32 bits (no libgcc call) */
-        uint64_t num_mv = sum_mv + n_v / 2u;
-#if SIZE_MAX > UINT32_MAX
-        uint64_t mean_mv = n_v > UINT32_MAX ? num_mv / n_v
-                                            : sb_udiv_u64_u32_sat(num_mv, (uint32_t)n_v);
-#else
-        uint64_t mean_mv = sb_udiv_u64_u32_sat(num_mv, (uint32_t)n_v);
-#endif
-        filter_set(p, (uint16_t)mean_mv, now_ms);
+        filter_set(p, (uint16_t)((sum_mv + n_v / 2u) / n_v), now_ms);
     }
     if (gauge != NULL) {
         p->pct = gauge->soc_pct;
     } else if (p->filt_ready) {
-        p->pct = boot_pct(p);
+        p->pct = est_pct(p);
     } else {
         p->pct = clamp_fallback_pct(saved_pct);
         p->have_sample = false;
@@ -325,10 +324,7 @@ static void report_update(power_t *p, const power_in_t *in, uint16_t voc_mv, uin
         return;
     }
     /* Rounded half up, so "estimate >= 99.5 %" is exactly target 100. */
-    uint8_t target = power_pct_from_mv(p->table_mv, p->filt_mv);
-    if (target == 0u) {
-        target = 1u;
-    }
+    uint8_t target = est_pct(p); /* never 0 here either: that is PW-6's above */
     uint8_t r = p->pct;
     unsigned diff = target > r ? (unsigned)(target - r) : (unsigned)(r - target);
 
@@ -418,7 +414,7 @@ void power_update(power_t *p, const power_in_t *in, uint32_t now_ms)
         return;
     }
     if (fresh) {
-        report_set(p, boot_pct(p), now_ms); /* PW-2 late start (no valid boot samples) */
+        report_set(p, est_pct(p), now_ms); /* PW-2 late start (no valid boot samples) */
         return;
     }
     if (p->filt_ready) {

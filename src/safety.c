@@ -37,7 +37,8 @@ SB_STATIC_ASSERT(SAFETY_ESTOP_RELEASE_MS <= UINT16_MAX && SAFETY_BRAKE_RELEASE_M
 
 static const deb_rule_t *sensor_rule(const safety_sensor_t *ss)
 {
-    return &k_rule[(ss->flags & SAFETY_SF_CLIFF) != 0u ? RULE_CLIFF : RULE_BUMPER];
+    SB_STATIC_ASSERT(SAFETY_SF_CLIFF == 4u && RULE_CLIFF == RULE_BUMPER + 1u, "cliff bit picks the row");
+    return &k_rule[RULE_BUMPER + ((ss->flags & SAFETY_SF_CLIFF) >> 2)];
 }
 
 /* cand_n saturates at UINT8_MAX: every count a rule needs stays reachable. */
@@ -53,7 +54,7 @@ SB_STATIC_ASSERT(SAFETY_CLIFF_ASSERT_MS == 0u, "cliff invalid time shares deb.t_
  * (refresh_sensor) or an input that update_input() found fitted. */
 static bool line_bit(uint32_t bits, uint8_t line)
 {
-    return ((bits >> (line & (SAFETY_LINES - 1u))) & 1u) != 0u;
+    return ((bits >> line) & 1u) != 0u;
 }
 
 static void count(uint32_t *n, uint32_t *last_ms, uint32_t now_ms)
@@ -431,6 +432,37 @@ bool safety_cliff_fault(const safety_t *s, uint8_t id, uint32_t now_ms, hc_level
         *level = lvl;
     }
     return lvl != HC_LEVEL_NONE;
+}
+
+safety_health_t safety_slot_health(const safety_t *s, unsigned i, uint32_t now_ms)
+{
+    safety_health_t r = {SAFETY_IDS_MAX, false, (uint8_t)HC_LEVEL_NONE};
+    if (i >= s->n_slots) {
+        return r;
+    }
+    const safety_sensor_t *ss = &s->sensors[i];
+    uint8_t f = ss->flags;
+    if ((f & SAFETY_SF_VALID) == 0u) {
+        return r;
+    }
+    r.id = ss->id;
+    r.cliff = (f & SAFETY_SF_CLIFF) != 0u;
+    /* (Not busy: no debounce on and no sensor flag set, so both answers
+     * below come out as in safety_bumper_stuck() / safety_cliff_fault().) */
+    if (r.cliff) {
+        if ((f & SAFETY_SF_IGNORED) != 0u) {
+            r.level = (uint8_t)HC_LEVEL_WARN; /* SI-12: the override stays visible */
+        } else if ((f & SAFETY_SF_FAULT) != 0u ||
+                   ((f & SAFETY_SF_INVALID) != 0u &&
+                    sb_elapsed(now_ms, ss->deb.t_ms, SAFETY_CLIFF_FAULT_MS))) {
+            r.level = (uint8_t)HC_LEVEL_ERROR;
+        }
+    } else if ((f & SAFETY_SF_IGNORED) == 0u && deb_on(&ss->deb) &&
+               ((f & SAFETY_SF_STUCK) != 0u ||
+                sb_elapsed(now_ms, ss->deb.t_ms, SAFETY_BUMPER_STUCK_MS))) {
+        r.level = (uint8_t)HC_LEVEL_WARN;
+    }
+    return r;
 }
 
 bool safety_quiet(const safety_t *s)
