@@ -50,46 +50,47 @@ typedef struct {
                                next to its record); the modules cache values from it */
     uint32_t serial[3];
 
-    frame_rx_t rx;             /* the answers go straight to the driver's queue */
-    uint8_t rx_buf[FRAME_RX_BUF_SIZE]; /* rx's storage: every frame of §4.1 (TM-4) */
-    link_stats_t link;
+    /* Order: the small, often-read members first, the large buffers last:
+     * on the MCU most members then lie within the short (16-bit) Thumb
+     * load offsets of the struct (measured: -196 B of flash). */
     bool any_valid_frame;
-    uint32_t last_valid_ms;
     bool link_lost_cause;   /* CORE_LINK_LOST cause present */
     hc_level_t batt_level;  /* PW-7 state */
     hc_level_t temp_high;   /* HE-1 temperature state */
     bool temp_low;
-    /* LK-2: framing errors per second over the last 1 s */
-    uint32_t link_err_hist[CORE_LINK_ERR_WINDOW];
-    uint8_t link_err_idx;
+    uint8_t link_err_idx;   /* LK-2 (link_err_hist below) */
     bool link_err_high;
-    uint32_t link_err_since_ms; /* start of the current high or low run */
     bool link_err_active;
-
-    health_t health;
-    bq_t bq;
-    motion_t motion;
-    odom_t odom;
-    power_t power;
-    sensors_t sensors;
-    safety_t safety;
-    buttons_t buttons;
-    uint32_t button_posts;
-    bool board_down;            /* raw: sensor board silent */
-    uint32_t board_down_since_ms;
-
+    bool board_down;        /* raw: sensor board silent */
     /* events (EV-2) */
     bool core_ready;
     bool sweep_on;
     bool vacuum_on;
-    uint32_t lidar_fault_ms;
     bool lidar_fault;
+    bool ticked;
+    uint32_t last_valid_ms;
+    uint32_t link_err_since_ms; /* start of the current high or low run */
+    uint32_t button_posts;
+    uint32_t board_down_since_ms;
+    uint32_t lidar_fault_ms;
     uint32_t events_seen;
     uint32_t events_unknown;
     uint32_t health_prompts_dropped;
-
     uint32_t last_tick_ms;  /* time of the last completed control tick */
-    bool ticked;
+    link_stats_t link;
+
+    motion_t motion;
+    power_t power;
+    buttons_t buttons;
+    odom_t odom;
+    sensors_t sensors;
+    safety_t safety;
+    frame_rx_t rx;             /* the answers go straight to the driver's queue */
+    health_t health;
+    bq_t bq;
+    /* LK-2: framing errors per second over the last 1 s */
+    uint32_t link_err_hist[CORE_LINK_ERR_WINDOW];
+    uint8_t rx_buf[FRAME_RX_BUF_SIZE]; /* rx's storage: every frame of §4.1 (TM-4) */
 } core_t;
 
 /* Initialises every module from *cfg, which must stay as it is while the
