@@ -31,8 +31,8 @@ static void stat_inc(uint32_t *c)
 }
 
 /* x ^ XOR of n bytes, four at a time: the XOR of a word's bytes is the
- * word folded onto itself, whatever the byte order. */
-static SB_HOT_INLINE uint8_t xor_run(const uint8_t *p, size_t n, uint8_t x)
+ * word folded onto itself, whatever the byte order. One copy, out of line. */
+static FRAME_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
 {
     uint32_t acc = 0;
     for (; n >= 4u; n -= 4u, p += 4) {
@@ -51,12 +51,6 @@ static SB_HOT_INLINE uint8_t xor_run(const uint8_t *p, size_t n, uint8_t x)
         x ^= *p++;
     }
     return x;
-}
-
-/* The same out of line: the scan's fast path has its own copy. */
-static FRAME_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
-{
-    return xor_run(p, n, x);
 }
 
 uint8_t frame_xor(const uint8_t *p, size_t n)
@@ -87,7 +81,7 @@ static void record_error(frame_rx_t *rx, uint16_t code)
 }
 
 /* A rejected byte or candidate (R1-R4): counted, its code recorded. */
-static void reject(frame_rx_t *rx, uint32_t *counter, uint16_t code)
+static FRAME_NOINLINE void reject(frame_rx_t *rx, uint32_t *counter, uint16_t code)
 {
     stat_inc(counter);
     record_error(rx, code);
@@ -183,12 +177,14 @@ static SB_HOT_INLINE uint16_t cand_len(const uint8_t *c, uint16_t len_max)
 /* The state machine of §4.2 over buf[pos, lim): HUNT, LENGTH, BODY, CHECK
  * with a running XOR, so every byte is examined once unless a candidate is
  * rejected, when examination restarts at the byte after its FLAG (R2-R4).
+ * LENGTH and BODY take the bytes they still need in one pass, cut where
+ * the bytes, the budget or the line (R4) end, exactly as byte by byte.
  * Stops at lim, when the budget is spent, or when a complete candidate finds
  * no free slot (back-pressure: its bytes stay where they are). */
 static void scan(frame_rx_t *rx, uint16_t lim)
 {
     /* Offsets in unsigned (all stay below cap <= UINT16_MAX), so they take
-     * no 16-bit truncation; only chk keeps the 16-bit sum. */
+     * no 16-bit truncation. */
     const uint8_t *b = rx->buf;
     unsigned pos = rx->pos;
     unsigned cand = rx->cand;
@@ -198,107 +194,87 @@ static void scan(frame_rx_t *rx, uint16_t lim)
     bool pending = false;
     rx->blocked = false;
     for (;;) {
-        if (rx->idle) {
-            if (cand >= rx->idle_end) {
-                rx->idle = false; /* examination has passed the gap */
-            } else if (pos == rx->idle_end) {
-                /* R4: the line went quiet inside this candidate. */
-                reject(rx, &rx->stats.truncations, FRAME_ERR_NOT_SYNC_PKT);
-                pos = cand + 1u;
+        uint32_t *counter;
+        uint16_t code = FRAME_ERR_NOT_SYNC_PKT;
+        if (rx->idle && cand >= rx->idle_end) {
+            rx->idle = false; /* examination has passed the gap */
+        }
+        if (rx->idle && pos == rx->idle_end) {
+            /* R4: the line went quiet inside this candidate. */
+            counter = &rx->stats.truncations;
+        } else {
+            if (pos >= lim) {
+                break;
+            }
+            if (budget == 0u) {
+                pending = true;
+                break;
+            }
+            if (cand == pos) {
+                /* HUNT */
+                uint8_t f = b[pos];
+                if (f != FRAME_FLAG_SHORT && f != FRAME_FLAG_LONG) {
+                    /* R1: not a frame start. */
+                    budget--;
+                    counter = &rx->stats.bytes_discarded;
+                    goto rejected;
+                }
+                x = 0; /* the FLAG is taken with LENGTH below */
+            }
+            unsigned hdr = b[cand] == FRAME_FLAG_LONG ? 3u : 2u;
+            /* Bytes examinable now: up to lim, the gap (R4), the budget. */
+            unsigned cut = lim;
+            if (rx->idle && rx->idle_end < cut) {
+                cut = rx->idle_end;
+            }
+            if (cut - pos > budget) {
+                cut = pos + budget;
+            }
+            /* LENGTH until the header is in, then BODY until CHK. */
+            unsigned stop = cand + (total != 0u ? total - 1u : hdr);
+            if (total == 0u && stop <= cut) {
+                /* The header can be taken in full: LEN is checked now. */
+                unsigned len = cand_len(&b[cand], rx->len_max);
+                if (len == 0u) {
+                    /* R2, once the header is examined */
+                    budget -= stop - pos;
+                    counter = &rx->stats.size_overflows;
+                    code = FRAME_ERR_SIZE_OVERFLOW;
+                    goto rejected;
+                }
+                total = len + hdr + 1u;
+                stop = cand + total - 1u;
+            }
+            if (stop > cut) {
+                stop = cut;
+            }
+            budget -= stop - pos;
+            x = xor_more(&b[pos], (size_t)(stop - pos), x);
+            pos = stop;
+            if (total == 0u || pos == cut) {
+                continue; /* header or body cut short: see the loop head */
+            }
+            /* CHECK: pos is the CHK byte of the candidate at cand. */
+            if (rx->slot_count >= FRAME_RX_SLOTS) {
+                rx->blocked = true;
+                pending = true;
+                break;
+            }
+            budget--;
+            if (x == b[pos]) {
+                accept(rx, (uint16_t)cand, (uint16_t)total);
+                pos++;
                 cand = pos;
                 total = 0;
                 continue;
             }
-        }
-        if (pos >= lim) {
-            break;
-        }
-        if (budget == 0u) {
-            pending = true;
-            break;
-        }
-        if (cand == pos) {
-            /* HUNT */
-            uint8_t f = b[pos];
-            if (f != FRAME_FLAG_SHORT && f != FRAME_FLAG_LONG) {
-                /* R1: not a frame start. */
-                budget--;
-                pos++;
-                reject(rx, &rx->stats.bytes_discarded, FRAME_ERR_NOT_SYNC_PKT);
-                cand = pos;
-                continue;
-            }
-            unsigned t = 0;
-            if (!rx->idle && rx->slot_count < FRAME_RX_SLOTS && lim - pos >= 4u) {
-                unsigned len = cand_len(&b[pos], rx->len_max);
-                t = len != 0u ? len + (f == FRAME_FLAG_LONG ? 4u : 3u) : 0u;
-            }
-            if (t == 0u || t > lim - pos || t > budget) {
-                budget--;
-                pos++;
-                x = f;
-                continue;
-            }
-            /* Fast path, same outcome as byte by byte: a whole frame with a
-             * valid LEN is buffered and a slot is free, so LENGTH and BODY
-             * take one pass and CHECK follows. */
-            total = t;
-            budget -= t - 1u;
-            x = xor_run(&b[pos], (size_t)t - 1u, 0u);
-            pos += t - 1u;
-        } else if (total == 0u) {
-            /* LENGTH */
-            bool lng = b[cand] == FRAME_FLAG_LONG;
-            x ^= b[pos];
-            budget--;
-            pos++;
-            unsigned hdr = lng ? 3u : 2u;
-            if (pos - cand < hdr) {
-                continue;
-            }
-            unsigned len = cand_len(&b[cand], rx->len_max);
-            if (len == 0u) {
-                /* R2 */
-                reject(rx, &rx->stats.size_overflows, FRAME_ERR_SIZE_OVERFLOW);
-                pos = cand + 1u;
-                cand = pos;
-                continue;
-            }
-            total = len + hdr + 1u;
-            continue;
-        } else {
-            unsigned chk = (uint16_t)(cand + total - 1u);
-            if (pos < chk) {
-                /* BODY: the tight part. */
-                unsigned stop = chk < lim ? chk : lim;
-                if (rx->idle && rx->idle_end < stop) {
-                    stop = rx->idle_end;
-                }
-                if (stop - pos > budget) {
-                    stop = pos + budget;
-                }
-                budget -= stop - pos;
-                x = xor_more(&b[pos], (size_t)(stop - pos), x);
-                pos = stop;
-                continue;
-            }
-            /* CHECK, below */
-        }
-        /* CHECK: pos is the CHK byte of the candidate at cand. */
-        if (rx->slot_count >= FRAME_RX_SLOTS) {
-            rx->blocked = true;
-            pending = true;
-            break;
-        }
-        budget--;
-        if (x != b[pos]) {
             /* R3 */
-            reject(rx, &rx->stats.checksum_fails, FRAME_ERR_CHECKSUM_FAIL);
-            pos = cand + 1u;
-        } else {
-            accept(rx, (uint16_t)cand, (uint16_t)total);
-            pos++;
+            counter = &rx->stats.checksum_fails;
+            code = FRAME_ERR_CHECKSUM_FAIL;
         }
+    rejected:
+        reject(rx, counter, code);
+        pos = cand + 1u;
         cand = pos;
         total = 0;
     }
