@@ -94,7 +94,7 @@ static SB_HOT_INLINE uint16_t held_from(const frame_rx_t *rx)
 }
 
 /* Nothing held: start again at the front (keeps compaction rare). */
-static SB_HOT_INLINE void reset_if_empty(frame_rx_t *rx)
+static FRAME_NOINLINE void reset_if_empty(frame_rx_t *rx)
 {
     if (rx->slot_count == 0u && rx->cand == rx->end && !rx->external) {
         rx->cand = 0;
@@ -418,6 +418,22 @@ uint16_t frame_rx_take_error(frame_rx_t *rx, uint32_t now_ms)
 bool frame_rx_busy(const frame_rx_t *rx)
 {
     return rx->cand != rx->end || rx->rescan_pending;
+}
+
+FRAME_NOINLINE size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status,
+                                              size_t body_len,
+                               uint8_t body_xor)
+{
+    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
+        return 0;
+    }
+    size_t len = body_len + 1u;
+    out[0] = FRAME_FLAG_LONG;
+    out[1] = (uint8_t)(len & 0xFFu);
+    out[2] = (uint8_t)(len >> 8);
+    out[3] = status;
+    out[4u + body_len] = (uint8_t)(FRAME_FLAG_LONG ^ out[1] ^ out[2] ^ status ^ body_xor);
+    return body_len + FRAME_ANS_OVERHEAD;
 }
 
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len)

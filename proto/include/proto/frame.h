@@ -233,19 +233,7 @@ size_t frame_encode(uint8_t *out, size_t cap, bool long_form, uint8_t cmd, const
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len);
 /* The same, with the XOR of the body already known (a codec that computed
  * it from the values it stored), so the body is not read again. */
-static inline size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status,
-                                             size_t body_len, uint8_t body_xor)
-{
-    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
-        return 0;
-    }
-    size_t len = body_len + 1u;
-    out[0] = FRAME_FLAG_LONG;
-    out[1] = (uint8_t)(len & 0xFFu);
-    out[2] = (uint8_t)(len >> 8);
-    out[3] = status;
-    out[4u + body_len] = (uint8_t)(FRAME_FLAG_LONG ^ out[1] ^ out[2] ^ status ^ body_xor);
-    return body_len + FRAME_ANS_OVERHEAD;
-}
+size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status, size_t body_len,
+                               uint8_t body_xor);
 
 #endif
