@@ -338,14 +338,20 @@ static MSG_NOINLINE void put_text(cur_w_t *w, const char *s, size_t n)
 
 bool msg_connect_ans_encode(cur_w_t *w, const msg_connect_ans_t *m, bool legacy)
 {
-    put_text(w, m->model, sizeof(m->model));
-    put_u16(w, m->fw_version);
-    put_u16(w, m->hw_version);
+    msg_connect_view_t v = {m->model, m->fw_version, m->hw_version, m->serial, m->fw_suffix};
+    return msg_connect_ans_encode_from(w, &v, legacy);
+}
+
+bool msg_connect_ans_encode_from(cur_w_t *w, const msg_connect_view_t *v, bool legacy)
+{
+    put_text(w, v->model, MSG_MODEL_LEN);
+    put_u16(w, v->fw_version);
+    put_u16(w, v->hw_version);
     for (size_t i = 0; i < 3u; i++) {
-        put_u32(w, m->serial[i]);
+        put_u32(w, v->serial[i]);
     }
     if (!legacy) {
-        put_text(w, m->fw_suffix, sizeof(m->fw_suffix));
+        put_text(w, v->fw_suffix, MSG_FW_SUFFIX_LEN);
     }
     return w->ok;
 }
@@ -369,14 +375,22 @@ static void put_poses(cur_w_t *w, uint8_t count, const msg_pose_t *poses)
 
 bool msg_base_conf_ans_encode(cur_w_t *w, const msg_base_conf_ans_t *m)
 {
-    if (m->sensor_num > MSG_POSES_MAX || m->bumper_num > MSG_POSES_MAX) {
+    msg_base_conf_head_t h = {m->base_type, m->radius_mm_q8, m->motor_type, m->sensor_num,
+                              m->bumper_num};
+    return msg_base_conf_ans_encode_from(w, &h, m->sensors, m->bumpers);
+}
+
+bool msg_base_conf_ans_encode_from(cur_w_t *w, const msg_base_conf_head_t *h,
+                                   const msg_pose_t *sensors, const msg_pose_t *bumpers)
+{
+    if (h->sensor_num > MSG_POSES_MAX || h->bumper_num > MSG_POSES_MAX) {
         return false;
     }
-    put_u8(w, m->base_type);
-    put_u32(w, m->radius_mm_q8);
-    put_u8(w, m->motor_type);
-    put_poses(w, m->sensor_num, m->sensors);
-    put_poses(w, m->bumper_num, m->bumpers);
+    put_u8(w, h->base_type);
+    put_u32(w, h->radius_mm_q8);
+    put_u8(w, h->motor_type);
+    put_poses(w, h->sensor_num, sensors);
+    put_poses(w, h->bumper_num, bumpers);
     return w->ok;
 }
 

@@ -59,9 +59,24 @@ static void send_error(answer_t *a, uint16_t code)
     a->size = frame_encode_error(a->frame, FRAME_MAX_SIZE, code);
 }
 
+SB_STATIC_ASSERT(MSG_EVENT_START_SWEEP == 0x80u && MSG_EVENT_END_SWEEP == 0x81u &&
+                     MSG_EVENT_START_VACUUM == 0x82u && MSG_EVENT_END_VACUUM == 0x83u,
+                 "on_event decodes the four switch events from their bits");
+
 static void on_event(core_t *c, uint8_t code, uint32_t now_ms)
 {
     c->events_seen++;
+    if ((code & ~3u) == (unsigned)MSG_EVENT_START_SWEEP) {
+        /* START_SWEEP, END_SWEEP, START_VACUUM, END_VACUUM: bit 0 ends,
+         * bit 1 picks the vacuum */
+        bool on = (code & 1u) == 0u;
+        if ((code & 2u) != 0u) {
+            c->vacuum_on = on;
+        } else {
+            c->sweep_on = on;
+        }
+        return;
+    }
     switch (code) {
     case MSG_EVENT_LIDAR_CONN_FAIL:
     case MSG_EVENT_LIDAR_RAMPUP_FAIL:
@@ -82,18 +97,6 @@ static void on_event(core_t *c, uint8_t code, uint32_t now_ms)
     case MSG_EVENT_FIRMWARE_UPDATE_OK:
         motion_fw_update_end(&c->motion);
         break;
-    case MSG_EVENT_START_SWEEP:
-        c->sweep_on = true;
-        break;
-    case MSG_EVENT_END_SWEEP:
-        c->sweep_on = false;
-        break;
-    case MSG_EVENT_START_VACUUM:
-        c->vacuum_on = true;
-        break;
-    case MSG_EVENT_END_VACUUM:
-        c->vacuum_on = false;
-        break;
     default:
         c->events_unknown++;
         break;
@@ -109,31 +112,24 @@ static void do_connect(answer_t *a, const uint8_t *args, size_t n)
         return;
     }
     const core_t *c = a->c;
-    /* The text fields are read up to their last byte but one, or a NUL:
-     * model is copied whole, the suffix up to its NUL or that length. */
-    msg_connect_ans_t ans;
-    memcpy(ans.model, c->cfg->model, sizeof(ans.model));
-    ans.fw_version = (uint16_t)(((unsigned)SB_FW_MAJOR << 8) | (unsigned)SB_FW_MINOR);
-    ans.hw_version = c->cfg->hw_version;
-    memcpy(ans.serial, c->serial, sizeof(ans.serial));
+    /* The text fields are read up to their last byte but one, or a NUL,
+     * where they are: the model from the settings, the suffix from
+     * SB_FW_TEXT. */
     static const char suffix[] = SB_FW_TEXT;
-    memcpy(ans.fw_suffix, suffix, SB_MIN(sizeof(suffix), sizeof(ans.fw_suffix) - 1u));
-    (void)msg_connect_ans_encode(&a->body, &ans, c->cfg->legacy_lengths);
+    msg_connect_view_t v = {c->cfg->model,
+                            (uint16_t)(((unsigned)SB_FW_MAJOR << 8) | (unsigned)SB_FW_MINOR),
+                            c->cfg->hw_version, c->serial, suffix};
+    (void)msg_connect_ans_encode_from(&a->body, &v, c->cfg->legacy_lengths);
     send_ok(a);
 }
 
 static void do_base_conf(answer_t *a)
 {
     const settings_t *s = a->c->cfg;
-    msg_base_conf_ans_t ans; /* every field set below */
-    ans.base_type = s->base_type;
-    ans.radius_mm_q8 = (uint32_t)s->radius_mm * 256u;
-    ans.motor_type = 0u;
-    ans.sensor_num = (uint8_t)SB_MIN(s->range_sensor_num, MSG_POSES_MAX);
-    memcpy(ans.sensors, s->range_sensors, sizeof(ans.sensors));
-    ans.bumper_num = (uint8_t)SB_MIN(s->bumper_num, MSG_POSES_MAX);
-    memcpy(ans.bumpers, s->bumpers, sizeof(ans.bumpers));
-    (void)msg_base_conf_ans_encode(&a->body, &ans);
+    msg_base_conf_head_t h = {s->base_type, (uint32_t)s->radius_mm * 256u, 0u,
+                              (uint8_t)SB_MIN(s->range_sensor_num, MSG_POSES_MAX),
+                              (uint8_t)SB_MIN(s->bumper_num, MSG_POSES_MAX)};
+    (void)msg_base_conf_ans_encode_from(&a->body, &h, s->range_sensors, s->bumpers);
     send_ok(a);
 }
 
@@ -258,10 +254,15 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
     case MSG_SUB_ROW_GET_BASE_CONF:
         do_base_conf(a);
         break;
-    case MSG_SUB_ROW_GET_BINARY_CONF:
-        cur_put_bytes(&a->body, settings_blob(c->cfg), c->cfg->blob_len);
+    case MSG_SUB_ROW_GET_BINARY_CONF: {
+        /* one copy (a blob too long clears ok: answer_send asserts) */
+        uint8_t *p = cur_w_take(&a->body, c->cfg->blob_len);
+        if (p != NULL) {
+            memcpy(p, settings_blob(c->cfg), c->cfg->blob_len);
+        }
         send_ok(a);
         break;
+    }
     case MSG_SUB_ROW_GET_BASE_STATUS: {
         msg_status_ans_t ans = {power_pct(&c->power), power_status_bits(&c->power)};
         (void)msg_status_ans_encode(&a->body, &ans);

@@ -120,17 +120,29 @@ bool msg_basecmd_from_name(const char *name, uint8_t *code);
 #define MSG_HEALTH_MSG_LEN 32u
 
 /* ---- 0x10 CONNECT_BASE ---- */
+#define MSG_MODEL_LEN 12u     /* char[12] */
+#define MSG_FW_SUFFIX_LEN 11u /* char[11] */
 typedef struct {
     uint8_t protocol_version;
 } msg_connect_req_t;
 
 typedef struct {
-    char model[12];      /* <= 11 chars */
+    char model[MSG_MODEL_LEN];      /* <= 11 chars */
     uint16_t fw_version; /* (major << 8) | minor */
     uint16_t hw_version;
     uint32_t serial[3];
-    char fw_suffix[11];  /* <= 10 chars; absent in legacy layout */
+    char fw_suffix[MSG_FW_SUFFIX_LEN]; /* <= 10 chars; absent in legacy layout */
 } msg_connect_ans_t;
+
+/* The same fields where they are stored (msg_connect_ans_encode_from):
+ * the texts are read up to their NUL or the field's length but one. */
+typedef struct {
+    const char *model;      /* char[MSG_MODEL_LEN] field */
+    uint16_t fw_version;
+    uint16_t hw_version;
+    const uint32_t *serial; /* [3] */
+    const char *fw_suffix;  /* char[MSG_FW_SUFFIX_LEN] field */
+} msg_connect_view_t;
 
 /* ---- 0x20 GET_BASE_CONF ---- */
 typedef struct {
@@ -149,6 +161,16 @@ typedef struct {
     uint8_t bumper_num;
     msg_pose_t bumpers[MSG_POSES_MAX];
 } msg_base_conf_ans_t;
+
+/* The fields of msg_base_conf_ans_t but the poses, for a caller whose
+ * poses are stored elsewhere (msg_base_conf_ans_encode_from). */
+typedef struct {
+    uint8_t base_type;
+    uint32_t radius_mm_q8;
+    uint8_t motor_type;
+    uint8_t sensor_num;
+    uint8_t bumper_num;
+} msg_base_conf_head_t;
 
 /* ---- 0x30 GET_BASE_STATUS ---- */
 typedef struct {
@@ -279,7 +301,12 @@ bool msg_health_req_encode(cur_w_t *w, const msg_health_req_t *m);
 
 /* Answer encoders (firmware): write the full-size body (§5). */
 bool msg_connect_ans_encode(cur_w_t *w, const msg_connect_ans_t *m, bool legacy);
+bool msg_connect_ans_encode_from(cur_w_t *w, const msg_connect_view_t *v, bool legacy);
 bool msg_base_conf_ans_encode(cur_w_t *w, const msg_base_conf_ans_t *m);
+/* The same body, the poses read in place (MSG_POSES_MAX each, the unused
+ * ones are sent as zeros whatever they hold). */
+bool msg_base_conf_ans_encode_from(cur_w_t *w, const msg_base_conf_head_t *h,
+                                   const msg_pose_t *sensors, const msg_pose_t *bumpers);
 bool msg_status_ans_encode(cur_w_t *w, const msg_status_ans_t *m);
 bool msg_motor_data_ans_encode(cur_w_t *w, const msg_motor_data_ans_t *m);
 bool msg_sensor_data_ans_encode(cur_w_t *w, const msg_sensor_data_ans_t *m);
