@@ -462,14 +462,20 @@ uint8_t msg_dr_ans_xor(const msg_dr_ans_t *m, bool legacy)
 
 bool msg_poll_ans_encode(cur_w_t *w, const msg_poll_ans_t *m)
 {
-    if (!m->present) {
+    return msg_poll_ans_encode_from(w, m->present, m->code, m->data, m->data_len);
+}
+
+bool msg_poll_ans_encode_from(cur_w_t *w, bool present, uint8_t code, const uint8_t *data,
+                              size_t data_len)
+{
+    if (!present) {
         return w->ok;
     }
-    if (m->data_len == 0u || m->data_len > MSG_BASECMD_DATA_MAX) {
+    if (data_len == 0u || data_len > MSG_BASECMD_DATA_MAX) {
         return false;
     }
-    put_u8(w, m->code);
-    put_bytes(w, m->data, m->data_len);
+    put_u8(w, code);
+    put_bytes(w, data, data_len);
     return w->ok;
 }
 

@@ -48,20 +48,27 @@ sb_err_t bq_post(bq_t *q, uint8_t code, const uint8_t *data, size_t n, uint32_t 
         q->anchor_len = (uint8_t)n; /* the newest report wins (BQ-3) */
     }
     bq_expire(q, now_ms);
-    if (code == (uint8_t)MSG_BASECMD_CANCEL_ACTION) {
-        /* BQ-5: first withdraw every queued, not yet polled move/sweep. */
-        for (uint8_t i = q->n; i > 0u; i--) {
-            if (cancellable(q->e[i - 1u].code) && !is_polled(q, (uint8_t)(i - 1u))) {
-                remove_at(q, (uint8_t)(i - 1u));
-            }
+    /* One pass over the queued, not yet polled entries, newest first:
+     * BQ-5, CANCEL_ACTION withdraws every move/sweep; BQ-3, the oldest
+     * entry with the same code is refreshed instead of a new one queued
+     * (hit, q->n for none, follows it down as withdrawn entries go). */
+    bool cancel = code == (uint8_t)MSG_BASECMD_CANCEL_ACTION;
+    uint8_t hit = q->n;
+    for (uint8_t i = q->n; i > 0u; i--) {
+        uint8_t k = (uint8_t)(i - 1u);
+        if (is_polled(q, k)) {
+            continue;
+        }
+        if (cancel && cancellable(q->e[k].code)) {
+            remove_at(q, k);
+            hit--; /* every index above k moved down */
+        } else if (q->e[k].code == code) {
+            hit = k;
         }
     }
-    /* BQ-3: de-duplicate against queued, not yet polled entries. */
-    for (uint8_t i = 0; i < q->n; i++) {
-        if (q->e[i].code == code && !is_polled(q, i)) {
-            q->e[i].posted_ms = now_ms;
-            return SB_OK;
-        }
+    if (hit < q->n) {
+        q->e[hit].posted_ms = now_ms;
+        return SB_OK;
     }
     if (q->n >= SB_BQ_SLOTS) {
         if (code != (uint8_t)MSG_BASECMD_CANCEL_ACTION) {
@@ -89,26 +96,40 @@ void bq_expire(bq_t *q, uint32_t now_ms)
     }
 }
 
-void bq_poll(bq_t *q, uint32_t now_ms, msg_poll_ans_t *out)
+bool bq_poll_view(bq_t *q, uint32_t now_ms, uint8_t *code, const uint8_t **data, size_t *len)
 {
+    static const uint8_t k_filler = 0x00u; /* BQ-10 */
     bq_expire(q, now_ms);
-    memset(out, 0, sizeof(*out));
     if (q->n == 0u) {
         q->polled_valid = false;
-        return;
+        return false;
     }
-    out->present = true;
-    out->code = q->e[0].code;
-    if (out->code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
-        memcpy(out->data, q->anchor, q->anchor_len);
-        out->data_len = q->anchor_len;
+    *code = q->e[0].code;
+    if (*code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
+        *data = q->anchor;
+        *len = q->anchor_len;
     } else {
-        out->data[0] = 0x00u; /* filler (BQ-10) */
-        out->data_len = 1u;
+        *data = &k_filler;
+        *len = 1u;
     }
     q->polled_valid = true;
     q->polled_code = q->e[0].code;
     q->polled_posted_ms = q->e[0].posted_ms;
+    return true;
+}
+
+void bq_poll(bq_t *q, uint32_t now_ms, msg_poll_ans_t *out)
+{
+    uint8_t code = 0;
+    const uint8_t *data = NULL;
+    size_t len = 0;
+    memset(out, 0, sizeof(*out));
+    if (bq_poll_view(q, now_ms, &code, &data, &len)) {
+        out->present = true;
+        out->code = code;
+        memcpy(out->data, data, len);
+        out->data_len = (uint8_t)len;
+    }
 }
 
 void bq_ack(bq_t *q, uint32_t now_ms)

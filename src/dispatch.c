@@ -298,9 +298,11 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
     }
     /* MSG_SUB_SET_V_AND_GET_DEADRECKON: handled before the switch */
     case MSG_SUB_ROW_POLL_BASE_CMD: {
-        msg_poll_ans_t ans;
-        bq_poll(&c->bq, now_ms, &ans);
-        (void)msg_poll_ans_encode(&a->body, &ans);
+        uint8_t code = 0;
+        const uint8_t *data = NULL;
+        size_t len = 0;
+        bool present = bq_poll_view(&c->bq, now_ms, &code, &data, &len);
+        (void)msg_poll_ans_encode_from(&a->body, present, code, data, len);
         send_ok(a);
         break;
     }

@@ -43,6 +43,10 @@ void bq_expire(bq_t *q, uint32_t now_ms);
 /* POLL_BASE_CMD: fills out with the head (present=false when empty) and
  * remembers it as polled (BQ-8). */
 void bq_poll(bq_t *q, uint32_t now_ms, msg_poll_ans_t *out);
+/* The same without a copy: false when the queue is empty, else the head's
+ * code and its data (*len bytes at *data, held by q until the next post or
+ * poll), and the head is remembered as polled (BQ-8). */
+bool bq_poll_view(bq_t *q, uint32_t now_ms, uint8_t *code, const uint8_t **data, size_t *len);
 
 /* POLL_BASE_ANS_CMD: removes the polled entry if still queued (BQ-8) and
  * starts the nCMD release pulse (BQ-7). */

@@ -314,6 +314,9 @@ bool msg_bumper_ans_encode(cur_w_t *w, const msg_bumper_ans_t *m);
 bool msg_autohome_ans_encode(cur_w_t *w, const msg_autohome_ans_t *m);
 bool msg_dr_ans_encode(cur_w_t *w, const msg_dr_ans_t *m, bool legacy);
 bool msg_poll_ans_encode(cur_w_t *w, const msg_poll_ans_t *m);
+/* The same from its fields (data_len bytes at data, read in place). */
+bool msg_poll_ans_encode_from(cur_w_t *w, bool present, uint8_t code, const uint8_t *data,
+                              size_t data_len);
 bool msg_health_ans_encode(cur_w_t *w, const msg_health_ans_t *m);
 bool msg_error_ans_encode(cur_w_t *w, const msg_error_ans_t *m);
 /* 0xB0 data (Flag + AnchorInfo[n]) into data[]; returns length or 0. */
