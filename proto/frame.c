@@ -30,23 +30,10 @@ static void stat_inc(uint32_t *c)
     }
 }
 
-/* x ^ XOR of n bytes, four at a time: the XOR of a word's bytes is the
- * word folded onto itself, whatever the byte order. One copy, out of line. */
+/* x ^ XOR of n bytes. Byte by byte: frames are short, and a word loop
+ * costs more flash than the few instructions per frame it saves. */
 static FRAME_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
 {
-    uint32_t acc = 0;
-    for (; n >= 4u; n -= 4u, p += 4) {
-        uint32_t w;
-#ifdef __GNUC__
-        __builtin_memcpy(&w, p, sizeof(w)); /* one load, even when freestanding */
-#else
-        memcpy(&w, p, sizeof(w));
-#endif
-        acc ^= w;
-    }
-    acc ^= acc >> 16;
-    acc ^= acc >> 8;
-    x = (uint8_t)(x ^ acc);
     for (; n > 0u; n--) {
         x ^= *p++;
     }
