@@ -407,13 +407,16 @@ bool frame_rx_busy(const frame_rx_t *rx)
     return rx->cand != rx->end || rx->rescan_pending;
 }
 
-FRAME_NOINLINE size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status,
-                                              size_t body_len,
-                               uint8_t body_xor)
+/* The room for a long answer of body_len bytes at out (§5). */
+static bool answer_fits(const uint8_t *out, size_t cap, size_t body_len)
 {
-    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
-        return 0;
-    }
+    return out != NULL && body_len <= FRAME_ANS_BODY_MAX && cap >= body_len + FRAME_ANS_OVERHEAD;
+}
+
+/* FLAG, LEN, status and CHK around the body at out[4] (room checked). */
+static FRAME_NOINLINE size_t finish_answer(uint8_t *out, uint8_t status, size_t body_len,
+                                           uint8_t body_xor)
+{
     size_t len = body_len + 1u;
     out[0] = FRAME_FLAG_LONG;
     out[1] = (uint8_t)(len & 0xFFu);
@@ -423,12 +426,18 @@ FRAME_NOINLINE size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t 
     return body_len + FRAME_ANS_OVERHEAD;
 }
 
+size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status, size_t body_len,
+                               uint8_t body_xor)
+{
+    return answer_fits(out, cap, body_len) ? finish_answer(out, status, body_len, body_xor) : 0u;
+}
+
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len)
 {
-    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
+    if (!answer_fits(out, cap, body_len)) {
         return 0;
     }
-    return frame_finish_answer_xor(out, cap, status, body_len, frame_xor(&out[4], body_len));
+    return finish_answer(out, status, body_len, frame_xor(&out[4], body_len));
 }
 
 size_t frame_encode_answer(uint8_t *out, size_t cap, uint8_t status, const uint8_t *body,
