@@ -127,14 +127,14 @@ void frame_rx_shifted(frame_rx_t *rx, size_t from)
     shift(rx, (uint16_t)from);
 }
 
-/* R5: the frame at buf[cand, cand + total) is accepted where it lies. */
-static SB_HOT_INLINE void accept(frame_rx_t *rx, uint16_t cand, uint16_t total)
+/* R5: the frame at buf[cand, cand + total), its header hdr bytes long, is
+ * accepted where it lies. */
+static SB_HOT_INLINE void accept(frame_rx_t *rx, unsigned cand, unsigned total, unsigned hdr)
 {
     const uint8_t *c = &rx->buf[cand];
     frame_t *f = &rx->slot[(rx->slot_head + rx->slot_count) & (FRAME_RX_SLOTS - 1u)];
-    uint16_t hdr = c[0] == FRAME_FLAG_LONG ? 3u : 2u;
     f->raw = c;
-    f->raw_len = total;
+    f->raw_len = (uint16_t)total;
     f->flag = c[0];
     f->len = (uint16_t)(total - hdr - 1u);
     f->cmd = c[hdr];
@@ -249,7 +249,7 @@ static void scan(frame_rx_t *rx, uint16_t lim)
             }
             budget--;
             if (x == b[pos]) {
-                accept(rx, (uint16_t)cand, (uint16_t)total);
+                accept(rx, cand, total, hdr);
                 pos++;
                 cand = pos;
                 total = 0;
