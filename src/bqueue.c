@@ -137,11 +137,13 @@ void bq_ack(bq_t *q, uint32_t now_ms)
     if (!q->polled_valid) {
         return; /* nothing polled since the last acknowledgement */
     }
-    for (uint8_t i = 0; i < q->n; i++) {
-        if (q->e[i].code == q->polled_code && q->e[i].posted_ms == q->polled_posted_ms) {
-            remove_at(q, i);
-            break;
-        }
+    /* The polled entry was the head; entries only move towards the head,
+     * and only an ack or an expiry removes a polled head (BQ-5 withdraws
+     * none, a CANCEL_ACTION on a full queue replaces the newest entry),
+     * an entry with the same code and time expiring with it: if the polled
+     * entry is still queued, it is the head. */
+    if (q->n != 0u && is_polled(q, 0u)) {
+        remove_at(q, 0u);
     }
     q->polled_valid = false;
     q->release_active = true;
