@@ -279,8 +279,8 @@ static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
 {
     /* Refused bytes held by the caller are no line gap, unless the caller
      * has not offered them again for T_byte: then they were lost. */
-    bool held = rx->choked && !sb_elapsed(now_ms, rx->last_offer_ms, rx->byte_timeout_ms);
-    if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked && !held &&
+    if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked &&
+        (!rx->choked || sb_elapsed(now_ms, rx->last_offer_ms, rx->byte_timeout_ms)) &&
         sb_elapsed(now_ms, rx->last_rx_ms, rx->byte_timeout_ms)) {
         /* R4: the line went quiet inside a candidate. */
         rx->idle = true;
