@@ -97,9 +97,7 @@ static void shift(frame_rx_t *rx, uint16_t from)
     for (unsigned k = 0; k < rx->slot_count; k++) {
         rx->slot[(rx->slot_head + k) & (FRAME_RX_SLOTS - 1u)].raw -= from;
     }
-    if (rx->idle) {
-        rx->idle_end = (uint16_t)(rx->idle_end - from);
-    }
+    rx->idle_end = (uint16_t)(rx->idle_end - from); /* (read only while idle) */
     rx->cand = (uint16_t)(rx->cand - from);
     rx->pos = (uint16_t)(rx->pos - from);
     rx->end = (uint16_t)(rx->end - from);
@@ -380,8 +378,13 @@ void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-FRAME_NOINLINE void frame_rx_popped(frame_rx_t *rx)
+void frame_rx_pop(frame_rx_t *rx)
 {
+    if (rx->slot_count == 0u) {
+        return;
+    }
+    rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
+    rx->slot_count--;
     if (rx->rescan_pending) {
         /* A frame was waiting for this slot. */
         rx->budget = FRAME_RX_BUDGET;

@@ -191,17 +191,8 @@ static inline const frame_t *frame_rx_peek(const frame_rx_t *rx)
 {
     return rx->slot_count > 0u ? &rx->slot[rx->slot_head] : NULL;
 }
-void frame_rx_popped(frame_rx_t *rx); /* the rest of frame_rx_pop */
-static SB_HOT_INLINE void frame_rx_pop(frame_rx_t *rx)
-{
-    if (rx->slot_count > 0u) {
-        rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
-        rx->slot_count--;
-        if (rx->rescan_pending || !rx->external) {
-            frame_rx_popped(rx);
-        }
-    }
-}
+/* Releases the oldest completed frame (none: nothing happens). */
+void frame_rx_pop(frame_rx_t *rx);
 
 /* §4.4 rule 3: returns the error code to report (and clears it) once the
  * receiver is in HUNT with nothing to re-examine, no completed frame is
