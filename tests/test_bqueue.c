@@ -438,6 +438,33 @@ static void test_BQ_8_expired_polled_entry_later_ack_removes_nothing(void **stat
 
 /* ---- BQ-10 data ---------------------------------------------------------- */
 
+/* bq_poll_view: the same head as bq_poll (V_POLL_HEALTH, V_POLL_ANCHOR
+ * bodies), its data in place; remembered as polled (BQ-8). */
+static void test_BQ_8_poll_view_gives_head_in_place(void **state)
+{
+    (void)state;
+    bq_t *q = fresh();
+    uint8_t code = 0;
+    const uint8_t *data = NULL;
+    size_t len = 0;
+    assert_false(bq_poll_view(q, 0u, &code, &data, &len));
+    post_ok(q, 0x90, 0u);
+    assert_int_equal(bq_post(q, 0xB0, k_anchor2, sizeof(k_anchor2), 0u), SB_OK);
+    assert_true(bq_poll_view(q, 1u, &code, &data, &len));
+    assert_int_equal(code, 0x90);
+    assert_int_equal(len, 1);
+    assert_int_equal(data[0], 0x00); /* BQ-10 filler */
+    bq_ack(q, 2u);                   /* the viewed head was the polled one */
+    assert_int_equal(bq_count(q), 1);
+    assert_true(bq_poll_view(q, 3u, &code, &data, &len));
+    assert_int_equal(code, 0xB0);
+    assert_int_equal(len, sizeof(k_anchor2));
+    assert_memory_equal(data, k_anchor2, sizeof(k_anchor2));
+    bq_ack(q, 4u);
+    assert_int_equal(bq_count(q), 0);
+    assert_false(bq_poll_view(q, 5u, &code, &data, &len));
+}
+
 static void test_BQ_10_filler_byte_for_commands_without_data(void **state)
 {
     (void)state;
@@ -483,6 +510,7 @@ int main(void)
         cmocka_unit_test(test_BQ_8_poll_keeps_head_ack_removes_it),
         cmocka_unit_test(test_BQ_8_ack_without_poll_does_nothing),
         cmocka_unit_test(test_BQ_8_expired_polled_entry_later_ack_removes_nothing),
+        cmocka_unit_test(test_BQ_8_poll_view_gives_head_in_place),
         cmocka_unit_test(test_BQ_10_filler_byte_for_commands_without_data),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
