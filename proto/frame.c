@@ -30,33 +30,14 @@ static void stat_inc(uint32_t *c)
     }
 }
 
-/* x ^ XOR of n bytes, four at a time: the XOR of a word's bytes is the
- * word folded onto itself, whatever the byte order. */
-static SB_HOT_INLINE uint8_t xor_run(const uint8_t *p, size_t n, uint8_t x)
+/* x ^ XOR of n bytes. Byte by byte: frames are short, and a word loop
+ * costs more flash than the few instructions per frame it saves. */
+static FRAME_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
 {
-    uint32_t acc = 0;
-    for (; n >= 4u; n -= 4u, p += 4) {
-        uint32_t w;
-#ifdef __GNUC__
-        __builtin_memcpy(&w, p, sizeof(w)); /* one load, even when freestanding */
-#else
-        memcpy(&w, p, sizeof(w));
-#endif
-        acc ^= w;
-    }
-    acc ^= acc >> 16;
-    acc ^= acc >> 8;
-    x = (uint8_t)(x ^ acc);
     for (; n > 0u; n--) {
         x ^= *p++;
     }
     return x;
-}
-
-/* The same out of line: the scan's fast path has its own copy. */
-static FRAME_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
-{
-    return xor_run(p, n, x);
 }
 
 uint8_t frame_xor(const uint8_t *p, size_t n)
@@ -87,7 +68,7 @@ static void record_error(frame_rx_t *rx, uint16_t code)
 }
 
 /* A rejected byte or candidate (R1-R4): counted, its code recorded. */
-static void reject(frame_rx_t *rx, uint32_t *counter, uint16_t code)
+static FRAME_NOINLINE void reject(frame_rx_t *rx, uint32_t *counter, uint16_t code)
 {
     stat_inc(counter);
     record_error(rx, code);
@@ -100,7 +81,7 @@ static SB_HOT_INLINE uint16_t held_from(const frame_rx_t *rx)
 }
 
 /* Nothing held: start again at the front (keeps compaction rare). */
-static SB_HOT_INLINE void reset_if_empty(frame_rx_t *rx)
+static FRAME_NOINLINE void reset_if_empty(frame_rx_t *rx)
 {
     if (rx->slot_count == 0u && rx->cand == rx->end && !rx->external) {
         rx->cand = 0;
@@ -116,9 +97,7 @@ static void shift(frame_rx_t *rx, uint16_t from)
     for (unsigned k = 0; k < rx->slot_count; k++) {
         rx->slot[(rx->slot_head + k) & (FRAME_RX_SLOTS - 1u)].raw -= from;
     }
-    if (rx->idle) {
-        rx->idle_end = (uint16_t)(rx->idle_end - from);
-    }
+    rx->idle_end = (uint16_t)(rx->idle_end - from); /* (read only while idle) */
     rx->cand = (uint16_t)(rx->cand - from);
     rx->pos = (uint16_t)(rx->pos - from);
     rx->end = (uint16_t)(rx->end - from);
@@ -146,14 +125,14 @@ void frame_rx_shifted(frame_rx_t *rx, size_t from)
     shift(rx, (uint16_t)from);
 }
 
-/* R5: the frame at buf[cand, cand + total) is accepted where it lies. */
-static SB_HOT_INLINE void accept(frame_rx_t *rx, uint16_t cand, uint16_t total)
+/* R5: the frame at buf[cand, cand + total), its header hdr bytes long, is
+ * accepted where it lies. */
+static SB_HOT_INLINE void accept(frame_rx_t *rx, unsigned cand, unsigned total, unsigned hdr)
 {
     const uint8_t *c = &rx->buf[cand];
     frame_t *f = &rx->slot[(rx->slot_head + rx->slot_count) & (FRAME_RX_SLOTS - 1u)];
-    uint16_t hdr = c[0] == FRAME_FLAG_LONG ? 3u : 2u;
     f->raw = c;
-    f->raw_len = total;
+    f->raw_len = (uint16_t)total;
     f->flag = c[0];
     f->len = (uint16_t)(total - hdr - 1u);
     f->cmd = c[hdr];
@@ -183,12 +162,14 @@ static SB_HOT_INLINE uint16_t cand_len(const uint8_t *c, uint16_t len_max)
 /* The state machine of §4.2 over buf[pos, lim): HUNT, LENGTH, BODY, CHECK
  * with a running XOR, so every byte is examined once unless a candidate is
  * rejected, when examination restarts at the byte after its FLAG (R2-R4).
+ * LENGTH and BODY take the bytes they still need in one pass, cut where
+ * the bytes, the budget or the line (R4) end, exactly as byte by byte.
  * Stops at lim, when the budget is spent, or when a complete candidate finds
  * no free slot (back-pressure: its bytes stay where they are). */
 static void scan(frame_rx_t *rx, uint16_t lim)
 {
     /* Offsets in unsigned (all stay below cap <= UINT16_MAX), so they take
-     * no 16-bit truncation; only chk keeps the 16-bit sum. */
+     * no 16-bit truncation. */
     const uint8_t *b = rx->buf;
     unsigned pos = rx->pos;
     unsigned cand = rx->cand;
@@ -198,107 +179,87 @@ static void scan(frame_rx_t *rx, uint16_t lim)
     bool pending = false;
     rx->blocked = false;
     for (;;) {
-        if (rx->idle) {
-            if (cand >= rx->idle_end) {
-                rx->idle = false; /* examination has passed the gap */
-            } else if (pos == rx->idle_end) {
-                /* R4: the line went quiet inside this candidate. */
-                reject(rx, &rx->stats.truncations, FRAME_ERR_NOT_SYNC_PKT);
-                pos = cand + 1u;
+        uint32_t *counter;
+        uint16_t code = FRAME_ERR_NOT_SYNC_PKT;
+        if (rx->idle && cand >= rx->idle_end) {
+            rx->idle = false; /* examination has passed the gap */
+        }
+        if (rx->idle && pos == rx->idle_end) {
+            /* R4: the line went quiet inside this candidate. */
+            counter = &rx->stats.truncations;
+        } else {
+            if (pos >= lim) {
+                break;
+            }
+            if (budget == 0u) {
+                pending = true;
+                break;
+            }
+            if (cand == pos) {
+                /* HUNT */
+                uint8_t f = b[pos];
+                if (f != FRAME_FLAG_SHORT && f != FRAME_FLAG_LONG) {
+                    /* R1: not a frame start. */
+                    budget--;
+                    counter = &rx->stats.bytes_discarded;
+                    goto rejected;
+                }
+                x = 0; /* the FLAG is taken with LENGTH below */
+            }
+            unsigned hdr = b[cand] == FRAME_FLAG_LONG ? 3u : 2u;
+            /* Bytes examinable now: up to lim, the gap (R4), the budget. */
+            unsigned cut = lim;
+            if (rx->idle && rx->idle_end < cut) {
+                cut = rx->idle_end;
+            }
+            if (cut - pos > budget) {
+                cut = pos + budget;
+            }
+            /* LENGTH until the header is in, then BODY until CHK. */
+            unsigned stop = cand + (total != 0u ? total - 1u : hdr);
+            if (total == 0u && stop <= cut) {
+                /* The header can be taken in full: LEN is checked now. */
+                unsigned len = cand_len(&b[cand], rx->len_max);
+                if (len == 0u) {
+                    /* R2, once the header is examined */
+                    budget -= stop - pos;
+                    counter = &rx->stats.size_overflows;
+                    code = FRAME_ERR_SIZE_OVERFLOW;
+                    goto rejected;
+                }
+                total = len + hdr + 1u;
+                stop = cand + total - 1u;
+            }
+            if (stop > cut) {
+                stop = cut;
+            }
+            budget -= stop - pos;
+            x = xor_more(&b[pos], (size_t)(stop - pos), x);
+            pos = stop;
+            if (total == 0u || pos == cut) {
+                continue; /* header or body cut short: see the loop head */
+            }
+            /* CHECK: pos is the CHK byte of the candidate at cand. */
+            if (rx->slot_count >= FRAME_RX_SLOTS) {
+                rx->blocked = true;
+                pending = true;
+                break;
+            }
+            budget--;
+            if (x == b[pos]) {
+                accept(rx, cand, total, hdr);
+                pos++;
                 cand = pos;
                 total = 0;
                 continue;
             }
-        }
-        if (pos >= lim) {
-            break;
-        }
-        if (budget == 0u) {
-            pending = true;
-            break;
-        }
-        if (cand == pos) {
-            /* HUNT */
-            uint8_t f = b[pos];
-            if (f != FRAME_FLAG_SHORT && f != FRAME_FLAG_LONG) {
-                /* R1: not a frame start. */
-                budget--;
-                pos++;
-                reject(rx, &rx->stats.bytes_discarded, FRAME_ERR_NOT_SYNC_PKT);
-                cand = pos;
-                continue;
-            }
-            unsigned t = 0;
-            if (!rx->idle && rx->slot_count < FRAME_RX_SLOTS && lim - pos >= 4u) {
-                unsigned len = cand_len(&b[pos], rx->len_max);
-                t = len != 0u ? len + (f == FRAME_FLAG_LONG ? 4u : 3u) : 0u;
-            }
-            if (t == 0u || t > lim - pos || t > budget) {
-                budget--;
-                pos++;
-                x = f;
-                continue;
-            }
-            /* Fast path, same outcome as byte by byte: a whole frame with a
-             * valid LEN is buffered and a slot is free, so LENGTH and BODY
-             * take one pass and CHECK follows. */
-            total = t;
-            budget -= t - 1u;
-            x = xor_run(&b[pos], (size_t)t - 1u, 0u);
-            pos += t - 1u;
-        } else if (total == 0u) {
-            /* LENGTH */
-            bool lng = b[cand] == FRAME_FLAG_LONG;
-            x ^= b[pos];
-            budget--;
-            pos++;
-            unsigned hdr = lng ? 3u : 2u;
-            if (pos - cand < hdr) {
-                continue;
-            }
-            unsigned len = cand_len(&b[cand], rx->len_max);
-            if (len == 0u) {
-                /* R2 */
-                reject(rx, &rx->stats.size_overflows, FRAME_ERR_SIZE_OVERFLOW);
-                pos = cand + 1u;
-                cand = pos;
-                continue;
-            }
-            total = len + hdr + 1u;
-            continue;
-        } else {
-            unsigned chk = (uint16_t)(cand + total - 1u);
-            if (pos < chk) {
-                /* BODY: the tight part. */
-                unsigned stop = chk < lim ? chk : lim;
-                if (rx->idle && rx->idle_end < stop) {
-                    stop = rx->idle_end;
-                }
-                if (stop - pos > budget) {
-                    stop = pos + budget;
-                }
-                budget -= stop - pos;
-                x = xor_more(&b[pos], (size_t)(stop - pos), x);
-                pos = stop;
-                continue;
-            }
-            /* CHECK, below */
-        }
-        /* CHECK: pos is the CHK byte of the candidate at cand. */
-        if (rx->slot_count >= FRAME_RX_SLOTS) {
-            rx->blocked = true;
-            pending = true;
-            break;
-        }
-        budget--;
-        if (x != b[pos]) {
             /* R3 */
-            reject(rx, &rx->stats.checksum_fails, FRAME_ERR_CHECKSUM_FAIL);
-            pos = cand + 1u;
-        } else {
-            accept(rx, (uint16_t)cand, (uint16_t)total);
-            pos++;
+            counter = &rx->stats.checksum_fails;
+            code = FRAME_ERR_CHECKSUM_FAIL;
         }
+    rejected:
+        reject(rx, counter, code);
+        pos = cand + 1u;
         cand = pos;
         total = 0;
     }
@@ -316,8 +277,8 @@ static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
 {
     /* Refused bytes held by the caller are no line gap, unless the caller
      * has not offered them again for T_byte: then they were lost. */
-    bool held = rx->choked && !sb_elapsed(now_ms, rx->last_offer_ms, rx->byte_timeout_ms);
-    if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked && !held &&
+    if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked &&
+        (!rx->choked || sb_elapsed(now_ms, rx->last_offer_ms, rx->byte_timeout_ms)) &&
         sb_elapsed(now_ms, rx->last_rx_ms, rx->byte_timeout_ms)) {
         /* R4: the line went quiet inside a candidate. */
         rx->idle = true;
@@ -417,8 +378,13 @@ void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
     }
 }
 
-FRAME_NOINLINE void frame_rx_popped(frame_rx_t *rx)
+void frame_rx_pop(frame_rx_t *rx)
 {
+    if (rx->slot_count == 0u) {
+        return;
+    }
+    rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
+    rx->slot_count--;
     if (rx->rescan_pending) {
         /* A frame was waiting for this slot. */
         rx->budget = FRAME_RX_BUDGET;
@@ -444,12 +410,37 @@ bool frame_rx_busy(const frame_rx_t *rx)
     return rx->cand != rx->end || rx->rescan_pending;
 }
 
+/* The room for a long answer of body_len bytes at out (§5). */
+static bool answer_fits(const uint8_t *out, size_t cap, size_t body_len)
+{
+    return out != NULL && body_len <= FRAME_ANS_BODY_MAX && cap >= body_len + FRAME_ANS_OVERHEAD;
+}
+
+/* FLAG, LEN, status and CHK around the body at out[4] (room checked). */
+static FRAME_NOINLINE size_t finish_answer(uint8_t *out, uint8_t status, size_t body_len,
+                                           uint8_t body_xor)
+{
+    size_t len = body_len + 1u;
+    out[0] = FRAME_FLAG_LONG;
+    out[1] = (uint8_t)(len & 0xFFu);
+    out[2] = (uint8_t)(len >> 8);
+    out[3] = status;
+    out[4u + body_len] = (uint8_t)(FRAME_FLAG_LONG ^ out[1] ^ out[2] ^ status ^ body_xor);
+    return body_len + FRAME_ANS_OVERHEAD;
+}
+
+size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status, size_t body_len,
+                               uint8_t body_xor)
+{
+    return answer_fits(out, cap, body_len) ? finish_answer(out, status, body_len, body_xor) : 0u;
+}
+
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len)
 {
-    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
+    if (!answer_fits(out, cap, body_len)) {
         return 0;
     }
-    return frame_finish_answer_xor(out, cap, status, body_len, frame_xor(&out[4], body_len));
+    return finish_answer(out, status, body_len, frame_xor(&out[4], body_len));
 }
 
 size_t frame_encode_answer(uint8_t *out, size_t cap, uint8_t status, const uint8_t *body,

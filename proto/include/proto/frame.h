@@ -191,17 +191,8 @@ static inline const frame_t *frame_rx_peek(const frame_rx_t *rx)
 {
     return rx->slot_count > 0u ? &rx->slot[rx->slot_head] : NULL;
 }
-void frame_rx_popped(frame_rx_t *rx); /* the rest of frame_rx_pop */
-static SB_HOT_INLINE void frame_rx_pop(frame_rx_t *rx)
-{
-    if (rx->slot_count > 0u) {
-        rx->slot_head = (uint8_t)((rx->slot_head + 1u) & (FRAME_RX_SLOTS - 1u));
-        rx->slot_count--;
-        if (rx->rescan_pending || !rx->external) {
-            frame_rx_popped(rx);
-        }
-    }
-}
+/* Releases the oldest completed frame (none: nothing happens). */
+void frame_rx_pop(frame_rx_t *rx);
 
 /* §4.4 rule 3: returns the error code to report (and clears it) once the
  * receiver is in HUNT with nothing to re-examine, no completed frame is
@@ -233,19 +224,7 @@ size_t frame_encode(uint8_t *out, size_t cap, bool long_form, uint8_t cmd, const
 size_t frame_finish_answer(uint8_t *out, size_t cap, uint8_t status, size_t body_len);
 /* The same, with the XOR of the body already known (a codec that computed
  * it from the values it stored), so the body is not read again. */
-static inline size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status,
-                                             size_t body_len, uint8_t body_xor)
-{
-    if (out == NULL || body_len > FRAME_ANS_BODY_MAX || cap < body_len + FRAME_ANS_OVERHEAD) {
-        return 0;
-    }
-    size_t len = body_len + 1u;
-    out[0] = FRAME_FLAG_LONG;
-    out[1] = (uint8_t)(len & 0xFFu);
-    out[2] = (uint8_t)(len >> 8);
-    out[3] = status;
-    out[4u + body_len] = (uint8_t)(FRAME_FLAG_LONG ^ out[1] ^ out[2] ^ status ^ body_xor);
-    return body_len + FRAME_ANS_OVERHEAD;
-}
+size_t frame_finish_answer_xor(uint8_t *out, size_t cap, uint8_t status, size_t body_len,
+                               uint8_t body_xor);
 
 #endif
