@@ -65,11 +65,10 @@ sb_stm32f4_hal(sb_hal_stm32f4_can canopen OFF)
 sb_stm32f4_hal(sb_hal_stm32f4_can_qemu canopen ON)
 
 # The reviewed targets of the images' indirect calls (tools/stack_image.py):
-# the NVM record sink and source of src/config.c, the service commit hook
-# and the RAM-resident flash erase wait.
+# the NVM record sink of src/config.c, the service commit hook and the
+# RAM-resident flash erase wait.
 set(SB_STACK_INDIRECT
-  --indirect w_flush=nvm_append_sink+nvm_verify_sink --indirect r_byte=nvm_src_read
-  --indirect record_pass=nvm_src_map+nvm_src_read --indirect commit_hook=flash_erase_wait
+  --indirect w_flush=nvm_append_sink+nvm_verify_sink --indirect commit_hook=flash_erase_wait
   --indirect hal_nvm_write_begin=flash_erase_wait --indirect service_handle=commit_hook
   --indirect Reset_Handler=commit_hook --indirect app_step=commit_hook)
 # (with LTO the commit hook's and the erase wait's call sites are inlined
@@ -110,19 +109,19 @@ endfunction()
 # bounds are the last lines of each image's .size.txt);
 # the QEMU and test images, with semihosting output on their fault path,
 # get 1,536 B (RAM is not their budget).
-# (without LTO: bound 732 B)
+# (LTO: bound 528 B; without LTO: bound 552 B)
 if(SB_LTO)
-  set(SB_STM32F4_STACK 672)
+  set(SB_STM32F4_STACK 576)
 else()
-  set(SB_STM32F4_STACK 784)
+  set(SB_STM32F4_STACK 600)
 endif()
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 ${SB_STM32F4_STACK} src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1536 src/main.c)
-# (without LTO the CAN image's bound is 812 B)
+# (the CAN image's bound: 560 B with LTO, 616 B without)
 if(SB_LTO)
-  set(SB_STM32F4_CAN_STACK 704)
+  set(SB_STM32F4_CAN_STACK 608)
 else()
-  set(SB_STM32F4_CAN_STACK 864)
+  set(SB_STM32F4_CAN_STACK 664)
 endif()
 sb_stm32f4_image(slambase-fw-can sb_hal_stm32f4_can ${SB_STM32F4_CAN_STACK} src/main.c)
 # (QEMU models no bxCAN: this image shows that the CAN build boots, answers
