@@ -235,6 +235,23 @@ static unsigned random_drive(uint64_t seed, double path_mm, int64_t *dl, int64_t
 
 /* ---- OD-5 numerics ------------------------------------------------------ */
 
+/* Largest sin/cos error at the midpoints between 2^log2_n equally spaced
+ * angles, and one bam either side of them. */
+static double worst_at_midpoints(uint32_t log2_n)
+{
+    double worst = 0.0;
+    uint32_t shift = 32U - log2_n;
+    for (uint32_t k = 0U; k < (1U << log2_n); k++) {
+        for (uint32_t e = 0U; e < 3U; e++) {
+            uint32_t a = (k << shift) + (1U << (shift - 1U)) - 1U + e;
+            double th = (double)a * (2.0 * PI / 4294967296.0);
+            worst = fmax(worst, fabs(odom_sin_q30(a) / 1073741824.0 - sin(th)));
+            worst = fmax(worst, fabs(odom_cos_q30(a) / 1073741824.0 - cos(th)));
+        }
+    }
+    return worst;
+}
+
 static void test_OD_5_sin_cos_abs_error_le_3e_7(void **state)
 {
     (void)state;
@@ -249,25 +266,11 @@ static void test_OD_5_sin_cos_abs_error_le_3e_7(void **state)
         double ec = fabs(odom_cos_q30(a) / 1073741824.0 - cos(th));
         worst = fmax(worst, fmax(es, ec));
     }
-    /* half-way between the 256 nodes (|d| = pi/256, where the Taylor step is
-     * worst) and either side of it, and a finer grid of 4096 midpoints */
-    for (uint32_t k = 0U; k < 256U; k++) {
-        for (uint32_t e = 0U; e < 3U; e++) {
-            uint32_t a = (k << 24) + (1U << 23) - 1U + e;
-            double th = (double)a * (2.0 * PI / 4294967296.0);
-            worst = fmax(worst, fabs(odom_sin_q30(a) / 1073741824.0 - sin(th)));
-            worst = fmax(worst, fabs(odom_cos_q30(a) / 1073741824.0 - cos(th)));
-        }
-    }
-    /* half-way between the 64 nodes of the 17-entry table (|d| = pi/64) */
-    for (uint32_t k = 0U; k < 64U; k++) {
-        for (uint32_t e = 0U; e < 3U; e++) {
-            uint32_t a = (k << 26) + (1U << 25) - 1U + e;
-            double th = (double)a * (2.0 * PI / 4294967296.0);
-            worst = fmax(worst, fabs(odom_sin_q30(a) / 1073741824.0 - sin(th)));
-            worst = fmax(worst, fabs(odom_cos_q30(a) / 1073741824.0 - cos(th)));
-        }
-    }
+    /* half-way between nodes 2^(32 - log2 n) apart (where the Taylor step is
+     * worst) and either side of it: the 256 nodes of the old 65-entry table,
+     * the 64 of the 17-entry one; then a finer grid of 4096 midpoints */
+    worst = fmax(worst, worst_at_midpoints(8U));
+    worst = fmax(worst, worst_at_midpoints(6U));
     for (uint32_t k = 0U; k < 4096U; k++) {
         uint32_t a = (k << 20) + (1U << 19);
         double th = (double)a * (2.0 * PI / 4294967296.0);
