@@ -326,9 +326,7 @@ static void put_u32(cur_w_t *w, uint32_t v)
 
 static MSG_NOINLINE void put_bytes(cur_w_t *w, const uint8_t *src, size_t n)
 {
-    for (size_t i = 0; i < n; i++) {
-        put_u8(w, src[i]);
-    }
+    cur_put_bytes(w, src, n);
 }
 
 static MSG_NOINLINE void put_text(cur_w_t *w, const char *s, size_t n)

@@ -254,15 +254,11 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
     case MSG_SUB_ROW_GET_BASE_CONF:
         do_base_conf(a);
         break;
-    case MSG_SUB_ROW_GET_BINARY_CONF: {
-        /* one copy (a blob too long clears ok: answer_send asserts) */
-        uint8_t *p = cur_w_take(&a->body, c->cfg->blob_len);
-        if (p != NULL) {
-            memcpy(p, settings_blob(c->cfg), c->cfg->blob_len);
-        }
+    case MSG_SUB_ROW_GET_BINARY_CONF:
+        /* (a blob too long clears ok: answer_send asserts) */
+        cur_put_bytes(&a->body, settings_blob(c->cfg), c->cfg->blob_len);
         send_ok(a);
         break;
-    }
     case MSG_SUB_ROW_GET_BASE_STATUS: {
         msg_status_ans_t ans = {power_pct(&c->power), power_status_bits(&c->power)};
         (void)msg_status_ans_encode(&a->body, &ans);

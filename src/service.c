@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "slambase/service.h"
 
-#include "proto/cursor.h" /* sb_put_le32: one word store on the MCU */
+#include "proto/cursor.h" /* sb_put_le16/32: one store on the MCU */
 
 #include <stddef.h>
 #include <string.h>
@@ -21,34 +21,6 @@ void service_init(service_t *sv, const settings_t *running, service_commit_fn co
     sv->commit_ctx = ctx;
 }
 
-/* Little-endian u16 at any alignment: one halfword access on the MCU (as
- * cursor.h does for u32). */
-#if defined(__GNUC__) && defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-static inline void put_u16le(uint8_t *p, uint32_t v)
-{
-    uint16_t h = (uint16_t)v;
-    __builtin_memcpy(p, &h, sizeof(h));
-}
-
-static inline uint16_t get_u16le(const uint8_t *p)
-{
-    uint16_t h;
-    __builtin_memcpy(&h, p, sizeof(h));
-    return h;
-}
-#else
-static inline void put_u16le(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)(v & 0xFFu);
-    p[1] = (uint8_t)((v >> 8) & 0xFFu);
-}
-
-static inline uint16_t get_u16le(const uint8_t *p)
-{
-    return get_u16le(p);
-}
-#endif
-
 static size_t ans_empty(uint8_t *out, size_t cap)
 {
     return frame_finish_answer(out, cap, FRAME_CMD_ANS, 0u);
@@ -57,7 +29,7 @@ static size_t ans_empty(uint8_t *out, size_t cap)
 /* ANS_RXERR: u16 code, u8 reason (config_why_t or SVC_WHY_*). */
 static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, uint8_t why)
 {
-    put_u16le(&out[4], code);
+    sb_put_le16(&out[4], code);
     out[6] = why;
     return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, 3u);
 }
@@ -169,7 +141,7 @@ static uint16_t arg_u16(const uint8_t *p, size_t n)
     if (n < 2u) {
         return 0u;
     }
-    return get_u16le(p);
+    return sb_get_le16(p);
 }
 
 /* CONFIG_GET: u16 id, u8 element [, u16 offset] -> u16 total, value bytes. */
@@ -187,7 +159,7 @@ static size_t do_get(const config_view_t *v, const uint8_t *pl, size_t n, uint8_
                           &total) != SB_OK) {
         return ans_reject(out, cap, SVC_ERR_REJECTED, CONFIG_WHY_UNKNOWN_KEY);
     }
-    put_u16le(&out[4], (uint32_t)total);
+    sb_put_le16(&out[4], (uint16_t)total);
     return frame_finish_answer(out, cap, FRAME_CMD_ANS, chunk + 2u);
 }
 
@@ -212,7 +184,7 @@ static size_t do_identity(const service_t *sv, const core_t *c, uint8_t *out, si
 {
     static const char k_fw[] = SB_FW_TEXT;
     uint8_t *b = &out[4];
-    put_u16le(b, c->cfg->hw_version);
+    sb_put_le16(b, c->cfg->hw_version);
     for (unsigned i = 0; i < 3u; i++) {
         sb_put_le32(&b[2u + 4u * i], c->serial[i]);
     }
@@ -267,7 +239,7 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
         if (!config_view_item(&view, arg_u16(pl, n), &id, &elem)) {
             return ans_empty(out, cap);
         }
-        put_u16le(&out[4], id);
+        sb_put_le16(&out[4], id);
         out[6] = (uint8_t)elem;
         return frame_finish_answer(out, cap, FRAME_CMD_ANS, 3u);
     }

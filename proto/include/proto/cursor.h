@@ -8,6 +8,8 @@
 
 #include "proto/sb_defs.h"
 
+#include <string.h>
+
 typedef struct {
     const uint8_t *p; /* next byte to read */
     size_t left;      /* bytes left */
@@ -35,6 +37,18 @@ static inline void sb_put_le32(uint8_t *p, uint32_t v)
 {
     __builtin_memcpy(p, &v, sizeof(v));
 }
+
+static inline uint16_t sb_get_le16(const uint8_t *p)
+{
+    uint16_t v;
+    __builtin_memcpy(&v, p, sizeof(v));
+    return v;
+}
+
+static inline void sb_put_le16(uint8_t *p, uint16_t v)
+{
+    __builtin_memcpy(p, &v, sizeof(v));
+}
 #else
 static inline uint32_t sb_get_le32(const uint8_t *p)
 {
@@ -48,6 +62,17 @@ static inline void sb_put_le32(uint8_t *p, uint32_t v)
     p[1] = (uint8_t)((v >> 8) & 0xFFu);
     p[2] = (uint8_t)((v >> 16) & 0xFFu);
     p[3] = (uint8_t)(v >> 24);
+}
+
+static inline uint16_t sb_get_le16(const uint8_t *p)
+{
+    return (uint16_t)((uint16_t)p[0] | (uint16_t)((uint16_t)p[1] << 8));
+}
+
+static inline void sb_put_le16(uint8_t *p, uint16_t v)
+{
+    p[0] = (uint8_t)(v & 0xFFu);
+    p[1] = (uint8_t)(v >> 8);
 }
 #endif
 
@@ -176,10 +201,12 @@ static inline void cur_put_s32(cur_w_t *c, int32_t v)
     cur_put_u32(c, (uint32_t)v);
 }
 
+/* n bytes in one copy; nothing written (ok cleared) when they do not fit. */
 static inline void cur_put_bytes(cur_w_t *c, const uint8_t *src, size_t n)
 {
-    for (size_t i = 0; i < n; i++) {
-        cur_put_u8(c, src[i]);
+    uint8_t *p = cur_w_take(c, n);
+    if (p != NULL && n > 0u) {
+        memcpy(p, src, n);
     }
 }
 
