@@ -1054,9 +1054,12 @@ static int cmd_raw(ctx_t *c)
     }
     int idle_ms = c->opt->timeout_given ? c->opt->timeout_ms : 300;
     bc_link_t *l = c->l;
-    bc_link_flush(l);
+    int rc = bc_link_flush(l);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
     uint64_t t0 = bc_now_us();
-    int rc = bc_link_write(l, bytes, n);
+    rc = bc_link_write(l, bytes, n);
     if (rc != BC_EXIT_OK) {
         return rc;
     }

@@ -79,6 +79,7 @@ typedef struct {
     int timeout_ms;      /* per exchange */
     uint8_t rx[BC_RX_CAP];
     size_t rx_len;       /* buffered, not yet consumed bytes */
+    bool unsynced;       /* an answer to an earlier request may still come */
 } bc_link_t;
 
 /* Result of a read. */
@@ -96,9 +97,22 @@ typedef enum {
 int bc_link_open(bc_link_t *l, const char *path, long baud, int timeout_ms);
 void bc_link_close(bc_link_t *l);
 
-/* Discards both directions in the driver (tcflush TCIOFLUSH) and the
- * local receive buffer. */
-void bc_link_flush(bc_link_t *l);
+/* Starts clean before a request: discards both directions in the driver
+ * (tcflush TCIOFLUSH) and the local receive buffer, and, when an answer to
+ * an earlier request may still be on its way (after the open, a timeout or
+ * a malformed read), synchronises with bc_link_sync first. Returns
+ * BC_EXIT_OK or the failure of the synchronisation (recorded). */
+int bc_link_flush(bc_link_t *l);
+
+/* Synchronisation point (protocol.md §4.5, §6): answers carry no request
+ * tag, so a late answer to an abandoned request (a client that timed out,
+ * a previous process) would be taken for the next one; tcflush cannot
+ * help when it lands mid-answer and drops only the bytes that already
+ * arrived. Sends a SYNC with a random 8-byte payload, which the base
+ * echoes verbatim after everything queued before it, and drops whatever
+ * arrives before that echo. Within the link timeout; BC_EXIT_OK or a
+ * recorded timeout / IO failure. */
+int bc_link_sync(bc_link_t *l);
 
 /* Writes all n bytes (polls for POLLOUT while the driver is full). Returns
  * BC_EXIT_OK or records an IO failure / timeout. */

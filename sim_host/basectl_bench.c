@@ -132,7 +132,10 @@ static int bench_latency(bc_link_t *l, bc_out_t *o, long count)
     long done = 0;
     uint64_t sum = 0;
     for (long i = 0; i < count; i++) {
-        bc_link_flush(l);
+        rc = bc_link_flush(l);
+        if (rc != BC_EXIT_OK) {
+            break;
+        }
         uint64_t t0 = bc_now_us();
         rc = bc_link_write(l, req, rn);
         if (rc != BC_EXIT_OK) {
@@ -283,8 +286,11 @@ static int bench_flood(bc_link_t *l, bc_out_t *o, long total, long window)
     flood_stats_t st;
     memset(&st, 0, sizeof(st));
     uint32_t rng = 0x2545F491u;
-    bc_link_flush(l);
-    int rc = BC_EXIT_OK;
+    int rc = bc_link_flush(l);
+    if (rc != BC_EXIT_OK) {
+        free(q);
+        return rc;
+    }
     uint64_t t_start = bc_now_us();
     uint64_t t_last_rx = t_start;
     uint8_t tx[RING_CAP * 32u];

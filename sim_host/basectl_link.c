@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <string.h>
+#include <sys/random.h>
 #include <sys/stat.h>
 #include <termios.h>
 #include <time.h>
@@ -200,6 +201,7 @@ int bc_link_open(bc_link_t *l, const char *path, long baud, int timeout_ms)
                        strerror(e));
     }
     l->fd = fd;
+    l->unsynced = true; /* another process may have left a request behind */
     return BC_EXIT_OK;
 }
 
@@ -211,10 +213,60 @@ void bc_link_close(bc_link_t *l)
     }
 }
 
-void bc_link_flush(bc_link_t *l)
+int bc_link_flush(bc_link_t *l)
 {
     (void)tcflush(l->fd, TCIOFLUSH);
     l->rx_len = 0;
+    return l->unsynced ? bc_link_sync(l) : BC_EXIT_OK;
+}
+
+/* The first offset of needle in hay, or n_hay when absent. */
+static size_t find_bytes(const uint8_t *hay, size_t n_hay, const uint8_t *needle, size_t n)
+{
+    for (size_t i = 0; i + n <= n_hay; i++) {
+        if (memcmp(&hay[i], needle, n) == 0) {
+            return i;
+        }
+    }
+    return n_hay;
+}
+
+int bc_link_sync(bc_link_t *l)
+{
+    uint8_t nonce[8];
+    if (getrandom(nonce, sizeof(nonce), 0) != (ssize_t)sizeof(nonce)) {
+        uint64_t t = bc_now_us() ^ ((uint64_t)getpid() << 40);
+        memcpy(nonce, &t, sizeof(nonce));
+    }
+    uint8_t req[16];
+    size_t n = frame_encode(req, sizeof(req), true, FRAME_CMD_SYNC, nonce, sizeof(nonce));
+    SB_ASSERT(n > 0u);
+    int rc = bc_link_write(l, req, n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    uint64_t deadline = bc_now_us() + (uint64_t)l->timeout_ms * 1000u;
+    for (;;) {
+        size_t at = find_bytes(l->rx, l->rx_len, req, n);
+        if (at < l->rx_len) {
+            bc_link_drop(l, at + n); /* stale bytes and the echo */
+            l->unsynced = false;
+            return BC_EXIT_OK;
+        }
+        if (l->rx_len >= sizeof(l->rx)) {
+            /* keep a tail that may hold the start of the echo */
+            bc_link_drop(l, l->rx_len - (n - 1u));
+        }
+        uint64_t now = bc_now_us();
+        if (now >= deadline) {
+            l->rx_len = 0;
+            return bc_fail_timeout(l);
+        }
+        long got = bc_link_fill(l, (int)((deadline - now + 999u) / 1000u));
+        if (got == -1) {
+            return BC_EXIT_IO;
+        }
+    }
 }
 
 int bc_link_write(bc_link_t *l, const uint8_t *p, size_t n)
@@ -308,10 +360,12 @@ bc_rd_t bc_link_read_frame(bc_link_t *l, bc_frame_t *f, uint64_t deadline_us, bo
             return BC_RD_OK;
         }
         if (pr == BC_PARSE_BAD) {
+            l->unsynced = true;
             return BC_RD_BAD;
         }
         uint64_t now = bc_now_us();
         if (now >= deadline_us) {
+            l->unsynced = true;
             return BC_RD_TIMEOUT;
         }
         int wait_ms = (int)((deadline_us - now + 999u) / 1000u);
@@ -327,8 +381,11 @@ bc_rd_t bc_link_read_frame(bc_link_t *l, bc_frame_t *f, uint64_t deadline_us, bo
 
 int bc_exchange(bc_link_t *l, const uint8_t *req, size_t req_len, bc_frame_t *ans)
 {
-    bc_link_flush(l);
-    int rc = bc_link_write(l, req, req_len);
+    int rc = bc_link_flush(l);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    rc = bc_link_write(l, req, req_len);
     if (rc != BC_EXIT_OK) {
         return rc;
     }

@@ -55,6 +55,12 @@ add_test(NAME integration.service
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_service.py
           --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
 set_tests_properties(integration.service PROPERTIES LABELS integration TIMEOUT 120)
+# Late answers to abandoned requests (the "missing first byte"): basectl
+# against a scripted base on a pty.
+add_test(NAME integration.link_resync
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_link_resync.py
+          --basectl $<TARGET_FILE:basectl> --vectors ${SB_VECTORS})
+set_tests_properties(integration.link_resync PROPERTIES LABELS integration TIMEOUT 60)
 
 # ---- scenarios (sim_host) ----
 # Every shipped scenario runs in simulated time (label scenario); the
@@ -118,7 +124,7 @@ if(SB_CAN_LINK_STATIC AND NOT SB_SANITIZE AND NOT SB_FUZZ AND NOT SB_COVERAGE)
       COMMAND sh ${SB_VM_CAN_DIR}/vmtest.sh --cache ${SB_VM_CACHE} --name can-${t}
               --lib ${SB_VM_CAN_DIR}/guest_lib.sh --script ${SB_VM_CAN_DIR}/guest_${t}.sh
               --bin $<TARGET_FILE:vm_drive_sim> --bin $<TARGET_FILE:vm_can_test>)
-    set_tests_properties(vm.can.${t} PROPERTIES LABELS vm TIMEOUT 120
+    set_tests_properties(vm.can.${t} PROPERTIES LABELS vm TIMEOUT 300
                          SKIP_RETURN_CODE 77 FIXTURES_REQUIRED vmkernel_can)
   endforeach()
 endif()
@@ -179,7 +185,7 @@ if(TARGET sb_hal_linux_gpio AND SB_GPIOD_STATIC_LIB AND SB_GPIO_LINK_STATIC AND 
       COMMAND ${SB_VM_GPIO_RUN} run --cache ${SB_VM_CACHE_GPIO} --case ${t}
               --test $<TARGET_FILE:gpio_vm_test> --sim $<TARGET_FILE:slambase-sim>
               --basectl $<TARGET_FILE:basectl>)
-    set_tests_properties(vm.gpio.${t} PROPERTIES LABELS vm TIMEOUT 150
+    set_tests_properties(vm.gpio.${t} PROPERTIES LABELS vm TIMEOUT 300
                          SKIP_RETURN_CODE 77 FIXTURES_REQUIRED vmkernel_gpio)
   endforeach()
   # End to end with CAN motors and gpio-sim bumpers in one boot: two
@@ -189,7 +195,7 @@ if(TARGET sb_hal_linux_gpio AND SB_GPIOD_STATIC_LIB AND SB_GPIO_LINK_STATIC AND 
     COMMAND ${SB_VM_GPIO_RUN} run --cache ${SB_VM_CACHE_GPIO} --case e2e_can
             --test $<TARGET_FILE:gpio_vm_test> --sim $<TARGET_FILE:slambase-sim>
             --basectl $<TARGET_FILE:basectl> --drive-sim $<TARGET_FILE:slambase-drive-sim>)
-  set_tests_properties(vm.e2e.can_gpio PROPERTIES LABELS vm TIMEOUT 150
+  set_tests_properties(vm.e2e.can_gpio PROPERTIES LABELS vm TIMEOUT 300
                        SKIP_RETURN_CODE 77 FIXTURES_REQUIRED vmkernel_gpio)
 else()
   foreach(t debounce edges outputs e2e)

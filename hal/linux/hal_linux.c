@@ -126,6 +126,13 @@ int hal_linux_uart_open_tty(const char *path, uint32_t baud)
     return 0;
 }
 
+void hal_linux_uart_tty_stats(hal_linux_tty_stats_t *out)
+{
+    out->losses = g.tty_mode ? g.tty.losses : 0u;
+    out->attempts = g.tty_mode ? g.tty.attempts : 0u;
+    out->reopens = g.tty_mode ? g.tty.reopens : 0u;
+}
+
 int hal_linux_uart_fd(void)
 {
     return g.fd;

@@ -447,7 +447,7 @@ def t_watchdog(ctl, vec):
     link alive but do not feed the watchdog."""
     t_odom(ctl, "odom before E10")
     m0 = run_ok(ctl, "motor before E10", "motor")
-    rc, o, frames, d = raw(ctl, vec["E10"]["hex"], "--timeout", "50")
+    rc, o, frames, d = raw(ctl, vec["E10"]["hex"])
     R.check("E10 SET_BASE_MOTOR: exactly E11", rc == EXIT_OK and frames == [vec["E11"]["hex"]],
             d)
     t_end = time.monotonic() + 1.3

@@ -17,10 +17,12 @@
 #   gpio_vm.sh skip REASON
 # Exit 0 pass, 1 fail, 77 skip (one line "SKIP: reason"); SB_REQUIRE_VM=1
 # turns every skip into a failure. Env: SB_VM_KVER (pin the kernel ABI),
-# SB_VM_ACCEL=tcg|kvm, SB_VM_TIMEOUT (s, default 100 TCG / 40 KVM),
+# SB_VM_ACCEL=tcg|kvm, SB_VM_TIMEOUT (s, default 240 TCG / 40 KVM), SB_VM_ICOUNT (vm_clock.sh),
 # SB_VM_KEEP=1 (keep the scratch folder).
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=tests/vm/vm_clock.sh
+. "$here/vm_clock.sh"
 
 skip() {
     if [ "${SB_REQUIRE_VM:-0}" = 1 ]; then
@@ -209,13 +211,15 @@ run() {
             accel=kvm
         fi
     fi
-    to=${SB_VM_TIMEOUT:-100}
+    # a hang guard only: the guest's timers run on its own clock (vm_clock.sh)
+    to=${SB_VM_TIMEOUT:-240}
     [ "$accel" = kvm ] && to=${SB_VM_TIMEOUT:-40}
     # pc, not microvm: microvm,acpi=off has no HPET/PM timer, the guest
     # cannot calibrate its TSC and falls back to 4 ms jiffies, too coarse
     # for edge timestamps and a 20 ms debounce (docs/linux-gpio.md).
     t0=$(date +%s.%N)
-    timeout -k 5 "$to" "$qemu" -accel "$accel" -M ${SB_VM_MACHINE:-pc} -m 512M -smp 1 -nodefaults \
+    # shellcheck disable=SC2046
+    timeout -k 5 "$to" "$qemu" -accel "$accel" $(vm_clock_opts "$accel") -M ${SB_VM_MACHINE:-pc} -m 512M -smp 1 -nodefaults \
         -no-user-config -display none -serial stdio -no-reboot -kernel "$kd/vmlinux" \
         -initrd "$s/initrd.cpio" -append "console=ttyS0 quiet panic=-1 ${SB_VM_APPEND:-}" \
         -device isa-debug-exit,iobase=0xf4,iosize=0x04 </dev/null >"$s/console.log" 2>&1
@@ -232,7 +236,7 @@ run() {
     [ -n "$res" ] || die "VM ended without a result (qemu rc $qrc, $accel, $wall s)"
     [ "$res" = 77 ] && skip "guest: $why"
     [ "$res" = 0 ] || die "guest tests returned $res ($accel, $wall s)"
-    echo "PASS: vm.gpio.$case ($accel, kernel $kver, $wall s wall)"
+    echo "PASS: vm.gpio.$case ($accel, kernel $kver, $wall s wall; $(vm_clock_note "$accel"))"
     exit 0
 }
 

@@ -8,7 +8,7 @@
 # init prints "VMTEST-RESULT: N" and powers off. Exit: the guest's code,
 # 77 = skipped (no qemu / busybox / kernel), 1 = VM failure or timeout.
 # Env: SB_REQUIRE_VM=1 turns a skip into a failure; SB_VM_ACCEL=tcg|kvm;
-# SB_VM_TIMEOUT (s, default 90 TCG / 30 KVM); SB_VM_KEEP=1 keeps the tmp dir.
+# SB_VM_TIMEOUT (s, default 240 TCG / 30 KVM); SB_VM_ICOUNT (../vm_clock.sh); SB_VM_KEEP=1 keeps the tmp dir.
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 cache= script= name=vmtest bins= lib=
@@ -86,11 +86,15 @@ if [ -z "$accel" ]; then
     accel=tcg
     if [ -r /dev/kvm ] && [ -w /dev/kvm ] && grep -qwE 'vmx|svm' /proc/cpuinfo; then accel=kvm; fi
 fi
+# shellcheck source=tests/vm/vm_clock.sh
+. "$here/../vm_clock.sh"
 boot() { # $1 = accel
     to=${SB_VM_TIMEOUT:-}
-    [ -n "$to" ] || { [ "$1" = kvm ] && to=30 || to=90; }
+    # a hang guard only: the guest's timers run on its own clock
+    [ -n "$to" ] || { [ "$1" = kvm ] && to=30 || to=240; }
     cpu=
     [ "$1" = kvm ] && cpu="-cpu host"
+    [ "$1" = tcg ] && cpu="$(vm_clock_opts tcg)"
     # shellcheck disable=SC2086
     timeout -k 5 "$to" "$qemu" -accel "$1" $cpu -M microvm,acpi=off -m 256M -smp 1 \
         -nodefaults -no-user-config -display none -serial stdio -no-reboot \
@@ -120,6 +124,7 @@ if [ -z "$res" ]; then
     fi
     exit 1
 fi
-echo "vmtest $name: guest result $res ($accel, ${wall}s wall)"
+clk=$(vm_clock_note "$accel")
+echo "vmtest $name: guest result $res ($accel, ${wall}s wall; $clk)"
 [ "$res" = 0 ] || { echo "FAIL: guest tests returned $res"; exit "$res"; }
 exit 0

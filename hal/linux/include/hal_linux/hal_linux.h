@@ -30,6 +30,17 @@ size_t hal_linux_uart_tx_queued(void);
 
 void hal_linux_uart_close(void);
 
+/* Reopen bookkeeping of a real tty (hal_linux_uart_open_tty): how often it
+ * vanished, how many reopen attempts were made (one per SB_TTY_RETRY_MS of
+ * hal_time_ms while it is gone) and how many succeeded. Zero on a pty. */
+typedef struct {
+    uint32_t losses;
+    uint32_t attempts;
+    uint32_t reopens;
+} hal_linux_tty_stats_t;
+
+void hal_linux_uart_tty_stats(hal_linux_tty_stats_t *out);
+
 /* Simulated time: when enabled, hal_time_ms returns the value set here. */
 void hal_linux_time_sim(bool enabled, uint32_t now_ms);
 
