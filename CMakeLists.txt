@@ -13,8 +13,14 @@ endif()
 option(SB_WERROR "Treat warnings as errors" OFF)
 option(SB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SB_BUILD_TESTS "Build the unit and integration tests" ON)
+# The normative spec lives in the repository: docs/spec/ (protocol.md,
+# behaviour.md) and tests/vectors/frames.tsv; builds and tests read only
+# these copies. SB_SHARED_DIR is where the project's shared copy may sit
+# beside a checkout: test spec.shared_copy fails when the two differ, so
+# a spec update there is noticed and copied in.
+set(SB_VECTORS "${CMAKE_CURRENT_SOURCE_DIR}/tests/vectors/frames.tsv")
 set(SB_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
-    "Folder holding the normative docs/ and vectors/ (frames.tsv)")
+    "The project's shared spec folder beside the checkout (compared with docs/spec, tests/vectors)")
 # Cross builds: which hal/<board> folder provides the firmware image
 # ("none" = portable libraries only; "stm32f4" = STM32F405, docs/porting.md).
 set(SB_BOARD "none" CACHE STRING "Board backend of a cross build (none, stm32f4)")
@@ -97,21 +103,44 @@ add_subdirectory(proto)
 add_subdirectory(src)
 add_subdirectory(hal)
 
+# Host libraries beyond a compiler and CMake, each optional: what needs a
+# missing one is left out with one line naming its Debian package
+# (./tools/test-all.sh installs them and builds everything).
+set(SB_HAVE_TEST_DEPS OFF)
 if(SB_HOST_BUILD)
-  add_subdirectory(sim_host)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(INIH QUIET IMPORTED_TARGET inih)
+  endif()
+  if(NOT INIH_FOUND)
+    message(STATUS "slambase-sim left out: inih not found (Debian packages libinih-dev, pkg-config)")
+  endif()
+  find_library(CMOCKA_LIB cmocka)
+  find_path(CMOCKA_INCLUDE cmocka.h)
+  find_package(Python3 COMPONENTS Interpreter QUIET)
   if(SB_BUILD_TESTS)
-    enable_testing()
-    add_subdirectory(tests)
+    if(NOT CMOCKA_LIB OR NOT CMOCKA_INCLUDE)
+      message(STATUS "tests left out: cmocka not found (Debian package libcmocka-dev)")
+    elseif(NOT Python3_FOUND)
+      message(STATUS "tests left out: python3 not found (Debian package python3)")
+    elseif(NOT INIH_FOUND)
+      message(STATUS "tests left out: they run slambase-sim, which needs inih (Debian package libinih-dev)")
+    else()
+      set(SB_HAVE_TEST_DEPS ON)
+    endif()
   endif()
 endif()
 
-# Fuzz targets and their corpus replays (replays always, as CTest tests).
-if(SB_HOST_BUILD AND SB_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/CMakeLists.txt)
-  add_subdirectory(tests/fuzz)
-endif()
-
-# STM32F4 backend: register-fake unit tests (mcu-fake) and the QEMU runs of
-# the cross-built images (qemu; skipped with 77 when QEMU or images are missing).
-if(SB_HOST_BUILD AND SB_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/qemu/CMakeLists.txt)
-  add_subdirectory(tests/qemu)
+if(SB_HOST_BUILD)
+  add_subdirectory(sim_host)
+  if(SB_HAVE_TEST_DEPS)
+    enable_testing()
+    add_subdirectory(tests)
+    # Fuzz targets and their corpus replays (replays always, as CTest tests).
+    add_subdirectory(tests/fuzz)
+    # STM32F4 backend: register-fake unit tests (mcu-fake) and the QEMU runs
+    # of the cross-built images (qemu; skipped with 77 when QEMU or images
+    # are missing).
+    add_subdirectory(tests/qemu)
+  endif()
 endif()

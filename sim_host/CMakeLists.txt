@@ -1,28 +1,29 @@
 # SPDX-License-Identifier: MIT
 # Host programs: floating point, stdio and libc are allowed here.
-# The human-editable configuration file is read with inih (Debian libinih-dev).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
-
-add_executable(slambase-sim slambase_sim.c plant.c scenario.c sim_config.c)
-target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
-                      PkgConfig::INIH)
-target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
 
 file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)
 add_executable(basectl ${SB_BASECTL_SRC})
 target_link_libraries(basectl PRIVATE sb_core sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)
 
-# ---- gpio: slambase-sim --gpio chip:LABEL[,map=FILE] (hal/linux/gpio_provider.c) ----
-if(TARGET sb_hal_linux_gpio)
-  target_link_libraries(slambase-sim PRIVATE sb_hal_linux_gpio)
-endif()
-# ---- end gpio ----
-
-# slambase-sim --motors can:IFACE, and a simulated CiA 402 drive on
-# SocketCAN (docs/linux-base.md).
-target_link_libraries(slambase-sim PRIVATE sb_hal_linux_can)
+# A simulated CiA 402 drive on SocketCAN (docs/linux-base.md).
 add_executable(slambase-drive-sim drive_sim.c)
 target_link_libraries(slambase-drive-sim PRIVATE sb_hal_linux_can sb_warnings)
 target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)
+
+# The firmware as a Linux process with a simulated robot. Its
+# human-editable configuration file is read with inih (Debian
+# libinih-dev, looked up in the top-level CMakeLists.txt): without inih
+# slambase-sim is left out.
+if(INIH_FOUND)
+  add_executable(slambase-sim slambase_sim.c plant.c scenario.c sim_config.c)
+  target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
+                        PkgConfig::INIH)
+  target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
+  # --gpio chip:LABEL[,map=FILE] (hal/linux/gpio_provider.c) where libgpiod is
+  if(TARGET sb_hal_linux_gpio)
+    target_link_libraries(slambase-sim PRIVATE sb_hal_linux_gpio)
+  endif()
+  # --motors can:IFACE
+  target_link_libraries(slambase-sim PRIVATE sb_hal_linux_can)
+endif()

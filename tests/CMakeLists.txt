@@ -1,8 +1,14 @@
 # SPDX-License-Identifier: MIT
-find_library(CMOCKA_LIB cmocka REQUIRED)
-find_path(CMOCKA_INCLUDE cmocka.h REQUIRED)
+# (cmocka, python3 and inih are looked up in the top-level CMakeLists.txt;
+# this folder is added only when all are there. SB_VECTORS is the in-repo
+# tests/vectors/frames.tsv.)
 
-set(SB_VECTORS "${SB_SHARED_DIR}/vectors/frames.tsv")
+# The in-repo copies of the normative spec against the project's shared
+# folder beside the checkout, when there is one (skipped otherwise).
+add_test(NAME spec.shared_copy
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_spec_copy.py
+          --repo ${PROJECT_SOURCE_DIR} --shared ${SB_SHARED_DIR})
+set_tests_properties(spec.shared_copy PROPERTIES LABELS unit TIMEOUT 30 SKIP_RETURN_CODE 77)
 
 # One executable per module (issue 2 §1).
 function(sb_unit_test name)

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* Every row of ../shared/vectors/frames.tsv (LK-3):
+/* Every row of tests/vectors/frames.tsv (LK-3):
  *  - core_to_base rows are deframed and decoded to the listed fields, or,
  *    when invalid, produce the listed error after the line goes idle;
  *  - base_to_core rows are encoded from their listed fields with our codecs

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* Reader for ../shared/vectors/frames.tsv (test code only). */
+/* Reader for tests/vectors/frames.tsv (test code only). */
 #ifndef TESTS_VECTORS_UTIL_H
 #define TESTS_VECTORS_UTIL_H
 

@@ -132,8 +132,8 @@ sb_stm32f4_image(slambase-fw-can-qemu sb_hal_stm32f4_can_qemu 1536 src/main.c)
 set(SB_SELFTEST_VEC ${CMAKE_CURRENT_BINARY_DIR}/selftest_vectors.h)
 add_custom_command(OUTPUT ${SB_SELFTEST_VEC}
   COMMAND ${Python3_EXECUTABLE} ${SB_QEMU_FW_DIR}/gen_vectors.py
-          ${SB_SHARED_DIR}/vectors/frames.tsv ${SB_SELFTEST_VEC}
-  DEPENDS ${SB_QEMU_FW_DIR}/gen_vectors.py ${SB_SHARED_DIR}/vectors/frames.tsv
+          ${SB_VECTORS} ${SB_SELFTEST_VEC}
+  DEPENDS ${SB_QEMU_FW_DIR}/gen_vectors.py ${SB_VECTORS}
   VERBATIM)
 sb_stm32f4_image(slambase-selftest sb_hal_stm32f4_qemu 1536 ${SB_QEMU_FW_DIR}/selftest.c ${SB_SELFTEST_VEC})
 target_include_directories(slambase-selftest PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${SB_QEMU_FW_DIR})

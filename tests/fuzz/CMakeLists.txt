@@ -5,7 +5,7 @@
 # generated from frames.tsv (label fuzz-replay). With SB_FUZZ=ON (clang):
 # fuzz_<t>, the target linked with libFuzzer.
 set(SB_FUZZ_TARGETS frame msg app config)
-set(SB_FUZZ_VECTORS "${SB_SHARED_DIR}/vectors/frames.tsv")
+set(SB_FUZZ_VECTORS "${SB_VECTORS}")
 set(SB_FUZZ_SEEDS "${CMAKE_CURRENT_BINARY_DIR}/seeds")
 
 find_package(Python3 COMPONENTS Interpreter)

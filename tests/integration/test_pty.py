@@ -6,7 +6,7 @@ by basectl. Python 3 standard library only.
     python3 tests/integration/test_pty.py --sim PATH/slambase-sim \
         --basectl PATH/basectl [--vectors PATH/frames.tsv] [--skip-bench]
 
-Expected values come from protocol.md and ../shared/vectors/frames.tsv,
+Expected values come from docs/spec/protocol.md and tests/vectors/frames.tsv,
 never from the firmware under test. Prints "N passed, M failed" last and
 exits non-zero on any failure.
 """
@@ -685,7 +685,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sim", required=True)
     ap.add_argument("--basectl", required=True)
-    ap.add_argument("--vectors", default=str(here / "../../../shared/vectors/frames.tsv"))
+    ap.add_argument("--vectors", default=str(here / "../vectors/frames.tsv"))
     ap.add_argument("--skip-bench", action="store_true")
     ap.add_argument("--no-plant", action="store_true",
                     help="the base has no turning wheels and no battery measurement (QEMU)")

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
-"""Writes the QEMU self-test vectors (C header) from ../shared/vectors/frames.tsv:
+"""Writes the QEMU self-test vectors (C header) from tests/vectors/frames.tsv:
 requests and their expected answers, never values from the firmware.
 
     gen_vectors.py frames.tsv out.h
