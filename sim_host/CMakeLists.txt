@@ -16,7 +16,7 @@ target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)
 # libinih-dev, looked up in the top-level CMakeLists.txt): without inih
 # slambase-sim is left out.
 if(INIH_FOUND)
-  add_executable(slambase-sim slambase_sim.c plant.c scenario.c sim_config.c)
+  add_executable(slambase-sim slambase_sim.c plant.c rt.c scenario.c sim_config.c)
   target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
                         PkgConfig::INIH)
   target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)

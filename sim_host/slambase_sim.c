@@ -4,6 +4,7 @@
  * the HAL. The first line on stdout is "uart: <path>". */
 #include "plant.h"
 #include "sim_config.h"
+#include "rt.h"
 #include "scenario.h"
 #include "slambase/app.h"
 
@@ -60,6 +61,9 @@ static void usage(FILE *f)
             "  --verbose     scenario: also print health transitions\n"
             "  --gpio chip:LABEL[,map=FILE]  inputs and outputs on gpiochip LABEL\n"
             "                (docs/linux-gpio.md); the plant keeps the wheels\n"
+            "  --rt[=PRIO]   serve the port as a real-time task: SCHED_FIFO at PRIO\n"
+            "                (1..99, default 50) and mlockall; needs root or\n"
+            "                CAP_SYS_NICE + CAP_IPC_LOCK (docs/simulator.md)\n"
             "  --motors can:IFACE[,nodes=1:2|nodes=1][,cpr=N][,circ=MM][,invert=l|r|lr]\n"
             "                CiA 402 drives over SocketCAN instead of the simulated\n"
             "                wheels (docs/linux-base.md); default --motors plant\n");
@@ -126,8 +130,16 @@ int main(int argc, char **argv)
     const char *motors_opt = NULL; /* NULL or "plant": simulated wheels */
     static can_provider_t can_motors;
     bool can_on = false;
+    int rt_prio = 0; /* 0: normal scheduling */
     for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--link") == 0 && i + 1 < argc) {
+        if (strcmp(argv[i], "--rt") == 0) {
+            rt_prio = SIM_RT_PRIO_DEFAULT;
+        } else if (strncmp(argv[i], "--rt=", 5) == 0) {
+            if (sim_rt_parse_prio(argv[i] + 5, &rt_prio) != 0) {
+                fprintf(stderr, "slambase-sim: bad --rt priority '%s' (1..99)\n", argv[i] + 5);
+                return 1;
+            }
+        } else if (strcmp(argv[i], "--link") == 0 && i + 1 < argc) {
             link_path = argv[++i];
         } else if (strcmp(argv[i], "--uart") == 0 && i + 1 < argc) {
             uart_path = argv[++i];
@@ -201,8 +213,19 @@ int main(int argc, char **argv)
         sim_config_provision(config_path, unconfigured) != 0) {
         return 1;
     }
+    if (rt_prio != 0 && scenario_path != NULL) {
+        fprintf(stderr, "slambase-sim: --rt serves a port; a scenario runs without it\n");
+        return 1;
+    }
     if (scenario_path != NULL) {
         return run_scenario(scenario_path, sim_time, truth, odom_path, verbose, seed);
+    }
+    if (rt_prio != 0) {
+        char msg[400];
+        if (sim_rt_enter(rt_prio, msg, sizeof(msg)) != 0) {
+            fprintf(stderr, "slambase-sim: %s\n", msg);
+            return 2;
+        }
     }
     plant_init(&g_plant);
     if (world_path != NULL) {
@@ -313,9 +336,12 @@ int main(int argc, char **argv)
     struct pollfd pfds[2] = {{hal_linux_uart_fd(), POLLIN, 0},
                              {hal_linux_service_fd(), POLLIN, 0}};
     while (!g_stop) {
-        /* Wake on bytes, or at least every millisecond (TM-4: <= 2 ms). */
-        bool busy = hal_linux_uart_tx_queued() > 0u || frame_rx_peek(&g_app.core.rx) != NULL ||
-                    !app_core_rx_drained(&g_app);
+        /* Wake on bytes, or at least every millisecond (TM-4: <= 2 ms);
+         * at once while requests wait. Queued answer bytes wait for room
+         * on the port (POLLOUT), never in a spin: with --rt a spinning
+         * SCHED_FIFO task would starve the very reader it waits for. */
+        bool busy = frame_rx_peek(&g_app.core.rx) != NULL || !app_core_rx_drained(&g_app);
+        pfds[0].events = (short)(POLLIN | (hal_linux_uart_tx_queued() > 0u ? POLLOUT : 0));
         (void)poll(pfds, 2, busy ? 0 : 1);
         plant_step(&g_plant, hal_time_ms());
         if (can_on) {

@@ -90,6 +90,13 @@ add_test(NAME scenario.bench_sim
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bench_sim.py
           --sim $<TARGET_FILE:slambase-sim> --scenarios ${PROJECT_SOURCE_DIR}/sim_host/scenarios)
 set_tests_properties(scenario.bench_sim PROPERTIES LABELS "scenario;bench" TIMEOUT 300 RUN_SERIAL TRUE)
+# The Linux process on a busy machine: answer latency and flood with and
+# without stress-ng, normal and --rt scheduling (prints the table of
+# docs/quality.md). It loads both cores itself: alone.
+add_test(NAME bench.latency
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bench_latency.py
+          --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
+set_tests_properties(bench.latency PROPERTIES LABELS "scenario;bench" TIMEOUT 600 RUN_SERIAL TRUE)
 # ---- end scenarios (sim_host) ----
 
 # ---- vm (linux backends) ----

@@ -15,11 +15,11 @@ def args():
 
 
 class Sim:
-    def __init__(self, sim, world=None, truth=True):
+    def __init__(self, sim, world=None, truth=True, extra=()):
         self.dir = tempfile.mkdtemp(prefix="sbsim-")
         self.link = os.path.join(self.dir, "base")
         self.truth = os.path.join(self.dir, "truth.csv") if truth else None
-        cmd = [sim, "--link", self.link, "--quiet"]
+        cmd = [sim, "--link", self.link, "--quiet"] + list(extra)
         if world:
             wpath = os.path.join(self.dir, "world.txt")
             with open(wpath, "w") as f:
@@ -30,7 +30,8 @@ class Sim:
         self.p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self.p.stdout.readline()
         if not line.startswith("uart: "):
-            raise RuntimeError("slambase-sim did not start: %r" % line)
+            err = self.p.stderr.read() if self.p.wait(timeout=5) is not None else ""
+            raise RuntimeError("slambase-sim did not start: %r %s" % (line, err.strip()))
         for _ in range(100):
             if os.path.exists(self.link):
                 break
