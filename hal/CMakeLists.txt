@@ -13,7 +13,9 @@ if(SB_HOST_BUILD)
   target_link_libraries(sb_hal_stub PUBLIC sb_hal_api PRIVATE sb_warnings)
 
   # Linux backend: termios/pty UART, monotonic clock; motors and inputs come
-  # from a provider that the program registers (simulated plant, later CAN/GPIO).
+  # from a provider that the program registers (simulated plant, CAN, GPIO).
+  # Programs see only linux/include/hal_linux/ (the HAL entry points and the
+  # provider types they own); the rest of linux/ is the backends' own.
   add_library(sb_hal_linux STATIC linux/hal_linux.c linux/uart_termios.c host/uart_inplace.c)
   target_include_directories(sb_hal_linux PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux/include
                              PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host)
@@ -45,7 +47,7 @@ if(SB_HOST_BUILD)
       set(SB_GPIO_BACKEND_SRC linux/gpio_v1.c)
     endif()
     add_library(sb_hal_linux_gpio STATIC linux/gpio_provider.c ${SB_GPIO_BACKEND_SRC})
-    target_include_directories(sb_hal_linux_gpio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux)
+    target_include_directories(sb_hal_linux_gpio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/linux)
     target_link_libraries(sb_hal_linux_gpio PUBLIC sb_hal_linux PkgConfig::SB_GPIOD
                           PRIVATE sb_warnings)
     target_compile_definitions(sb_hal_linux_gpio PRIVATE _GNU_SOURCE)
@@ -67,7 +69,7 @@ if(SB_HOST_BUILD)
   # CANopen CiA 402 drives over SocketCAN (docs/linux-base.md): the master
   # (sb_canopen), the transport and the provider.
   add_library(sb_hal_linux_can STATIC linux/socketcan.c linux/can_provider.c)
-  target_include_directories(sb_hal_linux_can PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/linux)
+  target_include_directories(sb_hal_linux_can PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/linux)
   target_link_libraries(sb_hal_linux_can PUBLIC sb_hal_linux sb_canopen PRIVATE sb_warnings)
   target_compile_definitions(sb_hal_linux_can PRIVATE _GNU_SOURCE)
 endif()

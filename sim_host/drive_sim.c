@@ -725,7 +725,7 @@ void ds_step(ds_t *d, uint32_t now_ms)
 }
 
 #ifndef DS_NO_MAIN
-#include "socketcan.h"
+#include "hal_linux/socketcan.h"
 
 #include <errno.h>
 #include <poll.h>

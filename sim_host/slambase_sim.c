@@ -9,9 +9,9 @@
 #include "slambase/app.h"
 
 #ifdef SB_HAVE_GPIOD
-#include "gpio_provider.h"
+#include "hal_linux/gpio_provider.h"
 #endif
-#include "can_provider.h"
+#include "hal_linux/can_provider.h"
 
 #include <errno.h>
 #include <poll.h>

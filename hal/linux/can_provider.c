@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-#include "can_provider.h"
+#include "hal_linux/can_provider.h"
 
 #include <errno.h>
 #include <stdio.h>

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-#include "gpio_provider.h"
+#include "hal_linux/gpio_provider.h"
 
 #include <errno.h>
 #include <stdio.h>

@@ -4,7 +4,7 @@
  * kernel_debounced = false and the provider filters on the event
  * timestamps (docs/linux-gpio.md). Since Linux 5.7 the v1 event timestamps
  * are CLOCK_MONOTONIC, the clock the provider compares them with. */
-#include "gpio.h"
+#include "hal_linux/gpio.h"
 
 #include <errno.h>
 #include <gpiod.h>

@@ -6,7 +6,7 @@
  * gpiolib-cdev in software otherwise, so kernel_debounced is true whenever
  * the request with the period succeeds. One request per line keeps the
  * handles independent (an input's fd only wakes for that input). */
-#include "gpio.h"
+#include "hal_linux/gpio.h"
 
 #include <dirent.h>
 #include <errno.h>

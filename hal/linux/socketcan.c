@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-#include "socketcan.h"
+#include "hal_linux/socketcan.h"
 
 #include <errno.h>
 #include <net/if.h>

@@ -3,7 +3,7 @@
  * file parser, the --gpio option, and the provider's debounce, bitmap and
  * outputs against a fake gpio.h backend with knobs (queue an event, move a
  * level without an event, fail reads). No libgpiod, no kernel. */
-#include "gpio_provider.h"
+#include "hal_linux/gpio_provider.h"
 
 #include <errno.h>
 #include <fcntl.h>

@@ -6,8 +6,8 @@
  * SIMDIR is the chip's sysfs folder holding sim_gpioN/{pull,value}. The
  * line names are those of gpio_guest.sh. Prints "ok:"/"FAIL:" lines and a
  * final "PASS:"/"FAIL:" line; exit 0 pass, 1 fail, 2 setup error. */
-#include "gpio.h"
-#include "gpio_provider.h"
+#include "hal_linux/gpio.h"
+#include "hal_linux/gpio_provider.h"
 #include "hal_linux/hal_linux.h"
 
 #include <errno.h>

@@ -4,7 +4,7 @@
  * against slambase-drive-sim processes on a real kernel's vcan0.
  *   vm_can_test MODE --motors SPEC [--pid PID] [--pid2 PID]
  * MODE: bringup | hbloss | emcy | reboot | sim-reboot. Exit 0 = pass. */
-#include "can_provider.h"
+#include "hal_linux/can_provider.h"
 
 #include <errno.h>
 #include <poll.h>

@@ -20,7 +20,7 @@
 #ifndef HAL_LINUX_GPIO_PROVIDER_H
 #define HAL_LINUX_GPIO_PROVIDER_H
 
-#include "gpio.h"
+#include "hal_linux/gpio.h"
 #include "hal_linux/hal_linux.h"
 
 #include <stdbool.h>

@@ -10,7 +10,7 @@
 #define HAL_LINUX_CAN_PROVIDER_H
 
 #include "canopen.h"
-#include "socketcan.h"
+#include "hal_linux/socketcan.h"
 #include "hal_linux/hal_linux.h"
 
 #include <stddef.h>
