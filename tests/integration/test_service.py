@@ -86,9 +86,19 @@ def main():
     rc, o, _ = ctl(a.basectl, s.uart, "conf")
     check(rc == 0 and o.get("radius_mm") == 180, "staged values do not act before commit")
     # CF-4: no write while the wheels move
-    drv = subprocess.Popen([a.basectl, "--port", s.uart, "drive", "0.2", "0", "--for", "1.5"],
+    rc, o, _ = ctl(a.basectl, s.service, "service", "diag")
+    answers0 = o.get("link.answers_sent", 0) if rc == 0 else 0
+    drv = subprocess.Popen([a.basectl, "--port", s.uart, "drive", "0.2", "0", "--for", "3"],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    time.sleep(0.7)
+    # wait (on the service link, leaving the Core link to the drive) until
+    # the drive's velocity commands are being answered: not a fixed sleep,
+    # as on a loaded machine the drive process may take a while to start
+    driving = False
+    t_end = time.monotonic() + 10.0
+    while not driving and time.monotonic() < t_end and drv.poll() is None:
+        rc, o, _ = ctl(a.basectl, s.service, "service", "diag")
+        driving = rc == 0 and o.get("link.answers_sent", 0) >= answers0 + 3
+    check(driving, "the drive's velocity commands are answered")
     rc, o, err = ctl(a.basectl, s.service, "service", "config", "commit")
     check(rc == 3 and "wheels must be stopped" in err, "CF-4: commit refused while moving")
     drv.wait(timeout=10)
