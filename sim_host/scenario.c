@@ -14,6 +14,7 @@
 #include "hal_linux/hal_linux.h"
 #include "proto/frame.h"
 #include "proto/msg.h"
+#include "uart_pipe.h"
 
 #define DEG (M_PI / 180.0)
 #define EPS_SPEED 0.001 /* m/s: "0" for a wheel speed */
@@ -138,39 +139,6 @@ static int onoff(const char *s)
 }
 
 /* ======================================================================
- * Byte pipe (the UART), paced at the configured baud, with faults
- * ====================================================================== */
-
-#define PIPE_CAP 8192u
-
-typedef struct {
-    uint8_t q[PIPE_CAP]; /* sent, not yet on the wire */
-    size_t head;
-    size_t len;
-} fifo_t;
-
-static size_t fifo_put(fifo_t *f, const uint8_t *p, size_t n)
-{
-    size_t k = 0;
-    while (k < n && f->len < PIPE_CAP) {
-        f->q[(f->head + f->len) % PIPE_CAP] = p[k++];
-        f->len++;
-    }
-    return k;
-}
-
-static bool fifo_get(fifo_t *f, uint8_t *b)
-{
-    if (f->len == 0u) {
-        return false;
-    }
-    *b = f->q[f->head];
-    f->head = (f->head + 1u) % PIPE_CAP;
-    f->len--;
-    return true;
-}
-
-/* ======================================================================
  * Runner state
  * ====================================================================== */
 
@@ -224,18 +192,7 @@ typedef struct {
     scn_result_t *res;
     uint32_t now;
     /* wire */
-    fifo_t to_fw_q;   /* client -> wire */
-    fifo_t to_fw;     /* on the wire, readable by the firmware */
-    fifo_t to_cl_q;   /* firmware -> wire */
-    uint8_t cl_rx[4096];
-    size_t cl_rx_len;
-    double credit_fw;
-    double credit_cl;
-    double bytes_per_ms;
-    uint32_t noise_until;
-    uint32_t drop_until;
-    unsigned long noise_bytes;
-    unsigned long dropped_bytes;
+    uart_pipe_t wire;
     /* client */
     bool unplugged;
     bool motion_on;
@@ -284,8 +241,6 @@ typedef struct {
     double last_x, last_y;
 } run_t;
 
-static run_t *g_run; /* for the UART hooks */
-
 static void report(run_t *r, const scn_line_t *ln, bool ok, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
 static void report(run_t *r, const scn_line_t *ln, bool ok, const char *fmt, ...)
@@ -305,83 +260,6 @@ static void report(run_t *r, const scn_line_t *ln, bool ok, const char *fmt, ...
     fflush(stdout);
 }
 
-/* ---- UART hooks: the firmware side of the pipe ---- */
-
-static size_t hook_rx(void *ctx, uint8_t *buf, size_t n)
-{
-    run_t *r = ctx;
-    size_t k = 0;
-    while (k < n && fifo_get(&r->to_fw, &buf[k])) {
-        k++;
-    }
-    return k;
-}
-
-static size_t hook_tx(void *ctx, const uint8_t *buf, size_t n)
-{
-    run_t *r = ctx;
-    return fifo_put(&r->to_cl_q, buf, n);
-}
-
-/* Moves bytes across the wire at the baud rate, applying the faults. */
-static uint8_t wire_byte(run_t *r, uint8_t b, bool *keep)
-{
-    *keep = true;
-    if ((int32_t)(r->drop_until - r->now) > 0) {
-        *keep = false;
-        r->dropped_bytes++;
-        return b;
-    }
-    if ((int32_t)(r->noise_until - r->now) > 0 && plant_rand(&r->p->rng) < 0.3) {
-        r->noise_bytes++;
-        return (uint8_t)(plant_rand(&r->p->rng) * 256.0);
-    }
-    return b;
-}
-
-static void wire_step(run_t *r)
-{
-    r->credit_fw += r->bytes_per_ms;
-    r->credit_cl += r->bytes_per_ms;
-    bool noisy = (int32_t)(r->noise_until - r->now) > 0;
-    while (r->credit_fw >= 1.0) {
-        uint8_t b;
-        if (noisy && plant_rand(&r->p->rng) < 0.15) {
-            b = (uint8_t)(plant_rand(&r->p->rng) * 256.0); /* a burst byte */
-            r->noise_bytes++;
-        } else if (!fifo_get(&r->to_fw_q, &b)) {
-            break;
-        } else {
-            bool keep;
-            b = wire_byte(r, b, &keep);
-            if (!keep) {
-                r->credit_fw -= 1.0;
-                continue;
-            }
-        }
-        (void)fifo_put(&r->to_fw, &b, 1u);
-        r->credit_fw -= 1.0;
-    }
-    if (r->credit_fw > 2.0) {
-        r->credit_fw = 2.0; /* an idle line saves no time */
-    }
-    while (r->credit_cl >= 1.0) {
-        uint8_t b;
-        if (!fifo_get(&r->to_cl_q, &b)) {
-            break;
-        }
-        bool keep;
-        b = wire_byte(r, b, &keep);
-        if (keep && r->cl_rx_len < sizeof(r->cl_rx)) {
-            r->cl_rx[r->cl_rx_len++] = b;
-        }
-        r->credit_cl -= 1.0;
-    }
-    if (r->credit_cl > 2.0) {
-        r->credit_cl = 2.0;
-    }
-}
-
 /* ======================================================================
  * Core client
  * ====================================================================== */
@@ -390,7 +268,7 @@ static void send_payload(run_t *r, const uint8_t *pl, size_t n)
 {
     uint8_t fr[FRAME_MAX_SIZE];
     size_t fn = frame_encode(fr, sizeof(fr), true, FRAME_CMD_CTRL_BUS, pl, n);
-    (void)fifo_put(&r->to_fw_q, fr, fn);
+    (void)pipe_send(&r->wire, fr, fn);
     r->sent_ms = r->now;
     r->res->requests++;
 }
@@ -637,48 +515,11 @@ static void on_answer(run_t *r, uint8_t status, const uint8_t *body, size_t n)
 
 static void client_rx(run_t *r)
 {
-    while (r->cl_rx_len > 0u) {
-        const uint8_t *p = r->cl_rx;
-        size_t n = r->cl_rx_len;
-        size_t hdr;
-        size_t len;
-        bool bad = false;
-        if (p[0] == FRAME_FLAG_LONG) {
-            hdr = 3u;
-            if (n < hdr) {
-                return;
-            }
-            len = (size_t)p[1] | ((size_t)p[2] << 8);
-            bad = len == 0u || len > FRAME_LONG_LEN_MAX;
-        } else if (p[0] == FRAME_FLAG_SHORT) {
-            hdr = 2u;
-            if (n < hdr) {
-                return;
-            }
-            len = p[1];
-            bad = len == 0u;
-        } else {
-            hdr = 0;
-            len = 0;
-            bad = true;
-        }
-        size_t total = hdr + len + 1u;
-        if (!bad && n < total) {
-            return;
-        }
-        if (!bad && frame_xor(p, total) != 0u) {
-            bad = true;
-        }
-        if (bad) {
-            memmove(r->cl_rx, r->cl_rx + 1, n - 1u);
-            r->cl_rx_len--;
-            continue;
-        }
+    pipe_frame_t f;
+    while (pipe_take_frame(&r->wire, &f)) {
         if (r->busy != RQ_NONE) {
-            on_answer(r, p[hdr], &p[hdr + 1u], len - 1u);
+            on_answer(r, f.status, f.body, f.len);
         }
-        memmove(r->cl_rx, r->cl_rx + total, n - total);
-        r->cl_rx_len -= total;
     }
 }
 
@@ -693,14 +534,14 @@ static void client_step(run_t *r)
             r->cur.check->due_ms = r->now; /* retry at once */
         }
         r->busy = RQ_NONE;
-        r->cl_rx_len = 0;
+        pipe_client_flush(&r->wire);
     }
     if (r->wander && (int32_t)(r->now - r->next_wander) >= 0) {
         r->next_wander = r->now + r->wander_period;
         r->v = r->wander_v * (0.2 + 0.8 * plant_rand(&r->p->rng));
         r->w = r->wander_w * (2.0 * plant_rand(&r->p->rng) - 1.0);
     }
-    if (r->unplugged || r->busy != RQ_NONE || r->to_fw_q.len > 0u) {
+    if (r->unplugged || r->busy != RQ_NONE || pipe_client_queued(&r->wire) > 0u) {
         return;
     }
     if (r->motion_on && (int32_t)(r->now - r->next_motion) >= 0) {
@@ -1479,9 +1320,9 @@ static const char *exec_line(run_t *r, plant_t *p, const scn_line_t *ln)
         }
         if (r != NULL) {
             if (a[1][0] == 'n') {
-                r->noise_until = r->now + d;
+                pipe_noise(&r->wire, r->now, d);
             } else {
-                r->drop_until = r->now + d;
+                pipe_drop(&r->wire, r->now, d);
             }
         }
         return NULL;
@@ -1722,15 +1563,14 @@ int scn_run(const scn_t *s, app_t *app, plant_t *plant, const scn_opts_t *opt, s
     r->app = app;
     r->p = plant;
     r->res = res;
-    r->bytes_per_ms = 115200.0 / 10.0 / 1000.0;
     r->h_period = 200u;
     r->motion_period = 50u;
     r->poll_period = 100u;
     memset(&r->bumpers, 0xFF, sizeof(r->bumpers));
-    g_run = r;
     if (opt->seed != 0u) {
         plant->rng = opt->seed;
     }
+    pipe_init(&r->wire, 115200.0 / 10.0 / 1000.0, &plant->rng);
 
     /* setup lines first (untimed), then the firmware starts at t = 0 */
     for (int i = 0; i < s->n; i++) {
@@ -1738,8 +1578,7 @@ int scn_run(const scn_t *s, app_t *app, plant_t *plant, const scn_opts_t *opt, s
             (void)exec_line(r, plant, &s->lines[i]);
         }
     }
-    hal_linux_uart_hooks_t hooks = {r, hook_rx, hook_tx};
-    hal_linux_uart_set_hooks(&hooks);
+    pipe_attach(&r->wire);
     hal_linux_time_sim(true, 0u);
     hal_linux_provider_t pr = plant_provider(plant);
     hal_linux_set_provider(&pr);
@@ -1814,7 +1653,7 @@ int scn_run(const scn_t *s, app_t *app, plant_t *plant, const scn_opts_t *opt, s
             }
         }
         client_step(r);
-        wire_step(r);
+        pipe_step(&r->wire, t);
         app_step(app);
         app_step(app);
         plant_step(plant, t);
@@ -1831,7 +1670,7 @@ int scn_run(const scn_t *s, app_t *app, plant_t *plant, const scn_opts_t *opt, s
             r->checks[i].done = true;
         }
     }
-    hal_linux_uart_set_hooks(NULL);
+    pipe_attach(NULL);
     res->sim_ms = s->end_ms;
     res->wall_s = wall_now() - w0;
     res->odom_err_mm = hypot(r->ox / 1000.0 - plant->x_m, r->oy / 1000.0 - plant->y_m) * 1000.0;
