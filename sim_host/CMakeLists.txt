@@ -4,7 +4,8 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 
-add_executable(slambase-sim slambase_sim.c plant.c scenario.c uart_pipe.c sim_config.c)
+add_executable(slambase-sim slambase_sim.c plant.c scenario.c uart_pipe.c
+                            soak.c soak_odom.c soak_stack.c sim_config.c)
 target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
                       PkgConfig::INIH)
 target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)

@@ -5,6 +5,7 @@
 #include "plant.h"
 #include "sim_config.h"
 #include "scenario.h"
+#include "soak.h"
 #include "slambase/app.h"
 
 #ifdef SB_HAVE_GPIOD
@@ -35,6 +36,7 @@ static void usage(FILE *f)
             "                    [--truth FILE.csv] [--quiet]\n"
             "       slambase-sim --scenario FILE [--sim-time] [--truth FILE.csv]\n"
             "                    [--odom FILE.csv] [--seed N] [--verbose]\n"
+            "       slambase-sim --sim-time --soak HOURS [--seed N]\n"
             "  default: open a pseudo-terminal and print 'uart: <slave path>'\n"
             "  --link PATH   also create a symlink PATH to the pty slave\n"
             "  --uart PATH   use a real serial port instead of a pty\n"
@@ -53,6 +55,9 @@ static void usage(FILE *f)
             "  --scenario FILE  run a scenario (docs/simulator.md) with its scripted Core\n"
             "                client instead of serving a port; exit 0 when every check\n"
             "                passes, 1 otherwise\n"
+            "  --soak HOURS  soak: HOURS (fractional allowed) of robot time with a Core-like\n"
+            "                request mix, link faults and plant events, then the invariant\n"
+            "                checks (docs/simulator.md \"Soak\"); needs --sim-time\n"
             "  --sim-time    run the scenario in simulated time, as fast as possible\n"
             "                (default: real time)\n"
             "  --odom FILE   scenario: the client's integrated odometry as CSV\n"
@@ -121,6 +126,7 @@ int main(int argc, char **argv)
     const char *odom_path = NULL;
     bool sim_time = false;
     bool verbose = false;
+    double soak_hours = -1.0;
     unsigned long long seed = 0;
     const char *gpio_opt = NULL;
     const char *motors_opt = NULL; /* NULL or "plant": simulated wheels */
@@ -156,6 +162,13 @@ int main(int argc, char **argv)
             scenario_path = argv[++i];
         } else if (strcmp(argv[i], "--odom") == 0 && i + 1 < argc) {
             odom_path = argv[++i];
+        } else if (strcmp(argv[i], "--soak") == 0 && i + 1 < argc) {
+            char *end = NULL;
+            soak_hours = strtod(argv[++i], &end);
+            if (end == NULL || *end != '\0' || !(soak_hours > 0.0) || soak_hours > 10000.0) {
+                fprintf(stderr, "slambase-sim: bad soak length '%s' (hours > 0)\n", argv[i]);
+                return 1;
+            }
         } else if (strcmp(argv[i], "--sim-time") == 0) {
             sim_time = true;
         } else if (strcmp(argv[i], "--verbose") == 0) {
@@ -200,6 +213,15 @@ int main(int argc, char **argv)
     if ((nvm_dir == NULL || config_path != NULL) &&
         sim_config_provision(config_path, unconfigured) != 0) {
         return 1;
+    }
+    if (soak_hours > 0.0) {
+        if (!sim_time || scenario_path != NULL) {
+            fprintf(stderr, "slambase-sim: --soak runs in simulated time only (--sim-time), "
+                            "without --scenario\n");
+            return 1;
+        }
+        plant_init(&g_plant);
+        return soak_run(&g_app, &g_plant, soak_hours, (uint64_t)seed);
     }
     if (scenario_path != NULL) {
         return run_scenario(scenario_path, sim_time, truth, odom_path, verbose, seed);

@@ -42,6 +42,18 @@ static bool active(uint32_t until, uint32_t now)
     return (int32_t)(until - now) > 0;
 }
 
+/* The windows are compared wrap-safe, so an unset one must not count: the
+ * clock may start anywhere (the soak starts it just before the u32 wrap). */
+static bool dropping(const uart_pipe_t *w)
+{
+    return w->drop_set && active(w->drop_until, w->now_ms);
+}
+
+static bool noisy_now(const uart_pipe_t *w)
+{
+    return w->noise_set && active(w->noise_until, w->now_ms);
+}
+
 /* ---- the firmware's side: hal_uart_read / hal_uart_write ---- */
 
 static size_t hook_rx(void *ctx, uint8_t *buf, size_t n)
@@ -173,13 +185,13 @@ static uint8_t wire_byte(uart_pipe_t *w, pipe_dir_t d, uint8_t b, bool *keep, bo
 {
     *keep = true;
     *hit = false;
-    if (active(w->drop_until, w->now_ms) || w->closed) {
+    if (dropping(w) || w->closed) {
         *keep = false;
         *hit = true;
         w->dropped_bytes++;
         return b;
     }
-    if (active(w->noise_until, w->now_ms) && plant_rand(w->rng) < 0.3) {
+    if (noisy_now(w) && plant_rand(w->rng) < 0.3) {
         w->noise_bytes++;
         *hit = true;
         return (uint8_t)(plant_rand(w->rng) * 256.0);
@@ -202,7 +214,7 @@ static uint8_t wire_byte(uart_pipe_t *w, pipe_dir_t d, uint8_t b, bool *keep, bo
 
 static void to_fw_step(uart_pipe_t *w)
 {
-    bool noisy = active(w->noise_until, w->now_ms);
+    bool noisy = noisy_now(w);
     while (w->credit_fw >= 1.0) {
         uint8_t b;
         uint8_t tag = 0;
@@ -284,7 +296,7 @@ void pipe_step(uart_pipe_t *w, uint32_t now_ms)
     if (w->closed && !active(w->closed_until, now_ms)) {
         w->closed = false; /* the client has reopened the port */
     }
-    if (w->closed || active(w->drop_until, now_ms) || active(w->noise_until, now_ms)) {
+    if (w->closed || dropping(w) || noisy_now(w)) {
         fault_event(w, PIPE_TO_FW);
         fault_event(w, PIPE_TO_CLIENT);
     }
@@ -299,11 +311,13 @@ void pipe_step(uart_pipe_t *w, uint32_t now_ms)
 void pipe_noise(uart_pipe_t *w, uint32_t now_ms, uint32_t dur_ms)
 {
     w->noise_until = now_ms + dur_ms;
+    w->noise_set = true;
 }
 
 void pipe_drop(uart_pipe_t *w, uint32_t now_ms, uint32_t dur_ms)
 {
     w->drop_until = now_ms + dur_ms;
+    w->drop_set = true;
 }
 
 void pipe_flip(uart_pipe_t *w, pipe_dir_t d, unsigned n)
@@ -345,5 +359,5 @@ bool pipe_fault_since(const uart_pipe_t *w, uint32_t since_ms)
             return true;
         }
     }
-    return w->closed || active(w->drop_until, w->now_ms) || active(w->noise_until, w->now_ms);
+    return w->closed || dropping(w) || noisy_now(w);
 }

@@ -40,6 +40,8 @@ typedef struct {
     double credit_fw;
     double credit_cl;
     /* faults */
+    bool noise_set;       /* noise_until / drop_until hold a time */
+    bool drop_set;
     uint32_t noise_until;
     uint32_t drop_until;
     uint32_t closed_until;

@@ -78,6 +78,10 @@ add_test(NAME scenario.bench_sim
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bench_sim.py
           --sim $<TARGET_FILE:slambase-sim> --scenarios ${PROJECT_SOURCE_DIR}/sim_host/scenarios)
 set_tests_properties(scenario.bench_sim PROPERTIES LABELS "scenario;bench" TIMEOUT 300 RUN_SERIAL TRUE)
+# One hour of robot time with faults (docs/simulator.md "Soak"): about 5 s
+# of wall time here; the 24 h figures are in docs/quality.md.
+add_test(NAME soak.1h COMMAND $<TARGET_FILE:slambase-sim> --sim-time --soak 1 --seed 1)
+set_tests_properties(soak.1h PROPERTIES LABELS soak TIMEOUT 600)
 # ---- end scenarios (sim_host) ----
 
 # ---- vm (linux backends) ----
