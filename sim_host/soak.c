@@ -801,6 +801,12 @@ static void plant_events(soak_t *s)
     if (!s->docked && p->soc < s->dock_below_soc) {
         dock_enter(s);
     }
+    if (s->docked && (fabs(p->v_m_s) > 0.0005 || fabs(p->w_rad_s) > 0.005)) {
+        /* still ramping down after the stop: the dock is where it stops */
+        p->dock_x = p->x_m;
+        p->dock_y = p->y_m;
+        p->dock_th = p->th_rad;
+    }
     if (s->docked && p->soc >= 0.95 && due(now, s->dock_min_end)) {
         p->dock_present = false;
         s->docked = false;

@@ -8,7 +8,7 @@
 
 #include <stddef.h>
 
-#define SOAK_STACK_BYTES (64u * 1024u)
+#define SOAK_STACK_BYTES 65536u
 
 /* Paints the stack and prepares fn(arg) to run on it. */
 void soak_stack_init(void (*fn)(void *arg), void *arg);
