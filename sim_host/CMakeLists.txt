@@ -9,6 +9,11 @@ add_executable(slambase-sim slambase_sim.c plant.c scenario.c uart_pipe.c
 target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
                       PkgConfig::INIH)
 target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
+# Resolve every symbol at load time: a lazy PLT binding on the first call
+# of a libm function (the dock IR's atan2, after an hour of the soak) runs
+# the dynamic linker on the caller's stack, 2.8 KB deep, and would show up
+# as firmware stack in the soak's high-water mark (sim_host/soak_stack.c).
+target_link_options(slambase-sim PRIVATE LINKER:-z,now)
 
 file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)
 add_executable(basectl ${SB_BASECTL_SRC})

@@ -157,7 +157,7 @@ typedef struct {
     unsigned long clock_wraps, enc_wraps32[2], enc_wraps16[2];
     uint32_t enc_prev[2];
     /* ---- stack ---- */
-    size_t stack_base, stack_warm, stack_end;
+    size_t stack_base, stack_warm, stack_end, stack_seen;
 } soak_t;
 
 /* ======================================================================
@@ -1097,6 +1097,16 @@ int soak_run(app_t *app, plant_t *plant, double hours, uint64_t seed)
         soak_health_causes(s);
         safety_watch(s);
         track_wraps(s);
+        if ((s->elapsed_ms + 1u) % 1000u == 0u) {
+            size_t mk = soak_stack_mark();
+            if (mk != s->stack_seen) {
+                printf("info %9.1f s  stack high-water mark %zu B (%s%s%s%s)\n",
+                       (double)(s->elapsed_ms + 1u) / 1000.0, mk, s->docked ? "docked " : "",
+                       plant->charging ? "charging " : "", s->estop_on ? "e-stop " : "",
+                       s->lift_on ? "wheel drop" : "");
+                s->stack_seen = mk;
+            }
+        }
         if (s->elapsed_ms + 1u == warm_ms) {
             s->stack_warm = soak_stack_mark();
         }
