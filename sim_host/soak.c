@@ -122,7 +122,7 @@ typedef struct {
     double ox_mm, oy_mm, oth_rad;
     bool have_ts;
     uint32_t last_ts;
-    unsigned long ts_wraps, ts_bad;
+    unsigned long ts_wraps, ts_bad, ts_same;
     sodom_pose_t truth[TRUTH_RING];
     soak_odom_t odom;
     double path_m;
@@ -447,8 +447,23 @@ static void on_dr(soak_t *s, const uint8_t *body, size_t n)
      * not before the request was queued minus one tick, not after now */
     uint32_t ts = dr.timestamp_ms;
     bool in_time = (int32_t)(ts - (s->sent_ms - 10u)) >= 0 && (int32_t)(s->now - ts) >= 0;
-    bool forward = !s->have_ts || (int32_t)(ts - s->last_ts) > 0;
+    /* OD-7: the time of the last tick included. Two requests handled within
+     * one tick interval (a late one, then the next on schedule) close the
+     * same tick: the second increment includes no tick, so it is empty. */
+    bool forward = !s->have_ts || (int32_t)(ts - s->last_ts) > 0 ||
+                   (ts == s->last_ts && dr.dx_mm_q16 == 0 && dr.dy_mm_q16 == 0 &&
+                    dr.dtheta_deg_q16 == 0);
+    if (s->have_ts && ts == s->last_ts && forward) {
+        s->ts_same++;
+    }
     if (!in_time || !forward) {
+        if (s->ts_bad < 10u) {
+            printf("info %9.1f s  dead-reckoning answer stamped %+d ms from the previous one, "
+                   "%+d ms from the request (sent %u ms ago%s)\n",
+                   (double)s->elapsed_ms / 1000.0, (int)(int32_t)(ts - s->last_ts),
+                   (int)(int32_t)(ts - s->sent_ms), (unsigned)(s->now - s->sent_ms),
+                   cur_faulted(s) ? ", faulted" : "");
+        }
         s->ts_bad++;
         s->out_of_order++;
         sodom_break(&s->odom);
@@ -978,8 +993,8 @@ static void checks(soak_t *s)
     check(s->rxerr_clean == 0u, "no error frame without a fault", "%lu of %lu ANS_RXERR",
           s->rxerr_clean, s->rxerr);
     check(s->out_of_order == 0u, "answers in order",
-          "%lu out of order (%lu unsolicited, %lu timestamps off)", s->out_of_order,
-          s->unsolicited, s->ts_bad);
+          "%lu out of order (%lu unsolicited, %lu timestamps off; %lu empty answers "
+          "closing the same tick)", s->out_of_order, s->unsolicited, s->ts_bad, s->ts_same);
     bool faults_all = true;
     for (int f = 0; f < F_COUNT; f++) {
         faults_all = faults_all && s->faults[f] > 0u;
