@@ -16,10 +16,16 @@ target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)
 # libinih-dev, looked up in the top-level CMakeLists.txt): without inih
 # slambase-sim is left out.
 if(INIH_FOUND)
-  add_executable(slambase-sim slambase_sim.c plant.c rt.c scenario.c sim_config.c)
+  add_executable(slambase-sim slambase_sim.c plant.c rt.c scenario.c uart_pipe.c
+                              soak.c soak_odom.c soak_stack.c sim_config.c)
   target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
                         PkgConfig::INIH)
   target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
+  # Resolve every symbol at load time: a lazy PLT binding on the first call
+  # of a libm function (the dock IR's atan2, after an hour of the soak) runs
+  # the dynamic linker on the caller's stack, 2.8 KB deep, and would show up
+  # as firmware stack in the soak's high-water mark (sim_host/soak_stack.c).
+  target_link_options(slambase-sim PRIVATE LINKER:-z,now)
   # --gpio chip:LABEL[,map=FILE] (hal/linux/gpio_provider.c) where libgpiod is
   if(TARGET sb_hal_linux_gpio)
     target_link_libraries(slambase-sim PRIVATE sb_hal_linux_gpio)

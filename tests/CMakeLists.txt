@@ -97,6 +97,10 @@ add_test(NAME bench.latency
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bench_latency.py
           --sim $<TARGET_FILE:slambase-sim> --basectl $<TARGET_FILE:basectl>)
 set_tests_properties(bench.latency PROPERTIES LABELS "scenario;bench" TIMEOUT 600 RUN_SERIAL TRUE)
+# One hour of robot time with faults (docs/simulator.md "Soak"): about 5 s
+# of wall time here; the 24 h figures are in docs/quality.md.
+add_test(NAME soak.1h COMMAND $<TARGET_FILE:slambase-sim> --sim-time --soak 1 --seed 1)
+set_tests_properties(soak.1h PROPERTIES LABELS soak TIMEOUT 600)
 # ---- end scenarios (sim_host) ----
 
 # ---- vm (linux backends) ----
