@@ -77,9 +77,11 @@ static void usage(FILE *f)
         "  poll [--ack]             POLL_BASE_CMD (and POLL_BASE_ANS_CMD with --ack)\n"
         "  event NAME|CODE          SEND_EVENT, e.g. CORE_DISCONNECT or 0x7F\n"
         "  echo HEX [--short]       ECHO frame with payload HEX; the reply must be identical\n"
-        "  raw HEX [--none]         send bytes unframed, print every frame that arrives until\n"
-        "                           the line is idle for the timeout (300 ms); --none (alias\n"
-        "                           --expect-idle): success only if nothing arrives\n"
+        "  raw HEX [--none]         send bytes unframed, wait until the line is idle for the\n"
+        "                           timeout (300 ms), then a closing SYNC: print every frame\n"
+        "                           that arrives before its echo (the answers to HEX, in\n"
+        "                           order); --none (alias --expect-idle): success only if\n"
+        "                           there is none\n"
         "  service config list|get KEY|set KEY VALUE|reset|commit|export FILE|import FILE\n"
         "  service identity|diag|restart\n"
         "                           the service link (a second port, docs/service.md):\n"
@@ -1070,11 +1072,26 @@ static int cmd_raw(ctx_t *c)
     long frames = 0;
     size_t garbage_n = 0;
     static uint8_t garbage[65536];
+    /* Phase 1: until the line has been idle for idle_ms, so that a frame
+     * the bytes left unfinished is ended by the base's byte timeout (R4).
+     * Phase 2: a SYNC with a random payload (bc_link_send_marker); the
+     * base answers in order (protocol.md §4.5), so everything before its
+     * echo answers the bytes sent, however late it comes on a loaded
+     * machine, and nothing after it does. */
+    uint8_t marker[BC_MARKER_LEN];
+    size_t marker_n = 0;
+    uint64_t marker_deadline = 0;
+    bool marker_seen = false;
     uint64_t last = bc_now_us();
-    for (;;) {
+    while (!marker_seen) {
         size_t flen = 0;
         bc_parse_t pr = bc_frame_parse(l->rx, l->rx_len, &flen);
         if (pr == BC_PARSE_OK) {
+            if (marker_n > 0u && flen == marker_n && memcmp(l->rx, marker, marker_n) == 0) {
+                bc_link_drop(l, flen);
+                marker_seen = true;
+                continue;
+            }
             bc_frame_t f;
             bc_frame_from_raw(&f, l->rx, flen);
             bc_link_drop(l, flen);
@@ -1090,9 +1107,18 @@ static int cmd_raw(ctx_t *c)
             continue;
         }
         uint64_t now = bc_now_us();
-        uint64_t end = last + (uint64_t)idle_ms * 1000u;
+        uint64_t end = marker_n == 0u ? last + (uint64_t)idle_ms * 1000u : marker_deadline;
         if (now >= end) {
-            break;
+            if (marker_n > 0u) {
+                break; /* no echo of the marker: reported below */
+            }
+            marker_n = bc_link_send_marker(l, marker, sizeof(marker));
+            if (marker_n == 0u) {
+                return bc_last_fail()->exit_code;
+            }
+            int wait_ms = idle_ms > l->timeout_ms ? idle_ms : l->timeout_ms;
+            marker_deadline = bc_now_us() + (uint64_t)wait_ms * 1000u;
+            continue;
         }
         long got = bc_link_fill(l, (int)((end - now + 999u) / 1000u));
         if (got < 0) {
@@ -1119,7 +1145,15 @@ static int cmd_raw(ctx_t *c)
     }
     bool ok;
     int exit_code;
-    if (garbage_n > 0u) {
+    if (!marker_seen) {
+        l->unsynced = true;
+        ok = false;
+        exit_code = BC_EXIT_TIMEOUT;
+        (void)fprintf(stderr,
+                      "basectl: the base did not echo the closing SYNC within %d ms (is it "
+                      "still answering?)\n",
+                      idle_ms > l->timeout_ms ? idle_ms : l->timeout_ms);
+    } else if (garbage_n > 0u) {
         ok = false;
         exit_code = BC_EXIT_MALFORMED;
         (void)fprintf(stderr, "basectl: %zu received bytes are not part of a valid frame\n",
@@ -1134,8 +1168,7 @@ static int cmd_raw(ctx_t *c)
         ok = frames > 0;
         exit_code = ok ? BC_EXIT_OK : BC_EXIT_TIMEOUT;
         if (!ok) {
-            (void)fprintf(stderr, "basectl: no frame arrived within %d ms of the last byte\n",
-                          idle_ms);
+            (void)fprintf(stderr, "basectl: no answer to the bytes sent\n");
         }
     }
     bc_out_bool(o, "ok", ok);

@@ -114,6 +114,12 @@ int bc_link_flush(bc_link_t *l);
  * recorded timeout / IO failure. */
 int bc_link_sync(bc_link_t *l);
 
+/* The frame bc_link_sync sends: a long SYNC with a random 8-byte payload
+ * (13 bytes). Writes it to marker and sends it; returns its length, or 0
+ * with the write failure recorded. */
+#define BC_MARKER_LEN 13u
+size_t bc_link_send_marker(bc_link_t *l, uint8_t *marker, size_t cap);
+
 /* Writes all n bytes (polls for POLLOUT while the driver is full). Returns
  * BC_EXIT_OK or records an IO failure / timeout. */
 int bc_link_write(bc_link_t *l, const uint8_t *p, size_t n);

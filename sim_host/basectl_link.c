@@ -231,19 +231,24 @@ static size_t find_bytes(const uint8_t *hay, size_t n_hay, const uint8_t *needle
     return n_hay;
 }
 
-int bc_link_sync(bc_link_t *l)
+size_t bc_link_send_marker(bc_link_t *l, uint8_t *marker, size_t cap)
 {
     uint8_t nonce[8];
     if (getrandom(nonce, sizeof(nonce), 0) != (ssize_t)sizeof(nonce)) {
         uint64_t t = bc_now_us() ^ ((uint64_t)getpid() << 40);
         memcpy(nonce, &t, sizeof(nonce));
     }
-    uint8_t req[16];
-    size_t n = frame_encode(req, sizeof(req), true, FRAME_CMD_SYNC, nonce, sizeof(nonce));
+    size_t n = frame_encode(marker, cap, true, FRAME_CMD_SYNC, nonce, sizeof(nonce));
     SB_ASSERT(n > 0u);
-    int rc = bc_link_write(l, req, n);
-    if (rc != BC_EXIT_OK) {
-        return rc;
+    return bc_link_write(l, marker, n) == BC_EXIT_OK ? n : 0u;
+}
+
+int bc_link_sync(bc_link_t *l)
+{
+    uint8_t req[BC_MARKER_LEN];
+    size_t n = bc_link_send_marker(l, req, sizeof(req));
+    if (n == 0u) {
+        return bc_last_fail()->exit_code;
     }
     uint64_t deadline = bc_now_us() + (uint64_t)l->timeout_ms * 1000u;
     for (;;) {

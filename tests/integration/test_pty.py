@@ -619,8 +619,8 @@ def t_link_extra(ctl, vec):
                 and got[0]["status"] == 0x02, d)
 
 
-def t_bench(ctl):
-    rc, o, out, err = ctl.run("bench", "--count", "1000", "--flood", "100000",
+def t_bench(ctl, flood):
+    rc, o, out, err = ctl.run("bench", "--count", "1000", "--flood", str(flood),
                               timeout=BENCH_TIMEOUT_S)
     if o is None:
         R.check("bench: produced figures", False, desc(rc, o, out, err))
@@ -687,6 +687,8 @@ def main():
     ap.add_argument("--basectl", required=True)
     ap.add_argument("--vectors", default=str(here / "../vectors/frames.tsv"))
     ap.add_argument("--skip-bench", action="store_true")
+    ap.add_argument("--bench-flood", type=int, default=100000,
+                    help="pipelined requests of the bench step (QEMU: fewer, it is slower)")
     ap.add_argument("--no-plant", action="store_true",
                     help="the base has no turning wheels and no battery measurement (QEMU)")
     args = ap.parse_args()
@@ -725,7 +727,7 @@ def main():
             ("no side effect", lambda: t_no_side_effect(ctl, vec)),
             ("link extra", lambda: t_link_extra(ctl, vec)),
             ("bench", (lambda: print("SKIP bench")) if args.skip_bench else
-             (lambda: t_bench(ctl))),
+             (lambda: t_bench(ctl, args.bench_flood))),
             ("reopen", lambda: t_reopen(ctl)),
         ]
         state = {}
