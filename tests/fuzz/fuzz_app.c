@@ -38,6 +38,8 @@
 
 #define INJECTED_MAX (FZ_MAX_INPUT + 64u)
 #define TX_ACC_MAX (2u * HAL_STUB_TX_BUF)
+/* quiet line at the end of an input: longer than the largest T_byte */
+#define QUIET_MS 125u
 
 static app_t g_app;
 static uint8_t g_inj[INJECTED_MAX];
@@ -281,15 +283,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     /* Quiet line: everything pending is read, answered and sent. */
     g_tx_busy = false;
     hal_stub_tx_busy(false);
-    unsigned quiet = 0;
-    for (unsigned k = 0; k < 2000u && quiet < 25u; k++) {
+    uint32_t quiet_ms = 0;
+    for (unsigned k = 0; k < 2000u && quiet_ms < QUIET_MS; k++) {
         uint32_t sent = g.answers + g.echoes + g.link_errors;
-        hal_stub_time_advance(5u);
+        uint32_t adv = quiet_ms == 0u ? 5u : QUIET_MS - quiet_ms;
+        hal_stub_time_advance(adv);
         step();
         bool idle = sent == g.answers + g.echoes + g.link_errors &&
                     app_core_rx_drained(&g_app) && !frame_rx_busy(&g_app.core.rx) &&
                     frame_rx_peek(&g_app.core.rx) == NULL;
-        quiet = idle ? quiet + 1u : 0u;
+        quiet_ms = idle ? quiet_ms + adv : 0u;
     }
     FZ_CHECK(g_tx_len == 0u);                 /* no partial frame left */
     FZ_CHECK(frame_rx_peek(&g_app.core.rx) == NULL);
