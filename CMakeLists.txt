@@ -96,6 +96,23 @@ endif()
 add_subdirectory(proto)
 add_subdirectory(src)
 add_subdirectory(hal)
+if(SB_FUZZ)
+  # Compare tracing (-fsanitize-coverage=trace-cmp, part of fuzzer-no-link)
+  # calls a libFuzzer hook at every comparison. The periodic code below
+  # (scheduler, control tick, health, power, sensors, odometry, the fake
+  # HAL) compares mostly times, loop counters and table entries, not input
+  # bytes; in fuzz_app its hooks took ~70 % of the time. It keeps edge
+  # coverage, ASan and UBSan; the input-parsing code (proto/, dispatch,
+  # config, service, settings) keeps trace-cmp (docs/quality.md).
+  set(SB_FUZZ_NO_CMP
+      src/app.c src/core.c src/health.c src/bqueue.c src/power.c src/sensors.c src/safety.c src/motion.c
+      src/buttons.c src/odom.c src/sb_div.c hal/stub/hal_stub.c hal/host/uart_inplace.c)
+  foreach(f ${SB_FUZZ_NO_CMP})
+    string(REGEX REPLACE "/.*" "" d "${f}") # the directory that adds the library
+    set_source_files_properties("${f}" DIRECTORY "${d}"
+                                PROPERTIES COMPILE_OPTIONS -fno-sanitize-coverage=trace-cmp)
+  endforeach()
+endif()
 
 if(SB_HOST_BUILD)
   add_subdirectory(sim_host)
