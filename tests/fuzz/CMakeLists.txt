@@ -33,6 +33,12 @@ foreach(t ${SB_FUZZ_TARGETS})
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()
+if(SB_FUZZ)
+  # fuzz_app's own comparisons (op decoding, its invariant checks) guide
+  # nothing: no compare tracing there, as in the periodic firmware code
+  # (top-level CMakeLists.txt).
+  set_source_files_properties(fuzz_app.c PROPERTIES COMPILE_OPTIONS -fno-sanitize-coverage=trace-cmp)
+endif()
 
 # Extra unit tests for coverage of proto/ (issue "Quality gates" §3).
 find_library(SB_FUZZ_CMOCKA_LIB cmocka)
