@@ -11,8 +11,10 @@
  *              transmitted, the transmit queue fills), then
  *              ((op & 7) + 1) x (advance 10/30/100/1000 ms by bits 3-4,
  *              app_step)
- * At the end time runs on in 5 ms steps until 125 ms pass with nothing to do
- * (> T_byte), so that everything is read and answered.
+ * At the end the line goes quiet: time runs on in 5 ms steps until a step
+ * has nothing to do (everything read, no partial frame, nothing sent), then
+ * jumps to 125 ms (> T_byte) in one step that must stay idle too (else the
+ * 5 ms steps resume), so that everything is read and answered.
  *
  * Invariants checked after every app_step (abort on violation):
  *  T1 every transmitted frame is a well-formed long frame (0x50, LEN,
