@@ -179,7 +179,8 @@ gate_fuzz-long() {
       printf '%-7s %11s %7s %7s %6s %6s %13s %9s  %s\n' "$t" "${n:-?}" "$secs" "${rate:-?}" "${cov:-?}" "${ft:-?}" \
         "${before:-?}" "${after:-?}/+$fresh" "$res"
     done
-  } | tee -a "$out"
+  } >"$out.new" # (no pipe: bad must stay in this shell)
+  cat "$out.new" && cat "$out.new" >>"$out" && rm -f "$out.new"
   echo "(corpus-new: libFuzzer's corpus at the end / new input files written; appended to $out)"
   fuzz_artifacts "$fdir"
   return $bad
