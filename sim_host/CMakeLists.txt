@@ -1,9 +1,12 @@
 # SPDX-License-Identifier: MIT
 # Host programs: floating point, stdio and libc are allowed here.
 
+add_subdirectory(text)
+set(SB_HOST_TEXT_SOURCES ${SB_HOST_TEXT_SOURCES} PARENT_SCOPE) # tests/ builds them at capacity 8
+
 file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)
 add_executable(basectl ${SB_BASECTL_SRC})
-target_link_libraries(basectl PRIVATE sb_core sb_proto sb_warnings m)
+target_link_libraries(basectl PRIVATE sb_host_text sb_core sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)
 
 # A simulated CiA 402 drive on SocketCAN (docs/linux-base.md).
@@ -17,7 +20,7 @@ target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)
 # slambase-sim is left out.
 if(INIH_FOUND)
   add_executable(slambase-sim slambase_sim.c plant.c rt.c scenario.c sim_config.c)
-  target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
+  target_link_libraries(slambase-sim PRIVATE sb_app sb_host_text sb_core sb_proto sb_hal_linux sb_warnings m
                         PkgConfig::INIH)
   target_compile_definitions(slambase-sim PRIVATE _GNU_SOURCE)
   # --gpio chip:LABEL[,map=FILE] (hal/linux/gpio_provider.c) where libgpiod is

@@ -4,6 +4,7 @@
 #include "basectl.h"
 #include "basectl_service.h"
 
+#include "hex_text.h"
 #include "host_parse.h"
 #include <errno.h>
 #include <math.h>
@@ -152,20 +153,6 @@ static bool parse_u32(const char *s, uint32_t *v)
     return true;
 }
 
-static int hexval(char c)
-{
-    if (c >= '0' && c <= '9') {
-        return c - '0';
-    }
-    if (c >= 'a' && c <= 'f') {
-        return c - 'a' + 10;
-    }
-    if (c >= 'A' && c <= 'F') {
-        return c - 'A' + 10;
-    }
-    return -1;
-}
-
 /* Hex bytes from one or more arguments: "AA55", "AA 55", "aa:55", "0xAA,0x55". */
 static bool parse_hex_args(const char *const *args, int nargs, uint8_t *out, size_t cap,
                            size_t *n)
@@ -182,8 +169,8 @@ static bool parse_hex_args(const char *const *args, int nargs, uint8_t *out, siz
                 s += 2;
                 continue;
             }
-            int hi = hexval(s[0]);
-            int lo = hexval(s[1]);
+            int hi = hex_digit_value(s[0]);
+            int lo = hex_digit_value(s[1]);
             if (hi < 0 || lo < 0) {
                 return false;
             }

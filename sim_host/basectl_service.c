@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "config_text.h"
 #include "slambase/config.h"
 #include "slambase/service.h"
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "hal/hal.h"
+#include "config_text.h"
 #include "slambase/config.h"
 
 typedef struct {

@@ -12,9 +12,10 @@ set_tests_properties(spec.shared_copy PROPERTIES LABELS unit TIMEOUT 30 SKIP_RET
 
 # One executable per module (issue 2 §1).
 function(sb_unit_test name)
-  add_executable(test_${name} test_${name}.c vectors_util.c ${ARGN})
+  add_executable(test_${name} test_${name}.c vectors_util.c config_util.c ${ARGN})
   target_include_directories(test_${name} PRIVATE ${CMOCKA_INCLUDE} ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(test_${name} PRIVATE sb_app sb_core sb_proto sb_hal_stub ${CMOCKA_LIB} m)
+  target_link_libraries(test_${name} PRIVATE sb_app sb_host_text sb_core sb_proto sb_hal_stub
+                        ${CMOCKA_LIB} m)
   target_compile_definitions(test_${name} PRIVATE SB_VECTORS="${SB_VECTORS}")
   add_test(NAME unit.${name} COMMAND test_${name})
   set_tests_properties(unit.${name} PROPERTIES LABELS unit TIMEOUT 120)
@@ -30,10 +31,10 @@ endforeach()
 # its own build of the configuration and health sources, as the capacity
 # shapes settings_t and the health table (include/slambase/sb_config.h).
 if(SB_SAFETY_SENSORS EQUAL 32)
-  add_executable(test_capacity test_capacity.c
-    ${PROJECT_SOURCE_DIR}/src/config.c ${PROJECT_SOURCE_DIR}/src/settings.c
-    ${PROJECT_SOURCE_DIR}/src/settings_blob.c ${PROJECT_SOURCE_DIR}/src/health.c)
-  target_include_directories(test_capacity PRIVATE ${CMOCKA_INCLUDE} ${PROJECT_SOURCE_DIR}/include)
+  add_executable(test_capacity test_capacity.c config_util.c ${SB_CONFIG_SOURCES}
+    ${SB_HOST_TEXT_SOURCES} ${PROJECT_SOURCE_DIR}/src/health.c)
+  target_include_directories(test_capacity PRIVATE ${CMOCKA_INCLUDE} ${PROJECT_SOURCE_DIR}/include
+    ${PROJECT_SOURCE_DIR}/sim_host/text)
   target_compile_definitions(test_capacity PRIVATE SB_SAFETY_SENSORS_MAX=8u)
   target_link_libraries(test_capacity PRIVATE sb_proto ${CMOCKA_LIB})
   add_test(NAME unit.capacity COMMAND test_capacity)

@@ -14,6 +14,7 @@
 
 #include <cmocka.h>
 
+#include "config_util.h"
 #include "slambase/config.h"
 #include "slambase/health.h"
 
@@ -108,7 +109,7 @@ static void test_capacity_record_with_8_sensors_loads(void **state)
     rec_u8(ID_SENSOR_NUM, 0u, 8u);
     size_t n = rec_end();
     config_load_result_t res;
-    config_load(g_rec, n, NULL, 0, &g_img, &res);
+    cfg_load(g_rec, n, NULL, 0, &g_img, &res);
     assert_true(res.valid);
     assert_int_equal(res.seq, 5u);
     assert_int_equal(g_img.s.safety_num, 8);
@@ -124,7 +125,7 @@ static void test_capacity_record_with_9_sensors_refused(void **state)
     rec_u8(ID_SENSOR_NUM, 0u, 9u);
     size_t n = rec_end();
     config_load_result_t res;
-    config_load(g_rec, n, NULL, 0, &g_img, &res);
+    cfg_load(g_rec, n, NULL, 0, &g_img, &res);
     assert_false(res.valid);
     assert_int_equal(g_img.s.safety_num, 6); /* the default */
 
@@ -132,7 +133,7 @@ static void test_capacity_record_with_9_sensors_refused(void **state)
     rec_begin(7u);
     rec_u8(ID_SENSOR_ID, 8u, 8u);
     n = rec_end();
-    config_load(g_rec, n, NULL, 0, &g_img, &res);
+    cfg_load(g_rec, n, NULL, 0, &g_img, &res);
     assert_false(res.valid);
     assert_false(res.salvaged);
     assert_int_equal(g_img.s.safety_num, 6);

@@ -15,6 +15,7 @@
 
 #include "fw_util.h"
 #include "proto/frame.h"
+#include "config_util.h"
 #include "slambase/config.h"
 #include "slambase/service.h"
 
@@ -75,7 +76,7 @@ static void test_CF_5_defaults_as_specified(void **state)
     };
     char buf[64];
     for (size_t i = 0; i < sizeof(want) / sizeof(want[0]); i++) {
-        assert_int_equal(config_get_text(&g_img, want[i].k, buf, sizeof(buf)), SB_OK);
+        assert_int_equal(cfg_get_text(&g_img, want[i].k, buf, sizeof(buf)), SB_OK);
         if (strcmp(buf, want[i].v) != 0) {
             fail_msg("%s = %s, want %s", want[i].k, buf, want[i].v);
         }
@@ -207,7 +208,7 @@ static void test_CF_5_round_trip_of_every_key(void **state)
                     snprintf(val, sizeof(val), "230400"); /* a supported rate */
                 }
                 assert_int_equal(config_set_text(&g_img, name, val, &why), SB_OK);
-                assert_int_equal(config_get_text(&g_img, name, got, sizeof(got)), SB_OK);
+                assert_int_equal(cfg_get_text(&g_img, name, got, sizeof(got)), SB_OK);
                 if (k->type == CFG_T_BOOL) {
                     assert_string_equal(got, which == 1 ? "1" : "0");
                 } else if (strcmp(got, val) != 0) {
@@ -225,10 +226,11 @@ static void test_CF_5_round_trip_of_every_key(void **state)
         if (which == 2) {
             assert_int_equal(st, CONFIG_REC_OK);
             assert_int_equal(seq, 7u);
-            for (size_t i = 0; config_item_name(&g_img, i, name, sizeof(name)); i++) {
+            config_view_t gv = config_view_of(&g_img.s);
+            for (size_t i = 0; cfg_item_name(&gv, i, name, sizeof(name)); i++) {
                 char a[1100];
-                assert_int_equal(config_get_text(&g_img, name, a, sizeof(a)), SB_OK);
-                assert_int_equal(config_get_text(&g_out, name, got, sizeof(got)), SB_OK);
+                assert_int_equal(cfg_get_text(&g_img, name, a, sizeof(a)), SB_OK);
+                assert_int_equal(cfg_get_text(&g_out, name, got, sizeof(got)), SB_OK);
                 if (strcmp(a, got) != 0) {
                     fail_msg("%s: %s became %s", name, a, got);
                 }
@@ -257,7 +259,7 @@ static void test_CF_2_range_and_type_errors(void **state)
     assert_int_equal(config_set_text(&g_img, "binconf.blob", "0g", &why), SB_ERR_RANGE);
     /* nothing changed */
     char buf[16];
-    assert_int_equal(config_get_text(&g_img, "geom.track_mm", buf, sizeof(buf)), SB_OK);
+    assert_int_equal(cfg_get_text(&g_img, "geom.track_mm", buf, sizeof(buf)), SB_OK);
     assert_string_equal(buf, "236");
     /* cross checks (CF-2) */
     assert_int_equal(config_set_text(&g_img, "battery.error_pct", "30", &why), SB_OK);
@@ -377,7 +379,7 @@ static void test_CF_2_corruption_of_every_byte_detected(void **state)
     size_t n2 = config_record_encode(&g_img, 6u, g_rec2, sizeof(g_rec2));
     g_rec2[n2 / 2u] ^= 1u;
     config_load_result_t res;
-    config_load(g_rec, n, g_rec2, n2, &g_out, &res);
+    cfg_load(g_rec, n, g_rec2, n2, &g_out, &res);
     assert_true(res.valid);
     assert_int_equal(res.slot, 0);
     assert_int_equal(res.seq, 5u);
@@ -429,9 +431,9 @@ static void test_CF_2_newer_schema_invalid_older_migrated(void **state)
     }
     assert_int_equal(config_record_decode(g_rec2, o + 4u, &g_out, &seq), CONFIG_REC_OK);
     char buf[16];
-    assert_int_equal(config_get_text(&g_out, "geom.track_mm", buf, sizeof(buf)), SB_OK);
+    assert_int_equal(cfg_get_text(&g_out, "geom.track_mm", buf, sizeof(buf)), SB_OK);
     assert_string_equal(buf, "300"); /* kept */
-    assert_int_equal(config_get_text(&g_out, "safety.estop_input", buf, sizeof(buf)), SB_OK);
+    assert_int_equal(cfg_get_text(&g_out, "safety.estop_input", buf, sizeof(buf)), SB_OK);
     assert_string_equal(buf, "8"); /* new key: default */
 }
 
@@ -444,7 +446,7 @@ static void test_CF_2_sequence_compared_wrap_safe(void **state)
     assert_int_equal(config_set_text(&g_img, "geom.track_mm", "250", &why), SB_OK);
     size_t nb = config_record_encode(&g_img, 0u, g_rec2, sizeof(g_rec2));
     config_load_result_t res;
-    config_load(g_rec, na, g_rec2, nb, &g_out, &res);
+    cfg_load(g_rec, na, g_rec2, nb, &g_out, &res);
     assert_int_equal(res.slot, 1); /* 0 follows 0xFFFFFFFF */
     assert_int_equal(g_out.s.track_mm, 250);
 }
@@ -456,7 +458,7 @@ static void test_CF_2_out_of_range_field_salvaged(void **state)
     g_img.s.track_mm = 5000; /* out of range, written raw */
     size_t n = config_record_encode(&g_img, 3u, g_rec, sizeof(g_rec));
     config_load_result_t res;
-    config_load(g_rec, n, NULL, 0, &g_out, &res);
+    cfg_load(g_rec, n, NULL, 0, &g_out, &res);
     assert_false(res.valid);   /* CF-2: the slot is invalid */
     assert_true(res.salvaged); /* field by field: only that field defaulted */
     assert_int_equal(g_out.s.track_mm, 236);
@@ -510,7 +512,7 @@ static void test_CF_4_power_cut_after_every_byte_leaves_a_valid_record(void **st
         static config_staging_t next;
         config_stage_init(&next, g_fw.core.cfg);
         const char *why = NULL;
-        assert_int_equal(config_stage_set(&next, "geom.track_mm", "400", false, &why),
+        assert_int_equal(cfg_stage_set(&next, "geom.track_mm", "400", false, &why),
                          SB_OK);
         config_view_t v = config_view_staged(&next);
         hal_stub_nvm_cut_after(cut);
@@ -657,13 +659,11 @@ static void test_CF_2_record_read_in_place(void **state)
     config_view_t a = config_view_of(&g_img.s);
     config_view_t b = config_view_of(&s);
     char name[64];
-    for (size_t i = 0; config_view_item_name(&a, i, name, sizeof(name)); i++) {
+    for (size_t i = 0; cfg_item_name(&a, i, name, sizeof(name)); i++) {
         char va[1100];
         char vb[1100];
-        size_t ta = 0;
-        size_t tb = 0;
-        assert_int_equal(config_view_get(&a, name, strlen(name), 0, va, sizeof(va), &ta), SB_OK);
-        assert_int_equal(config_view_get(&b, name, strlen(name), 0, vb, sizeof(vb), &tb), SB_OK);
+        assert_int_equal(cfg_view_text(&a, name, va, sizeof(va)), SB_OK);
+        assert_int_equal(cfg_view_text(&b, name, vb, sizeof(vb)), SB_OK);
         assert_string_equal(va, vb);
     }
     /* fewer bytes readable than the header announces: not a valid record */
@@ -712,8 +712,7 @@ static void test_CF_1_record_streamed_equals_buffer(void **state)
 static sb_err_t stage_get(const config_staging_t *st, const char *name, char *out, size_t cap)
 {
     config_view_t v = config_view_staged(st);
-    size_t total = 0;
-    return config_view_get(&v, name, strlen(name), 0u, out, cap, &total);
+    return cfg_view_text(&v, name, out, cap);
 }
 
 static void test_CF_4_staging_journal(void **state)
@@ -725,40 +724,39 @@ static void test_CF_4_staging_journal(void **state)
     const char *why = NULL;
     config_view_t v = config_view_staged(&st);
     char buf[64];
-    size_t total = 0;
     /* an edit shows through the view, the base stays */
-    assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "geom.track_mm", "300", false, &why), SB_OK);
     assert_int_equal(st.n, 1u);
-    assert_int_equal(config_view_get(&v, "geom.track_mm", 13u, 0, buf, sizeof(buf), &total), SB_OK);
+    assert_int_equal(cfg_view_text(&v, "geom.track_mm", buf, sizeof(buf)), SB_OK);
     assert_string_equal(buf, "300");
     assert_int_equal(g_img.s.track_mm, 236u);
     /* setting it again replaces the entry; back to the base value drops it */
-    assert_int_equal(config_stage_set(&st, "geom.track_mm", "310", false, &why), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "geom.track_mm", "310", false, &why), SB_OK);
     assert_int_equal(st.n, 1u);
-    assert_int_equal(config_stage_set(&st, "geom.track_mm", "236", false, &why), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "geom.track_mm", "236", false, &why), SB_OK);
     assert_int_equal(st.n, 0u);
     /* range errors leave the journal unchanged */
-    assert_int_equal(config_stage_set(&st, "geom.track_mm", "99", false, &why), SB_ERR_RANGE);
+    assert_int_equal(cfg_stage_set(&st, "geom.track_mm", "99", false, &why), SB_ERR_RANGE);
     assert_string_equal(why, "out of range");
     assert_int_equal(st.n, 0u);
     /* a count raised through the journal exposes more elements */
     size_t items = 0;
-    while (config_view_item_name(&v, items, buf, sizeof(buf))) {
+    while (cfg_item_name(&v, items, buf, sizeof(buf))) {
         items++;
     }
-    assert_int_equal(config_stage_set(&st, "geom.bumper_num", "8", false, &why), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "geom.bumper_num", "8", false, &why), SB_OK);
     size_t items8 = 0;
-    while (config_view_item_name(&v, items8, buf, sizeof(buf))) {
+    while (cfg_item_name(&v, items8, buf, sizeof(buf))) {
         items8++;
     }
     assert_int_equal(items8, items + 6u * 4u);
     /* cross checks see the edits */
     uint8_t code = CONFIG_WHY_NONE;
     assert_int_equal(config_view_validate(&v, &code), SB_OK);
-    assert_int_equal(config_stage_set(&st, "battery.error_pct", "30", false, &why), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "battery.error_pct", "30", false, &why), SB_OK);
     assert_int_equal(config_view_validate(&v, &code), SB_ERR_RANGE);
     assert_int_equal(code, CONFIG_WHY_BATTERY_PCT);
-    assert_int_equal(config_stage_set(&st, "battery.error_pct", "10", false, &why), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "battery.error_pct", "10", false, &why), SB_OK);
     /* the journal is bounded: 576 B of store at 6 B per edit = 96 edits */
     config_stage_init(&st, &g_img.s);
     for (unsigned i = 0; i < 96u; i++) {
@@ -776,18 +774,18 @@ static void test_CF_4_staging_journal(void **state)
         } else {
             snprintf(val, sizeof(val), "1");
         }
-        assert_int_equal(config_stage_set(&st, name, val, false, &why), SB_OK);
+        assert_int_equal(cfg_stage_set(&st, name, val, false, &why), SB_OK);
     }
     assert_int_equal(st.n, 96u);
-    assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_ERR_FULL);
+    assert_int_equal(cfg_stage_set(&st, "geom.track_mm", "300", false, &why), SB_ERR_FULL);
     assert_string_equal(why, "too many pending changes: commit and restart first");
-    assert_int_equal(config_stage_set(&st, "safety.sensor.0.x_mm", "5", false, &why), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "safety.sensor.0.x_mm", "5", false, &why), SB_OK);
     /* an edit set back to its base value frees its place; the others keep theirs */
     char txt[16];
-    assert_int_equal(config_get_text(&g_img, "safety.sensor.3.x_mm", txt, sizeof(txt)), SB_OK);
-    assert_int_equal(config_stage_set(&st, "safety.sensor.3.x_mm", txt, false, &why), SB_OK);
+    assert_int_equal(cfg_get_text(&g_img, "safety.sensor.3.x_mm", txt, sizeof(txt)), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "safety.sensor.3.x_mm", txt, false, &why), SB_OK);
     assert_int_equal(st.n, 95u);
-    assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_OK);
+    assert_int_equal(cfg_stage_set(&st, "geom.track_mm", "300", false, &why), SB_OK);
     assert_int_equal(stage_get(&st, "geom.track_mm", txt, sizeof(txt)), SB_OK);
     assert_string_equal(txt, "300");
     assert_int_equal(stage_get(&st, "safety.sensor.0.x_mm", txt, sizeof(txt)), SB_OK);
@@ -806,9 +804,9 @@ static void test_CF_4_staging_journal(void **state)
     for (unsigned i = 0; i < 11u; i++) {
         char name[40];
         snprintf(name, sizeof(name), "safety.sensor.%u.x_mm", i);
-        assert_int_equal(config_stage_set(&st, name, "77", false, &why), SB_OK);
+        assert_int_equal(cfg_stage_set(&st, name, "77", false, &why), SB_OK);
     }
-    assert_int_equal(config_stage_set(&st, "geom.track_mm", "300", false, &why), SB_ERR_FULL);
+    assert_int_equal(cfg_stage_set(&st, "geom.track_mm", "300", false, &why), SB_ERR_FULL);
     /* the edits did not touch the blob's bytes */
     config_view_t bv = config_view_staged(&st);
     uint8_t chunk[8];
@@ -840,6 +838,7 @@ static void test_CF_4_staging_journal(void **state)
     assert_int_equal(config_stage_put(&st, 1u, 0u, (const uint8_t *)"bot-9", 5u, false, &code), SB_OK);
     uint8_t raw[16];
     size_t got = 0;
+    size_t total = 0;
     assert_int_equal(config_view_value(&v, 1u, 0u, 0u, raw, sizeof(raw), &got, &total), SB_OK);
     assert_int_equal(total, 5u);
     assert_memory_equal(raw, "bot-9", 5u);
@@ -1044,7 +1043,7 @@ static void test_CF_4_commit_never_writes_the_running_slot(void **state)
         config_stage_init(&st, g_fw.core.cfg);
         char v[8];
         snprintf(v, sizeof(v), "%u", 260u + i);
-        assert_int_equal(config_stage_set(&st, "geom.track_mm", v, false, &why), SB_OK);
+        assert_int_equal(cfg_stage_set(&st, "geom.track_mm", v, false, &why), SB_OK);
         config_view_t view = config_view_staged(&st);
         uint8_t code = CONFIG_WHY_NONE;
         assert_int_equal(app_commit_config(&g_fw, &view, &code), SB_OK);
@@ -1189,7 +1188,7 @@ static void test_CF_2_load_prefers_valid_then_newest_salvage(void **state)
     g_img.s.radius_mm = 5; /* out of range */
     size_t nb = config_record_encode(&g_img, 6u, g_rec2, sizeof(g_rec2));
     config_load_result_t res;
-    config_load(g_rec, na, g_rec2, nb, &g_out, &res);
+    cfg_load(g_rec, na, g_rec2, nb, &g_out, &res);
     assert_true(res.valid);
     assert_int_equal(res.slot, 0);
     assert_int_equal(g_out.s.track_mm, 300u);
@@ -1199,19 +1198,19 @@ static void test_CF_2_load_prefers_valid_then_newest_salvage(void **state)
     assert_int_equal(config_set_text(&g_img, "geom.track_mm", "300", &why), SB_OK);
     g_img.s.radius_mm = 5;
     na = config_record_encode(&g_img, 5u, g_rec, sizeof(g_rec));
-    config_load(g_rec, na, g_rec2, nb, &g_out, &res);
+    cfg_load(g_rec, na, g_rec2, nb, &g_out, &res);
     assert_false(res.valid);
     assert_true(res.salvaged);
     assert_int_equal(res.slot, 1);
     assert_int_equal(g_out.s.track_mm, 250u);
     assert_int_equal(g_out.s.radius_mm, 180u);
     /* the same with the newer one in slot A */
-    config_load(g_rec2, nb, g_rec, na, &g_out, &res);
+    cfg_load(g_rec2, nb, g_rec, na, &g_out, &res);
     assert_int_equal(res.slot, 0);
     assert_int_equal(g_out.s.track_mm, 250u);
     /* nothing intact: defaults */
     g_rec[20] ^= 1u;
-    config_load(g_rec, na, NULL, 0u, &g_out, &res);
+    cfg_load(g_rec, na, NULL, 0u, &g_out, &res);
     assert_false(res.valid || res.salvaged);
     assert_int_equal(g_out.s.track_mm, 236u);
 }
