@@ -30,24 +30,3 @@ hc_level_t hc_level_from_byte(uint8_t b)
         return HC_LEVEL_NONE;
     }
 }
-
-const char *hc_level_name(hc_level_t level)
-{
-    switch (level) {
-    case HC_LEVEL_WARN:
-        return "WARN";
-    case HC_LEVEL_ERROR:
-        return "ERROR";
-    case HC_LEVEL_FATAL:
-        return "FATAL";
-    case HC_LEVEL_NONE:
-    default:
-        return "NONE";
-    }
-}
-
-const char *hc_component_name(uint8_t component)
-{
-    static const char *const names[] = {"USER", "SYSTEM", "POWER", "MOTION", "SENSOR"};
-    return component < SB_ARRAY_LEN(names) ? names[component] : "?";
-}

@@ -11,8 +11,8 @@
 
 /* ---- tables ---- */
 
-/* Codes and limits apart from the names: the firmware looks up codes only,
- * so the link drops the name strings (host tools use them). */
+/* Codes and limits: the firmware looks up codes only (the names are the
+ * host tools', sim_host/text/msg_text.c). */
 #define SUB_CODE(name, code, min, mw) code,
 static const uint8_t k_sub_codes[] = {MSG_SUB_LIST(SUB_CODE)};
 #undef SUB_CODE
@@ -22,11 +22,7 @@ static const uint8_t k_sub_min_args[] = {MSG_SUB_LIST(SUB_MIN)};
 /* Bit r set: the sub-command of row r feeds the motion watchdog. */
 #define SUB_MW(name, code, min, mw) | ((mw) ? 1u << MSG_SUB_ROW_##name : 0u)
 #define SUB_MW_BITS (0u MSG_SUB_LIST(SUB_MW))
-#define SUB_NAME(name, code, min, mw) #name,
-static const char *const k_sub_names[] = {MSG_SUB_LIST(SUB_NAME)};
-#undef SUB_NAME
-SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sub_codes) == MSG_SUB_ROWS &&
-                     SB_ARRAY_LEN(k_sub_names) == MSG_SUB_ROWS && MSG_SUB_ROWS <= 32u,
+SB_STATIC_ASSERT(SB_ARRAY_LEN(k_sub_codes) == MSG_SUB_ROWS && MSG_SUB_ROWS <= 32u,
                  "one row per sub-command");
 
 /* Row of sub in the tables, MSG_SUB_ROWS when unknown. */
@@ -70,86 +66,18 @@ bool msg_sub_feeds_watchdog(uint8_t sub)
     return r != MSG_SUB_ROWS && ((SUB_MW_BITS >> r) & 1u) != 0u;
 }
 
-const char *msg_sub_name(uint8_t sub)
-{
-    msg_sub_row_t r = sub_find(sub);
-    if (r != MSG_SUB_ROWS) {
-        return k_sub_names[r];
-    }
-    return sub == (uint8_t)MSG_SUB_USER_DEFINED_MESSAGE ? "USER_DEFINED_MESSAGE" : NULL;
-}
-
-typedef struct {
-    const uint8_t *codes;
-    const char *const *names;
-    size_t n;
-} code_names_t;
-
 #define CODE_ONLY(name, code) code,
-#define NAME_ONLY(name, code) #name,
-static const uint8_t k_event_codes[] = {MSG_EVENT_LIST(CODE_ONLY)};
-static const char *const k_event_names[] = {MSG_EVENT_LIST(NAME_ONLY)};
 static const uint8_t k_basecmd_codes[] = {MSG_BASECMD_LIST(CODE_ONLY)};
-static const char *const k_basecmd_names[] = {MSG_BASECMD_LIST(NAME_ONLY)};
 #undef CODE_ONLY
-#undef NAME_ONLY
-static const code_names_t k_events = {k_event_codes, k_event_names, SB_ARRAY_LEN(k_event_codes)};
-static const code_names_t k_basecmds = {k_basecmd_codes, k_basecmd_names,
-                                        SB_ARRAY_LEN(k_basecmd_codes)};
 
-/* Index of code in t, or t->n when unknown. */
-static size_t code_index(const code_names_t *t, uint8_t code)
+bool msg_basecmd_known(uint8_t code)
 {
-    size_t i = 0;
-    while (i < t->n && t->codes[i] != code) {
-        i++;
-    }
-    return i;
-}
-
-static const char *code_lookup(const code_names_t *t, uint8_t code)
-{
-    size_t i = code_index(t, code);
-    return i < t->n ? t->names[i] : NULL;
-}
-
-static bool name_lookup(const code_names_t *t, const char *name, uint8_t *code)
-{
-    if (name == NULL) {
-        return false;
-    }
-    for (size_t i = 0; i < t->n; i++) {
-        if (strcmp(t->names[i], name) == 0) {
-            *code = t->codes[i];
+    for (size_t i = 0; i < SB_ARRAY_LEN(k_basecmd_codes); i++) {
+        if (k_basecmd_codes[i] == code) {
             return true;
         }
     }
     return false;
-}
-
-const char *msg_event_name(uint8_t code)
-{
-    return code_lookup(&k_events, code);
-}
-
-const char *msg_basecmd_name(uint8_t code)
-{
-    return code_lookup(&k_basecmds, code);
-}
-
-bool msg_basecmd_known(uint8_t code)
-{
-    return code_index(&k_basecmds, code) < k_basecmds.n;
-}
-
-bool msg_event_from_name(const char *name, uint8_t *code)
-{
-    return name_lookup(&k_events, name, code);
-}
-
-bool msg_basecmd_from_name(const char *name, uint8_t *code)
-{
-    return name_lookup(&k_basecmds, name, code);
 }
 
 /* ---- request decoders ---- */

@@ -6,6 +6,7 @@
 
 #include "hex_text.h"
 #include "host_parse.h"
+#include "msg_text.h"
 #include <errno.h>
 #include <math.h>
 #include <signal.h>

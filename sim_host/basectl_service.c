@@ -60,7 +60,8 @@ static int svc_call(bc_link_t *l, uint8_t cmd, const void *payload, size_t n, ch
 }
 
 /* Settings go in binary (docs/service.md): the key table of this build
- * (src/config.c) maps names to record ids and converts the values. */
+ * (include/slambase/config_keys.h) and its names (sim_host/text/config_text.h)
+ * map names to record ids and convert the values. */
 static const config_key_t *key_of(const char *name, unsigned *elem)
 {
     const config_key_t *k = config_key_lookup(name, elem);

@@ -2,6 +2,7 @@
 /* basectl bring-up tools: watch, teleop, calibrate, log --csv, plot.
  * Host code: stdio, libc, termios and floating point. */
 #include "basectl.h"
+#include "msg_text.h"
 
 #include <errno.h>
 #include <math.h>

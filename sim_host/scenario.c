@@ -3,6 +3,7 @@
 #include "scenario.h"
 
 #include "host_parse.h"
+#include "msg_text.h"
 #include <ctype.h>
 #include <stdarg.h>
 #include <errno.h>

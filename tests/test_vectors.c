@@ -18,6 +18,7 @@
 #include <cmocka.h>
 
 #include "hal_stub/hal_stub.h"
+#include "msg_text.h"
 #include "proto/frame.h"
 #include "proto/msg.h"
 #include "slambase/app.h"

@@ -5,7 +5,7 @@
 #
 # Usage: tools/check_no_float.sh BUILD_DIR [LIB_NAME ...]
 #   BUILD_DIR  a cross build made with cmake/arm-none-eabi.cmake
-#   LIB_NAME   static libraries to check (default: sb_core sb_proto)
+#   LIB_NAME   static libraries to check (default: sb_core sb_config sb_proto)
 #
 # Finds lib<NAME>.a (or, failing that, the <NAME>.dir/*.o objects), disassembles
 # every object with arm-none-eabi-objdump and fails on
@@ -25,7 +25,7 @@ fi
 build=$1
 build=$(cd "$build" && pwd)
 shift
-[ $# -gt 0 ] || set -- sb_core sb_proto
+[ $# -gt 0 ] || set -- sb_core sb_config sb_proto
 if [ ! -d "$build" ]; then
     echo "check_no_float: no such build directory: $build" >&2
     exit 2

@@ -40,7 +40,7 @@ gate_coverage() {
 }
 
 gate_stack() {
-  SB_STACK_LIMIT=${SB_STACK_LIMIT:-768} ./tools/stack_usage.sh build-stack && ./tools/check_no_float.sh build-stack sb_core sb_proto sb_app
+  SB_STACK_LIMIT=${SB_STACK_LIMIT:-768} ./tools/stack_usage.sh build-stack && ./tools/check_no_float.sh build-stack sb_core sb_config sb_proto sb_app
 }
 
 gate_fuzz() {

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # Worst-case stack per task of the firmware (docs/quality.md).
-# Cross-builds sb_proto, sb_core and sb_app for the Cortex-M4
+# Cross-builds sb_proto, sb_config, sb_core and sb_app for the Cortex-M4
 # (cmake/arm-none-eabi.cmake) with -fstack-usage -fcallgraph-info=su, reads
 # every .ci call graph (nodes carry gcc's per-function frame size, edges the
 # direct calls) and prints, for each task, the deepest call chain and its
@@ -12,7 +12,7 @@
 # reported (recursion makes the figure unbounded and fails the script, unless
 # it is a reviewed, depth-bounded self-recursion listed in
 # SB_STACK_RECURSION="name=max_depth,..."; empty by default: the
-# GET_BINARY_CONF blob walker in src/config.c is iterative).
+# GET_BINARY_CONF blob walker in src/config_validate.c is iterative).
 # Usage: tools/stack_usage.sh [BUILD_DIR]     (default build-stack)
 # Env:   SB_STACK_LIMIT=bytes  fail when the maximum exceeds it.
 set -euo pipefail
@@ -24,7 +24,7 @@ mkdir -p "$BUILD"
 if ! { cmake -S . -B "$BUILD" -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
          -DCMAKE_BUILD_TYPE=MinSizeRel \
          -DCMAKE_C_FLAGS_MINSIZEREL="-Os -DNDEBUG -fstack-usage -fcallgraph-info=su" &&
-       cmake --build "$BUILD" -j"$(nproc)" --target sb_proto sb_core sb_app; } >"$BUILD/.stack_build.log" 2>&1; then
+       cmake --build "$BUILD" -j"$(nproc)" --target sb_proto sb_config sb_core sb_app; } >"$BUILD/.stack_build.log" 2>&1; then
   grep -E 'error' "$BUILD/.stack_build.log" | head -n 40 >&2
   echo "stack_usage: cross build failed (log: $BUILD/.stack_build.log)" >&2
   exit 1
@@ -35,7 +35,7 @@ import glob, os, re, sys
 build, limit = sys.argv[1], int(sys.argv[2])
 # Reviewed, depth-bounded self-recursion: name=max depth (frames on the stack).
 bounded = dict((k, int(v)) for k, v in (x.split("=") for x in sys.argv[3].split(",") if x))
-libs = ("sb_proto.dir", "sb_core.dir", "sb_app.dir")
+libs = ("sb_proto.dir", "sb_config.dir", "sb_core.dir", "sb_app.dir")
 cis = [p for p in glob.glob(os.path.join(build, "**", "*.ci"), recursive=True)
        if any(l in p for l in libs)]
 if not cis:
@@ -118,7 +118,7 @@ print("-" * 100)
 print(f"max main loop (app_step): {top} bytes; start-up (app_init): {init_total} bytes; "
       f"worst overall: {max(top, init_total)} bytes (Cortex-M4 Thumb, arm-none-eabi-gcc, -Os as the image)")
 if external:
-    print("not counted (outside sb_proto/sb_core/sb_app, 0 bytes assumed): " + ", ".join(sorted(external)))
+    print("not counted (outside sb_proto/sb_config/sb_core/sb_app, 0 bytes assumed): " + ", ".join(sorted(external)))
 if bounded_used:
     print("bounded recursion counted at its maximum depth (SB_STACK_RECURSION): " + ", ".join(sorted(bounded_used)))
 if indirect:

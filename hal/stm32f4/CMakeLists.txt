@@ -65,7 +65,7 @@ sb_stm32f4_hal(sb_hal_stm32f4_can canopen OFF)
 sb_stm32f4_hal(sb_hal_stm32f4_can_qemu canopen ON)
 
 # The reviewed targets of the images' indirect calls (tools/stack_image.py):
-# the NVM record sink of src/config.c, the service commit hook and the
+# the NVM record sink of src/config_record.c, the service commit hook and the
 # RAM-resident flash erase wait.
 set(SB_STACK_INDIRECT
   --indirect w_flush=nvm_append_sink+nvm_verify_sink --indirect commit_hook=flash_erase_wait

@@ -5,7 +5,8 @@
 # into an MCU image. It may use libc, stdio and floating point.
 set(SB_HOST_TEXT_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/config_text.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/hex_text.c)
+  ${CMAKE_CURRENT_SOURCE_DIR}/hex_text.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/msg_text.c)
 set(SB_HOST_TEXT_SOURCES ${SB_HOST_TEXT_SOURCES} PARENT_SCOPE)
 add_library(sb_host_text STATIC ${SB_HOST_TEXT_SOURCES})
 target_include_directories(sb_host_text PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

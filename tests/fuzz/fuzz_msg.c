@@ -15,6 +15,7 @@
  *  - frame_encode / frame_encode_answer / frame_encode_error output deframes
  *    to exactly one frame with the same bytes, fed in input-chosen pieces. */
 #include "fuzz_common.h"
+#include "msg_text.h"
 
 #include "proto/frame.h"
 #include "proto/health_code.h"

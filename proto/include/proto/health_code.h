@@ -57,9 +57,6 @@ static inline uint8_t hc_instance(uint32_t code)
     return (uint8_t)(code & 0xFFu);
 }
 
-/* "WARN", "ERROR", "FATAL" or "NONE". */
-const char *hc_level_name(hc_level_t level);
-/* "SYSTEM", "POWER", ... or "?" */
-const char *hc_component_name(uint8_t component);
+/* (Names of levels and components: sim_host/text/msg_text.h.) */
 
 #endif

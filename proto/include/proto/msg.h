@@ -91,13 +91,8 @@ bool msg_sub_lookup(uint8_t sub, uint8_t *min_args);
  * MSG_SUB_ROWS (*min_args untouched) when sub is unknown. */
 msg_sub_row_t msg_sub_row(uint8_t sub, uint8_t *min_args);
 bool msg_sub_feeds_watchdog(uint8_t sub);
-const char *msg_sub_name(uint8_t sub);
-const char *msg_event_name(uint8_t code);
-const char *msg_basecmd_name(uint8_t code);
 bool msg_basecmd_known(uint8_t code);
-/* Name to code (exact, case-sensitive); false when unknown. */
-bool msg_event_from_name(const char *name, uint8_t *code);
-bool msg_basecmd_from_name(const char *name, uint8_t *code);
+/* (Names of sub-commands, events and base commands: sim_host/text/msg_text.h.) */
 
 /* ---- Answer sizes (§11) ---- */
 #define MSG_CONNECT_ANS_LEN 39u
