@@ -37,44 +37,37 @@ typedef struct {
     uint16_t long_ms;
 } settings_button_t;
 
-/* Field order: bytes, then halfwords, then words, then the arrays. Most
- * scalars thus lie within the short (16-bit) Thumb load offsets from the
- * struct (bytes < 32, halfwords < 64, words < 128): every cfg->field read
- * on the MCU is one 2-byte instruction. */
+/* The running settings, grouped by concern in the order of the key list
+ * (include/slambase/config_keys.h, docs/configuration.md). */
 typedef struct {
-    /* ---- bytes ---- */
-    /* geometry */
-    bool invert[2];
+    /* ---- identity (CF-6: fw version from the build, serial from the HAL) ---- */
+    char model[12];
+    uint16_t hw_version;
+
+    /* ---- geometry ---- */
+    uint16_t track_mm;
+    uint32_t um_per_count_q16[2]; /* left, right */
+    bool invert[2];               /* left, right */
     uint8_t base_type;
+    uint16_t radius_mm;
     uint8_t range_sensor_num;
+    msg_pose_t range_sensors[MSG_POSES_MAX];
     uint8_t bumper_num;
+    msg_pose_t bumpers[MSG_POSES_MAX];
+
+    /* ---- safety inputs ---- */
     uint8_t safety_num;
+    settings_safety_t safety[SB_SAFETY_SENSORS_MAX];
     /* other safety inputs: digital line index or SETTINGS_NO_INPUT */
     uint8_t estop_input;
     uint8_t brake_input;
-    uint8_t wheel_drop_input[2];
+    uint8_t wheel_drop_input[2]; /* left, right */
+
+    /* ---- buttons ---- */
     uint8_t button_num;
-    /* compatibility */
-    bool legacy_lengths;
-    uint8_t health_fatal_level; /* 3 or 4 */
-    bool extended_power_bits;
-    /* battery */
-    uint8_t battery_warn_pct;
-    uint8_t battery_error_pct;
-    /* dock IR, UWB */
-    uint8_t home_beacons;
-    uint8_t home_probes;
-    bool uwb_enabled;
-    /* ---- halfwords ---- */
-    uint16_t hw_version; /* identity (CF-6: fw version from the build, serial from the HAL) */
-    uint16_t track_mm;
-    uint16_t radius_mm;
-    uint16_t battery_r_int_mohm;
-    uint16_t battery_table_mv[11];
-    uint16_t blob_len; /* the blob: see blob_rel */
-    /* ---- words ---- */
-    uint32_t um_per_count_q16[2];
-    /* motion */
+    settings_button_t buttons[SETTINGS_BUTTONS_MAX];
+
+    /* ---- motion ---- */
     int32_t v_max_mm_s;
     int32_t w_max_mrad_s;
     int32_t wheel_max_mm_s;
@@ -83,27 +76,40 @@ typedef struct {
     int32_t quick_decel_mm_s2;
     int32_t ang_accel_mrad_s2;
     uint32_t cmd_timeout_ms;
-    /* link */
+
+    /* ---- link and odometry ---- */
     uint32_t liveness_timeout_ms;
     uint32_t baud;
     uint32_t byte_timeout_ms;
     uint32_t session_gap_ms;
-    /* battery, base commands, health */
+
+    /* ---- compatibility ---- */
+    bool legacy_lengths;
+    uint8_t health_fatal_level; /* 3 or 4 */
+    bool extended_power_bits;
+
+    /* ---- battery ---- */
+    uint16_t battery_table_mv[11];
+    uint8_t battery_warn_pct;
+    uint8_t battery_error_pct;
+    uint16_t battery_r_int_mohm;
     uint32_t battery_overcurrent_ma;
+
+    /* ---- base commands, dock IR, UWB, health ---- */
     uint32_t basecmd_expiry_ms;
+    uint8_t home_beacons;
+    uint8_t home_probes;
+    bool uwb_enabled;
     uint32_t latch_expiry_s;
-    /* GET_BINARY_CONF blob (1..507 bytes), not owned: read it with
-     * settings_blob(). Kept as its distance from this struct (0: the
-     * built-in default blob), so that a byte image of the struct stays true
-     * wherever it is mapped: the firmware runs on such an image, stored
-     * next to the record in its flash slot (docs/configuration.md). */
+
+    /* ---- GET_BINARY_CONF blob (1..507 bytes), not owned ----
+     * Read it with settings_blob(). Kept as its distance from this struct
+     * (0: the built-in default blob), so that a byte image of the struct
+     * stays true wherever it is mapped: the firmware runs on such an
+     * image, stored next to the record in its flash slot
+     * (docs/configuration.md). */
+    uint16_t blob_len;
     intptr_t blob_rel;
-    /* ---- arrays ---- */
-    char model[12]; /* identity */
-    msg_pose_t range_sensors[MSG_POSES_MAX];
-    msg_pose_t bumpers[MSG_POSES_MAX];
-    settings_safety_t safety[SB_SAFETY_SENSORS_MAX];
-    settings_button_t buttons[SETTINGS_BUTTONS_MAX];
 } settings_t;
 
 /* The built-in defaults of CF-5 (in flash). */
