@@ -124,15 +124,16 @@ static int cfg_get(bc_link_t *l, const char *key, char *out, size_t cap)
 
 static int cfg_set(bc_link_t *l, const char *key, const char *value)
 {
+    const config_key_t *k = NULL;
     unsigned elem = 0;
-    const config_key_t *k = key_of(key, &elem);
-    if (k == NULL) {
-        return BC_EXIT_USAGE;
-    }
     uint8_t val[FRAME_ANS_BODY_MAX];
     size_t vlen = 0;
     const char *why = NULL;
-    if (config_value_from_text(k, value, val, sizeof(val), &vlen, &why) != SB_OK) {
+    sb_err_t parsed = config_item_from_text(key, value, &k, &elem, val, sizeof(val), &vlen, &why);
+    if (parsed == SB_ERR_NOTFOUND) {
+        return bc_fail(BC_EXIT_USAGE, "usage", "unknown key '%s'", key);
+    }
+    if (parsed != SB_OK) {
         return bc_fail(BC_EXIT_USAGE, "usage", "%s = %s: %s", key, value, why);
     }
     /* long blobs go in chunks: set the first, append the rest */

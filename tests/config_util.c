@@ -46,15 +46,11 @@ bool cfg_item_name(const config_view_t *v, size_t idx, char *out, size_t cap)
 sb_err_t cfg_stage_set(config_staging_t *st, const char *name, const char *value, bool append,
                        const char **why)
 {
+    const config_key_t *k = NULL;
     unsigned e = 0;
-    const config_key_t *k = config_key_lookup(name, &e);
-    if (k == NULL) {
-        *why = "unknown key";
-        return SB_ERR_NOTFOUND;
-    }
     uint8_t val[FRAME_ANS_BODY_MAX];
     size_t n = 0;
-    sb_err_t rc = config_value_from_text(k, value, val, sizeof(val), &n, why);
+    sb_err_t rc = config_item_from_text(name, value, &k, &e, val, sizeof(val), &n, why);
     if (rc != SB_OK) {
         return rc;
     }

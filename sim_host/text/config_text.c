@@ -371,3 +371,14 @@ sb_err_t config_value_from_text(const config_key_t *k, const char *text, uint8_t
     return SB_OK;
 }
 
+
+sb_err_t config_item_from_text(const char *name, const char *text, const config_key_t **k,
+                               unsigned *elem, uint8_t *out, size_t cap, size_t *n,
+                               const char **why)
+{
+    *k = config_key_lookup(name, elem);
+    if (*k == NULL) {
+        return fail(why, "unknown key", SB_ERR_NOTFOUND);
+    }
+    return config_value_from_text(*k, text, out, cap, n, why);
+}

@@ -35,6 +35,14 @@ SB_NODISCARD sb_err_t config_value_from_text(const config_key_t *k, const char *
                                              uint8_t *out, size_t cap, size_t *n,
                                              const char **why);
 
+/* name = text as a value of the service link: the key and element of
+ * name and the value bytes of text. SB_ERR_NOTFOUND (*why "unknown key")
+ * for an unknown name, else as config_value_from_text. */
+SB_NODISCARD sb_err_t config_item_from_text(const char *name, const char *text,
+                                            const config_key_t **k, unsigned *elem,
+                                            uint8_t *out, size_t cap, size_t *n,
+                                            const char **why);
+
 /* Parses and range-checks value for the item name and sets it in the
  * image; on error *why says why and nothing changes. */
 SB_NODISCARD sb_err_t config_set_text(config_image_t *img, const char *name, const char *value,
