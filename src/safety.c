@@ -50,11 +50,13 @@ SB_STATIC_ASSERT(SAFETY_CLIFF_ASSERT_MS == 0u, "cliff invalid time shares deb.t_
 
 #define SF_STATE (SAFETY_SF_INVALID | SAFETY_SF_FAULT | SAFETY_SF_STUCK)
 
-/* Every caller reads a fitted line (< SAFETY_LINES): a valid sensor slot
- * (refresh_sensor) or an input that update_input() found fitted. */
+/* Bit line of bits; a line beyond the 32 an input word holds reads
+ * inactive. (The callers pass fitted lines only, a valid sensor slot or an
+ * input update_input() found fitted; the check keeps a shift by 32 or more,
+ * undefined behaviour, out of reach whatever they pass.) */
 static bool line_bit(uint32_t bits, uint8_t line)
 {
-    return ((bits >> line) & 1u) != 0u;
+    return line < SAFETY_LINES && ((bits >> line) & 1u) != 0u;
 }
 
 static void count(uint32_t *n, uint32_t *last_ms, uint32_t now_ms)
