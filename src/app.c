@@ -68,21 +68,12 @@ static void write_outputs(const app_t *a)
         hal_drive_set_speed((hal_wheel_t)w, v); /* every tick, zeros included (MS-8) */
     }
     hal_drive_enable(o->drive_enable);
-    /* ncmd_low .. led_wait, in the order of HAL_OUT_NCMD .. HAL_OUT_LED_WAIT */
-    const uint8_t *on = (const uint8_t *)o + offsetof(core_outputs_t, ncmd_low);
-    for (unsigned k = 0; k <= (unsigned)HAL_OUT_LED_WAIT; k++) {
-        hal_output_set((hal_output_t)k, on[k] != 0u);
-    }
+    hal_output_set(HAL_OUT_NCMD, o->ncmd_low);
+    hal_output_set(HAL_OUT_SWEEP, o->sweep);
+    hal_output_set(HAL_OUT_VACUUM, o->vacuum);
+    hal_output_set(HAL_OUT_LED_FAULT, o->led_fault);
+    hal_output_set(HAL_OUT_LED_WAIT, o->led_wait);
 }
-_Static_assert(HAL_OUT_NCMD == 0 && HAL_OUT_SWEEP == 1 && HAL_OUT_VACUUM == 2 &&
-                   HAL_OUT_LED_FAULT == 3 && HAL_OUT_LED_WAIT == 4,
-               "outputs in hal_output_t order");
-_Static_assert(offsetof(core_outputs_t, sweep) == offsetof(core_outputs_t, ncmd_low) + 1u &&
-                   offsetof(core_outputs_t, vacuum) == offsetof(core_outputs_t, ncmd_low) + 2u &&
-                   offsetof(core_outputs_t, led_fault) == offsetof(core_outputs_t, ncmd_low) + 3u &&
-                   offsetof(core_outputs_t, led_wait) == offsetof(core_outputs_t, ncmd_low) + 4u &&
-                   sizeof(bool) == 1u,
-               "the outputs' flags follow each other in core_outputs_t");
 
 /* ---- the running settings, in place ----
  * A settings_t is not kept in RAM: the record is decoded once at boot (into
