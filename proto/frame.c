@@ -3,12 +3,6 @@
 
 #include <string.h>
 
-#if defined(__GNUC__) || defined(__clang__)
-#define FRAME_NOINLINE __attribute__((noinline)) /* one copy, not one per caller */
-#else
-#define FRAME_NOINLINE
-#endif
-
 #define SB_ERR_CODE_NAME(name, val) \
     case val:                       \
         return #name;
@@ -32,7 +26,7 @@ static void stat_inc(uint32_t *c)
 
 /* x ^ XOR of n bytes. Byte by byte: frames are short, and a word loop
  * costs more flash than the few instructions per frame it saves. */
-static FRAME_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
+static SB_NOINLINE uint8_t xor_more(const uint8_t *p, size_t n, uint8_t x)
 {
     for (; n > 0u; n--) {
         x ^= *p++;
@@ -68,7 +62,7 @@ static void record_error(frame_rx_t *rx, uint16_t code)
 }
 
 /* A rejected byte or candidate (R1-R4): counted, its code recorded. */
-static FRAME_NOINLINE void reject(frame_rx_t *rx, uint32_t *counter, uint16_t code)
+static SB_NOINLINE void reject(frame_rx_t *rx, uint32_t *counter, uint16_t code)
 {
     stat_inc(counter);
     record_error(rx, code);
@@ -81,7 +75,7 @@ static SB_HOT_INLINE uint16_t held_from(const frame_rx_t *rx)
 }
 
 /* Nothing held: start again at the front (keeps compaction rare). */
-static FRAME_NOINLINE void reset_if_empty(frame_rx_t *rx)
+static SB_NOINLINE void reset_if_empty(frame_rx_t *rx)
 {
     if (rx->slot_count == 0u && rx->cand == rx->end && !rx->external) {
         rx->cand = 0;
@@ -290,7 +284,7 @@ static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
 /* The gap check and any re-examination of what is held: every poll, and
  * before new bytes (the byte that ends a gap is processed after the
  * re-examination, R4). */
-FRAME_NOINLINE void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms)
+SB_NOINLINE void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms)
 {
     rx->budget = FRAME_RX_BUDGET;
     check_gap(rx, now_ms);
@@ -417,7 +411,7 @@ static bool answer_fits(const uint8_t *out, size_t cap, size_t body_len)
 }
 
 /* FLAG, LEN, status and CHK around the body at out[4] (room checked). */
-static FRAME_NOINLINE size_t finish_answer(uint8_t *out, uint8_t status, size_t body_len,
+static SB_NOINLINE size_t finish_answer(uint8_t *out, uint8_t status, size_t body_len,
                                            uint8_t body_xor)
 {
     size_t len = body_len + 1u;

@@ -3,12 +3,6 @@
 
 #include <string.h>
 
-#if defined(__GNUC__) || defined(__clang__)
-#define MSG_NOINLINE __attribute__((noinline)) /* cold: one copy, not one per caller */
-#else
-#define MSG_NOINLINE
-#endif
-
 /* ---- tables ---- */
 
 /* Codes and limits apart from the names: the firmware looks up codes only,
@@ -300,13 +294,13 @@ bool msg_health_req_encode(cur_w_t *w, const msg_health_req_t *m)
 /* ---- answer encoders ---- */
 
 /* Cold answers write through these, one copy each (not one per encoder). */
-static MSG_NOINLINE void put_u8(cur_w_t *w, uint8_t v)
+static void put_u8(cur_w_t *w, uint8_t v)
 {
     cur_put_u8(w, v);
 }
 
 /* n little-endian bytes of v. */
-static MSG_NOINLINE void put_le(cur_w_t *w, uint32_t v, size_t n)
+static void put_le(cur_w_t *w, uint32_t v, size_t n)
 {
     for (size_t i = 0; i < n; i++) {
         put_u8(w, (uint8_t)(v & 0xFFu));
@@ -324,12 +318,12 @@ static void put_u32(cur_w_t *w, uint32_t v)
     put_le(w, v, 4u);
 }
 
-static MSG_NOINLINE void put_bytes(cur_w_t *w, const uint8_t *src, size_t n)
+static void put_bytes(cur_w_t *w, const uint8_t *src, size_t n)
 {
     cur_put_bytes(w, src, n);
 }
 
-static MSG_NOINLINE void put_text(cur_w_t *w, const char *s, size_t n)
+static void put_text(cur_w_t *w, const char *s, size_t n)
 {
     cur_put_text(w, s, n);
 }

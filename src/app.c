@@ -117,17 +117,14 @@ static const settings_t *image_in_slot(hal_nvm_slot_t slot, size_t rec_len, sett
     return found;
 }
 
-/* The boot steps with large frames run one after the other, not nested
- * (their frames would add up on the stack bound, tools/stack_image.py). */
-#if defined(__GNUC__) || defined(__clang__)
-#define APP_NOINLINE __attribute__((noinline))
-#else
-#define APP_NOINLINE
-#endif
-
+/* SB_NOINLINE on the boot steps: they have large frames (the record
+ * decode, core_init, the power samples) and run one after the other, not
+ * nested. Inlined into each other, their frames add up: the worst-case
+ * stack of slambase-fw (tools/stack_image.py) grows from 528 B to 664 B,
+ * beyond the 576 B the image reserves. */
 /* CF-2 / CF-3 at boot: the settings to run on. A stored blob stays in the
  * slot (mapped), it is not copied. */
-APP_NOINLINE static const settings_t *load_config(app_t *a)
+SB_NOINLINE static const settings_t *load_config(app_t *a)
 {
     settings_t *dec = &a->svc.staging.u.settings;
     /* The slots are read where they lie (mapped), never copied. */
@@ -221,7 +218,7 @@ sb_err_t app_commit_config(app_t *a, const config_view_t *cfg, uint8_t *why)
     return SB_OK;
 }
 
-APP_NOINLINE static void boot_core(app_t *a, const settings_t *run, uint32_t now)
+SB_NOINLINE static void boot_core(app_t *a, const settings_t *run, uint32_t now)
 {
     uint32_t serial[3];
     hal_serial_number(serial);
@@ -230,7 +227,7 @@ APP_NOINLINE static void boot_core(app_t *a, const settings_t *run, uint32_t now
 }
 
 /* PW-2: >= 8 valid battery samples before the UART is served. */
-APP_NOINLINE static void boot_power(app_t *a, uint32_t now)
+SB_NOINLINE static void boot_power(app_t *a, uint32_t now)
 {
     power_in_t samples[8];
     for (unsigned i = 0; i < 8u; i++) {
@@ -241,7 +238,7 @@ APP_NOINLINE static void boot_power(app_t *a, uint32_t now)
 }
 
 /* app_init but the watchdog: also the service restart. */
-APP_NOINLINE static void app_boot(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
+SB_NOINLINE static void app_boot(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
 {
     memset(a, 0, sizeof(*a));
     a->watchdog_ms = watchdog_ms;

@@ -3,25 +3,19 @@
 
 #include <string.h>
 
-#if defined(__GNUC__) || defined(__clang__)
-#define BQ_NOINLINE __attribute__((noinline)) /* one copy, not one per caller */
-#else
-#define BQ_NOINLINE
-#endif
-
 void bq_init(bq_t *q, uint32_t expiry_ms)
 {
     memset(q, 0, sizeof(*q));
     q->expiry_ms = expiry_ms;
 }
 
-static BQ_NOINLINE void remove_at(bq_t *q, uint8_t i)
+static void remove_at(bq_t *q, uint8_t i)
 {
     q->n--;
     memmove(&q->e[i], &q->e[i + 1u], (size_t)(q->n - i) * sizeof(q->e[0]));
 }
 
-static BQ_NOINLINE bool is_polled(const bq_t *q, uint8_t i)
+static bool is_polled(const bq_t *q, uint8_t i)
 {
     return q->polled_valid && i == 0u && q->e[0].code == q->polled_code &&
            q->e[0].posted_ms == q->polled_posted_ms;

@@ -193,13 +193,7 @@ static bool eval_link_errors(core_t *c, uint32_t now_ms)
 
 /* Two levels with hysteresis: ERROR from v >= err_at, WARN from v >=
  * warn_at, each held down to band below its threshold once reached. */
-#if defined(__GNUC__) || defined(__clang__)
-#define CORE_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
-#else
-#define CORE_NOINLINE
-#endif
-
-static CORE_NOINLINE hc_level_t eval_two_level(int32_t v, int32_t err_at, int32_t warn_at, int32_t band,
+static hc_level_t eval_two_level(int32_t v, int32_t err_at, int32_t warn_at, int32_t band,
                                  hc_level_t prev)
 {
     if (v >= err_at - (prev == HC_LEVEL_ERROR ? band : 0)) {

@@ -80,13 +80,7 @@ uint32_t health_code(const health_t *h, health_cond_id_t cat, uint8_t instance, 
     return hc_make(hc_level_byte(level, h->fatal_level_3), cat_id((uint8_t)cat, instance));
 }
 
-#if defined(__GNUC__) || defined(__clang__)
-#define HEALTH_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
-#else
-#define HEALTH_NOINLINE
-#endif
-
-static HEALTH_NOINLINE health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
+static health_cond_t *find(health_t *h, uint8_t cat, uint8_t instance)
 {
     if ((h->tracked_cats & (1u << cat)) == 0u) {
         return NULL; /* the usual report: a condition never raised */
@@ -184,7 +178,7 @@ static void unlist(health_t *h, health_cond_t *c)
 
 /* HE-2: list c, evicting the newest listed entry of strictly lower level
  * when the list is full. */
-static HEALTH_NOINLINE void try_list(health_t *h, health_cond_t *c)
+static void try_list(health_t *h, health_cond_t *c)
 {
 #if SB_HEALTH_CONDS_MAX > SB_HEALTH_LIST_MAX
     /* (With no more conditions than list entries the list never fills
@@ -227,7 +221,7 @@ static void cond_raise(health_t *h, health_cond_t *c, uint32_t now_ms)
     }
 }
 
-HEALTH_NOINLINE void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
+void health_set(health_t *h, health_cond_id_t cat, uint8_t instance, bool active,
                                  hc_level_t level, uint32_t now_ms)
 {
     if ((unsigned)cat >= (unsigned)HEALTH_CATALOGUE_COUNT) {
@@ -304,7 +298,7 @@ uint8_t health_flag(const health_t *h)
     return (uint8_t)(flag & 0x07u);
 }
 
-static HEALTH_NOINLINE void take_snapshot(health_t *h, uint32_t now_ms)
+static void take_snapshot(health_t *h, uint32_t now_ms)
 {
     /* Listed entries in order of listing (HE-4). */
     unsigned n = h->n_listed;

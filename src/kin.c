@@ -5,14 +5,8 @@
 #include "proto/sb_defs.h"
 #include "slambase/sb_div.h"
 
-#if defined(__GNUC__) || defined(__clang__)
-#define KIN_NOINLINE __attribute__((noinline)) /* setup only: one copy, not one per caller */
-#else
-#define KIN_NOINLINE
-#endif
-
 /* x saturated at the s32 limits: in range iff x + 2^31 is in [0, 2^32). */
-static KIN_NOINLINE int32_t sat_s32(int64_t x)
+static int32_t sat_s32(int64_t x)
 {
     if ((uint64_t)x + 0x80000000U > UINT32_MAX) {
         return x < 0 ? INT32_MIN : INT32_MAX;
@@ -83,7 +77,7 @@ int32_t kin_clamp_abs(int32_t x, uint32_t limit)
     return 0u - (uint32_t)x > limit ? -(int32_t)limit : x;
 }
 
-KIN_NOINLINE void kin_body_limits(int32_t v_max_mm_s, int32_t w_max_mrad_s, kin_body_lim_t *out)
+void kin_body_limits(int32_t v_max_mm_s, int32_t w_max_mrad_s, kin_body_lim_t *out)
 {
     SB_ASSERT(out != NULL && v_max_mm_s >= 0 && w_max_mrad_s >= 0);
     /* v * 65536, and w * 65536 / 1000 == w * 8192 / 125 rounded down, split

@@ -3,12 +3,6 @@
 
 #include <string.h>
 
-#if defined(__GNUC__) || defined(__clang__)
-#define MOTION_NOINLINE __attribute__((noinline)) /* one copy, not one per call */
-#else
-#define MOTION_NOINLINE
-#endif
-
 SB_STATIC_ASSERT(MOTION_FAULT_RIGHT == MOTION_FAULT_LEFT << 1u, "fault bit of wheel i: LEFT << i");
 
 void motion_init(motion_t *m, const kin_limits_t *lim, int32_t half_track_mm_q16,
@@ -57,7 +51,7 @@ void motion_cmd_velocity(motion_t *m, int32_t vx_m_s_q16, int32_t vy_m_s_q16,
 
 /* mm/s -> mm/s Q16, saturated: mm_s * 65536 fits s32 iff mm_s is in
  * [-32768, 32767]. */
-static MOTION_NOINLINE int32_t mm_s_to_q16(int32_t mm_s)
+static int32_t mm_s_to_q16(int32_t mm_s)
 {
     if (mm_s > 32767) {
         return INT32_MAX;

@@ -36,16 +36,6 @@ SB_STATIC_ASSERT((ODOM_SPEED_WINDOW_TICKS & (ODOM_SPEED_WINDOW_TICKS - 1U)) == 0
 #define CMD_MIN_MM_S 50                        /* OD-2 (c), OD-10 */
 #define REM_BIAS 0x7D000000U /* 1000 * 2^21 (an ARM immediate): travel remainder offset */
 
-#if defined(__GNUC__) || defined(__clang__)
-#define ODOM_COLD __attribute__((noinline, cold)) /* keep rare paths off the hot one */
-#define ODOM_INLINE __attribute__((always_inline)) inline /* one caller: no call */
-#define ODOM_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
-#else
-#define ODOM_NOINLINE
-#define ODOM_COLD
-#define ODOM_INLINE inline
-#endif
-
 /* ---- integer helpers (style.md §9) -------------------------------------- */
 /* Right shifts of signed values go through uint64_t: the low 32 bits of a
  * logical shift equal those of the arithmetic one, and every result below is
@@ -90,7 +80,7 @@ static int32_t hi32(int64_t p)
  * [-2^25, 2^25) bam; with (s0, c0) the first-quadrant node values:
  * sin = s0 + c0 sin(d) - s0 (1 - cos(d)), cos = c0 - s0 sin(d) - c0 (1 - cos(d)),
  * then rotated by the node's quadrant. All terms are high words of SMLALs. */
-static ODOM_NOINLINE uint64_t sin_cos_q30(uint32_t theta_bam)
+static uint64_t sin_cos_q30(uint32_t theta_bam)
 {
     uint32_t t = theta_bam + 0x2000000U;
     uint32_t k = t >> 26;
@@ -144,7 +134,7 @@ int32_t odom_cos_q30(uint32_t theta_bam)
 }
 
 /* Heading in 1/45 binary-angle units, |h| <= 2^31 * 45: deg Q16 = h / 8192. */
-static ODOM_NOINLINE int32_t deg45_to_deg_q16(int64_t h45)
+static int32_t deg45_to_deg_q16(int64_t h45)
 {
     /* 2^32 bam = 360 deg = 360 * 2^16 deg Q16: deg_q16 = bam * 45 / 8192,
      * rounded (ties away from zero); |deg| <= 180 deg fits s32 */
@@ -235,7 +225,7 @@ void odom_init(odom_t *o, const odom_cfg_t *cfg, uint32_t count_l, uint32_t coun
  * (mm/s * ms = um). dt: the real time since the previous tick (a late tick
  * legitimately moved further), at least one period, capped so the per-tick
  * travel stays bounded. 2 * wheel_max * dt <= 2e6, k < 2^30: no overflow. */
-static ODOM_COLD bool implausible(const odom_t *o, const odom_wheel_t *w, uint32_t mag,
+static SB_COLD bool implausible(const odom_t *o, const odom_wheel_t *w, uint32_t mag,
                                   uint32_t now_ms)
 {
     uint32_t dt_ms = now_ms - o->last_tick_ms;
@@ -254,7 +244,7 @@ static ODOM_COLD bool implausible(const odom_t *o, const odom_wheel_t *w, uint32
  * tick): ue = e + REM_BIAS modulo 2^64, |e| < 2^38 (the OD-2 bound: |du| <=
  * 2020 mm Q16 = 1.33e11 um Q16); q = floor(e / 1000) in the low word, r = e -
  * 1000 q in [0, 1000) in the high word. */
-static ODOM_COLD uint64_t travel_wide(uint64_t ue)
+static SB_COLD uint64_t travel_wide(uint64_t ue)
 {
     /* b = e + 1000 * 2^31 is in [0, 2^42): its quotient by 1000, q + 2^31,
      * is < 2^32, and the low words give the remainder exactly */
@@ -269,7 +259,7 @@ static ODOM_COLD uint64_t travel_wide(uint64_t ue)
  * remainder rem = old total - 1000 * round(old total / 1000), in [-500, 500],
  * kept as rem_b = rem + 500 + REM_BIAS. The result is bounded by the OD-2
  * limit: |return| <= 2020 mm Q16 < 2^27. */
-static ODOM_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16, int64_t total)
+static SB_HOT_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16, int64_t total)
 {
     /* e = du + rem + 500 = total - 1000 * old round + 500; q = floor(e / 1000),
      * r = e - 1000 q in [0, 1000). Shifted by REM_BIAS = 1000 * 2^21 (about
@@ -297,7 +287,7 @@ static ODOM_INLINE int32_t travel_mm_q16(odom_wheel_t *w, int64_t du_um_q16, int
 /* KI-8: round(d / dt) saturated to s32, d = position change in um Q16 over
  * dt ms (um Q16 per ms = mm/s Q16); any d, dt >= 1. The common case, |d| +
  * dt/2 < 2^32 and a quotient < 2^31, is one UDIV. half_dt_ms = dt_ms / 2. */
-static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t half_dt_ms)
+static SB_HOT_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t half_dt_ms)
 {
     uint64_t m = (d < 0 ? 0U - (uint64_t)d : (uint64_t)d) + half_dt_ms;
     uint32_t q;
@@ -309,7 +299,7 @@ static ODOM_INLINE int32_t speed_mm_s_q16(int64_t d, uint32_t dt_ms, uint32_t ha
 
 /* a + round(p / 2^15), saturated, |p| < 2^58: one range test of a's high
  * word on the common path (|a| < 2^60 cannot overflow). */
-static ODOM_NOINLINE int64_t add_q15_sat(int64_t a, int64_t p)
+static int64_t add_q15_sat(int64_t a, int64_t p)
 {
     /* floor((p + 2^14) / 2^15) through uint64_t: p + 2^62 > 0 */
     int64_t b = (int64_t)(((uint64_t)p + (UINT64_C(1) << 62) + 16384U) >> 15) - (INT64_C(1) << 47);
@@ -325,7 +315,7 @@ static ODOM_NOINLINE int64_t add_q15_sat(int64_t a, int64_t p)
  * (2 R dtheta) of the per-wheel travel this tick in mm Q16; |d| <= 2020 mm
  * Q16 < 2^27 by the OD-2 bound and the config ranges, so sum and diff are
  * < 2^28. */
-static ODOM_INLINE void integrate(odom_t *o, int32_t sum, int32_t diff)
+static SB_HOT_INLINE void integrate(odom_t *o, int32_t sum, int32_t diff)
 {
     /* Heading in binary angle with the sub-LSB remainder carried, so the
      * heading is exactly (sum of diffs) * factor over any number of ticks.
@@ -369,7 +359,7 @@ static ODOM_INLINE void integrate(odom_t *o, int32_t sum, int32_t diff)
  * event or a state bit is set (otherwise it would change nothing). now: this
  * tick, prev_tick_ms: the previous one. OD-10 low: measured < 10 % of a
  * command >= 50 mm/s. */
-static ODOM_COLD void update_status(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms,
+static SB_COLD void update_status(odom_wheel_t *w, uint32_t now, uint32_t prev_tick_ms,
                                     unsigned ev)
 {
     unsigned f = w->flags;
@@ -437,7 +427,7 @@ static ODOM_COLD void update_status(odom_wheel_t *w, uint32_t now, uint32_t prev
 /* One wheel of a tick: OD-1 ... OD-3, OD-9, KI-8, OD-2 faults, OD-10 stall.
  * slot: the history slot of the oldest sample, overwritten by this tick's.
  * Returns the wheel's travel this tick in mm Q16. */
-static ODOM_NOINLINE int32_t wheel_tick(odom_t *o, odom_wheel_t *w, const odom_tick_in_t *in,
+static int32_t wheel_tick(odom_t *o, odom_wheel_t *w, const odom_tick_in_t *in,
                                         unsigned i, uint32_t win_ms)
 {
     unsigned slot = o->hist_head;
@@ -532,7 +522,7 @@ void odom_tick(odom_t *o, const odom_tick_in_t *in)
  * *saturated when saturated. In range iff -2^47 - 2^15 < x < 2^47 - 2^15,
  * i.e. iff t = x + 2^15 - [x < 0] (the floor of t / 2^16 is the rounded
  * value) is in [-2^47, 2^47): its high word in [-2^15, 2^15). */
-static ODOM_NOINLINE int32_t q32_to_q16_sat(int64_t x, bool *saturated)
+static int32_t q32_to_q16_sat(int64_t x, bool *saturated)
 {
     uint64_t t = round_away_biased(x, 16U);
     if ((((uint32_t)(t >> 32) + 0x8000U) >> 16) != 0U) {
@@ -596,7 +586,7 @@ void odom_discard_increment(odom_t *o)
     o->theta_sub45 = 0;
 }
 
-ODOM_NOINLINE int32_t odom_cum_mm(const odom_t *o, unsigned wheel)
+int32_t odom_cum_mm(const odom_t *o, unsigned wheel)
 {
     SB_ASSERT(o != NULL && wheel < 2U);
     /* um Q16 -> whole mm, floor (protocol §9.5), then modulo 2^32:

@@ -158,13 +158,7 @@ static bool accumulate(power_t *p, uint16_t voc_mv, uint32_t now_ms)
     return true;
 }
 
-#if defined(__GNUC__) || defined(__clang__)
-#define POWER_NOINLINE __attribute__((noinline)) /* shared, not worth a copy per caller */
-#else
-#define POWER_NOINLINE
-#endif
-
-static POWER_NOINLINE void report_set(power_t *p, uint8_t pct, uint32_t now_ms)
+static void report_set(power_t *p, uint8_t pct, uint32_t now_ms)
 {
     if (pct != p->pct) {
         p->move_last_ms = now_ms;

@@ -23,11 +23,18 @@ typedef int sb_err_t;
 #define SB_NODISCARD __attribute__((warn_unused_result))
 #define SB_UNUSED __attribute__((unused))
 #define SB_HOT_INLINE inline __attribute__((always_inline)) /* hot path, -Os too */
+/* SB_NOINLINE only where a call must stay a call, with the reason next to
+ * its use (a stack bound); never just to save flash, the optimiser
+ * weighs that. */
+#define SB_NOINLINE __attribute__((noinline))
+#define SB_COLD __attribute__((noinline, cold)) /* a rare path, kept off the hot one */
 #define SB_LIKELY(x) __builtin_expect(!!(x), 1)
 #else
 #define SB_NODISCARD
 #define SB_UNUSED
 #define SB_HOT_INLINE inline
+#define SB_NOINLINE
+#define SB_COLD
 #define SB_LIKELY(x) (x)
 #endif
 /* The same for a function with external linkage (declared in a header),
