@@ -47,80 +47,78 @@ const char *service_why_text(unsigned why)
     return config_why_text(why);
 }
 
-/* ---- DIAG (LK-1, HE-10): u32 counters of the core by offset ---- */
+/* ---- DIAG (LK-1, HE-10): the core's u32 counters ---- */
 
+/* X(id, name, value): one counter per row, in item order (a row's position
+ * is its counter index, the one the host tools name). value is how the
+ * counter is read from the core, c. */
 /* clang-format off */
 #define DIAG_LIST(X) \
-    X(frames, "link.frames_accepted", rx.stats.frames_accepted) \
-    X(discarded, "link.bytes_discarded", rx.stats.bytes_discarded) \
-    X(size, "link.size_overflows", rx.stats.size_overflows) \
-    X(chk, "link.checksum_fails", rx.stats.checksum_fails) \
-    X(trunc, "link.truncations", rx.stats.truncations) \
-    X(cancel, "link.errors_cancelled", rx.stats.errors_cancelled) \
-    X(errsent, "link.error_frames_sent", link.error_frames_sent) \
-    X(qover, "link.queue_overflows", rx.stats.frames_dropped) \
-    X(loop, "link.looped_back", link.looped_back) \
-    X(answers, "link.answers_sent", link.answers_sent) \
-    X(apperr, "link.app_errors_sent", link.app_errors_sent) \
-    X(lat, "link.max_latency_ms", link.max_latency_ms) \
-    X(overrun, "link.rx_overruns", link.rx_overruns) \
-    X(sessions, "link.session_resets", link.session_resets) \
-    X(wd, "motion.watchdog_expiries", motion.wd_expiries) \
-    X(live, "motion.link_expiries", motion.link_expiries) \
-    X(vy, "motion.vy_ignored", motion.vy_ignored) \
-    X(hover, "health.overflows", health.overflows) \
-    X(bqdrop, "basecmd.dropped_full", bq.dropped_full) \
-    X(bqexp, "basecmd.expired", bq.expired) \
-    X(events, "events.seen", events_seen) \
-    X(evunk, "events.unknown", events_unknown) \
-    X(rej_l, "odom.rejected_l", events_seen) \
-    X(rej_r, "odom.rejected_r", events_seen)
+    X(frames, "link.frames_accepted", c->rx.stats.frames_accepted) \
+    X(discarded, "link.bytes_discarded", c->rx.stats.bytes_discarded) \
+    X(size, "link.size_overflows", c->rx.stats.size_overflows) \
+    X(chk, "link.checksum_fails", c->rx.stats.checksum_fails) \
+    X(trunc, "link.truncations", c->rx.stats.truncations) \
+    X(cancel, "link.errors_cancelled", c->rx.stats.errors_cancelled) \
+    X(errsent, "link.error_frames_sent", c->link.error_frames_sent) \
+    X(qover, "link.queue_overflows", c->rx.stats.frames_dropped) \
+    X(loop, "link.looped_back", c->link.looped_back) \
+    X(answers, "link.answers_sent", c->link.answers_sent) \
+    X(apperr, "link.app_errors_sent", c->link.app_errors_sent) \
+    X(lat, "link.max_latency_ms", c->link.max_latency_ms) \
+    X(overrun, "link.rx_overruns", c->link.rx_overruns) \
+    X(sessions, "link.session_resets", c->link.session_resets) \
+    X(wd, "motion.watchdog_expiries", c->motion.wd_expiries) \
+    X(live, "motion.link_expiries", c->motion.link_expiries) \
+    X(vy, "motion.vy_ignored", c->motion.vy_ignored) \
+    X(hover, "health.overflows", c->health.overflows) \
+    X(bqdrop, "basecmd.dropped_full", c->bq.dropped_full) \
+    X(bqexp, "basecmd.expired", c->bq.expired) \
+    X(events, "events.seen", c->events_seen) \
+    X(evunk, "events.unknown", c->events_unknown) \
+    X(rej_l, "odom.rejected_l", odom_rejected_total(&c->odom, 0u)) \
+    X(rej_r, "odom.rejected_r", odom_rejected_total(&c->odom, 1u))
 /* clang-format on */
 
-#define DIAG_NAME_FIELD(id, name, field) char id[sizeof(name)];
-struct diag_names {
-    DIAG_LIST(DIAG_NAME_FIELD)
-};
-#define DIAG_NAME_INIT(id, name, field) name,
-static const struct diag_names k_diag_names = {DIAG_LIST(DIAG_NAME_INIT)};
+#define DIAG_ID(id, name, value) DIAG_##id,
+enum { DIAG_LIST(DIAG_ID) DIAG_COUNT };
+#undef DIAG_ID
 
-/* Two tables, not one of pairs: the firmware sends indices and keeps only
- * the fields' (the names are the host tools'). */
-#define DIAG_NAME_AT(id, name, fld) (uint16_t)offsetof(struct diag_names, id),
-static const uint16_t k_diag_name[] = {DIAG_LIST(DIAG_NAME_AT)}; /* offsets in k_diag_names */
-#define DIAG_FIELD_AT(id, name, fld) (uint16_t)offsetof(core_t, fld),
-static const uint16_t k_diag[] = {DIAG_LIST(DIAG_FIELD_AT)}; /* offsetof(core_t, a uint32_t) */
-#define DIAG_ODOM_FIRST (SB_ARRAY_LEN(k_diag) - 2u) /* the last two: odom_rejected_total */
-
-_Static_assert(sizeof(core_t) < 65536u, "diag offsets are u16");
+/* (the names are the host tools': the firmware sends indices) */
+#define DIAG_NAME(id, name, value) name,
+static const char *const k_diag_names[DIAG_COUNT] = {DIAG_LIST(DIAG_NAME)};
+#undef DIAG_NAME
 
 static uint32_t diag_value(const core_t *c, size_t idx)
 {
-    if (idx >= DIAG_ODOM_FIRST) {
-        return odom_rejected_total(&c->odom, (unsigned)(idx - DIAG_ODOM_FIRST));
+    switch (idx) {
+#define DIAG_VALUE(id, name, value) \
+    case DIAG_##id:                 \
+        return (value);
+        DIAG_LIST(DIAG_VALUE)
+#undef DIAG_VALUE
+    default:
+        return 0u; /* (idx < DIAG_COUNT: checked by the caller) */
     }
-    /* (the offset of a uint32_t member: an aligned load) */
-    return *(const uint32_t *)(const void *)((const uint8_t *)c + k_diag[idx]);
 }
 
 const char *service_diag_name(size_t idx)
 {
-    return idx < SB_ARRAY_LEN(k_diag_name) ? (const char *)&k_diag_names + k_diag_name[idx] : NULL;
+    return idx < DIAG_COUNT ? k_diag_names[idx] : NULL;
 }
-
 
 size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap)
 {
     if (cap < SVC_DIAG_ITEM_MAX) {
         return 0;
     }
-    if (idx < SB_ARRAY_LEN(k_diag)) {
+    if (idx < DIAG_COUNT) {
         out[0] = SVC_DIAG_COUNTER;
         out[1] = (uint8_t)idx;
         sb_put_le32(&out[2], diag_value(c, idx));
         return 6u;
     }
-    idx -= SB_ARRAY_LEN(k_diag);
+    idx -= DIAG_COUNT;
     /* HE-10: occurrence count and first/last raise times per tracked entry. */
     if (idx < c->health.n_conds) {
         const health_cond_t *hc = &c->health.conds[idx];
