@@ -164,6 +164,157 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
     out->led_wait = !c->core_ready;
 }
 
+/* ---- the 100 ms health evaluation (TM-3, HE-1) ----
+ * One row per report, in k_eval below. An evaluation function gives the
+ * state of its condition now; core_health_eval() reports it. */
+
+/* A report: active or not, at level (HC_LEVEL_NONE: the catalogue's). */
+typedef struct {
+    bool active;
+    hc_level_t level;
+} eval_report_t;
+
+static eval_report_t report_on(bool active)
+{
+    return (eval_report_t){active, HC_LEVEL_NONE};
+}
+
+/* Active exactly at the levels other than HC_LEVEL_NONE. */
+static eval_report_t report_level(hc_level_t level)
+{
+    return (eval_report_t){level != HC_LEVEL_NONE, level};
+}
+
+/* Two levels with hysteresis: ERROR from v >= err_at, WARN from v >=
+ * warn_at, each held down to band below its threshold once reached. */
+static hc_level_t two_level(int32_t v, int32_t err_at, int32_t warn_at, int32_t band,
+                            hc_level_t prev)
+{
+    if (v >= err_at - (prev == HC_LEVEL_ERROR ? band : 0)) {
+        return HC_LEVEL_ERROR;
+    }
+    if (v >= warn_at - (prev != HC_LEVEL_NONE ? band : 0)) {
+        return HC_LEVEL_WARN;
+    }
+    return HC_LEVEL_NONE;
+}
+
+/* Every evaluation function has this signature: instance is its row's. */
+static eval_report_t eval_drive_offline(core_t *c, const core_inputs_t *in, uint8_t wheel,
+                                        uint32_t now_ms)
+{
+    (void)c;
+    (void)now_ms;
+    return report_on(!in->drive_online[wheel]);
+}
+
+/* A drive that is online reports its alarms (one that is offline cannot). */
+static eval_report_t eval_motor_alarm(core_t *c, const core_inputs_t *in, uint8_t wheel,
+                                      uint32_t now_ms)
+{
+    (void)c;
+    (void)now_ms;
+    return report_on(in->drive_online[wheel] &&
+                     (in->drive_fault[wheel] || in->drive_stall[wheel]));
+}
+
+static eval_report_t eval_encoder_fault(core_t *c, const core_inputs_t *in, uint8_t wheel,
+                                        uint32_t now_ms)
+{
+    (void)in;
+    (void)now_ms;
+    return report_on(odom_encoder_fault(&c->odom, wheel));
+}
+
+/* HE-1: >= 70 degC WARN, >= 80 degC ERROR, each clearing 5 degC lower
+ * (> 65.0 / > 75.0 degC hold). KI-4 halves the limits at ERROR. */
+static eval_report_t eval_temperature_high(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                           uint32_t now_ms)
+{
+    (void)instance;
+    (void)now_ms;
+    hc_level_t h = HC_LEVEL_NONE;
+    if (in->temperature_dc != CORE_TEMP_NONE) {
+        h = two_level(in->temperature_dc, 800, 700, 49, c->temp_high);
+    }
+    c->temp_high = h;
+    motion_set_derate(&c->motion, h == HC_LEVEL_ERROR);
+    return report_level(h);
+}
+
+/* HE-1: <= -10 degC WARN, clearing at -5 degC. */
+static eval_report_t eval_temperature_low(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                          uint32_t now_ms)
+{
+    (void)instance;
+    (void)now_ms;
+    bool low = false;
+    if (in->temperature_dc != CORE_TEMP_NONE) {
+        low = two_level(-(int32_t)in->temperature_dc, INT32_MAX, 100, 49,
+                        c->temp_low ? HC_LEVEL_WARN : HC_LEVEL_NONE) != HC_LEVEL_NONE;
+    }
+    c->temp_low = low;
+    return report_on(low);
+}
+
+/* Power (HE-1): the monitor silent or out of range for 2 s. */
+static eval_report_t eval_battery_monitor(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                          uint32_t now_ms)
+{
+    (void)in;
+    (void)instance;
+    return report_on(power_monitor_fault(&c->power, now_ms));
+}
+
+static eval_report_t eval_over_current(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                       uint32_t now_ms)
+{
+    (void)in;
+    (void)instance;
+    return report_on(power_overcurrent(&c->power, c->cfg->battery_overcurrent_ma, now_ms));
+}
+
+/* PW-7 with its hysteresis: WARN <= warn_pct, cleared >= warn + 3;
+ * ERROR <= error_pct, cleared >= error + 3. */
+static eval_report_t eval_battery_low(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                      uint32_t now_ms)
+{
+    (void)in;
+    (void)instance;
+    (void)now_ms;
+    c->batt_level = two_level(-(int32_t)power_pct(&c->power), -(int32_t)c->cfg->battery_error_pct,
+                              -(int32_t)c->cfg->battery_warn_pct, 2, c->batt_level);
+    return report_level(c->batt_level);
+}
+
+/* Safety sensors (SI-10, SI-11, SI-12). */
+static eval_report_t eval_estop(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                uint32_t now_ms)
+{
+    (void)in;
+    (void)instance;
+    (void)now_ms;
+    return report_on(safety_estop(&c->safety));
+}
+
+static eval_report_t eval_brake(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                uint32_t now_ms)
+{
+    (void)in;
+    (void)instance;
+    (void)now_ms;
+    return report_on(safety_brake(&c->safety));
+}
+
+static eval_report_t eval_sensor_board(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                       uint32_t now_ms)
+{
+    (void)in;
+    (void)instance;
+    (void)now_ms;
+    return report_on(safety_sensor_board_down(&c->safety));
+}
+
 static uint32_t link_error_total(const core_t *c)
 {
     const frame_rx_stats_t *st = &c->rx.stats;
@@ -173,8 +324,11 @@ static uint32_t link_error_total(const core_t *c)
 
 /* LK-2 / HE-1: > 20 framing errors per second for 5 s raises LINK_ERRORS;
  * it clears after 10 s without. */
-static bool eval_link_errors(core_t *c, uint32_t now_ms)
+static eval_report_t eval_link_errors(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                      uint32_t now_ms)
 {
+    (void)in;
+    (void)instance;
     uint32_t total = link_error_total(c);
     unsigned idx = c->link_err_idx;
     uint32_t old = c->link_err_hist[idx];
@@ -188,77 +342,7 @@ static bool eval_link_errors(core_t *c, uint32_t now_ms)
     if (sb_elapsed(now_ms, c->link_err_since_ms, high ? 5000u : 10000u)) {
         c->link_err_active = high;
     }
-    return c->link_err_active;
-}
-
-/* Two levels with hysteresis: ERROR from v >= err_at, WARN from v >=
- * warn_at, each held down to band below its threshold once reached. */
-static hc_level_t eval_two_level(int32_t v, int32_t err_at, int32_t warn_at, int32_t band,
-                                 hc_level_t prev)
-{
-    if (v >= err_at - (prev == HC_LEVEL_ERROR ? band : 0)) {
-        return HC_LEVEL_ERROR;
-    }
-    if (v >= warn_at - (prev != HC_LEVEL_NONE ? band : 0)) {
-        return HC_LEVEL_WARN;
-    }
-    return HC_LEVEL_NONE;
-}
-
-/* HE-1: >= 70 degC WARN, >= 80 degC ERROR, each clearing 5 degC lower
- * (> 65.0 / > 75.0 degC hold); <= -10 degC WARN, clearing at -5 degC.
- * KI-4 halves the limits at ERROR. */
-static void eval_temperature(core_t *c, int16_t t_dc)
-{
-    hc_level_t h = HC_LEVEL_NONE;
-    bool low = false;
-    if (t_dc != CORE_TEMP_NONE) {
-        h = eval_two_level(t_dc, 800, 700, 49, c->temp_high);
-        low = eval_two_level(-(int32_t)t_dc, INT32_MAX, 100, 49,
-                             c->temp_low ? HC_LEVEL_WARN : HC_LEVEL_NONE) != HC_LEVEL_NONE;
-    }
-    c->temp_high = h;
-    c->temp_low = low;
-    motion_set_derate(&c->motion, h == HC_LEVEL_ERROR);
-}
-
-/* PW-7 with its hysteresis: WARN <= warn_pct, cleared >= warn + 3;
- * ERROR <= error_pct, cleared >= error + 3. */
-static hc_level_t eval_battery(core_t *c)
-{
-    hc_level_t lvl = eval_two_level(-(int32_t)power_pct(&c->power), -(int32_t)c->cfg->battery_error_pct,
-                                    -(int32_t)c->cfg->battery_warn_pct, 2, c->batt_level);
-    c->batt_level = lvl;
-    return lvl;
-}
-
-/* The fixed reports of one evaluation, in the order they are made (it is
- * the order of first raise when several appear together, HE-3): catalogue
- * entry << 1 | instance. The bumpers and cliffs come after EVAL_SENSORS_AT. */
-#define EVAL_ID(cat, inst) (uint8_t)(((unsigned)(cat) << 1) | (inst))
-static const uint8_t k_eval_ids[] = {
-    EVAL_ID(HEALTH_DRIVE_OFFLINE, 0u),  EVAL_ID(HEALTH_MOTOR_ALARM, 0u),
-    EVAL_ID(HEALTH_DRIVE_OFFLINE, 1u),  EVAL_ID(HEALTH_MOTOR_ALARM, 1u),
-    EVAL_ID(HEALTH_TEMPERATURE_HIGH, 0u), EVAL_ID(HEALTH_TEMPERATURE_LOW, 0u),
-    EVAL_ID(HEALTH_BATTERY_MONITOR, 0u), EVAL_ID(HEALTH_OVER_CURRENT, 0u),
-    EVAL_ID(HEALTH_EMERGENCY_STOP, 0u), EVAL_ID(HEALTH_BRAKE_RELEASED, 0u),
-    EVAL_ID(HEALTH_SENSOR_BOARD, 0u),
-    /* EVAL_SENSORS_AT */
-    EVAL_ID(HEALTH_LINK_ERRORS, 0u),    EVAL_ID(HEALTH_ENCODER_FAULT, 0u),
-    EVAL_ID(HEALTH_ENCODER_FAULT, 1u),  EVAL_ID(HEALTH_BATTERY_LOW, 0u),
-};
-#undef EVAL_ID
-#define EVAL_SENSORS_AT 11u
-#define EVAL_N SB_ARRAY_LEN(k_eval_ids)
-/* A report's state: 0 inactive, else active at level (state & 7), where
- * EVAL_ON is active at the catalogue default. */
-#define EVAL_ON 8u
-SB_STATIC_ASSERT(EVAL_ON == 1u << 3, "eval_on shifts");
-SB_STATIC_ASSERT(HEALTH_CATALOGUE_COUNT <= 128, "an entry and an instance bit fit a byte");
-
-static uint8_t eval_on(bool active)
-{
-    return (uint8_t)((unsigned)active << 3); /* EVAL_ON or 0 */
+    return report_on(c->link_err_active);
 }
 
 /* SI-12, SI-13: each configured bumper (stuck) and cliff (fault), in the
@@ -267,7 +351,7 @@ static uint8_t eval_on(bool active)
  * and an inactive report of an untracked condition returns at once in
  * health_set(). A bumper's level is its catalogue's (WARN). */
 SB_STATIC_ASSERT(SAFETY_IDS_MAX == 32u, "an invalid slot's id is outside every instance range");
-static void eval_sensors(core_t *c, uint32_t now_ms)
+static void report_safety_slots(core_t *c, uint32_t now_ms)
 {
     unsigned n = safety_slot_count(&c->safety);
     for (unsigned i = 0; i < n; i++) {
@@ -278,37 +362,50 @@ static void eval_sensors(core_t *c, uint32_t now_ms)
     }
 }
 
+typedef struct {
+    health_cond_id_t cond;
+    uint8_t instance;
+    eval_report_t (*eval)(core_t *c, const core_inputs_t *in, uint8_t instance, uint32_t now_ms);
+} eval_row_t;
+
+/* The instance of the row that stands for the safety slots' reports: one
+ * per configured slot, of HEALTH_BUMPER_STUCK or HEALTH_CLIFF_FAULT as the
+ * slot's kind says, the sensor's id the instance (report_safety_slots). */
+#define EVAL_SAFETY_SLOTS 0xFFu
+
+/* The reports of one evaluation, in the order they are made: it is the
+ * order of first raise when several appear together (HE-3). No evaluation
+ * reads the health registry, so each row may report at once. */
+static const eval_row_t k_eval[] = {
+    {HEALTH_DRIVE_OFFLINE, 0u, eval_drive_offline},
+    {HEALTH_MOTOR_ALARM, 0u, eval_motor_alarm},
+    {HEALTH_DRIVE_OFFLINE, 1u, eval_drive_offline},
+    {HEALTH_MOTOR_ALARM, 1u, eval_motor_alarm},
+    {HEALTH_TEMPERATURE_HIGH, 0u, eval_temperature_high},
+    {HEALTH_TEMPERATURE_LOW, 0u, eval_temperature_low},
+    {HEALTH_BATTERY_MONITOR, 0u, eval_battery_monitor},
+    {HEALTH_OVER_CURRENT, 0u, eval_over_current},
+    {HEALTH_EMERGENCY_STOP, 0u, eval_estop},
+    {HEALTH_BRAKE_RELEASED, 0u, eval_brake},
+    {HEALTH_SENSOR_BOARD, 0u, eval_sensor_board},
+    {HEALTH_BUMPER_STUCK, EVAL_SAFETY_SLOTS, NULL},
+    {HEALTH_LINK_ERRORS, 0u, eval_link_errors},
+    {HEALTH_ENCODER_FAULT, 0u, eval_encoder_fault},
+    {HEALTH_ENCODER_FAULT, 1u, eval_encoder_fault},
+    {HEALTH_BATTERY_LOW, 0u, eval_battery_low},
+};
+
 void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
 {
     health_tick(&c->health, now_ms);
-    /* The states first (none of them depends on the health registry), then
-     * the reports in their fixed order. */
-    uint8_t st[EVAL_N];
-    for (size_t w = 0; w < 2u; w++) {
-        bool online = in->drive_online[w];
-        st[2u * w] = eval_on(!online);
-        st[2u * w + 1u] = eval_on(online && (in->drive_fault[w] || in->drive_stall[w]));
-        st[12u + w] = eval_on(odom_encoder_fault(&c->odom, (unsigned)w));
-    }
-    eval_temperature(c, in->temperature_dc);
-    st[4] = (uint8_t)c->temp_high; /* active exactly when not NONE */
-    st[5] = eval_on(c->temp_low);
-    /* Power (HE-1): monitor silent or out of range for 2 s; over-current. */
-    st[6] = eval_on(power_monitor_fault(&c->power, now_ms));
-    st[7] = eval_on(power_overcurrent(&c->power, c->cfg->battery_overcurrent_ma, now_ms));
-    /* Safety sensors (SI-10..SI-13) */
-    st[8] = eval_on(safety_estop(&c->safety));
-    st[9] = eval_on(safety_brake(&c->safety));
-    st[10] = eval_on(safety_sensor_board_down(&c->safety));
-    st[11] = eval_on(eval_link_errors(c, now_ms));
-    st[14] = (uint8_t)eval_battery(c);
-    for (unsigned k = 0; k < EVAL_N; k++) {
-        if (k == EVAL_SENSORS_AT) {
-            eval_sensors(c, now_ms);
+    for (size_t k = 0; k < SB_ARRAY_LEN(k_eval); k++) {
+        const eval_row_t *row = &k_eval[k];
+        if (row->instance == EVAL_SAFETY_SLOTS) {
+            report_safety_slots(c, now_ms);
+            continue;
         }
-        health_cond_id_t cat = (health_cond_id_t)(k_eval_ids[k] >> 1);
-        health_set(&c->health, cat, (uint8_t)(k_eval_ids[k] & 1u), st[k] != 0u,
-                   (hc_level_t)(st[k] & 7u), now_ms);
+        eval_report_t r = row->eval(c, in, row->instance, now_ms);
+        health_set(&c->health, row->cond, row->instance, r.active, r.level, now_ms);
     }
     if (health_take_prompt(&c->health)) {
         /* HE-13: make the Core fetch health now. */

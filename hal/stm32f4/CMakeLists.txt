@@ -65,15 +65,23 @@ sb_stm32f4_hal(sb_hal_stm32f4_can canopen OFF)
 sb_stm32f4_hal(sb_hal_stm32f4_can_qemu canopen ON)
 
 # The reviewed targets of the images' indirect calls (tools/stack_image.py):
-# the NVM record sink of src/config.c, the service commit hook and the
-# RAM-resident flash erase wait.
+# the NVM record sink of src/config.c, the service commit hook, the
+# RAM-resident flash erase wait and the health evaluation's functions
+# (k_eval in src/core.c: a new row's function is added here).
+set(SB_EVAL_FNS
+  eval_drive_offline+eval_motor_alarm+eval_encoder_fault+eval_temperature_high
+  +eval_temperature_low+eval_battery_monitor+eval_over_current+eval_battery_low+eval_estop
+  +eval_brake+eval_sensor_board+eval_link_errors)
+string(REPLACE ";" "" SB_EVAL_FNS "${SB_EVAL_FNS}")
 set(SB_STACK_INDIRECT
   --indirect w_flush=nvm_append_sink+nvm_verify_sink --indirect commit_hook=flash_erase_wait
   --indirect hal_nvm_write_begin=flash_erase_wait --indirect service_handle=commit_hook
-  --indirect Reset_Handler=commit_hook --indirect app_step=commit_hook)
-# (with LTO the commit hook's and the erase wait's call sites are inlined
-# into their callers; without it they stay in service_handle and
-# hal_nvm_write_begin: both spellings are listed)
+  --indirect Reset_Handler=commit_hook --indirect app_step=commit_hook+${SB_EVAL_FNS}
+  --indirect core_health_eval=${SB_EVAL_FNS})
+# (with LTO the commit hook's, the erase wait's and the evaluation's call
+# sites are inlined into their callers; without it they stay in
+# service_handle, hal_nvm_write_begin and core_health_eval: both spellings
+# are listed)
 
 # stack: bytes reserved (_stack_size); the build fails when the image's
 # worst-case stack (tools/stack_image.py, from its machine code) exceeds it.
