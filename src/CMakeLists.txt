@@ -3,6 +3,7 @@
 add_library(sb_core STATIC
   core.c
   dispatch.c
+  events.c
   health.c
   bqueue.c
   motion.c

@@ -153,15 +153,13 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
     c->ticked = true;
 
     bq_expire(&c->bq, now_ms);
-    if (c->lidar_fault && sb_elapsed(now_ms, c->lidar_fault_ms, 10000u)) {
-        c->lidar_fault = false;
-    }
+    events_tick(&c->events, now_ms);
     out->drive_enable = c->motion.drive_enable;
     out->ncmd_low = bq_ncmd_low(&c->bq, now_ms);
-    out->sweep = c->sweep_on;
-    out->vacuum = c->vacuum_on;
-    out->led_fault = c->lidar_fault;
-    out->led_wait = !c->core_ready;
+    out->sweep = c->events.sweep_on;
+    out->vacuum = c->events.vacuum_on;
+    out->led_fault = c->events.lidar_fault;
+    out->led_wait = !c->events.core_ready;
 }
 
 /* ---- the 100 ms health evaluation (TM-3, HE-1) ----

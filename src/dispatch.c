@@ -59,50 +59,6 @@ static void send_error(answer_t *a, uint16_t code)
     a->size = frame_encode_error(a->frame, FRAME_MAX_SIZE, code);
 }
 
-SB_STATIC_ASSERT(MSG_EVENT_START_SWEEP == 0x80u && MSG_EVENT_END_SWEEP == 0x81u &&
-                     MSG_EVENT_START_VACUUM == 0x82u && MSG_EVENT_END_VACUUM == 0x83u,
-                 "on_event decodes the four switch events from their bits");
-
-static void on_event(core_t *c, uint8_t code, uint32_t now_ms)
-{
-    c->events_seen++;
-    if ((code & ~3u) == (unsigned)MSG_EVENT_START_SWEEP) {
-        /* START_SWEEP, END_SWEEP, START_VACUUM, END_VACUUM: bit 0 ends,
-         * bit 1 picks the vacuum */
-        bool on = (code & 1u) == 0u;
-        if ((code & 2u) != 0u) {
-            c->vacuum_on = on;
-        } else {
-            c->sweep_on = on;
-        }
-        return;
-    }
-    switch (code) {
-    case MSG_EVENT_LIDAR_CONN_FAIL:
-    case MSG_EVENT_LIDAR_RAMPUP_FAIL:
-        c->lidar_fault = true;
-        c->lidar_fault_ms = now_ms;
-        break;
-    case MSG_EVENT_SYSTEM_UP_OK:
-        c->core_ready = true;
-        motion_fw_update_end(&c->motion);
-        break;
-    case MSG_EVENT_FIRMWARE_UPDATE:
-        motion_stop_event(&c->motion, true, now_ms);
-        break;
-    case MSG_EVENT_CORE_DISCONNECT:
-        motion_stop_event(&c->motion, false, now_ms);
-        c->core_ready = false;
-        break;
-    case MSG_EVENT_FIRMWARE_UPDATE_OK:
-        motion_fw_update_end(&c->motion);
-        break;
-    default:
-        c->events_unknown++;
-        break;
-    }
-}
-
 static void do_connect(answer_t *a, const uint8_t *args, size_t n)
 {
     msg_connect_req_t req;
@@ -310,7 +266,7 @@ static void do_ctrl_bus(answer_t *a, const uint8_t *payload, size_t n, uint32_t 
         msg_event_req_t req;
         (void)msg_event_req_decode(args, nargs, &req);
         send_ok(a); /* EV-1: answer first, then handle */
-        on_event(c, req.code, now_ms);
+        events_handle(&c->events, &c->motion, req.code, now_ms);
         break;
     }
     case MSG_SUB_ROW_HEALTH_MGMT:

@@ -74,8 +74,8 @@ const char *service_why_text(unsigned why)
     X(hover, "health.overflows", c->health.overflows) \
     X(bqdrop, "basecmd.dropped_full", c->bq.dropped_full) \
     X(bqexp, "basecmd.expired", c->bq.expired) \
-    X(events, "events.seen", c->events_seen) \
-    X(evunk, "events.unknown", c->events_unknown) \
+    X(events, "events.seen", c->events.seen) \
+    X(evunk, "events.unknown", c->events.unknown) \
     X(rej_l, "odom.rejected_l", odom_rejected_total(&c->odom, 0u)) \
     X(rej_r, "odom.rejected_r", odom_rejected_total(&c->odom, 1u))
 /* clang-format on */

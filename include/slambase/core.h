@@ -7,6 +7,7 @@
 #include "proto/frame.h"
 #include "slambase/bqueue.h"
 #include "slambase/buttons.h"
+#include "slambase/events.h"
 #include "slambase/health.h"
 #include "slambase/link.h"
 #include "slambase/motion.h"
@@ -62,24 +63,17 @@ typedef struct {
     bool link_err_high;
     bool link_err_active;
     bool board_down;        /* raw: sensor board silent */
-    /* events (EV-2) */
-    bool core_ready;
-    bool sweep_on;
-    bool vacuum_on;
-    bool lidar_fault;
     bool ticked;
     uint32_t last_valid_ms;
     uint32_t link_err_since_ms; /* start of the current high or low run */
     uint32_t button_posts;
     uint32_t board_down_since_ms;
-    uint32_t lidar_fault_ms;
-    uint32_t events_seen;
-    uint32_t events_unknown;
     uint32_t health_prompts_dropped;
     uint32_t last_tick_ms;  /* time of the last completed control tick */
     link_stats_t link;
 
     motion_t motion;
+    events_t events;
     power_t power;
     buttons_t buttons;
     odom_t odom;
