@@ -41,7 +41,7 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     /* *c is zeroed above: sensors_init() and buttons_init() (a memset each)
      * have nothing left to do, and safety_init() is its configure step. */
     safety_configure(&c->safety, cfg);
-    c->last_tick_ms = now_ms;
+    c->tick.last_ms = now_ms;
     if (watchdog_reset) {
         health_set(&c->health, HEALTH_WATCHDOG_RESET, 0, true, HC_LEVEL_NONE, now_ms);
         health_set(&c->health, HEALTH_WATCHDOG_RESET, 0, false, HC_LEVEL_NONE, now_ms);
@@ -91,13 +91,13 @@ size_t core_service(core_t *c, uint32_t now_ms, uint8_t *out, size_t cap)
 void core_sample_inputs(core_t *c, uint32_t inputs, uint32_t invalid, bool board_ok,
                         uint32_t now_ms)
 {
-    if (!board_ok && !c->board_down) {
-        c->board_down_since_ms = now_ms;
+    if (!board_ok && !c->input.board_down) {
+        c->input.board_down_since_ms = now_ms;
     }
-    c->board_down = !board_ok;
+    c->input.board_down = !board_ok;
     safety_in_t si = {inputs, invalid,
-                      !(c->board_down &&
-                        sb_elapsed(now_ms, c->board_down_since_ms, CORE_BOARD_SILENT_MS)),
+                      !(c->input.board_down &&
+                        sb_elapsed(now_ms, c->input.board_down_since_ms, CORE_BOARD_SILENT_MS)),
                       now_ms};
     /* c->cfg is fixed from core_init() on (CF-4: settings change at a
      * restart), so the configuration safety_init() cached stays valid. */
@@ -107,7 +107,7 @@ void core_sample_inputs(core_t *c, uint32_t inputs, uint32_t invalid, bool board
     size_t n = buttons_update(&c->buttons, c->cfg, inputs, now_ms, codes);
     for (size_t i = 0; i < n; i++) {
         if (bq_post(&c->bq, codes[i], NULL, 0, now_ms) == SB_OK) {
-            c->button_posts++;
+            c->input.button_posts++;
         }
     }
 }
@@ -133,7 +133,7 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
     }
     bool link_lost = motion_tick(&c->motion, restrict_mask, now_ms, out->wheel_mm_s_q16);
     if (link_lost) {
-        c->link_lost_cause = true;
+        c->session.link_lost = true;
         if (!motion_fw_update_active(&c->motion)) {
             health_set(&c->health, HEALTH_CORE_LINK_LOST, 0, true, HC_LEVEL_NONE, now_ms);
         }
@@ -149,8 +149,8 @@ void core_tick(core_t *c, const core_inputs_t *in, uint32_t now_ms, core_outputs
         .wheel_drop = safety_wheel_drop(&c->safety),
     };
     odom_tick(&c->odom, &oin);
-    c->last_tick_ms = now_ms;
-    c->ticked = true;
+    c->tick.last_ms = now_ms;
+    c->tick.ran = true;
 
     bq_expire(&c->bq, now_ms);
     events_tick(&c->events, now_ms);
@@ -233,9 +233,9 @@ static eval_report_t eval_temperature_high(core_t *c, const core_inputs_t *in, u
     (void)now_ms;
     hc_level_t h = HC_LEVEL_NONE;
     if (in->temperature_dc != CORE_TEMP_NONE) {
-        h = two_level(in->temperature_dc, 800, 700, 49, c->temp_high);
+        h = two_level(in->temperature_dc, 800, 700, 49, c->eval.temp_high);
     }
-    c->temp_high = h;
+    c->eval.temp_high = h;
     motion_set_derate(&c->motion, h == HC_LEVEL_ERROR);
     return report_level(h);
 }
@@ -249,9 +249,9 @@ static eval_report_t eval_temperature_low(core_t *c, const core_inputs_t *in, ui
     bool low = false;
     if (in->temperature_dc != CORE_TEMP_NONE) {
         low = two_level(-(int32_t)in->temperature_dc, INT32_MAX, 100, 49,
-                        c->temp_low ? HC_LEVEL_WARN : HC_LEVEL_NONE) != HC_LEVEL_NONE;
+                        c->eval.temp_low ? HC_LEVEL_WARN : HC_LEVEL_NONE) != HC_LEVEL_NONE;
     }
-    c->temp_low = low;
+    c->eval.temp_low = low;
     return report_on(low);
 }
 
@@ -280,9 +280,9 @@ static eval_report_t eval_battery_low(core_t *c, const core_inputs_t *in, uint8_
     (void)in;
     (void)instance;
     (void)now_ms;
-    c->batt_level = two_level(-(int32_t)power_pct(&c->power), -(int32_t)c->cfg->battery_error_pct,
-                              -(int32_t)c->cfg->battery_warn_pct, 2, c->batt_level);
-    return report_level(c->batt_level);
+    c->eval.battery = two_level(-(int32_t)power_pct(&c->power), -(int32_t)c->cfg->battery_error_pct,
+                              -(int32_t)c->cfg->battery_warn_pct, 2, c->eval.battery);
+    return report_level(c->eval.battery);
 }
 
 /* Safety sensors (SI-10, SI-11, SI-12). */
@@ -328,19 +328,19 @@ static eval_report_t eval_link_errors(core_t *c, const core_inputs_t *in, uint8_
     (void)in;
     (void)instance;
     uint32_t total = link_error_total(c);
-    unsigned idx = c->link_err_idx;
-    uint32_t old = c->link_err_hist[idx];
-    c->link_err_hist[idx] = total;
-    c->link_err_idx = (uint8_t)(idx + 1u < CORE_LINK_ERR_WINDOW ? idx + 1u : 0u);
+    unsigned idx = c->eval.link_errors.idx;
+    uint32_t old = c->eval.link_errors.hist[idx];
+    c->eval.link_errors.hist[idx] = total;
+    c->eval.link_errors.idx = (uint8_t)(idx + 1u < CORE_LINK_ERR_WINDOW ? idx + 1u : 0u);
     bool high = (uint32_t)(total - old) > 20u;
-    if (high != c->link_err_high) {
-        c->link_err_since_ms = now_ms; /* the high or the low run starts */
+    if (high != c->eval.link_errors.high) {
+        c->eval.link_errors.since_ms = now_ms; /* the high or the low run starts */
     }
-    c->link_err_high = high;
-    if (sb_elapsed(now_ms, c->link_err_since_ms, high ? 5000u : 10000u)) {
-        c->link_err_active = high;
+    c->eval.link_errors.high = high;
+    if (sb_elapsed(now_ms, c->eval.link_errors.since_ms, high ? 5000u : 10000u)) {
+        c->eval.link_errors.active = high;
     }
-    return report_on(c->link_err_active);
+    return report_on(c->eval.link_errors.active);
 }
 
 /* SI-12, SI-13: each configured bumper (stuck) and cliff (fault), in the
@@ -408,7 +408,7 @@ void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)
     if (health_take_prompt(&c->health)) {
         /* HE-13: make the Core fetch health now. */
         if (bq_post(&c->bq, MSG_BASECMD_GET_HEALTH, NULL, 0, now_ms) != SB_OK) {
-            c->health_prompts_dropped++; /* queue full (BQ-6) */
+            c->eval.prompts_dropped++; /* queue full (BQ-6) */
         }
     }
 }

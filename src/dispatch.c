@@ -288,15 +288,15 @@ size_t dispatch_frame(core_t *c, const frame_t *f, uint32_t now_ms, uint8_t *out
     }
     /* OD-8: a valid frame after a long silence starts a new session; the
      * open increment is discarded before the frame is processed. */
-    if (c->any_valid_frame && sb_elapsed(now_ms, c->last_valid_ms, c->cfg->session_gap_ms)) {
+    if (c->session.any_valid_frame && sb_elapsed(now_ms, c->session.last_valid_ms, c->cfg->session_gap_ms)) {
         odom_discard_increment(&c->odom);
         c->link.session_resets++;
     }
-    c->any_valid_frame = true;
-    c->last_valid_ms = now_ms;
+    c->session.any_valid_frame = true;
+    c->session.last_valid_ms = now_ms;
     motion_link_frame(&c->motion, now_ms);
-    if (c->link_lost_cause) {
-        c->link_lost_cause = false;
+    if (c->session.link_lost) {
+        c->session.link_lost = false;
         health_set(&c->health, HEALTH_CORE_LINK_LOST, 0, false, HC_LEVEL_NONE, now_ms);
     }
 

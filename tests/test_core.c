@@ -590,7 +590,7 @@ static void test_core_init_settings_in_place_and_safe_limits(void **state)
     assert_int_equal(c.motion.body_lim[0].v_q16, 800u * 65536u);
     assert_int_equal(c.motion.body_lim[0].w_q16, 16384u);
     assert_int_equal(c.events.seen, 0u); /* everything else from zero */
-    assert_int_equal(c.button_posts, 0u);
+    assert_int_equal(c.input.button_posts, 0u);
     assert_int_equal(c.serial[2], 3u);
     core_init(&c, &s, serial, enc, false, true, 1000u);
     assert_int_equal(c.motion.body_lim[0].v_q16, 300u * 65536u); /* min(800, 300) */

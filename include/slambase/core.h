@@ -45,46 +45,77 @@ typedef struct {
     bool led_wait;
 } core_outputs_t;
 
+/* The Core's session on the link (OD-8 new sessions, MS-4 liveness). */
 typedef struct {
+    bool any_valid_frame;   /* a valid frame since core_init() */
+    uint32_t last_valid_ms; /* time of the last valid frame */
+    bool link_lost;         /* CORE_LINK_LOST cause present (until the next valid frame) */
+} core_session_t;
+
+/* LK-2: the framing-error rate and its runs. */
+typedef struct {
+    uint32_t hist[CORE_LINK_ERR_WINDOW]; /* error totals of the last 1 s, one per evaluation */
+    uint8_t idx;            /* the oldest entry of hist */
+    bool high;              /* > 20 errors in the last second */
+    uint32_t since_ms;      /* start of the current high or low run */
+    bool active;            /* LINK_ERRORS cause present */
+} core_link_errors_t;
+
+/* State of the 100 ms health evaluation (TM-3) between its runs. */
+typedef struct {
+    hc_level_t battery;     /* PW-7 battery level */
+    hc_level_t temp_high;   /* HE-1 temperature high level */
+    bool temp_low;          /* HE-1 temperature low */
+    core_link_errors_t link_errors;
+    uint32_t prompts_dropped; /* HE-13 prompts the full base-command queue refused */
+} core_health_eval_t;
+
+/* State of the input task (SI-1) between its runs. */
+typedef struct {
+    bool board_down;              /* raw: sensor board silent */
+    uint32_t board_down_since_ms; /* start of the silence (SI-12) */
+    uint32_t button_posts;        /* base commands posted by the buttons (BQ-1) */
+} core_input_task_t;
+
+/* The control tick (TM-1). */
+typedef struct {
+    uint32_t last_ms;       /* time of the last completed control tick */
+    bool ran;               /* a tick has completed since core_init() */
+} core_tick_state_t;
+
+typedef struct {
+    /* identity and configuration */
     const settings_t *cfg;  /* fixed from core_init() on (CF-4: changes take effect at
                                a restart), read in place (the firmware's lies in flash,
                                next to its record); the modules cache values from it */
     uint32_t serial[3];
 
-    /* Order: the small, often-read members first, the large buffers last:
-     * on the MCU most members then lie within the short (16-bit) Thumb
-     * load offsets of the struct (measured: -196 B of flash). */
-    bool any_valid_frame;
-    bool link_lost_cause;   /* CORE_LINK_LOST cause present */
-    hc_level_t batt_level;  /* PW-7 state */
-    hc_level_t temp_high;   /* HE-1 temperature state */
-    bool temp_low;
-    uint8_t link_err_idx;   /* LK-2 (link_err_hist below) */
-    bool link_err_high;
-    bool link_err_active;
-    bool board_down;        /* raw: sensor board silent */
-    bool ticked;
-    uint32_t last_valid_ms;
-    uint32_t link_err_since_ms; /* start of the current high or low run */
-    uint32_t button_posts;
-    uint32_t board_down_since_ms;
-    uint32_t health_prompts_dropped;
-    uint32_t last_tick_ms;  /* time of the last completed control tick */
-    link_stats_t link;
-
-    motion_t motion;
-    events_t events;
-    power_t power;
-    buttons_t buttons;
-    odom_t odom;
-    sensors_t sensors;
-    safety_t safety;
-    frame_rx_t rx;             /* the answers go straight to the driver's queue */
-    health_t health;
-    bq_t bq;
-    /* LK-2: framing errors per second over the last 1 s */
-    uint32_t link_err_hist[CORE_LINK_ERR_WINDOW];
+    /* the Core link: deframer (answers go straight to the driver's queue),
+     * its storage, the LK-1 counters next to the deframer's own, the session */
+    frame_rx_t rx;
     uint8_t rx_buf[FRAME_RX_BUF_SIZE]; /* rx's storage: every frame of §4.1 (TM-4) */
+    link_stats_t link;
+    core_session_t session;
+
+    /* the control tick: motion chain, odometry, power, range sensors */
+    core_tick_state_t tick;
+    motion_t motion;
+    odom_t odom;
+    power_t power;
+    sensors_t sensors;
+
+    /* the input task: safety inputs and sensors, buttons */
+    core_input_task_t input;
+    safety_t safety;
+    buttons_t buttons;
+
+    /* base commands for the Core, events from it */
+    bq_t bq;
+    events_t events;
+
+    /* health registry and its 100 ms evaluation */
+    health_t health;
+    core_health_eval_t eval;
 } core_t;
 
 /* Initialises every module from *cfg, which must stay as it is while the

@@ -72,23 +72,26 @@ SB_STATIC_ASSERT(sizeof(health_snap_entry_t) == 2u &&
 enum { HEALTH_LATCHED_COUNT = 0 HEALTH_CATALOGUE(HEALTH_COUNT_LATCHED) };
 #undef HEALTH_COUNT_LATCHED
 
-/* Scalars first, the tables last (short load offsets on the MCU). */
 typedef struct {
-    uint8_t n_conds;
-    bool snap_valid;
-    bool fatal_level_3;
-    bool prompt;            /* HE-13: newly raised ERROR/FATAL */
-    uint8_t n_listed;
-    uint8_t snap_count;
-    uint32_t tracked_cats;  /* bit cat set: conds[] may hold an entry of that cat */
-    uint32_t snap_ms;
-    uint32_t overflows;     /* HE-2 */
+    /* settings (health_init) */
     uint32_t latch_expiry_ms;
-    uint32_t latch_end_ms[HEALTH_LATCHED_COUNT]; /* cause end of latched entry k (HE-9) */
-    uint8_t list[SB_HEALTH_LIST_MAX]; /* conds[] indices of the listed entries, in
-                                         order of listing (HE-3, HE-4) */
-    health_snap_entry_t snap[SB_HEALTH_LIST_MAX];
+    bool fatal_level_3;
+    /* the tracked conditions */
     health_cond_t conds[SB_HEALTH_CONDS_MAX];
+    uint8_t n_conds;
+    uint32_t tracked_cats;  /* bit cat set: conds[] may hold an entry of that cat */
+    uint32_t latch_end_ms[HEALTH_LATCHED_COUNT]; /* cause end of latched entry k (HE-9) */
+    /* the list (HE-2, HE-3, HE-4) */
+    uint8_t list[SB_HEALTH_LIST_MAX]; /* conds[] indices of the listed entries, in
+                                         order of listing */
+    uint8_t n_listed;
+    uint32_t overflows;     /* HE-2 */
+    bool prompt;            /* HE-13: newly raised ERROR/FATAL */
+    /* the GET_ERROR snapshot (HE-5) */
+    health_snap_entry_t snap[SB_HEALTH_LIST_MAX];
+    uint8_t snap_count;
+    bool snap_valid;
+    uint32_t snap_ms;
 } health_t;
 
 void health_init(health_t *h, uint32_t latch_expiry_s, bool fatal_level_3);
