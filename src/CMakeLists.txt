@@ -22,6 +22,7 @@ target_link_libraries(sb_config PUBLIC sb_proto PRIVATE sb_warnings)
 add_library(sb_core STATIC
   core.c
   dispatch.c
+  events.c
   health.c
   bqueue.c
   motion.c

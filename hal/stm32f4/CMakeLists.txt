@@ -65,15 +65,23 @@ sb_stm32f4_hal(sb_hal_stm32f4_can canopen OFF)
 sb_stm32f4_hal(sb_hal_stm32f4_can_qemu canopen ON)
 
 # The reviewed targets of the images' indirect calls (tools/stack_image.py):
-# the NVM record sink of src/config_record.c, the service commit hook and the
-# RAM-resident flash erase wait.
+# the NVM record sink of src/config_record.c, the service commit hook, the
+# RAM-resident flash erase wait and the health evaluation's functions
+# (k_eval in src/core.c: a new row's function is added here).
+set(SB_EVAL_FNS
+  eval_drive_offline+eval_motor_alarm+eval_encoder_fault+eval_temperature_high
+  +eval_temperature_low+eval_battery_monitor+eval_over_current+eval_battery_low+eval_estop
+  +eval_brake+eval_sensor_board+eval_link_errors)
+string(REPLACE ";" "" SB_EVAL_FNS "${SB_EVAL_FNS}")
 set(SB_STACK_INDIRECT
   --indirect w_flush=nvm_append_sink+nvm_verify_sink --indirect commit_hook=flash_erase_wait
   --indirect hal_nvm_write_begin=flash_erase_wait --indirect service_handle=commit_hook
-  --indirect Reset_Handler=commit_hook --indirect app_step=commit_hook)
-# (with LTO the commit hook's and the erase wait's call sites are inlined
-# into their callers; without it they stay in service_handle and
-# hal_nvm_write_begin: both spellings are listed)
+  --indirect Reset_Handler=commit_hook --indirect app_step=commit_hook+${SB_EVAL_FNS}
+  --indirect core_health_eval=${SB_EVAL_FNS})
+# (with LTO the commit hook's, the erase wait's and the evaluation's call
+# sites are inlined into their callers; without it they stay in
+# service_handle, hal_nvm_write_begin and core_health_eval: both spellings
+# are listed)
 
 # stack: bytes reserved (_stack_size); the build fails when the image's
 # worst-case stack (tools/stack_image.py, from its machine code) exceeds it.
@@ -109,15 +117,17 @@ endfunction()
 # bounds are the last lines of each image's .size.txt);
 # the QEMU and test images, with semihosting output on their fault path,
 # get 1,536 B (RAM is not their budget).
-# (LTO: bound 528 B; without LTO: bound 552 B)
+# (LTO: bound 616 B, its worst chain the boot's configuration check,
+# Reset_Handler -> app_boot -> load_config -> record_pass ->
+# config_view_validate -> ...; without LTO: bound 552 B)
 if(SB_LTO)
-  set(SB_STM32F4_STACK 576)
+  set(SB_STM32F4_STACK 664)
 else()
   set(SB_STM32F4_STACK 600)
 endif()
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 ${SB_STM32F4_STACK} src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1536 src/main.c)
-# (the CAN image's bound: 560 B with LTO, 616 B without)
+# (the CAN image's bound: 564 B with LTO, 616 B without)
 if(SB_LTO)
   set(SB_STM32F4_CAN_STACK 608)
 else()

@@ -94,6 +94,9 @@ add_test(NAME qemu.can_boot
 set_tests_properties(qemu.can_boot PROPERTIES LABELS qemu TIMEOUT 150 SKIP_RETURN_CODE 77
   FAIL_REGULAR_EXPRESSION "FAIL")
 
-add_test(NAME qemu.size_report
-  COMMAND ${SB_QEMU_RUN} size --elf ${SB_FW_DIR}/slambase-fw.elf)
-set_tests_properties(qemu.size_report PROPERTIES LABELS "qemu;size" TIMEOUT 30 SKIP_RETURN_CODE 77)
+foreach(img slambase-fw slambase-fw-can)
+  add_test(NAME qemu.size_report.${img}
+    COMMAND ${SB_QEMU_RUN} size --elf ${SB_FW_DIR}/${img}.elf)
+  set_tests_properties(qemu.size_report.${img} PROPERTIES LABELS "qemu;size" TIMEOUT 30
+                       SKIP_RETURN_CODE 77)
+endforeach()

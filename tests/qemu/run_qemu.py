@@ -58,7 +58,9 @@ def main():
         need(None, a.elf)
         if shutil.which("arm-none-eabi-size") is None:
             skip("arm-none-eabi-size not found")
-        return subprocess.call([str(HERE / "size_report.sh"), a.elf])
+        # the budgets are limits (issue 18: 32 KiB flash, 8 KiB RAM)
+        return subprocess.call([str(HERE / "size_report.sh"), a.elf, a.elf[:-4] + ".map",
+                                "--enforce"])
 
     need(a.qemu, a.elf)
     if a.mode == "image":

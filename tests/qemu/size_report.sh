@@ -1,15 +1,16 @@
 #!/bin/sh
 # SPDX-License-Identifier: MIT
-# Size report of a firmware image against the budgets (issue: flash
-# text + data <= 24 KiB, RAM data + bss + stack <= 6 KiB), with the biggest
+# Size report of a firmware image against the budgets of every MCU image
+# (issue 18: flash text + data <= 32 KiB, RAM data + bss + stack <= 8 KiB,
+# PWM and CAN builds alike), with the biggest
 # contributors per object file taken from the linker map.
 #
 # Usage: tests/qemu/size_report.sh IMAGE.elf [IMAGE.map] [--enforce]
 #   --enforce  exit 1 when a budget is exceeded (default: report only)
 set -eu
 SIZE=${SIZE:-arm-none-eabi-size}
-FLASH_BUDGET=${SB_FLASH_BUDGET:-24576}
-RAM_BUDGET=${SB_RAM_BUDGET:-6144}
+FLASH_BUDGET=${SB_FLASH_BUDGET:-32768}
+RAM_BUDGET=${SB_RAM_BUDGET:-8192}
 elf=$1
 map=${2:-${elf%.elf}.map}
 enforce=0
