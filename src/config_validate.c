@@ -10,6 +10,7 @@
 
 /* The keys of the cross checks (table indices of config_keys.h). */
 enum {
+    KEY_RADIUS = KI_16,        /* geom.radius_mm */
     KEY_SAFETY_ID = KI_41,     /* safety.sensor.#.id */
     KEY_BAUD = KI_71,          /* link.baud */
     KEY_BATTERY_TABLE = KI_90, /* battery.table_mv.# */
@@ -47,41 +48,56 @@ static bool baud_allowed(uint32_t b)
     return false;
 }
 
-/* Walks the blob's tagged tree and checks that every sensor id in it (a
- * u8 value under object key 0x19) is set in ids, the mask of the
- * configured safety.sensors ids (CF-2). Values nest at most 8 deep below
- * the root. Iterative, with the open containers' remaining item counts
- * in a small array: no recursion on the boot-time stack. Returns false on
- * a malformed tree. */
+/* What the blob walk finds for the cross checks of CF-2. */
+typedef struct {
+    uint32_t ids;             /* in: mask of the configured safety.sensors ids */
+    bool ids_ok;              /* every sensor id (u8 under key 0x19) is in ids */
+    bool has_robot_size;      /* a float32 under key 0x06 (robot_size, metres) */
+    uint32_t robot_size_bits; /* its IEEE 754 bits */
+} blob_facts_t;
+
+#define BLOB_KEY_ROBOT_SIZE 0x06u
+#define BLOB_KEY_SENSOR_ID 0x19u
+
+/* Walks the blob's tagged tree (protocol.md §9.3) and records what the
+ * cross checks need in *f. Values nest at most 8 deep below the root.
+ * Iterative, with the open containers' remaining item counts in a small
+ * array: no recursion on the boot-time stack. Returns false on a
+ * malformed tree. */
 #define BLOB_DEPTH_MAX 8u
-static bool blob_walk(cur_r_t *r, uint32_t ids, bool *ok)
+static bool blob_walk(cur_r_t *r, blob_facts_t *f)
 {
     uint8_t left[BLOB_DEPTH_MAX + 1u]; /* items still to read per open container */
     uint16_t is_obj = 0;               /* bit d: open container d is an object */
     unsigned depth = 0;                /* open containers = depth of the next value */
     for (;;) {
-        bool id = false;
+        int key = -1; /* the value's key id inside an object */
         if (depth > BLOB_DEPTH_MAX) {
             return false;
         }
         if (depth > 0u && (((unsigned)is_obj >> (depth - 1u)) & 1u) != 0u) {
-            id = cur_u8(r) == 0x19u;
+            key = cur_u8(r);
         }
         uint8_t type = cur_u8(r);
         switch (type) {
         case 0x10: {
             uint8_t val = cur_u8(r);
-            if (id && (val > 31u || ((ids >> val) & 1u) == 0u)) {
-                *ok = false;
+            if (key == (int)BLOB_KEY_SENSOR_ID && (val > 31u || ((f->ids >> val) & 1u) == 0u)) {
+                f->ids_ok = false;
             }
             break;
         }
         case 0x11:
             (void)cur_u16(r);
             break;
-        case 0x20:
-            (void)cur_u32(r);
+        case 0x20: {
+            uint32_t bits = cur_u32(r);
+            if (key == (int)BLOB_KEY_ROBOT_SIZE) {
+                f->has_robot_size = true;
+                f->robot_size_bits = bits;
+            }
             break;
+        }
         case 0x30:
             cur_skip(r, cur_u8(r));
             break;
@@ -115,6 +131,34 @@ static bool blob_walk(cur_r_t *r, uint32_t ids, bool *ok)
             return true;
         }
     }
+}
+
+/* robot_size (IEEE 754 single, metres) equals radius_mm / 1000 m within
+ * 1 mm (CF-2), in integers: the value is mant x 2^exp with a 24-bit
+ * mantissa, so mant x 10^6 (< 2^44) scaled by 2^exp is it in um, rounded
+ * down (under 1 um off). Negative, infinite and NaN values never match. */
+static bool robot_size_matches(uint32_t bits, uint32_t radius_mm)
+{
+    uint32_t biased = (bits >> 23) & 0xFFu;
+    if ((bits >> 31) != 0u || biased == 0xFFu) {
+        return false;
+    }
+    uint64_t size_um = 0;
+    if (biased != 0u) { /* (subnormals are below 1 um: 0) */
+        uint64_t mant_um = (uint64_t)((bits & 0x7FFFFFu) | 0x800000u) * 1000000u;
+        int shift = (int)biased - 127 - 23;
+        if (shift > 0) {
+            if (shift > 16) {
+                return false; /* over 2^16 km */
+            }
+            size_um = mant_um << (unsigned)shift;
+        } else {
+            size_um = -shift >= 64 ? 0u : mant_um >> (unsigned)-shift;
+        }
+    }
+    uint64_t radius_um = (uint64_t)radius_mm * 1000u;
+    uint64_t diff = size_um > radius_um ? size_um - radius_um : radius_um - size_um;
+    return diff <= 1000u;
 }
 
 sb_err_t config_view_validate(const config_view_t *v, uint8_t *why)
@@ -159,13 +203,19 @@ sb_err_t config_view_validate(const config_view_t *v, uint8_t *why)
         return SB_ERR_RANGE;
     }
     cur_r_t r = cur_r_init(blob, blen);
-    bool ids_ok = true;
-    if (!blob_walk(&r, ids, &ids_ok) || r.left != 0u) {
+    blob_facts_t facts = {.ids = ids, .ids_ok = true};
+    if (!blob_walk(&r, &facts) || r.left != 0u) {
         *why = CONFIG_WHY_BLOB_TREE;
         return SB_ERR_RANGE;
     }
-    if (!ids_ok) {
+    if (!facts.ids_ok) {
         *why = CONFIG_WHY_BLOB_IDS;
+        return SB_ERR_RANGE;
+    }
+    /* GET_BASE_CONF and GET_BINARY_CONF agree on the footprint (§9.2) */
+    if (facts.has_robot_size &&
+        !robot_size_matches(facts.robot_size_bits, config_view_raw(v, KEY_RADIUS, 0))) {
+        *why = CONFIG_WHY_ROBOT_SIZE;
         return SB_ERR_RANGE;
     }
     *why = CONFIG_WHY_NONE;

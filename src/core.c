@@ -21,6 +21,7 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     memset(c, 0, sizeof(*c));
     c->cfg = cfg;
     memcpy(c->serial, serial, sizeof(c->serial));
+    c->on_defaults = safe_limits;
     frame_rx_init(&c->rx, c->rx_buf, sizeof(c->rx_buf), cfg->byte_timeout_ms);
     health_init_zeroed(&c->health, cfg->latch_expiry_s, cfg->health_fatal_level == 3u);
     bq_init(&c->bq, cfg->basecmd_expiry_ms);
@@ -198,6 +199,19 @@ static hc_level_t two_level(int32_t v, int32_t err_at, int32_t warn_at, int32_t 
 }
 
 /* Every evaluation function has this signature: instance is its row's. */
+/* CF-3: level-triggered like every entry but CORE_LINK_LOST and
+ * WATCHDOG_RESET (HE-1), so a CLR_ERROR while the defaults still run
+ * is followed by a new raise at the next evaluation (HE-7). */
+static eval_report_t eval_config_defaults(core_t *c, const core_inputs_t *in, uint8_t instance,
+                                          uint32_t now_ms)
+{
+    (void)in;
+    (void)instance;
+    (void)now_ms;
+    return report_on(c->on_defaults);
+}
+
+
 static eval_report_t eval_drive_offline(core_t *c, const core_inputs_t *in, uint8_t wheel,
                                         uint32_t now_ms)
 {
@@ -391,6 +405,7 @@ static const eval_row_t k_eval[] = {
     {HEALTH_ENCODER_FAULT, 0u, eval_encoder_fault},
     {HEALTH_ENCODER_FAULT, 1u, eval_encoder_fault},
     {HEALTH_BATTERY_LOW, 0u, eval_battery_low},
+    {HEALTH_CONFIG_DEFAULTS, 0u, eval_config_defaults},
 };
 
 void core_health_eval(core_t *c, const core_inputs_t *in, uint32_t now_ms)

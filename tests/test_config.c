@@ -207,6 +207,10 @@ static void test_CF_5_round_trip_of_every_key(void **state)
                 if (strcmp(kname, "link.baud") == 0 && which == 2) {
                     snprintf(val, sizeof(val), "230400"); /* a supported rate */
                 }
+                if (strcmp(kname, "geom.radius_mm") == 0 && which == 2) {
+                    /* the default blob's robot_size is 0.18 m (CF-2) */
+                    snprintf(val, sizeof(val), "180");
+                }
                 assert_int_equal(config_set_text(&g_img, name, val, &why), SB_OK);
                 assert_int_equal(cfg_get_text(&g_img, name, got, sizeof(got)), SB_OK);
                 if (k->type == CFG_T_BOOL) {
@@ -341,6 +345,67 @@ static void test_CF_2_blob_tree_depth_and_ids(void **state)
     assert_int_equal(blob_why(cut, sizeof(cut)), CONFIG_WHY_BLOB_TREE);
     static const uint8_t key_only[] = {0x50, 1, 0x19};
     assert_int_equal(blob_why(key_only, sizeof(key_only)), CONFIG_WHY_BLOB_TREE);
+}
+
+/* The blob {base: {robot_size: float32 with these bits}} against a radius. */
+static uint8_t robot_size_why(uint32_t bits, uint16_t radius_mm)
+{
+    static settings_t s;
+    settings_defaults(&s);
+    s.radius_mm = radius_mm;
+    const uint8_t tree[] = {0x50, 1, 0x00, 0x50, 1, 0x06, 0x20, (uint8_t)bits, (uint8_t)(bits >> 8),
+                            (uint8_t)(bits >> 16), (uint8_t)(bits >> 24)};
+    settings_set_blob(&s, tree, (uint16_t)sizeof(tree));
+    config_view_t v = config_view_of(&s);
+    uint8_t why = 0xFF;
+    sb_err_t e = config_view_validate(&v, &why);
+    assert_int_equal(e == SB_OK, why == CONFIG_WHY_NONE);
+    return why;
+}
+
+/* CF-2: where the blob carries robot_size (key 06, metres, float32) it
+ * equals geom.radius_mm / 1000 within 1 mm, so that GET_BASE_CONF and
+ * GET_BINARY_CONF agree (§9.2). The float bits are IEEE 754 singles,
+ * worked out by hand: 0.18 = 0x3E3851EC (179.99999 mm), 0.22 = 0x3E6147AE,
+ * 0.181 = 0x3E395810 (180.99999 mm), 0.1815 = 0x3E39DB23 (181.49999 mm). */
+static void test_CF_2_blob_robot_size_matches_the_radius(void **state)
+{
+    (void)state;
+    /* the defaults: 180 mm and the default blob's 0.18 m */
+    config_image_defaults(&g_img);
+    const char *why = NULL;
+    assert_int_equal(config_validate(&g_img.s, &why), SB_OK);
+    /* the conformance case: radius 220 mm with the default blob */
+    g_img.s.radius_mm = 220;
+    assert_int_equal(config_validate(&g_img.s, &why), SB_ERR_RANGE);
+    assert_non_null(why);
+    assert_non_null(strstr(why, "robot_size"));
+    assert_non_null(strstr(why, "geom.radius_mm"));
+    assert_int_equal(robot_size_why(0x3E3851ECu, 220), CONFIG_WHY_ROBOT_SIZE);
+    assert_int_equal(robot_size_why(0x3E6147AEu, 220), CONFIG_WHY_NONE);
+    /* within 1 mm, and just beyond it */
+    assert_int_equal(robot_size_why(0x3E395810u, 180), CONFIG_WHY_NONE);  /* 1.0 mm */
+    assert_int_equal(robot_size_why(0x3E39DB23u, 180), CONFIG_WHY_ROBOT_SIZE); /* 1.5 mm */
+    assert_int_equal(robot_size_why(0x3E3851ECu, 179), CONFIG_WHY_NONE);  /* 1.0 mm below */
+    assert_int_equal(robot_size_why(0x3E3851ECu, 178), CONFIG_WHY_ROBOT_SIZE);
+    /* 1.0 m = 0x3F800000 (exponent 0), 2.0 m = 0x40000000 against the
+     * 1000 mm maximum radius */
+    assert_int_equal(robot_size_why(0x3F800000u, 1000), CONFIG_WHY_NONE);
+    assert_int_equal(robot_size_why(0x40000000u, 1000), CONFIG_WHY_ROBOT_SIZE);
+    /* not a size: -0.18, +infinity, NaN, a huge value, zero */
+    assert_int_equal(robot_size_why(0xBE3851ECu, 180), CONFIG_WHY_ROBOT_SIZE);
+    assert_int_equal(robot_size_why(0x7F800000u, 180), CONFIG_WHY_ROBOT_SIZE);
+    assert_int_equal(robot_size_why(0x7FC00000u, 180), CONFIG_WHY_ROBOT_SIZE);
+    assert_int_equal(robot_size_why(0x7F000000u, 180), CONFIG_WHY_ROBOT_SIZE);
+    assert_int_equal(robot_size_why(0x00000000u, 180), CONFIG_WHY_ROBOT_SIZE);
+    /* a blob without robot_size is not checked; a float32 under another key
+     * (side_margin 0x1E) is not a robot_size */
+    static const uint8_t no_size[] = {0x50, 1, 0x1E, 0x20, 0xCD, 0xCC, 0x4C, 0x3D};
+    static settings_t s;
+    settings_defaults(&s);
+    s.radius_mm = 220;
+    settings_set_blob(&s, no_size, (uint16_t)sizeof(no_size));
+    assert_int_equal(config_validate(&s, &why), SB_OK);
 }
 
 static void test_MS_9_no_off_value_for_the_watchdogs(void **state)
@@ -485,6 +550,42 @@ static void test_CF_3_no_valid_slot_defaults_and_reduced_limits(void **state)
     assert_ptr_equal(g_fw.core.cfg, &settings_default);
     assert_int_equal(g_fw.core.cfg->v_max_mm_s, 500);
     assert_int_equal(g_fw.core.cfg->w_max_mrad_s, 2000);
+}
+
+/* A cleared CONFIG_DEFAULTS comes back while the defaults still run: HE-1
+ * latches only CORE_LINK_LOST and WATCHDOG_RESET, and HE-7 raises a
+ * level-triggered entry whose cause persists again at the next 100 ms
+ * evaluation; CF-3's reduced limits stay. The CLR_ERROR frame is the one
+ * of the conformance check (code 0x01018100: WARN, SYSTEM, 0x81). */
+static void test_CF_3_cleared_defaults_entry_is_raised_again(void **state)
+{
+    (void)state;
+    hal_stub_reset();
+    boot_from_nvm();
+    fw_run(200u);
+    static const uint8_t clr[] = {0x50, 0x07, 0x00, 0xF8, 0x90, 0x03, 0x00, 0x81, 0x01, 0x01, 0xBD};
+    static const uint8_t empty_ans[] = {0x50, 0x01, 0x00, 0x02, 0x53}; /* E11 */
+    static const uint8_t get_health[] = {0x50, 0x03, 0x00, 0xF8, 0x90, 0x01, 0x3A}; /* E19 */
+    uint8_t ans[64];
+    (void)fw_recv(ans, sizeof(ans));
+    fw_send(clr, sizeof(clr));
+    size_t n = fw_recv(ans, sizeof(ans));
+    assert_int_equal(n, sizeof(empty_ans));
+    assert_memory_equal(ans, empty_ans, sizeof(empty_ans));
+    assert_false(health_is_listed(&g_fw.core.health, HEALTH_CONFIG_DEFAULTS, 0)); /* HE-7 */
+    fw_run(SB_HEALTH_PERIOD_MS + 10u); /* one evaluation */
+    assert_true(health_is_listed(&g_fw.core.health, HEALTH_CONFIG_DEFAULTS, 0));
+    /* and it stays: more than 5 s later GET_HEALTH still answers WARN with
+     * the entry counted */
+    fw_run(5100u);
+    (void)fw_recv(ans, sizeof(ans));
+    n = fw_xfer(get_health, sizeof(get_health), ans, sizeof(ans));
+    assert_int_equal(n, 7u);
+    assert_int_equal(ans[3], 0x02);
+    assert_true((ans[4] & 0x01u) != 0u); /* WARN */
+    assert_true(ans[5] >= 1u);
+    assert_true(health_is_listed(&g_fw.core.health, HEALTH_CONFIG_DEFAULTS, 0));
+    assert_int_equal(g_fw.core.motion.body_lim[0].v_q16, 300u * 65536u); /* CF-3 / KI-4 */
 }
 
 /* Writes a record to a slot as provisioning would. */
@@ -1284,6 +1385,8 @@ int main(void)
         cmocka_unit_test(test_CF_2_sequence_compared_wrap_safe),
         cmocka_unit_test(test_CF_2_out_of_range_field_salvaged),
         cmocka_unit_test(test_CF_3_no_valid_slot_defaults_and_reduced_limits),
+        cmocka_unit_test(test_CF_3_cleared_defaults_entry_is_raised_again),
+        cmocka_unit_test(test_CF_2_blob_robot_size_matches_the_radius),
         cmocka_unit_test(test_CF_4_power_cut_after_every_byte_leaves_a_valid_record),
         cmocka_unit_test(test_CF_4_commit_refused_while_moving),
         cmocka_unit_test(test_CF_4_service_set_commit_restart),

@@ -71,7 +71,7 @@ sb_stm32f4_hal(sb_hal_stm32f4_can_qemu canopen ON)
 set(SB_EVAL_FNS
   eval_drive_offline+eval_motor_alarm+eval_encoder_fault+eval_temperature_high
   +eval_temperature_low+eval_battery_monitor+eval_over_current+eval_battery_low+eval_estop
-  +eval_brake+eval_sensor_board+eval_link_errors)
+  +eval_brake+eval_sensor_board+eval_link_errors+eval_config_defaults)
 string(REPLACE ";" "" SB_EVAL_FNS "${SB_EVAL_FNS}")
 set(SB_STACK_INDIRECT
   --indirect w_flush=nvm_append_sink+nvm_verify_sink --indirect commit_hook=flash_erase_wait

@@ -30,7 +30,8 @@
     X(NO_FIT,       "record does not fit the slot") \
     X(IO,           "write or verify failed") \
     X(NO_STORAGE,   "no storage") \
-    X(LOCKED,       "settings run from RAM: commit and restart first")
+    X(LOCKED,       "settings run from RAM: commit and restart first") \
+    X(ROBOT_SIZE,   "binconf.blob robot_size (key 06) must equal geom.radius_mm / 1000 m within 1 mm")
 /* clang-format on */
 
 #define CONFIG_WHY_ENUM(name, text) CONFIG_WHY_##name,

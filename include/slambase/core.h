@@ -89,6 +89,7 @@ typedef struct {
                                a restart), read in place (the firmware's lies in flash,
                                next to its record); the modules cache values from it */
     uint32_t serial[3];
+    bool on_defaults;       /* no valid slot: built-in defaults, reduced limits (CF-3) */
 
     /* the Core link: deframer (answers go straight to the driver's queue),
      * its storage, the LK-1 counters next to the deframer's own, the session */

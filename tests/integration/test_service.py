@@ -9,6 +9,7 @@ import argparse
 import json
 import os
 import signal
+import struct
 import subprocess
 import sys
 import tempfile
@@ -54,6 +55,26 @@ def ctl(basectl, port, *args, timeout=20):
     return r.returncode, out, r.stderr
 
 
+# robot_size in the blob: key 06, type 0x20, IEEE 754 single little-endian
+# (protocol.md §9.3); struct.pack('<f', 0.18) and ('<f', 0.20) / 0.22
+F32_018 = "0620ec51383e"
+F32_020 = "0620cdcc4c3e"
+F32_022 = "0620ae47613e"
+
+
+def blob_with_size(blob_018, mm):
+    """The default blob with robot_size = mm / 1000 m (CF-2)."""
+    return blob_018.replace(F32_018, "0620" + struct.pack("<f", mm / 1000.0).hex())
+
+
+def stage_radius(basectl, svc, blob_018, mm):
+    """Stages geom.radius_mm and a blob whose robot_size matches it."""
+    rc1, _, _ = ctl(basectl, svc, "service", "config", "set", "geom.radius_mm", str(mm))
+    rc2, _, _ = ctl(basectl, svc, "service", "config", "set", "binconf.blob",
+                    blob_with_size(blob_018, mm))
+    return rc1 == 0 and rc2 == 0
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sim", required=True)
@@ -83,6 +104,18 @@ def main():
                  ("geom.range_sensor.1.y_mm", "-110.5")):
         rc, _, _ = ctl(a.basectl, s.service, "service", "config", "set", k, v)
         check(rc == 0, "set %s = %s" % (k, v))
+    # CF-2: the blob's robot_size (0.18 m in the default blob) must match
+    # geom.radius_mm / 1000 within 1 mm, so that GET_BASE_CONF and
+    # GET_BINARY_CONF agree: a radius alone is refused, with both named
+    rc, o, err = ctl(a.basectl, s.service, "service", "config", "commit")
+    check(rc == 3 and "robot_size" in err and "geom.radius_mm" in err,
+          "CF-2: radius 200 mm with the blob's robot_size 0.18 m refused, both named")
+    rc, o, _ = ctl(a.basectl, s.uart, "conf")
+    blob_018 = str((o.get("binary_conf") or {}).get("hex", "")).replace(" ", "").lower()
+    check(F32_018 in blob_018, "the default blob carries robot_size 0.18 m (key 06, float32)")
+    blob_020 = blob_018.replace(F32_018, F32_020)
+    rc, _, err = ctl(a.basectl, s.service, "service", "config", "set", "binconf.blob", blob_020)
+    check(rc == 0, "the blob with robot_size 0.20 m staged %s" % err.strip())
     rc, o, _ = ctl(a.basectl, s.uart, "conf")
     check(rc == 0 and o.get("radius_mm") == 180, "staged values do not act before commit")
     # CF-4: no write while the wheels move
@@ -137,7 +170,11 @@ def main():
     # The INI file (--config): sections or dotted names, one message per bad line.
     good = os.path.join(tmp, "robot.ini")
     with open(good, "w") as f:
-        f.write("[geom]\ntrack_mm = 300\nradius_mm = 220\n[identity]\nmodel = ini-bot\n")
+        f.write("[geom]\ntrack_mm = 300\nradius_mm = 220\n[identity]\nmodel = ini-bot\n[binconf]\n")
+        # the blob with robot_size 0.22 m (CF-2), in lines that are joined
+        blob_022 = blob_018.replace(F32_018, F32_022)
+        for i in range(0, len(blob_022), 64):
+            f.write("blob = %s\n" % blob_022[i:i + 64])
     s = Sim(a.sim, "--config", good)
     rc, o, _ = ctl(a.basectl, s.uart, "conf")
     check(rc == 0 and o.get("radius_mm") == 220, "--config FILE: radius 220 mm served")
@@ -168,14 +205,14 @@ def main():
     rc, o, _ = ctl(a.basectl, s.uart, "health")
     codes = [e.get("code") for e in o.get("errors", [])] if isinstance(o.get("errors"), list) else []
     check(any(str(c).upper().endswith("018100") for c in codes), "CONFIG_DEFAULTS listed")
-    ctl(a.basectl, s.service, "service", "config", "set", "geom.radius_mm", "250")
+    check(stage_radius(a.basectl, s.service, blob_018, 250), "radius 250 mm staged with its blob")
     rc, _, _ = ctl(a.basectl, s.service, "service", "config", "commit")
     check(rc == 0 and os.path.exists(os.path.join(nvm, "slot_a.bin")), "commit writes slot_a.bin")
     s.stop()
     s = Sim(a.sim, "--nvm", nvm)
     rc, o, _ = ctl(a.basectl, s.uart, "conf")
     check(rc == 0 and o.get("radius_mm") == 250, "a new process boots from the stored slot")
-    ctl(a.basectl, s.service, "service", "config", "set", "geom.radius_mm", "260")
+    stage_radius(a.basectl, s.service, blob_018, 260)
     ctl(a.basectl, s.service, "service", "config", "commit")
     check(os.path.exists(os.path.join(nvm, "slot_b.bin")), "the next commit writes the other slot")
     s.stop()
