@@ -10,22 +10,35 @@ add_test(NAME spec.shared_copy
           --repo ${PROJECT_SOURCE_DIR} --shared ${SB_SHARED_DIR})
 set_tests_properties(spec.shared_copy PROPERTIES LABELS unit TIMEOUT 30 SKIP_RETURN_CODE 77)
 
-# One executable per module (issue 2 §1).
+# One executable per module, linking what it tests and nothing more:
+#   sb_unit_test(NAME LIBS lib... [SOURCES helper.c...])
+# A module test links its library (sb_core holds the core modules and, via
+# sb_config, the configuration; sb_proto the wire layer); a test that runs
+# the whole firmware (tests/fw_util.h) links sb_app and the stub HAL, its
+# fake. Host text helpers come with sb_host_text where a test speaks the
+# tools' text.
 function(sb_unit_test name)
-  add_executable(test_${name} test_${name}.c vectors_util.c config_util.c ${ARGN})
+  cmake_parse_arguments(U "" "" "LIBS;SOURCES" ${ARGN})
+  add_executable(test_${name} test_${name}.c ${U_SOURCES})
   target_include_directories(test_${name} PRIVATE ${CMOCKA_INCLUDE} ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(test_${name} PRIVATE sb_app sb_host_text sb_core sb_proto sb_hal_stub
-                        ${CMOCKA_LIB} m)
+  target_link_libraries(test_${name} PRIVATE ${U_LIBS} ${CMOCKA_LIB} m) # (libm: the tests' reference values)
   target_compile_definitions(test_${name} PRIVATE SB_VECTORS="${SB_VECTORS}")
   add_test(NAME unit.${name} COMMAND test_${name})
   set_tests_properties(unit.${name} PROPERTIES LABELS unit TIMEOUT 120)
 endfunction()
 
-foreach(t frame msg health_code vectors dispatch health bqueue motion app odom kin safety power core config)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
-    sb_unit_test(${t})
-  endif()
+set(SB_FW_UNDER_TEST sb_app sb_core sb_proto sb_hal_stub)
+# core modules, on their own
+foreach(t bqueue health kin motion odom power safety)
+  sb_unit_test(${t} LIBS sb_core sb_proto SOURCES assert_abort.c)
 endforeach()
+# the firmware through its HAL fake
+sb_unit_test(frame LIBS ${SB_FW_UNDER_TEST})
+sb_unit_test(dispatch LIBS ${SB_FW_UNDER_TEST})
+sb_unit_test(core LIBS ${SB_FW_UNDER_TEST})
+sb_unit_test(config LIBS ${SB_FW_UNDER_TEST} sb_host_text SOURCES config_util.c)
+# every row of frames.tsv through the codecs and the firmware
+sb_unit_test(vectors LIBS ${SB_FW_UNDER_TEST} sb_host_text SOURCES vectors_util.c)
 
 # The configuration at the STM32F4 board's safety-sensor capacity (8):
 # its own build of the configuration and health sources, as the capacity
@@ -48,8 +61,8 @@ add_test(NAME tool.stack_image
 set_tests_properties(tool.stack_image PROPERTIES LABELS unit TIMEOUT 60)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_odom.c)
-  add_executable(bench_odom bench_odom.c)
-  target_link_libraries(bench_odom PRIVATE sb_core sb_proto sb_hal_stub m)
+  add_executable(bench_odom bench_odom.c assert_abort.c)
+  target_link_libraries(bench_odom PRIVATE sb_core sb_proto m)
 endif()
 
 # Integration: slambase-sim on a real pty, driven by basectl.

@@ -14,12 +14,6 @@
 #include "proto/sb_defs.h"
 #include "slambase/odom.h"
 
-void sb_assert_fail(const char *file, int line)
-{
-    fprintf(stderr, "SB_ASSERT failed at %s:%d\n", file, line);
-    abort();
-}
-
 #define PI 3.14159265358979323846
 #define R_MM 118.0
 #define MAX_TICKS 40000

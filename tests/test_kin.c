@@ -16,12 +16,6 @@
 #include "slambase/kin.h"
 #include "slambase/sb_div.h"
 
-void sb_assert_fail(const char *file, int line)
-{
-    fprintf(stderr, "SB_ASSERT failed at %s:%d\n", file, line);
-    abort();
-}
-
 #define R118_Q16 (118 * 65536)
 #define MM_S(x) ((int32_t)((x) * 65536))
 

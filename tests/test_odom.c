@@ -15,12 +15,6 @@
 #include "proto/sb_defs.h"
 #include "slambase/odom.h"
 
-void sb_assert_fail(const char *file, int line)
-{
-    fprintf(stderr, "SB_ASSERT failed at %s:%d\n", file, line);
-    abort();
-}
-
 #define PI 3.14159265358979323846
 #define TICK_MS 10U
 #define UM_Q16_1UM 65536U /* 1 um per count */

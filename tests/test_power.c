@@ -18,12 +18,6 @@
 #include "proto/sb_defs.h"
 #include "slambase/power.h"
 
-void sb_assert_fail(const char *file, int line)
-{
-    fprintf(stderr, "SB_ASSERT failed at %s:%d\n", file, line);
-    abort();
-}
-
 #define T0 1000u
 #define T_WRAP 0xFFFFFF00u
 #define TICK_MS 10u
