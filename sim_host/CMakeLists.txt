@@ -6,7 +6,7 @@ set(SB_HOST_TEXT_SOURCES ${SB_HOST_TEXT_SOURCES} PARENT_SCOPE) # tests/ builds t
 
 file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)
 add_executable(basectl ${SB_BASECTL_SRC})
-target_link_libraries(basectl PRIVATE sb_host_text sb_core sb_proto sb_warnings m)
+target_link_libraries(basectl PRIVATE sb_host_text sb_config sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)
 
 # A simulated CiA 402 drive on SocketCAN (docs/linux-base.md).

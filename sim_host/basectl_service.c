@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "basectl_service.h"
+#include "why_text.h"
 
 #include <stdlib.h>
 #include <string.h>

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "sim_config.h"
+#include "why_text.h"
 
 #include <ini.h>
 #include <stdio.h>

@@ -10,7 +10,6 @@ set(SB_CONFIG_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/config_schema.c
   ${CMAKE_CURRENT_SOURCE_DIR}/config_stage.c
   ${CMAKE_CURRENT_SOURCE_DIR}/config_validate.c
-  ${CMAKE_CURRENT_SOURCE_DIR}/config_why.c
   ${CMAKE_CURRENT_SOURCE_DIR}/config_record.c
   ${CMAKE_CURRENT_SOURCE_DIR}/config_image.c)
 set(SB_CONFIG_SOURCES ${SB_CONFIG_SOURCES} PARENT_SCOPE)

@@ -221,12 +221,3 @@ sb_err_t config_view_validate(const config_view_t *v, uint8_t *why)
     *why = CONFIG_WHY_NONE;
     return SB_OK;
 }
-
-sb_err_t config_validate(const settings_t *s, const char **why)
-{
-    config_view_t v = config_view_of(s);
-    uint8_t code = CONFIG_WHY_NONE;
-    sb_err_t rc = config_view_validate(&v, &code);
-    *why = rc == SB_OK ? NULL : config_why_text(code);
-    return rc;
-}

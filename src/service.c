@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "slambase/service.h"
+#include "slambase/service_diag.h"
 
 #include "proto/cursor.h" /* sb_put_le16/32: one store on the MCU */
 
@@ -34,60 +35,7 @@ static size_t ans_reject(uint8_t *out, size_t cap, uint16_t code, uint8_t why)
     return frame_finish_answer(out, cap, FRAME_CMD_ANS_RXERR, 3u);
 }
 
-static const char *const k_svc_why[] = {
-    "index missing",           "malformed arguments",      "code missing",
-    "base-command queue full", "unknown code or bad data", "unknown service command",
-};
-
-const char *service_why_text(unsigned why)
-{
-    if (why >= SVC_WHY_FIRST && why - SVC_WHY_FIRST < SB_ARRAY_LEN(k_svc_why)) {
-        return k_svc_why[why - SVC_WHY_FIRST];
-    }
-    return config_why_text(why);
-}
-
 /* ---- DIAG (LK-1, HE-10): the core's u32 counters ---- */
-
-/* X(id, name, value): one counter per row, in item order (a row's position
- * is its counter index, the one the host tools name). value is how the
- * counter is read from the core, c. */
-/* clang-format off */
-#define DIAG_LIST(X) \
-    X(frames, "link.frames_accepted", c->rx.stats.frames_accepted) \
-    X(discarded, "link.bytes_discarded", c->rx.stats.bytes_discarded) \
-    X(size, "link.size_overflows", c->rx.stats.size_overflows) \
-    X(chk, "link.checksum_fails", c->rx.stats.checksum_fails) \
-    X(trunc, "link.truncations", c->rx.stats.truncations) \
-    X(cancel, "link.errors_cancelled", c->rx.stats.errors_cancelled) \
-    X(errsent, "link.error_frames_sent", c->link.error_frames_sent) \
-    X(qover, "link.queue_overflows", c->rx.stats.frames_dropped) \
-    X(loop, "link.looped_back", c->link.looped_back) \
-    X(answers, "link.answers_sent", c->link.answers_sent) \
-    X(apperr, "link.app_errors_sent", c->link.app_errors_sent) \
-    X(lat, "link.max_latency_ms", c->link.max_latency_ms) \
-    X(overrun, "link.rx_overruns", c->link.rx_overruns) \
-    X(sessions, "link.session_resets", c->link.session_resets) \
-    X(wd, "motion.watchdog_expiries", c->motion.wd_expiries) \
-    X(live, "motion.link_expiries", c->motion.link_expiries) \
-    X(vy, "motion.vy_ignored", c->motion.vy_ignored) \
-    X(hover, "health.overflows", c->health.overflows) \
-    X(bqdrop, "basecmd.dropped_full", c->bq.dropped_full) \
-    X(bqexp, "basecmd.expired", c->bq.expired) \
-    X(events, "events.seen", c->events.seen) \
-    X(evunk, "events.unknown", c->events.unknown) \
-    X(rej_l, "odom.rejected_l", odom_rejected_total(&c->odom, 0u)) \
-    X(rej_r, "odom.rejected_r", odom_rejected_total(&c->odom, 1u))
-/* clang-format on */
-
-#define DIAG_ID(id, name, value) DIAG_##id,
-enum { DIAG_LIST(DIAG_ID) DIAG_COUNT };
-#undef DIAG_ID
-
-/* (the names are the host tools': the firmware sends indices) */
-#define DIAG_NAME(id, name, value) name,
-static const char *const k_diag_names[DIAG_COUNT] = {DIAG_LIST(DIAG_NAME)};
-#undef DIAG_NAME
 
 static uint32_t diag_value(const core_t *c, size_t idx)
 {
@@ -100,11 +48,6 @@ static uint32_t diag_value(const core_t *c, size_t idx)
     default:
         return 0u; /* (idx < DIAG_COUNT: checked by the caller) */
     }
-}
-
-const char *service_diag_name(size_t idx)
-{
-    return idx < DIAG_COUNT ? k_diag_names[idx] : NULL;
 }
 
 size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap)

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "config_util.h"
+#include "why_text.h"
 
 #include <string.h>
 

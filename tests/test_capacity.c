@@ -14,6 +14,7 @@
 
 #include <cmocka.h>
 
+#include "why_text.h"
 #include "config_util.h"
 #include "slambase/config.h"
 #include "slambase/health.h"

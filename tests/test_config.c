@@ -13,6 +13,7 @@
 
 #include <cmocka.h>
 
+#include "why_text.h"
 #include "fw_util.h"
 #include "proto/frame.h"
 #include "config_util.h"

@@ -12,8 +12,7 @@
  * Bounded: one pass over the keys, the blob walked once. */
 SB_NODISCARD sb_err_t config_view_validate(const config_view_t *v, uint8_t *why);
 
-/* The same on plain settings, the reason as config_why_text() (NULL when
- * valid). For host tools and tests: the firmware uses the codes. */
-SB_NODISCARD sb_err_t config_validate(const settings_t *s, const char **why);
+/* (The same on plain settings with the reason as text, for host tools:
+ * config_validate() in sim_host/text/why_text.h.) */
 
 #endif

@@ -38,9 +38,7 @@
 typedef enum { CONFIG_WHY_LIST(CONFIG_WHY_ENUM) CONFIG_WHY_COUNT } config_why_t;
 #undef CONFIG_WHY_ENUM
 
-/* Text of a reason code ("?" when unknown). For host tools: the firmware
- * never calls it (it stays in sb_core because service_why_text() in
- * src/service.c builds on it; the MCU link drops both). */
-const char *config_why_text(unsigned why);
+/* (The texts are the host tools': config_why_text() in
+ * sim_host/text/why_text.h. The firmware sends the codes.) */
 
 #endif

@@ -49,8 +49,7 @@ enum {
 };
 _Static_assert(CONFIG_WHY_COUNT <= SVC_WHY_FIRST, "reason codes do not overlap");
 
-/* Text of any reason code, config ones included (host tools). */
-const char *service_why_text(unsigned why);
+/* (Their texts are the host tools': service_why_text(), why_text.h.) */
 
 /* Commit hook, provided by the composition root (it owns the NVM). */
 typedef sb_err_t (*service_commit_fn)(void *ctx, const config_view_t *cfg, uint8_t *why);
@@ -81,8 +80,7 @@ size_t service_handle(service_t *sv, core_t *c, const frame_t *f, uint8_t *out, 
 #define SVC_DIAG_HEALTH 1u
 #define SVC_DIAG_ITEM_MAX 18u
 size_t service_diag_item(const core_t *c, size_t idx, uint8_t *out, size_t cap);
-/* Name of counter idx ("link.checksum_fails"), NULL past the counters
- * (host tools; the firmware sends indices). */
-const char *service_diag_name(size_t idx);
+/* (The counters' names are the host tools': service_diag_name(),
+ * sim_host/text/why_text.h.) */
 
 #endif

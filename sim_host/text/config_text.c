@@ -2,6 +2,7 @@
 /* The configuration as text (host tools): names and units from the key
  * list, name lookup, and exact decimal and hex conversion of values. */
 #include "config_text.h"
+#include "why_text.h"
 
 #include "hex_text.h"
 #include "slambase/config_keys.h"

@@ -13,6 +13,7 @@
  *  - putting the input as a value into the staging never breaks it: the
  *    staged view still encodes, and a value that was accepted is in range. */
 #include "fuzz_common.h"
+#include "why_text.h"
 
 #include "slambase/config.h"
 
