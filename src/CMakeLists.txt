@@ -22,6 +22,7 @@ target_link_libraries(sb_core PUBLIC sb_proto PRIVATE sb_warnings)
 target_compile_definitions(sb_core PRIVATE
   SB_FW_MAJOR=${SB_FW_MAJOR} SB_FW_MINOR=${SB_FW_MINOR} SB_FW_TEXT="${SB_FW_TEXT}")
 
-# sb_app: the composition root, the only caller of the HAL.
-add_library(sb_app STATIC app.c)
+# sb_app: the composition root (app.c, and link.c: one UART link each),
+# the only caller of the HAL.
+add_library(sb_app STATIC app.c link.c)
 target_link_libraries(sb_app PUBLIC sb_core sb_hal_api PRIVATE sb_warnings)

@@ -264,8 +264,7 @@ APP_NOINLINE static void app_boot(app_t *a, const settings_t *cfg, uint32_t watc
     a->core.cfg = run; /* (for enc_read; core_init keeps it) */
     uint32_t now = hal_time_ms();
     boot_core(a, run, now);
-    frame_rx_external(&a->core.rx);
-    hal_uart_rx_attach(HAL_UART_CORE, a->core.rx.buf, a->core.rx.cap);
+    link_open(&a->core_link, HAL_UART_CORE, &a->core.rx);
     boot_power(a, now);
     a->next_tick_ms = now + SB_CONTROL_PERIOD_MS;
     a->next_health_ms = now + SB_HEALTH_PERIOD_MS;
@@ -282,8 +281,7 @@ APP_NOINLINE static void app_boot(app_t *a, const settings_t *cfg, uint32_t watc
     a->svc.config_defaults = a->on_defaults;
     a->svc.config_seq = a->seq;
     frame_rx_init(&a->svc_rx, a->svc_rx_buf, sizeof(a->svc_rx_buf), run->byte_timeout_ms);
-    frame_rx_external(&a->svc_rx);
-    hal_uart_rx_attach(HAL_UART_SERVICE, a->svc_rx.buf, a->svc_rx.cap);
+    link_open(&a->svc_link, HAL_UART_SERVICE, &a->svc_rx);
     /* MS-3: wheels held at zero from the start. */
     write_outputs(a);
 }
@@ -305,32 +303,14 @@ void app_init(app_t *a, const settings_t *cfg, uint32_t watchdog_ms)
 static void service_step(app_t *a, uint32_t now, uint32_t prev_pass_ms)
 {
     frame_rx_t *rx = &a->svc_rx;
-    if (rx->end != 0u) { /* (an idle link holds nothing: skipped) */
-        size_t from = frame_rx_compactable(rx);
-        if (from != 0u) {
-            hal_uart_rx_compact(HAL_UART_SERVICE, from);
-            frame_rx_shifted(rx, from);
-        }
-    }
-    size_t n = hal_uart_rx_claim(HAL_UART_SERVICE);
-    if (n != 0u) {
-        /* As on the Core link: bytes read after a stalled loop are no line
-         * gap (the pass is counted in stalls by link_in when the Core link
-         * had bytes too). */
-        if (sb_elapsed(now, prev_pass_ms, rx->byte_timeout_ms / 2u)) {
-            frame_rx_resume(rx, now);
-        }
-        frame_rx_commit(rx, n, now);
-    } else {
-        frame_rx_poll(rx, now); /* an idle link costs next to nothing */
-    }
+    (void)link_in(&a->svc_link, now, prev_pass_ms);
     const frame_t *f = frame_rx_peek(rx);
     /* (no frame and no pending error: an idle service link costs the Core
      * link's passes next to nothing) */
     if (f == NULL && rx->pending_err == 0u) {
         return;
     }
-    uint8_t *out = hal_uart_tx_reserve(HAL_UART_SERVICE, SVC_FRAME_MAX);
+    uint8_t *out = link_tx_reserve(&a->svc_link, SVC_FRAME_MAX);
     if (out == NULL) {
         return; /* the previous answer is still on its way */
     }
@@ -344,7 +324,7 @@ static void service_step(app_t *a, uint32_t now, uint32_t prev_pass_ms)
             len = frame_encode_error(out, SVC_FRAME_MAX, code);
         }
     }
-    hal_uart_tx_commit(HAL_UART_SERVICE, len);
+    link_tx_commit(&a->svc_link, len);
     if (a->svc.restart_requested) {
         /* An explicit restart, its answer queued: the stored configuration
          * takes effect (app_init but the watchdog, which runs on). */
@@ -352,40 +332,21 @@ static void service_step(app_t *a, uint32_t now, uint32_t prev_pass_ms)
     }
 }
 
-/* The driver appends the Core's bytes straight to the deframer's storage
- * (attached in app_init), where frames are parsed in place: one buffer is
- * the receive ring and the frame buffers (TM-4, protocol §4.1). */
-static void link_in(app_t *a, uint32_t now)
-{
-    frame_rx_t *rx = &a->core.rx;
-    size_t from = frame_rx_compactable(rx);
-    if (from != 0u) {
-        hal_uart_rx_compact(HAL_UART_CORE, from);
-        frame_rx_shifted(rx, from);
-    }
-    size_t n = hal_uart_rx_claim(HAL_UART_CORE);
-    /* A pass that comes T_byte/2 or more after the previous one means the
-     * loop itself stalled (a busy Linux host): the bytes just read may
-     * have arrived during the stall, which is no line gap (R4). */
-    if (n > 0u && sb_elapsed(now, a->last_pass_ms, a->core.cfg->byte_timeout_ms / 2u)) {
-        frame_rx_resume(rx, now);
-        a->stalls++;
-    }
-    frame_rx_commit(rx, n, now);
-}
-
-/* Answers are framed straight into the driver's transmit queue. */
-static void link_service(app_t *a, uint32_t now)
+/* Answers are framed straight into the driver's transmit queue. Not
+ * inlined: the dispatcher's frame (inlined into this call under LTO) is
+ * then never part of app_step's, under which a service restart runs the
+ * boot steps (their frames would add up on the stack bound). */
+APP_NOINLINE static void core_link_answer(app_t *a, uint32_t now)
 {
     size_t cap = FRAME_MAX_SIZE;
-    uint8_t *p = hal_uart_tx_reserve(HAL_UART_CORE, cap);
+    uint8_t *p = link_tx_reserve(&a->core_link, cap);
     if (p == NULL) {
         cap = CORE_ERR_FRAME_ROOM; /* still room for a link error report? */
-        p = hal_uart_tx_reserve(HAL_UART_CORE, cap);
+        p = link_tx_reserve(&a->core_link, cap);
     }
     size_t n = core_service(&a->core, now, p, p != NULL ? cap : 0u);
     if (n > 0u) {
-        hal_uart_tx_commit(HAL_UART_CORE, n);
+        link_tx_commit(&a->core_link, n);
     }
 }
 
@@ -394,9 +355,9 @@ void app_step(app_t *a)
     uint32_t now = hal_time_ms();
     uint32_t prev_pass_ms = a->last_pass_ms;
     a->passes++;
-    link_in(a, now);
+    (void)link_in(&a->core_link, now, prev_pass_ms);
     a->last_pass_ms = now;
-    link_service(a, now);
+    core_link_answer(a, now);
     a->link_checkin_ms = now;
     service_step(a, now, prev_pass_ms);
 
@@ -419,7 +380,7 @@ void app_step(app_t *a)
     }
     if ((int32_t)(now - a->next_health_ms) >= 0) {
         a->next_health_ms = now + SB_HEALTH_PERIOD_MS;
-        a->core.link.rx_overruns = hal_uart_rx_overruns(HAL_UART_CORE);
+        a->core.link.rx_overruns = link_rx_overruns(&a->core_link);
         core_health_eval(&a->core, &a->in, now);
     }
     /* MS-7: refresh only when both tasks checked in within 30 ms. */

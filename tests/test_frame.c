@@ -178,7 +178,7 @@ static void test_R4_host_stall_is_not_a_line_gap(void **state)
     size_t n = fw_recv(out, sizeof(out));
     assert_true(is_status_answer(out, n));
     assert_int_equal(g_fw.core.rx.stats.truncations, 0);
-    assert_int_equal(g_fw.stalls, 1);
+    assert_int_equal(g_fw.core_link.stalls, 1);
 }
 
 /* The same on the service link: a request split by a 30 ms loop stall

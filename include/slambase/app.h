@@ -6,6 +6,7 @@
 
 #include "slambase/config.h"
 #include "slambase/core.h"
+#include "slambase/link.h"
 #include "slambase/service.h"
 
 #define APP_WATCHDOG_MS 100u      /* MS-7 on an MCU */
@@ -14,6 +15,7 @@
 
 typedef struct {
     core_t core;
+    link_t core_link;           /* the Core's UART and core.rx */
     uint32_t next_tick_ms;
     uint32_t next_health_ms;
     uint32_t next_input_ms;
@@ -22,7 +24,6 @@ typedef struct {
     uint32_t tick_overruns;  /* control ticks that ran late by >= one period */
     uint32_t passes;
     uint32_t last_pass_ms;
-    uint32_t stalls;         /* passes that came >= T_byte/2 late (a stalled host) */
     core_inputs_t in;
     core_outputs_t out;
     /* configuration (CF-1..CF-4); the running settings are *core.cfg: the
@@ -37,6 +38,7 @@ typedef struct {
     uint32_t watchdog_ms;
     /* service link (CF-4): never the Core's UART */
     service_t svc;
+    link_t svc_link;            /* the service UART and svc_rx */
     frame_rx_t svc_rx;
     uint8_t svc_rx_buf[SVC_RX_STORAGE]; /* frames of <= SVC_FRAME_MAX bytes */
 } app_t;
@@ -45,13 +47,13 @@ typedef struct {
  * sleep until the next interrupt). */
 static inline bool app_core_rx_drained(const app_t *a)
 {
-    return !a->core.rx.rescan_pending;
+    return link_drained(&a->core_link);
 }
 
 /* True when no received service byte waits to be examined. */
 static inline bool app_svc_rx_drained(const app_t *a)
 {
-    return !a->svc_rx.rescan_pending;
+    return link_drained(&a->svc_link);
 }
 
 #define APP_STOPPED_MM_S 5 /* CF-4: writes only below 5 mm/s measured */

@@ -8,7 +8,7 @@
 #include "slambase/bqueue.h"
 #include "slambase/buttons.h"
 #include "slambase/health.h"
-#include "slambase/link.h"
+#include "slambase/link_stats.h"
 #include "slambase/motion.h"
 #include "slambase/odom.h"
 #include "slambase/power.h"

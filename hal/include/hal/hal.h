@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /* The HAL seam (architecture.md, style.md §5): plain functions with strong
  * symbols. Every backend (hal/stub, hal/linux, hal/<mcu>) implements all of
- * them; a backend that forgets one fails to link. Only src/app.c calls them.
+ * them; a backend that forgets one fails to link. Only the composition
+ * root calls them: src/app.c, and src/link.c for the UART receive side.
  * Calling context: the main loop, unless a function says otherwise. */
 #ifndef HAL_HAL_H
 #define HAL_HAL_H
