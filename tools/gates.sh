@@ -58,7 +58,7 @@ fuzz_build() {
   cmake -S . -B "$FUZZ_BUILD" -DCMAKE_C_COMPILER=clang -DSB_FUZZ=ON \
         -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null || return 1
   # shellcheck disable=SC2046
-  $1 cmake --build "$FUZZ_BUILD" -j"$JOBS" --target fuzz_seeds $(for t in $TARGETS; do echo "fuzz_$t"; done) \
+  ${1:-} cmake --build "$FUZZ_BUILD" -j"$JOBS" --target fuzz_seeds $(for t in $TARGETS; do echo "fuzz_$t"; done) \
         >"$FUZZ_BUILD/.fuzz_build.log" 2>&1 ||
     { grep error "$FUZZ_BUILD/.fuzz_build.log" | head -n 30; return 1; }
 }
