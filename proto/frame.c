@@ -80,20 +80,11 @@ static SB_HOT_INLINE uint16_t held_from(const frame_rx_t *rx)
     return rx->slot_count != 0u ? (uint16_t)(rx->slot[rx->slot_head].raw - rx->buf) : rx->cand;
 }
 
-/* Nothing held: start again at the front (keeps compaction rare). */
-static FRAME_NOINLINE void reset_if_empty(frame_rx_t *rx)
+void frame_rx_shifted(frame_rx_t *rx, size_t from_n)
 {
-    if (rx->slot_count == 0u && rx->cand == rx->end && !rx->external) {
-        rx->cand = 0;
-        rx->pos = 0;
-        rx->end = 0;
-        rx->idle = false;
-    }
-}
-
-/* The held bytes moved from buf[from] to the front: follow them. */
-static void shift(frame_rx_t *rx, uint16_t from)
-{
+    SB_ASSERT(from_n <= held_from(rx));
+    uint16_t from = (uint16_t)from_n;
+    /* The held bytes moved from buf[from] to the front: follow them. */
     for (unsigned k = 0; k < rx->slot_count; k++) {
         rx->slot[(rx->slot_head + k) & (FRAME_RX_SLOTS - 1u)].raw -= from;
     }
@@ -101,28 +92,6 @@ static void shift(frame_rx_t *rx, uint16_t from)
     rx->cand = (uint16_t)(rx->cand - from);
     rx->pos = (uint16_t)(rx->pos - from);
     rx->end = (uint16_t)(rx->end - from);
-}
-
-/* Moves the held bytes to the front of the storage. */
-static void compact(frame_rx_t *rx)
-{
-    uint16_t from = held_from(rx);
-    if (from == 0u) {
-        return;
-    }
-    memmove(rx->buf, &rx->buf[from], (size_t)(rx->end - from));
-    shift(rx, from);
-}
-
-void frame_rx_external(frame_rx_t *rx)
-{
-    rx->external = true;
-}
-
-void frame_rx_shifted(frame_rx_t *rx, size_t from)
-{
-    SB_ASSERT(from <= held_from(rx));
-    shift(rx, (uint16_t)from);
 }
 
 /* R5: the frame at buf[cand, cand + total), its header hdr bytes long, is
@@ -275,10 +244,8 @@ _Static_assert((FRAME_RX_SLOTS & (FRAME_RX_SLOTS - 1u)) == 0u, "power of two");
 
 static SB_HOT_INLINE void check_gap(frame_rx_t *rx, uint32_t now_ms)
 {
-    /* Refused bytes held by the caller are no line gap, unless the caller
-     * has not offered them again for T_byte: then they were lost. */
+    /* A complete candidate waiting for a slot is no open frame. */
     if (rx->cand != rx->end && !rx->idle && rx->have_rx && !rx->blocked &&
-        (!rx->choked || sb_elapsed(now_ms, rx->last_offer_ms, rx->byte_timeout_ms)) &&
         sb_elapsed(now_ms, rx->last_rx_ms, rx->byte_timeout_ms)) {
         /* R4: the line went quiet inside a candidate. */
         rx->idle = true;
@@ -296,7 +263,6 @@ FRAME_NOINLINE void frame_rx_poll_work(frame_rx_t *rx, uint32_t now_ms)
     check_gap(rx, now_ms);
     if (rx->rescan_pending) {
         scan(rx, rx->end);
-        reset_if_empty(rx);
     }
 }
 
@@ -304,53 +270,6 @@ static SB_HOT_INLINE void took_input(frame_rx_t *rx, uint32_t now_ms)
 {
     rx->last_rx_ms = now_ms;
     rx->have_rx = true;
-}
-
-/* Room for at least want bytes if the storage can give it. */
-static SB_HOT_INLINE size_t room_for(frame_rx_t *rx, size_t want)
-{
-    size_t room = (size_t)(rx->cap - rx->end);
-    if (room < want && held_from(rx) != 0u && !rx->external) {
-        compact(rx);
-        room = (size_t)(rx->cap - rx->end);
-    }
-    return room;
-}
-
-size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now_ms)
-{
-    rx->last_offer_ms = now_ms;
-    frame_rx_poll_work(rx, now_ms);
-    if (rx->rescan_pending || n == 0u) {
-        rx->choked = rx->choked && n != 0u;
-        return 0;
-    }
-    /* All held bytes are examined here (pos == end). */
-    size_t k = SB_MIN(n, room_for(rx, n));
-    if (k == 0u) {
-        rx->choked = true;
-        return 0;
-    }
-    memcpy(&rx->buf[rx->end], data, k);
-    uint16_t from = rx->end;
-    rx->end = (uint16_t)(rx->end + k);
-    took_input(rx, now_ms);
-    scan(rx, rx->end);
-    if (rx->rescan_pending) {
-        /* Bytes not examined go back to the caller; a blocked candidate
-         * keeps its CHK byte (it was taken in, only its slot is missing). */
-        uint16_t keep = (uint16_t)(rx->pos + (rx->blocked ? 1u : 0u));
-        if (keep < from) {
-            keep = from;
-        }
-        if (keep < rx->end) {
-            k -= (size_t)(rx->end - keep);
-            rx->end = keep;
-        }
-    }
-    reset_if_empty(rx);
-    rx->choked = k < n;
-    return k;
 }
 
 void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
@@ -363,12 +282,10 @@ void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms)
     if (n != 0u) {
         rx->end = (uint16_t)(rx->end + n);
         took_input(rx, now_ms);
-        rx->choked = false;
         if (!rx->rescan_pending) {
             scan(rx, rx->end);
         }
     }
-    reset_if_empty(rx);
 }
 
 void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms)
@@ -390,7 +307,6 @@ void frame_rx_pop(frame_rx_t *rx)
         rx->budget = FRAME_RX_BUDGET;
         scan(rx, rx->end);
     }
-    reset_if_empty(rx);
 }
 
 uint16_t frame_rx_take_error(frame_rx_t *rx, uint32_t now_ms)

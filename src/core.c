@@ -48,11 +48,6 @@ void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const
     }
 }
 
-size_t core_rx(core_t *c, const uint8_t *data, size_t n, uint32_t now_ms)
-{
-    return frame_rx_feed(&c->rx, data, n, now_ms);
-}
-
 size_t core_service(core_t *c, uint32_t now_ms, uint8_t *out, size_t cap)
 {
     frame_rx_poll(&c->rx, now_ms);

@@ -9,7 +9,6 @@ void link_open(link_t *l, hal_uart_id_t uart, frame_rx_t *rx)
     l->rx = rx;
     l->uart = uart;
     l->stalls = 0;
-    frame_rx_external(rx);
     hal_uart_rx_attach(uart, rx->buf, rx->cap);
 }
 

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* Receiver rules R1-R5 and the error reporting of protocol.md §4.4, driven
- * through the stub HAL and the whole firmware, plus deframer unit cases.
+ * through the stub HAL and the whole firmware, plus deframer unit cases
+ * (fed as the firmware feeds it: the stub driver and the link module).
  * Expected bytes come from frames.tsv rows (copied here by id) or §3/§4. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -10,6 +11,7 @@
 #include <cmocka.h>
 
 #include "fw_util.h"
+#include "link_feed.h"
 #include "proto/frame.h"
 #include "proto/msg.h"
 #include "slambase/service.h"
@@ -304,22 +306,28 @@ static void test_TM_5_tx_busy_loses_nothing(void **state)
     }
 }
 
-/* ---- deframer unit cases ---- */
+/* ---- deframer unit cases ----
+ * The deframer is fed as in the firmware (tests/link_feed.h): bytes are
+ * received by the stub driver, and the link module takes them into the
+ * deframer's storage each pass. */
+
+static lf_t g_lf;
 
 static void test_deframer_limits_and_counters(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
     /* Short frame with LEN 255 (largest) is accepted. */
     uint8_t f[260];
     size_t n = frame_encode(f, sizeof(f), false, 0x01, (const uint8_t[254]){0}, 254u);
     assert_int_equal(n, 258u);
-    assert_int_equal(frame_rx_feed(&rx, f, n, 0u), n);
-    assert_non_null(frame_rx_peek(&rx));
-    assert_int_equal(frame_rx_peek(&rx)->len, 255);
-    frame_rx_pop(&rx);
+    assert_int_equal(lf_send(&g_lf, f, n, 0u), n);
+    assert_int_equal(lf_waiting(), 0u); /* all taken */
+    assert_non_null(frame_rx_peek(rx));
+    assert_int_equal(frame_rx_peek(rx)->len, 255);
+    frame_rx_pop(rx);
     /* A long frame cannot be encoded beyond LEN 509. */
     uint8_t big[600];
     assert_int_equal(frame_encode(big, sizeof(big), true, 0x00, big, 509u), 0u);
@@ -335,65 +343,66 @@ static void test_deframer_limits_and_counters(void **state)
 static void test_deframer_backpressure_when_slots_full(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
     uint8_t three[18];
     memcpy(three, E1, 6u);
     memcpy(&three[6], E1, 6u);
     memcpy(&three[12], E1, 6u);
-    size_t taken = frame_rx_feed(&rx, three, sizeof(three), 0u);
-    assert_int_equal(taken, sizeof(three));
-    assert_int_equal(rx.slot_count, 2); /* 2 slots (§4.1); the third is held */
-    assert_true(frame_rx_busy(&rx));
-    /* While a completed frame waits for a slot, no further byte is taken. */
-    assert_int_equal(frame_rx_feed(&rx, E1, sizeof(E1), 0u), 0u);
-    frame_rx_pop(&rx);
-    assert_int_equal(rx.slot_count, 2); /* the held frame moved in */
-    frame_rx_pop(&rx);
-    assert_non_null(frame_rx_peek(&rx));
-    frame_rx_pop(&rx);
-    assert_null(frame_rx_peek(&rx));
-    assert_int_equal(rx.stats.frames_accepted, 3);
-    assert_int_equal(rx.stats.frames_dropped, 0);
+    assert_int_equal(lf_send(&g_lf, three, sizeof(three), 0u), sizeof(three));
+    assert_int_equal(lf_waiting(), 0u); /* all in the storage */
+    assert_int_equal(rx->slot_count, 2); /* 2 slots (§4.1); the third is held */
+    assert_true(frame_rx_busy(rx));
+    /* While a completed frame waits for a slot, no further byte is
+     * examined: it waits in the storage where the driver put it. */
+    uint16_t pos = rx->pos;
+    assert_int_equal(lf_send(&g_lf, E1, sizeof(E1), 0u), sizeof(E1));
+    assert_int_equal(rx->pos, pos);
+    assert_int_equal(rx->stats.frames_accepted, 2);
+    frame_rx_pop(rx);
+    assert_int_equal(rx->slot_count, 2); /* the held frame moved in */
+    frame_rx_pop(rx);
+    assert_non_null(frame_rx_peek(rx));
+    frame_rx_pop(rx);
+    /* the bytes that came while it waited: taken in order, nothing lost */
+    assert_non_null(frame_rx_peek(rx));
+    assert_memory_equal(frame_rx_peek(rx)->raw, E1, sizeof(E1));
+    frame_rx_pop(rx);
+    assert_null(frame_rx_peek(rx));
+    assert_int_equal(rx->stats.frames_accepted, 4);
+    assert_int_equal(rx->stats.frames_dropped, 0);
 }
 
 static void test_deframer_time_wrap(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
     /* Bytes straddling the u32 ms wrap (TM-2): 10 ms apart is no gap. */
-    assert_int_equal(frame_rx_feed(&rx, E1, 3u, 0xFFFFFFFBu), 3u);
-    frame_rx_poll(&rx, 0x00000005u);
-    assert_int_equal(frame_rx_feed(&rx, &E1[3], 3u, 0x00000005u), 3u);
-    assert_non_null(frame_rx_peek(&rx));
-    assert_int_equal(frame_rx_take_error(&rx, 0x00000030u), 0);
+    assert_int_equal(lf_send(&g_lf, E1, 3u, 0xFFFFFFFBu), 3u);
+    frame_rx_poll(rx, 0x00000005u);
+    assert_int_equal(lf_send(&g_lf, &E1[3], 3u, 0x00000005u), 3u);
+    assert_non_null(frame_rx_peek(rx));
+    assert_int_equal(frame_rx_take_error(rx, 0x00000030u), 0);
 }
 
 /* ---- in-place storage (one buffer: receive ring + frame buffers) ---- */
-
-/* A driver appending to the storage itself (as the MCU's ISR does). */
-static void ext_append(frame_rx_t *rx, const uint8_t *b, size_t n)
-{
-    memcpy(&rx->buf[rx->end], b, n);
-}
 
 /* A frame whose first bytes arrived before the storage moved is accepted
  * whole after the move (the "ring wrap" of an in-place receiver). */
 static void test_inplace_compaction_in_the_middle_of_a_frame(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
-    frame_rx_external(&rx);
-    /* 700 bytes of garbage (R1), then the first half of a long frame */
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
+    /* 700 bytes of garbage (R1), then the first half of a long frame, both
+     * appended by the driver before the pass at 101 */
     static uint8_t junk[700];
     memset(junk, 0x77, sizeof(junk));
-    ext_append(&rx, junk, sizeof(junk));
-    frame_rx_commit(&rx, sizeof(junk), 100u);
+    assert_int_equal(hal_stub_rx_inject(junk, sizeof(junk)), sizeof(junk));
     uint8_t f[300];
     uint8_t pl[290];
     for (size_t i = 0; i < sizeof(pl); i++) {
@@ -401,27 +410,24 @@ static void test_inplace_compaction_in_the_middle_of_a_frame(void **state)
     }
     size_t n = frame_encode(f, sizeof(f), true, 0x01, pl, sizeof(pl));
     assert_int_equal(n, 295u);
-    ext_append(&rx, f, 100u);
-    frame_rx_commit(&rx, 100u, 101u);
-    assert_null(frame_rx_peek(&rx));
-    /* room at the end < a frame: the garbage can go, the candidate moves */
-    size_t from = frame_rx_compactable(&rx);
-    assert_int_equal(from, 700u);
-    memmove(rx.buf, &rx.buf[from], rx.end - from);
-    frame_rx_shifted(&rx, from);
-    assert_int_equal(rx.end, 100u);
-    ext_append(&rx, &f[100], n - 100u);
-    frame_rx_commit(&rx, n - 100u, 102u);
-    const frame_t *got = frame_rx_peek(&rx);
+    assert_int_equal(lf_send(&g_lf, f, 100u, 101u), 100u);
+    assert_null(frame_rx_peek(rx));
+    /* room at the end < a frame: the garbage can go, the candidate moves
+     * (at the next pass) */
+    assert_int_equal(frame_rx_compactable(rx), 700u);
+    assert_int_equal(lf_pass(&g_lf, 101u), 0u);
+    assert_int_equal(rx->end, 100u);
+    assert_int_equal(lf_send(&g_lf, &f[100], n - 100u, 102u), n - 100u);
+    const frame_t *got = frame_rx_peek(rx);
     assert_non_null(got);
     assert_int_equal(got->raw_len, n);
     assert_memory_equal(got->raw, f, n);
-    assert_ptr_equal(got->raw, rx.buf); /* parsed where it lies, no copy */
+    assert_ptr_equal(got->raw, rx->buf); /* parsed where it lies, no copy */
     assert_int_equal(got->rx_ms, 102u);
-    frame_rx_pop(&rx);
-    assert_int_equal(rx.stats.bytes_discarded, 700u);
-    assert_int_equal(rx.stats.frames_accepted, 1u);
-    assert_int_equal(rx.stats.errors_cancelled, 1u); /* §4.4 rule 2 */
+    frame_rx_pop(rx);
+    assert_int_equal(rx->stats.bytes_discarded, 700u);
+    assert_int_equal(rx->stats.frames_accepted, 1u);
+    assert_int_equal(rx->stats.errors_cancelled, 1u); /* §4.4 rule 2 */
 }
 
 /* Two completed frames are held where they were received; a third waits
@@ -430,10 +436,9 @@ static void test_inplace_compaction_in_the_middle_of_a_frame(void **state)
 static void test_inplace_backpressure_keeps_held_frames(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
-    frame_rx_external(&rx);
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
     uint8_t a[513], b[513], c[100];
     static const uint8_t zeros[508];
     assert_int_equal(frame_encode(a, sizeof(a), true, 0x01, zeros, 508u), 513u);
@@ -441,104 +446,103 @@ static void test_inplace_backpressure_keeps_held_frames(void **state)
     a[512] = frame_xor(a, 512u);
     assert_int_equal(frame_encode(b, sizeof(b), true, 0x00, zeros, 508u), 513u);
     assert_int_equal(frame_encode(c, sizeof(c), false, 0x01, zeros, 50u), 54u);
-    ext_append(&rx, a, 513u);
-    frame_rx_commit(&rx, 513u, 10u);
-    ext_append(&rx, b, 513u);
-    frame_rx_commit(&rx, 513u, 11u);
-    assert_int_equal(rx.slot_count, 2u);
-    assert_int_equal(rx.end, FRAME_RX_BUF_SIZE); /* two maximum frames fill it */
-    assert_int_equal(frame_rx_compactable(&rx), 0u); /* nothing may move yet */
-    const frame_t *f = frame_rx_peek(&rx);
-    assert_ptr_equal(f->raw, rx.buf);
+    assert_int_equal(lf_send(&g_lf, a, 513u, 10u), 513u);
+    assert_int_equal(lf_send(&g_lf, b, 513u, 11u), 513u);
+    assert_int_equal(rx->slot_count, 2u);
+    assert_int_equal(rx->end, FRAME_RX_BUF_SIZE); /* two maximum frames fill it */
+    assert_int_equal(frame_rx_compactable(rx), 0u); /* nothing may move yet */
+    const frame_t *f = frame_rx_peek(rx);
+    assert_ptr_equal(f->raw, rx->buf);
     assert_memory_equal(f->raw, a, 513u);
-    frame_rx_pop(&rx);
-    /* the first one is done: the second moves to the front, room for c */
-    size_t from = frame_rx_compactable(&rx);
-    assert_int_equal(from, 513u);
-    memmove(rx.buf, &rx.buf[from], rx.end - from);
-    frame_rx_shifted(&rx, from);
-    f = frame_rx_peek(&rx);
-    assert_ptr_equal(f->raw, rx.buf);
+    frame_rx_pop(rx);
+    /* the first one is done: the second moves to the front (at the next
+     * pass), room for c */
+    assert_int_equal(frame_rx_compactable(rx), 513u);
+    assert_int_equal(lf_pass(&g_lf, 11u), 0u);
+    f = frame_rx_peek(rx);
+    assert_ptr_equal(f->raw, rx->buf);
     assert_memory_equal(f->raw, b, 513u);
-    ext_append(&rx, c, 54u);
-    frame_rx_commit(&rx, 54u, 12u);
-    assert_int_equal(rx.slot_count, 2u);
-    ext_append(&rx, c, 54u); /* a third while both slots are taken: it waits */
-    frame_rx_commit(&rx, 54u, 13u);
-    assert_int_equal(rx.slot_count, 2u);
-    assert_true(rx.rescan_pending && rx.blocked);
-    frame_rx_poll(&rx, 200u); /* no line gap while it waits for a slot */
-    assert_int_equal(rx.stats.truncations, 0u);
-    assert_memory_equal(frame_rx_peek(&rx)->raw, b, 513u);
-    frame_rx_pop(&rx);
-    assert_memory_equal(frame_rx_peek(&rx)->raw, c, 54u);
-    frame_rx_pop(&rx);
-    assert_memory_equal(frame_rx_peek(&rx)->raw, c, 54u);
-    frame_rx_pop(&rx);
-    assert_null(frame_rx_peek(&rx));
-    assert_int_equal(rx.stats.frames_accepted, 4u);
-    assert_int_equal(rx.stats.frames_dropped, 0u);
-    assert_int_equal(frame_rx_compactable(&rx), rx.end); /* all done: back to the front */
+    assert_int_equal(lf_send(&g_lf, c, 54u, 12u), 54u);
+    assert_int_equal(rx->slot_count, 2u);
+    assert_int_equal(lf_send(&g_lf, c, 54u, 13u), 54u); /* a third while both slots are taken: it waits */
+    assert_int_equal(rx->slot_count, 2u);
+    assert_true(rx->rescan_pending && rx->blocked);
+    frame_rx_poll(rx, 200u); /* no line gap while it waits for a slot */
+    assert_int_equal(rx->stats.truncations, 0u);
+    assert_memory_equal(frame_rx_peek(rx)->raw, b, 513u);
+    frame_rx_pop(rx);
+    assert_memory_equal(frame_rx_peek(rx)->raw, c, 54u);
+    frame_rx_pop(rx);
+    assert_memory_equal(frame_rx_peek(rx)->raw, c, 54u);
+    frame_rx_pop(rx);
+    assert_null(frame_rx_peek(rx));
+    assert_int_equal(rx->stats.frames_accepted, 4u);
+    assert_int_equal(rx->stats.frames_dropped, 0u);
+    assert_int_equal(frame_rx_compactable(rx), rx->end); /* all done: back to the front */
 }
 
-/* The copying input keeps its semantics over the in-place storage: a frame
- * that does not fit behind a held one waits with the caller. */
-static void test_feed_room_backpressure(void **state)
+/* A frame that does not fit behind two held ones waits in the driver
+ * (its ring on the host; on the MCU the sender is paced by the answers),
+ * and is taken once a frame is released and the storage has moved. */
+static void test_storage_full_bytes_wait_in_the_driver(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
     uint8_t big[513];
     static const uint8_t zeros[508];
     assert_int_equal(frame_encode(big, sizeof(big), true, 0x01, zeros, 508u), 513u);
-    assert_int_equal(frame_rx_feed(&rx, big, 513u, 0u), 513u);
-    assert_int_equal(frame_rx_feed(&rx, big, 513u, 0u), 513u);
-    assert_int_equal(rx.slot_count, 2u);
-    assert_int_equal(frame_rx_feed(&rx, big, 513u, 1u), 0u); /* full: held by the caller */
-    frame_rx_poll(&rx, 100u);
-    frame_rx_pop(&rx);
-    assert_int_equal(frame_rx_feed(&rx, big, 513u, 101u), 513u); /* moved, fits */
-    frame_rx_pop(&rx);
-    frame_rx_pop(&rx);
-    assert_null(frame_rx_peek(&rx));
-    assert_int_equal(rx.stats.frames_accepted, 3u);
-    assert_int_equal(rx.stats.truncations, 0u);
+    assert_int_equal(lf_send(&g_lf, big, 513u, 0u), 513u);
+    assert_int_equal(lf_send(&g_lf, big, 513u, 0u), 513u);
+    assert_int_equal(rx->slot_count, 2u);
+    assert_int_equal(lf_send(&g_lf, big, 513u, 1u), 513u);
+    assert_int_equal(lf_waiting(), 513u); /* full: held by the driver */
+    frame_rx_poll(rx, 100u);
+    frame_rx_pop(rx);
+    assert_int_equal(lf_pass(&g_lf, 101u), 513u); /* moved, fits */
+    assert_int_equal(lf_waiting(), 0u);
+    frame_rx_pop(rx);
+    frame_rx_pop(rx);
+    assert_null(frame_rx_peek(rx));
+    assert_int_equal(rx->stats.frames_accepted, 3u);
+    assert_int_equal(rx->stats.truncations, 0u);
 }
 
-/* Bytes refused for lack of a free slot are held by the caller, so they
- * are no line gap; but a caller that never offers them again has lost
- * them: T_byte after its last offer the open candidate is a truncation
- * (R4) and the receiver returns to HUNT. (Found by fuzz_frame: the
- * receiver stayed busy forever; corpus/frame/refused_never_reoffered.) */
-static void test_R4_refused_bytes_never_reoffered_are_lost(void **state)
+/* Bytes that wait in the storage while both slots are full are no line
+ * gap; once the slots are free, an open candidate whose rest never comes
+ * is a truncation T_byte after its last byte (R4) and the receiver returns
+ * to HUNT with its error reported. (First found by fuzz_frame, when the
+ * deframer had a copying input: the receiver stayed busy forever;
+ * corpus/frame/refused_never_reoffered.) */
+static void test_R4_open_candidate_after_blocked_frames_drains(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 4u);
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 4u);
+    frame_rx_t *rx = &g_lf.rx;
     /* two SYNC requests fill both slots, a third is blocked, then the head
      * of a long candidate (LEN 0xF8) */
     static const uint8_t b[] = {0x10, 0x02, 0x00, 0x10, 0x02, 0x10, 0x02, 0x00,
                                 0x10, 0x02, 0x10, 0x02, 0x10, 0xF8, 0x02, 0xF8};
-    size_t took = frame_rx_feed(&rx, b, sizeof(b), 1000u);
-    assert_true(took < sizeof(b)); /* refused: the caller would hold them */
-    assert_int_equal(rx.slot_count, 2u);
+    assert_int_equal(lf_send(&g_lf, b, sizeof(b), 1000u), sizeof(b));
+    assert_true(rx->pos < rx->end); /* not all examined: they wait */
+    assert_int_equal(rx->slot_count, 2u);
     uint32_t now = 1000u;
     unsigned popped = 0;
     for (unsigned k = 0; k < 20u; k++) {
         now += 4u;
-        frame_rx_poll(&rx, now);
-        while (frame_rx_peek(&rx) != NULL) {
-            frame_rx_pop(&rx);
+        frame_rx_poll(rx, now);
+        while (frame_rx_peek(rx) != NULL) {
+            frame_rx_pop(rx);
             popped++;
         }
-        (void)frame_rx_take_error(&rx, now);
+        (void)frame_rx_take_error(rx, now);
     }
     assert_int_equal(popped, 2u);
-    assert_false(frame_rx_busy(&rx));
-    assert_int_equal(rx.pending_err, 0u);
-    assert_true(rx.stats.errors_reported >= 1u);
+    assert_false(frame_rx_busy(rx));
+    assert_int_equal(rx->pending_err, 0u);
+    assert_true(rx->stats.errors_reported >= 1u);
 }
 
 /* A small storage (a link with a bounded frame size, e.g. the service
@@ -548,48 +552,50 @@ static void test_R4_refused_bytes_never_reoffered_are_lost(void **state)
 static void test_small_storage_oversize_is_size_overflow(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[40];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
-    assert_int_equal(rx.frame_max, 20u);
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
+    assert_int_equal(rx->frame_max, 20u);
     static const uint8_t pl[32] = {0};
     uint8_t f[40];
     /* largest: LEN 16, long (20 bytes) and short (19 bytes) */
     size_t n = frame_encode(f, sizeof(f), true, 0x01, pl, 15u);
     assert_int_equal(n, 20u);
-    assert_int_equal(frame_rx_feed(&rx, f, n, 0u), n);
-    assert_int_equal(frame_rx_peek(&rx)->len, 16u);
-    frame_rx_pop(&rx);
+    assert_int_equal(lf_send(&g_lf, f, n, 0u), n);
+    assert_int_equal(frame_rx_peek(rx)->len, 16u);
+    frame_rx_pop(rx);
     n = frame_encode(f, sizeof(f), false, 0x01, pl, 15u);
-    assert_int_equal(frame_rx_feed(&rx, f, n, 1u), n);
-    assert_int_equal(frame_rx_peek(&rx)->len, 16u);
-    frame_rx_pop(&rx);
+    assert_int_equal(lf_send(&g_lf, f, n, 1u), n);
+    assert_int_equal(frame_rx_peek(rx)->len, 16u);
+    frame_rx_pop(rx);
     /* one more byte: refused by LEN, whatever the form */
     n = frame_encode(f, sizeof(f), true, 0x01, pl, 16u);
-    assert_int_equal(frame_rx_feed(&rx, f, n, 2u), n);
-    assert_null(frame_rx_peek(&rx));
+    assert_int_equal(lf_send(&g_lf, f, n, 2u), n);
+    assert_null(frame_rx_peek(rx));
     n = frame_encode(f, sizeof(f), false, 0x01, pl, 16u);
-    assert_int_equal(frame_rx_feed(&rx, f, n, 3u), n);
-    assert_null(frame_rx_peek(&rx));
-    assert_int_equal(rx.stats.size_overflows, 2u);
-    assert_false(frame_rx_busy(&rx));
-    assert_int_equal(frame_rx_take_error(&rx, 10u), 0u); /* not before T_byte */
-    assert_int_equal(frame_rx_take_error(&rx, 30u), FRAME_ERR_SIZE_OVERFLOW);
+    assert_int_equal(lf_send(&g_lf, f, n, 3u), n);
+    assert_null(frame_rx_peek(rx));
+    assert_int_equal(lf_waiting(), 0u);
+    assert_int_equal(rx->stats.size_overflows, 2u);
+    assert_false(frame_rx_busy(rx));
+    assert_int_equal(frame_rx_take_error(rx, 10u), 0u); /* not before T_byte */
+    assert_int_equal(frame_rx_take_error(rx, 30u), FRAME_ERR_SIZE_OVERFLOW);
     /* the link goes on */
-    assert_int_equal(frame_rx_feed(&rx, E1, sizeof(E1), 40u), sizeof(E1));
-    assert_non_null(frame_rx_peek(&rx));
-    assert_memory_equal(frame_rx_peek(&rx)->raw, E1, sizeof(E1));
+    assert_int_equal(lf_send(&g_lf, E1, sizeof(E1), 40u), sizeof(E1));
+    assert_non_null(frame_rx_peek(rx));
+    assert_memory_equal(frame_rx_peek(rx)->raw, E1, sizeof(E1));
 }
 
-/* A small storage fed in pieces that do not line up with the frames: the
- * held frames stay intact while the storage moves under them, and a full
- * storage refuses bytes (the caller keeps them) instead of losing any. */
+/* A small storage receiving pieces that do not line up with the frames:
+ * the held frames stay intact while the storage moves under them, and a
+ * full storage leaves bytes in the driver (taken later) instead of losing
+ * any. */
 static void test_small_storage_wrap_and_backpressure(void **state)
 {
     (void)state;
-    static frame_rx_t rx;
     static uint8_t rx_buf[48];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
+    lf_open(&g_lf, rx_buf, sizeof(rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
     /* 40 frames of 11..24 bytes back to back, payload = frame index */
     static uint8_t stream[1200];
     size_t len[40];
@@ -604,37 +610,36 @@ static void test_small_storage_wrap_and_backpressure(void **state)
     }
     size_t fed = 0;
     unsigned got = 0;
-    unsigned refusals = 0;
+    unsigned refusals = 0; /* passes that left bytes in the driver */
     uint32_t now = 0;
     while (got < 40u) {
         size_t piece = SB_MIN((size_t)7u, total - fed);
-        size_t k = frame_rx_feed(&rx, &stream[fed], piece, now);
-        if (k < piece) {
+        fed += lf_send(&g_lf, &stream[fed], piece, now);
+        if (lf_waiting() != 0u) {
             refusals++;
         }
-        fed += k;
         /* take a frame only every fourth pass: the slots fill up */
         if ((now & 3u) == 3u || fed == total) {
-            const frame_t *f = frame_rx_peek(&rx);
+            const frame_t *f = frame_rx_peek(rx);
             if (f != NULL) {
                 assert_int_equal(f->raw_len, len[got]);
                 assert_int_equal(frame_payload(f)[0], got);
                 assert_int_equal(frame_payload(f)[frame_payload_len(f) - 1u], got);
                 assert_int_equal(frame_xor(f->raw, f->raw_len), 0u);
-                frame_rx_pop(&rx);
+                frame_rx_pop(rx);
                 got++;
             }
         }
-        frame_rx_poll(&rx, now);
+        frame_rx_poll(rx, now);
         now++;
         assert_true(now < 2000u);
     }
     assert_int_equal(fed, total);
     assert_true(refusals > 0u); /* back-pressure was exercised */
-    assert_int_equal(rx.stats.frames_accepted, 40u);
-    assert_int_equal(rx.stats.frames_dropped, 0u);
-    assert_int_equal(rx.stats.truncations, 0u);
-    assert_int_equal(rx.stats.bytes_discarded, 0u);
+    assert_int_equal(rx->stats.frames_accepted, 40u);
+    assert_int_equal(rx->stats.frames_dropped, 0u);
+    assert_int_equal(rx->stats.truncations, 0u);
+    assert_int_equal(rx->stats.bytes_discarded, 0u);
 }
 
 /* Through the whole firmware: 1500 bytes of garbage then a request, in
@@ -714,8 +719,8 @@ int main(void)
         cmocka_unit_test_setup(test_TM_5_tx_busy_loses_nothing, boot),
         cmocka_unit_test(test_inplace_compaction_in_the_middle_of_a_frame),
         cmocka_unit_test(test_inplace_backpressure_keeps_held_frames),
-        cmocka_unit_test(test_feed_room_backpressure),
-        cmocka_unit_test(test_R4_refused_bytes_never_reoffered_are_lost),
+        cmocka_unit_test(test_storage_full_bytes_wait_in_the_driver),
+        cmocka_unit_test(test_R4_open_candidate_after_blocked_frames_drains),
         cmocka_unit_test(test_small_storage_oversize_is_size_overflow),
         cmocka_unit_test(test_small_storage_wrap_and_backpressure),
         cmocka_unit_test_setup(test_inplace_long_stream_then_request, boot),

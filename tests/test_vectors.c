@@ -18,6 +18,7 @@
 #include <cmocka.h>
 
 #include "hal_stub/hal_stub.h"
+#include "link_feed.h"
 #include "proto/frame.h"
 #include "proto/msg.h"
 #include "slambase/app.h"
@@ -65,36 +66,39 @@ static void keep_first(frame_t *first, const frame_t *f)
     first->raw = g_first_raw;
 }
 
+/* Takes the frames completed so far; returns how many. */
+static int take_frames(frame_rx_t *rx, frame_t *first, int frames)
+{
+    const frame_t *f;
+    int k = 0;
+    while ((f = frame_rx_peek(rx)) != NULL) {
+        if (frames + k == 0 && first != NULL) {
+            keep_first(first, f);
+        }
+        k++;
+        frame_rx_pop(rx);
+    }
+    return k;
+}
+
+/* The row's bytes arrive at the stub driver and the link module takes
+ * them in (tests/link_feed.h), as in the firmware. */
 static int deframe(const vec_row_t *r, frame_t *first, uint16_t *err)
 {
-    static frame_rx_t rx;
+    static lf_t t;
     static uint8_t rx_buf[FRAME_RX_BUF_SIZE];
-    frame_rx_init(&rx, rx_buf, sizeof(rx_buf), 20u);
+    lf_open(&t, rx_buf, sizeof(rx_buf), 20u);
     size_t off = 0;
     int frames = 0;
     uint32_t now = 1000u;
-    while (off < r->len) {
-        off += frame_rx_feed(&rx, &r->bytes[off], r->len - off, now);
-        const frame_t *f;
-        while ((f = frame_rx_peek(&rx)) != NULL) {
-            if (frames == 0 && first != NULL) {
-                keep_first(first, f);
-            }
-            frames++;
-            frame_rx_pop(&rx);
-        }
+    while (off < r->len || lf_waiting() != 0u) {
+        off += lf_send(&t, &r->bytes[off], r->len - off, now);
+        frames += take_frames(&t.rx, first, frames);
     }
     now += 25u;
-    frame_rx_poll(&rx, now);
-    const frame_t *f;
-    while ((f = frame_rx_peek(&rx)) != NULL) {
-        if (frames == 0 && first != NULL) {
-            keep_first(first, f);
-        }
-        frames++;
-        frame_rx_pop(&rx);
-    }
-    *err = frame_rx_take_error(&rx, now);
+    frame_rx_poll(&t.rx, now);
+    frames += take_frames(&t.rx, first, frames);
+    *err = frame_rx_take_error(&t.rx, now);
     return frames;
 }
 

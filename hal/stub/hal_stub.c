@@ -112,6 +112,11 @@ size_t hal_stub_rx_inject(const uint8_t *data, size_t n)
     return used;
 }
 
+size_t hal_stub_rx_pending(void)
+{
+    return s.rx_len;
+}
+
 void hal_stub_rx_overrun(uint32_t n)
 {
     s.rx_overruns += n;

@@ -103,10 +103,6 @@ typedef struct {
 void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
                bool watchdog_reset, bool safe_limits, uint32_t now_ms);
 
-/* Offers received bytes; returns how many were taken (the rest stays with
- * the caller, TM-4). */
-size_t core_rx(core_t *c, const uint8_t *data, size_t n, uint32_t now_ms);
-
 /* Link service: advances the deframer; then, given room for the largest
  * answer (cap >= FRAME_MAX_SIZE) in the transmit queue at out, handles at
  * most one complete request and writes its answer there, or, given room

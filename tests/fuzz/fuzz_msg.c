@@ -15,6 +15,7 @@
  *  - frame_encode / frame_encode_answer / frame_encode_error output deframes
  *    to exactly one frame with the same bytes, fed in input-chosen pieces. */
 #include "fuzz_common.h"
+#include "link_feed.h"
 
 #include "proto/frame.h"
 #include "proto/health_code.h"
@@ -45,7 +46,7 @@ enum {
 };
 
 static uint8_t g_out[FRAME_MAX_SIZE + 64u];
-static frame_rx_t g_rx;
+static lf_t g_lf; /* the deframer, fed as in the firmware (link_feed.h) */
 static uint8_t g_rx_buf[FRAME_RX_BUF_SIZE];
 
 static size_t enc_done(const cur_w_t *w, bool ok)
@@ -346,11 +347,12 @@ static void request(uint8_t sel, const uint8_t *a, size_t n)
     }
 }
 
-/* Deframes out[0..len) fed in pieces chosen by cuts[], expecting exactly the
- * same frame back and no error. */
+/* Deframes out[0..len) received in pieces chosen by cuts[], a loop pass
+ * after each, expecting exactly the same frame back and no error. */
 static void deframe_same(const uint8_t *out, size_t len, const uint8_t *cuts, size_t ncuts)
 {
-    frame_rx_init(&g_rx, g_rx_buf, sizeof(g_rx_buf), 20u);
+    lf_open(&g_lf, g_rx_buf, sizeof(g_rx_buf), 20u);
+    frame_rx_t *rx = &g_lf.rx;
     size_t off = 0;
     size_t k = 0;
     while (off < len) {
@@ -358,18 +360,18 @@ static void deframe_same(const uint8_t *out, size_t len, const uint8_t *cuts, si
         if (piece > len - off) {
             piece = len - off;
         }
-        size_t taken = frame_rx_feed(&g_rx, &out[off], piece, 1000u);
-        FZ_CHECK(taken == piece);
+        size_t taken = lf_send(&g_lf, &out[off], piece, 1000u);
+        FZ_CHECK(taken == piece && lf_waiting() == 0u);
         off += taken;
     }
-    frame_rx_poll(&g_rx, 1000u);
-    const frame_t *f = frame_rx_peek(&g_rx);
+    frame_rx_poll(rx, 1000u);
+    const frame_t *f = frame_rx_peek(rx);
     FZ_CHECK(f != NULL);
     FZ_CHECK(f->raw_len == len && memcmp(f->raw, out, len) == 0);
-    frame_rx_pop(&g_rx);
-    FZ_CHECK(frame_rx_peek(&g_rx) == NULL);
-    FZ_CHECK(!frame_rx_busy(&g_rx));
-    FZ_CHECK(frame_rx_take_error(&g_rx, 2000u) == 0u);
+    frame_rx_pop(rx);
+    FZ_CHECK(frame_rx_peek(rx) == NULL);
+    FZ_CHECK(!frame_rx_busy(rx));
+    FZ_CHECK(frame_rx_take_error(rx, 2000u) == 0u);
 }
 
 static void frame_codec(const uint8_t *b, size_t n)

@@ -43,9 +43,9 @@ typedef enum { FRAME_ERR_NONE = 0, SB_ERR_CODE_LIST(SB_ERR_CODE_ENUM) } frame_er
 const char *frame_err_name(uint16_t code);
 
 /* One accepted frame: a view of its bytes where they were received, inside
- * the receiver's buffer (no copy). Valid until frame_rx_pop, or until the
- * next feed/commit when the caller copied the struct itself (the receiver
- * may move the bytes it holds; its own slot follows them). */
+ * the receiver's storage (no copy). Valid until frame_rx_pop, or until the
+ * storage is next compacted (frame_rx_shifted) when the caller copied the
+ * struct itself (the receiver's own slot follows the bytes). */
 typedef struct {
     const uint8_t *raw;          /* FLAG ... CHK */
     uint16_t raw_len;            /* LEN + 3 (short) or LEN + 4 (long) */
@@ -78,7 +78,7 @@ typedef struct {
 } frame_rx_stats_t;
 
 #define FRAME_RX_SLOTS 2u /* §4.1: >= 2 completed frames awaiting processing */
-/* Re-examination budget per frame_rx_poll/feed call, in bytes examined. R5 asks
+/* Re-examination budget per frame_rx_poll/commit call, in bytes examined. R5 asks
  * for >= 64 per pass; the bound keeps a pass short on the MCU. */
 #define FRAME_RX_BUDGET 1024u
 /* Receive storage, given by the caller (frame_rx_init): completed frames
@@ -92,8 +92,8 @@ typedef struct {
 /* Storage of a link taking every frame of §4.1 (the Core link). */
 #define FRAME_RX_BUF_SIZE FRAME_RX_STORAGE(FRAME_MAX_SIZE)
 #define FRAME_RX_STORAGE_MIN 16u
-/* TM-4: the storage doubles as the receive ring of >= 1024 bytes when a
- * driver appends to it directly (frame_rx_external). */
+/* TM-4: the storage doubles as the receive ring of >= 1024 bytes: the
+ * driver appends to it directly (see "Input" below). */
 _Static_assert(FRAME_RX_BUF_SIZE >= 1024u, "TM-4: receive ring >= 1024 bytes");
 
 typedef struct {
@@ -112,12 +112,8 @@ typedef struct {
                                         a candidate open there is truncated */
     bool rescan_pending;             /* bytes wait to be examined (budget, slots) */
     bool blocked;                    /* a complete candidate waits for a free slot */
-    bool choked;                     /* bytes were refused for lack of room: the
-                                        caller holds them, so no line gap */
     bool have_rx;                    /* a byte was ever received */
-    bool external;                   /* a driver appends to buf (frame_rx_external) */
     uint32_t last_rx_ms;             /* time of the last received byte */
-    uint32_t last_offer_ms;          /* time of the last frame_rx_feed call */
     uint32_t byte_timeout_ms;        /* T_byte */
     uint16_t pending_err;            /* §4.4: highest-priority pending code or 0 */
     uint8_t slot_head;
@@ -133,24 +129,15 @@ typedef struct {
  * byte_timeout_ms is T_byte (link.byte_timeout_ms, 2-100). */
 void frame_rx_init(frame_rx_t *rx, uint8_t *buf, size_t cap, uint32_t byte_timeout_ms);
 
-/* Offers received bytes. Returns how many were taken; fewer than n when all
- * frame slots are full or a re-examination is still pending, so that the
- * caller keeps the rest in its ring (back-pressure instead of loss).
- * Bytes are timestamped now_ms. Bounded: O(n + FRAME_RX_BUDGET). */
-size_t frame_rx_feed(frame_rx_t *rx, const uint8_t *data, size_t n, uint32_t now_ms);
+/* ---- Input: one path, the firmware's ----
+ * A UART driver appends received bytes to buf itself (hal_uart_rx_attach,
+ * from its interrupt), behind the bytes it appended before; the receiver
+ * never moves them on its own. Every loop pass the caller (the link
+ * module, slambase/link.h) first moves the storage when
+ * frame_rx_compactable says so (the driver drops the leading bytes, then
+ * frame_rx_shifted), then claims the bytes appended since the last pass
+ * and hands them over with frame_rx_commit. */
 
-/* The caller did not run for a while (a stalled host process) and has
- * bytes to feed that may have arrived at any time since: restarts the
- * inter-byte timer at now so the stall is not taken for a line gap. Never
- * needed on an MCU whose loop runs every few ms. A real truncation is
- * still caught by the checksum (R3) and re-examination. */
-void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms);
-
-/* Zero-copy input with a driver that appends received bytes to buf itself
- * (hal_uart_rx_attach): from now on the receiver never moves its bytes on
- * its own; frame_rx_commit(rx, n, now) takes the n bytes appended, and the
- * caller moves the storage when frame_rx_compactable says so. */
-void frame_rx_external(frame_rx_t *rx);
 /* How many leading bytes of buf are no longer needed, when moving the rest
  * to the front is worth it now (nothing held, so only bytes not yet
  * examined move, or room at the end below a maximum frame); else 0. */
@@ -167,14 +154,25 @@ static SB_HOT_INLINE size_t frame_rx_compactable(const frame_rx_t *rx)
     }
     return (size_t)(rx->slot[rx->slot_head].raw - rx->buf);
 }
-/* The caller dropped buf[0, from) and moved the rest to the front. */
+/* The caller dropped buf[0, from) (from <= frame_rx_compactable) and moved
+ * the rest to the front: the receiver's positions and views follow. */
 void frame_rx_shifted(frame_rx_t *rx, size_t from);
 
-/* Zero-copy input: n bytes (n may be 0) that the driver appended at
- * buf[end] (external mode), received at now_ms: as frame_rx_feed, except
- * that every byte is taken (bytes that cannot be examined yet wait in the
- * storage, where they already are). */
+/* Takes the n bytes (n may be 0) that the driver appended at buf[end],
+ * received at now_ms. Every byte is taken: bytes that cannot be examined
+ * yet (all frame slots full, or a re-examination still pending) wait in
+ * the storage, where they already are, and are examined by later polls
+ * and pops. The gap check and any pending re-examination run first, on
+ * the bytes held before (R4: the byte that ends a gap comes after it).
+ * Bounded: O(n + FRAME_RX_BUDGET). */
 void frame_rx_commit(frame_rx_t *rx, size_t n, uint32_t now_ms);
+
+/* The caller did not run for a while (a stalled host process) and has
+ * bytes to commit that may have arrived at any time since: restarts the
+ * inter-byte timer at now so the stall is not taken for a line gap. Never
+ * needed on an MCU whose loop runs every few ms. A real truncation is
+ * still caught by the checksum (R3) and re-examination. */
+void frame_rx_resume(frame_rx_t *rx, uint32_t now_ms);
 
 /* Advances the inter-byte timeout and any pending re-examination.
  * Call every loop pass. Bounded by FRAME_RX_BUDGET bytes examined. */

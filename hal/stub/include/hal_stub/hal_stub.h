@@ -16,6 +16,9 @@ void hal_stub_reset(void);
  * bytes were consumed (dropped ones included); stops when the ring of
  * HAL_STUB_RX_RING bytes is full. */
 size_t hal_stub_rx_inject(const uint8_t *data, size_t n);
+/* Bytes received on the Core UART that the firmware has not claimed yet
+ * (they wait in the driver's ring). */
+size_t hal_stub_rx_pending(void);
 /* Adds n to the driver's overrun counter. */
 void hal_stub_rx_overrun(uint32_t n);
 /* Fault knobs on future RX bytes, counted from 0 at the next injected byte:
