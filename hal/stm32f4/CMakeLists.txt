@@ -117,17 +117,15 @@ endfunction()
 # bounds are the last lines of each image's .size.txt);
 # the QEMU and test images, with semihosting output on their fault path,
 # get 1,536 B (RAM is not their budget).
-# (LTO: bound 616 B, its worst chain the boot's configuration check,
-# Reset_Handler -> app_boot -> load_config -> record_pass ->
-# config_view_validate -> ...; without LTO: bound 552 B)
+# (LTO: bound 540 B; without LTO: bound 552 B)
 if(SB_LTO)
-  set(SB_STM32F4_STACK 664)
+  set(SB_STM32F4_STACK 592)
 else()
   set(SB_STM32F4_STACK 600)
 endif()
 sb_stm32f4_image(slambase-fw sb_hal_stm32f4 ${SB_STM32F4_STACK} src/main.c)
 sb_stm32f4_image(slambase-fw-qemu sb_hal_stm32f4_qemu 1536 src/main.c)
-# (the CAN image's bound: 564 B with LTO, 616 B without)
+# (the CAN image's bound: 572 B with LTO, 616 B without)
 if(SB_LTO)
   set(SB_STM32F4_CAN_STACK 608)
 else()

@@ -9,7 +9,7 @@
 #include "slambase/buttons.h"
 #include "slambase/events.h"
 #include "slambase/health.h"
-#include "slambase/link.h"
+#include "slambase/link_stats.h"
 #include "slambase/motion.h"
 #include "slambase/odom.h"
 #include "slambase/power.h"
@@ -128,10 +128,6 @@ typedef struct {
 #define CORE_SAFE_W_MRAD_S 1000
 void core_init(core_t *c, const settings_t *cfg, const uint32_t serial[3], const uint32_t enc[2],
                bool watchdog_reset, bool safe_limits, uint32_t now_ms);
-
-/* Offers received bytes; returns how many were taken (the rest stays with
- * the caller, TM-4). */
-size_t core_rx(core_t *c, const uint8_t *data, size_t n, uint32_t now_ms);
 
 /* Link service: advances the deframer; then, given room for the largest
  * answer (cap >= FRAME_MAX_SIZE) in the transmit queue at out, handles at

@@ -24,12 +24,14 @@ endif()
 foreach(t ${SB_FUZZ_TARGETS})
   add_executable(replay_${t} fuzz_${t}.c replay_main.c)
   target_link_libraries(replay_${t} PRIVATE sb_app sb_host_text sb_core sb_proto sb_hal_stub sb_warnings)
+  target_include_directories(replay_${t} PRIVATE "${CMAKE_SOURCE_DIR}/tests") # link_feed.h
   add_test(NAME fuzz-replay.${t}
            COMMAND replay_${t} "${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t}" "?${SB_FUZZ_SEEDS}/${t}")
   set_tests_properties(fuzz-replay.${t} PROPERTIES LABELS fuzz-replay TIMEOUT 300)
   if(SB_FUZZ)
     add_executable(fuzz_${t} fuzz_${t}.c)
     target_link_libraries(fuzz_${t} PRIVATE sb_app sb_host_text sb_core sb_proto sb_hal_stub sb_warnings)
+    target_include_directories(fuzz_${t} PRIVATE "${CMAKE_SOURCE_DIR}/tests") # link_feed.h
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()
