@@ -6,9 +6,15 @@ add_executable(basectl ${SB_BASECTL_SRC})
 target_link_libraries(basectl PRIVATE sb_core sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)
 
-# A simulated CiA 402 drive on SocketCAN (docs/linux-base.md).
-add_executable(slambase-drive-sim drive_sim.c)
-target_link_libraries(slambase-drive-sim PRIVATE sb_hal_linux_can sb_warnings)
+# A simulated CiA 402 drive (docs/linux-base.md): the drive as a library
+# (no OS; unit_canopen runs it in simulated time) and slambase-drive-sim,
+# the drive on SocketCAN (tests/ builds the static vm_drive_sim from the
+# same main).
+add_library(sb_drive_sim STATIC drive_sim.c)
+target_include_directories(sb_drive_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sb_drive_sim PUBLIC sb_canopen PRIVATE sb_warnings)
+add_executable(slambase-drive-sim drive_sim_main.c)
+target_link_libraries(slambase-drive-sim PRIVATE sb_drive_sim sb_hal_linux_can sb_warnings)
 target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)
 
 # The firmware as a Linux process with a simulated robot. Its

@@ -1,13 +1,15 @@
 /* SPDX-License-Identifier: MIT */
 /* Host unit tests of the CANopen master (hal/canopen/canopen.c): hand-computed
  * frames for the start-up, SDO retries and aborts, heartbeat loss, EMCY and
- * the CiA 402 controlword table; then closed-loop runs against the drive
- * simulation core of sim_host/drive_sim.c in simulated time. No sockets. */
-#define DS_NO_MAIN
-#include "../../../sim_host/drive_sim.c"
+ * the CiA 402 controlword table; then closed-loop runs against the
+ * simulated drive (sim_host/drive_sim.h, sb_drive_sim) in simulated time.
+ * No sockets. */
+#include "canopen.h"
+#include "drive_sim.h"
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 static int g_fail;
 #define CHECK(c)                                                              \

@@ -1,0 +1,195 @@
+/* SPDX-License-Identifier: MIT */
+/* slambase-drive-sim: the simulated CiA 402 drive (drive_sim.h) on a
+ * SocketCAN interface, for tests and bench work without hardware.
+ * SIGUSR1 injects a fault (EMCY), SIGUSR2 reboots. */
+#include "drive_sim.h"
+#include "hal_linux/socketcan.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static volatile sig_atomic_t g_stop, g_fault, g_reboot;
+
+static void on_signal(int sig)
+{
+    if (sig == SIGUSR1) {
+        g_fault = 1;
+    } else if (sig == SIGUSR2) {
+        g_reboot = 1;
+    } else {
+        g_stop = 1;
+    }
+}
+
+static uint32_t mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint32_t)((uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u);
+}
+
+typedef struct {
+    sc_t bus;
+    uint32_t tx_fail;
+    unsigned node;
+} prog_t;
+
+static void prog_tx(void *ctx, const co_frame_t *f)
+{
+    prog_t *p = ctx;
+    if (sc_send(&p->bus, f, mono_ms()) != 0) {
+        p->tx_fail++;
+    }
+}
+
+static void prog_log(void *ctx, const char *msg, int axis)
+{
+    prog_t *p = ctx;
+    uint32_t t = mono_ms();
+    if (axis >= 0) {
+        fprintf(stderr, "drive-sim[%u] %u.%03u: axis %d: %s\n", p->node, t / 1000u, t % 1000u,
+                axis, msg);
+    } else {
+        fprintf(stderr, "drive-sim[%u] %u.%03u: %s\n", p->node, t / 1000u, t % 1000u, msg);
+    }
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: slambase-drive-sim --can IFACE --node N [--channels 1|2]\n"
+            "         [--fault-at SECONDS] [--fault-code 0xCODE] [--fault-axis A]\n"
+            "         [--fault-latched] [--reboot-at SECONDS] [--verbose]\n"
+            "  a simulated CiA 402 drive (profile velocity) on a SocketCAN interface;\n"
+            "  SIGUSR1 injects a fault (EMCY), SIGUSR2 reboots (boot-up, configuration lost)\n");
+}
+
+static bool arg_u(const char *s, unsigned long max, unsigned long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    unsigned long v = strtoul(s, &end, 0);
+    if (errno != 0 || end == s || *end != '\0' || v > max) {
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+int main(int argc, char **argv)
+{
+    const char *ifname = NULL;
+    unsigned long node = 0, channels = 1, fault_code = 0x2310u, fault_axis = 0;
+    double fault_at = -1.0, reboot_at = -1.0;
+    bool verbose = false, latched = false;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        bool more = i + 1 < argc;
+        if (strcmp(a, "--can") == 0 && more) {
+            ifname = argv[++i];
+        } else if (strcmp(a, "--node") == 0 && more) {
+            if (!arg_u(argv[++i], 127, &node) || node == 0u) {
+                fprintf(stderr, "slambase-drive-sim: bad node id '%s'\n", argv[i]);
+                return 1;
+            }
+        } else if (strcmp(a, "--channels") == 0 && more) {
+            if (!arg_u(argv[++i], 2, &channels) || channels == 0u) {
+                fprintf(stderr, "slambase-drive-sim: --channels is 1 or 2\n");
+                return 1;
+            }
+        } else if (strcmp(a, "--fault-at") == 0 && more) {
+            fault_at = strtod(argv[++i], NULL);
+        } else if (strcmp(a, "--reboot-at") == 0 && more) {
+            reboot_at = strtod(argv[++i], NULL);
+        } else if (strcmp(a, "--fault-code") == 0 && more) {
+            if (!arg_u(argv[++i], 0xFFFF, &fault_code) || fault_code == 0u) {
+                fprintf(stderr, "slambase-drive-sim: bad fault code '%s'\n", argv[i]);
+                return 1;
+            }
+        } else if (strcmp(a, "--fault-axis") == 0 && more) {
+            if (!arg_u(argv[++i], 1, &fault_axis)) {
+                fprintf(stderr, "slambase-drive-sim: --fault-axis is 0 or 1\n");
+                return 1;
+            }
+        } else if (strcmp(a, "--fault-latched") == 0) {
+            latched = true;
+        } else if (strcmp(a, "--verbose") == 0) {
+            verbose = true;
+        } else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 0;
+        } else {
+            fprintf(stderr, "slambase-drive-sim: unknown argument '%s'\n", a);
+            usage(stderr);
+            return 1;
+        }
+    }
+    if (ifname == NULL || node == 0u) {
+        usage(stderr);
+        return 1;
+    }
+    static prog_t prog;
+    static ds_t d;
+    prog.node = (unsigned)node;
+    uint32_t t0 = mono_ms();
+    int rc = sc_open(&prog.bus, ifname, t0);
+    if (rc != 0) {
+        fprintf(stderr, "slambase-drive-sim: cannot open %s: %s\n", ifname, strerror(-rc));
+        return 2;
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGUSR1, &sa, NULL);
+    sigaction(SIGUSR2, &sa, NULL);
+    d.tx = prog_tx;
+    d.tx_ctx = &prog;
+    d.log = verbose ? prog_log : NULL;
+    d.verbose = verbose;
+    d.fault_latched = latched;
+    ds_init(&d, (uint8_t)node, (uint8_t)channels, t0);
+    printf("drive-sim: node %lu (%lu axis%s) on %s\n", node, channels, channels > 1u ? "es" : "",
+           ifname);
+    fflush(stdout);
+    bool fault_done = false, reboot_done = false;
+    while (!g_stop) {
+        struct pollfd pfd = {sc_fd(&prog.bus), POLLIN, 0};
+        (void)poll(&pfd, pfd.fd >= 0 ? 1u : 0u, 1);
+        uint32_t now = mono_ms();
+        co_frame_t f;
+        for (unsigned n = 0; n < 64u && sc_recv(&prog.bus, &f, now) > 0; n++) {
+            ds_step(&d, now);
+            ds_rx(&d, &f);
+        }
+        ds_step(&d, now);
+        sc_service(&prog.bus, now);
+        double t = (double)(now - t0) / 1000.0;
+        if (g_fault || (!fault_done && fault_at >= 0.0 && t >= fault_at)) {
+            g_fault = 0;
+            fault_done = true;
+            if (verbose) {
+                prog_log(&prog, "fault injected", -1);
+            }
+            ds_inject_fault(&d, (unsigned)fault_axis, (uint16_t)fault_code);
+        }
+        if (g_reboot || (!reboot_done && reboot_at >= 0.0 && t >= reboot_at)) {
+            g_reboot = 0;
+            reboot_done = true;
+            ds_power_cycle(&d);
+        }
+    }
+    fprintf(stderr,
+            "drive-sim[%lu]: boots %u, sdo %u (aborts %u), rpdo %u, sync %u, emcy %u, "
+            "hb events %u, tx failures %u\n",
+            node, d.boots, d.sdo_requests, d.sdo_aborts, d.rpdos, d.syncs, d.emcys, d.hb_events,
+            prog.tx_fail);
+    sc_close(&prog.bus);
+    return 0;
+}
