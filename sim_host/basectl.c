@@ -118,42 +118,6 @@ static void usage(FILE *f)
         f);
 }
 
-static bool parse_long(const char *s, long *v)
-{
-    if (s == NULL || *s == '\0') {
-        return false;
-    }
-    char *end = NULL;
-    errno = 0;
-    long x = strtol(s, &end, 0);
-    if (errno != 0 || end == s || *end != '\0') {
-        return false;
-    }
-    *v = x;
-    return true;
-}
-
-static bool parse_double(const char *s, double *v)
-{
-    return host_parse_double(s, v);
-}
-
-/* 32-bit code, hex (0x...) or decimal. */
-static bool parse_u32(const char *s, uint32_t *v)
-{
-    if (s == NULL || *s == '\0' || *s == '-') {
-        return false;
-    }
-    char *end = NULL;
-    errno = 0;
-    unsigned long long x = strtoull(s, &end, 0);
-    if (errno != 0 || end == s || *end != '\0' || x > 0xFFFFFFFFull) {
-        return false;
-    }
-    *v = (uint32_t)x;
-    return true;
-}
-
 static int hexval(char c)
 {
     if (c >= '0' && c <= '9') {
@@ -251,11 +215,11 @@ static int parse_args(int argc, char **argv, opts_t *o)
             if (strcmp(a, "--port") == 0) {
                 o->port = next;
             } else if (strcmp(a, "--baud") == 0) {
-                if (!parse_long(next, &o->baud) || o->baud <= 0) {
+                if (!host_parse_long(next, &o->baud) || o->baud <= 0) {
                     return usage_error("bad --baud value '%s'", next);
                 }
             } else if (strcmp(a, "--timeout") == 0) {
-                if (!parse_long(next, &lv) || lv < 1 || lv > 600000) {
+                if (!host_parse_long(next, &lv) || lv < 1 || lv > 600000) {
                     return usage_error("bad --timeout value '%s' (1..600000 ms)", next);
                 }
                 o->timeout_ms = (int)lv;
@@ -265,13 +229,13 @@ static int parse_args(int argc, char **argv, opts_t *o)
             } else if (strcmp(a, "--clear") == 0) {
                 o->clear_code = next;
             } else if (strcmp(a, "--for") == 0) {
-                if (!parse_double(next, &o->for_s) || o->for_s < 0.0 || o->for_s > 86400.0) {
+                if (!host_parse_double(next, &o->for_s) || o->for_s < 0.0 || o->for_s > 86400.0) {
                     return usage_error("bad --for value '%s' (seconds, 0..86400)", next);
                 }
                 o->tool.for_s = o->for_s;
                 o->tool.for_given = true;
             } else if (strcmp(a, "--rate") == 0) {
-                if (!parse_double(next, &o->rate_hz) || o->rate_hz < 0.1 ||
+                if (!host_parse_double(next, &o->rate_hz) || o->rate_hz < 0.1 ||
                     o->rate_hz > 1000.0) {
                     return usage_error("bad --rate value '%s' (0.1..1000 Hz)", next);
                 }
@@ -286,7 +250,7 @@ static int parse_args(int argc, char **argv, opts_t *o)
             } else if (strcmp(a, "--vmax") == 0 || strcmp(a, "--wmax") == 0 ||
                        strcmp(a, "--distance") == 0 || strcmp(a, "--track") == 0) {
                 double dv = 0.0;
-                if (!parse_double(next, &dv) || dv <= 0.0 || dv > 10000.0) {
+                if (!host_parse_double(next, &dv) || dv <= 0.0 || dv > 10000.0) {
                     return usage_error("bad %s value '%s' (a positive number)", a, next);
                 }
                 if (a[2] == 'v') {
@@ -301,15 +265,15 @@ static int parse_args(int argc, char **argv, opts_t *o)
             } else if (strcmp(a, "--csv") == 0) {
                 /* log: CSV is its only format */
             } else if (strcmp(a, "--count") == 0) {
-                if (!parse_long(next, &o->count) || o->count < 0 || o->count > 100000000) {
+                if (!host_parse_long(next, &o->count) || o->count < 0 || o->count > 100000000) {
                     return usage_error("bad --count value '%s'", next);
                 }
             } else if (strcmp(a, "--flood") == 0) {
-                if (!parse_long(next, &o->flood) || o->flood < 0 || o->flood > 100000000) {
+                if (!host_parse_long(next, &o->flood) || o->flood < 0 || o->flood > 100000000) {
                     return usage_error("bad --flood value '%s'", next);
                 }
             } else if (strcmp(a, "--window") == 0) {
-                if (!parse_long(next, &o->window) || o->window < 1 || o->window > 256) {
+                if (!host_parse_long(next, &o->window) || o->window < 1 || o->window > 256) {
                     return usage_error("bad --window value '%s' (1..256)", next);
                 }
             } else if (strcmp(a, "--ack") == 0) {
@@ -659,7 +623,7 @@ static int cmd_health(ctx_t *c)
     size_t n = 0;
     if (c->opt->clear_code != NULL) {
         uint32_t code = 0;
-        if (!parse_u32(c->opt->clear_code, &code)) {
+        if (!host_parse_u32(c->opt->clear_code, &code)) {
             return usage_error("bad --clear code '%s' (32-bit, hex 0x... or decimal)",
                                c->opt->clear_code);
         }
@@ -805,7 +769,7 @@ static int cmd_drive(ctx_t *c)
     }
     double vx = 0.0;
     double om = 0.0;
-    if (!parse_double(c->opt->pos[0], &vx) || !parse_double(c->opt->pos[1], &om)) {
+    if (!host_parse_double(c->opt->pos[0], &vx) || !host_parse_double(c->opt->pos[1], &om)) {
         return usage_error("drive: bad number in '%s'", c->opt->pos[0]);
     }
     int32_t vx_q16 = 0;
@@ -943,7 +907,7 @@ static int cmd_event(ctx_t *c)
     uint8_t code = 0;
     if (!msg_event_from_name(arg, &code)) {
         long v = 0;
-        if (!parse_long(arg, &v) || v < 0 || v > 255) {
+        if (!host_parse_long(arg, &v) || v < 0 || v > 255) {
             (void)fputs("known events:", stderr);
 #define EV_NAME(name, val) (void)fputs(" " #name, stderr);
             MSG_EVENT_LIST(EV_NAME)
@@ -1207,7 +1171,7 @@ static int cmd_log(ctx_t *c)
 {
     bc_tool_opts_t t = c->opt->tool;
     if (c->opt->npos == 2) {
-        if (!parse_double(c->opt->pos[0], &t.vx) || !parse_double(c->opt->pos[1], &t.omega)) {
+        if (!host_parse_double(c->opt->pos[0], &t.vx) || !host_parse_double(c->opt->pos[1], &t.omega)) {
             return usage_error("log: bad VX OMEGA%s", "");
         }
     } else if (c->opt->npos != 0) {

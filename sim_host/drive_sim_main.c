@@ -4,6 +4,7 @@
  * SIGUSR1 injects a fault (EMCY), SIGUSR2 reboots. */
 #include "drive_sim.h"
 #include "hal_linux/socketcan.h"
+#include "host_parse.h"
 
 #include <errno.h>
 #include <poll.h>
@@ -69,22 +70,10 @@ static void usage(FILE *f)
             "  SIGUSR1 injects a fault (EMCY), SIGUSR2 reboots (boot-up, configuration lost)\n");
 }
 
-static bool arg_u(const char *s, unsigned long max, unsigned long *out)
-{
-    char *end = NULL;
-    errno = 0;
-    unsigned long v = strtoul(s, &end, 0);
-    if (errno != 0 || end == s || *end != '\0' || v > max) {
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
 int main(int argc, char **argv)
 {
     const char *ifname = NULL;
-    unsigned long node = 0, channels = 1, fault_code = 0x2310u, fault_axis = 0;
+    uint64_t node = 0, channels = 1, fault_code = 0x2310u, fault_axis = 0;
     double fault_at = -1.0, reboot_at = -1.0;
     bool verbose = false, latched = false;
     for (int i = 1; i < argc; i++) {
@@ -93,26 +82,32 @@ int main(int argc, char **argv)
         if (strcmp(a, "--can") == 0 && more) {
             ifname = argv[++i];
         } else if (strcmp(a, "--node") == 0 && more) {
-            if (!arg_u(argv[++i], 127, &node) || node == 0u) {
+            if (!host_parse_uint(argv[++i], 127, &node) || node == 0u) {
                 fprintf(stderr, "slambase-drive-sim: bad node id '%s'\n", argv[i]);
                 return 1;
             }
         } else if (strcmp(a, "--channels") == 0 && more) {
-            if (!arg_u(argv[++i], 2, &channels) || channels == 0u) {
+            if (!host_parse_uint(argv[++i], 2, &channels) || channels == 0u) {
                 fprintf(stderr, "slambase-drive-sim: --channels is 1 or 2\n");
                 return 1;
             }
         } else if (strcmp(a, "--fault-at") == 0 && more) {
-            fault_at = strtod(argv[++i], NULL);
+            if (!host_parse_double(argv[++i], &fault_at)) {
+                fprintf(stderr, "slambase-drive-sim: bad --fault-at seconds '%s'\n", argv[i]);
+                return 1;
+            }
         } else if (strcmp(a, "--reboot-at") == 0 && more) {
-            reboot_at = strtod(argv[++i], NULL);
+            if (!host_parse_double(argv[++i], &reboot_at)) {
+                fprintf(stderr, "slambase-drive-sim: bad --reboot-at seconds '%s'\n", argv[i]);
+                return 1;
+            }
         } else if (strcmp(a, "--fault-code") == 0 && more) {
-            if (!arg_u(argv[++i], 0xFFFF, &fault_code) || fault_code == 0u) {
+            if (!host_parse_uint(argv[++i], 0xFFFF, &fault_code) || fault_code == 0u) {
                 fprintf(stderr, "slambase-drive-sim: bad fault code '%s'\n", argv[i]);
                 return 1;
             }
         } else if (strcmp(a, "--fault-axis") == 0 && more) {
-            if (!arg_u(argv[++i], 1, &fault_axis)) {
+            if (!host_parse_uint(argv[++i], 1, &fault_axis)) {
                 fprintf(stderr, "slambase-drive-sim: --fault-axis is 0 or 1\n");
                 return 1;
             }
@@ -155,8 +150,8 @@ int main(int argc, char **argv)
     d.verbose = verbose;
     d.fault_latched = latched;
     ds_init(&d, (uint8_t)node, (uint8_t)channels, t0);
-    printf("drive-sim: node %lu (%lu axis%s) on %s\n", node, channels, channels > 1u ? "es" : "",
-           ifname);
+    printf("drive-sim: node %u (%u axis%s) on %s\n", (unsigned)node, (unsigned)channels,
+           channels > 1u ? "es" : "", ifname);
     fflush(stdout);
     bool fault_done = false, reboot_done = false;
     while (!g_stop) {
@@ -186,9 +181,9 @@ int main(int argc, char **argv)
         }
     }
     fprintf(stderr,
-            "drive-sim[%lu]: boots %u, sdo %u (aborts %u), rpdo %u, sync %u, emcy %u, "
+            "drive-sim[%u]: boots %u, sdo %u (aborts %u), rpdo %u, sync %u, emcy %u, "
             "hb events %u, tx failures %u\n",
-            node, d.boots, d.sdo_requests, d.sdo_aborts, d.rpdos, d.syncs, d.emcys, d.hb_events,
+            (unsigned)node, d.boots, d.sdo_requests, d.sdo_aborts, d.rpdos, d.syncs, d.emcys, d.hb_events,
             prog.tx_fail);
     sc_close(&prog.bus);
     return 0;

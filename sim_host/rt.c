@@ -2,6 +2,8 @@
 /* slambase-sim --rt: SCHED_FIFO and mlockall (sched(7), mlockall(2)). */
 #include "rt.h"
 
+#include "host_parse.h"
+
 #include <errno.h>
 #include <sched.h>
 #include <stdio.h>
@@ -11,10 +13,8 @@
 
 int sim_rt_parse_prio(const char *text, int *prio)
 {
-    char *end = NULL;
-    errno = 0;
-    long v = strtol(text, &end, 10);
-    if (errno != 0 || end == text || *end != '\0' || v < 1 || v > 99) {
+    long v = 0;
+    if (!host_parse_long(text, &v) || v < 1 || v > 99) {
         return -1;
     }
     *prio = (int)v;

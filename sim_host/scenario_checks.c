@@ -293,7 +293,7 @@ static bool health_changes(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
     if (ln->argc != 6) {
         return unknown(o);
     }
-    o->valid = scn_code32(a[2], &code) && op_value(a, 4, &op, &v);
+    o->valid = host_parse_u32(a[2], &code) && op_value(a, 4, &op, &v);
     for (int i = 0; i < r->ntrack; i++) {
         if (r->track[i].code == (code & 0xFFFFFFu)) {
             say(o, "%d changes, now %s", r->track[i].changes,
@@ -315,7 +315,7 @@ static bool health_list(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
     if (argc < 4) {
         return unknown(o);
     }
-    o->valid = scn_code32(a[2], &code);
+    o->valid = host_parse_u32(a[2], &code);
     bool want_present = strcmp(a[3], "present") == 0;
     o->valid = o->valid && (want_present || strcmp(a[3], "absent") == 0);
     int want_level = 0;

@@ -452,7 +452,7 @@ const char *scn_client_clear(scn_state_t *r, plant_t *p, const scn_line_t *ln)
 {
     (void)p;
     uint32_t code = 0;
-    if (!scn_code32(ln->argv[1], &code)) {
+    if (!host_parse_u32(ln->argv[1], &code)) {
         return scn_usage(ln);
     }
     if (r != NULL) {
@@ -508,7 +508,7 @@ const char *scn_client_uart(scn_state_t *r, plant_t *p, const scn_line_t *ln)
 const char *scn_client_track_health(scn_state_t *r, const scn_line_t *ln)
 {
     uint32_t code = 0;
-    if (strcmp(ln->argv[1], "health") != 0 || !scn_code32(ln->argv[2], &code)) {
+    if (strcmp(ln->argv[1], "health") != 0 || !host_parse_u32(ln->argv[2], &code)) {
         return scn_usage(ln);
     }
     if (r != NULL && r->ntrack < SCN_TRACK_MAX) {

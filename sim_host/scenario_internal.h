@@ -169,8 +169,6 @@ void scn_report(scn_state_t *r, const scn_line_t *ln, bool ok, const char *fmt, 
 
 /* "1.5", "1.5s", "50ms" -> milliseconds */
 bool scn_dur_ms(const char *s, uint32_t *ms);
-/* 32-bit code, hex (0x...) or decimal. */
-bool scn_code32(const char *s, uint32_t *v);
 /* on|yes|true 1, off|no|false 0, auto 2; -1 otherwise (and for NULL). */
 int scn_onoff(const char *s);
 /* left 1, right 2, both 3 (bit per wheel); -1 otherwise. */

@@ -39,21 +39,6 @@ bool scn_dur_ms(const char *s, uint32_t *ms)
     return true;
 }
 
-bool scn_code32(const char *s, uint32_t *v)
-{
-    if (s == NULL || *s == '\0') {
-        return false;
-    }
-    char *end = NULL;
-    errno = 0;
-    unsigned long long x = strtoull(s, &end, 0);
-    if (errno != 0 || end == s || *end != '\0' || x > 0xFFFFFFFFull) {
-        return false;
-    }
-    *v = (uint32_t)x;
-    return true;
-}
-
 int scn_wheel_sel(const char *s)
 {
     static const struct {

@@ -2,6 +2,7 @@
 /* slambase-sim: the firmware as a Linux process. Its Core UART is a
  * pseudo-terminal (default) or a real tty; a simulated robot stands behind
  * the HAL. The first line on stdout is "uart: <path>". */
+#include "host_parse.h"
 #include "plant.h"
 #include "sim_config.h"
 #include "rt.h"
@@ -78,7 +79,7 @@ static app_t g_app;
 static plant_t g_plant;
 
 static int run_scenario(const char *path, bool sim_time, FILE *truth, const char *odom_path,
-                        bool verbose, unsigned long long seed)
+                        bool verbose, uint64_t seed)
 {
     static scn_t s;
     char err[300];
@@ -97,7 +98,7 @@ static int run_scenario(const char *path, bool sim_time, FILE *truth, const char
     printf("scenario %s (%s time, %.1f s)\n", path, sim_time ? "simulated" : "real",
            (double)s.end_ms / 1000.0);
     plant_init(&g_plant);
-    scn_opts_t o = {!sim_time, truth, odom, verbose, (uint64_t)seed};
+    scn_opts_t o = {!sim_time, truth, odom, verbose, seed};
     scn_result_t res;
     int rc = scn_run(&s, &g_app, &g_plant, &o, &res);
     printf("stats: %.1f s simulated in %.3f s wall (%.0fx), %lu requests, %lu answers, "
@@ -122,7 +123,7 @@ int main(int argc, char **argv)
     bool unconfigured = false;
     const char *link_path = NULL;
     const char *uart_path = NULL;
-    unsigned long baud = 115200;
+    uint32_t baud = 115200;
     bool quiet = false;
     const char *world_path = NULL;
     const char *truth_path = NULL;
@@ -131,7 +132,7 @@ int main(int argc, char **argv)
     bool sim_time = false;
     bool verbose = false;
     double soak_hours = -1.0;
-    unsigned long long seed = 0;
+    uint64_t seed = 0;
     const char *gpio_opt = NULL;
     const char *motors_opt = NULL; /* NULL or "plant": simulated wheels */
     static can_provider_t can_motors;
@@ -150,9 +151,7 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--uart") == 0 && i + 1 < argc) {
             uart_path = argv[++i];
         } else if (strcmp(argv[i], "--baud") == 0 && i + 1 < argc) {
-            char *end = NULL;
-            baud = strtoul(argv[++i], &end, 10);
-            if (end == NULL || *end != '\0') {
+            if (!host_parse_u32(argv[++i], &baud)) {
                 fprintf(stderr, "slambase-sim: bad baud rate '%s'\n", argv[i]);
                 return 1;
             }
@@ -175,9 +174,8 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--odom") == 0 && i + 1 < argc) {
             odom_path = argv[++i];
         } else if (strcmp(argv[i], "--soak") == 0 && i + 1 < argc) {
-            char *end = NULL;
-            soak_hours = strtod(argv[++i], &end);
-            if (end == NULL || *end != '\0' || !(soak_hours > 0.0) || soak_hours > 10000.0) {
+            if (!host_parse_double(argv[++i], &soak_hours) || !(soak_hours > 0.0) ||
+                soak_hours > 10000.0) {
                 fprintf(stderr, "slambase-sim: bad soak length '%s' (hours > 0)\n", argv[i]);
                 return 1;
             }
@@ -186,9 +184,7 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--verbose") == 0) {
             verbose = true;
         } else if (strcmp(argv[i], "--seed") == 0 && i + 1 < argc) {
-            char *end = NULL;
-            seed = strtoull(argv[++i], &end, 0);
-            if (end == NULL || *end != '\0') {
+            if (!host_parse_uint(argv[++i], UINT64_MAX, &seed)) {
                 fprintf(stderr, "slambase-sim: bad seed '%s'\n", argv[i]);
                 return 1;
             }
@@ -237,7 +233,7 @@ int main(int argc, char **argv)
             return 1;
         }
         plant_init(&g_plant);
-        return soak_run(&g_app, &g_plant, soak_hours, (uint64_t)seed);
+        return soak_run(&g_app, &g_plant, soak_hours, seed);
     }
     if (scenario_path != NULL) {
         return run_scenario(scenario_path, sim_time, truth, odom_path, verbose, seed);
@@ -263,7 +259,7 @@ int main(int argc, char **argv)
     char path[256];
     int rc;
     if (uart_path != NULL) {
-        rc = hal_linux_uart_open_tty(uart_path, (uint32_t)baud);
+        rc = hal_linux_uart_open_tty(uart_path, baud);
         snprintf(path, sizeof(path), "%s", uart_path);
     } else {
         rc = hal_linux_uart_open_pty(path, sizeof(path));
