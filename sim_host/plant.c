@@ -485,20 +485,19 @@ static void pv_output(void *ctx, hal_output_t out, bool on)
 
 hal_linux_provider_t plant_provider(plant_t *p)
 {
-    hal_linux_provider_t pr;
-    memset(&pr, 0, sizeof(pr));
-    pr.ctx = p;
-    pr.set_speed = pv_set_speed;
-    pr.enable = pv_enable;
-    pr.encoder = pv_encoder;
-    pr.drive_status = pv_drive_status;
-    pr.inputs = pv_inputs;
-    pr.inputs_invalid = pv_inputs_invalid;
-    pr.sensor_board_ok = pv_board_ok;
-    pr.temperature_dc = pv_temperature;
-    pr.power = pv_power;
-    pr.range = pv_range;
-    pr.dock_ir = pv_dock_ir;
-    pr.output = pv_output;
-    return pr;
+    return (hal_linux_provider_t){
+        .ctx = p,
+        .set_speed = pv_set_speed,
+        .enable = pv_enable,
+        .encoder = pv_encoder,
+        .drive_status = pv_drive_status,
+        .inputs = pv_inputs,
+        .inputs_invalid = pv_inputs_invalid,
+        .sensor_board_ok = pv_board_ok,
+        .temperature_dc = pv_temperature,
+        .power = pv_power,
+        .range = pv_range,
+        .dock_ir = pv_dock_ir,
+        .output = pv_output,
+    };
 }

@@ -221,14 +221,10 @@ int scn_run(const scn_t *s, app_t *app, plant_t *plant, const scn_opts_t *opt, s
     r->app = app;
     r->p = plant;
     r->res = res;
-    r->h_period = 200u;
-    r->motion_period = 50u;
-    r->poll_period = 100u;
-    memset(&r->bumpers, 0xFF, sizeof(r->bumpers));
     if (opt->seed != 0u) {
         plant->rng = opt->seed;
     }
-    pipe_init(&r->wire, 115200.0 / 10.0 / 1000.0, &plant->rng);
+    scn_client_init(r);
 
     run_untimed(r, false);
     start_firmware(r);

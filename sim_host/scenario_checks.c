@@ -98,21 +98,30 @@ static bool unknown(outcome_t *o)
 /* Each returns whether the check holds; ln->argv[1] is its name. */
 typedef bool (*check_fn)(scn_state_t *r, const scn_line_t *ln, outcome_t *o);
 
-static bool check_pose(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
+/* "X Y TOL_MM": the distance from (x_m, y_m) to X Y within TOL_MM; *off_mm
+ * gets the distance. */
+static bool near(double x_m, double y_m, const scn_line_t *ln, outcome_t *o, double *off_mm)
 {
     char *const *a = ln->argv;
-    const plant_t *p = r->p;
     double x = 0.0;
     double y = 0.0;
     double tol = 0.0;
+    o->valid = host_parse_double(a[2], &x) && host_parse_double(a[3], &y) &&
+               host_parse_double(a[4], &tol);
+    *off_mm = hypot(x_m - x, y_m - y) * 1000.0;
+    return *off_mm <= tol;
+}
+
+static bool check_pose(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
+{
+    const plant_t *p = r->p;
+    double e = 0.0;
     if (ln->argc != 5) {
         return unknown(o);
     }
-    o->valid = host_parse_double(a[2], &x) && host_parse_double(a[3], &y) &&
-               host_parse_double(a[4], &tol);
-    double e = hypot(p->x_m - x, p->y_m - y) * 1000.0;
+    bool ok = near(p->x_m, p->y_m, ln, o, &e);
     say(o, "true pose %.4f %.4f m, off by %.1f mm", p->x_m, p->y_m, e);
-    return e <= tol;
+    return ok;
 }
 
 static bool check_heading(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
@@ -132,18 +141,13 @@ static bool check_heading(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
 
 static bool check_odom(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
 {
-    char *const *a = ln->argv;
-    double x = 0.0;
-    double y = 0.0;
-    double tol = 0.0;
+    double e = 0.0;
     if (ln->argc != 5) {
         return unknown(o);
     }
-    o->valid = host_parse_double(a[2], &x) && host_parse_double(a[3], &y) &&
-               host_parse_double(a[4], &tol);
-    double e = hypot(r->ox / 1000.0 - x, r->oy / 1000.0 - y) * 1000.0;
+    bool ok = near(r->ox / 1000.0, r->oy / 1000.0, ln, o, &e);
     say(o, "odometry %.4f %.4f m", r->ox / 1000.0, r->oy / 1000.0);
-    return r->have_odom && e <= tol;
+    return r->have_odom && ok;
 }
 
 /* "NAME OP V": x against V, ==, <= and >= within eps. */

@@ -91,6 +91,15 @@ static void send_job(scn_state_t *r, const scn_job_t *j)
     send_payload(r, pl, w.used);
 }
 
+void scn_client_init(scn_state_t *r)
+{
+    r->h_period = 200u;
+    r->motion_period = 50u;
+    r->poll_period = 100u;
+    memset(&r->bumpers, 0xFF, sizeof(r->bumpers)); /* none pressed until an answer */
+    pipe_init(&r->wire, 115200.0 / 10.0 / 1000.0, &r->p->rng);
+}
+
 void scn_client_push(scn_state_t *r, scn_job_t j, bool front)
 {
     if (r->njobs >= SCN_JOBS_MAX) {

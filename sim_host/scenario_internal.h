@@ -218,6 +218,9 @@ const char *scn_client_uart(scn_state_t *r, plant_t *p, const scn_line_t *ln);
 /* "track health CODE" (the "track" command's other form). */
 const char *scn_client_track_health(scn_state_t *r, const scn_line_t *ln);
 
+/* The client's defaults and its end of the in-process UART (115200 baud);
+ * r->p set, the rest of r zero. */
+void scn_client_init(scn_state_t *r);
 /* Queues a request, at the front or at the back. */
 void scn_client_push(scn_state_t *r, scn_job_t j, bool front);
 /* One millisecond of the client: answers, timeouts, the next request. */

@@ -75,6 +75,34 @@ static void usage(FILE *f)
             "                wheels (docs/linux-base.md); default --motors plant\n");
 }
 
+/* Opens path (none when NULL: *f stays NULL) for writing a CSV. */
+static bool open_out(const char *path, FILE **f)
+{
+    if (path == NULL) {
+        return true;
+    }
+    *f = fopen(path, "w");
+    if (*f == NULL) {
+        fprintf(stderr, "slambase-sim: cannot write %s: %s\n", path, strerror(errno));
+        return false;
+    }
+    return true;
+}
+
+/* A symlink link (none when NULL) to a pty's path, replacing an old one. */
+static bool make_link(const char *path, const char *link)
+{
+    if (link == NULL) {
+        return true;
+    }
+    (void)unlink(link);
+    if (symlink(path, link) != 0) {
+        fprintf(stderr, "slambase-sim: cannot create link %s: %s\n", link, strerror(errno));
+        return false;
+    }
+    return true;
+}
+
 static app_t g_app;
 static plant_t g_plant;
 
@@ -88,12 +116,8 @@ static int run_scenario(const char *path, bool sim_time, FILE *truth, const char
         return 1;
     }
     FILE *odom = NULL;
-    if (odom_path != NULL) {
-        odom = fopen(odom_path, "w");
-        if (odom == NULL) {
-            fprintf(stderr, "slambase-sim: cannot write %s: %s\n", odom_path, strerror(errno));
-            return 2;
-        }
+    if (!open_out(odom_path, &odom)) {
+        return 2;
     }
     printf("scenario %s (%s time, %.1f s)\n", path, sim_time ? "simulated" : "real",
            (double)s.end_ms / 1000.0);
@@ -203,12 +227,8 @@ int main(int argc, char **argv)
     }
 
     FILE *truth = NULL;
-    if (truth_path != NULL) {
-        truth = fopen(truth_path, "w");
-        if (truth == NULL) {
-            fprintf(stderr, "slambase-sim: cannot write %s: %s\n", truth_path, strerror(errno));
-            return 2;
-        }
+    if (!open_out(truth_path, &truth)) {
+        return 2;
     }
     if (nvm_dir != NULL) {
         int nrc = hal_linux_nvm_dir(nvm_dir);
@@ -269,14 +289,9 @@ int main(int argc, char **argv)
                 rc == -EINVAL ? "unsupported baud rate" : strerror(-rc));
         return 2;
     }
-    if (link_path != NULL) {
-        (void)unlink(link_path);
-        if (symlink(path, link_path) != 0) {
-            fprintf(stderr, "slambase-sim: cannot create link %s: %s\n", link_path,
-                    strerror(errno));
-            hal_linux_uart_close();
-            return 2;
-        }
+    if (!make_link(path, link_path)) {
+        hal_linux_uart_close();
+        return 2;
     }
     char svc_path[256];
     rc = hal_linux_service_open_pty(svc_path, sizeof(svc_path));
@@ -285,14 +300,9 @@ int main(int argc, char **argv)
         hal_linux_uart_close();
         return 2;
     }
-    if (service_link != NULL) {
-        (void)unlink(service_link);
-        if (symlink(svc_path, service_link) != 0) {
-            fprintf(stderr, "slambase-sim: cannot create link %s: %s\n", service_link,
-                    strerror(errno));
-            hal_linux_uart_close();
-            return 2;
-        }
+    if (!make_link(svc_path, service_link)) {
+        hal_linux_uart_close();
+        return 2;
     }
     printf("uart: %s\n", path);
     printf("service: %s\n", svc_path);
