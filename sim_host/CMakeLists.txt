@@ -2,7 +2,7 @@
 # Host programs: floating point, stdio and libc are allowed here.
 
 file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)
-add_executable(basectl ${SB_BASECTL_SRC})
+add_executable(basectl ${SB_BASECTL_SRC} core_req.c)
 target_link_libraries(basectl PRIVATE sb_core sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)
 
@@ -24,7 +24,7 @@ target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)
 if(INIH_FOUND)
   add_executable(slambase-sim slambase_sim.c plant.c rt.c uart_pipe.c
                               scenario.c scenario_parse.c scenario_world.c scenario_client.c
-                              scenario_checks.c
+                              scenario_checks.c core_req.c
                               soak.c soak_odom.c soak_stack.c sim_config.c)
   target_link_libraries(slambase-sim PRIVATE sb_app sb_core sb_proto sb_hal_linux sb_warnings m
                         PkgConfig::INIH)

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core_req.h"
 #include "proto/msg.h"
 
 /* ---- request kinds used by the flood ---- */
@@ -28,46 +29,37 @@ typedef struct {
     uint32_t seq; /* echo payload */
 } rq_t;
 
+/* Every kind but RQ_ECHO: the Core request (SET_V with zero velocity), its
+ * frame form, and the payload length of its answer (or of the legacy one). */
+static const struct {
+    core_req_kind_t req;
+    bool long_frame;
+    size_t ans_len;
+    size_t ans_len_legacy; /* 0: none */
+} k_flood[RQ_KINDS] = {
+    [RQ_STATUS] = {CORE_REQ_STATUS, true, 2u, 0u},
+    [RQ_SETV_ZERO] = {CORE_REQ_SETV, true, MSG_DR_ANS_LEN, MSG_DR_ANS_LEGACY_LEN},
+    [RQ_BUMPER] = {CORE_REQ_BUMPERS, true, MSG_BUMPER_ANS_LEN, 0u},
+    [RQ_HEALTH] = {CORE_REQ_HEALTH, true, 2u, 0u},
+    [RQ_MOTOR] = {CORE_REQ_MOTOR, true, MSG_MOTOR_DATA_ANS_LEN, 0u},
+    [RQ_ECHO] = {CORE_REQ_KINDS, true, 0u, 0u},
+    [RQ_SENSOR] = {CORE_REQ_SENSORS, true, MSG_SENSOR_DATA_ANS_LEN, 0u},
+    [RQ_BUMPER_SHORT] = {CORE_REQ_BUMPERS, false, MSG_BUMPER_ANS_LEN, 0u},
+};
+
 static size_t build_request(uint8_t *out, size_t cap, const rq_t *r)
 {
-    uint8_t pl[16];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    switch (r->kind) {
-    case RQ_STATUS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_STATUS);
-        break;
-    case RQ_SETV_ZERO: {
-        msg_setv_req_t m = {0, 0, 0};
-        (void)msg_setv_req_encode(&w, &m);
-        break;
-    }
-    case RQ_BUMPER:
-    case RQ_BUMPER_SHORT:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_BUMPER_DATA);
-        break;
-    case RQ_HEALTH: {
-        msg_health_req_t m = {MSG_HEALTH_GET_HEALTH, 0u, 0u};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case RQ_MOTOR:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_MOTOR_DATA);
-        break;
-    case RQ_SENSOR:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_SENSOR_DATA);
-        break;
-    case RQ_ECHO: {
+    SB_ASSERT((unsigned)r->kind < RQ_KINDS);
+    if (r->kind == RQ_ECHO) {
         uint8_t seq[4];
         cur_w_t sw = cur_w_init(seq, sizeof(seq));
         cur_put_u32(&sw, r->seq);
         return frame_encode(out, cap, true, FRAME_CMD_ECHO, seq, sizeof(seq));
     }
-    case RQ_KINDS:
-    default:
-        SB_ASSERT(false);
-        return 0;
-    }
-    return frame_encode(out, cap, r->kind != RQ_BUMPER_SHORT, FRAME_CMD_CTRL_BUS, pl, w.used);
+    core_req_t q = {.kind = k_flood[r->kind].req};
+    uint8_t pl[16];
+    size_t n = core_req_payload(&q, pl, sizeof(pl));
+    return frame_encode(out, cap, k_flood[r->kind].long_frame, FRAME_CMD_CTRL_BUS, pl, n);
 }
 
 /* Does answer f belong to request r? Checked by size and status (answers
@@ -82,24 +74,9 @@ static bool answer_matches(const bc_frame_t *f, const rq_t *r)
     if (f->flag != FRAME_FLAG_LONG || f->cmd != FRAME_CMD_ANS) {
         return false;
     }
-    switch (r->kind) {
-    case RQ_STATUS:
-    case RQ_HEALTH:
-        return f->payload_len == 2u;
-    case RQ_SETV_ZERO:
-        return f->payload_len == MSG_DR_ANS_LEN || f->payload_len == MSG_DR_ANS_LEGACY_LEN;
-    case RQ_BUMPER:
-    case RQ_BUMPER_SHORT:
-        return f->payload_len == MSG_BUMPER_ANS_LEN;
-    case RQ_MOTOR:
-        return f->payload_len == MSG_MOTOR_DATA_ANS_LEN;
-    case RQ_SENSOR:
-        return f->payload_len == MSG_SENSOR_DATA_ANS_LEN;
-    case RQ_ECHO:
-    case RQ_KINDS:
-    default:
-        return false;
-    }
+    size_t len = k_flood[r->kind].ans_len;
+    size_t legacy = k_flood[r->kind].ans_len_legacy;
+    return f->payload_len == len || (legacy != 0u && f->payload_len == legacy);
 }
 
 static int cmp_u64(const void *a, const void *b)

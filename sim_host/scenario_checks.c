@@ -443,34 +443,34 @@ static bool check_motor(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
     return want_has ? has : !has;
 }
 
-/* Every check: the request whose answer it reads (RQ_NONE: it reads local
+/* Every check: the request whose answer it reads (SCN_LOCAL: it reads local
  * state and is evaluated when its line runs) and its evaluation. */
 static const struct {
     const char *name;
-    scn_rq_t request;
+    core_req_kind_t request;
     check_fn eval; /* NULL: settled by scn_checks_base_cmd */
 } k_checks[] = {
     /* ground truth, plant state, client counters */
-    {"pose", RQ_NONE, check_pose},
-    {"heading", RQ_NONE, check_heading},
-    {"odom", RQ_NONE, check_odom},
-    {"odom_error", RQ_NONE, check_odom_error},
-    {"wheels", RQ_NONE, check_wheels},
-    {"setpoint", RQ_NONE, check_setpoint},
-    {"speed", RQ_NONE, check_speed},
-    {"omega", RQ_NONE, check_omega},
-    {"enabled", RQ_NONE, check_enabled},
-    {"input", RQ_NONE, check_input},
-    {"replies", RQ_NONE, check_replies},
-    {"docked", RQ_NONE, check_docked},
+    {"pose", SCN_LOCAL, check_pose},
+    {"heading", SCN_LOCAL, check_heading},
+    {"odom", SCN_LOCAL, check_odom},
+    {"odom_error", SCN_LOCAL, check_odom_error},
+    {"wheels", SCN_LOCAL, check_wheels},
+    {"setpoint", SCN_LOCAL, check_setpoint},
+    {"speed", SCN_LOCAL, check_speed},
+    {"omega", SCN_LOCAL, check_omega},
+    {"enabled", SCN_LOCAL, check_enabled},
+    {"input", SCN_LOCAL, check_input},
+    {"replies", SCN_LOCAL, check_replies},
+    {"docked", SCN_LOCAL, check_docked},
     /* answers from the base ("health CODE changes ..." is local) */
-    {"health", RQ_HEALTH, check_health},
-    {"battery", RQ_STATUS, check_battery},
-    {"power", RQ_STATUS, check_power},
-    {"bumpers", RQ_BUMPERS, check_bumpers},
-    {"range", RQ_SENSORS, check_range},
-    {"motor", RQ_MOTOR, check_motor},
-    {"basecmd", RQ_BASECMD, NULL},
+    {"health", CORE_REQ_HEALTH, check_health},
+    {"battery", CORE_REQ_STATUS, check_battery},
+    {"power", CORE_REQ_STATUS, check_power},
+    {"bumpers", CORE_REQ_BUMPERS, check_bumpers},
+    {"range", CORE_REQ_SENSORS, check_range},
+    {"motor", CORE_REQ_MOTOR, check_motor},
+    {"basecmd", CORE_REQ_POLL, NULL},
 };
 
 static int find_check(const char *name)
@@ -483,12 +483,12 @@ static int find_check(const char *name)
     return -1;
 }
 
-/* The request an 'expect' line needs; RQ_NONE for a local check. */
-static scn_rq_t request_of(const scn_line_t *ln)
+/* The request an 'expect' line needs; SCN_LOCAL for a local check. */
+static core_req_kind_t request_of(const scn_line_t *ln)
 {
     int i = find_check(ln->argv[1]);
-    if (i < 0 || (k_checks[i].request == RQ_HEALTH && is_changes_form(ln))) {
-        return RQ_NONE;
+    if (i < 0 || (k_checks[i].request == CORE_REQ_HEALTH && is_changes_form(ln))) {
+        return SCN_LOCAL;
     }
     return k_checks[i].request;
 }
@@ -534,14 +534,14 @@ const char *scn_checks_expect(scn_state_t *r, plant_t *p, const scn_line_t *ln)
     if (find_check(ln->argv[1]) < 0) {
         return "unknown check";
     }
-    scn_rq_t rq = request_of(ln);
-    if (ln->ranged && rq != RQ_NONE) {
+    core_req_kind_t rq = request_of(ln);
+    if (ln->ranged && rq != SCN_LOCAL) {
         return "'from ... to' works with local checks only";
     }
     if (r == NULL) {
         return NULL;
     }
-    if (rq == RQ_NONE) {
+    if (rq == SCN_LOCAL) {
         run_local(r, ln);
     } else if (r->nchecks < SCN_CHECKS_MAX) {
         r->checks[r->nchecks++] = (scn_pcheck_t){ln, rq, r->now, 0, false, 0};
@@ -574,7 +574,7 @@ void scn_checks_base_cmd(scn_state_t *r, scn_pcheck_t *c, const msg_poll_ans_t *
         return;
     }
     const char *name = msg_basecmd_name(m->code);
-    scn_client_push(r, (scn_job_t){RQ_BASEACK, 0u, 0u, NULL}, true);
+    scn_client_push(r, (core_req_t){.kind = CORE_REQ_POLL_ACK}, true);
     if (!none && name != NULL && strcmp(name, want) == 0) {
         scn_report(r, c->ln, true, "polled %s", name);
         c->done = true;
@@ -582,19 +582,19 @@ void scn_checks_base_cmd(scn_state_t *r, scn_pcheck_t *c, const msg_poll_ans_t *
         scn_report(r, c->ln, false, "polled %s", name != NULL ? name : "unknown");
         c->done = true;
     } else {
-        scn_client_push(r, (scn_job_t){RQ_BASECMD, 0u, 0u, c}, false);
+        scn_client_push(r, (core_req_t){.kind = CORE_REQ_POLL, .tag = c}, false);
     }
 }
 
 /* Whether c's request is queued or outstanding. */
 static bool requested(const scn_state_t *r, const scn_pcheck_t *c)
 {
-    for (int k = 0; k < r->njobs; k++) {
-        if (r->jobs[k].check == c) {
+    for (int k = 0; k < r->jobs.n; k++) {
+        if (r->jobs.q[k].tag == c) {
             return true;
         }
     }
-    return r->busy != RQ_NONE && r->cur.check == c;
+    return r->busy && r->cur.tag == c;
 }
 
 void scn_checks_step(scn_state_t *r)
@@ -611,7 +611,7 @@ void scn_checks_step(scn_state_t *r)
         c->tries++;
         c->due_ms = r->now + CHECK_RETRY_MS; /* retried if nothing answers */
         if (!requested(r, c)) {
-            scn_client_push(r, (scn_job_t){c->kind, 0u, 0u, c}, false);
+            scn_client_push(r, (core_req_t){.kind = c->kind, .tag = c}, false);
         }
     }
 }

@@ -15,80 +15,24 @@
  * Requests and answers
  * ====================================================================== */
 
-static void send_payload(scn_state_t *r, const uint8_t *pl, size_t n)
+static void send_job(scn_state_t *r, const core_req_t *j)
 {
     uint8_t fr[FRAME_MAX_SIZE];
-    size_t fn = frame_encode(fr, sizeof(fr), true, FRAME_CMD_CTRL_BUS, pl, n);
+    size_t fn = core_req_frame(j, fr, sizeof(fr));
+    if (fn == 0u) {
+        return;
+    }
+    r->cur = *j;
+    r->busy = true;
     (void)pipe_send(&r->wire, fr, fn);
     r->sent_ms = r->now;
     r->res->requests++;
 }
 
-static int32_t q16(double v)
+/* The check waiting for the answer to j, or NULL. */
+static scn_pcheck_t *check_of(const core_req_t *j)
 {
-    return (int32_t)llround(v * 65536.0);
-}
-
-static void send_job(scn_state_t *r, const scn_job_t *j)
-{
-    uint8_t pl[32];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    switch (j->kind) {
-    case RQ_SETV: {
-        msg_setv_req_t m = {q16(r->v), 0, q16(r->w)};
-        (void)msg_setv_req_encode(&w, &m);
-        break;
-    }
-    case RQ_STATUS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_STATUS);
-        break;
-    case RQ_SENSORS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_SENSOR_DATA);
-        break;
-    case RQ_BUMPERS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_BUMPER_DATA);
-        break;
-    case RQ_MOTOR:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_MOTOR_DATA);
-        break;
-    case RQ_HEALTH: {
-        msg_health_req_t m = {MSG_HEALTH_GET_HEALTH, 0u, 0u};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case RQ_ERROR: {
-        msg_health_req_t m = {MSG_HEALTH_GET_ERROR, j->arg8, 0u};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case RQ_CLEAR: {
-        msg_health_req_t m = {MSG_HEALTH_CLR_ERROR, 0u, j->arg32};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case RQ_BASECMD:
-        (void)msg_req_encode_simple(&w, MSG_SUB_POLL_BASE_CMD);
-        break;
-    case RQ_BASEACK:
-        (void)msg_req_encode_simple(&w, MSG_SUB_POLL_BASE_ANS_CMD);
-        break;
-    case RQ_EVENT: {
-        msg_event_req_t m = {j->arg8};
-        (void)msg_event_req_encode(&w, &m);
-        break;
-    }
-    case RQ_CONNECT: {
-        msg_connect_req_t m = {MSG_PROTOCOL_VERSION};
-        (void)msg_connect_req_encode(&w, &m);
-        break;
-    }
-    case RQ_NONE:
-    default:
-        return;
-    }
-    r->cur = *j;
-    r->busy = j->kind;
-    send_payload(r, pl, w.used);
+    return j->tag;
 }
 
 void scn_client_init(scn_state_t *r)
@@ -98,20 +42,12 @@ void scn_client_init(scn_state_t *r)
     r->poll_period = 100u;
     memset(&r->bumpers, 0xFF, sizeof(r->bumpers)); /* none pressed until an answer */
     pipe_init(&r->wire, 115200.0 / 10.0 / 1000.0, &r->p->rng);
+    core_req_queue_init(&r->jobs, SCN_JOBS_MAX);
 }
 
-void scn_client_push(scn_state_t *r, scn_job_t j, bool front)
+void scn_client_push(scn_state_t *r, core_req_t j, bool front)
 {
-    if (r->njobs >= SCN_JOBS_MAX) {
-        return;
-    }
-    if (front) {
-        memmove(&r->jobs[1], &r->jobs[0], (size_t)r->njobs * sizeof(scn_job_t));
-        r->jobs[0] = j;
-    } else {
-        r->jobs[r->njobs] = j;
-    }
-    r->njobs++;
+    (void)core_req_push(&r->jobs, j, front);
 }
 
 int scn_health_level(uint32_t code)
@@ -185,7 +121,7 @@ static bool on_dead_reckoning(scn_state_t *r, const uint8_t *body, size_t n)
 }
 
 /* GET_HEALTH: then GET_ERROR for every entry. */
-static bool on_health(scn_state_t *r, const scn_job_t *j, const uint8_t *body, size_t n)
+static bool on_health(scn_state_t *r, const core_req_t *j, const uint8_t *body, size_t n)
 {
     msg_health_ans_t h;
     if (!msg_health_ans_decode(body, n, &h)) {
@@ -198,77 +134,79 @@ static bool on_health(scn_state_t *r, const scn_job_t *j, const uint8_t *body, s
         health_done(r);
         return true;
     }
-    scn_client_push(r, (scn_job_t){RQ_ERROR, 0u, 0u, j->check}, true);
+    scn_client_push(r, (core_req_t){.kind = CORE_REQ_ERROR, .tag = j->tag}, true);
     return false;
 }
 
-static bool on_error(scn_state_t *r, const scn_job_t *j, const uint8_t *body, size_t n)
+static bool on_error(scn_state_t *r, const core_req_t *j, const uint8_t *body, size_t n)
 {
     msg_error_ans_t e;
-    if (msg_error_ans_decode(body, n, &e) && j->arg8 < 32u) {
-        r->h_codes[j->arg8] = e.error_code;
+    if (msg_error_ans_decode(body, n, &e) && j->id < 32u) {
+        r->h_codes[j->id] = e.error_code;
     }
-    if ((unsigned)j->arg8 + 1u < r->h_count) {
-        scn_client_push(r, (scn_job_t){RQ_ERROR, (uint8_t)(j->arg8 + 1u), 0u, j->check}, true);
+    if ((unsigned)j->id + 1u < r->h_count) {
+        core_req_t next = {.kind = CORE_REQ_ERROR, .id = (uint8_t)(j->id + 1u), .tag = j->tag};
+        scn_client_push(r, next, true);
         return false;
     }
     health_done(r);
     return true;
 }
 
-static bool on_base_cmd(scn_state_t *r, const scn_job_t *j, const uint8_t *body, size_t n)
+static bool on_base_cmd(scn_state_t *r, const core_req_t *j, const uint8_t *body, size_t n)
 {
     msg_poll_ans_t m;
-    if (!msg_poll_ans_decode(body, n, &m) || j->check == NULL) {
+    if (!msg_poll_ans_decode(body, n, &m) || check_of(j) == NULL) {
         return true;
     }
-    scn_checks_base_cmd(r, j->check, &m);
+    scn_checks_base_cmd(r, check_of(j), &m);
     return false;
 }
 
 /* An answer (status, body) to the outstanding request. */
 static void on_answer(scn_state_t *r, uint8_t status, const uint8_t *body, size_t n)
 {
-    scn_job_t j = r->cur;
-    r->busy = RQ_NONE;
+    core_req_t j = r->cur;
+    scn_pcheck_t *check = check_of(&j);
+    r->busy = false;
     r->res->answers++;
     if (status != FRAME_CMD_ANS) {
-        if (j.check != NULL) {
-            j.check->due_ms = r->now + 20u; /* retry */
+        if (check != NULL) {
+            check->due_ms = r->now + 20u; /* retry */
         }
         return;
     }
     bool settled = true;
     switch (j.kind) {
-    case RQ_SETV:
+    case CORE_REQ_SETV:
         settled = on_dead_reckoning(r, body, n);
         break;
-    case RQ_STATUS:
+    case CORE_REQ_STATUS:
         (void)msg_status_ans_decode(body, n, &r->status);
         break;
-    case RQ_SENSORS:
+    case CORE_REQ_SENSORS:
         (void)msg_sensor_data_ans_decode(body, n, &r->sensors);
         break;
-    case RQ_BUMPERS:
+    case CORE_REQ_BUMPERS:
         (void)msg_bumper_ans_decode(body, n, &r->bumpers);
         break;
-    case RQ_MOTOR:
+    case CORE_REQ_MOTOR:
         (void)msg_motor_data_ans_decode(body, n, &r->motor);
         break;
-    case RQ_HEALTH:
+    case CORE_REQ_HEALTH:
         settled = on_health(r, &j, body, n);
         break;
-    case RQ_ERROR:
+    case CORE_REQ_ERROR:
         settled = on_error(r, &j, body, n);
         break;
-    case RQ_BASECMD:
+    case CORE_REQ_POLL:
         settled = on_base_cmd(r, &j, body, n);
         break;
     default:
         break;
     }
-    if (settled && j.check != NULL) {
-        scn_checks_answered(r, j.check, true);
+    if (settled && check != NULL) {
+        scn_checks_answered(r, check, true);
     }
 }
 
@@ -276,23 +214,24 @@ static void client_rx(scn_state_t *r)
 {
     pipe_frame_t f;
     while (pipe_take_frame(&r->wire, &f)) {
-        if (r->busy != RQ_NONE) {
+        if (r->busy) {
             on_answer(r, f.status, f.body, f.len);
         }
     }
 }
 
-static const scn_rq_t k_poll_cycle[] = {RQ_STATUS, RQ_SENSORS, RQ_BUMPERS, RQ_MOTOR};
+static const core_req_kind_t k_poll_cycle[] = {CORE_REQ_STATUS, CORE_REQ_SENSORS,
+                                               CORE_REQ_BUMPERS, CORE_REQ_MOTOR};
 
 void scn_client_step(scn_state_t *r)
 {
     client_rx(r);
-    if (r->busy != RQ_NONE && (uint32_t)(r->now - r->sent_ms) >= 150u) {
+    if (r->busy && (uint32_t)(r->now - r->sent_ms) >= 150u) {
         r->res->timeouts++;
-        if (r->cur.check != NULL) {
-            r->cur.check->due_ms = r->now; /* retry at once */
+        if (check_of(&r->cur) != NULL) {
+            check_of(&r->cur)->due_ms = r->now; /* retry at once */
         }
-        r->busy = RQ_NONE;
+        r->busy = false;
         pipe_client_flush(&r->wire);
     }
     if (r->wander && (int32_t)(r->now - r->next_wander) >= 0) {
@@ -300,7 +239,7 @@ void scn_client_step(scn_state_t *r)
         r->v = r->wander_v * (0.2 + 0.8 * plant_rand(&r->p->rng));
         r->w = r->wander_w * (2.0 * plant_rand(&r->p->rng) - 1.0);
     }
-    if (r->unplugged || r->busy != RQ_NONE || pipe_client_queued(&r->wire) > 0u) {
+    if (r->unplugged || r->busy || pipe_client_queued(&r->wire) > 0u) {
         return;
     }
     if (r->motion_on && (int32_t)(r->now - r->next_motion) >= 0) {
@@ -308,27 +247,22 @@ void scn_client_step(scn_state_t *r)
         if ((int32_t)(r->now - r->next_motion) > 0) {
             r->next_motion = r->now + r->motion_period;
         }
-        scn_job_t j = {RQ_SETV, 0u, 0u, NULL};
-        send_job(r, &j);
+        send_job(r, &(core_req_t){.kind = CORE_REQ_SETV, .v_m_s = r->v, .w_rad_s = r->w});
         return;
     }
-    if (r->njobs > 0) {
-        scn_job_t j = r->jobs[0];
-        memmove(&r->jobs[0], &r->jobs[1], (size_t)(r->njobs - 1) * sizeof(scn_job_t));
-        r->njobs--;
+    core_req_t j;
+    if (core_req_pop(&r->jobs, &j)) {
         send_job(r, &j);
         return;
     }
     if (r->poll_on && (int32_t)(r->now - r->next_poll) >= 0) {
         r->next_poll = r->now + r->poll_period;
-        scn_job_t j = {k_poll_cycle[r->poll_idx++ % 4u], 0u, 0u, NULL};
-        send_job(r, &j);
+        send_job(r, &(core_req_t){.kind = k_poll_cycle[r->poll_idx++ % 4u]});
         return;
     }
     if (r->ntrack > 0 && (int32_t)(r->now - r->next_health) >= 0) {
         r->next_health = r->now + r->h_period;
-        scn_job_t j = {RQ_HEALTH, 0u, 0u, NULL};
-        send_job(r, &j);
+        send_job(r, &(core_req_t){.kind = CORE_REQ_HEALTH});
     }
 }
 
@@ -452,7 +386,7 @@ const char *scn_client_event(scn_state_t *r, plant_t *p, const scn_line_t *ln)
         code = (uint8_t)v;
     }
     if (r != NULL) {
-        scn_client_push(r, (scn_job_t){RQ_EVENT, code, 0u, NULL}, true);
+        scn_client_push(r, (core_req_t){.kind = CORE_REQ_EVENT, .id = code}, true);
     }
     return NULL;
 }
@@ -465,7 +399,7 @@ const char *scn_client_clear(scn_state_t *r, plant_t *p, const scn_line_t *ln)
         return scn_usage(ln);
     }
     if (r != NULL) {
-        scn_client_push(r, (scn_job_t){RQ_CLEAR, 0u, code, NULL}, false);
+        scn_client_push(r, (core_req_t){.kind = CORE_REQ_CLEAR, .code = code}, false);
     }
     return NULL;
 }
@@ -475,7 +409,7 @@ const char *scn_client_connect(scn_state_t *r, plant_t *p, const scn_line_t *ln)
     (void)p;
     (void)ln;
     if (r != NULL) {
-        scn_client_push(r, (scn_job_t){RQ_CONNECT, 0u, 0u, NULL}, false);
+        scn_client_push(r, (core_req_t){.kind = CORE_REQ_CONNECT}, false);
     }
     return NULL;
 }

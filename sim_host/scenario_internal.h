@@ -13,6 +13,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "core_req.h"
 #include "proto/msg.h"
 #include "scenario.h"
 #include "uart_pipe.h"
@@ -23,43 +24,22 @@
  * Runner state
  * ====================================================================== */
 
-/* What the client asks the base. */
-typedef enum {
-    RQ_NONE,
-    RQ_SETV,
-    RQ_STATUS,
-    RQ_SENSORS,
-    RQ_BUMPERS,
-    RQ_MOTOR,
-    RQ_HEALTH,  /* GET_HEALTH then GET_ERROR for every id */
-    RQ_ERROR,
-    RQ_BASECMD, /* POLL_BASE_CMD (+ ANS) */
-    RQ_BASEACK,
-    RQ_EVENT,
-    RQ_CLEAR,
-    RQ_CONNECT,
-} scn_rq_t;
+/* The request kind of a check that reads local state (no request). */
+#define SCN_LOCAL CORE_REQ_KINDS
 
 #define SCN_CHECKS_MAX SCN_LINES_MAX
-#define SCN_JOBS_MAX 64
+#define SCN_JOBS_MAX 64 /* requests queued */
 #define SCN_TRACK_MAX 8
 #define SCN_INPUT_LINES 32u
 
 typedef struct {
     const scn_line_t *ln;
-    scn_rq_t kind;
+    core_req_kind_t kind;
     uint32_t due_ms;
     int tries;
     bool done;
     int basecmd_polls;
 } scn_pcheck_t; /* a check that needs an answer from the base */
-
-typedef struct {
-    scn_rq_t kind;
-    uint8_t arg8;
-    uint32_t arg32;
-    scn_pcheck_t *check;
-} scn_job_t;
 
 typedef struct {
     uint32_t code;       /* bits 23:0 */
@@ -90,11 +70,10 @@ typedef struct {
     uint32_t poll_period;
     uint32_t next_poll;
     unsigned poll_idx;
-    scn_rq_t busy;
-    scn_job_t cur;
+    bool busy;         /* a request is outstanding: cur */
+    core_req_t cur;    /* tag: the scn_pcheck_t waiting for it, or NULL */
     uint32_t sent_ms;
-    scn_job_t jobs[SCN_JOBS_MAX];
-    int njobs;
+    core_req_queue_t jobs;
     /* health collection */
     uint8_t h_count;
     uint8_t h_next;
@@ -222,7 +201,7 @@ const char *scn_client_track_health(scn_state_t *r, const scn_line_t *ln);
  * r->p set, the rest of r zero. */
 void scn_client_init(scn_state_t *r);
 /* Queues a request, at the front or at the back. */
-void scn_client_push(scn_state_t *r, scn_job_t j, bool front);
+void scn_client_push(scn_state_t *r, core_req_t j, bool front);
 /* One millisecond of the client: answers, timeouts, the next request. */
 void scn_client_step(scn_state_t *r);
 

@@ -21,6 +21,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core_req.h"
 #include "hal_linux/hal_linux.h"
 #include "proto/frame.h"
 #include "proto/msg.h"
@@ -41,32 +42,11 @@
 #define ESTOP_REACT_MS 20u /* SI-1 sampling 5 ms + one tick 10 ms + margin */
 #define DROP_STOP_MS 400u  /* SI-2 20 ms debounce, QUICK stop from 0.8 m/s at 3 m/s2 */
 
-typedef enum {
-    K_SETV,
-    K_STATUS,
-    K_BUMPERS,
-    K_SENSORS,
-    K_MOTOR,
-    K_HEALTH,
-    K_ERROR,
-    K_POLL,
-    K_POLLACK,
-    K_EVENT,
-    K_CLEAR,
-    K_COUNT
-} kind_t;
-
-static const char *const k_kind_name[K_COUNT] = {
-    "SET_V_AND_GET_DEADRECKON", "GET_BASE_STATUS", "GET_BASE_BUMPER_DATA",
-    "GET_BASE_SENSOR_DATA",     "GET_BASE_MOTOR_DATA", "GET_HEALTH",
-    "GET_ERROR",                "POLL_BASE_CMD",   "POLL_BASE_ANS_CMD",
-    "SEND_EVENT",               "CLR_ERROR"};
-
-typedef struct {
-    kind_t kind;
-    uint8_t arg8;
-    uint32_t arg32;
-} job_t;
+/* The request mix (docs/simulator.md "Soak"), in the summary's order. */
+static const core_req_kind_t k_mix[] = {
+    CORE_REQ_SETV,  CORE_REQ_STATUS, CORE_REQ_BUMPERS,  CORE_REQ_SENSORS,
+    CORE_REQ_MOTOR, CORE_REQ_HEALTH, CORE_REQ_ERROR,    CORE_REQ_POLL,
+    CORE_REQ_POLL_ACK, CORE_REQ_EVENT, CORE_REQ_CLEAR};
 
 /* ---- health entries the soak can cause, and what causes them ---- */
 typedef struct {
@@ -103,21 +83,20 @@ typedef struct {
     uint64_t elapsed_ms;
     /* ---- client ---- */
     bool busy;
-    job_t cur;
+    core_req_t cur;
     uint32_t sent_ms;
     bool cur_tainted;
-    job_t jobs[JOBS_MAX];
-    int njobs;
+    core_req_queue_t jobs;
     uint32_t next_setv, next_sensor, next_slow;
     unsigned sensor_idx;
     double v_m_s, w_rad_s;
     uint32_t seg_end;
     /* counters */
-    unsigned long sent[K_COUNT], answered[K_COUNT], lost[K_COUNT];
+    unsigned long sent[CORE_REQ_KINDS], answered[CORE_REQ_KINDS], lost[CORE_REQ_KINDS];
     unsigned long requests, answers, answered_faulted, lost_faulted, lost_clean;
     unsigned long rxerr, rxerr_clean, tainted_frames, out_of_order, unsolicited;
     uint32_t first_lost_clean_ms;
-    kind_t first_lost_clean_kind;
+    core_req_kind_t first_lost_clean_kind;
     /* odometry */
     double ox_mm, oy_mm, oth_rad;
     bool have_ts;
@@ -185,11 +164,6 @@ static uint32_t expo_ms(soak_t *s, double mean_s)
 static bool due(uint32_t now, uint32_t at)
 {
     return (int32_t)(now - at) >= 0;
-}
-
-static int32_t q16(double v)
-{
-    return (int32_t)llround(v * 65536.0);
 }
 
 static uint32_t enc_count(const plant_t *p, int i)
@@ -275,18 +249,9 @@ static bool justified(const soak_t *s, const hcode_t *h, uint32_t since_ms)
     return (int32_t)(h->cause_ms - (since_ms - h->lag_ms)) >= 0;
 }
 
-static void push_job(soak_t *s, job_t j, bool front)
+static void push_job(soak_t *s, core_req_t j, bool front)
 {
-    if (s->njobs >= JOBS_MAX) {
-        return;
-    }
-    if (front) {
-        memmove(&s->jobs[1], &s->jobs[0], (size_t)s->njobs * sizeof(job_t));
-        s->jobs[0] = j;
-    } else {
-        s->jobs[s->njobs] = j;
-    }
-    s->njobs++;
+    (void)core_req_push(&s->jobs, j, front);
 }
 
 /* A complete GET_HEALTH + GET_ERROR round. */
@@ -338,7 +303,7 @@ static void health_poll_done(soak_t *s)
         }
         h->listed = seen[i];
         if (seen[i] && h->latched) {
-            push_job(s, (job_t){K_CLEAR, 0u, h->code}, false); /* the Core dismisses it */
+            push_job(s, (core_req_t){.kind = CORE_REQ_CLEAR, .code = h->code}, false); /* the Core dismisses it */
         }
     }
     s->have_poll = true;
@@ -350,61 +315,11 @@ static void health_poll_done(soak_t *s)
  * Core client
  * ====================================================================== */
 
-static void send_job(soak_t *s, const job_t *j)
+static void send_job(soak_t *s, const core_req_t *j)
 {
-    uint8_t pl[32];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    switch (j->kind) {
-    case K_SETV: {
-        msg_setv_req_t m = {q16(s->v_m_s), 0, q16(s->w_rad_s)};
-        (void)msg_setv_req_encode(&w, &m);
-        break;
-    }
-    case K_STATUS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_STATUS);
-        break;
-    case K_BUMPERS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_BUMPER_DATA);
-        break;
-    case K_SENSORS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_SENSOR_DATA);
-        break;
-    case K_MOTOR:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_MOTOR_DATA);
-        break;
-    case K_HEALTH: {
-        msg_health_req_t m = {MSG_HEALTH_GET_HEALTH, 0u, 0u};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case K_ERROR: {
-        msg_health_req_t m = {MSG_HEALTH_GET_ERROR, j->arg8, 0u};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case K_CLEAR: {
-        msg_health_req_t m = {MSG_HEALTH_CLR_ERROR, 0u, j->arg32};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case K_POLL:
-        (void)msg_req_encode_simple(&w, MSG_SUB_POLL_BASE_CMD);
-        break;
-    case K_POLLACK:
-        (void)msg_req_encode_simple(&w, MSG_SUB_POLL_BASE_ANS_CMD);
-        break;
-    case K_EVENT: {
-        msg_event_req_t m = {j->arg8};
-        (void)msg_event_req_encode(&w, &m);
-        break;
-    }
-    case K_COUNT:
-    default:
-        return;
-    }
     uint8_t fr[FRAME_MAX_SIZE];
-    size_t fn = frame_encode(fr, sizeof(fr), true, FRAME_CMD_CTRL_BUS, pl, w.used);
-    if (pipe_send(&s->wire, fr, fn) != fn) {
+    size_t fn = core_req_frame(j, fr, sizeof(fr));
+    if (fn == 0u || pipe_send(&s->wire, fr, fn) != fn) {
         return;
     }
     s->cur = *j;
@@ -424,12 +339,12 @@ static bool cur_faulted(const soak_t *s)
 static void abort_health_chain(soak_t *s)
 {
     int k = 0;
-    for (int i = 0; i < s->njobs; i++) {
-        if (s->jobs[i].kind != K_ERROR) {
-            s->jobs[k++] = s->jobs[i];
+    for (int i = 0; i < s->jobs.n; i++) {
+        if (s->jobs.q[i].kind != CORE_REQ_ERROR) {
+            s->jobs.q[k++] = s->jobs.q[i];
         }
     }
-    s->njobs = k;
+    s->jobs.n = k;
     s->h_chain_ok = false;
     s->polls_incomplete++;
 }
@@ -491,7 +406,7 @@ static void on_dr(soak_t *s, const uint8_t *body, size_t n)
 /* A clean ANS for the outstanding request. */
 static void on_answer(soak_t *s, const uint8_t *body, size_t n)
 {
-    job_t j = s->cur;
+    core_req_t j = s->cur;
     bool faulted = cur_faulted(s);
     s->busy = false;
     s->answers++;
@@ -501,30 +416,30 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
     }
     bool ok = true;
     switch (j.kind) {
-    case K_SETV:
+    case CORE_REQ_SETV:
         on_dr(s, body, n);
         return;
-    case K_STATUS: {
+    case CORE_REQ_STATUS: {
         msg_status_ans_t m;
         ok = msg_status_ans_decode(body, n, &m);
         break;
     }
-    case K_BUMPERS: {
+    case CORE_REQ_BUMPERS: {
         msg_bumper_ans_t m;
         ok = msg_bumper_ans_decode(body, n, &m);
         break;
     }
-    case K_SENSORS: {
+    case CORE_REQ_SENSORS: {
         msg_sensor_data_ans_t m;
         ok = msg_sensor_data_ans_decode(body, n, &m);
         break;
     }
-    case K_MOTOR: {
+    case CORE_REQ_MOTOR: {
         msg_motor_data_ans_t m;
         ok = msg_motor_data_ans_decode(body, n, &m);
         break;
     }
-    case K_HEALTH: {
+    case CORE_REQ_HEALTH: {
         msg_health_ans_t h;
         ok = msg_health_ans_decode(body, n, &h);
         if (ok) {
@@ -534,47 +449,46 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
             if (s->h_count == 0u) {
                 health_poll_done(s);
             } else {
-                push_job(s, (job_t){K_ERROR, 0u, 0u}, true);
+                push_job(s, (core_req_t){.kind = CORE_REQ_ERROR}, true);
             }
         }
         break;
     }
-    case K_ERROR: {
+    case CORE_REQ_ERROR: {
         msg_error_ans_t e;
         ok = msg_error_ans_decode(body, n, &e);
-        if (ok && s->h_chain_ok && j.arg8 < 32u) {
-            s->h_codes[j.arg8] = e.error_code;
-            if ((unsigned)j.arg8 + 1u < s->h_count) {
-                push_job(s, (job_t){K_ERROR, (uint8_t)(j.arg8 + 1u), 0u}, true);
+        if (ok && s->h_chain_ok && j.id < 32u) {
+            s->h_codes[j.id] = e.error_code;
+            if ((unsigned)j.id + 1u < s->h_count) {
+                push_job(s, (core_req_t){.kind = CORE_REQ_ERROR, .id = (uint8_t)(j.id + 1u)}, true);
             } else {
                 health_poll_done(s);
             }
         }
         break;
     }
-    case K_POLL: {
+    case CORE_REQ_POLL: {
         msg_poll_ans_t m;
         ok = msg_poll_ans_decode(body, n, &m);
         if (ok && m.present) {
             s->basecmds[m.code]++;
-            push_job(s, (job_t){K_POLLACK, 0u, 0u}, true);
+            push_job(s, (core_req_t){.kind = CORE_REQ_POLL_ACK}, true);
         }
         break;
     }
-    case K_CLEAR:
+    case CORE_REQ_CLEAR:
         ok = n == 0u;
         for (int i = 0; ok && i < HC_COUNT; i++) {
-            if (s->hc[i].code == j.arg32) {
+            if (s->hc[i].code == j.code) {
                 s->hc[i].have_clear = true;
                 s->hc[i].clear_ms = s->now;
             }
         }
         break;
-    case K_POLLACK:
-    case K_EVENT:
+    case CORE_REQ_POLL_ACK:
+    case CORE_REQ_EVENT:
         ok = n == 0u;
         break;
-    case K_COUNT:
     default:
         break;
     }
@@ -585,7 +499,7 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
 
 static void give_up(soak_t *s)
 {
-    job_t j = s->cur;
+    core_req_t j = s->cur;
     s->busy = false;
     s->lost[j.kind]++;
     if (cur_faulted(s)) {
@@ -597,10 +511,10 @@ static void give_up(soak_t *s)
         }
         s->lost_clean++;
     }
-    if (j.kind == K_SETV) {
+    if (j.kind == CORE_REQ_SETV) {
         sodom_break(&s->odom); /* its increment may be gone with the answer */
     }
-    if (j.kind == K_HEALTH || j.kind == K_ERROR) {
+    if (j.kind == CORE_REQ_HEALTH || j.kind == CORE_REQ_ERROR) {
         abort_health_chain(s);
     }
     pipe_client_flush(&s->wire);
@@ -650,7 +564,8 @@ static void new_segment(soak_t *s)
     s->w_rad_s = uniform(s, -1.8, 1.8);
 }
 
-static const kind_t k_sensor_cycle[] = {K_STATUS, K_BUMPERS, K_SENSORS};
+static const core_req_kind_t k_sensor_cycle[] = {CORE_REQ_STATUS, CORE_REQ_BUMPERS,
+                                                 CORE_REQ_SENSORS};
 
 static void client_step(soak_t *s)
 {
@@ -664,25 +579,23 @@ static void client_step(soak_t *s)
     if (s->busy || pipe_is_closed(&s->wire) || pipe_client_queued(&s->wire) > 0u) {
         return;
     }
-    job_t j;
+    core_req_t j;
     if (due(s->now, s->next_setv)) {
         s->next_setv += SETV_PERIOD_MS;
         if (due(s->now, s->next_setv)) {
             s->next_setv = s->now + SETV_PERIOD_MS;
         }
-        j = (job_t){K_SETV, 0u, 0u};
-    } else if (s->njobs > 0) {
-        j = s->jobs[0];
-        memmove(&s->jobs[0], &s->jobs[1], (size_t)(s->njobs - 1) * sizeof(job_t));
-        s->njobs--;
+        j = (core_req_t){.kind = CORE_REQ_SETV, .v_m_s = s->v_m_s, .w_rad_s = s->w_rad_s};
+    } else if (core_req_pop(&s->jobs, &j)) {
+        /* the queued request */
     } else if (due(s->now, s->next_sensor)) {
         s->next_sensor = s->now + SENSOR_PERIOD_MS;
-        j = (job_t){k_sensor_cycle[s->sensor_idx++ % 3u], 0u, 0u};
+        j = (core_req_t){.kind = k_sensor_cycle[s->sensor_idx++ % 3u]};
     } else if (due(s->now, s->next_slow)) {
         s->next_slow = s->now + SLOW_PERIOD_MS;
-        j = (job_t){K_HEALTH, 0u, 0u};
-        push_job(s, (job_t){K_POLL, 0u, 0u}, false);
-        push_job(s, (job_t){K_MOTOR, 0u, 0u}, false);
+        j = (core_req_t){.kind = CORE_REQ_HEALTH};
+        push_job(s, (core_req_t){.kind = CORE_REQ_POLL}, false);
+        push_job(s, (core_req_t){.kind = CORE_REQ_MOTOR}, false);
     } else {
         return;
     }
@@ -833,7 +746,7 @@ static void plant_events(soak_t *s)
             MSG_EVENT_CORE_DISCONNECT, MSG_EVENT_START_SWEEP,       MSG_EVENT_END_SWEEP,
             MSG_EVENT_START_VACUUM,    MSG_EVENT_END_VACUUM,        0x42u /* unknown: counted */};
         uint8_t code = k_events[(unsigned)(rnd(s) * (double)sizeof(k_events))];
-        push_job(s, (job_t){K_EVENT, code, 0u}, false);
+        push_job(s, (core_req_t){.kind = CORE_REQ_EVENT, .id = code}, false);
         s->events[E_EVENT]++;
         s->next_event[E_EVENT] = now + expo_ms(s, 20.0);
     }
@@ -936,8 +849,9 @@ static void summary(soak_t *s, double hours, double wall_s)
            s->requests, s->answers, s->answered_faulted, s->lost_faulted + s->lost_clean,
            s->lost_faulted, s->lost_clean, s->rxerr, s->tainted_frames, s->out_of_order,
            s->unsolicited);
-    for (int k = 0; k < K_COUNT; k++) {
-        printf("  %-26s %9lu sent %9lu answered %7lu lost\n", k_kind_name[k], s->sent[k],
+    for (size_t i = 0; i < sizeof(k_mix) / sizeof(k_mix[0]); i++) {
+        core_req_kind_t k = k_mix[i];
+        printf("  %-26s %9lu sent %9lu answered %7lu lost\n", core_req_name(k), s->sent[k],
                s->answered[k], s->lost[k]);
     }
     printf("faults injected:");
@@ -989,7 +903,7 @@ static void checks(soak_t *s)
     check(s->lost_clean == 0u, "no request lost without a fault",
           "%lu lost without, %lu with a fault injected%s%s", s->lost_clean, s->lost_faulted,
           s->lost_clean > 0u ? "; first: " : "",
-          s->lost_clean > 0u ? k_kind_name[s->first_lost_clean_kind] : "");
+          s->lost_clean > 0u ? core_req_name(s->first_lost_clean_kind) : "");
     check(s->rxerr_clean == 0u, "no error frame without a fault", "%lu of %lu ANS_RXERR",
           s->rxerr_clean, s->rxerr);
     check(s->out_of_order == 0u, "answers in order",
@@ -1051,6 +965,7 @@ int soak_run(app_t *app, plant_t *plant, double hours, uint64_t seed)
     plant->charge_a = 6.0;
     s->dock_below_soc = 0.4;
     pipe_init(&s->wire, 115200.0 / 10.0 / 1000.0, &plant->rng);
+    core_req_queue_init(&s->jobs, JOBS_MAX);
     soak_health_init(s);
     /* CF-5 default geom.um_per_count: 156.4945 um */
     sodom_init(&s->odom, 1.0 / plant->counts_per_m, 156.4945e-6, plant->track_m);

@@ -1,0 +1,116 @@
+/* SPDX-License-Identifier: MIT */
+/* The scripted Core clients' requests: see core_req.h. */
+#include "core_req.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "proto/cursor.h"
+#include "proto/frame.h"
+#include "proto/msg.h"
+
+/* Every kind: its name (the sub-command's, or the health sub's under
+ * HEALTH_MGMT), sub-command and health sub (0 outside HEALTH_MGMT). */
+static const struct {
+    const char *name;
+    uint8_t sub;
+    uint8_t health;
+} k_kinds[CORE_REQ_KINDS] = {
+    [CORE_REQ_SETV] = {"SET_V_AND_GET_DEADRECKON", MSG_SUB_SET_V_AND_GET_DEADRECKON, 0u},
+    [CORE_REQ_STATUS] = {"GET_BASE_STATUS", MSG_SUB_GET_BASE_STATUS, 0u},
+    [CORE_REQ_BUMPERS] = {"GET_BASE_BUMPER_DATA", MSG_SUB_GET_BASE_BUMPER_DATA, 0u},
+    [CORE_REQ_SENSORS] = {"GET_BASE_SENSOR_DATA", MSG_SUB_GET_BASE_SENSOR_DATA, 0u},
+    [CORE_REQ_MOTOR] = {"GET_BASE_MOTOR_DATA", MSG_SUB_GET_BASE_MOTOR_DATA, 0u},
+    [CORE_REQ_HEALTH] = {"GET_HEALTH", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_GET_HEALTH},
+    [CORE_REQ_ERROR] = {"GET_ERROR", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_GET_ERROR},
+    [CORE_REQ_POLL] = {"POLL_BASE_CMD", MSG_SUB_POLL_BASE_CMD, 0u},
+    [CORE_REQ_POLL_ACK] = {"POLL_BASE_ANS_CMD", MSG_SUB_POLL_BASE_ANS_CMD, 0u},
+    [CORE_REQ_EVENT] = {"SEND_EVENT", MSG_SUB_SEND_EVENT, 0u},
+    [CORE_REQ_CLEAR] = {"CLR_ERROR", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_CLR_ERROR},
+    [CORE_REQ_CONNECT] = {"CONNECT_BASE", MSG_SUB_CONNECT_BASE, 0u},
+};
+
+const char *core_req_name(core_req_kind_t kind)
+{
+    return (unsigned)kind < CORE_REQ_KINDS ? k_kinds[kind].name : "?";
+}
+
+static int32_t q16(double v)
+{
+    return (int32_t)llround(v * 65536.0);
+}
+
+size_t core_req_payload(const core_req_t *q, uint8_t *pl, size_t cap)
+{
+    if ((unsigned)q->kind >= CORE_REQ_KINDS) {
+        return 0u;
+    }
+    uint8_t sub = k_kinds[q->kind].sub;
+    cur_w_t w = cur_w_init(pl, cap);
+    bool ok;
+    switch (sub) {
+    case MSG_SUB_SET_V_AND_GET_DEADRECKON: {
+        msg_setv_req_t m = {q16(q->v_m_s), 0, q16(q->w_rad_s)};
+        ok = msg_setv_req_encode(&w, &m);
+        break;
+    }
+    case MSG_SUB_HEALTH_MGMT: {
+        msg_health_req_t m = {k_kinds[q->kind].health, q->id, q->code};
+        ok = msg_health_req_encode(&w, &m);
+        break;
+    }
+    case MSG_SUB_SEND_EVENT: {
+        msg_event_req_t m = {q->id};
+        ok = msg_event_req_encode(&w, &m);
+        break;
+    }
+    case MSG_SUB_CONNECT_BASE: {
+        msg_connect_req_t m = {MSG_PROTOCOL_VERSION};
+        ok = msg_connect_req_encode(&w, &m);
+        break;
+    }
+    default:
+        ok = msg_req_encode_simple(&w, sub);
+        break;
+    }
+    return ok ? w.used : 0u;
+}
+
+size_t core_req_frame(const core_req_t *q, uint8_t *fr, size_t cap)
+{
+    uint8_t pl[32];
+    size_t n = core_req_payload(q, pl, sizeof(pl));
+    return n > 0u ? frame_encode(fr, cap, true, FRAME_CMD_CTRL_BUS, pl, n) : 0u;
+}
+
+void core_req_queue_init(core_req_queue_t *queue, int cap)
+{
+    queue->n = 0;
+    queue->cap = cap < 1 ? 1 : (cap > CORE_REQ_QUEUE_MAX ? CORE_REQ_QUEUE_MAX : cap);
+}
+
+bool core_req_push(core_req_queue_t *queue, core_req_t q, bool front)
+{
+    if (queue->n >= queue->cap) {
+        return false;
+    }
+    if (front) {
+        memmove(&queue->q[1], &queue->q[0], (size_t)queue->n * sizeof(queue->q[0]));
+        queue->q[0] = q;
+    } else {
+        queue->q[queue->n] = q;
+    }
+    queue->n++;
+    return true;
+}
+
+bool core_req_pop(core_req_queue_t *queue, core_req_t *q)
+{
+    if (queue->n <= 0) {
+        return false;
+    }
+    *q = queue->q[0];
+    memmove(&queue->q[0], &queue->q[1], (size_t)(queue->n - 1) * sizeof(queue->q[0]));
+    queue->n--;
+    return true;
+}

@@ -1,0 +1,65 @@
+/* SPDX-License-Identifier: MIT */
+/* The requests a scripted Core client sends (the scenario runner, the soak,
+ * basectl bench): one table of kinds with their protocol names, the
+ * encoder, and a small request queue. Host code. */
+#ifndef SIM_CORE_REQ_H
+#define SIM_CORE_REQ_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+typedef enum {
+    CORE_REQ_SETV,     /* SET_V_AND_GET_DEADRECKON v, omega */
+    CORE_REQ_STATUS,   /* GET_BASE_STATUS */
+    CORE_REQ_BUMPERS,  /* GET_BASE_BUMPER_DATA */
+    CORE_REQ_SENSORS,  /* GET_BASE_SENSOR_DATA */
+    CORE_REQ_MOTOR,    /* GET_BASE_MOTOR_DATA */
+    CORE_REQ_HEALTH,   /* HEALTH_MGMT GET_HEALTH */
+    CORE_REQ_ERROR,    /* HEALTH_MGMT GET_ERROR id */
+    CORE_REQ_POLL,     /* POLL_BASE_CMD */
+    CORE_REQ_POLL_ACK, /* POLL_BASE_ANS_CMD */
+    CORE_REQ_EVENT,    /* SEND_EVENT code */
+    CORE_REQ_CLEAR,    /* HEALTH_MGMT CLR_ERROR code */
+    CORE_REQ_CONNECT,  /* CONNECT_BASE with this build's protocol version */
+    CORE_REQ_KINDS
+} core_req_kind_t;
+
+typedef struct {
+    core_req_kind_t kind;
+    double v_m_s;     /* CORE_REQ_SETV */
+    double w_rad_s;   /* CORE_REQ_SETV */
+    uint8_t id;       /* CORE_REQ_ERROR: entry index; CORE_REQ_EVENT: event code */
+    uint32_t code;    /* CORE_REQ_CLEAR: health code */
+    void *tag;        /* the caller's (the check waiting for the answer...) */
+} core_req_t;
+
+/* "SET_V_AND_GET_DEADRECKON", "GET_ERROR", ...; "?" for an unknown kind. */
+const char *core_req_name(core_req_kind_t kind);
+
+/* q's ctrl-bus payload (sub-command and arguments) into pl: its length, 0
+ * when it does not fit. */
+size_t core_req_payload(const core_req_t *q, uint8_t *pl, size_t cap);
+
+/* q as a request frame (long, with checksum) into fr: its length, 0 when it
+ * does not fit. */
+size_t core_req_frame(const core_req_t *q, uint8_t *fr, size_t cap);
+
+/* A bounded FIFO of requests waiting to be sent; a push to a full queue is
+ * dropped (returns false). */
+#define CORE_REQ_QUEUE_MAX 64
+typedef struct {
+    core_req_t q[CORE_REQ_QUEUE_MAX];
+    int n;
+    int cap; /* 1..CORE_REQ_QUEUE_MAX */
+} core_req_queue_t;
+
+/* An empty queue holding at most cap requests (clamped to the maximum). */
+void core_req_queue_init(core_req_queue_t *queue, int cap);
+
+/* Queues q at the back, or at the front (sent next). */
+bool core_req_push(core_req_queue_t *queue, core_req_t q, bool front);
+/* Takes the request at the front; false when the queue is empty. */
+bool core_req_pop(core_req_queue_t *queue, core_req_t *q);
+
+#endif
