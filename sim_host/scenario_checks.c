@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "host_parse.h"
+#include "msg_text.h"
 
 #define EPS_SPEED 0.001 /* m/s: "0" for a wheel speed */
 #define CHECK_TRIES 6

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "host_parse.h"
+#include "msg_text.h"
 #include "proto/frame.h"
 
 /* ======================================================================
