@@ -4,6 +4,7 @@
 #include "basectl.h"
 #include "basectl_service.h"
 
+#include "core_req.h"
 #include "hex_text.h"
 #include "host_parse.h"
 #include "msg_text.h"
@@ -389,46 +390,149 @@ typedef struct {
     const opts_t *opt;
 } ctx_t;
 
-static int simple_ctrl(ctx_t *c, uint8_t sub, bc_frame_t *ans, const uint8_t **body, size_t *n)
+/* One request/answer exchange: the request (arguments in req) and, after
+ * exchange(), its answer: the frame, its body and the decoded message. */
+typedef struct {
+    core_req_t req;
+    bc_frame_t ans;
+    const uint8_t *body; /* into ans */
+    size_t n;
+    bool legacy; /* CONNECT_BASE and SET_V: the older, shorter layout */
+    union {
+        msg_connect_ans_t connect;
+        msg_base_conf_ans_t conf;
+        msg_status_ans_t status;
+        msg_motor_data_ans_t motor;
+        msg_sensor_data_ans_t sensors;
+        msg_bumper_ans_t bumpers;
+        msg_health_ans_t health;
+        msg_error_ans_t error;
+        msg_dr_ans_t dr;
+        msg_poll_ans_t poll;
+    } m;
+} xchg_t;
+
+/* ---- answer decoders: true when x->body, x->n is a valid answer ---- */
+
+static bool dec_connect(xchg_t *x)
 {
-    uint8_t pl[4];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    (void)msg_req_encode_simple(&w, sub);
-    return bc_ctrl(c->l, pl, w.used, ans, body, n);
+    return msg_connect_ans_decode(x->body, x->n, &x->m.connect, &x->legacy);
 }
 
-static int cmd_info(ctx_t *c)
+static bool dec_conf(xchg_t *x)
 {
-    uint8_t pl[8];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    msg_connect_req_t req = {MSG_PROTOCOL_VERSION};
-    (void)msg_connect_req_encode(&w, &req);
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = bc_ctrl(c->l, pl, w.used, &ans, &body, &n);
+    return msg_base_conf_ans_decode(x->body, x->n, &x->m.conf);
+}
+
+static bool dec_binary_conf(xchg_t *x)
+{
+    return x->n >= 1u && x->n <= FRAME_ANS_BODY_MAX;
+}
+
+static bool dec_status(xchg_t *x)
+{
+    return msg_status_ans_decode(x->body, x->n, &x->m.status);
+}
+
+static bool dec_motor(xchg_t *x)
+{
+    return msg_motor_data_ans_decode(x->body, x->n, &x->m.motor);
+}
+
+static bool dec_sensors(xchg_t *x)
+{
+    return msg_sensor_data_ans_decode(x->body, x->n, &x->m.sensors);
+}
+
+static bool dec_bumpers(xchg_t *x)
+{
+    return msg_bumper_ans_decode(x->body, x->n, &x->m.bumpers);
+}
+
+static bool dec_health(xchg_t *x)
+{
+    return msg_health_ans_decode(x->body, x->n, &x->m.health);
+}
+
+static bool dec_error(xchg_t *x)
+{
+    return msg_error_ans_decode(x->body, x->n, &x->m.error);
+}
+
+static bool dec_dr(xchg_t *x)
+{
+    return msg_dr_ans_decode(x->body, x->n, &x->m.dr, &x->legacy);
+}
+
+static bool dec_poll(xchg_t *x)
+{
+    return msg_poll_ans_decode(x->body, x->n, &x->m.poll);
+}
+
+static bool dec_empty(xchg_t *x)
+{
+    return x->n == 0u;
+}
+
+/* Every request basectl sends as a ctrl-bus exchange, with its decoder and
+ * the answer lengths a malformed-answer report names. */
+static const struct {
+    bool (*decode)(xchg_t *x);
+    const char *answer_len;
+} k_exchanges[CORE_REQ_KINDS] = {
+    [CORE_REQ_CONNECT] = {dec_connect, "39 or 28"},
+    [CORE_REQ_CONF] = {dec_conf, "264 with counts <= 8"},
+    [CORE_REQ_BINARY_CONF] = {dec_binary_conf, "1..507"},
+    [CORE_REQ_STATUS] = {dec_status, "2"},
+    [CORE_REQ_MOTOR] = {dec_motor, "9"},
+    [CORE_REQ_SENSORS] = {dec_sensors, "64"},
+    [CORE_REQ_BUMPERS] = {dec_bumpers, "4"},
+    [CORE_REQ_HEALTH] = {dec_health, "2"},
+    [CORE_REQ_ERROR] = {dec_error, "36"},
+    [CORE_REQ_CLEAR] = {dec_empty, "0"},
+    [CORE_REQ_SETV] = {dec_dr, "17 or 13"},
+    [CORE_REQ_POLL] = {dec_poll, "0 or >= 2"},
+    [CORE_REQ_POLL_ACK] = {dec_empty, "0"},
+    [CORE_REQ_EVENT] = {dec_empty, "0"},
+};
+
+/* Sends x->req, waits for its answer and decodes it into x. */
+static int exchange(ctx_t *c, xchg_t *x)
+{
+    core_req_kind_t k = x->req.kind;
+    SB_ASSERT((unsigned)k < CORE_REQ_KINDS && k_exchanges[k].decode != NULL);
+    uint8_t pl[32];
+    size_t pn = core_req_payload(&x->req, pl, sizeof(pl));
+    SB_ASSERT(pn > 0u);
+    int rc = bc_ctrl(c->l, pl, pn, &x->ans, &x->body, &x->n);
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    msg_connect_ans_t m;
-    bool legacy = false;
-    if (!msg_connect_ans_decode(body, n, &m, &legacy)) {
-        return malformed_len("CONNECT_BASE", n, "39 or 28", &ans);
+    if (!k_exchanges[k].decode(x)) {
+        return malformed_len(core_req_name(k), x->n, k_exchanges[k].answer_len, &x->ans);
     }
+    return BC_EXIT_OK;
+}
+
+/* ---- query printers: one answer (and what follows from it) on c->o ---- */
+
+static int print_info(ctx_t *c, xchg_t *x)
+{
+    const msg_connect_ans_t *m = &x->m.connect;
     bc_out_t *o = c->o;
-    bc_out_str(o, "model", m.model);
-    out_version(o, "fw_version", m.fw_version);
-    bc_out_int(o, "fw_version_raw", m.fw_version);
-    bc_out_str(o, "fw_suffix", m.fw_suffix);
-    out_version(o, "hw_version", m.hw_version);
-    bc_out_int(o, "hw_version_raw", m.hw_version);
+    bc_out_str(o, "model", m->model);
+    out_version(o, "fw_version", m->fw_version);
+    bc_out_int(o, "fw_version_raw", m->fw_version);
+    bc_out_str(o, "fw_suffix", m->fw_suffix);
+    out_version(o, "hw_version", m->hw_version);
+    bc_out_int(o, "hw_version_raw", m->hw_version);
     bc_out_arr_begin(o, "serial");
     for (size_t i = 0; i < 3u; i++) {
-        bc_out_hex(o, NULL, m.serial[i], 8);
+        bc_out_hex(o, NULL, m->serial[i], 8);
     }
     bc_out_arr_end(o);
-    bc_out_bool(o, "legacy_layout", legacy);
-    bc_out_int(o, "answer_len", (long long)n);
+    bc_out_bool(o, "legacy_layout", x->legacy);
+    bc_out_int(o, "answer_len", (long long)x->n);
     return BC_EXIT_OK;
 }
 
@@ -446,60 +550,38 @@ static void out_poses(bc_out_t *o, const char *key, const msg_pose_t *p, uint8_t
     bc_out_arr_end(o);
 }
 
-static int cmd_conf(ctx_t *c)
+/* GET_BASE_CONF, then GET_BINARY_CONF. */
+static int print_conf(ctx_t *c, xchg_t *x)
 {
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_CONF, &ans, &body, &n);
-    if (rc != BC_EXIT_OK) {
-        return rc;
-    }
-    msg_base_conf_ans_t m;
-    if (!msg_base_conf_ans_decode(body, n, &m)) {
-        return malformed_len("GET_BASE_CONF", n, "264 with counts <= 8", &ans);
-    }
+    const msg_base_conf_ans_t *m = &x->m.conf;
     bc_out_t *o = c->o;
-    bc_out_str(o, "base_type", m.base_type == 0u ? "circle" : m.base_type == 1u ? "square" : "?");
-    bc_out_int(o, "base_type_code", m.base_type);
-    bc_out_num(o, "radius_mm", (double)m.radius_mm_q8 / 256.0);
-    bc_out_int(o, "motor_type", m.motor_type);
-    bc_out_int(o, "sensor_num", m.sensor_num);
-    out_poses(o, "sensors", m.sensors, m.sensor_num);
-    bc_out_int(o, "bumper_num", m.bumper_num);
-    out_poses(o, "bumpers", m.bumpers, m.bumper_num);
+    bc_out_str(o, "base_type", m->base_type == 0u ? "circle" : m->base_type == 1u ? "square" : "?");
+    bc_out_int(o, "base_type_code", m->base_type);
+    bc_out_num(o, "radius_mm", (double)m->radius_mm_q8 / 256.0);
+    bc_out_int(o, "motor_type", m->motor_type);
+    bc_out_int(o, "sensor_num", m->sensor_num);
+    out_poses(o, "sensors", m->sensors, m->sensor_num);
+    bc_out_int(o, "bumper_num", m->bumper_num);
+    out_poses(o, "bumpers", m->bumpers, m->bumper_num);
 
-    rc = simple_ctrl(c, MSG_SUB_GET_BINARY_CONF, &ans, &body, &n);
+    xchg_t bin = {.req = {.kind = CORE_REQ_BINARY_CONF}};
+    int rc = exchange(c, &bin);
     if (rc != BC_EXIT_OK) {
         return rc;
-    }
-    if (n < 1u || n > FRAME_ANS_BODY_MAX) {
-        return malformed_len("GET_BINARY_CONF", n, "1..507", &ans);
     }
     bc_out_obj_begin(o, "binary_conf");
-    bc_out_int(o, "length", (long long)n);
+    bc_out_int(o, "length", (long long)bin.n);
     if (o->json) {
         char hex[3u * FRAME_MAX_SIZE + 1u];
-        bc_hex(hex, sizeof(hex), body, n);
+        bc_hex(hex, sizeof(hex), bin.body, bin.n);
         bc_out_str(o, "hex", hex);
     }
     bc_out_obj_end(o);
     return BC_EXIT_OK;
 }
 
-static int cmd_status(ctx_t *c)
+static int print_status(ctx_t *c, xchg_t *x)
 {
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_STATUS, &ans, &body, &n);
-    if (rc != BC_EXIT_OK) {
-        return rc;
-    }
-    msg_status_ans_t m;
-    if (!msg_status_ans_decode(body, n, &m)) {
-        return malformed_len("GET_BASE_STATUS", n, "2", &ans);
-    }
     static const struct {
         uint8_t bit;
         const char *name;
@@ -513,12 +595,13 @@ static int cmd_status(ctx_t *c)
         {0x40u, "BIT6"},
         {0x80u, "BIT7"},
     };
+    const msg_status_ans_t *m = &x->m.status;
     bc_out_t *o = c->o;
-    bc_out_int(o, "battery_pct", m.battery_pct);
-    bc_out_hex(o, "power_status", m.power_status, 2);
+    bc_out_int(o, "battery_pct", m->battery_pct);
+    bc_out_hex(o, "power_status", m->power_status, 2);
     bc_out_arr_begin(o, "power");
     for (size_t i = 0; i < SB_ARRAY_LEN(k_bits); i++) {
-        if ((m.power_status & k_bits[i].bit) != 0u) {
+        if ((m->power_status & k_bits[i].bit) != 0u) {
             bc_out_str(o, NULL, k_bits[i].name);
         }
     }
@@ -526,67 +609,36 @@ static int cmd_status(ctx_t *c)
     return BC_EXIT_OK;
 }
 
-static int cmd_motor(ctx_t *c)
+static int print_motor(ctx_t *c, xchg_t *x)
 {
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_MOTOR_DATA, &ans, &body, &n);
-    if (rc != BC_EXIT_OK) {
-        return rc;
-    }
-    msg_motor_data_ans_t m;
-    if (!msg_motor_data_ans_decode(body, n, &m)) {
-        return malformed_len("GET_BASE_MOTOR_DATA", n, "9", &ans);
-    }
+    const msg_motor_data_ans_t *m = &x->m.motor;
     bc_out_t *o = c->o;
-    bc_out_int(o, "left_mm", m.left_mm);
-    bc_out_int(o, "right_mm", m.right_mm);
-    bc_out_hex(o, "motor_status", m.motor_status, 2);
-    out_motor_flags(o, "flags", m.motor_status);
+    bc_out_int(o, "left_mm", m->left_mm);
+    bc_out_int(o, "right_mm", m->right_mm);
+    bc_out_hex(o, "motor_status", m->motor_status, 2);
+    out_motor_flags(o, "flags", m->motor_status);
     return BC_EXIT_OK;
 }
 
-static int cmd_sensors(ctx_t *c)
+static int print_sensors(ctx_t *c, xchg_t *x)
 {
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_SENSOR_DATA, &ans, &body, &n);
-    if (rc != BC_EXIT_OK) {
-        return rc;
-    }
-    msg_sensor_data_ans_t m;
-    if (!msg_sensor_data_ans_decode(body, n, &m)) {
-        return malformed_len("GET_BASE_SENSOR_DATA", n, "64", &ans);
-    }
     bc_out_arr_begin(c->o, "ranges_mm");
     for (size_t i = 0; i < MSG_RANGE_SENSORS; i++) {
-        bc_out_num(c->o, NULL, uq16(m.range_mm_q16[i]));
+        bc_out_num(c->o, NULL, uq16(x->m.sensors.range_mm_q16[i]));
     }
     bc_out_arr_end(c->o);
     return BC_EXIT_OK;
 }
 
-static int cmd_bumpers(ctx_t *c)
+static int print_bumpers(ctx_t *c, xchg_t *x)
 {
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = simple_ctrl(c, MSG_SUB_GET_BASE_BUMPER_DATA, &ans, &body, &n);
-    if (rc != BC_EXIT_OK) {
-        return rc;
-    }
-    msg_bumper_ans_t m;
-    if (!msg_bumper_ans_decode(body, n, &m)) {
-        return malformed_len("GET_BASE_BUMPER_DATA", n, "4", &ans);
-    }
+    uint32_t bitmap = x->m.bumpers.bitmap_active_low;
     bc_out_t *o = c->o;
-    bc_out_hex(o, "bitmap", m.bitmap_active_low, 8);
-    bc_out_int(o, "bitmap_value", (long long)m.bitmap_active_low);
+    bc_out_hex(o, "bitmap", bitmap, 8);
+    bc_out_int(o, "bitmap_value", (long long)bitmap);
     bc_out_arr_begin(o, "triggered");
     for (unsigned i = 0; i < 32u; i++) {
-        if ((m.bitmap_active_low & (1u << i)) == 0u) { /* active-low */
+        if ((bitmap & (1u << i)) == 0u) { /* active-low */
             bc_out_int(o, NULL, (long long)i);
         }
     }
@@ -594,48 +646,135 @@ static int cmd_bumpers(ctx_t *c)
     return BC_EXIT_OK;
 }
 
-static int health_req(ctx_t *c, const msg_health_req_t *req, bc_frame_t *ans,
-                      const uint8_t **body, size_t *n)
+static int print_odom(ctx_t *c, xchg_t *x)
 {
-    uint8_t pl[8];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    (void)msg_health_req_encode(&w, req);
-    return bc_ctrl(c->l, pl, w.used, ans, body, n);
+    const msg_dr_ans_t *dr = &x->m.dr;
+    bc_out_t *o = c->o;
+    bc_out_num(o, "dx_mm", q16(dr->dx_mm_q16));
+    bc_out_num(o, "dy_mm", q16(dr->dy_mm_q16));
+    bc_out_num(o, "dtheta_deg", q16(dr->dtheta_deg_q16));
+    bc_out_hex(o, "motor_status", dr->motor_status, 2);
+    out_motor_flags(o, "flags", dr->motor_status);
+    if (x->legacy) {
+        bc_out_str(o, "timestamp_ms", "absent (legacy 13-byte layout)");
+    } else {
+        bc_out_int(o, "timestamp_ms", (long long)dr->timestamp_ms);
+    }
+    bc_out_bool(o, "legacy_layout", x->legacy);
+    return BC_EXIT_OK;
 }
+
+static void out_anchors(bc_out_t *o, const msg_poll_ans_t *m)
+{
+    msg_anchor_report_t a;
+    if (!msg_anchor_report_decode(m->data, m->data_len, &a)) {
+        bc_out_str(o, "anchors", "undecodable");
+        return;
+    }
+    bc_out_int(o, "anchor_type", a.anchor_type);
+    bc_out_bool(o, "bearing_valid", a.bearing_valid);
+    bc_out_arr_begin(o, "anchors");
+    for (uint8_t i = 0; i < a.count; i++) {
+        bc_out_obj_begin(o, NULL);
+        bc_out_int(o, "id", a.anchors[i].id);
+        bc_out_num(o, "range_mm", (double)a.anchors[i].range_mm_q8 / 256.0);
+        bc_out_num(o, "bearing_deg", q8(a.anchors[i].bearing_deg_q8));
+        bc_out_int(o, "quality_pct", a.anchors[i].quality_pct);
+        bc_out_obj_end(o);
+    }
+    bc_out_arr_end(o);
+}
+
+/* POLL_BASE_CMD; with --ack a command is acknowledged (POLL_BASE_ANS_CMD). */
+static int print_poll(ctx_t *c, xchg_t *x)
+{
+    const msg_poll_ans_t *m = &x->m.poll;
+    bc_out_t *o = c->o;
+    if (!m->present) {
+        bc_out_str(o, "command", "none");
+    } else {
+        const char *name = msg_basecmd_name(m->code);
+        bc_out_str(o, "command", name != NULL ? name : "unknown");
+        bc_out_hex(o, "code", m->code, 2);
+        char hex[3u * MSG_BASECMD_DATA_MAX + 1u];
+        bc_hex(hex, sizeof(hex), m->data, m->data_len);
+        bc_out_str(o, "data", hex);
+        if (m->code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
+            out_anchors(o, m);
+        }
+    }
+    bool ack = c->opt->ack && m->present;
+    if (ack) {
+        xchg_t a = {.req = {.kind = CORE_REQ_POLL_ACK}};
+        int rc = exchange(c, &a);
+        if (rc != BC_EXIT_OK) {
+            return rc;
+        }
+    }
+    bc_out_bool(o, "acked", ack);
+    return BC_EXIT_OK;
+}
+
+/* event NAME|CODE: the request's argument from the command line. */
+static int event_arg(ctx_t *c, xchg_t *x)
+{
+    if (c->opt->npos != 1) {
+        return usage_error("event needs a NAME (e.g. CORE_DISCONNECT) or a code (0x7F)%s", "");
+    }
+    const char *arg = c->opt->pos[0];
+    uint8_t code = 0;
+    if (!msg_event_from_name(arg, &code)) {
+        long v = 0;
+        if (!host_parse_long(arg, &v) || v < 0 || v > 255) {
+            (void)fputs("known events:", stderr);
+#define EV_NAME(name, val) (void)fputs(" " #name, stderr);
+            MSG_EVENT_LIST(EV_NAME)
+#undef EV_NAME
+            (void)fputc('\n', stderr);
+            return usage_error("unknown event '%s'", arg);
+        }
+        code = (uint8_t)v;
+    }
+    x->req.id = code;
+    return BC_EXIT_OK;
+}
+
+static int print_event(ctx_t *c, xchg_t *x)
+{
+    uint8_t code = x->req.id;
+    const char *name = msg_event_name(code);
+    bc_out_str(c->o, "event", name != NULL ? name : "unknown");
+    bc_out_hex(c->o, "code", code, 2);
+    bc_out_bool(c->o, "accepted", true);
+    return BC_EXIT_OK;
+}
+
+/* ---- commands of their own shape ---- */
 
 static int cmd_health(ctx_t *c)
 {
     bc_out_t *o = c->o;
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
     if (c->opt->clear_code != NULL) {
         uint32_t code = 0;
         if (!host_parse_u32(c->opt->clear_code, &code)) {
             return usage_error("bad --clear code '%s' (32-bit, hex 0x... or decimal)",
                                c->opt->clear_code);
         }
-        msg_health_req_t req = {MSG_HEALTH_CLR_ERROR, 0u, code};
-        int rc = health_req(c, &req, &ans, &body, &n);
+        xchg_t clr = {.req = {.kind = CORE_REQ_CLEAR, .code = code}};
+        int rc = exchange(c, &clr);
         if (rc != BC_EXIT_OK) {
             return rc;
-        }
-        if (n != 0u) {
-            return malformed_len("CLR_ERROR", n, "0", &ans);
         }
         bc_out_hex(o, "clear_code", code, 8);
         bc_out_bool(o, "cleared", true);
         return BC_EXIT_OK;
     }
-    msg_health_req_t req = {MSG_HEALTH_GET_HEALTH, 0u, 0u};
-    int rc = health_req(c, &req, &ans, &body, &n);
+    xchg_t x = {.req = {.kind = CORE_REQ_HEALTH}};
+    int rc = exchange(c, &x);
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    msg_health_ans_t h;
-    if (!msg_health_ans_decode(body, n, &h)) {
-        return malformed_len("GET_HEALTH", n, "2", &ans);
-    }
+    const msg_health_ans_t h = x.m.health;
     bc_out_hex(o, "health_flag", h.health_flag, 2);
     bc_out_arr_begin(o, "levels");
     if ((h.health_flag & 1u) != 0u) {
@@ -651,75 +790,44 @@ static int cmd_health(ctx_t *c)
     bc_out_int(o, "count", h.error_count);
     bc_out_arr_begin(o, "errors");
     for (unsigned id = 0; id < h.error_count; id++) {
-        msg_health_req_t ereq = {MSG_HEALTH_GET_ERROR, (uint8_t)id, 0u};
-        rc = health_req(c, &ereq, &ans, &body, &n);
+        xchg_t ex = {.req = {.kind = CORE_REQ_ERROR, .id = (uint8_t)id}};
+        rc = exchange(c, &ex);
         if (rc != BC_EXIT_OK) {
             return rc;
         }
-        msg_error_ans_t e;
-        if (!msg_error_ans_decode(body, n, &e)) {
-            return malformed_len("GET_ERROR", n, "36", &ans);
-        }
-        uint8_t level_byte = (uint8_t)(e.error_code >> 24);
-        uint8_t comp = hc_component(e.error_code);
-        uint8_t kind = hc_kind(e.error_code);
+        const msg_error_ans_t *e = &ex.m.error;
+        uint8_t level_byte = (uint8_t)(e->error_code >> 24);
+        uint8_t comp = hc_component(e->error_code);
+        uint8_t kind = hc_kind(e->error_code);
         bc_out_obj_begin(o, NULL);
         bc_out_int(o, "id", id);
-        bc_out_hex(o, "code", e.error_code, 8);
+        bc_out_hex(o, "code", e->error_code, 8);
         bc_out_str(o, "level", hc_level_name(hc_level_from_byte(level_byte)));
         bc_out_int(o, "level_byte", level_byte);
         bc_out_str(o, "component", hc_component_name(comp));
         bc_out_int(o, "component_id", comp);
         bc_out_str(o, "kind", kind_name(comp, kind));
         bc_out_hex(o, "kind_id", kind, 2);
-        bc_out_int(o, "instance", hc_instance(e.error_code));
-        bc_out_str(o, "message", e.message);
+        bc_out_int(o, "instance", hc_instance(e->error_code));
+        bc_out_str(o, "message", e->message);
         bc_out_obj_end(o);
     }
     bc_out_arr_end(o);
     return BC_EXIT_OK;
 }
 
-/* One SET_V_AND_GET_DEADRECKON exchange. */
+/* One SET_V_AND_GET_DEADRECKON exchange (velocities exact in Q16). */
 static int setv(ctx_t *c, int32_t vx_q16, int32_t w_q16, msg_dr_ans_t *dr, bool *legacy)
 {
-    uint8_t pl[16];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    msg_setv_req_t req = {vx_q16, 0, w_q16};
-    (void)msg_setv_req_encode(&w, &req);
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = bc_ctrl(c->l, pl, w.used, &ans, &body, &n);
+    xchg_t x = {.req = {.kind = CORE_REQ_SETV,
+                        .v_m_s = (double)vx_q16 / 65536.0,
+                        .w_rad_s = (double)w_q16 / 65536.0}};
+    int rc = exchange(c, &x);
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    if (!msg_dr_ans_decode(body, n, dr, legacy)) {
-        return malformed_len("SET_V_AND_GET_DEADRECKON", n, "17 or 13", &ans);
-    }
-    return BC_EXIT_OK;
-}
-
-static int cmd_odom(ctx_t *c)
-{
-    msg_dr_ans_t dr;
-    bool legacy = false;
-    int rc = setv(c, 0, 0, &dr, &legacy);
-    if (rc != BC_EXIT_OK) {
-        return rc;
-    }
-    bc_out_t *o = c->o;
-    bc_out_num(o, "dx_mm", q16(dr.dx_mm_q16));
-    bc_out_num(o, "dy_mm", q16(dr.dy_mm_q16));
-    bc_out_num(o, "dtheta_deg", q16(dr.dtheta_deg_q16));
-    bc_out_hex(o, "motor_status", dr.motor_status, 2);
-    out_motor_flags(o, "flags", dr.motor_status);
-    if (legacy) {
-        bc_out_str(o, "timestamp_ms", "absent (legacy 13-byte layout)");
-    } else {
-        bc_out_int(o, "timestamp_ms", (long long)dr.timestamp_ms);
-    }
-    bc_out_bool(o, "legacy_layout", legacy);
+    *dr = x.m.dr;
+    *legacy = x.legacy;
     return BC_EXIT_OK;
 }
 
@@ -827,102 +935,6 @@ static int cmd_drive(ctx_t *c)
         bc_out_int(o, "base_elapsed_ms", (long long)(uint32_t)(ts_last - ts_first));
     }
     bc_out_bool(o, "interrupted", g_sigint != 0);
-    return BC_EXIT_OK;
-}
-
-static int cmd_poll(ctx_t *c)
-{
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = simple_ctrl(c, MSG_SUB_POLL_BASE_CMD, &ans, &body, &n);
-    if (rc != BC_EXIT_OK) {
-        return rc;
-    }
-    msg_poll_ans_t m;
-    if (!msg_poll_ans_decode(body, n, &m)) {
-        return malformed_len("POLL_BASE_CMD", n, "0 or >= 2", &ans);
-    }
-    bc_out_t *o = c->o;
-    if (!m.present) {
-        bc_out_str(o, "command", "none");
-    } else {
-        const char *name = msg_basecmd_name(m.code);
-        bc_out_str(o, "command", name != NULL ? name : "unknown");
-        bc_out_hex(o, "code", m.code, 2);
-        char hex[3u * MSG_BASECMD_DATA_MAX + 1u];
-        bc_hex(hex, sizeof(hex), m.data, m.data_len);
-        bc_out_str(o, "data", hex);
-        if (m.code == (uint8_t)MSG_BASECMD_GET_AUXILIARY_ANCHOR) {
-            msg_anchor_report_t a;
-            if (msg_anchor_report_decode(m.data, m.data_len, &a)) {
-                bc_out_int(o, "anchor_type", a.anchor_type);
-                bc_out_bool(o, "bearing_valid", a.bearing_valid);
-                bc_out_arr_begin(o, "anchors");
-                for (uint8_t i = 0; i < a.count; i++) {
-                    bc_out_obj_begin(o, NULL);
-                    bc_out_int(o, "id", a.anchors[i].id);
-                    bc_out_num(o, "range_mm", (double)a.anchors[i].range_mm_q8 / 256.0);
-                    bc_out_num(o, "bearing_deg", q8(a.anchors[i].bearing_deg_q8));
-                    bc_out_int(o, "quality_pct", a.anchors[i].quality_pct);
-                    bc_out_obj_end(o);
-                }
-                bc_out_arr_end(o);
-            } else {
-                bc_out_str(o, "anchors", "undecodable");
-            }
-        }
-    }
-    if (c->opt->ack && m.present) {
-        rc = simple_ctrl(c, MSG_SUB_POLL_BASE_ANS_CMD, &ans, &body, &n);
-        if (rc != BC_EXIT_OK) {
-            return rc;
-        }
-        if (n != 0u) {
-            return malformed_len("POLL_BASE_ANS_CMD", n, "0", &ans);
-        }
-    }
-    bc_out_bool(o, "acked", c->opt->ack && m.present);
-    return BC_EXIT_OK;
-}
-
-static int cmd_event(ctx_t *c)
-{
-    if (c->opt->npos != 1) {
-        return usage_error("event needs a NAME (e.g. CORE_DISCONNECT) or a code (0x7F)%s", "");
-    }
-    const char *arg = c->opt->pos[0];
-    uint8_t code = 0;
-    if (!msg_event_from_name(arg, &code)) {
-        long v = 0;
-        if (!host_parse_long(arg, &v) || v < 0 || v > 255) {
-            (void)fputs("known events:", stderr);
-#define EV_NAME(name, val) (void)fputs(" " #name, stderr);
-            MSG_EVENT_LIST(EV_NAME)
-#undef EV_NAME
-            (void)fputc('\n', stderr);
-            return usage_error("unknown event '%s'", arg);
-        }
-        code = (uint8_t)v;
-    }
-    uint8_t pl[4];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    msg_event_req_t req = {code};
-    (void)msg_event_req_encode(&w, &req);
-    bc_frame_t ans;
-    const uint8_t *body = NULL;
-    size_t n = 0;
-    int rc = bc_ctrl(c->l, pl, w.used, &ans, &body, &n);
-    if (rc != BC_EXIT_OK) {
-        return rc;
-    }
-    if (n != 0u) {
-        return malformed_len("SEND_EVENT", n, "0", &ans);
-    }
-    const char *name = msg_event_name(code);
-    bc_out_str(c->o, "event", name != NULL ? name : "unknown");
-    bc_out_hex(c->o, "code", code, 2);
-    bc_out_bool(c->o, "accepted", true);
     return BC_EXIT_OK;
 }
 
@@ -1127,11 +1139,6 @@ static int cmd_raw(ctx_t *c)
     return exit_code;
 }
 
-typedef struct {
-    const char *name;
-    int (*fn)(ctx_t *c);
-} cmd_t;
-
 static int cmd_bench_wrap(ctx_t *c)
 {
     bc_bench_opts_t b = {c->opt->count, c->opt->flood, c->opt->window};
@@ -1174,15 +1181,60 @@ static int cmd_service(ctx_t *c)
     return bc_cmd_service(c->l, c->o, c->opt->npos, c->opt->pos);
 }
 
+static int cmd_plot(ctx_t *c)
+{
+    return bc_cmd_plot(c->o, &c->opt->tool);
+}
+
+/* A command is either of its own shape (run), or a query: one exchange of
+ * `request`, its arguments taken from the command line by `args` (when it
+ * has any), the answer shown by `print`. */
+typedef struct {
+    const char *name;
+    int (*run)(ctx_t *c);
+    core_req_kind_t request;
+    int (*args)(ctx_t *c, xchg_t *x);
+    int (*print)(ctx_t *c, xchg_t *x);
+    bool offline; /* needs no --port; c->l is NULL */
+} cmd_t;
+
 static const cmd_t k_cmds[] = {
-    {"info", cmd_info},       {"conf", cmd_conf},   {"status", cmd_status},
-    {"motor", cmd_motor},     {"sensors", cmd_sensors}, {"bumpers", cmd_bumpers},
-    {"health", cmd_health},   {"drive", cmd_drive}, {"odom", cmd_odom},
-    {"poll", cmd_poll},       {"event", cmd_event}, {"echo", cmd_echo},
-    {"raw", cmd_raw},         {"bench", cmd_bench_wrap}, {"watch", cmd_watch},
-    {"teleop", cmd_teleop},   {"calibrate", cmd_calibrate}, {"log", cmd_log},
-    {"service", cmd_service},
+    /* queries: request, arguments, printer */
+    {"info", NULL, CORE_REQ_CONNECT, NULL, print_info, false},
+    {"conf", NULL, CORE_REQ_CONF, NULL, print_conf, false},
+    {"status", NULL, CORE_REQ_STATUS, NULL, print_status, false},
+    {"motor", NULL, CORE_REQ_MOTOR, NULL, print_motor, false},
+    {"sensors", NULL, CORE_REQ_SENSORS, NULL, print_sensors, false},
+    {"bumpers", NULL, CORE_REQ_BUMPERS, NULL, print_bumpers, false},
+    {"odom", NULL, CORE_REQ_SETV, NULL, print_odom, false}, /* v = omega = 0 */
+    {"poll", NULL, CORE_REQ_POLL, NULL, print_poll, false},
+    {"event", NULL, CORE_REQ_EVENT, event_arg, print_event, false},
+    /* commands of their own shape */
+    {"health", cmd_health, CORE_REQ_KINDS, NULL, NULL, false},
+    {"drive", cmd_drive, CORE_REQ_KINDS, NULL, NULL, false},
+    {"echo", cmd_echo, CORE_REQ_KINDS, NULL, NULL, false},
+    {"raw", cmd_raw, CORE_REQ_KINDS, NULL, NULL, false},
+    {"bench", cmd_bench_wrap, CORE_REQ_KINDS, NULL, NULL, false},
+    {"watch", cmd_watch, CORE_REQ_KINDS, NULL, NULL, false},
+    {"teleop", cmd_teleop, CORE_REQ_KINDS, NULL, NULL, false},
+    {"calibrate", cmd_calibrate, CORE_REQ_KINDS, NULL, NULL, false},
+    {"log", cmd_log, CORE_REQ_KINDS, NULL, NULL, false},
+    {"service", cmd_service, CORE_REQ_KINDS, NULL, NULL, false},
+    {"plot", cmd_plot, CORE_REQ_KINDS, NULL, NULL, true},
 };
+
+static int run_cmd(ctx_t *c, const cmd_t *cmd)
+{
+    if (cmd->run != NULL) {
+        return cmd->run(c);
+    }
+    xchg_t x = {.req = {.kind = cmd->request}};
+    int rc = cmd->args != NULL ? cmd->args(c, &x) : BC_EXIT_OK;
+    if (rc == BC_EXIT_OK) {
+        rc = exchange(c, &x);
+    }
+    return rc == BC_EXIT_OK ? cmd->print(c, &x) : rc;
+}
 
 static void print_error_json(const opts_t *opt, const bc_fail_t *f, int rc)
 {
@@ -1198,6 +1250,41 @@ static void print_error_json(const opts_t *opt, const bc_fail_t *f, int rc)
     }
     bc_out_str(&o, "message", f->message);
     bc_out_obj_end(&o);
+}
+
+/* A command without a link (plot): its output only when it succeeds. */
+static int run_offline(const opts_t *opt, const cmd_t *cmd)
+{
+    bc_out_t po;
+    bc_fail_reset();
+    char *pbuf = NULL;
+    size_t plen = 0;
+    FILE *mem = open_memstream(&pbuf, &plen);
+    if (mem == NULL) {
+        return BC_EXIT_IO;
+    }
+    bc_out_init(&po, mem, opt->json);
+    bc_out_obj_begin(&po, NULL);
+    if (opt->json) {
+        bc_out_str(&po, "command", opt->command);
+    }
+    ctx_t ctx = {NULL, &po, opt};
+    int rc = run_cmd(&ctx, cmd);
+    if (opt->json && rc == BC_EXIT_OK) {
+        bc_out_bool(&po, "ok", true);
+    }
+    bc_out_obj_end(&po);
+    (void)fclose(mem);
+    if (rc == BC_EXIT_OK) {
+        (void)fwrite(pbuf, 1, plen, stdout);
+    } else {
+        (void)fprintf(stderr, "basectl: %s\n", bc_last_fail()->message);
+        if (opt->json) {
+            print_error_json(opt, bc_last_fail(), rc);
+        }
+    }
+    free(pbuf);
+    return rc;
 }
 
 int main(int argc, char **argv)
@@ -1216,37 +1303,8 @@ int main(int argc, char **argv)
             cmd = &k_cmds[i];
         }
     }
-    if (cmd == NULL && strcmp(opt.command, "plot") == 0) {
-        bc_out_t po;
-        bc_out_init(&po, stdout, opt.json);
-        bc_fail_reset();
-        char *pbuf = NULL;
-        size_t plen = 0;
-        FILE *mem = open_memstream(&pbuf, &plen);
-        if (mem == NULL) {
-            return BC_EXIT_IO;
-        }
-        bc_out_init(&po, mem, opt.json);
-        bc_out_obj_begin(&po, NULL);
-        if (opt.json) {
-            bc_out_str(&po, "command", "plot");
-        }
-        rc = bc_cmd_plot(&po, &opt.tool);
-        if (opt.json && rc == BC_EXIT_OK) {
-            bc_out_bool(&po, "ok", true);
-        }
-        bc_out_obj_end(&po);
-        (void)fclose(mem);
-        if (rc == BC_EXIT_OK) {
-            (void)fwrite(pbuf, 1, plen, stdout);
-        } else {
-            (void)fprintf(stderr, "basectl: %s\n", bc_last_fail()->message);
-            if (opt.json) {
-                print_error_json(&opt, bc_last_fail(), rc);
-            }
-        }
-        free(pbuf);
-        return rc;
+    if (cmd != NULL && cmd->offline) {
+        return run_offline(&opt, cmd);
     }
     if (cmd == NULL) {
         return usage_error("unknown command '%s'", opt.command);
@@ -1284,7 +1342,7 @@ int main(int argc, char **argv)
         bc_out_str(&out, "command", opt.command);
     }
     ctx_t ctx = {&link, &out, &opt};
-    rc = cmd->fn(&ctx);
+    rc = run_cmd(&ctx, cmd);
     if (opt.json && rc == BC_EXIT_OK && !bc_keep_output) {
         bc_out_bool(&out, "ok", true);
     }

@@ -336,102 +336,166 @@ static int import_file(bc_link_t *l, const char *path)
     return rc;
 }
 
-int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, const char *const argv[])
+/* ---- service commands: argv[0] is the first word after "service" ---- */
+
+typedef int (*svc_cmd_fn)(bc_link_t *l, bc_out_t *o, const char *const argv[]);
+
+static int svc_identity(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    (void)argv;
+    char body[FRAME_MAX_SIZE];
+    size_t n = 0;
+    int rc = svc_call(l, SVC_IDENTITY, NULL, 0, body, sizeof(body), &n);
+    if (rc != BC_EXIT_OK) {
+        return rc;
+    }
+    /* binary (docs/service.md): u16 hw, 3 x u32 serial, u8 source,
+     * u32 seq, u8 model length, model, firmware text */
+    const uint8_t *b = (const uint8_t *)body;
+    size_t ml = n >= 20u ? b[19] : 0u;
+    if (n < 20u || 20u + ml > n) {
+        return bc_fail(BC_EXIT_MALFORMED, "malformed", "short IDENTITY answer");
+    }
+    char text[96];
+    snprintf(text, sizeof(text), "%.*s", (int)ml, (const char *)&b[20]);
+    bc_out_str(o, "model", text);
+    snprintf(text, sizeof(text), "%.*s", (int)(n - 20u - ml), (const char *)&b[20u + ml]);
+    bc_out_str(o, "firmware", text);
+    snprintf(text, sizeof(text), "0x%04X", (unsigned)(b[0] | (b[1] << 8)));
+    bc_out_str(o, "hw_version", text);
+    snprintf(text, sizeof(text), "%08X-%08X-%08X", (unsigned)le32(&body[2]),
+             (unsigned)le32(&body[6]), (unsigned)le32(&body[10]));
+    bc_out_str(o, "serial", text);
+    bc_out_str(o, "config", b[14] != 0u ? "defaults" : "stored");
+    snprintf(text, sizeof(text), "%u", (unsigned)le32(&body[15]));
+    bc_out_str(o, "config_seq", text);
+    return BC_EXIT_OK;
+}
+
+static int svc_diag(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    (void)argv;
+    return walk(l, SVC_DIAG, diag_item, o, NULL);
+}
+
+/* A service command without arguments or answer body; key: true on success. */
+static int svc_plain(bc_link_t *l, bc_out_t *o, uint8_t cmd, const char *key)
 {
     char body[FRAME_MAX_SIZE];
+    int rc = svc_call(l, cmd, NULL, 0, body, sizeof(body), NULL);
+    if (rc == BC_EXIT_OK) {
+        bc_out_bool(o, key, true);
+    }
+    return rc;
+}
+
+static int svc_restart(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    (void)argv;
+    return svc_plain(l, o, SVC_RESTART, "restarted");
+}
+
+static int svc_list(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    (void)argv;
+    return walk(l, SVC_LIST, list_item, o, NULL);
+}
+
+static int svc_get(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    int rc = cfg_get(l, argv[2], g_value, sizeof(g_value));
+    if (rc == BC_EXIT_OK) {
+        bc_out_str(o, argv[2], g_value);
+    }
+    return rc;
+}
+
+static int svc_set(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    int rc = cfg_set(l, argv[2], argv[3]);
+    if (rc == BC_EXIT_OK) {
+        bc_out_str(o, argv[2], argv[3]);
+        bc_out_str(o, "note", "staged; run 'config commit' then 'restart'");
+    }
+    return rc;
+}
+
+static int svc_reset(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    (void)argv;
+    return svc_plain(l, o, SVC_RESET, "reset");
+}
+
+static int svc_commit(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    (void)argv;
+    return svc_plain(l, o, SVC_COMMIT, "committed");
+}
+
+static int svc_export(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    FILE *f = fopen(argv[2], "w");
+    if (f == NULL) {
+        return bc_fail(BC_EXIT_IO, "io", "cannot write %s", argv[2]);
+    }
+    fprintf(f, "# slambase configuration (basectl service config export)\n");
+    int rc = walk(l, SVC_LIST, list_item, o, f);
+    fclose(f);
+    if (rc == BC_EXIT_OK) {
+        bc_out_str(o, "exported", argv[2]);
+    }
+    return rc;
+}
+
+static int svc_import(bc_link_t *l, bc_out_t *o, const char *const argv[])
+{
+    int rc = import_file(l, argv[2]);
+    if (rc == BC_EXIT_OK) {
+        bc_out_str(o, "imported", argv[2]);
+        bc_out_str(o, "note", "staged; run 'config commit' then 'restart'");
+    }
+    return rc;
+}
+
+/* Every service command: its words ("config" commands have two), the
+ * number of words the whole command has (-1: any) and its handler. */
+static const struct {
+    const char *group; /* NULL, or "config" */
+    const char *name;
+    int argc;
+    svc_cmd_fn run;
+} k_service_cmds[] = {
+    {NULL, "identity", -1, svc_identity},
+    {NULL, "diag", -1, svc_diag},
+    {NULL, "restart", -1, svc_restart},
+    {"config", "list", -1, svc_list},
+    {"config", "get", 3, svc_get},
+    {"config", "set", 4, svc_set},
+    {"config", "reset", -1, svc_reset},
+    {"config", "commit", -1, svc_commit},
+    {"config", "export", 3, svc_export},
+    {"config", "import", 3, svc_import},
+};
+
+int bc_cmd_service(bc_link_t *l, bc_out_t *o, int argc, const char *const argv[])
+{
     if (argc < 1) {
         return bc_fail(BC_EXIT_USAGE, "usage",
                        "service needs: config list|get KEY|set KEY VALUE|reset|commit|"
                        "export FILE|import FILE, identity, diag, restart");
     }
-    if (strcmp(argv[0], "identity") == 0) {
-        size_t n = 0;
-        int rc = svc_call(l, SVC_IDENTITY, NULL, 0, body, sizeof(body), &n);
-        if (rc != BC_EXIT_OK) {
-            return rc;
+    bool config = strcmp(argv[0], "config") == 0 && argc >= 2;
+    for (size_t i = 0; i < sizeof(k_service_cmds) / sizeof(k_service_cmds[0]); i++) {
+        const char *group = k_service_cmds[i].group;
+        const char *name = group == NULL ? argv[0] : config ? argv[1] : NULL;
+        if ((group == NULL || config) && name != NULL &&
+            strcmp(k_service_cmds[i].name, name) == 0 &&
+            (k_service_cmds[i].argc < 0 || k_service_cmds[i].argc == argc)) {
+            return k_service_cmds[i].run(l, o, argv);
         }
-        /* binary (docs/service.md): u16 hw, 3 x u32 serial, u8 source,
-         * u32 seq, u8 model length, model, firmware text */
-        const uint8_t *b = (const uint8_t *)body;
-        size_t ml = n >= 20u ? b[19] : 0u;
-        if (n < 20u || 20u + ml > n) {
-            return bc_fail(BC_EXIT_MALFORMED, "malformed", "short IDENTITY answer");
-        }
-        char text[96];
-        snprintf(text, sizeof(text), "%.*s", (int)ml, (const char *)&b[20]);
-        bc_out_str(o, "model", text);
-        snprintf(text, sizeof(text), "%.*s", (int)(n - 20u - ml), (const char *)&b[20u + ml]);
-        bc_out_str(o, "firmware", text);
-        snprintf(text, sizeof(text), "0x%04X", (unsigned)(b[0] | (b[1] << 8)));
-        bc_out_str(o, "hw_version", text);
-        snprintf(text, sizeof(text), "%08X-%08X-%08X", (unsigned)le32(&body[2]),
-                 (unsigned)le32(&body[6]), (unsigned)le32(&body[10]));
-        bc_out_str(o, "serial", text);
-        bc_out_str(o, "config", b[14] != 0u ? "defaults" : "stored");
-        snprintf(text, sizeof(text), "%u", (unsigned)le32(&body[15]));
-        bc_out_str(o, "config_seq", text);
-        return BC_EXIT_OK;
     }
-    if (strcmp(argv[0], "diag") == 0) {
-        return walk(l, SVC_DIAG, diag_item, o, NULL);
+    if (config) {
+        return bc_fail(BC_EXIT_USAGE, "usage", "bad 'service config %s' arguments", argv[1]);
     }
-    if (strcmp(argv[0], "restart") == 0) {
-        int rc = svc_call(l, SVC_RESTART, NULL, 0, body, sizeof(body), NULL);
-        if (rc == BC_EXIT_OK) {
-            bc_out_bool(o, "restarted", true);
-        }
-        return rc;
-    }
-    if (strcmp(argv[0], "config") != 0 || argc < 2) {
-        return bc_fail(BC_EXIT_USAGE, "usage", "unknown service command '%s'", argv[0]);
-    }
-    const char *op = argv[1];
-    if (strcmp(op, "list") == 0) {
-        return walk(l, SVC_LIST, list_item, o, NULL);
-    }
-    if (strcmp(op, "get") == 0 && argc == 3) {
-        int rc = cfg_get(l, argv[2], g_value, sizeof(g_value));
-        if (rc == BC_EXIT_OK) {
-            bc_out_str(o, argv[2], g_value);
-        }
-        return rc;
-    }
-    if (strcmp(op, "set") == 0 && argc == 4) {
-        int rc = cfg_set(l, argv[2], argv[3]);
-        if (rc == BC_EXIT_OK) {
-            bc_out_str(o, argv[2], argv[3]);
-            bc_out_str(o, "note", "staged; run 'config commit' then 'restart'");
-        }
-        return rc;
-    }
-    if (strcmp(op, "reset") == 0 || strcmp(op, "commit") == 0) {
-        int rc = svc_call(l, op[0] == 'r' ? SVC_RESET : SVC_COMMIT, NULL, 0, body, sizeof(body),
-                          NULL);
-        if (rc == BC_EXIT_OK) {
-            bc_out_bool(o, op[0] == 'r' ? "reset" : "committed", true);
-        }
-        return rc;
-    }
-    if (strcmp(op, "export") == 0 && argc == 3) {
-        FILE *f = fopen(argv[2], "w");
-        if (f == NULL) {
-            return bc_fail(BC_EXIT_IO, "io", "cannot write %s", argv[2]);
-        }
-        fprintf(f, "# slambase configuration (basectl service config export)\n");
-        int rc = walk(l, SVC_LIST, list_item, o, f);
-        fclose(f);
-        if (rc == BC_EXIT_OK) {
-            bc_out_str(o, "exported", argv[2]);
-        }
-        return rc;
-    }
-    if (strcmp(op, "import") == 0 && argc == 3) {
-        int rc = import_file(l, argv[2]);
-        if (rc == BC_EXIT_OK) {
-            bc_out_str(o, "imported", argv[2]);
-            bc_out_str(o, "note", "staged; run 'config commit' then 'restart'");
-        }
-        return rc;
-    }
-    return bc_fail(BC_EXIT_USAGE, "usage", "bad 'service config %s' arguments", op);
+    return bc_fail(BC_EXIT_USAGE, "usage", "unknown service command '%s'", argv[0]);
 }

@@ -28,6 +28,8 @@ static const struct {
     [CORE_REQ_EVENT] = {"SEND_EVENT", MSG_SUB_SEND_EVENT, 0u},
     [CORE_REQ_CLEAR] = {"CLR_ERROR", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_CLR_ERROR},
     [CORE_REQ_CONNECT] = {"CONNECT_BASE", MSG_SUB_CONNECT_BASE, 0u},
+    [CORE_REQ_CONF] = {"GET_BASE_CONF", MSG_SUB_GET_BASE_CONF, 0u},
+    [CORE_REQ_BINARY_CONF] = {"GET_BINARY_CONF", MSG_SUB_GET_BINARY_CONF, 0u},
 };
 
 const char *core_req_name(core_req_kind_t kind)

@@ -22,6 +22,8 @@ typedef enum {
     CORE_REQ_EVENT,    /* SEND_EVENT code */
     CORE_REQ_CLEAR,    /* HEALTH_MGMT CLR_ERROR code */
     CORE_REQ_CONNECT,  /* CONNECT_BASE with this build's protocol version */
+    CORE_REQ_CONF,     /* GET_BASE_CONF */
+    CORE_REQ_BINARY_CONF, /* GET_BINARY_CONF */
     CORE_REQ_KINDS
 } core_req_kind_t;
 
