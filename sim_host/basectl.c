@@ -397,110 +397,13 @@ typedef struct {
     bc_frame_t ans;
     const uint8_t *body; /* into ans */
     size_t n;
-    bool legacy; /* CONNECT_BASE and SET_V: the older, shorter layout */
-    union {
-        msg_connect_ans_t connect;
-        msg_base_conf_ans_t conf;
-        msg_status_ans_t status;
-        msg_motor_data_ans_t motor;
-        msg_sensor_data_ans_t sensors;
-        msg_bumper_ans_t bumpers;
-        msg_health_ans_t health;
-        msg_error_ans_t error;
-        msg_dr_ans_t dr;
-        msg_poll_ans_t poll;
-    } m;
+    core_ans_t a;
 } xchg_t;
-
-/* ---- answer decoders: true when x->body, x->n is a valid answer ---- */
-
-static bool dec_connect(xchg_t *x)
-{
-    return msg_connect_ans_decode(x->body, x->n, &x->m.connect, &x->legacy);
-}
-
-static bool dec_conf(xchg_t *x)
-{
-    return msg_base_conf_ans_decode(x->body, x->n, &x->m.conf);
-}
-
-static bool dec_binary_conf(xchg_t *x)
-{
-    return x->n >= 1u && x->n <= FRAME_ANS_BODY_MAX;
-}
-
-static bool dec_status(xchg_t *x)
-{
-    return msg_status_ans_decode(x->body, x->n, &x->m.status);
-}
-
-static bool dec_motor(xchg_t *x)
-{
-    return msg_motor_data_ans_decode(x->body, x->n, &x->m.motor);
-}
-
-static bool dec_sensors(xchg_t *x)
-{
-    return msg_sensor_data_ans_decode(x->body, x->n, &x->m.sensors);
-}
-
-static bool dec_bumpers(xchg_t *x)
-{
-    return msg_bumper_ans_decode(x->body, x->n, &x->m.bumpers);
-}
-
-static bool dec_health(xchg_t *x)
-{
-    return msg_health_ans_decode(x->body, x->n, &x->m.health);
-}
-
-static bool dec_error(xchg_t *x)
-{
-    return msg_error_ans_decode(x->body, x->n, &x->m.error);
-}
-
-static bool dec_dr(xchg_t *x)
-{
-    return msg_dr_ans_decode(x->body, x->n, &x->m.dr, &x->legacy);
-}
-
-static bool dec_poll(xchg_t *x)
-{
-    return msg_poll_ans_decode(x->body, x->n, &x->m.poll);
-}
-
-static bool dec_empty(xchg_t *x)
-{
-    return x->n == 0u;
-}
-
-/* Every request basectl sends as a ctrl-bus exchange, with its decoder and
- * the answer lengths a malformed-answer report names. */
-static const struct {
-    bool (*decode)(xchg_t *x);
-    const char *answer_len;
-} k_exchanges[CORE_REQ_KINDS] = {
-    [CORE_REQ_CONNECT] = {dec_connect, "39 or 28"},
-    [CORE_REQ_CONF] = {dec_conf, "264 with counts <= 8"},
-    [CORE_REQ_BINARY_CONF] = {dec_binary_conf, "1..507"},
-    [CORE_REQ_STATUS] = {dec_status, "2"},
-    [CORE_REQ_MOTOR] = {dec_motor, "9"},
-    [CORE_REQ_SENSORS] = {dec_sensors, "64"},
-    [CORE_REQ_BUMPERS] = {dec_bumpers, "4"},
-    [CORE_REQ_HEALTH] = {dec_health, "2"},
-    [CORE_REQ_ERROR] = {dec_error, "36"},
-    [CORE_REQ_CLEAR] = {dec_empty, "0"},
-    [CORE_REQ_SETV] = {dec_dr, "17 or 13"},
-    [CORE_REQ_POLL] = {dec_poll, "0 or >= 2"},
-    [CORE_REQ_POLL_ACK] = {dec_empty, "0"},
-    [CORE_REQ_EVENT] = {dec_empty, "0"},
-};
 
 /* Sends x->req, waits for its answer and decodes it into x. */
 static int exchange(ctx_t *c, xchg_t *x)
 {
     core_req_kind_t k = x->req.kind;
-    SB_ASSERT((unsigned)k < CORE_REQ_KINDS && k_exchanges[k].decode != NULL);
     uint8_t pl[32];
     size_t pn = core_req_payload(&x->req, pl, sizeof(pl));
     SB_ASSERT(pn > 0u);
@@ -508,8 +411,8 @@ static int exchange(ctx_t *c, xchg_t *x)
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    if (!k_exchanges[k].decode(x)) {
-        return malformed_len(core_req_name(k), x->n, k_exchanges[k].answer_len, &x->ans);
+    if (!core_ans_decode(k, x->body, x->n, &x->a)) {
+        return malformed_len(core_req_name(k), x->n, core_ans_lengths(k), &x->ans);
     }
     return BC_EXIT_OK;
 }
@@ -518,7 +421,7 @@ static int exchange(ctx_t *c, xchg_t *x)
 
 static int print_info(ctx_t *c, xchg_t *x)
 {
-    const msg_connect_ans_t *m = &x->m.connect;
+    const msg_connect_ans_t *m = &x->a.m.connect;
     bc_out_t *o = c->o;
     bc_out_str(o, "model", m->model);
     out_version(o, "fw_version", m->fw_version);
@@ -531,7 +434,7 @@ static int print_info(ctx_t *c, xchg_t *x)
         bc_out_hex(o, NULL, m->serial[i], 8);
     }
     bc_out_arr_end(o);
-    bc_out_bool(o, "legacy_layout", x->legacy);
+    bc_out_bool(o, "legacy_layout", x->a.legacy);
     bc_out_int(o, "answer_len", (long long)x->n);
     return BC_EXIT_OK;
 }
@@ -553,7 +456,7 @@ static void out_poses(bc_out_t *o, const char *key, const msg_pose_t *p, uint8_t
 /* GET_BASE_CONF, then GET_BINARY_CONF. */
 static int print_conf(ctx_t *c, xchg_t *x)
 {
-    const msg_base_conf_ans_t *m = &x->m.conf;
+    const msg_base_conf_ans_t *m = &x->a.m.conf;
     bc_out_t *o = c->o;
     bc_out_str(o, "base_type", m->base_type == 0u ? "circle" : m->base_type == 1u ? "square" : "?");
     bc_out_int(o, "base_type_code", m->base_type);
@@ -595,7 +498,7 @@ static int print_status(ctx_t *c, xchg_t *x)
         {0x40u, "BIT6"},
         {0x80u, "BIT7"},
     };
-    const msg_status_ans_t *m = &x->m.status;
+    const msg_status_ans_t *m = &x->a.m.status;
     bc_out_t *o = c->o;
     bc_out_int(o, "battery_pct", m->battery_pct);
     bc_out_hex(o, "power_status", m->power_status, 2);
@@ -611,7 +514,7 @@ static int print_status(ctx_t *c, xchg_t *x)
 
 static int print_motor(ctx_t *c, xchg_t *x)
 {
-    const msg_motor_data_ans_t *m = &x->m.motor;
+    const msg_motor_data_ans_t *m = &x->a.m.motor;
     bc_out_t *o = c->o;
     bc_out_int(o, "left_mm", m->left_mm);
     bc_out_int(o, "right_mm", m->right_mm);
@@ -624,7 +527,7 @@ static int print_sensors(ctx_t *c, xchg_t *x)
 {
     bc_out_arr_begin(c->o, "ranges_mm");
     for (size_t i = 0; i < MSG_RANGE_SENSORS; i++) {
-        bc_out_num(c->o, NULL, uq16(x->m.sensors.range_mm_q16[i]));
+        bc_out_num(c->o, NULL, uq16(x->a.m.sensors.range_mm_q16[i]));
     }
     bc_out_arr_end(c->o);
     return BC_EXIT_OK;
@@ -632,7 +535,7 @@ static int print_sensors(ctx_t *c, xchg_t *x)
 
 static int print_bumpers(ctx_t *c, xchg_t *x)
 {
-    uint32_t bitmap = x->m.bumpers.bitmap_active_low;
+    uint32_t bitmap = x->a.m.bumpers.bitmap_active_low;
     bc_out_t *o = c->o;
     bc_out_hex(o, "bitmap", bitmap, 8);
     bc_out_int(o, "bitmap_value", (long long)bitmap);
@@ -648,19 +551,19 @@ static int print_bumpers(ctx_t *c, xchg_t *x)
 
 static int print_odom(ctx_t *c, xchg_t *x)
 {
-    const msg_dr_ans_t *dr = &x->m.dr;
+    const msg_dr_ans_t *dr = &x->a.m.dr;
     bc_out_t *o = c->o;
     bc_out_num(o, "dx_mm", q16(dr->dx_mm_q16));
     bc_out_num(o, "dy_mm", q16(dr->dy_mm_q16));
     bc_out_num(o, "dtheta_deg", q16(dr->dtheta_deg_q16));
     bc_out_hex(o, "motor_status", dr->motor_status, 2);
     out_motor_flags(o, "flags", dr->motor_status);
-    if (x->legacy) {
+    if (x->a.legacy) {
         bc_out_str(o, "timestamp_ms", "absent (legacy 13-byte layout)");
     } else {
         bc_out_int(o, "timestamp_ms", (long long)dr->timestamp_ms);
     }
-    bc_out_bool(o, "legacy_layout", x->legacy);
+    bc_out_bool(o, "legacy_layout", x->a.legacy);
     return BC_EXIT_OK;
 }
 
@@ -688,7 +591,7 @@ static void out_anchors(bc_out_t *o, const msg_poll_ans_t *m)
 /* POLL_BASE_CMD; with --ack a command is acknowledged (POLL_BASE_ANS_CMD). */
 static int print_poll(ctx_t *c, xchg_t *x)
 {
-    const msg_poll_ans_t *m = &x->m.poll;
+    const msg_poll_ans_t *m = &x->a.m.poll;
     bc_out_t *o = c->o;
     if (!m->present) {
         bc_out_str(o, "command", "none");
@@ -774,7 +677,7 @@ static int cmd_health(ctx_t *c)
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    const msg_health_ans_t h = x.m.health;
+    const msg_health_ans_t h = x.a.m.health;
     bc_out_hex(o, "health_flag", h.health_flag, 2);
     bc_out_arr_begin(o, "levels");
     if ((h.health_flag & 1u) != 0u) {
@@ -795,7 +698,7 @@ static int cmd_health(ctx_t *c)
         if (rc != BC_EXIT_OK) {
             return rc;
         }
-        const msg_error_ans_t *e = &ex.m.error;
+        const msg_error_ans_t *e = &ex.a.m.error;
         uint8_t level_byte = (uint8_t)(e->error_code >> 24);
         uint8_t comp = hc_component(e->error_code);
         uint8_t kind = hc_kind(e->error_code);
@@ -826,29 +729,9 @@ static int setv(ctx_t *c, int32_t vx_q16, int32_t w_q16, msg_dr_ans_t *dr, bool 
     if (rc != BC_EXIT_OK) {
         return rc;
     }
-    *dr = x.m.dr;
-    *legacy = x.legacy;
+    *dr = x.a.m.dr;
+    *legacy = x.a.legacy;
     return BC_EXIT_OK;
-}
-
-typedef struct {
-    double x_mm;
-    double y_mm;
-    double theta_rad;
-} pose_t;
-
-/* pose ⊕ (dx, dy, dθ): the increment is in the robot frame at the start of
- * the interval (protocol.md §9.10). */
-static void compose(pose_t *p, const msg_dr_ans_t *dr)
-{
-    double dx = q16(dr->dx_mm_q16);
-    double dy = q16(dr->dy_mm_q16);
-    double dth = q16(dr->dtheta_deg_q16) * M_PI / 180.0;
-    double cs = cos(p->theta_rad);
-    double sn = sin(p->theta_rad);
-    p->x_mm += dx * cs - dy * sn;
-    p->y_mm += dx * sn + dy * cs;
-    p->theta_rad = remainder(p->theta_rad + dth, 2.0 * M_PI);
 }
 
 static void sleep_until_us(uint64_t t_us)
@@ -882,7 +765,7 @@ static int cmd_drive(ctx_t *c)
     (void)sigemptyset(&sa.sa_mask);
     (void)sigaction(SIGINT, &sa, NULL);
 
-    pose_t pose = {0.0, 0.0, 0.0};
+    core_pose_t pose = {0.0, 0.0, 0.0};
     long answers = 0;
     long sent = 0;
     bool legacy = false;
@@ -902,7 +785,7 @@ static int cmd_drive(ctx_t *c)
         }
         ts_last = dr.timestamp_ms;
         answers++;
-        compose(&pose, &dr);
+        core_pose_add(&pose, &dr);
         t_next += period_us;
         if (i + 1 < cycles) {
             sleep_until_us(t_next);
@@ -914,7 +797,7 @@ static int cmd_drive(ctx_t *c)
     int rc_stop = setv(c, 0, 0, &dr, &legacy);
     if (rc_stop == BC_EXIT_OK) {
         answers++;
-        compose(&pose, &dr);
+        core_pose_add(&pose, &dr);
         ts_last = dr.timestamp_ms;
     }
     if (rc == BC_EXIT_OK) {

@@ -2,6 +2,7 @@
 /* basectl bring-up tools: watch, teleop, calibrate, log --csv, plot.
  * Host code: stdio, libc, termios and floating point. */
 #include "basectl.h"
+#include "core_req.h"
 #include "msg_text.h"
 
 #include <errno.h>
@@ -132,25 +133,30 @@ static int ctrl(bc_link_t *l, stats_t *st, const uint8_t *pl, size_t n, const ui
     return rc;
 }
 
-static int simple(bc_link_t *l, stats_t *st, uint8_t sub, const uint8_t **body, size_t *bn,
-                  bc_frame_t *ans)
+/* One exchange of q (core_req.h). */
+static int request(bc_link_t *l, stats_t *st, const core_req_t *q, const uint8_t **body,
+                   size_t *bn, bc_frame_t *ans)
 {
-    uint8_t pl[4];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    (void)msg_req_encode_simple(&w, sub);
-    return ctrl(l, st, pl, w.used, body, bn, ans);
+    uint8_t pl[32];
+    size_t n = core_req_payload(q, pl, sizeof(pl));
+    return ctrl(l, st, pl, n, body, bn, ans);
+}
+
+/* A request without arguments (GET_BASE_STATUS...). */
+static int simple(bc_link_t *l, stats_t *st, core_req_kind_t kind, const uint8_t **body,
+                  size_t *bn, bc_frame_t *ans)
+{
+    core_req_t q = {.kind = kind};
+    return request(l, st, &q, body, bn, ans);
 }
 
 static int setv(bc_link_t *l, stats_t *st, double vx, double om, msg_dr_ans_t *dr)
 {
-    uint8_t pl[16];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    msg_setv_req_t req = {(int32_t)lround(vx * 65536.0), 0, (int32_t)lround(om * 65536.0)};
-    (void)msg_setv_req_encode(&w, &req);
+    core_req_t q = {.kind = CORE_REQ_SETV, .v_m_s = vx, .w_rad_s = om};
     bc_frame_t ans;
     const uint8_t *body = NULL;
     size_t n = 0;
-    int rc = ctrl(l, st, pl, w.used, &body, &n, &ans);
+    int rc = request(l, st, &q, &body, &n, &ans);
     bool legacy = false;
     if (rc == BC_EXIT_OK && !msg_dr_ans_decode(body, n, dr, &legacy)) {
         st->failed++;
@@ -172,22 +178,15 @@ static bool send_zero(bc_link_t *l, stats_t *st)
 }
 
 typedef struct {
-    double x_mm, y_mm, th;
+    core_pose_t at;
     double dist_mm, turn_rad; /* travelled, turned (signed sum) */
 } pose_t;
 
 static void compose(pose_t *p, const msg_dr_ans_t *dr)
 {
-    double dx = (double)dr->dx_mm_q16 / 65536.0;
-    double dy = (double)dr->dy_mm_q16 / 65536.0;
-    double dth = (double)dr->dtheta_deg_q16 / 65536.0 * DEG;
-    double c = cos(p->th);
-    double s = sin(p->th);
-    p->x_mm += dx * c - dy * s;
-    p->y_mm += dx * s + dy * c;
-    p->th = remainder(p->th + dth, 2.0 * M_PI);
-    p->dist_mm += dx;
-    p->turn_rad += dth;
+    core_pose_add(&p->at, dr);
+    p->dist_mm += (double)dr->dx_mm_q16 / 65536.0;
+    p->turn_rad += (double)dr->dtheta_deg_q16 / 65536.0 * DEG;
 }
 
 /* ---- watch ---- */
@@ -247,10 +246,10 @@ static void fetch_view(bc_link_t *l, stats_t *st, view_t *v, bool health)
     bc_frame_t ans;
     const uint8_t *body = NULL;
     size_t n = 0;
-    if (simple(l, st, MSG_SUB_GET_BASE_STATUS, &body, &n, &ans) == BC_EXIT_OK) {
+    if (simple(l, st, CORE_REQ_STATUS, &body, &n, &ans) == BC_EXIT_OK) {
         v->have_status = msg_status_ans_decode(body, n, &v->status);
     }
-    if (simple(l, st, MSG_SUB_GET_BASE_MOTOR_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+    if (simple(l, st, CORE_REQ_MOTOR, &body, &n, &ans) == BC_EXIT_OK) {
         msg_motor_data_ans_t m;
         if (msg_motor_data_ans_decode(body, n, &m)) {
             uint64_t now = bc_now_us();
@@ -264,14 +263,14 @@ static void fetch_view(bc_link_t *l, stats_t *st, view_t *v, bool health)
             v->have_motor = true;
         }
     }
-    if (simple(l, st, MSG_SUB_GET_BASE_BUMPER_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+    if (simple(l, st, CORE_REQ_BUMPERS, &body, &n, &ans) == BC_EXIT_OK) {
         msg_bumper_ans_t b;
         if (msg_bumper_ans_decode(body, n, &b)) {
             v->bumpers = b.bitmap_active_low;
             v->have_bumpers = true;
         }
     }
-    if (simple(l, st, MSG_SUB_GET_BASE_SENSOR_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+    if (simple(l, st, CORE_REQ_SENSORS, &body, &n, &ans) == BC_EXIT_OK) {
         v->have_ranges = msg_sensor_data_ans_decode(body, n, &v->ranges);
     }
     if (health) {
@@ -307,8 +306,8 @@ static void draw(FILE *f, const char *port, const pose_t *p, const view_t *v, co
     }
     fprintf(f, "basectl watch  %s   %.1f s   (q or Ctrl-C quits; sends zero velocity only)\n",
             port, up_s);
-    fprintf(f, "pose     x %9.1f mm   y %9.1f mm   heading %7.2f deg\n", p->x_mm, p->y_mm,
-            p->th / DEG);
+    fprintf(f, "pose     x %9.1f mm   y %9.1f mm   heading %7.2f deg\n", p->at.x_mm, p->at.y_mm,
+            p->at.theta_rad / DEG);
     if (v->have_motor) {
         fprintf(f, "wheels   left %7.1f mm/s  right %7.1f mm/s   travel %d / %d mm   status 0x%02X%s%s\n",
                 v->v_mm_s[0], v->v_mm_s[1], (int)v->motor.left_mm, (int)v->motor.right_mm,
@@ -494,7 +493,7 @@ int bc_cmd_teleop(bc_link_t *l, const bc_tool_opts_t *o)
             compose(&p, &dr);
         }
         fprintf(stdout, "%scmd v %+5.2f m/s  w %+5.2f rad/s | pose %8.1f %8.1f mm %7.1f deg | %s",
-                tty ? "\r\033[K" : "", v, w, p.x_mm, p.y_mm, p.th / DEG,
+                tty ? "\r\033[K" : "", v, w, p.at.x_mm, p.at.y_mm, p.at.theta_rad / DEG,
                 rc == BC_EXIT_OK ? "ok" : "NO ANSWER");
         if (!tty) {
             fputc('\n', stdout);
@@ -819,13 +818,13 @@ int bc_cmd_log(bc_link_t *l, const bc_tool_opts_t *o)
         msg_status_ans_t s;
         memset(&s, 0, sizeof(s));
         msg_bumper_ans_t b = {0xFFFFFFFFu};
-        if (simple(l, &st, MSG_SUB_GET_BASE_MOTOR_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+        if (simple(l, &st, CORE_REQ_MOTOR, &body, &n, &ans) == BC_EXIT_OK) {
             (void)msg_motor_data_ans_decode(body, n, &m);
         }
-        if (simple(l, &st, MSG_SUB_GET_BASE_STATUS, &body, &n, &ans) == BC_EXIT_OK) {
+        if (simple(l, &st, CORE_REQ_STATUS, &body, &n, &ans) == BC_EXIT_OK) {
             (void)msg_status_ans_decode(body, n, &s);
         }
-        if (simple(l, &st, MSG_SUB_GET_BASE_BUMPER_DATA, &body, &n, &ans) == BC_EXIT_OK) {
+        if (simple(l, &st, CORE_REQ_BUMPERS, &body, &n, &ans) == BC_EXIT_OK) {
             (void)msg_bumper_ans_decode(body, n, &b);
         }
         double vl = 0.0;
@@ -838,7 +837,7 @@ int bc_cmd_log(bc_link_t *l, const bc_tool_opts_t *o)
         prev_t = t;
         have_prev = true;
         printf("%.3f,%u,%.3f,%.3f,%.3f,%d,%d,%.1f,%.1f,%u,0x%02X,0x%02X,0x%08X\n", t,
-               (unsigned)dr.timestamp_ms, p.x_mm, p.y_mm, p.th / DEG, (int)m.left_mm,
+               (unsigned)dr.timestamp_ms, p.at.x_mm, p.at.y_mm, p.at.theta_rad / DEG, (int)m.left_mm,
                (int)m.right_mm, vl, vr, (unsigned)s.battery_pct, (unsigned)s.power_status,
                (unsigned)m.motor_status, (unsigned)b.bitmap_active_low);
         fflush(stdout);

@@ -10,26 +10,29 @@
 #include "proto/msg.h"
 
 /* Every kind: its name (the sub-command's, or the health sub's under
- * HEALTH_MGMT), sub-command and health sub (0 outside HEALTH_MGMT). */
+ * HEALTH_MGMT), sub-command, health sub (0 outside HEALTH_MGMT) and the
+ * lengths of a valid answer (protocol.md §11). */
 static const struct {
     const char *name;
     uint8_t sub;
     uint8_t health;
+    const char *answer_lengths;
 } k_kinds[CORE_REQ_KINDS] = {
-    [CORE_REQ_SETV] = {"SET_V_AND_GET_DEADRECKON", MSG_SUB_SET_V_AND_GET_DEADRECKON, 0u},
-    [CORE_REQ_STATUS] = {"GET_BASE_STATUS", MSG_SUB_GET_BASE_STATUS, 0u},
-    [CORE_REQ_BUMPERS] = {"GET_BASE_BUMPER_DATA", MSG_SUB_GET_BASE_BUMPER_DATA, 0u},
-    [CORE_REQ_SENSORS] = {"GET_BASE_SENSOR_DATA", MSG_SUB_GET_BASE_SENSOR_DATA, 0u},
-    [CORE_REQ_MOTOR] = {"GET_BASE_MOTOR_DATA", MSG_SUB_GET_BASE_MOTOR_DATA, 0u},
-    [CORE_REQ_HEALTH] = {"GET_HEALTH", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_GET_HEALTH},
-    [CORE_REQ_ERROR] = {"GET_ERROR", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_GET_ERROR},
-    [CORE_REQ_POLL] = {"POLL_BASE_CMD", MSG_SUB_POLL_BASE_CMD, 0u},
-    [CORE_REQ_POLL_ACK] = {"POLL_BASE_ANS_CMD", MSG_SUB_POLL_BASE_ANS_CMD, 0u},
-    [CORE_REQ_EVENT] = {"SEND_EVENT", MSG_SUB_SEND_EVENT, 0u},
-    [CORE_REQ_CLEAR] = {"CLR_ERROR", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_CLR_ERROR},
-    [CORE_REQ_CONNECT] = {"CONNECT_BASE", MSG_SUB_CONNECT_BASE, 0u},
-    [CORE_REQ_CONF] = {"GET_BASE_CONF", MSG_SUB_GET_BASE_CONF, 0u},
-    [CORE_REQ_BINARY_CONF] = {"GET_BINARY_CONF", MSG_SUB_GET_BINARY_CONF, 0u},
+    [CORE_REQ_SETV] = {"SET_V_AND_GET_DEADRECKON", MSG_SUB_SET_V_AND_GET_DEADRECKON, 0u,
+                       "17 or 13"},
+    [CORE_REQ_STATUS] = {"GET_BASE_STATUS", MSG_SUB_GET_BASE_STATUS, 0u, "2"},
+    [CORE_REQ_BUMPERS] = {"GET_BASE_BUMPER_DATA", MSG_SUB_GET_BASE_BUMPER_DATA, 0u, "4"},
+    [CORE_REQ_SENSORS] = {"GET_BASE_SENSOR_DATA", MSG_SUB_GET_BASE_SENSOR_DATA, 0u, "64"},
+    [CORE_REQ_MOTOR] = {"GET_BASE_MOTOR_DATA", MSG_SUB_GET_BASE_MOTOR_DATA, 0u, "9"},
+    [CORE_REQ_HEALTH] = {"GET_HEALTH", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_GET_HEALTH, "2"},
+    [CORE_REQ_ERROR] = {"GET_ERROR", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_GET_ERROR, "36"},
+    [CORE_REQ_POLL] = {"POLL_BASE_CMD", MSG_SUB_POLL_BASE_CMD, 0u, "0 or >= 2"},
+    [CORE_REQ_POLL_ACK] = {"POLL_BASE_ANS_CMD", MSG_SUB_POLL_BASE_ANS_CMD, 0u, "0"},
+    [CORE_REQ_EVENT] = {"SEND_EVENT", MSG_SUB_SEND_EVENT, 0u, "0"},
+    [CORE_REQ_CLEAR] = {"CLR_ERROR", MSG_SUB_HEALTH_MGMT, MSG_HEALTH_CLR_ERROR, "0"},
+    [CORE_REQ_CONNECT] = {"CONNECT_BASE", MSG_SUB_CONNECT_BASE, 0u, "39 or 28"},
+    [CORE_REQ_CONF] = {"GET_BASE_CONF", MSG_SUB_GET_BASE_CONF, 0u, "264 with counts <= 8"},
+    [CORE_REQ_BINARY_CONF] = {"GET_BINARY_CONF", MSG_SUB_GET_BINARY_CONF, 0u, "1..507"},
 };
 
 const char *core_req_name(core_req_kind_t kind)
@@ -89,6 +92,59 @@ void core_req_queue_init(core_req_queue_t *queue, int cap)
 {
     queue->n = 0;
     queue->cap = cap < 1 ? 1 : (cap > CORE_REQ_QUEUE_MAX ? CORE_REQ_QUEUE_MAX : cap);
+}
+
+bool core_ans_decode(core_req_kind_t kind, const uint8_t *body, size_t n, core_ans_t *a)
+{
+    a->legacy = false;
+    switch (kind) {
+    case CORE_REQ_SETV:
+        return msg_dr_ans_decode(body, n, &a->m.dr, &a->legacy);
+    case CORE_REQ_STATUS:
+        return msg_status_ans_decode(body, n, &a->m.status);
+    case CORE_REQ_BUMPERS:
+        return msg_bumper_ans_decode(body, n, &a->m.bumpers);
+    case CORE_REQ_SENSORS:
+        return msg_sensor_data_ans_decode(body, n, &a->m.sensors);
+    case CORE_REQ_MOTOR:
+        return msg_motor_data_ans_decode(body, n, &a->m.motor);
+    case CORE_REQ_HEALTH:
+        return msg_health_ans_decode(body, n, &a->m.health);
+    case CORE_REQ_ERROR:
+        return msg_error_ans_decode(body, n, &a->m.error);
+    case CORE_REQ_POLL:
+        return msg_poll_ans_decode(body, n, &a->m.poll);
+    case CORE_REQ_CONNECT:
+        return msg_connect_ans_decode(body, n, &a->m.connect, &a->legacy);
+    case CORE_REQ_CONF:
+        return msg_base_conf_ans_decode(body, n, &a->m.conf);
+    case CORE_REQ_BINARY_CONF:
+        return n >= 1u && n <= FRAME_ANS_BODY_MAX;
+    case CORE_REQ_POLL_ACK:
+    case CORE_REQ_EVENT:
+    case CORE_REQ_CLEAR:
+        return n == 0u;
+    case CORE_REQ_KINDS:
+    default:
+        return false;
+    }
+}
+
+const char *core_ans_lengths(core_req_kind_t kind)
+{
+    return (unsigned)kind < CORE_REQ_KINDS ? k_kinds[kind].answer_lengths : "?";
+}
+
+void core_pose_add(core_pose_t *p, const msg_dr_ans_t *dr)
+{
+    double dx = (double)dr->dx_mm_q16 / 65536.0;
+    double dy = (double)dr->dy_mm_q16 / 65536.0;
+    double dth = (double)dr->dtheta_deg_q16 / 65536.0 * (M_PI / 180.0);
+    double c = cos(p->theta_rad);
+    double s = sin(p->theta_rad);
+    p->x_mm += dx * c - dy * s;
+    p->y_mm += dx * s + dy * c;
+    p->theta_rad = remainder(p->theta_rad + dth, 2.0 * M_PI);
 }
 
 bool core_req_push(core_req_queue_t *queue, core_req_t q, bool front)

@@ -9,6 +9,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "proto/msg.h"
+
 typedef enum {
     CORE_REQ_SETV,     /* SET_V_AND_GET_DEADRECKON v, omega */
     CORE_REQ_STATUS,   /* GET_BASE_STATUS */
@@ -46,6 +48,43 @@ size_t core_req_payload(const core_req_t *q, uint8_t *pl, size_t cap);
 /* q as a request frame (long, with checksum) into fr: its length, 0 when it
  * does not fit. */
 size_t core_req_frame(const core_req_t *q, uint8_t *fr, size_t cap);
+
+/* A decoded answer. */
+typedef struct {
+    bool legacy; /* CONNECT_BASE and SET_V: the older, shorter layout */
+    union {
+        msg_connect_ans_t connect;
+        msg_base_conf_ans_t conf;
+        msg_status_ans_t status;
+        msg_motor_data_ans_t motor;
+        msg_sensor_data_ans_t sensors;
+        msg_bumper_ans_t bumpers;
+        msg_health_ans_t health;
+        msg_error_ans_t error;
+        msg_dr_ans_t dr;
+        msg_poll_ans_t poll;
+    } m;
+} core_ans_t;
+
+/* Decodes the answer body (n bytes) to a request of kind into a; false
+ * when it is not a valid answer to it. CLR_ERROR, POLL_BASE_ANS_CMD and
+ * SEND_EVENT answer with an empty body, GET_BINARY_CONF with 1..507 bytes. */
+bool core_ans_decode(core_req_kind_t kind, const uint8_t *body, size_t n, core_ans_t *a);
+
+/* The answer lengths a valid answer to kind has, as text for a report
+ * ("2", "39 or 28"). */
+const char *core_ans_lengths(core_req_kind_t kind);
+
+/* A pose composed from dead-reckoning increments. */
+typedef struct {
+    double x_mm;
+    double y_mm;
+    double theta_rad; /* in (-pi, pi] */
+} core_pose_t;
+
+/* p ⊕ (dx, dy, dθ) of a SET_V answer: the increment is in the robot frame
+ * at the start of its interval (protocol.md §9.10). */
+void core_pose_add(core_pose_t *p, const msg_dr_ans_t *dr);
 
 /* A bounded FIFO of requests waiting to be sent; a push to a full queue is
  * dropped (returns false). */

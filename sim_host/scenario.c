@@ -243,7 +243,7 @@ int scn_run(const scn_t *s, app_t *app, plant_t *plant, const scn_opts_t *opt, s
     pipe_attach(NULL);
     res->sim_ms = s->end_ms;
     res->wall_s = wall_now() - w0;
-    res->odom_err_mm = hypot(r->ox / 1000.0 - plant->x_m, r->oy / 1000.0 - plant->y_m) * 1000.0;
+    res->odom_err_mm = hypot(r->odom.x_mm / 1000.0 - plant->x_m, r->odom.y_mm / 1000.0 - plant->y_m) * 1000.0;
     /* encoder quantisation: one count of distance, plus the heading error of
      * two counts over the track acting over the whole path */
     double count_m = 1.0 / plant->counts_per_m;

@@ -146,8 +146,8 @@ static bool check_odom(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
     if (ln->argc != 5) {
         return unknown(o);
     }
-    bool ok = near(r->ox / 1000.0, r->oy / 1000.0, ln, o, &e);
-    say(o, "odometry %.4f %.4f m", r->ox / 1000.0, r->oy / 1000.0);
+    bool ok = near(r->odom.x_mm / 1000.0, r->odom.y_mm / 1000.0, ln, o, &e);
+    say(o, "odometry %.4f %.4f m", r->odom.x_mm / 1000.0, r->odom.y_mm / 1000.0);
     return r->have_odom && ok;
 }
 
@@ -166,7 +166,7 @@ static bool compare(double x, double eps, const scn_line_t *ln, outcome_t *o)
 static bool check_odom_error(scn_state_t *r, const scn_line_t *ln, outcome_t *o)
 {
     const plant_t *p = r->p;
-    double e = hypot(r->ox / 1000.0 - p->x_m, r->oy / 1000.0 - p->y_m) * 1000.0;
+    double e = hypot(r->odom.x_mm / 1000.0 - p->x_m, r->odom.y_mm / 1000.0 - p->y_m) * 1000.0;
     say(o, "odometry vs truth %.2f mm", e);
     return compare(e, 1e-9, ln, o);
 }

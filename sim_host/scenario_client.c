@@ -104,19 +104,12 @@ static bool on_dead_reckoning(scn_state_t *r, const uint8_t *body, size_t n)
     if (!msg_dr_ans_decode(body, n, &dr, &legacy)) {
         return true;
     }
-    double dx = (double)dr.dx_mm_q16 / 65536.0;
-    double dy = (double)dr.dy_mm_q16 / 65536.0;
-    double dth = (double)dr.dtheta_deg_q16 / 65536.0 * DEG;
-    double c = cos(r->oth);
-    double s = sin(r->oth);
-    r->ox += dx * c - dy * s;
-    r->oy += dx * s + dy * c;
-    r->oth = remainder(r->oth + dth, 2.0 * M_PI);
+    core_pose_add(&r->odom, &dr);
     r->have_odom = true;
     r->odom_base_ms = dr.timestamp_ms;
     if (r->opt->odom != NULL) {
         fprintf(r->opt->odom, "%.3f,%u,%.3f,%.3f,%.4f\n", (double)r->now / 1000.0,
-                (unsigned)dr.timestamp_ms, r->ox, r->oy, r->oth / DEG);
+                (unsigned)dr.timestamp_ms, r->odom.x_mm, r->odom.y_mm, r->odom.theta_rad / DEG);
     }
     return true;
 }

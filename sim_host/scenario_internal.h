@@ -83,7 +83,7 @@ typedef struct {
     scn_track_t track[SCN_TRACK_MAX];
     int ntrack;
     /* odometry */
-    double ox, oy, oth; /* mm, rad */
+    core_pose_t odom; /* integrated from the dead-reckoning answers */
     bool have_odom;
     uint32_t odom_base_ms;
     /* last decoded answers */

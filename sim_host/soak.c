@@ -98,7 +98,7 @@ typedef struct {
     uint32_t first_lost_clean_ms;
     core_req_kind_t first_lost_clean_kind;
     /* odometry */
-    double ox_mm, oy_mm, oth_rad;
+    core_pose_t pose; /* the client's, from the dead-reckoning answers */
     bool have_ts;
     uint32_t last_ts;
     unsigned long ts_wraps, ts_bad, ts_same;
@@ -389,15 +389,8 @@ static void on_dr(soak_t *s, const uint8_t *body, size_t n)
     }
     s->have_ts = true;
     s->last_ts = ts;
-    double dx = (double)dr.dx_mm_q16 / 65536.0;
-    double dy = (double)dr.dy_mm_q16 / 65536.0;
-    double dth = (double)dr.dtheta_deg_q16 / 65536.0 * DEG;
-    double c = cos(s->oth_rad);
-    double sn = sin(s->oth_rad);
-    s->ox_mm += dx * c - dy * sn;
-    s->oy_mm += dx * sn + dy * c;
-    s->oth_rad = remainder(s->oth_rad + dth, 2.0 * M_PI);
-    sodom_pose_t cl = {s->ox_mm, s->oy_mm, s->oth_rad};
+    core_pose_add(&s->pose, &dr);
+    sodom_pose_t cl = {s->pose.x_mm, s->pose.y_mm, s->pose.theta_rad};
     /* encoders read at tick ts saw the plant as advanced to ts - 1 */
     const sodom_pose_t *tr = &s->truth[(ts - 1u) % TRUTH_RING];
     sodom_answer(&s->odom, ts, &cl, tr);
@@ -414,36 +407,16 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
     if (faulted) {
         s->answered_faulted++;
     }
-    bool ok = true;
-    switch (j.kind) {
-    case CORE_REQ_SETV:
+    if (j.kind == CORE_REQ_SETV) {
         on_dr(s, body, n);
         return;
-    case CORE_REQ_STATUS: {
-        msg_status_ans_t m;
-        ok = msg_status_ans_decode(body, n, &m);
-        break;
     }
-    case CORE_REQ_BUMPERS: {
-        msg_bumper_ans_t m;
-        ok = msg_bumper_ans_decode(body, n, &m);
-        break;
-    }
-    case CORE_REQ_SENSORS: {
-        msg_sensor_data_ans_t m;
-        ok = msg_sensor_data_ans_decode(body, n, &m);
-        break;
-    }
-    case CORE_REQ_MOTOR: {
-        msg_motor_data_ans_t m;
-        ok = msg_motor_data_ans_decode(body, n, &m);
-        break;
-    }
-    case CORE_REQ_HEALTH: {
-        msg_health_ans_t h;
-        ok = msg_health_ans_decode(body, n, &h);
+    core_ans_t a;
+    bool ok = core_ans_decode(j.kind, body, n, &a);
+    switch (j.kind) {
+    case CORE_REQ_HEALTH:
         if (ok) {
-            s->h_count = h.error_count > 32u ? 32u : h.error_count;
+            s->h_count = a.m.health.error_count > 32u ? 32u : a.m.health.error_count;
             s->h_chain_ok = true;
             memset(s->h_codes, 0, sizeof(s->h_codes));
             if (s->h_count == 0u) {
@@ -453,12 +426,9 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
             }
         }
         break;
-    }
-    case CORE_REQ_ERROR: {
-        msg_error_ans_t e;
-        ok = msg_error_ans_decode(body, n, &e);
+    case CORE_REQ_ERROR:
         if (ok && s->h_chain_ok && j.id < 32u) {
-            s->h_codes[j.id] = e.error_code;
+            s->h_codes[j.id] = a.m.error.error_code;
             if ((unsigned)j.id + 1u < s->h_count) {
                 push_job(s, (core_req_t){.kind = CORE_REQ_ERROR, .id = (uint8_t)(j.id + 1u)}, true);
             } else {
@@ -466,18 +436,13 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
             }
         }
         break;
-    }
-    case CORE_REQ_POLL: {
-        msg_poll_ans_t m;
-        ok = msg_poll_ans_decode(body, n, &m);
-        if (ok && m.present) {
-            s->basecmds[m.code]++;
+    case CORE_REQ_POLL:
+        if (ok && a.m.poll.present) {
+            s->basecmds[a.m.poll.code]++;
             push_job(s, (core_req_t){.kind = CORE_REQ_POLL_ACK}, true);
         }
         break;
-    }
     case CORE_REQ_CLEAR:
-        ok = n == 0u;
         for (int i = 0; ok && i < HC_COUNT; i++) {
             if (s->hc[i].code == j.code) {
                 s->hc[i].have_clear = true;
@@ -485,11 +450,7 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
             }
         }
         break;
-    case CORE_REQ_POLL_ACK:
-    case CORE_REQ_EVENT:
-        ok = n == 0u;
-        break;
-    default:
+    default: /* status, bumpers, sensors, motor, event, poll ack: decoded is all */
         break;
     }
     if (!ok) {
@@ -873,8 +834,8 @@ static void summary(soak_t *s, double hours, double wall_s)
            s->odom.worst_th_bound_rad * 1000.0, s->odom.max_err_mm);
     printf("  accumulated over the run (lost increments included, not bounded): %.1f mm, "
            "heading %.2f deg\n",
-           hypot(s->ox_mm - s->p->x_m * 1000.0, s->oy_mm - s->p->y_m * 1000.0),
-           fabs(remainder(s->oth_rad - s->p->th_rad, 2.0 * M_PI)) / DEG);
+           hypot(s->pose.x_mm - s->p->x_m * 1000.0, s->pose.y_mm - s->p->y_m * 1000.0),
+           fabs(remainder(s->pose.theta_rad - s->p->th_rad, 2.0 * M_PI)) / DEG);
     printf("health: %lu complete polls (%lu incomplete)\n", s->polls, s->polls_incomplete);
     for (int i = 0; i < HC_COUNT; i++) {
         const hcode_t *h = &s->hc[i];
