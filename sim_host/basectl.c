@@ -173,14 +173,15 @@ static bool looks_negative_number(const char *s)
 /* Returns -1 to continue, or an exit code. */
 static int parse_args(int argc, char **argv, opts_t *o)
 {
-    memset(o, 0, sizeof(*o));
-    o->baud = 115200;
-    o->timeout_ms = 1000;
-    o->for_s = 1.0;
-    o->rate_hz = 20.0;
-    o->count = 1000;
-    o->flood = 100000;
-    o->window = 32;
+    *o = (opts_t){
+        .baud = 115200,
+        .timeout_ms = 1000,
+        .for_s = 1.0,
+        .rate_hz = 20.0,
+        .count = 1000,
+        .flood = 100000,
+        .window = 32,
+    };
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *next = (i + 1 < argc) ? argv[i + 1] : NULL;

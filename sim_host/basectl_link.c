@@ -2,6 +2,7 @@
 /* basectl link layer: serial port set-up, frame parsing, request/answer
  * exchange (protocol.md §2, §5, §7.1). */
 #include "basectl.h"
+#include "core_req.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -82,41 +83,16 @@ void bc_hex(char *out, size_t cap, const uint8_t *p, size_t n)
 
 bc_parse_t bc_frame_parse(const uint8_t *p, size_t n, size_t *frame_len)
 {
-    if (n == 0u) {
+    size_t hdr = 0;
+    switch (core_frame_scan(p, n, frame_len, &hdr)) {
+    case CORE_SCAN_OK:
+        return BC_PARSE_OK;
+    case CORE_SCAN_MORE:
         return BC_PARSE_MORE;
-    }
-    size_t hdr;
-    size_t len;
-    if (p[0] == FRAME_FLAG_SHORT) {
-        hdr = 2u;
-        if (n < hdr) {
-            return BC_PARSE_MORE;
-        }
-        len = p[1];
-    } else if (p[0] == FRAME_FLAG_LONG) {
-        hdr = 3u;
-        if (n < hdr) {
-            return BC_PARSE_MORE;
-        }
-        len = (size_t)p[1] | ((size_t)p[2] << 8);
-        if (len > FRAME_LONG_LEN_MAX) {
-            return BC_PARSE_BAD;
-        }
-    } else {
+    case CORE_SCAN_BAD:
+    default:
         return BC_PARSE_BAD;
     }
-    if (len == 0u) {
-        return BC_PARSE_BAD;
-    }
-    size_t total = hdr + len + 1u;
-    if (n < total) {
-        return BC_PARSE_MORE;
-    }
-    if (frame_xor(p, total) != 0u) {
-        return BC_PARSE_BAD;
-    }
-    *frame_len = total;
-    return BC_PARSE_OK;
 }
 
 void bc_frame_from_raw(bc_frame_t *f, const uint8_t *raw, size_t raw_len)

@@ -189,6 +189,13 @@ static void compose(pose_t *p, const msg_dr_ans_t *dr)
     p->turn_rad += (double)dr->dtheta_deg_q16 / 65536.0 * DEG;
 }
 
+/* *t_s: the seconds from t0_us to now_us; true when --for SECONDS is over. */
+static bool for_over(const bc_tool_opts_t *o, uint64_t t0_us, uint64_t now_us, double *t_s)
+{
+    *t_s = (double)(now_us - t0_us) / 1e6;
+    return o->for_given && *t_s >= o->for_s;
+}
+
 /* ---- watch ---- */
 
 typedef struct {
@@ -379,8 +386,8 @@ int bc_cmd_watch(bc_link_t *l, const bc_tool_opts_t *o)
     bool stdin_open = true;
     while (g_quit == 0) {
         uint64_t t_frame = bc_now_us();
-        double up = (double)(t_frame - t0) / 1e6;
-        if (o->for_given && up >= o->for_s) {
+        double up = 0.0;
+        if (for_over(o, t0, t_frame, &up)) {
             break;
         }
         msg_dr_ans_t dr;
@@ -796,8 +803,8 @@ int bc_cmd_log(bc_link_t *l, const bc_tool_opts_t *o)
     int fails = 0;
     while (g_quit == 0) {
         uint64_t tf = bc_now_us();
-        double t = (double)(tf - t0) / 1e6;
-        if (o->for_given && t >= o->for_s) {
+        double t = 0.0;
+        if (for_over(o, t0, tf, &t)) {
             break;
         }
         msg_dr_ans_t dr;

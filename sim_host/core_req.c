@@ -88,6 +88,46 @@ size_t core_req_frame(const core_req_t *q, uint8_t *fr, size_t cap)
     return n > 0u ? frame_encode(fr, cap, true, FRAME_CMD_CTRL_BUS, pl, n) : 0u;
 }
 
+core_scan_t core_frame_scan(const uint8_t *p, size_t n, size_t *total, size_t *hdr)
+{
+    if (n == 0u) {
+        return CORE_SCAN_MORE;
+    }
+    size_t h;
+    size_t len;
+    if (p[0] == FRAME_FLAG_SHORT) {
+        h = 2u;
+        if (n < h) {
+            return CORE_SCAN_MORE;
+        }
+        len = p[1];
+    } else if (p[0] == FRAME_FLAG_LONG) {
+        h = 3u;
+        if (n < h) {
+            return CORE_SCAN_MORE;
+        }
+        len = (size_t)p[1] | ((size_t)p[2] << 8);
+        if (len > FRAME_LONG_LEN_MAX) {
+            return CORE_SCAN_BAD;
+        }
+    } else {
+        return CORE_SCAN_BAD;
+    }
+    if (len == 0u) {
+        return CORE_SCAN_BAD;
+    }
+    size_t t = h + len + 1u;
+    if (n < t) {
+        return CORE_SCAN_MORE;
+    }
+    if (frame_xor(p, t) != 0u) {
+        return CORE_SCAN_BAD;
+    }
+    *total = t;
+    *hdr = h;
+    return CORE_SCAN_OK;
+}
+
 void core_req_queue_init(core_req_queue_t *queue, int cap)
 {
     queue->n = 0;

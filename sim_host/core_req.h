@@ -86,6 +86,18 @@ typedef struct {
  * at the start of its interval (protocol.md §9.10). */
 void core_pose_add(core_pose_t *p, const msg_dr_ans_t *dr);
 
+/* Scanning received bytes for frames (the client's side, protocol.md §4). */
+typedef enum {
+    CORE_SCAN_OK,   /* a complete, valid frame of *total bytes starts at p[0] */
+    CORE_SCAN_MORE, /* p[0..n) is a valid prefix; more bytes are needed */
+    CORE_SCAN_BAD   /* p[0] does not start a valid frame (flag, LEN or CHK) */
+} core_scan_t;
+
+/* Looks for a frame at p[0] in n bytes. On CORE_SCAN_OK, *total is the
+ * frame's size and *hdr its header's (flag and LEN: 2 short, 3 long); the
+ * status or command byte is p[*hdr]. */
+core_scan_t core_frame_scan(const uint8_t *p, size_t n, size_t *total, size_t *hdr);
+
 /* A bounded FIFO of requests waiting to be sent; a push to a full queue is
  * dropped (returns false). */
 #define CORE_REQ_QUEUE_MAX 64

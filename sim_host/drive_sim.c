@@ -13,15 +13,15 @@ static void emit(ds_t *d, uint32_t id, const uint8_t *data, uint8_t dlc)
     if (dlc > 0u) {
         memcpy(f.data, data, dlc);
     }
-    if (d->tx != NULL) {
-        d->tx(d->tx_ctx, &f);
+    if (d->io.tx != NULL) {
+        d->io.tx(d->io.ctx, &f);
     }
 }
 
 static void note(ds_t *d, const char *msg)
 {
-    if (d->log != NULL) {
-        d->log(d->tx_ctx, msg, -1);
+    if (d->io.log != NULL) {
+        d->io.log(d->io.ctx, msg, -1);
     }
 }
 
@@ -103,19 +103,10 @@ static void boot(ds_t *d)
     note(d, "boot-up sent (configuration forgotten)");
 }
 
-void ds_init(ds_t *d, uint8_t node_id, uint8_t axes, uint32_t now_ms)
+void ds_init(ds_t *d, const ds_io_t *io, uint8_t node_id, uint8_t axes, uint32_t now_ms)
 {
-    void (*tx)(void *, const co_frame_t *) = d->tx;
-    void *ctx = d->tx_ctx;
-    void (*log)(void *, const char *, int) = d->log;
-    bool verbose = d->verbose;
-    bool latched = d->fault_latched;
     memset(d, 0, sizeof(*d));
-    d->tx = tx;
-    d->tx_ctx = ctx;
-    d->log = log;
-    d->verbose = verbose;
-    d->fault_latched = latched;
+    d->io = *io;
     d->node_id = node_id;
     d->axes = axes < 1u ? 1u : (axes > DS_AXES ? DS_AXES : axes);
     d->now_ms = now_ms;
@@ -493,8 +484,8 @@ static void set_axis_state(ds_t *d, unsigned a, co402_state_t s)
     ds_axis_t *x = &d->ax[a];
     if (x->state != s) {
         x->state = s;
-        if (d->verbose && d->log != NULL) {
-            d->log(d->tx_ctx, co402_name(s), (int)a);
+        if (d->io.verbose && d->io.log != NULL) {
+            d->io.log(d->io.ctx, co402_name(s), (int)a);
         }
     }
 }

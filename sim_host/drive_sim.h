@@ -48,7 +48,16 @@ typedef struct {
     uint16_t error_code; /* 0x603F */
 } ds_axis_t;
 
+/* What the caller gives the drive: where its frames go and its log. */
 typedef struct {
+    void (*tx)(void *ctx, const co_frame_t *f);
+    void *ctx;                                         /* for tx and log */
+    void (*log)(void *ctx, const char *msg, int axis); /* axis -1 = node; NULL: quiet */
+    bool verbose;                                      /* log the CiA 402 state changes too */
+} ds_io_t;
+
+typedef struct {
+    ds_io_t io;
     uint8_t node_id;
     uint8_t axes;
     uint8_t nmt;         /* 0x7F pre-op, 0x05 operational, 0x04 stopped */
@@ -61,21 +70,16 @@ typedef struct {
     ds_pdo_t rpdo[DS_PDOS];
     ds_pdo_t tpdo[DS_PDOS];
     ds_axis_t ax[DS_AXES];
-    bool fault_latched;  /* injected faults survive a fault reset */
+    bool fault_latched;  /* set by the caller: injected faults survive a fault reset */
     uint32_t now_ms;
     bool have_time;
     /* counters */
     uint32_t boots, sdo_requests, sdo_aborts, rpdos, syncs, emcys, hb_events, resets;
-    bool verbose;
-    void (*tx)(void *ctx, const co_frame_t *f);
-    void *tx_ctx;
-    void (*log)(void *ctx, const char *msg, int axis); /* axis -1 = node */
 } ds_t;
 
-/* Boots the drive (boot-up frame sent through d->tx). d->tx, d->tx_ctx,
- * d->log, d->verbose and d->fault_latched are set by the caller before and
- * survive; everything else is reset. axes is clamped to 1..DS_AXES. */
-void ds_init(ds_t *d, uint8_t node_id, uint8_t axes, uint32_t now_ms);
+/* Resets d and boots the drive (boot-up frame sent through io->tx); axes
+ * is clamped to 1..DS_AXES. */
+void ds_init(ds_t *d, const ds_io_t *io, uint8_t node_id, uint8_t axes, uint32_t now_ms);
 /* One frame from the bus (NMT, SYNC, SDO, heartbeat, RPDO). */
 void ds_rx(ds_t *d, const co_frame_t *f);
 /* Runs the 1 ms ticks up to now_ms (at most 100 of them after a stall). */

@@ -144,12 +144,9 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGUSR1, &sa, NULL);
     sigaction(SIGUSR2, &sa, NULL);
-    d.tx = prog_tx;
-    d.tx_ctx = &prog;
-    d.log = verbose ? prog_log : NULL;
-    d.verbose = verbose;
+    ds_io_t io = {prog_tx, &prog, verbose ? prog_log : NULL, verbose};
+    ds_init(&d, &io, (uint8_t)node, (uint8_t)channels, t0);
     d.fault_latched = latched;
-    ds_init(&d, (uint8_t)node, (uint8_t)channels, t0);
     printf("drive-sim: node %u (%u axis%s) on %s\n", (unsigned)node, (unsigned)channels,
            channels > 1u ? "es" : "", ifname);
     fflush(stdout);

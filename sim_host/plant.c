@@ -29,31 +29,32 @@ double plant_rand(uint64_t *state)
 
 void plant_init(plant_t *p)
 {
-    memset(p, 0, sizeof(*p));
-    p->counts_per_m = 6390.0;
-    p->tau_s = 0.05;
-    p->accel_max = 4.0;
-    p->coast_tau_s = 0.3;
-    p->track_m = 0.236;
-    p->radius_m = 0.180;
-    p->bumper_travel_m = 0.010;
-    p->wheel_scale[0] = p->wheel_scale[1] = 1.0;
-    p->sonar_max_m = 2.0;
-    p->enabled = false;
-    p->soc = 0.75; /* 15.6 V on the default table */
-    p->capacity_as = 5.0 * 3600.0;
-    p->base_load_a = 0.5;
-    p->motion_a_per_m_s = 2.0;
-    p->charge_a = 2.0;
-    p->r_int_ohm = 0.1;
-    p->dock_tol_m = 0.03;
-    p->dock_tol_rad = 10.0 * DEG;
-    p->dock_powered = true;
-    for (int i = 0; i < 4; i++) {
-        p->board_ok[i] = true;
-    }
-    p->temp_c = 35.0;
-    p->rng = 0x9E3779B97F4A7C15ull;
+    /* docs/simulator.md "The plant"; everything else zero */
+    static const plant_t k_default = {
+        .counts_per_m = 6390.0,
+        .tau_s = 0.05,
+        .accel_max = 4.0,
+        .coast_tau_s = 0.3,
+        .track_m = 0.236,
+        .radius_m = 0.180,
+        .bumper_travel_m = 0.010,
+        .wheel_scale = {1.0, 1.0},
+        .sonar_max_m = 2.0,
+        .enabled = false,
+        .soc = 0.75, /* 15.6 V on the default table */
+        .capacity_as = 5.0 * 3600.0,
+        .base_load_a = 0.5,
+        .motion_a_per_m_s = 2.0,
+        .charge_a = 2.0,
+        .r_int_ohm = 0.1,
+        .dock_tol_m = 0.03,
+        .dock_tol_rad = 10.0 * DEG,
+        .dock_powered = true,
+        .board_ok = {true, true, true, true},
+        .temp_c = 35.0,
+        .rng = 0x9E3779B97F4A7C15ull,
+    };
+    *p = k_default;
 }
 
 /* ---- geometry ---- */

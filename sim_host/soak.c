@@ -74,6 +74,13 @@ typedef enum { E_BUMP, E_CLIFF, E_ESTOP, E_LIFT, E_DOCK, E_EVENT, E_COUNT } even
 static const char *const k_event_name[E_COUNT] = {"bumps", "cliffs", "e-stops", "wheel drops",
                                                   "dock visits", "events"};
 
+/* Input lines forced on for a while (a bump, a cliff, an e-stop). */
+typedef struct {
+    uint32_t mask;
+    uint32_t release_ms;
+    bool on;
+} pulse_t;
+
 typedef struct {
     app_t *app;
     plant_t *p;
@@ -120,9 +127,9 @@ typedef struct {
     /* ---- plant events and faults ---- */
     uint32_t next_fault, next_event[E_COUNT];
     unsigned long faults[F_COUNT], events[E_COUNT];
-    uint32_t bump_release, cliff_release, estop_release, lift_release;
-    uint32_t bump_mask, cliff_mask;
-    bool bump_on, cliff_on, estop_on, lift_on;
+    pulse_t bump, cliff, estop;
+    uint32_t lift_release;
+    bool lift_on;
     uint32_t estop_ms, lift_ms;
     uint32_t pressed_since[2];
     bool pressed[2];
@@ -621,6 +628,23 @@ static void dock_enter(soak_t *s)
     s->w_rad_s = 0.0;
 }
 
+static void pulse_start(soak_t *s, pulse_t *q, uint32_t mask, double hold_ms)
+{
+    q->mask = mask;
+    q->release_ms = s->now + (uint32_t)hold_ms;
+    force_lines(s->p, mask, true);
+    q->on = true;
+}
+
+/* Gives the lines back to the plant when the hold time is over. */
+static void pulse_step(soak_t *s, pulse_t *q)
+{
+    if (q->on && due(s->now, q->release_ms)) {
+        force_lines(s->p, q->mask, false);
+        q->on = false;
+    }
+}
+
 static void plant_events(soak_t *s)
 {
     plant_t *p = s->p;
@@ -629,47 +653,32 @@ static void plant_events(soak_t *s)
         inject_fault(s);
         s->next_fault = now + expo_ms(s, 20.0);
     }
-    if (due(now, s->next_event[E_BUMP]) && !s->bump_on) {
+    if (due(now, s->next_event[E_BUMP]) && !s->bump.on) {
         unsigned which = (unsigned)(rnd(s) * 3.0);
-        s->bump_mask = which == 0u ? 1u << PLANT_LINE_BUMPER_L
-                       : which == 1u ? 1u << PLANT_LINE_BUMPER_R
-                                     : (1u << PLANT_LINE_BUMPER_L) | (1u << PLANT_LINE_BUMPER_R);
+        uint32_t mask = which == 0u ? 1u << PLANT_LINE_BUMPER_L
+                        : which == 1u ? 1u << PLANT_LINE_BUMPER_R
+                                      : (1u << PLANT_LINE_BUMPER_L) | (1u << PLANT_LINE_BUMPER_R);
         double hold = rnd(s) < 0.05 ? uniform(s, 10500.0, 13000.0) : uniform(s, 30.0, 500.0);
-        s->bump_release = now + (uint32_t)hold;
-        force_lines(p, s->bump_mask, true);
-        s->bump_on = true;
+        pulse_start(s, &s->bump, mask, hold);
         s->events[E_BUMP]++;
         s->next_event[E_BUMP] = now + expo_ms(s, 30.0);
     }
-    if (s->bump_on && due(now, s->bump_release)) {
-        force_lines(p, s->bump_mask, false);
-        s->bump_on = false;
-    }
-    if (due(now, s->next_event[E_CLIFF]) && !s->cliff_on) {
-        s->cliff_mask = 1u << (PLANT_LINE_CLIFF0 + (unsigned)(rnd(s) * 4.0));
-        s->cliff_release = now + (uint32_t)uniform(s, 50.0, 800.0);
-        force_lines(p, s->cliff_mask, true);
-        s->cliff_on = true;
+    pulse_step(s, &s->bump);
+    if (due(now, s->next_event[E_CLIFF]) && !s->cliff.on) {
+        uint32_t mask = 1u << (PLANT_LINE_CLIFF0 + (unsigned)(rnd(s) * 4.0));
+        pulse_start(s, &s->cliff, mask, uniform(s, 50.0, 800.0));
         s->events[E_CLIFF]++;
         s->next_event[E_CLIFF] = now + expo_ms(s, 60.0);
     }
-    if (s->cliff_on && due(now, s->cliff_release)) {
-        force_lines(p, s->cliff_mask, false);
-        s->cliff_on = false;
-    }
-    if (due(now, s->next_event[E_ESTOP]) && !s->estop_on) {
-        s->estop_release = now + (uint32_t)uniform(s, 1000.0, 6000.0);
-        force_lines(p, 1u << PLANT_LINE_ESTOP, true);
-        s->estop_on = true;
+    pulse_step(s, &s->cliff);
+    if (due(now, s->next_event[E_ESTOP]) && !s->estop.on) {
+        pulse_start(s, &s->estop, 1u << PLANT_LINE_ESTOP, uniform(s, 1000.0, 6000.0));
         s->estop_ms = now;
         s->estop_checked = false;
         s->events[E_ESTOP]++;
         s->next_event[E_ESTOP] = now + expo_ms(s, 900.0);
     }
-    if (s->estop_on && due(now, s->estop_release)) {
-        force_lines(p, 1u << PLANT_LINE_ESTOP, false);
-        s->estop_on = false;
-    }
+    pulse_step(s, &s->estop);
     if (due(now, s->next_event[E_LIFT]) && !s->lift_on) {
         unsigned which = (unsigned)(rnd(s) * 3.0);
         p->lifted[0] = which != 1u;
@@ -725,7 +734,7 @@ static void plant_events(soak_t *s)
 static void safety_watch(soak_t *s)
 {
     const plant_t *p = s->p;
-    if (s->estop_on && !s->estop_checked && (uint32_t)(s->now - s->estop_ms) >= ESTOP_REACT_MS) {
+    if (s->estop.on && !s->estop_checked && (uint32_t)(s->now - s->estop_ms) >= ESTOP_REACT_MS) {
         s->estop_checked = true;
         if (p->enabled) {
             s->estop_late++; /* SI-10: drives disabled */
@@ -993,7 +1002,7 @@ int soak_run(app_t *app, plant_t *plant, double hours, uint64_t seed)
             if (mk != s->stack_seen) {
                 printf("info %9.1f s  stack high-water mark %zu B (%s%s%s%s)\n",
                        (double)(s->elapsed_ms + 1u) / 1000.0, mk, s->docked ? "docked " : "",
-                       plant->charging ? "charging " : "", s->estop_on ? "e-stop " : "",
+                       plant->charging ? "charging " : "", s->estop.on ? "e-stop " : "",
                        s->lift_on ? "wheel drop" : "");
                 s->stack_seen = mk;
             }

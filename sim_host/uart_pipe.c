@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "hal_linux/hal_linux.h"
+#include "core_req.h"
 #include "plant.h"
 #include "proto/frame.h"
 
@@ -121,50 +122,25 @@ bool pipe_take_frame(uart_pipe_t *w, pipe_frame_t *f)
 {
     static uint8_t frame[PIPE_RX_CAP];
     while (w->cl_rx_len > 0u) {
-        const uint8_t *p = w->cl_rx;
-        size_t n = w->cl_rx_len;
-        size_t hdr;
-        size_t len;
-        bool bad;
-        if (p[0] == FRAME_FLAG_LONG) {
-            hdr = 3u;
-            if (n < hdr) {
-                return false;
-            }
-            len = (size_t)p[1] | ((size_t)p[2] << 8);
-            bad = len == 0u || len > FRAME_LONG_LEN_MAX;
-        } else if (p[0] == FRAME_FLAG_SHORT) {
-            hdr = 2u;
-            if (n < hdr) {
-                return false;
-            }
-            len = p[1];
-            bad = len == 0u;
-        } else {
-            hdr = 0;
-            len = 0;
-            bad = true;
-        }
-        size_t total = hdr + len + 1u;
-        if (!bad && n < total) {
+        size_t total = 0;
+        size_t hdr = 0;
+        core_scan_t scan = core_frame_scan(w->cl_rx, w->cl_rx_len, &total, &hdr);
+        if (scan == CORE_SCAN_MORE) {
             return false;
         }
-        if (!bad && frame_xor(p, total) != 0u) {
-            bad = true;
-        }
-        if (bad) {
-            rx_consume(w, 1u);
+        if (scan == CORE_SCAN_BAD) {
+            rx_consume(w, 1u); /* resynchronise one byte on */
             continue;
         }
         bool tainted = false;
         for (size_t i = 0; i < total; i++) {
             tainted = tainted || w->cl_taint[i] != 0u;
         }
-        memcpy(frame, p, total);
+        memcpy(frame, w->cl_rx, total);
         rx_consume(w, total);
         f->status = frame[hdr];
         f->body = &frame[hdr + 1u];
-        f->len = len - 1u;
+        f->len = total - hdr - 2u; /* less the status byte and CHK */
         f->tainted = tainted;
         return true;
     }

@@ -368,9 +368,8 @@ static void setup(loop_t *L, unsigned drives, unsigned axes)
     L->drives = drives;
     L->now = 5000;
     for (unsigned i = 0; i < drives; i++) {
-        L->d[i].tx = ds_to_link;
-        L->d[i].tx_ctx = &L->up;
-        ds_init(&L->d[i], (uint8_t)(i + 1u), (uint8_t)(i == 0u ? axes : 1u), L->now);
+        ds_io_t io = {ds_to_link, &L->up, NULL, false};
+        ds_init(&L->d[i], &io, (uint8_t)(i + 1u), (uint8_t)(i == 0u ? axes : 1u), L->now);
     }
     L->up.n = 0; /* the power-on boot-ups before the master listens */
     co_master_start(&L->m, L->now);
