@@ -114,13 +114,19 @@ static void block_line(bc_out_t *o, int d, const char *key)
     o->first[d] = false;
 }
 
+/* key, the opening bracket and a new level: JSON, or inline text. */
+static void open_here(bc_out_t *o, const char *key, bool arr, bool inl)
+{
+    member(o, key);
+    (void)fputc(arr ? '[' : '{', o->f);
+    push(o, arr, inl);
+}
+
 void bc_out_obj_begin(bc_out_t *o, const char *key)
 {
     int d = o->depth;
     if (o->json) {
-        member(o, key);
-        (void)fputc('{', o->f);
-        push(o, false, false);
+        open_here(o, key, false, false);
         return;
     }
     if (d < 0) {
@@ -128,9 +134,7 @@ void bc_out_obj_begin(bc_out_t *o, const char *key)
         return;
     }
     if (o->inl[d]) {
-        member(o, key);
-        (void)fputc('{', o->f);
-        push(o, false, true);
+        open_here(o, key, false, true);
         return;
     }
     if (o->is_arr[d]) {
@@ -172,18 +176,14 @@ void bc_out_arr_begin(bc_out_t *o, const char *key)
 {
     int d = o->depth;
     if (o->json) {
-        member(o, key);
-        (void)fputc('[', o->f);
-        push(o, true, false);
+        open_here(o, key, true, false);
         return;
     }
     if (d < 0) {
         return; /* text mode: arrays only inside the root object */
     }
     if (o->inl[d]) {
-        member(o, key);
-        (void)fputc('[', o->f);
-        push(o, true, true);
+        open_here(o, key, true, true);
         return;
     }
     block_line(o, d, key);
