@@ -5,13 +5,19 @@ add_subdirectory(text)
 set(SB_HOST_TEXT_SOURCES ${SB_HOST_TEXT_SOURCES} PARENT_SCOPE) # tests/ builds them at capacity 8
 
 file(GLOB SB_BASECTL_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/basectl*.c)
-add_executable(basectl ${SB_BASECTL_SRC})
+add_executable(basectl ${SB_BASECTL_SRC} core_req.c)
 target_link_libraries(basectl PRIVATE sb_host_text sb_config sb_proto sb_warnings m)
 target_compile_definitions(basectl PRIVATE _GNU_SOURCE)
 
-# A simulated CiA 402 drive on SocketCAN (docs/linux-base.md).
-add_executable(slambase-drive-sim drive_sim.c)
-target_link_libraries(slambase-drive-sim PRIVATE sb_hal_linux_can sb_warnings)
+# A simulated CiA 402 drive (docs/linux-base.md): the drive as a library
+# (no OS; unit_canopen runs it in simulated time) and slambase-drive-sim,
+# the drive on SocketCAN (tests/ builds the static vm_drive_sim from the
+# same main).
+add_library(sb_drive_sim STATIC drive_sim.c)
+target_include_directories(sb_drive_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sb_drive_sim PUBLIC sb_canopen PRIVATE sb_warnings)
+add_executable(slambase-drive-sim drive_sim_main.c)
+target_link_libraries(slambase-drive-sim PRIVATE sb_drive_sim sb_hal_linux_can sb_warnings)
 target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)
 
 # The firmware as a Linux process with a simulated robot. Its
@@ -19,7 +25,9 @@ target_compile_definitions(slambase-drive-sim PRIVATE _GNU_SOURCE)
 # libinih-dev, looked up in the top-level CMakeLists.txt): without inih
 # slambase-sim is left out.
 if(INIH_FOUND)
-  add_executable(slambase-sim slambase_sim.c plant.c rt.c scenario.c uart_pipe.c
+  add_executable(slambase-sim slambase_sim.c plant.c rt.c uart_pipe.c
+                              scenario.c scenario_parse.c scenario_world.c scenario_client.c
+                              scenario_checks.c core_req.c
                               soak.c soak_odom.c soak_stack.c sim_config.c)
   target_link_libraries(slambase-sim PRIVATE sb_app sb_host_text sb_core sb_proto sb_hal_linux
                         sb_warnings m

@@ -1,79 +1,8 @@
 /* SPDX-License-Identifier: MIT */
-/* slambase-drive-sim: a simulated CiA 402 drive (one or two axes) on a
- * SocketCAN interface, for tests and bench work without hardware.
- *   NMT slave (boot-up, pre-operational, operational, stopped, reset),
- *   heartbeat producer (0x1017) and consumer (0x1016: loss -> EMCY 0x8130
- *   and fault), expedited SDO server, 4 RPDOs / 4 TPDOs with run-time
- *   mapping (TPDOs on SYNC or event timer), the CiA 402 state machine in
- *   profile velocity mode (0x6060 = 3) with acceleration limits, position
- *   integrated from the velocity at 1 ms, EMCY on injected faults.
- * Axis 1 of a dual-channel drive uses the objects at +0x800 (0x68xx).
- * Built with -DDS_NO_MAIN the simulation core (ds_*) links into tests. */
-#include "canopen.h"
+/* The simulated CiA 402 drive: see drive_sim.h. */
+#include "drive_sim.h"
 
-#include <stdbool.h>
-#include <stdint.h>
 #include <string.h>
-
-#define DS_AXES 2u
-#define DS_PDOS 4u
-#define DS_MAP 4u
-#define DS_AXIS_OFFSET 0x800u
-
-typedef struct {
-    uint32_t cob;      /* bit 31 = not valid */
-    uint8_t ttype;
-    uint16_t event_ms;
-    uint8_t count;
-    uint32_t map[DS_MAP];
-    uint8_t sync_count;
-    uint32_t last_ms;
-} ds_pdo_t;
-
-typedef struct {
-    co402_state_t state;
-    uint16_t cw;
-    uint16_t prev_cw;
-    int8_t mode;
-    int32_t target;      /* 0x60FF, counts/s */
-    int32_t vel;         /* 0x606C */
-    uint32_t pos;        /* 0x6064 */
-    int32_t pos_rem;     /* counts/1000 carried */
-    uint32_t accel;      /* 0x6083, counts/s^2 */
-    uint32_t qs_decel;   /* 0x6085 */
-    int32_t vel_rem;     /* accel remainder, counts/s * 1000 */
-    uint16_t error_code; /* 0x603F */
-} ds_axis_t;
-
-typedef struct {
-    uint8_t node_id;
-    uint8_t axes;
-    uint8_t nmt;         /* 0x7F pre-op, 0x05 operational, 0x04 stopped */
-    uint16_t hb_ms;      /* 0x1017 */
-    uint32_t hb_consumer;/* 0x1016:01 */
-    uint32_t last_hb_tx;
-    uint32_t last_master_hb;
-    bool master_seen;
-    uint8_t error_register;
-    ds_pdo_t rpdo[DS_PDOS];
-    ds_pdo_t tpdo[DS_PDOS];
-    ds_axis_t ax[DS_AXES];
-    bool fault_latched;  /* injected faults survive a fault reset */
-    uint32_t now_ms;
-    bool have_time;
-    /* counters */
-    uint32_t boots, sdo_requests, sdo_aborts, rpdos, syncs, emcys, hb_events, resets;
-    bool verbose;
-    void (*tx)(void *ctx, const co_frame_t *f);
-    void *tx_ctx;
-    void (*log)(void *ctx, const char *msg, int axis); /* axis -1 = node */
-} ds_t;
-
-void ds_init(ds_t *d, uint8_t node_id, uint8_t axes, uint32_t now_ms);
-void ds_rx(ds_t *d, const co_frame_t *f);
-void ds_step(ds_t *d, uint32_t now_ms);
-void ds_inject_fault(ds_t *d, unsigned axis, uint16_t code);
-void ds_power_cycle(ds_t *d);
 
 static void emit(ds_t *d, uint32_t id, const uint8_t *data, uint8_t dlc)
 {
@@ -84,15 +13,15 @@ static void emit(ds_t *d, uint32_t id, const uint8_t *data, uint8_t dlc)
     if (dlc > 0u) {
         memcpy(f.data, data, dlc);
     }
-    if (d->tx != NULL) {
-        d->tx(d->tx_ctx, &f);
+    if (d->io.tx != NULL) {
+        d->io.tx(d->io.ctx, &f);
     }
 }
 
 static void note(ds_t *d, const char *msg)
 {
-    if (d->log != NULL) {
-        d->log(d->tx_ctx, msg, -1);
+    if (d->io.log != NULL) {
+        d->io.log(d->io.ctx, msg, -1);
     }
 }
 
@@ -174,19 +103,10 @@ static void boot(ds_t *d)
     note(d, "boot-up sent (configuration forgotten)");
 }
 
-void ds_init(ds_t *d, uint8_t node_id, uint8_t axes, uint32_t now_ms)
+void ds_init(ds_t *d, const ds_io_t *io, uint8_t node_id, uint8_t axes, uint32_t now_ms)
 {
-    void (*tx)(void *, const co_frame_t *) = d->tx;
-    void *ctx = d->tx_ctx;
-    void (*log)(void *, const char *, int) = d->log;
-    bool verbose = d->verbose;
-    bool latched = d->fault_latched;
     memset(d, 0, sizeof(*d));
-    d->tx = tx;
-    d->tx_ctx = ctx;
-    d->log = log;
-    d->verbose = verbose;
-    d->fault_latched = latched;
+    d->io = *io;
     d->node_id = node_id;
     d->axes = axes < 1u ? 1u : (axes > DS_AXES ? DS_AXES : axes);
     d->now_ms = now_ms;
@@ -564,8 +484,8 @@ static void set_axis_state(ds_t *d, unsigned a, co402_state_t s)
     ds_axis_t *x = &d->ax[a];
     if (x->state != s) {
         x->state = s;
-        if (d->verbose && d->log != NULL) {
-            d->log(d->tx_ctx, co402_name(s), (int)a);
+        if (d->io.verbose && d->io.log != NULL) {
+            d->io.log(d->io.ctx, co402_name(s), (int)a);
         }
     }
 }
@@ -723,195 +643,3 @@ void ds_step(ds_t *d, uint32_t now_ms)
         ms_tick(d);
     }
 }
-
-#ifndef DS_NO_MAIN
-#include "hal_linux/socketcan.h"
-
-#include <errno.h>
-#include <poll.h>
-#include <signal.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
-
-static volatile sig_atomic_t g_stop, g_fault, g_reboot;
-
-static void on_signal(int sig)
-{
-    if (sig == SIGUSR1) {
-        g_fault = 1;
-    } else if (sig == SIGUSR2) {
-        g_reboot = 1;
-    } else {
-        g_stop = 1;
-    }
-}
-
-static uint32_t mono_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (uint32_t)((uint64_t)ts.tv_sec * 1000u + (uint64_t)ts.tv_nsec / 1000000u);
-}
-
-typedef struct {
-    sc_t bus;
-    uint32_t tx_fail;
-    unsigned node;
-} prog_t;
-
-static void prog_tx(void *ctx, const co_frame_t *f)
-{
-    prog_t *p = ctx;
-    if (sc_send(&p->bus, f, mono_ms()) != 0) {
-        p->tx_fail++;
-    }
-}
-
-static void prog_log(void *ctx, const char *msg, int axis)
-{
-    prog_t *p = ctx;
-    uint32_t t = mono_ms();
-    if (axis >= 0) {
-        fprintf(stderr, "drive-sim[%u] %u.%03u: axis %d: %s\n", p->node, t / 1000u, t % 1000u,
-                axis, msg);
-    } else {
-        fprintf(stderr, "drive-sim[%u] %u.%03u: %s\n", p->node, t / 1000u, t % 1000u, msg);
-    }
-}
-
-static void usage(FILE *f)
-{
-    fprintf(f,
-            "usage: slambase-drive-sim --can IFACE --node N [--channels 1|2]\n"
-            "         [--fault-at SECONDS] [--fault-code 0xCODE] [--fault-axis A]\n"
-            "         [--fault-latched] [--reboot-at SECONDS] [--verbose]\n"
-            "  a simulated CiA 402 drive (profile velocity) on a SocketCAN interface;\n"
-            "  SIGUSR1 injects a fault (EMCY), SIGUSR2 reboots (boot-up, configuration lost)\n");
-}
-
-static bool arg_u(const char *s, unsigned long max, unsigned long *out)
-{
-    char *end = NULL;
-    errno = 0;
-    unsigned long v = strtoul(s, &end, 0);
-    if (errno != 0 || end == s || *end != '\0' || v > max) {
-        return false;
-    }
-    *out = v;
-    return true;
-}
-
-int main(int argc, char **argv)
-{
-    const char *ifname = NULL;
-    unsigned long node = 0, channels = 1, fault_code = 0x2310u, fault_axis = 0;
-    double fault_at = -1.0, reboot_at = -1.0;
-    bool verbose = false, latched = false;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        bool more = i + 1 < argc;
-        if (strcmp(a, "--can") == 0 && more) {
-            ifname = argv[++i];
-        } else if (strcmp(a, "--node") == 0 && more) {
-            if (!arg_u(argv[++i], 127, &node) || node == 0u) {
-                fprintf(stderr, "slambase-drive-sim: bad node id '%s'\n", argv[i]);
-                return 1;
-            }
-        } else if (strcmp(a, "--channels") == 0 && more) {
-            if (!arg_u(argv[++i], 2, &channels) || channels == 0u) {
-                fprintf(stderr, "slambase-drive-sim: --channels is 1 or 2\n");
-                return 1;
-            }
-        } else if (strcmp(a, "--fault-at") == 0 && more) {
-            fault_at = strtod(argv[++i], NULL);
-        } else if (strcmp(a, "--reboot-at") == 0 && more) {
-            reboot_at = strtod(argv[++i], NULL);
-        } else if (strcmp(a, "--fault-code") == 0 && more) {
-            if (!arg_u(argv[++i], 0xFFFF, &fault_code) || fault_code == 0u) {
-                fprintf(stderr, "slambase-drive-sim: bad fault code '%s'\n", argv[i]);
-                return 1;
-            }
-        } else if (strcmp(a, "--fault-axis") == 0 && more) {
-            if (!arg_u(argv[++i], 1, &fault_axis)) {
-                fprintf(stderr, "slambase-drive-sim: --fault-axis is 0 or 1\n");
-                return 1;
-            }
-        } else if (strcmp(a, "--fault-latched") == 0) {
-            latched = true;
-        } else if (strcmp(a, "--verbose") == 0) {
-            verbose = true;
-        } else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else {
-            fprintf(stderr, "slambase-drive-sim: unknown argument '%s'\n", a);
-            usage(stderr);
-            return 1;
-        }
-    }
-    if (ifname == NULL || node == 0u) {
-        usage(stderr);
-        return 1;
-    }
-    static prog_t prog;
-    static ds_t d;
-    prog.node = (unsigned)node;
-    uint32_t t0 = mono_ms();
-    int rc = sc_open(&prog.bus, ifname, t0);
-    if (rc != 0) {
-        fprintf(stderr, "slambase-drive-sim: cannot open %s: %s\n", ifname, strerror(-rc));
-        return 2;
-    }
-    struct sigaction sa;
-    memset(&sa, 0, sizeof(sa));
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    sigaction(SIGUSR1, &sa, NULL);
-    sigaction(SIGUSR2, &sa, NULL);
-    d.tx = prog_tx;
-    d.tx_ctx = &prog;
-    d.log = verbose ? prog_log : NULL;
-    d.verbose = verbose;
-    d.fault_latched = latched;
-    ds_init(&d, (uint8_t)node, (uint8_t)channels, t0);
-    printf("drive-sim: node %lu (%lu axis%s) on %s\n", node, channels, channels > 1u ? "es" : "",
-           ifname);
-    fflush(stdout);
-    bool fault_done = false, reboot_done = false;
-    while (!g_stop) {
-        struct pollfd pfd = {sc_fd(&prog.bus), POLLIN, 0};
-        (void)poll(&pfd, pfd.fd >= 0 ? 1u : 0u, 1);
-        uint32_t now = mono_ms();
-        co_frame_t f;
-        for (unsigned n = 0; n < 64u && sc_recv(&prog.bus, &f, now) > 0; n++) {
-            ds_step(&d, now);
-            ds_rx(&d, &f);
-        }
-        ds_step(&d, now);
-        sc_service(&prog.bus, now);
-        double t = (double)(now - t0) / 1000.0;
-        if (g_fault || (!fault_done && fault_at >= 0.0 && t >= fault_at)) {
-            g_fault = 0;
-            fault_done = true;
-            if (verbose) {
-                prog_log(&prog, "fault injected", -1);
-            }
-            ds_inject_fault(&d, (unsigned)fault_axis, (uint16_t)fault_code);
-        }
-        if (g_reboot || (!reboot_done && reboot_at >= 0.0 && t >= reboot_at)) {
-            g_reboot = 0;
-            reboot_done = true;
-            ds_power_cycle(&d);
-        }
-    }
-    fprintf(stderr,
-            "drive-sim[%lu]: boots %u, sdo %u (aborts %u), rpdo %u, sync %u, emcy %u, "
-            "hb events %u, tx failures %u\n",
-            node, d.boots, d.sdo_requests, d.sdo_aborts, d.rpdos, d.syncs, d.emcys, d.hb_events,
-            prog.tx_fail);
-    sc_close(&prog.bus);
-    return 0;
-}
-#endif

@@ -29,31 +29,32 @@ double plant_rand(uint64_t *state)
 
 void plant_init(plant_t *p)
 {
-    memset(p, 0, sizeof(*p));
-    p->counts_per_m = 6390.0;
-    p->tau_s = 0.05;
-    p->accel_max = 4.0;
-    p->coast_tau_s = 0.3;
-    p->track_m = 0.236;
-    p->radius_m = 0.180;
-    p->bumper_travel_m = 0.010;
-    p->wheel_scale[0] = p->wheel_scale[1] = 1.0;
-    p->sonar_max_m = 2.0;
-    p->enabled = false;
-    p->soc = 0.75; /* 15.6 V on the default table */
-    p->capacity_as = 5.0 * 3600.0;
-    p->base_load_a = 0.5;
-    p->motion_a_per_m_s = 2.0;
-    p->charge_a = 2.0;
-    p->r_int_ohm = 0.1;
-    p->dock_tol_m = 0.03;
-    p->dock_tol_rad = 10.0 * DEG;
-    p->dock_powered = true;
-    for (int i = 0; i < 4; i++) {
-        p->board_ok[i] = true;
-    }
-    p->temp_c = 35.0;
-    p->rng = 0x9E3779B97F4A7C15ull;
+    /* docs/simulator.md "The plant"; everything else zero */
+    static const plant_t k_default = {
+        .counts_per_m = 6390.0,
+        .tau_s = 0.05,
+        .accel_max = 4.0,
+        .coast_tau_s = 0.3,
+        .track_m = 0.236,
+        .radius_m = 0.180,
+        .bumper_travel_m = 0.010,
+        .wheel_scale = {1.0, 1.0},
+        .sonar_max_m = 2.0,
+        .enabled = false,
+        .soc = 0.75, /* 15.6 V on the default table */
+        .capacity_as = 5.0 * 3600.0,
+        .base_load_a = 0.5,
+        .motion_a_per_m_s = 2.0,
+        .charge_a = 2.0,
+        .r_int_ohm = 0.1,
+        .dock_tol_m = 0.03,
+        .dock_tol_rad = 10.0 * DEG,
+        .dock_powered = true,
+        .board_ok = {true, true, true, true},
+        .temp_c = 35.0,
+        .rng = 0x9E3779B97F4A7C15ull,
+    };
+    *p = k_default;
 }
 
 /* ---- geometry ---- */
@@ -485,20 +486,19 @@ static void pv_output(void *ctx, hal_output_t out, bool on)
 
 hal_linux_provider_t plant_provider(plant_t *p)
 {
-    hal_linux_provider_t pr;
-    memset(&pr, 0, sizeof(pr));
-    pr.ctx = p;
-    pr.set_speed = pv_set_speed;
-    pr.enable = pv_enable;
-    pr.encoder = pv_encoder;
-    pr.drive_status = pv_drive_status;
-    pr.inputs = pv_inputs;
-    pr.inputs_invalid = pv_inputs_invalid;
-    pr.sensor_board_ok = pv_board_ok;
-    pr.temperature_dc = pv_temperature;
-    pr.power = pv_power;
-    pr.range = pv_range;
-    pr.dock_ir = pv_dock_ir;
-    pr.output = pv_output;
-    return pr;
+    return (hal_linux_provider_t){
+        .ctx = p,
+        .set_speed = pv_set_speed,
+        .enable = pv_enable,
+        .encoder = pv_encoder,
+        .drive_status = pv_drive_status,
+        .inputs = pv_inputs,
+        .inputs_invalid = pv_inputs_invalid,
+        .sensor_board_ok = pv_board_ok,
+        .temperature_dc = pv_temperature,
+        .power = pv_power,
+        .range = pv_range,
+        .dock_ir = pv_dock_ir,
+        .output = pv_output,
+    };
 }

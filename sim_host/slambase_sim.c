@@ -2,6 +2,7 @@
 /* slambase-sim: the firmware as a Linux process. Its Core UART is a
  * pseudo-terminal (default) or a real tty; a simulated robot stands behind
  * the HAL. The first line on stdout is "uart: <path>". */
+#include "host_parse.h"
 #include "plant.h"
 #include "sim_config.h"
 #include "rt.h"
@@ -74,11 +75,39 @@ static void usage(FILE *f)
             "                wheels (docs/linux-base.md); default --motors plant\n");
 }
 
+/* Opens path (none when NULL: *f stays NULL) for writing a CSV. */
+static bool open_out(const char *path, FILE **f)
+{
+    if (path == NULL) {
+        return true;
+    }
+    *f = fopen(path, "w");
+    if (*f == NULL) {
+        fprintf(stderr, "slambase-sim: cannot write %s: %s\n", path, strerror(errno));
+        return false;
+    }
+    return true;
+}
+
+/* A symlink link (none when NULL) to a pty's path, replacing an old one. */
+static bool make_link(const char *path, const char *link)
+{
+    if (link == NULL) {
+        return true;
+    }
+    (void)unlink(link);
+    if (symlink(path, link) != 0) {
+        fprintf(stderr, "slambase-sim: cannot create link %s: %s\n", link, strerror(errno));
+        return false;
+    }
+    return true;
+}
+
 static app_t g_app;
 static plant_t g_plant;
 
 static int run_scenario(const char *path, bool sim_time, FILE *truth, const char *odom_path,
-                        bool verbose, unsigned long long seed)
+                        bool verbose, uint64_t seed)
 {
     static scn_t s;
     char err[300];
@@ -87,17 +116,13 @@ static int run_scenario(const char *path, bool sim_time, FILE *truth, const char
         return 1;
     }
     FILE *odom = NULL;
-    if (odom_path != NULL) {
-        odom = fopen(odom_path, "w");
-        if (odom == NULL) {
-            fprintf(stderr, "slambase-sim: cannot write %s: %s\n", odom_path, strerror(errno));
-            return 2;
-        }
+    if (!open_out(odom_path, &odom)) {
+        return 2;
     }
     printf("scenario %s (%s time, %.1f s)\n", path, sim_time ? "simulated" : "real",
            (double)s.end_ms / 1000.0);
     plant_init(&g_plant);
-    scn_opts_t o = {!sim_time, truth, odom, verbose, (uint64_t)seed};
+    scn_opts_t o = {!sim_time, truth, odom, verbose, seed};
     scn_result_t res;
     int rc = scn_run(&s, &g_app, &g_plant, &o, &res);
     printf("stats: %.1f s simulated in %.3f s wall (%.0fx), %lu requests, %lu answers, "
@@ -122,7 +147,7 @@ int main(int argc, char **argv)
     bool unconfigured = false;
     const char *link_path = NULL;
     const char *uart_path = NULL;
-    unsigned long baud = 115200;
+    uint32_t baud = 115200;
     bool quiet = false;
     const char *world_path = NULL;
     const char *truth_path = NULL;
@@ -131,7 +156,7 @@ int main(int argc, char **argv)
     bool sim_time = false;
     bool verbose = false;
     double soak_hours = -1.0;
-    unsigned long long seed = 0;
+    uint64_t seed = 0;
     const char *gpio_opt = NULL;
     const char *motors_opt = NULL; /* NULL or "plant": simulated wheels */
     static can_provider_t can_motors;
@@ -150,9 +175,7 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--uart") == 0 && i + 1 < argc) {
             uart_path = argv[++i];
         } else if (strcmp(argv[i], "--baud") == 0 && i + 1 < argc) {
-            char *end = NULL;
-            baud = strtoul(argv[++i], &end, 10);
-            if (end == NULL || *end != '\0') {
+            if (!host_parse_u32(argv[++i], &baud)) {
                 fprintf(stderr, "slambase-sim: bad baud rate '%s'\n", argv[i]);
                 return 1;
             }
@@ -175,9 +198,8 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--odom") == 0 && i + 1 < argc) {
             odom_path = argv[++i];
         } else if (strcmp(argv[i], "--soak") == 0 && i + 1 < argc) {
-            char *end = NULL;
-            soak_hours = strtod(argv[++i], &end);
-            if (end == NULL || *end != '\0' || !(soak_hours > 0.0) || soak_hours > 10000.0) {
+            if (!host_parse_double(argv[++i], &soak_hours) || !(soak_hours > 0.0) ||
+                soak_hours > 10000.0) {
                 fprintf(stderr, "slambase-sim: bad soak length '%s' (hours > 0)\n", argv[i]);
                 return 1;
             }
@@ -186,9 +208,7 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[i], "--verbose") == 0) {
             verbose = true;
         } else if (strcmp(argv[i], "--seed") == 0 && i + 1 < argc) {
-            char *end = NULL;
-            seed = strtoull(argv[++i], &end, 0);
-            if (end == NULL || *end != '\0') {
+            if (!host_parse_uint(argv[++i], UINT64_MAX, &seed)) {
                 fprintf(stderr, "slambase-sim: bad seed '%s'\n", argv[i]);
                 return 1;
             }
@@ -207,12 +227,8 @@ int main(int argc, char **argv)
     }
 
     FILE *truth = NULL;
-    if (truth_path != NULL) {
-        truth = fopen(truth_path, "w");
-        if (truth == NULL) {
-            fprintf(stderr, "slambase-sim: cannot write %s: %s\n", truth_path, strerror(errno));
-            return 2;
-        }
+    if (!open_out(truth_path, &truth)) {
+        return 2;
     }
     if (nvm_dir != NULL) {
         int nrc = hal_linux_nvm_dir(nvm_dir);
@@ -237,7 +253,7 @@ int main(int argc, char **argv)
             return 1;
         }
         plant_init(&g_plant);
-        return soak_run(&g_app, &g_plant, soak_hours, (uint64_t)seed);
+        return soak_run(&g_app, &g_plant, soak_hours, seed);
     }
     if (scenario_path != NULL) {
         return run_scenario(scenario_path, sim_time, truth, odom_path, verbose, seed);
@@ -263,7 +279,7 @@ int main(int argc, char **argv)
     char path[256];
     int rc;
     if (uart_path != NULL) {
-        rc = hal_linux_uart_open_tty(uart_path, (uint32_t)baud);
+        rc = hal_linux_uart_open_tty(uart_path, baud);
         snprintf(path, sizeof(path), "%s", uart_path);
     } else {
         rc = hal_linux_uart_open_pty(path, sizeof(path));
@@ -273,14 +289,9 @@ int main(int argc, char **argv)
                 rc == -EINVAL ? "unsupported baud rate" : strerror(-rc));
         return 2;
     }
-    if (link_path != NULL) {
-        (void)unlink(link_path);
-        if (symlink(path, link_path) != 0) {
-            fprintf(stderr, "slambase-sim: cannot create link %s: %s\n", link_path,
-                    strerror(errno));
-            hal_linux_uart_close();
-            return 2;
-        }
+    if (!make_link(path, link_path)) {
+        hal_linux_uart_close();
+        return 2;
     }
     char svc_path[256];
     rc = hal_linux_service_open_pty(svc_path, sizeof(svc_path));
@@ -289,14 +300,9 @@ int main(int argc, char **argv)
         hal_linux_uart_close();
         return 2;
     }
-    if (service_link != NULL) {
-        (void)unlink(service_link);
-        if (symlink(svc_path, service_link) != 0) {
-            fprintf(stderr, "slambase-sim: cannot create link %s: %s\n", service_link,
-                    strerror(errno));
-            hal_linux_uart_close();
-            return 2;
-        }
+    if (!make_link(svc_path, service_link)) {
+        hal_linux_uart_close();
+        return 2;
     }
     printf("uart: %s\n", path);
     printf("service: %s\n", svc_path);

@@ -21,6 +21,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core_req.h"
 #include "hal_linux/hal_linux.h"
 #include "proto/frame.h"
 #include "proto/msg.h"
@@ -41,32 +42,11 @@
 #define ESTOP_REACT_MS 20u /* SI-1 sampling 5 ms + one tick 10 ms + margin */
 #define DROP_STOP_MS 400u  /* SI-2 20 ms debounce, QUICK stop from 0.8 m/s at 3 m/s2 */
 
-typedef enum {
-    K_SETV,
-    K_STATUS,
-    K_BUMPERS,
-    K_SENSORS,
-    K_MOTOR,
-    K_HEALTH,
-    K_ERROR,
-    K_POLL,
-    K_POLLACK,
-    K_EVENT,
-    K_CLEAR,
-    K_COUNT
-} kind_t;
-
-static const char *const k_kind_name[K_COUNT] = {
-    "SET_V_AND_GET_DEADRECKON", "GET_BASE_STATUS", "GET_BASE_BUMPER_DATA",
-    "GET_BASE_SENSOR_DATA",     "GET_BASE_MOTOR_DATA", "GET_HEALTH",
-    "GET_ERROR",                "POLL_BASE_CMD",   "POLL_BASE_ANS_CMD",
-    "SEND_EVENT",               "CLR_ERROR"};
-
-typedef struct {
-    kind_t kind;
-    uint8_t arg8;
-    uint32_t arg32;
-} job_t;
+/* The request mix (docs/simulator.md "Soak"), in the summary's order. */
+static const core_req_kind_t k_mix[] = {
+    CORE_REQ_SETV,  CORE_REQ_STATUS, CORE_REQ_BUMPERS,  CORE_REQ_SENSORS,
+    CORE_REQ_MOTOR, CORE_REQ_HEALTH, CORE_REQ_ERROR,    CORE_REQ_POLL,
+    CORE_REQ_POLL_ACK, CORE_REQ_EVENT, CORE_REQ_CLEAR};
 
 /* ---- health entries the soak can cause, and what causes them ---- */
 typedef struct {
@@ -94,6 +74,13 @@ typedef enum { E_BUMP, E_CLIFF, E_ESTOP, E_LIFT, E_DOCK, E_EVENT, E_COUNT } even
 static const char *const k_event_name[E_COUNT] = {"bumps", "cliffs", "e-stops", "wheel drops",
                                                   "dock visits", "events"};
 
+/* Input lines forced on for a while (a bump, a cliff, an e-stop). */
+typedef struct {
+    uint32_t mask;
+    uint32_t release_ms;
+    bool on;
+} pulse_t;
+
 typedef struct {
     app_t *app;
     plant_t *p;
@@ -103,23 +90,22 @@ typedef struct {
     uint64_t elapsed_ms;
     /* ---- client ---- */
     bool busy;
-    job_t cur;
+    core_req_t cur;
     uint32_t sent_ms;
     bool cur_tainted;
-    job_t jobs[JOBS_MAX];
-    int njobs;
+    core_req_queue_t jobs;
     uint32_t next_setv, next_sensor, next_slow;
     unsigned sensor_idx;
     double v_m_s, w_rad_s;
     uint32_t seg_end;
     /* counters */
-    unsigned long sent[K_COUNT], answered[K_COUNT], lost[K_COUNT];
+    unsigned long sent[CORE_REQ_KINDS], answered[CORE_REQ_KINDS], lost[CORE_REQ_KINDS];
     unsigned long requests, answers, answered_faulted, lost_faulted, lost_clean;
     unsigned long rxerr, rxerr_clean, tainted_frames, out_of_order, unsolicited;
     uint32_t first_lost_clean_ms;
-    kind_t first_lost_clean_kind;
+    core_req_kind_t first_lost_clean_kind;
     /* odometry */
-    double ox_mm, oy_mm, oth_rad;
+    core_pose_t pose; /* the client's, from the dead-reckoning answers */
     bool have_ts;
     uint32_t last_ts;
     unsigned long ts_wraps, ts_bad, ts_same;
@@ -141,9 +127,9 @@ typedef struct {
     /* ---- plant events and faults ---- */
     uint32_t next_fault, next_event[E_COUNT];
     unsigned long faults[F_COUNT], events[E_COUNT];
-    uint32_t bump_release, cliff_release, estop_release, lift_release;
-    uint32_t bump_mask, cliff_mask;
-    bool bump_on, cliff_on, estop_on, lift_on;
+    pulse_t bump, cliff, estop;
+    uint32_t lift_release;
+    bool lift_on;
     uint32_t estop_ms, lift_ms;
     uint32_t pressed_since[2];
     bool pressed[2];
@@ -185,11 +171,6 @@ static uint32_t expo_ms(soak_t *s, double mean_s)
 static bool due(uint32_t now, uint32_t at)
 {
     return (int32_t)(now - at) >= 0;
-}
-
-static int32_t q16(double v)
-{
-    return (int32_t)llround(v * 65536.0);
 }
 
 static uint32_t enc_count(const plant_t *p, int i)
@@ -275,18 +256,9 @@ static bool justified(const soak_t *s, const hcode_t *h, uint32_t since_ms)
     return (int32_t)(h->cause_ms - (since_ms - h->lag_ms)) >= 0;
 }
 
-static void push_job(soak_t *s, job_t j, bool front)
+static void push_job(soak_t *s, core_req_t j, bool front)
 {
-    if (s->njobs >= JOBS_MAX) {
-        return;
-    }
-    if (front) {
-        memmove(&s->jobs[1], &s->jobs[0], (size_t)s->njobs * sizeof(job_t));
-        s->jobs[0] = j;
-    } else {
-        s->jobs[s->njobs] = j;
-    }
-    s->njobs++;
+    (void)core_req_push(&s->jobs, j, front);
 }
 
 /* A complete GET_HEALTH + GET_ERROR round. */
@@ -338,7 +310,7 @@ static void health_poll_done(soak_t *s)
         }
         h->listed = seen[i];
         if (seen[i] && h->latched) {
-            push_job(s, (job_t){K_CLEAR, 0u, h->code}, false); /* the Core dismisses it */
+            push_job(s, (core_req_t){.kind = CORE_REQ_CLEAR, .code = h->code}, false); /* the Core dismisses it */
         }
     }
     s->have_poll = true;
@@ -350,61 +322,11 @@ static void health_poll_done(soak_t *s)
  * Core client
  * ====================================================================== */
 
-static void send_job(soak_t *s, const job_t *j)
+static void send_job(soak_t *s, const core_req_t *j)
 {
-    uint8_t pl[32];
-    cur_w_t w = cur_w_init(pl, sizeof(pl));
-    switch (j->kind) {
-    case K_SETV: {
-        msg_setv_req_t m = {q16(s->v_m_s), 0, q16(s->w_rad_s)};
-        (void)msg_setv_req_encode(&w, &m);
-        break;
-    }
-    case K_STATUS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_STATUS);
-        break;
-    case K_BUMPERS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_BUMPER_DATA);
-        break;
-    case K_SENSORS:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_SENSOR_DATA);
-        break;
-    case K_MOTOR:
-        (void)msg_req_encode_simple(&w, MSG_SUB_GET_BASE_MOTOR_DATA);
-        break;
-    case K_HEALTH: {
-        msg_health_req_t m = {MSG_HEALTH_GET_HEALTH, 0u, 0u};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case K_ERROR: {
-        msg_health_req_t m = {MSG_HEALTH_GET_ERROR, j->arg8, 0u};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case K_CLEAR: {
-        msg_health_req_t m = {MSG_HEALTH_CLR_ERROR, 0u, j->arg32};
-        (void)msg_health_req_encode(&w, &m);
-        break;
-    }
-    case K_POLL:
-        (void)msg_req_encode_simple(&w, MSG_SUB_POLL_BASE_CMD);
-        break;
-    case K_POLLACK:
-        (void)msg_req_encode_simple(&w, MSG_SUB_POLL_BASE_ANS_CMD);
-        break;
-    case K_EVENT: {
-        msg_event_req_t m = {j->arg8};
-        (void)msg_event_req_encode(&w, &m);
-        break;
-    }
-    case K_COUNT:
-    default:
-        return;
-    }
     uint8_t fr[FRAME_MAX_SIZE];
-    size_t fn = frame_encode(fr, sizeof(fr), true, FRAME_CMD_CTRL_BUS, pl, w.used);
-    if (pipe_send(&s->wire, fr, fn) != fn) {
+    size_t fn = core_req_frame(j, fr, sizeof(fr));
+    if (fn == 0u || pipe_send(&s->wire, fr, fn) != fn) {
         return;
     }
     s->cur = *j;
@@ -424,12 +346,12 @@ static bool cur_faulted(const soak_t *s)
 static void abort_health_chain(soak_t *s)
 {
     int k = 0;
-    for (int i = 0; i < s->njobs; i++) {
-        if (s->jobs[i].kind != K_ERROR) {
-            s->jobs[k++] = s->jobs[i];
+    for (int i = 0; i < s->jobs.n; i++) {
+        if (s->jobs.q[i].kind != CORE_REQ_ERROR) {
+            s->jobs.q[k++] = s->jobs.q[i];
         }
     }
-    s->njobs = k;
+    s->jobs.n = k;
     s->h_chain_ok = false;
     s->polls_incomplete++;
 }
@@ -474,15 +396,8 @@ static void on_dr(soak_t *s, const uint8_t *body, size_t n)
     }
     s->have_ts = true;
     s->last_ts = ts;
-    double dx = (double)dr.dx_mm_q16 / 65536.0;
-    double dy = (double)dr.dy_mm_q16 / 65536.0;
-    double dth = (double)dr.dtheta_deg_q16 / 65536.0 * DEG;
-    double c = cos(s->oth_rad);
-    double sn = sin(s->oth_rad);
-    s->ox_mm += dx * c - dy * sn;
-    s->oy_mm += dx * sn + dy * c;
-    s->oth_rad = remainder(s->oth_rad + dth, 2.0 * M_PI);
-    sodom_pose_t cl = {s->ox_mm, s->oy_mm, s->oth_rad};
+    core_pose_add(&s->pose, &dr);
+    sodom_pose_t cl = {s->pose.x_mm, s->pose.y_mm, s->pose.theta_rad};
     /* encoders read at tick ts saw the plant as advanced to ts - 1 */
     const sodom_pose_t *tr = &s->truth[(ts - 1u) % TRUTH_RING];
     sodom_answer(&s->odom, ts, &cl, tr);
@@ -491,7 +406,7 @@ static void on_dr(soak_t *s, const uint8_t *body, size_t n)
 /* A clean ANS for the outstanding request. */
 static void on_answer(soak_t *s, const uint8_t *body, size_t n)
 {
-    job_t j = s->cur;
+    core_req_t j = s->cur;
     bool faulted = cur_faulted(s);
     s->busy = false;
     s->answers++;
@@ -499,83 +414,50 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
     if (faulted) {
         s->answered_faulted++;
     }
-    bool ok = true;
-    switch (j.kind) {
-    case K_SETV:
+    if (j.kind == CORE_REQ_SETV) {
         on_dr(s, body, n);
         return;
-    case K_STATUS: {
-        msg_status_ans_t m;
-        ok = msg_status_ans_decode(body, n, &m);
-        break;
     }
-    case K_BUMPERS: {
-        msg_bumper_ans_t m;
-        ok = msg_bumper_ans_decode(body, n, &m);
-        break;
-    }
-    case K_SENSORS: {
-        msg_sensor_data_ans_t m;
-        ok = msg_sensor_data_ans_decode(body, n, &m);
-        break;
-    }
-    case K_MOTOR: {
-        msg_motor_data_ans_t m;
-        ok = msg_motor_data_ans_decode(body, n, &m);
-        break;
-    }
-    case K_HEALTH: {
-        msg_health_ans_t h;
-        ok = msg_health_ans_decode(body, n, &h);
+    core_ans_t a;
+    bool ok = core_ans_decode(j.kind, body, n, &a);
+    switch (j.kind) {
+    case CORE_REQ_HEALTH:
         if (ok) {
-            s->h_count = h.error_count > 32u ? 32u : h.error_count;
+            s->h_count = a.m.health.error_count > 32u ? 32u : a.m.health.error_count;
             s->h_chain_ok = true;
             memset(s->h_codes, 0, sizeof(s->h_codes));
             if (s->h_count == 0u) {
                 health_poll_done(s);
             } else {
-                push_job(s, (job_t){K_ERROR, 0u, 0u}, true);
+                push_job(s, (core_req_t){.kind = CORE_REQ_ERROR}, true);
             }
         }
         break;
-    }
-    case K_ERROR: {
-        msg_error_ans_t e;
-        ok = msg_error_ans_decode(body, n, &e);
-        if (ok && s->h_chain_ok && j.arg8 < 32u) {
-            s->h_codes[j.arg8] = e.error_code;
-            if ((unsigned)j.arg8 + 1u < s->h_count) {
-                push_job(s, (job_t){K_ERROR, (uint8_t)(j.arg8 + 1u), 0u}, true);
+    case CORE_REQ_ERROR:
+        if (ok && s->h_chain_ok && j.id < 32u) {
+            s->h_codes[j.id] = a.m.error.error_code;
+            if ((unsigned)j.id + 1u < s->h_count) {
+                push_job(s, (core_req_t){.kind = CORE_REQ_ERROR, .id = (uint8_t)(j.id + 1u)}, true);
             } else {
                 health_poll_done(s);
             }
         }
         break;
-    }
-    case K_POLL: {
-        msg_poll_ans_t m;
-        ok = msg_poll_ans_decode(body, n, &m);
-        if (ok && m.present) {
-            s->basecmds[m.code]++;
-            push_job(s, (job_t){K_POLLACK, 0u, 0u}, true);
+    case CORE_REQ_POLL:
+        if (ok && a.m.poll.present) {
+            s->basecmds[a.m.poll.code]++;
+            push_job(s, (core_req_t){.kind = CORE_REQ_POLL_ACK}, true);
         }
         break;
-    }
-    case K_CLEAR:
-        ok = n == 0u;
+    case CORE_REQ_CLEAR:
         for (int i = 0; ok && i < HC_COUNT; i++) {
-            if (s->hc[i].code == j.arg32) {
+            if (s->hc[i].code == j.code) {
                 s->hc[i].have_clear = true;
                 s->hc[i].clear_ms = s->now;
             }
         }
         break;
-    case K_POLLACK:
-    case K_EVENT:
-        ok = n == 0u;
-        break;
-    case K_COUNT:
-    default:
+    default: /* status, bumpers, sensors, motor, event, poll ack: decoded is all */
         break;
     }
     if (!ok) {
@@ -585,7 +467,7 @@ static void on_answer(soak_t *s, const uint8_t *body, size_t n)
 
 static void give_up(soak_t *s)
 {
-    job_t j = s->cur;
+    core_req_t j = s->cur;
     s->busy = false;
     s->lost[j.kind]++;
     if (cur_faulted(s)) {
@@ -597,10 +479,10 @@ static void give_up(soak_t *s)
         }
         s->lost_clean++;
     }
-    if (j.kind == K_SETV) {
+    if (j.kind == CORE_REQ_SETV) {
         sodom_break(&s->odom); /* its increment may be gone with the answer */
     }
-    if (j.kind == K_HEALTH || j.kind == K_ERROR) {
+    if (j.kind == CORE_REQ_HEALTH || j.kind == CORE_REQ_ERROR) {
         abort_health_chain(s);
     }
     pipe_client_flush(&s->wire);
@@ -650,7 +532,8 @@ static void new_segment(soak_t *s)
     s->w_rad_s = uniform(s, -1.8, 1.8);
 }
 
-static const kind_t k_sensor_cycle[] = {K_STATUS, K_BUMPERS, K_SENSORS};
+static const core_req_kind_t k_sensor_cycle[] = {CORE_REQ_STATUS, CORE_REQ_BUMPERS,
+                                                 CORE_REQ_SENSORS};
 
 static void client_step(soak_t *s)
 {
@@ -664,25 +547,23 @@ static void client_step(soak_t *s)
     if (s->busy || pipe_is_closed(&s->wire) || pipe_client_queued(&s->wire) > 0u) {
         return;
     }
-    job_t j;
+    core_req_t j;
     if (due(s->now, s->next_setv)) {
         s->next_setv += SETV_PERIOD_MS;
         if (due(s->now, s->next_setv)) {
             s->next_setv = s->now + SETV_PERIOD_MS;
         }
-        j = (job_t){K_SETV, 0u, 0u};
-    } else if (s->njobs > 0) {
-        j = s->jobs[0];
-        memmove(&s->jobs[0], &s->jobs[1], (size_t)(s->njobs - 1) * sizeof(job_t));
-        s->njobs--;
+        j = (core_req_t){.kind = CORE_REQ_SETV, .v_m_s = s->v_m_s, .w_rad_s = s->w_rad_s};
+    } else if (core_req_pop(&s->jobs, &j)) {
+        /* the queued request */
     } else if (due(s->now, s->next_sensor)) {
         s->next_sensor = s->now + SENSOR_PERIOD_MS;
-        j = (job_t){k_sensor_cycle[s->sensor_idx++ % 3u], 0u, 0u};
+        j = (core_req_t){.kind = k_sensor_cycle[s->sensor_idx++ % 3u]};
     } else if (due(s->now, s->next_slow)) {
         s->next_slow = s->now + SLOW_PERIOD_MS;
-        j = (job_t){K_HEALTH, 0u, 0u};
-        push_job(s, (job_t){K_POLL, 0u, 0u}, false);
-        push_job(s, (job_t){K_MOTOR, 0u, 0u}, false);
+        j = (core_req_t){.kind = CORE_REQ_HEALTH};
+        push_job(s, (core_req_t){.kind = CORE_REQ_POLL}, false);
+        push_job(s, (core_req_t){.kind = CORE_REQ_MOTOR}, false);
     } else {
         return;
     }
@@ -747,6 +628,23 @@ static void dock_enter(soak_t *s)
     s->w_rad_s = 0.0;
 }
 
+static void pulse_start(soak_t *s, pulse_t *q, uint32_t mask, double hold_ms)
+{
+    q->mask = mask;
+    q->release_ms = s->now + (uint32_t)hold_ms;
+    force_lines(s->p, mask, true);
+    q->on = true;
+}
+
+/* Gives the lines back to the plant when the hold time is over. */
+static void pulse_step(soak_t *s, pulse_t *q)
+{
+    if (q->on && due(s->now, q->release_ms)) {
+        force_lines(s->p, q->mask, false);
+        q->on = false;
+    }
+}
+
 static void plant_events(soak_t *s)
 {
     plant_t *p = s->p;
@@ -755,47 +653,32 @@ static void plant_events(soak_t *s)
         inject_fault(s);
         s->next_fault = now + expo_ms(s, 20.0);
     }
-    if (due(now, s->next_event[E_BUMP]) && !s->bump_on) {
+    if (due(now, s->next_event[E_BUMP]) && !s->bump.on) {
         unsigned which = (unsigned)(rnd(s) * 3.0);
-        s->bump_mask = which == 0u ? 1u << PLANT_LINE_BUMPER_L
-                       : which == 1u ? 1u << PLANT_LINE_BUMPER_R
-                                     : (1u << PLANT_LINE_BUMPER_L) | (1u << PLANT_LINE_BUMPER_R);
+        uint32_t mask = which == 0u ? 1u << PLANT_LINE_BUMPER_L
+                        : which == 1u ? 1u << PLANT_LINE_BUMPER_R
+                                      : (1u << PLANT_LINE_BUMPER_L) | (1u << PLANT_LINE_BUMPER_R);
         double hold = rnd(s) < 0.05 ? uniform(s, 10500.0, 13000.0) : uniform(s, 30.0, 500.0);
-        s->bump_release = now + (uint32_t)hold;
-        force_lines(p, s->bump_mask, true);
-        s->bump_on = true;
+        pulse_start(s, &s->bump, mask, hold);
         s->events[E_BUMP]++;
         s->next_event[E_BUMP] = now + expo_ms(s, 30.0);
     }
-    if (s->bump_on && due(now, s->bump_release)) {
-        force_lines(p, s->bump_mask, false);
-        s->bump_on = false;
-    }
-    if (due(now, s->next_event[E_CLIFF]) && !s->cliff_on) {
-        s->cliff_mask = 1u << (PLANT_LINE_CLIFF0 + (unsigned)(rnd(s) * 4.0));
-        s->cliff_release = now + (uint32_t)uniform(s, 50.0, 800.0);
-        force_lines(p, s->cliff_mask, true);
-        s->cliff_on = true;
+    pulse_step(s, &s->bump);
+    if (due(now, s->next_event[E_CLIFF]) && !s->cliff.on) {
+        uint32_t mask = 1u << (PLANT_LINE_CLIFF0 + (unsigned)(rnd(s) * 4.0));
+        pulse_start(s, &s->cliff, mask, uniform(s, 50.0, 800.0));
         s->events[E_CLIFF]++;
         s->next_event[E_CLIFF] = now + expo_ms(s, 60.0);
     }
-    if (s->cliff_on && due(now, s->cliff_release)) {
-        force_lines(p, s->cliff_mask, false);
-        s->cliff_on = false;
-    }
-    if (due(now, s->next_event[E_ESTOP]) && !s->estop_on) {
-        s->estop_release = now + (uint32_t)uniform(s, 1000.0, 6000.0);
-        force_lines(p, 1u << PLANT_LINE_ESTOP, true);
-        s->estop_on = true;
+    pulse_step(s, &s->cliff);
+    if (due(now, s->next_event[E_ESTOP]) && !s->estop.on) {
+        pulse_start(s, &s->estop, 1u << PLANT_LINE_ESTOP, uniform(s, 1000.0, 6000.0));
         s->estop_ms = now;
         s->estop_checked = false;
         s->events[E_ESTOP]++;
         s->next_event[E_ESTOP] = now + expo_ms(s, 900.0);
     }
-    if (s->estop_on && due(now, s->estop_release)) {
-        force_lines(p, 1u << PLANT_LINE_ESTOP, false);
-        s->estop_on = false;
-    }
+    pulse_step(s, &s->estop);
     if (due(now, s->next_event[E_LIFT]) && !s->lift_on) {
         unsigned which = (unsigned)(rnd(s) * 3.0);
         p->lifted[0] = which != 1u;
@@ -833,7 +716,7 @@ static void plant_events(soak_t *s)
             MSG_EVENT_CORE_DISCONNECT, MSG_EVENT_START_SWEEP,       MSG_EVENT_END_SWEEP,
             MSG_EVENT_START_VACUUM,    MSG_EVENT_END_VACUUM,        0x42u /* unknown: counted */};
         uint8_t code = k_events[(unsigned)(rnd(s) * (double)sizeof(k_events))];
-        push_job(s, (job_t){K_EVENT, code, 0u}, false);
+        push_job(s, (core_req_t){.kind = CORE_REQ_EVENT, .id = code}, false);
         s->events[E_EVENT]++;
         s->next_event[E_EVENT] = now + expo_ms(s, 20.0);
     }
@@ -851,7 +734,7 @@ static void plant_events(soak_t *s)
 static void safety_watch(soak_t *s)
 {
     const plant_t *p = s->p;
-    if (s->estop_on && !s->estop_checked && (uint32_t)(s->now - s->estop_ms) >= ESTOP_REACT_MS) {
+    if (s->estop.on && !s->estop_checked && (uint32_t)(s->now - s->estop_ms) >= ESTOP_REACT_MS) {
         s->estop_checked = true;
         if (p->enabled) {
             s->estop_late++; /* SI-10: drives disabled */
@@ -936,8 +819,9 @@ static void summary(soak_t *s, double hours, double wall_s)
            s->requests, s->answers, s->answered_faulted, s->lost_faulted + s->lost_clean,
            s->lost_faulted, s->lost_clean, s->rxerr, s->tainted_frames, s->out_of_order,
            s->unsolicited);
-    for (int k = 0; k < K_COUNT; k++) {
-        printf("  %-26s %9lu sent %9lu answered %7lu lost\n", k_kind_name[k], s->sent[k],
+    for (size_t i = 0; i < sizeof(k_mix) / sizeof(k_mix[0]); i++) {
+        core_req_kind_t k = k_mix[i];
+        printf("  %-26s %9lu sent %9lu answered %7lu lost\n", core_req_name(k), s->sent[k],
                s->answered[k], s->lost[k]);
     }
     printf("faults injected:");
@@ -959,8 +843,8 @@ static void summary(soak_t *s, double hours, double wall_s)
            s->odom.worst_th_bound_rad * 1000.0, s->odom.max_err_mm);
     printf("  accumulated over the run (lost increments included, not bounded): %.1f mm, "
            "heading %.2f deg\n",
-           hypot(s->ox_mm - s->p->x_m * 1000.0, s->oy_mm - s->p->y_m * 1000.0),
-           fabs(remainder(s->oth_rad - s->p->th_rad, 2.0 * M_PI)) / DEG);
+           hypot(s->pose.x_mm - s->p->x_m * 1000.0, s->pose.y_mm - s->p->y_m * 1000.0),
+           fabs(remainder(s->pose.theta_rad - s->p->th_rad, 2.0 * M_PI)) / DEG);
     printf("health: %lu complete polls (%lu incomplete)\n", s->polls, s->polls_incomplete);
     for (int i = 0; i < HC_COUNT; i++) {
         const hcode_t *h = &s->hc[i];
@@ -989,7 +873,7 @@ static void checks(soak_t *s)
     check(s->lost_clean == 0u, "no request lost without a fault",
           "%lu lost without, %lu with a fault injected%s%s", s->lost_clean, s->lost_faulted,
           s->lost_clean > 0u ? "; first: " : "",
-          s->lost_clean > 0u ? k_kind_name[s->first_lost_clean_kind] : "");
+          s->lost_clean > 0u ? core_req_name(s->first_lost_clean_kind) : "");
     check(s->rxerr_clean == 0u, "no error frame without a fault", "%lu of %lu ANS_RXERR",
           s->rxerr_clean, s->rxerr);
     check(s->out_of_order == 0u, "answers in order",
@@ -1051,6 +935,7 @@ int soak_run(app_t *app, plant_t *plant, double hours, uint64_t seed)
     plant->charge_a = 6.0;
     s->dock_below_soc = 0.4;
     pipe_init(&s->wire, 115200.0 / 10.0 / 1000.0, &plant->rng);
+    core_req_queue_init(&s->jobs, JOBS_MAX);
     soak_health_init(s);
     /* CF-5 default geom.um_per_count: 156.4945 um */
     sodom_init(&s->odom, 1.0 / plant->counts_per_m, 156.4945e-6, plant->track_m);
@@ -1117,7 +1002,7 @@ int soak_run(app_t *app, plant_t *plant, double hours, uint64_t seed)
             if (mk != s->stack_seen) {
                 printf("info %9.1f s  stack high-water mark %zu B (%s%s%s%s)\n",
                        (double)(s->elapsed_ms + 1u) / 1000.0, mk, s->docked ? "docked " : "",
-                       plant->charging ? "charging " : "", s->estop_on ? "e-stop " : "",
+                       plant->charging ? "charging " : "", s->estop.on ? "e-stop " : "",
                        s->lift_on ? "wheel drop" : "");
                 s->stack_seen = mk;
             }

@@ -1,13 +1,15 @@
 /* SPDX-License-Identifier: MIT */
 /* Host unit tests of the CANopen master (hal/canopen/canopen.c): hand-computed
  * frames for the start-up, SDO retries and aborts, heartbeat loss, EMCY and
- * the CiA 402 controlword table; then closed-loop runs against the drive
- * simulation core of sim_host/drive_sim.c in simulated time. No sockets. */
-#define DS_NO_MAIN
-#include "../../../sim_host/drive_sim.c"
+ * the CiA 402 controlword table; then closed-loop runs against the
+ * simulated drive (sim_host/drive_sim.h, sb_drive_sim) in simulated time.
+ * No sockets. */
+#include "canopen.h"
+#include "drive_sim.h"
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 static int g_fail;
 #define CHECK(c)                                                              \
@@ -366,9 +368,8 @@ static void setup(loop_t *L, unsigned drives, unsigned axes)
     L->drives = drives;
     L->now = 5000;
     for (unsigned i = 0; i < drives; i++) {
-        L->d[i].tx = ds_to_link;
-        L->d[i].tx_ctx = &L->up;
-        ds_init(&L->d[i], (uint8_t)(i + 1u), (uint8_t)(i == 0u ? axes : 1u), L->now);
+        ds_io_t io = {ds_to_link, &L->up, NULL, false};
+        ds_init(&L->d[i], &io, (uint8_t)(i + 1u), (uint8_t)(i == 0u ? axes : 1u), L->now);
     }
     L->up.n = 0; /* the power-on boot-ups before the master listens */
     co_master_start(&L->m, L->now);
