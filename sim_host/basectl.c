@@ -81,10 +81,10 @@ static void usage(FILE *f)
         "  event NAME|CODE          SEND_EVENT, e.g. CORE_DISCONNECT or 0x7F\n"
         "  echo HEX [--short]       ECHO frame with payload HEX; the reply must be identical\n"
         "  raw HEX [--none]         send bytes unframed, wait until the line is idle for the\n"
-        "                           timeout (300 ms), then a closing SYNC: print every frame\n"
-        "                           that arrives before its echo (the answers to HEX, in\n"
-        "                           order); --none (alias --expect-idle): success only if\n"
-        "                           there is none\n"
+        "                           timeout (300 ms; before the first frame at least 1 s),\n"
+        "                           then a closing SYNC: print every frame that arrives\n"
+        "                           before its echo (the answers to HEX, in order); --none\n"
+        "                           (alias --expect-idle): success only if there is none\n"
         "  service config list|get KEY|set KEY VALUE|reset|commit|export FILE|import FILE\n"
         "  service identity|diag|restart\n"
         "                           the service link (a second port, docs/service.md):\n"
@@ -920,12 +920,18 @@ static int cmd_raw(ctx_t *c)
     long frames = 0;
     size_t garbage_n = 0;
     static uint8_t garbage[65536];
-    /* Phase 1: until the line has been idle for idle_ms, so that a frame
-     * the bytes left unfinished is ended by the base's byte timeout (R4).
+    /* Phase 1: until the line has been idle for idle_ms after the last
+     * byte (sent or received), so that the base has seen a quiet line: a
+     * frame the bytes left unfinished is ended by its byte timeout (R4)
+     * and a pending noise report is sent (§4.4) before anything else
+     * arrives; until the first frame the wait is at least the answer
+     * timeout, as a base that is late (a loaded host, a slow emulator)
+     * must not have the next bytes land within its T_byte of these.
      * Phase 2: a SYNC with a random payload (bc_link_send_marker); the
      * base answers in order (protocol.md §4.5), so everything before its
-     * echo answers the bytes sent, however late it comes on a loaded
-     * machine, and nothing after it does. */
+     * echo answers the bytes sent, however late it comes, and nothing
+     * after it does. */
+    int first_wait_ms = idle_ms > l->timeout_ms ? idle_ms : l->timeout_ms;
     uint8_t marker[BC_MARKER_LEN];
     size_t marker_n = 0;
     uint64_t marker_deadline = 0;
@@ -955,7 +961,8 @@ static int cmd_raw(ctx_t *c)
             continue;
         }
         uint64_t now = bc_now_us();
-        uint64_t end = marker_n == 0u ? last + (uint64_t)idle_ms * 1000u : marker_deadline;
+        int quiet_ms = frames == 0 && garbage_n == 0u ? first_wait_ms : idle_ms;
+        uint64_t end = marker_n == 0u ? last + (uint64_t)quiet_ms * 1000u : marker_deadline;
         if (now >= end) {
             if (marker_n > 0u) {
                 break; /* no echo of the marker: reported below */
