@@ -137,12 +137,16 @@ class Sim:
 
 
 class Ctl:
-    def __init__(self, exe, port):
+    def __init__(self, exe, port, answer_timeout_ms=None):
         self.exe = exe
         self.port = port
+        self.answer_timeout_ms = answer_timeout_ms
 
     def run(self, *args, timeout=STEP_TIMEOUT_S, json_out=True, port=None, extra=()):
         cmd = [self.exe, "--port", port or self.port]
+        # (raw's --timeout is its idle time: it keeps its own)
+        if self.answer_timeout_ms and "--timeout" not in extra and "raw" not in args:
+            cmd += ["--timeout", str(self.answer_timeout_ms)]
         cmd += list(extra)
         if json_out:
             cmd.append("--json")
@@ -687,6 +691,9 @@ def main():
     ap.add_argument("--basectl", required=True)
     ap.add_argument("--vectors", default=str(here / "../vectors/frames.tsv"))
     ap.add_argument("--skip-bench", action="store_true")
+    ap.add_argument("--answer-timeout-ms", type=int, default=None,
+                    help="basectl's answer timeout (default its own 1000 ms; QEMU on a loaded "
+                         "host: more; the firmware's own latency is not measured this way)")
     ap.add_argument("--bench-flood", type=int, default=100000,
                     help="pipelined requests of the bench step (QEMU: fewer, it is slower)")
     ap.add_argument("--no-plant", action="store_true",
@@ -703,7 +710,7 @@ def main():
                        repr(sim.first_line)):
             raise SystemExit
         print(f"sim pid {sim.proc.pid} on {sim.port}")
-        ctl = Ctl(args.basectl, sim.port)
+        ctl = Ctl(args.basectl, sim.port, args.answer_timeout_ms)
         steps = [
             ("tool errors", lambda: t_tool_errors(ctl)),
             ("info", lambda: t_info(ctl)),

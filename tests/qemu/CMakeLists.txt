@@ -81,7 +81,8 @@ set_tests_properties(qemu.bench_can PROPERTIES LABELS "qemu;bench" TIMEOUT 150 S
 add_test(NAME qemu.pty
   COMMAND ${SB_QEMU_RUN} pty --qemu "${SB_QEMU_SYSTEM_ARM}" --elf ${SB_FW_DIR}/slambase-fw-qemu.elf
           --basectl $<TARGET_FILE:basectl> --timeout 400
-          -- ${PROJECT_SOURCE_DIR}/tests/integration/test_pty.py --no-plant --bench-flood 20000 --vectors ${SB_VECTORS})
+          -- ${PROJECT_SOURCE_DIR}/tests/integration/test_pty.py --no-plant --bench-flood 20000 --answer-timeout-ms 5000
+             --vectors ${SB_VECTORS})
 # A timing test (T_byte gaps through QEMU and a pty): not next to other jobs.
 set_tests_properties(qemu.pty PROPERTIES LABELS qemu TIMEOUT 450 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 

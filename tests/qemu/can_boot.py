@@ -17,9 +17,15 @@ import sys
 import time
 
 
+# basectl's answer timeout on the wall clock: the firmware in QEMU on a
+# loaded host may answer a second late (its own latency, protocol.md §5,
+# is measured on its own clock: link.max_latency_ms); not a spec bound.
+ANSWER_TIMEOUT_MS = "5000"
+
+
 def basectl(exe, port, *args):
-    p = subprocess.run([exe, "--port", port, "--json", *args], stdin=subprocess.DEVNULL,
-                       capture_output=True, timeout=20)
+    p = subprocess.run([exe, "--port", port, "--json", "--timeout", ANSWER_TIMEOUT_MS, *args],
+                       stdin=subprocess.DEVNULL, capture_output=True, timeout=60)
     try:
         return json.loads(p.stdout.decode())
     except ValueError:
