@@ -40,6 +40,14 @@ def speed_at(sim, t):
     return best
 
 
+def first_row_from(sim, t):
+    """The first ground-truth row at or after simulator time t, or None."""
+    for r in sim.truth_rows():
+        if r["t_s"] >= t:
+            return r
+    return None
+
+
 def session(a, sim, how):
     pid, fd = pty.fork()
     if pid == 0:
@@ -92,13 +100,17 @@ def main():
             # zero command the motion watchdog (MS-2, 500 ms) and the RAMP
             # stop (0.3 m/s at 1.5 m/s^2: 0.2 s) have stopped the wheels by
             # then; the zero command itself is checked above.
+            # (a loaded host may leave gaps between the rows: the first row
+            # at or after that time is the one to read)
             t_end = time.time() + 10.0
-            while time.time() < t_end and speed_at(sim, 1e9)["t_s"] < t_exit_sim + 1.0:
+            at = None
+            while at is None and time.time() < t_end:
+                at = first_row_from(sim, t_exit_sim + 1.0)
                 time.sleep(0.05)
-            at = speed_at(sim, t_exit_sim + 1.0)
-            c.check(at is not None and at["t_s"] >= t_exit_sim + 0.99
-                    and abs(at["v_left_m_s"]) < 0.003 and abs(at["v_right_m_s"]) < 0.003,
-                    "%s: wheels stopped 1.0 s of simulator time after exit (MS-2 + RAMP)" % how)
+            c.check(at is not None and abs(at["v_left_m_s"]) < 0.003
+                    and abs(at["v_right_m_s"]) < 0.003,
+                    "%s: wheels stopped 1.0 s of simulator time after exit (MS-2 + RAMP): %s"
+                    % (how, at))
     finally:
         sim.close()
     return c.done()
