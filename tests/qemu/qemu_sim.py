@@ -4,7 +4,7 @@
 for tests/integration/test_pty.py --sim (which passes no arguments).
 
 Environment: SB_FW_IMAGE (the .elf, built with SB_QEMU: it prints
-"slambase: ready" through semihosting once the USART is enabled),
+"slambase: ready" through semihosting once its links are attached),
 SB_QEMU_BIN (default qemu-system-arm), SB_QEMU_ARGS (extra options).
 
 USART1 (-serial #0) is a unix socket chardev with wait=on (the guest starts

@@ -8,10 +8,14 @@ static app_t s_app;
 int main(void)
 {
     (void)stm32_board_init();
-#ifdef SB_QEMU
-    sh_write0("slambase: ready\n"); /* the QEMU wrapper waits for this line */
-#endif
     app_init(&s_app, NULL, APP_WATCHDOG_MS);
+#ifdef SB_QEMU
+    /* The QEMU wrapper waits for this line before it lets a client in:
+     * only now are both links attached (app_init), so no byte is dropped
+     * for want of a place to land (the CAN build's drive set-up makes the
+     * boot long enough for a loaded host to show it). */
+    sh_write0("slambase: ready\n");
+#endif
     for (;;) {
         app_step(&s_app);
         /* idle: nothing received waits to be examined */
